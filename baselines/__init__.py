@@ -1,0 +1,1 @@
+"""The thesis navigation stack as classical baselines (pure numpy/scipy/OpenCV/filterpy)."""

@@ -1,0 +1,1 @@
+"""Benchmarks of the simulator (run with ``uav-bench`` or ``python -m bench``)."""

@@ -1,0 +1,1 @@
+"""Floor plans: the YAML format, loading, validation, generation and ground truth."""

@@ -1,0 +1,1 @@
+"""Sensors: scanning laser, IMU/AHRS, camera and barometer, with thesis hardware presets."""

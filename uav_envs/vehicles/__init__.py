@@ -1,0 +1,1 @@
+"""Airframe models: the coaxial helicopter (chapter 4) and the quadrotor (chapter 5)."""

@@ -1,0 +1,300 @@
+"""What every airframe shares: stick inputs, the rigid body, analysis and the PyBullet glue.
+
+An airframe is split into a pure model and a thin adapter to PyBullet:
+
+* the model (:meth:`Airframe.wrench` and :meth:`Airframe.internal_derivative`) maps the rigid
+  state, the airframe's own internal states (rotor speeds, flapping, gyro, inner loops) and the
+  four sticks to the body-frame force and torque, gravity excluded;
+* :meth:`Airframe.derivative` adds the rigid body (4.1)-(4.4) with gravity, so that trim,
+  linearisation and convergence checks work on the model alone, without PyBullet;
+* :meth:`Airframe.spawn` and :meth:`Airframe.apply` put the model on a PyBullet body: each
+  physics sub-step the wrench is computed, the internal states are integrated, and the wrench is
+  applied; PyBullet integrates the rigid body (with its own gravity) and resolves contacts.
+
+The full analysis state is ``x = (x, y, z, u, v, w, phi, theta, psi, p, q, r, internal...)``:
+NED position [m], body velocity [m/s], Euler angles [rad], body rates [rad/s].
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar, Self
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from uav_envs.frames import C_FLIP, GRAVITY, FloatArray, euler_rate_matrix, euler_to_bullet_quaternion
+from uav_envs.state import VehicleState, read_state
+
+N_RIGID = 12
+
+
+class StickInputError(ValueError):
+    """A stick input has the wrong shape or is not finite."""
+
+
+def validate_sticks(action: ArrayLike) -> tuple[FloatArray, int]:
+    """Check and clip the four normalised stick inputs.
+
+    Args:
+        action: ``(delta_ail, delta_ele, delta_thr, delta_rud)``, each nominally in ``[-1, 1]``,
+            shape ``(4,)``.
+
+    Returns:
+        The inputs clipped to ``[-1, 1]`` (float64, shape ``(4,)``) and how many were clipped.
+
+    Raises:
+        StickInputError: If the shape is not ``(4,)`` or a value is NaN or infinite.
+    """
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (4,):
+        raise StickInputError(f"stick input must have shape (4,) = (ail, ele, thr, rud), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        bad = [name for name, v in zip(("ail", "ele", "thr", "rud"), a, strict=True) if not math.isfinite(v)]
+        raise StickInputError(f"stick input is not finite in channel(s) {bad}: {a.tolist()}")
+    clipped = np.clip(a, -1.0, 1.0)
+    return clipped, int(np.count_nonzero(clipped != a))
+
+
+def state_vector(state: VehicleState, internal: ArrayLike = ()) -> FloatArray:
+    """Pack a :class:`VehicleState` and internal states into the analysis vector."""
+    return np.concatenate(
+        [state.position, state.body_velocity, state.euler, state.body_rates, np.asarray(internal, float)]
+    )
+
+
+def unpack_state(x: ArrayLike) -> tuple[VehicleState, FloatArray]:
+    """Inverse of :func:`state_vector`."""
+    x = np.asarray(x, dtype=np.float64)
+    s = VehicleState.from_euler(position=x[0:3], euler=x[6:9], body_rates=x[9:12])
+    s = VehicleState(
+        position=s.position,
+        velocity=s.rotation @ x[3:6],
+        euler=s.euler,
+        body_rates=s.body_rates,
+        rotation=s.rotation,
+    )
+    return s, x[N_RIGID:].copy()
+
+
+@dataclass(frozen=True)
+class RandomizationBounds:
+    """Bounds of the multiplicative scale factors drawn for domain randomisation.
+
+    Each pair is ``(low, high)``; a factor is drawn uniformly in it. ``(1, 1)`` disables it.
+
+    Attributes:
+        mass: Scale of the take-off mass.
+        inertia: Scale of each principal moment of inertia (drawn per axis).
+        gains: Scale of the actuator/inner-loop gains of the airframe (its docstring says which).
+    """
+
+    mass: tuple[float, float] = (1.0, 1.0)
+    inertia: tuple[float, float] = (1.0, 1.0)
+    gains: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "inertia", "gains"):
+            lo, hi = getattr(self, name)
+            if not (0.0 < lo <= hi) or not math.isfinite(hi):
+                raise ValueError(f"RandomizationBounds.{name} must satisfy 0 < low <= high, got {(lo, hi)}")
+
+
+class Airframe(ABC):
+    """Base class of the airframe models.
+
+    Subclasses define the parameters, the internal states and the wrench. Instances hold the
+    internal state of one simulated vehicle and are not shared between environments.
+    """
+
+    #: Short name used in registries and file names.
+    name: ClassVar[str]
+    #: Names of the internal states, in order.
+    internal_names: ClassVar[tuple[str, ...]]
+
+    def __init__(self) -> None:
+        self.internal: FloatArray = np.zeros(len(self.internal_names))
+        self.sticks: FloatArray = np.zeros(4)
+        #: Number of stick components clipped to [-1, 1] since the last :meth:`reset`.
+        self.clipped_count: int = 0
+
+    # ----------------------------------------------------------------------------- the model
+    @property
+    @abstractmethod
+    def mass(self) -> float:
+        """Take-off mass [kg]."""
+
+    @property
+    @abstractmethod
+    def inertia(self) -> FloatArray:
+        """Principal moments of inertia ``(J_xx, J_yy, J_zz)`` [kg m^2], shape ``(3,)``."""
+
+    @abstractmethod
+    def internal_derivative(
+        self, internal: FloatArray, state: VehicleState, sticks: FloatArray
+    ) -> FloatArray:
+        """Time derivative of the internal states, shape ``(n_internal,)``."""
+
+    @abstractmethod
+    def wrench(
+        self,
+        internal: FloatArray,
+        state: VehicleState,
+        sticks: FloatArray,
+        wind_ned: FloatArray | None = None,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Body-frame force [N] and torque [N m] (FRD, shape ``(3,)`` each), gravity excluded.
+
+        Args:
+            internal: Internal states, shape ``(n_internal,)``.
+            state: Rigid-body state.
+            sticks: Validated stick inputs, shape ``(4,)``.
+            wind_ned: Air velocity relative to the ground, NED [m/s], shape ``(3,)``.
+        """
+
+    @abstractmethod
+    def trim(self) -> tuple[FloatArray, FloatArray]:
+        """Hover trim: ``(sticks (4,), internal (n_internal,))`` with zero net force and torque."""
+
+    @abstractmethod
+    def randomized(self, rng: np.random.Generator, bounds: RandomizationBounds) -> Self:
+        """A new airframe with parameters scaled by factors drawn from ``rng`` within ``bounds``."""
+
+    @abstractmethod
+    def collision_shape(self, client: Any) -> int:
+        """Create the body's collision shape in ``client`` (real size) and return its id."""
+
+    # -------------------------------------------------------------------------- the analysis
+    def derivative(self, x: ArrayLike, sticks: ArrayLike, wind_ned: FloatArray | None = None) -> FloatArray:
+        """Full state derivative: the rigid body (4.1)-(4.4) with gravity plus the internal states.
+
+        Args:
+            x: Analysis state ``(x, y, z, u, v, w, phi, theta, psi, p, q, r, internal...)``.
+            sticks: Stick inputs, shape ``(4,)`` (not clipped here).
+            wind_ned: Wind velocity, NED [m/s].
+
+        Returns:
+            ``dx/dt``, same shape as ``x``.
+        """
+        xv = np.asarray(x, dtype=np.float64)
+        u = np.asarray(sticks, dtype=np.float64)
+        state, internal = unpack_state(xv)
+        force, torque = self.wrench(internal, state, u, wind_ned)
+        uvw = xv[3:6]
+        pqr = xv[9:12]
+        gravity_body = state.rotation.T @ np.array([0.0, 0.0, self.mass * GRAVITY])  # (4.6)
+        j = self.inertia
+        dpos = state.rotation @ uvw  # (4.1)
+        duvw = (force + gravity_body) / self.mass - np.cross(pqr, uvw)  # (4.3)
+        deuler = euler_rate_matrix(float(xv[6]), float(xv[7])) @ pqr  # (4.2)
+        dpqr = (torque - np.cross(pqr, j * pqr)) / j  # (4.4), diagonal J
+        dint = self.internal_derivative(internal, state, u)
+        return np.concatenate([dpos, duvw, deuler, dpqr, dint])
+
+    def trim_state(self) -> tuple[FloatArray, FloatArray]:
+        """Hover trim as an analysis state at the origin and the trim sticks."""
+        sticks, internal = self.trim()
+        x = np.concatenate([np.zeros(N_RIGID), internal])
+        return x, sticks
+
+    def linearize(
+        self, x0: ArrayLike | None = None, u0: ArrayLike | None = None, eps: float = 1e-6
+    ) -> tuple[FloatArray, FloatArray]:
+        """Numerical linearisation ``dx/dt ~ A (x - x0) + B (u - u0)`` by central differences.
+
+        Args:
+            x0: Operating point (defaults to hover trim).
+            u0: Operating sticks (defaults to hover trim).
+            eps: Relative perturbation.
+
+        Returns:
+            ``A`` of shape ``(n, n)`` and ``B`` of shape ``(n, 4)``.
+        """
+        if x0 is None or u0 is None:
+            xt, ut = self.trim_state()
+            x0 = xt if x0 is None else x0
+            u0 = ut if u0 is None else u0
+        x0 = np.asarray(x0, dtype=np.float64)
+        u0 = np.asarray(u0, dtype=np.float64)
+        n = x0.size
+        a = np.zeros((n, n))
+        b = np.zeros((n, 4))
+        for i in range(n):
+            h = eps * max(1.0, abs(x0[i]))
+            dx = np.zeros(n)
+            dx[i] = h
+            a[:, i] = (self.derivative(x0 + dx, u0) - self.derivative(x0 - dx, u0)) / (2 * h)
+        for i in range(4):
+            h = eps * max(1.0, abs(u0[i]))
+            du = np.zeros(4)
+            du[i] = h
+            b[:, i] = (self.derivative(x0, u0 + du) - self.derivative(x0, u0 - du)) / (2 * h)
+        return a, b
+
+    # ------------------------------------------------------------------------ PyBullet glue
+    def reset(self, internal: ArrayLike | None = None) -> None:
+        """Set the internal states (default: hover trim) and zero the clip counter."""
+        sticks, trim_internal = self.trim()
+        self.internal = np.array(trim_internal if internal is None else internal, dtype=np.float64)
+        self.sticks = sticks.copy()
+        self.clipped_count = 0
+
+    def set_sticks(self, action: ArrayLike) -> FloatArray:
+        """Validate, clip and hold the stick inputs until the next call.
+
+        Raises:
+            StickInputError: For a wrong shape or a non-finite value.
+        """
+        sticks, n = validate_sticks(action)
+        self.clipped_count += n
+        self.sticks = sticks
+        return sticks
+
+    def spawn(self, client: Any, position: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)) -> int:
+        """Create the vehicle body with its real mass, inertia and collision shape.
+
+        Args:
+            client: A ``BulletClient``.
+            position: NED position of the CG [m], shape ``(3,)``.
+            euler: Roll, pitch, yaw [rad], shape ``(3,)``.
+
+        Returns:
+            The PyBullet body id.
+        """
+        e = np.asarray(euler, dtype=np.float64)
+        body = client.createMultiBody(
+            baseMass=self.mass,
+            baseCollisionShapeIndex=self.collision_shape(client),
+            basePosition=(C_FLIP @ np.asarray(position, dtype=np.float64)).tolist(),
+            baseOrientation=euler_to_bullet_quaternion(*e).tolist(),
+        )
+        # FLU principal axes coincide with FRD ones up to sign, so the diagonal is unchanged.
+        client.changeDynamics(
+            body,
+            -1,
+            localInertiaDiagonal=self.inertia.tolist(),
+            linearDamping=0.0,
+            angularDamping=0.0,
+        )
+        return int(body)
+
+    def apply(self, client: Any, body_id: int, dt: float, wind_ned: FloatArray | None = None) -> VehicleState:
+        """Compute and apply this sub-step's wrench, and integrate the internal states by ``dt``.
+
+        Call once per physics sub-step, before ``stepSimulation``. Force and torque are applied
+        in PyBullet's world frame at the CG (the link-frame flags are avoided on purpose).
+
+        Returns:
+            The state the wrench was computed from.
+        """
+        state = read_state(client, body_id)
+        force, torque = self.wrench(self.internal, state, self.sticks, wind_ned)
+        self.internal = self.internal + dt * self.internal_derivative(self.internal, state, self.sticks)
+        f_world = C_FLIP @ (state.rotation @ force)
+        m_world = C_FLIP @ (state.rotation @ torque)
+        pos, _ = client.getBasePositionAndOrientation(body_id)
+        client.applyExternalForce(body_id, -1, f_world.tolist(), pos, client.WORLD_FRAME)
+        client.applyExternalTorque(body_id, -1, m_world.tolist(), client.WORLD_FRAME)
+        return state

@@ -1,0 +1,1 @@
+"""The coaxial helicopter of chapter 4."""

@@ -1,0 +1,1 @@
+"""The quadrotor with its stabilising inner loop, chapter 5."""

@@ -1,0 +1,1 @@
+"""The simulated world: one PyBullet client, static map geometry, ray casting, contacts."""
