@@ -1,0 +1,63 @@
+"""Loading floor plans: packaged names resolve to ``uav_envs.plans``, paths to user files."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import yaml
+
+from uav_envs.maps.plan import FloorPlan, MapError
+
+_PACKAGE = "uav_envs.plans"
+
+
+def packaged_floor_plans() -> list[str]:
+    """Names of the floor plans shipped with the package, sorted."""
+    root = resources.files(_PACKAGE)
+    return sorted(p.name[: -len(".yaml")] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
+    """Load and validate a floor plan.
+
+    Args:
+        name_or_path: A packaged plan name (``"corner"``, see :func:`packaged_floor_plans`) or a
+            path to a YAML file.
+
+    Returns:
+        The validated plan.
+
+    Raises:
+        MapError: If the name is unknown, the file is missing or unreadable, or the plan is
+            malformed (the message names the file, the entry and the fault).
+    """
+    text_source: str
+    if (
+        isinstance(name_or_path, Path)
+        or any(c in str(name_or_path) for c in "/\\")
+        or str(name_or_path).endswith((".yaml", ".yml"))
+    ):
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise MapError(f"{path}: floor plan file not found")
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise MapError(f"{path}: cannot read floor plan ({exc})") from exc
+        text_source = str(path)
+    else:
+        name = str(name_or_path)
+        res = resources.files(_PACKAGE).joinpath(f"{name}.yaml")
+        if not res.is_file():
+            raise MapError(
+                f"unknown floor plan {name!r}; packaged plans are {packaged_floor_plans()} "
+                "(or give a path to a YAML file)"
+            )
+        text = res.read_text()
+        text_source = f"{name}.yaml (packaged)"
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise MapError(f"{text_source}: not valid YAML ({exc})") from exc
+    return FloorPlan.from_dict(data, source=text_source)
