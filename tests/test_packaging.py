@@ -1,0 +1,44 @@
+"""Packaging: every package folder is installed, and the data files travel inside the wheel."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _package_dirs() -> set[str]:
+    found = set()
+    for top in ("uav_envs", "baselines", "bench"):
+        for init in (ROOT / top).rglob("__init__.py"):
+            found.add(".".join(init.parent.relative_to(ROOT).parts))
+    return found
+
+
+def test_every_package_folder_is_listed() -> None:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(config["packages"])
+    assert _package_dirs() <= listed, f"not listed in pyproject.toml: {sorted(_package_dirs() - listed)}"
+    assert config["package-dir"]["uav_envs.plans"] == "maps"
+
+
+@pytest.mark.slow
+def test_wheel_contains_plans_and_parameter_files(tmp_path: Path) -> None:
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+    )
+    (wheel,) = tmp_path.glob("uav_envs-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    plans = {p.name for p in (ROOT / "maps").glob("*.yaml")}
+    assert plans, "no packaged floor plans"
+    for plan in plans:
+        assert f"uav_envs/plans/{plan}" in names
+    for yaml_file in (ROOT / "uav_envs").rglob("*.yaml"):
+        assert yaml_file.relative_to(ROOT).as_posix() in names
