@@ -46,8 +46,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
     results = collect(args.repeats)
-    print(f"# uav-envs benchmarks on {platform.node()} ({platform.processor() or platform.machine()}), "
-          f"Python {platform.python_version()}; medians of {args.repeats} repeats")
+    print(
+        f"# uav-envs benchmarks on {platform.node()} ({platform.processor() or platform.machine()}), "
+        f"Python {platform.python_version()}; medians of {args.repeats} repeats"
+    )
     width = max(len(k) for k in results)
     for key, value in results.items():
         print(f"{key:<{width}}  {value:10.4f} ms")

@@ -10,6 +10,7 @@ same geometry.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -173,32 +174,50 @@ def _simplify_ring(pts: FloatArray, angle_tol: float) -> FloatArray:
 
 
 def boundary_lines_and_corners(
-    section: Polygon, min_length: float = 0.05, angle_tol: float = math.radians(1.0)
+    section: Polygon,
+    min_length: float = 0.05,
+    angle_tol: float = math.radians(1.0),
+    edge_filter: Callable[[FloatArray, FloatArray], bool] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Straight boundary segments and their corners of a cross-section.
+
+    Every boundary edge runs with the solid on its left, so its free side is on its right:
+    the outward normal of an edge from ``a`` to ``b`` is ``(b - a)`` turned by -90 degrees,
+    ``(dy, -dx)`` in ``(x, y)``.
 
     Args:
         section: Output of :func:`cross_section` (built from boxes: cylinders are not lines).
         min_length: Shorter segments are dropped [m].
         angle_tol: Vertices turning less than this are merged into one line [rad].
+        edge_filter: Called as ``edge_filter(a, b)`` with the end points ``(x, y)`` [m] of each
+            merged edge of at least ``min_length``; edges for which it returns ``False`` are
+            dropped. ``None`` keeps every edge.
 
     Returns:
         ``lines`` of shape ``(n, 2, 2)`` (end points ``(x, y)``) and ``corners`` of shape
         ``(m, 3)``: ``(x, y, turn)`` where ``turn`` is the signed turning angle [rad] of the
-        boundary at the corner (positive: convex seen from outside the solid).
+        boundary at the corner: positive where the solid's corner sticks out into free space
+        (convex), negative at an inside corner such as where two room walls meet (concave).
+        A corner is reported only where both of its edges are kept.
     """
     lines: list[FloatArray] = []
     corners: list[tuple[float, float, float]] = []
     for ring in _rings(section):
         pts = _simplify_ring(ring, angle_tol)
         n = len(pts)
+        keep = []
         for i in range(n):
             a, b = pts[i], pts[(i + 1) % n]
-            if np.linalg.norm(b - a) >= min_length:
+            ok = bool(np.linalg.norm(b - a) >= min_length)
+            if ok and edge_filter is not None:
+                ok = edge_filter(a, b)
+            keep.append(ok)
+            if ok:
                 lines.append(np.array([a, b]))
-            p, c = pts[i - 1], pts[(i + 1) % n]
-            d1, d2 = pts[i] - p, c - pts[i]
-            if np.linalg.norm(d1) >= min_length and np.linalg.norm(d2) >= min_length:
+        for i in range(n):
+            # Vertex i joins edge i - 1 (from pts[i - 1]) and edge i (to pts[i + 1]).
+            if keep[i - 1] and keep[i]:
+                d1, d2 = pts[i] - pts[i - 1], pts[(i + 1) % n] - pts[i]
                 turn = math.atan2(d1[0] * d2[1] - d1[1] * d2[0], float(d1 @ d2))
                 corners.append((float(pts[i][0]), float(pts[i][1]), turn))
     return (

@@ -35,13 +35,15 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike
-from shapely.geometry import Point
+from shapely.geometry import Point, Polygon
+from shapely.geometry import box as shapely_box
 
 from uav_envs.frames import FloatArray
 from uav_envs.maps.geometry import (
@@ -56,6 +58,10 @@ from uav_envs.maps.geometry import (
 FLOOR_THICKNESS = 0.2
 #: Margin by which the floor slab extends past the flight bounds [m].
 FLOOR_MARGIN = 2.0
+#: Largest deviation of a wall segment's direction from a multiple of ``wall_angle_deg`` [deg].
+WALL_ANGLE_TOL_DEG = 0.05
+#: Distance from a boundary edge at which its free side is probed for visibility [m].
+_PROBE = 1e-3
 
 
 class MapError(ValueError):
@@ -157,7 +163,8 @@ class FloorPlan:
         ceiling: Ceiling height or ``None`` for none [m].
         floor_texture: Floor texture settings (``seed`` int, ``cell`` metres).
         wall_color: RGB of the walls in ``[0, 1]``.
-        source: File the plan came from, or ``"<generated>"``.
+        source: File the plan came from, ``"<dict>"``, or ``"<generated seed=N>"`` for a plan
+            from :func:`uav_envs.maps.generator.generate_floor_plan`.
     """
 
     name: str
@@ -176,35 +183,103 @@ class FloorPlan:
     wall_color: tuple[float, float, float]
     source: str = "<dict>"
     solids: tuple[Solid, ...] = field(init=False, repr=False, compare=False)
+    _features: dict[tuple[float, float, bool], tuple[FloatArray, FloatArray]] = field(
+        init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "solids", tuple(_compile(self)))
+        object.__setattr__(self, "_features", {})
 
     # ------------------------------------------------------------------------- derived facts
-    def wall_lines(self, height: float = 1.0, min_length: float = 0.05) -> FloatArray:
+    def wall_lines(
+        self, height: float = 1.0, min_length: float = 0.05, *, visible_only: bool = True
+    ) -> FloatArray:
         """Ground-truth straight boundary lines seen by a horizontal laser at ``height``.
 
-        Derived from the box solids (walls, box pillars and obstacles) that the plane cuts;
-        cylinders are not line features.
+        Derived from the box solids (walls, box pillars and obstacles) that the plane cuts:
+        the boundary of the union of their cross-sections, collinear pieces merged.
+        Cylinders are not line features. With ``visible_only`` a boundary edge counts only if
+        it can face the flight region (see ``docs/floor_plans.md``): the back faces of an
+        outer wall, the end caps of a wall that stops at the bounds and the outside of a
+        closed room are dropped.
 
         Args:
             height: Scan-plane height above the floor [m].
             min_length: Shorter lines are dropped [m].
+            visible_only: Keep only edges that face the flight region; ``False`` gives every
+                boundary edge of the cross-section.
 
         Returns:
-            Shape ``(n, 2, 2)``: end points ``(x, y)`` of each line [m].
+            Shape ``(n, 2, 2)``: end points ``(x, y)`` of each line [m], running with the
+            solid on the left, free space on the right.
         """
-        boxes: list[Solid] = [s for s in self.solids if isinstance(s, Box)]
-        return boundary_lines_and_corners(cross_section(boxes, height), min_length)[0]
+        return self._line_features(height, min_length, visible_only)[0].copy()
 
-    def corners(self, height: float = 1.0, min_length: float = 0.05) -> FloatArray:
-        """Ground-truth corners of the line features at ``height``.
+    def corners(
+        self, height: float = 1.0, min_length: float = 0.05, *, visible_only: bool = True
+    ) -> FloatArray:
+        """Ground-truth corners of the line features at ``height``: where two kept lines meet.
+
+        Args:
+            height: Scan-plane height above the floor [m].
+            min_length: Lines shorter than this do not make corners [m].
+            visible_only: As in :meth:`wall_lines`.
 
         Returns:
-            Shape ``(m, 3)``: ``(x, y, turn)``, ``turn`` the boundary's turning angle [rad].
+            Shape ``(m, 3)``: ``(x, y, turn)`` [m, m, rad], ``turn`` the boundary's signed
+            turning angle: negative at an inside (concave) corner such as where two room walls
+            meet, positive at a corner that sticks out into free space (a pillar's, a
+            protruding corner's).
         """
-        boxes: list[Solid] = [s for s in self.solids if isinstance(s, Box)]
-        return boundary_lines_and_corners(cross_section(boxes, height), min_length)[1]
+        return self._line_features(height, min_length, visible_only)[1].copy()
+
+    def _line_features(
+        self, height: float, min_length: float, visible_only: bool
+    ) -> tuple[FloatArray, FloatArray]:
+        key = (float(height), float(min_length), bool(visible_only))
+        if key not in self._features:
+            boxes: list[Solid] = [s for s in self.solids if isinstance(s, Box)]
+            edge_filter = self._visibility_filter(height) if visible_only else None
+            self._features[key] = boundary_lines_and_corners(
+                cross_section(boxes, height), min_length, edge_filter=edge_filter
+            )
+        return self._features[key]
+
+    def _visibility_filter(self, height: float) -> Callable[[FloatArray, FloatArray], bool]:
+        """The test of :meth:`wall_lines` for whether a boundary edge can face the flight region.
+
+        The flight region is the part of the bounds rectangle that is free at ``height`` and
+        connected to a start, goal or waypoint (all of it if none lies there). An edge is kept
+        if (a) some of the flight region lies strictly on its free side and (b) the free space
+        just outside it belongs to the same connected free space as the flight region.
+        """
+        section = cross_section(list(self.solids), height)
+        (x0, x1), (y0, y1), _ = self.bounds
+        rect = shapely_box(x0, y0, x1, y1)
+        parts = _polygons(rect.difference(section))
+        seeds = [Point(p.position) for p in self.starts.values()]
+        seeds += [Point(g[0], g[1]) for g in self.goals.values()]
+        seeds += [Point(float(r[0]), float(r[1])) for path in self.waypoints.values() for r in path]
+        flight = [g for g in parts if any(g.covers(pt) for pt in seeds)] or parts
+        if not flight:
+            return lambda a, b: False
+        flight_union = shapely.union_all(flight)
+        bx0, by0, bx1, by1 = shapely.union_all([rect, section]).bounds
+        outer = shapely_box(bx0 - 1.0, by0 - 1.0, bx1 + 1.0, by1 + 1.0).difference(section)
+        region = shapely.union_all([g for g in _polygons(outer) if g.intersects(flight_union)])
+        shapely.prepare(region)
+        vertices = np.vstack([np.asarray(r.coords) for g in flight for r in (g.exterior, *g.interiors)])
+
+        def faces_flight_region(a: FloatArray, b: FloatArray) -> bool:
+            d = b - a
+            normal = np.array([d[1], -d[0]]) / float(np.linalg.norm(d))
+            if float(np.max((vertices - a) @ normal)) <= 1e-6:
+                return False
+            probe = 0.5 * (a + b) + _PROBE * normal
+            return bool(shapely.intersects_xy(region, float(probe[0]), float(probe[1])))
+
+        return faces_flight_region
 
     def in_bounds(self, position_ned: ArrayLike) -> bool:
         """Whether an NED position lies inside the flight volume."""
@@ -214,6 +289,18 @@ class FloorPlan:
 
     def is_free(self, position_ned: ArrayLike, clearance: float = 0.0) -> bool:
         """Whether a sphere of radius ``clearance`` at an NED position is clear of all solids.
+
+        The test is conservative: a solid counts if the point is within ``clearance`` of its
+        footprint horizontally and of its height range vertically.
+
+        Args:
+            position_ned: ``(x, y, z)`` [m].
+            clearance: Sphere radius [m].
+        """
+        return self.obstacle_at(position_ned, clearance) is None
+
+    def obstacle_at(self, position_ned: ArrayLike, clearance: float = 0.0) -> Solid | None:
+        """The first solid that makes :meth:`is_free` false at a position, or ``None``.
 
         Args:
             position_ned: ``(x, y, z)`` [m].
@@ -225,13 +312,13 @@ class FloorPlan:
         for s in self.solids:
             if s.kind in ("floor", "ceiling"):
                 if (s.kind == "floor" and h < clearance) or (s.kind == "ceiling" and h > s.z_min - clearance):
-                    return False
+                    return s
                 continue
             if h < s.z_min - clearance or h > s.z_max + clearance:
                 continue
             if s.polygon().distance(pt) <= clearance and (clearance > 0 or s.contains((x, y, h))):
-                return False
-        return True
+                return s
+        return None
 
     def magnetic_yaw_error(self, x: float, y: float) -> float:
         """Yaw bias at ``(x, y)`` from the magnetic-disturbance zones [rad]."""
@@ -267,6 +354,97 @@ class FloorPlan:
             MapError: On the first fault found, naming ``source``, the entry and the fault.
         """
         return _parse(data, source)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan as a YAML-ready document (plain lists, floats and strings).
+
+        :meth:`from_dict` of the result gives a plan with the same content and solids, and
+        ``to_dict`` of that plan gives the same document again, so a plan saved as YAML
+        (:func:`uav_envs.maps.loader.save_floor_plan`) loads back identically.
+        """
+        (x0, x1), (y0, y1), (h0, h1) = self.bounds
+        doc: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "wall_angle_deg": _deg(self.wall_angle),
+            "bounds": {"x": [x0, x1], "y": [y0, y1], "height": [h0, h1]},
+        }
+        if self.ceiling is not None:
+            doc["ceiling"] = self.ceiling
+        doc["floor_texture"] = {
+            "seed": int(self.floor_texture["seed"]),
+            "cell": float(self.floor_texture["cell"]),
+        }
+        doc["wall_texture"] = {"color": list(self.wall_color)}
+        walls = []
+        for w in self.walls:
+            wd: dict[str, Any] = {
+                "points": [list(p) for p in w.points],
+                "thickness": w.thickness,
+                "height": w.height,
+            }
+            if w.openings:
+                wd["openings"] = [
+                    {
+                        "segment": o.segment,
+                        "offset": o.offset,
+                        "width": o.width,
+                        "bottom": o.bottom,
+                        "top": o.top,
+                        "kind": o.kind,
+                    }
+                    for o in w.openings
+                ]
+            walls.append(wd)
+        doc["walls"] = walls
+        if self.pillars:
+            doc["pillars"] = [_solid_dict(s, f"pillars[{i}]") for i, s in enumerate(self.pillars)]
+        if self.obstacles:
+            doc["obstacles"] = [_solid_dict(s, f"obstacles[{i}]") for i, s in enumerate(self.obstacles)]
+        doc["starts"] = {
+            k: {"position": list(p.position), "height": p.height, "yaw_deg": _deg(p.yaw)}
+            for k, p in self.starts.items()
+        }
+        if self.goals:
+            doc["goals"] = {k: {"position": [g[0], g[1]], "height": g[2]} for k, g in self.goals.items()}
+        if self.waypoints:
+            doc["waypoints"] = {
+                k: [[float(v) for v in row] for row in path] for k, path in self.waypoints.items()
+            }
+        if self.magnetic_zones:
+            doc["magnetic_disturbances"] = [
+                {"center": list(z.center), "radius": z.radius, "yaw_error_deg": _deg(z.yaw_error)}
+                for z in self.magnetic_zones
+            ]
+        return doc
+
+
+def _deg(angle: float) -> float:
+    """Radians to degrees, rounded to 1e-9 deg so that degrees -> radians -> degrees is exact."""
+    return round(math.degrees(angle), 9) + 0.0
+
+
+def _solid_dict(s: Solid, default_name: str) -> dict[str, Any]:
+    """One pillar or obstacle as a YAML entry (the inverse of ``_parse_solid``)."""
+    d: dict[str, Any] = {}
+    if s.name != default_name:
+        d["name"] = s.name
+    if isinstance(s, Box):
+        d.update(shape="box", center=list(s.center), size=[s.length, s.width], yaw_deg=_deg(s.yaw))
+    else:
+        d.update(shape="cylinder", center=list(s.center), radius=s.radius)
+    if s.z_min == 0.0:
+        d["height"] = s.z_max
+    else:
+        d["z"] = [s.z_min, s.z_max]
+    return d
+
+
+def _polygons(geom: Any) -> list[Polygon]:
+    """The non-empty polygons of a shapely geometry (a polygon, a multi-polygon, a collection)."""
+    if isinstance(geom, Polygon):
+        return [] if geom.is_empty else [geom]
+    return [g for part in getattr(geom, "geoms", []) for g in _polygons(part)]
 
 
 # -------------------------------------------------------------------------------- compilation
@@ -534,6 +712,16 @@ def _parse(data: Any, source: str) -> FloorPlan:
     if wall_angle_deg > 90.0 or abs(90.0 / wall_angle_deg - round(90.0 / wall_angle_deg)) > 1e-6:
         raise ctx.fail("wall_angle_deg", f"must divide 90 degrees (90, 45, 30, ...), got {wall_angle_deg}")
     walls = tuple(_parse_wall(ctx, w, f"walls[{i}]") for i, w in enumerate(ctx.seq(top["walls"], "walls")))
+    for wi, wall in enumerate(walls):
+        for si, (p0, p1) in enumerate(itertools.pairwise(wall.points)):
+            direction = math.degrees(math.atan2(p1[1] - p0[1], p1[0] - p0[0]))
+            rest = direction % wall_angle_deg
+            if min(rest, wall_angle_deg - rest) > WALL_ANGLE_TOL_DEG:
+                raise ctx.fail(
+                    f"walls[{wi}].points",
+                    f"segment {si} ({list(p0)} -> {list(p1)}) runs at {direction:.2f} deg, not a multiple of "
+                    f"wall_angle_deg {wall_angle_deg:g} (tolerance {WALL_ANGLE_TOL_DEG} deg)",
+                )
     pillars = tuple(
         _parse_solid(ctx, p, f"pillars[{i}]", "pillar", None)
         for i, p in enumerate(ctx.seq(top.get("pillars"), "pillars"))
@@ -555,7 +743,7 @@ def _parse(data: Any, source: str) -> FloorPlan:
     if not all(0.0 <= c <= 1.0 for c in color):
         raise ctx.fail("wall_texture.color", f"components must be in [0, 1], got {list(color)}")
 
-    starts_raw = ctx.mapping(top["starts"], "starts", set(map(str, top["starts"] or {})), set())
+    starts_raw = ctx.mapping(top["starts"], "starts", set(map(str, _keys(top["starts"]))), set())
     if not starts_raw:
         raise ctx.fail("starts", "a plan needs at least one named start pose")
     starts: dict[str, Pose] = {}
@@ -569,13 +757,17 @@ def _parse(data: Any, source: str) -> FloorPlan:
             math.radians(ctx.number(sm.get("yaw_deg", 0.0), f"{w}.yaw_deg")),
         )
     goals: dict[str, tuple[float, float, float]] = {}
-    for key, gp in (top.get("goals") or {}).items():
+    goals_raw = top.get("goals") or {}
+    for key, gp in ctx.mapping(goals_raw, "goals", set(map(str, _keys(goals_raw))), set()).items():
         w = f"goals.{key}"
         gm = ctx.mapping(gp, w, {"position", "height"}, {"position", "height"})
         pos = ctx.vector(gm["position"], f"{w}.position", 2)
         goals[str(key)] = (pos[0], pos[1], ctx.number(gm["height"], f"{w}.height", nonneg=True))
     waypoints: dict[str, FloatArray] = {}
-    for key, path in (top.get("waypoints") or {}).items():
+    waypoints_raw = top.get("waypoints") or {}
+    for key, path in ctx.mapping(
+        waypoints_raw, "waypoints", set(map(str, _keys(waypoints_raw))), set()
+    ).items():
         w = f"waypoints.{key}"
         rows = [ctx.vector(p, f"{w}[{i}]", 3) for i, p in enumerate(ctx.seq(path, w))]
         if not rows:
@@ -612,20 +804,23 @@ def _parse(data: Any, source: str) -> FloorPlan:
         source=source,
     )
     # Points that must be in free space, checked against the compiled solids.
-    for key, pose in starts.items():
-        if not plan.in_bounds(pose.ned):
-            raise ctx.fail(f"starts.{key}", f"position {[*pose.position, pose.height]} is outside the bounds")
-        if not plan.is_free(pose.ned):
-            raise ctx.fail(f"starts.{key}", f"position {[*pose.position, pose.height]} is inside an obstacle")
-    for key, g in goals.items():
-        ned = (g[0], g[1], -g[2])
+    points = [(f"starts.{k}", [*p.position, p.height]) for k, p in starts.items()]
+    points += [(f"goals.{k}", list(g)) for k, g in goals.items()]
+    points += [
+        (f"waypoints.{k}[{i}]", p.tolist()) for k, path in waypoints.items() for i, p in enumerate(path)
+    ]
+    for where, (x, y, h) in points:
+        ned = (x, y, -h)
         if not plan.in_bounds(ned):
-            raise ctx.fail(f"goals.{key}", f"position {list(g)} is outside the bounds")
-        if not plan.is_free(ned):
-            raise ctx.fail(f"goals.{key}", f"position {list(g)} is inside an obstacle")
-    for key, path in waypoints.items():
-        for i, p in enumerate(path):
-            ned = (p[0], p[1], -p[2])
-            if not plan.in_bounds(ned):
-                raise ctx.fail(f"waypoints.{key}[{i}]", f"position {p.tolist()} is outside the bounds")
+            raise ctx.fail(where, f"position {[x, y, h]} is outside the bounds")
+        blocker = plan.obstacle_at(ned)
+        if blocker is not None:
+            raise ctx.fail(
+                where, f"position {[x, y, h]} is inside an obstacle ({blocker.kind} '{blocker.name}')"
+            )
     return plan
+
+
+def _keys(value: Any) -> list[Any]:
+    """The keys of a mapping, or none for anything else (which ``_Ctx.mapping`` then rejects)."""
+    return list(value) if isinstance(value, Mapping) else []

@@ -60,5 +60,5 @@ def floor_texture(
     # A light blur keeps corners sharp at camera resolution but removes aliasing stair-steps.
     k = max(1, math.ceil(ppm / 40.0))
     if k > 1:
-        img = cv2.blur(img, (k, k))
+        img = np.asarray(cv2.blur(img, (k, k)), dtype=np.uint8)
     return img

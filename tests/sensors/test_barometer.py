@@ -1,0 +1,146 @@
+"""Tests of the barometer against the height formula (6.22) and its noise figures."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from uav_envs.sensors.barometer import (
+    BAROMETER_PRESETS,
+    SEA_LEVEL_PRESSURE,
+    Barometer,
+    height_to_pressure,
+    pressure_to_height,
+    pressure_to_z,
+)
+from uav_envs.sensors.base import Mount, SensorContext, SensorError
+from uav_envs.sensors.presets import UnknownPresetError, preset_names
+from uav_envs.state import VehicleState
+
+
+def at_height(h: float, t: float = 0.0, euler: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> SensorContext:
+    return SensorContext(t=t, world=None, state=VehicleState.from_euler(position=(1.0, 2.0, -h), euler=euler))
+
+
+def eq_6_22(p: float, p0: float) -> float:
+    """z_g = -44307 [1 - (P / P0)^0.1902], written out independently."""
+    return -44307.0 * (1.0 - (p / p0) ** 0.1902)
+
+
+@pytest.mark.parametrize("p", [101325.0, 101300.0, 101000.0, 95000.0, 80000.0])
+def test_pressure_to_z_is_eq_6_22(p: float) -> None:
+    assert math.isclose(
+        float(pressure_to_z(p, SEA_LEVEL_PRESSURE)), eq_6_22(p, SEA_LEVEL_PRESSURE), abs_tol=1e-9
+    )
+    assert math.isclose(float(pressure_to_height(p, 100000.0)), -eq_6_22(p, 100000.0), abs_tol=1e-9)
+
+
+def test_formula_signs_and_scale() -> None:
+    assert float(pressure_to_z(SEA_LEVEL_PRESSURE)) == 0.0
+    assert float(pressure_to_z(SEA_LEVEL_PRESSURE - 100.0)) < 0.0  # lower pressure: up, negative z
+    # Near the floor the pressure falls by about 12 Pa per metre (1.2 Pa is about 10 cm).
+    slope = float(height_to_pressure(1.0) - height_to_pressure(0.0))
+    assert -12.3 < slope < -11.8
+
+
+def test_round_trip_height_pressure_height() -> None:
+    h = np.linspace(-5.0, 3000.0, 301)
+    for p0 in (SEA_LEVEL_PRESSURE, 98000.0):
+        assert np.allclose(pressure_to_height(height_to_pressure(h, p0), p0), h, atol=1e-8)
+    p = np.linspace(90000.0, 102000.0, 50)
+    assert np.allclose(height_to_pressure(pressure_to_height(p, 99000.0), 99000.0), p, rtol=1e-12)
+
+
+def test_noise_free_reading_is_the_quantised_true_pressure() -> None:
+    baro = Barometer(noise_scale=0.0, p0=100500.0)
+    baro.reset(np.random.default_rng(0))
+    for k, h in enumerate(np.linspace(0.0, 3.0, 31)):
+        assert baro.update(at_height(float(h), t=k * baro.period))
+        x = baro.last
+        truth = float(height_to_pressure(h, 100500.0))
+        assert x.shape == (1,) and x.dtype == np.float32
+        assert abs(float(x[0]) - truth) <= 0.5 * baro.resolution + 1e-3
+        assert float(x[0]) == round(float(x[0]))  # 1 Pa steps
+    fine = Barometer(noise_scale=0.0, resolution=0.0)
+    fine.reset(np.random.default_rng(0))
+    fine.update(at_height(1.7))
+    assert math.isclose(float(fine.last[0]), float(height_to_pressure(1.7)), abs_tol=0.01)  # float32 step
+    assert math.isclose(
+        float(pressure_to_height(fine.last.astype(np.float64), fine.p0)[0]), 1.7, abs_tol=1e-3
+    )
+
+
+def test_white_noise_statistics() -> None:
+    spec = dataclasses.replace(BAROMETER_PRESETS["MS5611"], drift=0.0)
+    baro = Barometer(spec, resolution=0.0)
+    baro.reset(np.random.default_rng(3))
+    truth = float(height_to_pressure(1.2))
+    x = np.array(
+        [baro.update(at_height(1.2, t=k * baro.period)) and float(baro.last[0]) for k in range(5000)]
+    )
+    err = x - truth
+    assert math.isclose(float(err.std()), 1.2, rel_tol=0.05)  # MS5611 at OSR 4096
+    assert abs(float(err.mean())) < 4 * 1.2 / math.sqrt(5000)
+    # In height: about 10 cm RMS.
+    heights = pressure_to_height(x, baro.p0)
+    assert 0.08 < float(heights.std()) < 0.12
+
+
+def test_drift_is_a_random_walk() -> None:
+    spec = dataclasses.replace(BAROMETER_PRESETS["MS5611"], noise=0.0)
+    rng = np.random.default_rng(4)
+    baro = Barometer(spec, resolution=0.0, rate_hz=10.0)
+    ends = []
+    for _ in range(400):
+        baro.reset(rng)
+        for k in range(101):  # 10 s; the first sample starts the walk with one nominal period
+            baro.update(at_height(0.0, t=k * 0.1))
+        ends.append(baro.drift)
+    assert math.isclose(float(np.std(ends)), spec.drift * math.sqrt(10.1), rel_tol=0.12)
+
+
+def test_same_seed_same_readings() -> None:
+    def readings(seed: int) -> list[float]:
+        baro = Barometer()
+        baro.reset(np.random.default_rng(seed))
+        out = []
+        for k in range(100):
+            baro.update(at_height(1.0 + 0.01 * k, t=k * baro.period))
+            out.append(float(baro.last[0]))
+        return out
+
+    assert readings(9) == readings(9)
+    assert readings(9) != readings(10)
+
+
+def test_port_offset_on_a_tilted_body() -> None:
+    baro = Barometer(noise_scale=0.0, resolution=0.0, mount=Mount((0.0, 0.0, -0.5)))  # 0.5 m above the CG
+    baro.reset(np.random.default_rng(0))
+    baro.update(at_height(1.0, euler=(math.radians(60.0), 0.0, 0.0)))
+    # Rolled 60 deg, the port is 0.5 cos(60 deg) = 0.25 m above the CG.
+    assert math.isclose(
+        float(pressure_to_height(baro.last.astype(np.float64), baro.p0)[0]), 1.25, abs_tol=1e-3
+    )
+
+
+def test_defaults_space_and_validation() -> None:
+    baro = Barometer()
+    assert baro.rate_hz == 50.0 and baro.p0 == SEA_LEVEL_PRESSURE
+    assert baro.observation_space.shape == (1,) and baro.observation_space.dtype == np.float32
+    baro.reset(np.random.default_rng(0))
+    baro.update(at_height(2.0))
+    assert baro.observation_space.contains(baro.last)
+    assert preset_names("barometer") == ("MS5611",)
+    with pytest.raises(UnknownPresetError, match=r"known barometer presets: \['MS5611'\]"):
+        Barometer("BMP085")
+    with pytest.raises(SensorError, match="p0"):
+        Barometer(p0=-1.0)
+    with pytest.raises(SensorError, match="resolution"):
+        Barometer(resolution=-1.0)
+    with pytest.raises(SensorError, match="rate_hz"):
+        Barometer(rate_hz=-5.0)
+    with pytest.raises(SensorError, match="noise_scale"):
+        Barometer(noise_scale=-1.0)

@@ -1,0 +1,550 @@
+"""The simulated world: one PyBullet client, the static map, vehicles, moving boxes, ray casters.
+
+>>> from uav_envs.world import World
+>>> world = World("corner", timestep=1 / 500)
+>>> float(world.cast([[2.0, 2.0, -1.0]], [[-1.0, 0.0, 0.0]])[0])  # the south wall at x = 0
+2.0
+>>> world.close()
+
+Frames follow :mod:`uav_envs.frames`: every argument and result is NED (positions [m]) or
+FRD, and the PyBullet z-up world appears only inside this package.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pybullet
+from numpy.typing import ArrayLike
+from pybullet_utils.bullet_client import BulletClient
+
+from uav_envs.frames import (
+    C_FLIP,
+    GRAVITY,
+    FloatArray,
+    euler_to_rotation,
+    ned_rotation_to_bullet_quaternion,
+)
+from uav_envs.maps import FloorPlan, Solid, load_floor_plan
+from uav_envs.maps.geometry import Box
+from uav_envs.state import VehicleState, read_state
+from uav_envs.world.raycast import BulletCaster, EmbreeCaster, MovingBoxes, RayCaster
+from uav_envs.world.scene import (
+    MOVING_GROUP,
+    RAY_MASK,
+    STATIC_GROUP,
+    VEHICLE_GROUP,
+    BoxShape,
+    box_collision_shape,
+    create_floor_body,
+    create_static_body,
+    solid_colour,
+)
+
+#: Default physics rate [Hz] (PyBullet's own default sub-step, 1/240 s).
+DEFAULT_PHYSICS_HZ = 240.0
+
+
+class WorldError(RuntimeError):
+    """The world cannot do what was asked (closed, no display for the GUI, unknown body)."""
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact point of a body with something else, from the last physics step.
+
+    Attributes:
+        other: Name of what was touched: a solid's name (``"walls[0] segment 1 piece 0"``,
+            ``"floor"``), a moving box's name, or ``"body <id>"`` for another dynamic body.
+        kind: The solid's kind (``"wall"``, ``"pillar"``, ``"obstacle"``, ``"floor"``,
+            ``"ceiling"``), ``"moving"`` or ``"body"``.
+        position: Contact point on the other body, NED [m], shape ``(3,)``.
+        normal: Contact normal from the other body towards the queried one, NED, shape ``(3,)``.
+        distance: Signed separation (negative: penetration) [m].
+        normal_force: Normal force magnitude [N].
+    """
+
+    other: str
+    kind: str
+    position: FloatArray
+    normal: FloatArray
+    distance: float
+    normal_force: float
+
+
+@dataclass
+class _Vehicle:
+    body: int
+    airframe: Any | None
+
+
+def _shape_key(args: tuple[Any, ...], kwargs: dict[str, Any]) -> str:
+    """A hashable key for the arguments of a ``createCollisionShape`` call."""
+
+    def plain(v: Any) -> Any:
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+        if isinstance(v, list | tuple):
+            return [plain(x) for x in v]
+        return v
+
+    return repr((plain(list(args)), sorted((k, plain(v)) for k, v in kwargs.items())))
+
+
+class _ShapeCache:
+    """Wraps a client so that identical ``createCollisionShape`` calls share one shape.
+
+    PyBullet cannot free a collision shape once a body has used it (``removeCollisionShape``
+    refuses even after ``removeBody``), so re-spawning a vehicle on every reset would pile up
+    shapes. Spawning through this wrapper reuses the shape made by the first spawn instead.
+    """
+
+    def __init__(self, client: Any, cache: dict[str, int]) -> None:
+        self._client = client
+        self._cache = cache
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._client, name)
+
+    def createCollisionShape(self, *args: Any, **kwargs: Any) -> int:
+        key = _shape_key(args, kwargs)
+        if key not in self._cache:
+            self._cache[key] = int(self._client.createCollisionShape(*args, **kwargs))
+        return self._cache[key]
+
+
+class World:
+    """One PyBullet world holding a floor plan's static geometry and the bodies flying in it.
+
+    The world owns a ``BulletClient`` (never the global ``pybullet`` state), so several worlds
+    can live in one process. Gravity is ``(0, 0, -g)`` in PyBullet's z-up frame, i.e. ``+g``
+    along NED ``z``, with ``g = 9.781 m/s^2`` (Table 4.2).
+
+    Args:
+        plan: A :class:`~uav_envs.maps.FloorPlan`, a packaged plan name or a path to a YAML file.
+        timestep: Physics sub-step [s] (default ``1 / 240``).
+        gui: Open PyBullet's GUI instead of the headless DIRECT mode (needs a display).
+        box_shape: PyBullet collision shape of box solids and moving boxes: ``"mesh"`` (their exact
+            triangle mesh, the default: PyBullet's ray test then agrees with the fast caster to
+            float precision) or ``"box"`` (``GEOM_BOX``, whose iterative ray test is off by up to
+            about 1 mm on a few per cent of rays; see :mod:`uav_envs.world.scene`).
+
+    Raises:
+        WorldError: If ``gui`` is requested without a display, or PyBullet cannot connect.
+        ValueError: For a non-positive or non-finite timestep.
+
+    Attributes:
+        plan: The floor plan.
+        client: The ``BulletClient``.
+        timestep: Physics sub-step [s].
+        t: Simulated time since the last :meth:`reset` [s].
+        moving: The moving boxes, as the fast caster sees them.
+        casters: ``{"embree": EmbreeCaster, "pybullet": BulletCaster}``.
+    """
+
+    def __init__(
+        self,
+        plan: FloorPlan | str | Path,
+        timestep: float = 1.0 / DEFAULT_PHYSICS_HZ,
+        gui: bool = False,
+        box_shape: BoxShape = "mesh",
+    ) -> None:
+        if isinstance(timestep, bool) or not isinstance(timestep, int | float) or not math.isfinite(timestep):
+            raise ValueError(f"timestep must be a finite number of seconds, got {timestep!r}")
+        if timestep <= 0.0:
+            raise ValueError(f"timestep must be positive, got {timestep}")
+        if box_shape not in ("mesh", "box"):
+            raise ValueError(f"box_shape must be 'mesh' or 'box', got {box_shape!r}")
+        self.box_shape: BoxShape = box_shape
+        self.plan: FloorPlan = plan if isinstance(plan, FloorPlan) else load_floor_plan(plan)
+        self.timestep: float = float(timestep)
+        self.client: Any = self._connect(gui)
+        self._closed = False
+        self.t: float = 0.0
+        self.step_count: int = 0
+        self.client.setGravity(0.0, 0.0, -GRAVITY)
+        self.client.setTimeStep(self.timestep)
+        # Static geometry: one fixed body per solid, so contacts name the solid.
+        self._solid_of_body: dict[int, Solid] = {}
+        for solid in self.plan.solids:
+            if solid.kind == "floor" and isinstance(solid, Box):
+                body, self.floor_texture_id = create_floor_body(self.client, solid, self.plan, box_shape)
+            else:
+                body = create_static_body(self.client, solid, solid_colour(solid, self.plan), box_shape)
+            self._solid_of_body[body] = solid
+        self._vehicles: dict[int, _Vehicle] = {}
+        self._shape_cache: dict[str, int] = {}
+        self.moving = MovingBoxes()
+        self._moving_body: dict[str, int] = {}
+        self._moving_initial: dict[str, tuple[FloatArray, FloatArray]] = {}
+        self.casters: dict[str, RayCaster] = {
+            "embree": EmbreeCaster(self.plan.solids, self.moving),
+            "pybullet": BulletCaster(self.client, collision_mask=RAY_MASK),
+        }
+
+    @staticmethod
+    def _connect(gui: bool) -> Any:
+        if gui:
+            display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+            if sys.platform.startswith("linux") and not display:
+                raise WorldError("World(gui=True) needs a display (DISPLAY is not set); use gui=False")
+            mode = pybullet.GUI
+        else:
+            mode = pybullet.DIRECT
+        try:
+            client = BulletClient(connection_mode=mode)
+        except pybullet.error as exc:  # pragma: no cover - depends on the machine
+            raise WorldError(f"cannot connect to PyBullet ({'GUI' if gui else 'DIRECT'}): {exc}") from exc
+        if client._client < 0:  # pragma: no cover - depends on the machine
+            raise WorldError(f"cannot connect to PyBullet ({'GUI' if gui else 'DIRECT'})")
+        return client
+
+    # ------------------------------------------------------------------------------ lifetime
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` was called."""
+        return self._closed
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise WorldError("the world is closed")
+
+    def close(self) -> None:
+        """Disconnect from PyBullet. Safe to call more than once."""
+        if self._closed:
+            return
+        self._closed = True
+        with contextlib.suppress(pybullet.error):
+            self.client.disconnect()
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        # At interpreter shutdown the attributes or PyBullet may already be gone.
+        with contextlib.suppress(Exception):
+            self.close()
+
+    def reset(self) -> None:
+        """Start over: remove every vehicle body, put the moving boxes
+        back at their initial poses and set the time to zero. The static map stays.
+
+        Add the vehicles again with :meth:`add_vehicle` or :meth:`add_body`.
+        """
+        self._check_open()
+        for body in list(self._vehicles):
+            self.remove_body(body)
+        for name, (centre, rotation) in self._moving_initial.items():
+            self.set_moving_pose(name, centre, rotation=rotation)
+        self.t = 0.0
+        self.step_count = 0
+
+    # ------------------------------------------------------------------------------ vehicles
+    def add_vehicle(self, airframe: Any, position: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)) -> int:
+        """Spawn an airframe's body and track it; :meth:`step` then applies its wrench.
+
+        Args:
+            airframe: A :class:`uav_envs.vehicles.base.Airframe` (anything with
+                ``spawn(client, position, euler) -> body`` and ``apply(client, body, dt)``).
+            position: NED position of the CG [m], shape ``(3,)``.
+            euler: Roll, pitch, yaw [rad], shape ``(3,)``.
+
+        Returns:
+            The body id.
+        """
+        self._check_open()
+        body = int(airframe.spawn(_ShapeCache(self.client, self._shape_cache), position, euler))
+        self._track(body, airframe)
+        return body
+
+    def add_body(self, body: int) -> int:
+        """Track a dynamic body created directly in :attr:`client` (no airframe model).
+
+        Create its collision shape once and reuse it across resets: PyBullet cannot free a
+        shape that a body has used.
+
+        Args:
+            body: Its PyBullet id.
+
+        Returns:
+            ``body``.
+        """
+        self._check_open()
+        self._track(int(body), None)
+        return int(body)
+
+    def add_simple_body(
+        self,
+        mass: float = 1.0,
+        half_extents: ArrayLike = (0.1, 0.1, 0.05),
+        position: ArrayLike = (0.0, 0.0, -1.0),
+        euler: ArrayLike = (0.0, 0.0, 0.0),
+    ) -> int:
+        """Create and track a plain box body (tests and benchmarks without an airframe).
+
+        Args:
+            mass: [kg].
+            half_extents: Half sizes along FRD ``(x, y, z)`` [m].
+            position: NED position [m].
+            euler: Roll, pitch, yaw [rad].
+        """
+        self._check_open()
+        half = [float(h) for h in np.asarray(half_extents, dtype=np.float64)]
+        shape = _ShapeCache(self.client, self._shape_cache).createCollisionShape(
+            self.client.GEOM_BOX, halfExtents=half
+        )
+        e = np.asarray(euler, dtype=np.float64)
+        body = self.client.createMultiBody(
+            baseMass=float(mass),
+            baseCollisionShapeIndex=shape,
+            basePosition=(C_FLIP @ np.asarray(position, dtype=np.float64)).tolist(),
+            baseOrientation=ned_rotation_to_bullet_quaternion(euler_to_rotation(*e)).tolist(),
+        )
+        # No artificial damping, as for the airframes: drag belongs to the vehicle models.
+        self.client.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0)
+        return self.add_body(int(body))
+
+    def _track(self, body: int, airframe: Any | None) -> None:
+        # Vehicles collide with everything but are invisible to the lasers' rays.
+        self.client.setCollisionFilterGroupMask(body, -1, VEHICLE_GROUP, -1)
+        self._vehicles[body] = _Vehicle(body, airframe)
+
+    def remove_body(self, body: int) -> None:
+        """Remove a tracked vehicle body (its collision shape stays cached for the next spawn).
+
+        Raises:
+            WorldError: If the body is not tracked.
+        """
+        self._check_open()
+        if body not in self._vehicles:
+            raise WorldError(
+                f"body {body} is not a vehicle of this world; vehicles: {sorted(self._vehicles)}"
+            )
+        del self._vehicles[body]
+        self.client.removeBody(body)
+
+    @property
+    def vehicles(self) -> tuple[int, ...]:
+        """Ids of the tracked vehicle bodies."""
+        return tuple(self._vehicles)
+
+    def state(self, body: int) -> VehicleState:
+        """Ground-truth NED/FRD state of a body (:func:`uav_envs.state.read_state`)."""
+        self._check_open()
+        return read_state(self.client, body)
+
+    # --------------------------------------------------------------------------- moving boxes
+    def add_moving_box(
+        self,
+        name: str,
+        size: ArrayLike,
+        position: ArrayLike,
+        euler: ArrayLike = (0.0, 0.0, 0.0),
+        rgba: tuple[float, float, float, float] = (0.3, 0.5, 0.8, 1.0),
+    ) -> int:
+        """Add a box whose pose can be set at any time (a door, a person, a moving target).
+
+        It is a kinematic body: it does not fall or get pushed, vehicles collide with it and
+        lasers see it. :meth:`reset` returns it to the pose given here.
+
+        Args:
+            name: Unique name (contacts report it).
+            size: Full extents along its axes ``(x, y, z)`` [m], shape ``(3,)``.
+            position: NED centre [m], shape ``(3,)``.
+            euler: Roll, pitch, yaw of its axes (eq. (4.1)) [rad], shape ``(3,)``.
+            rgba: Visual colour.
+
+        Returns:
+            The body id.
+        """
+        self._check_open()
+        if name in self._moving_body or any(s.name == name for s in self.plan.solids):
+            raise WorldError(f"the name {name!r} is already used in this world")
+        half = 0.5 * np.asarray(size, dtype=np.float64)
+        if half.shape != (3,) or not np.all(half > 0.0):
+            raise ValueError(f"size must be 3 positive numbers, got {size!r}")
+        centre = np.asarray(position, dtype=np.float64)
+        rotation = euler_to_rotation(*np.asarray(euler, dtype=np.float64))
+        collision = box_collision_shape(self.client, half.tolist(), self.box_shape)
+        visual = int(
+            self.client.createVisualShape(
+                self.client.GEOM_BOX, halfExtents=half.tolist(), rgbaColor=list(rgba)
+            )
+        )
+        body = int(
+            self.client.createMultiBody(
+                baseMass=0.0,
+                baseCollisionShapeIndex=collision,
+                baseVisualShapeIndex=visual,
+                basePosition=(C_FLIP @ centre).tolist(),
+                baseOrientation=ned_rotation_to_bullet_quaternion(rotation).tolist(),
+            )
+        )
+        self.client.setCollisionFilterGroupMask(body, -1, MOVING_GROUP, -1)
+        self.moving.add(name, half, centre, rotation)
+        self._moving_body[name] = body
+        self._moving_initial[name] = (centre.copy(), rotation.copy())
+        return body
+
+    def set_moving_pose(
+        self,
+        name: str,
+        position: ArrayLike,
+        euler: ArrayLike | None = None,
+        rotation: ArrayLike | None = None,
+    ) -> None:
+        """Move a moving box (seen at once by both casters and by contacts after the next step).
+
+        Args:
+            name: The box.
+            position: NED centre [m], shape ``(3,)``.
+            euler: Roll, pitch, yaw [rad] (or give ``rotation``; default: keep the orientation).
+            rotation: Box-to-NED rotation, shape ``(3, 3)``.
+        """
+        self._check_open()
+        if name not in self._moving_body:
+            raise WorldError(f"no moving box {name!r}; moving boxes: {sorted(self._moving_body)}")
+        centre = np.asarray(position, dtype=np.float64)
+        if rotation is not None:
+            rot = np.asarray(rotation, dtype=np.float64)
+        elif euler is not None:
+            rot = euler_to_rotation(*np.asarray(euler, dtype=np.float64))
+        else:
+            rot = self.moving.pose(name)[1]
+        self.client.resetBasePositionAndOrientation(
+            self._moving_body[name],
+            (C_FLIP @ centre).tolist(),
+            ned_rotation_to_bullet_quaternion(rot).tolist(),
+        )
+        self.moving.set_pose(name, centre, rot)
+
+    def remove_moving_box(self, name: str) -> None:
+        """Remove a moving box."""
+        self._check_open()
+        if name not in self._moving_body:
+            raise WorldError(f"no moving box {name!r}; moving boxes: {sorted(self._moving_body)}")
+        self.client.removeBody(self._moving_body.pop(name))
+        self._moving_initial.pop(name)
+        self.moving.remove(name)
+
+    # -------------------------------------------------------------------------------- physics
+    def step(self, wind_ned: FloatArray | None = None) -> None:
+        """Advance one physics sub-step: apply each airframe's wrench, then ``stepSimulation``.
+
+        Args:
+            wind_ned: Wind velocity NED [m/s], shape ``(3,)``, passed to the airframes.
+        """
+        self._check_open()
+        for v in self._vehicles.values():
+            if v.airframe is not None:
+                if wind_ned is None:
+                    v.airframe.apply(self.client, v.body, self.timestep)
+                else:
+                    v.airframe.apply(self.client, v.body, self.timestep, wind_ned)
+        self.client.stepSimulation()
+        self.step_count += 1
+        self.t = self.step_count * self.timestep
+
+    # ------------------------------------------------------------------------------- contacts
+    def solid_of(self, body: int) -> Solid | None:
+        """The static solid a PyBullet body id stands for, or ``None``."""
+        return self._solid_of_body.get(body)
+
+    def name_of(self, body: int) -> str:
+        """What contacts call a body: a solid's or moving box's name, else ``"body <id>"``."""
+        solid = self._solid_of_body.get(body)
+        if solid is not None:
+            return solid.name
+        for name, b in self._moving_body.items():
+            if b == body:
+                return name
+        return f"body {body}"
+
+    def _kind_of(self, body: int) -> str:
+        solid = self._solid_of_body.get(body)
+        if solid is not None:
+            return solid.kind
+        return "moving" if body in self._moving_body.values() else "body"
+
+    def contacts(self, body: int) -> list[Contact]:
+        """Contact points of ``body`` found in the last physics step.
+
+        Args:
+            body: A PyBullet body id (usually a vehicle).
+        """
+        self._check_open()
+        out: list[Contact] = []
+        for c in self.client.getContactPoints(bodyA=body):
+            other = int(c[2])
+            out.append(
+                Contact(
+                    other=self.name_of(other),
+                    kind=self._kind_of(other),
+                    position=C_FLIP @ np.asarray(c[6], dtype=np.float64),
+                    normal=C_FLIP @ np.asarray(c[7], dtype=np.float64),
+                    distance=float(c[8]),
+                    normal_force=float(c[9]),
+                )
+            )
+        return out
+
+    def touched(self, body: int, static_only: bool = False) -> set[str]:
+        """Names of everything ``body`` touched in the last physics step.
+
+        Args:
+            body: A PyBullet body id.
+            static_only: Only static solids of the map (not moving boxes or other bodies).
+        """
+        return {c.other for c in self.contacts(body) if not static_only or c.kind not in ("moving", "body")}
+
+    def touches_static(self, body: int) -> bool:
+        """Whether ``body`` touched the static map geometry in the last physics step."""
+        self._check_open()
+        return any(int(c[2]) in self._solid_of_body for c in self.client.getContactPoints(bodyA=body))
+
+    @property
+    def static_bodies(self) -> dict[int, Solid]:
+        """PyBullet body id -> static solid (a copy)."""
+        return dict(self._solid_of_body)
+
+    # ---------------------------------------------------------------------------- ray casting
+    def caster(self, backend: str = "embree") -> RayCaster:
+        """A ray caster by name: ``"embree"`` (fast) or ``"pybullet"`` (reference).
+
+        Raises:
+            KeyError: For an unknown name (the message lists the known ones).
+        """
+        try:
+            return self.casters[backend]
+        except KeyError:
+            raise KeyError(f"unknown ray caster {backend!r}; known: {sorted(self.casters)}") from None
+
+    def cast(
+        self, origins: ArrayLike, directions: ArrayLike, max_range: float = math.inf, backend: str = "embree"
+    ) -> FloatArray:
+        """Cast rays against the static map and the moving boxes (vehicles are not seen).
+
+        Args:
+            origins: NED [m], shape ``(n, 3)`` or ``(3,)``.
+            directions: Unit NED vectors, shape ``(n, 3)``.
+            max_range: [m].
+            backend: ``"embree"`` or ``"pybullet"``.
+
+        Returns:
+            Distances [m], shape ``(n,)``, ``inf`` where nothing is hit within ``max_range``.
+        """
+        self._check_open()
+        return self.caster(backend).cast(origins, directions, max_range)
+
+
+__all__ = ["DEFAULT_PHYSICS_HZ", "STATIC_GROUP", "Contact", "World", "WorldError"]
