@@ -84,9 +84,29 @@ def test_white_noise_statistics() -> None:
     err = x - truth
     assert math.isclose(float(err.std()), 1.2, rel_tol=0.05)  # MS5611 at OSR 4096
     assert abs(float(err.mean())) < 4 * 1.2 / math.sqrt(5000)
-    # In height: about 10 cm RMS.
-    heights = pressure_to_height(x, baro.p0)
+    # In height through (6.22) itself: 1.2 m up on average, about 10 cm RMS.
+    heights = np.array([-eq_6_22(p, baro.p0) for p in x])
+    assert abs(float(heights.mean()) - 1.2) < 4 * 0.1 / math.sqrt(5000)
     assert 0.08 < float(heights.std()) < 0.12
+
+
+@pytest.mark.parametrize("p0", [SEA_LEVEL_PRESSURE, 96500.0])
+def test_readings_give_the_height_back_through_eq_6_22(p0: float) -> None:
+    # What the thesis does with a reading: z_g from (6.22) with the take-off pressure P0.
+    baro = Barometer(p0=p0)
+    baro.reset(np.random.default_rng(11))
+    baro.update(at_height(0.0))
+    p_takeoff = float(baro.last[0])  # one noisy reading, as on the ground before take-off
+    for k, h in enumerate((0.5, 1.0, 2.0, 3.0)):
+        readings = []
+        for i in range(400):
+            baro.update(at_height(h, t=(1 + 400 * k + i) * baro.period))
+            readings.append(float(baro.last[0]))
+        z = np.array([eq_6_22(p, p0) for p in readings])
+        # Noise 1.2 Pa and 1 Pa steps: the mean is within a few cm even with the drift.
+        assert abs(float(z.mean()) + h) < 0.05
+        z_takeoff = np.array([eq_6_22(p, p_takeoff) for p in readings])
+        assert abs(float(z_takeoff.mean()) + h) < 0.05 + 4 * 0.1  # plus the take-off reading's error
 
 
 def test_drift_is_a_random_walk() -> None:
@@ -138,8 +158,15 @@ def test_defaults_space_and_validation() -> None:
         Barometer("BMP085")
     with pytest.raises(SensorError, match="p0"):
         Barometer(p0=-1.0)
+    with pytest.raises(SensorError, match="p0"):
+        Barometer(p0="101325")
+    with pytest.raises(SensorError, match="p0"):
+        Barometer(p0=math.nan)
+    assert Barometer(p0=np.float32(99000.0)).p0 == 99000.0
     with pytest.raises(SensorError, match="resolution"):
         Barometer(resolution=-1.0)
+    with pytest.raises(SensorError, match="resolution"):
+        Barometer(resolution="1")
     with pytest.raises(SensorError, match="rate_hz"):
         Barometer(rate_hz=-5.0)
     with pytest.raises(SensorError, match="noise_scale"):

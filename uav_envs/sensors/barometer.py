@@ -182,7 +182,7 @@ class Barometer(Sensor):
         self.spec = spec
         if (
             isinstance(p0, bool)
-            or not isinstance(p0, int | float)
+            or not isinstance(p0, int | float | np.integer | np.floating)
             or not spec.min_pressure <= p0 <= spec.max_pressure
         ):
             raise SensorError(
@@ -191,7 +191,12 @@ class Barometer(Sensor):
             )
         self.p0 = float(p0)
         res = spec.resolution if resolution is None else resolution
-        if not math.isfinite(res) or res < 0.0:
+        if (
+            isinstance(res, bool)
+            or not isinstance(res, int | float | np.integer | np.floating)
+            or not math.isfinite(res)
+            or res < 0.0
+        ):
             raise SensorError(f"Barometer: resolution must be finite and >= 0, got {res}")
         self.resolution = float(res)
         self.drift: float = 0.0

@@ -30,11 +30,25 @@ Reading
     rendered RGB), plus Gaussian pixel noise of :attr:`CameraSpec.pixel_noise` grey levels
     times ``noise_scale``, rounded and clipped to ``[0, 255]``.
 
+Lighting
+    One fixed directional light (:data:`DEFAULT_LIGHT_DIRECTION`, from above and a little to
+    the north-west) with ambient and diffuse terms only (:data:`LIGHT_AMBIENT`,
+    :data:`LIGHT_DIFFUSE`) and no specular term: a surface's shade depends on its orientation,
+    not on where the camera is, so the flat floor keeps its brightness as the vehicle moves
+    (the brightness constancy (6.2) that optical flow rests on, section 6.1.1), while walls facing
+    different ways get different shades (their corner shows as an edge).
+
 Cost
     The image comes from ``getCameraImage`` with ``ER_TINY_RENDERER``, no shadows and no
-    segmentation mask; only the colour buffer is used. TinyRenderer's cost grows with the
-    image area and with how much of it the scene's triangles cover; see
-    ``bench/camera_bench.py``.
+    segmentation mask; only the colour buffer is used. With PyBullet built with NumPy
+    (``pybullet.isNumpyEnabled()``) the buffer arrives as an array and the grey conversion
+    costs about 0.02 ms at 320 x 240; the rest is TinyRenderer itself, a software rasteriser
+    whose cost grows with the image area times the number of triangles whose screen bounding
+    boxes cover it, and which shades every visible pixel. Clipping planes and light settings
+    change it by a few per cent at most (TinyRenderer tests the far plane after shading);
+    shadows would add a second pass. ``bench/camera_bench.py`` measures a frame: about 5 ms
+    at 160 x 120 and 20 ms at 320 x 240 on one core of the development machine, of which
+    the pixel noise (drawing 76800 normal deviates) is about 0.8 ms.
 """
 
 from __future__ import annotations
@@ -64,6 +78,13 @@ MOUNT_ROTATIONS: dict[str, FloatArray] = {
 #: Default camera position on the body, FRD [m]: at the front, a little below the CG
 #: (section 3.7 places the cameras "at the frontal part"; the figures are an assumption).
 DEFAULT_OFFSET: tuple[float, float, float] = (0.10, 0.0, 0.05)
+
+#: Direction towards the light, NED (unit vector): from above, a little north and west.
+DEFAULT_LIGHT_DIRECTION: tuple[float, float, float] = (0.3622, -0.2213, -0.9054)
+
+#: Ambient and diffuse weights of TinyRenderer's shading; the specular weight is 0.
+LIGHT_AMBIENT = 0.6
+LIGHT_DIFFUSE = 0.4
 
 #: Largest accepted image side [px].
 MAX_SIDE = 4096
@@ -269,10 +290,13 @@ class Camera(Sensor):
         far: Far clipping distance [m].
         noise_scale: Multiplier on the pixel noise; 0 turns it off.
         client: PyBullet client to render from; default ``ctx.world.client`` at each sample.
+        light_direction: Direction towards the light, NED, shape ``(3,)`` (normalised here);
+            default :data:`DEFAULT_LIGHT_DIRECTION`.
 
     Raises:
         UnknownPresetError: For an unknown preset name.
-        SensorError: For an invalid resolution, rate, field of view, clipping range or mount.
+        SensorError: For an invalid resolution, rate, field of view, clipping range, mount or
+            light direction.
     """
 
     def __init__(
@@ -289,6 +313,7 @@ class Camera(Sensor):
         far: float = 30.0,
         noise_scale: float = 1.0,
         client: Any | None = None,
+        light_direction: ArrayLike = DEFAULT_LIGHT_DIRECTION,
     ) -> None:
         spec = preset if isinstance(preset, CameraSpec) else camera_spec(preset)
         if isinstance(mount, Mount):
@@ -314,7 +339,16 @@ class Camera(Sensor):
         self.near = float(near)
         self.far = float(far)
         self.client = client
+        light = np.asarray(light_direction, dtype=np.float64).reshape(-1)
+        norm = float(np.linalg.norm(light)) if light.shape == (3,) else math.nan
+        if not (math.isfinite(norm) and norm > 0.0):
+            raise SensorError(
+                f"Camera: light_direction must be a finite non-zero 3-vector, got {light_direction!r}"
+            )
+        #: Unit direction towards the light, NED.
+        self.light_direction: FloatArray = light / norm
         self._projection = self.intrinsics.gl_projection(self.near, self.far)
+        self._light_bullet = [float(x) for x in C_FLIP @ self.light_direction]
         self._space = gymnasium.spaces.Box(low=0, high=255, shape=(h, w), dtype=np.uint8)
 
     # ------------------------------------------------------------------------------ geometry
@@ -380,6 +414,33 @@ class Camera(Sensor):
             raise SensorError("Camera: no PyBullet client (give client= or a world with a .client)")
         return client
 
+    def image_request(self, state: VehicleState) -> dict[str, Any]:
+        """The arguments of ``getCameraImage`` for a state (what :meth:`render` sends).
+
+        TinyRenderer, no shadows, no segmentation mask, the fixed light of the module
+        docstring.
+
+        Args:
+            state: Vehicle state.
+
+        Returns:
+            Keyword arguments: ``width``, ``height``, ``viewMatrix``, ``projectionMatrix``,
+            the light and renderer settings.
+        """
+        return {
+            "width": self.width,
+            "height": self.height,
+            "viewMatrix": self.view_matrix(state),
+            "projectionMatrix": self._projection,
+            "lightDirection": self._light_bullet,
+            "lightAmbientCoeff": LIGHT_AMBIENT,
+            "lightDiffuseCoeff": LIGHT_DIFFUSE,
+            "lightSpecularCoeff": 0.0,
+            "shadow": 0,
+            "renderer": pybullet.ER_TINY_RENDERER,
+            "flags": pybullet.ER_NO_SEGMENTATION_MASK,
+        }
+
     def render(self, client: Any, state: VehicleState) -> NDArray[np.uint8]:
         """Render the noise-free grey image.
 
@@ -390,19 +451,32 @@ class Camera(Sensor):
         Returns:
             Shape ``(height, width)``, ``uint8``.
         """
-        w, h = self.width, self.height
-        out = client.getCameraImage(
-            w,
-            h,
-            viewMatrix=self.view_matrix(state),
-            projectionMatrix=self._projection,
-            shadow=0,
-            renderer=pybullet.ER_TINY_RENDERER,
-            flags=pybullet.ER_NO_SEGMENTATION_MASK,
-        )
-        rgba = np.asarray(out[2], dtype=np.uint8).reshape(h, w, 4)
+        out = client.getCameraImage(**self.image_request(state))
+        # An array view when PyBullet has NumPy; a (slow) conversion of a tuple otherwise.
+        rgba = np.asarray(out[2], dtype=np.uint8).reshape(self.height, self.width, 4)
         gray: NDArray[np.uint8] = np.asarray(cv2.cvtColor(rgba, cv2.COLOR_RGBA2GRAY), dtype=np.uint8)
         return gray
+
+    def add_noise(self, grey: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """Add the pixel noise to a clean image (from :attr:`rng`), round and clip.
+
+        Args:
+            grey: Clean image, ``uint8``, any shape.
+
+        Returns:
+            ``grey`` plus Gaussian noise of ``noise_scale * pixel_noise`` grey levels, rounded
+            and clipped to ``[0, 255]``, ``uint8``; ``grey`` itself when the noise is off.
+        """
+        sigma = self.noise_scale * self.spec.pixel_noise
+        if sigma == 0.0:
+            return grey
+        # In place, in float32: the generator's draw is most of the cost.
+        noisy = self.rng.standard_normal(size=grey.shape, dtype=np.float32)
+        noisy *= np.float32(sigma)
+        noisy += grey
+        np.rint(noisy, out=noisy)
+        np.clip(noisy, 0.0, 255.0, out=noisy)
+        return noisy.astype(np.uint8)
 
     def sample(self, ctx: SensorContext) -> NDArray[np.uint8]:
         """Render one frame and add pixel noise.
@@ -413,10 +487,4 @@ class Camera(Sensor):
         Returns:
             Shape ``(height, width)``, ``uint8``.
         """
-        grey = self.render(self._client_of(ctx), ctx.state)
-        sigma = self.noise_scale * self.spec.pixel_noise
-        if sigma == 0.0:
-            return grey
-        noise = self.rng.standard_normal(size=grey.shape, dtype=np.float32)
-        noisy = grey.astype(np.float32) + np.float32(sigma) * noise
-        return np.clip(np.rint(noisy), 0.0, 255.0).astype(np.uint8)
+        return self.add_noise(self.render(self._client_of(ctx), ctx.state))
