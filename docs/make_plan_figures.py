@@ -1,4 +1,4 @@
-"""Draw the packaged floor plans (and one generated plan) into ``docs/img/`` for ``docs/floor_plans.md``.
+"""Draw the packaged floor plans and two generated ones into ``docs/figures/`` for ``docs/floor_plans.md``.
 
 Run from the repository root: ``python docs/make_plan_figures.py``.
 """
@@ -12,19 +12,18 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
-from uav_envs.maps.generator import generate_floor_plan
 
-from uav_envs.maps import FloorPlan, load_floor_plan, packaged_floor_plans
+from uav_envs.maps import FloorPlan, generate_floor_plan, load_floor_plan, packaged_floor_plans
 from uav_envs.maps.plot import plot_floor_plan
 
-OUT = Path(__file__).resolve().parent / "img"
+OUT = Path(__file__).resolve().parent / "figures"
 
 #: The height each plan is drawn at [m]; the SAFMC arena at its mission height (window open).
 HEIGHTS = {"safmc2013": 1.5}
 
 
 def save(plan: FloorPlan, name: str, height: float) -> Path:
-    """Plot one plan and write ``docs/img/plan_<name>.png``."""
+    """Plot one plan and write ``docs/figures/plan_<name>.png``."""
     ax = plot_floor_plan(plan, height=height)
     path = OUT / f"plan_{name}.png"
     ax.figure.savefig(path, dpi=110)

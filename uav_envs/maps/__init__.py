@@ -6,8 +6,9 @@
 (2, 2)
 """
 
+from uav_envs.maps.generator import generate_floor_plan
 from uav_envs.maps.geometry import Box, Cylinder, Solid
-from uav_envs.maps.loader import load_floor_plan, packaged_floor_plans
+from uav_envs.maps.loader import dump_floor_plan, load_floor_plan, packaged_floor_plans, save_floor_plan
 from uav_envs.maps.plan import FloorPlan, MagneticZone, MapError, Opening, Pose, Wall
 
 __all__ = [
@@ -20,6 +21,9 @@ __all__ = [
     "Pose",
     "Solid",
     "Wall",
+    "dump_floor_plan",
+    "generate_floor_plan",
     "load_floor_plan",
     "packaged_floor_plans",
+    "save_floor_plan",
 ]

@@ -62,6 +62,8 @@ FLOOR_MARGIN = 2.0
 WALL_ANGLE_TOL_DEG = 0.05
 #: Distance from a boundary edge at which its free side is probed for visibility [m].
 _PROBE = 1e-3
+#: Overlap of a window sill or lintel with the wall pieces beside it [m].
+_SEAM = 1e-9
 
 
 class MapError(ValueError):
@@ -316,6 +318,10 @@ class FloorPlan:
                 continue
             if h < s.z_min - clearance or h > s.z_max + clearance:
                 continue
+            # Cheap rejection by the footprint's circumscribed circle before the exact test.
+            reach = s.radius if isinstance(s, Cylinder) else 0.5 * math.hypot(s.length, s.width)
+            if math.hypot(x - s.center[0], y - s.center[1]) > reach + clearance + 1e-9:
+                continue
             if s.polygon().distance(pt) <= clearance and (clearance > 0 or s.contains((x, y, h))):
                 return s
         return None
@@ -502,10 +508,13 @@ def _wall_solids(wall: Wall, name: str) -> list[Box]:
         s = -0.5 * t
         for o in openings:
             pieces.append((s, o.offset, 0.0, wall.height))
+            # The sill and the lintel reach _SEAM into the full-height pieces beside them: boxes
+            # that only touch can leave a float-rounding crack between them, in cross-sections
+            # (a zero-width passage through the wall) and in the ray-casting meshes.
             if o.bottom > 0.0:
-                pieces.append((o.offset, o.offset + o.width, 0.0, o.bottom))
+                pieces.append((o.offset - _SEAM, o.offset + o.width + _SEAM, 0.0, o.bottom))
             if o.top < wall.height:
-                pieces.append((o.offset, o.offset + o.width, o.top, wall.height))
+                pieces.append((o.offset - _SEAM, o.offset + o.width + _SEAM, o.top, wall.height))
             s = o.offset + o.width
         pieces.append((s, seg_len + 0.5 * t, 0.0, wall.height))
         for pi, (s0, s1, z0, z1) in enumerate(pieces):
@@ -648,7 +657,9 @@ def _parse_wall(ctx: _Ctx, item: Any, where: str) -> Wall:
     for i in range(len(pts) - 1):
         seg = math.dist(pts[i], pts[i + 1])
         if seg < 1e-6:
-            raise ctx.fail(f"{where}.points", f"segment {i} ({pts[i]} -> {pts[i + 1]}) has zero length")
+            raise ctx.fail(
+                f"{where}.points", f"segment {i} ({list(pts[i])} -> {list(pts[i + 1])}) has zero length"
+            )
         lengths.append(seg)
     openings = []
     for oi, o in enumerate(ctx.seq(m.get("openings"), f"{where}.openings")):
