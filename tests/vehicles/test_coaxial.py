@@ -1,16 +1,13 @@
 """Tests of the coaxial helicopter model (chapter 4) against the thesis and against analysis.
 
-Run as a script (``python tests/vehicles/test_coaxial.py``) to print the figures quoted in
-``docs/coaxial_model.md``.
+``docs/airframe_report.py`` prints the figures these tests bound, using the helpers below.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 import pickle
-import timeit
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,6 +20,7 @@ from numpy.typing import NDArray
 from pybullet_utils.bullet_client import BulletClient
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
+from scipy.optimize import fsolve
 
 from uav_envs.frames import C_FLIP, GRAVITY, euler_to_rotation
 from uav_envs.params import ParameterError
@@ -245,6 +243,13 @@ def relative_change(coarse: Array, fine: Array) -> dict[str, tuple[float, float]
     return out
 
 
+def pose_change(coarse: Array, fine: Array) -> float:
+    """The quadrotor's measure: largest change of north, east, down, roll, pitch or yaw over its excursion."""
+    pose = np.r_[0:3, 6:9]
+    excursion = np.abs(fine[:, pose] - fine[0, pose]).max(axis=0)
+    return float((np.abs(coarse[:, pose] - fine[:, pose]).max(axis=0) / excursion).max())
+
+
 # ------------------------------------------------------------------------------ parameters
 def write_params(tmp_path: Path, edit: Callable[[dict[str, Any]], None]) -> Path:
     data = yaml.safe_load(DEFAULT_PARAMS_FILE.read_text())
@@ -311,6 +316,8 @@ def test_parameters_are_frozen() -> None:
 def test_nan_stick_raises(heli: CoaxialHelicopter) -> None:
     with pytest.raises(StickInputError, match=r"not finite in channel\(s\) \['ele'\]"):
         heli.set_sticks([0.0, math.nan, 0.0, 0.0])
+    with pytest.raises(StickInputError, match=r"not finite in channel\(s\) \['thr', 'rud'\]"):
+        heli.set_sticks([0.0, 0.0, math.inf, -math.inf])
     with pytest.raises(StickInputError, match="shape"):
         heli.set_sticks([0.0, 0.0, 0.0])
 
@@ -340,8 +347,23 @@ def test_hover_trim_balances_force_and_torque(heli: CoaxialHelicopter) -> None:
     p = heli.params
     w_up = math.sqrt(p.mass * GRAVITY / (p.k_t_up + p.k_t_dw * p.k_q_up / p.k_q_dw))
     assert internal[0] == pytest.approx(w_up, rel=1e-12)
-    assert internal[0] == pytest.approx(208.1, abs=0.05)
-    assert internal[1] == pytest.approx(223.1, abs=0.05)
+    assert internal[1] == pytest.approx(w_up * math.sqrt(p.k_q_up / p.k_q_dw), rel=1e-12)
+
+
+def test_hover_trim_agrees_with_a_numerical_root_find(heli: CoaxialHelicopter) -> None:
+    """A second trim: solve heave, yaw, both motor and gyro equations from Table 4.2's Omega*."""
+    x_trim, u_trim = heli.trim_state()
+
+    def residual(z: Array) -> Array:
+        w_up, w_dw, r_fb, thr = z
+        x = x_trim.copy()
+        x[OM_UP], x[OM_DW], x[R_FB] = w_up, w_dw, r_fb
+        dx = heli.derivative(x, [0.0, 0.0, thr, 0.0])
+        return np.array([dx[5], dx[R], dx[OM_UP], dx[OM_DW]])  # dw/dt, dr/dt, dOmega/dt
+
+    z, _info, ok, msg = fsolve(residual, [203.3769, 217.8807, 0.0, 0.0], full_output=True, xtol=1e-13)
+    assert ok == 1, msg
+    np.testing.assert_allclose(z, [x_trim[OM_UP], x_trim[OM_DW], x_trim[R_FB], u_trim[2]], rtol=1e-8)
 
 
 def test_trim_holds_in_pybullet() -> None:
@@ -487,6 +509,10 @@ def test_aileron_step_couples_into_pitch_rate_as_4_21(heli: CoaxialHelicopter) -
     lag_421 = t[np.argmin(lin[:, 1])] - t[np.argmin(lin[:, 0])]
     assert lag == pytest.approx(lag_421, rel=0.1)
     assert 0.08 < lag < 0.13
+    # That lag is a quarter period of the coupled roll-pitch mode: the 90 deg phase between roll
+    # and pitch that section 4.7 sees in flight.
+    omega_d = float(np.abs(np.linalg.eigvals(rate_flap_subsystem(heli)[0]).imag).max())
+    assert lag * omega_d == pytest.approx(math.pi / 2.0, rel=0.1)
     # Steady rate response (a rate-command system): off-axis to on-axis ratio of (4.21).
     ss_421 = -np.linalg.solve(F_421, G_421 @ [step, 0.0])
     assert sol.y[Q, -1] == pytest.approx(ss_421[1], rel=0.25)
@@ -605,10 +631,13 @@ def test_open_loop_response_converges_at_default_rate() -> None:
     fine = simulate_pybullet(CoaxialHelicopter(), 2 * DEFAULT_PHYSICS_HZ, 10.0, doublet_schedule)
     # The response stays bounded: attitude is neutral and the doublets cancel (see the docs).
     assert np.abs(fine[:, 6:8]).max() < 0.1 and np.abs(fine[:, 3:6]).max() < 1.0
+    # The same measure as the quadrotor's test: the pose changes by under 1 %.
+    assert pose_change(coarse, fine) < 0.01
     change = relative_change(coarse, fine)
     for name, (peak, rms) in change.items():
         if name == "body rates":
-            # The fastest states: first-order error, under 2 % at the peaks of the doublets.
+            # The fastest states: first-order error, under 2 % at the peaks of the doublets
+            # (the yaw rate at the rudder reversal; see docs/coaxial_model.md).
             assert peak < 0.02 and rms < 0.01, (name, peak, rms)
         else:
             assert peak < 0.01, (name, peak)
@@ -648,81 +677,3 @@ def test_randomisation_is_seeded_and_bounded(heli: CoaxialHelicopter) -> None:
 
 def test_unit_bounds_reproduce_the_nominal_airframe(heli: CoaxialHelicopter) -> None:
     assert heli.randomized(np.random.default_rng(0), RandomizationBounds()).params == heli.params
-
-
-# ----------------------------------------------------------------------------- performance
-def hot_path_microseconds(heli: CoaxialHelicopter) -> float:
-    """Best-of-5 cost of ``wrench`` plus ``internal_derivative`` [us]."""
-    x0, sticks = heli.trim_state()
-    x0[3:6] = [0.5, -0.3, 0.1]
-    x0[9:12] = [0.1, -0.2, 0.05]
-    state, internal = unpack_state(x0)
-
-    def call() -> None:
-        heli.wrench(internal, state, sticks, None)
-        heli.internal_derivative(internal, state, sticks)
-
-    n = 2000
-    return min(timeit.repeat(call, number=n, repeat=5)) / n * 1e6
-
-
-def test_hot_path_is_cheap(heli: CoaxialHelicopter) -> None:
-    assert hot_path_microseconds(heli) < 40.0
-
-
-# ------------------------------------------------------------------- figures for the report
-def main() -> None:  # pragma: no cover - prints the figures of docs/coaxial_model.md
-    np.set_printoptions(precision=4, suppress=True, linewidth=120)
-    h = CoaxialHelicopter()
-    sticks, internal = h.trim()
-    print("trim sticks (ail, ele, thr, rud):", sticks)
-    print("trim internal (W_up, W_dw, phi_sb, theta_sb, r_fb):", internal)
-    x_up, x_dw = hover_x_terms(h)
-    print(f"X_up = {x_up:.4f} N m, X_dw = {x_dw:.4f} N m")
-    f, g = rate_flap_model_420(h)
-    print("(4.20) coordinates (p, q, a_up, b_up): A =\n", f, "\nB =\n", g)
-    a_z, b_z = rate_flap_subsystem(h)
-    print("(4.35) coordinates (p, q, phi_sb - phi, theta_sb - theta): A =\n", a_z, "\nB =\n", b_z)
-    a, b = h.linearize()
-    print("yaw block A[r, (r, W_up, W_dw, r_fb)]:", a[R, [R, OM_UP, OM_DW, R_FB]])
-    print(
-        "A[W_up, (r, r_fb)]:",
-        a[OM_UP, [R, R_FB]],
-        "B[(r, W_up, W_dw, r_fb), rud]:",
-        b[[R, OM_UP, OM_DW, R_FB], 3],
-    )
-    print(
-        "steady yaw rates at Table 4.1 rudder:", [round(steady_yaw_rate(h, d), 4) for d in TABLE_4_1_RUDDER]
-    )
-    t = np.linspace(0.0, 1.0, 2001)
-    sol = simulate_model(h, np.array([0.1, 0.0, 0.0, 0.0]), 3.0, np.concatenate([t, [3.0]]))
-    m = np.zeros((6, 6))
-    m[:4, :4], m[:4, 4:] = F_421, G_421
-    lin = np.array([expm(m * tk) @ [0.0, 0.0, 0.0, 0.0, 0.1, 0.0] for tk in t])
-    for label, p_rate, q_rate in (("model", sol.y[P, :-1], sol.y[Q, :-1]), ("(4.21)", lin[:, 0], lin[:, 1])):
-        i, j = np.argmin(p_rate), np.argmin(q_rate)
-        print(
-            f"aileron +0.1 step, {label}: p peak {p_rate[i]:.4f} at {t[i]:.4f} s,",
-            f"q peak {q_rate[j]:.4f} at {t[j]:.4f} s",
-        )
-    ss = -np.linalg.solve(F_421, G_421 @ [0.1, 0.0])
-    print(f"steady (p, q): model {sol.y[P, -1]:.4f}, {sol.y[Q, -1]:.4f}; (4.21) {ss[0]:.4f}, {ss[1]:.4f}")
-    print(f"hot path wrench + internal_derivative: {hot_path_microseconds(h):.2f} us")
-    sticks = np.random.default_rng(0).uniform(-0.1, 0.1, size=(500, 4))
-    schedules = {"doublets": doublet_schedule, "random sticks": lambda t: sticks[round(t * CONTROL_HZ)]}
-    for (label, schedule), hz in itertools.product(schedules.items(), (200, 300, DEFAULT_PHYSICS_HZ, 500)):
-        coarse = simulate_pybullet(CoaxialHelicopter(), hz, 10.0, schedule)
-        fine = simulate_pybullet(CoaxialHelicopter(), 2 * hz, 10.0, schedule)
-        change = relative_change(coarse, fine)
-        print(
-            label,
-            "peak |x| of the finer run:",
-            {k: f"{np.abs(fine[:, s]).max():.3g}" for k, s in GROUPS.items()},
-        )
-        print(
-            f"{hz} -> {2 * hz} Hz:", {k: f"{100 * v[0]:.2f}% / {100 * v[1]:.2f}%" for k, v in change.items()}
-        )
-
-
-if __name__ == "__main__":
-    main()

@@ -393,6 +393,8 @@ def test_nan_sticks_raise_and_out_of_range_sticks_are_clipped_and_counted() -> N
     q = Quadrotor()
     with pytest.raises(StickInputError, match="not finite"):
         q.set_sticks([0.0, math.nan, 0.0, 0.0])
+    with pytest.raises(StickInputError, match="rud"):
+        q.set_sticks([0.0, 0.0, 0.0, math.inf])
     with pytest.raises(StickInputError, match="shape"):
         q.set_sticks([0.0, 0.0, 0.0])
     np.testing.assert_array_equal(q.set_sticks([2.0, -3.0, 0.5, 1.0]), [1.0, -1.0, 0.5, 1.0])

@@ -283,8 +283,9 @@ class Airframe(ABC):
     def apply(self, client: Any, body_id: int, dt: float, wind_ned: FloatArray | None = None) -> VehicleState:
         """Compute and apply this sub-step's wrench, and integrate the internal states by ``dt``.
 
-        Call once per physics sub-step, before ``stepSimulation``. Force and torque are applied
-        in PyBullet's world frame at the CG (the link-frame flags are avoided on purpose).
+        Call once per physics sub-step, before ``stepSimulation``. Force and torque are rotated
+        here and applied in PyBullet's world frame at the CG; ``tests/vehicles/test_pybullet_frames.py``
+        checks the result against PyBullet's own ``LINK_FRAME`` application of the body wrench.
 
         Returns:
             The state the wrench was computed from.
