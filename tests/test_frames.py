@@ -140,3 +140,44 @@ def test_gravity_in_pybullet_is_ned_down(client) -> None:
         client.stepSimulation()
     s = read_state(client, body)
     assert s.velocity[2] == pytest.approx(24 * dt * GRAVITY, rel=1e-9)
+
+
+def _thesis_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    """The rotation matrix of eqs. (9.13) and (9.15), element by element as printed."""
+    c, s = math.cos, math.sin
+    return np.array(
+        [
+            [
+                c(psi) * c(theta),
+                c(psi) * s(theta) * s(phi) - s(psi) * c(phi),
+                c(psi) * s(theta) * c(phi) + s(psi) * s(phi),
+            ],
+            [
+                s(psi) * c(theta),
+                s(psi) * s(theta) * s(phi) + c(psi) * c(phi),
+                s(psi) * s(theta) * c(phi) - c(psi) * s(phi),
+            ],
+            [-s(theta), c(theta) * s(phi), c(theta) * c(phi)],
+        ]
+    )
+
+
+def test_scanner_body_world_chain_is_eqs_9_13_to_9_16() -> None:
+    """A scanner point goes to the world by R_g/b (R_b/s p_s + T_b/s) + T_g/b, with the printed R."""
+    from uav_envs.sensors.base import Mount
+    from uav_envs.state import VehicleState
+
+    rng = np.random.default_rng(21)
+    for e_mount, e_body in zip(_random_euler(rng, 20), _random_euler(rng, 20), strict=True):
+        np.testing.assert_allclose(euler_to_rotation(*e_mount), _thesis_rotation(*e_mount), atol=1e-12)
+        t_bs = rng.normal(size=3)
+        t_gb = rng.normal(size=3)
+        mount = Mount.from_euler(t_bs, *e_mount)
+        state = VehicleState.from_euler(position=t_gb, euler=e_body)
+        p_s = rng.normal(size=(5, 3))
+        expected = (_thesis_rotation(*e_body) @ (_thesis_rotation(*e_mount) @ p_s.T + t_bs[:, None])).T + t_gb
+        origin, r_ns = mount.world_pose(state)
+        np.testing.assert_allclose(origin + p_s @ r_ns.T, expected, atol=1e-12)
+        np.testing.assert_allclose(
+            state.position + mount.to_body(p_s) @ state.rotation.T, expected, atol=1e-12
+        )

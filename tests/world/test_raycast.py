@@ -9,6 +9,8 @@ import pytest
 
 from uav_envs.frames import euler_to_rotation
 from uav_envs.maps import Box, Cylinder, FloorPlan, load_floor_plan, packaged_floor_plans
+from uav_envs.sensors.laser import Laser, LaserMount
+from uav_envs.state import VehicleState
 from uav_envs.world import MovingBoxes, World
 from uav_envs.world.mesh import scene_mesh, solid_mesh
 
@@ -63,7 +65,7 @@ def world(request):
 def _free_points(plan: FloorPlan, rng: np.random.Generator, n: int) -> np.ndarray:
     (x0, x1), (y0, y1), (h0, h1) = plan.bounds
     top = min(h1, plan.ceiling if plan.ceiling is not None else h1)
-    out = []
+    out: list[np.ndarray] = []
     while len(out) < n:
         p = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1), -rng.uniform(h0 + 0.05, top - 0.05)])
         if plan.is_free(p, clearance=0.02):
@@ -126,6 +128,113 @@ def test_embree_agrees_with_pybullet_on_aimed_rays(world) -> None:
     np.testing.assert_array_equal(np.isinf(fast), np.isinf(ref))
     finite = np.isfinite(ref)
     np.testing.assert_allclose(fast[finite], ref[finite], rtol=0.0, atol=1e-3)
+
+
+def _crease_edges(plan: FloorPlan) -> tuple[np.ndarray, np.ndarray, float]:
+    """The mesh edges where the surface folds (not face diagonals) and the longest triangle side.
+
+    Returns:
+        Edge end points, shape ``(m, 3)`` each, and the longest side of any triangle [m].
+    """
+    starts, ends = [], []
+    longest = 0.0
+    for solid in plan.solids:
+        v, t = solid_mesh(solid)
+        longest = max(longest, float(np.linalg.norm(v[t] - v[np.roll(t, 1, axis=1)], axis=2).max()))
+        normals = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        faces: dict[tuple[int, int], list[int]] = {}
+        for k, tri in enumerate(t):
+            for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+                faces.setdefault((min(a, b), max(a, b)), []).append(k)
+        for (a, b), ks in faces.items():
+            if len(ks) != 2 or abs(normals[ks[0]] @ normals[ks[1]]) < 1.0 - 1e-9:
+                starts.append(v[a])
+                ends.append(v[b])
+    return np.array(starts), np.array(ends), longest
+
+
+def _segment_distances(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """Shortest distance from the segment ``p0 p1`` (3,) to each segment ``q0 q1`` (m, 3)."""
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a, e, f = d1 @ d1, np.einsum("ij,ij->i", d2, d2), np.einsum("ij,ij->i", d2, r)
+    b, c = d2 @ d1, r @ d1
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-12 * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        s = np.where(t < 0.0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s))
+        t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm((p0 + s[:, None] * d1) - (q0 + t[:, None] * d2), axis=1)
+
+
+def _free_poses(plan: FloorPlan, rng: np.random.Generator, n: int) -> list[VehicleState]:
+    """Free positions at least 0.3 m from every solid, random yaw, roll and pitch up to 0.3 rad."""
+    poses: list[VehicleState] = []
+    while len(poses) < n:
+        p = _free_points(plan, rng, 1)[0]
+        if plan.is_free(p, clearance=0.3):
+            euler = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-math.pi, math.pi))
+            poses.append(VehicleState.from_euler(position=p, euler=euler))
+    return poses
+
+
+@pytest.mark.parametrize(
+    "laser",
+    [
+        Laser("URG-04LX", mount=LaserMount.bottom_centre_inverted()),
+        Laser("UTM-30LX", mount=LaserMount.top_centre()),
+        Laser.height_scanner("UTM-30LX"),
+        Laser.rotating_scanner("UTM-30LX"),
+    ],
+    ids=["URG-04LX inverted", "UTM-30LX top", "height scanner", "rotating scanner"],
+)
+def test_embree_agrees_with_pybullet_on_full_scans(world, laser) -> None:
+    """Whole laser scans (their ray generation included) from several free poses of each plan."""
+    rng = np.random.default_rng(13)
+    poses = _free_poses(world.plan, rng, 8)
+    edge_a, edge_b, longest = _crease_edges(world.plan)
+    # Bullet's triangle ray test (btTriangleRaycastCallback) accepts hits up to about 1e-4 of a
+    # triangle's size outside its edges (3 mm on the 30 m walls of hall_pillars), so near an
+    # edge of a solid the reference itself is that far off.
+    edge_tol = 1e-3 + 1e-4 * longest
+    returns = grazing = 0
+    for k, state in enumerate(poses):
+        t = 0.37 * k  # turns the rotating scanner's servo
+        origin, dirs = laser.rays(state, t)
+        fast = world.cast(origin, dirs, laser.max_range, backend="embree")
+        ref = world.cast(origin, dirs, laser.max_range, backend="pybullet")
+        assert fast.shape == (laser.n_beams,)
+        both_inf = np.isinf(fast) & np.isinf(ref)
+        with np.errstate(invalid="ignore"):
+            agree = both_inf | (np.abs(fast - ref) <= 1e-3)
+        # A beam may disagree only where it passes within edge_tol of an edge of a solid, where
+        # hit or miss (or which face) flips within the tolerance of either caster.
+        for i in np.flatnonzero(~agree):
+            reach = min(laser.max_range, max(x for x in (fast[i], ref[i]) if math.isfinite(x)) + 0.01)
+            gap = _segment_distances(origin, origin + reach * dirs[i], edge_a, edge_b).min()
+            assert gap < edge_tol, (
+                f"pose {k} beam {i}: embree {fast[i]}, pybullet {ref[i]}, edge {gap} m away"
+            )
+            grazing += 1
+        assert np.all(fast[np.isfinite(fast)] <= laser.max_range)
+        returns += int(np.isfinite(ref).sum())
+    assert returns > 0.2 * len(poses) * laser.n_beams
+    assert grazing <= 0.002 * len(poses) * laser.n_beams
+
+
+def test_max_range_cuts_hits_beyond_it(room) -> None:
+    """A hit beyond ``max_range`` is ``inf``, one inside it is kept, for both casters."""
+    o, d = np.array([2.0, 2.0, -1.0]), np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 1.9 m, 1.0 m
+    for backend in ("embree", "pybullet"):
+        for max_range, expected in [(1.89, [np.inf, 1.0]), (1.91, [1.9, 1.0]), (0.99, [np.inf, np.inf])]:
+            got = room.cast(o, d, max_range=max_range, backend=backend)
+            np.testing.assert_allclose(got, expected, atol=1e-5, err_msg=f"{backend} {max_range}")
+        # Changing the range back and forth (the fast caster keeps its last ray length).
+        assert math.isinf(room.cast(o, d, 1.89, backend=backend)[0])
+        assert room.cast(o, d, backend=backend)[0] == pytest.approx(1.9, abs=1e-5)
+    with pytest.raises(ValueError, match="max_range"):
+        room.cast(o, d, max_range=-1.0)
 
 
 @pytest.fixture(scope="module")
@@ -243,3 +352,23 @@ def test_moving_boxes_analytic_edge_cases() -> None:
     np.testing.assert_allclose(boxes.cast(o, d), [1.5, 1.5, np.inf, 0.0, np.inf])
     with pytest.raises(ValueError, match="already"):
         boxes.add("b", (1, 1, 1), (0, 0, 0), np.eye(3))
+
+
+def test_shared_origin_layouts_and_alternating_sizes_give_the_same_ranges(room) -> None:
+    """One origin or one per ray, row- or column-major directions, scans of two sizes in turn."""
+    rng = np.random.default_rng(14)
+    origin = np.array([2.0, 2.0, -1.2])
+    small = _unit(rng.normal(size=(683, 3)))
+    large = _unit(rng.normal(size=(1081, 3)))
+    first = room.cast(origin, small, 4.0)
+    for _ in range(2):
+        big = room.cast(origin, large, 30.0)
+        np.testing.assert_array_equal(room.cast(np.tile(origin, (1081, 1)), large, 30.0), big)
+        np.testing.assert_array_equal(room.cast(origin, np.asfortranarray(large), 30.0), big)
+        np.testing.assert_array_equal(room.cast(origin, small, 4.0), first)
+    # The 4 m cut keeps exactly the hits the 30 m cast finds within 4 m.
+    far = room.cast(origin, small, 30.0)
+    np.testing.assert_array_equal(np.isfinite(first), far <= 4.0)
+    np.testing.assert_array_equal(first[np.isfinite(first)], far[far <= 4.0])
+    ref = room.cast(origin, large, 30.0, backend="pybullet")
+    np.testing.assert_allclose(big, ref, atol=1e-3)

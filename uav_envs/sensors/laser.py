@@ -9,23 +9,34 @@ the beams are rotated scanner -> body -> NED (eqs. (9.13), (9.15)) and cast agai
 
 Presets (Table 3.2 and section 3.6; 1 mm range resolution and about 1 % accuracy for both):
 
-- ``URG-04LX``: 0.02-4 m, 240°, 683 beams (steps of 240/682°, about 0.36°), 10 Hz.
-- ``UTM-30LX``: 0.1-30 m, 270°, 1081 beams (steps of 0.25°), 40 Hz.
+- ``URG-04LX``: 0.02-4 m, 683 beams 360/1024° (0.3516°, the "about 0.36°" of section 3.6)
+  apart, so 682 steps span 239.77° (the "240°"), 10 Hz. Steps of exactly 0.36° over 240° would
+  give 667 beams; the scanner's encoder divides the turn into 1024 steps, hence 683.
+- ``UTM-30LX``: 0.1-30 m, 270°, 1081 beams (steps of 0.25°, section 9.2.1), 40 Hz.
 
 Measurement model. For a true range ``r`` in ``[min_range, max_range]`` the reading is
 ``r + noise_scale * 0.01 r * N(0, 1)``, quantised to 1 mm and kept inside
 ``[min_range, max_range]``. Beams that hit nothing within ``max_range``, whose true range is
-below ``min_range``, or that drop out (probability ``dropout``) read :data:`NO_RETURN`
-``= 0.0``, as the Hokuyo sensors report errors by values below their minimum range. The
-reading is float32 of shape ``(n_beams,)`` in ``Box(0, max_range)``. A scan is taken at one
-instant (the mirror's sweep time is not modelled).
+below ``min_range``, or that drop out (probability ``dropout``, independent of
+``noise_scale``) read :data:`NO_RETURN` ``= 0.0``, as the Hokuyo sensors report errors by
+values below their minimum range. The reading is float32 of shape ``(n_beams,)`` in
+``Box(0, max_range)``, held with its sample time (:attr:`Sensor.reading`). A scan is taken at
+one instant (the mirror's sweep time is not modelled).
+
+Beam order. Beam ``k`` has angle ``-fov / 2 + k * angle_increment`` in the scanner frame defined
+above (``x`` forward, ``y`` right, ``z`` down for the level top mount), so beam 0 is the
+leftmost beam of the top mount. The Hokuyo's own output runs from its rightmost to its leftmost
+beam about its ``z``-up axis (section 9.2.1); that is the same physical order reversed, so a raw
+log maps to this convention by ``ranges[::-1]``.
 
 Mounts (section 3.7): the quadrotor carries its scanner top-centre
 (:meth:`LaserMount.top_centre`), the coaxial upside-down at the bottom centre
-(:meth:`LaserMount.bottom_centre_inverted`: rolled 180°, so beam angles mirror left-right).
+(:meth:`LaserMount.bottom_centre_inverted`: rolled 180°, so beam angles mirror left-right);
+:func:`airframe_laser` builds either with its Table 3.2 scanner.
 The height scanner of section 9.2.2 is the same laser mounted with its scan plane in the body
-``x``-``z`` plane, beam 0 looking down (:meth:`LaserMount.vertical`); on a servo that yaws it
-about the body ``z`` axis (:class:`Servo`) it becomes the rotating 3-D scanner of section 9.3.
+``x``-``z`` plane, the beam at angle 0 (the middle one, index ``n_beams // 2``) looking down
+(:meth:`LaserMount.vertical`); on a servo that yaws it about the body ``z`` axis
+(:class:`Servo`) it becomes the rotating 3-D scanner of section 9.3.
 """
 
 from __future__ import annotations
@@ -40,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uav_envs.frames import FloatArray
 from uav_envs.sensors.base import Mount, Sensor, SensorContext, SensorError, check_rate
+from uav_envs.sensors.presets import lookup_preset
 from uav_envs.state import VehicleState
 
 #: The reading of a beam without a valid return [m].
@@ -96,7 +108,8 @@ class LaserSpec:
 
 #: The thesis's scanners (section 3.6, Table 3.2).
 LASER_PRESETS: dict[str, LaserSpec] = {
-    "URG-04LX": LaserSpec("URG-04LX", 0.02, 4.0, math.radians(240.0), 683, 10.0),
+    # 683 beams, 2 pi / 1024 apart (about 0.36 deg): 682 steps span 239.77 deg (about 240 deg).
+    "URG-04LX": LaserSpec("URG-04LX", 0.02, 4.0, 682 * 2.0 * math.pi / 1024, 683, 10.0),
     "UTM-30LX": LaserSpec("UTM-30LX", 0.1, 30.0, math.radians(270.0), 1081, 40.0),
 }
 
@@ -104,15 +117,15 @@ LASER_PRESETS: dict[str, LaserSpec] = {
 def laser_spec(name: str | LaserSpec) -> LaserSpec:
     """Look up a preset by name (a :class:`LaserSpec` is returned as is).
 
+    Names match exactly, else ignoring case and punctuation (``"utm30lx"``).
+
     Raises:
-        SensorError: For an unknown name; the message lists the presets.
+        SensorError: For an unknown name; the message lists the presets
+            (:class:`~uav_envs.sensors.presets.UnknownPresetError`).
     """
     if isinstance(name, LaserSpec):
         return name
-    try:
-        return LASER_PRESETS[name]
-    except KeyError:
-        raise SensorError(f"unknown laser preset {name!r}; known presets: {sorted(LASER_PRESETS)}") from None
+    return lookup_preset("laser", LASER_PRESETS, name)
 
 
 def _axis_rotation(axis: FloatArray, angle: float) -> FloatArray:
@@ -132,7 +145,7 @@ class LaserMount(Mount):
 
     @classmethod
     def top_centre(cls, offset: float = 0.1) -> LaserMount:
-        """Scanner on top of the body, level, beam 0 forward (the quadrotor, section 3.7).
+        """Scanner on top of the body, level, the angle-0 beam forward (the quadrotor, section 3.7).
 
         Args:
             offset: Height of the scan plane above the CG [m].
@@ -155,10 +168,11 @@ class LaserMount(Mount):
     def vertical(cls, position: ArrayLike = (0.0, 0.0, 0.1)) -> LaserMount:
         """The height scanner of section 9.2.2: scan plane in the body ``x``-``z`` plane.
 
-        The scanner's ``x`` axis (beam 0) looks down along body ``z``, its ``y`` axis points
-        forward along body ``x`` and its ``z`` axis to the right. A level floor line then has
-        direction ``a = pi / 2 - theta`` in the scanner frame at pitch ``theta``, as eq. (9.8)
-        assumes; a beam at angle ``a`` reaches a flat floor ``h`` below at ``h / cos(a)``.
+        The scanner's ``x`` axis (the beam at angle 0, index ``n_beams // 2``) looks down along
+        body ``z``, its ``y`` axis points forward along body ``x`` and its ``z`` axis to the right.
+        A level floor line then has direction ``a = pi / 2 - theta`` in the scanner frame at pitch
+        ``theta``, as eq. (9.8) assumes; a beam at angle ``a`` reaches a flat floor ``h`` below at
+        ``h / cos(a)``.
 
         Args:
             position: Scanner origin in the body frame, FRD [m], shape ``(3,)`` (default 0.1 m
@@ -220,8 +234,9 @@ class Laser(Sensor):
     Args:
         spec: A preset name (``"URG-04LX"``, ``"UTM-30LX"``) or a :class:`LaserSpec`.
         mount: Pose on the body (default :meth:`LaserMount.top_centre`).
-        noise_scale: Multiplier on the 1 %-of-range noise; 0 turns noise (and dropouts) off.
-        dropout: Probability that a beam returns nothing, in ``[0, 1)``.
+        noise_scale: Multiplier on the 1 %-of-range noise; 0 turns the range noise off.
+        dropout: Probability that a beam returns nothing, in ``[0, 1)``, drawn independently
+            per beam and per scan (whatever ``noise_scale``).
         rate_hz: Scan rate [Hz] (default: the preset's).
         servo: Optional servo turning the mount (section 9.3).
         backend: Ray caster of the world to use: ``"embree"`` (fast) or ``"pybullet"``.
@@ -246,17 +261,18 @@ class Laser(Sensor):
             LaserMount.top_centre() if mount is None else mount,
             noise_scale,
         )
-        if not (isinstance(dropout, int | float) and 0.0 <= dropout < 1.0):
+        if isinstance(dropout, bool) or not (
+            isinstance(dropout, int | float | np.floating) and 0.0 <= dropout < 1.0
+        ):
             raise SensorError(f"Laser: dropout must be a probability in [0, 1), got {dropout!r}")
         self.dropout: float = float(dropout)
         self.servo: Servo | None = servo
         self.backend: str = backend
         #: Beam angles in the scanner frame [rad], shape ``(n_beams,)``.
         self.angles: FloatArray = self.spec.angles()
-        # Unit beam directions in the scanner frame, eqs. (9.10)-(9.11), shape (n, 3).
-        self._dirs_sensor = np.column_stack(
-            [np.cos(self.angles), np.sin(self.angles), np.zeros_like(self.angles)]
-        )
+        # Unit beam directions in the scanner frame, eqs. (9.10)-(9.11), one per column,
+        # shape (3, n): R @ D is then a single small matrix product.
+        self._dirs_sensor = np.vstack([np.cos(self.angles), np.sin(self.angles), np.zeros_like(self.angles)])
         self._space = gymnasium.spaces.Box(
             low=0.0, high=self.spec.max_range, shape=(self.spec.n_beams,), dtype=np.float32
         )
@@ -333,12 +349,13 @@ class Laser(Sensor):
             t: Time [s] (sets the servo angle).
 
         Returns:
-            ``origin`` NED [m] ``(3,)`` and unit ``directions`` NED ``(n_beams, 3)``.
+            ``origin`` NED [m] ``(3,)`` and unit ``directions`` NED ``(n_beams, 3)`` (a transposed
+            view of a ``(3, n_beams)`` array; ``np.ascontiguousarray`` it if a copy is needed).
         """
         r_nb = state.rotation
         r_ns = r_nb @ self._mount_rotation(t)  # scanner -> NED, eqs. (9.13), (9.15)
         origin = state.position + r_nb @ self.mount.position
-        return origin, self._dirs_sensor @ r_ns.T
+        return origin, (r_ns @ self._dirs_sensor).T
 
     def true_ranges(self, world: Any, state: VehicleState, t: float = 0.0) -> FloatArray:
         """Noise-free ranges [m], shape ``(n_beams,)``, ``inf`` beyond ``max_range``."""
@@ -362,8 +379,8 @@ class Laser(Sensor):
     def measure(self, true_ranges: FloatArray) -> NDArray[np.float32]:
         """Apply the measurement model (noise, dropouts, quantisation, no-return) to true ranges.
 
-        Draws exactly ``n_beams`` normals (and ``n_beams`` uniforms when ``dropout > 0``) from
-        :attr:`rng` whenever ``noise_scale > 0``, whatever the scene, so that a seed fixes the
+        Draws exactly ``n_beams`` normals from :attr:`rng` when ``noise_scale > 0`` and then
+        ``n_beams`` uniforms when ``dropout > 0``, whatever the scene, so that a seed fixes the
         noise of every scan.
 
         Args:
@@ -371,16 +388,21 @@ class Laser(Sensor):
 
         Returns:
             float32 ranges [m], shape ``(n_beams,)``, :data:`NO_RETURN` where invalid.
+
+        Raises:
+            ValueError: If ``true_ranges`` does not have shape ``(n_beams,)``.
         """
         spec = self.spec
-        r = true_ranges
+        r = np.asarray(true_ranges, dtype=np.float64)
+        if r.shape != (spec.n_beams,):
+            raise ValueError(f"true_ranges must have shape ({spec.n_beams},), got {r.shape}")
         valid = (r >= spec.min_range) & (r <= spec.max_range)
         r = np.where(valid, r, 0.0)
         if self.noise_scale > 0.0:
             sigma = (self.noise_scale * spec.range_accuracy) * r
             r = r + sigma * self.rng.standard_normal(len(r))
-            if self.dropout > 0.0:
-                valid &= self.rng.random(len(r)) >= self.dropout
+        if self.dropout > 0.0:
+            valid &= self.rng.random(len(r)) >= self.dropout
         q = spec.range_resolution
         r = np.clip(np.round(r / q) * q, spec.min_range, spec.max_range)
         return np.where(valid, r, NO_RETURN).astype(np.float32)
@@ -389,3 +411,31 @@ class Laser(Sensor):
         """One scan at ``ctx.t`` from ``ctx.state`` in ``ctx.world``; see the module docstring."""
         self._last_servo_angle = self.servo_angle(ctx.t)
         return self.measure(self.true_ranges(ctx.world, ctx.state, ctx.t))
+
+
+#: The scanner and mount of each airframe (Table 3.2, section 3.7).
+AIRFRAME_LASERS: dict[str, tuple[str, str]] = {
+    "quadrotor": ("UTM-30LX", "top_centre"),
+    "coaxial": ("URG-04LX", "bottom_centre_inverted"),
+}
+
+
+def airframe_laser(airframe: str, offset: float = 0.1, **kwargs: Any) -> Laser:
+    """The horizontal scanning laser an airframe of the thesis carries.
+
+    The quadrotor carries a UTM-30LX top-centre, the coaxial a URG-04LX upside-down at the
+    bottom centre (Table 3.2, section 3.7).
+
+    Args:
+        airframe: ``"quadrotor"`` or ``"coaxial"``.
+        offset: Distance of the scan plane from the CG along the body ``z`` axis [m].
+        **kwargs: Passed to :class:`Laser` (``noise_scale``, ``dropout``, ``spec``, ...).
+
+    Raises:
+        SensorError: For an unknown airframe.
+    """
+    if airframe not in AIRFRAME_LASERS:
+        raise SensorError(f"unknown airframe {airframe!r}; known: {sorted(AIRFRAME_LASERS)}")
+    spec, mount = AIRFRAME_LASERS[airframe]
+    kwargs.setdefault("spec", spec)
+    return Laser(mount=getattr(LaserMount, mount)(offset), **kwargs)

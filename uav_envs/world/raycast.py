@@ -22,11 +22,12 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from uav_envs.frames import FloatArray
 from uav_envs.maps.geometry import CYLINDER_SIDES, Solid
@@ -157,6 +158,21 @@ class MovingBoxes:
         return out
 
 
+#: Ray counts (and ranges) whose buffers :class:`EmbreeCaster` keeps at a time.
+_MAX_BUFFER_SETS = 8
+
+
+@dataclass(frozen=True)
+class _Buffers:
+    """Float32 work arrays of :class:`EmbreeCaster` for one ray count ``n``."""
+
+    origins: NDArray[np.float32]  # (n, 3)
+    shared_origin: NDArray[np.float32]  # (n, 3) view of one row, stride 0
+    directions: NDArray[np.float32]  # (n, 3), row-major
+    directions_f: NDArray[np.float32]  # (n, 3), column-major
+    lengths: NDArray[np.float32]  # (n,)
+
+
 class EmbreeCaster(RayCaster):
     """Fast exact caster: Embree over the static meshes plus analytic moving boxes.
 
@@ -182,32 +198,80 @@ class EmbreeCaster(RayCaster):
                 self._scene, vertices.astype(np.float32), triangles.astype(np.int32)
             )
         self.moving = moving
-        self._o32 = np.zeros((0, 3), dtype=np.float32)
-        self._d32 = np.zeros((0, 3), dtype=np.float32)
+        # Preallocated float32 buffers per ray count (a vehicle may carry lasers of different
+        # sizes): origins, a shared-origin view, directions in both layouts, and the ray lengths
+        # that Embree overwrites with the hit distances. A shared origin (a scan) is one row
+        # seen n times through a zero stride: three stores instead of an (n, 3) copy.
+        self._origin = np.zeros(3, dtype=np.float32)
+        self._bufs: dict[int, _Buffers] = {}
+        self._lengths: dict[float, np.float32] = {}
 
-    def _buffers(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        if len(self._o32) != n:
-            self._o32 = np.zeros((n, 3), dtype=np.float32)
-            self._d32 = np.zeros((n, 3), dtype=np.float32)
-        return self._o32, self._d32
+    def _buffers(self, n: int) -> _Buffers:
+        bufs = self._bufs.get(n)
+        if bufs is None:
+            if len(self._bufs) >= _MAX_BUFFER_SETS:
+                self._bufs.clear()
+            shared = np.lib.stride_tricks.as_strided(
+                self._origin, shape=(n, 3), strides=(0, self._origin.strides[0]), writeable=True
+            )
+            bufs = _Buffers(
+                origins=np.zeros((n, 3), dtype=np.float32),
+                shared_origin=shared,
+                directions=np.zeros((n, 3), dtype=np.float32),
+                directions_f=np.zeros((n, 3), dtype=np.float32, order="F"),
+                lengths=np.zeros(n, dtype=np.float32),
+            )
+            self._bufs[n] = bufs
+        return bufs
+
+    @staticmethod
+    def _ray_length(max_range: float) -> np.float32:
+        """The float32 ray length given to Embree: the smallest float32 above ``max_range``.
+
+        Embree then skips everything beyond the range (a 4 m scan in a 30 m hall costs half
+        as much), and a miss returns this length unchanged, which is above ``max_range``.
+        """
+        if not max_range < 0.5 * _EMBREE_MISS:
+            return np.float32(_EMBREE_MISS)
+        length = np.float32(max_range)
+        while float(length) <= max_range:
+            length = np.nextafter(length, np.float32(np.inf))
+        return length
 
     def cast(self, origins: ArrayLike, directions: ArrayLike, max_range: float = math.inf) -> FloatArray:
         """See :meth:`RayCaster.cast`."""
-        d = np.asarray(directions, dtype=np.float64)
-        o = np.asarray(origins, dtype=np.float64)
+        d = np.asarray(directions)
+        o = np.asarray(origins)
         if d.ndim != 2 or d.shape[1] != 3 or (o.shape != (3,) and o.shape != d.shape):
             o, d = _rays(o, d)  # raises with a clear message
-        o32, d32 = self._buffers(len(d))
-        o32[:] = o
-        d32[:] = d
-        if self._empty:
-            dist = np.full(len(d), np.inf)
+        if math.isnan(max_range) or max_range < 0.0:
+            raise ValueError(f"max_range must be >= 0, got {max_range}")
+        n = len(d)
+        bufs = self._buffers(n)
+        if o.shape == (3,):
+            self._origin[...] = o
+            o32 = bufs.shared_origin
         else:
-            dist = self._scene.run(o32, d32, query="DISTANCE").astype(np.float64)
-            dist[dist >= 0.5 * _EMBREE_MISS] = np.inf
+            o32 = bufs.origins
+            o32[...] = o
+        # Column-major directions (a scan's R @ D transposed) keep their layout: a plain copy
+        # instead of a transposing one; Embree reads them through their strides.
+        d32 = bufs.directions_f if d.flags.f_contiguous and not d.flags.c_contiguous else bufs.directions
+        d32[...] = d
+        if self._empty:
+            dist = np.full(n, np.inf)
+        else:
+            length = self._lengths.get(max_range)
+            if length is None:
+                if len(self._lengths) >= _MAX_BUFFER_SETS:
+                    self._lengths.clear()
+                length = self._lengths[max_range] = self._ray_length(max_range)
+            bufs.lengths.fill(length)
+            # DISTANCE query: Embree writes each hit's distance over the ray length.
+            dist = self._scene.run(o32, d32, dists=bufs.lengths, query="DISTANCE").astype(np.float64)
         if self.moving is not None and len(self.moving):
             np.minimum(dist, self.moving.cast(o, d), out=dist)
-        dist[dist > max_range] = np.inf
+        dist[dist > min(max_range, 0.5 * _EMBREE_MISS)] = np.inf
         return dist
 
 
