@@ -2,7 +2,9 @@
 
 Prints, for this machine, the median cost in milliseconds of each measured operation (a laser
 scan for both presets and both ray casters, a camera frame at two resolutions, a physics step),
-and with ``--json PATH`` writes the same figures as one flat JSON object, name to median ms.
+and with ``--json PATH`` writes the same figures as one flat JSON object, name to median. Names
+ending in ``_ms`` are milliseconds; the environment figures are steps per second (``_steps_per_s``)
+and throughput ratios (``_speedup``).
 """
 
 from __future__ import annotations
@@ -17,20 +19,21 @@ from pathlib import Path
 
 #: Modules whose ``benchmarks()`` return ``{name: median_ms}``; each is optional so that a
 #: missing optional dependency disables only its own figures.
-SUITES = ("bench.world_bench", "bench.camera_bench")
+SUITES = ("bench.world_bench", "bench.camera_bench", "bench.maps_bench", "bench.env_bench")
 
 
-def collect(repeats: int) -> dict[str, float]:
-    """Run every suite and merge their figures.
+def collect(repeats: int, suites: tuple[str, ...] = SUITES) -> dict[str, float]:
+    """Run the given suites and merge their figures.
 
     Args:
         repeats: Number of timed repeats each median is taken over.
+        suites: Module names of the suites to run (default: all of :data:`SUITES`).
 
     Returns:
         Mapping of benchmark name to median milliseconds.
     """
     results: dict[str, float] = {}
-    for name in SUITES:
+    for name in suites:
         module = importlib.import_module(name)
         run: Callable[..., dict[str, float]] = module.benchmarks
         results.update(run(repeats=repeats))
@@ -42,17 +45,26 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="uav-bench", description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write the figures as flat JSON")
     parser.add_argument("--repeats", type=int, default=7, help="timed repeats per median (default 7)")
+    short = [name.removeprefix("bench.").removesuffix("_bench") for name in SUITES]
+    parser.add_argument(
+        "--suite",
+        action="append",
+        choices=short,
+        help="run only this suite (repeatable; default: all)",
+    )
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
-    results = collect(args.repeats)
+    chosen = tuple(f"bench.{name}_bench" for name in args.suite) if args.suite else SUITES
+    results = collect(args.repeats, chosen)
     print(
         f"# uav-envs benchmarks on {platform.node()} ({platform.processor() or platform.machine()}), "
         f"Python {platform.python_version()}; medians of {args.repeats} repeats"
     )
     width = max(len(k) for k in results)
     for key, value in results.items():
-        print(f"{key:<{width}}  {value:10.4f} ms")
+        unit = "ms" if key.endswith("_ms") else ""
+        print(f"{key:<{width}}  {value:12.4f} {unit}".rstrip())
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
