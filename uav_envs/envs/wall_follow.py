@@ -1,0 +1,130 @@
+"""Wall-following environments: ``uav_envs/QuadWallFollow-v0`` and ``uav_envs/CoaxialWallFollow-v0``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from uav_envs.envs import spec
+from uav_envs.envs.base import UavEnv
+from uav_envs.maps import FloorPlan
+from uav_envs.tasks.wall_follow import WallFollowTask
+
+#: Time limit of the registered ids [steps at 50 Hz].
+MAX_EPISODE_STEPS = 12000
+
+
+class WallFollowEnv(UavEnv):
+    __doc__ = f"""Fly along the wall on the left at 1.4 m and a set speed (thesis sections 4.7 and 7).
+
+    ## Description
+
+    The wall-following flight of section 4.7 (1.4 m from the left wall, tracked within about
+    +-0.5 m) and the planner of chapter 7 (Figs. 7.7-7.14: avoid a pillar, turn at a frontal
+    wall, go round a protruding corner). The default plan ``hall_pillars`` is a 30 m x 20 m hall
+    with two rows of pillars, a steel column 3 m out from the west wall and a block with a
+    protruding corner; the reference is its ``wall_loop`` path, 1.4 m from the walls at 1 m, all
+    the way round with the wall on the left. There is no goal observation: the vehicle has to
+    find the wall with its laser.
+
+    ## Action Space
+
+{spec.ACTION_SPACE}
+
+    ## Observation Space
+
+{spec.OBSERVATION_SPACE}
+
+    ## Rewards
+
+    A sum of named terms (each also ``info["reward_<term>"]``), per step of ``dt`` seconds, with
+    ``s`` the arc length along the path and ``d`` the offset from it:
+    ``alive = alive_bonus dt``; ``progress = progress_weight (s - s_prev)``;
+    ``speed = -speed_weight |v_path - target_speed| dt``; ``offset = -offset_weight |d| dt``;
+    ``height = -height_weight |h - h_path| dt``; ``heading = -heading_weight (1 - cos(psi -
+    psi_path)) dt``; ``action = -action_weight |a - a_prev|^2``; ``crash = -crash_penalty``
+    (see :mod:`uav_envs.tasks.wall_follow`).
+
+    ## Starting State
+
+    The plan's ``wall_follow`` pose (1.4 m from the west wall, facing north along it), perturbed
+    uniformly by up to 0.2 m and 0.2 rad; level, at rest, at the airframe's hover trim.
+
+    ## Episode End
+
+{spec.episode_end(", and when the loop is completed", MAX_EPISODE_STEPS)}
+
+    ``info["is_success"]``: the loop has been completed.
+
+{spec.INFO.format(success=", ``is_success``")}
+
+    ## Arguments
+
+    ``gymnasium.make("uav_envs/QuadWallFollow-v0", **kwargs)`` forwards these keywords:
+
+{spec.COMMON_ARGUMENTS.format(plan="hall_pillars")}
+    target_speed: Speed to hold along the wall [m/s] (default 0.5).
+    progress_weight, speed_weight, offset_weight, height_weight, heading_weight, action_weight,
+        alive_bonus, crash_penalty: The reward weights above (>= 0).
+
+{spec.ERRORS}
+
+    ## Version History
+
+{spec.VERSION_HISTORY}
+    """
+
+    def __init__(
+        self,
+        airframe: str = "quadrotor",
+        floor_plan: str | Path | FloorPlan = "hall_pillars",
+        laser: str | None = "default",
+        camera: str | None = None,
+        imu: str = "default",
+        height_laser: bool = False,
+        noise: bool | float = True,
+        wind: float = 0.0,
+        domain_randomization: Any = False,
+        control_hz: float = 50.0,
+        physics_hz: float | None = None,
+        render_mode: str | None = None,
+        target_speed: float = 0.5,
+        progress_weight: float = 1.0,
+        speed_weight: float = 0.5,
+        offset_weight: float = 1.0,
+        height_weight: float = 1.0,
+        heading_weight: float = 0.5,
+        action_weight: float = 0.01,
+        alive_bonus: float = 1.0,
+        crash_penalty: float = 50.0,
+    ) -> None:
+        kwargs = dict(locals())
+        kwargs.pop("self")
+        kwargs.pop("__class__", None)
+        task = WallFollowTask(
+            target_speed=target_speed,
+            progress_weight=progress_weight,
+            speed_weight=speed_weight,
+            offset_weight=offset_weight,
+            height_weight=height_weight,
+            heading_weight=heading_weight,
+            action_weight=action_weight,
+            alive_bonus=alive_bonus,
+            crash_penalty=crash_penalty,
+        )
+        super().__init__(
+            task,
+            kwargs,
+            airframe=airframe,
+            floor_plan=floor_plan,
+            laser=laser,
+            camera=camera,
+            imu=imu,
+            height_laser=height_laser,
+            noise=noise,
+            wind=wind,
+            domain_randomization=domain_randomization,
+            control_hz=control_hz,
+            physics_hz=physics_hz,
+            render_mode=render_mode,
+        )
