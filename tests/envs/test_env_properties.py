@@ -153,16 +153,9 @@ def _rss_bytes() -> int:
     return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-# A new floor plan every episode means a new PyBullet world every reset; World creation and
-# closing currently keeps about 100 kB per world (outside this package), hence the xfail.
+# A new floor plan every episode means a new PyBullet world every reset (slower, hence slow).
 _RESET_IDS = [
-    pytest.param(
-        i,
-        marks=[pytest.mark.slow, pytest.mark.xfail(reason="World create/close keeps ~100 kB a world")],
-    )
-    if "Navigate" in i
-    else i
-    for i in sorted(uav_envs.ENVIRONMENTS)
+    pytest.param(i, marks=pytest.mark.slow) if "Navigate" in i else i for i in sorted(uav_envs.ENVIRONMENTS)
 ]
 
 

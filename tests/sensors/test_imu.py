@@ -395,3 +395,19 @@ def test_ig500n_attitude_error_statistics_at_rest() -> None:
     # Static accuracy 0.5 deg read as 3 sigma (clipped there, which trims the spread by ~1 %).
     assert np.allclose(np.std(errors, axis=0), 0.5 * DEG / 3.0, rtol=0.1)
     assert np.all(np.abs(errors) <= 0.5 * DEG + 1e-6)
+
+
+def test_dcm_renormalisation_is_orthonormal_and_close_to_the_polar_factor() -> None:
+    from scipy.spatial.transform import Rotation
+
+    from uav_envs.sensors.imu import _orthonormalise
+
+    rng = np.random.default_rng(3)
+    for k in range(20):
+        exact = Rotation.random(random_state=k).as_matrix()
+        drift = 1e-4 * rng.standard_normal((3, 3))
+        r = _orthonormalise(exact + drift)
+        u, _, vt = np.linalg.svd(exact + drift)
+        assert np.allclose(r.T @ r, np.eye(3), atol=1e-7)
+        assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-7)
+        assert np.abs(r - u @ vt).max() < np.abs(drift).max() * 2

@@ -48,6 +48,7 @@ from uav_envs.tasks.crash import CrashRules, crash_reason
 from uav_envs.vehicles.base import Airframe
 from uav_envs.vehicles.wind import GustModel
 from uav_envs.world import Contact, World, WorldError
+from uav_envs.world.scene import BoxShape
 
 Obs = dict[str, NDArray[Any]]
 
@@ -94,6 +95,8 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}  # noqa: RUF012
+    #: PyBullet collision shape of the plan's boxes (see :class:`~uav_envs.world.World`).
+    box_shape: BoxShape = "mesh"
 
     def __init__(
         self,
@@ -185,7 +188,14 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         if self.world is not None:
             self.world.close()
         try:
-            self.world = World(plan, timestep=1.0 / self.physics_hz, gui=self.render_mode == "human")
+            gui = self.render_mode == "human"
+            self.world = World(
+                plan,
+                timestep=1.0 / self.physics_hz,
+                gui=gui,
+                box_shape=self.box_shape,
+                floor_texture=gui or "camera" in self.suite.sensors,
+            )
         except WorldError as exc:
             if self.render_mode == "human":
                 raise WorldError(

@@ -14,6 +14,7 @@ from uav_envs.envs.config import EnvConfigError
 from uav_envs.maps import FloorPlan
 from uav_envs.maps.generator import MAX_SIZE, generate_floor_plan
 from uav_envs.tasks.navigate import NavigateTask
+from uav_envs.world.scene import BoxShape
 
 #: Time limit of the registered ids [steps at 50 Hz].
 MAX_EPISODE_STEPS = 3000
@@ -80,6 +81,9 @@ class NavigateEnv(UavEnv):
 
 {spec.VERSION_HISTORY}
     """
+
+    # A new world is built every episode: GEOM_BOX shapes are freed with it, meshes are not.
+    box_shape: BoxShape = "box"
 
     def __init__(
         self,

@@ -330,8 +330,23 @@ def wrap_angle(a: float) -> float:
 
 
 def _orthonormalise(r: FloatArray) -> FloatArray:
-    u, _, vt = np.linalg.svd(r)
-    return u @ vt
+    """Re-orthonormalise a nearly orthonormal 3 x 3 matrix (a DCM after a few updates).
+
+    The first two columns share their non-orthogonality equally, the third is their cross
+    product, and each column is scaled to unit length: the usual DCM renormalisation. It differs
+    from the nearest rotation (the polar factor from an SVD) by less than the drift it removes,
+    which after one filter update is tiny, at a quarter of the cost.
+    """
+    (a0, b0, _), (a1, b1, _), (a2, b2, _) = r.tolist()
+    half_err = 0.5 * (a0 * b0 + a1 * b1 + a2 * b2)
+    x0, x1, x2 = a0 - half_err * b0, a1 - half_err * b1, a2 - half_err * b2
+    y0, y1, y2 = b0 - half_err * a0, b1 - half_err * a1, b2 - half_err * a2
+    nx = 1.0 / math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    ny = 1.0 / math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    x0, x1, x2 = x0 * nx, x1 * nx, x2 * nx
+    y0, y1, y2 = y0 * ny, y1 * ny, y2 * ny
+    z0, z1, z2 = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    return np.array([[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]])
 
 
 # ----------------------------------------------------------------------------- error models

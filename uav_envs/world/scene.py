@@ -93,7 +93,10 @@ def create_static_body(
         client: A ``BulletClient``.
         solid: The primitive.
         rgba: Visual colour.
-        box_shape: ``"mesh"`` (exact triangle mesh) or ``"box"`` (``GEOM_BOX``) for boxes.
+        box_shape: ``"mesh"``: exact triangle meshes (the prism of a cylinder, as the fast caster
+            sees it); ``"box"``: PyBullet's primitives, ``GEOM_BOX`` and ``GEOM_CYLINDER`` (the
+            true circle, up to the prism's sagitta from what the fast caster sees), which
+            PyBullet frees with the world.
     """
     position, orientation = solid_pose(solid)
     height = solid.z_max - solid.z_min
@@ -108,6 +111,8 @@ def create_static_body(
         raise TypeError(f"unsupported solid {type(solid).__name__}")
     if isinstance(solid, Box) and box_shape == "box":
         collision = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
+    elif isinstance(solid, Cylinder) and box_shape == "box":
+        collision = client.createCollisionShape(client.GEOM_CYLINDER, radius=solid.radius, height=height)
     elif box_shape in ("box", "mesh"):
         vertices, indices = _local_mesh(solid)
         collision = client.createCollisionShape(
@@ -149,21 +154,23 @@ def box_collision_shape(client: Any, half_extents: list[float], box_shape: BoxSh
 
 
 def create_floor_body(
-    client: Any, solid: Box, plan: FloorPlan, box_shape: BoxShape = "mesh"
+    client: Any, solid: Box, plan: FloorPlan, box_shape: BoxShape = "mesh", textured: bool = True
 ) -> tuple[int, int]:
     """Create the floor slab with a textured top face.
 
     The texture is written to a temporary PNG for ``loadTexture`` and the file is removed
-    straight after.
+    straight after. Without a camera nothing sees it, and drawing it is most of the cost of
+    building a world, so ``textured=False`` leaves the floor plain grey.
 
     Args:
         client: A ``BulletClient``.
         solid: The plan's floor box (kind ``"floor"``).
         plan: The plan, for :func:`~uav_envs.maps.texture.floor_texture`.
         box_shape: Collision shape kind, as for :func:`create_static_body`.
+        textured: Put the floor texture on the top face.
 
     Returns:
-        ``(body id, texture id)``.
+        ``(body id, texture id)``; the texture id is ``-1`` for an untextured floor.
     """
     position, orientation = solid_pose(solid)
     height = solid.z_max - solid.z_min
@@ -175,6 +182,18 @@ def create_floor_body(
         collision = client.createCollisionShape(
             client.GEOM_MESH, vertices=vertices, indices=indices, flags=client.GEOM_FORCE_CONCAVE_TRIMESH
         )
+    if not textured:
+        half = [0.5 * solid.length, 0.5 * solid.width, 0.5 * height]
+        visual = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.6, 0.6, 1.0])
+        body = client.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=collision,
+            baseVisualShapeIndex=visual,
+            basePosition=position,
+            baseOrientation=orientation,
+        )
+        client.setCollisionFilterGroupMask(body, -1, STATIC_GROUP, -1)
+        return int(body), -1
     x0, x1, y0, y1 = floor_extent(plan)
     top = 0.5 * height
     # The quad's corners in the body frame (PyBullet axes, y = -y_ned), and the texture

@@ -120,6 +120,22 @@ class _ShapeCache:
         return self._cache[key]
 
 
+class CachedBulletClient(BulletClient):
+    """A ``BulletClient`` that binds each PyBullet function to its client once.
+
+    ``BulletClient.__getattr__`` builds a new ``functools.partial`` (after an ``inspect`` check)
+    on every attribute access; a physics step makes dozens of such calls. Here the bound function
+    is stored on the instance the first time, so later accesses are plain attribute lookups.
+    ``disconnect`` is not cached, so that it still marks the client as gone.
+    """
+
+    def __getattr__(self, name: str) -> Any:
+        attribute = super().__getattr__(name)
+        if name != "disconnect" and not name.startswith("__"):
+            self.__dict__[name] = attribute
+        return attribute
+
+
 class World:
     """One PyBullet world holding a floor plan's static geometry and the bodies flying in it.
 
@@ -134,7 +150,11 @@ class World:
         box_shape: PyBullet collision shape of box solids and moving boxes: ``"mesh"`` (their exact
             triangle mesh, the default: PyBullet's ray test then agrees with the fast caster to
             float precision) or ``"box"`` (``GEOM_BOX``, whose iterative ray test is off by up to
-            about 1 mm on a few per cent of rays; see :mod:`uav_envs.world.scene`).
+            about 1 mm on a few per cent of rays; see :mod:`uav_envs.world.scene`). Mesh shapes
+            built from vertices are never freed by PyBullet (about 100 kB per world), so code
+            that builds many worlds, one per episode, should use ``"box"``.
+        floor_texture: Texture the floor (for cameras and the GUI); without it the world
+            builds several times faster.
 
     Raises:
         WorldError: If ``gui`` is requested without a display, or PyBullet cannot connect.
@@ -155,6 +175,7 @@ class World:
         timestep: float = 1.0 / DEFAULT_PHYSICS_HZ,
         gui: bool = False,
         box_shape: BoxShape = "mesh",
+        floor_texture: bool = True,
     ) -> None:
         if isinstance(timestep, bool) or not isinstance(timestep, int | float) or not math.isfinite(timestep):
             raise ValueError(f"timestep must be a finite number of seconds, got {timestep!r}")
@@ -175,7 +196,9 @@ class World:
         self._solid_of_body: dict[int, Solid] = {}
         for solid in self.plan.solids:
             if solid.kind == "floor" and isinstance(solid, Box):
-                body, self.floor_texture_id = create_floor_body(self.client, solid, self.plan, box_shape)
+                body, self.floor_texture_id = create_floor_body(
+                    self.client, solid, self.plan, box_shape, textured=floor_texture
+                )
             else:
                 body = create_static_body(self.client, solid, solid_colour(solid, self.plan), box_shape)
             self._solid_of_body[body] = solid
@@ -199,7 +222,7 @@ class World:
         else:
             mode = pybullet.DIRECT
         try:
-            client = BulletClient(connection_mode=mode)
+            client = CachedBulletClient(connection_mode=mode)
         except pybullet.error as exc:  # pragma: no cover - depends on the machine
             raise WorldError(f"cannot connect to PyBullet ({'GUI' if gui else 'DIRECT'}): {exc}") from exc
         if client._client < 0:  # pragma: no cover - depends on the machine
