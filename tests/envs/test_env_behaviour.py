@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -211,18 +212,19 @@ def test_render_draws_the_vehicle_on_the_plan() -> None:
         env.close()
 
 
-def test_record_video_writes_a_file(tmp_path: pytest.TempPathFactory) -> None:
+def test_record_video_writes_a_file(tmp_path: Path) -> None:
     pytest.importorskip("moviepy")
     from gymnasium.wrappers import RecordVideo
 
-    env = RecordVideo(_make("uav_envs/QuadHover-v0", render_mode="rgb_array"), str(tmp_path))
+    env = RecordVideo(_make("uav_envs/QuadHover-v0", render_mode="rgb_array"), str(tmp_path / "videos"))
     try:
         env.reset(seed=0)
         for _ in range(10):
             env.step(np.zeros(4, np.float32))
     finally:
         env.close()
-    assert list(tmp_path.glob("*.mp4"))
+    (video,) = (tmp_path / "videos").glob("*.mp4")
+    assert video.stat().st_size > 1000
 
 
 def test_only_the_time_limit_truncates() -> None:
