@@ -1,0 +1,168 @@
+"""The interface every classical agent shares, and the info view that keeps sensor-only agents honest.
+
+An agent is a stateful policy over the raw environment: :meth:`Agent.reset` starts an episode and
+:meth:`Agent.act` maps one observation (and the step's ``info``) to the four normalised sticks
+``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]`` (DESIGN.md, "Conventions").
+
+Each agent declares what it measures (:data:`Measures`):
+
+- ``"sensors"``: only the observation (laser, IMU, barometer) and the sensor timing keys of
+  ``info``, as the thesis flew them. Such an agent must never read the ground truth
+  ``info["state"]``; :func:`info_view` hands it a :class:`SensorInfoView` in which that key does
+  not exist and raises :class:`OracleAccessError` on access.
+- ``"oracle"``: the ground truth ``info["state"]`` is available, which separates control quality
+  from estimation quality.
+
+:func:`run_agent_step` is the one place where an agent meets ``info``; the evaluation tool and the
+tests go through it.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Iterator, Mapping
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from uav_envs.frames import FloatArray
+
+#: What an agent measures: the thesis's sensors only, or the ground truth state.
+Measures = Literal["sensors", "oracle"]
+#: The airframes of the suite.
+AirframeName = Literal["coaxial", "quadrotor"]
+
+#: The key of the ground-truth state in ``info`` (DESIGN.md).
+STATE_KEY = "state"
+
+
+class AgentError(ValueError):
+    """An agent was built or used with invalid input; the message names what was wrong."""
+
+
+class OracleAccessError(KeyError):
+    """A sensor-only agent tried to read the ground-truth ``info["state"]``."""
+
+    def __str__(self) -> str:  # KeyError would print the repr of its argument
+        return str(self.args[0]) if self.args else "oracle access"
+
+
+class SensorInfoView(Mapping[str, Any]):
+    """A read-only view of a step's ``info`` without the ground truth.
+
+    Every key but ``"state"`` reads through to the wrapped dictionary. ``"state"`` is not in the
+    view (``"state" in view`` is ``False``, iteration skips it), and ``view["state"]`` or
+    ``view.get("state")`` raises :class:`OracleAccessError` naming the agent, so that a
+    sensor-only agent that reaches for the truth fails loudly instead of silently cheating.
+
+    Example:
+        >>> view = SensorInfoView({"t": 0.5, "state": {}}, agent="demo")
+        >>> view["t"], "state" in view, sorted(view)
+        (0.5, False, ['t'])
+
+    Args:
+        info: The environment's ``info`` dictionary (not copied).
+        agent: Name of the agent, for the error message.
+    """
+
+    def __init__(self, info: Mapping[str, Any], agent: str = "agent") -> None:
+        self._info = info
+        self._agent = agent
+
+    def _refuse(self) -> OracleAccessError:
+        return OracleAccessError(
+            f"agent {self._agent!r} measures 'sensors' only and may not read info[{STATE_KEY!r}] "
+            "(the ground truth); declare it 'oracle' or estimate the state from the observation"
+        )
+
+    def __getitem__(self, key: str) -> Any:
+        if key == STATE_KEY:
+            raise self._refuse()
+        return self._info[key]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """``info.get`` for every key but ``"state"``, which raises :class:`OracleAccessError`."""
+        if key == STATE_KEY:
+            raise self._refuse()
+        return self._info.get(key, default)
+
+    def __contains__(self, key: object) -> bool:
+        return key != STATE_KEY and key in self._info
+
+    def __iter__(self) -> Iterator[str]:
+        return (k for k in self._info if k != STATE_KEY)
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+    def __repr__(self) -> str:
+        return f"SensorInfoView({sorted(self)!r})"
+
+
+class Agent(ABC):
+    """A classical agent: ``reset(seed=None)`` then ``act(obs, info) -> sticks`` each step.
+
+    Subclasses set the class attributes :attr:`measures` and :attr:`airframe` and implement
+    :meth:`reset` and :meth:`act`.
+    """
+
+    #: What the agent reads: ``"sensors"`` or ``"oracle"``.
+    measures: ClassVar[Measures]
+    #: The airframe the agent flies.
+    airframe: AirframeName
+    #: Registry name, set by :func:`baselines.agents.make_agent` (class name otherwise).
+    name: str = ""
+
+    @abstractmethod
+    def reset(self, seed: int | None = None) -> None:
+        """Start an episode: forget filters and integrators.
+
+        Args:
+            seed: Seed for any randomness of the agent (the classical agents have none).
+        """
+
+    @abstractmethod
+    def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
+        """Sticks for one control step.
+
+        Args:
+            obs: The environment's observation dictionary.
+            info: The step's ``info`` (a :class:`SensorInfoView` for sensor-only agents).
+
+        Returns:
+            ``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]``, shape ``(4,)``.
+        """
+
+
+def info_view(agent: Agent, info: Mapping[str, Any]) -> Mapping[str, Any]:
+    """What ``agent`` may see of ``info``: all of it for oracle agents, a :class:`SensorInfoView` otherwise.
+
+    Raises:
+        AgentError: If the agent declares neither ``"sensors"`` nor ``"oracle"``.
+    """
+    measures = getattr(agent, "measures", None)
+    if measures == "oracle":
+        return info
+    if measures == "sensors":
+        return SensorInfoView(info, agent.name or type(agent).__name__)
+    raise AgentError(
+        f"agent {type(agent).__name__} must declare measures 'sensors' or 'oracle', got {measures!r}"
+    )
+
+
+def run_agent_step(agent: Agent, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
+    """Ask ``agent`` for its sticks, giving it only what it declares to measure.
+
+    Returns:
+        The sticks as float32, clipped to ``[-1, 1]``, shape ``(4,)``.
+
+    Raises:
+        OracleAccessError: If a sensor-only agent reads ``info["state"]``.
+        AgentError: If the agent returns something other than four finite numbers.
+    """
+    action = np.asarray(agent.act(obs, info_view(agent, info)), dtype=np.float64)
+    if action.shape != (4,) or not np.all(np.isfinite(action)):
+        raise AgentError(
+            f"agent {agent.name or type(agent).__name__} must return 4 finite sticks, got {action!r}"
+        )
+    return np.clip(action, -1.0, 1.0).astype(np.float32)

@@ -1,0 +1,251 @@
+"""Names of the classical agents, what each measures, and how each is built from its environment.
+
+Each :class:`AgentSpec` says which airframe and task kind the agent flies, what it measures
+(``"sensors"`` or ``"oracle"``), which registered environment it belongs to by default, and how it
+is built from an environment (:func:`make_agent`). The factories read only configuration and the
+mission from ``env.unwrapped`` (see :mod:`baselines.agents.envinfo`), never the vehicle state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from baselines.agents import envinfo
+from baselines.agents.base import Agent, AgentError, AirframeName, Measures
+from baselines.agents.hover import CornerHoverAgent, OracleHoverAgent, corner_heading, corner_walls
+from baselines.agents.simple_control import StickController
+from baselines.agents.waypoints import WaypointAgent
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """A registered agent.
+
+    Attributes:
+        name: Registry name.
+        airframe: ``"quadrotor"`` or ``"coaxial"``.
+        task: Task kind it flies: ``"hover"``, ``"waypoints"`` or ``"wall_follow"``.
+        measures: ``"sensors"`` or ``"oracle"``.
+        env_id: Its default registered environment.
+        description: One line.
+        factory: Builds the agent for an environment.
+    """
+
+    name: str
+    airframe: AirframeName
+    task: str
+    measures: Measures
+    env_id: str
+    description: str
+    factory: Callable[[Any], Agent]
+
+
+def _uses_complementary_imu(env: Any) -> bool:
+    from uav_envs.sensors.imu import ComplementaryAttitudeSpec
+
+    imu = envinfo.sensor(env, "imu")
+    return isinstance(getattr(getattr(imu, "spec", None), "attitude", None), ComplementaryAttitudeSpec)
+
+
+def _hover_mission(env: Any) -> tuple[np.ndarray, Any]:
+    """Hover point (NED) and the corner's two walls from the task's goal in the plan."""
+    task = envinfo.task(env)
+    plan = envinfo.plan(env)
+    name = getattr(task, "goal_name", None)
+    if name not in plan.goals:
+        raise AgentError(f"the task names no goal of plan {plan.name!r} (goal_name={name!r})")
+    gx, gy, gh = plan.goals[name]
+    walls = corner_walls(plan.wall_lines(gh), (gx, gy))
+    return np.array([gx, gy, -gh], dtype=np.float64), walls
+
+
+def _controller(env: Any, kind: str) -> StickController:
+    return StickController(envinfo.airframe_name(env), envinfo.control_dt(env), kind)
+
+
+def _sensor_hover(env: Any, kind: str = "thesis") -> Agent:
+    target, walls = _hover_mission(env)
+    return CornerHoverAgent(
+        envinfo.airframe_name(env),  # type: ignore[arg-type]
+        envinfo.control_dt(env),
+        envinfo.laser_geometry(env),
+        walls,
+        target,
+        envinfo.baro_p0(env),
+        controller=_controller(env, kind),
+        tilt_filter=_uses_complementary_imu(env),
+    )
+
+
+def _oracle_hover(env: Any, kind: str = "thesis") -> Agent:
+    target, walls = _hover_mission(env)
+    return OracleHoverAgent(
+        envinfo.airframe_name(env),  # type: ignore[arg-type]
+        envinfo.control_dt(env),
+        target,
+        corner_heading(walls),
+        controller=_controller(env, kind),
+    )
+
+
+def _waypoints(env: Any, kind: str = "thesis") -> Agent:
+    task = envinfo.task(env)
+    plan = envinfo.plan(env)
+    name = getattr(task, "path_name", None)
+    if name not in plan.waypoints:
+        raise AgentError(f"the task names no waypoint path of plan {plan.name!r} (path_name={name!r})")
+    return WaypointAgent(
+        envinfo.airframe_name(env),  # type: ignore[arg-type]
+        envinfo.control_dt(env),
+        plan.waypoints[name],
+        controller=_controller(env, kind),
+    )
+
+
+def _wall_follow(env: Any, kind: str = "thesis") -> Agent:
+    from baselines.agents.wall_follow import make_wall_follower
+
+    return make_wall_follower(env, controller=_controller(env, kind))
+
+
+def _simple(factory: Callable[..., Agent]) -> Callable[[Any], Agent]:
+    def build(env: Any) -> Agent:
+        return factory(env, "simple")
+
+    return build
+
+
+_SPECS: list[AgentSpec] = []
+
+
+def _add(*args: Any) -> None:
+    _SPECS.append(AgentSpec(*args))
+
+
+_THESIS_COAX = "thesis dual loop (4.5-4.6)"
+_THESIS_QUAD = "thesis RPT (5.9)-(5.14)"
+_LQR = "simple hover LQR, not the thesis's"
+for _af, _prefix, _env, _ctl in (
+    ("coaxial", "coaxial", "Coaxial", _THESIS_COAX),
+    ("quadrotor", "quadrotor", "Quad", _THESIS_QUAD),
+):
+    _add(
+        f"{_prefix}-hover-sensors",
+        _af,
+        "hover",
+        "sensors",
+        f"uav_envs/{_env}Hover-v0",
+        f"corner hover on laser wall fits, IMU and barometer; {_ctl}",
+        _sensor_hover,
+    )
+    _add(
+        f"{_prefix}-hover-oracle",
+        _af,
+        "hover",
+        "oracle",
+        f"uav_envs/{_env}Hover-v0",
+        f"corner hover on the ground-truth state (control quality alone); {_ctl}",
+        _oracle_hover,
+    )
+    _add(
+        f"{_prefix}-wallfollow-sensors",
+        _af,
+        "wall_follow",
+        "sensors",
+        f"uav_envs/{_env}WallFollow-v0",
+        f"left wall at 1.4 m, potential field (7.1)-(7.4) and local-wall reference, laser odometry; {_ctl}",
+        _wall_follow,
+    )
+_add(
+    "quadrotor-waypoints-oracle",
+    "quadrotor",
+    "waypoints",
+    "oracle",
+    "uav_envs/QuadWaypoints-v0",
+    f"tracking of the rectangular waypoint path on the ground-truth state (section 5.6); {_THESIS_QUAD}",
+    _waypoints,
+)
+_add(
+    "coaxial-hover-sensors-lqr",
+    "coaxial",
+    "hover",
+    "sensors",
+    "uav_envs/CoaxialHover-v0",
+    f"as coaxial-hover-sensors with a {_LQR}",
+    _simple(_sensor_hover),
+)
+_add(
+    "coaxial-hover-oracle-lqr",
+    "coaxial",
+    "hover",
+    "oracle",
+    "uav_envs/CoaxialHover-v0",
+    f"as coaxial-hover-oracle with a {_LQR}",
+    _simple(_oracle_hover),
+)
+_add(
+    "coaxial-wallfollow-sensors-lqr",
+    "coaxial",
+    "wall_follow",
+    "sensors",
+    "uav_envs/CoaxialWallFollow-v0",
+    f"as coaxial-wallfollow-sensors with a {_LQR}",
+    _simple(_wall_follow),
+)
+
+#: Agent name -> spec, in listing order.
+AGENTS: dict[str, AgentSpec] = {s.name: s for s in _SPECS}
+
+
+def agent_spec(name: str) -> AgentSpec:
+    """The spec of a registered agent.
+
+    Raises:
+        AgentError: For an unknown name; the message lists the known ones.
+    """
+    if name not in AGENTS:
+        raise AgentError(f"unknown agent {name!r}; known agents: {', '.join(AGENTS)}")
+    return AGENTS[name]
+
+
+def make_agent(name: str, env: Any) -> Agent:
+    """Build a registered agent for an environment.
+
+    Args:
+        name: Registry name (:data:`AGENTS`).
+        env: The environment (a ``gymnasium.Env``, wrapped or not), created but not necessarily reset.
+
+    Raises:
+        AgentError: For an unknown name, or an environment of another airframe than the agent's.
+    """
+    spec = agent_spec(name)
+    airframe = envinfo.airframe_name(env)
+    if airframe != spec.airframe:
+        raise AgentError(
+            f"agent {name!r} flies the {spec.airframe} but the environment is a {airframe}; "
+            f"pick a {airframe} agent (see --list-agents)"
+        )
+    agent = spec.factory(env)
+    agent.name = name
+    if agent.measures != spec.measures:
+        raise AgentError(f"agent {name!r} is registered as {spec.measures!r} but measures {agent.measures!r}")
+    return agent
+
+
+def default_agent(env_id: str) -> str:
+    """The first registered agent whose default environment is ``env_id``.
+
+    Raises:
+        AgentError: If none is registered for it.
+    """
+    for spec in AGENTS.values():
+        if spec.env_id == env_id:
+            return spec.name
+    raise AgentError(f"no agent is registered for environment {env_id!r}; pass --agent")
+
+
+__all__ = ["AGENTS", "AgentSpec", "agent_spec", "default_agent", "make_agent"]

@@ -1,0 +1,386 @@
+"""Wall following on the laser and the IMU (thesis sections 4.7 and 7.2).
+
+The vehicle keeps the wall on its left at a set distance (1.4 m, section 4.7) and flies along it at
+a set speed, turning at walls ahead and going round protruding corners and pillars with no map
+and no position (chapter 7: "only relies on local laser scanner measurements").
+
+Guidance, each scan, in the level heading frame (x forward, y right):
+
+- the potential field of chapter 7 with the planner of :mod:`baselines.planning`
+  (:class:`~baselines.planning.WallFollowingPlanner`, (7.1)-(7.3) with (7.4)) gives the direction
+  of travel: the attraction of the virtual target ahead on the wall's side minus the repulsion of
+  every return;
+- the distance to the followed structure is held with the local-wall reference of (4.65)-(4.67)
+  (:func:`baselines.control.reference.wall_following_reference`):
+  the returns on the wall's side nearest to the vehicle (a soft minimum over the left and front
+  sector, which is the wall beside, the wall ahead at a corner, or the corner point when going
+  round it) give the distance ``d`` and its direction ``n``; the position reference is
+  ``(d - r) n`` (``r`` = 1.4 m) and the velocity reference ``v_R t`` along the structure,
+  ``t`` being ``n`` turned towards the direction of travel;
+- the heading follows the direction of travel.
+
+Velocity, needed by the controllers, comes from a Kalman filter driven by the IMU acceleration
+and updated by the translation between consecutive scans (point-to-line ICP,
+:func:`~baselines.agents.sensing.match_scans`) in the directions the scene constrains; heading
+changes come from the gyros. Height from the barometer (6.22).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from baselines.agents import envinfo
+from baselines.agents.base import Agent, AgentError, AirframeName, Measures
+from baselines.agents.sensing import (
+    LaserGeometry,
+    PositionVelocityFilter,
+    TiltFilter,
+    baro_height,
+    match_scans,
+    wrap,
+)
+from baselines.agents.simple_control import StickController
+from baselines.control.reference import WallLine, wall_following_reference
+from uav_envs.frames import FloatArray
+
+
+def rot2(angle: float) -> FloatArray:
+    """2-D rotation by ``angle`` [rad] in the ``(x, y)`` plane, shape ``(2, 2)``."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def nearest_structure(
+    points: ArrayLike, side: str = "left", sector: tuple[float, float] = (-2.8, 0.35), softness: float = 0.15
+) -> tuple[float, FloatArray] | None:
+    """Distance and unit direction of the nearest structure on the followed side.
+
+    A soft minimum: returns within ``0.6 m`` of the nearest one are weighted by
+    ``exp(-(r - r_min) / softness)``, so that at a corner the direction turns smoothly from the
+    wall beside to the wall ahead.
+
+    Args:
+        points: Levelled returns, heading frame ``(x, y)`` [m], shape ``(k, 2)``.
+        side: ``"left"`` or ``"right"``; for ``"right"`` the sector is mirrored.
+        sector: Bearings considered for the left side, ``(low, high)`` [rad] (``atan2(y, x)``).
+        softness: Length scale of the soft minimum [m].
+
+    Returns:
+        ``(d, n)`` with ``d`` [m] and ``n`` (2,) the unit vector towards the structure, or ``None``
+        without returns in the sector.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if side not in ("left", "right"):
+        raise AgentError(f"side must be 'left' or 'right', got {side!r}")
+    if side == "right":
+        p = p * np.array([1.0, -1.0])
+    b = np.arctan2(p[:, 1], p[:, 0])
+    r = np.hypot(p[:, 0], p[:, 1])
+    sel = (b >= sector[0]) & (b <= sector[1]) & (r > 0.05)
+    if not np.any(sel):
+        return None
+    p, r = p[sel], r[sel]
+    r_min = float(np.min(r))
+    near = r < r_min + 0.6
+    w = np.exp(-(r[near] - r_min) / softness)
+    n = (w[:, None] * (p[near] / r[near, None])).sum(axis=0)
+    n = n / max(float(np.hypot(*n)), 1e-9)
+    # Distance along n (the perpendicular distance for a straight wall, whatever the bearings).
+    d = float(np.sum(w * (p[near] @ n)) / np.sum(w))
+    if side == "right":
+        n = n * np.array([1.0, -1.0])
+    return d, n
+
+
+class WallFollowAgent(Agent):
+    """Follow the wall on one side at a set distance and speed, on laser, IMU and barometer only.
+
+    Args:
+        airframe: ``"quadrotor"`` or ``"coaxial"``.
+        dt: Control period [s].
+        laser: Geometry of the laser.
+        p0: Barometer floor pressure [Pa].
+        distance: Distance to hold from the wall [m] (1.4 m, section 4.7).
+        speed: Speed along the wall [m/s].
+        height: Height to hold [m].
+        side: ``"left"`` or ``"right"``.
+        controller: Stick controller (default: the thesis's of the airframe).
+        tilt_filter: Re-filter the IMU's roll and pitch (ArduIMU).
+        use_planner: Take the direction of travel from the potential field of chapter 7
+            (:class:`~baselines.planning.WallFollowingPlanner`) where the structure is far; with
+            ``False`` only the local-wall reference steers.
+        hold_time: Time to hover beside the wall before moving off [s].
+        ramp_time: Time over which the speed reference ramps up to ``speed`` [s].
+        slow_distance: The speed reference falls linearly to 30 % as a wall straight ahead comes
+            within ``distance + slow_distance`` [m].
+    """
+
+    measures: ClassVar[Measures] = "sensors"
+
+    def __init__(
+        self,
+        airframe: AirframeName,
+        dt: float,
+        laser: LaserGeometry,
+        p0: float,
+        distance: float = 1.4,
+        speed: float = 0.5,
+        height: float = 1.0,
+        side: str = "left",
+        controller: Any = None,
+        tilt_filter: bool = False,
+        use_planner: bool = True,
+        hold_time: float = 0.0,
+        ramp_time: float = 2.0,
+        slow_distance: float = 1.5,
+    ) -> None:
+        if airframe not in ("quadrotor", "coaxial"):
+            raise AgentError(f"unknown airframe {airframe!r}")
+        if not (distance > 0.0 and speed >= 0.0 and height > 0.0):
+            raise AgentError(
+                f"distance and height must be positive, speed >= 0; got {distance}, {speed}, {height}"
+            )
+        if side not in ("left", "right"):
+            raise AgentError(f"side must be 'left' or 'right', got {side!r}")
+        self.airframe = airframe
+        self.dt = float(dt)
+        self.laser = laser
+        self.p0 = float(p0)
+        self.distance = float(distance)
+        self.speed = float(speed)
+        self.height = float(height)
+        self.side = side
+        self.controller = controller if controller is not None else StickController(airframe, dt)
+        self.hold_time = float(hold_time)
+        self.ramp_time = float(ramp_time)
+        self.slow_distance = float(slow_distance)
+        self.tilt = TiltFilter(dt) if tilt_filter else None
+        self.planner: Any = None
+        if use_planner:
+            from baselines.planning import WallFollowingPlanner
+
+            self.planner = WallFollowingPlanner(side=side, max_range=laser.max_range)  # type: ignore[arg-type]
+        # Body-frame beam angles for the planner (the mount may mirror them, section 3.7).
+        dirs = np.column_stack([np.cos(laser.angles), np.sin(laser.angles), np.zeros_like(laser.angles)])
+        body = dirs @ laser.mount_rotation.T
+        self.body_angles = np.arctan2(body[:, 1], body[:, 0])
+        # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more.
+        self.horizontal = PositionVelocityFilter(
+            dt, n_axes=2, accel_sigma=3.0 if tilt_filter else 1.0, position_sigma=0.05
+        )
+        self.vertical = PositionVelocityFilter(dt, n_axes=1, accel_sigma=0.8, position_sigma=0.12)
+        self.odometry_sigma = 0.02
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        """Forget the filters and the last scan."""
+        self.controller.reset()
+        if self.tilt is not None:
+            self.tilt.reset()
+        self.horizontal.reset(np.zeros(2))
+        self.vertical.reset()
+        self.yaw = 0.0  # gyro-integrated heading of the odometry frame [rad]
+        self.laser_time = -math.inf
+        self.key_points: FloatArray | None = None
+        self.key_yaw = 0.0
+        self.key_position = np.zeros(2)
+        self.key_time = 0.0
+        self.rejections = 0
+        self.t = 0.0
+        self.t0: float | None = None
+        self.reference = (np.zeros(2), np.zeros(2), 0.0)
+        self.last: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------------------ guidance
+    def guidance(self, points: FloatArray, ranges: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        """Position reference relative to the vehicle, velocity reference and heading change.
+
+        Args:
+            points: Levelled returns, heading frame [m], shape ``(k, 2)``.
+            ranges: The raw scan [m] (for the planner).
+
+        Returns:
+            ``(p_r (2,), v_r (2,), dpsi)`` in the heading frame [m, m/s, rad].
+        """
+        sign = -1.0 if self.side == "left" else 1.0
+        found = nearest_structure(points, self.side)
+        travel: FloatArray | None = None
+        if self.planner is not None:
+            cmd = self.planner.plan(ranges, self.body_angles, 0.0)
+            v = np.asarray(cmd.velocity, dtype=np.float64)
+            if float(np.hypot(*v)) > 1e-6:
+                travel = v / float(np.hypot(*v))
+        if found is None:
+            # Nothing on the wall's side: head for it, diagonally forward.
+            direction = travel if travel is not None else np.array([1.0, sign]) / math.sqrt(2.0)
+            heading = math.atan2(float(direction[1]), float(direction[0]))
+            return np.zeros(2), self._speed_now() * direction, float(np.clip(heading, -0.6, 0.6))
+        d, n = found
+        # Along the structure, keeping it on the followed side (left: n turned by +90 deg in (x, y)).
+        t = np.array([-n[1], n[0]]) if self.side == "left" else np.array([n[1], -n[0]])
+        if d > self.distance + 1.0 and travel is not None:
+            t = travel  # far from everything: the potential field leads back to a wall
+        turn = math.atan2(float(t[1]), float(t[0]))
+        slow = 0.5 + 0.5 * max(0.0, math.cos(turn))
+        # Slow down before a wall ahead, so that the turn at an inside corner starts in time.
+        ahead = points[(points[:, 0] > 0.0) & (np.abs(points[:, 1]) < 0.5)]
+        if len(ahead):
+            gap = float(np.min(ahead[:, 0])) - self.distance
+            slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
+        # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
+        # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
+        near = WallLine(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
+        ref = wall_following_reference(near, self.distance, self._speed_now() * slow, 0.0)
+        offset = float(np.clip(d - self.distance, -0.6, 0.6)) - (d - self.distance)
+        p_ref = np.asarray(ref.position[:2]) + offset * n  # the distance error limited to 0.6 m
+        return p_ref, np.asarray(ref.velocity[:2]), float(np.clip(turn, -0.6, 0.6))
+
+    def _speed_now(self) -> float:
+        """Speed reference: zero while holding, then ramping up to the set speed [m/s]."""
+        tau = self.t - (self.t0 if self.t0 is not None else self.t) - self.hold_time
+        if tau <= 0.0:
+            return 0.0
+        return self.speed * min(1.0, tau / self.ramp_time) if self.ramp_time > 0.0 else self.speed
+
+    # -------------------------------------------------------------------------------- acting
+    def _new_laser(self, info: Mapping[str, Any]) -> bool:
+        times = info.get("sample_time", {})
+        t = float(times.get("laser", math.nan)) if isinstance(times, Mapping) else math.nan
+        if math.isnan(t):
+            return True
+        if t > self.laser_time + 1e-9:
+            self.laser_time = t
+            return True
+        return False
+
+    def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
+        """Sticks from laser, IMU and barometer (never reads ``info["state"]``)."""
+        imu = np.asarray(obs["imu"], dtype=np.float64)
+        f, rates, att = imu[0:3], imu[3:6], imu[6:9].copy()
+        if self.tilt is not None:
+            att[0], att[1] = self.tilt.update(rates, float(att[0]), float(att[1]))
+        roll, pitch = float(att[0]), float(att[1])
+        self.t = float(info.get("t", self.t + self.dt))
+        if self.t0 is None:
+            self.t0 = self.t
+        # Heading of the odometry frame from the gyros, (4.2).
+        self.yaw = wrap(
+            self.yaw
+            + self.dt * (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / max(math.cos(pitch), 0.1)
+        )
+        euler = np.array([roll, pitch, self.yaw])
+        acc = PositionVelocityFilter.ned_acceleration(f, euler)
+        self.horizontal.predict(acc[:2])
+        if self.vertical.initialised:
+            self.vertical.predict([-acc[2]])
+        self.vertical.update([baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0)])
+        if "laser" not in obs:
+            raise AgentError("the wall follower needs a laser observation")
+        if self._new_laser(info):
+            ranges = np.asarray(obs["laser"], dtype=np.float64)
+            points = self.laser.level_points(ranges, roll, pitch)
+            self._odometry(points)
+            self.reference = self.guidance(points, ranges)
+        p_ref, v_ref, dpsi = self.reference
+        v_h = rot2(-self.yaw) @ self.horizontal.velocity  # odometry frame -> heading frame
+        h = float(self.vertical.position[0])
+        vh = float(self.vertical.velocity[0])
+        self.last = {"p_ref": p_ref, "v_ref": v_ref, "dpsi": dpsi, "velocity": v_h, "height": h}
+        return self.controller.command(
+            np.array([0.0, 0.0, -h]),
+            np.array([v_h[0], v_h[1], -vh]),
+            np.array([roll, pitch, 0.0]),
+            rates,
+            np.array([p_ref[0], p_ref[1], -self.height]),
+            np.array([v_ref[0], v_ref[1], 0.0]),
+            (0.0, 0.0),
+            dpsi,
+        )
+
+    def _odometry(self, points: FloatArray) -> None:
+        """Fuse the translation from a keyframe scan into the position and velocity filter.
+
+        Each scan is matched against a keyframe (an earlier scan with the filter's position and
+        the gyro heading at its time); the match measures the position in the directions that the
+        scene constrains. A keyframe is replaced after 1 m or 0.3 rad of motion, or when a match
+        fails, so that the displacement measured is large against the range noise.
+        """
+        kf = self.horizontal.kf
+        if self.key_points is None:
+            self._new_key(points)
+            return
+        d_yaw = wrap(self.yaw - self.key_yaw)
+        r_key = rot2(self.key_yaw)
+        guess = r_key.T @ (self.horizontal.position - self.key_position)
+        m = match_scans(self.key_points, points, d_yaw, guess)
+        if m is None:  # the filter's guess may be off: try again from no motion, wider pairing
+            m = match_scans(self.key_points, points, d_yaw, (0.0, 0.0), max_pair_distance=0.8)
+        if m is None:
+            self._new_key(points)
+            return
+        measured = self.key_position + r_key @ m.translation  # odometry frame
+        w, vecs = np.linalg.eigh(m.information)
+        for i in range(2):
+            if w[i] < 1.0 / self.odometry_sigma**2:  # too weakly constrained by the scene
+                continue
+            e = r_key @ vecs[:, i]
+            h = np.array([[e[0], 0.0, e[1], 0.0]])
+            rr = self.odometry_sigma**2 + 1.0 / w[i]
+            innovation = float(e @ measured) - float((h @ kf.x)[0, 0])
+            s = float((h @ kf.P @ h.T)[0, 0]) + rr
+            if innovation * innovation > 16.0 * s and self.rejections < 3:  # a mismatch: 4-sigma gate
+                self.rejections += 1
+                continue
+            if self.rejections >= 3:  # the filter has lost the scene: trust the match again
+                kf.P = kf.P + np.diag([0.25, 1.0, 0.25, 1.0])
+                s = float((h @ kf.P @ h.T)[0, 0]) + rr
+            self.rejections = 0
+            k = (kf.P @ h.T) / s
+            kf.x = kf.x + k * innovation
+            i_kh = np.eye(4) - k @ h
+            kf.P = i_kh @ kf.P @ i_kh.T + rr * (k @ k.T)
+        moved = float(np.hypot(*(self.horizontal.position - self.key_position)))
+        if moved > 1.0 or abs(d_yaw) > 0.3 or self.t - self.key_time > 0.5:
+            self._new_key(points)
+
+    def _new_key(self, points: FloatArray) -> None:
+        self.key_points = points
+        self.key_time = self.t
+        self.key_yaw = self.yaw
+        self.key_position = self.horizontal.position.copy()
+
+
+def make_wall_follower(env: Any, **kwargs: Any) -> WallFollowAgent:
+    """The wall follower for an environment: its laser, barometer, control period and task speed.
+
+    Args:
+        env: A wall-following environment.
+        **kwargs: Passed on to :class:`WallFollowAgent`.
+    """
+    from uav_envs.sensors.imu import ComplementaryAttitudeSpec
+
+    task = envinfo.task(env)
+    imu = envinfo.sensor(env, "imu")
+    complementary = isinstance(
+        getattr(getattr(imu, "spec", None), "attitude", None), ComplementaryAttitudeSpec
+    )
+    path = task.path() if hasattr(task, "path") else None
+    height = 1.0 if path is None else float(-np.asarray(path)[0, 2])
+    kwargs.setdefault("speed", float(getattr(task, "target_speed", 0.5)))
+    kwargs.setdefault("height", height)
+    kwargs.setdefault("tilt_filter", complementary)
+    if complementary:
+        kwargs.setdefault("hold_time", 2.0)
+        kwargs.setdefault("ramp_time", 6.0)
+    return WallFollowAgent(
+        envinfo.airframe_name(env),  # type: ignore[arg-type]
+        envinfo.control_dt(env),
+        envinfo.laser_geometry(env),
+        envinfo.baro_p0(env),
+        **kwargs,
+    )

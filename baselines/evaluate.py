@@ -1,0 +1,447 @@
+"""``uav-evaluate``: fly a classical agent in a registered environment and report how well it flew.
+
+Example (a bare ``uav-evaluate`` flies the coaxial helicopter's sensor-only corner hover)::
+
+    uav-evaluate --env uav_envs/QuadHover-v0 --agent quadrotor-hover-sensors --episodes 3 \\
+        --duration 60 --json hover.json --plot hover.png
+
+It prints a table of per-episode metrics and their summary (:mod:`baselines.metrics`), writes a
+top-down trajectory plot (:mod:`baselines.plotting`), and on request a JSON file
+``{"env_id", "agent", "episodes": [...], "summary": {...}}`` and an mp4 video of the first
+episode (frames of ``render_mode="rgb_array"``, written with OpenCV). Sensor-only agents get
+``info`` without the ground truth (:func:`baselines.agents.run_agent_step`); the metrics are
+computed from the ground truth the environment reports.
+
+See ``docs/evaluation.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+import uav_envs  # noqa: F401  (registers the environments)
+from baselines import metrics
+from baselines.agents import AGENTS, Agent, AgentError, default_agent, make_agent, run_agent_step
+
+#: What a bare ``uav-evaluate`` flies: the thesis's coaxial corner hover (section 4.7).
+DEFAULT_ENV = "uav_envs/CoaxialHover-v0"
+
+
+class EvaluationError(ValueError):
+    """Bad command-line input (unknown environment, agent or option value)."""
+
+
+@dataclass
+class EpisodeLog:
+    """Ground truth and outcome of one episode.
+
+    Attributes:
+        seed: Reset seed.
+        t: Times [s], shape ``(n,)``.
+        position: NED positions [m], shape ``(n, 3)``.
+        velocity: NED velocities [m/s], shape ``(n, 3)``.
+        episode_return: Sum of rewards.
+        success: ``info["is_success"]`` at the end (False where the task has none).
+        collision: Whether it crashed or left the bounds.
+        crash_reason: The environment's reason, ``""`` if none.
+        terminated: Whether the episode terminated (rather than hit the time limit).
+        goal: Goal point NED [m] at the end, or ``None``.
+        reference: Reference path NED ``(k, 3)`` [m], or ``None``.
+    """
+
+    seed: int
+    t: list[float] = field(default_factory=list)
+    position: list[np.ndarray] = field(default_factory=list)
+    velocity: list[np.ndarray] = field(default_factory=list)
+    episode_return: float = 0.0
+    success: bool = False
+    collision: bool = False
+    crash_reason: str = ""
+    terminated: bool = False
+    goal: np.ndarray | None = None
+    reference: np.ndarray | None = None
+
+    def record(self, info: dict[str, Any]) -> None:
+        """Append one step's ground truth."""
+        st = info["state"]
+        self.t.append(float(info["t"]))
+        self.position.append(np.asarray(st["position"], dtype=np.float64))
+        self.velocity.append(np.asarray(st["velocity"], dtype=np.float64))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t (n,), position (n, 3), velocity (n, 3))``."""
+        return np.array(self.t), np.array(self.position), np.array(self.velocity)
+
+
+def task_kind(env: gymnasium.Env[Any, Any]) -> str:
+    """The task kind of an environment (``"hover"``, ``"waypoints"``, ``"wall_follow"``).
+
+    Raises:
+        EvaluationError: If its task is none of these.
+    """
+    name = getattr(getattr(env.unwrapped, "task", None), "name", None)
+    if name not in metrics.TASK_KINDS:
+        raise EvaluationError(f"cannot evaluate task {name!r}; known task kinds: {metrics.TASK_KINDS}")
+    return str(name)
+
+
+def run_episode(
+    env: gymnasium.Env[Any, Any],
+    agent: Agent,
+    seed: int,
+    frames: list[np.ndarray] | None = None,
+    every: int = 1,
+    on_step: Callable[[], None] | None = None,
+) -> EpisodeLog:
+    """Fly one episode.
+
+    Args:
+        env: The environment.
+        agent: The agent (sensor-only agents get no ``info["state"]``).
+        seed: Reset seed.
+        frames: If a list, rendered frames are appended (``render_mode="rgb_array"``).
+        every: Render every this many steps.
+        on_step: Called after every step (a progress bar's update).
+
+    Returns:
+        The :class:`EpisodeLog`.
+    """
+    log = EpisodeLog(seed)
+    obs, info = env.reset(seed=seed)
+    agent.reset(seed=seed)
+    log.record(info)
+    task = env.unwrapped.task  # type: ignore[attr-defined]
+    path = task.path()
+    log.reference = None if path is None else np.asarray(path, dtype=np.float64)
+    step = 0
+    while True:
+        action = run_agent_step(agent, obs, info)
+        obs, reward, terminated, truncated, info = env.step(action)
+        log.episode_return += float(reward)
+        log.record(info)
+        if info.get("collision") or info.get("out_of_bounds"):
+            log.collision = True
+            log.crash_reason = str(info.get("crash_reason") or "out of bounds")
+        if frames is not None and step % every == 0:
+            frame = env.render()
+            if frame is not None:
+                frames.append(np.asarray(frame))
+        step += 1
+        if on_step is not None:
+            on_step()
+        if terminated or truncated:
+            log.terminated = bool(terminated)
+            break
+    log.success = bool(info.get("is_success", False))
+    goal = task.goal_point()
+    log.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
+    return log
+
+
+def log_metrics(kind: str, log: EpisodeLog, settle_time: float = metrics.SETTLE_TIME) -> dict[str, Any]:
+    """Per-episode metrics of a log (see :func:`baselines.metrics.episode_metrics`)."""
+    t, p, v = log.arrays()
+    out: dict[str, Any] = {"seed": log.seed, "steps": len(t) - 1}
+    out.update(
+        metrics.episode_metrics(
+            kind, t, p, v, goal=log.goal, reference_path=log.reference, settle_time=settle_time
+        )
+    )
+    out["return"] = log.episode_return
+    out["success"] = log.success
+    out["collision"] = log.collision
+    out["crash_reason"] = log.crash_reason
+    return out
+
+
+def write_video(frames: Sequence[np.ndarray], path: str | Path, fps: float) -> Path:
+    """Write RGB frames ``(H, W, 3) uint8`` to an mp4 file with OpenCV.
+
+    Raises:
+        EvaluationError: If there are no frames or OpenCV cannot open the file.
+    """
+    import cv2
+
+    if not frames:
+        raise EvaluationError("no frames to write: the environment rendered nothing")
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    h, w = frames[0].shape[:2]
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter.fourcc(*"mp4v"), float(fps), (w, h))
+    if not writer.isOpened():
+        raise EvaluationError(f"OpenCV cannot write a video to {out}")
+    try:
+        for frame in frames:
+            writer.write(cv2.cvtColor(np.ascontiguousarray(frame[:, :, :3]), cv2.COLOR_RGB2BGR))
+    finally:
+        writer.release()
+    return out
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+_TABLE_KEYS: tuple[tuple[str, str, str], ...] = (
+    ("rms_position_error_m", "rms err [m]", "{:.3f}"),
+    ("max_position_error_m", "max err [m]", "{:.3f}"),
+    ("rms_height_error_m", "rms h err [m]", "{:.3f}"),
+    ("mean_speed_mps", "speed [m/s]", "{:.2f}"),
+    ("duration_s", "time [s]", "{:.1f}"),
+    ("return", "return", "{:.1f}"),
+)
+
+
+def format_table(episodes: Sequence[dict[str, Any]], summary: dict[str, Any]) -> str:
+    """A plain-text table: one row per episode and a summary row."""
+    keys = [k for k in _TABLE_KEYS if any(k[0] in e for e in episodes)]
+    head = ["episode", "seed"] + [k[1] for k in keys] + ["success", "collision"]
+    rows: list[list[str]] = []
+
+    def fmt(key: tuple[str, str, str], value: Any) -> str:
+        if value is None or (isinstance(value, float) and not math.isfinite(value)):
+            return "-"
+        return key[2].format(value)
+
+    for i, e in enumerate(episodes):
+        row = [str(i), str(e.get("seed", ""))] + [fmt(k, e.get(k[0])) for k in keys]
+        row += [
+            "yes" if e.get("success") else "no",
+            e.get("crash_reason") or ("yes" if e.get("collision") else "no"),
+        ]
+        rows.append(row)
+    srow = ["summary", ""] + [fmt(k, summary.get(k[0])) for k in keys]
+    srow += [f"{summary['success_rate']:.0%}", f"{summary['collision_rate']:.0%}"]
+    rows.append(srow)
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(head, widths, strict=True))]
+    lines.append("  ".join("-" * w for w in widths))
+    for r in rows[:-1]:
+        lines.append("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)))
+    lines.append("  ".join("-" * w for w in widths))
+    lines.append("  ".join(c.rjust(w) for c, w in zip(rows[-1], widths, strict=True)))
+    return "\n".join(lines)
+
+
+def list_agents() -> str:
+    """One line per registered agent: name, what it measures, airframe, task and default environment."""
+    width = max(len(n) for n in AGENTS)
+    return "\n".join(
+        f"{s.name:<{width}}  {s.measures:<7}  {s.airframe:<9}  {s.task:<11}  {s.env_id}  {s.description}"
+        for s in AGENTS.values()
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser of ``uav-evaluate``."""
+    p = argparse.ArgumentParser(
+        prog="uav-evaluate",
+        description="Fly a classical agent in a uav_envs environment and report its metrics.",
+    )
+    p.add_argument("--env", default=None, help=f"registered environment id (default {DEFAULT_ENV})")
+    p.add_argument("--agent", default=None, help="agent name (default: the environment's first agent)")
+    p.add_argument("--episodes", type=int, default=3, help="number of episodes (default 3)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode; episode i uses seed + i")
+    p.add_argument("--duration", type=float, default=None, help="episode time limit [s] (default: the env's)")
+    p.add_argument(
+        "--env-kwargs", default="{}", help="JSON keyword arguments for gymnasium.make, e.g. '{\"wind\": 0.3}'"
+    )
+    p.add_argument("--settle-time", type=float, default=metrics.SETTLE_TIME, help="settling time [s] (5)")
+    p.add_argument(
+        "--plot",
+        default="trajectory.png",
+        help="trajectory plot PNG ('' for none); hover tasks also get a close-up, <name>_zoom.png",
+    )
+    p.add_argument("--video", default=None, help="mp4 video of the first episode")
+    p.add_argument("--json", default=None, help="write the metrics as JSON to this file")
+    p.add_argument("--list-agents", action="store_true", help="list the agents and what they measure")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def check_env_id(env_id: str) -> None:
+    """Raise :class:`EvaluationError` listing the registered ids if ``env_id`` is not one."""
+    if env_id not in gymnasium.registry:
+        known = sorted(k for k in gymnasium.registry if k.startswith("uav_envs/"))
+        raise EvaluationError(f"unknown environment {env_id!r}; registered: {', '.join(known)}")
+
+
+def evaluate(
+    env_id: str,
+    agent_name: str,
+    episodes: int = 3,
+    seed: int = 0,
+    *,
+    duration: float | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    settle_time: float = metrics.SETTLE_TIME,
+    video: bool = False,
+    progress: bool = False,
+) -> tuple[dict[str, Any], list[EpisodeLog], list[np.ndarray], Any, float]:
+    """Run the episodes and compute the metrics.
+
+    Returns:
+        ``(report, logs, frames, plan, control_hz)`` with ``report`` the JSON document.
+
+    Raises:
+        EvaluationError: For an unknown environment or bad options.
+        AgentError: For an unknown agent or an airframe mismatch.
+    """
+    check_env_id(env_id)
+    if episodes < 1:
+        raise EvaluationError(f"--episodes must be at least 1, got {episodes}")
+    kwargs = dict(env_kwargs or {})
+    if video:
+        kwargs["render_mode"] = "rgb_array"
+    if duration is not None:
+        if not duration > 0.0:
+            raise EvaluationError(f"--duration must be positive, got {duration}")
+        hz = float(kwargs.get("control_hz", 50.0))
+        kwargs["max_episode_steps"] = max(1, round(duration * hz))
+    env = gymnasium.make(env_id, **kwargs)
+    try:
+        kind = task_kind(env)
+        agent = make_agent(agent_name, env)
+        logs: list[EpisodeLog] = []
+        frames: list[np.ndarray] = []
+        control_hz = float(env.unwrapped.control_hz)  # type: ignore[attr-defined]
+        every = max(1, round(control_hz / 25.0))
+        bar: Any = None
+        if progress:
+            from tqdm import tqdm
+
+            steps = getattr(env.spec, "max_episode_steps", None) if env.spec is not None else None
+            bar = tqdm(
+                total=None if steps is None else episodes * int(steps),
+                desc=f"{agent_name} on {env_id}",
+                unit="step",
+                file=sys.stderr,
+            )
+        try:
+            for i in range(episodes):
+                if bar is not None:
+                    bar.set_postfix_str(f"episode {i + 1}/{episodes}")
+                logs.append(
+                    run_episode(
+                        env,
+                        agent,
+                        seed + i,
+                        frames if (video and i == 0) else None,
+                        every,
+                        None if bar is None else bar.update,
+                    )
+                )
+        finally:
+            if bar is not None:
+                bar.close()
+        plan = env.unwrapped.plan  # type: ignore[attr-defined]
+    finally:
+        env.close()
+    per_episode = [log_metrics(kind, log, settle_time) for log in logs]
+    summary = metrics.summarize(per_episode)
+    report = {
+        "env_id": env_id,
+        "agent": agent_name,
+        "measures": AGENTS[agent_name].measures,
+        "task": kind,
+        "settle_time_s": settle_time,
+        "env_kwargs": {k: v for k, v in kwargs.items() if k != "render_mode"},
+        "episodes": per_episode,
+        "summary": summary,
+    }
+    return report, logs, frames, plan, control_hz / every
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``uav-evaluate`` (and ``python -m baselines.evaluate``).
+
+    Returns:
+        0 on success, 2 on bad input (the message goes to stderr).
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.list_agents:
+        print(list_agents())
+        return 0
+    env_id = args.env or DEFAULT_ENV
+    try:
+        env_kwargs = json.loads(args.env_kwargs)
+        if not isinstance(env_kwargs, dict):
+            raise EvaluationError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
+        check_env_id(env_id)
+        agent_name = args.agent or default_agent(env_id)
+        report, logs, frames, plan, fps = evaluate(
+            env_id,
+            agent_name,
+            args.episodes,
+            args.seed,
+            duration=args.duration,
+            env_kwargs=env_kwargs,
+            settle_time=args.settle_time,
+            video=args.video is not None,
+            progress=not args.no_progress,
+        )
+    except (EvaluationError, AgentError, json.JSONDecodeError) as exc:
+        print(f"uav-evaluate: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{agent_name} ({report['measures']}) on {env_id}, {len(logs)} episode(s)")
+    print(format_table(report["episodes"], report["summary"]))
+    if args.json:
+        out = Path(args.json)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(_jsonable(report), indent=2))
+        print(f"metrics written to {out}")
+    if args.plot:
+        from baselines.plotting import plot_trajectories
+
+        ref = logs[0].reference
+        goal = logs[0].goal if report["task"] == "hover" else None
+        height = 1.0 if ref is None else float(-ref[0, 2])
+        if goal is not None:
+            height = float(-goal[2])
+        written = plot_trajectories(
+            plan,
+            [log.arrays()[1] for log in logs],
+            args.plot,
+            reference=ref,
+            goal=goal,
+            title=f"{agent_name} on {env_id}",
+            height=height,
+        )
+        print(f"trajectory plot written to {written}")
+        if goal is not None:
+            from baselines.plotting import plot_hover_zoom
+
+            zoom = plot_hover_zoom(
+                [log.arrays()[1] for log in logs],
+                goal,
+                written.with_name(written.stem + "_zoom" + written.suffix),
+                title=f"{agent_name}: around the hover point",
+            )
+            print(f"close-up written to {zoom}")
+    if args.video:
+        written_video = write_video(frames, args.video, fps)
+        print(f"video written to {written_video}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
