@@ -27,13 +27,21 @@ ENVIRONMENTS: dict[str, tuple[str, str, int]] = {
 }
 
 
+#: Defaults of a registered id beyond its airframe's own equipment. The coaxial flies the
+#: 30 m hall with the 30 m scanner: with its own 4 m URG-04LX the hall leaves the motion along the
+#: wall unobserved (thesis section 6.2.1: the 4 m laser suits classrooms, not large halls); pass
+#: ``laser="URG-04LX"`` to fly it anyway.
+EXTRA_KWARGS: dict[str, dict[str, object]] = {
+    "uav_envs/CoaxialWallFollow-v0": {"laser": "UTM-30LX"},
+}
+
+
 def _register() -> None:
     for env_id, (entry_point, airframe, steps) in ENVIRONMENTS.items():
         if env_id in gymnasium.registry:
             continue
-        gymnasium.register(
-            id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs={"airframe": airframe}
-        )
+        kwargs = {"airframe": airframe, **EXTRA_KWARGS.get(env_id, {})}
+        gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs=kwargs)
 
 
 _register()
