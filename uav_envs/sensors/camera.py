@@ -60,9 +60,9 @@ from typing import Any
 import cv2
 import gymnasium
 import numpy as np
-import pybullet
 from numpy.typing import ArrayLike, NDArray
 
+from uav_envs.bullet import pybullet
 from uav_envs.frames import C_FLIP, FloatArray
 from uav_envs.sensors.base import Mount, Sensor, SensorContext, SensorError
 from uav_envs.sensors.presets import lookup_preset

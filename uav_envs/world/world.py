@@ -21,10 +21,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pybullet
 from numpy.typing import ArrayLike
-from pybullet_utils.bullet_client import BulletClient
 
+from uav_envs.bullet import BulletClient, pybullet, quiet_stdout
 from uav_envs.frames import (
     C_FLIP,
     GRAVITY,
@@ -222,7 +221,8 @@ class World:
         else:
             mode = pybullet.DIRECT
         try:
-            client = CachedBulletClient(connection_mode=mode)
+            with quiet_stdout():
+                client = CachedBulletClient(connection_mode=mode)
         except pybullet.error as exc:  # pragma: no cover - depends on the machine
             raise WorldError(f"cannot connect to PyBullet ({'GUI' if gui else 'DIRECT'}): {exc}") from exc
         if client._client < 0:  # pragma: no cover - depends on the machine
