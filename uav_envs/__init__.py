@@ -22,6 +22,7 @@ ENVIRONMENTS: dict[str, tuple[str, str, int]] = {
     "uav_envs/QuadWallFollow-v0": ("uav_envs.envs.wall_follow:WallFollowEnv", "quadrotor", 12000),
     "uav_envs/CoaxialWallFollow-v0": ("uav_envs.envs.wall_follow:WallFollowEnv", "coaxial", 12000),
     "uav_envs/QuadWaypoints-v0": ("uav_envs.envs.waypoints:WaypointsEnv", "quadrotor", 4500),
+    "uav_envs/CoaxialWaypoints-v0": ("uav_envs.envs.waypoints:WaypointsEnv", "coaxial", 4500),
     "uav_envs/QuadNavigate-v0": ("uav_envs.envs.navigate:NavigateEnv", "quadrotor", 3000),
     "uav_envs/CoaxialNavigate-v0": ("uav_envs.envs.navigate:NavigateEnv", "coaxial", 3000),
 }

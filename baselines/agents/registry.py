@@ -160,15 +160,19 @@ for _af, _prefix, _env, _ctl in (
         f"left wall at 1.4 m, potential field (7.1)-(7.4) and local-wall reference, laser odometry; {_ctl}",
         _wall_follow,
     )
-_add(
-    "quadrotor-waypoints-oracle",
-    "quadrotor",
-    "waypoints",
-    "oracle",
-    "uav_envs/QuadWaypoints-v0",
-    f"tracking of the rectangular waypoint path on the ground-truth state (section 5.6); {_THESIS_QUAD}",
-    _waypoints,
-)
+for _af, _prefix, _env, _ctl in (
+    ("coaxial", "coaxial", "Coaxial", _THESIS_COAX),
+    ("quadrotor", "quadrotor", "Quad", _THESIS_QUAD),
+):
+    _add(
+        f"{_prefix}-waypoints-oracle",
+        _af,
+        "waypoints",
+        "oracle",
+        f"uav_envs/{_env}Waypoints-v0",
+        f"tracking of the rectangular waypoint path on the ground-truth state (section 5.6); {_ctl}",
+        _waypoints,
+    )
 _add(
     "coaxial-hover-sensors-lqr",
     "coaxial",

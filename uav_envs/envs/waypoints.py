@@ -1,4 +1,4 @@
-"""Waypoint flight environment: ``uav_envs/QuadWaypoints-v0``."""
+"""Waypoint flight environments: ``uav_envs/QuadWaypoints-v0`` and ``uav_envs/CoaxialWaypoints-v0``."""
 
 from __future__ import annotations
 
@@ -57,7 +57,8 @@ class WaypointsEnv(UavEnv):
 
     ## Arguments
 
-    ``gymnasium.make("uav_envs/QuadWaypoints-v0", **kwargs)`` forwards these keywords:
+    ``gymnasium.make("uav_envs/QuadWaypoints-v0", **kwargs)`` (and the coaxial id) forwards these
+    keywords:
 
 {spec.COMMON_ARGUMENTS.format(plan="lab_room")}
     path: Name of the plan's waypoint path (default ``"rectangle"``).
