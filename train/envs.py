@@ -1,0 +1,273 @@
+"""Environment construction for training: seeded copies, vectorisation, monitoring and normalisation."""
+
+from __future__ import annotations
+
+import pickle
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.wrappers import FilterObservation, FrameStackObservation
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
+
+import uav_envs  # noqa: F401  (registers the uav_envs ids, also in SubprocVecEnv workers)
+from train.wrappers import ActionRepeat, ObservationDelta
+
+VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
+
+
+RUN_CONFIG_NAME = "config.yaml"
+
+
+@dataclass(frozen=True)
+class EnvSettings:
+    """How to build the environment a policy sees: the registered id plus observation wrappers.
+
+    Attributes:
+        env_id: Gymnasium id.
+        env_kwargs: keyword arguments of ``gymnasium.make``.
+        obs_keys: Dict observation keys to keep (``FilterObservation``); ``None`` keeps all.
+        delta_keys: Dict entries whose per-step change is added as ``<key>_delta``
+            (:class:`train.wrappers.ObservationDelta`, after the key filter); ``None`` for none.
+        frame_stack: number of consecutive observations stacked (``FrameStackObservation``, padded
+            with the reset observation, applied last); 1 for none.
+        action_repeat: environment steps per policy action (:class:`train.wrappers.ActionRepeat`,
+            applied first, so the observation wrappers see the policy's steps); 1 for none.
+    """
+
+    env_id: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    obs_keys: tuple[str, ...] | None = None
+    delta_keys: tuple[str, ...] | None = None
+    frame_stack: int = 1
+    action_repeat: int = 1
+
+    def __post_init__(self) -> None:
+        if self.action_repeat < 1:
+            raise ValueError(f"action_repeat must be at least 1, got {self.action_repeat}")
+        if self.frame_stack < 1:
+            raise ValueError(f"frame_stack must be at least 1, got {self.frame_stack}")
+        if self.obs_keys is not None and len(self.obs_keys) == 0:
+            raise ValueError("obs_keys must name at least one key, or be None for all")
+
+    def make(self) -> gym.Env:
+        """Build one environment.
+
+        Returns:
+            ``gymnasium.make(env_id, **env_kwargs)`` with the observation wrappers.
+
+        Raises:
+            ValueError: if ``obs_keys`` names a key the observation space lacks.
+        """
+        env = gym.make(self.env_id, **self.env_kwargs)
+        if self.action_repeat > 1:
+            env = ActionRepeat(env, self.action_repeat)
+        if self.obs_keys is not None:
+            space = env.observation_space
+            have = list(space.spaces) if isinstance(space, gym.spaces.Dict) else []
+            missing = sorted(set(self.obs_keys) - set(have))
+            if missing:
+                env.close()
+                raise ValueError(f"{self.env_id}: obs_keys {missing} not in the observation keys {have}")
+            env = FilterObservation(env, list(self.obs_keys))
+        if self.delta_keys:
+            env = ObservationDelta(env, self.delta_keys)
+        if self.frame_stack > 1:
+            env = FrameStackObservation(env, self.frame_stack)
+        return env
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> EnvSettings:
+        """Settings from a mapping with ``env_id`` and the optional other fields.
+
+        Args:
+            data: e.g. a run's ``config.yaml``.
+
+        Returns:
+            The settings.
+        """
+        keys, deltas = data.get("obs_keys"), data.get("delta_keys")
+        return cls(
+            env_id=str(data["env_id"]),
+            env_kwargs=dict(data.get("env_kwargs") or {}),
+            obs_keys=None if keys is None else tuple(str(k) for k in keys),
+            delta_keys=None if deltas is None else tuple(str(k) for k in deltas),
+            frame_stack=int(data.get("frame_stack", 1)),
+            action_repeat=int(data.get("action_repeat", 1)),
+        )
+
+
+def find_run_config(model_path: str | Path) -> Path | None:
+    """The ``config.yaml`` of the run a saved model belongs to.
+
+    ``train.train`` writes it in the run folder; models lie there or one level down (``eval/``,
+    ``checkpoints/``).
+
+    Args:
+        model_path: path of the model file.
+
+    Returns:
+        The file, or ``None`` if neither the model's folder nor its parent has one.
+    """
+    folder = Path(model_path).resolve().parent
+    for candidate in (folder / RUN_CONFIG_NAME, folder.parent / RUN_CONFIG_NAME):
+        if candidate.exists():
+            return candidate
+    return None
+
+
+def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:
+    """One environment without observation wrappers, as ``gymnasium.make(env_id, **env_kwargs)``.
+
+    Args:
+        env_id: Gymnasium id.
+        env_kwargs: keyword arguments of the environment's constructor.
+
+    Returns:
+        The environment (with Gymnasium's default wrappers, such as the time limit).
+    """
+    return EnvSettings(env_id, dict(env_kwargs or {})).make()
+
+
+def _env_factory(settings: EnvSettings, seed: int) -> Callable[[], gym.Env]:
+    def factory() -> gym.Env:
+        env = settings.make()
+        # The first reset is seeded by the VecEnv (seed + rank); the spaces are seeded here.
+        env.action_space.seed(seed)
+        env.observation_space.seed(seed)
+        return env
+
+    return factory
+
+
+def normalized_obs_keys(space: gym.Space) -> list[str] | None:
+    """The Dict observation keys that ``VecNormalize`` should normalise.
+
+    Floating-point ``Box`` entries are normalised; images (``uint8``) and discrete entries are not.
+
+    Args:
+        space: the environment's observation space.
+
+    Returns:
+        The keys, sorted; ``None`` when the space is not a ``Dict``.
+    """
+    if not isinstance(space, gym.spaces.Dict):
+        return None
+    return sorted(
+        key
+        for key, sub in space.spaces.items()
+        if isinstance(sub, gym.spaces.Box) and np.issubdtype(sub.dtype, np.floating)
+    )
+
+
+def make_vec_env(
+    settings: EnvSettings,
+    n_envs: int,
+    seed: int,
+    monitor_path: str | Path | None = None,
+    normalize: Mapping[str, Any] | None = None,
+    gamma: float = 0.99,
+) -> VecEnv:
+    """Parallel, monitored and optionally normalised copies of one environment.
+
+    Copy ``k`` is first reset with seed ``seed + k``. ``SubprocVecEnv`` runs the copies in worker
+    processes when ``n_envs > 1``; ``DummyVecEnv`` runs a single copy in this process.
+
+    Args:
+        settings: the environment and its observation wrappers.
+        n_envs: number of copies, at least 1.
+        seed: seed of the first copy.
+        monitor_path: where ``VecMonitor`` writes its episode log (``.monitor.csv`` is appended);
+            ``None`` keeps the episode statistics in memory only.
+        normalize: ``VecNormalize`` keyword arguments, or ``None`` for raw observations and rewards.
+        gamma: discount of the algorithm, used by ``VecNormalize`` to scale rewards.
+
+    Returns:
+        The vectorised environment.
+
+    Raises:
+        ValueError: if ``n_envs < 1``.
+    """
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be at least 1, got {n_envs}")
+    factories = [_env_factory(settings, seed + k) for k in range(n_envs)]
+    venv: VecEnv = SubprocVecEnv(factories) if n_envs > 1 else DummyVecEnv(factories)
+    venv.seed(seed)
+    venv = VecMonitor(venv, filename=None if monitor_path is None else str(monitor_path))
+    if normalize is not None:
+        kwargs = {"norm_obs_keys": normalized_obs_keys(venv.observation_space), **normalize, "gamma": gamma}
+        if isinstance(venv.observation_space, gym.spaces.Box) and not np.issubdtype(
+            venv.observation_space.dtype, np.floating
+        ):
+            kwargs["norm_obs"] = False
+        venv = VecNormalize(venv, **kwargs)
+    return venv
+
+
+def vecnormalize_path(model_path: str | Path) -> Path:
+    """Where the normalisation statistics of a saved model lie.
+
+    ``DIR/name.zip`` has ``DIR/name_vecnormalize.pkl``; a checkpoint ``DIR/rl_model_<n>_steps.zip``
+    has ``DIR/rl_model_vecnormalize_<n>_steps.pkl`` (the names ``CheckpointCallback`` writes).
+
+    Args:
+        model_path: path of the model file, with or without ``.zip``.
+
+    Returns:
+        The statistics path (which may not exist: a model trained without normalisation has none).
+    """
+    path = Path(model_path)
+    stem = path.name[:-4] if path.name.endswith(".zip") else path.name
+    match = re.fullmatch(r"(.*)_(\d+)_steps", stem)
+    if match:
+        return path.with_name(f"{match.group(1)}_vecnormalize_{match.group(2)}_steps.pkl")
+    return path.with_name(stem + VECNORMALIZE_SUFFIX)
+
+
+def space_shapes(space: gym.Space) -> dict[str, tuple[int, ...]] | tuple[int, ...] | None:
+    """The keys and shapes of an observation space, for checking that a saved policy fits an environment.
+
+    Bounds are left out: ``VecNormalize`` rewrites those of the image entries it normalises.
+
+    Args:
+        space: observation space.
+
+    Returns:
+        ``{key: shape}`` for a ``Dict`` space, else its shape.
+    """
+    if isinstance(space, gym.spaces.Dict):
+        return {key: tuple(sub.shape or ()) for key, sub in space.spaces.items()}
+    return None if space.shape is None else tuple(space.shape)
+
+
+def load_vecnormalize(path: str | Path, observation_space: gym.Space) -> VecNormalize:
+    """Load saved ``VecNormalize`` statistics for normalising single observations.
+
+    The statistics are frozen (``training = False``) and reward normalisation is off.
+
+    Args:
+        path: the ``.pkl`` file written by ``VecNormalize.save``.
+        observation_space: observation space of the environment the policy will act in.
+
+    Returns:
+        The statistics, detached from any environment; use ``normalize_obs``.
+
+    Raises:
+        ValueError: if the statistics were saved for observations of other keys or shapes.
+    """
+    with open(path, "rb") as f:
+        stats = pickle.load(f)
+    if not isinstance(stats, VecNormalize):
+        raise ValueError(f"{path}: not VecNormalize statistics (got {type(stats).__name__})")
+    if space_shapes(stats.observation_space) != space_shapes(observation_space):
+        raise ValueError(
+            f"{path}: statistics saved for observation space {stats.observation_space}, "
+            f"the environment has {observation_space}"
+        )
+    stats.training = False
+    stats.norm_reward = False
+    return stats

@@ -1,0 +1,453 @@
+"""Run a policy on seeded episodes and report return, success rate and episode length.
+
+Episode ``i`` starts with ``env.reset(seed=seed + i)``, so a trained policy and the baselines (random
+sticks, zero sticks) meet the same start states::
+
+    python -m train.evaluate_policy --env uav_envs/QuadHover-v0 --model runs/x/final_model.zip \
+        --episodes 10 --seed 1000 --json result.json
+    python -m train.evaluate_policy --env uav_envs/QuadHover-v0 --policy random --episodes 10 --seed 1000
+
+The episode loop is :func:`run_episodes`; :func:`load_policy`, :func:`random_policy` and
+:func:`zero_policy` build the policies it takes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+
+if TYPE_CHECKING:
+    from train.envs import EnvSettings
+
+# A policy maps one (unbatched) observation to one action.
+Policy = Callable[[Any], np.ndarray]
+# Builds the policy for one episode from its seed (so that random baselines are reproducible).
+PolicyFactory = Callable[[int], Policy]
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One evaluated episode.
+
+    Attributes:
+        seed: the seed passed to ``env.reset``.
+        episode_return: sum of the rewards (undiscounted, unnormalised).
+        length: number of environment steps (underlying steps where ``train.wrappers.ActionRepeat``
+            holds each action for several).
+        success: ``info["is_success"]`` at the last step, ``None`` when the task reports none.
+        terminated: whether the episode ended by termination (crash, leaving the map, success)
+            rather than truncation.
+    """
+
+    seed: int
+    episode_return: float
+    length: int
+    success: bool | None
+    terminated: bool
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Statistics over episodes.
+
+    Attributes:
+        n_episodes: number of episodes.
+        mean_return: mean episode return.
+        std_return: population standard deviation of the episode return.
+        success_rate: fraction of successful episodes, ``None`` when the task reports no success.
+        mean_length: mean episode length [steps].
+        seeds: the reset seeds, in order.
+        returns: the episode returns, in order.
+    """
+
+    n_episodes: int
+    mean_return: float
+    std_return: float
+    success_rate: float | None
+    mean_length: float
+    seeds: list[int]
+    returns: list[float]
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int, max_steps: int | None = None) -> EpisodeResult:
+    """Run one episode from ``env.reset(seed=seed)`` until termination or truncation.
+
+    Args:
+        env: the environment (not vectorised).
+        policy: maps an observation to an action.
+        seed: reset seed.
+        max_steps: stop after this many environment steps even without truncation (``None``:
+            the environment's own time limit ends the episode).
+
+    Returns:
+        The episode's result.
+
+    Raises:
+        ValueError: if ``max_steps`` is given and not positive.
+    """
+    if max_steps is not None and max_steps < 1:
+        raise ValueError(f"max_steps must be positive, got {max_steps}")
+    obs, info = env.reset(seed=seed)
+    total, length = 0.0, 0
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += float(reward)
+        length += int(info.get("env_steps", 1))  # ActionRepeat reports its underlying steps
+        if max_steps is not None and length >= max_steps:
+            break
+    success = info.get("is_success")
+    return EpisodeResult(
+        seed=seed,
+        episode_return=total,
+        length=length,
+        success=None if success is None else bool(success),
+        terminated=bool(terminated),
+    )
+
+
+def run_episodes(
+    env: gym.Env,
+    policy: Policy | PolicyFactory,
+    seeds: Sequence[int],
+    *,
+    per_episode: bool = False,
+    max_steps: int | None = None,
+) -> list[EpisodeResult]:
+    """Run one episode per seed, episode ``i`` from ``env.reset(seed=seeds[i])``.
+
+    Args:
+        env: the environment (not vectorised).
+        policy: maps an observation to an action; with ``per_episode=True``, a function of the
+            episode's seed returning such a policy.
+        seeds: reset seeds.
+        per_episode: whether ``policy`` is a factory called once per episode.
+        max_steps: optional step cap per episode (see :func:`run_episode`).
+
+    Returns:
+        The results, in the order of ``seeds``.
+
+    Raises:
+        ValueError: if ``seeds`` is empty.
+    """
+    if len(seeds) == 0:
+        raise ValueError("seeds must not be empty")
+    results = []
+    for seed in seeds:
+        act: Policy = policy(int(seed)) if per_episode else policy  # type: ignore[assignment]
+        results.append(run_episode(env, act, int(seed), max_steps=max_steps))
+    return results
+
+
+def summarize(results: Sequence[EpisodeResult]) -> Summary:
+    """Mean and spread of a list of episode results.
+
+    Args:
+        results: at least one episode.
+
+    Returns:
+        The summary; the success rate counts only episodes that report success.
+
+    Raises:
+        ValueError: if ``results`` is empty.
+    """
+    if not results:
+        raise ValueError("results must not be empty")
+    returns = np.array([r.episode_return for r in results], dtype=float)
+    flags = [r.success for r in results if r.success is not None]
+    return Summary(
+        n_episodes=len(results),
+        mean_return=float(returns.mean()),
+        std_return=float(returns.std()),
+        success_rate=float(np.mean(flags)) if flags else None,
+        mean_length=float(np.mean([r.length for r in results])),
+        seeds=[r.seed for r in results],
+        returns=[float(x) for x in returns],
+    )
+
+
+def zero_policy(action_space: gym.Space) -> Policy:
+    """Zero sticks: the action at the centre of the box (all zeros for ``Box(-1, 1)``).
+
+    Args:
+        action_space: the environment's action space, a ``Box``.
+
+    Returns:
+        A policy that ignores its observation.
+
+    Raises:
+        ValueError: if the action space is not a ``Box``.
+    """
+    if not isinstance(action_space, gym.spaces.Box):
+        raise ValueError(f"zero policy needs a Box action space, got {action_space}")
+    centre = ((action_space.low + action_space.high) / 2).astype(action_space.dtype)
+    return lambda obs: centre.copy()
+
+
+def random_policy(action_space: gym.Space) -> PolicyFactory:
+    """Uniformly random actions, reproducible per episode.
+
+    Args:
+        action_space: the environment's action space.
+
+    Returns:
+        A factory: for an episode seed ``s`` it returns a policy sampling from a copy of the action
+        space seeded with ``s``.
+    """
+    import copy
+
+    def factory(seed: int) -> Policy:
+        space = copy.deepcopy(action_space)
+        space.seed(seed)
+        return lambda obs: space.sample()
+
+    return factory
+
+
+def detect_algo(model_path: str | Path) -> str:
+    """The algorithm of a saved model, from the policy class stored in the file.
+
+    Args:
+        model_path: the ``.zip`` written by ``model.save``.
+
+    Returns:
+        The algorithm name (``ppo``, ``sac``, ``a2c``, ``td3``).
+
+    Raises:
+        ValueError: if the policy class belongs to none of them.
+    """
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(model_path, load_data=True, device="cpu")
+    data = data or {}
+    module = getattr(data.get("policy_class"), "__module__", "")
+    if module.endswith("sac.policies"):
+        return "sac"
+    if module.endswith("td3.policies"):
+        return "td3"
+    if module.endswith("common.policies"):  # actor-critic policies: PPO clips, A2C does not
+        return "ppo" if "clip_range" in data else "a2c"
+    raise ValueError(f"{model_path}: cannot tell the algorithm from policy module {module!r}; give --algo")
+
+
+def load_policy(
+    model_path: str | Path,
+    env: gym.Env,
+    algo: str | None = None,
+    vecnormalize: str | Path | None = None,
+    deterministic: bool = True,
+) -> Policy:
+    """A saved stable-baselines3 model as a policy, with its observation normalisation.
+
+    Args:
+        model_path: the ``.zip`` written by ``model.save``.
+        env: environment the policy will act in (for the observation space check).
+        algo: algorithm name (``ppo``, ``sac``, ...); ``None`` reads it from the file (:func:`detect_algo`).
+        vecnormalize: ``VecNormalize`` statistics; ``None`` looks beside the model
+            (:func:`train.envs.vecnormalize_path`) and uses none if there is no file there.
+        deterministic: act with the distribution's mode rather than sampling.
+
+    Returns:
+        A policy: normalise the observation, then ``model.predict``.
+
+    Raises:
+        FileNotFoundError: if the model or an explicitly given statistics file is missing.
+        ValueError: if the algorithm is unknown or cannot be detected, or the model was trained on
+            observations of other keys or shapes than ``env`` gives.
+    """
+    from train.config import algorithm_classes
+    from train.envs import load_vecnormalize, space_shapes, vecnormalize_path
+
+    path = Path(model_path)
+    if not path.exists() and path.with_suffix(".zip").exists():
+        path = path.with_suffix(".zip")
+    if not path.exists():
+        raise FileNotFoundError(f"no model at {path}")
+    classes = algorithm_classes()
+    name = detect_algo(path) if algo is None else algo
+    if name not in classes:
+        raise ValueError(f"unknown algorithm {name!r}; choose one of {sorted(classes)}")
+    model = classes[name].load(path, device="cpu")
+    if space_shapes(model.observation_space) != space_shapes(env.observation_space):
+        raise ValueError(
+            f"{path} was trained on observations {model.observation_space}, the environment gives "
+            f"{env.observation_space}; build it with the run's settings (its config.yaml)"
+        )
+
+    stats_path = Path(vecnormalize) if vecnormalize is not None else vecnormalize_path(path)
+    if vecnormalize is not None and not stats_path.exists():
+        raise FileNotFoundError(f"no VecNormalize statistics at {stats_path}")
+    stats = load_vecnormalize(stats_path, env.observation_space) if stats_path.exists() else None
+
+    def policy(obs: Any) -> np.ndarray:
+        if stats is not None:
+            obs = stats.normalize_obs(obs)
+        action, _ = model.predict(obs, deterministic=deterministic)
+        return np.asarray(action)
+
+    return policy
+
+
+def evaluate(
+    settings: EnvSettings,
+    policy_name: str,
+    episodes: int,
+    seed: int,
+    model: str | Path | None = None,
+    algo: str | None = None,
+) -> Summary:
+    """Evaluate a saved model or a baseline policy on seeds ``seed, ..., seed + episodes - 1``.
+
+    Args:
+        settings: the environment and the observation wrappers the model was trained with
+            (:class:`train.envs.EnvSettings`; baselines ignore the wrappers' effect).
+        policy_name: ``model``, ``random`` or ``zero``.
+        episodes: number of episodes.
+        seed: first reset seed.
+        model: model path, required for ``policy_name == "model"``.
+        algo: algorithm of the model (optional).
+
+    Returns:
+        The summary.
+
+    Raises:
+        ValueError: for an unknown policy name, a missing model path or ``episodes < 1``.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    if policy_name not in ("model", "random", "zero"):
+        raise ValueError(f"unknown policy {policy_name!r}; choose model, random or zero")
+    if policy_name == "model" and model is None:
+        raise ValueError("the model policy needs a model path")
+    env = settings.make()
+    try:
+        seeds = [seed + i for i in range(episodes)]
+        if policy_name == "model":
+            assert model is not None
+            results = run_episodes(env, load_policy(model, env, algo=algo), seeds)
+        elif policy_name == "random":
+            results = run_episodes(env, random_policy(env.action_space), seeds, per_episode=True)
+        else:
+            results = run_episodes(env, zero_policy(env.action_space), seeds)
+    finally:
+        env.close()
+    return summarize(results)
+
+
+def settings_for(env_id: str, model: str | Path | None, run_config: str | Path | None = None) -> EnvSettings:
+    """The environment settings to evaluate with: those of the model's run, else the bare id.
+
+    Args:
+        env_id: Gymnasium id given by the user.
+        model: model path (its run's ``config.yaml`` is looked up, :func:`train.envs.find_run_config`).
+        run_config: explicit ``config.yaml``; overrides the lookup.
+
+    Returns:
+        The settings.
+
+    Raises:
+        ValueError: if the run was trained on another environment id.
+    """
+    from train.envs import EnvSettings, find_run_config
+
+    path = Path(run_config) if run_config is not None else (find_run_config(model) if model else None)
+    if path is None:
+        return EnvSettings(env_id)
+    import yaml
+
+    settings = EnvSettings.from_mapping(yaml.safe_load(path.read_text()))
+    if settings.env_id != env_id:
+        raise ValueError(f"{path}: the model was trained on {settings.env_id!r}, not {env_id!r}")
+    return settings
+
+
+def format_summary(name: str, summary: Summary) -> str:
+    """One line of text for a summary.
+
+    Args:
+        name: label of the policy.
+        summary: its statistics.
+
+    Returns:
+        ``name: return mean +- std, success rate, mean length``.
+    """
+    success = "n/a" if summary.success_rate is None else f"{summary.success_rate:.2f}"
+    return (
+        f"{name}: return {summary.mean_return:.2f} +- {summary.std_return:.2f}, "
+        f"success rate {success}, length {summary.mean_length:.1f} steps "
+        f"({summary.n_episodes} episodes, seeds {summary.seeds[0]}..{summary.seeds[-1]})"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--env", required=True, help="Gymnasium id, e.g. uav_envs/QuadHover-v0")
+    parser.add_argument("--model", help="saved model (.zip); its _vecnormalize.pkl is used if present")
+    parser.add_argument("--algo", help="algorithm of the model (default: detected)")
+    parser.add_argument(
+        "--policy",
+        choices=("model", "random", "zero"),
+        default=None,
+        help="what to run (default: model when --model is given)",
+    )
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=1000, help="episode i is reset with seed + i")
+    parser.add_argument("--json", help="also write the summary to this JSON file")
+    parser.add_argument(
+        "--env-kwargs",
+        type=json.loads,
+        default=None,
+        metavar="JSON",
+        help="extra gymnasium.make keywords over the run's, e.g. '{\"wind\": 0.5}'",
+    )
+    parser.add_argument(
+        "--run-config",
+        help="config.yaml of the training run (default: found beside the model or one folder up)",
+    )
+    args = parser.parse_args(argv)
+
+    import uav_envs  # noqa: F401  (registers the ids)
+
+    policy_name = args.policy or ("model" if args.model else None)
+    if policy_name is None:
+        parser.error("give --model PATH or --policy random|zero")
+    if policy_name != "model" and args.model:
+        parser.error("--model goes with --policy model only")
+    if args.env not in gym.registry:
+        ours = sorted(k for k in gym.registry if k.startswith("uav_envs/"))
+        parser.error(f"unknown environment id {args.env!r}; registered uav_envs ids: {ours}")
+    try:
+        settings = settings_for(args.env, args.model, args.run_config)
+    except ValueError as exc:
+        parser.error(str(exc))
+    if args.env_kwargs:
+        if not isinstance(args.env_kwargs, dict):
+            parser.error(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
+        settings = replace(settings, env_kwargs={**settings.env_kwargs, **args.env_kwargs})
+    summary = evaluate(settings, policy_name, args.episodes, args.seed, model=args.model, algo=args.algo)
+    print(format_summary(policy_name if policy_name != "model" else str(args.model), summary))
+    if args.json:
+        record = {
+            "env": args.env,
+            "policy": policy_name,
+            "model": args.model,
+            "env_kwargs": settings.env_kwargs,
+            **asdict(summary),
+        }
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(record, indent=2) + "\n")
+    return 0 if math.isfinite(summary.mean_return) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
