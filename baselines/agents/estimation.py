@@ -6,13 +6,37 @@ corner (sections 4.6-4.7): horizontal position from the distances to known walls
 directions, velocity by Kalman filtering the positions with the IMU acceleration
 (:class:`~baselines.agents.sensing.PositionVelocityFilter`), and height and climb rate from the
 barometer (6.22) filtered the same way.
+
+For the coaxial helicopter and its ArduIMU the roll and pitch are the weak part: the unit's
+attitude leans by its accelerometer bias over ``g`` and by its gyro bias over its tilt gain
+(together 0.01-0.03 rad on the ArduIMU figures of ``uav_envs.sensors.imu``), and the observer of
+the inner loop (section 4.5) holds the *measured* angle at the command. A tilt error ``delta``
+is then a constant acceleration ``g delta`` (0.1-0.3 m/s^2) that the outer loop (4.63), which has
+no integral, can only balance with a position error ``g delta / omega_n^2`` (0.2-0.5 m at
+``omega_n = 0.76 rad/s``); it also enters the filter's acceleration input and biases the
+velocity. With ``thrust_tilt=True`` the estimator uses what the helicopter's dynamics give
+instead: its thrust acts along the body ``z`` axis, so near hover the horizontal acceleration
+is ``(-T theta, T phi)`` in the heading frame (the steady-state gain ``G_a`` of (4.64)), and the
+laser positions tell the true acceleration. The horizontal filter takes the thrust-only
+acceleration ``R(phi, theta, psi) (0, 0, f_z) + g e_3`` as its input with an acceleration bias
+state (:class:`~baselines.agents.sensing.PositionVelocityFilter` with ``bias_sigma``), and the
+reported roll and pitch are corrected by that bias, ``phi + b_y / T`` and ``theta - b_x / T``
+(``b`` in the heading frame, ``T = -f_z``). The corrected angles are, at low frequency, the
+true acceleration over ``T``; holding them at the command makes the acceleration follow the
+command of (4.64) whatever the IMU's tilt bias, and the filter's velocity is unbiased.
+
+Two more biases matter for the dual loop on the ArduIMU: the inner loop turns a gyro bias ``b``
+in ``p`` or ``q`` into an angle offset of about ``0.5 s * b``, so the tilt filter's gyro-bias
+estimate (learnt within about 10 s) is taken off the reported rates; and with ``thrust_tilt`` the
+height filter also estimates the vertical accelerometer bias, which would otherwise bias the
+climb rate (0.1 m/s per 0.2 m/s^2) and so the height held by the outer loop.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,7 +50,7 @@ from baselines.agents.sensing import (
     baro_height,
     wrap,
 )
-from uav_envs.frames import FloatArray
+from uav_envs.frames import GRAVITY, FloatArray
 
 
 @dataclass
@@ -37,8 +61,11 @@ class Estimate:
         position: ``(x, y, z)`` [m].
         velocity: ``(v_n, v_e, v_d)`` [m/s].
         euler: Roll, pitch and the corrected yaw [rad].
-        body_rates: ``(p, q, r)`` from the gyros [rad/s].
+        body_rates: ``(p, q, r)`` from the gyros [rad/s]; with the tilt filter, ``p`` and ``q`` less
+            its gyro-bias estimate.
         laser_fix: Whether this step brought a laser position fix.
+        tilt_correction: Correction added to the IMU's roll and pitch [rad], shape ``(2,)``
+            (zeros unless the estimator's ``thrust_tilt`` is on).
     """
 
     position: FloatArray
@@ -46,6 +73,7 @@ class Estimate:
     euler: FloatArray
     body_rates: FloatArray
     laser_fix: bool
+    tilt_correction: FloatArray = field(default_factory=lambda: np.zeros(2))
 
 
 class WallStateEstimator:
@@ -66,7 +94,19 @@ class WallStateEstimator:
             as the ArduIMU, section 3.6, whose tilt error would bias the acceleration).
         accel_sigma: Acceleration uncertainty of the horizontal filter [m/s^2].
         tilt_filter: Re-filter the IMU's roll and pitch with :class:`~baselines.agents.sensing.TiltFilter`
-            (for the ArduIMU); ``False`` uses them as they come (the IG-500N).
+            (for the ArduIMU); ``False`` uses them as they come (the IG-500N). The filter's gyro-bias
+            estimate is then also taken off the reported roll and pitch rates (near level the
+            Euler-rate biases it estimates are those of ``p`` and ``q``).
+        thrust_tilt: Estimate the roll and pitch error from the laser positions through the
+            thrust direction (see the module docstring); only for a vehicle whose horizontal
+            acceleration near hover is its tilt times its thrust.
+        bias_sigma: Random-walk density of the acceleration bias with ``thrust_tilt``
+            [m/s^2/sqrt(s)]; it sets how fast the tilt correction follows.
+        max_tilt_correction: Bound on each tilt correction [rad].
+        gyro_bias_time_constant: ``bias_time_constant`` of the tilt filter [s]. With its 2 s pull
+            the error dynamics are ``s^2 + 0.5 s + 0.25`` (0.5 rad/s, damping 0.5): a gyro bias is
+            learnt within about 10 s, which matters because the inner loop turns a rate bias
+            ``b`` into an angle offset of about ``0.5 b`` [s] that no tilt correction sees.
     """
 
     def __init__(
@@ -82,6 +122,11 @@ class WallStateEstimator:
         imu_acceleration: bool = True,
         accel_sigma: float = 0.8,
         tilt_filter: bool = False,
+        thrust_tilt: bool = False,
+        bias_sigma: float = 0.6,
+        max_tilt_correction: float = 0.1,
+        gyro_bias_time_constant: float = 2.0,
+        vertical_bias_sigma: float = 0.05,
     ) -> None:
         self.dt = float(dt)
         self.laser = laser
@@ -92,11 +137,23 @@ class WallStateEstimator:
         self.position_guess = np.asarray(position_guess, dtype=np.float64)[:2]
         self.yaw_gain = float(yaw_gain)
         self.imu_acceleration = bool(imu_acceleration)
-        self.tilt = TiltFilter(self.dt) if tilt_filter else None
+        self.tilt = TiltFilter(self.dt, bias_time_constant=gyro_bias_time_constant) if tilt_filter else None
+        self.thrust_tilt = bool(thrust_tilt)
+        self.max_tilt_correction = float(max_tilt_correction)
         self.horizontal = PositionVelocityFilter(
-            self.dt, n_axes=2, accel_sigma=accel_sigma, position_sigma=0.03
+            self.dt,
+            n_axes=2,
+            accel_sigma=accel_sigma,
+            position_sigma=0.03,
+            bias_sigma=bias_sigma if self.thrust_tilt else None,
         )
-        self.vertical = PositionVelocityFilter(self.dt, n_axes=1, accel_sigma=0.8, position_sigma=0.12)
+        self.vertical = PositionVelocityFilter(
+            self.dt,
+            n_axes=1,
+            accel_sigma=0.8,
+            position_sigma=0.12,
+            bias_sigma=vertical_bias_sigma if self.thrust_tilt else None,
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -135,7 +192,12 @@ class WallStateEstimator:
         euler = np.array([float(att[0]), float(att[1]), yaw])
         acc = PositionVelocityFilter.ned_acceleration(f, euler)
         if self.horizontal.initialised:
-            self.horizontal.predict(acc[:2] if self.imu_acceleration else np.zeros(2))
+            if self.thrust_tilt:
+                # Thrust along body z only: the rest of the horizontal acceleration is the bias.
+                acc_h = PositionVelocityFilter.ned_acceleration([0.0, 0.0, f[2]], euler)[:2]
+            else:
+                acc_h = acc[:2] if self.imu_acceleration else np.zeros(2)
+            self.horizontal.predict(acc_h)
         if self.vertical.initialised:
             self.vertical.predict([-acc[2]])
         self.vertical.update([baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0)])
@@ -159,19 +221,28 @@ class WallStateEstimator:
         p = self.horizontal.position if self.horizontal.initialised else self.position_guess.copy()
         v = self.horizontal.velocity if self.horizontal.initialised else np.zeros(2)
         euler[2] = wrap(float(att[2]) + self.yaw_offset)
-        return Estimate(np.array([p[0], p[1], -h]), np.array([v[0], v[1], -vh]), euler, rates.copy(), fix)
+        corr = self._tilt_correction(float(euler[2]), float(f[2])) if self.thrust_tilt else np.zeros(2)
+        euler[:2] += corr
+        rates_out = rates.copy()
+        if self.tilt is not None:
+            # A gyro bias left in the rates makes the observer of the inner loop (section 4.5)
+            # hold the angle off its command.
+            rates_out[:2] -= self.tilt.bias
+        return Estimate(np.array([p[0], p[1], -h]), np.array([v[0], v[1], -vh]), euler, rates_out, fix, corr)
+
+    def _tilt_correction(self, yaw: float, specific_force_z: float) -> FloatArray:
+        """``(d phi, d theta)`` [rad] from the acceleration bias, see the module docstring."""
+        if not self.horizontal.initialised:
+            return np.zeros(2)
+        b = self.horizontal.bias
+        c, s = math.cos(yaw), math.sin(yaw)
+        b_x, b_y = c * b[0] + s * b[1], -s * b[0] + c * b[1]  # NED -> heading frame
+        thrust = max(-specific_force_z, 0.5 * GRAVITY)  # specific force of the thrust [m/s^2]
+        corr = np.array([b_y / thrust, -b_x / thrust])
+        return np.asarray(np.clip(corr, -self.max_tilt_correction, self.max_tilt_correction))
 
     def _partial_update(self, wf: Any) -> None:
         """Fuse the distance to a single seen wall (only the position along its normal)."""
         for wall, d in zip(self.locator.walls, wf.distances, strict=True):
-            if not np.isfinite(d):
-                continue
-            kf = self.horizontal.kf
-            h = np.array([[wall.normal[0], 0.0, wall.normal[1], 0.0]])
-            r = float(kf.R[0, 0])
-            innovation = wall.offset + float(d) - float((h @ kf.x)[0, 0])
-            s = float((h @ kf.P @ h.T)[0, 0]) + r
-            k = (kf.P @ h.T) / s  # Kalman gain of a scalar measurement
-            kf.x = kf.x + k * innovation
-            i_kh = np.eye(4) - k @ h
-            kf.P = i_kh @ kf.P @ i_kh.T + r * (k @ k.T)  # Joseph form
+            if np.isfinite(d):
+                self.horizontal.update_projection(wall.normal, wall.offset + float(d))

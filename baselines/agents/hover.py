@@ -129,6 +129,10 @@ class CornerHoverAgent(_HoverBase):
             :class:`~baselines.agents.simple_control.StickController` (the default).
         tilt_filter: Re-filter the IMU's roll and pitch (for the ArduIMU, see
             :class:`~baselines.agents.sensing.TiltFilter`).
+        thrust_tilt: Correct the roll and pitch from the laser through the thrust direction
+            (:class:`~baselines.agents.estimation.WallStateEstimator`); ``None`` (default): on for
+            the coaxial helicopter, whose ArduIMU tilt bias the outer loop (4.63) cannot
+            otherwise remove, off for the quadrotor.
     """
 
     measures: ClassVar[Measures] = "sensors"
@@ -144,6 +148,7 @@ class CornerHoverAgent(_HoverBase):
         yaw_ref: float | None = None,
         controller: Any = None,
         tilt_filter: bool = False,
+        thrust_tilt: bool | None = None,
     ) -> None:
         super().__init__(
             airframe, dt, target, corner_heading(walls) if yaw_ref is None else yaw_ref, controller
@@ -153,7 +158,13 @@ class CornerHoverAgent(_HoverBase):
         self.distance_front = self.front.distance(self.target[:2])
         self.distance_side = self.side.distance(self.target[:2])
         self.estimator = WallStateEstimator(
-            dt, laser, list(walls), p0, self.target[:2].tolist(), tilt_filter=tilt_filter
+            dt,
+            laser,
+            list(walls),
+            p0,
+            self.target[:2].tolist(),
+            tilt_filter=tilt_filter,
+            thrust_tilt=(airframe == "coaxial") if thrust_tilt is None else bool(thrust_tilt),
         )
 
     def reset(self, seed: int | None = None) -> None:

@@ -13,7 +13,7 @@ from differencing those positions with "simple filtering"; heights come from the
   to two non-parallel walls, the local-wall frame of (4.65)-(4.69) written in NED;
 - :class:`PositionVelocityFilter` is a filterpy Kalman filter per horizontal axis, position and
   velocity, driven by the IMU's specific force turned into NED acceleration and updated by the
-  laser positions.
+  laser positions, optionally with an acceleration-bias state per axis.
 
 All functions are pure numpy and take no ground truth.
 """
@@ -307,41 +307,81 @@ class PositionVelocityFilter:
     :meth:`update` fuses a position fix (laser walls, barometer height). The axes share one
     filterpy :class:`~filterpy.kalman.KalmanFilter` with state ``(p_1, v_1, p_2, v_2, ...)``.
 
+    With ``bias_sigma`` the state of each axis is ``(p, v, b)``: the true acceleration is the
+    input plus a slowly varying bias ``b`` (a random walk), which the position fixes make
+    observable. A constant error of the acceleration input then biases neither the velocity
+    nor the position (without it the velocity is off by ``L1 / L2`` times the input error, with
+    ``L1``, ``L2`` the filter's steady position and velocity gains).
+
     Args:
         dt: Prediction step [s].
         n_axes: Number of axes (2 for the horizontal plane, 1 for height).
         accel_sigma: Standard deviation of the acceleration input error [m/s^2].
         position_sigma: Standard deviation of a position fix [m].
+        bias_sigma: Random-walk density of the acceleration bias [m/s^2/sqrt(s)]; ``None`` (the
+            default) for no bias state.
+        bias_initial: Standard deviation of the bias at the first fix [m/s^2].
     """
 
     def __init__(
-        self, dt: float, n_axes: int = 2, accel_sigma: float = 0.6, position_sigma: float = 0.03
+        self,
+        dt: float,
+        n_axes: int = 2,
+        accel_sigma: float = 0.6,
+        position_sigma: float = 0.03,
+        bias_sigma: float | None = None,
+        bias_initial: float = 0.3,
     ) -> None:
         if not dt > 0.0:
             raise ValueError(f"dt must be positive, got {dt}")
         if n_axes < 1:
             raise ValueError(f"n_axes must be >= 1, got {n_axes}")
+        if bias_sigma is not None and not (math.isfinite(bias_sigma) and bias_sigma > 0.0):
+            raise ValueError(f"bias_sigma must be positive and finite or None, got {bias_sigma}")
+        if not (math.isfinite(bias_initial) and bias_initial > 0.0):
+            raise ValueError(f"bias_initial must be positive and finite, got {bias_initial}")
         self.dt = float(dt)
         self.n = int(n_axes)
+        self.has_bias = bias_sigma is not None
+        #: States per axis (2, or 3 with the bias).
+        self.stride = 3 if self.has_bias else 2
+        self.bias_initial = float(bias_initial)
         eye = np.eye(self.n)
-        kf = KalmanFilter(dim_x=2 * self.n, dim_z=self.n, dim_u=self.n)
-        kf.F = np.kron(eye, np.array([[1.0, dt], [0.0, 1.0]]))
-        kf.B = np.kron(eye, np.array([[0.5 * dt * dt], [dt]]))
-        kf.H = np.kron(eye, np.array([[1.0, 0.0]]))
-        kf.Q = np.kron(eye, accel_sigma**2 * np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]]))
+        q_pv = accel_sigma**2 * np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]])
+        if self.has_bias:
+            f_axis = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+            b_axis = np.array([[0.5 * dt * dt], [dt], [0.0]])
+            h_axis = np.array([[1.0, 0.0, 0.0]])
+            q_axis = np.zeros((3, 3))
+            q_axis[:2, :2] = q_pv
+            q_axis[2, 2] = float(bias_sigma) ** 2 * dt  # type: ignore[arg-type]
+        else:
+            f_axis = np.array([[1.0, dt], [0.0, 1.0]])
+            b_axis = np.array([[0.5 * dt * dt], [dt]])
+            h_axis = np.array([[1.0, 0.0]])
+            q_axis = q_pv
+        kf = KalmanFilter(dim_x=self.stride * self.n, dim_z=self.n, dim_u=self.n)
+        kf.F = np.kron(eye, f_axis)
+        kf.B = np.kron(eye, b_axis)
+        kf.H = np.kron(eye, h_axis)
+        kf.Q = np.kron(eye, q_axis)
         kf.R = eye * position_sigma**2
         self.kf = kf
         self.initialised = False
 
+    def _initial_covariance(self, position_variance: float) -> FloatArray:
+        diag = [position_variance, 0.25] + ([self.bias_initial**2] if self.has_bias else [])
+        return np.asarray(np.kron(np.eye(self.n), np.diag(diag)))
+
     def reset(self, position: ArrayLike | None = None) -> None:
         """Forget the state; start at ``position`` (shape ``(n_axes,)``) [m] at rest if given."""
-        self.kf.x = np.zeros((2 * self.n, 1))
-        self.kf.P = np.kron(np.eye(self.n), np.diag([1.0, 0.25]))
+        self.kf.x = np.zeros((self.stride * self.n, 1))
+        self.kf.P = self._initial_covariance(1.0)
         self.initialised = position is not None
         if position is not None:
             p = np.asarray(position, dtype=np.float64).reshape(self.n)
-            self.kf.x[0::2, 0] = p
-            self.kf.P = np.kron(np.eye(self.n), np.diag([0.01, 0.25]))
+            self.kf.x[0 :: self.stride, 0] = p
+            self.kf.P = self._initial_covariance(0.01)
 
     @staticmethod
     def ned_acceleration(specific_force: ArrayLike, euler: ArrayLike) -> FloatArray:
@@ -365,15 +405,42 @@ class PositionVelocityFilter:
             return
         self.kf.update(p.reshape(self.n, 1))
 
+    def update_projection(self, direction: ArrayLike, value: float, sigma: float | None = None) -> None:
+        """Fuse one scalar fix of ``direction . p`` [m] (e.g. the distance to a single wall).
+
+        Args:
+            direction: Unit vector of the measured component, shape ``(n_axes,)``.
+            value: Measured ``direction . p`` [m].
+            sigma: Its standard deviation [m] (default: that of a position fix).
+        """
+        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
+        kf = self.kf
+        h = np.zeros((1, self.stride * self.n))
+        h[0, 0 :: self.stride] = u
+        r = float(kf.R[0, 0]) if sigma is None else float(sigma) ** 2
+        innovation = float(value) - float((h @ kf.x)[0, 0])
+        s = float((h @ kf.P @ h.T)[0, 0]) + r
+        k = (kf.P @ h.T) / s  # Kalman gain of a scalar measurement
+        kf.x = kf.x + k * innovation
+        i_kh = np.eye(self.stride * self.n) - k @ h
+        kf.P = i_kh @ kf.P @ i_kh.T + r * (k @ k.T)  # Joseph form
+
     @property
     def position(self) -> FloatArray:
         """Estimated position [m], shape ``(n_axes,)``."""
-        return np.asarray(self.kf.x[0::2, 0].copy())
+        return np.asarray(self.kf.x[0 :: self.stride, 0].copy())
 
     @property
     def velocity(self) -> FloatArray:
         """Estimated velocity [m/s], shape ``(n_axes,)``."""
-        return np.asarray(self.kf.x[1::2, 0].copy())
+        return np.asarray(self.kf.x[1 :: self.stride, 0].copy())
+
+    @property
+    def bias(self) -> FloatArray:
+        """Estimated acceleration bias (true minus input) [m/s^2], shape ``(n_axes,)`` (zeros without it)."""
+        if not self.has_bias:
+            return np.zeros(self.n)
+        return np.asarray(self.kf.x[2 :: self.stride, 0].copy())
 
 
 def baro_height(pressure: float, p0: float) -> float:
