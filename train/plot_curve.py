@@ -6,8 +6,8 @@ Reads a run folder written by ``python -m train.train``: the seeded evaluations
 the evaluation seeds, either from JSON files of ``python -m train.evaluate_policy --json`` or computed
 here when ``--env`` is given::
 
-    python -m train.plot_curve --run /work/runs/quadhover_ppo --out docs/figures/quadhover_ppo_curve.png \
-        --reference random=/work/runs/quadhover_random.json --reference zero=/work/runs/quadhover_zero.json
+    python -m train.plot_curve --run runs/quadhover_ppo --out docs/figures/quadhover_ppo_curve.png \
+        --reference random=runs/quadhover_random.json --reference zero=runs/quadhover_zero.json
 """
 
 from __future__ import annotations

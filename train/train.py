@@ -3,7 +3,7 @@
 ::
 
     python -m train.train --env uav_envs/QuadHover-v0 --algo ppo --timesteps 200000 --n-envs 2 \
-        --seed 0 --out /work/runs/quadhover_ppo
+        --seed 0 --out runs/quadhover_ppo
 
 Hyperparameters come from ``train/hyperparams.yaml`` (defaults per algorithm, overrides per
 environment id); the command-line options override the file. The output folder receives:
