@@ -17,8 +17,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-#: Modules whose ``benchmarks()`` return ``{name: median_ms}``; each is optional so that a
-#: missing optional dependency disables only its own figures.
+#: Modules whose ``benchmarks(repeats=)`` return ``{name: median}`` (see the module docstring for
+#: the units).
 SUITES = ("bench.world_bench", "bench.camera_bench", "bench.maps_bench", "bench.env_bench")
 
 
@@ -30,7 +30,8 @@ def collect(repeats: int, suites: tuple[str, ...] = SUITES) -> dict[str, float]:
         suites: Module names of the suites to run (default: all of :data:`SUITES`).
 
     Returns:
-        Mapping of benchmark name to median milliseconds.
+        Mapping of benchmark name to its median (milliseconds for names ending in ``_ms``; steps
+        per second or ratios otherwise).
     """
     results: dict[str, float] = {}
     for name in suites:

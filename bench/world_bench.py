@@ -82,7 +82,9 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
 
     Returns:
         ``laser_urg04lx_fast_ms``, ``laser_urg04lx_pybullet_ms``, ``laser_utm30lx_fast_ms``,
-        ``laser_utm30lx_pybullet_ms`` and ``physics_step_ms``.
+        ``laser_utm30lx_pybullet_ms``, ``physics_step_ms``, and ``laser_urg04lx_speedup`` and
+        ``laser_utm30lx_speedup``: how many times faster the fast caster's scan is than
+        ``rayTestBatch`` on the same scan, in the same run (a ratio, not milliseconds).
     """
     world = World(PLAN)
     try:
@@ -91,6 +93,8 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
             out[f"laser_{key}_fast_ms"] = scan_ms(world, preset, "embree", repeats)
             out[f"laser_{key}_pybullet_ms"] = scan_ms(world, preset, "pybullet", repeats)
         out["physics_step_ms"] = step_ms(world, repeats)
+        for key in ("urg04lx", "utm30lx"):
+            out[f"laser_{key}_speedup"] = out[f"laser_{key}_pybullet_ms"] / out[f"laser_{key}_fast_ms"]
         return out
     finally:
         world.close()
@@ -99,7 +103,4 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
 if __name__ == "__main__":
     results = benchmarks()
     for name, value in results.items():
-        print(f"{name}  {value:8.4f} ms")
-    for key in ("urg04lx", "utm30lx"):
-        ratio = results[f"laser_{key}_pybullet_ms"] / results[f"laser_{key}_fast_ms"]
-        print(f"laser_{key} rayTestBatch / fast: {ratio:.1f}x")
+        print(f"{name}  {value:8.4f}{' ms' if name.endswith('_ms') else ''}")

@@ -29,6 +29,10 @@ Constraint = Literal["positive", "nonnegative", "any"]
 T = TypeVar("T")
 
 
+#: The keys of one parameter entry: its value, its unit and where the value comes from.
+_ENTRY_KEYS = frozenset({"value", "unit", "source"})
+
+
 class ParameterError(ValueError):
     """A parameter file or value is malformed or non-physical."""
 
@@ -74,7 +78,10 @@ def load_params(cls: type[T], source: str | Path | Traversable) -> T:
 
     Args:
         cls: A dataclass type whose fields are declared with :func:`param`.
-        source: Path to the YAML file (or a packaged resource).
+        source: Path to the YAML file (or a packaged resource). Each entry is a mapping with
+            exactly the keys ``value`` (a number in the field's declared unit), ``unit`` (that
+            unit, spelled as the field declares it) and ``source`` (where the value comes from,
+            for example a table or equation number of the thesis).
 
     Returns:
         The validated instance.
@@ -104,16 +111,22 @@ def load_params(cls: type[T], source: str | Path | Traversable) -> T:
     values: dict[str, float] = {}
     for key, entry in data.items():
         f = fields[key]
-        if isinstance(entry, dict):
-            if "value" not in entry:
-                raise ParameterError(f"{name}: '{key}' has no 'value'")
-            unit = entry.get("unit")
-            if unit is not None and "unit" in f.metadata and str(unit) != f.metadata["unit"]:
-                raise ParameterError(f"{name}: '{key}' is in '{unit}', expected '{f.metadata['unit']}'")
-            raw = entry["value"]
-        else:
-            raw = entry
-        values[key] = check_value(name, key, raw, f.metadata.get("constraint", "any"))
+        if not isinstance(entry, dict):
+            raise ParameterError(f"{name}: '{key}' must be a mapping {{value, unit, source}}, got {entry!r}")
+        extra = sorted(set(entry) - _ENTRY_KEYS)
+        if extra:
+            raise ParameterError(
+                f"{name}: '{key}' has unknown key(s) {extra}; expected {sorted(_ENTRY_KEYS)}"
+            )
+        absent = sorted(k for k in _ENTRY_KEYS if k not in entry)
+        if absent:
+            raise ParameterError(f"{name}: '{key}' has no {absent}")
+        unit = str(entry["unit"])
+        if "unit" in f.metadata and unit != f.metadata["unit"]:
+            raise ParameterError(f"{name}: '{key}' is in '{unit}', expected '{f.metadata['unit']}'")
+        if not str(entry["source"] or "").strip():
+            raise ParameterError(f"{name}: '{key}' has an empty 'source'")
+        values[key] = check_value(name, key, entry["value"], f.metadata.get("constraint", "any"))
     return cls(**values)
 
 

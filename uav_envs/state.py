@@ -39,7 +39,7 @@ class VehicleState:
         return float(-self.position[2])
 
     def as_info(self) -> dict[str, FloatArray]:
-        """The ``info["state"]`` dictionary of DESIGN.md (copies)."""
+        """The ``info["state"]`` dictionary of the environments (docs/environments.md; copies)."""
         return {
             "position": self.position.copy(),
             "velocity": self.velocity.copy(),

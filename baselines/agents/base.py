@@ -2,7 +2,7 @@
 
 An agent is a stateful policy over the raw environment: :meth:`Agent.reset` starts an episode and
 :meth:`Agent.act` maps one observation (and the step's ``info``) to the four normalised sticks
-``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]`` (DESIGN.md, "Conventions").
+``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]`` (docs/environments.md).
 
 Each agent declares what it measures (:data:`Measures`):
 
@@ -32,7 +32,7 @@ Measures = Literal["sensors", "oracle"]
 #: The airframes of the suite.
 AirframeName = Literal["coaxial", "quadrotor"]
 
-#: The key of the ground-truth state in ``info`` (DESIGN.md).
+#: The key of the ground-truth state in ``info`` (docs/environments.md).
 STATE_KEY = "state"
 
 

@@ -2,8 +2,8 @@
 
 :class:`SensorSuite` owns named :class:`~uav_envs.sensors.base.Sensor` objects. Once per control
 step the environment gives it the time, world, state and specific force; each sensor that is due
-takes a sample (:meth:`Sensor.update`), the others keep their last one (DESIGN.md,
-"Multi-rate"). A sensor faster than the control rate therefore delivers one sample per step. The
+takes a sample (:meth:`Sensor.update`), the others keep their last one (sample and
+hold). A sensor faster than the control rate therefore delivers one sample per step. The
 suite keeps the held values and their sample times for the observation and ``info``.
 """
 

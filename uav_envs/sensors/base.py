@@ -3,7 +3,8 @@
 Every sensor (laser, IMU/AHRS, camera, barometer) is a :class:`Sensor`. The environment calls
 :meth:`Sensor.update` once per control step with a :class:`SensorContext`; a sensor that is due
 (its next sample time on the grid ``t0 + k / rate_hz`` has arrived) takes a new sample, one
-that is not due holds its last one (DESIGN.md, "Multi-rate"). All randomness comes from the
+that is not due holds its last one (sample and hold, see docs/environments.md). All randomness
+comes from the
 ``numpy.random.Generator`` passed to :meth:`Sensor.reset`.
 
 A minimal subclass::

@@ -103,7 +103,9 @@ class InertialNoiseSpec:
     def __post_init__(self) -> None:
         for name in ("full_scale", "noise_density", "bias", "bias_walk"):
             v = getattr(self, name)
-            if not math.isfinite(v) or v < 0.0 or (name == "full_scale" and v == 0.0):
+            if name == "full_scale" and not (math.isfinite(v) and v > 0.0):
+                raise SensorError(f"InertialNoiseSpec.full_scale must be a positive finite number, got {v}")
+            if not math.isfinite(v) or v < 0.0:
                 raise SensorError(f"InertialNoiseSpec.{name} must be finite and non-negative, got {v}")
 
 
