@@ -129,7 +129,7 @@ def run_episode(
         obs, reward, terminated, truncated, info = env.step(action)
         log.episode_return += float(reward)
         log.record(info)
-        if info.get("collision") or info.get("out_of_bounds"):
+        if info.get("collision") or info.get("out_of_bounds") or info.get("crash_reason"):
             log.collision = True
             log.crash_reason = str(info.get("crash_reason") or "out of bounds")
         if frames is not None and step % every == 0:
@@ -316,7 +316,10 @@ def evaluate(
             raise EvaluationError(f"--duration must be positive, got {duration}")
         hz = float(kwargs.get("control_hz", 50.0))
         kwargs["max_episode_steps"] = max(1, round(duration * hz))
-    env = gymnasium.make(env_id, **kwargs)
+    try:
+        env = gymnasium.make(env_id, **kwargs)
+    except (TypeError, ValueError) as exc:  # an unknown keyword or a bad value of one
+        raise EvaluationError(f"{env_id} rejected the keyword arguments {env_kwargs}: {exc}") from exc
     try:
         kind = task_kind(env)
         agent = make_agent(agent_name, env)

@@ -14,8 +14,9 @@ The figures of merit, per task kind:
   two walls within about a 0.5 m circle; section 5.6 for the quadrotor);
 - waypoints: the horizontal distance from the rectangular waypoint path (the polyline through
   the waypoints, closed), i.e. the cross-track error of section 5.6's waypoint flight;
-- wall following: the distance to the nearest wall line minus the set distance (1.4 m, section
-  4.7), and the mean horizontal ground speed.
+- wall following: the horizontal distance from the task's reference path, which runs at the set
+  distance (1.4 m, section 4.7) from the walls, so it is the error of the distance to the followed
+  wall; and the mean horizontal ground speed.
 """
 
 from __future__ import annotations
@@ -224,7 +225,7 @@ def summarize(episodes: Sequence[Mapping[str, Any]]) -> dict[str, float]:
                 keys.append(k)
     weights = np.array([float(ep.get("n_settled", 1.0)) for ep in episodes])
     for k in keys:
-        if k in ("success", "collision", "n_settled", "seed"):
+        if k in ("success", "collision", "n_settled", "seed", "crash_reason"):
             continue
         vals = np.array([float(ep[k]) if isinstance(ep.get(k), int | float) else math.nan for ep in episodes])
         ok = np.isfinite(vals)

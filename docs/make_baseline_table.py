@@ -4,7 +4,7 @@ Runs :func:`baselines.evaluate.evaluate` for the thesis agent of every registere
 wall-following and waypoint environment (sensor noise on, gusts of 0.3 m/s), and prints one
 markdown row per run with the summary metrics, next to the thesis's flight-test targets::
 
-    python docs/make_baseline_table.py            # about ten minutes on two cores
+    python docs/make_baseline_table.py            # about two minutes on two cores
     python docs/make_baseline_table.py --quick    # one short episode each, to check the script
 """
 

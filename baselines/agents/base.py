@@ -6,7 +6,8 @@ An agent is a stateful policy over the raw environment: :meth:`Agent.reset` star
 
 Each agent declares what it measures (:data:`Measures`):
 
-- ``"sensors"``: only the observation (laser, IMU, barometer) and the sensor timing keys of
+- ``"sensors"``: only the sensor entries of the observation (laser, IMU, barometer, camera,
+  height laser; not ``goal``, which is computed from the true position) and the timing keys of
   ``info``, as the thesis flew them. Such an agent must never read the ground truth
   ``info["state"]``; :func:`info_view` hands it a :class:`SensorInfoView` in which that key does
   not exist and raises :class:`OracleAccessError` on access.
@@ -34,6 +35,12 @@ AirframeName = Literal["coaxial", "quadrotor"]
 
 #: The key of the ground-truth state in ``info`` (docs/environments.md).
 STATE_KEY = "state"
+#: The keys of ``info`` a sensor-only agent may read: the time and the sensors' sample times.
+#: Everything else (reward terms, the wind, ``is_success``, ``crash_reason``) derives from the truth.
+SENSOR_INFO_KEYS = frozenset({"t", "sample_time"})
+#: The observation entries a sensor-only agent may read: the sensors. (``goal`` is computed from
+#: the true position, so it is not a measurement.)
+SENSOR_OBS_KEYS = frozenset({"laser", "imu", "baro", "camera", "height_laser"})
 
 
 class AgentError(ValueError):
@@ -50,10 +57,11 @@ class OracleAccessError(KeyError):
 class SensorInfoView(Mapping[str, Any]):
     """A read-only view of a step's ``info`` without the ground truth.
 
-    Every key but ``"state"`` reads through to the wrapped dictionary. ``"state"`` is not in the
-    view (``"state" in view`` is ``False``, iteration skips it), and ``view["state"]`` or
-    ``view.get("state")`` raises :class:`OracleAccessError` naming the agent, so that a
-    sensor-only agent that reaches for the truth fails loudly instead of silently cheating.
+    Only the keys of :data:`SENSOR_INFO_KEYS` (the time and the sample times) read through to
+    the wrapped dictionary. Every other key, ``"state"`` above all, is not in the view (``in`` is
+    ``False``, iteration skips it), and reading it raises :class:`OracleAccessError` naming the
+    agent, so that a sensor-only agent that reaches for the truth fails loudly instead of silently
+    cheating.
 
     Example:
         >>> view = SensorInfoView({"t": 0.5, "state": {}}, agent="demo")
@@ -69,28 +77,29 @@ class SensorInfoView(Mapping[str, Any]):
         self._info = info
         self._agent = agent
 
-    def _refuse(self) -> OracleAccessError:
+    def _refuse(self, key: str = STATE_KEY) -> OracleAccessError:
         return OracleAccessError(
-            f"agent {self._agent!r} measures 'sensors' only and may not read info[{STATE_KEY!r}] "
-            "(the ground truth); declare it 'oracle' or estimate the state from the observation"
+            f"agent {self._agent!r} measures 'sensors' only and may not read info[{key!r}] "
+            f"(derived from the ground truth; it may read {sorted(SENSOR_INFO_KEYS)}); declare it "
+            "'oracle' or estimate the state from the observation"
         )
 
     def __getitem__(self, key: str) -> Any:
-        if key == STATE_KEY:
-            raise self._refuse()
+        if key not in SENSOR_INFO_KEYS:
+            raise self._refuse(key)
         return self._info[key]
 
     def get(self, key: str, default: Any = None) -> Any:
-        """``info.get`` for every key but ``"state"``, which raises :class:`OracleAccessError`."""
-        if key == STATE_KEY:
-            raise self._refuse()
+        """``info.get`` for the sensor keys; any other key raises :class:`OracleAccessError`."""
+        if key not in SENSOR_INFO_KEYS:
+            raise self._refuse(key)
         return self._info.get(key, default)
 
     def __contains__(self, key: object) -> bool:
-        return key != STATE_KEY and key in self._info
+        return key in SENSOR_INFO_KEYS and key in self._info
 
     def __iter__(self) -> Iterator[str]:
-        return (k for k in self._info if k != STATE_KEY)
+        return (k for k in self._info if k in SENSOR_INFO_KEYS)
 
     def __len__(self) -> int:
         return sum(1 for _ in self)
@@ -160,6 +169,8 @@ def run_agent_step(agent: Agent, obs: Mapping[str, Any], info: Mapping[str, Any]
         OracleAccessError: If a sensor-only agent reads ``info["state"]``.
         AgentError: If the agent returns something other than four finite numbers.
     """
+    if getattr(agent, "measures", None) == "sensors":
+        obs = {k: v for k, v in obs.items() if k in SENSOR_OBS_KEYS}
     action = np.asarray(agent.act(obs, info_view(agent, info)), dtype=np.float64)
     if action.shape != (4,) or not np.all(np.isfinite(action)):
         raise AgentError(

@@ -359,3 +359,49 @@ def test_local_wall_reference_points_at_the_hover_point() -> None:
         ref = corner_reference(wall_line(front, p, yaw), wall_line(side, p, yaw), 2.0, 2.0)
         goal = np.asarray(p) + heading_rotation(yaw).T @ ref.position[:2]
         assert goal == pytest.approx([2.0, 2.0], abs=1e-9)
+
+
+class _Reader(Agent):
+    """A sensor-only agent that reads one given entry of ``obs`` or ``info``."""
+
+    measures: ClassVar[Measures] = "sensors"
+    airframe = "quadrotor"
+
+    def __init__(self, where: str, key: str) -> None:
+        self.where, self.key = where, key
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> np.ndarray:
+        source = obs if self.where == "obs" else info
+        source[self.key]
+        return np.zeros(4)
+
+
+@pytest.mark.parametrize("key", ["reward_position", "wind", "is_success", "crash_reason", "state"])
+def test_sensor_agents_see_no_info_derived_from_the_truth(key: str) -> None:
+    env = gymnasium.make("uav_envs/QuadHover-v0")
+    try:
+        obs, info = env.reset(seed=0)
+        obs, _, _, _, info = env.step(np.zeros(4, np.float32))
+        assert key in info
+        with pytest.raises(OracleAccessError, match=key):
+            run_agent_step(_Reader("info", key), obs, info)
+        run_agent_step(_Reader("info", "sample_time"), obs, info)
+        run_agent_step(_Reader("info", "t"), obs, info)
+    finally:
+        env.close()
+
+
+def test_sensor_agents_get_the_sensor_entries_but_not_the_goal() -> None:
+    env = gymnasium.make("uav_envs/QuadHover-v0")
+    try:
+        obs, info = env.reset(seed=0)
+        assert "goal" in obs
+        with pytest.raises(KeyError, match="goal"):
+            run_agent_step(_Reader("obs", "goal"), obs, info)
+        for key in ("laser", "imu", "baro"):
+            run_agent_step(_Reader("obs", key), obs, info)
+    finally:
+        env.close()

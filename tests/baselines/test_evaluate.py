@@ -81,8 +81,11 @@ def test_wall_following_summary_has_its_figures(tmp_path: Path) -> None:
     )  # fmt: skip
     assert rc == 0
     s = json.loads(out.read_text())["summary"]
-    assert s["rms_wall_distance_error_m"] >= 0.0
-    assert s["mean_speed_mps"] > 0.0
+    # The wall-distance error is the distance from the reference line 1.4 m off the walls.
+    assert s["rms_wall_distance_error_m"] == pytest.approx(s["rms_position_error_m"])
+    assert 0.0 < s["rms_wall_distance_error_m"] < 0.5
+    assert 0.0 < s["mean_speed_mps"] < 1.0
+    assert "crash_reason" not in s
 
 
 def test_video_is_written(tmp_path: Path) -> None:
@@ -108,6 +111,8 @@ def test_video_is_written(tmp_path: Path) -> None:
         (["--env", "uav_envs/QuadHover-v0", "--agent", "coaxial-hover-sensors"], "flies the coaxial"),
         (["--episodes", "0"], "at least 1"),
         (["--env-kwargs", "[1]"], "JSON object"),
+        (["--env-kwargs", '{"lazer": 1}'], "unexpected keyword argument 'lazer'"),
+        (["--env-kwargs", '{"wind": -1}'], "wind must be"),
     ],
 )
 def test_bad_input_gives_a_clear_error(
@@ -130,7 +135,7 @@ GUSTS = '{"wind": 0.3}'
 @pytest.mark.slow
 def test_coaxial_corner_hover_on_sensors_meets_the_target(tmp_path: Path) -> None:
     s = _summary(
-        tmp_path, "--env", "uav_envs/CoaxialHover-v0", "--agent", "coaxial-hover-sensors-lqr",
+        tmp_path, "--env", "uav_envs/CoaxialHover-v0", "--agent", "coaxial-hover-sensors",
         "--episodes", "2", "--duration", "60", "--env-kwargs", GUSTS,
     )  # fmt: skip
     assert s["collision_rate"] == 0.0
@@ -169,11 +174,13 @@ def test_quadrotor_wall_following_completes_a_lap(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_coaxial_wall_following_on_sensors_meets_the_target_with_the_long_range_laser(tmp_path: Path) -> None:
-    # The default URG-04LX cannot see along the 30 m hall's walls (docs/evaluation.md, Known limits).
+def test_coaxial_wall_following_on_sensors_meets_the_target(tmp_path: Path) -> None:
+    # The thesis's dual loop; the registered id flies the UTM-30LX (the coaxial's own 4 m URG-04LX
+    # cannot see along the 30 m hall's walls: docs/evaluation.md, Known limits).
     s = _summary(
-        tmp_path, "--env", "uav_envs/CoaxialWallFollow-v0", "--agent", "coaxial-wallfollow-sensors-lqr",
-        "--episodes", "1", "--env-kwargs", '{"wind": 0.3, "laser": "UTM-30LX"}',
+        tmp_path, "--env", "uav_envs/CoaxialWallFollow-v0", "--agent", "coaxial-wallfollow-sensors",
+        "--episodes", "1", "--env-kwargs", '{"wind": 0.3}',
     )  # fmt: skip
+    assert s["success_rate"] == 1.0
     assert s["collision_rate"] == 0.0
     assert s["rms_wall_distance_error_m"] <= 0.15

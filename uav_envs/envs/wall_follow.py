@@ -64,6 +64,11 @@ class WallFollowEnv(UavEnv):
 
 {spec.COMMON_ARGUMENTS.format(plan="hall_pillars")}
     target_speed: Speed to hold along the wall [m/s] (default 0.5).
+
+    ``uav_envs/CoaxialWallFollow-v0`` is registered with ``laser="UTM-30LX"`` (1081 beams,
+    mounted upside down) instead of the coaxial's own URG-04LX: in the 30 m hall the 4 m scanner
+    sees only the wall beside it and leaves the motion along the wall unobserved (thesis section
+    6.2.1). Pass ``laser="URG-04LX"`` for the coaxial's own scanner.
     progress_weight, speed_weight, offset_weight, height_weight, heading_weight, action_weight,
         alive_bonus, crash_penalty: The reward weights above (>= 0).
 
