@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -16,18 +17,18 @@ from uav_envs.tasks.base import TaskError
 from uav_envs.world import WorldError
 
 
-def test_unknown_keyword_is_a_type_error_naming_it() -> None:
+def test_unknown_keyword_is_a_type_error_naming_it(env_id: str) -> None:
     with pytest.raises(TypeError, match="lazer"):
-        gymnasium.make("uav_envs/QuadHover-v0", lazer="UTM-30LX")
+        gymnasium.make(env_id, lazer="UTM-30LX")
 
 
 @pytest.mark.parametrize(
     ("kwargs", "known"),
     [({"laser": "LMS-200"}, "URG-04LX"), ({"imu": "MPU-6050"}, "IG-500N")],
 )
-def test_unknown_preset_lists_the_known_ones(kwargs: dict, known: str) -> None:
+def test_unknown_preset_lists_the_known_ones(env_id: str, kwargs: dict, known: str) -> None:
     with pytest.raises(UnknownPresetError, match=known):
-        gymnasium.make("uav_envs/QuadHover-v0", **kwargs)
+        gymnasium.make(env_id, **kwargs)
 
 
 @pytest.mark.parametrize(
@@ -40,9 +41,17 @@ def test_unknown_preset_lists_the_known_ones(kwargs: dict, known: str) -> None:
         ("50", 250, "control_hz must be a positive"),
     ],
 )
-def test_impossible_rates_raise(control_hz: object, physics_hz: object, match: str) -> None:
+def test_impossible_rates_raise(env_id: str, control_hz: object, physics_hz: object, match: str) -> None:
     with pytest.raises(EnvConfigError, match=match):
-        gymnasium.make("uav_envs/QuadHover-v0", control_hz=control_hz, physics_hz=physics_hz)
+        gymnasium.make(env_id, control_hz=control_hz, physics_hz=physics_hz)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "physics_hz"), [("uav_envs/QuadHover-v0", 100), ("uav_envs/CoaxialHover-v0", 150)]
+)
+def test_too_low_physics_rate_is_refused(env_id: str, physics_hz: int) -> None:
+    with pytest.raises(EnvConfigError, match="too low"):
+        gymnasium.make(env_id, physics_hz=physics_hz)
 
 
 def test_check_rates_gives_the_substeps() -> None:
@@ -76,11 +85,11 @@ def test_bad_reward_weight_raises() -> None:
         gymnasium.make("uav_envs/QuadHover-v0", position_weight=-1.0)
 
 
-def test_missing_plan_file_and_unknown_plan_name() -> None:
+def test_missing_plan_file_and_unknown_plan_name(env_id: str) -> None:
     with pytest.raises(MapError, match="not found"):
-        gymnasium.make("uav_envs/QuadHover-v0", floor_plan="/nonexistent/plan.yaml")
+        gymnasium.make(env_id, floor_plan="/nonexistent/plan.yaml")
     with pytest.raises(MapError, match="packaged plans"):
-        gymnasium.make("uav_envs/QuadHover-v0", floor_plan="no_such_plan")
+        gymnasium.make(env_id, floor_plan="no_such_plan")
 
 
 def test_plan_without_the_task_goal_is_reported_on_reset() -> None:
@@ -198,3 +207,40 @@ def test_domain_randomization_draws_a_new_airframe_each_reset() -> None:
     finally:
         env.close()
         plain.close()
+
+
+def test_keywords_reach_the_simulation(tmp_path: Path) -> None:
+    from uav_envs.maps import load_floor_plan, save_floor_plan
+
+    path = save_floor_plan(load_floor_plan("corner"), tmp_path / "my_corner.yaml")
+    env = gymnasium.make(
+        "uav_envs/QuadHover-v0", floor_plan=str(path), camera="forward", imu="ArduIMU", physics_hz=500
+    )
+    try:
+        obs, _ = env.reset(seed=0)
+        u = env.unwrapped
+        assert u.plan.name == load_floor_plan("corner").name
+        assert obs["camera"].shape == (240, 320)
+        assert u.suite.sensors["imu"].rate_hz == pytest.approx(50.0)  # the ArduIMU's 50 Hz
+        assert u.substeps == 10
+    finally:
+        env.close()
+
+
+def test_noise_keyword_scales_the_sensor_noise() -> None:
+    """The gyro's spread about the truth at rest grows in proportion to ``noise``."""
+
+    def gyro_spread(noise: float) -> float:
+        env = gymnasium.make("uav_envs/QuadHover-v0", laser=None, noise=noise)
+        try:
+            env.reset(seed=3)
+            rates = []
+            for _ in range(200):
+                obs, _, _, _, info = env.step(np.zeros(4, np.float32))
+                rates.append(obs["imu"][3:6] - info["state"]["body_rates"])
+            return float(np.std(np.diff(np.asarray(rates), axis=0)))
+        finally:
+            env.close()
+
+    assert gyro_spread(3.0) / gyro_spread(1.0) == pytest.approx(3.0, rel=0.15)
+    assert gyro_spread(0.0) == pytest.approx(0.0, abs=1e-6)

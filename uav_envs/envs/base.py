@@ -89,8 +89,8 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         domain_randomization: ``False``, ``True`` (default bounds) or a
             :class:`~uav_envs.vehicles.base.RandomizationBounds`.
         control_hz: Control rate, one step [Hz].
-        physics_hz: Physics rate [Hz], an integer multiple of ``control_hz``; ``None`` for the
-            airframe's default.
+        physics_hz: Physics rate [Hz], an integer multiple of ``control_hz`` and at least half the
+            airframe's converged rate; ``None`` for the airframe's default.
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
     """
 
@@ -127,6 +127,12 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         self.control_hz, self.physics_hz, self.substeps = config.check_rates(
             control_hz, self.profile.physics_hz if physics_hz is None else physics_hz
         )
+        floor = 0.5 * self.profile.physics_hz
+        if self.physics_hz < floor:
+            raise config.EnvConfigError(
+                f"physics_hz ({self.physics_hz:g}) is too low for the {airframe}: below {floor:g} Hz "
+                f"(half its converged {self.profile.physics_hz} Hz) the model's response is wrong"
+            )
         self.dt = 1.0 / self.control_hz
         self.noise_scale = config.noise_scale(noise)
         self.wind_intensity = config.wind_intensity(wind)

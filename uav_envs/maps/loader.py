@@ -40,6 +40,8 @@ def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
         or str(name_or_path).endswith((".yaml", ".yml"))
     ):
         path = Path(name_or_path)
+        if path.is_dir():
+            raise MapError(f"{path}: is a folder, not a floor plan file")
         if not path.is_file():
             raise MapError(f"{path}: floor plan file not found")
         try:
