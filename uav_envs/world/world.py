@@ -276,6 +276,9 @@ class World:
     def add_vehicle(self, airframe: Any, position: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)) -> int:
         """Spawn an airframe's body and track it; :meth:`step` then applies its wrench.
 
+        Vehicle bodies are invisible to the lasers (their own scanner would otherwise hit them);
+        the environments fly one vehicle at a time.
+
         Args:
             airframe: A :class:`uav_envs.vehicles.base.Airframe` (anything with
                 ``spawn(client, position, euler) -> body`` and ``apply(client, body, dt)``).
@@ -314,6 +317,10 @@ class World:
         euler: ArrayLike = (0.0, 0.0, 0.0),
     ) -> int:
         """Create and track a plain box body (tests and benchmarks without an airframe).
+
+        Like the vehicles, such a body is in the vehicle collision group, which the lasers do not
+        see (a scanner must not see its own airframe). Obstacles that move and must be seen are
+        moving boxes (:meth:`add_moving_box`), which both ray casters intersect.
 
         Args:
             mass: [kg].
