@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tomllib
@@ -42,3 +43,38 @@ def test_wheel_contains_plans_and_parameter_files(tmp_path: Path) -> None:
         assert f"uav_envs/plans/{plan}" in names
     for yaml_file in (ROOT / "uav_envs").rglob("*.yaml"):
         assert yaml_file.relative_to(ROOT).as_posix() in names
+
+
+@pytest.mark.slow
+def test_installed_wheel_works_from_any_directory(tmp_path: Path) -> None:
+    """A non-editable install finds its plans and parameter files through importlib.resources."""
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+    )
+    (wheel,) = tmp_path.glob("uav_envs-*.whl")
+    site = tmp_path / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
+        check=True,
+    )
+    script = (
+        "import uav_envs, baselines\n"
+        "from uav_envs.maps import load_floor_plan, packaged_floor_plans\n"
+        "from uav_envs.vehicles.coaxial import CoaxialHelicopter\n"
+        "from uav_envs.vehicles.quadrotor import Quadrotor\n"
+        f"assert uav_envs.__file__.startswith({str(site)!r}), uav_envs.__file__\n"
+        "assert 'corner' in packaged_floor_plans()\n"
+        "print(load_floor_plan('corner').name, CoaxialHelicopter().mass, Quadrotor().mass)\n"
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=elsewhere,
+        env={**os.environ, "PYTHONPATH": str(site)},
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    assert out.split()[-1] == "2.9"  # the quadrotor's take-off mass, from its packaged parameters
