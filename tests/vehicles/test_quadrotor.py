@@ -440,4 +440,8 @@ def test_collision_shape_has_the_real_size() -> None:
     lo, hi = (np.array(v) for v in client.getAABB(body, -1))
     np.testing.assert_allclose(hi - lo, [0.86, 0.86, 0.35], atol=1e-6)
     assert client.getDynamicsInfo(body, -1)[0] == pytest.approx(2.9)
+    # A round guard of 0.43 m radius (0.86 m tip to tip), not a square box with the same bounds.
+    (shape,) = client.getCollisionShapeData(body, -1)
+    assert shape[2] == client.GEOM_CYLINDER
+    np.testing.assert_allclose(shape[3][:2], [0.35, 0.43], atol=1e-9)  # (height, radius)
     client.disconnect()
