@@ -29,7 +29,7 @@ import numpy as np
 from embreex import mesh_construction, rtcore_scene
 from numpy.typing import ArrayLike, NDArray
 
-from uav_envs.frames import FloatArray
+from uav_envs.frames import FloatArray, ned_to_bullet
 from uav_envs.maps.geometry import CYLINDER_SIDES, Solid
 from uav_envs.world.mesh import scene_mesh
 
@@ -296,10 +296,8 @@ class BulletCaster(RayCaster):
         """See :meth:`RayCaster.cast`."""
         o, d = _rays(origins, directions)
         length = max_range if math.isfinite(max_range) else BULLET_INFINITE_RANGE
-        # NED -> PyBullet world: flip y and z (uav_envs.frames).
-        flip = np.array([1.0, -1.0, -1.0])
-        start = o * flip
-        end = (o + length * d) * flip
+        start = ned_to_bullet(o)
+        end = ned_to_bullet(o + length * d)
         out = np.full(len(d), np.inf)
         for k in range(0, len(d), _BULLET_BATCH):
             sl = slice(k, k + _BULLET_BATCH)

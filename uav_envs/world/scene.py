@@ -18,7 +18,6 @@ along NED ``x`` from ``x_min``, column ``j`` along NED ``y`` from ``y_min``).
 
 from __future__ import annotations
 
-import math
 import os
 import tempfile
 from typing import Any, Literal
@@ -26,7 +25,7 @@ from typing import Any, Literal
 import cv2
 import numpy as np
 
-from uav_envs.frames import quaternion_to_matrix
+from uav_envs.frames import euler_to_bullet_quaternion, ned_to_bullet, quaternion_to_matrix
 from uav_envs.maps.geometry import Box, Cylinder, Solid
 from uav_envs.maps.plan import FloorPlan
 from uav_envs.maps.texture import floor_extent, floor_texture
@@ -61,24 +60,19 @@ def solid_colour(solid: Solid, plan: FloorPlan) -> tuple[float, float, float, fl
     return KIND_COLOURS[solid.kind]
 
 
-def _yaw_quaternion(yaw: float) -> list[float]:
-    """PyBullet quaternion of a NED heading ``yaw`` [rad] (rotation by ``-yaw`` about z-up)."""
-    return [0.0, 0.0, math.sin(-0.5 * yaw), math.cos(-0.5 * yaw)]
-
-
 def solid_pose(solid: Solid) -> tuple[list[float], list[float]]:
     """PyBullet base position [m] and quaternion of a solid's body."""
-    zc = 0.5 * (solid.z_min + solid.z_max)
-    position = [float(solid.center[0]), -float(solid.center[1]), zc]
+    height = 0.5 * (solid.z_min + solid.z_max)  # of the centre, up
+    position = ned_to_bullet([float(solid.center[0]), float(solid.center[1]), -height])
     yaw = solid.yaw if isinstance(solid, Box) else 0.0
-    return position, _yaw_quaternion(yaw)
+    return position.tolist(), euler_to_bullet_quaternion(0.0, 0.0, yaw).tolist()
 
 
 def _local_mesh(solid: Solid) -> tuple[list[list[float]], list[int]]:
     """The solid's mesh in the body frame of :func:`solid_pose` (PyBullet axes)."""
     vertices, triangles = solid_mesh(solid)
     position, orientation = solid_pose(solid)
-    world = vertices * np.array([1.0, -1.0, -1.0])
+    world = ned_to_bullet(vertices)
     # Row vectors: (R^T (v - p))^T = (v - p)^T R.
     local = (world - np.asarray(position)) @ quaternion_to_matrix(orientation)
     return local.tolist(), triangles.ravel().astype(int).tolist()
