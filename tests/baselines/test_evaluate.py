@@ -184,3 +184,12 @@ def test_coaxial_wall_following_on_sensors_meets_the_target(tmp_path: Path) -> N
     assert s["success_rate"] == 1.0
     assert s["collision_rate"] == 0.0
     assert s["rms_wall_distance_error_m"] <= 0.15
+
+
+def test_progress_bar_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = evaluate.main(["--env", "uav_envs/QuadHover-v0", "--episodes", "2", "--duration", "1", "--plot", ""])
+    assert rc == 0
+    captured = capsys.readouterr()
+    assert "100/100" in captured.err  # 2 episodes of 50 steps
+    assert "episode 2/2" in captured.err
+    assert "100/100" not in captured.out

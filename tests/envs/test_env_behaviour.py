@@ -318,3 +318,31 @@ def test_a_pd_law_on_the_goal_entry_holds_the_hover_point() -> None:
         assert total > 0.0
     finally:
         env.close()
+
+
+def test_renderer_draws_laser_hits_the_trail_and_the_heading() -> None:
+    from uav_envs.envs.render import LASER_RGB, PATH_RGB, VEHICLE_RGB, TopDownRenderer
+    from uav_envs.maps import load_floor_plan
+
+    renderer = TopDownRenderer(load_floor_plan("lab_room"))
+    hits = np.array([[2.0, 2.0], [3.5, 1.0], [5.0, 4.0]])
+    trail = [(1.0, 1.0), (1.0, 5.0)]  # a line due east
+    position = np.array([4.0, 3.0, -1.0])
+    r = max(3, round(0.3 * renderer.scale))
+    for yaw, (dc, dr) in ((0.0, (0, -1)), (math.pi / 2, (1, 0))):  # north is up, east is right
+        frame = renderer.draw(position, yaw, trail=trail, laser_points=hits)
+        for col, row in renderer.to_pixels(hits):
+            assert tuple(frame[row, col]) == LASER_RGB
+        # The trail (anti-aliased): every pixel column between its ends has a pixel near the row
+        # of x = 1 m that is closer to the path colour than the background there is.
+        (c0, row0), (c1, _) = renderer.to_pixels(trail)
+        band = frame[row0 - 1 : row0 + 2, c0 + 2 : c1 - 2].astype(float)
+        back = renderer.background[row0 - 1 : row0 + 2, c0 + 2 : c1 - 2].astype(float)
+        to_path = np.linalg.norm(band - np.array(PATH_RGB), axis=2).min(axis=0)
+        assert np.all(to_path < np.linalg.norm(back - np.array(PATH_RGB), axis=2).min(axis=0) / 2)
+        # The heading line leaves the ring on the side the vehicle faces, and not on the other.
+        col, row = renderer.to_pixels(position[:2])[0]
+        ahead = frame[row + round(1.6 * r) * dr, col + round(1.6 * r) * dc]
+        behind = frame[row - round(1.6 * r) * dr, col - round(1.6 * r) * dc]
+        assert tuple(ahead) == VEHICLE_RGB
+        assert tuple(behind) != VEHICLE_RGB
