@@ -48,6 +48,7 @@ from baselines.agents.sensing import (
     TiltFilter,
     WallLocator,
     baro_height,
+    new_sample,
     wrap,
 )
 from uav_envs.frames import GRAVITY, FloatArray
@@ -168,14 +169,8 @@ class WallStateEstimator:
             self.tilt.reset()
 
     def _new_laser(self, info: Mapping[str, Any]) -> bool:
-        times = info.get("sample_time", {})
-        t = float(times.get("laser", math.nan)) if isinstance(times, Mapping) else math.nan
-        if math.isnan(t):
-            return True
-        if t > self.laser_time + 1e-9:
-            self.laser_time = t
-            return True
-        return False
+        is_new, self.laser_time = new_sample(info, "laser", self.laser_time)
+        return is_new
 
     def update(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> Estimate:
         """Fuse one step's observation.

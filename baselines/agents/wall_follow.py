@@ -42,6 +42,7 @@ from baselines.agents.sensing import (
     TiltFilter,
     baro_height,
     match_scans,
+    new_sample,
     wrap,
 )
 from baselines.agents.simple_control import StickController
@@ -249,14 +250,8 @@ class WallFollowAgent(Agent):
 
     # -------------------------------------------------------------------------------- acting
     def _new_laser(self, info: Mapping[str, Any]) -> bool:
-        times = info.get("sample_time", {})
-        t = float(times.get("laser", math.nan)) if isinstance(times, Mapping) else math.nan
-        if math.isnan(t):
-            return True
-        if t > self.laser_time + 1e-9:
-            self.laser_time = t
-            return True
-        return False
+        is_new, self.laser_time = new_sample(info, "laser", self.laser_time)
+        return is_new
 
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
         """Sticks from laser, IMU and barometer (never reads ``info["state"]``)."""
