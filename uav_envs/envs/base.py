@@ -61,6 +61,34 @@ def _wall_segments(plan: FloorPlan) -> FloatArray:
     return np.asarray(lines, dtype=np.float64).reshape(-1, 2, 2)
 
 
+#: The constructor keywords every environment shares; :class:`UavEnv` takes them by name.
+COMMON_KEYWORDS: tuple[str, ...] = (
+    "airframe",
+    "floor_plan",
+    "laser",
+    "camera",
+    "imu",
+    "height_laser",
+    "noise",
+    "wind",
+    "domain_randomization",
+    "control_hz",
+    "physics_hz",
+    "render_mode",
+)
+
+
+def constructor_keywords(frame_locals: dict[str, Any]) -> dict[str, Any]:
+    """A task environment's constructor keywords, from ``locals()`` at the top of its ``__init__``
+    (kept for pickling and copying)."""
+    return {k: v for k, v in frame_locals.items() if k not in ("self", "__class__")}
+
+
+def common_keywords(init_kwargs: dict[str, Any], **overrides: Any) -> dict[str, Any]:
+    """The :data:`COMMON_KEYWORDS` of ``init_kwargs`` for :class:`UavEnv`, with ``overrides``."""
+    return {**{k: init_kwargs[k] for k in COMMON_KEYWORDS}, **overrides}
+
+
 def has_display() -> bool:
     """Whether a window can be opened here (the PyBullet GUI of ``render_mode="human"`` needs one)."""
     return not sys.platform.startswith("linux") or bool(
@@ -296,7 +324,7 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         self.suite.update(SensorContext(t, world, state, specific_force))
         reason = crash_reason(contacts, state, self.crash_rules) if contacts or self._tilted(state) else None
         crashed = reason is not None
-        out_of_bounds = not self._in_bounds(state.position)
+        out_of_bounds = not self.plan.in_bounds(state.position)
         terms = self.task.rewards(
             StepContext(state, sticks, self._prev_action, self.dt, crashed, out_of_bounds)
         )
@@ -360,11 +388,6 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
     def _tilted(self, state: VehicleState) -> bool:
         m = self.crash_rules.max_tilt
         return abs(float(state.euler[0])) > m or abs(float(state.euler[1])) > m
-
-    def _in_bounds(self, p: FloatArray) -> bool:
-        (x0, x1), (y0, y1), (h0, h1) = self.plan.bounds
-        x, y, h = float(p[0]), float(p[1]), -float(p[2])
-        return x0 <= x <= x1 and y0 <= y <= y1 and h0 <= h <= h1
 
     def _wall_distance(self, position: FloatArray) -> float | None:
         if self._walls is None:

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv
+from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
 from uav_envs.maps import FloorPlan
 from uav_envs.tasks.hover import HoverTask
 
@@ -94,9 +94,7 @@ class HoverEnv(UavEnv):
         crash_penalty: float = 50.0,
         success_radius: float = 0.5,
     ) -> None:
-        kwargs = dict(locals())
-        kwargs.pop("self")
-        kwargs.pop("__class__", None)
+        kwargs = constructor_keywords(locals())
         task = HoverTask(
             position_weight=position_weight,
             velocity_weight=velocity_weight,
@@ -106,19 +104,4 @@ class HoverEnv(UavEnv):
             crash_penalty=crash_penalty,
             success_radius=success_radius,
         )
-        super().__init__(
-            task,
-            kwargs,
-            airframe=airframe,
-            floor_plan=floor_plan,
-            laser=laser,
-            camera=camera,
-            imu=imu,
-            height_laser=height_laser,
-            noise=noise,
-            wind=wind,
-            domain_randomization=domain_randomization,
-            control_hz=control_hz,
-            physics_hz=physics_hz,
-            render_mode=render_mode,
-        )
+        super().__init__(task, kwargs, **common_keywords(kwargs))

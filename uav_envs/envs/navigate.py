@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv
+from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
 from uav_envs.envs.config import EnvConfigError
 from uav_envs.maps import FloorPlan
 from uav_envs.maps.generator import MAX_SIZE, generate_floor_plan
@@ -107,9 +107,7 @@ class NavigateEnv(UavEnv):
         alive_bonus: float = 0.2,
         crash_penalty: float = 50.0,
     ) -> None:
-        kwargs = dict(locals())
-        kwargs.pop("self")
-        kwargs.pop("__class__", None)
+        kwargs = constructor_keywords(locals())
         size = np.asarray(plan_size, dtype=np.float64)
         if (
             size.shape != (2,)
@@ -128,22 +126,7 @@ class NavigateEnv(UavEnv):
             crash_penalty=crash_penalty,
         )
         first = generate_floor_plan(0, self.plan_size) if floor_plan is None else floor_plan
-        super().__init__(
-            task,
-            kwargs,
-            airframe=airframe,
-            floor_plan=first,
-            laser=laser,
-            camera=camera,
-            imu=imu,
-            height_laser=height_laser,
-            noise=noise,
-            wind=wind,
-            domain_randomization=domain_randomization,
-            control_hz=control_hz,
-            physics_hz=physics_hz,
-            render_mode=render_mode,
-        )
+        super().__init__(task, kwargs, **common_keywords(kwargs, floor_plan=first))
 
     def _goal_bound(self, plan: FloorPlan) -> float:
         """Bound of the goal entry: the generated plans' diagonal (all episodes share one space)."""

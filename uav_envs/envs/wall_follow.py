@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv
+from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
 from uav_envs.maps import FloorPlan
 from uav_envs.tasks.wall_follow import WallFollowTask
 
@@ -103,9 +103,7 @@ class WallFollowEnv(UavEnv):
         alive_bonus: float = 1.0,
         crash_penalty: float = 50.0,
     ) -> None:
-        kwargs = dict(locals())
-        kwargs.pop("self")
-        kwargs.pop("__class__", None)
+        kwargs = constructor_keywords(locals())
         task = WallFollowTask(
             target_speed=target_speed,
             progress_weight=progress_weight,
@@ -117,19 +115,4 @@ class WallFollowEnv(UavEnv):
             alive_bonus=alive_bonus,
             crash_penalty=crash_penalty,
         )
-        super().__init__(
-            task,
-            kwargs,
-            airframe=airframe,
-            floor_plan=floor_plan,
-            laser=laser,
-            camera=camera,
-            imu=imu,
-            height_laser=height_laser,
-            noise=noise,
-            wind=wind,
-            domain_randomization=domain_randomization,
-            control_hz=control_hz,
-            physics_hz=physics_hz,
-            render_mode=render_mode,
-        )
+        super().__init__(task, kwargs, **common_keywords(kwargs))
