@@ -103,17 +103,31 @@ def create_static_body(
         )
     else:  # pragma: no cover - Solid is a closed union
         raise TypeError(f"unsupported solid {type(solid).__name__}")
-    if isinstance(solid, Box) and box_shape == "box":
-        collision = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
-    elif isinstance(solid, Cylinder) and box_shape == "box":
-        collision = client.createCollisionShape(client.GEOM_CYLINDER, radius=solid.radius, height=height)
-    elif box_shape in ("box", "mesh"):
-        vertices, indices = _local_mesh(solid)
-        collision = client.createCollisionShape(
+    return _fixed_body(client, _collision_shape(client, solid, box_shape), visual, position, orientation)
+
+
+def _collision_shape(client: Any, solid: Solid, box_shape: BoxShape) -> int:
+    """The collision shape of a static solid (see :func:`create_static_body` for ``box_shape``)."""
+    height = solid.z_max - solid.z_min
+    if box_shape == "box" and isinstance(solid, Box):
+        half = [0.5 * solid.length, 0.5 * solid.width, 0.5 * height]
+        return int(client.createCollisionShape(client.GEOM_BOX, halfExtents=half))
+    if box_shape == "box" and isinstance(solid, Cylinder):
+        return int(client.createCollisionShape(client.GEOM_CYLINDER, radius=solid.radius, height=height))
+    if box_shape not in ("box", "mesh"):
+        raise ValueError(f"box_shape must be 'mesh' or 'box', got {box_shape!r}")
+    vertices, indices = _local_mesh(solid)
+    return int(
+        client.createCollisionShape(
             client.GEOM_MESH, vertices=vertices, indices=indices, flags=client.GEOM_FORCE_CONCAVE_TRIMESH
         )
-    else:
-        raise ValueError(f"box_shape must be 'mesh' or 'box', got {box_shape!r}")
+    )
+
+
+def _fixed_body(
+    client: Any, collision: int, visual: int, position: list[float], orientation: list[float]
+) -> int:
+    """A massless (fixed) body in the static collision group."""
     body = client.createMultiBody(
         baseMass=0.0,
         baseCollisionShapeIndex=collision,
@@ -168,26 +182,11 @@ def create_floor_body(
     """
     position, orientation = solid_pose(solid)
     height = solid.z_max - solid.z_min
-    if box_shape == "box":
-        half = [0.5 * solid.length, 0.5 * solid.width, 0.5 * height]
-        collision = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
-    else:
-        vertices, indices = _local_mesh(solid)
-        collision = client.createCollisionShape(
-            client.GEOM_MESH, vertices=vertices, indices=indices, flags=client.GEOM_FORCE_CONCAVE_TRIMESH
-        )
+    collision = _collision_shape(client, solid, box_shape)
     if not textured:
         half = [0.5 * solid.length, 0.5 * solid.width, 0.5 * height]
         visual = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.6, 0.6, 1.0])
-        body = client.createMultiBody(
-            baseMass=0.0,
-            baseCollisionShapeIndex=collision,
-            baseVisualShapeIndex=visual,
-            basePosition=position,
-            baseOrientation=orientation,
-        )
-        client.setCollisionFilterGroupMask(body, -1, STATIC_GROUP, -1)
-        return int(body), -1
+        return _fixed_body(client, collision, visual, position, orientation), -1
     x0, x1, y0, y1 = floor_extent(plan)
     top = 0.5 * height
     # The quad's corners in the body frame (PyBullet axes, y = -y_ned), and the texture
@@ -206,14 +205,7 @@ def create_floor_body(
         normals=[[0.0, 0.0, 1.0]] * 4,
         rgbaColor=[1.0, 1.0, 1.0, 1.0],
     )
-    body = client.createMultiBody(
-        baseMass=0.0,
-        baseCollisionShapeIndex=collision,
-        baseVisualShapeIndex=visual,
-        basePosition=position,
-        baseOrientation=orientation,
-    )
-    client.setCollisionFilterGroupMask(body, -1, STATIC_GROUP, -1)
+    body = _fixed_body(client, collision, visual, position, orientation)
     image = floor_texture(plan)
     fd, path = tempfile.mkstemp(suffix=".png", prefix="uav_envs_floor_")
     try:
