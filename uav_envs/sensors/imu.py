@@ -530,11 +530,11 @@ class ComplementaryAttitudeModel:
         norm = float(np.linalg.norm(f_meas))
         if norm > 1e-9 and s.tilt_gain > 0.0:
             weight = accelerometer_weight(f_meas, self.gravity) if s.accel_weighting else 1.0
-            d_meas = -f_meas / norm
-            d_est = r.T @ _E3
-            axis = np.cross(d_meas, d_est)
-            sin_eps = float(np.linalg.norm(axis))
-            eps = math.atan2(sin_eps, float(d_meas @ d_est))
+            m0, m1, m2 = (-f_meas / norm).tolist()
+            e0, e1, e2 = r[2].tolist()  # d_est = R^T e_3, the third row of R
+            axis = np.array([m1 * e2 - m2 * e1, m2 * e0 - m0 * e2, m0 * e1 - m1 * e0])  # d_meas x d_est
+            sin_eps = math.sqrt(float(axis @ axis))
+            eps = math.atan2(sin_eps, m0 * e0 + m1 * e1 + m2 * e2)
             gain = min(1.0, s.tilt_gain * weight * dt)
             if sin_eps > 1e-12 and gain > 0.0:
                 r = r @ rotation_from_vector(axis / sin_eps * (gain * eps))
