@@ -61,7 +61,8 @@ def fingerprint(env_id: str, kwargs: dict[str, Any], steps: int, seed: int = 7) 
     h = hashlib.sha256()
     try:
         obs, info = env.reset(seed=seed)
-        trim = np.asarray(getattr(env.unwrapped, "airframe").trim()[0], dtype=np.float64)
+        unwrapped: Any = env.unwrapped
+        trim = np.asarray(unwrapped.airframe.trim()[0], dtype=np.float64)
         rng = np.random.default_rng(seed)
         keys = ("t", "state", "sample_time", "collision", "crash_reason", "out_of_bounds", "wind")
         _update(h, obs)
