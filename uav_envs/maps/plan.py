@@ -33,6 +33,7 @@ half-built world.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -282,6 +283,40 @@ class FloorPlan:
             return bool(shapely.intersects_xy(region, float(probe[0]), float(probe[1])))
 
         return faces_flight_region
+
+    @functools.cached_property
+    def _wall_segments(self) -> FloatArray:
+        """The lines of :meth:`wall_lines` at 1 m, shape ``(n, 2, 2)`` [m], computed once.
+
+        ``cached_property`` writes to the instance ``__dict__`` directly, so it works on the
+        frozen dataclass; it is no field, so equality and ``repr`` ignore it.
+        """
+        lines = self.wall_lines(height=1.0)
+        return np.asarray(lines, dtype=np.float64).reshape(-1, 2, 2)
+
+    def wall_distance(self, position: ArrayLike) -> float | None:
+        """Horizontal distance from a point to the nearest wall line at 1 m height [m].
+
+        The lines are those of :meth:`wall_lines` at ``height=1.0`` (visible boundary lines of
+        walls, box pillars and box obstacles); the distance is to the nearest point of the
+        nearest segment, not to its infinite line.
+
+        Args:
+            position: NED position, shape ``(3,)`` or ``(2,)``; only ``x`` and ``y`` are used [m].
+
+        Returns:
+            The distance [m], or ``None`` when the plan has no wall lines.
+        """
+        walls = self._wall_segments
+        if len(walls) == 0:
+            return None
+        a = walls[:, 0]
+        d = walls[:, 1] - a
+        q = np.asarray(position, dtype=np.float64)[:2]
+        # Foot of the perpendicular on each segment, clamped to its end points.
+        t = np.clip(np.einsum("ij,ij->i", q - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+        foot = a + d * t[:, None]
+        return float(np.min(np.hypot(q[0] - foot[:, 0], q[1] - foot[:, 1])))
 
     def in_bounds(self, position_ned: ArrayLike) -> bool:
         """Whether an NED position lies inside the flight volume."""
