@@ -9,7 +9,8 @@
 from uav_envs.maps.generator import generate_floor_plan
 from uav_envs.maps.geometry import Box, Cylinder, Solid
 from uav_envs.maps.loader import dump_floor_plan, load_floor_plan, packaged_floor_plans, save_floor_plan
-from uav_envs.maps.plan import FloorPlan, MagneticZone, MapError, Opening, Pose, Wall
+from uav_envs.maps.model import FloorPlan, MagneticZone, Opening, Pose, Wall
+from uav_envs.maps.schema import MapError
 
 __all__ = [
     "Box",

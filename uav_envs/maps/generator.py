@@ -47,8 +47,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from uav_envs.maps.compile import wall_solids
 from uav_envs.maps.geometry import Box, Cylinder, Solid, SolidKind
-from uav_envs.maps.plan import FloorPlan, Opening, Pose, Wall, _wall_solids
+from uav_envs.maps.model import FloorPlan, Opening, Pose, Wall
 
 #: Cell size of the connectivity grid [m].
 GRID_RESOLUTION = 0.1
@@ -589,7 +590,7 @@ def _attempt(
             for d0, d1 in sorted(p.doors)
         )
         walls.append(Wall((a, b), t, wall_height, doors))
-    solids: list[Solid] = [s for wi, wall in enumerate(walls) for s in _wall_solids(wall, f"walls[{wi}]")]
+    solids: list[Solid] = [s for wi, wall in enumerate(walls) for s in wall_solids(wall, f"walls[{wi}]")]
     solids += pillars + obstacles
 
     # Connectivity: the cells a sphere of radius `clearance` fits in form one 8-connected region.

@@ -8,7 +8,8 @@ from typing import Any
 
 import yaml
 
-from uav_envs.maps.plan import FloorPlan, MapError
+from uav_envs.maps.model import FloorPlan
+from uav_envs.maps.schema import MapError
 
 _PACKAGE = "uav_envs.plans"
 

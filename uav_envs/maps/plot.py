@@ -33,7 +33,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
-from uav_envs.maps.plan import FloorPlan
+from uav_envs.maps.model import FloorPlan
 
 #: Fill colours of the solid kinds cut by the plotted plane.
 KIND_COLOURS: dict[str, str] = {"wall": "#4a4a4a", "pillar": "#5b6f8a", "obstacle": "#9a6b3f"}

@@ -16,7 +16,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_envs.maps.plan import FLOOR_MARGIN, FloorPlan
+from uav_envs.maps.compile import FLOOR_MARGIN
+from uav_envs.maps.model import FloorPlan
 
 
 def floor_extent(plan: FloorPlan) -> tuple[float, float, float, float]:

@@ -576,7 +576,7 @@ class Imu(Sensor):
         mount: Pose on the body; default at the CG, aligned with the body axes.
         noise_scale: Multiplier on every random error; 0 turns them off.
         magnetic_yaw_error: ``(x, y) -> yaw error [rad]`` at an NED position [m]; default the
-            world's floor plan's :meth:`~uav_envs.maps.plan.FloorPlan.magnetic_yaw_error`
+            world's floor plan's :meth:`~uav_envs.maps.model.FloorPlan.magnetic_yaw_error`
             (none if the world has no plan).
         gravity: Gravitational acceleration, for the specific force when the context gives none
             and for the attitude filters [m/s^2].
