@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from baselines.agents.base import AgentError
-from baselines.agents.sensing import LaserGeometry
+from baselines.geometry import LaserGeometry
 
 
 def unwrapped(env: Any) -> Any:

@@ -2,7 +2,7 @@
 
 :class:`CornerHoverAgent` flies on its sensors only, as the thesis did: the distances to the two
 walls from laser line fits, the heading from the IMU corrected by the wall directions, the height
-from the barometer, velocities from a Kalman filter (:mod:`baselines.agents.estimation`). Like the
+from the barometer, velocities from a Kalman filter (:mod:`baselines.estimation.wall_state`). Like the
 thesis's helicopter it turns to keep one wall in front and the other on its left, its heading
 parallel to the left wall (section 4.7). :class:`OracleHoverAgent` flies the same controller on the
 ground truth ``info["state"]``, which separates control quality from estimation quality.
@@ -23,10 +23,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
-from baselines.agents.estimation import WallStateEstimator
-from baselines.agents.sensing import KnownWall, LaserGeometry
 from baselines.agents.simple_control import StickController, heading_rotation
-from baselines.control.reference import WallLine, corner_reference
+from baselines.control.reference import corner_reference
+from baselines.estimation.wall_state import WallStateEstimator
+from baselines.geometry import LaserGeometry, Line, line_direction
+from baselines.localization.walls import KnownWall
 from uav_envs.frames import FloatArray
 
 
@@ -73,8 +74,8 @@ def corner_heading(walls: tuple[KnownWall, KnownWall]) -> float:
     return math.atan2(float(h[1]), float(h[0]))
 
 
-def wall_line(wall: KnownWall, position: ArrayLike, yaw: float) -> WallLine:
-    """A known wall as seen from a pose, as :func:`baselines.control.reference.fit_line` reports it.
+def wall_line(wall: KnownWall, position: ArrayLike, yaw: float) -> Line:
+    """A known wall as seen from a pose, as :func:`baselines.geometry.fit_line` reports it.
 
     Args:
         wall: The wall face.
@@ -82,15 +83,13 @@ def wall_line(wall: KnownWall, position: ArrayLike, yaw: float) -> WallLine:
         yaw: Heading [rad].
 
     Returns:
-        The :class:`~baselines.control.reference.WallLine` in the heading frame: normal towards
+        The :class:`~baselines.geometry.Line` in the heading frame: normal towards
         the wall, perpendicular distance, direction with ``x >= 0`` and its angle ``psi_w``.
     """
     c, s = math.cos(yaw), math.sin(yaw)
     n = np.array([[c, s], [-s, c]]) @ -wall.normal  # NED -> heading frame
-    t = np.array([-n[1], n[0]])
-    if t[0] < 0.0 or (t[0] == 0.0 and t[1] < 0.0):
-        t = -t
-    return WallLine(n, wall.distance(position), t, math.atan2(float(t[1]), float(t[0])), 0.0, 0)
+    t = line_direction(n)
+    return Line(n, wall.distance(position), t, math.atan2(float(t[1]), float(t[0])), 0.0, 0)
 
 
 class _HoverBase(Agent):
@@ -128,9 +127,9 @@ class CornerHoverAgent(_HoverBase):
         controller: Stick controller with the ``command`` method of
             :class:`~baselines.agents.simple_control.StickController` (the default).
         tilt_filter: Re-filter the IMU's roll and pitch (for the ArduIMU, see
-            :class:`~baselines.agents.sensing.TiltFilter`).
+            :class:`~baselines.estimation.tilt.TiltFilter`).
         thrust_tilt: Correct the roll and pitch from the laser through the thrust direction
-            (:class:`~baselines.agents.estimation.WallStateEstimator`); ``None`` (default): on for
+            (:class:`~baselines.estimation.wall_state.WallStateEstimator`); ``None`` (default): on for
             the coaxial helicopter, whose ArduIMU tilt bias the outer loop (4.63) cannot
             otherwise remove, off for the quadrotor.
     """

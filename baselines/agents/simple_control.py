@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from baselines.geometry import wrap_angle
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
 #: Steady-state roll/pitch per stick of (5.1): 9688 / 15750 [rad].
@@ -40,11 +41,6 @@ QUAD_HEAVE_GAIN = -13.35 / 2.32
 
 #: The RPT parameters of section 5.5 for the x and y axes.
 RPT_XY = {"epsilon": 1.0, "omega_n": 0.99, "zeta": 0.707, "k_i": 0.25}
-
-
-def wrap(angle: float) -> float:
-    """Angle wrapped to ``[-pi, pi)`` [rad]."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def heading_rotation(yaw: float) -> FloatArray:
@@ -134,7 +130,7 @@ class QuadrotorPID:
         phi_r = float(np.clip(a_h[1] / GRAVITY, -self.max_tilt, self.max_tilt))  # (5.14)
         theta_r = float(np.clip(-a_h[0] / GRAVITY, -self.max_tilt, self.max_tilt))
         w_r = float(vr[2]) + self.height_gain * (float(pr[2]) - float(p[2]))
-        r_r = self.yaw_gain * wrap(yaw_ref - yaw)
+        r_r = self.yaw_gain * wrap_angle(yaw_ref - yaw)
         out = np.array(
             [
                 phi_r / QUAD_ANGLE_GAIN,
@@ -253,7 +249,7 @@ class CoaxialLQR:
         self.integral = np.clip(self.integral - dp * self.dt, -self.integral_limit, self.integral_limit)
         ei = np.concatenate([rot @ self.integral[:2], self.integral[2:3]])
         x = np.concatenate(
-            [ep, ev, [eul[0], eul[1], wrap(yaw - yaw_ref)], np.asarray(body_rates, dtype=np.float64)]
+            [ep, ev, [eul[0], eul[1], wrap_angle(yaw - yaw_ref)], np.asarray(body_rates, dtype=np.float64)]
         )
         u = self.u_trim - self.k_state @ x - self.k_int @ ei
         return np.clip(u, -1.0, 1.0)
@@ -356,7 +352,7 @@ class StickController:
             np.asarray(body_rates, dtype=np.float64),
             r_bn @ np.asarray(velocity, dtype=np.float64),
             r_bn @ dp,
-            yaw + wrap(yaw_ref - yaw),
+            yaw + wrap_angle(yaw_ref - yaw),
             r_bn @ np.asarray(velocity_ref, dtype=np.float64),
             r_bn @ ar3,
         )

@@ -21,7 +21,7 @@ Guidance, each scan, in the level heading frame (x forward, y right):
 
 Velocity, needed by the controllers, comes from a Kalman filter driven by the IMU acceleration
 and updated by the translation between consecutive scans (point-to-line ICP,
-:func:`~baselines.agents.sensing.match_scans`) in the directions the scene constrains; heading
+:func:`~baselines.odometry.scan_matching.match_scans`) in the directions the scene constrains; heading
 changes come from the gyros. Height from the barometer (6.22).
 """
 
@@ -36,17 +36,13 @@ from numpy.typing import ArrayLike
 
 from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
-from baselines.agents.sensing import (
-    LaserGeometry,
-    PositionVelocityFilter,
-    TiltFilter,
-    baro_height,
-    match_scans,
-    new_sample,
-    wrap,
-)
 from baselines.agents.simple_control import StickController
-from baselines.control.reference import WallLine, wall_following_reference
+from baselines.control.reference import wall_following_reference
+from baselines.estimation.position_velocity import PositionVelocityFilter, baro_height
+from baselines.estimation.samples import new_sample
+from baselines.estimation.tilt import TiltFilter
+from baselines.geometry import LaserGeometry, Line, wrap_angle
+from baselines.odometry.scan_matching import match_scans
 from uav_envs.frames import FloatArray
 
 
@@ -167,9 +163,7 @@ class WallFollowAgent(Agent):
 
             self.planner = WallFollowingPlanner(side=side, max_range=laser.max_range)  # type: ignore[arg-type]
         # Body-frame beam angles for the planner (the mount may mirror them, section 3.7).
-        dirs = np.column_stack([np.cos(laser.angles), np.sin(laser.angles), np.zeros_like(laser.angles)])
-        body = dirs @ laser.mount_rotation.T
-        self.body_angles = np.arctan2(body[:, 1], body[:, 0])
+        self.body_angles = laser.body_angles()
         # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more.
         self.horizontal = PositionVelocityFilter(
             dt, n_axes=2, accel_sigma=3.0 if tilt_filter else 1.0, position_sigma=0.05
@@ -235,7 +229,7 @@ class WallFollowAgent(Agent):
             slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
         # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
         # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
-        near = WallLine(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
+        near = Line(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
         ref = wall_following_reference(near, self.distance, self._speed_now() * slow, 0.0)
         offset = float(np.clip(d - self.distance, -0.6, 0.6)) - (d - self.distance)
         p_ref = np.asarray(ref.position[:2]) + offset * n  # the distance error limited to 0.6 m
@@ -264,7 +258,7 @@ class WallFollowAgent(Agent):
         if self.t0 is None:
             self.t0 = self.t
         # Heading of the odometry frame from the gyros, (4.2).
-        self.yaw = wrap(
+        self.yaw = wrap_angle(
             self.yaw
             + self.dt * (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / max(math.cos(pitch), 0.1)
         )
@@ -309,7 +303,7 @@ class WallFollowAgent(Agent):
         if self.key_points is None:
             self._new_key(points)
             return
-        d_yaw = wrap(self.yaw - self.key_yaw)
+        d_yaw = wrap_angle(self.yaw - self.key_yaw)
         r_key = rot2(self.key_yaw)
         guess = r_key.T @ (self.horizontal.position - self.key_position)
         m = match_scans(self.key_points, points, d_yaw, guess)

@@ -59,6 +59,7 @@ from baselines.control.linear import (
     uncontrollable_eigenvalues,
     zoh,
 )
+from baselines.geometry import wrap_angle
 
 if TYPE_CHECKING:
     from uav_envs.vehicles.coaxial import CoaxialHelicopter
@@ -96,11 +97,6 @@ STATE_NAMES: tuple[str, ...] = (
 PSI_INDEX: int = 2
 #: Control period of the thesis's flight computer [s] (50 Hz, chapter 3).
 CONTROL_DT: float = 0.02
-
-
-def wrap_angle(a: float) -> float:
-    """Angle wrapped to ``[-pi, pi]`` [rad]."""
-    return math.remainder(a, 2.0 * math.pi)
 
 
 # --------------------------------------------------------------------------------------- the model

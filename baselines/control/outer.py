@@ -22,7 +22,6 @@ from baselines.control.attitude import (
     AttitudeModel,
     CoaxialAttitudeController,
     steady_acceleration_gain,
-    wrap_angle,
 )
 from baselines.control.linear import FloatArray
 from baselines.control.rpt import (
@@ -33,12 +32,11 @@ from baselines.control.rpt import (
     RptDesign,
     RptHeaveAxis,
 )
+from baselines.geometry import wrap_angle
+from uav_envs.frames import GRAVITY
 
 if TYPE_CHECKING:
     from uav_envs.vehicles.quadrotor import QuadrotorParams
-
-#: Gravity used by the command generator (5.14) [m/s^2] (the world's g of ``uav_envs.frames``).
-G_COMMAND: float = 9.781
 
 
 def _vec(x: ArrayLike, n: int, name: str) -> FloatArray:
@@ -50,7 +48,7 @@ def _vec(x: ArrayLike, n: int, name: str) -> FloatArray:
     return v
 
 
-def quad_command_generator(accel_nav: ArrayLike, yaw: float, g: float = G_COMMAND) -> FloatArray:
+def quad_command_generator(accel_nav: ArrayLike, yaw: float, g: float = GRAVITY) -> FloatArray:
     """(5.14): horizontal acceleration in the navigation frame -> ``(phi_c, theta_c)`` [rad].
 
     ``a_b = R_b/g a`` (rotation by ``-yaw`` about ``z``), then ``phi_c = a_by / g`` and

@@ -2,8 +2,10 @@
 
 A scan's beams ``(range, angle)`` become points in the body's horizontal plane
 (``x = r cos a`` forward, ``y = r sin a`` right, FRD, the beam-angle convention of
-:mod:`uav_envs.sensors.laser`). A total-least-squares line through a wall's points gives its
-perpendicular distance ``d`` and its angle ``psi_w`` relative to the heading; the references of
+:mod:`uav_envs.sensors.laser`; :func:`baselines.geometry.scan_points`). A total-least-squares line
+through a wall's points (:func:`baselines.geometry.fit_line`, a :class:`~baselines.geometry.Line`)
+gives its perpendicular distance ``d`` and its angle ``psi_w`` (``Line.angle``) relative to the
+heading; the references of
 the RPT outer loop follow from (4.65)-(4.69), all in body axes (the vehicle sits at the origin,
 ``p = 0``).
 
@@ -23,98 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.control.linear import FloatArray
-
-
-@dataclass(frozen=True)
-class WallLine:
-    """A wall fitted in the body's horizontal plane.
-
-    Attributes:
-        normal: Unit normal from the vehicle towards the wall, body ``(x, y)``, shape ``(2,)``.
-        distance: Perpendicular distance of the vehicle (CG) from the wall ``d`` [m].
-        direction: Unit direction along the wall with ``x >= 0``, shape ``(2,)``.
-        psi_w: Angle of the wall relative to the heading, ``atan2(t_y, t_x)`` in ``[-pi/2, pi/2]`` [rad].
-        rms: Root-mean-square perpendicular residual of the points [m].
-        n_points: Number of points fitted.
-    """
-
-    normal: FloatArray
-    distance: float
-    direction: FloatArray
-    psi_w: float
-    rms: float
-    n_points: int
-
-
-def laser_points(
-    ranges: ArrayLike,
-    angles: ArrayLike,
-    min_range: float = 0.0,
-    max_range: float = math.inf,
-    sector: tuple[float, float] | None = None,
-) -> FloatArray:
-    """Valid returns of a scan as body-frame points.
-
-    Args:
-        ranges: Ranges [m], shape ``(n,)``; readings ``<= min_range``, ``>= max_range`` or not
-            finite are dropped (the laser reports no return as 0).
-        angles: Beam angles in the body frame [rad], shape ``(n,)`` (positive to the right).
-        min_range: Readings at or below are invalid [m].
-        max_range: Readings at or above are invalid [m].
-        sector: Keep only beams with ``lo <= angle <= hi`` [rad].
-
-    Returns:
-        Points ``(x, y)`` [m], shape ``(k, 2)``.
-
-    Raises:
-        ValueError: If the shapes differ or are not 1-D.
-    """
-    r = np.asarray(ranges, dtype=np.float64)
-    a = np.asarray(angles, dtype=np.float64)
-    if r.ndim != 1 or r.shape != a.shape:
-        raise ValueError(f"ranges and angles must be 1-D of the same shape, got {r.shape} and {a.shape}")
-    with np.errstate(invalid="ignore"):
-        ok = np.isfinite(r) & np.isfinite(a) & (r > min_range) & (r < max_range)
-    if sector is not None:
-        lo, hi = sector
-        ok &= (a >= lo) & (a <= hi)
-    return np.column_stack([r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok])])
-
-
-def fit_line(points: ArrayLike) -> WallLine:
-    """Total-least-squares line through points (the principal axis of their scatter).
-
-    Args:
-        points: Points ``(x, y)`` [m], shape ``(k, 2)``, ``k >= 2``, not all equal.
-
-    Raises:
-        ValueError: For fewer than two distinct points or a wrong shape.
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"points must have shape (k, 2), got {pts.shape}")
-    if pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
-        raise ValueError(f"fit_line needs at least 2 finite points, got {pts.shape[0]}")
-    centre = pts.mean(axis=0)
-    _, s, vt = np.linalg.svd(pts - centre, full_matrices=False)
-    if s[0] <= 1e-12:
-        raise ValueError("fit_line: all points coincide, the line direction is undefined")
-    direction = vt[0]
-    normal = np.array([-direction[1], direction[0]])
-    dist = float(normal @ centre)
-    if dist < 0.0:
-        normal, dist = -normal, -dist
-    if direction[0] < 0.0 or (direction[0] == 0.0 and direction[1] < 0.0):
-        direction = -direction
-    resid = (pts - centre) @ normal
-    return WallLine(
-        normal=normal,
-        distance=dist,
-        direction=direction,
-        psi_w=math.atan2(direction[1], direction[0]),
-        rms=float(np.sqrt(np.mean(resid**2))),
-        n_points=int(pts.shape[0]),
-    )
+from baselines.geometry import Line, fit_line, scan_points
 
 
 def fit_wall(
@@ -123,13 +34,13 @@ def fit_wall(
     sector: tuple[float, float],
     min_range: float = 0.0,
     max_range: float = math.inf,
-) -> WallLine:
-    """Line fit of the returns inside a beam sector (see :func:`laser_points` and :func:`fit_line`).
+) -> Line:
+    """Line fit of the returns in a beam sector (``fit_line`` of ``scan_points``, :mod:`baselines.geometry`).
 
     Typical sectors [rad]: left wall ``(-2.0, -1.1)``, front wall ``(-0.45, 0.45)``, right wall
     ``(1.1, 2.0)``.
     """
-    return fit_line(laser_points(ranges, angles, min_range, max_range, sector))
+    return fit_line(scan_points(ranges, angles, min_range, max_range, sector))
 
 
 def rotation_body_from_wall(psi_w: float) -> FloatArray:
@@ -165,7 +76,7 @@ def _height_term(height: float | None, height_ref: float | None) -> float:
 
 
 def wall_following_reference(
-    wall: WallLine,
+    wall: Line,
     distance_ref: float,
     speed: float,
     lookahead_time: float,
@@ -192,12 +103,12 @@ def wall_following_reference(
     pos_xy = speed * lookahead_time * t + (wall.distance - distance_ref) * n
     pos = np.array([pos_xy[0], pos_xy[1], _height_term(height, height_ref)])
     vel = np.array([speed * t[0], speed * t[1], 0.0])
-    return OuterReference(pos, vel, np.zeros(3), wall.psi_w)
+    return OuterReference(pos, vel, np.zeros(3), wall.angle)
 
 
 def corner_reference(
-    front: WallLine,
-    side: WallLine,
+    front: Line,
+    side: Line,
     distance_front: float,
     distance_side: float,
     height: float | None = None,
@@ -220,7 +131,7 @@ def corner_reference(
         raise ValueError("corner_reference: the front and side walls are (nearly) parallel")
     q = np.linalg.solve(m, np.array([front.distance - distance_front, side.distance - distance_side]))
     pos = np.array([q[0], q[1], _height_term(height, height_ref)])
-    return OuterReference(pos, np.zeros(3), np.zeros(3), side.psi_w)
+    return OuterReference(pos, np.zeros(3), np.zeros(3), side.angle)
 
 
 class FilteredDifference:

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.control.linear import FloatArray
-from baselines.control.reference import WallLine, fit_line, laser_points
+from baselines.geometry import Line, fit_line, scan_points
 
 Side = Literal["left", "right"]
 
@@ -95,9 +95,9 @@ def side_points(points: ArrayLike, side: Side) -> FloatArray:
     return pts[_side_sign(side) * pts[:, 1] > 0.0]
 
 
-def heading_reference(yaw: float, wall: WallLine, alpha: float = ALPHA) -> float:
+def heading_reference(yaw: float, wall: Line, alpha: float = ALPHA) -> float:
     """Step 3 of section 7.2: ``yaw + alpha * psi_w`` [rad], ``psi_w`` the line's angle to the heading."""
-    return yaw + alpha * wall.psi_w
+    return yaw + alpha * wall.angle
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,7 @@ class WallFollowingCommand:
     force: FloatArray
     attraction: FloatArray
     repulsion: FloatArray
-    wall: WallLine | None
+    wall: Line | None
 
 
 class WallFollowingPlanner:
@@ -173,11 +173,11 @@ class WallFollowingPlanner:
         """References from one scan.
 
         Args:
-            ranges: Ranges [m], shape ``(n,)`` (invalid returns as 0, see :func:`laser_points`).
+            ranges: Ranges [m], shape ``(n,)`` (no return as 0, :func:`~baselines.geometry.scan_points`).
             angles: Beam angles in the body frame [rad], shape ``(n,)``.
             yaw: Current heading [rad].
         """
-        pts = laser_points(ranges, angles, self.min_range, self.max_range)
+        pts = scan_points(ranges, angles, self.min_range, self.max_range)
         f_att = attractive_force(self.target, self.sigma_1)
         f_rep = repulsive_force(pts, self.sigma_2)
         force = f_att - f_rep  # (7.1)
@@ -186,7 +186,7 @@ class WallFollowingPlanner:
         if speed > self.max_speed:
             vel = vel * (self.max_speed / speed)
         side = side_points(pts, self.side)
-        wall: WallLine | None = None
+        wall: Line | None = None
         if side.shape[0] >= self.min_line_points:
             try:
                 wall = fit_line(side)

@@ -23,18 +23,12 @@ from baselines.agents import (
 )
 from baselines.agents.base import Measures
 from baselines.agents.hover import corner_heading, corner_walls
-from baselines.agents.sensing import (
-    KnownWall,
-    LaserGeometry,
-    PositionVelocityFilter,
-    TiltFilter,
-    WallLocator,
-    baro_height,
-    fit_line,
-    match_scans,
-)
 from baselines.agents.wall_follow import nearest_structure
 from baselines.agents.waypoints import WaypointTrajectory
+from baselines.estimation import PositionVelocityFilter, TiltFilter, baro_height
+from baselines.geometry import LaserGeometry
+from baselines.localization import KnownWall, WallLocator
+from baselines.odometry import match_scans
 from uav_envs.frames import euler_to_rotation
 from uav_envs.maps import load_floor_plan
 from uav_envs.sensors.barometer import pressure_to_height
@@ -132,16 +126,6 @@ def test_corner_walls_and_heading_of_the_corner_plan() -> None:
     assert a.distance((2.0, 2.0)) == pytest.approx(2.0) and b.distance((2.0, 2.0)) == pytest.approx(2.0)
     # One wall in front (west, y = 0) and the other on the left (south, x = 0): facing west.
     assert corner_heading((a, b)) == pytest.approx(-math.pi / 2)
-
-
-def test_fit_line_recovers_a_line() -> None:
-    x = np.linspace(-1.0, 1.0, 50)
-    pts = np.column_stack([x, 0.5 * x + 2.0])
-    alpha, c, rms = fit_line(pts)
-    n = np.array([math.cos(alpha), math.sin(alpha)])
-    assert rms == pytest.approx(0.0, abs=1e-6)
-    assert np.allclose(pts @ n, c)
-    assert c == pytest.approx(2.0 / math.hypot(1.0, 0.5))
 
 
 def _scan_of_walls(

@@ -14,7 +14,7 @@ import pytest
 
 import uav_envs  # noqa: F401  (registers the environments)
 from baselines.agents import make_agent, run_agent_step
-from baselines.agents.sensing import PositionVelocityFilter
+from baselines.estimation import PositionVelocityFilter
 from baselines.evaluate import evaluate
 
 DT = 0.02

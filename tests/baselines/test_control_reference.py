@@ -10,9 +10,7 @@ import pytest
 from baselines.control import (
     FilteredDifference,
     corner_reference,
-    fit_line,
     fit_wall,
-    laser_points,
     rotation_body_from_wall,
     wall_following_reference,
 )
@@ -31,15 +29,6 @@ def wall_ranges(
     return np.where(r < max_range, r, 0.0)
 
 
-def test_laser_points_drops_invalid_returns():
-    r = np.array([0.0, 1.0, 2.0, 40.0, np.nan])
-    a = np.array([0.0, 0.0, math.pi / 2, 0.0, 0.0])
-    pts = laser_points(r, a, min_range=0.1, max_range=30.0)
-    np.testing.assert_allclose(pts, [[1.0, 0.0], [0.0, 2.0]], atol=1e-15)
-    with pytest.raises(ValueError, match="same shape"):
-        laser_points(r, a[:3])
-
-
 @pytest.mark.parametrize("psi_w", [0.0, 0.2, -0.35])
 def test_fit_recovers_a_wall_on_the_left(psi_w):
     # A wall on the left at 1.4 m (the 4.7 flight test), running at psi_w to the heading.
@@ -48,7 +37,7 @@ def test_fit_recovers_a_wall_on_the_left(psi_w):
     r = wall_ranges(ANGLES, normal_angle, d)
     line = fit_wall(r, ANGLES, sector=(-2.0, -1.1))
     assert line.distance == pytest.approx(d, abs=1e-9)
-    assert line.psi_w == pytest.approx(psi_w, abs=1e-9)
+    assert line.angle == pytest.approx(psi_w, abs=1e-9)
     np.testing.assert_allclose(line.normal, [math.cos(normal_angle), math.sin(normal_angle)], atol=1e-9)
     assert line.direction[0] > 0.0
     assert line.rms < 1e-9
@@ -68,17 +57,8 @@ def test_fit_with_one_percent_range_noise():
     assert abs(line.distance - d) < 5 * sigma / math.sqrt(n)
     # Angle: perpendicular noise over a segment of length L gives about sigma sqrt(12 / n) / L.
     length = d * (math.tan(2.0 - math.pi / 2 + 0.1) + math.tan(math.pi / 2 - 1.1 - 0.1))
-    assert abs(line.psi_w - psi_w) < 5 * sigma * math.sqrt(12.0 / n) / length
+    assert abs(line.angle - psi_w) < 5 * sigma * math.sqrt(12.0 / n) / length
     assert line.rms == pytest.approx(sigma, rel=0.15)
-
-
-def test_fit_line_errors():
-    with pytest.raises(ValueError, match="at least 2"):
-        fit_line(np.zeros((1, 2)))
-    with pytest.raises(ValueError, match="coincide"):
-        fit_line(np.ones((5, 2)))
-    with pytest.raises(ValueError, match="shape"):
-        fit_line(np.zeros((5, 3)))
 
 
 def test_wall_following_reference_is_4_65_to_4_67():

@@ -126,7 +126,7 @@ def test_heading_from_the_followed_side_only():
     yaw = 1.0
     left = WallFollowingPlanner("left").plan(r, a, yaw)
     assert left.wall is not None
-    assert left.wall.psi_w == pytest.approx(-0.15, abs=1e-9)
+    assert left.wall.angle == pytest.approx(-0.15, abs=1e-9)
     assert left.heading == pytest.approx(yaw + 0.05 * -0.15, abs=1e-9)
     right = WallFollowingPlanner("right").plan(r, a, yaw)
     assert right.heading == pytest.approx(yaw + 0.05 * 0.25, abs=1e-9)

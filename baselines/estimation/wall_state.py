@@ -2,9 +2,9 @@
 
 :class:`WallStateEstimator` keeps the estimate the thesis's coaxial helicopter flew with in the
 corner (sections 4.6-4.7): horizontal position from the distances to known walls
-(:class:`~baselines.agents.sensing.WallLocator`), heading from the IMU corrected by the wall
+(:class:`~baselines.localization.walls.WallLocator`), heading from the IMU corrected by the wall
 directions, velocity by Kalman filtering the positions with the IMU acceleration
-(:class:`~baselines.agents.sensing.PositionVelocityFilter`), and height and climb rate from the
+(:class:`~baselines.estimation.position_velocity.PositionVelocityFilter`), and height and climb rate from the
 barometer (6.22) filtered the same way.
 
 For the coaxial helicopter and its ArduIMU the roll and pitch are the weak part: the unit's
@@ -19,7 +19,7 @@ instead: its thrust acts along the body ``z`` axis, so near hover the horizontal
 is ``(-T theta, T phi)`` in the heading frame (the steady-state gain ``G_a`` of (4.64)), and the
 laser positions tell the true acceleration. The horizontal filter takes the thrust-only
 acceleration ``R(phi, theta, psi) (0, 0, f_z) + g e_3`` as its input with an acceleration bias
-state (:class:`~baselines.agents.sensing.PositionVelocityFilter` with ``bias_sigma``), and the
+state (:class:`~baselines.estimation.position_velocity.PositionVelocityFilter` with ``bias_sigma``), and the
 reported roll and pitch are corrected by that bias, ``phi + b_y / T`` and ``theta - b_x / T``
 (``b`` in the heading frame, ``T = -f_z``). The corrected angles are, at low frequency, the
 true acceleration over ``T``; holding them at the command makes the acceleration follow the
@@ -41,16 +41,11 @@ from typing import Any
 
 import numpy as np
 
-from baselines.agents.sensing import (
-    KnownWall,
-    LaserGeometry,
-    PositionVelocityFilter,
-    TiltFilter,
-    WallLocator,
-    baro_height,
-    new_sample,
-    wrap,
-)
+from baselines.estimation.position_velocity import PositionVelocityFilter, baro_height
+from baselines.estimation.samples import new_sample
+from baselines.estimation.tilt import TiltFilter
+from baselines.geometry import LaserGeometry, wrap_angle
+from baselines.localization.walls import KnownWall, WallLocator
 from uav_envs.frames import GRAVITY, FloatArray
 
 
@@ -94,7 +89,7 @@ class WallStateEstimator:
             constant-velocity filter (for IMUs whose attitude is poor in accelerating flight, such
             as the ArduIMU, section 3.6, whose tilt error would bias the acceleration).
         accel_sigma: Acceleration uncertainty of the horizontal filter [m/s^2].
-        tilt_filter: Re-filter the IMU's roll and pitch with :class:`~baselines.agents.sensing.TiltFilter`
+        tilt_filter: Re-filter the IMU's roll and pitch with :class:`~baselines.estimation.tilt.TiltFilter`
             (for the ArduIMU); ``False`` uses them as they come (the IG-500N). The filter's gyro-bias
             estimate is then also taken off the reported roll and pitch rates (near level the
             Euler-rate biases it estimates are those of ``p`` and ``q``).
@@ -183,7 +178,7 @@ class WallStateEstimator:
         f, rates, att = imu[0:3], imu[3:6], imu[6:9].copy()
         if self.tilt is not None:
             att[0], att[1] = self.tilt.update(rates, float(att[0]), float(att[1]))
-        yaw = wrap(float(att[2]) + self.yaw_offset)
+        yaw = wrap_angle(float(att[2]) + self.yaw_offset)
         euler = np.array([float(att[0]), float(att[1]), yaw])
         acc = PositionVelocityFilter.ned_acceleration(f, euler)
         if self.horizontal.initialised:
@@ -203,7 +198,7 @@ class WallStateEstimator:
             wf = self.locator.locate(pts, guess, yaw)
             if wf.yaw is not None:
                 gain = self.yaw_gain if self.have_yaw_fix else 1.0
-                self.yaw_offset = wrap(self.yaw_offset + gain * wrap(wf.yaw - yaw))
+                self.yaw_offset = wrap_angle(self.yaw_offset + gain * wrap_angle(wf.yaw - yaw))
                 self.have_yaw_fix = True
             if wf.position is not None:
                 self.horizontal.update(wf.position)
@@ -215,7 +210,7 @@ class WallStateEstimator:
         vh = float(self.vertical.velocity[0]) if self.vertical.initialised else 0.0
         p = self.horizontal.position if self.horizontal.initialised else self.position_guess.copy()
         v = self.horizontal.velocity if self.horizontal.initialised else np.zeros(2)
-        euler[2] = wrap(float(att[2]) + self.yaw_offset)
+        euler[2] = wrap_angle(float(att[2]) + self.yaw_offset)
         corr = self._tilt_correction(float(euler[2]), float(f[2])) if self.thrust_tilt else np.zeros(2)
         euler[:2] += corr
         rates_out = rates.copy()

@@ -1,0 +1,5 @@
+"""Known-map localization (thesis section 9.2): position and heading from laser lines on known walls."""
+
+from baselines.localization.walls import KnownWall, WallFix, WallLocator
+
+__all__ = ["KnownWall", "WallFix", "WallLocator"]
