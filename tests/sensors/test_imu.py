@@ -400,7 +400,7 @@ def test_ig500n_attitude_error_statistics_at_rest() -> None:
 def test_dcm_renormalisation_is_orthonormal_and_close_to_the_polar_factor() -> None:
     from scipy.spatial.transform import Rotation
 
-    from uav_envs.sensors.imu import _orthonormalise
+    from uav_envs.sensors.attitude import _orthonormalise
 
     rng = np.random.default_rng(3)
     for k in range(20):
