@@ -54,7 +54,7 @@ class OpticalFlowConfig:
     quality_level: float = 0.01
     min_distance: float = 8.0
     block_size: int = 5
-    window: int = 15
+    window: int = 11
     pyramid_levels: int = 3
     max_iterations: int = 20
     epsilon: float = 0.01
