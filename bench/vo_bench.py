@@ -63,7 +63,9 @@ def floor_frames(
     size, scale, origin = 1400, 400.0, -1.75
     rng = np.random.default_rng(seed)
     noise = rng.uniform(0.0, 255.0, (size, size)).astype(np.float32)
-    tex = sum(s * cv2.GaussianBlur(noise, (0, 0), s) for s in (3.0, 6.0, 12.0))
+    tex = np.zeros_like(noise)
+    for s in (3.0, 6.0, 12.0):
+        tex += s * cv2.GaussianBlur(noise, (0, 0), s)
     texture = cv2.normalize(tex, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
     corners = np.array([[0, 0], [size - 1, 0], [size - 1, size - 1], [0, size - 1]], float)
     floor = np.column_stack([origin + corners[:, 1] / scale, origin + corners[:, 0] / scale, np.zeros(4)])
@@ -88,12 +90,11 @@ def downward_ms(repeats: int) -> dict[str, float]:
     frames, eulers, height = floor_frames()
     tracker = OpticalFlowTracker()
     vo = DownwardVisualOdometry()
-    clock = {"t": 0.0, "k": 0}
+    count = [0]
 
     def flow() -> FlowMatches | None:
-        clock["k"] += 1
-        clock["t"] += DT
-        return tracker.track(frames[clock["k"] % 2], clock["t"])
+        count[0] += 1
+        return tracker.track(frames[count[0] % 2], count[0] * DT)
 
     matches = tracker.match(frames[0], frames[1], 0.0, DT)
 
