@@ -1,0 +1,630 @@
+"""Line features of a 2-D laser scan (thesis section 8.3.2 and 9.2.1, eqs. (8.22)-(8.24)).
+
+Frames and parameters. Beam ``k`` has range ``rho_k`` and angle ``phi_k``; its point is
+``(rho_k cos(phi_k), rho_k sin(phi_k))`` (eqs. (9.10)-(9.11)). With the simulator's laser
+(:mod:`uav_envs.sensors.laser`) the frame is the scanner's: ``x`` forward, ``y`` right, angles
+positive from ``x`` towards ``y``; the algorithms here use nothing beyond that formula, so a
+log in a ``y``-left frame (the Intel data, first beam at ``-90°``) works unchanged and its
+results are in its own frame. A line is ``x cos(alpha) + y sin(alpha) = r`` with ``r >= 0``:
+``alpha`` is the direction of the normal from the scanner to the line (measured like the beam
+angles) and ``r`` its distance. Eq. (8.23) orders the mean ``(r, theta)``; here it is
+``(alpha, r)`` and the covariance (8.24) is ordered the same way.
+
+The four steps of section 8.3.2:
+
+1. Clustering. Valid returns are cut into clusters where consecutive points jump further than
+   the adaptive breakpoint distance ``rho sin(dphi) / sin(lambda - dphi) + k sigma`` (Borges and
+   Aldon, the thesis's ref. [12]; ``dphi`` is the angle between the two beams, so missing beams
+   widen it) or where more than ``max_missing`` beams in a row have no return. Each cluster is
+   split recursively at the point farthest from the chord of its end points while that distance
+   exceeds ``split_distance + split_sigma * sigma`` (section 8.3.2 steps 1-5, Fig. 9.3). The
+   split is done for all clusters at once, one level per pass. Split points, which lie on two
+   lines, are left out of both fits.
+2. Line fitting. Each cluster gets the maximum-likelihood line of Pfister et al. (ref. [59]):
+   a point's perpendicular distance to the line has the variance of its range noise projected
+   onto the normal, ``s_k^2 = sigma_k^2 cos^2(phi_k - alpha) + (rho_k sigma_phi)^2
+   sin^2(phi_k - alpha)``, which depends on ``alpha``; the fit alternates the weighted total
+   least squares line for fixed weights with new weights until ``alpha`` converges. The
+   covariance (8.24) is the inverse Fisher information of ``(alpha, r)`` from the residuals
+   ``d_k = x_k cos(alpha) + y_k sin(alpha) - r``, whose gradients are ``(t_k, -1)`` with
+   ``t_k = -x_k sin(alpha) + y_k cos(alpha)`` the along-line coordinate:
+   ``Sigma = [[sum w t^2, -sum w t], [-sum w t, sum w]]^-1``, ``w = 1 / s^2``.
+3. Merging and filtering. Collinear segments anywhere in the scan are merged by Mahalanobis
+   distance under a chi-square gate (:mod:`baselines.features.merge`), refitted from all their
+   points, and segments with too few points or too short are dropped (furniture legs, clutter).
+4. Corners: :mod:`baselines.features.corners`.
+
+Everything is vectorised over segments (sums by ``numpy.bincount``), so the cost per scan does
+not grow with a Python loop over points.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from baselines.features.merge import DEFAULT_MERGE_GATE, merge_groups, wrap_angle
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Floor on ``cos^2`` of the incidence angle in the perpendicular variance, so that a return at
+#: grazing incidence (its range noise along the line) cannot take all the weight of a fit.
+GRAZING_FLOOR = 1e-3
+
+
+@dataclass(frozen=True)
+class LineSegment:
+    """A line feature, eqs. (8.22)-(8.24): polar parameters, covariance and extent.
+
+    Attributes:
+        alpha: Direction of the line's normal from the scanner [rad], in ``[-pi, pi)``.
+        r: Distance of the line from the scanner, ``>= 0`` [m].
+        covariance: Covariance of ``(alpha, r)`` [rad^2, rad m; rad m, m^2], shape ``(2, 2)``.
+        end_points: The extreme fitted points projected onto the line [m], shape ``(2, 2)``,
+            row 0 at the smaller beam angle.
+        n_points: Number of returns fitted.
+        indices: Beam indices of those returns (into the input scan), shape ``(n_points,)``,
+            increasing.
+        pieces: End points of the split segments merged into this line [m], shape
+            ``(2 k, 2)`` (rows ``2 i`` and ``2 i + 1`` are piece ``i``); equal to
+            ``end_points`` for a line of one piece. Corners are looked for near these.
+    """
+
+    alpha: float
+    r: float
+    covariance: FloatArray
+    end_points: FloatArray
+    n_points: int
+    indices: IntArray
+    pieces: FloatArray = field(repr=False)
+
+    @property
+    def params(self) -> FloatArray:
+        """``(alpha, r)`` [rad, m], shape ``(2,)``."""
+        return np.array([self.alpha, self.r])
+
+    @property
+    def normal(self) -> FloatArray:
+        """Unit normal from the scanner towards the line, shape ``(2,)``."""
+        return np.array([math.cos(self.alpha), math.sin(self.alpha)])
+
+    @property
+    def direction(self) -> FloatArray:
+        """Unit direction along the line from ``end_points[0]`` to ``end_points[1]``, shape ``(2,)``."""
+        return np.array([-math.sin(self.alpha), math.cos(self.alpha)])
+
+    @property
+    def length(self) -> float:
+        """Distance between the end points [m]."""
+        return float(np.hypot(*(self.end_points[1] - self.end_points[0])))
+
+    def distances(self, points: ArrayLike) -> FloatArray:
+        """Signed perpendicular distances of points from the line [m], shape ``(k,)``.
+
+        Args:
+            points: ``(x, y)`` [m], shape ``(k, 2)``; positive beyond the line (away from the
+                scanner).
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        return np.asarray(p @ self.normal - self.r)
+
+
+@dataclass(frozen=True)
+class LineExtractionConfig:
+    """Settings of :func:`extract_lines`.
+
+    Attributes:
+        split_distance: Fixed part of the split threshold [m] (section 8.3.2 step 4).
+        split_sigma: Multiple of the farthest point's range sigma added to the threshold, so
+            that noise alone (about 1 % of the range) rarely splits a wall.
+        breakpoint_angle: ``lambda`` of the adaptive breakpoint detector [rad]: the shallowest
+            incidence on a wall that still keeps its returns in one cluster.
+        breakpoint_sigma: Multiple of the range sigma added to the breakpoint distance.
+        max_missing: Most consecutive no-return beams bridged inside a cluster.
+        min_points: Fewest returns of a kept line (segments with fewer are dropped before
+            merging, lines with fewer after it).
+        min_length: Shortest kept line [m] (furniture legs and clutter are shorter).
+        merge: Merge collinear segments across the scan.
+        merge_gate: Chi-square gate of the merge test (2 degrees of freedom).
+        merge_model_sigma: ``(sigma_alpha [rad], sigma_r [m])`` of the model error added to
+            the merge test's covariance (walls are not perfectly straight).
+        merge_max_gap: Largest gap along a line between merged pieces [m].
+        angle_sigma: Standard deviation of the beam angles [rad] (0 for the Hokuyo scanners,
+            whose encoder makes the angle exact to within the range noise).
+        max_range: Readings at or beyond this are no return [m] (0 is always no return).
+        max_iterations: Iterations of the maximum-likelihood fit.
+        tolerance: Convergence threshold on the change of ``alpha`` [rad].
+    """
+
+    split_distance: float = 0.02
+    split_sigma: float = 5.0
+    breakpoint_angle: float = math.radians(10.0)
+    breakpoint_sigma: float = 3.0
+    max_missing: int = 2
+    min_points: int = 6
+    min_length: float = 0.3
+    merge: bool = True
+    merge_gate: float = DEFAULT_MERGE_GATE
+    merge_model_sigma: tuple[float, float] = (math.radians(0.5), 0.01)
+    merge_max_gap: float = 2.0
+    angle_sigma: float = 0.0
+    max_range: float = math.inf
+    max_iterations: int = 10
+    tolerance: float = 1e-9
+
+    def __post_init__(self) -> None:
+        checks = {
+            "split_distance": self.split_distance >= 0.0,
+            "split_sigma": self.split_sigma >= 0.0,
+            "breakpoint_angle": 0.0 < self.breakpoint_angle < math.pi / 2,
+            "breakpoint_sigma": self.breakpoint_sigma >= 0.0,
+            "max_missing": self.max_missing >= 0,
+            "min_points": self.min_points >= 2,
+            "min_length": self.min_length >= 0.0,
+            "merge_gate": self.merge_gate > 0.0,
+            "merge_model_sigma": len(self.merge_model_sigma) == 2 and min(self.merge_model_sigma) >= 0.0,
+            "merge_max_gap": self.merge_max_gap >= 0.0,
+            "angle_sigma": self.angle_sigma >= 0.0,
+            "max_range": self.max_range > 0.0,
+            "max_iterations": self.max_iterations >= 1,
+            "tolerance": self.tolerance > 0.0,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            values = ", ".join(f"{name}={getattr(self, name)!r}" for name in bad)
+            raise ValueError(f"LineExtractionConfig: invalid {values}")
+
+
+def range_sigma(ranges: ArrayLike, accuracy: float = 0.01, resolution: float = 0.001) -> FloatArray:
+    """Per-beam range standard deviation of a Hokuyo-like scanner [m], shape ``(n,)``.
+
+    ``sqrt((accuracy rho)^2 + resolution^2 / 12)``: the about 1 % range accuracy of Table 3.2
+    and the quantisation to ``resolution``.
+
+    Args:
+        ranges: Ranges [m], shape ``(n,)``.
+        accuracy: Standard deviation as a fraction of the range.
+        resolution: Quantisation step [m].
+    """
+    r = np.asarray(ranges, dtype=np.float64)
+    return np.asarray(np.sqrt((accuracy * r) ** 2 + resolution**2 / 12.0))
+
+
+# ------------------------------------------------------------------------------------ fitting
+def _fit(
+    x: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    var_rho: FloatArray,
+    var_phi: FloatArray,
+    lab: IntArray,
+    m: int,
+    alpha0: FloatArray,
+    max_iterations: int,
+    tolerance: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Maximum-likelihood lines of all labelled point groups at once.
+
+    Args:
+        x: Point coordinates [m], shape ``(k,)`` (only labelled points).
+        y: As ``x``.
+        phi: Beam angles of the points [rad], shape ``(k,)``.
+        var_rho: Range variances [m^2], shape ``(k,)``.
+        var_phi: Angular variance times range squared, ``(rho sigma_phi)^2`` [m^2], shape ``(k,)``.
+        lab: Group of each point, ``0 .. m-1``, shape ``(k,)``.
+        m: Number of groups.
+        alpha0: Initial normal angles [rad], shape ``(m,)``.
+        max_iterations: Iterations at most.
+        tolerance: Stop when no ``alpha`` changes more than this [rad].
+
+    Returns:
+        ``(alpha, r, covariance, t)``: shapes ``(m,)``, ``(m,)``, ``(m, 2, 2)`` and the
+        along-line coordinate of every point ``(k,)`` [m].
+    """
+    count = np.bincount(lab, minlength=m).astype(np.float64)
+    # Centre each group on its plain mean, so the moments below do not cancel digits.
+    cx = np.bincount(lab, x, m) / count
+    cy = np.bincount(lab, y, m) / count
+    dx = x - cx[lab]
+    dy = y - cy[lab]
+    alpha = alpha0.copy()
+    for _ in range(max_iterations):
+        inc = np.cos(phi - alpha[lab])
+        c2 = np.maximum(inc * inc, GRAZING_FLOOR)
+        w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
+        sw = np.bincount(lab, w, m)
+        mx = np.bincount(lab, w * dx, m) / sw
+        my = np.bincount(lab, w * dy, m) / sw
+        sxx = np.bincount(lab, w * dx * dx, m) / sw - mx * mx
+        syy = np.bincount(lab, w * dy * dy, m) / sw - my * my
+        sxy = np.bincount(lab, w * dx * dy, m) / sw - mx * my
+        new = 0.5 * np.arctan2(-2.0 * sxy, syy - sxx)  # weighted total least squares normal
+        r = (cx + mx) * np.cos(new) + (cy + my) * np.sin(new)
+        new = np.where(r < 0.0, new + np.pi, new)
+        done = bool(np.all(np.abs(wrap_angle(new - alpha)) < tolerance))
+        alpha = wrap_angle(new)
+        if done:
+            break
+    r = np.abs(r)
+    # Fisher information of (alpha, r) at the estimate (see the module docstring).
+    sa, ca = np.sin(alpha), np.cos(alpha)
+    inc = np.cos(phi - alpha[lab])
+    c2 = np.maximum(inc * inc, GRAZING_FLOOR)
+    w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
+    t = -x * sa[lab] + y * ca[lab]
+    tc = t - (-cx * sa + cy * ca)[lab]  # along-line coordinate from the group's mean
+    sw = np.bincount(lab, w, m)
+    st = np.bincount(lab, w * tc, m)
+    stt = np.bincount(lab, w * tc * tc, m)
+    # det = sum w sum w t^2 - (sum w t)^2 does not change when t is shifted: compute it centred.
+    det = sw * stt - st * st
+    t0 = -cx * sa + cy * ca
+    s1 = st + t0 * sw  # sum w t
+    s2 = stt + 2.0 * t0 * st + t0 * t0 * sw  # sum w t^2
+    cov = np.empty((m, 2, 2))
+    cov[:, 0, 0] = sw / det
+    cov[:, 0, 1] = cov[:, 1, 0] = s1 / det
+    cov[:, 1, 1] = s2 / det
+    return alpha, r, cov, t
+
+
+def fit_line(
+    ranges: ArrayLike,
+    angles: ArrayLike,
+    sigma: ArrayLike,
+    angle_sigma: float = 0.0,
+    max_iterations: int = 10,
+    tolerance: float = 1e-9,
+) -> tuple[FloatArray, FloatArray]:
+    """Maximum-likelihood line through one cluster of returns, with its covariance (8.22)-(8.24).
+
+    Args:
+        ranges: Ranges [m], shape ``(k,)``, ``k >= 2``, all valid.
+        angles: Beam angles [rad], shape ``(k,)``, in scan order.
+        sigma: Range standard deviation [m], scalar or shape ``(k,)``, ``> 0``.
+        angle_sigma: Beam-angle standard deviation [rad].
+        max_iterations: Iterations at most.
+        tolerance: Convergence threshold on ``alpha`` [rad].
+
+    Returns:
+        ``(params, covariance)``: ``(alpha, r)`` [rad, m], shape ``(2,)``, and its covariance,
+        shape ``(2, 2)``.
+
+    Raises:
+        ValueError: For mismatched shapes, fewer than two returns, or non-positive or
+            non-finite ranges or sigmas.
+    """
+    rho, phi, sig = _check_scan(ranges, angles, sigma, "fit_line")
+    if rho.size < 2 or not np.all((rho > 0.0) & np.isfinite(rho)):
+        raise ValueError(f"fit_line needs at least 2 returns with finite ranges > 0, got {rho.size}")
+    x, y = rho * np.cos(phi), rho * np.sin(phi)
+    lab = np.zeros(rho.size, dtype=np.intp)
+    chord = np.array([y[0] - y[-1], x[-1] - x[0]])
+    alpha0 = np.array([math.atan2(chord[1], chord[0])])
+    alpha, r, cov, _ = _fit(
+        x, y, phi, sig**2, (rho * angle_sigma) ** 2, lab, 1, alpha0, max_iterations, tolerance
+    )
+    return np.array([alpha[0], r[0]]), cov[0]
+
+
+# ---------------------------------------------------------------------------------- splitting
+def _split(
+    x: FloatArray, y: FloatArray, thr: FloatArray, s: IntArray, e: IntArray
+) -> tuple[IntArray, IntArray]:
+    """Recursive end-point split of all clusters at once, breadth first.
+
+    Args:
+        x: Point coordinates [m], shape ``(k,)``.
+        y: As ``x``.
+        thr: Split threshold of each point [m], shape ``(k,)``.
+        s: First point of each cluster, shape ``(c,)``.
+        e: Last point of each cluster (inclusive), shape ``(c,)``.
+
+    Returns:
+        ``(start, end)`` of the final segments (inclusive, sorted; a split point ends one
+        segment and starts the next).
+    """
+    out_s: list[IntArray] = []
+    out_e: list[IntArray] = []
+    while s.size:
+        n_in = e - s - 1
+        leaf = n_in <= 0
+        out_s.append(s[leaf])
+        out_e.append(e[leaf])
+        s, e, n_in = s[~leaf], e[~leaf], n_in[~leaf]
+        if not s.size:
+            break
+        seg = np.repeat(np.arange(s.size), n_in)
+        offsets = np.concatenate(([0], np.cumsum(n_in)[:-1]))
+        idx = np.arange(seg.size) - offsets[seg] + s[seg] + 1
+        ax, ay = x[s], y[s]
+        dx, dy = x[e] - ax, y[e] - ay
+        norm = np.hypot(dx, dy)
+        norm = np.where(norm > 0.0, norm, 1.0)
+        dist = np.abs(dx[seg] * (y[idx] - ay[seg]) - dy[seg] * (x[idx] - ax[seg])) / norm[seg]
+        ratio = dist / thr[idx]
+        best = np.maximum.reduceat(ratio, offsets)
+        hit = np.flatnonzero(ratio == best[seg])
+        first = np.concatenate(([True], seg[hit][1:] != seg[hit][:-1]))
+        c = idx[hit[first]]
+        split = best > 1.0
+        out_s.append(s[~split])
+        out_e.append(e[~split])
+        s, e, c = s[split], e[split], c[split]
+        s, e = np.concatenate((s, c)), np.concatenate((c, e))
+    start = np.concatenate(out_s) if out_s else np.zeros(0, dtype=np.intp)
+    end = np.concatenate(out_e) if out_e else np.zeros(0, dtype=np.intp)
+    order = np.argsort(start, kind="stable")
+    return start[order], end[order]
+
+
+def _check_scan(ranges: ArrayLike, angles: ArrayLike, sigma: ArrayLike, who: str) -> tuple[FloatArray, ...]:
+    rho = np.asarray(ranges, dtype=np.float64)
+    phi = np.asarray(angles, dtype=np.float64)
+    if rho.ndim != 1 or rho.shape != phi.shape:
+        raise ValueError(
+            f"{who}: ranges and angles must be 1-D of one shape, got {rho.shape} and {phi.shape}"
+        )
+    sig = np.asarray(sigma, dtype=np.float64)
+    if sig.ndim == 0:
+        sig = np.full(rho.shape, float(sig))
+    if sig.shape != rho.shape:
+        raise ValueError(f"{who}: range sigma must be a scalar or of shape {rho.shape}, got {sig.shape}")
+    if not np.all(np.isfinite(phi)):
+        raise ValueError(f"{who}: beam angles must be finite")
+    return rho, phi, sig
+
+
+# --------------------------------------------------------------------------------- extraction
+def extract_lines(
+    ranges: ArrayLike,
+    angles: ArrayLike,
+    sigma: ArrayLike,
+    config: LineExtractionConfig | None = None,
+) -> list[LineSegment]:
+    """Line features of one scan: split-and-merge, ML fit, merging and filtering (section 8.3.2).
+
+    Args:
+        ranges: Ranges [m], shape ``(n,)``; ``0`` (the laser's no-return value), values at or
+            beyond ``config.max_range`` and non-finite values are no return.
+        angles: Beam angles [rad], shape ``(n,)``, monotonic (the scan order); see the module
+            docstring for the frame.
+        sigma: Range standard deviation of each beam [m], scalar or shape ``(n,)``, ``> 0``
+            where the beam has a return (:func:`range_sigma` gives the scanners' 1 %).
+        config: Settings (default :class:`LineExtractionConfig`).
+
+    Returns:
+        The lines, ordered by their first beam.
+
+    Raises:
+        ValueError: For mismatched shapes, non-finite angles or a non-positive sigma on a
+            valid beam.
+    """
+    cfg = config if config is not None else LineExtractionConfig()
+    rho_all, phi_all, sig_all = _check_scan(ranges, angles, sigma, "extract_lines")
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(rho_all) & (rho_all > 0.0) & (rho_all < cfg.max_range)
+    beam = np.flatnonzero(valid)
+    rho, phi, sig = rho_all[beam], phi_all[beam], sig_all[beam]
+    if not np.all(np.isfinite(sig) & (sig > 0.0)):
+        raise ValueError("extract_lines: the range sigma must be finite and > 0 on every beam with a return")
+    if beam.size < cfg.min_points:
+        return []
+    x, y = rho * np.cos(phi), rho * np.sin(phi)
+
+    # 1. Clusters: breakpoints between consecutive returns.
+    dphi = np.abs(np.diff(phi))
+    jump = np.hypot(np.diff(x), np.diff(y))
+    lam = cfg.breakpoint_angle
+    wide = dphi >= lam
+    reach = rho[:-1] * np.sin(dphi) / np.sin(np.where(wide, 1.0, lam - dphi))
+    reach += cfg.breakpoint_sigma * np.hypot(sig[:-1], sig[1:])
+    cut = wide | (jump > reach) | (np.diff(beam) > cfg.max_missing + 1)
+    edges = np.flatnonzero(cut)
+    c_start = np.concatenate(([0], edges + 1))
+    c_end = np.concatenate((edges, [beam.size - 1]))
+    big = c_end - c_start + 1 >= cfg.min_points
+    thr = cfg.split_distance + cfg.split_sigma * sig
+    s, e = _split(x, y, thr, c_start[big], c_end[big])
+
+    # Partition each cluster into its segments; a split point starts the later segment.
+    shared = np.concatenate((s[1:] == e[:-1], [False]))
+    stop = np.where(shared, np.concatenate((s[1:], [0])), e + 1)
+
+    # 2. Maximum-likelihood fit of every segment, started from its chord's normal; then each
+    # boundary between two segments of a cluster moves to where the two lines explain the
+    # returns best (the split point is only the farthest from a chord), and all are refitted.
+    var_rho = sig**2
+    var_phi = (rho * cfg.angle_sigma) ** 2
+    alpha = np.arctan2(x[e] - x[s], y[s] - y[e])
+    for refine in (True, False):
+        seg, idx = _label(s, stop)
+        count = np.bincount(seg, minlength=s.size)
+        fit = count >= 2
+        lab = (np.cumsum(fit) - 1)[seg]
+        sel = fit[seg]
+        m = int(fit.sum())
+        if m == 0:
+            return []
+        alpha_f, r_f, cov, t = _fit(
+            x[idx[sel]],
+            y[idx[sel]],
+            phi[idx[sel]],
+            var_rho[idx[sel]],
+            var_phi[idx[sel]],
+            lab[sel],
+            m,
+            alpha[fit],
+            cfg.max_iterations,
+            cfg.tolerance,
+        )
+        alpha = np.zeros(s.size)
+        r = np.zeros(s.size)
+        alpha[fit], r[fit] = alpha_f, r_f
+        if not refine:
+            break
+        movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
+        if not movable.any():
+            break
+        k = np.flatnonzero(movable)
+        s = s.copy()
+        s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
+        s = np.maximum.accumulate(s)
+        stop = np.where(shared, np.concatenate((s[1:], [0])), e + 1)
+        stop = np.maximum(stop, s)
+
+    # Keep segments with enough points for merging.
+    keep_seg = count >= cfg.min_points
+    if not keep_seg.any():
+        return []
+    fit_index = np.cumsum(fit) - 1
+    alpha, r = alpha[keep_seg], r[keep_seg]
+    cov = cov[fit_index[keep_seg]]
+    keep_pt = keep_seg[seg]
+    relabel = np.cumsum(keep_seg) - 1
+    seg, idx = relabel[seg[keep_pt]], idx[keep_pt]
+    m = int(keep_seg.sum())
+    px, py, pphi, pvr, pvp = x[idx], y[idx], phi[idx], var_rho[idx], var_phi[idx]
+    t = -px * np.sin(alpha[seg]) + py * np.cos(alpha[seg])
+    t_lo, t_hi = _group_min_max(t, seg, m)
+    ends = _ends(alpha, r, t_lo, t_hi)
+
+    # 3. Merge collinear segments anywhere in the scan and refit them from all their points.
+    pieces = ends
+    groups = np.arange(m)
+    if cfg.merge and m > 1:
+        groups = merge_groups(
+            np.column_stack([alpha, r]), cov, ends, cfg.merge_gate, cfg.merge_model_sigma, cfg.merge_max_gap
+        )
+        g = int(groups.max()) + 1
+        if g < m:
+            lab = groups[seg]
+            # Start each group from its largest segment's fit.
+            size = np.bincount(seg, minlength=m)
+            lead = np.full(g, -1)
+            for k in np.argsort(size, kind="stable"):
+                lead[groups[k]] = k
+            alpha, r, cov, t = _fit(
+                px, py, pphi, pvr, pvp, lab, g, alpha[lead], cfg.max_iterations, cfg.tolerance
+            )
+            t_lo, t_hi = _group_min_max(t, lab, g)
+            ends = _ends(alpha, r, t_lo, t_hi)
+            seg, m = lab, g
+
+    # Filtering: enough points and long enough.
+    count = np.bincount(seg, minlength=m)
+    length = t_hi - t_lo
+    kept = np.flatnonzero((count >= cfg.min_points) & (length >= cfg.min_length))
+    order = np.argsort(seg, kind="stable")
+    split_at = np.cumsum(count)[:-1]
+    point_groups = np.split(beam[idx[order]], split_at)
+    piece_groups = [pieces[groups == k].reshape(-1, 2) for k in range(m)]
+    lines = [
+        LineSegment(
+            alpha=float(alpha[k]),
+            r=float(r[k]),
+            covariance=cov[k],
+            end_points=ends[k],
+            n_points=int(count[k]),
+            indices=np.sort(point_groups[k]),
+            pieces=piece_groups[k],
+        )
+        for k in kept
+    ]
+    lines.sort(key=lambda line: int(line.indices[0]))
+    return lines
+
+
+def extract_lines_from_points(
+    points: ArrayLike, sigma: ArrayLike, config: LineExtractionConfig | None = None
+) -> list[LineSegment]:
+    """:func:`extract_lines` for scan points ``(x, y)`` given in scan order.
+
+    Args:
+        points: Returns [m], shape ``(n, 2)``, in beam order, scanner at the origin.
+        sigma: Range standard deviation [m], scalar or shape ``(n,)``.
+        config: Settings.
+
+    Returns:
+        The lines; their ``indices`` index ``points``.
+
+    Raises:
+        ValueError: For a wrong shape.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"extract_lines_from_points: points must have shape (n, 2), got {p.shape}")
+    return extract_lines(np.hypot(p[:, 0], p[:, 1]), np.unwrap(np.arctan2(p[:, 1], p[:, 0])), sigma, config)
+
+
+def _label(start: IntArray, stop: IntArray) -> tuple[IntArray, IntArray]:
+    """Segment label and point index of every point of segments ``[start, stop)``."""
+    n = np.maximum(stop - start, 0)
+    seg = np.repeat(np.arange(start.size), n)
+    offsets = np.cumsum(n) - n
+    return seg, np.arange(seg.size) - offsets[seg] + start[seg]
+
+
+def _best_boundaries(
+    x: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    var_rho: FloatArray,
+    var_phi: FloatArray,
+    lo: IntArray,
+    hi: IntArray,
+    alpha: FloatArray,
+    r: FloatArray,
+    k: IntArray,
+) -> IntArray:
+    """Boundaries between segments ``k`` and ``k + 1`` that minimise the normalised residuals.
+
+    Over the window ``[lo, hi)`` of both segments, the returns before the boundary are scored
+    against line ``k`` and the rest against line ``k + 1`` (squared perpendicular distance over
+    its variance); the boundary with the least total wins.
+
+    Returns:
+        New first point of each segment ``k + 1``, shape ``(len(k),)``.
+    """
+    win, idx = _label(lo, hi)
+    z = []
+    for line in (k, k + 1):
+        a = alpha[line][win]
+        d = x[idx] * np.cos(a) + y[idx] * np.sin(a) - r[line][win]
+        c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
+        z.append(d * d / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2)))
+    n = hi - lo
+    offsets = np.cumsum(n) - n
+    cum_a = np.cumsum(z[0])
+    cum_b = np.cumsum(z[1])
+    base_a = np.concatenate(([0.0], cum_a))[offsets]
+    base_b = np.concatenate(([0.0], cum_b))[offsets]
+    total_b = cum_b[offsets + n - 1] - base_b
+    # Left part = window positions 0 .. q, right part q + 1 .. n - 1 (q < n - 1).
+    cost = (cum_a - base_a[win]) + total_b[win] - (cum_b - base_b[win])
+    pos = np.arange(win.size) - offsets[win]
+    cost = np.where(pos < n[win] - 1, cost, np.inf)
+    best = np.minimum.reduceat(cost, offsets)
+    hit = np.flatnonzero(cost == best[win])
+    first = np.concatenate(([True], win[hit][1:] != win[hit][:-1]))
+    return np.asarray(lo + pos[hit[first]] + 1, dtype=np.intp)
+
+
+def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:
+    """Per-group minimum and maximum of ``values``, shapes ``(m,)`` (every group non-empty)."""
+    order = np.argsort(lab, kind="stable")
+    starts = np.concatenate(([0], np.cumsum(np.bincount(lab, minlength=m))[:-1]))
+    v = values[order]
+    return np.minimum.reduceat(v, starts), np.maximum.reduceat(v, starts)
+
+
+def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) -> FloatArray:
+    """End points ``r n + t d`` of lines, shape ``(m, 2, 2)`` [m]."""
+    n = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
+    d = np.stack([-np.sin(alpha), np.cos(alpha)], axis=-1)
+    base = r[:, None] * n
+    return np.stack([base + t_lo[:, None] * d, base + t_hi[:, None] * d], axis=1)
