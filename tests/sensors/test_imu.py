@@ -248,8 +248,10 @@ def test_white_noise_matches_its_density(name: str) -> None:
     assert np.all(np.abs(err_f.mean(axis=0)) < 4 * sigma_f / math.sqrt(4000))
 
 
-def test_turn_on_bias_and_bias_random_walk_statistics() -> None:
-    # Turn-on bias across episodes.
+def test_turn_on_bias_statistics() -> None:
+    # One reading in each of 400 episodes, without white noise or drift: the reading's error is
+    # the turn-on bias. The standard deviation's standard error is 1/sqrt(2 * 400) = 3.5 %, so
+    # the 15 % tolerance is 4 standard errors per axis.
     spec = quiet_spec("ArduIMU", accel_noise_density=0.0, gyro_noise_density=0.0, accel_bias_walk=0.0)
     imu = Imu(spec)  # type: ignore[arg-type]
     rng = np.random.default_rng(21)
@@ -259,15 +261,32 @@ def test_turn_on_bias_and_bias_random_walk_statistics() -> None:
         imu.update(ctx(0.0, VehicleState.from_euler()))
         biases.append(imu.last[SPECIFIC_FORCE].astype(np.float64) - REST)
     assert np.allclose(np.std(biases, axis=0), spec.accelerometer.bias, rtol=0.15)  # type: ignore[attr-defined]
-    # Random walk: after T seconds the drift has variance K^2 T.
+
+
+@pytest.mark.parametrize("rate_hz", [100.0, 20.0])
+def test_bias_random_walk_statistics(rate_hz: float) -> None:
+    # Without white noise and turn-on bias, the gyro reading is the bias itself, and a random
+    # walk of coefficient K has independent increments of variance K^2 dt per sample, so one
+    # run of n = 1500 samples gives 1499 increments per axis instead of one end point per
+    # episode. Standard errors, pooling the three axes: the increments' standard deviation
+    # 1/sqrt(2 * 3 * 1499) = 1.1 % (tolerance 5 %), their lag-1 correlation 1/sqrt(1499) =
+    # 0.026 per axis (bound 0.12); the spread over 20 samples, from 3 x 74 disjoint windows,
+    # 1/sqrt(2 * 222) = 4.7 % (tolerance 20 %). White noise in place of a walk would give
+    # increments sqrt(2) too large with a lag-1 correlation of -0.5, a Gauss-Markov bias a
+    # spread over 20 samples well below sqrt(20) steps, and a drift proportional to dt rather
+    # than sqrt(dt) the wrong size at one of the two rates.
     spec = quiet_spec("IG-500N", gyro_noise_density=0.0, gyro_bias=0.0)
-    imu = Imu(spec)  # type: ignore[arg-type]
-    ends = []
-    for _ in range(300):
-        imu.reset(rng)
-        ends.append(run(imu, 2.0, VehicleState.from_euler())[-1, ANGULAR_RATE])
+    imu = Imu(spec, rate_hz=rate_hz)  # type: ignore[arg-type]
+    imu.reset(np.random.default_rng(22))
+    bias = run(imu, 1500 / rate_hz, VehicleState.from_euler())[:, ANGULAR_RATE].astype(np.float64)
     k = spec.gyroscope.bias_walk  # type: ignore[attr-defined]
-    assert np.allclose(np.std(ends, axis=0), k * math.sqrt(2.0 - 0.01), rtol=0.15)
+    step = np.diff(bias, axis=0)
+    assert step.std() == pytest.approx(k * math.sqrt(imu.period), rel=0.05)
+    for axis in range(3):
+        assert abs(np.corrcoef(step[:-1, axis], step[1:, axis])[0, 1]) < 0.12
+    m = 20
+    windows = bias[::m][: (len(bias) - 1) // m + 1]
+    assert np.diff(windows, axis=0).std() == pytest.approx(k * math.sqrt(m * imu.period), rel=0.2)
 
 
 # ----------------------------------------------------------------------------------- attitude
