@@ -430,3 +430,22 @@ def test_dcm_renormalisation_is_orthonormal_and_close_to_the_polar_factor() -> N
         assert np.allclose(r.T @ r, np.eye(3), atol=1e-7)
         assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-7)
         assert np.abs(r - u @ vt).max() < np.abs(drift).max() * 2
+
+
+def test_attitude_names_stay_importable_from_the_imu_module() -> None:
+    from uav_envs.sensors import attitude, imu
+
+    for name in (
+        "AhrsAttitudeModel",
+        "AhrsAttitudeSpec",
+        "ComplementaryAttitudeModel",
+        "ComplementaryAttitudeSpec",
+        "accelerometer_weight",
+        "rotation_from_vector",
+        "tilt_from_specific_force",
+        "wrap_angle",
+    ):
+        assert getattr(imu, name) is getattr(attitude, name)
+    assert set(imu.__all__) <= set(dir(imu))
+    assert isinstance(Imu("IG-500N").attitude, attitude.AhrsAttitudeModel)
+    assert isinstance(Imu("ArduIMU").attitude, attitude.ComplementaryAttitudeModel)
