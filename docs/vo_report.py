@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -49,7 +50,8 @@ def fly(seconds: float, seed: int) -> dict[str, np.ndarray]:
     agent = make_agent("quadrotor-hover-oracle", env)
     obs, info = env.reset(seed=seed)
     agent.reset(seed=seed)
-    dt = 1.0 / float(env.unwrapped.control_hz)
+    base: Any = env.unwrapped
+    dt = 1.0 / float(base.control_hz)
     tracker = OpticalFlowTracker()
     vo = DownwardVisualOdometry()
     height0 = float(pressure_to_height(obs["baro"][0], SEA_LEVEL_PRESSURE))
