@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,6 +53,7 @@ class Hypothesis:
         return int(np.count_nonzero(self.pairs >= 0))
 
 
+@lru_cache(maxsize=1024)
 def chi2_gate(dof: int, confidence: float = CONFIDENCE) -> float:
     """The chi-square quantile used as a gate on a squared Mahalanobis distance.
 
@@ -176,8 +178,11 @@ def _branch_and_bound(
 
 
 def _candidates(distances: FloatArray, gate: float) -> list[list[int]]:
-    order = np.argsort(distances, axis=1)
-    return [[int(j) for j in order[i] if distances[i, j] < gate] for i in range(distances.shape[0])]
+    out = []
+    for row in distances:
+        (idx,) = np.nonzero(row < gate)
+        out.append(idx[np.argsort(row[idx])].tolist())
+    return out
 
 
 def jcbb(
@@ -257,9 +262,10 @@ def jcbb_independent(
         return Hypothesis(pairs, 0.0)
     compatible = _candidates(d, chi2_gate(dof, confidence))
     gates = [0.0] + [chi2_gate(dof * p, confidence) for p in range(1, m + 1)]
+    dl = d.tolist()
 
     def joint(hyp: list[tuple[int, int]]) -> float:
-        return float(sum(d[i, j] for i, j in hyp))
+        return sum(dl[i][j] for i, j in hyp)
 
     best, best_d = _branch_and_bound(compatible, joint, lambda p: gates[p], max_nodes)
     for i, j in best:

@@ -1,0 +1,695 @@
+"""The thesis's customised FastSLAM with line and corner features (section 8.3, (8.28)-(8.44)).
+
+Each of ``M`` particles holds a pose ``(x, y, c)`` and its own map: ``N`` small EKFs, one per
+feature, for lines ``(alpha, r)`` (the world-frame normal direction [rad] and distance from the
+origin [m], (8.22)-(8.24)) and corners ``(x, y)`` [m] (the position part of (8.25)-(8.27)). One scan:
+
+1. the features of the scan come in robot-frame coordinates with covariances (section 8.3.2,
+   :mod:`baselines.features`), as a :class:`FeatureFrame`;
+2. motion estimate (section 8.3.3): the scan's corners are matched to the previous scan's by
+   Mahalanobis distance (JCBB) and the rigid motion follows in closed form by SVD
+   (:func:`corner_motion`); with fewer than two corner pairs the matched lines give it
+   (:func:`line_motion`), and without those the odometry (or no motion);
+3. proposal (8.34)-(8.39): every particle moves by that estimate with proportional and additive
+   Gaussian noise, ``alpha_1 .. alpha_4``;
+4. per-particle data association by JCBB (section 8.3.4). As in the thesis the measurement model
+   is the identity once a measurement is put in the world frame with the particle's pose, so a
+   particle's features are independent and the joint distance is the sum of the individual ones
+   (:func:`baselines.slam.association.jcbb_independent`); particles with no ambiguity (at most
+   one candidate per measurement and per feature) are resolved in one vectorised step;
+5. per-particle EKF update (8.40)-(8.43) of the paired features; unpaired measurements outside a
+   wider gate of every feature start new features;
+6. importance weight (8.44): the product of the paired measurements' Gaussian likelihoods, and for
+   each unpaired one the likelihood at the individual gate's edge (a new feature may not score
+   better than a poor match);
+7. low-variance (systematic) resampling when the effective sample size ``1 / sum w^2`` drops below
+   a fraction of ``M``. (The thesis's own scheme, section 8.3.6, draws ``M`` independent numbers:
+   multinomial resampling; the systematic one has the same expectation and less variance.)
+8. map management (section 8.4, the duplicates the thesis leaves in its map): every few scans the
+   features of each particle are compared pairwise, and two of one type whose difference passes a
+   chi-square gate on ``(mu_a - mu_b)^T (Sigma_a + Sigma_b + Q)^-1 (mu_a - mu_b)`` (``Q`` the model
+   error added to every measurement, ``line_sigma``/``corner_sigma``) are fused in
+   information form, ``Sigma = (Sigma_a^-1 + Sigma_b^-1)^-1`` (given the particle's path the two
+   estimates come from disjoint measurements, so they are independent).
+
+Everything per particle is vectorised over particles and features with numpy; only ambiguous
+associations go through the branch and bound one particle at a time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from baselines.features import Corner, LineSegment
+from baselines.slam.association import chi2_gate, jcbb_independent
+from baselines.slam.geometry import compose, wrap_angle
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+
+# --------------------------------------------------------------------------------------------
+# Measurement frames
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FeatureFrame:
+    """The features of one scan, in the robot (scanner) frame.
+
+    Attributes:
+        lines: ``(k, 2)`` lines ``(alpha, r)``: normal direction [rad] and distance ``>= 0`` [m].
+        line_cov: ``(k, 2, 2)`` covariances of ``(alpha, r)`` (8.24).
+        corners: ``(c, 2)`` corner positions [m].
+        corner_cov: ``(c, 2, 2)`` covariances of the positions [m^2].
+    """
+
+    lines: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    line_cov: FloatArray = field(default_factory=lambda: np.zeros((0, 2, 2)))
+    corners: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    corner_cov: FloatArray = field(default_factory=lambda: np.zeros((0, 2, 2)))
+
+    def __post_init__(self) -> None:
+        for name, mean, cov in (
+            ("lines", self.lines, self.line_cov),
+            ("corners", self.corners, self.corner_cov),
+        ):
+            mean_a = np.asarray(mean, dtype=float).reshape(-1, 2)
+            cov_a = np.asarray(cov, dtype=float).reshape(-1, 2, 2)
+            if len(mean_a) != len(cov_a):
+                raise ValueError(f"FeatureFrame: {len(mean_a)} {name} but {len(cov_a)} covariances")
+            if not (np.all(np.isfinite(mean_a)) and np.all(np.isfinite(cov_a))):
+                raise ValueError(f"FeatureFrame: {name} contain non-finite values")
+            object.__setattr__(self, name, mean_a)
+            object.__setattr__(self, "line_cov" if name == "lines" else "corner_cov", cov_a)
+
+
+def frame_from_features(lines: Sequence[LineSegment], corners: Sequence[Corner]) -> FeatureFrame:
+    """Build a :class:`FeatureFrame` from :func:`baselines.features.extract_features` output.
+
+    Args:
+        lines: The scan's line features (8.22)-(8.24).
+        corners: The scan's corner features; their position and its covariance are used.
+
+    Returns:
+        The frame.
+    """
+    ln = np.array([[seg.alpha, seg.r] for seg in lines], dtype=np.float64).reshape(-1, 2)
+    lc = np.array([seg.covariance for seg in lines], dtype=np.float64).reshape(-1, 2, 2)
+    cn = np.array([c.position for c in corners], dtype=np.float64).reshape(-1, 2)
+    cc = np.array([c.covariance for c in corners], dtype=np.float64).reshape(-1, 2, 2)
+    return FeatureFrame(ln, lc, cn, cc)
+
+
+def lines_to_world(pose: FloatArray, lines: FloatArray, cov: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Robot-frame lines ``(alpha, r)`` to the world frame, for many poses at once.
+
+    ``alpha_w = alpha + c``, ``r_w = r + x cos(alpha_w) + y sin(alpha_w)``, flipped to ``r_w >= 0``;
+    the covariance through the Jacobian w.r.t. ``(alpha, r)`` (the pose is exact per particle).
+
+    Args:
+        pose: ``(M, 3)`` poses.
+        lines: ``(k, 2)`` robot-frame lines.
+        cov: ``(k, 2, 2)`` their covariances.
+
+    Returns:
+        ``(M, k, 2)`` world lines and ``(M, k, 2, 2)`` covariances.
+    """
+    a = lines[None, :, 0] + pose[:, None, 2]
+    ca, sa = np.cos(a), np.sin(a)
+    r = lines[None, :, 1] + pose[:, None, 0] * ca + pose[:, None, 1] * sa
+    dr_da = -pose[:, None, 0] * sa + pose[:, None, 1] * ca
+    sign = np.where(r < 0.0, -1.0, 1.0)
+    jac = np.zeros((*a.shape, 2, 2))
+    jac[..., 0, 0] = 1.0
+    jac[..., 1, 0] = sign * dr_da
+    jac[..., 1, 1] = sign
+    out = np.stack([wrap_angle(a + np.where(r < 0.0, np.pi, 0.0)), np.abs(r)], axis=-1)
+    return out, _sandwich2(jac, cov[None])
+
+
+def corners_to_world(pose: FloatArray, corners: FloatArray, cov: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Robot-frame points to the world frame for many poses: ``p + R(c) z``, ``R Sigma R^T``.
+
+    Args:
+        pose: ``(M, 3)`` poses.
+        corners: ``(k, 2)`` robot-frame points [m].
+        cov: ``(k, 2, 2)`` their covariances.
+
+    Returns:
+        ``(M, k, 2)`` world points and ``(M, k, 2, 2)`` covariances.
+    """
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (M, 2, 2)
+    pts = np.einsum("mij,kj->mki", rot, corners) + pose[:, None, :2]
+    return pts, _sandwich2(rot[:, None], cov[None])
+
+
+# --------------------------------------------------------------------------------------------
+# Motion estimation (section 8.3.3)
+# --------------------------------------------------------------------------------------------
+def corner_motion(previous: ArrayLike, current: ArrayLike) -> FloatArray:
+    """Closed-form rigid motion from matched corners by SVD (section 8.3.3, steps 3-7).
+
+    The returned increment is the current scanner pose in the previous scanner's frame, so that
+    ``previous_i = R(dc) current_i + (dx, dy)``; it composes onto a pose as in :func:`compose`.
+    With ``P``/``Q`` the centred previous/current corners (steps 3-5), ``Q P^T = U S V^T``,
+    ``R = V diag(1, d) U^T`` with ``d = sign det(V U^T)`` (no reflection, step 6) and
+    ``t = p_bar - R q_bar`` (step 7, here in the previous frame).
+
+    Args:
+        previous: ``(n, 2)`` corners in the previous scan [m], ``n >= 2``.
+        current: ``(n, 2)`` the same corners in the current scan [m].
+
+    Returns:
+        ``(3,)`` increment ``(dx, dy, dc)`` [m, m, rad].
+    """
+    p = np.asarray(previous, dtype=float).reshape(-1, 2)
+    q = np.asarray(current, dtype=float).reshape(-1, 2)
+    if len(p) != len(q) or len(p) < 2:
+        raise ValueError(f"need two equal sets of at least 2 corners, got {len(p)} and {len(q)}")
+    p_bar, q_bar = p.mean(axis=0), q.mean(axis=0)  # step 3
+    u, _, vt = np.linalg.svd((q - q_bar).T @ (p - p_bar))  # steps 4-6
+    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+    rot = vt.T @ np.diag([1.0, d]) @ u.T
+    t = p_bar - rot @ q_bar  # step 7
+    return np.array([t[0], t[1], np.arctan2(rot[1, 0], rot[0, 0])])
+
+
+def line_motion(
+    previous: ArrayLike,
+    current: ArrayLike,
+    cov: ArrayLike | None = None,
+    min_spread: float = np.deg2rad(20.0),
+) -> FloatArray | None:
+    """Rigid motion from matched lines: rotation from the normals, translation by least squares.
+
+    With the increment ``(dx, dy, dc)`` of :func:`corner_motion`, a line ``(alpha_q, r_q)`` of the
+    current scan is ``(alpha_q + dc, r_q + dx cos(alpha_p) + dy sin(alpha_p))`` in the previous one.
+
+    Args:
+        previous: ``(n, 2)`` lines ``(alpha, r)`` in the previous scan.
+        current: ``(n, 2)`` the same lines in the current scan.
+        cov: ``(n, 2, 2)`` covariances of the current lines (weights; default equal weights).
+        min_spread: Smallest angle between two of the normals for the translation to be defined.
+
+    Returns:
+        ``(3,)`` increment, or ``None`` when the normals do not span the plane.
+    """
+    p = np.asarray(previous, dtype=float).reshape(-1, 2)
+    q = np.asarray(current, dtype=float).reshape(-1, 2)
+    if len(p) < 2:
+        return None
+    w_a = np.ones(len(p)) if cov is None else 1.0 / np.asarray(cov, dtype=float)[:, 0, 0]
+    w_r = np.ones(len(p)) if cov is None else 1.0 / np.asarray(cov, dtype=float)[:, 1, 1]
+    diff = wrap_angle(p[:, 0] - q[:, 0])
+    dc = float(np.arctan2(w_a @ np.sin(diff), w_a @ np.cos(diff)))
+    normals = np.stack([np.cos(p[:, 0]), np.sin(p[:, 0])], axis=1)
+    a = normals * np.sqrt(w_r)[:, None]
+    sv = np.linalg.svd(a, compute_uv=False)
+    # The smaller singular value of unit normals at angles +-s/2 is sqrt(n) sin(s/2) at best.
+    if sv[-1] < np.sqrt(w_r.min()) * np.sin(min_spread / 2.0):
+        return None
+    t, *_ = np.linalg.lstsq(a, (p[:, 1] - q[:, 1]) * np.sqrt(w_r), rcond=None)
+    return np.array([t[0], t[1], dc])
+
+
+# --------------------------------------------------------------------------------------------
+# Configuration and per-type maps
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FastSlamConfig:
+    """Settings of :class:`FastSlam`.
+
+    Attributes:
+        particles: Number of particles ``M``.
+        alpha: Proposal noise ``(alpha_1, alpha_2, alpha_3, alpha_4)`` of (8.31)-(8.36):
+            proportional heading [-], additive heading [rad], proportional translation [-] and
+            additive translation [m], per scan.
+        confidence: Confidence of the individual and joint association gates.
+        new_feature_confidence: An unpaired measurement starts a feature only outside this gate
+            of every feature of the particle (inside it, it is dropped as ambiguous).
+        resample_fraction: Resample when the effective sample size falls below this times ``M``.
+        merge_every: Run the duplicate merging every this many scans (0: never).
+        merge_confidence: Confidence of the chi-square gate that declares two features one.
+        line_sigma: ``(sigma_alpha [rad], sigma_r [m])`` added to each measured line's
+            covariance (model error: walls are not perfectly straight, the extractor is
+            overconfident, section 8.4).
+        corner_sigma: Standard deviation added to each corner coordinate [m].
+        match_sigma: ``(sigma_xy [m], sigma_c [rad])`` of the motion guess when matching one
+            scan's features to the previous scan's.
+        motion: ``"features"`` (the thesis: motion from the features, odometry only as the
+            guess and the fallback) or ``"odometry"`` (odometry as the proposal mean).
+        seed: Seed of the particle filter's generator.
+    """
+
+    particles: int = 100
+    alpha: tuple[float, float, float, float] = (0.1, np.deg2rad(0.5), 0.1, 0.01)
+    confidence: float = 0.99
+    new_feature_confidence: float = 0.9999
+    resample_fraction: float = 0.5
+    merge_every: int = 10
+    merge_confidence: float = 0.999
+    line_sigma: tuple[float, float] = (np.deg2rad(0.5), 0.01)
+    corner_sigma: float = 0.02
+    match_sigma: tuple[float, float] = (0.1, np.deg2rad(5.0))
+    motion: Literal["features", "odometry"] = "features"
+    seed: int | None = 0
+
+    def __post_init__(self) -> None:
+        if self.particles < 1:
+            raise ValueError(f"FastSlamConfig: particles must be at least 1, got {self.particles}")
+        if len(self.alpha) != 4 or min(self.alpha) < 0.0:
+            raise ValueError(f"FastSlamConfig: alpha must be four non-negative numbers, got {self.alpha}")
+        if not 0.0 < self.resample_fraction <= 1.0:
+            raise ValueError(
+                f"FastSlamConfig: resample_fraction must be in (0, 1], got {self.resample_fraction}"
+            )
+        if self.motion not in ("features", "odometry"):
+            raise ValueError(f"FastSlamConfig: motion must be 'features' or 'odometry', got {self.motion!r}")
+        if self.merge_every < 0:
+            raise ValueError(f"FastSlamConfig: merge_every must be >= 0, got {self.merge_every}")
+
+
+class _FeatureMap:
+    """The maps of one feature type for all particles: padded arrays with a validity mask."""
+
+    def __init__(self, particles: int, angular: bool) -> None:
+        self.angular = angular  # first coordinate is an angle (lines)
+        self.mean = np.zeros((particles, 8, 2))
+        self.cov = np.tile(np.eye(2), (particles, 8, 1, 1))
+        self.valid = np.zeros((particles, 8), dtype=bool)
+
+    def residual(self, a: FloatArray, b: FloatArray) -> FloatArray:
+        d = a - b
+        if self.angular:
+            d[..., 0] = wrap_angle(d[..., 0])
+        return d
+
+    def reserve(self, needed: int) -> None:
+        cap = self.mean.shape[1]
+        if needed <= cap:
+            return
+        new = max(needed, 2 * cap)
+        m = self.mean.shape[0]
+        self.mean = np.concatenate([self.mean, np.zeros((m, new - cap, 2))], axis=1)
+        self.cov = np.concatenate([self.cov, np.tile(np.eye(2), (m, new - cap, 1, 1))], axis=1)
+        self.valid = np.concatenate([self.valid, np.zeros((m, new - cap), dtype=bool)], axis=1)
+
+    def take(self, index: IntArray) -> None:
+        self.mean, self.cov, self.valid = self.mean[index], self.cov[index], self.valid[index]
+
+    def compact(self) -> None:
+        order = np.argsort(~self.valid, axis=1, kind="stable")
+        self.mean = np.take_along_axis(self.mean, order[..., None], axis=1)
+        self.cov = np.take_along_axis(self.cov, order[..., None, None], axis=1)
+        self.valid = np.take_along_axis(self.valid, order, axis=1)
+        keep = max(1, int(self.valid.sum(axis=1).max()))
+        self.mean, self.cov, self.valid = self.mean[:, :keep], self.cov[:, :keep], self.valid[:, :keep]
+
+
+def _quad2(v: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``v^T S^-1 v`` and ``det S`` for stacks of 2-vectors and symmetric 2x2 matrices.
+
+    Written out per component: numpy's batched ``matmul``/``einsum`` on 2x2 blocks is several
+    times slower than the elementwise formula.
+    """
+    a, b, c = s[..., 0, 0], s[..., 0, 1], s[..., 1, 1]
+    det = a * c - b * b
+    return (c * v[..., 0] ** 2 - 2.0 * b * v[..., 0] * v[..., 1] + a * v[..., 1] ** 2) / det, det
+
+
+def _sandwich2(j: FloatArray, s: FloatArray) -> FloatArray:
+    """``J S J^T`` for broadcastable stacks of 2x2 matrices, written out per component."""
+    j00, j01, j10, j11 = j[..., 0, 0], j[..., 0, 1], j[..., 1, 0], j[..., 1, 1]
+    s00, s01, s10, s11 = s[..., 0, 0], s[..., 0, 1], s[..., 1, 0], s[..., 1, 1]
+    t00, t01 = j00 * s00 + j01 * s10, j00 * s01 + j01 * s11
+    t10, t11 = j10 * s00 + j11 * s10, j10 * s01 + j11 * s11
+    out = np.empty(np.broadcast_shapes(j.shape, s.shape))
+    out[..., 0, 0] = t00 * j00 + t01 * j01
+    out[..., 0, 1] = t00 * j10 + t01 * j11
+    out[..., 1, 0] = t10 * j00 + t11 * j01
+    out[..., 1, 1] = t10 * j10 + t11 * j11
+    return out
+
+
+def _inv2(s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Inverse and determinant of a stack of 2x2 matrices."""
+    det = s[..., 0, 0] * s[..., 1, 1] - s[..., 0, 1] * s[..., 1, 0]
+    inv = np.empty_like(s)
+    inv[..., 0, 0] = s[..., 1, 1]
+    inv[..., 1, 1] = s[..., 0, 0]
+    inv[..., 0, 1] = -s[..., 0, 1]
+    inv[..., 1, 0] = -s[..., 1, 0]
+    return inv / det[..., None, None], det
+
+
+# --------------------------------------------------------------------------------------------
+# The filter
+# --------------------------------------------------------------------------------------------
+class FastSlam:
+    """FastSLAM with line and corner features (thesis section 8.3).
+
+    Args:
+        config: The settings.
+        initial_pose: ``(x, y, c)`` of every particle at the first scan [m, m, rad].
+
+    Attributes:
+        poses: ``(M, 3)`` particle poses.
+        log_weights: ``(M,)`` normalised log importance weights.
+    """
+
+    def __init__(
+        self, config: FastSlamConfig | None = None, initial_pose: ArrayLike = (0.0, 0.0, 0.0)
+    ) -> None:
+        self.config = config or FastSlamConfig()
+        m = self.config.particles
+        pose = np.asarray(initial_pose, dtype=float).reshape(-1)
+        if pose.shape != (3,):
+            raise ValueError(f"initial_pose must be (x, y, theta), got shape {pose.shape}")
+        self.poses = np.tile(pose, (m, 1))
+        self.log_weights = np.full(m, -np.log(m))
+        self.lines = _FeatureMap(m, angular=True)
+        self.corners = _FeatureMap(m, angular=False)
+        self._rng = np.random.default_rng(self.config.seed)
+        self._previous: FeatureFrame | None = None
+        self._history: list[FloatArray] = []
+        self._parents: list[IntArray] = []
+        self.scans = 0
+        self.resamples = 0
+        self.merged = 0
+        self.last_motion_source = "none"
+        self._gate = chi2_gate(2, self.config.confidence)
+        self._gate_new = chi2_gate(2, self.config.new_feature_confidence)
+        self._gate_merge = chi2_gate(2, self.config.merge_confidence)
+
+    # --- public outputs ----------------------------------------------------------------------
+    @property
+    def best(self) -> int:
+        """Index of the particle with the highest weight."""
+        return int(np.argmax(self.log_weights))
+
+    @property
+    def pose(self) -> FloatArray:
+        """``(3,)`` pose of the best particle [m, m, rad]."""
+        return self.poses[self.best].copy()
+
+    @property
+    def effective_sample_size(self) -> float:
+        """``1 / sum w^2`` of the normalised weights."""
+        w = np.exp(self.log_weights)
+        return float(1.0 / np.sum(w * w))
+
+    def trajectory(self, particle: int | None = None) -> FloatArray:
+        """``(T, 3)`` path of a particle (default: the best one), traced through its ancestors."""
+        k = self.best if particle is None else int(particle)
+        out = np.empty((len(self._history), 3))
+        for t in range(len(self._history) - 1, -1, -1):
+            out[t] = self._history[t][k]
+            k = int(self._parents[t][k])
+        return out
+
+    def feature_map(self, particle: int | None = None) -> dict[str, tuple[FloatArray, FloatArray]]:
+        """The world-frame map of a particle (default: the best one).
+
+        Returns:
+            ``{"lines": (mean (n, 2), cov (n, 2, 2)), "corners": (mean (c, 2), cov (c, 2, 2))}``.
+        """
+        k = self.best if particle is None else int(particle)
+        return {
+            name: (fm.mean[k][fm.valid[k]].copy(), fm.cov[k][fm.valid[k]].copy())
+            for name, fm in (("lines", self.lines), ("corners", self.corners))
+        }
+
+    # --- one scan ----------------------------------------------------------------------------
+    def update(self, frame: FeatureFrame, odometry: ArrayLike | None = None) -> FloatArray:
+        """Process one scan's features.
+
+        Args:
+            frame: The scan's features in the robot frame.
+            odometry: ``(3,)`` increment ``(dx, dy, dc)`` since the previous scan in the previous
+                robot frame [m, m, rad], or ``None``. With ``motion="features"`` it is the guess
+                for matching the features and the fallback when they do not fix the motion.
+
+        Returns:
+            ``(3,)`` pose of the best particle after the scan.
+        """
+        cfg = self.config
+        frame = self._inflate(frame)
+        odo = None if odometry is None else np.asarray(odometry, dtype=float).reshape(3)
+        if self._previous is not None:
+            motion = self._estimate_motion(self._previous, frame, odo)
+            self._propagate(motion)
+        log_lik = np.zeros(cfg.particles)
+        meas, mcov = lines_to_world(self.poses, frame.lines, frame.line_cov)
+        log_lik += self._observe(self.lines, meas, mcov)
+        meas, mcov = corners_to_world(self.poses, frame.corners, frame.corner_cov)
+        log_lik += self._observe(self.corners, meas, mcov)
+        lw = self.log_weights + log_lik  # (8.44), in logarithms
+        self.log_weights = lw - _logsumexp(lw)
+        self._history.append(self.poses.copy())
+        self._parents.append(np.arange(cfg.particles))
+        if self.effective_sample_size < cfg.resample_fraction * cfg.particles:
+            self._resample()
+        self.scans += 1
+        if cfg.merge_every and self.scans % cfg.merge_every == 0:
+            self.merge_duplicates()
+        self._previous = frame
+        return self.pose
+
+    def _inflate(self, frame: FeatureFrame) -> FeatureFrame:
+        ls = np.diag(np.square(self.config.line_sigma))
+        cs = np.eye(2) * self.config.corner_sigma**2
+        return FeatureFrame(frame.lines, frame.line_cov + ls, frame.corners, frame.corner_cov + cs)
+
+    def _estimate_motion(self, prev: FeatureFrame, cur: FeatureFrame, odo: FloatArray | None) -> FloatArray:
+        """Section 8.3.3: the motion from the matched features of two consecutive scans."""
+        guess = np.zeros(3) if odo is None else odo
+        if self.config.motion == "odometry" and odo is not None:
+            self.last_motion_source = "odometry"
+            return odo
+        sxy, sc = self.config.match_sigma
+        estimate: FloatArray | None = None
+        for _ in range(2):  # match with the guess, then again with the first estimate
+            g = guess if estimate is None else estimate
+            pairs = self._match_corners(prev, cur, g, sxy, sc)
+            if len(pairs) >= 2:
+                estimate = corner_motion(prev.corners[pairs[:, 0]], cur.corners[pairs[:, 1]])
+                self.last_motion_source = "corners"
+                sxy, sc = sxy / 4.0, sc / 4.0
+                continue
+            lpairs = self._match_lines(prev, cur, g, sxy, sc)
+            found = (
+                line_motion(prev.lines[lpairs[:, 0]], cur.lines[lpairs[:, 1]], cur.line_cov[lpairs[:, 1]])
+                if len(lpairs) >= 2
+                else None
+            )
+            if found is None:
+                break
+            estimate = found
+            self.last_motion_source = "lines"
+            sxy, sc = sxy / 4.0, sc / 4.0
+        if estimate is None:
+            self.last_motion_source = "odometry" if odo is not None else "none"
+            return guess
+        return estimate
+
+    def _match_corners(
+        self, prev: FeatureFrame, cur: FeatureFrame, guess: FloatArray, sxy: float, sc: float
+    ) -> IntArray:
+        if len(prev.corners) == 0 or len(cur.corners) == 0:
+            return np.zeros((0, 2), dtype=np.intp)
+        q, qc = corners_to_world(guess[None], cur.corners, cur.corner_cov)
+        rng = np.linalg.norm(cur.corners, axis=1)
+        extra = (sxy**2 + (sc * rng) ** 2)[:, None, None] * np.eye(2)
+        s = prev.corner_cov[None, :] + (qc[0] + extra)[:, None]
+        v = q[0][:, None, :] - prev.corners[None, :, :]
+        d, _ = _quad2(v, s)
+        hyp = jcbb_independent(d, 2, self.config.confidence)
+        cur_i = np.flatnonzero(hyp.pairs >= 0)
+        return np.stack([hyp.pairs[cur_i], cur_i], axis=1).astype(np.intp)
+
+    def _match_lines(
+        self, prev: FeatureFrame, cur: FeatureFrame, guess: FloatArray, sxy: float, sc: float
+    ) -> IntArray:
+        if len(prev.lines) == 0 or len(cur.lines) == 0:
+            return np.zeros((0, 2), dtype=np.intp)
+        q, qc = lines_to_world(guess[None], cur.lines, cur.line_cov)
+        s = prev.line_cov[None, :] + (qc[0] + np.diag([sc**2, sxy**2]))[:, None]
+        v = q[0][:, None, :] - prev.lines[None, :, :]
+        v[..., 0] = wrap_angle(v[..., 0])
+        d, _ = _quad2(v, s)
+        hyp = jcbb_independent(d, 2, self.config.confidence)
+        cur_i = np.flatnonzero(hyp.pairs >= 0)
+        return np.stack([hyp.pairs[cur_i], cur_i], axis=1).astype(np.intp)
+
+    def _propagate(self, motion: FloatArray) -> None:
+        """The proposal (8.34)-(8.36) applied to every particle, then the pose update."""
+        a1, a2, a3, a4 = self.config.alpha
+        n = self._rng.standard_normal((self.config.particles, 5))
+        dc = motion[2] * (1.0 + a1 * n[:, 0]) + a2 * n[:, 1]  # (8.34)
+        dx = motion[0] * (1.0 + a3 * n[:, 2]) + a4 * n[:, 3]  # (8.35)
+        dy = motion[1] * (1.0 + a3 * n[:, 2]) + a4 * n[:, 4]  # (8.36)
+        # (8.37)-(8.39) with the increment expressed in the frame at the start of the step.
+        self.poses = compose(self.poses, np.stack([dx, dy, dc], axis=1))
+
+    def _observe(self, fm: _FeatureMap, meas: FloatArray, mcov: FloatArray) -> FloatArray:
+        """Per-particle association, EKF update (8.40)-(8.43), new features; the log-likelihood."""
+        m_part, k = meas.shape[:2]
+        out = np.zeros(m_part)
+        if k == 0:
+            return out
+        # Individual compatibility of every measurement with every feature, all particles.
+        v = fm.residual(meas[:, :, None, :], fm.mean[:, None, :, :])  # (M, k, N, 2)
+        z = fm.cov[:, None] + mcov[:, :, None]  # (8.40): Z = Sigma + Sigma^z
+        d, zdet = _quad2(v, z)
+        d = np.where(fm.valid[:, None, :], d, np.inf)
+        pairs = self._associate(d)  # (M, k), -1 unpaired
+        # Weight (8.44): paired measurements by their likelihood, unpaired by the gate's edge.
+        pm, pk = np.nonzero(pairs >= 0)
+        pn = pairs[pm, pk]
+        log_norm = -0.5 * np.log((2.0 * np.pi) ** 2 * zdet[pm, pk, pn])
+        np.add.at(out, pm, log_norm - 0.5 * d[pm, pk, pn])
+        um, uk = np.nonzero(pairs < 0)
+        mdet = mcov[um, uk, 0, 0] * mcov[um, uk, 1, 1] - mcov[um, uk, 0, 1] ** 2
+        np.add.at(out, um, -0.5 * np.log((2.0 * np.pi) ** 2 * mdet) - 0.5 * self._gate)
+        # EKF update of the paired features (8.41)-(8.43).
+        if len(pm):
+            sig = fm.cov[pm, pn]
+            gain = sig @ _inv2(z[pm, pk, pn])[0]  # (8.41)
+            fm.mean[pm, pn] = fm.mean[pm, pn] + np.einsum("nij,nj->ni", gain, v[pm, pk, pn])  # (8.42)
+            if fm.angular:
+                fm.mean[pm, pn, 0] = wrap_angle(fm.mean[pm, pn, 0])
+            new_cov = (np.eye(2) - gain) @ sig  # (8.43)
+            fm.cov[pm, pn] = 0.5 * (new_cov + np.swapaxes(new_cov, -1, -2))
+        # New features: unpaired and outside the wide gate of every feature of the particle.
+        fresh = (pairs < 0) & (d.min(axis=2, initial=np.inf) >= self._gate_new)
+        nm, nk = np.nonzero(fresh)
+        if len(nm):
+            counts = fm.valid.sum(axis=1)  # valid features are always a prefix (see compact)
+            rank = np.cumsum(fresh, axis=1)[nm, nk] - 1
+            slot = counts[nm] + rank
+            fm.reserve(int(slot.max()) + 1)
+            fm.mean[nm, slot] = meas[nm, nk]
+            fm.cov[nm, slot] = mcov[nm, nk]
+            fm.valid[nm, slot] = True
+        return out
+
+    def _associate(self, d: FloatArray) -> IntArray:
+        """JCBB per particle; unambiguous particles in one vectorised step.
+
+        A particle is unambiguous when each measurement has at most one individually compatible
+        feature and each feature at most one measurement. Then JCBB's answer (the most pairings
+        whose summed distance passes the joint gate, the lowest sum among those) is exactly the
+        largest ``p`` such that the ``p`` smallest distances pass ``chi2(2 p)``: for any ``p``
+        those ``p`` have the smallest sum of all size-``p`` subsets.
+        """
+        m_part, k, n = d.shape
+        pairs = np.full((m_part, k), -1, dtype=np.intp)
+        if n == 0:
+            return pairs
+        cand = d < self._gate
+        per_meas = cand.sum(axis=2)
+        simple = (per_meas.max(axis=1) <= 1) & (cand.sum(axis=1).max(axis=1) <= 1)
+        nearest = np.argmin(d, axis=2)
+        direct = np.where(per_meas == 1, nearest, -1)
+        dist = np.where(
+            direct >= 0, np.take_along_axis(d, np.maximum(direct, 0)[..., None], 2)[..., 0], np.inf
+        )
+        order = np.argsort(dist, axis=1)
+        cums = np.cumsum(np.take_along_axis(dist, order, axis=1), axis=1)  # (M, k), inf past the pairs
+        passes = cums < _chi2_table(2, k, self.config.confidence)[1:]
+        # Largest p with the p smallest passing (passes is not monotone in p in general).
+        p_best = np.where(passes.any(axis=1), k - np.argmax(passes[:, ::-1], axis=1), 0)
+        keep = np.arange(k)[None, :] < p_best[:, None]  # in sorted order
+        chosen = np.full((m_part, k), -1, dtype=np.intp)
+        np.put_along_axis(
+            chosen, order, np.where(keep, np.take_along_axis(direct, order, axis=1), -1), axis=1
+        )
+        pairs[simple] = chosen[simple]
+        for p in np.flatnonzero(~simple):
+            pairs[p] = jcbb_independent(d[p], 2, self.config.confidence).pairs
+        return pairs
+
+    def _resample(self) -> None:
+        """Low-variance (systematic) resampling of particles and their maps."""
+        m = self.config.particles
+        w = np.exp(self.log_weights)
+        positions = (self._rng.random() + np.arange(m)) / m
+        index = np.minimum(np.searchsorted(np.cumsum(w), positions), m - 1).astype(np.intp)
+        self.poses = self.poses[index]
+        self.lines.take(index)
+        self.corners.take(index)
+        self.log_weights = np.full(m, -np.log(m))
+        self._parents[-1] = self._parents[-1][index]
+        self._history[-1] = self._history[-1][index]
+        self.resamples += 1
+
+    def merge_duplicates(self) -> int:
+        """Fuse features of one type that pass the merge gate (section 8.4); returns how many.
+
+        Returns:
+            The number of features removed over all particles by this call.
+        """
+        removed = 0
+        model = {
+            id(self.lines): np.diag(np.square(self.config.line_sigma)),
+            id(self.corners): np.eye(2) * self.config.corner_sigma**2,
+        }
+        for fm in (self.lines, self.corners):
+            fm.compact()
+            n = fm.mean.shape[1]
+            if n < 2:
+                continue
+            v = fm.residual(fm.mean[:, :, None, :], fm.mean[:, None, :, :])
+            # As for a measurement against a feature: both covariances plus the model error.
+            d, _ = _quad2(v, fm.cov[:, :, None] + fm.cov[:, None, :] + model[id(fm)])
+            both = fm.valid[:, :, None] & fm.valid[:, None, :]
+            close = both & (d < self._gate_merge) & np.triu(np.ones((n, n), dtype=bool), 1)
+            for p in np.unique(np.nonzero(close)[0]):
+                for a, b in np.argwhere(close[p]):
+                    if not (fm.valid[p, a] and fm.valid[p, b]):
+                        continue
+                    ia, ib = np.linalg.inv(fm.cov[p, a]), np.linalg.inv(fm.cov[p, b])
+                    mb = fm.mean[p, a] + fm.residual(fm.mean[p, b], fm.mean[p, a])
+                    cov = np.linalg.inv(ia + ib)
+                    mean = cov @ (ia @ fm.mean[p, a] + ib @ mb)
+                    if fm.angular:
+                        mean[0] = wrap_angle(mean[0])
+                    fm.mean[p, a], fm.cov[p, a] = mean, 0.5 * (cov + cov.T)
+                    fm.valid[p, b] = False
+                    removed += 1
+            fm.compact()
+        self.merged += removed
+        return removed
+
+
+_CHI2_CACHE: dict[tuple[int, int, float], FloatArray] = {}
+
+
+def _chi2_table(dof: int, most: int, confidence: float) -> FloatArray:
+    """Joint gates ``chi2(dof * p)`` for ``p = 0 .. most`` (entry 0 is infinite)."""
+    key = (dof, most, confidence)
+    if key not in _CHI2_CACHE:
+        _CHI2_CACHE[key] = np.array([np.inf] + [chi2_gate(dof * p, confidence) for p in range(1, most + 1)])
+    return _CHI2_CACHE[key]
+
+
+def _logsumexp(a: FloatArray) -> float:
+    top = float(np.max(a))
+    return top + float(np.log(np.sum(np.exp(a - top))))
+
+
+__all__ = [
+    "FastSlam",
+    "FastSlamConfig",
+    "FeatureFrame",
+    "corner_motion",
+    "corners_to_world",
+    "frame_from_features",
+    "line_motion",
+    "lines_to_world",
+]
