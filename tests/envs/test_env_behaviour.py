@@ -157,18 +157,23 @@ def test_hover_success_near_the_point() -> None:
 def test_wall_follow_rewards_progress_along_the_wall() -> None:
     env = _make("uav_envs/QuadWallFollow-v0", noise=False)
     try:
-        env.reset(seed=0)
+        _, info = env.reset(seed=0)
+        x0 = float(info["state"]["position"][0])
+        # hall_pillars' wall_loop starts at (2, 1.4) and runs due north to (28.6, 1.4): a start
+        # north of x = 2 lies on that first leg, where the arc length is x - 2.
+        assert 2.0 < x0 < 2.5
         # Nose down (negative elevator pitches forward on the Naza board): fly north along the wall.
         progress = 0.0
         for _ in range(100):
             _, _, terminated, _, info = env.step(np.array([0.0, -0.2, 0.0, 0.0], np.float32))
             progress += info["reward_progress"]
             assert not terminated
-        # Progress is the arc length gained along the northward first leg = the north displacement.
+        # Progress (weight 1) is the arc length gained along the first leg: the north displacement
+        # from the actual start.
+        x = float(info["state"]["position"][0])
         assert info["state"]["velocity"][0] > 0.3
-        assert progress == pytest.approx(
-            env.unwrapped.task.s - env.unwrapped.task.polyline.project([2.0, 1.4])[0], abs=0.3
-        )
+        assert x < 28.6 and abs(info["state"]["position"][1] - 1.4) < 1.0
+        assert progress == pytest.approx(x - x0, rel=1e-9, abs=1e-9)
         assert progress > 0.5
     finally:
         env.close()
