@@ -20,6 +20,8 @@ body-to-NED rotation matrix of eq. (4.1).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -189,3 +191,88 @@ def euler_to_bullet_quaternion(roll: float, pitch: float, yaw: float) -> FloatAr
         Quaternion ``(x, y, z, w)``, shape ``(4,)``.
     """
     return ned_rotation_to_bullet_quaternion(euler_to_rotation(roll, pitch, yaw))
+
+
+class BodyKinematics(NamedTuple):
+    """A PyBullet base's state in the thesis frames, as plain floats (the physics hot path).
+
+    :func:`bullet_to_ned_kinematics` builds it once per physics sub-step; the airframes compute
+    their wrench from it without NumPy (:meth:`uav_envs.vehicles.base.Airframe.substep`).
+
+    Attributes:
+        position: NED position of the CG ``(n, e, d)`` [m].
+        velocity: NED velocity ``(v_n, v_e, v_d)`` [m/s].
+        rotation: Body(FRD)-to-NED rotation ``R`` of eq. (4.1), row-major, 9 entries.
+        euler: Roll, pitch, yaw ``(phi, theta, psi)`` [rad].
+        body_rates: Body rates ``(p, q, r)`` [rad/s].
+    """
+
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    rotation: tuple[float, float, float, float, float, float, float, float, float]
+    euler: tuple[float, float, float]
+    body_rates: tuple[float, float, float]
+
+
+def bullet_to_ned_kinematics(
+    position: Sequence[float], quaternion: Sequence[float], linear: Sequence[float], angular: Sequence[float]
+) -> BodyKinematics:
+    """Convert PyBullet's base pose and velocity tuples to NED/FRD, in scalar arithmetic.
+
+    The same numbers as :func:`uav_envs.state.read_state`, without NumPy: PyBullet's
+    FLU-to-world rotation ``B`` (from the quaternion) gives ``R = C B C``, the body rates are
+    ``R^T omega_ned`` and the Euler angles follow :func:`rotation_to_euler`.
+
+    Args:
+        position: PyBullet base position (z-up world) [m], 3 entries.
+        quaternion: PyBullet base orientation ``(x, y, z, w)``.
+        linear: PyBullet linear velocity (z-up world) [m/s], 3 entries.
+        angular: PyBullet angular velocity (z-up world) [rad/s], 3 entries.
+    """
+    qx, qy, qz, qw = quaternion
+    b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    b01 = 2.0 * (qx * qy - qz * qw)
+    b02 = 2.0 * (qx * qz + qy * qw)
+    b10 = 2.0 * (qx * qy + qz * qw)
+    b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+    b12 = 2.0 * (qy * qz - qx * qw)
+    b20 = 2.0 * (qx * qz - qy * qw)
+    b21 = 2.0 * (qy * qz + qx * qw)
+    b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    # R = C B C with C = diag(1, -1, -1): the entries off the first row and column change sign.
+    r10, r20, r01, r02 = -b10, -b20, -b01, -b02
+    on, oe, od = angular[0], -angular[1], -angular[2]
+    p_rate = b00 * on + r10 * oe + r20 * od
+    q_rate = r01 * on + b11 * oe + b21 * od
+    r_rate = r02 * on + b12 * oe + b22 * od
+    theta = -math.asin(1.0 if r20 > 1.0 else -1.0 if r20 < -1.0 else r20)
+    return BodyKinematics(
+        (position[0], -position[1], -position[2]),
+        (linear[0], -linear[1], -linear[2]),
+        (b00, r01, r02, r10, b11, b12, r20, b21, b22),
+        (math.atan2(b21, b22), theta, math.atan2(r10, b00)),
+        (p_rate, q_rate, r_rate),
+    )
+
+
+def frd_to_bullet_world(
+    rotation: Sequence[float], x: float, y: float, z: float
+) -> tuple[float, float, float]:
+    """A body (FRD) vector in PyBullet's z-up world frame, ``C R v``, in scalar arithmetic.
+
+    Args:
+        rotation: Body-to-NED rotation ``R`` of eq. (4.1), row-major, 9 entries.
+        x: Forward component.
+        y: Right component.
+        z: Down component.
+
+    Returns:
+        The vector in PyBullet's world frame (the force or torque that ``applyExternalForce``
+        takes with ``WORLD_FRAME``).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
+    return (
+        r00 * x + r01 * y + r02 * z,
+        -r10 * x - r11 * y - r12 * z,
+        -r20 * x - r21 * y - r22 * z,
+    )

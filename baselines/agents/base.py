@@ -27,6 +27,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from uav_envs.frames import FloatArray
+from uav_envs.sensors.registry import SENSORS
 
 #: What an agent measures: the thesis's sensors only, or the ground truth state.
 Measures = Literal["sensors", "oracle"]
@@ -38,9 +39,9 @@ STATE_KEY = "state"
 #: The keys of ``info`` a sensor-only agent may read: the time and the sensors' sample times.
 #: Everything else (reward terms, the wind, ``is_success``, ``crash_reason``) derives from the truth.
 SENSOR_INFO_KEYS = frozenset({"t", "sample_time"})
-#: The observation entries a sensor-only agent may read: the sensors. (``goal`` is computed from
-#: the true position, so it is not a measurement.)
-SENSOR_OBS_KEYS = frozenset({"laser", "imu", "baro", "camera", "height_laser"})
+#: The observation entries a sensor-only agent may read: the sensors of the sensor registry.
+#: (``goal`` is computed from the true position, so it is not a measurement.)
+SENSOR_OBS_KEYS = frozenset(SENSORS)
 
 
 class AgentError(ValueError):

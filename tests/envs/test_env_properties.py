@@ -225,7 +225,7 @@ def test_class_docstring_is_a_full_spec_sheet(env: gymnasium.Env) -> None:
     # Every reward term and every constructor keyword is documented.
     for term in env.unwrapped.task.terms:
         assert f"``{term} =" in doc or f"``{term}``" in doc, term
-    for keyword in env.unwrapped._init_kwargs:
+    for keyword in env.unwrapped.keywords:
         assert keyword in doc, keyword
 
 

@@ -13,7 +13,7 @@ from uav_envs.maps import load_floor_plan
 from uav_envs.state import VehicleState
 from uav_envs.tasks.base import StepContext, TaskError, heading_frame
 from uav_envs.tasks.crash import CrashRules, crash_reason
-from uav_envs.tasks.hover import HoverTask
+from uav_envs.tasks.hover import HoverTask, HoverWeights
 from uav_envs.tasks.path import Polyline
 from uav_envs.world import Contact
 
@@ -70,7 +70,9 @@ def test_crash_rules() -> None:
 
 
 def test_hover_terms_by_hand() -> None:
-    task = HoverTask(position_weight=2.0, velocity_weight=1.0, attitude_weight=1.0, action_weight=0.5)
+    task = HoverTask(
+        HoverWeights(position_weight=2.0, velocity_weight=1.0, attitude_weight=1.0, action_weight=0.5)
+    )
     task.reset(load_floor_plan("corner"), np.random.default_rng(0))
     state = VehicleState.from_euler(
         position=(2.0, 5.0, -1.0), euler=(0.1, -0.2, 0.0), velocity=(0.0, 0.6, 0.8)
@@ -118,3 +120,11 @@ def test_navigate_with_a_fixed_plan() -> None:
         np.testing.assert_allclose(env.unwrapped.task.goal_point(), [28.0, 1.25, -1.0])
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.inf, math.nan, True, "1"])
+def test_reward_weights_are_checked_once_on_construction(bad: object) -> None:
+    with pytest.raises(TaskError, match=r"HoverTask: alive_bonus must be"):
+        HoverWeights(alive_bonus=bad)  # type: ignore[arg-type]
+    w = HoverWeights(alive_bonus=3)
+    assert w.alive_bonus == 3.0 and isinstance(w.alive_bonus, float)

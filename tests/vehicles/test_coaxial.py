@@ -9,7 +9,9 @@ import dataclasses
 import math
 import pickle
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -35,6 +37,7 @@ from uav_envs.vehicles.coaxial import (
     CoaxialParams,
     load_coaxial_params,
 )
+from uav_envs.world.body import kinematics_state, push_wrench
 
 Array = NDArray[np.float64]
 
@@ -586,19 +589,21 @@ def test_pybullet_accelerations_match_derivative() -> None:
     assert np.linalg.norm(dpqr) > 10.0  # a real torque was exercised
 
 
-def test_fast_apply_equals_base_apply() -> None:
+def test_fast_substep_equals_base_substep() -> None:
+    """The scalar ``substep`` override is the base's generic one (same wrench, same Euler step)."""
     rng = np.random.default_rng(7)
     sticks = rng.uniform(-0.3, 0.3, size=(100, 4))
     wind = np.array([1.0, -0.5, 0.2])
     traces = []
-    for method in (CoaxialHelicopter.apply, Airframe.apply):
+    for use_base in (False, True):
         h = CoaxialHelicopter()
+        model = SimpleNamespace(substep=partial(Airframe.substep, h)) if use_base else h
         client = bullet(DEFAULT_PHYSICS_HZ)
         body = h.spawn(client, [0.0, 0.0, -5.0], [0.1, -0.05, 0.3])
         rows = []
         for u in sticks:
             h.set_sticks(h.trim()[0] + u)
-            state = method(h, client, body, 1.0 / DEFAULT_PHYSICS_HZ, wind)
+            state = kinematics_state(push_wrench(client, body, model, 1.0 / DEFAULT_PHYSICS_HZ, wind))
             client.stepSimulation()
             rows.append(np.concatenate([state.position, state.velocity, state.euler, state.body_rates]))
             rows.append(h.internal.copy())

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pybullet
@@ -27,6 +29,7 @@ from uav_envs.vehicles.quadrotor import (
     Quadrotor,
     load_quadrotor_params,
 )
+from uav_envs.world.body import push_wrench
 
 Array = np.ndarray
 SticksFn = Callable[[float], Array]
@@ -245,8 +248,8 @@ def test_pybullet_accelerations_match_derivative_for_a_rolled_yawed_vehicle() ->
     np.testing.assert_allclose((ang1 - ang0) * hz, alpha_ned, atol=1e-7)
 
 
-def test_fast_apply_equals_base_apply() -> None:
-    """The scalar ``apply`` override is the base's ``apply`` (same wrench, same Euler step)."""
+def test_fast_substep_equals_base_substep() -> None:
+    """The scalar ``substep`` override is the base's generic one (same wrench, same Euler step)."""
     results = []
     for use_base in (False, True):
         q = Quadrotor()
@@ -257,10 +260,8 @@ def test_fast_apply_equals_base_apply() -> None:
         for k in range(200):
             q.set_sticks([0.3 * math.sin(0.1 * k), 0.2, -0.1, 0.3])
             wind = np.array([0.5, -0.2, 0.1])
-            if use_base:
-                Airframe.apply(q, client, body, 1.0 / DEFAULT_PHYSICS_HZ, wind)
-            else:
-                q.apply(client, body, 1.0 / DEFAULT_PHYSICS_HZ, wind)
+            model = SimpleNamespace(substep=partial(Airframe.substep, q)) if use_base else q
+            push_wrench(client, body, model, 1.0 / DEFAULT_PHYSICS_HZ, wind)
             client.stepSimulation()
         s = read_state(client, body)
         results.append(np.concatenate([s.position, s.velocity, s.euler, s.body_rates, q.internal]))

@@ -187,7 +187,7 @@ def test_contacts_name_the_plinth_a_box_is_dropped_on(room) -> None:
 def test_contacts_name_the_solid_hit_from_the_side(room, position, expected) -> None:
     """A box thrown north at 4 m/s into the post at x = 6 or the wall face at x = 8."""
     body = room.add_simple_body(mass=0.3, half_extents=(0.1, 0.1, 0.1), position=position)
-    room.client.resetBaseVelocity(body, [4.0, 0.0, 0.0])  # NED north is PyBullet +x
+    room.set_velocity(body, [4.0, 0.0, 0.0])
     seen: set[str] = set()
     for _ in range(240):
         room.step()
@@ -240,6 +240,35 @@ def test_step_applies_the_airframe_and_advances_time() -> None:
         assert w.step_count == 50
         s = w.state(body)
         assert np.all(np.isfinite(s.position)) and np.all(np.isfinite(s.velocity))
+
+
+def test_set_velocity_gives_the_ned_velocity_and_body_rates(room) -> None:
+    euler = (0.2, -0.1, 2.0)
+    body = room.add_vehicle(Quadrotor(), (1.0, 1.0, -2.0), euler)
+    room.set_velocity(body, [0.5, -0.3, 0.2], [0.4, -0.2, 0.3])
+    s = room.state(body)
+    np.testing.assert_allclose(s.velocity, [0.5, -0.3, 0.2], atol=1e-12)
+    np.testing.assert_allclose(s.body_rates, [0.4, -0.2, 0.3], atol=1e-9)
+    np.testing.assert_allclose(s.euler, euler, atol=1e-9)
+
+
+def test_advance_gathers_contacts_and_reads_free_fall_as_zero_specific_force(room) -> None:
+    """An accelerometer in free fall reads 0; at rest on the plinth, R^T (-g e_3) = (0, 0, -g)."""
+    body = room.add_simple_body(mass=0.3, half_extents=(0.1, 0.1, 0.1), position=(3.0, 3.0, -2.5))
+    first = room.observe(body)
+    np.testing.assert_allclose(first.specific_force, [0.0, 0.0, -9.781], atol=1e-12)
+    falling = room.advance(body, substeps=12, step_hz=20.0)  # 0.05 s at 240 Hz, no contact yet
+    assert falling.contacts == []
+    np.testing.assert_allclose(falling.specific_force, 0.0, atol=1e-6)
+    assert falling.state.velocity[2] == pytest.approx(9.781 * 0.05, rel=1e-6)
+    touched: set[str] = set()
+    for _ in range(40):  # two more seconds: it lands on the plinth 1.5 m below and settles
+        result = room.advance(body, substeps=12)
+        touched |= {c.other for c in result.contacts}
+    assert touched == {"plinth"}
+    np.testing.assert_allclose(result.specific_force, [0.0, 0.0, -9.781], atol=1e-3)
+    with pytest.raises(WorldError, match="not a vehicle"):
+        room.advance(body + 100, substeps=1)
 
 
 def test_packaged_plans_build() -> None:

@@ -9,11 +9,12 @@ builds its task and documents the result (the spec sheets live on the subclasses
 One step (:meth:`UavEnv.step`) of ``1 / control_hz`` seconds:
 
 1. the four sticks are validated and held by the airframe (a NaN or a wrong shape raises);
-2. the wind velocity is drawn once for the step (if ``wind > 0``);
-3. ``physics_hz / control_hz`` physics sub-steps run: the airframe applies its wrench, PyBullet
-   integrates; contacts with static geometry are gathered after every sub-step;
-4. the state is read; the specific force for the IMU is the mean over the step,
-   ``f = R^T ((v_k - v_(k-1)) / dt - g e_3)``;
+2. the wind velocity is drawn once for the step (if ``wind > 0``; stronger near the walls,
+   :meth:`~uav_envs.maps.FloorPlan.wall_distance`);
+3. the world runs ``physics_hz / control_hz`` physics sub-steps (:meth:`World.advance
+   <uav_envs.world.World.advance>`): the airframe's wrench, PyBullet's integration, the contacts
+   with static geometry after every sub-step; it returns the state and the specific force for
+   the IMU, the mean over the step, ``f = R^T ((v_k - v_(k-1)) / dt - g e_3)``;
 5. due sensors sample, the others hold;
 6. the task prices the step; a crash or leaving the bounds terminates, as does the task's own
    end (a final goal); the time limit (the registration's ``max_episode_steps``) truncates.
@@ -21,11 +22,13 @@ One step (:meth:`UavEnv.step`) of ``1 / control_hz`` seconds:
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
 import os
 import sys
 from pathlib import Path
-from typing import Any, SupportsFloat
+from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium
 import numpy as np
@@ -33,60 +36,26 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from uav_envs.envs import config
+from uav_envs.envs.config import COMMON_DEFAULTS
 from uav_envs.envs.render import TopDownRenderer
 from uav_envs.envs.suite import SensorSuite
-from uav_envs.frames import C_FLIP, GRAVITY, FloatArray
+from uav_envs.frames import FloatArray
 from uav_envs.maps import FloorPlan, load_floor_plan
-from uav_envs.sensors.barometer import Barometer
-from uav_envs.sensors.base import Sensor, SensorContext
-from uav_envs.sensors.camera import Camera
-from uav_envs.sensors.imu import Imu
-from uav_envs.sensors.laser import Laser, airframe_laser
+from uav_envs.sensors.base import SensorContext
+from uav_envs.sensors.laser import Laser
+from uav_envs.sensors.registry import SENSORS, SensorOptions, build_sensors
 from uav_envs.state import VehicleState
-from uav_envs.tasks.base import StepContext, Task
+from uav_envs.tasks.base import RewardWeights, StepContext, Task
 from uav_envs.tasks.crash import CrashRules, crash_reason
 from uav_envs.vehicles.base import Airframe
 from uav_envs.vehicles.wind import GustModel
-from uav_envs.world import Contact, World, WorldError
+from uav_envs.world import World, WorldError
 from uav_envs.world.scene import BoxShape
 
 Obs = dict[str, NDArray[Any]]
 
-#: Observation keys in the order of the documentation.
-SENSOR_KEYS = ("laser", "imu", "baro", "camera", "height_laser")
-
-
-def _wall_segments(plan: FloorPlan) -> FloatArray:
-    lines = plan.wall_lines(height=1.0)
-    return np.asarray(lines, dtype=np.float64).reshape(-1, 2, 2)
-
-
-#: The constructor keywords every environment shares; :class:`UavEnv` takes them by name.
-COMMON_KEYWORDS: tuple[str, ...] = (
-    "airframe",
-    "floor_plan",
-    "laser",
-    "camera",
-    "imu",
-    "height_laser",
-    "noise",
-    "wind",
-    "domain_randomization",
-    "control_hz",
-    "physics_hz",
-    "render_mode",
-)
-
-
-def constructor_keywords(frame_locals: dict[str, Any]) -> dict[str, Any]:
-    """A task environment's constructor keywords, from ``locals()`` at the top of its ``__init__``
-    (kept for pickling and copying)."""
-    return {k: v for k, v in frame_locals.items() if k not in ("self", "__class__")}
-
-
-def common_keywords(init_kwargs: dict[str, Any], **overrides: Any) -> dict[str, Any]:
-    """The :data:`COMMON_KEYWORDS` of ``init_kwargs`` for :class:`UavEnv`, with ``overrides``."""
-    return {**{k: init_kwargs[k] for k in COMMON_KEYWORDS}, **overrides}
+#: Observation keys of the sensors, in the order of the observation (the sensor registry's).
+SENSOR_KEYS: tuple[str, ...] = tuple(SENSORS)
 
 
 def has_display() -> bool:
@@ -100,13 +69,14 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
     """A UAV in a floor plan, observed through its sensors and flown by four sticks.
 
     Not registered itself: see the task environments (:class:`uav_envs.envs.HoverEnv` and the
-    others) for the full specification and the keyword arguments.
+    others) for the full specification and the keyword arguments. A task environment is a
+    subclass that sets :attr:`weights_type` and :attr:`default_floor_plan` and builds its task
+    in :meth:`make_task`; its keywords are :class:`~uav_envs.envs.config.CommonKeywords`, the
+    fields of :attr:`weights_type` and the keyword-only parameters of its :meth:`make_task`,
+    each with its default, and nothing else (an unknown keyword raises ``TypeError``).
 
-    Args:
-        task: What the vehicle is asked to do.
-        init_kwargs: The subclass's constructor keywords (to rebuild the environment when it is
-            unpickled or deep-copied).
-        airframe: ``"quadrotor"`` or ``"coaxial"``.
+    Keyword Args:
+        airframe: ``"quadrotor"`` or ``"coaxial"`` (:data:`uav_envs.vehicles.registry.AIRFRAMES`).
         floor_plan: Packaged plan name or path to a YAML file.
         laser: Laser preset, ``"default"`` (the airframe's) or ``None`` (no laser).
         camera: ``None``, ``"down"`` or ``"forward"``.
@@ -120,72 +90,82 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         physics_hz: Physics rate [Hz], an integer multiple of ``control_hz`` and at least half the
             airframe's converged rate; ``None`` for the airframe's default.
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
+
+    Attributes:
+        keywords: Every constructor keyword with its value (defaults filled in); the
+            environment is rebuilt from them when it is unpickled or deep-copied.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}  # noqa: RUF012
     #: PyBullet collision shape of the plan's boxes (see :class:`~uav_envs.world.World`).
     box_shape: BoxShape = "mesh"
+    #: The task's reward weights (a frozen dataclass whose fields are keywords).
+    weights_type: ClassVar[type[RewardWeights]] = RewardWeights
+    #: The ``floor_plan`` keyword's default.
+    default_floor_plan: ClassVar[str | None] = None
+    #: Keyword-only parameters of :meth:`make_task` -> defaults (set for each subclass).
+    _task_defaults: ClassVar[dict[str, Any]] = {}
 
-    def __init__(
-        self,
-        task: Task,
-        init_kwargs: dict[str, Any],
-        *,
-        airframe: str,
-        floor_plan: str | Path | FloorPlan,
-        laser: str | None,
-        camera: str | None,
-        imu: str,
-        height_laser: bool,
-        noise: bool | float,
-        wind: float,
-        domain_randomization: Any,
-        control_hz: float,
-        physics_hz: float | None,
-        render_mode: str | None,
-    ) -> None:
-        self._init_kwargs = dict(init_kwargs)
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls._task_defaults = {
+            name: p.default
+            for name, p in inspect.signature(cls.make_task).parameters.items()
+            if p.kind is inspect.Parameter.KEYWORD_ONLY
+        }
+
+    @classmethod
+    def keyword_defaults(cls) -> dict[str, Any]:
+        """Every keyword of this environment with its default: the common ones, the reward
+        weights, then the task's own."""
+        common: dict[str, Any] = {**COMMON_DEFAULTS, "floor_plan": cls.default_floor_plan}
+        weights = {f.name: f.default for f in dataclasses.fields(cls.weights_type)}
+        return {**common, **weights, **cls._task_defaults}
+
+    def make_task(self, weights: Any) -> Task:
+        """Build the task from its weights and the keyword-only task keywords (subclasses)."""
+        raise NotImplementedError(f"{type(self).__name__} does not define its task")
+
+    def __init__(self, **kwargs: Any) -> None:
+        defaults = self.keyword_defaults()
+        unknown = [k for k in kwargs if k not in defaults]
+        if unknown:
+            raise TypeError(f"{type(self).__name__}() got an unexpected keyword argument {unknown[0]!r}")
+        kw = {**defaults, **kwargs}
+        self.keywords: dict[str, Any] = kw
         self.world: World | None = None
+        weights = self.weights_type(**{f.name: kw[f.name] for f in dataclasses.fields(self.weights_type)})
+        task = self.make_task(weights, **{k: kw[k] for k in self._task_defaults})
+        floor_plan = self.initial_plan(kw["floor_plan"])
+        render_mode = kw["render_mode"]
         if render_mode not in (None, "human", "rgb_array"):
             raise config.EnvConfigError(
                 f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
             )
         self.render_mode = render_mode
-        self.profile = config.airframe_profile(airframe)
+        airframe = kw["airframe"]
+        self.equipment = config.airframe_equipment(airframe)
+        physics_hz = kw["physics_hz"]
         self.control_hz, self.physics_hz, self.substeps = config.check_rates(
-            control_hz, self.profile.physics_hz if physics_hz is None else physics_hz
+            kw["control_hz"], self.equipment.physics_hz if physics_hz is None else physics_hz
         )
-        floor = 0.5 * self.profile.physics_hz
+        floor = 0.5 * self.equipment.physics_hz
         if self.physics_hz < floor:
             raise config.EnvConfigError(
                 f"physics_hz ({self.physics_hz:g}) is too low for the {airframe}: below {floor:g} Hz "
-                f"(half its converged {self.profile.physics_hz} Hz) the model's response is wrong"
+                f"(half its converged {self.equipment.physics_hz} Hz) the model's response is wrong"
             )
         self.dt = 1.0 / self.control_hz
-        self.noise_scale = config.noise_scale(noise)
-        self.wind_intensity = config.wind_intensity(wind)
-        self.randomization = config.randomization_bounds(domain_randomization)
+        self.noise_scale = config.noise_scale(kw["noise"])
+        self.wind_intensity = config.wind_intensity(kw["wind"])
+        self.randomization = config.randomization_bounds(kw["domain_randomization"])
         self.task = task
-        laser_spec = config.laser_preset(laser, self.profile)
-        imu_name = config.imu_preset(imu, self.profile)
-        camera_mount = config.camera_mount_name(camera)
-        self.height_laser = config.check_flag(height_laser, "height_laser")
+        # The sensors in the registry's order (construction, observation and seeding order).
+        self.suite = SensorSuite(build_sensors(SensorOptions(self.equipment, kw, self.noise_scale)))
+        self.height_laser = "height_laser" in self.suite.sensors
         self.plan = floor_plan if isinstance(floor_plan, FloorPlan) else load_floor_plan(floor_plan)
         self.crash_rules = CrashRules()
 
-        sensors: dict[str, Sensor] = {}
-        s = self.noise_scale
-        if laser_spec is not None:
-            sensors["laser"] = airframe_laser(self.profile.name, spec=laser_spec, noise_scale=s)
-        sensors["imu"] = Imu(imu_name, noise_scale=s)
-        sensors["baro"] = Barometer(noise_scale=s)
-        if camera_mount is not None:
-            sensors["camera"] = Camera(self.profile.camera, mount=camera_mount, noise_scale=s)
-        if self.height_laser:
-            spec = laser_spec if laser_spec is not None else config.laser_preset(config.DEFAULT, self.profile)
-            assert spec is not None
-            sensors["height_laser"] = Laser.height_scanner(spec, noise_scale=s)
-        self.suite = SensorSuite(sensors)
         obs_spaces: dict[str, spaces.Space[Any]] = dict(self.suite.spaces)
         self._goal_limit = 0.0
         self._term_keys = tuple((term, f"reward_{term}") for term in task.terms)
@@ -197,20 +177,26 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.metadata = {**self.metadata, "render_fps": self.control_hz}
 
-        self._nominal: Airframe = self.profile.factory()
+        self._nominal: Airframe = self.equipment.factory()
         self.airframe: Airframe = self._nominal
         self.body = -1
         self._state: VehicleState | None = None
-        self._prev_velocity = np.zeros(3)
         self._prev_action = np.zeros(4)
         self._wind: GustModel | None = None
         self._wind_velocity = np.zeros(3)
-        self._walls: FloatArray | None = None
         self._trail: list[tuple[float, float]] = []
         self._renderer: TopDownRenderer | None = None
-        # The specific force is f = R^T (a - g), with g = (0, 0, +9.781) in NED.
-        self._minus_gravity = np.array([0.0, 0.0, -GRAVITY])
         self._open_world(self.plan)
+
+    def initial_plan(self, floor_plan: str | Path | FloorPlan | None) -> str | Path | FloorPlan:
+        """The plan of the ``floor_plan`` keyword that the environment is built with.
+
+        Raises:
+            EnvConfigError: For ``None`` (only environments that generate plans accept it).
+        """
+        if floor_plan is None:
+            raise config.EnvConfigError(f"{type(self).__name__} needs a floor_plan, got None")
+        return floor_plan
 
     # ----------------------------------------------------------------------------- building
     def _goal_bound(self, plan: FloorPlan) -> float:
@@ -238,7 +224,6 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
                 ) from exc
             raise
         self.plan = plan
-        self._walls = None
         self._renderer = None
         self.body = -1
 
@@ -270,10 +255,7 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         start = self.task.reset(self.plan, rng)
         self.body = world.add_vehicle(self.airframe, start.position, start.euler)
         if np.any(start.velocity) or np.any(start.body_rates):
-            rot = VehicleState.from_euler(euler=start.euler).rotation
-            world.client.resetBaseVelocity(
-                self.body, (C_FLIP @ start.velocity).tolist(), (C_FLIP @ (rot @ start.body_rates)).tolist()
-            )
+            world.set_velocity(self.body, start.velocity, start.body_rates)
         trim_sticks = self.airframe.sticks.copy()
         self._prev_action = trim_sticks
         seeds = rng.integers(0, 2**63 - 1, size=2)
@@ -284,10 +266,10 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         )
         self._wind_velocity = np.zeros(3)
         self.suite.reset(np.random.default_rng(int(seeds[1])))
-        state = world.state(self.body)
+        first = world.observe(self.body)
+        state = first.state
         self._state = state
-        self._prev_velocity = state.velocity
-        self.suite.update(SensorContext(0.0, world, state, state.rotation.T @ self._minus_gravity))
+        self.suite.update(SensorContext(0.0, world, state, first.specific_force))
         self._trail = [(float(state.position[0]), float(state.position[1]))]
         info = self._info(state, 0.0, {}, None, False)
         return self._observation(state), info
@@ -308,20 +290,11 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
             raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
         sticks = self.airframe.set_sticks(action)
         wind = self._draw_wind(self._state)
-        body = self.body
-        contacts: list[Contact] = []
-        for _ in range(self.substeps):
-            world.step(wind)
-            if world.touches_static(body):
-                contacts.extend(world.contacts(body))
-        state = world.state(body)
+        result = world.advance(self.body, self.substeps, wind, self.control_hz)
+        state, contacts = result.state, result.contacts
         t = world.t
-        specific_force = state.rotation.T @ (
-            (state.velocity - self._prev_velocity) * self.control_hz + self._minus_gravity
-        )
-        self._prev_velocity = state.velocity
         self._state = state
-        self.suite.update(SensorContext(t, world, state, specific_force))
+        self.suite.update(SensorContext(t, world, state, result.specific_force))
         reason = crash_reason(contacts, state, self.crash_rules) if contacts or self._tilted(state) else None
         crashed = reason is not None
         out_of_bounds = not self.plan.in_bounds(state.position)
@@ -345,8 +318,7 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         if self.render_mode == "human":
             if self._state is not None and self.world is not None and not self.world.closed:
                 # Keep the vehicle in the middle of the view (3 m away, 45 deg down).
-                target = (C_FLIP @ self._state.position).tolist()
-                self.world.client.resetDebugVisualizerCamera(3.0, 0.0, -45.0, target)
+                self.world.look_at(self._state.position)
             return None
         if self.render_mode != "rgb_array":
             return None
@@ -373,11 +345,11 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
     # ------------------------------------------------------------------------- pickling
     def __getstate__(self) -> dict[str, Any]:
         """Only the constructor keywords: the PyBullet world cannot be pickled and is rebuilt."""
-        return {"init_kwargs": self._init_kwargs}
+        return {"keywords": dict(self.keywords)}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """Rebuild from the constructor keywords (a fresh environment: call :meth:`reset`)."""
-        type(self).__init__(self, **state["init_kwargs"])
+        type(self).__init__(self, **state["keywords"])
 
     # -------------------------------------------------------------------------- internals
     def _world(self) -> World:
@@ -389,23 +361,11 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         m = self.crash_rules.max_tilt
         return abs(float(state.euler[0])) > m or abs(float(state.euler[1])) > m
 
-    def _wall_distance(self, position: FloatArray) -> float | None:
-        if self._walls is None:
-            self._walls = _wall_segments(self.plan)
-        if len(self._walls) == 0:
-            return None
-        a = self._walls[:, 0]
-        d = self._walls[:, 1] - a
-        q = position[:2]
-        t = np.clip(np.einsum("ij,ij->i", q - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
-        foot = a + d * t[:, None]
-        return float(np.min(np.hypot(q[0] - foot[:, 0], q[1] - foot[:, 1])))
-
     def _draw_wind(self, state: VehicleState) -> FloatArray | None:
         if self._wind is None:
             return None
         self._wind_velocity = self._wind.velocity(
-            self._world().t, state.position, self._wall_distance(state.position)
+            self._world().t, state.position, self.plan.wall_distance(state.position)
         )
         return self._wind_velocity
 

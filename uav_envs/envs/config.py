@@ -1,32 +1,36 @@
-"""Validation of the environments' keyword arguments and the airframes' default equipment.
+"""The environments' shared keywords, declared once, and their validation.
 
-Each airframe carries the thesis's avionics (Table 3.2): the quadrotor a UTM-30LX laser on top,
-the IG-500N AHRS and a FireFly camera; the coaxial helicopter a URG-04LX laser upside-down
-underneath, the ArduIMU and a Caspa VL camera (section 3.7). :data:`AIRFRAMES` holds those
-defaults and each model's physics rate.
+:class:`CommonKeywords` names and types the keywords every environment takes;
+:data:`COMMON_DEFAULTS` holds their defaults (each environment adds its own default
+``floor_plan``). An airframe's default equipment (laser, IMU, camera, barometer, physics rate)
+is declared with its model, in ``uav_envs/vehicles/<airframe>/equipment.py``; the sensors are
+built from it by :mod:`uav_envs.sensors.registry`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import Any, TypedDict
 
 import numpy as np
 
-from uav_envs.sensors.laser import LASER_PRESETS, LaserSpec
-from uav_envs.sensors.presets import lookup_preset, preset_names
-from uav_envs.vehicles.base import Airframe, RandomizationBounds
-from uav_envs.vehicles.coaxial import DEFAULT_PHYSICS_HZ as COAXIAL_PHYSICS_HZ
-from uav_envs.vehicles.coaxial import CoaxialHelicopter
-from uav_envs.vehicles.quadrotor import DEFAULT_PHYSICS_HZ as QUADROTOR_PHYSICS_HZ
-from uav_envs.vehicles.quadrotor import Quadrotor
+from uav_envs.errors import EnvConfigError
+from uav_envs.maps import FloorPlan
+from uav_envs.sensors.presets import preset_names
+from uav_envs.sensors.registry import (
+    CAMERA_MOUNTS,
+    DEFAULT,
+    camera_mount_name,
+    check_flag,
+    imu_preset,
+    laser_preset,
+)
+from uav_envs.vehicles.base import RandomizationBounds
+from uav_envs.vehicles.equipment import Equipment
+from uav_envs.vehicles.registry import UnknownAirframeError
+from uav_envs.vehicles.registry import airframe_equipment as _lookup_airframe
 
-#: The value of ``laser``, ``imu`` that picks the airframe's own hardware.
-DEFAULT = "default"
-#: Values of ``camera``.
-CAMERA_MOUNTS: tuple[None, str, str] = (None, "down", "forward")
 #: Control rate of the thesis's flight computers [Hz] (section 3.6).
 DEFAULT_CONTROL_HZ = 50.0
 #: Domain randomisation used for ``domain_randomization=True``: +-10 % mass, +-20 % inertia,
@@ -34,56 +38,51 @@ DEFAULT_CONTROL_HZ = 50.0
 DEFAULT_RANDOMIZATION = RandomizationBounds(mass=(0.9, 1.1), inertia=(0.8, 1.2), gains=(0.9, 1.1))
 
 
-class EnvConfigError(ValueError):
-    """An environment keyword has an invalid value; the message names it and what is allowed."""
+class CommonKeywords(TypedDict, total=False):
+    """The constructor keywords every environment takes (documented in
+    :data:`uav_envs.envs.spec.COMMON_ARGUMENTS`)."""
 
-
-@dataclass(frozen=True)
-class AirframeProfile:
-    """An airframe and the equipment it flies with by default.
-
-    Attributes:
-        name: ``"quadrotor"`` or ``"coaxial"``.
-        factory: Builds the nominal airframe.
-        laser: Default laser preset (mounted by :func:`uav_envs.sensors.laser.airframe_laser`).
-        imu: Default IMU preset.
-        camera: Camera preset.
-        physics_hz: Default physics rate [Hz], the lowest at which the model converges (its
-            module's ``DEFAULT_PHYSICS_HZ``).
-    """
-
-    name: str
-    factory: Callable[[], Airframe]
-    laser: str
+    airframe: str
+    floor_plan: str | Path | FloorPlan | None
+    laser: str | None
+    camera: str | None
     imu: str
-    camera: str
-    physics_hz: int
+    height_laser: bool
+    noise: bool | float
+    wind: float
+    domain_randomization: bool | RandomizationBounds
+    control_hz: float
+    physics_hz: float | None
+    render_mode: str | None
 
 
-AIRFRAMES: dict[str, AirframeProfile] = {
-    "quadrotor": AirframeProfile(
-        "quadrotor", Quadrotor, "UTM-30LX", "IG-500N", "FireFly", QUADROTOR_PHYSICS_HZ
-    ),
-    "coaxial": AirframeProfile(
-        "coaxial",
-        CoaxialHelicopter,
-        "URG-04LX",
-        "ArduIMU",
-        "CaspaVL",
-        COAXIAL_PHYSICS_HZ,
-    ),
+#: The defaults of :class:`CommonKeywords` (``floor_plan``: each environment's own).
+COMMON_DEFAULTS: CommonKeywords = {
+    "airframe": "quadrotor",
+    "floor_plan": None,
+    "laser": DEFAULT,
+    "camera": None,
+    "imu": DEFAULT,
+    "height_laser": False,
+    "noise": True,
+    "wind": 0.0,
+    "domain_randomization": False,
+    "control_hz": DEFAULT_CONTROL_HZ,
+    "physics_hz": None,
+    "render_mode": None,
 }
 
 
-def airframe_profile(name: str) -> AirframeProfile:
-    """The profile of an airframe by name.
+def airframe_equipment(name: str) -> Equipment:
+    """The equipment of an airframe by name (:mod:`uav_envs.vehicles.registry`).
 
     Raises:
         EnvConfigError: For an unknown name; the message lists the known ones.
     """
-    if name not in AIRFRAMES:
-        raise EnvConfigError(f"unknown airframe {name!r}; known airframes: {sorted(AIRFRAMES)}")
-    return AIRFRAMES[name]
+    try:
+        return _lookup_airframe(name)
+    except UnknownAirframeError as exc:
+        raise EnvConfigError(str(exc)) from None
 
 
 def _is_number(value: Any) -> bool:
@@ -163,63 +162,15 @@ def randomization_bounds(value: Any) -> RandomizationBounds | None:
     raise EnvConfigError(f"domain_randomization must be True, False or a RandomizationBounds, got {value!r}")
 
 
-def laser_preset(name: Any, profile: AirframeProfile) -> LaserSpec | None:
-    """The laser of the ``laser`` keyword: a preset name, ``"default"`` or ``None`` (no laser).
-
-    Raises:
-        UnknownPresetError: For an unknown name (the message lists the presets).
-    """
-    if name is None:
-        return None
-    if name == DEFAULT:
-        name = profile.laser
-    return lookup_preset("laser", LASER_PRESETS, name)
-
-
-def imu_preset(name: Any, profile: AirframeProfile) -> str:
-    """The IMU preset of the ``imu`` keyword (``"default"``: the airframe's own).
-
-    Raises:
-        UnknownPresetError: For an unknown name (the message lists the presets).
-    """
-    if name == DEFAULT:
-        return profile.imu
-    from uav_envs.sensors.imu import IMU_PRESETS
-
-    lookup_preset("imu", IMU_PRESETS, name)
-    return str(name)
-
-
-def camera_mount_name(camera: Any) -> str | None:
-    """Validate the ``camera`` keyword: ``None`` (off), ``"down"`` or ``"forward"``.
-
-    Raises:
-        EnvConfigError: For anything else.
-    """
-    if camera in CAMERA_MOUNTS:
-        return None if camera is None else str(camera)
-    raise EnvConfigError(f"camera must be one of {list(CAMERA_MOUNTS)}, got {camera!r}")
-
-
-def check_flag(value: Any, name: str) -> bool:
-    """Validate a boolean keyword.
-
-    Raises:
-        EnvConfigError: If it is not a bool.
-    """
-    if not isinstance(value, bool | np.bool_):
-        raise EnvConfigError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
 __all__ = [
-    "AIRFRAMES",
+    "CAMERA_MOUNTS",
+    "COMMON_DEFAULTS",
     "DEFAULT",
     "DEFAULT_CONTROL_HZ",
     "DEFAULT_RANDOMIZATION",
-    "AirframeProfile",
+    "CommonKeywords",
     "EnvConfigError",
-    "airframe_profile",
+    "airframe_equipment",
     "camera_mount_name",
     "check_flag",
     "check_rates",

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
-
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
-from uav_envs.maps import FloorPlan
-from uav_envs.tasks.hover import HoverTask
+from uav_envs.envs.base import UavEnv
+from uav_envs.tasks.hover import HoverTask, HoverWeights
 
 #: Time limit of the registered ids [steps at 50 Hz].
 MAX_EPISODE_STEPS = 1500
@@ -61,8 +57,7 @@ class HoverEnv(UavEnv):
     ``gymnasium.make("uav_envs/QuadHover-v0", **kwargs)`` forwards these keywords:
 
 {spec.COMMON_ARGUMENTS.format(plan="corner")}
-    position_weight, velocity_weight, attitude_weight, action_weight, alive_bonus,
-        crash_penalty: The reward weights above (>= 0).
+{spec.weight_arguments(HoverWeights)}
     success_radius: Radius of success [m].
 
 {spec.ERRORS}
@@ -72,36 +67,9 @@ class HoverEnv(UavEnv):
 {spec.VERSION_HISTORY}
     """
 
-    def __init__(
-        self,
-        airframe: str = "quadrotor",
-        floor_plan: str | Path | FloorPlan = "corner",
-        laser: str | None = "default",
-        camera: str | None = None,
-        imu: str = "default",
-        height_laser: bool = False,
-        noise: bool | float = True,
-        wind: float = 0.0,
-        domain_randomization: Any = False,
-        control_hz: float = 50.0,
-        physics_hz: float | None = None,
-        render_mode: str | None = None,
-        position_weight: float = 1.0,
-        velocity_weight: float = 0.2,
-        attitude_weight: float = 0.5,
-        action_weight: float = 0.01,
-        alive_bonus: float = 2.0,
-        crash_penalty: float = 50.0,
-        success_radius: float = 0.5,
-    ) -> None:
-        kwargs = constructor_keywords(locals())
-        task = HoverTask(
-            position_weight=position_weight,
-            velocity_weight=velocity_weight,
-            attitude_weight=attitude_weight,
-            action_weight=action_weight,
-            alive_bonus=alive_bonus,
-            crash_penalty=crash_penalty,
-            success_radius=success_radius,
-        )
-        super().__init__(task, kwargs, **common_keywords(kwargs))
+    weights_type = HoverWeights
+    default_floor_plan = "corner"
+
+    def make_task(self, weights: HoverWeights, *, success_radius: float = 0.5) -> HoverTask:
+        """The corner hover task (:class:`~uav_envs.tasks.hover.HoverTask`)."""
+        return HoverTask(weights, success_radius=success_radius)

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
+from uav_envs.envs.base import UavEnv
 from uav_envs.envs.config import EnvConfigError
 from uav_envs.maps import FloorPlan
 from uav_envs.maps.generator import MAX_SIZE, generate_floor_plan
-from uav_envs.tasks.navigate import NavigateTask
+from uav_envs.tasks.navigate import NavigateTask, NavigateWeights
 from uav_envs.world.scene import BoxShape
 
 #: Time limit of the registered ids [steps at 50 Hz].
@@ -72,8 +71,7 @@ class NavigateEnv(UavEnv):
         ``None`` (the default here) draws a new plan every episode.
     plan_size: ``(north, east)`` extent of the generated plans [m] (default ``(16, 12)``).
     goal_radius: Distance at which the goal is reached [m].
-    progress_weight, goal_bonus, action_weight, alive_bonus, crash_penalty: The reward weights
-        above (>= 0).
+{spec.weight_arguments(NavigateWeights)}
 
 {spec.ERRORS}
 
@@ -85,29 +83,22 @@ class NavigateEnv(UavEnv):
     # A new world is built every episode: GEOM_BOX shapes are freed with it, meshes are not.
     box_shape: BoxShape = "box"
 
-    def __init__(
+    weights_type = NavigateWeights
+    default_floor_plan = None
+
+    def make_task(
         self,
-        airframe: str = "quadrotor",
-        floor_plan: str | Path | FloorPlan | None = None,
-        laser: str | None = "default",
-        camera: str | None = None,
-        imu: str = "default",
-        height_laser: bool = False,
-        noise: bool | float = True,
-        wind: float = 0.0,
-        domain_randomization: Any = False,
-        control_hz: float = 50.0,
-        physics_hz: float | None = None,
-        render_mode: str | None = None,
+        weights: NavigateWeights,
+        *,
         plan_size: tuple[float, float] = (16.0, 12.0),
         goal_radius: float = 0.5,
-        progress_weight: float = 1.0,
-        goal_bonus: float = 50.0,
-        action_weight: float = 0.01,
-        alive_bonus: float = 0.2,
-        crash_penalty: float = 50.0,
-    ) -> None:
-        kwargs = constructor_keywords(locals())
+    ) -> NavigateTask:
+        """The navigation task (:class:`~uav_envs.tasks.navigate.NavigateTask`); checks
+        ``plan_size``.
+
+        Raises:
+            EnvConfigError: For a ``plan_size`` that is not two sides in ``[3, MAX_SIZE]`` m.
+        """
         size = np.asarray(plan_size, dtype=np.float64)
         if (
             size.shape != (2,)
@@ -116,17 +107,12 @@ class NavigateEnv(UavEnv):
         ):
             raise EnvConfigError(f"plan_size must be two sides in [3, {MAX_SIZE}] m, got {plan_size!r}")
         self.plan_size = (float(size[0]), float(size[1]))
+        return NavigateTask(weights, goal_radius=goal_radius)
+
+    def initial_plan(self, floor_plan: str | Path | FloorPlan | None) -> str | Path | FloorPlan:
+        """The given plan, or (``None``) the first generated one; episodes then draw new ones."""
         self.procedural = floor_plan is None
-        task = NavigateTask(
-            goal_radius=goal_radius,
-            progress_weight=progress_weight,
-            goal_bonus=goal_bonus,
-            action_weight=action_weight,
-            alive_bonus=alive_bonus,
-            crash_penalty=crash_penalty,
-        )
-        first = generate_floor_plan(0, self.plan_size) if floor_plan is None else floor_plan
-        super().__init__(task, kwargs, **common_keywords(kwargs, floor_plan=first))
+        return generate_floor_plan(0, self.plan_size) if floor_plan is None else floor_plan
 
     def _goal_bound(self, plan: FloorPlan) -> float:
         """Bound of the goal entry: the generated plans' diagonal (all episodes share one space)."""

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
+import textwrap
+from typing import Any
+
 ACTION_SPACE = """\
     ``Box(-1, 1, (4,), float32)``: the thesis's normalised sticks
     ``(delta_ail, delta_ele, delta_thr, delta_rud)``, held for the whole control step; values
@@ -84,3 +88,14 @@ def episode_end(extra: str, steps: int) -> str:
 
 VERSION_HISTORY = """\
     * v0: initial version."""
+
+
+def weight_arguments(weights_type: Any) -> str:
+    """The Arguments entry of a task's reward weights, from their dataclass (names and defaults).
+
+    Args:
+        weights_type: A :class:`~uav_envs.tasks.base.RewardWeights` subclass.
+    """
+    names = ", ".join(f"{f.name} ({f.default:g})" for f in dataclasses.fields(weights_type))
+    text = f"{names}: The reward weights above (>= 0), defaults in brackets."
+    return textwrap.fill(text, width=98, initial_indent="    ", subsequent_indent="        ")

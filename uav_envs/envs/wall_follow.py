@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
-
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
-from uav_envs.maps import FloorPlan
-from uav_envs.tasks.wall_follow import WallFollowTask
+from uav_envs.envs.base import UavEnv
+from uav_envs.tasks.wall_follow import WallFollowTask, WallFollowWeights
 
 #: Time limit of the registered ids [steps at 50 Hz].
 MAX_EPISODE_STEPS = 12000
@@ -69,8 +65,7 @@ class WallFollowEnv(UavEnv):
     mounted upside down) instead of the coaxial's own URG-04LX: in the 30 m hall the 4 m scanner
     sees only the wall beside it and leaves the motion along the wall unobserved (thesis section
     6.2.1). Pass ``laser="URG-04LX"`` for the coaxial's own scanner.
-    progress_weight, speed_weight, offset_weight, height_weight, heading_weight, action_weight,
-        alive_bonus, crash_penalty: The reward weights above (>= 0).
+{spec.weight_arguments(WallFollowWeights)}
 
 {spec.ERRORS}
 
@@ -79,40 +74,9 @@ class WallFollowEnv(UavEnv):
 {spec.VERSION_HISTORY}
     """
 
-    def __init__(
-        self,
-        airframe: str = "quadrotor",
-        floor_plan: str | Path | FloorPlan = "hall_pillars",
-        laser: str | None = "default",
-        camera: str | None = None,
-        imu: str = "default",
-        height_laser: bool = False,
-        noise: bool | float = True,
-        wind: float = 0.0,
-        domain_randomization: Any = False,
-        control_hz: float = 50.0,
-        physics_hz: float | None = None,
-        render_mode: str | None = None,
-        target_speed: float = 0.5,
-        progress_weight: float = 1.0,
-        speed_weight: float = 0.5,
-        offset_weight: float = 1.0,
-        height_weight: float = 1.0,
-        heading_weight: float = 0.5,
-        action_weight: float = 0.01,
-        alive_bonus: float = 1.0,
-        crash_penalty: float = 50.0,
-    ) -> None:
-        kwargs = constructor_keywords(locals())
-        task = WallFollowTask(
-            target_speed=target_speed,
-            progress_weight=progress_weight,
-            speed_weight=speed_weight,
-            offset_weight=offset_weight,
-            height_weight=height_weight,
-            heading_weight=heading_weight,
-            action_weight=action_weight,
-            alive_bonus=alive_bonus,
-            crash_penalty=crash_penalty,
-        )
-        super().__init__(task, kwargs, **common_keywords(kwargs))
+    weights_type = WallFollowWeights
+    default_floor_plan = "hall_pillars"
+
+    def make_task(self, weights: WallFollowWeights, *, target_speed: float = 0.5) -> WallFollowTask:
+        """The wall-following task (:class:`~uav_envs.tasks.wall_follow.WallFollowTask`)."""
+        return WallFollowTask(weights, target_speed=target_speed)

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
-
 from uav_envs.envs import spec
-from uav_envs.envs.base import UavEnv, common_keywords, constructor_keywords
-from uav_envs.maps import FloorPlan
-from uav_envs.tasks.waypoints import WaypointTask
+from uav_envs.envs.base import UavEnv
+from uav_envs.tasks.waypoints import WaypointTask, WaypointWeights
 
 #: Time limit of the registered id [steps at 50 Hz].
 MAX_EPISODE_STEPS = 4500
@@ -63,8 +59,7 @@ class WaypointsEnv(UavEnv):
 {spec.COMMON_ARGUMENTS.format(plan="lab_room")}
     path: Name of the plan's waypoint path (default ``"rectangle"``).
     reach_radius: Distance at which a waypoint is reached [m].
-    progress_weight, height_weight, waypoint_bonus, action_weight, alive_bonus, crash_penalty:
-        The reward weights above (>= 0).
+{spec.weight_arguments(WaypointWeights)}
 
 {spec.ERRORS}
 
@@ -73,38 +68,11 @@ class WaypointsEnv(UavEnv):
 {spec.VERSION_HISTORY}
     """
 
-    def __init__(
-        self,
-        airframe: str = "quadrotor",
-        floor_plan: str | Path | FloorPlan = "lab_room",
-        laser: str | None = "default",
-        camera: str | None = None,
-        imu: str = "default",
-        height_laser: bool = False,
-        noise: bool | float = True,
-        wind: float = 0.0,
-        domain_randomization: Any = False,
-        control_hz: float = 50.0,
-        physics_hz: float | None = None,
-        render_mode: str | None = None,
-        path: str = "rectangle",
-        reach_radius: float = 0.3,
-        progress_weight: float = 1.0,
-        height_weight: float = 1.0,
-        waypoint_bonus: float = 10.0,
-        action_weight: float = 0.01,
-        alive_bonus: float = 0.5,
-        crash_penalty: float = 50.0,
-    ) -> None:
-        kwargs = constructor_keywords(locals())
-        task = WaypointTask(
-            path=path,
-            reach_radius=reach_radius,
-            progress_weight=progress_weight,
-            height_weight=height_weight,
-            waypoint_bonus=waypoint_bonus,
-            action_weight=action_weight,
-            alive_bonus=alive_bonus,
-            crash_penalty=crash_penalty,
-        )
-        super().__init__(task, kwargs, **common_keywords(kwargs))
+    weights_type = WaypointWeights
+    default_floor_plan = "lab_room"
+
+    def make_task(
+        self, weights: WaypointWeights, *, path: str = "rectangle", reach_radius: float = 0.3
+    ) -> WaypointTask:
+        """The waypoint task (:class:`~uav_envs.tasks.waypoints.WaypointTask`)."""
+        return WaypointTask(weights, path=path, reach_radius=reach_radius)

@@ -62,11 +62,11 @@ import gymnasium
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_envs.bullet import pybullet
-from uav_envs.frames import C_FLIP, FloatArray
+from uav_envs.frames import FloatArray
 from uav_envs.sensors.base import Mount, Sensor, SensorContext, SensorError
 from uav_envs.sensors.presets import lookup_preset
 from uav_envs.state import VehicleState
+from uav_envs.world import camera as world_camera
 
 #: Camera-to-body (optical frame to FRD) rotations of the named mounts; columns are the
 #: optical ``x`` (image right), ``y`` (image down) and ``z`` (optical axis) in FRD.
@@ -88,9 +88,6 @@ LIGHT_DIFFUSE = 0.4
 
 #: Largest accepted image side [px].
 MAX_SIDE = 4096
-
-#: OpenCV optical frame to OpenGL camera frame (y up, looking along -z).
-_CV_TO_GL = np.diag([1.0, -1.0, -1.0])
 
 
 @dataclass(frozen=True)
@@ -348,7 +345,7 @@ class Camera(Sensor):
         #: Unit direction towards the light, NED.
         self.light_direction: FloatArray = light / norm
         self._projection = self.intrinsics.gl_projection(self.near, self.far)
-        self._light_bullet = [float(x) for x in C_FLIP @ self.light_direction]
+        self._light_bullet = world_camera.light_direction(self.light_direction)
         self._space = gymnasium.spaces.Box(low=0, high=255, shape=(h, w), dtype=np.uint8)
 
     # ------------------------------------------------------------------------------ geometry
@@ -392,13 +389,7 @@ class Camera(Sensor):
         World-to-camera: the optical frame's NED pose is mapped to PyBullet's z-up world by
         ``C = diag(1, -1, -1)`` and to OpenGL's camera axes by ``diag(1, -1, -1)``.
         """
-        pos, r_nc = self.pose(state)
-        r_wg = C_FLIP @ r_nc @ _CV_TO_GL  # OpenGL camera axes in PyBullet's world
-        eye = C_FLIP @ pos
-        v = np.eye(4)
-        v[:3, :3] = r_wg.T
-        v[:3, 3] = -r_wg.T @ eye
-        return [float(x) for x in v.T.ravel()]
+        return world_camera.view_matrix(*self.pose(state))
 
     @property
     def projection_matrix(self) -> list[float]:
@@ -427,19 +418,15 @@ class Camera(Sensor):
             Keyword arguments: ``width``, ``height``, ``viewMatrix``, ``projectionMatrix``,
             the light and renderer settings.
         """
-        return {
-            "width": self.width,
-            "height": self.height,
-            "viewMatrix": self.view_matrix(state),
-            "projectionMatrix": self._projection,
-            "lightDirection": self._light_bullet,
-            "lightAmbientCoeff": LIGHT_AMBIENT,
-            "lightDiffuseCoeff": LIGHT_DIFFUSE,
-            "lightSpecularCoeff": 0.0,
-            "shadow": 0,
-            "renderer": pybullet.ER_TINY_RENDERER,
-            "flags": pybullet.ER_NO_SEGMENTATION_MASK,
-        }
+        return world_camera.image_request(
+            self.width,
+            self.height,
+            self.view_matrix(state),
+            self._projection,
+            self._light_bullet,
+            LIGHT_AMBIENT,
+            LIGHT_DIFFUSE,
+        )
 
     def render(self, client: Any, state: VehicleState) -> NDArray[np.uint8]:
         """Render the noise-free grey image.
@@ -451,9 +438,7 @@ class Camera(Sensor):
         Returns:
             Shape ``(height, width)``, ``uint8``.
         """
-        out = client.getCameraImage(**self.image_request(state))
-        # An array view when PyBullet has NumPy; a (slow) conversion of a tuple otherwise.
-        rgba = np.asarray(out[2], dtype=np.uint8).reshape(self.height, self.width, 4)
+        rgba = world_camera.render_rgba(client, self.image_request(state))
         gray: NDArray[np.uint8] = np.asarray(cv2.cvtColor(rgba, cv2.COLOR_RGBA2GRAY), dtype=np.uint8)
         return gray
 

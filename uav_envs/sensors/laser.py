@@ -32,7 +32,7 @@ log maps to this convention by ``ranges[::-1]``.
 Mounts (section 3.7): the quadrotor carries its scanner top-centre
 (:meth:`LaserMount.top_centre`), the coaxial upside-down at the bottom centre
 (:meth:`LaserMount.bottom_centre_inverted`: rolled 180°, so beam angles mirror left-right);
-:func:`airframe_laser` builds either with its Table 3.2 scanner.
+:func:`airframe_laser` builds either with its Table 3.2 scanner (the airframe's equipment).
 The height scanner of section 9.2.2 is the same laser mounted with its scan plane in the body
 ``x``-``z`` plane, the beam at angle 0 (the middle one, index ``n_beams // 2``) looking down
 (:meth:`LaserMount.vertical`); on a servo that yaws it about the body ``z`` axis
@@ -413,29 +413,29 @@ class Laser(Sensor):
         return self.measure(self.true_ranges(ctx.world, ctx.state, ctx.t))
 
 
-#: The scanner and mount of each airframe (Table 3.2, section 3.7).
-AIRFRAME_LASERS: dict[str, tuple[str, str]] = {
-    "quadrotor": ("UTM-30LX", "top_centre"),
-    "coaxial": ("URG-04LX", "bottom_centre_inverted"),
-}
-
-
-def airframe_laser(airframe: str, offset: float = 0.1, **kwargs: Any) -> Laser:
-    """The horizontal scanning laser an airframe of the thesis carries.
+def airframe_laser(airframe: str, offset: float | None = None, **kwargs: Any) -> Laser:
+    """The horizontal scanning laser an airframe carries (its
+    :class:`~uav_envs.vehicles.equipment.Equipment`).
 
     The quadrotor carries a UTM-30LX top-centre, the coaxial a URG-04LX upside-down at the
     bottom centre (Table 3.2, section 3.7).
 
     Args:
-        airframe: ``"quadrotor"`` or ``"coaxial"``.
-        offset: Distance of the scan plane from the CG along the body ``z`` axis [m].
+        airframe: ``"quadrotor"`` or ``"coaxial"`` (any name of
+            :data:`uav_envs.vehicles.registry.AIRFRAMES`).
+        offset: Distance of the scan plane from the CG along the body ``z`` axis [m]; default
+            the airframe's (0.1 m).
         **kwargs: Passed to :class:`Laser` (``noise_scale``, ``dropout``, ``spec``, ...).
 
     Raises:
         SensorError: For an unknown airframe.
     """
-    if airframe not in AIRFRAME_LASERS:
-        raise SensorError(f"unknown airframe {airframe!r}; known: {sorted(AIRFRAME_LASERS)}")
-    spec, mount = AIRFRAME_LASERS[airframe]
-    kwargs.setdefault("spec", spec)
-    return Laser(mount=getattr(LaserMount, mount)(offset), **kwargs)
+    from uav_envs.vehicles.registry import UnknownAirframeError, airframe_equipment
+
+    try:
+        equipment = airframe_equipment(airframe)
+    except UnknownAirframeError as exc:
+        raise SensorError(str(exc)) from None
+    kwargs.setdefault("spec", equipment.laser)
+    mount = getattr(LaserMount, equipment.laser_mount)(equipment.laser_offset if offset is None else offset)
+    return Laser(mount=mount, **kwargs)

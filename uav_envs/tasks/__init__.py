@@ -5,19 +5,24 @@
 :mod:`~uav_envs.tasks.navigate`; crashes are judged alike for all by :mod:`~uav_envs.tasks.crash`.
 """
 
-from uav_envs.tasks.base import StartState, StepContext, Task, TaskError
-from uav_envs.tasks.hover import HoverTask
-from uav_envs.tasks.navigate import NavigateTask
-from uav_envs.tasks.wall_follow import WallFollowTask
-from uav_envs.tasks.waypoints import WaypointTask
+from uav_envs.tasks.base import RewardWeights, StartState, StepContext, Task, TaskError
+from uav_envs.tasks.hover import HoverTask, HoverWeights
+from uav_envs.tasks.navigate import NavigateTask, NavigateWeights
+from uav_envs.tasks.wall_follow import WallFollowTask, WallFollowWeights
+from uav_envs.tasks.waypoints import WaypointTask, WaypointWeights
 
 __all__ = [
     "HoverTask",
+    "HoverWeights",
     "NavigateTask",
+    "NavigateWeights",
+    "RewardWeights",
     "StartState",
     "StepContext",
     "Task",
     "TaskError",
     "WallFollowTask",
+    "WallFollowWeights",
     "WaypointTask",
+    "WaypointWeights",
 ]

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
@@ -44,6 +45,26 @@ def check_weight(value: float, name: str, owner: str) -> float:
     if not math.isfinite(v) or v < 0.0:
         raise TaskError(f"{owner}: {name} must be finite and >= 0, got {v}")
     return v
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Base of the tasks' reward weights: a frozen dataclass of finite numbers >= 0.
+
+    A task's weights are declared once, as the fields of a subclass (``HoverWeights`` ...);
+    each is checked by :func:`check_weight` on construction and stored as a float. The
+    environments take each field as a keyword of the same name, with the same default.
+
+    Raises:
+        TaskError: For a weight that is not a finite number >= 0 (the message names it).
+    """
+
+    #: The task named in the messages.
+    owner: ClassVar[str] = "task"
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, check_weight(getattr(self, f.name), f.name, self.owner))
 
 
 @dataclass(frozen=True)

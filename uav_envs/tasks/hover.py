@@ -22,27 +22,55 @@ circle) and the height error within half of it.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from uav_envs.frames import FloatArray
 from uav_envs.maps import FloorPlan
 from uav_envs.state import VehicleState
-from uav_envs.tasks.base import StartState, StepContext, Task, TaskError, check_weight, heading_frame
+from uav_envs.tasks.base import (
+    RewardWeights,
+    StartState,
+    StepContext,
+    Task,
+    TaskError,
+    check_weight,
+    heading_frame,
+)
 
 
-class HoverTask(Task):
-    """Hold the goal point from a perturbed start (see the module docstring).
+@dataclass(frozen=True)
+class HoverWeights(RewardWeights):
+    """The reward weights of :class:`HoverTask` (each a finite number >= 0, checked on construction).
 
-    Args:
-        start: Name of the plan's start pose.
-        goal: Name of the plan's goal point.
+    Attributes:
         position_weight: Weight of the distance term [1/(m s)].
         velocity_weight: Weight of the speed term [s/(m s)].
         attitude_weight: Weight of the tilt term [1/(rad^2 s)].
         action_weight: Weight of the stick-change term [1].
         alive_bonus: Reward per second in the air [1/s].
         crash_penalty: Reward lost on a crash or leaving the bounds [1].
+    """
+
+    owner: ClassVar[str] = "HoverTask"
+
+    position_weight: float = 1.0
+    velocity_weight: float = 0.2
+    attitude_weight: float = 0.5
+    action_weight: float = 0.01
+    alive_bonus: float = 2.0
+    crash_penalty: float = 50.0
+
+
+class HoverTask(Task):
+    """Hold the goal point from a perturbed start (see the module docstring).
+
+    Args:
+        weights: The reward weights (:class:`HoverWeights`; default: its defaults).
+        start: Name of the plan's start pose.
+        goal: Name of the plan's goal point.
         success_radius: Horizontal radius of success [m].
         start_position_noise: Half-width of the uniform horizontal start offset [m]; the height
             offset is half of it.
@@ -60,28 +88,19 @@ class HoverTask(Task):
 
     def __init__(
         self,
+        weights: HoverWeights | None = None,
+        *,
         start: str = "hover",
         goal: str = "hover_point",
-        position_weight: float = 1.0,
-        velocity_weight: float = 0.2,
-        attitude_weight: float = 0.5,
-        action_weight: float = 0.01,
-        alive_bonus: float = 2.0,
-        crash_penalty: float = 50.0,
         success_radius: float = 0.5,
         start_position_noise: float = 0.5,
         start_yaw_noise: float = 0.3,
         start_velocity_noise: float = 0.2,
     ) -> None:
         own = "HoverTask"
+        self.weights = HoverWeights() if weights is None else weights
         self.start_name = start
         self.goal_name = goal
-        self.position_weight = check_weight(position_weight, "position_weight", own)
-        self.velocity_weight = check_weight(velocity_weight, "velocity_weight", own)
-        self.attitude_weight = check_weight(attitude_weight, "attitude_weight", own)
-        self.action_weight = check_weight(action_weight, "action_weight", own)
-        self.alive_bonus = check_weight(alive_bonus, "alive_bonus", own)
-        self.crash_penalty = check_weight(crash_penalty, "crash_penalty", own)
         self.success_radius = check_weight(success_radius, "success_radius", own)
         if self.success_radius <= 0.0:
             raise TaskError(f"{own}: success_radius must be positive, got {success_radius}")
@@ -121,12 +140,12 @@ class HoverTask(Task):
         da = ctx.action - ctx.previous_action
         roll, pitch = float(st.euler[0]), float(st.euler[1])
         return {
-            "alive": self.alive_bonus * dt,
-            "position": -self.position_weight * math.sqrt(float(e @ e)) * dt,
-            "velocity": -self.velocity_weight * math.sqrt(float(v @ v)) * dt,
-            "attitude": -self.attitude_weight * (roll * roll + pitch * pitch) * dt,
-            "action": -self.action_weight * float(da @ da),
-            "crash": -self.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
+            "alive": self.weights.alive_bonus * dt,
+            "position": -self.weights.position_weight * math.sqrt(float(e @ e)) * dt,
+            "velocity": -self.weights.velocity_weight * math.sqrt(float(v @ v)) * dt,
+            "attitude": -self.weights.attitude_weight * (roll * roll + pitch * pitch) * dt,
+            "action": -self.weights.action_weight * float(da @ da),
+            "crash": -self.weights.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
         }
 
     def goal(self, state: VehicleState) -> FloatArray:

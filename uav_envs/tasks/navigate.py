@@ -20,25 +20,52 @@ Success: the goal reached, which ends the episode.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from uav_envs.frames import FloatArray
 from uav_envs.maps import FloorPlan
 from uav_envs.state import VehicleState
-from uav_envs.tasks.base import StartState, StepContext, Task, TaskError, check_weight, heading_frame
+from uav_envs.tasks.base import (
+    RewardWeights,
+    StartState,
+    StepContext,
+    Task,
+    TaskError,
+    check_weight,
+    heading_frame,
+)
+
+
+@dataclass(frozen=True)
+class NavigateWeights(RewardWeights):
+    """The reward weights of :class:`NavigateTask` (each a finite number >= 0, checked on construction).
+
+    Attributes:
+        progress_weight: Reward per metre of approach [1/m].
+        goal_bonus: Reward for reaching the goal [1].
+        action_weight: Weight of the stick change [1].
+        alive_bonus: Reward per second in the air [1/s].
+        crash_penalty: Reward lost on a crash [1].
+    """
+
+    owner: ClassVar[str] = "NavigateTask"
+
+    progress_weight: float = 1.0
+    goal_bonus: float = 50.0
+    action_weight: float = 0.01
+    alive_bonus: float = 0.2
+    crash_penalty: float = 50.0
 
 
 class NavigateTask(Task):
     """Reach the plan's goal point (see the module docstring).
 
     Args:
+        weights: The reward weights (:class:`NavigateWeights`; default: its defaults).
         goal_radius: Distance at which the goal counts as reached [m].
-        progress_weight: Reward per metre of approach [1/m].
-        goal_bonus: Reward for reaching the goal [1].
-        action_weight: Weight of the stick change [1].
-        alive_bonus: Reward per second in the air [1/s].
-        crash_penalty: Reward lost on a crash [1].
         start_yaw_noise: Half-width of the uniform start heading offset [rad].
 
     Raises:
@@ -52,23 +79,16 @@ class NavigateTask(Task):
 
     def __init__(
         self,
+        weights: NavigateWeights | None = None,
+        *,
         goal_radius: float = 0.5,
-        progress_weight: float = 1.0,
-        goal_bonus: float = 50.0,
-        action_weight: float = 0.01,
-        alive_bonus: float = 0.2,
-        crash_penalty: float = 50.0,
         start_yaw_noise: float = math.pi,
     ) -> None:
         own = "NavigateTask"
+        self.weights = NavigateWeights() if weights is None else weights
         self.goal_radius = check_weight(goal_radius, "goal_radius", own)
         if self.goal_radius <= 0.0:
             raise TaskError(f"{own}: goal_radius must be positive, got {goal_radius}")
-        self.progress_weight = check_weight(progress_weight, "progress_weight", own)
-        self.goal_bonus = check_weight(goal_bonus, "goal_bonus", own)
-        self.action_weight = check_weight(action_weight, "action_weight", own)
-        self.alive_bonus = check_weight(alive_bonus, "alive_bonus", own)
-        self.crash_penalty = check_weight(crash_penalty, "crash_penalty", own)
         self.start_yaw_noise = check_weight(start_yaw_noise, "start_yaw_noise", own)
         self._goal = np.zeros(3)
         self._distance = 0.0
@@ -101,14 +121,14 @@ class NavigateTask(Task):
         bonus = 0.0
         if d <= self.goal_radius and not self.reached:
             self.reached = True
-            bonus = self.goal_bonus
+            bonus = self.weights.goal_bonus
         da = ctx.action - ctx.previous_action
         return {
-            "alive": self.alive_bonus * ctx.dt,
-            "progress": self.progress_weight * progress,
+            "alive": self.weights.alive_bonus * ctx.dt,
+            "progress": self.weights.progress_weight * progress,
             "goal": bonus,
-            "action": -self.action_weight * float(da @ da),
-            "crash": -self.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
+            "action": -self.weights.action_weight * float(da @ da),
+            "crash": -self.weights.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
         }
 
     def goal(self, state: VehicleState) -> FloatArray:

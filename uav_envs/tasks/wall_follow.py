@@ -27,13 +27,15 @@ episode.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from uav_envs.frames import FloatArray
 from uav_envs.maps import FloorPlan
 from uav_envs.state import VehicleState
-from uav_envs.tasks.base import StartState, StepContext, Task, TaskError, check_weight
+from uav_envs.tasks.base import RewardWeights, StartState, StepContext, Task, TaskError, check_weight
 from uav_envs.tasks.path import Polyline
 
 #: How far behind / ahead of the last arc length the projection looks [m].
@@ -41,13 +43,11 @@ WINDOW_BACK = 1.0
 WINDOW_AHEAD = 3.0
 
 
-class WallFollowTask(Task):
-    """Follow the plan's wall-following path (see the module docstring).
+@dataclass(frozen=True)
+class WallFollowWeights(RewardWeights):
+    """The reward weights of :class:`WallFollowTask` (each a finite number >= 0, checked on construction).
 
-    Args:
-        path: Name of the plan's waypoint path.
-        start: Name of the plan's start pose.
-        target_speed: Speed along the wall to hold [m/s].
+    Attributes:
         progress_weight: Reward per metre of progress [1/m].
         speed_weight: Weight of the speed error [s/m per s].
         offset_weight: Weight of the distance error [1/(m s)].
@@ -56,6 +56,28 @@ class WallFollowTask(Task):
         action_weight: Weight of the stick change [1].
         alive_bonus: Reward per second in the air [1/s].
         crash_penalty: Reward lost on a crash [1].
+    """
+
+    owner: ClassVar[str] = "WallFollowTask"
+
+    progress_weight: float = 1.0
+    speed_weight: float = 0.5
+    offset_weight: float = 1.0
+    height_weight: float = 1.0
+    heading_weight: float = 0.5
+    action_weight: float = 0.01
+    alive_bonus: float = 1.0
+    crash_penalty: float = 50.0
+
+
+class WallFollowTask(Task):
+    """Follow the plan's wall-following path (see the module docstring).
+
+    Args:
+        weights: The reward weights (:class:`WallFollowWeights`; default: its defaults).
+        path: Name of the plan's waypoint path.
+        start: Name of the plan's start pose.
+        target_speed: Speed along the wall to hold [m/s].
         finish_margin: The loop counts as done this close to its end [m].
         start_position_noise: Half-width of the uniform start offset across and along the wall [m].
         start_yaw_noise: Half-width of the uniform start heading offset [rad].
@@ -71,33 +93,20 @@ class WallFollowTask(Task):
 
     def __init__(
         self,
+        weights: WallFollowWeights | None = None,
+        *,
         path: str = "wall_loop",
         start: str = "wall_follow",
         target_speed: float = 0.5,
-        progress_weight: float = 1.0,
-        speed_weight: float = 0.5,
-        offset_weight: float = 1.0,
-        height_weight: float = 1.0,
-        heading_weight: float = 0.5,
-        action_weight: float = 0.01,
-        alive_bonus: float = 1.0,
-        crash_penalty: float = 50.0,
         finish_margin: float = 1.0,
         start_position_noise: float = 0.2,
         start_yaw_noise: float = 0.2,
     ) -> None:
         own = "WallFollowTask"
+        self.weights = WallFollowWeights() if weights is None else weights
         self.path_name = path
         self.start_name = start
         self.target_speed = check_weight(target_speed, "target_speed", own)
-        self.progress_weight = check_weight(progress_weight, "progress_weight", own)
-        self.speed_weight = check_weight(speed_weight, "speed_weight", own)
-        self.offset_weight = check_weight(offset_weight, "offset_weight", own)
-        self.height_weight = check_weight(height_weight, "height_weight", own)
-        self.heading_weight = check_weight(heading_weight, "heading_weight", own)
-        self.action_weight = check_weight(action_weight, "action_weight", own)
-        self.alive_bonus = check_weight(alive_bonus, "alive_bonus", own)
-        self.crash_penalty = check_weight(crash_penalty, "crash_penalty", own)
         self.finish_margin = check_weight(finish_margin, "finish_margin", own)
         self.start_position_noise = check_weight(start_position_noise, "start_position_noise", own)
         self.start_yaw_noise = check_weight(start_yaw_noise, "start_yaw_noise", own)
@@ -150,14 +159,14 @@ class WallFollowTask(Task):
         heading_error = float(st.euler[2]) - math.atan2(float(direction[1]), float(direction[0]))
         da = ctx.action - ctx.previous_action
         return {
-            "alive": self.alive_bonus * dt,
-            "progress": self.progress_weight * (self.s - s_prev),
-            "speed": -self.speed_weight * abs(v_path - self.target_speed) * dt,
-            "offset": -self.offset_weight * abs(self.offset) * dt,
-            "height": -self.height_weight * abs(height_error) * dt,
-            "heading": -self.heading_weight * (1.0 - math.cos(heading_error)) * dt,
-            "action": -self.action_weight * float(da @ da),
-            "crash": -self.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
+            "alive": self.weights.alive_bonus * dt,
+            "progress": self.weights.progress_weight * (self.s - s_prev),
+            "speed": -self.weights.speed_weight * abs(v_path - self.target_speed) * dt,
+            "offset": -self.weights.offset_weight * abs(self.offset) * dt,
+            "height": -self.weights.height_weight * abs(height_error) * dt,
+            "heading": -self.weights.heading_weight * (1.0 - math.cos(heading_error)) * dt,
+            "action": -self.weights.action_weight * float(da @ da),
+            "crash": -self.weights.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
         }
 
     def done(self, state: VehicleState) -> bool:

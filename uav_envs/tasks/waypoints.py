@@ -22,29 +22,57 @@ Success: every waypoint reached, in order.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from uav_envs.frames import FloatArray
 from uav_envs.maps import FloorPlan
 from uav_envs.state import VehicleState
-from uav_envs.tasks.base import StartState, StepContext, Task, TaskError, check_weight, heading_frame
+from uav_envs.tasks.base import (
+    RewardWeights,
+    StartState,
+    StepContext,
+    Task,
+    TaskError,
+    check_weight,
+    heading_frame,
+)
 
 
-class WaypointTask(Task):
-    """Fly the plan's waypoint path in order (see the module docstring).
+@dataclass(frozen=True)
+class WaypointWeights(RewardWeights):
+    """The reward weights of :class:`WaypointTask` (each a finite number >= 0, checked on construction).
 
-    Args:
-        path: Name of the plan's waypoint path.
-        start: Name of the plan's start pose; ``None`` starts at the first waypoint, heading
-            towards the second.
-        reach_radius: Distance at which a waypoint counts as reached [m].
+    Attributes:
         progress_weight: Reward per metre of approach [1/m].
         height_weight: Weight of the height error [1/(m s)].
         waypoint_bonus: Reward per waypoint reached [1].
         action_weight: Weight of the stick change [1].
         alive_bonus: Reward per second in the air [1/s].
         crash_penalty: Reward lost on a crash [1].
+    """
+
+    owner: ClassVar[str] = "WaypointTask"
+
+    progress_weight: float = 1.0
+    height_weight: float = 1.0
+    waypoint_bonus: float = 10.0
+    action_weight: float = 0.01
+    alive_bonus: float = 0.5
+    crash_penalty: float = 50.0
+
+
+class WaypointTask(Task):
+    """Fly the plan's waypoint path in order (see the module docstring).
+
+    Args:
+        weights: The reward weights (:class:`WaypointWeights`; default: its defaults).
+        path: Name of the plan's waypoint path.
+        start: Name of the plan's start pose; ``None`` starts at the first waypoint, heading
+            towards the second.
+        reach_radius: Distance at which a waypoint counts as reached [m].
         start_position_noise: Half-width of the uniform horizontal start offset [m].
         start_yaw_noise: Half-width of the uniform start heading offset [rad].
 
@@ -59,30 +87,21 @@ class WaypointTask(Task):
 
     def __init__(
         self,
+        weights: WaypointWeights | None = None,
+        *,
         path: str = "rectangle",
         start: str | None = None,
         reach_radius: float = 0.3,
-        progress_weight: float = 1.0,
-        height_weight: float = 1.0,
-        waypoint_bonus: float = 10.0,
-        action_weight: float = 0.01,
-        alive_bonus: float = 0.5,
-        crash_penalty: float = 50.0,
         start_position_noise: float = 0.2,
         start_yaw_noise: float = 0.2,
     ) -> None:
         own = "WaypointTask"
+        self.weights = WaypointWeights() if weights is None else weights
         self.path_name = path
         self.start_name = start
         self.reach_radius = check_weight(reach_radius, "reach_radius", own)
         if self.reach_radius <= 0.0:
             raise TaskError(f"{own}: reach_radius must be positive, got {reach_radius}")
-        self.progress_weight = check_weight(progress_weight, "progress_weight", own)
-        self.height_weight = check_weight(height_weight, "height_weight", own)
-        self.waypoint_bonus = check_weight(waypoint_bonus, "waypoint_bonus", own)
-        self.action_weight = check_weight(action_weight, "action_weight", own)
-        self.alive_bonus = check_weight(alive_bonus, "alive_bonus", own)
-        self.crash_penalty = check_weight(crash_penalty, "crash_penalty", own)
         self.start_position_noise = check_weight(start_position_noise, "start_position_noise", own)
         self.start_yaw_noise = check_weight(start_yaw_noise, "start_yaw_noise", own)
         self._points = np.zeros((2, 3))
@@ -140,19 +159,19 @@ class WaypointTask(Task):
         progress = self._distance - d
         bonus = 0.0
         if d <= self.reach_radius and self.index < len(self._points):
-            bonus = self.waypoint_bonus
+            bonus = self.weights.waypoint_bonus
             self.index += 1
             d = self._distance_to(st)
         self._distance = d
         target = self._target()
         da = ctx.action - ctx.previous_action
         return {
-            "alive": self.alive_bonus * dt,
-            "progress": self.progress_weight * progress,
-            "height": -self.height_weight * abs(float(st.position[2] - target[2])) * dt,
+            "alive": self.weights.alive_bonus * dt,
+            "progress": self.weights.progress_weight * progress,
+            "height": -self.weights.height_weight * abs(float(st.position[2] - target[2])) * dt,
             "waypoint": bonus,
-            "action": -self.action_weight * float(da @ da),
-            "crash": -self.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
+            "action": -self.weights.action_weight * float(da @ da),
+            "crash": -self.weights.crash_penalty if (ctx.crashed or ctx.out_of_bounds) else 0.0,
         }
 
     def goal(self, state: VehicleState) -> FloatArray:

@@ -1,4 +1,4 @@
-"""What every airframe shares: stick inputs, the rigid body, analysis and the PyBullet glue.
+"""What every airframe shares: stick inputs, the rigid body, analysis and the physics sub-step.
 
 An airframe is split into a pure model and a thin adapter to PyBullet:
 
@@ -7,9 +7,12 @@ An airframe is split into a pure model and a thin adapter to PyBullet:
   four sticks to the body-frame force and torque, gravity excluded;
 * :meth:`Airframe.derivative` adds the rigid body (4.1)-(4.4) with gravity, so that trim,
   linearisation and convergence checks work on the model alone, without PyBullet;
-* :meth:`Airframe.spawn` and :meth:`Airframe.apply` put the model on a PyBullet body: each
-  physics sub-step the wrench is computed, the internal states are integrated, and the wrench is
-  applied; PyBullet integrates the rigid body (with its own gravity) and resolves contacts.
+* :meth:`Airframe.substep` is one physics sub-step on the vehicle's state in the thesis frames:
+  the wrench is computed and the internal states are integrated. The world
+  (:mod:`uav_envs.world.body`) spawns the body from :attr:`Airframe.mass`,
+  :attr:`Airframe.inertia` and :attr:`Airframe.collision`, applies the wrench each sub-step in its
+  z-up frame, and lets PyBullet integrate the rigid body (with its own gravity) and resolve
+  contacts. The model never calls PyBullet.
 
 The full analysis state is ``x = (x, y, z, u, v, w, phi, theta, psi, p, q, r, internal...)``:
 NED position [m], body velocity [m/s], Euler angles [rad], body rates [rad/s].
@@ -25,8 +28,9 @@ from typing import Any, ClassVar, Self
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uav_envs.frames import C_FLIP, GRAVITY, FloatArray, euler_rate_matrix, euler_to_bullet_quaternion
-from uav_envs.state import VehicleState, read_state
+from uav_envs.frames import GRAVITY, BodyKinematics, FloatArray, euler_rate_matrix
+from uav_envs.state import VehicleState
+from uav_envs.world.body import CollisionCylinder, Wrench, kinematics_state, push_wrench, spawn_body
 
 N_RIGID = 12
 
@@ -162,9 +166,10 @@ class Airframe(ABC):
     def randomized(self, rng: np.random.Generator, bounds: RandomizationBounds) -> Self:
         """A new airframe with parameters scaled by factors drawn from ``rng`` within ``bounds``."""
 
+    @property
     @abstractmethod
-    def collision_shape(self, client: Any) -> int:
-        """Create the body's collision shape in ``client`` (real size) and return its id."""
+    def collision(self) -> CollisionCylinder:
+        """The body's collision shape (real size), which the world creates."""
 
     # -------------------------------------------------------------------------- the analysis
     def derivative(self, x: ArrayLike, sticks: ArrayLike, wind_ned: FloatArray | None = None) -> FloatArray:
@@ -233,7 +238,7 @@ class Airframe(ABC):
             b[:, i] = (self.derivative(x0, u0 + du) - self.derivative(x0, u0 - du)) / (2 * h)
         return a, b
 
-    # ------------------------------------------------------------------------ PyBullet glue
+    # ---------------------------------------------------------------------- simulation
     def reset(self, internal: ArrayLike | None = None) -> None:
         """Set the internal states (default: hover trim) and zero the clip counter."""
         sticks, trim_internal = self.trim()
@@ -252,8 +257,33 @@ class Airframe(ABC):
         self.sticks = sticks
         return sticks
 
+    def substep(self, kinematics: BodyKinematics, dt: float, wind_ned: FloatArray | None = None) -> Wrench:
+        """This physics sub-step's body wrench, and integrate the internal states by ``dt``.
+
+        The world (:func:`uav_envs.world.body.push_wrench`) calls it once per sub-step, before
+        ``stepSimulation``, and applies the wrench. This generic version goes through
+        :meth:`wrench` and :meth:`internal_derivative`; the airframes override it with the same
+        arithmetic in scalars.
+
+        Args:
+            kinematics: The body's state at the start of the sub-step.
+            dt: Physics sub-step [s].
+            wind_ned: Air velocity over the ground, NED [m/s], shape ``(3,)``.
+
+        Returns:
+            FRD force [N] and torque [N m], gravity excluded.
+        """
+        state = kinematics_state(kinematics)
+        force, torque = self.wrench(self.internal, state, self.sticks, wind_ned)
+        self.internal = self.internal + dt * self.internal_derivative(self.internal, state, self.sticks)
+        fx, fy, fz = (float(v) for v in force)
+        mx, my, mz = (float(v) for v in torque)
+        return fx, fy, fz, mx, my, mz
+
     def spawn(self, client: Any, position: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)) -> int:
-        """Create the vehicle body with its real mass, inertia and collision shape.
+        """Create the vehicle body in a bare client (:func:`uav_envs.world.body.spawn_body`).
+
+        Environments spawn through :meth:`uav_envs.world.World.add_vehicle` instead.
 
         Args:
             client: A ``BulletClient``.
@@ -263,39 +293,14 @@ class Airframe(ABC):
         Returns:
             The PyBullet body id.
         """
-        e = np.asarray(euler, dtype=np.float64)
-        body = client.createMultiBody(
-            baseMass=self.mass,
-            baseCollisionShapeIndex=self.collision_shape(client),
-            basePosition=(C_FLIP @ np.asarray(position, dtype=np.float64)).tolist(),
-            baseOrientation=euler_to_bullet_quaternion(*e).tolist(),
-        )
-        # FLU principal axes coincide with FRD ones up to sign, so the diagonal is unchanged.
-        client.changeDynamics(
-            body,
-            -1,
-            localInertiaDiagonal=self.inertia.tolist(),
-            linearDamping=0.0,
-            angularDamping=0.0,
-        )
-        return int(body)
+        return spawn_body(client, self, position, euler)
 
     def apply(self, client: Any, body_id: int, dt: float, wind_ned: FloatArray | None = None) -> VehicleState:
-        """Compute and apply this sub-step's wrench, and integrate the internal states by ``dt``.
+        """One sub-step on a body in a bare client (:func:`uav_envs.world.body.push_wrench`).
 
-        Call once per physics sub-step, before ``stepSimulation``. Force and torque are rotated
-        here and applied in PyBullet's world frame at the CG; ``tests/vehicles/test_pybullet_frames.py``
-        checks the result against PyBullet's own ``LINK_FRAME`` application of the body wrench.
+        Call before ``stepSimulation``; a :class:`~uav_envs.world.World` does this itself.
 
         Returns:
             The state the wrench was computed from.
         """
-        state = read_state(client, body_id)
-        force, torque = self.wrench(self.internal, state, self.sticks, wind_ned)
-        self.internal = self.internal + dt * self.internal_derivative(self.internal, state, self.sticks)
-        f_world = C_FLIP @ (state.rotation @ force)
-        m_world = C_FLIP @ (state.rotation @ torque)
-        pos, _ = client.getBasePositionAndOrientation(body_id)
-        client.applyExternalForce(body_id, -1, f_world.tolist(), pos, client.WORLD_FRAME)
-        client.applyExternalTorque(body_id, -1, m_world.tolist(), client.WORLD_FRAME)
-        return state
+        return kinematics_state(push_wrench(client, body_id, self, dt, wind_ned))

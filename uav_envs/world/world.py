@@ -16,7 +16,7 @@ import contextlib
 import math
 import os
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,7 @@ from uav_envs.frames import (
 from uav_envs.maps import FloorPlan, Solid, load_floor_plan
 from uav_envs.maps.geometry import Box
 from uav_envs.state import VehicleState, read_state
+from uav_envs.world.body import AirframeModel, push_wrench, spawn_body
 from uav_envs.world.raycast import BulletCaster, EmbreeCaster, MovingBoxes, RayCaster
 from uav_envs.world.scene import (
     MOVING_GROUP,
@@ -78,10 +79,36 @@ class Contact:
     normal_force: float
 
 
+@dataclass(frozen=True)
+class StepResult:
+    """What one control step of :meth:`World.advance` leaves.
+
+    Attributes:
+        state: Ground-truth state of the body at the end of the step.
+        contacts: Its contacts with the static map, gathered after every sub-step.
+        specific_force: Mean specific force over the step, FRD [m/s^2], shape ``(3,)``:
+            ``f = R^T ((v_k - v_(k-1)) f_step - g e_3)`` with ``f_step`` the step rate (what an
+            accelerometer measures, the IMU's input).
+    """
+
+    state: VehicleState
+    contacts: list[Contact]
+    specific_force: FloatArray
+
+
+#: ``-g e_3`` in NED: the specific force is ``f = R^T (a - g)`` with ``g = (0, 0, +9.781)``.
+_MINUS_GRAVITY = np.array([0.0, 0.0, -GRAVITY])
+
+
 @dataclass
 class _Vehicle:
     body: int
-    airframe: Any | None
+    airframe: AirframeModel | None
+    #: NED velocity at the end of the last :meth:`World.advance` (or the spawn) [m/s].
+    velocity: FloatArray = field(default_factory=lambda: np.zeros(3))
+    #: Body-to-NED rotation at the spawn, and the step count then.
+    spawn_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
+    spawn_step: int = -1
 
 
 def _shape_key(args: tuple[Any, ...], kwargs: dict[str, Any]) -> str:
@@ -273,15 +300,17 @@ class World:
         self.step_count = 0
 
     # ------------------------------------------------------------------------------ vehicles
-    def add_vehicle(self, airframe: Any, position: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)) -> int:
+    def add_vehicle(
+        self, airframe: AirframeModel, position: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)
+    ) -> int:
         """Spawn an airframe's body and track it; :meth:`step` then applies its wrench.
 
         Vehicle bodies are invisible to the lasers (their own scanner would otherwise hit them);
         the environments fly one vehicle at a time.
 
         Args:
-            airframe: A :class:`uav_envs.vehicles.base.Airframe` (anything with
-                ``spawn(client, position, euler) -> body`` and ``apply(client, body, dt)``).
+            airframe: A :class:`uav_envs.vehicles.base.Airframe` (any
+                :class:`~uav_envs.world.body.AirframeModel`).
             position: NED position of the CG [m], shape ``(3,)``.
             euler: Roll, pitch, yaw [rad], shape ``(3,)``.
 
@@ -289,9 +318,39 @@ class World:
             The body id.
         """
         self._check_open()
-        body = int(airframe.spawn(_ShapeCache(self.client, self._shape_cache), position, euler))
+        body = spawn_body(_ShapeCache(self.client, self._shape_cache), airframe, position, euler)
         self._track(body, airframe)
+        vehicle = self._vehicles[body]
+        vehicle.velocity = self.state(body).velocity
+        vehicle.spawn_rotation = euler_to_rotation(*(float(e) for e in np.asarray(euler, dtype=np.float64)))
+        vehicle.spawn_step = self.step_count
         return body
+
+    def set_velocity(
+        self, body: int, velocity_ned: ArrayLike, body_rates: ArrayLike = (0.0, 0.0, 0.0)
+    ) -> None:
+        """Set a tracked body's velocity and body rates (a start in motion).
+
+        The body rates are turned into the world frame with the body's attitude: right after
+        :meth:`add_vehicle` exactly the one it was spawned with, later the current one.
+
+        Args:
+            body: A tracked vehicle body.
+            velocity_ned: NED velocity [m/s], shape ``(3,)``.
+            body_rates: ``(p, q, r)`` [rad/s], shape ``(3,)``.
+
+        Raises:
+            WorldError: If the body is not tracked.
+        """
+        self._check_open()
+        vehicle = self._vehicle(body)
+        rotation = (
+            vehicle.spawn_rotation if vehicle.spawn_step == self.step_count else self.state(body).rotation
+        )
+        v = np.asarray(velocity_ned, dtype=np.float64)
+        w = np.asarray(body_rates, dtype=np.float64)
+        self.client.resetBaseVelocity(body, (C_FLIP @ v).tolist(), (C_FLIP @ (rotation @ w)).tolist())
+        vehicle.velocity = self.state(body).velocity
 
     def add_body(self, body: int) -> int:
         """Track a dynamic body created directly in :attr:`client` (no airframe model).
@@ -344,7 +403,15 @@ class World:
         self.client.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0)
         return self.add_body(int(body))
 
-    def _track(self, body: int, airframe: Any | None) -> None:
+    def _vehicle(self, body: int) -> _Vehicle:
+        vehicle = self._vehicles.get(body)
+        if vehicle is None:
+            raise WorldError(
+                f"body {body} is not a vehicle of this world; vehicles: {sorted(self._vehicles)}"
+            )
+        return vehicle
+
+    def _track(self, body: int, airframe: AirframeModel | None) -> None:
         # Vehicles collide with everything but are invisible to the lasers' rays.
         self.client.setCollisionFilterGroupMask(body, -1, VEHICLE_GROUP, -1)
         self._vehicles[body] = _Vehicle(body, airframe)
@@ -475,15 +542,74 @@ class World:
             wind_ned: Wind velocity NED [m/s], shape ``(3,)``, passed to the airframes.
         """
         self._check_open()
+        client, dt = self.client, self.timestep
         for v in self._vehicles.values():
             if v.airframe is not None:
-                if wind_ned is None:
-                    v.airframe.apply(self.client, v.body, self.timestep)
-                else:
-                    v.airframe.apply(self.client, v.body, self.timestep, wind_ned)
-        self.client.stepSimulation()
+                push_wrench(client, v.body, v.airframe, dt, wind_ned)
+        client.stepSimulation()
         self.step_count += 1
         self.t = self.step_count * self.timestep
+
+    def advance(
+        self,
+        body: int,
+        substeps: int,
+        wind_ned: FloatArray | None = None,
+        step_hz: float | None = None,
+    ) -> StepResult:
+        """Run one control step of ``substeps`` physics sub-steps and report on ``body``.
+
+        Args:
+            body: A tracked vehicle body.
+            substeps: Physics sub-steps in the step.
+            wind_ned: Wind velocity NED [m/s], shape ``(3,)``, held for the whole step.
+            step_hz: The step rate for the specific force's finite difference [Hz]; default
+                ``1 / (substeps * timestep)``.
+
+        Returns:
+            The state, the contacts with the static map and the mean specific force.
+
+        Raises:
+            WorldError: If the body is not tracked or the world is closed.
+        """
+        vehicle = self._vehicle(body)
+        rate = 1.0 / (substeps * self.timestep) if step_hz is None else step_hz
+        contacts: list[Contact] = []
+        for _ in range(substeps):
+            self.step(wind_ned)
+            if self.touches_static(body):
+                contacts.extend(self.contacts(body))
+        state = self.state(body)
+        specific_force = state.rotation.T @ ((state.velocity - vehicle.velocity) * rate + _MINUS_GRAVITY)
+        vehicle.velocity = state.velocity
+        return StepResult(state, contacts, specific_force)
+
+    def observe(self, body: int) -> StepResult:
+        """The body's state without stepping, with the specific force of an unaccelerated body
+        (``R^T (-g e_3)``, what the IMU reads at a start) and no contacts.
+
+        Raises:
+            WorldError: If the body is not tracked or the world is closed.
+        """
+        vehicle = self._vehicle(body)
+        state = self.state(body)
+        vehicle.velocity = state.velocity
+        return StepResult(state, [], state.rotation.T @ _MINUS_GRAVITY)
+
+    def look_at(
+        self, target_ned: ArrayLike, distance: float = 3.0, yaw_deg: float = 0.0, pitch_deg: float = -45.0
+    ) -> None:
+        """Point the GUI's camera at an NED point (``render_mode="human"``).
+
+        Args:
+            target_ned: The point the view is centred on [m], shape ``(3,)``.
+            distance: Camera distance from it [m].
+            yaw_deg: Camera yaw [deg].
+            pitch_deg: Camera pitch [deg] (negative: looking down).
+        """
+        self._check_open()
+        target = (C_FLIP @ np.asarray(target_ned, dtype=np.float64)).tolist()
+        self.client.resetDebugVisualizerCamera(distance, yaw_deg, pitch_deg, target)
 
     # ------------------------------------------------------------------------------- contacts
     def solid_of(self, body: int) -> Solid | None:
@@ -577,4 +703,4 @@ class World:
         return self.caster(backend).cast(origins, directions, max_range)
 
 
-__all__ = ["DEFAULT_PHYSICS_HZ", "STATIC_GROUP", "Contact", "World", "WorldError"]
+__all__ = ["DEFAULT_PHYSICS_HZ", "STATIC_GROUP", "Contact", "StepResult", "World", "WorldError"]

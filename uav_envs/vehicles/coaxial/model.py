@@ -40,14 +40,15 @@ import math
 from dataclasses import dataclass
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import ClassVar, Self
 
 import numpy as np
 
-from uav_envs.frames import GRAVITY, FloatArray
+from uav_envs.frames import GRAVITY, BodyKinematics, FloatArray
 from uav_envs.params import load_params, packaged, param, validate_dataclass
 from uav_envs.state import VehicleState
 from uav_envs.vehicles.base import Airframe, RandomizationBounds
+from uav_envs.world.body import CollisionCylinder, Wrench
 
 #: Default physics sub-step rate [Hz], a multiple of the 50 Hz control, 100 Hz IMU and 10 Hz laser
 #: rates. Doubling it changes a 10 s open-loop response by under 1 % in position, velocity,
@@ -412,71 +413,39 @@ class CoaxialHelicopter(Airframe):
         )
         return type(self)(new)
 
-    def collision_shape(self, client: Any) -> int:
-        """A cylinder of the rotor radius and :data:`COLLISION_HEIGHT`, axis along body z.
+    @property
+    def collision(self) -> CollisionCylinder:
+        """A cylinder of the rotor radius and :data:`COLLISION_HEIGHT`, axis along body z, its
+        centre :data:`COLLISION_CENTRE_ABOVE_CG` above the CG."""
+        return CollisionCylinder(self.params.rotor_radius, COLLISION_HEIGHT, COLLISION_CENTRE_ABOVE_CG)
+
+    # ----------------------------------------------------------------------- physics sub-step
+    def substep(self, kinematics: BodyKinematics, dt: float, wind_ned: FloatArray | None = None) -> Wrench:
+        """This sub-step's body wrench; Euler-steps the internal states by ``dt``.
+
+        Equivalent to :meth:`Airframe.substep`, written in scalar arithmetic.
 
         Args:
-            client: A ``BulletClient``.
-
-        Returns:
-            The collision shape id.
-        """
-        return int(
-            client.createCollisionShape(
-                client.GEOM_CYLINDER,
-                radius=self.params.rotor_radius,
-                height=COLLISION_HEIGHT,
-                # PyBullet's body frame is forward-left-up: +z is above the CG.
-                collisionFramePosition=[0.0, 0.0, COLLISION_CENTRE_ABOVE_CG],
-            )
-        )
-
-    # -------------------------------------------------------------------------- PyBullet glue
-    def apply(self, client: Any, body_id: int, dt: float, wind_ned: FloatArray | None = None) -> VehicleState:
-        """Compute and apply this sub-step's wrench and Euler-step the internal states by ``dt``.
-
-        Equivalent to :meth:`Airframe.apply`, written in scalar arithmetic on PyBullet's tuples.
-
-        Args:
-            client: A ``BulletClient``.
-            body_id: The body created by :meth:`spawn`.
+            kinematics: The body's state at the start of the sub-step.
             dt: Physics sub-step [s].
             wind_ned: Air velocity over the ground, NED [m/s], shape ``(3,)``.
 
         Returns:
-            The state the wrench was computed from.
+            FRD force [N] and torque [N m], gravity excluded.
         """
-        pos, (qx, qy, qz, qw) = client.getBasePositionAndOrientation(body_id)
-        (lx, ly, lz), (ax, ay, az) = client.getBaseVelocity(body_id)
-        # PyBullet rotation B (FLU -> z-up world); the NED one is C B C with C = diag(1, -1, -1).
-        b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        b01 = 2.0 * (qx * qy - qz * qw)
-        b02 = 2.0 * (qx * qz + qy * qw)
-        b10 = 2.0 * (qx * qy + qz * qw)
-        b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-        b12 = 2.0 * (qy * qz - qx * qw)
-        b20 = 2.0 * (qx * qz - qy * qw)
-        b21 = 2.0 * (qy * qz + qx * qw)
-        b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-        rot = ((b00, -b01, -b02), (-b10, b11, b12), (-b20, b21, b22))
-        phi = math.atan2(b21, b22)
-        theta = -math.asin(max(-1.0, min(1.0, -b20)))
-        psi = math.atan2(-b10, b00)
-        vn, ve, vd = lx, -ly, -lz
-        # Body rates: FLU rates B^T omega, then FRD = C FLU.
-        p_rate = b00 * ax + b10 * ay + b20 * az
-        q_rate = -(b01 * ax + b11 * ay + b21 * az)
-        r_rate = -(b02 * ax + b12 * ay + b22 * az)
-        an, ae, ad = vn, ve, vd
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = kinematics.rotation
+        phi, theta, _ = kinematics.euler
+        p_rate, q_rate, r_rate = kinematics.body_rates
+        an, ae, ad = kinematics.velocity
         if wind_ned is not None:
             wn, we, wd = np.asarray(wind_ned, dtype=np.float64).tolist()
-            an, ae, ad = vn - wn, ve - we, vd - wd
-        u_air = b00 * an - b10 * ae - b20 * ad  # R^T v with R = C B C
-        v_air = -b01 * an + b11 * ae + b21 * ad
-        w_air = -b02 * an + b12 * ae + b22 * ad
+            an, ae, ad = an - wn, ae - we, ad - wd
+        u_air = r00 * an + r10 * ae + r20 * ad  # R^T v
+        v_air = r01 * an + r11 * ae + r21 * ad
+        w_air = r02 * an + r12 * ae + r22 * ad
         om_up, om_dw, phi_sb, theta_sb, r_fb = self.internal.tolist()
         ail, ele, thr, rud = self.sticks.tolist()
-        fx, fy, fz, mx, my, mz = self._wrench(
+        wrench = self._wrench(
             om_up, om_dw, phi_sb, theta_sb, r_fb, phi, theta, p_rate, q_rate, r_rate,
             u_air, v_air, w_air, ail, ele, thr, rud,
         )  # fmt: skip
@@ -484,23 +453,4 @@ class CoaxialHelicopter(Airframe):
         self.internal = np.array(
             (om_up + dt * d0, om_dw + dt * d1, phi_sb + dt * d2, theta_sb + dt * d3, r_fb + dt * d4)
         )
-        # World force B C F: FRD -> FLU flips y and z, then B rotates to the z-up world.
-        f_world = (
-            b00 * fx - b01 * fy - b02 * fz,
-            b10 * fx - b11 * fy - b12 * fz,
-            b20 * fx - b21 * fy - b22 * fz,
-        )
-        m_world = (
-            b00 * mx - b01 * my - b02 * mz,
-            b10 * mx - b11 * my - b12 * mz,
-            b20 * mx - b21 * my - b22 * mz,
-        )
-        client.applyExternalForce(body_id, -1, f_world, pos, client.WORLD_FRAME)
-        client.applyExternalTorque(body_id, -1, m_world, client.WORLD_FRAME)
-        return VehicleState(
-            position=np.array((pos[0], -pos[1], -pos[2])),
-            velocity=np.array((vn, ve, vd)),
-            euler=np.array((phi, theta, psi)),
-            body_rates=np.array((p_rate, q_rate, r_rate)),
-            rotation=np.array(rot),
-        )
+        return wrench

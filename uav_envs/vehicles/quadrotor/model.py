@@ -62,18 +62,19 @@ Limits, inactive in the identification range: the commanded collective thrust is
 from __future__ import annotations
 
 import dataclasses
-import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import ClassVar, Self
 
 import numpy as np
 
-from uav_envs.frames import GRAVITY, FloatArray
+from uav_envs.frames import GRAVITY, BodyKinematics, FloatArray
 from uav_envs.params import ParameterError, load_params, packaged, param, validate_dataclass
 from uav_envs.state import VehicleState
 from uav_envs.vehicles.base import Airframe, RandomizationBounds
+from uav_envs.world.body import CollisionCylinder, Wrench
 
 #: Default physics sub-step rate [Hz]: a 10 s open-loop response changes by less than 1 % (0.9 %)
 #: when it is doubled; 200 Hz gives 1.1 % (see ``docs/quadrotor_model.md`` and
@@ -316,7 +317,7 @@ class Quadrotor(Airframe):
     def _force(
         self,
         i: list[float],
-        r: list[float],
+        r: Sequence[float],
         vn: float,
         ve: float,
         vd: float,
@@ -503,85 +504,34 @@ class Quadrotor(Airframe):
         """A copy with some nominal parameters replaced (validated), e.g. ``with_params(mass=3.1)``."""
         return type(self)(dataclasses.replace(self.params, **changes), self.scales)
 
-    def collision_shape(self, client: Any) -> int:
-        """A cylinder of the vehicle's real size (guard tip to tip, landing gear to top), axis body z.
+    @property
+    def collision(self) -> CollisionCylinder:
+        """A cylinder of the vehicle's real size (guard tip to tip, landing gear to top), axis body z."""
+        return CollisionCylinder(self.params.radius, self.params.height)
+
+    # ----------------------------------------------------------------------- physics sub-step
+    def substep(self, kinematics: BodyKinematics, dt: float, wind_ned: FloatArray | None = None) -> Wrench:
+        """This sub-step's body wrench; integrates the internal states by ``dt``.
+
+        Equivalent to :meth:`Airframe.substep` (the same state, wrench and explicit Euler step),
+        in scalar arithmetic to keep the physics sub-step cheap.
 
         Args:
-            client: A ``BulletClient``.
-
-        Returns:
-            The collision shape id.
-        """
-        return int(
-            client.createCollisionShape(
-                client.GEOM_CYLINDER, radius=self.params.radius, height=self.params.height
-            )
-        )
-
-    # ------------------------------------------------------------------------ PyBullet glue
-    def apply(self, client: Any, body_id: int, dt: float, wind_ned: FloatArray | None = None) -> VehicleState:
-        """Compute and apply this sub-step's wrench, and integrate the internal states by ``dt``.
-
-        Equivalent to :meth:`Airframe.apply` (the same state, wrench and explicit Euler step), with
-        the frame conversions written out in scalars to keep the physics sub-step cheap.
-
-        Args:
-            client: A ``BulletClient``.
-            body_id: The vehicle's body.
+            kinematics: The body's state at the start of the sub-step.
             dt: Physics sub-step [s].
             wind_ned: Air velocity relative to the ground, NED [m/s], shape ``(3,)``.
 
         Returns:
-            The state the wrench was computed from.
+            FRD force [N] and torque [N m], gravity excluded.
         """
-        pos, quat = client.getBasePositionAndOrientation(body_id)
-        lin, ang = client.getBaseVelocity(body_id)
-        qx, qy, qz, qw = quat
-        # PyBullet FLU-to-world rotation B; the FRD-to-NED rotation is R = C B C, C = diag(1, -1, -1).
-        b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        b01 = 2.0 * (qx * qy - qz * qw)
-        b02 = 2.0 * (qx * qz + qy * qw)
-        b10 = 2.0 * (qx * qy + qz * qw)
-        b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-        b12 = 2.0 * (qy * qz - qx * qw)
-        b20 = 2.0 * (qx * qz - qy * qw)
-        b21 = 2.0 * (qy * qz + qx * qw)
-        b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-        r = [b00, -b01, -b02, -b10, b11, b12, -b20, b21, b22]
-        vn, ve, vd = lin[0], -lin[1], -lin[2]
-        on, oe, od = ang[0], -ang[1], -ang[2]
-        p_rate = r[0] * on + r[3] * oe + r[6] * od
-        q_rate = r[1] * on + r[4] * oe + r[7] * od
-        r_rate = r[2] * on + r[5] * oe + r[8] * od
-        s20 = r[6]
-        theta = -math.asin(1.0 if s20 > 1.0 else -1.0 if s20 < -1.0 else s20)
-        phi = math.atan2(r[7], r[8])
-        psi = math.atan2(r[3], r[0])
+        r = kinematics.rotation
+        vn, ve, vd = kinematics.velocity
+        phi, theta, _ = kinematics.euler
+        p_rate, q_rate, r_rate = kinematics.body_rates
         i = self.internal.tolist()
         sticks = self.sticks.tolist()
         wind = None if wind_ned is None else (float(wind_ned[0]), float(wind_ned[1]), float(wind_ned[2]))
         fx, fy, fz = self._force(i, r, vn, ve, vd, sticks, wind)
-        tx, ty, tz = i[2], i[3], i[4]
         rates = self._internal_rates(i, phi, theta, p_rate, q_rate, r_rate, vn, ve, vd, sticks)
         self.internal = np.array([x + dt * d for x, d in zip(i, rates, strict=True)])
-        # World force B (C f): the FRD force in FLU axes, rotated by B.
-        fy, fz, ty, tz = -fy, -fz, -ty, -tz
-        f_world = [
-            b00 * fx + b01 * fy + b02 * fz,
-            b10 * fx + b11 * fy + b12 * fz,
-            b20 * fx + b21 * fy + b22 * fz,
-        ]
-        m_world = [
-            b00 * tx + b01 * ty + b02 * tz,
-            b10 * tx + b11 * ty + b12 * tz,
-            b20 * tx + b21 * ty + b22 * tz,
-        ]
-        client.applyExternalForce(body_id, -1, f_world, pos, client.WORLD_FRAME)
-        client.applyExternalTorque(body_id, -1, m_world, client.WORLD_FRAME)
-        return VehicleState(
-            position=np.array([pos[0], -pos[1], -pos[2]]),
-            velocity=np.array([vn, ve, vd]),
-            euler=np.array([phi, theta, psi]),
-            body_rates=np.array([p_rate, q_rate, r_rate]),
-            rotation=np.array(r).reshape(3, 3),
-        )
+        return fx, fy, fz, i[2], i[3], i[4]
