@@ -1,0 +1,119 @@
+"""One type for a 2-D laser log, whatever file it was read from.
+
+A :class:`LaserLog` holds the scans of a run (timestamps, ranges, beam angles), the no-return
+threshold, and, where the log has them, the robot's raw odometry and a reference trajectory
+(for the public logs, GMapping's corrected poses). The readers in :mod:`baselines.datasets`
+return it, so the same odometry pipeline runs on every log.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Readings at or beyond this mean "no return" in the public logs (81.83 / 81.91 m) [m].
+NO_RETURN_RANGE = 80.0
+
+
+class LogFormatError(ValueError):
+    """A log file could not be parsed: the message names the file and what was wrong."""
+
+
+@dataclass(frozen=True)
+class LaserLog:
+    """Scans of one run, with its odometry and reference poses where the log has them.
+
+    Attributes:
+        name: Short name of the log (the file name).
+        timestamps: Scan times, increasing, shape ``(n,)`` [s].
+        ranges: Ranges, shape ``(n, beams)`` [m]; readings ``>= max_range`` or ``<= 0`` are no return.
+        angles: Beam angles in the sensor frame, shape ``(beams,)`` [rad] (0 ahead, positive to
+            the left).
+        max_range: No-return threshold [m].
+        odometry: Raw wheel odometry at each scan, ``(x, y, theta)``, shape ``(n, 3)`` [m, m, rad],
+            or ``None``.
+        reference: Reference poses of the laser at each scan, ``(x, y, theta)``, shape ``(n, 3)``
+            [m, m, rad], or ``None``.
+    """
+
+    name: str
+    timestamps: FloatArray
+    ranges: FloatArray
+    angles: FloatArray
+    max_range: float
+    odometry: FloatArray | None = None
+    reference: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.timestamps)
+        if self.timestamps.shape != (n,) or self.ranges.ndim != 2 or len(self.ranges) != n:
+            raise LogFormatError(
+                f"{self.name}: timestamps {self.timestamps.shape} and ranges {self.ranges.shape} disagree"
+            )
+        if self.angles.shape != (self.ranges.shape[1],):
+            raise LogFormatError(f"{self.name}: {self.angles.shape} angles for {self.ranges.shape[1]} beams")
+        for what, poses in (("odometry", self.odometry), ("reference", self.reference)):
+            if poses is not None and poses.shape != (n, 3):
+                raise LogFormatError(f"{self.name}: {what} has shape {poses.shape}, expected ({n}, 3)")
+        if n > 1 and np.any(np.diff(self.timestamps) < 0):
+            raise LogFormatError(f"{self.name}: timestamps are not increasing")
+
+    def __len__(self) -> int:
+        return len(self.timestamps)
+
+    @property
+    def beams(self) -> int:
+        """Beams per scan."""
+        return int(self.ranges.shape[1])
+
+    def points(self, index: int, min_range: float = 0.0) -> FloatArray:
+        """The valid returns of scan ``index`` as points of the sensor plane, shape ``(k, 2)`` [m].
+
+        Args:
+            index: Scan number.
+            min_range: Returns closer than this are dropped too [m].
+        """
+        r = self.ranges[index]
+        ok = (r > max(min_range, 0.0)) & (r < self.max_range) & np.isfinite(r)
+        return np.column_stack([r[ok] * np.cos(self.angles[ok]), r[ok] * np.sin(self.angles[ok])])
+
+    def head(self, count: int) -> LaserLog:
+        """The first ``count`` scans as a log of their own."""
+        k = max(0, int(count))
+        return LaserLog(
+            self.name,
+            self.timestamps[:k],
+            self.ranges[:k],
+            self.angles,
+            self.max_range,
+            None if self.odometry is None else self.odometry[:k],
+            None if self.reference is None else self.reference[:k],
+        )
+
+
+def beam_angles(beams: int, field_of_view: float = math.pi, first: float = -math.pi / 2) -> FloatArray:
+    """Angles of ``beams`` evenly spaced beams, ``first + i * field_of_view / beams`` [rad].
+
+    The public logs' 180 beams are 1 deg apart from -90 deg, their 360 beams 0.5 deg apart.
+    """
+    return np.asarray(first + np.arange(beams) * (field_of_view / beams), dtype=np.float64)
+
+
+def no_return_threshold(ranges: FloatArray) -> float:
+    """The range at or beyond which a reading is "no return" [m].
+
+    80 m where the log has such readings (81.83 / 81.91 m); otherwise its largest reading if that
+    value repeats (a capped sensor, as ACES's 50 m); otherwise infinity.
+    """
+    finite = ranges[np.isfinite(ranges)]
+    if finite.size == 0:
+        return math.inf
+    if np.any(finite >= NO_RETURN_RANGE):
+        return NO_RETURN_RANGE
+    top = float(finite.max())
+    return top if np.count_nonzero(finite == top) > max(2, finite.size // 10000) else math.inf

@@ -1,0 +1,692 @@
+"""ICP laser odometry: the motion between consecutive 2-D laser scans (thesis section 6.2).
+
+The kernels follow section 6.2.2:
+
+- correspondences by the nearest-neighbour rule (6.32) through a k-d tree (``scipy.spatial.cKDTree``),
+  built once per reference scan;
+- :func:`svd_alignment`, the weighted least-squares rigid alignment (6.33): the translation maps
+  the weighted centroids (6.34)-(6.36), the rotation comes from the SVD of the cross-covariance
+  (6.42)-(6.48) with the reflection fix (6.51).
+
+:class:`Icp` is one odometry run: it keeps the reference (the last scan, or a short window of the
+last scans in a common frame) and registers each new scan with :meth:`Icp.register_frame`, from an
+initial guess that is the constant-velocity prediction, an odometry increment, or either with the
+IMU's yaw increment in place of the heading (section 6.2.1, "Initial Estimation").
+
+Two error metrics are offered (:attr:`IcpConfig.error`): the thesis's point-to-point error
+(6.33), solved in closed form by :func:`svd_alignment` at each iteration, and the point-to-line
+error (each residual projected on the reference's local normal), solved by Gauss-Newton. On
+the real logs the point-to-line error converges in fewer iterations and to a smaller drift (see
+``docs/odometry.md``); it is the default.
+
+Degeneracy (section 6.2.1, "Degenerate Cases"): along a single wall, or in a corridor of two
+parallel walls, the motion along the walls is not observable. The point-to-line Hessian
+``J^T J`` over the final correspondences tells which directions are: its eigenvector of the
+smallest eigenvalue, with the rotation scaled by the scan's radius so that all three axes are
+lengths, is reported as :attr:`IcpResult.degenerate_direction` when its eigenvalue ratio is under
+:attr:`IcpConfig.degeneracy_ratio`, and the solver leaves the initial guess unchanged along it.
+The information matrix lets a filter weight, or drop, that direction.
+
+Everything here is pure numpy/scipy: no I/O, no plotting.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+FloatArray = NDArray[np.float64]
+
+#: Error metrics :class:`Icp` can minimise.
+ErrorMetric = Literal["point_to_point", "point_to_line"]
+
+
+# --------------------------------------------------------------------------------------------------
+# SE(2) helpers
+
+
+def rotation_2d(theta: float) -> FloatArray:
+    """Rotation matrix of angle ``theta`` [rad], shape ``(2, 2)``."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def compose(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """Pose ``a`` followed by ``b`` (``b`` expressed in ``a``'s frame), each ``(x, y, theta)`` [m, rad]."""
+    ax, ay, at = np.asarray(a, dtype=np.float64)
+    bx, by, bt = np.asarray(b, dtype=np.float64)
+    c, s = math.cos(at), math.sin(at)
+    return np.array([ax + c * bx - s * by, ay + s * bx + c * by, math.remainder(at + bt, 2 * math.pi)])
+
+
+def relative(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """Pose of ``b`` in the frame of ``a`` (the increment ``a^-1 b``), each ``(x, y, theta)`` [m, rad]."""
+    ax, ay, at = np.asarray(a, dtype=np.float64)
+    bx, by, bt = np.asarray(b, dtype=np.float64)
+    c, s = math.cos(at), math.sin(at)
+    dx, dy = bx - ax, by - ay
+    return np.array([c * dx + s * dy, -s * dx + c * dy, math.remainder(bt - at, 2 * math.pi)])
+
+
+# --------------------------------------------------------------------------------------------------
+# Kernels
+
+
+def svd_alignment(
+    source: ArrayLike, target: ArrayLike, weights: ArrayLike | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Rigid transform that best maps ``source`` onto ``target`` in the weighted least-squares sense.
+
+    Solves (6.33), ``argmin_{R,t} sum_i w_i |R p_i + t - q_i|^2``: the centroids (6.35), the
+    translation (6.36) ``t = q_bar - R p_bar``, ``S = X W Y^T = U Sigma V^T`` (6.44), and the
+    rotation (6.51) ``R = V diag(1, ..., det(V U^T)) U^T``, which is a proper rotation also where
+    ``V U^T`` alone would be a reflection (collinear or noisy, nearly degenerate point sets).
+
+    Args:
+        source: Points ``p_i``, shape ``(n, d)`` with ``d`` 2 or 3 [m].
+        target: Corresponding points ``q_i``, shape ``(n, d)`` [m].
+        weights: Weights ``w_i > 0``, shape ``(n,)`` (default: all ones).
+
+    Returns:
+        ``(R, t)``: rotation ``(d, d)`` with ``det R = +1`` and translation ``(d,)`` [m].
+
+    Raises:
+        ValueError: If the shapes differ, ``n < 2``, or a weight is negative or all are zero.
+    """
+    p = np.asarray(source, dtype=np.float64)
+    q = np.asarray(target, dtype=np.float64)
+    if p.ndim != 2 or p.shape != q.shape or p.shape[1] not in (2, 3):
+        raise ValueError(f"source and target must both be (n, 2) or (n, 3), got {p.shape} and {q.shape}")
+    if len(p) < 2:
+        raise ValueError(f"need at least 2 point pairs, got {len(p)}")
+    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=np.float64)
+    if w.shape != (len(p),) or np.any(w < 0) or not np.any(w > 0):
+        raise ValueError(f"weights must be ({len(p)},), non-negative and not all zero")
+    wsum = w.sum()
+    p_bar = w @ p / wsum  # (6.35)
+    q_bar = w @ q / wsum
+    x = p - p_bar  # (6.38)
+    y = q - q_bar
+    s = (x * w[:, None]).T @ y  # S = X W Y^T (6.44), rows of x are the columns of X
+    u, _, vt = np.linalg.svd(s)
+    v = vt.T
+    d = np.ones(p.shape[1])
+    d[-1] = np.sign(np.linalg.det(v @ u.T)) or 1.0
+    r = (v * d) @ u.T  # (6.51)
+    t = q_bar - r @ p_bar  # (6.36)
+    return r, t
+
+
+def estimate_normals(
+    points: ArrayLike, tree: cKDTree | None = None, neighbours: int = 5
+) -> tuple[FloatArray, FloatArray]:
+    """Unit normals of 2-D points from the scatter of their nearest neighbours.
+
+    The normal of each point is the minor principal axis of the covariance of its ``neighbours``
+    nearest points (itself included): the direction across a wall.
+
+    Args:
+        points: Points, shape ``(n, 2)`` [m].
+        tree: A k-d tree over ``points`` to reuse (built here if not given).
+        neighbours: Points per neighbourhood (at least 2; clipped to ``n``).
+
+    Returns:
+        ``(normals (n, 2), spread (n,))``: unit normals (sign arbitrary) and the ratio of the minor
+        to the major variance of each neighbourhood (as :func:`scan_normals`).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    k = min(max(int(neighbours), 2), len(p))
+    tree = cKDTree(p) if tree is None else tree
+    _, idx = tree.query(p, k=k)
+    nb = p[idx]  # (n, k, 2)
+    d = nb - nb.mean(axis=1, keepdims=True)
+    sxx = np.einsum("ij,ij->i", d[:, :, 0], d[:, :, 0])
+    syy = np.einsum("ij,ij->i", d[:, :, 1], d[:, :, 1])
+    sxy = np.einsum("ij,ij->i", d[:, :, 0], d[:, :, 1])
+    # Major axis angle of the 2x2 scatter, closed form; the normal is perpendicular to it.
+    phi = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    disc = np.sqrt((0.5 * (sxx - syy)) ** 2 + sxy**2)
+    major, minor = 0.5 * (sxx + syy) + disc, 0.5 * (sxx + syy) - disc
+    spread = np.where(major > 0, minor / np.maximum(major, 1e-30), 1.0)
+    return np.stack([-np.sin(phi), np.cos(phi)], axis=1), spread
+
+
+def scan_normals(points: ArrayLike, window: int = 5, max_gap: float = 0.3) -> tuple[FloatArray, FloatArray]:
+    """Unit normals of the points of one scan, in beam order, from a sliding window of neighbours.
+
+    A scan's points come in beam order, so a point's neighbours on a wall are the points next to
+    it in the array: the normal is the minor axis of the scatter of ``window`` consecutive points
+    (no tree search; sums over the windows by cumulative sums). Neighbours farther than
+    ``max_gap`` from the point (a jump to another surface) are left out of its window.
+
+    Args:
+        points: One scan's valid returns in beam order, shape ``(n, 2)`` [m].
+        window: Points per window (odd, >= 3).
+        max_gap: Largest distance of a window's point from the centre point [m].
+
+    Returns:
+        ``(normals (n, 2), spread (n,))``: unit normals (sign arbitrary) and the ratio of the
+        minor to the major variance of each window (0 on a straight wall, 1 for a round blob,
+        1 also where a point has no neighbour within ``max_gap``).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    half = max(int(window) // 2, 1)
+    if n < 2:
+        return np.tile([1.0, 0.0], (n, 1)), np.ones(n)
+    pad = np.pad(p, ((half, half), (0, 0)), mode="edge")
+    sx = np.zeros(n)
+    sy = np.zeros(n)
+    sxx = np.zeros(n)
+    syy = np.zeros(n)
+    sxy = np.zeros(n)
+    cnt = np.zeros(n)
+    for k in range(-half, half + 1):
+        q = pad[half + k : half + k + n] - p  # relative to the centre point: better conditioned
+        ok = (np.einsum("ij,ij->i", q, q) <= max_gap**2).astype(np.float64)
+        if k != 0:
+            idx = np.arange(n) + k
+            ok *= (idx >= 0) & (idx < n)
+        cnt += ok
+        sx += ok * q[:, 0]
+        sy += ok * q[:, 1]
+        sxx += ok * q[:, 0] ** 2
+        syy += ok * q[:, 1] ** 2
+        sxy += ok * q[:, 0] * q[:, 1]
+    mx, my = sx / cnt, sy / cnt
+    cxx, cyy, cxy = sxx / cnt - mx**2, syy / cnt - my**2, sxy / cnt - mx * my
+    phi = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+    tr = cxx + cyy
+    disc = np.sqrt(np.maximum((0.5 * (cxx - cyy)) ** 2 + cxy**2, 0.0))
+    major, minor = 0.5 * tr + disc, 0.5 * tr - disc
+    spread = np.where((cnt >= 3) & (major > 0), minor / np.maximum(major, 1e-30), 1.0)
+    return np.stack([-np.sin(phi), np.cos(phi)], axis=1), spread
+
+
+def line_hessian(points: ArrayLike, normals: ArrayLike, weights: ArrayLike | None = None) -> FloatArray:
+    """Point-to-line Gauss-Newton Hessian ``sum_i w_i J_i^T J_i`` of an increment ``(dx, dy, dtheta)``.
+
+    With the residual ``r_i = n_i . (R p_i + t - q_i)`` and ``R p_i`` the rotated source point,
+    ``J_i = [n_x, n_y, n_i . perp(R p_i)]`` where ``perp(x, y) = (-y, x)``.
+
+    Args:
+        points: Rotated source points ``R p_i``, shape ``(n, 2)`` [m].
+        normals: Unit normals of their correspondences, shape ``(n, 2)``.
+        weights: Weights, shape ``(n,)`` (default ones).
+
+    Returns:
+        The Hessian, shape ``(3, 3)`` (units m^0, m, m^2 by block).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = np.asarray(normals, dtype=np.float64)
+    jac = np.column_stack([n[:, 0], n[:, 1], n[:, 1] * p[:, 0] - n[:, 0] * p[:, 1]])
+    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=np.float64)
+    return (jac * w[:, None]).T @ jac
+
+
+@dataclass(frozen=True)
+class Conditioning:
+    """How well a registration constrains each direction of the increment ``(dx, dy, dtheta)``.
+
+    Attributes:
+        eigenvalues: Eigenvalues of the scaled Hessian ``D H D``, ascending, shape ``(3,)`` [m^0]
+            (``D = diag(1, 1, 1/L)``: the rotation measured as an arc of radius ``L``).
+        directions: Matching eigenvectors as columns in unscaled ``(dx, dy, dtheta)`` units,
+            each normalised, shape ``(3, 3)``.
+        ratio: Smallest over largest eigenvalue (1 for an isotropic problem, 0 for a degenerate one).
+        radius: The length ``L`` [m] (rms distance of the points from the scanner).
+    """
+
+    eigenvalues: FloatArray
+    directions: FloatArray
+    ratio: float
+    radius: float
+
+
+def conditioning(hessian: ArrayLike, radius: float) -> Conditioning:
+    """Eigen-analysis of a point-to-line Hessian with the rotation axis scaled by ``radius``.
+
+    Args:
+        hessian: ``J^T J`` of :func:`line_hessian`, shape ``(3, 3)``.
+        radius: Length that turns a rotation into a displacement [m] (> 0).
+
+    Returns:
+        The :class:`Conditioning`.
+    """
+    h = np.asarray(hessian, dtype=np.float64)
+    scale = np.array([1.0, 1.0, 1.0 / max(radius, 1e-9)])
+    w, v = np.linalg.eigh(h * np.outer(scale, scale))
+    dirs = v * scale[:, None]
+    dirs /= np.linalg.norm(dirs, axis=0, keepdims=True)
+    ratio = float(w[0] / w[-1]) if w[-1] > 0 else 0.0
+    return Conditioning(w, dirs, max(ratio, 0.0), float(radius))
+
+
+# --------------------------------------------------------------------------------------------------
+# Configuration and result
+
+
+@dataclass(frozen=True)
+class IcpConfig:
+    """Settings of :class:`Icp`.
+
+    Attributes:
+        error: ``"point_to_line"`` (default, Gauss-Newton) or ``"point_to_point"`` (the SVD
+            alignment of (6.33)-(6.51) at each iteration).
+        max_iterations: Iterations per scan (the loop of Fig. 6.31).
+        tolerance: Convergence: stop when an iteration moves the estimate by less than this
+            [m] in translation and [rad] in rotation.
+        max_correspondence_distance: Pairs farther apart than this are rejected [m].
+        trim_fraction: Of the pairs within the distance, keep this closest fraction (trimmed ICP;
+            1 keeps all).
+        robust_scale: Scale of the Cauchy weight ``1 / (1 + (r / s)^2)`` of each residual [m]
+            (0: unweighted least squares).
+        max_points: The current scan is subsampled by a uniform stride to at most this many points.
+        normals: How reference normals are fitted: ``"nearest"``, to the k nearest points (a
+            k-d tree query), or ``"scan_order"``, to consecutive points of the scan (no query;
+            needs points in beam order).
+        normal_neighbours: Nearest or consecutive points of a reference scan its normals are fitted to.
+        normal_max_gap: Neighbours farther than this from a point are left out of its normal [m].
+        max_line_spread: Point-to-line pairs whose reference neighbourhood spreads more than this
+            (minor over major variance; 0 on a line) are rejected: clutter, corners.
+        local_map_scans: The reference is this many last scans, in the frame of the last one
+            (1: plain scan-to-scan matching).
+        keyframe_distance: A scan joins the reference only after the sensor has moved this far
+            [m] (or turned :attr:`keyframe_angle`) since the last scan that joined (0: every scan).
+        keyframe_angle: See :attr:`keyframe_distance` [rad].
+        degeneracy_ratio: Directions whose eigenvalue ratio (see :func:`conditioning`) is under
+            this are reported degenerate and left at the initial guess.
+        min_correspondences: Fewer pairs than this fail the registration (the guess is returned).
+    """
+
+    error: ErrorMetric = "point_to_line"
+    max_iterations: int = 30
+    tolerance: float = 1e-5
+    max_correspondence_distance: float = 1.0
+    trim_fraction: float = 1.0
+    robust_scale: float = 0.1
+    max_points: int = 400
+    normals: Literal["scan_order", "nearest"] = "scan_order"
+    normal_neighbours: int = 7
+    normal_max_gap: float = 0.3
+    max_line_spread: float = 1.0
+    local_map_scans: int = 1
+    keyframe_distance: float = 0.0
+    keyframe_angle: float = 0.0
+    degeneracy_ratio: float = 0.01
+    min_correspondences: int = 10
+
+    def __post_init__(self) -> None:
+        if self.error not in ("point_to_point", "point_to_line"):
+            raise ValueError(f"error must be 'point_to_point' or 'point_to_line', got {self.error!r}")
+        if self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if self.max_correspondence_distance <= 0:
+            raise ValueError(
+                f"max_correspondence_distance must be > 0 [m], got {self.max_correspondence_distance}"
+            )
+        if not 0 < self.trim_fraction <= 1:
+            raise ValueError(f"trim_fraction must be in (0, 1], got {self.trim_fraction}")
+        if self.max_points < 3 or self.local_map_scans < 1 or self.normal_neighbours < 2:
+            raise ValueError("max_points >= 3, local_map_scans >= 1 and normal_neighbours >= 2 are required")
+
+
+@dataclass(frozen=True)
+class IcpResult:
+    """Outcome of one registration: the motion of the sensor from the reference to the new scan.
+
+    Attributes:
+        rotation: Rotation of the increment, shape ``(2, 2)``.
+        translation: Translation of the increment, in the reference scan's frame, shape ``(2,)`` [m].
+        information: Information matrix of ``(dx, dy, dtheta)``, ``J^T J / sigma^2`` with ``sigma``
+            the rms point-to-line residual, shape ``(3, 3)``.
+        converged: Whether the iterations met the tolerance before :attr:`IcpConfig.max_iterations`.
+        iterations: Iterations run.
+        rms_residual: Root-mean-square residual of the minimised error over the kept pairs [m].
+        correspondences: Pairs kept at the last iteration.
+        conditioning: Eigen-analysis of the point-to-line Hessian at the solution.
+        degenerate_direction: Unit vector in ``(dx, dy, dtheta)`` the scans do not constrain, or
+            ``None`` when all are constrained.
+        ok: Whether enough pairs were found (otherwise the increment is the initial guess).
+    """
+
+    rotation: FloatArray
+    translation: FloatArray
+    information: FloatArray
+    converged: bool
+    iterations: int
+    rms_residual: float
+    correspondences: int
+    conditioning: Conditioning | None = None
+    degenerate_direction: FloatArray | None = None
+    ok: bool = True
+
+    @property
+    def increment(self) -> FloatArray:
+        """The increment as ``(dx, dy, dtheta)`` [m, m, rad]."""
+        theta = math.atan2(self.rotation[1, 0], self.rotation[0, 0])
+        return np.array([self.translation[0], self.translation[1], theta])
+
+    @property
+    def covariance(self) -> FloatArray:
+        """Covariance of ``(dx, dy, dtheta)``: the pseudo-inverse of :attr:`information`, ``(3, 3)``.
+
+        Along a degenerate direction the information is near zero and this is unbounded; use
+        :attr:`information` (or drop :attr:`degenerate_direction`) in a filter.
+        """
+        return np.asarray(np.linalg.pinv(self.information), dtype=np.float64)
+
+
+@dataclass
+class Reference:
+    """A reference cloud: points, their normals and line spread, and the k-d tree built once over them.
+
+    Attributes:
+        points: Points, shape ``(m, 2)`` [m].
+        normals: Unit normals, shape ``(m, 2)``.
+        spread: Line spread of each point's neighbourhood (see :func:`scan_normals`), shape ``(m,)``.
+        tree: The k-d tree over :attr:`points`.
+    """
+
+    points: FloatArray
+    normals: FloatArray
+    spread: FloatArray
+    tree: cKDTree = field(repr=False)
+
+
+def _as_points(points: ArrayLike) -> FloatArray:
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"points must have shape (n, 2) [m], got {p.shape}")
+    return p[np.all(np.isfinite(p), axis=1)]
+
+
+def _subsample(points: FloatArray, max_points: int) -> FloatArray:
+    if len(points) <= max_points:
+        return points
+    stride = math.ceil(len(points) / max_points)
+    return points[::stride]
+
+
+def make_reference(points: ArrayLike, config: IcpConfig | None = None) -> Reference:
+    """The :class:`Reference` of one scan (points in beam order), tree and normals built once.
+
+    Args:
+        points: The scan's valid returns in beam order, shape ``(m, 2)`` [m].
+        config: Settings (for :attr:`IcpConfig.normal_neighbours`).
+    """
+    cfg = IcpConfig() if config is None else config
+    p = _as_points(points)
+    tree = cKDTree(p)
+    if cfg.normals == "nearest":
+        normals, spread = estimate_normals(p, tree, cfg.normal_neighbours)
+    else:
+        normals, spread = scan_normals(p, cfg.normal_neighbours, cfg.normal_max_gap)
+    return Reference(p, normals, spread, tree)
+
+
+def merge_references(parts: list[tuple[FloatArray, FloatArray, FloatArray]]) -> Reference:
+    """One :class:`Reference` from several ``(points, normals, spread)`` already in a common frame."""
+    p = np.concatenate([a for a, _, _ in parts])
+    return Reference(
+        p, np.concatenate([b for _, b, _ in parts]), np.concatenate([c for _, _, c in parts]), cKDTree(p)
+    )
+
+
+def align(
+    reference: Reference,
+    points: ArrayLike,
+    initial_guess: ArrayLike = (0.0, 0.0, 0.0),
+    config: IcpConfig | None = None,
+) -> IcpResult:
+    """Register ``points`` against a reference: the pose of the new scan in the reference's frame.
+
+    Each iteration (Fig. 6.31) finds the nearest reference point of every moved point (6.32),
+    rejects pairs beyond :attr:`IcpConfig.max_correspondence_distance` and the farthest
+    ``1 - trim_fraction``, weights the rest (Cauchy), and solves either (6.33) in closed form
+    (:func:`svd_alignment`) or the point-to-line Gauss-Newton step on the constrained subspace.
+
+    Args:
+        reference: The reference cloud (:func:`make_reference`).
+        points: The new scan in its own frame, shape ``(n, 2)`` [m].
+        initial_guess: Starting increment ``(dx, dy, dtheta)`` [m, m, rad].
+        config: Settings (default :class:`IcpConfig`).
+
+    Returns:
+        The :class:`IcpResult`.
+    """
+    cfg = IcpConfig() if config is None else config
+    src = _subsample(_as_points(points), cfg.max_points)
+    x0 = np.asarray(initial_guess, dtype=np.float64).reshape(3)
+    theta = float(x0[2])
+    tx, ty = float(x0[0]), float(x0[1])
+    ref_p, ref_n = reference.points, reference.normals
+    line = cfg.error == "point_to_line"
+    converged = False
+    it = 0
+    sel = np.zeros(0, dtype=np.intp)
+    idx = np.zeros(0, dtype=np.intp)
+    w = np.zeros(0)
+    rms = math.inf
+    radius = float(np.sqrt(np.mean(src[:, 0] ** 2 + src[:, 1] ** 2))) if len(src) else 1.0
+    scale = np.array([1.0, 1.0, 1.0 / max(radius, 1e-9)])
+    outer = np.outer(scale, scale)
+    for it in range(1, cfg.max_iterations + 1):
+        c, s_ = math.cos(theta), math.sin(theta)
+        rpx = c * src[:, 0] - s_ * src[:, 1]
+        rpy = s_ * src[:, 0] + c * src[:, 1]
+        moved = np.column_stack([rpx + tx, rpy + ty])
+        # Correspondences (6.32) by the k-d tree, rejected beyond the distance, then trimmed.
+        dist, j = reference.tree.query(moved, distance_upper_bound=cfg.max_correspondence_distance)
+        sel = np.flatnonzero(dist < math.inf)
+        if line and cfg.max_line_spread < 1.0:
+            sel = sel[reference.spread[j[sel]] <= cfg.max_line_spread]
+        if cfg.trim_fraction < 1 and len(sel) > cfg.min_correspondences:
+            kth = int(cfg.trim_fraction * (len(sel) - 1))
+            sel = sel[dist[sel] <= np.partition(dist[sel], kth)[kth]]
+        if len(sel) < cfg.min_correspondences:
+            return _failed(x0, it, len(sel))
+        idx = j[sel]
+        q = ref_p[idx]
+        if not line:
+            err = dist[sel]
+            w = _cauchy(err, cfg.robust_scale)
+            dr, dt = svd_alignment(moved[sel], q, w)
+            # The new estimate is the correction composed onto the current one.
+            theta += math.atan2(dr[1, 0], dr[0, 0])
+            tx, ty = dr @ np.array([tx, ty]) + dt
+            step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
+            rms = math.sqrt(float(w @ err**2) / float(w.sum()))
+        else:
+            nx, ny = ref_n[idx, 0], ref_n[idx, 1]
+            res = nx * (moved[sel, 0] - q[:, 0]) + ny * (moved[sel, 1] - q[:, 1])
+            w = _cauchy(res, cfg.robust_scale)
+            jac = np.stack([nx, ny, ny * rpx[sel] - nx * rpy[sel]])  # (3, k), rows of J^T
+            jw = jac * w
+            h = jw @ jac.T
+            g = jw @ res
+            # Gauss-Newton on the constrained subspace only: a degenerate direction keeps its guess.
+            ev, v = np.linalg.eigh(h * outer)
+            good = ev > cfg.degeneracy_ratio * ev[-1]
+            vg = v[:, good]
+            delta = -scale * (vg @ ((vg.T @ (g * scale)) / ev[good]))
+            tx += float(delta[0])
+            ty += float(delta[1])
+            theta += float(delta[2])
+            step_t, step_r = math.hypot(delta[0], delta[1]), abs(float(delta[2]))
+            rms = math.sqrt(float(w @ res**2) / float(w.sum()))
+        if step_t < cfg.tolerance and step_r < cfg.tolerance:
+            converged = True
+            break
+    # Conditioning and information at the solution, from the point-to-line Hessian either way.
+    r = rotation_2d(theta)
+    t = np.array([tx, ty])
+    rp = src[sel] @ r.T
+    nrm = ref_n[idx]
+    res = np.einsum("ij,ij->i", nrm, rp + t - ref_p[idx])
+    h = line_hessian(rp, nrm, w)
+    cond = conditioning(h, radius)
+    degenerate = cond.directions[:, 0] if cond.ratio < cfg.degeneracy_ratio else None
+    # Weights normalised to a mean of 1, sigma^2 the weighted mean squared line residual.
+    wmean = max(float(w.mean()), 1e-12)
+    sigma2 = max(float(w @ res**2) / float(w.sum()), 1e-8)
+    return IcpResult(
+        rotation=r,
+        translation=t,
+        information=h / (wmean * sigma2),
+        converged=converged,
+        iterations=it,
+        rms_residual=rms,
+        correspondences=len(sel),
+        conditioning=cond,
+        degenerate_direction=degenerate,
+    )
+
+
+def _cauchy(residual: FloatArray, scale: float) -> FloatArray:
+    if scale <= 0:
+        return np.ones_like(residual)
+    return 1.0 / (1.0 + (residual / scale) ** 2)
+
+
+def _failed(guess: FloatArray, iterations: int, pairs: int) -> IcpResult:
+    return IcpResult(
+        rotation=rotation_2d(float(guess[2])),
+        translation=guess[:2].copy(),
+        information=np.zeros((3, 3)),
+        converged=False,
+        iterations=iterations,
+        rms_residual=math.inf,
+        correspondences=pairs,
+        ok=False,
+    )
+
+
+# --------------------------------------------------------------------------------------------------
+# The odometry run
+
+
+class Icp:
+    """ICP laser odometry over a sequence of scans, one :meth:`register_frame` call per scan.
+
+    The state is the pose of the last scan in the frame of the first, the last increment (for the
+    constant-velocity guess) and the reference cloud (the last scan, or the last
+    :attr:`IcpConfig.local_map_scans` key scans, in the last scan's frame).
+
+    Args:
+        config: Settings (default :class:`IcpConfig`).
+
+    Example:
+        >>> import numpy as np
+        >>> angles = np.linspace(-np.pi, np.pi, 360, endpoint=False)
+        >>> scan = np.column_stack([np.cos(angles), 2 * np.sin(angles)])  # an ellipse [m]
+        >>> icp = Icp()
+        >>> _ = icp.register_frame(scan)
+        >>> moved = (scan - [0.05, 0.0]) @ rotation_2d(-0.02).T  # the sensor moved 5 cm, turned
+        >>> np.round(icp.register_frame(moved).increment, 3) + 0.0
+        array([0.05, 0.  , 0.02])
+    """
+
+    def __init__(self, config: IcpConfig | None = None) -> None:
+        self.config = IcpConfig() if config is None else config
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all scans: the next one starts a new run at the origin."""
+        self.pose = np.zeros(3)
+        self.last_increment = np.zeros(3)
+        self._reference: Reference | None = None
+        self._reference_pose = np.zeros(3)
+        # Key scans of the reference: pose in the run's frame, and their points, normals and
+        # spread in their own frame.
+        self._keys: list[tuple[FloatArray, Reference]] = []
+
+    def register_frame(
+        self,
+        points: ArrayLike,
+        initial_guess: ArrayLike | None = None,
+        yaw_increment: float | None = None,
+    ) -> IcpResult:
+        """Register a new scan and advance the pose.
+
+        Args:
+            points: The scan's valid returns in the sensor frame, shape ``(n, 2)`` [m].
+            initial_guess: Predicted increment ``(dx, dy, dtheta)`` since the last scan [m, m, rad]
+                (e.g. from wheel odometry); default: the last increment (constant velocity).
+            yaw_increment: Heading change since the last scan from the IMU [rad]; replaces the
+                guess's ``dtheta``.
+
+        Returns:
+            The registration, expressed as the increment from the last scan (its information and
+            degenerate direction rotated into the last scan's frame); for the first scan, the
+            identity with ``converged=True`` and zero iterations.
+        """
+        cfg = self.config
+        pts = _as_points(points)
+        if self._reference is None:
+            self._add_key(self.pose, pts)
+            return IcpResult(np.eye(2), np.zeros(2), np.zeros((3, 3)), True, 0, 0.0, 0)
+        guess = self.last_increment.copy() if initial_guess is None else np.asarray(initial_guess, float)
+        if guess.shape != (3,):
+            raise ValueError(f"initial_guess must be (dx, dy, dtheta), got shape {guess.shape}")
+        if yaw_increment is not None:
+            guess = np.array([guess[0], guess[1], float(yaw_increment)])
+        # Register against the reference, which lives in the frame of the last key scan.
+        in_reference = relative(self._reference_pose, compose(self.pose, guess))
+        found = align(self._reference, pts, in_reference, cfg)
+        new_pose = compose(self._reference_pose, found.increment)
+        increment = relative(self.pose, new_pose)
+        result = _reexpress(found, increment, self._reference_pose[2] - self.pose[2])
+        self.last_increment = increment
+        self.pose = new_pose
+        moved = relative(self._reference_pose, self.pose)
+        if math.hypot(moved[0], moved[1]) >= cfg.keyframe_distance or abs(moved[2]) >= cfg.keyframe_angle:
+            self._add_key(self.pose, pts)
+        return result
+
+    def _add_key(self, pose: FloatArray, points: FloatArray) -> None:
+        """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
+        key = make_reference(points, self.config)
+        self._keys.append((pose.copy(), key))
+        del self._keys[: -self.config.local_map_scans]
+        if len(self._keys) == 1:
+            self._reference = key
+        else:
+            parts = []
+            for key_pose, ref in self._keys:
+                rel = relative(pose, key_pose)
+                rot = rotation_2d(rel[2])
+                parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
+            self._reference = merge_references(parts)
+        self._reference_pose = pose.copy()
+
+
+def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpResult:
+    """``found`` (a pose in the reference's frame) as the increment from the last scan.
+
+    The two differ by a fixed rotation ``dtheta`` of the translation axes and a shift, so the
+    information rotates as ``A H A^T`` with ``A = diag(R(dtheta), 1)``.
+    """
+    a = np.eye(3)
+    a[:2, :2] = rotation_2d(dtheta)
+    direction = None if found.degenerate_direction is None else a @ found.degenerate_direction
+    cond = found.conditioning
+    if cond is not None:
+        cond = Conditioning(cond.eigenvalues, a @ cond.directions, cond.ratio, cond.radius)
+    return IcpResult(
+        rotation=rotation_2d(float(increment[2])),
+        translation=increment[:2].copy(),
+        information=a @ found.information @ a.T,
+        converged=found.converged,
+        iterations=found.iterations,
+        rms_residual=found.rms_residual,
+        correspondences=found.correspondences,
+        conditioning=cond,
+        degenerate_direction=direction,
+        ok=found.ok,
+    )
