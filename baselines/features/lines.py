@@ -125,9 +125,11 @@ class LineExtractionConfig:
             incidence on a wall that still keeps its returns in one cluster.
         breakpoint_sigma: Multiple of the range sigma added to the breakpoint distance.
         max_missing: Most consecutive no-return beams bridged inside a cluster.
-        min_points: Fewest returns of a kept line (segments with fewer are dropped before
-            merging, lines with fewer after it).
-        min_length: Shortest kept line [m] (furniture legs and clutter are shorter).
+        absorb_points: Segments with fewer returns are handed to their neighbouring lines when
+            those explain them (chi-square test), before merging.
+        min_points: Fewest returns of a segment (fewer are dropped before merging).
+        min_length: Shortest segment [m] (furniture legs and clutter are shorter; dropped
+            before merging, so collinear legs do not make a line).
         merge: Merge collinear segments across the scan.
         merge_gate: Chi-square gate of the merge test (2 degrees of freedom).
         merge_model_sigma: ``(sigma_alpha [rad], sigma_r [m])`` of the model error added to
@@ -145,6 +147,7 @@ class LineExtractionConfig:
     breakpoint_angle: float = math.radians(10.0)
     breakpoint_sigma: float = 3.0
     max_missing: int = 2
+    absorb_points: int = 40
     min_points: int = 6
     min_length: float = 0.3
     merge: bool = True
@@ -163,6 +166,7 @@ class LineExtractionConfig:
             "breakpoint_angle": 0.0 < self.breakpoint_angle < math.pi / 2,
             "breakpoint_sigma": self.breakpoint_sigma >= 0.0,
             "max_missing": self.max_missing >= 0,
+            "absorb_points": self.absorb_points >= 0,
             "min_points": self.min_points >= 2,
             "min_length": self.min_length >= 0.0,
             "merge_gate": self.merge_gate > 0.0,
@@ -441,7 +445,7 @@ def extract_lines(
     var_rho = sig**2
     var_phi = (rho * cfg.angle_sigma) ** 2
     alpha = np.arctan2(x[e] - x[s], y[s] - y[e])
-    for refine in (True, False):
+    for step in ("refine", "absorb", ""):
         seg, idx = _label(s, stop)
         count = np.bincount(seg, minlength=s.size)
         fit = count >= 2
@@ -465,23 +469,28 @@ def extract_lines(
         alpha = np.zeros(s.size)
         r = np.zeros(s.size)
         alpha[fit], r[fit] = alpha_f, r_f
-        if not refine:
-            break
-        movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
-        if not movable.any():
-            break
-        k = np.flatnonzero(movable)
         s = s.copy()
-        s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
+        if step == "refine":
+            movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
+            if movable.any():
+                k = np.flatnonzero(movable)
+                s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
+        elif step == "absorb":
+            if not _absorb(x, y, phi, var_rho, var_phi, s, stop, shared, count, alpha, r, cfg.absorb_points):
+                break
+        else:
+            break
         s = np.maximum.accumulate(s)
         stop = np.where(shared, np.concatenate((s[1:], [0])), e + 1)
         stop = np.maximum(stop, s)
 
-    # Keep segments with enough points for merging.
-    keep_seg = count >= cfg.min_points
+    # Keep segments with enough points and long enough (legs, clutter out) for merging.
+    fit_index = np.cumsum(fit) - 1
+    lo, hi = _group_min_max(t, lab[sel], int(fit.sum()))
+    seg_length = np.where(fit, (hi - lo)[fit_index], 0.0)
+    keep_seg = (count >= cfg.min_points) & (seg_length >= cfg.min_length)
     if not keep_seg.any():
         return []
-    fit_index = np.cumsum(fit) - 1
     alpha, r = alpha[keep_seg], r[keep_seg]
     cov = cov[fit_index[keep_seg]]
     keep_pt = keep_seg[seg]
@@ -612,6 +621,70 @@ def _best_boundaries(
     hit = np.flatnonzero(cost == best[win])
     first = np.concatenate(([True], win[hit][1:] != win[hit][:-1]))
     return np.asarray(lo + pos[hit[first]] + 1, dtype=np.intp)
+
+
+def _absorb(
+    x: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    var_rho: FloatArray,
+    var_phi: FloatArray,
+    s: IntArray,
+    stop: IntArray,
+    shared: NDArray[np.bool_],
+    count: IntArray,
+    alpha: FloatArray,
+    r: FloatArray,
+    absorb_points: int,
+) -> bool:
+    """Hand the returns of short segments to their neighbours where those lines explain them.
+
+    A segment of fewer than ``absorb_points`` returns between (or next to) segments of at least
+    that many is dissolved if, for the best cut of its returns between the two neighbouring
+    lines, the sum of squared normalised residuals passes the 99.9 % chi-square quantile of its
+    number of returns. Short pieces cut off by a noise split or around a corner thus rejoin
+    their walls. ``s`` is updated in place.
+
+    Returns:
+        Whether any segment was dissolved.
+    """
+    changed = False
+    big = count >= absorb_points
+    left_ok = np.concatenate(([False], shared[:-1] & big[:-1]))
+    right_ok = np.concatenate((shared[:-1] & big[1:], [False]))
+    for k in np.flatnonzero((count > 0) & ~big & (left_ok | right_ok)):
+        idx = np.arange(s[k], stop[k])
+        n = idx.size
+        zs = []
+        for nb, ok in ((k - 1, left_ok[k]), (k + 1, right_ok[k])):
+            if not ok:
+                zs.append(np.full(n, np.inf))
+                continue
+            a = alpha[nb]
+            d = x[idx] * math.cos(a) + y[idx] * math.sin(a) - r[nb]
+            c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
+            zs.append(d * d / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2)))
+        # cost[q]: the first q returns to the left line, the rest to the right one.
+        left = np.concatenate(([0.0], np.cumsum(zs[0])))
+        right = np.concatenate((np.cumsum(zs[1][::-1])[::-1], [0.0]))
+        cost = left + right
+        q = int(np.argmin(cost))
+        if cost[q] < _chi2_999(n):
+            cut = int(s[k]) + q
+            s[k] = cut
+            if right_ok[k]:
+                s[k + 1] = cut
+            changed = True
+    return changed
+
+
+def _chi2_999(n: int) -> float:
+    """99.9 % quantile of the chi-square distribution with ``n`` degrees of freedom.
+
+    Wilson-Hilferty approximation (within 1 % for ``n >= 3``, a little high below).
+    """
+    h = 2.0 / (9.0 * n)
+    return n * (1.0 - h + 3.090232 * math.sqrt(h)) ** 3
 
 
 def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:

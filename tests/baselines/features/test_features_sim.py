@@ -160,7 +160,9 @@ def test_corners_match_the_plan(cases: list[dict[str, Any]]) -> None:
             k = int(np.argmin(d))
             e = truth[k] - c.position
             d2 = float(e @ np.linalg.solve(c.covariance, e))
-            assert d[k] < 0.05 or d2 < MATCH_GATE, f"corner at {c.position} is {d[k]:.3f} m from the plan's (D^2 {d2:.1f})"
+            assert d[k] < 0.05 or d2 < MATCH_GATE, (
+                f"corner at {c.position} is {d[k]:.3f} m from the plan's (D^2 {d2:.1f})"
+            )
             assert c.convex == (case["turns"][k] > 0)
             n_matched += 1
     assert n_matched >= len(cases)
