@@ -1,0 +1,85 @@
+"""Run ICP laser odometry over a real laser log and score it against the log's reference poses.
+
+``python -m baselines.odometry --log PATH [--plot out.png] [--trajectory out.txt] [--max-scans N]
+[--json out.json]`` reads the log (:func:`baselines.datasets.read_log`), registers every scan
+(:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as the prior where it has
+one), writes the trajectory as a TUM file, plots it over the reference and prints the ``evo``
+scores (:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+from baselines.datasets import LogFormatError, read_log, write_tum
+from baselines.odometry.icp import IcpConfig
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the arguments, run, write the outputs; return the exit status."""
+    parser = argparse.ArgumentParser(prog="python -m baselines.odometry", description=__doc__.splitlines()[0])
+    parser.add_argument("--log", type=Path, required=True, help="laser log (CARMEN .log/.gz or Intel .json)")
+    parser.add_argument("--plot", type=Path, help="write a PNG of the trajectory over the reference")
+    parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
+    parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
+    parser.add_argument("--max-scans", type=int, help="use only the first N scans")
+    parser.add_argument(
+        "--error",
+        choices=("point_to_line", "point_to_point"),
+        default="point_to_line",
+        help="ICP error metric",
+    )
+    parser.add_argument("--no-odometry", action="store_true", help="ignore the log's odometry prior")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if args.max_scans is not None and args.max_scans < 2:
+        parser.error(f"--max-scans must be at least 2, got {args.max_scans}")
+    try:
+        log = read_log(args.log)
+    except (FileNotFoundError, IsADirectoryError, LogFormatError, OSError) as exc:
+        print(f"error: cannot read the log: {exc}", file=sys.stderr)
+        return 2
+    if args.max_scans is not None:
+        log = log.head(args.max_scans)
+
+    from tqdm import tqdm
+
+    from baselines.odometry.laser_run import run_icp
+
+    def bar(indices: Iterable[int]) -> Iterable[int]:
+        return tqdm(indices, desc=log.name, unit="scan", disable=args.quiet)
+
+    run = run_icp(log, IcpConfig(error=args.error), use_odometry=not args.no_odometry, progress=bar)
+    summary: dict[str, object] = {
+        "log": str(args.log),
+        "scans": len(log),
+        "error": args.error,
+        "odometry_prior": log.odometry is not None and not args.no_odometry,
+        "ms_per_scan": 1e3 * run.seconds_per_scan,
+        "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),
+        "failed_scans": sum(not r.ok for r in run.results),
+    }
+    if args.trajectory is not None:
+        write_tum(args.trajectory, log.timestamps, run.poses)
+    if log.reference is not None:
+        from baselines.odometry.scoring import score
+
+        summary.update(score(log.timestamps, run.poses, log.reference).as_dict())
+    if args.plot is not None:
+        from baselines.odometry.plotting import plot_odometry
+
+        plot_odometry(args.plot, run.poses, log.reference, title=f"{log.name}: ICP ({args.error})")
+    for key, value in summary.items():
+        print(f"{key:<22} {value:.4f}" if isinstance(value, float) else f"{key:<22} {value}")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
