@@ -56,7 +56,7 @@ class HoverEnv(UavEnv):
 
     ``gymnasium.make("uav_envs/QuadHover-v0", **kwargs)`` forwards these keywords:
 
-{spec.COMMON_ARGUMENTS.format(plan="corner")}
+{spec.common_arguments("corner")}
 {spec.weight_arguments(HoverWeights)}
     success_radius: Radius of success [m].
 

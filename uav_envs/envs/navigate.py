@@ -67,7 +67,7 @@ class NavigateEnv(UavEnv):
 
     ``gymnasium.make("uav_envs/QuadNavigate-v0", **kwargs)`` forwards these keywords:
 
-{spec.COMMON_ARGUMENTS.format(plan=None)}
+{spec.common_arguments(None)}
         ``None`` (the default here) draws a new plan every episode.
     plan_size: ``(north, east)`` extent of the generated plans [m] (default ``(16, 12)``).
     goal_radius: Distance at which the goal is reached [m].

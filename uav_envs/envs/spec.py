@@ -6,6 +6,10 @@ import dataclasses
 import textwrap
 from typing import Any
 
+from uav_envs.sensors.imu import IMU_PRESETS
+from uav_envs.sensors.laser import LASER_PRESETS
+from uav_envs.vehicles.registry import AIRFRAMES
+
 ACTION_SPACE = """\
     ``Box(-1, 1, (4,), float32)``: the thesis's normalised sticks
     ``(delta_ail, delta_ele, delta_thr, delta_rud)``, held for the whole control step; values
@@ -50,15 +54,47 @@ INFO = """\
     ``"floor impact"`` or ``"tipped over"``), ``out_of_bounds``,
     ``wind`` (NED air velocity [m/s]){success}."""
 
-COMMON_ARGUMENTS = """\
-    airframe: ``"quadrotor"`` or ``"coaxial"`` (set by the registered id).
+
+def _entry(text: str) -> str:
+    return textwrap.fill(text, width=98, initial_indent="    ", subsequent_indent="        ")
+
+
+def _airframe_defaults() -> dict[str, str]:
+    """The airframe-dependent parts of :data:`COMMON_ARGUMENTS`, from the airframes' equipment."""
+    frames = list(AIRFRAMES.values())
+
+    def each(attr: str) -> str:
+        return ", ".join(f"{getattr(e, attr)} on the {e.name}" for e in frames)
+
+    return {
+        "airframes": " or ".join(f'``"{e.name}"``' for e in frames),
+        "lasers": ", ".join(f'``"{n}"``' for n in LASER_PRESETS),
+        "laser_defaults": each("laser"),
+        "imus": ", ".join(f'``"{n}"``' for n in IMU_PRESETS),
+        "imu_defaults": each("imu"),
+        "physics_defaults": ", ".join(f"{e.name} {e.physics_hz}" for e in frames),
+    }
+
+
+_AIRFRAME_DEFAULTS = _airframe_defaults()
+
+#: The Arguments entries of :class:`~uav_envs.envs.config.CommonKeywords`; the airframe-dependent
+#: defaults come from :data:`uav_envs.vehicles.registry.AIRFRAMES`. ``{plan}`` is the
+#: environment's default plan (fill it with :func:`common_arguments`).
+COMMON_ARGUMENTS = "\n".join(
+    [
+        _entry("airframe: {airframes} (set by the registered id).".format(**_AIRFRAME_DEFAULTS)),
+        """\
     floor_plan: Packaged plan name (``uav_envs.maps.packaged_floor_plans()``) or a path to a
-        YAML file; default ``{plan!r}``.
-    laser: Laser preset (``"UTM-30LX"``, ``"URG-04LX"``), ``"default"`` (the airframe's own:
-        UTM-30LX on the quadrotor, URG-04LX on the coaxial) or ``None`` for no laser.
-    camera: ``None`` (off, the default), ``"down"`` or ``"forward"``.
-    imu: IMU preset (``"IG-500N"``, ``"ArduIMU"``) or ``"default"`` (IG-500N on the quadrotor,
-        ArduIMU on the coaxial).
+        YAML file; default ``{plan!r}``.""",
+        _entry(
+            'laser: Laser preset ({lasers}), ``"default"`` (the airframe\'s own: {laser_defaults}) '
+            "or ``None`` for no laser.".format(**_AIRFRAME_DEFAULTS)
+        ),
+        """\
+    camera: ``None`` (off, the default), ``"down"`` or ``"forward"``.""",
+        _entry('imu: IMU preset ({imus}) or ``"default"`` ({imu_defaults}).'.format(**_AIRFRAME_DEFAULTS)),
+        """\
     height_laser: Add a vertical height laser (section 9.2.2).
     noise: ``False`` turns every sensor's noise off, ``True`` (default) is the hardware's, a
         number scales it.
@@ -66,11 +102,24 @@ COMMON_ARGUMENTS = """\
         walls); 0 (default) turns the wind off.
     domain_randomization: ``False`` (default), ``True`` (mass +-10 %, inertia +-20 %, gains
         +-10 %, drawn at every reset) or a ``RandomizationBounds``.
-    control_hz: Control rate [Hz], one step (default 50, section 3.6).
-    physics_hz: Physics rate [Hz], an integer multiple of ``control_hz``; default the
-        airframe's (quadrotor 250, coaxial 400), the lowest at which its model converges.
+    control_hz: Control rate [Hz], one step (default 50, section 3.6).""",
+        _entry(
+            "physics_hz: Physics rate [Hz], an integer multiple of ``control_hz``; default the "
+            "airframe's ({physics_defaults}), the lowest at which its model converges.".format(
+                **_AIRFRAME_DEFAULTS
+            )
+        ),
+        """\
     render_mode: ``None``, ``"rgb_array"`` (top-down view as ``uint8 (H, W, 3)``) or
-        ``"human"`` (PyBullet GUI; needs a display)."""
+        ``"human"`` (PyBullet GUI; needs a display).""",
+    ]
+)
+
+
+def common_arguments(plan: str | None) -> str:
+    """The Arguments entries of the common keywords for an environment whose default plan is ``plan``."""
+    return COMMON_ARGUMENTS.replace("{plan!r}", repr(plan))
+
 
 ERRORS = """\
     Raises:

@@ -58,7 +58,7 @@ class WallFollowEnv(UavEnv):
 
     ``gymnasium.make("uav_envs/QuadWallFollow-v0", **kwargs)`` forwards these keywords:
 
-{spec.COMMON_ARGUMENTS.format(plan="hall_pillars")}
+{spec.common_arguments("hall_pillars")}
     target_speed: Speed to hold along the wall [m/s] (default 0.5).
 
     ``uav_envs/CoaxialWallFollow-v0`` is registered with ``laser="UTM-30LX"`` (1081 beams,

@@ -56,7 +56,7 @@ class WaypointsEnv(UavEnv):
     ``gymnasium.make("uav_envs/QuadWaypoints-v0", **kwargs)`` (and the coaxial id) forwards these
     keywords:
 
-{spec.COMMON_ARGUMENTS.format(plan="lab_room")}
+{spec.common_arguments("lab_room")}
     path: Name of the plan's waypoint path (default ``"rectangle"``).
     reach_radius: Distance at which a waypoint is reached [m].
 {spec.weight_arguments(WaypointWeights)}
