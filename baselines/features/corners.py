@@ -82,9 +82,9 @@ class CornerConfig:
             raise ValueError(f"CornerConfig: max_distance must be >= 0 m, got {self.max_distance}")
 
 
-def intersect_lines(
+def _intersect(
     params_1: ArrayLike, cov_1: ArrayLike, params_2: ArrayLike, cov_2: ArrayLike
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Intersection of two polar lines and its covariance (see the module docstring).
 
     Args:
@@ -94,7 +94,8 @@ def intersect_lines(
         cov_2: As ``cov_1`` for line 2.
 
     Returns:
-        ``(position, covariance)``: shapes ``(..., 2)`` [m] and ``(..., 2, 2)`` [m^2].
+        ``(position, covariance, jacobian)``: shapes ``(..., 2)`` [m], ``(..., 2, 2)`` [m^2]
+        and ``(..., 2, 4)``.
     """
     p1 = np.asarray(params_1, dtype=np.float64)
     p2 = np.asarray(params_2, dtype=np.float64)
@@ -121,6 +122,24 @@ def intersect_lines(
     block[..., :2, :2] = np.asarray(cov_1, dtype=np.float64)
     block[..., 2:, 2:] = np.asarray(cov_2, dtype=np.float64)
     cov = j @ block @ np.swapaxes(j, -1, -2)
+    return pos, cov, j
+
+
+def intersect_lines(
+    params_1: ArrayLike, cov_1: ArrayLike, params_2: ArrayLike, cov_2: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Intersection of two polar lines and its covariance (see the module docstring).
+
+    Args:
+        params_1: ``(alpha, r)`` of line 1 [rad, m], shape ``(..., 2)``.
+        cov_1: Its covariance, shape ``(..., 2, 2)``.
+        params_2: As ``params_1`` for line 2 (not parallel to line 1).
+        cov_2: As ``cov_1`` for line 2.
+
+    Returns:
+        ``(position, covariance)``: shapes ``(..., 2)`` [m] and ``(..., 2, 2)`` [m^2].
+    """
+    pos, cov, _ = _intersect(params_1, cov_1, params_2, cov_2)
     return pos, cov
 
 
@@ -145,7 +164,7 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
     i, j = i[crossing], j[crossing]
     if not i.size:
         return []
-    pos, cov = intersect_lines(params[i], covs[i], params[j], covs[j])
+    pos, _, jac_p = _intersect(params[i], covs[i], params[j], covs[j])
 
     # Distance from each intersection to the nearest piece end of each of its lines.
     ends = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
@@ -158,62 +177,46 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
     rows = np.arange(i.size)
     real = (d_i[rows, near_i] <= cfg.max_distance) & (d_j[rows, near_j] <= cfg.max_distance)
 
-    corners: list[Corner] = []
-    for q in np.flatnonzero(real):
-        a, b = int(i[q]), int(j[q])
-        c = pos[q]
-        # Wall directions from the corner towards the returns of the nearest piece of each line.
-        dirs = []
-        for k, e in ((a, near_i[q]), (b, near_j[q])):
-            mid = 0.5 * (ends[e - e % 2] + ends[e - e % 2 + 1])
-            u = lines[k].direction
-            dirs.append(u if float(u @ (mid - c)) >= 0.0 else -u)
-        th1 = math.atan2(dirs[0][1], dirs[0][0])
-        th2 = math.atan2(dirs[1][1], dirs[1][0])
-        turn = float(wrap_angle(th2 - th1))
-        sign = 1.0 if turn >= 0.0 else -1.0
-        direction = float(wrap_angle(th1 + 0.5 * turn))
-        # Concave iff the scanner (the origin) is inside the wedge: -c = s d1 + t d2, s, t > 0.
-        st = np.linalg.solve(np.column_stack(dirs), -c)
-        convex = not bool(st[0] > 0.0 and st[1] > 0.0)
-        full = _full_covariance(cov[q], covs[a], covs[b], params[a], params[b], c, sign)
-        corners.append(
-            Corner(
-                position=c.copy(),
-                covariance=cov[q],
-                angle=abs(turn),
-                direction=direction,
-                full_covariance=full,
-                lines=(a, b),
-                convex=convex,
-            )
+    q = np.flatnonzero(real)
+    if not q.size:
+        return []
+    a, b, c = i[q], j[q], pos[q]
+    # Wall directions from the corner towards the returns of the nearest piece of each line.
+    dirs = []
+    for line_k, piece_end in ((a, near_i[q]), (b, near_j[q])):
+        first = piece_end - piece_end % 2
+        mid = 0.5 * (ends[first] + ends[first + 1])
+        u = np.column_stack([-np.sin(params[line_k, 0]), np.cos(params[line_k, 0])])
+        flip = np.einsum("ij,ij->i", u, mid - c) < 0.0
+        dirs.append(np.where(flip[:, None], -u, u))
+    th1 = np.arctan2(dirs[0][:, 1], dirs[0][:, 0])
+    th2 = np.arctan2(dirs[1][:, 1], dirs[1][:, 0])
+    turn = wrap_angle(th2 - th1)
+    sign = np.where(turn >= 0.0, 1.0, -1.0)
+    direction = wrap_angle(th1 + 0.5 * turn)
+    # Concave iff the scanner (the origin) is inside the wedge: -c = s d1 + t d2 with s, t > 0
+    # (Cramer's rule on the 2 x 2 system).
+    det = dirs[0][:, 0] * dirs[1][:, 1] - dirs[0][:, 1] * dirs[1][:, 0]
+    s_ = (-c[:, 0] * dirs[1][:, 1] + c[:, 1] * dirs[1][:, 0]) / det
+    t_ = (-dirs[0][:, 0] * c[:, 1] + dirs[0][:, 1] * c[:, 0]) / det
+    convex = ~((s_ > 0.0) & (t_ > 0.0))
+    # (8.27): angle and direction rows of the Jacobian in (alpha_1, r_1, alpha_2, r_2).
+    jac_ab = np.zeros((q.size, 2, 4))
+    jac_ab[:, 0, 0], jac_ab[:, 0, 2] = -sign, sign
+    jac_ab[:, 1, 0] = jac_ab[:, 1, 2] = 0.5
+    block = np.zeros((q.size, 4, 4))
+    block[:, :2, :2], block[:, 2:, 2:] = covs[a], covs[b]
+    jac = np.concatenate([jac_p[q], jac_ab], axis=1)
+    full = jac @ block @ np.swapaxes(jac, 1, 2)
+    return [
+        Corner(
+            position=c[k].copy(),
+            covariance=full[k, :2, :2].copy(),
+            angle=float(abs(turn[k])),
+            direction=float(direction[k]),
+            full_covariance=full[k],
+            lines=(int(a[k]), int(b[k])),
+            convex=bool(convex[k]),
         )
-    return corners
-
-
-def _full_covariance(
-    cov_p: FloatArray,
-    cov_1: FloatArray,
-    cov_2: FloatArray,
-    params_1: FloatArray,
-    params_2: FloatArray,
-    pos: FloatArray,
-    sign: float,
-) -> FloatArray:
-    """Covariance of ``(x, y, angle, direction)`` (8.27) by the Jacobian of the module docstring."""
-    c1, s1 = math.cos(params_1[0]), math.sin(params_1[0])
-    c2, s2 = math.cos(params_2[0]), math.sin(params_2[0])
-    det = c1 * s2 - s1 * c2
-    inv = np.array([[s2, -s1], [-c2, c1]]) / det
-    t1 = -pos[0] * s1 + pos[1] * c1
-    t2 = -pos[0] * s2 + pos[1] * c2
-    jac = np.zeros((4, 4))
-    jac[:2] = inv @ np.array([[-t1, 1.0, 0.0, 0.0], [0.0, 0.0, -t2, 1.0]])
-    jac[2] = [-sign, 0.0, sign, 0.0]
-    jac[3] = [0.5, 0.0, 0.5, 0.0]
-    block = np.zeros((4, 4))
-    block[:2, :2] = cov_1
-    block[2:, 2:] = cov_2
-    full = jac @ block @ jac.T
-    full[:2, :2] = cov_p
-    return full
+        for k in range(q.size)
+    ]

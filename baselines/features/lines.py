@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.features.merge import DEFAULT_MERGE_GATE, merge_groups, wrap_angle
+from baselines.features.merge import DEFAULT_MERGE_GATE, merge_groups
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -156,8 +156,8 @@ class LineExtractionConfig:
     merge_max_gap: float = 2.0
     angle_sigma: float = 0.0
     max_range: float = math.inf
-    max_iterations: int = 10
-    tolerance: float = 1e-9
+    max_iterations: int = 8
+    tolerance: float = 1e-7
 
     def __post_init__(self) -> None:
         checks = {
@@ -219,7 +219,7 @@ def _fit(
         phi: Beam angles of the points [rad], shape ``(k,)``.
         var_rho: Range variances [m^2], shape ``(k,)``.
         var_phi: Angular variance times range squared, ``(rho sigma_phi)^2`` [m^2], shape ``(k,)``.
-        lab: Group of each point, ``0 .. m-1``, shape ``(k,)``.
+        lab: Group of each point, ``0 .. m-1``, shape ``(k,)``, sorted, every group present.
         m: Number of groups.
         alpha0: Initial normal angles [rad], shape ``(m,)``.
         max_iterations: Iterations at most.
@@ -229,29 +229,31 @@ def _fit(
         ``(alpha, r, covariance, t)``: shapes ``(m,)``, ``(m,)``, ``(m, 2, 2)`` and the
         along-line coordinate of every point ``(k,)`` [m].
     """
-    count = np.bincount(lab, minlength=m).astype(np.float64)
+    # Groups are contiguous runs of the sorted labels: one reduceat sums all moments at once.
+    starts = np.flatnonzero(np.concatenate(([True], lab[1:] != lab[:-1])))
+    count = np.diff(np.append(starts, lab.size)).astype(np.float64)
     # Centre each group on its plain mean, so the moments below do not cancel digits.
-    cx = np.bincount(lab, x, m) / count
-    cy = np.bincount(lab, y, m) / count
+    cx = np.add.reduceat(x, starts) / count
+    cy = np.add.reduceat(y, starts) / count
     dx = x - cx[lab]
     dy = y - cy[lab]
+    moments = np.column_stack([np.ones_like(dx), dx, dy, dx * dx, dy * dy, dx * dy])
     alpha = alpha0.copy()
     for _ in range(max_iterations):
         inc = np.cos(phi - alpha[lab])
         c2 = np.maximum(inc * inc, GRAZING_FLOOR)
         w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
-        sw = np.bincount(lab, w, m)
-        mx = np.bincount(lab, w * dx, m) / sw
-        my = np.bincount(lab, w * dy, m) / sw
-        sxx = np.bincount(lab, w * dx * dx, m) / sw - mx * mx
-        syy = np.bincount(lab, w * dy * dy, m) / sw - my * my
-        sxy = np.bincount(lab, w * dx * dy, m) / sw - mx * my
+        sw, swx, swy, swxx, swyy, swxy = np.add.reduceat(moments * w[:, None], starts).T
+        mx, my = swx / sw, swy / sw
+        sxx = swxx / sw - mx * mx
+        syy = swyy / sw - my * my
+        sxy = swxy / sw - mx * my
         new = 0.5 * np.arctan2(-2.0 * sxy, syy - sxx)  # weighted total least squares normal
         r = (cx + mx) * np.cos(new) + (cy + my) * np.sin(new)
         new = np.where(r < 0.0, new + np.pi, new)
-        done = bool(np.all(np.abs(wrap_angle(new - alpha)) < tolerance))
-        alpha = wrap_angle(new)
-        if done:
+        step = np.abs(np.remainder(new - alpha + np.pi, 2.0 * np.pi) - np.pi)
+        alpha = np.remainder(new + np.pi, 2.0 * np.pi) - np.pi
+        if float(step.max()) < tolerance:
             break
     r = np.abs(r)
     # Fisher information of (alpha, r) at the estimate (see the module docstring).
@@ -259,14 +261,12 @@ def _fit(
     inc = np.cos(phi - alpha[lab])
     c2 = np.maximum(inc * inc, GRAZING_FLOOR)
     w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
-    t = -x * sa[lab] + y * ca[lab]
-    tc = t - (-cx * sa + cy * ca)[lab]  # along-line coordinate from the group's mean
-    sw = np.bincount(lab, w, m)
-    st = np.bincount(lab, w * tc, m)
-    stt = np.bincount(lab, w * tc * tc, m)
+    t0 = -cx * sa + cy * ca  # along-line coordinate of each group's mean
+    tc = -dx * sa[lab] + dy * ca[lab]  # along-line coordinate from the group's mean
+    t = tc + t0[lab]
+    sw, st, stt = np.add.reduceat(np.column_stack([w, w * tc, w * tc * tc]), starts).T
     # det = sum w sum w t^2 - (sum w t)^2 does not change when t is shifted: compute it centred.
     det = sw * stt - st * st
-    t0 = -cx * sa + cy * ca
     s1 = st + t0 * sw  # sum w t
     s2 = stt + 2.0 * t0 * st + t0 * t0 * sw  # sum w t^2
     cov = np.empty((m, 2, 2))
@@ -463,7 +463,8 @@ def extract_lines(
             lab[sel],
             m,
             alpha[fit],
-            cfg.max_iterations,
+            # The weights hardly depend on alpha: two steps from the chord, one from a fit.
+            2 if step == "refine" else 1,
             cfg.tolerance,
         )
         alpha = np.zeros(s.size)
@@ -512,13 +513,16 @@ def extract_lines(
         g = int(groups.max()) + 1
         if g < m:
             lab = groups[seg]
+            order = np.argsort(lab, kind="stable")
+            lab, seg, idx = lab[order], seg[order], idx[order]
+            px, py, pphi, pvr, pvp = px[order], py[order], pphi[order], pvr[order], pvp[order]
             # Start each group from its largest segment's fit.
             size = np.bincount(seg, minlength=m)
             lead = np.full(g, -1)
             for k in np.argsort(size, kind="stable"):
                 lead[groups[k]] = k
             alpha, r, cov, t = _fit(
-                px, py, pphi, pvr, pvp, lab, g, alpha[lead], cfg.max_iterations, cfg.tolerance
+                px, py, pphi, pvr, pvp, lab, g, alpha[lead], min(cfg.max_iterations, 3), cfg.tolerance
             )
             t_lo, t_hi = _group_min_max(t, lab, g)
             ends = _ends(alpha, r, t_lo, t_hi)
@@ -688,11 +692,9 @@ def _chi2_999(n: int) -> float:
 
 
 def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:
-    """Per-group minimum and maximum of ``values``, shapes ``(m,)`` (every group non-empty)."""
-    order = np.argsort(lab, kind="stable")
-    starts = np.concatenate(([0], np.cumsum(np.bincount(lab, minlength=m))[:-1]))
-    v = values[order]
-    return np.minimum.reduceat(v, starts), np.maximum.reduceat(v, starts)
+    """Per-group minimum and maximum of ``values``, shapes ``(m,)`` (``lab`` sorted, no group empty)."""
+    starts = np.flatnonzero(np.concatenate(([True], lab[1:] != lab[:-1])))
+    return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
 
 
 def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) -> FloatArray:

@@ -108,7 +108,7 @@ def fuse_lines(
     return mu, np.asarray(cov, dtype=np.float64)
 
 
-def _extent(mu: FloatArray, ends: FloatArray) -> tuple[float, float]:
+def _extent(mu: tuple[float, float], ends: FloatArray) -> tuple[float, float]:
     """Interval of along-line coordinates ``t = -x sin(alpha) + y cos(alpha)`` of points [m]."""
     t = -ends[:, 0] * math.sin(mu[0]) + ends[:, 1] * math.cos(mu[0])
     return float(t.min()), float(t.max())
@@ -162,16 +162,33 @@ def merge_groups(
     i_idx, j_idx = np.nonzero(np.triu(d2 < gate, k=1))
     if i_idx.size:
         order = np.argsort(d2[i_idx, j_idx], kind="stable")
-        g_mu = {k: mu[k] for k in range(m)}
-        g_cov = {k: cov[k] for k in range(m)}
-        g_ends = {k: ends[k] for k in range(m)}
-        for i, j in zip(i_idx[order], j_idx[order], strict=True):
+        qa, qr = model_sigma[0] ** 2, model_sigma[1] ** 2
+        # Per group: (alpha, r), information matrix (a, b, c) = [[a, b], [b, c]], and end points.
+        g_mu = [(float(p[0]), float(p[1])) for p in mu]
+        g_cov = [(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])) for c in cov]
+        g_ends = list(ends)
+        for i, j in zip(i_idx[order].tolist(), j_idx[order].tolist(), strict=True):
             a, b = int(parent[i]), int(parent[j])
             if a == b:
                 continue
-            if float(line_mahalanobis(g_mu[a], g_cov[a], g_mu[b], g_cov[b], model_sigma)) >= gate:
+            (a1, r1), (a2, r2) = g_mu[a], g_mu[b]
+            (p11, p12, p22), (q11, q12, q22) = g_cov[a], g_cov[b]
+            da = math.remainder(a2 - a1, 2.0 * math.pi)
+            dr = r2 - r1
+            s11, s12, s22 = p11 + q11 + qa, p12 + q12, p22 + q22 + qr
+            if (s22 * da * da - 2.0 * s12 * da * dr + s11 * dr * dr) / (s11 * s22 - s12 * s12) >= gate:
                 continue
-            f_mu, f_cov = fuse_lines(g_mu[a], g_cov[a], g_mu[b], g_cov[b])
+            # Information-form fusion (see fuse_lines), in scalars.
+            d1, d2_ = p11 * p22 - p12 * p12, q11 * q22 - q12 * q12
+            i1 = (p22 / d1, -p12 / d1, p11 / d1)
+            i2 = (q22 / d2_, -q12 / d2_, q11 / d2_)
+            f11, f12, f22 = i1[0] + i2[0], i1[1] + i2[1], i1[2] + i2[2]
+            fd = f11 * f22 - f12 * f12
+            c11, c12, c22 = f22 / fd, -f12 / fd, f11 / fd
+            v1 = i1[0] * a1 + i1[1] * r1 + i2[0] * (a1 + da) + i2[1] * r2
+            v2 = i1[1] * a1 + i1[2] * r1 + i2[1] * (a1 + da) + i2[2] * r2
+            f_mu = (math.remainder(c11 * v1 + c12 * v2, 2.0 * math.pi), c12 * v1 + c22 * v2)
+            both = np.vstack([g_ends[a], g_ends[b]])
             if math.isfinite(max_gap):
                 lo_a, hi_a = _extent(f_mu, g_ends[a])
                 lo_b, hi_b = _extent(f_mu, g_ends[b])
@@ -179,7 +196,6 @@ def merge_groups(
                     continue
             keep, gone = min(a, b), max(a, b)
             parent[parent == gone] = keep
-            g_mu[keep], g_cov[keep] = f_mu, f_cov
-            g_ends[keep] = np.vstack([g_ends[a], g_ends[b]])
+            g_mu[keep], g_cov[keep], g_ends[keep] = f_mu, (c11, c12, c22), both
     _, labels = np.unique(parent, return_inverse=True)
     return np.asarray(labels, dtype=np.intp)
