@@ -18,6 +18,9 @@ from pathlib import Path
 from baselines.datasets import LogFormatError, read_log, write_tum
 from baselines.odometry.icp import IcpConfig
 
+#: Heading offsets tried when the log has no odometry prior [rad] (see IcpConfig.heading_search).
+HEADING_SEARCH = (-1.0, -0.6, -0.3, 0.3, 0.6, 1.0)
+
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
@@ -53,12 +56,15 @@ def main(argv: list[str] | None = None) -> int:
     def bar(indices: Iterable[int]) -> Iterable[int]:
         return tqdm(indices, desc=log.name, unit="scan", disable=args.quiet)
 
-    run = run_icp(log, IcpConfig(error=args.error), use_odometry=not args.no_odometry, progress=bar)
+    prior = log.odometry is not None and not args.no_odometry
+    # Without odometry the far-apart scans of the public logs need starts at other headings too.
+    config = IcpConfig(error=args.error, heading_search=() if prior else HEADING_SEARCH)
+    run = run_icp(log, config, use_odometry=prior, progress=bar)
     summary: dict[str, object] = {
         "log": str(args.log),
         "scans": len(log),
         "error": args.error,
-        "odometry_prior": log.odometry is not None and not args.no_odometry,
+        "odometry_prior": prior,
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),
         "failed_scans": sum(not r.ok for r in run.results),

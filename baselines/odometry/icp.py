@@ -33,7 +33,7 @@ Everything here is pure numpy/scipy: no I/O, no plotting.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -302,6 +302,10 @@ class IcpConfig:
         degeneracy_ratio: Directions whose eigenvalue ratio (see :func:`conditioning`) is under
             this are reported degenerate and left at the initial guess.
         min_correspondences: Fewer pairs than this fail the registration (the guess is returned).
+        heading_search: Offsets of the guess's heading to also start from [rad], for logs without
+            odometry whose scans are far apart: each start runs a few iterations and the one
+            with the most pairs within a tenth of the correspondence distance is refined (the
+            "zero guess, many iterations" approach of section 6.2.1, made robust). Empty: off.
     """
 
     error: ErrorMetric = "point_to_line"
@@ -320,6 +324,7 @@ class IcpConfig:
     keyframe_angle: float = 0.0
     degeneracy_ratio: float = 0.01
     min_correspondences: int = 10
+    heading_search: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.error not in ("point_to_point", "point_to_line"):
@@ -638,6 +643,8 @@ class Icp:
             guess = np.array([guess[0], guess[1], float(yaw_increment)])
         # Register against the reference, which lives in the frame of the last key scan.
         in_reference = relative(self._reference_pose, compose(self.pose, guess))
+        if cfg.heading_search:
+            in_reference = _best_start(self._reference, pts, in_reference, cfg)
         found = align(self._reference, pts, in_reference, cfg)
         new_pose = compose(self._reference_pose, found.increment)
         increment = relative(self.pose, new_pose)
@@ -664,6 +671,24 @@ class Icp:
                 parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
             self._reference = merge_references(parts)
         self._reference_pose = pose.copy()
+
+
+def _best_start(reference: Reference, points: FloatArray, guess: FloatArray, cfg: IcpConfig) -> FloatArray:
+    """The start, among the guess and its heading offsets, whose short ICP run fits best."""
+    coarse = replace(cfg, max_iterations=6, heading_search=())
+    near = 0.1 * cfg.max_correspondence_distance
+    best, best_inliers = guess, -1
+    for offset in (0.0, *cfg.heading_search):
+        start = guess + np.array([0.0, 0.0, offset])
+        trial = align(reference, points, start, coarse)
+        if not trial.ok:
+            continue
+        moved = _subsample(points, cfg.max_points) @ trial.rotation.T + trial.translation
+        dist, _ = reference.tree.query(moved, distance_upper_bound=near)
+        inliers = int(np.count_nonzero(dist < near))
+        if inliers > best_inliers:
+            best, best_inliers = trial.increment, inliers
+    return best
 
 
 def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpResult:
