@@ -19,7 +19,14 @@ from pathlib import Path
 
 #: Modules whose ``benchmarks(repeats=)`` return ``{name: median}`` (see the module docstring for
 #: the units).
-SUITES = ("bench.world_bench", "bench.camera_bench", "bench.maps_bench", "bench.env_bench", "bench.vo_bench")
+SUITES = (
+    "bench.world_bench",
+    "bench.camera_bench",
+    "bench.maps_bench",
+    "bench.env_bench",
+    "bench.vo_bench",
+    "bench.slam_bench",
+)
 
 
 def collect(repeats: int, suites: tuple[str, ...] = SUITES) -> dict[str, float]:

@@ -235,7 +235,7 @@ class _Base:
         self.x = self.x + k @ (obs.reshape(-1) - zhat)  # step 5
         if self.pose_dim == 3:
             self.x[2] = float(wrap_angle(self.x[2]))
-        self.P = self.P - k @ s @ k.T  # step 6, as P - K S K^T
+        self.P = self.P - k @ pht.T  # step 6: (I - K H) P = P - K (P H^T)^T
         self.P = 0.5 * (self.P + self.P.T)
 
     def _add_landmark(self, z: FloatArray, r: FloatArray) -> int:

@@ -235,6 +235,8 @@ class FastSlamConfig:
         resample_fraction: Resample when the effective sample size falls below this times ``M``.
         merge_every: Run the duplicate merging every this many scans (0: never).
         merge_confidence: Confidence of the chi-square gate that declares two features one.
+        prune_after: At each merge, drop features observed only once and at least this many
+            scans ago (0: keep everything).
         line_sigma: ``(sigma_alpha [rad], sigma_r [m])`` added to each measured line's
             covariance (model error: walls are not perfectly straight, the extractor is
             overconfident, section 8.4).
@@ -253,6 +255,7 @@ class FastSlamConfig:
     resample_fraction: float = 0.5
     merge_every: int = 10
     merge_confidence: float = 0.999
+    prune_after: int = 20
     line_sigma: tuple[float, float] = (np.deg2rad(0.5), 0.01)
     corner_sigma: float = 0.02
     match_sigma: tuple[float, float] = (0.1, np.deg2rad(5.0))
@@ -275,13 +278,22 @@ class FastSlamConfig:
 
 
 class _FeatureMap:
-    """The maps of one feature type for all particles: padded arrays with a validity mask."""
+    """The maps of one feature type for all particles: padded arrays with a validity mask.
+
+    Valid features always form a prefix of each particle's row (new ones are appended after the
+    last valid one; :meth:`compact` restores the prefix after removals).
+    """
 
     def __init__(self, particles: int, angular: bool) -> None:
         self.angular = angular  # first coordinate is an angle (lines)
         self.mean = np.zeros((particles, 8, 2))
         self.cov = np.tile(np.eye(2), (particles, 8, 1, 1))
         self.valid = np.zeros((particles, 8), dtype=bool)
+        self.hits = np.zeros((particles, 8), dtype=np.int64)  # times observed
+        self.born = np.zeros((particles, 8), dtype=np.int64)  # scan of the first observation
+
+    def _fields(self) -> tuple[str, ...]:
+        return ("mean", "cov", "valid", "hits", "born")
 
     def residual(self, a: FloatArray, b: FloatArray) -> FloatArray:
         d = a - b
@@ -293,22 +305,25 @@ class _FeatureMap:
         cap = self.mean.shape[1]
         if needed <= cap:
             return
-        new = max(needed, 2 * cap)
+        extra = max(needed, 2 * cap) - cap
         m = self.mean.shape[0]
-        self.mean = np.concatenate([self.mean, np.zeros((m, new - cap, 2))], axis=1)
-        self.cov = np.concatenate([self.cov, np.tile(np.eye(2), (m, new - cap, 1, 1))], axis=1)
-        self.valid = np.concatenate([self.valid, np.zeros((m, new - cap), dtype=bool)], axis=1)
+        self.mean = np.concatenate([self.mean, np.zeros((m, extra, 2))], axis=1)
+        self.cov = np.concatenate([self.cov, np.tile(np.eye(2), (m, extra, 1, 1))], axis=1)
+        self.valid = np.concatenate([self.valid, np.zeros((m, extra), dtype=bool)], axis=1)
+        self.hits = np.concatenate([self.hits, np.zeros((m, extra), dtype=np.int64)], axis=1)
+        self.born = np.concatenate([self.born, np.zeros((m, extra), dtype=np.int64)], axis=1)
 
     def take(self, index: IntArray) -> None:
-        self.mean, self.cov, self.valid = self.mean[index], self.cov[index], self.valid[index]
+        for name in self._fields():
+            setattr(self, name, getattr(self, name)[index])
 
     def compact(self) -> None:
         order = np.argsort(~self.valid, axis=1, kind="stable")
-        self.mean = np.take_along_axis(self.mean, order[..., None], axis=1)
-        self.cov = np.take_along_axis(self.cov, order[..., None, None], axis=1)
-        self.valid = np.take_along_axis(self.valid, order, axis=1)
         keep = max(1, int(self.valid.sum(axis=1).max()))
-        self.mean, self.cov, self.valid = self.mean[:, :keep], self.cov[:, :keep], self.valid[:, :keep]
+        for name in self._fields():
+            arr = getattr(self, name)
+            idx = order.reshape(order.shape + (1,) * (arr.ndim - 2))
+            setattr(self, name, np.take_along_axis(arr, idx, axis=1)[:, :keep])
 
 
 def _quad2(v: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -381,6 +396,7 @@ class FastSlam:
         self.scans = 0
         self.resamples = 0
         self.merged = 0
+        self.pruned = 0
         self.last_motion_source = "none"
         self._gate = chi2_gate(2, self.config.confidence)
         self._gate_new = chi2_gate(2, self.config.new_feature_confidence)
@@ -565,6 +581,7 @@ class FastSlam:
                 fm.mean[pm, pn, 0] = wrap_angle(fm.mean[pm, pn, 0])
             new_cov = (np.eye(2) - gain) @ sig  # (8.43)
             fm.cov[pm, pn] = 0.5 * (new_cov + np.swapaxes(new_cov, -1, -2))
+            np.add.at(fm.hits, (pm, pn), 1)
         # New features: unpaired and outside the wide gate of every feature of the particle.
         fresh = (pairs < 0) & (d.min(axis=2, initial=np.inf) >= self._gate_new)
         nm, nk = np.nonzero(fresh)
@@ -576,6 +593,8 @@ class FastSlam:
             fm.mean[nm, slot] = meas[nm, nk]
             fm.cov[nm, slot] = mcov[nm, nk]
             fm.valid[nm, slot] = True
+            fm.hits[nm, slot] = 1
+            fm.born[nm, slot] = self.scans
         return out
 
     def _associate(self, d: FloatArray) -> IntArray:
@@ -629,10 +648,11 @@ class FastSlam:
         self.resamples += 1
 
     def merge_duplicates(self) -> int:
-        """Fuse features of one type that pass the merge gate (section 8.4); returns how many.
+        """Map management (section 8.4): prune stale features, fuse duplicates that pass the gate.
 
         Returns:
-            The number of features removed over all particles by this call.
+            The number of features fused away over all particles by this call (pruned ones are
+            counted in :attr:`pruned`).
         """
         removed = 0
         model = {
@@ -640,6 +660,12 @@ class FastSlam:
             id(self.corners): np.eye(2) * self.config.corner_sigma**2,
         }
         for fm in (self.lines, self.corners):
+            if self.config.prune_after:
+                # Features seen once and not again within prune_after scans: clutter, or a
+                # measurement taken from a badly placed particle.
+                stale = fm.valid & (fm.hits < 2) & (fm.born < self.scans - self.config.prune_after)
+                fm.valid &= ~stale
+                self.pruned += int(stale.sum())
             fm.compact()
             n = fm.mean.shape[1]
             if n < 2:
@@ -660,6 +686,8 @@ class FastSlam:
                     if fm.angular:
                         mean[0] = wrap_angle(mean[0])
                     fm.mean[p, a], fm.cov[p, a] = mean, 0.5 * (cov + cov.T)
+                    fm.hits[p, a] += fm.hits[p, b]
+                    fm.born[p, a] = min(fm.born[p, a], fm.born[p, b])
                     fm.valid[p, b] = False
                     removed += 1
             fm.compact()

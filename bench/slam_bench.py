@@ -1,0 +1,106 @@
+"""Cost of the SLAM baselines (thesis chapter 8).
+
+- ``ekf_update_{10,50,200}lm_ms`` / ``ukf_update_{...}lm_ms``: one predict plus one update with
+  five known-association observations, on a state of 10, 50 and 200 point landmarks (the EKF's
+  cost grows with the square of the state, the UKF's with its cube: section 8.2.4);
+- ``jcbb_ekf_200lm_ms``: the JCBB association of five observations against 200 landmarks;
+- ``fastslam_100p_intel_ms``: one FastSLAM update with 100 particles on a scan of the real Intel
+  log (180 beams; feature extraction excluded, timed apart as ``features_intel_ms``), taken over
+  the log's first 150 scans; absent when ``../shared/datasets`` is not there.
+
+Run on its own with ``python -m bench.slam_bench`` or with the others through ``uav-bench``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from baselines.slam.ekf import EkfSlam, SlamNoise, UkfSlam
+from baselines.slam.geometry import to_robot_frame
+
+#: The Intel log, relative to the project root (see ``../shared/datasets/README.md``).
+INTEL = Path(__file__).resolve().parents[1].parent / "shared" / "datasets" / "intel" / "intel_gfs.json"
+
+
+def _filled(cls: type[EkfSlam], n: int) -> tuple[EkfSlam, np.ndarray]:
+    rng = np.random.default_rng(0)
+    lm = rng.uniform(-20.0, 20.0, (n, 2))
+    filt = cls(noise=SlamNoise(), association="known")
+    filt.update(lm, labels=list(range(n)))
+    return filt, lm
+
+
+def filter_update_ms(cls: type[EkfSlam], n: int, repeats: int) -> float:
+    """Median time of one predict + update (5 observations) with ``n`` landmarks [ms]."""
+    filt, lm = _filled(cls, n)
+    times = []
+    for k in range(max(repeats, 3)):
+        ids = [(k + j) % n for j in range(5)]
+        z = to_robot_frame(filt.pose, lm[ids])
+        t0 = time.perf_counter()
+        filt.predict([0.1, 0.0, 0.01])
+        filt.update(z, labels=ids)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def jcbb_ms(n: int, repeats: int) -> float:
+    """Median time of one JCBB association of 5 observations against ``n`` landmarks [ms]."""
+    filt, lm = _filled(EkfSlam, n)
+    filt.association = "jcbb"
+    filt.predict([0.1, 0.0, 0.01])
+    z = to_robot_frame(filt.pose, lm[:5])
+    times = []
+    for _ in range(max(repeats, 3)):
+        t0 = time.perf_counter()
+        filt.associate(z)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def fastslam_intel_ms(particles: int, scans: int = 150) -> tuple[float, float] | None:
+    """Median FastSLAM update and feature extraction time per Intel scan [ms], or ``None``."""
+    if not INTEL.exists():
+        return None
+    from baselines.datasets import read_log
+    from baselines.slam.fastslam import FastSlam, FastSlamConfig
+    from baselines.slam.pipeline import odometry_increments, scan_features
+
+    log = read_log(INTEL).head(scans)
+    feat_t, frames = [], []
+    for k in range(len(log)):
+        t0 = time.perf_counter()
+        frames.append(scan_features(log.ranges[k], log.angles, log.max_range))
+        feat_t.append(time.perf_counter() - t0)
+    assert log.odometry is not None
+    odo = odometry_increments(log.odometry)
+    slam = FastSlam(FastSlamConfig(particles=particles))
+    times = []
+    for k, frame in enumerate(frames):
+        t0 = time.perf_counter()
+        slam.update(frame, None if k == 0 else odo[k - 1])
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times), 1e3 * statistics.median(feat_t)
+
+
+def benchmarks(repeats: int = 7) -> dict[str, float]:
+    """Median costs [ms] of the SLAM filters, JCBB and FastSLAM (see the module docstring)."""
+    out: dict[str, float] = {}
+    for n in (10, 50, 200):
+        out[f"ekf_update_{n}lm_ms"] = filter_update_ms(EkfSlam, n, repeats)
+    for n in (10, 50, 200):
+        out[f"ukf_update_{n}lm_ms"] = filter_update_ms(UkfSlam, n, repeats)
+    out["jcbb_ekf_200lm_ms"] = jcbb_ms(200, repeats)
+    found = fastslam_intel_ms(100)
+    if found is not None:
+        out["fastslam_100p_intel_ms"], out["features_intel_ms"] = found
+    return out
+
+
+if __name__ == "__main__":
+    for key, value in benchmarks().items():
+        print(f"{key:<28} {value:10.3f} ms")
