@@ -26,9 +26,14 @@ def cast(
     max_range: float = 30.0,
     noise: float = 0.0,
     seed: int = 0,
+    angles: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Valid returns of a scan from ``pose`` ``(x, y, theta)`` as points in the sensor frame, ``(k, 2)``."""
-    angles = -field_of_view / 2 + np.arange(beams) * field_of_view / (beams - 1)
+    """Valid returns of a scan from ``pose`` ``(x, y, theta)`` as points in the sensor frame, ``(k, 2)``.
+
+    The beams span ``field_of_view`` evenly, ends included, unless ``angles`` [rad] are given.
+    """
+    if angles is None:
+        angles = -field_of_view / 2 + np.arange(beams) * field_of_view / (beams - 1)
     x, y, th = pose
     d = np.stack([np.cos(angles + th), np.sin(angles + th)], axis=1)  # (n, 2)
     seg = np.asarray(segments, dtype=np.float64)
