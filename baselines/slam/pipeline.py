@@ -23,11 +23,16 @@ FloatArray = NDArray[np.float64]
 class ScanLog(Protocol):
     """What the pipeline reads from a log (:class:`baselines.datasets.LaserLog` has it)."""
 
-    timestamps: FloatArray
-    ranges: FloatArray
-    angles: FloatArray
-    max_range: float
-    odometry: FloatArray | None
+    @property
+    def timestamps(self) -> FloatArray: ...
+    @property
+    def ranges(self) -> FloatArray: ...
+    @property
+    def angles(self) -> FloatArray: ...
+    @property
+    def max_range(self) -> float: ...
+    @property
+    def odometry(self) -> FloatArray | None: ...
 
 
 @dataclass(frozen=True)
@@ -78,7 +83,7 @@ def run_fastslam(
     log: ScanLog,
     config: FastSlamConfig | None = None,
     use_odometry: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, int], object] | None = None,
 ) -> SlamRun:
     """Run :class:`FastSlam` over every scan of a log.
 

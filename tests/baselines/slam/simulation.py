@@ -121,3 +121,48 @@ def simulate_features(
         lids.append(vis_l)
         cids.append(vis_c)
     return FeatureRun(poses, odo, frames, lids, cids)
+
+
+def cast_hall(pose: np.ndarray, angles: np.ndarray, max_range: float = 30.0) -> np.ndarray:
+    """Exact ranges of beams from ``pose`` against the hall's segments (``max_range``: no return)."""
+    seg, _, _ = hall_world()
+    th = angles + pose[2]
+    d = np.stack([np.cos(th), np.sin(th)], axis=1)  # (n, 2)
+    a, e = seg[:, 0], seg[:, 1] - seg[:, 0]  # (s, 2)
+    w = a - pose[:2]
+    den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]) / den
+        u = (w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]) / den
+    ok = (t > 1e-9) & (u >= 0.0) & (u <= 1.0) & np.isfinite(t)
+    r = np.where(ok, t, np.inf).min(axis=1)
+    return np.where(np.isfinite(r) & (r < max_range), r, max_range)
+
+
+@dataclass
+class ScanLogStub:
+    """The fields of a LaserLog that the SLAM pipeline reads."""
+
+    timestamps: np.ndarray
+    ranges: np.ndarray
+    angles: np.ndarray
+    max_range: float
+    odometry: np.ndarray | None
+    reference: np.ndarray | None
+
+
+def simulate_scans(
+    rng: np.random.Generator, scans: int, odometry_std: tuple[float, float, float], range_std: float
+) -> ScanLogStub:
+    """A 180-beam log of a lap of the hall: noisy ranges, noisy cumulative odometry, true poses."""
+    from baselines.slam.geometry import compose
+
+    run = simulate_features(rng, scans, odometry_std, (1e-3, 1e-3), 1e-3)
+    angles = np.deg2rad(np.arange(-90.0, 90.0, 1.0))
+    ranges = np.array([cast_hall(p, angles) for p in run.poses])
+    hit = ranges < 30.0
+    ranges = np.where(hit, ranges + rng.normal(0.0, range_std, ranges.shape), ranges)
+    odo = [run.poses[0]]
+    for u in run.odometry:
+        odo.append(compose(odo[-1], u))
+    return ScanLogStub(np.arange(scans) * 0.1, ranges, angles, 30.0, np.array(odo), run.poses.copy())

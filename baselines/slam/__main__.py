@@ -1,0 +1,113 @@
+"""Run FastSLAM over a real laser log and score it against the log's reference poses.
+
+``python -m baselines.slam --log PATH [--method fastslam] [--particles 100] [--plot map.png]
+[--trajectory out.txt] [--max-scans N] [--motion features|odometry] [--json out.json]`` reads the
+log (:func:`baselines.datasets.read_log`), runs :func:`baselines.slam.pipeline.run_fastslam`,
+writes the best particle's trajectory as a TUM file, renders the occupancy grid of the scans at
+the estimated poses with the feature map and the reference, and prints the ``evo`` scores
+(:func:`baselines.odometry.scoring.score`, the same as the odometry command's) of the estimate and
+of the log's raw odometry. A missing or unreadable log exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the arguments, run, write the outputs; return the exit status."""
+    from baselines.datasets import LogFormatError, read_log, write_tum
+
+    parser = argparse.ArgumentParser(prog="python -m baselines.slam", description=__doc__.splitlines()[0])
+    parser.add_argument("--log", type=Path, required=True, help="laser log (CARMEN .log/.gz or Intel .json)")
+    parser.add_argument("--method", choices=("fastslam",), default="fastslam", help="SLAM method")
+    parser.add_argument("--particles", type=int, default=100, help="number of particles (default 100)")
+    parser.add_argument(
+        "--motion",
+        choices=("features", "odometry"),
+        default="features",
+        help="proposal mean: the feature-based motion estimate (thesis) or the log's odometry",
+    )
+    parser.add_argument("--plot", type=Path, help="write a PNG of the map and trajectories")
+    parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
+    parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
+    parser.add_argument("--max-scans", type=int, help="use only the first N scans")
+    parser.add_argument("--no-odometry", action="store_true", help="ignore the log's odometry")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the particle filter")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if args.particles < 1:
+        parser.error(f"--particles must be at least 1, got {args.particles}")
+    if args.max_scans is not None and args.max_scans < 2:
+        parser.error(f"--max-scans must be at least 2, got {args.max_scans}")
+    try:
+        log = read_log(args.log)
+    except (FileNotFoundError, IsADirectoryError, LogFormatError, OSError) as exc:
+        print(f"error: cannot read the log: {exc}", file=sys.stderr)
+        return 2
+    if args.max_scans is not None:
+        log = log.head(args.max_scans)
+
+    from tqdm import tqdm
+
+    from baselines.slam.fastslam import FastSlamConfig
+    from baselines.slam.pipeline import run_fastslam
+
+    config = FastSlamConfig(particles=args.particles, motion=args.motion, seed=args.seed)
+    use_odometry = not args.no_odometry
+    with tqdm(total=len(log), desc=log.name, unit="scan", disable=args.quiet) as bar:
+        run = run_fastslam(log, config, use_odometry, progress=lambda done, total: bar.update(1))
+    times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
+    report: dict[str, object] = {
+        "log": log.name,
+        "scans": len(log),
+        "particles": args.particles,
+        "motion": args.motion,
+        "slam_ms_per_scan": 1e3 * run.seconds_per_scan,
+        "features_ms_per_scan": 1e3 * run.feature_seconds_per_scan,
+        "resamples": run.slam.resamples,
+        "features_merged": run.slam.merged,
+        "features_pruned": run.slam.pruned,
+    }
+    fmap = run.slam.feature_map()
+    report["map_lines"], report["map_corners"] = len(fmap["lines"][0]), len(fmap["corners"][0])
+    reference_local = None
+    if log.reference is not None:
+        from baselines.odometry.scoring import score
+        from baselines.slam.geometry import compose, relative
+
+        report["fastslam"] = score(times, poses, log.reference).as_dict()
+        if log.odometry is not None:
+            report["odometry"] = score(times, log.odometry, log.reference).as_dict()
+        reference_local = compose(np.zeros(3), relative(log.reference[0], log.reference))
+    if args.trajectory is not None:
+        write_tum(args.trajectory, times, poses)
+    if args.plot is not None:
+        from baselines.slam.occupancy import render_occupancy
+        from baselines.slam.plotting import plot_slam
+
+        grid = render_occupancy(poses, log.ranges, log.angles, log.max_range, resolution=0.05)
+        plot_slam(
+            args.plot,
+            grid,
+            poses,
+            reference_local,
+            fmap["lines"][0],
+            fmap["corners"][0],
+            title=f"{log.name}: FastSLAM, {args.particles} particles, motion from {args.motion}",
+        )
+    text = json.dumps(report, indent=2, default=float)
+    print(text)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
