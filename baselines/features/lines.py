@@ -210,6 +210,7 @@ def _fit(
     alpha0: FloatArray,
     max_iterations: int,
     tolerance: float,
+    with_covariance: bool = True,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Maximum-likelihood lines of all labelled point groups at once.
 
@@ -224,6 +225,7 @@ def _fit(
         alpha0: Initial normal angles [rad], shape ``(m,)``.
         max_iterations: Iterations at most.
         tolerance: Stop when no ``alpha`` changes more than this [rad].
+        with_covariance: Compute the covariance (else it is returned empty, and ``t`` too).
 
     Returns:
         ``(alpha, r, covariance, t)``: shapes ``(m,)``, ``(m,)``, ``(m, 2, 2)`` and the
@@ -239,7 +241,7 @@ def _fit(
     dy = y - cy[lab]
     moments = np.column_stack([np.ones_like(dx), dx, dy, dx * dx, dy * dy, dx * dy])
     alpha = alpha0.copy()
-    for _ in range(max_iterations):
+    for it in range(max_iterations):
         inc = np.cos(phi - alpha[lab])
         c2 = np.maximum(inc * inc, GRAZING_FLOOR)
         w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
@@ -251,11 +253,16 @@ def _fit(
         new = 0.5 * np.arctan2(-2.0 * sxy, syy - sxx)  # weighted total least squares normal
         r = (cx + mx) * np.cos(new) + (cy + my) * np.sin(new)
         new = np.where(r < 0.0, new + np.pi, new)
+        if it == max_iterations - 1:
+            alpha = np.remainder(new + np.pi, 2.0 * np.pi) - np.pi
+            break
         step = np.abs(np.remainder(new - alpha + np.pi, 2.0 * np.pi) - np.pi)
         alpha = np.remainder(new + np.pi, 2.0 * np.pi) - np.pi
         if float(step.max()) < tolerance:
             break
     r = np.abs(r)
+    if not with_covariance:
+        return alpha, r, np.empty((0, 2, 2)), np.empty(0)
     # Fisher information of (alpha, r) at the estimate (see the module docstring).
     sa, ca = np.sin(alpha), np.cos(alpha)
     inc = np.cos(phi - alpha[lab])
@@ -466,6 +473,7 @@ def extract_lines(
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
             2 if step == "refine" else 1,
             cfg.tolerance,
+            with_covariance=step != "refine",
         )
         alpha = np.zeros(s.size)
         r = np.zeros(s.size)
