@@ -26,6 +26,7 @@ SUITES = (
     "bench.env_bench",
     "bench.vo_bench",
     "bench.slam_bench",
+    "bench.features_bench",
 )
 
 
