@@ -27,6 +27,7 @@ SUITES = (
     "bench.vo_bench",
     "bench.slam_bench",
     "bench.features_bench",
+    "bench.icp_bench",
 )
 
 
