@@ -15,7 +15,8 @@ import gymnasium
 
 __version__ = "0.1.0"
 
-#: Registered ids -> (entry point, airframe, max_episode_steps at 50 Hz).
+#: Registered ids -> (entry point, airframe, max_episode_steps at 50 Hz). A new airframe (its folder in
+#: ``uav_envs/vehicles/`` and a line in ``uav_envs/vehicles/registry.py``) gets its ids here.
 ENVIRONMENTS: dict[str, tuple[str, str, int]] = {
     "uav_envs/QuadHover-v0": ("uav_envs.envs.hover:HoverEnv", "quadrotor", 1500),
     "uav_envs/CoaxialHover-v0": ("uav_envs.envs.hover:HoverEnv", "coaxial", 1500),
