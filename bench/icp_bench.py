@@ -108,7 +108,7 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         ("icp_1081_beams", IcpConfig()),
         ("icp_1081_beams_p2p", IcpConfig(error="point_to_point")),
     ):
-        out[f"{name}_ms"] = _median_ms(lambda cfg=cfg: align(make_reference(a, cfg), b, zero, cfg), repeats)
+        out[f"{name}_ms"] = _median_ms(_icp_call((a, b, zero), cfg), repeats)
         est = align(make_reference(a, cfg), b, zero, cfg).increment
         out[f"{name}_err_mm"] = 1e3 * float(np.hypot(*(est[:2] - inc[:2])))
     if _small_gicp(b, a, zero) is not None:
