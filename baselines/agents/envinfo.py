@@ -3,7 +3,7 @@
 An agent factory receives the environment and reads from ``env.unwrapped`` only configuration
 that a flight crew would know before take-off:
 
-- ``profile.name``: the airframe (``"quadrotor"`` or ``"coaxial"``);
+- ``equipment.name``: the airframe (``"quadrotor"`` or ``"coaxial"``, :mod:`uav_envs.vehicles.equipment`);
 - ``dt``: the control period [s];
 - ``suite.sensors["laser"]``: the laser's beam angles, mount and range (:mod:`uav_envs.sensors.laser`);
 - ``suite.sensors["baro"].p0``: the barometer's floor pressure (taken before take-off, (6.22));
@@ -36,10 +36,10 @@ def airframe_name(env: Any) -> str:
         AgentError: If the environment does not say.
     """
     base = unwrapped(env)
-    profile = getattr(base, "profile", None)
-    name = getattr(profile, "name", None)
+    equipment = getattr(base, "equipment", None)
+    name = getattr(equipment, "name", None)
     if name not in ("quadrotor", "coaxial"):
-        raise AgentError(f"cannot tell the airframe of {type(base).__name__} (no profile.name)")
+        raise AgentError(f"cannot tell the airframe of {type(base).__name__} (no equipment.name)")
     return str(name)
 
 

@@ -23,8 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
-from baselines.agents.simple_control import StickController, heading_rotation
 from baselines.control.reference import corner_reference
+from baselines.control.stick import StickController, heading_rotation
 from baselines.estimation.wall_state import WallStateEstimator
 from baselines.geometry import LaserGeometry, Line, line_direction
 from baselines.localization.walls import KnownWall
@@ -125,7 +125,7 @@ class CornerHoverAgent(_HoverBase):
         p0: Barometer floor pressure [Pa].
         yaw_ref: Heading to hold [rad] (default :func:`corner_heading`).
         controller: Stick controller with the ``command`` method of
-            :class:`~baselines.agents.simple_control.StickController` (the default).
+            :class:`~baselines.control.stick.StickController` (the default).
         tilt_filter: Re-filter the IMU's roll and pitch (for the ArduIMU, see
             :class:`~baselines.estimation.tilt.TiltFilter`).
         thrust_tilt: Correct the roll and pitch from the laser through the thrust direction

@@ -17,8 +17,8 @@ import numpy as np
 from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.agents.hover import CornerHoverAgent, OracleHoverAgent, corner_heading, corner_walls
-from baselines.agents.simple_control import StickController
 from baselines.agents.waypoints import WaypointAgent
+from baselines.control.stick import StickController
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,8 @@ from numpy.typing import ArrayLike
 
 from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
-from baselines.agents.simple_control import StickController
 from baselines.control.reference import wall_following_reference
+from baselines.control.stick import StickController
 from baselines.estimation.position_velocity import PositionVelocityFilter, baro_height
 from baselines.estimation.samples import new_sample
 from baselines.estimation.tilt import TiltFilter

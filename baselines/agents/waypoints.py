@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
-from baselines.agents.simple_control import StickController
+from baselines.control.stick import StickController
 from uav_envs.frames import FloatArray
 
 

@@ -5,6 +5,7 @@
 * :mod:`~baselines.control.rpt`: the RPT outer-loop gains (4.58)-(4.63) and (5.9)-(5.13);
 * :mod:`~baselines.control.outer`: the complete outer loops with the command generators (4.64), (5.14);
 * :mod:`~baselines.control.reference`: local-wall references from laser ranges (4.65)-(4.69);
+* :mod:`~baselines.control.stick`: the agents' stick controllers (the thesis's loops or simple PID/LQR);
 * :mod:`~baselines.control.linear`: invariant zeros, subspaces, pole placement, ZOH.
 
 See ``docs/controllers.md``.

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from baselines.control.outer import CoaxialOuterController, QuadPositionController
 from baselines.geometry import wrap_angle
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
@@ -291,12 +292,8 @@ class StickController:
         if kind == "simple":
             self.impl = QuadrotorPID(dt) if airframe == "quadrotor" else CoaxialLQR(dt)
         elif airframe == "quadrotor":
-            from baselines.control import QuadPositionController
-
             self.impl = QuadPositionController(dt=dt)
         else:
-            from baselines.control import CoaxialOuterController
-
             self.impl = CoaxialOuterController(dt=dt)
         self._started = False
 

@@ -334,8 +334,8 @@ def test_tilt_filter_learns_a_gyro_bias_and_ignores_a_leaning_ahrs() -> None:
 def test_local_wall_reference_points_at_the_hover_point() -> None:
     # (4.68)-(4.69) from the walls as seen from any pose give the hover point 2 m from both walls.
     from baselines.agents.hover import corner_roles, wall_line
-    from baselines.agents.simple_control import heading_rotation
     from baselines.control.reference import corner_reference
+    from baselines.control.stick import heading_rotation
 
     plan = load_floor_plan("corner")
     front, side = corner_roles(corner_walls(plan.wall_lines(1.0), (2.0, 2.0)))
