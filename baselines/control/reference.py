@@ -5,9 +5,8 @@ A scan's beams ``(range, angle)`` become points in the body's horizontal plane
 :mod:`uav_envs.sensors.laser`; :func:`baselines.geometry.scan_points`). A total-least-squares line
 through a wall's points (:func:`baselines.geometry.fit_line`, a :class:`~baselines.geometry.Line`)
 gives its perpendicular distance ``d`` and its angle ``psi_w`` (``Line.angle``) relative to the
-heading; the references of
-the RPT outer loop follow from (4.65)-(4.69), all in body axes (the vehicle sits at the origin,
-``p = 0``).
+heading; the references of the RPT outer loop follow from (4.65)-(4.69), all in body axes (the
+vehicle sits at the origin, ``p = 0``).
 
 Vectors used below, in body axes: ``n`` is the unit normal from the vehicle towards the wall
 (the wall is ``{q : n . q = d}``), ``t`` the unit direction of the wall with ``t_x >= 0`` (the
