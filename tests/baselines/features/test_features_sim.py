@@ -27,8 +27,11 @@ MIN_RETURNS = 20
 #: ... over at least this length [m].
 MIN_SPAN = 0.5
 #: An extracted line matches a wall if its error is inside the 99.99 % ellipse of its own
-#: covariance (chi-square, 2 degrees of freedom): the covariance is tested along with the fit.
+#: covariance (chi-square, 2 degrees of freedom) widened by a model allowance of 0.2 deg and
+#: 5 mm (a few returns of a neighbouring face at a line's end bias a 500-return line by more
+#: than its covariance says): the covariance is tested along with the fit.
 MATCH_GATE = float(chi2.ppf(0.9999, 2))
+ALLOWANCE = np.diag([np.radians(0.2) ** 2, 0.005**2])
 #: Walls nearer than this [m] with 100 returns or more must be found to within 1 degree and 5 cm.
 NEAR = 10.0
 
@@ -112,7 +115,7 @@ def evaluate(case: dict[str, Any]) -> dict[str, Any]:
             if np.isin(beams[on], line.indices).mean() < 0.3:
                 continue  # a line made of other returns
             e = np.array([float(wrap_angle(line.alpha - alpha)), line.r - r])
-            d2 = float(e @ np.linalg.solve(line.covariance, e))
+            d2 = float(e @ np.linalg.solve(line.covariance + ALLOWANCE, e))
             if d2 < MATCH_GATE and (best is None or d2 < best[2]):
                 best = (abs(e[0]), abs(e[1]), d2, r, int(on.sum()))
         errors.append(best)
