@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Iterable
 from pathlib import Path
@@ -20,6 +21,9 @@ from baselines.odometry.icp import IcpConfig
 
 #: Heading offsets tried when the log has no odometry prior [rad] (see IcpConfig.heading_search).
 HEADING_SEARCH = (-1.0, -0.6, -0.3, 0.3, 0.6, 1.0)
+#: With an odometry prior, registrations farther than this from it are rejected ([m], [rad]; see
+#: IcpConfig.guess_gate): wheel odometry between two scans errs by centimetres, false minima by more.
+GUESS_GATE = (0.25, 0.2)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,7 +62,11 @@ def main(argv: list[str] | None = None) -> int:
 
     prior = log.odometry is not None and not args.no_odometry
     # Without odometry the far-apart scans of the public logs need starts at other headings too.
-    config = IcpConfig(error=args.error, heading_search=() if prior else HEADING_SEARCH)
+    config = IcpConfig(
+        error=args.error,
+        heading_search=() if prior else HEADING_SEARCH,
+        guess_gate=GUESS_GATE if prior else (math.inf, math.inf),
+    )
     run = run_icp(log, config, use_odometry=prior, progress=bar)
     summary: dict[str, object] = {
         "log": str(args.log),

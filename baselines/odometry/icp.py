@@ -306,11 +306,14 @@ class IcpConfig:
             odometry whose scans are far apart: each start runs a few iterations and the one
             with the most pairs within a tenth of the correspondence distance is refined (the
             "zero guess, many iterations" approach of section 6.2.1, made robust). Empty: off.
+        guess_gate: A registration farther than this from an explicit initial guess (odometry),
+            ``(translation [m], rotation [rad])``, is taken for a false minimum: the guess is kept
+            and the result marked not ``ok``.
     """
 
     error: ErrorMetric = "point_to_line"
     max_iterations: int = 30
-    tolerance: float = 1e-5
+    tolerance: float = 1e-4
     max_correspondence_distance: float = 1.0
     trim_fraction: float = 1.0
     robust_scale: float = 0.1
@@ -325,6 +328,7 @@ class IcpConfig:
     degeneracy_ratio: float = 0.01
     min_correspondences: int = 10
     heading_search: tuple[float, ...] = ()
+    guess_gate: tuple[float, float] = (math.inf, math.inf)
 
     def __post_init__(self) -> None:
         if self.error not in ("point_to_point", "point_to_line"):
@@ -646,6 +650,10 @@ class Icp:
         if cfg.heading_search:
             in_reference = _best_start(self._reference, pts, in_reference, cfg)
         found = align(self._reference, pts, in_reference, cfg)
+        if initial_guess is not None and found.ok:
+            off = relative(in_reference, found.increment)
+            if math.hypot(off[0], off[1]) > cfg.guess_gate[0] or abs(off[2]) > cfg.guess_gate[1]:
+                found = _failed(in_reference, found.iterations, found.correspondences)
         new_pose = compose(self._reference_pose, found.increment)
         increment = relative(self.pose, new_pose)
         result = _reexpress(found, increment, self._reference_pose[2] - self.pose[2])
@@ -674,20 +682,34 @@ class Icp:
 
 
 def _best_start(reference: Reference, points: FloatArray, guess: FloatArray, cfg: IcpConfig) -> FloatArray:
-    """The start, among the guess and its heading offsets, whose short ICP run fits best."""
-    coarse = replace(cfg, max_iterations=6, heading_search=())
+    """The start, among the guess, the guess without translation and their heading offsets, that fits best.
+
+    Each start runs a few coarse iterations with a three times wider correspondence gate (a wider
+    basin); the winner has the most points within a tenth of the normal gate, by a margin of 5 %
+    over the guess (which wins ties).
+    """
+    coarse = replace(
+        cfg,
+        max_iterations=8,
+        heading_search=(),
+        max_correspondence_distance=3.0 * cfg.max_correspondence_distance,
+        trim_fraction=min(cfg.trim_fraction, 0.8),
+    )
     near = 0.1 * cfg.max_correspondence_distance
+    src = _subsample(points, cfg.max_points)
     best, best_inliers = guess, -1
+    starts = [guess[:2], np.zeros(2)] if np.any(guess[:2] != 0) else [guess[:2]]
     for offset in (0.0, *cfg.heading_search):
-        start = guess + np.array([0.0, 0.0, offset])
-        trial = align(reference, points, start, coarse)
-        if not trial.ok:
-            continue
-        moved = _subsample(points, cfg.max_points) @ trial.rotation.T + trial.translation
-        dist, _ = reference.tree.query(moved, distance_upper_bound=near)
-        inliers = int(np.count_nonzero(dist < near))
-        if inliers > best_inliers:
-            best, best_inliers = trial.increment, inliers
+        for shift in starts:
+            trial = align(reference, points, np.array([shift[0], shift[1], guess[2] + offset]), coarse)
+            if not trial.ok:
+                continue
+            moved = src @ trial.rotation.T + trial.translation
+            dist, _ = reference.tree.query(moved, distance_upper_bound=near)
+            inliers = int(np.count_nonzero(dist < near))
+            # The guess wins ties: along a corridor other starts fit as well but are not better.
+            if inliers > 1.05 * best_inliers + 2:
+                best, best_inliers = trial.increment, inliers
     return best
 
 
