@@ -41,6 +41,12 @@ def main(argv: list[str] | None = None) -> int:
         help="ICP error metric",
     )
     parser.add_argument("--no-odometry", action="store_true", help="ignore the log's odometry prior")
+    parser.add_argument(
+        "--heading-search",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="multi-start at other headings (auto: only without an odometry prior)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.max_scans is not None and args.max_scans < 2:
@@ -61,10 +67,11 @@ def main(argv: list[str] | None = None) -> int:
         return tqdm(indices, desc=log.name, unit="scan", disable=args.quiet)
 
     prior = log.odometry is not None and not args.no_odometry
+    search = args.heading_search == "on" or (args.heading_search == "auto" and not prior)
     # Without odometry the far-apart scans of the public logs need starts at other headings too.
     config = IcpConfig(
         error=args.error,
-        heading_search=() if prior else HEADING_SEARCH,
+        heading_search=HEADING_SEARCH if search else (),
         guess_gate=GUESS_GATE if prior else (math.inf, math.inf),
     )
     run = run_icp(log, config, use_odometry=prior, progress=bar)
@@ -73,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         "scans": len(log),
         "error": args.error,
         "odometry_prior": prior,
+        "heading_search": search,
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),
         "failed_scans": sum(not r.ok for r in run.results),
