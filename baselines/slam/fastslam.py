@@ -397,6 +397,7 @@ class FastSlam:
         self.resamples = 0
         self.merged = 0
         self.pruned = 0
+        self._last_merge = 0
         self.last_motion_source = "none"
         self._gate = chi2_gate(2, self.config.confidence)
         self._gate_new = chi2_gate(2, self.config.new_feature_confidence)
@@ -668,30 +669,54 @@ class FastSlam:
                 self.pruned += int(stale.sum())
             fm.compact()
             n = fm.mean.shape[1]
-            if n < 2:
+            # Only features created since the last merge can be new duplicates: compare those
+            # (K of them at most per particle) with all the particle's features.
+            fresh = fm.valid & (fm.born >= self._last_merge)
+            k = int(fresh.sum(axis=1).max(initial=0))
+            if n < 2 or k == 0:
                 continue
-            v = fm.residual(fm.mean[:, :, None, :], fm.mean[:, None, :, :])
+            rows = np.argsort(~fresh, axis=1, kind="stable")[:, :k]  # (M, K) feature indices
+            row_ok = np.take_along_axis(fresh, rows, axis=1)
+            mr = np.take_along_axis(fm.mean, rows[..., None], axis=1)
+            cr = np.take_along_axis(fm.cov, rows[..., None, None], axis=1)
+            v = fm.residual(mr[:, :, None, :], fm.mean[:, None, :, :])  # (M, K, n, 2)
             # As for a measurement against a feature: both covariances plus the model error.
-            d, _ = _quad2(v, fm.cov[:, :, None] + fm.cov[:, None, :] + model[id(fm)])
-            both = fm.valid[:, :, None] & fm.valid[:, None, :]
-            close = both & (d < self._gate_merge) & np.triu(np.ones((n, n), dtype=bool), 1)
-            for p in np.unique(np.nonzero(close)[0]):
-                for a, b in np.argwhere(close[p]):
-                    if not (fm.valid[p, a] and fm.valid[p, b]):
-                        continue
-                    ia, ib = np.linalg.inv(fm.cov[p, a]), np.linalg.inv(fm.cov[p, b])
-                    mb = fm.mean[p, a] + fm.residual(fm.mean[p, b], fm.mean[p, a])
-                    cov = np.linalg.inv(ia + ib)
-                    mean = cov @ (ia @ fm.mean[p, a] + ib @ mb)
-                    if fm.angular:
-                        mean[0] = wrap_angle(mean[0])
-                    fm.mean[p, a], fm.cov[p, a] = mean, 0.5 * (cov + cov.T)
-                    fm.hits[p, a] += fm.hits[p, b]
-                    fm.born[p, a] = min(fm.born[p, a], fm.born[p, b])
-                    fm.valid[p, b] = False
-                    removed += 1
+            d, _ = _quad2(v, cr[:, :, None] + fm.cov[:, None, :] + model[id(fm)])
+            earlier = np.arange(n)[None, None, :] < rows[:, :, None]
+            close = row_ok[:, :, None] & fm.valid[:, None, :] & earlier & (d < self._gate_merge)
+            # Each fresh feature b joins the first earlier feature a it is close to, unless a
+            # itself leaves this round (chains wait for the next round).
+            has = close.any(axis=2)
+            pm, pk = np.nonzero(has)
+            pb = rows[pm, pk]
+            pa = np.argmax(close, axis=2)[pm, pk]
+            leaving = np.zeros_like(fm.valid)
+            leaving[pm, pb] = True
+            keep = ~leaving[pm, pa]
+            pm, pb, pa = pm[keep], pb[keep], pa[keep]
+            if len(pm) == 0:
+                continue
+            # Information-form fusion of all b into their a (the b unwrapped next to a).
+            info = _inv2(fm.cov)[0]
+            info_sum = info.copy()
+            vec = np.einsum("mnij,mnj->mni", info, fm.mean)
+            mb = fm.mean[pm, pa] + fm.residual(fm.mean[pm, pb], fm.mean[pm, pa])
+            np.add.at(info_sum, (pm, pa), info[pm, pb])
+            np.add.at(vec, (pm, pa), np.einsum("kij,kj->ki", info[pm, pb], mb))
+            ta = np.unique(pm * n + pa)
+            tm, tn = ta // n, ta % n
+            cov = _inv2(info_sum[tm, tn])[0]
+            mean = np.einsum("kij,kj->ki", cov, vec[tm, tn])
+            if fm.angular:
+                mean[:, 0] = wrap_angle(mean[:, 0])
+            fm.mean[tm, tn], fm.cov[tm, tn] = mean, 0.5 * (cov + np.swapaxes(cov, -1, -2))
+            np.add.at(fm.hits, (pm, pa), fm.hits[pm, pb])
+            fm.born[pm, pa] = np.minimum(fm.born[pm, pa], fm.born[pm, pb])
+            fm.valid[pm, pb] = False
+            removed += len(pm)
             fm.compact()
         self.merged += removed
+        self._last_merge = self.scans
         return removed
 
 
