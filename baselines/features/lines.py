@@ -452,7 +452,7 @@ def extract_lines(
     var_rho = sig**2
     var_phi = (rho * cfg.angle_sigma) ** 2
     alpha = np.arctan2(x[e] - x[s], y[s] - y[e])
-    for step in ("refine", "absorb", ""):
+    for final in (False, True):
         seg, idx = _label(s, stop)
         count = np.bincount(seg, minlength=s.size)
         fit = count >= 2
@@ -471,27 +471,26 @@ def extract_lines(
             m,
             alpha[fit],
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
-            2 if step == "refine" else 1,
+            1 if final else 2,
             cfg.tolerance,
-            with_covariance=step != "refine",
+            with_covariance=final,
         )
         alpha = np.zeros(s.size)
         r = np.zeros(s.size)
         alpha[fit], r[fit] = alpha_f, r_f
-        s = s.copy()
-        if step == "refine":
-            movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
-            if movable.any():
-                k = np.flatnonzero(movable)
-                s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
-        elif step == "absorb":
-            if not _absorb(x, y, phi, var_rho, var_phi, s, stop, shared, count, alpha, r, cfg.absorb_points):
-                break
-        else:
+        if final:
             break
-        s = np.maximum.accumulate(s)
-        stop = np.where(shared, np.concatenate((s[1:], [0])), e + 1)
-        stop = np.maximum(stop, s)
+        s = s.copy()
+        movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
+        if movable.any():
+            k = np.flatnonzero(movable)
+            s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
+            s = np.maximum.accumulate(s)
+            stop = np.maximum(np.where(shared, np.concatenate((s[1:], [0])), e + 1), s)
+        # Short pieces go to their neighbours, judged by the same lines.
+        if _absorb(x, y, phi, var_rho, var_phi, s, stop, shared, stop - s, alpha, r, cfg.absorb_points):
+            s = np.maximum.accumulate(s)
+            stop = np.maximum(np.where(shared, np.concatenate((s[1:], [0])), e + 1), s)
 
     # Keep segments with enough points and long enough (legs, clutter out) for merging.
     fit_index = np.cumsum(fit) - 1
