@@ -71,13 +71,13 @@ def test_the_command_rejects_bad_input_with_status_2(
 
 @pytest.mark.skipif(not INTEL.is_file(), reason=f"Intel log not found at {INTEL.resolve()}")
 def test_icp_on_the_first_100_intel_scans_beats_odometry_and_gmapping_error() -> None:
-    """Short-span error against GMapping's poses: under GMapping's own 0.07 m (Kümmerle et al.
-    2009, Intel) and at most half that of the raw odometry the ICP starts from."""
+    """Short-span error against GMapping's poses: under half GMapping's own 0.070 m on the Intel
+    relations of Kümmerle et al. 2009, and at most half that of the raw odometry ICP starts from."""
     log = read_log(INTEL).head(100)
     assert log.odometry is not None and log.reference is not None
     run = run_icp(log)
     icp = score(log.timestamps, run.poses, log.reference)
     odo = score(log.timestamps, log.odometry, log.reference)
     assert icp.rpe_short_relations > 50
-    assert icp.rpe_short_mean < 0.035
+    assert icp.rpe_short_mean < 0.5 * 0.070
     assert icp.rpe_short_mean < 0.5 * odo.rpe_short_mean
