@@ -127,6 +127,8 @@ class LineExtractionConfig:
         max_missing: Most consecutive no-return beams bridged inside a cluster.
         absorb_points: Segments with fewer returns are handed to their neighbouring lines when
             those explain them (chi-square test), before merging.
+        max_refits: Rounds of splitting segments whose returns fail the chi-square test of one
+            line (each round costs one more fit).
         min_points: Fewest returns of a segment (fewer are dropped before merging).
         min_length: Shortest segment [m] (furniture legs and clutter are shorter; dropped
             before merging, so collinear legs do not make a line).
@@ -148,6 +150,7 @@ class LineExtractionConfig:
     breakpoint_sigma: float = 3.0
     max_missing: int = 2
     absorb_points: int = 40
+    max_refits: int = 2
     min_points: int = 6
     min_length: float = 0.3
     merge: bool = True
@@ -167,6 +170,7 @@ class LineExtractionConfig:
             "breakpoint_sigma": self.breakpoint_sigma >= 0.0,
             "max_missing": self.max_missing >= 0,
             "absorb_points": self.absorb_points >= 0,
+            "max_refits": self.max_refits >= 0,
             "min_points": self.min_points >= 2,
             "min_length": self.min_length >= 0.0,
             "merge_gate": self.merge_gate > 0.0,
@@ -452,7 +456,8 @@ def extract_lines(
     var_rho = sig**2
     var_phi = (rho * cfg.angle_sigma) ** 2
     alpha = np.arctan2(x[e] - x[s], y[s] - y[e])
-    for final in (False, True):
+    final = False
+    for passes in range(2 + cfg.max_refits):
         seg, idx = _label(s, stop)
         count = np.bincount(seg, minlength=s.size)
         fit = count >= 2
@@ -471,7 +476,7 @@ def extract_lines(
             m,
             alpha[fit],
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
-            1 if final else 2,
+            1 if passes == 1 else 2,
             cfg.tolerance,
             with_covariance=final,
         )
@@ -479,7 +484,13 @@ def extract_lines(
         r = np.zeros(s.size)
         alpha[fit], r[fit] = alpha_f, r_f
         if final:
-            break
+            # A segment whose returns do not fit one line is split where two lines fit best.
+            cuts = _misfit_cuts(x, y, phi, var_rho, var_phi, s, stop, count, alpha, r, cfg.min_points)
+            if not cuts or passes == 1 + cfg.max_refits:
+                break
+            s, e, shared, stop, alpha = _insert_cuts(s, e, shared, stop, alpha, cuts)
+            continue
+        final = True
         s = s.copy()
         movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
         if movable.any():
@@ -687,6 +698,77 @@ def _absorb(
                 s[k + 1] = cut
             changed = True
     return changed
+
+
+def _misfit_cuts(
+    x: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    var_rho: FloatArray,
+    var_phi: FloatArray,
+    s: IntArray,
+    stop: IntArray,
+    count: IntArray,
+    alpha: FloatArray,
+    r: FloatArray,
+    min_points: int,
+) -> dict[int, int]:
+    """Where to split segments whose returns do not fit one line.
+
+    A segment of at least ``2 min_points`` returns fails if its sum of squared normalised
+    residuals exceeds the 99.9 % chi-square quantile of ``n - 2`` degrees of freedom (a step
+    hidden in the noise of the chord test, such as a wall column seen from afar). It is cut where
+    two weighted total-least-squares lines (weights of the current line) leave the least
+    residual, found for every cut at once from prefix sums of the weighted moments.
+
+    Returns:
+        Segment index to the first return of its new second part.
+    """
+    cuts: dict[int, int] = {}
+    for k in np.flatnonzero(count >= 2 * min_points):
+        idx = np.arange(s[k], stop[k])
+        n = idx.size
+        a = alpha[k]
+        c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
+        w = 1.0 / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2))
+        d = x[idx] * math.cos(a) + y[idx] * math.sin(a) - r[k]
+        if float(np.sum(w * d * d)) <= _chi2_999(n - 2):
+            continue
+        px = x[idx] - x[idx].mean()
+        py = y[idx] - y[idx].mean()
+        mom = np.cumsum(np.column_stack([w, w * px, w * py, w * px * px, w * py * py, w * px * py]), axis=0)
+        total = mom[-1]
+        q = np.arange(min_points, n - min_points + 1)
+        cost = np.zeros(q.size)
+        for part in (mom[q - 1], total - mom[q - 1]):
+            sw, sx, sy, sxx, syy, sxy = part.T
+            a_ = sxx - sx * sx / sw
+            c_ = syy - sy * sy / sw
+            b_ = sxy - sx * sy / sw
+            cost += 0.5 * (a_ + c_) - np.sqrt(0.25 * (a_ - c_) ** 2 + b_ * b_)  # least eigenvalue
+        cuts[int(k)] = int(s[k] + q[int(np.argmin(cost))])
+    return cuts
+
+
+def _insert_cuts(
+    s: IntArray,
+    e: IntArray,
+    shared: NDArray[np.bool_],
+    stop: IntArray,
+    alpha: FloatArray,
+    cuts: dict[int, int],
+) -> tuple[IntArray, IntArray, NDArray[np.bool_], IntArray, FloatArray]:
+    """Segment arrays with each segment ``k`` in ``cuts`` split in two at ``cuts[k]``."""
+    ks = np.array(sorted(cuts), dtype=np.intp)
+    c = np.array([cuts[int(k)] for k in ks], dtype=np.intp)
+    s2 = np.insert(s, ks + 1, c)
+    e2 = np.insert(e, ks + 1, e[ks])
+    e2[ks + np.arange(ks.size)] = c
+    shared2 = np.insert(shared, ks + 1, shared[ks])
+    shared2[ks + np.arange(ks.size)] = True
+    stop2 = np.maximum(np.where(shared2, np.concatenate((s2[1:], [0])), e2 + 1), s2)
+    alpha2 = np.insert(alpha, ks + 1, alpha[ks])
+    return s2, e2, shared2, stop2, alpha2
 
 
 def _chi2_999(n: int) -> float:
