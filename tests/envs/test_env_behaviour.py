@@ -188,7 +188,7 @@ def test_waypoint_goal_advances_when_reached() -> None:
         # Put the vehicle on the second waypoint: the next step counts it as reached.
         world = env.unwrapped.world
         x, y, h = task._points[1]
-        world.client.resetBasePositionAndOrientation(env.unwrapped.body, [x, -y, h], [0, 0, 0, 1])
+        world.set_pose(env.unwrapped.body, [x, y, -h])
         _, _, _, _, info = env.step(np.zeros(4, np.float32))
         assert info["reward_waypoint"] == 10.0
         assert task.index == 2
@@ -248,9 +248,7 @@ def test_tipping_over_terminates_without_a_collision() -> None:
         env.reset(seed=0)
         u = env.unwrapped
         # Roll the vehicle to 80 deg in place: beyond the 60 deg limit.
-        q = u.world.client.getQuaternionFromEuler([math.radians(80.0), 0.0, 0.0])
-        pos, _ = u.world.client.getBasePositionAndOrientation(u.body)
-        u.world.client.resetBasePositionAndOrientation(u.body, pos, q)
+        u.world.set_pose(u.body, u.world.state(u.body).position, (math.radians(80.0), 0.0, 0.0))
         _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
         assert terminated and not truncated
         assert info["crash_reason"] == "tipped over" and info["collision"] is False

@@ -242,7 +242,7 @@ def test_step_applies_the_airframe_and_advances_time() -> None:
         assert np.all(np.isfinite(s.position)) and np.all(np.isfinite(s.velocity))
 
 
-def test_set_velocity_gives_the_ned_velocity_and_body_rates(room) -> None:
+def test_set_velocity_and_pose_give_the_ned_state(room) -> None:
     euler = (0.2, -0.1, 2.0)
     body = room.add_vehicle(Quadrotor(), (1.0, 1.0, -2.0), euler)
     room.set_velocity(body, [0.5, -0.3, 0.2], [0.4, -0.2, 0.3])
@@ -250,6 +250,11 @@ def test_set_velocity_gives_the_ned_velocity_and_body_rates(room) -> None:
     np.testing.assert_allclose(s.velocity, [0.5, -0.3, 0.2], atol=1e-12)
     np.testing.assert_allclose(s.body_rates, [0.4, -0.2, 0.3], atol=1e-9)
     np.testing.assert_allclose(s.euler, euler, atol=1e-9)
+    room.set_pose(body, (2.0, 3.0, -1.0), (0.0, 0.3, -1.0))
+    s = room.state(body)
+    np.testing.assert_allclose(s.position, (2.0, 3.0, -1.0), atol=1e-12)
+    np.testing.assert_allclose(s.euler, (0.0, 0.3, -1.0), atol=1e-9)
+    np.testing.assert_allclose(s.velocity, 0.0, atol=1e-12)  # PyBullet stops the teleported body
 
 
 def test_advance_gathers_contacts_and_reads_free_fall_as_zero_specific_force(room) -> None:

@@ -28,6 +28,7 @@ from uav_envs.frames import (
     C_FLIP,
     GRAVITY,
     FloatArray,
+    euler_to_bullet_quaternion,
     euler_to_rotation,
     ned_rotation_to_bullet_quaternion,
 )
@@ -325,6 +326,27 @@ class World:
         vehicle.spawn_rotation = euler_to_rotation(*(float(e) for e in np.asarray(euler, dtype=np.float64)))
         vehicle.spawn_step = self.step_count
         return body
+
+    def set_pose(self, body: int, position_ned: ArrayLike, euler: ArrayLike = (0.0, 0.0, 0.0)) -> None:
+        """Move a tracked body, at rest (PyBullet zeroes its velocity; :meth:`set_velocity` after).
+
+        Args:
+            body: A tracked vehicle body.
+            position_ned: NED position of the CG [m], shape ``(3,)``.
+            euler: Roll, pitch, yaw [rad], shape ``(3,)``.
+
+        Raises:
+            WorldError: If the body is not tracked.
+        """
+        self._check_open()
+        vehicle = self._vehicle(body)
+        e = np.asarray(euler, dtype=np.float64)
+        self.client.resetBasePositionAndOrientation(
+            body,
+            (C_FLIP @ np.asarray(position_ned, dtype=np.float64)).tolist(),
+            euler_to_bullet_quaternion(*e).tolist(),
+        )
+        vehicle.spawn_step = -1  # set_velocity now reads the attitude back
 
     def set_velocity(
         self, body: int, velocity_ned: ArrayLike, body_rates: ArrayLike = (0.0, 0.0, 0.0)
