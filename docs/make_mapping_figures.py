@@ -4,8 +4,9 @@ Writes, under ``docs/figures/``:
 
 - ``height_lab_room.png``: a flight at 1.2 m across three of ``lab_room``'s tables
   (``QuadWaypoints-v0`` with ``height_laser=True``, flown by the waypoint agent): the height of
-  section 9.2.2 from each vertical scan with the IMU's roll and pitch, the true height and the
-  barometer's (6.22), against the distance flown north;
+  section 9.2.2 from each vertical scan with the IMU's roll and pitch, the true height, the
+  barometer's (6.22) and what the scan's single downward beam reads, against the distance
+  flown north;
 - ``height_safmc2013.png``: the same through the window of ``safmc2013`` at 1.5 m (over its
   0.9 m sill);
 - ``map_lab_room.png``: the occupied voxels of ``lab_room`` scanned by the servo-yawed laser
@@ -57,7 +58,7 @@ from uav_envs.sensors.laser import Laser
 from uav_envs.state import VehicleState
 
 OUT = Path(__file__).resolve().parent / "figures"
-FIELDS = ("t", "x", "y", "truth", "laser", "sigma", "valid", "baro")
+FIELDS = ("t", "x", "y", "truth", "laser", "sigma", "valid", "baro", "beam")
 
 
 def fly(plan_name: str, path: np.ndarray, seed: int = 1, min_line: float = 0.3) -> dict[str, np.ndarray]:
@@ -92,7 +93,10 @@ def fly(plan_name: str, path: np.ndarray, seed: int = 1, min_line: float = 0.3) 
         cost.append(time.perf_counter() - t0)
         pos = info["state"]["position"]
         baro = baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), p0)
-        rows.append((info["t"], pos[0], pos[1], -pos[2], e.height, e.sigma, e.valid, baro))
+        # What a one-beam range finder pointing down would give: the middle beam, tilt-compensated.
+        down = float(obs["height_laser"][laser.n_beams // 2])
+        beam = down * math.cos(roll) * math.cos(pitch) + float(laser.mount.position[2])
+        rows.append((info["t"], pos[0], pos[1], -pos[2], e.height, e.sigma, e.valid, baro, beam))
         # Level lines at least 0.1 m above the floor found (table tops, sills).
         levels.append([v.depth for v in e.levels if e.valid and v.depth < e.height - 0.1])
     env.close()
@@ -110,6 +114,7 @@ def plot_height(
         ax.axvspan(a, b, color="0.9", label="under the vehicle: table / sill" if i == 0 else None)
     x = data["x"]
     ax.plot(x, data["baro"], ".", ms=3, color="tab:orange", label="barometer (6.22)")
+    ax.plot(x, data["beam"], "-", lw=1, color="tab:red", label="one beam straight down")
     ax.plot(x, data["truth"], "-", color="k", lw=1.5, label="true height")
     ax.plot(x, data["laser"], ".", ms=3, color="tab:blue", label="vertical laser (9.8)-(9.9)")
     ax.plot(
@@ -138,6 +143,7 @@ def summarise(name: str, d: dict[str, np.ndarray]) -> None:
         f"laser rms {np.sqrt(np.nanmean(err**2)):.4f} m, "
         f"max {np.nanmax(np.abs(err)):.4f} m, mean sigma {np.nanmean(d['sigma']):.4f} m; barometer rms "
         f"{np.sqrt(np.mean(berr**2)):.4f} m, max {np.max(np.abs(berr)):.4f} m; "
+        f"one beam down: max error {np.max(np.abs(d['beam'] - d['truth'])):.3f} m; "
         f"{1e3 * np.median(d['cost']):.1f} ms a scan (median); scans with a level line 0.1 m above the floor "
         f"{np.isfinite(d['nearer']).sum()}"
     )
