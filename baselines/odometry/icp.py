@@ -400,12 +400,18 @@ class Reference:
         normals: Unit normals, shape ``(m, 2)``.
         spread: Line spread of each point's neighbourhood (see :func:`scan_normals`), shape ``(m,)``.
         tree: The k-d tree over :attr:`points`.
+        offset: ``n_i . q_i`` of each point, shape ``(m,)`` [m] (computed).
     """
 
     points: FloatArray
     normals: FloatArray
     spread: FloatArray
     tree: cKDTree = field(repr=False)
+    offset: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        # n_i . q_i of every point: the point-to-line residual is n . x - offset.
+        self.offset = np.einsum("ij,ij->i", self.normals, self.points)
 
 
 def _as_points(points: ArrayLike) -> FloatArray:
@@ -485,11 +491,13 @@ def align(
     radius = float(np.sqrt(np.mean(src[:, 0] ** 2 + src[:, 1] ** 2))) if len(src) else 1.0
     scale = np.array([1.0, 1.0, 1.0 / max(radius, 1e-9)])
     outer = np.outer(scale, scale)
+    perp = np.array([[0.0, 1.0], [-1.0, 0.0]])  # x @ perp = (-y, x)
+    inv_scale = 1.0 / cfg.robust_scale if cfg.robust_scale > 0 else 0.0
     for it in range(1, cfg.max_iterations + 1):
         c, s_ = math.cos(theta), math.sin(theta)
-        rpx = c * src[:, 0] - s_ * src[:, 1]
-        rpy = s_ * src[:, 0] + c * src[:, 1]
-        moved = np.column_stack([rpx + tx, rpy + ty])
+        rp = src @ np.array([[c, s_], [-s_, c]])  # R p_i, rows
+        t = np.array([tx, ty])
+        moved = rp + t
         # Correspondences (6.32) by the k-d tree, rejected beyond the distance, then trimmed.
         dist, j = reference.tree.query(moved, distance_upper_bound=cfg.max_correspondence_distance)
         sel = np.flatnonzero(dist < math.inf)
@@ -501,24 +509,18 @@ def align(
         if len(sel) < cfg.min_correspondences:
             return _failed(x0, it, len(sel))
         idx = j[sel]
-        q = ref_p[idx]
-        if not line:
-            err = dist[sel]
-            w = _cauchy(err, cfg.robust_scale)
-            dr, dt = svd_alignment(moved[sel], q, w)
-            # The new estimate is the correction composed onto the current one.
-            theta += math.atan2(dr[1, 0], dr[0, 0])
-            tx, ty = dr @ np.array([tx, ty]) + dt
-            step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
-            rms = math.sqrt(float(w @ err**2) / float(w.sum()))
-        else:
-            nx, ny = ref_n[idx, 0], ref_n[idx, 1]
-            res = nx * (moved[sel, 0] - q[:, 0]) + ny * (moved[sel, 1] - q[:, 1])
-            w = _cauchy(res, cfg.robust_scale)
-            jac = np.stack([nx, ny, ny * rpx[sel] - nx * rpy[sel]])  # (3, k), rows of J^T
-            jw = jac * w
-            h = jw @ jac.T
-            g = jw @ res
+        if line:
+            # r_i = n_i . (R p_i + t - q_i), with n_i . q_i stored with the reference.
+            nrm = ref_n[idx]
+            rps = rp[sel]
+            res = np.einsum("ij,ij->i", nrm, rps) + nrm @ t - reference.offset[idx]
+            w = 1.0 / (1.0 + (res * inv_scale) ** 2)
+            jac = np.empty((len(sel), 3))
+            jac[:, :2] = nrm
+            jac[:, 2] = np.einsum("ij,ij->i", nrm, rps @ perp)
+            jw = jac * w[:, None]
+            h = jw.T @ jac
+            g = jw.T @ res
             # Gauss-Newton on the constrained subspace only: a degenerate direction keeps its guess.
             ev, v = np.linalg.eigh(h * outer)
             good = ev > cfg.degeneracy_ratio * ev[-1]
@@ -528,7 +530,18 @@ def align(
             ty += float(delta[1])
             theta += float(delta[2])
             step_t, step_r = math.hypot(delta[0], delta[1]), abs(float(delta[2]))
-            rms = math.sqrt(float(w @ res**2) / float(w.sum()))
+            if step_t < cfg.tolerance and step_r < cfg.tolerance:
+                converged = True
+                break
+            continue
+        # Point-to-point: the closed form (6.33)-(6.51) on the pairs, composed onto the estimate.
+        err = dist[sel]
+        w = _cauchy(err, cfg.robust_scale)
+        dr, dt = svd_alignment(moved[sel], ref_p[idx], w)
+        theta += math.atan2(dr[1, 0], dr[0, 0])
+        tx, ty = dr @ t + dt
+        step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
+        rms = math.sqrt(float(w @ err**2) / float(w.sum()))
         if step_t < cfg.tolerance and step_r < cfg.tolerance:
             converged = True
             break
@@ -538,6 +551,9 @@ def align(
     rp = src[sel] @ r.T
     nrm = ref_n[idx]
     res = np.einsum("ij,ij->i", nrm, rp + t - ref_p[idx])
+    if line:
+        w = _cauchy(res, cfg.robust_scale)
+        rms = math.sqrt(float(w @ res**2) / float(w.sum()))
     h = line_hessian(rp, nrm, w)
     cond = conditioning(h, radius)
     degenerate = cond.directions[:, 0] if cond.ratio < cfg.degeneracy_ratio else None
