@@ -172,3 +172,48 @@ def test_flight_over_a_table_against_truth_and_barometer() -> None:
     assert rms < 0.01 and np.max(np.abs(err)) < 0.03
     # Section 9.2.2: the barometer alone is not accurate enough indoors.
     assert baro_rms > 3.0 * rms
+
+
+@pytest.mark.slow
+def test_hover_over_a_table_in_quad_hover() -> None:
+    # QuadHover-v0 in lab_room, with the plan's hover start and goal put over table_3 (x 3.9-4.5,
+    # y 2.0-3.2, top 0.75 m); the start is perturbed by up to 0.5 m, so the table is under the
+    # vehicle or beside it, and the floor must be found either way.
+    import gymnasium
+
+    import uav_envs  # noqa: F401
+    from baselines.agents import envinfo
+    from baselines.agents.waypoints import WaypointAgent
+    from baselines.estimation import baro_height
+    from uav_envs.maps import load_floor_plan
+    from uav_envs.maps.model import Pose
+
+    plan = load_floor_plan("lab_room")
+    plan = dataclasses.replace(
+        plan,
+        starts={**plan.starts, "hover": Pose((4.2, 2.6), 1.2, 0.0)},
+        goals={**plan.goals, "hover_point": (4.2, 2.6, 1.2)},
+    )
+    env = gymnasium.make("uav_envs/QuadHover-v0", height_laser=True, floor_plan=plan)
+    obs, info = env.reset(seed=2)
+    laser = envinfo.sensor(env, "height_laser")
+    est = HeightEstimator(laser.angles, laser.mount.rotation, laser.mount.position)
+    agent = WaypointAgent("quadrotor", envinfo.control_dt(env), [[4.2, 2.6, 1.2], [4.2, 2.6, 1.2]])
+    agent.reset()
+    p0 = envinfo.baro_p0(env)
+    err, baro, over_table = [], [], 0
+    for k in range(150):
+        obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
+        assert not (terminated or truncated)
+        if k % 5:
+            continue
+        e = est.estimate(obs["height_laser"], float(obs["imu"][6]), float(obs["imu"][7]))
+        assert e.valid
+        x, y, z = info["state"]["position"]
+        err.append(e.height + z)  # the floor is at height 0, the truth is -z
+        baro.append(baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), p0) + z)
+        over_table += int(3.9 <= x <= 4.5 and 2.0 <= y <= 3.2)
+    env.close()
+    assert over_table >= 10
+    rms, baro_rms = float(np.sqrt(np.mean(np.square(err)))), float(np.sqrt(np.mean(np.square(baro))))
+    assert rms < 0.01 and baro_rms > 3.0 * rms
