@@ -528,8 +528,10 @@ def extract_lines(
         groups = merge_groups(
             np.column_stack([alpha, r]), cov, ends, cfg.merge_gate, cfg.merge_model_sigma, cfg.merge_max_gap
         )
-        g = int(groups.max()) + 1
-        if g < m:
+        for attempt in range(2):
+            g = int(groups.max()) + 1
+            if g == m:
+                break
             lab = groups[seg]
             order = np.argsort(lab, kind="stable")
             lab, seg, idx = lab[order], seg[order], idx[order]
@@ -539,12 +541,29 @@ def extract_lines(
             lead = np.full(g, -1)
             for k in np.argsort(size, kind="stable"):
                 lead[groups[k]] = k
-            alpha, r, cov, t = _fit(
+            alpha_g, r_g, cov_g, t = _fit(
                 px, py, pphi, pvr, pvp, lab, g, alpha[lead], min(cfg.max_iterations, 3), cfg.tolerance
             )
+            # A merged line must still explain its returns (a short piece's wide covariance
+            # passes the Mahalanobis gate even 5 sigma off the wall): else its pieces stay apart.
+            a_pt = alpha_g[lab]
+            c2 = np.maximum(np.cos(pphi - a_pt) ** 2, GRAZING_FLOOR)
+            d = px * np.cos(a_pt) + py * np.sin(a_pt) - r_g[lab]
+            chi = np.bincount(lab, d * d / (pvr * c2 + pvp * (1.0 - c2)), g)
+            n_g = np.bincount(lab, minlength=g)
+            bad = (np.bincount(groups, minlength=g) > 1) & (chi > _chi2_999(np.maximum(n_g - 2, 1)))
+            if bad.any() and attempt == 0:
+                groups = np.where(bad[groups], g + np.arange(m), groups)
+                _, first = np.unique(groups, return_index=True)
+                rank = np.empty(first.size, dtype=np.intp)
+                rank[np.argsort(first, kind="stable")] = np.arange(first.size)
+                groups = rank[np.unique(groups, return_inverse=True)[1]]
+                continue
+            alpha, r, cov = alpha_g, r_g, cov_g
             t_lo, t_hi = _group_min_max(t, lab, g)
             ends = _ends(alpha, r, t_lo, t_hi)
             seg, m = lab, g
+            break
 
     # Filtering: enough points and long enough.
     count = np.bincount(seg, minlength=m)
@@ -771,13 +790,14 @@ def _insert_cuts(
     return s2, e2, shared2, stop2, alpha2
 
 
-def _chi2_999(n: int) -> float:
+def _chi2_999(n: ArrayLike) -> FloatArray:
     """99.9 % quantile of the chi-square distribution with ``n`` degrees of freedom.
 
     Wilson-Hilferty approximation (within 1 % for ``n >= 3``, a little high below).
     """
-    h = 2.0 / (9.0 * n)
-    return n * (1.0 - h + 3.090232 * math.sqrt(h)) ** 3
+    k = np.asarray(n, dtype=np.float64)
+    h = 2.0 / (9.0 * k)
+    return np.asarray(k * (1.0 - h + 3.090232 * np.sqrt(h)) ** 3)
 
 
 def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:

@@ -149,7 +149,7 @@ def test_visible_walls_are_found(cases: list[dict[str, Any]]) -> None:
         for da, dr, _, r, n in res["found"]:
             if r < NEAR and n >= 100:
                 assert da < math.radians(1.0) and dr < 0.05
-    assert found / visible >= 0.8
+    assert found / visible >= 0.9
 
 
 def test_corners_match_the_plan(cases: list[dict[str, Any]]) -> None:
