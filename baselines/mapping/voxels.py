@@ -188,32 +188,37 @@ class VoxelGrid:
         self.scans += 1
 
     def _traverse(self, origin: FloatArray, points: FloatArray) -> IntArray:
-        """Flat indices (with repeats) of the voxels the beams cross before their returns."""
+        """Flat indices (with repeats) of the voxels the beams cross before their returns.
+
+        Samples are computed in voxel units in float32 (a few 1e-5 voxel of rounding at 30 m,
+        which only moves samples that lie on a voxel face), one axis at a time.
+        """
         if len(points) == 0:
             return np.zeros(0, dtype=np.int64)
         step = self.config.traversal_step  # in voxels
         d = (points - origin) / self.resolution  # beams in voxel units
-        length = np.linalg.norm(d, axis=1)
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
         n = np.maximum(np.floor((length - step) / step).astype(np.int64) + 1, 0)  # samples 0 .. length-step
         total = int(n.sum())
         if total == 0:
             return np.zeros(0, dtype=np.int64)
-        ray = np.repeat(np.arange(len(points)), n)
-        k = np.arange(total) - np.repeat(np.cumsum(n) - n, n)
-        inc = d * (step / np.maximum(length, 1e-12))[:, None]
-        g = (origin - self.origin) / self.resolution
-        idx = np.floor(g + inc[ray] * k[:, None]).astype(np.int64)
-        nx, ny, nz = self.shape
-        inside = (
-            (idx[:, 0] >= 0)
-            & (idx[:, 0] < nx)
-            & (idx[:, 1] >= 0)
-            & (idx[:, 1] < ny)
-            & (idx[:, 2] >= 0)
-            & (idx[:, 2] < nz)
-        )
-        idx = idx[inside]
-        return np.asarray((idx[:, 0] * ny + idx[:, 1]) * nz + idx[:, 2])
+        inc = (d * (step / np.maximum(length, 1e-12))[:, None]).astype(np.float32)
+        ray = np.repeat(np.arange(len(points), dtype=np.int32), n)
+        first = np.repeat((np.cumsum(n) - n).astype(np.int32), n)
+        k = (np.arange(total, dtype=np.int32) - first).astype(np.float32)
+        g = ((origin - self.origin) / self.resolution).astype(np.float32)
+        inside = np.ones(total, dtype=bool)
+        cols = []
+        for axis, size in enumerate(self.shape):
+            v = inc[:, axis][ray]
+            v *= k
+            v += g[axis]
+            iv = np.floor(v).astype(np.int32)
+            inside &= iv.view(np.uint32) < size  # negative indices wrap to large unsigned ones
+            cols.append(iv)
+        _, ny, nz = self.shape
+        flat = (cols[0].astype(np.int64) * ny + cols[1]) * nz + cols[2]
+        return np.asarray(flat[inside])
 
     # ------------------------------------------------------------------------------ query
     def occupied(self) -> BoolArray:
