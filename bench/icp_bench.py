@@ -5,6 +5,9 @@
 - ``icp_180_beams_real_ms``: consecutive 180-beam scans of the Intel Research Lab log with the
   odometry increment as the guess (skipped when ``../shared/datasets`` is absent);
 - ``icp_*_p2p_ms``: the same with the point-to-point error (6.33);
+- ``icp_naive_180_beams_real_ms``: a plain point-to-point loop on the same real scans (:func:`naive_icp`:
+  tree, query and SVD, up to 40 iterations, no rejection), the cost the options above are measured
+  against;
 - ``small_gicp_*_ms``: the same scans registered by ``small_gicp`` (its point-to-point ICP in
   C++; its point-to-plane error needs 3-D normals, which a flat scan does not have), a reference
   for speed, when it is installed (``pip install small_gicp``; a benchmark-only package, not a
@@ -87,8 +90,34 @@ def _small_gicp(src: np.ndarray, dst: np.ndarray, guess: np.ndarray) -> np.ndarr
     return np.array([t[0, 3], t[1, 3], math.atan2(t[1, 0], t[0, 0])])
 
 
+def naive_icp(
+    reference: np.ndarray, points: np.ndarray, guess: np.ndarray, iterations: int = 40
+) -> np.ndarray:
+    """The plain loop for comparison: tree per call, point-to-point SVD, no rejection or weights."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(reference)
+    r, t = rotation_2d(float(guess[2])), np.asarray(guess[:2], dtype=np.float64)
+    for _ in range(iterations):
+        moved = points @ r.T + t
+        _, j = tree.query(moved)
+        q = reference[j]
+        pm, qm = moved.mean(0), q.mean(0)
+        u, _, vt = np.linalg.svd((moved - pm).T @ (q - qm))
+        dr = vt.T @ np.diag([1.0, np.linalg.det(vt.T @ u.T)]) @ u.T
+        dt = qm - dr @ pm
+        r, t = dr @ r, dr @ t + dt
+        if np.hypot(*dt) < 1e-6:
+            break
+    return np.array([t[0], t[1], math.atan2(r[1, 0], r[0, 0])])
+
+
 def _icp_call(pair: tuple[np.ndarray, np.ndarray, np.ndarray], cfg: IcpConfig) -> Callable[[], object]:
     return lambda: align(make_reference(pair[0], cfg), pair[1], pair[2], cfg)
+
+
+def _naive_call(pair: tuple[np.ndarray, np.ndarray, np.ndarray]) -> Callable[[], object]:
+    return lambda: naive_icp(pair[0], pair[1], pair[2])
 
 
 def _gicp_call(pair: tuple[np.ndarray, np.ndarray, np.ndarray]) -> Callable[[], object]:
@@ -131,6 +160,8 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         ):
             per = [_median_ms(_icp_call(p, cfg), repeats) for p in pairs]
             out[f"{name}_ms"] = statistics.median(per)
+        per = [_median_ms(_naive_call(p), repeats) for p in pairs]
+        out["icp_naive_180_beams_real_ms"] = statistics.median(per)
         if _small_gicp(pairs[0][1], pairs[0][0], pairs[0][2]) is not None:
             per = [_median_ms(_gicp_call(p), repeats) for p in pairs]
             out["small_gicp_180_beams_real_ms"] = statistics.median(per)
