@@ -234,3 +234,35 @@ def test_bad_input_is_named() -> None:
     with pytest.raises(ValueError, match="at least 2"):
         fit_line([1.0], [0.0], 0.01)
     assert extract_lines(np.zeros(100), np.linspace(-1, 1, 100), 0.01) == []
+
+
+def test_a_column_hidden_in_the_noise_leaves_the_wall_intact(render) -> None:
+    """A 0.25 m deep column on a wall 6 m away (below the chord threshold there, 0.32 m).
+
+    The wall on both sides is one line at its true place in every draw, holding few of the
+    column's returns, and whatever the column's 19 returns become stays there. Whether the
+    column face comes out as its own line depends on the draw (about half of them): see
+    docs/features.md, Limits.
+    """
+    segments = np.array(
+        [
+            [[6.0, -4.0], [6.0, -0.25]],
+            [[6.0, -0.25], [5.75, -0.25]],
+            [[5.75, -0.25], [5.75, 0.25]],
+            [[5.75, 0.25], [6.0, 0.25]],
+            [[6.0, 0.25], [6.0, 4.0]],
+        ]
+    )
+    true = render(segments, (0.0, 0.0), UTM)
+    sigma = range_sigma(np.where(true > 0, true, 1.0))
+    column = np.flatnonzero((true > 0) & (true < 5.9))  # beams on the column's face
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        ranges = np.where(true > 0, true + sigma * rng.standard_normal(true.size), 0.0)
+        lines = extract_lines(ranges, UTM, sigma)
+        walls = [line for line in lines if abs(line.r - 6.0) < 0.03 and abs(line.alpha) < math.radians(0.5)]
+        assert len(walls) == 1 and walls[0].pieces.shape[0] == 4, f"seed {seed}"
+        assert np.isin(column, walls[0].indices).mean() < 0.2
+        for line in lines:
+            if line is not walls[0]:
+                assert column[0] - 15 <= line.indices[0] and line.indices[-1] <= column[-1] + 15
