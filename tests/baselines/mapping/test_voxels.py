@@ -103,7 +103,6 @@ def _scan_room(
 POSES = [(1.0, 0.8, 1.2, 0.3), (3.2, 2.3, 1.5, 2.0), (0.8, 2.4, 0.9, -1.0)]
 
 
-@pytest.mark.slow
 def test_box_room_scanned_from_known_poses_matches_its_surfaces() -> None:
     grid = _scan_room(0.1, POSES, 90)
     truth = surface_voxels(boxes_to_voxels(room.solids(), grid.config))
