@@ -28,10 +28,15 @@ The four steps of section 8.3.2:
    covariance (8.24) is the inverse Fisher information of ``(alpha, r)`` from the residuals
    ``d_k = x_k cos(alpha) + y_k sin(alpha) - r``, whose gradients are ``(t_k, -1)`` with
    ``t_k = -x_k sin(alpha) + y_k cos(alpha)`` the along-line coordinate:
-   ``Sigma = [[sum w t^2, -sum w t], [-sum w t, sum w]]^-1``, ``w = 1 / s^2``.
-3. Merging and filtering. Collinear segments anywhere in the scan are merged by Mahalanobis
-   distance under a chi-square gate (:mod:`baselines.features.merge`), refitted from all their
-   points, and segments with too few points or too short are dropped (furniture legs, clutter).
+   ``Sigma = [[sum w t^2, -sum w t], [-sum w t, sum w]]^-1``, ``w = 1 / s^2``. Around the
+   fits, each boundary between two segments of a cluster moves to where the two lines explain
+   the returns best, short segments are handed to neighbouring lines that explain them, and a
+   segment whose returns fail the chi-square test of one line is cut where two lines fit best
+   (steps that the chord threshold misses in 1 % noise).
+3. Merging and filtering. Segments with too few returns or too short are dropped (furniture
+   legs, clutter); collinear segments anywhere in the scan are merged by Mahalanobis distance
+   under a chi-square gate (:mod:`baselines.features.merge`) and refitted from all their
+   returns, unless the merged line fails the chi-square test of those returns.
 4. Corners: :mod:`baselines.features.corners`.
 
 Everything is vectorised over segments (sums by ``numpy.bincount``), so the cost per scan does
