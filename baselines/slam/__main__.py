@@ -18,6 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
+#: Proposal noise (alpha_1..alpha_4 of (8.34)-(8.36)) per motion source on the public logs, whose
+#: scans are about 0.7 m and 0.2 rad apart: with the odometry alone the proposal must cover its
+#: error (measured on Intel against GMapping: about 0.04 m and 0.05 rad a scan), fused with the
+#: features about 0.03 m and 0.015 rad.
+PROPOSAL: dict[str, tuple[float, float, float, float]] = {
+    "features": (0.1, float(np.deg2rad(0.5)), 0.1, 0.01),
+    "odometry": (0.0, 0.05, 0.0, 0.04),
+    "fused": (0.0, 0.015, 0.0, 0.035),
+}
+
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
@@ -29,9 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--particles", type=int, default=100, help="number of particles (default 100)")
     parser.add_argument(
         "--motion",
-        choices=("features", "odometry"),
-        default="features",
-        help="proposal mean: the feature-based motion estimate (thesis) or the log's odometry",
+        choices=("features", "odometry", "fused"),
+        default="fused",
+        help="proposal mean: the feature-based motion (thesis), the odometry, or both fused",
     )
     parser.add_argument("--plot", type=Path, help="write a PNG of the map and trajectories")
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
@@ -58,7 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     from baselines.slam.fastslam import FastSlamConfig
     from baselines.slam.pipeline import run_fastslam
 
-    config = FastSlamConfig(particles=args.particles, motion=args.motion, seed=args.seed)
+    config = FastSlamConfig(
+        particles=args.particles, motion=args.motion, alpha=PROPOSAL[args.motion], seed=args.seed
+    )
     use_odometry = not args.no_odometry
     with tqdm(total=len(log), desc=log.name, unit="scan", disable=args.quiet) as bar:
         run = run_fastslam(log, config, use_odometry, progress=lambda done, total: bar.update(1))

@@ -217,6 +217,54 @@ def line_motion(
     return np.array([t[0], t[1], dc])
 
 
+def fused_motion(
+    prior: ArrayLike,
+    prior_std: tuple[float, float],
+    lines: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+    corners: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+) -> FloatArray:
+    """Motion from matched lines and corners together with an odometry prior, by weighted least squares.
+
+    The heading is the weighted circular mean of the matched lines' normal rotations and the
+    prior's; given it, the translation solves the stacked linear constraints of the lines
+    (``n_p . t = r_p - r_q``), the corners (``t = p - R(dc) q``) and the prior (``t = t_odo``).
+
+    Args:
+        prior: ``(3,)`` odometry increment ``(dx, dy, dc)`` [m, m, rad].
+        prior_std: ``(sigma_xy [m], sigma_c [rad])`` of the prior.
+        lines: ``(previous (n, 2), current (n, 2), current covariances (n, 2, 2))`` matched lines.
+        corners: ``(previous (c, 2), current (c, 2), current covariances (c, 2, 2))`` matched corners.
+
+    Returns:
+        ``(3,)`` increment ``(dx, dy, dc)``.
+    """
+    u = np.asarray(prior, dtype=float).reshape(3)
+    sxy, sc = prior_std
+    w_a = [1.0 / sc**2]
+    diffs = [0.0]
+    if lines is not None and len(lines[0]):
+        lp, lq, lc = lines
+        diffs.extend(wrap_angle(lp[:, 0] - lq[:, 0] - u[2]).tolist())
+        w_a.extend((1.0 / lc[:, 0, 0]).tolist())
+    wa, df = np.asarray(w_a), np.asarray(diffs)
+    dc = float(wrap_angle(u[2] + np.arctan2(wa @ np.sin(df), wa @ np.cos(df))))
+    rows, rhs, wts = [np.eye(2)], [u[:2]], [np.full(2, 1.0 / sxy**2)]
+    if lines is not None and len(lines[0]):
+        lp, lq, lc = lines
+        rows.append(np.stack([np.cos(lp[:, 0]), np.sin(lp[:, 0])], axis=1))
+        rhs.append(lp[:, 1] - lq[:, 1])
+        wts.append(1.0 / lc[:, 1, 1])
+    if corners is not None and len(corners[0]):
+        cp, cq, cc = corners
+        pred = cp - cq @ np.array([[np.cos(dc), np.sin(dc)], [-np.sin(dc), np.cos(dc)]])
+        rows.append(np.tile(np.eye(2), (len(cp), 1)))
+        rhs.append(pred.reshape(-1))
+        wts.append((1.0 / np.stack([cc[:, 0, 0], cc[:, 1, 1]], axis=1)).reshape(-1))
+    a, b, w = np.vstack(rows), np.concatenate(rhs), np.sqrt(np.concatenate(wts))
+    t, *_ = np.linalg.lstsq(a * w[:, None], b * w, rcond=None)
+    return np.array([t[0], t[1], dc])
+
+
 # --------------------------------------------------------------------------------------------
 # Configuration and per-type maps
 # --------------------------------------------------------------------------------------------
@@ -239,12 +287,18 @@ class FastSlamConfig:
             scans ago (0: keep everything).
         line_sigma: ``(sigma_alpha [rad], sigma_r [m])`` added to each measured line's
             covariance (model error: walls are not perfectly straight, the extractor is
-            overconfident, section 8.4).
+            overconfident: section 8.4 blames the duplicates in its map on this). The default
+            is what the Intel log needed (at (0.5 deg, 1 cm) and 2 cm its map doubled and its
+            drift grew fourfold).
         corner_sigma: Standard deviation added to each corner coordinate [m].
         match_sigma: ``(sigma_xy [m], sigma_c [rad])`` of the motion guess when matching one
             scan's features to the previous scan's.
         motion: ``"features"`` (the thesis: motion from the features, odometry only as the
-            guess and the fallback) or ``"odometry"`` (odometry as the proposal mean).
+            guess and the fallback), ``"odometry"`` (odometry as the proposal mean) or
+            ``"fused"`` (matched lines and corners and the odometry as a prior in one weighted
+            least-squares estimate, :func:`fused_motion`; the features alone without odometry).
+        odometry_std: ``(sigma_xy [m], sigma_c [rad])`` of the odometry increment per scan, the
+            prior's weight with ``motion="fused"``.
         seed: Seed of the particle filter's generator.
     """
 
@@ -256,10 +310,11 @@ class FastSlamConfig:
     merge_every: int = 10
     merge_confidence: float = 0.999
     prune_after: int = 20
-    line_sigma: tuple[float, float] = (np.deg2rad(0.5), 0.01)
-    corner_sigma: float = 0.02
+    line_sigma: tuple[float, float] = (np.deg2rad(2.0), 0.05)
+    corner_sigma: float = 0.05
     match_sigma: tuple[float, float] = (0.1, np.deg2rad(5.0))
-    motion: Literal["features", "odometry"] = "features"
+    motion: Literal["features", "odometry", "fused"] = "features"
+    odometry_std: tuple[float, float] = (0.05, 0.05)
     seed: int | None = 0
 
     def __post_init__(self) -> None:
@@ -271,8 +326,10 @@ class FastSlamConfig:
             raise ValueError(
                 f"FastSlamConfig: resample_fraction must be in (0, 1], got {self.resample_fraction}"
             )
-        if self.motion not in ("features", "odometry"):
-            raise ValueError(f"FastSlamConfig: motion must be 'features' or 'odometry', got {self.motion!r}")
+        if self.motion not in ("features", "odometry", "fused"):
+            raise ValueError(
+                f"FastSlamConfig: motion must be 'features', 'odometry' or 'fused', got {self.motion!r}"
+            )
         if self.merge_every < 0:
             raise ValueError(f"FastSlamConfig: merge_every must be >= 0, got {self.merge_every}")
 
@@ -490,6 +547,20 @@ class FastSlam:
             return odo
         sxy, sc = self.config.match_sigma
         estimate: FloatArray | None = None
+        if self.config.motion == "fused" and odo is not None:
+            g = odo
+            for _ in range(2):  # match with the odometry, then again with the first estimate
+                cp = self._match_corners(prev, cur, g, sxy, sc)
+                lp = self._match_lines(prev, cur, g, sxy, sc)
+                g = fused_motion(
+                    odo,
+                    self.config.odometry_std,
+                    (prev.lines[lp[:, 0]], cur.lines[lp[:, 1]], cur.line_cov[lp[:, 1]]),
+                    (prev.corners[cp[:, 0]], cur.corners[cp[:, 1]], cur.corner_cov[cp[:, 1]]),
+                )
+                sxy, sc = sxy / 4.0, sc / 4.0
+            self.last_motion_source = "fused"
+            return g
         for _ in range(2):  # match with the guess, then again with the first estimate
             g = guess if estimate is None else estimate
             pairs = self._match_corners(prev, cur, g, sxy, sc)
@@ -743,6 +814,7 @@ __all__ = [
     "corner_motion",
     "corners_to_world",
     "frame_from_features",
+    "fused_motion",
     "line_motion",
     "lines_to_world",
 ]

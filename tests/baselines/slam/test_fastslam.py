@@ -11,6 +11,7 @@ from baselines.slam.fastslam import (
     FastSlamConfig,
     FeatureFrame,
     corner_motion,
+    fused_motion,
     line_motion,
     lines_to_world,
 )
@@ -59,6 +60,25 @@ def test_line_motion_recovers_an_exact_motion_and_refuses_parallel_lines() -> No
     assert got is not None
     np.testing.assert_allclose(got, relative(a, b), atol=1e-12)
     assert line_motion(observe(a)[[0, 2]], observe(b)[[0, 2]]) is None  # two parallel walls
+
+
+def test_fused_motion_follows_exact_features_over_a_weak_prior_and_the_prior_alone() -> None:
+    _, lines, corners = hall_world()
+    a, b = np.array([1.0, 0.5, 0.2]), np.array([1.3, 0.4, 0.35])
+
+    def observe(pose: np.ndarray) -> np.ndarray:
+        al = lines[:, 0] - pose[2]
+        r = lines[:, 1] - (pose[0] * np.cos(lines[:, 0]) + pose[1] * np.sin(lines[:, 0]))
+        return np.stack([wrap_angle(np.where(r < 0, al + np.pi, al)), np.abs(r)], axis=1)
+
+    truth = relative(a, b)
+    lc = np.broadcast_to(np.diag([1e-6, 1e-6]), (len(lines), 2, 2))
+    cc = np.broadcast_to(np.eye(2) * 1e-6, (len(corners), 2, 2))
+    feats = (observe(a), observe(b), lc)
+    pts = (to_robot_frame(a, corners), to_robot_frame(b, corners), cc)
+    got = fused_motion(truth + np.array([0.2, -0.1, 0.05]), (10.0, 1.0), feats, pts)
+    np.testing.assert_allclose(got, truth, atol=1e-5)
+    np.testing.assert_allclose(fused_motion(truth, (0.1, 0.1)), truth, atol=1e-12)
 
 
 def test_lines_to_world_maps_points_on_the_line_and_its_jacobian() -> None:
@@ -130,7 +150,14 @@ def test_fastslam_beats_dead_reckoning_and_maps_the_hall(motion: str) -> None:
     run = simulate_features(rng, 120, odo_std, LINE_STD, CORNER_STD)
     # With odometry as the proposal mean, the proposal's additive noise is the odometry's own.
     alpha = (0.1, np.deg2rad(0.5), 0.1, 0.01) if motion == "features" else (0.0, odo_std[2], 0.0, odo_std[0])
-    cfg = FastSlamConfig(particles=30, motion=motion, alpha=alpha)  # type: ignore[arg-type]
+    # The simulated features have no model error: only a small inflation is needed.
+    cfg = FastSlamConfig(
+        particles=30,
+        motion=motion,  # type: ignore[arg-type]
+        alpha=alpha,
+        line_sigma=(np.deg2rad(0.5), 0.01),
+        corner_sigma=0.02,
+    )
     slam = FastSlam(cfg, initial_pose=run.poses[0])
     dr = run.poses[0].copy()
     for i, (lines, corners) in enumerate(run.frames):

@@ -21,18 +21,26 @@ def _local(poses: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_fastslam_on_simulated_scans_beats_dead_reckoning() -> None:
+@pytest.mark.parametrize("motion", ["features", "fused"])
+def test_fastslam_on_simulated_scans_beats_dead_reckoning(motion: str) -> None:
     log = simulate_scans(np.random.default_rng(0), 100, (0.01, 0.01, np.deg2rad(1.0)), 0.01)
     assert log.odometry is not None and log.reference is not None
-    run = run_fastslam(log, FastSlamConfig(particles=30))  # type: ignore[arg-type]
+    # Exact walls: no model error beyond a small inflation of the extractor's covariances.
+    cfg = FastSlamConfig(
+        particles=30,
+        motion=motion,  # type: ignore[arg-type]
+        line_sigma=(np.deg2rad(0.5), 0.01),
+        corner_sigma=0.02,
+        odometry_std=(0.02, np.deg2rad(1.5)),
+    )
+    run = run_fastslam(log, cfg)  # type: ignore[arg-type]
     est = run.trajectory[:, 1:]
     ref = _local(log.reference)
     err = np.linalg.norm(est[:, :2] - ref[:, :2], axis=1)
     dr = np.linalg.norm(_local(log.odometry)[:, :2] - ref[:, :2], axis=1)
     assert err[-1] < dr[-1] / 3.0, (err[-1], dr[-1])
-    rpe, rpe_odo = relative_translation_errors(est, ref), relative_translation_errors(log.odometry, ref)
-    assert rpe.mean() < rpe_odo.mean()
-    assert run.slam.last_motion_source in ("corners", "lines")
+    assert err.mean() < dr.mean() / 2.0
+    assert run.slam.last_motion_source in ("corners", "lines", "fused")
 
 
 def test_relative_translation_errors_of_a_shifted_copy_are_zero_and_of_a_scaled_one_exact() -> None:
