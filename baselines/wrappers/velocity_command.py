@@ -1,0 +1,283 @@
+"""Velocity and position commands for learned policies, flown by the thesis's outer loops.
+
+A policy that outputs sticks must learn attitude and height control before it can learn to
+navigate. These action wrappers let it output what the thesis's navigation layer gives its
+controllers instead, and close the loop below with the classical stack at the control rate:
+
+- :class:`OracleVelocityCommand`: the action is a velocity reference ``(v_x, v_y, v_z)`` [m/s] and
+  a yaw rate [rad/s], in NED or in the heading frame;
+- :class:`OraclePositionCommand`: the action is a position offset ``(dx, dy, dz)`` [m] from the
+  vehicle and a heading offset [rad] (a waypoint relative to where the vehicle is).
+
+Both are turned into sticks by :class:`baselines.control.stick.StickController`, the path the
+oracle agents take (:mod:`baselines.agents.waypoints`, :mod:`baselines.agents.hover`): for the
+quadrotor the RPT outer loop with integral (5.9)-(5.13) and the command generator (5.14) onto the
+stabilised vehicle's sticks (5.1)-(5.4); for the coaxial helicopter the RPT outer loops in body
+axes (4.58)-(4.63), the command generator (4.64) and the observer-based inner loop of section 4.5.
+
+State source. Closing the loop needs the vehicle's position, velocity, attitude and body rates.
+These wrappers read them from the ground truth ``info["state"]`` (hence "Oracle"): cheap and
+exact, which separates what the policy learns from the estimation error. A policy trained on
+them is not a sensor-only policy. The sensor-only estimator of the agents
+(:class:`baselines.estimation.wall_state.WallStateEstimator`) needs the known walls of a corner
+task and is not offered here.
+
+Velocity tracking. The RPT laws track a position, velocity and acceleration reference; a pure
+velocity command is given to them as a "carrot": the position reference starts at the vehicle and
+moves with the commanded velocity, ``p_r <- p_r + v_c dt``, with ``v_r = v_c`` as feed-forward,
+so that the integral action of (5.9) removes the steady velocity error. The carrot is kept within
+``max_lead`` [m] of the vehicle (so that a blocked vehicle does not wind up a large position error),
+and the heading reference within ``max_yaw_lead`` [rad] of the heading. A zero command therefore
+holds the position where the command became zero.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, Literal, SupportsFloat
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from baselines.agents.envinfo import airframe_name, control_dt
+from baselines.control.stick import CONTROLLER_KINDS, StickController, heading_rotation
+from baselines.geometry import wrap_angle
+from uav_envs.frames import FloatArray
+
+#: Frames an action can be given in.
+CommandFrame = Literal["ned", "heading"]
+FRAMES: tuple[str, ...] = ("ned", "heading")
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+def _state(info: Mapping[str, Any], who: str) -> Mapping[str, Any]:
+    st = info.get("state")
+    if not isinstance(st, Mapping) or not all(
+        k in st for k in ("position", "velocity", "euler", "body_rates")
+    ):
+        raise KeyError(
+            f"{who} reads the ground truth info['state'] (position, velocity, euler, body_rates); "
+            f"the environment's info has keys {sorted(info)}"
+        )
+    return st
+
+
+class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any]):
+    """Shared by the command wrappers: limits, frame, controller and the last ground truth."""
+
+    def __init__(
+        self,
+        env: gymnasium.Env[Any, Any],
+        scale: FloatArray,
+        frame: CommandFrame,
+        controller: str,
+    ) -> None:
+        super().__init__(env)
+        if frame not in FRAMES:
+            raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
+        if controller not in CONTROLLER_KINDS:
+            raise ValueError(f"controller must be one of {CONTROLLER_KINDS}, got {controller!r}")
+        inner = env.action_space
+        if not (isinstance(inner, spaces.Box) and inner.shape == (4,)):
+            raise ValueError(f"the environment's action space must be the four sticks Box(4,), got {inner}")
+        self.airframe = airframe_name(env)
+        self.dt = control_dt(env)
+        self.frame: CommandFrame = frame
+        self.controller_kind = controller
+        #: Physical value of an action of ``+1`` per component, shape ``(4,)``.
+        self.scale = np.asarray(scale, dtype=np.float64)
+        self.controller = StickController(self.airframe, self.dt, controller)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self._state: Mapping[str, Any] | None = None
+        #: Sticks sent to the environment at the last step, shape ``(4,)``.
+        self.last_sticks: FloatArray = np.zeros(4)
+
+    def _command(self, action: Any) -> FloatArray:
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (4,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"{type(self).__name__}: action must be 4 finite numbers, got {action!r}")
+        return np.clip(a, -1.0, 1.0) * self.scale
+
+    def _to_ned(self, xy: FloatArray, yaw: float) -> FloatArray:
+        """Horizontal vector from the action frame to NED."""
+        return xy if self.frame == "ned" else heading_rotation(yaw).T @ xy
+
+    def _on_reset(self, state: Mapping[str, Any]) -> None:
+        raise NotImplementedError
+
+    def _references(self, cmd: FloatArray, state: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, float]:
+        raise NotImplementedError
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment, the controller and the references (to the start pose)."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._state = _state(info, type(self).__name__)
+        self.controller.reset()
+        self._on_reset(self._state)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Turn the command into sticks from the last ground truth, then step the environment."""
+        if self._state is None:
+            raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
+        st = self._state
+        pr, vr, yaw_ref = self._references(self._command(action), st)
+        sticks = self.controller.command(
+            st["position"], st["velocity"], st["euler"], st["body_rates"], pr, vr, (0.0, 0.0), yaw_ref
+        )
+        self.last_sticks = sticks
+        obs, reward, terminated, truncated, info = self.env.step(sticks.astype(np.float32))
+        self._state = _state(info, type(self).__name__)
+        return obs, reward, terminated, truncated, info
+
+
+class OracleVelocityCommand(_OracleCommand):
+    """Action: a velocity reference and a yaw rate, tracked by the thesis's outer loop on ``info["state"]``.
+
+    The action is ``Box(-1, 1, (4,), float32)``: ``(v_x, v_y, v_z, r)`` as fractions of
+    ``(max_speed, max_speed, max_vertical_speed, max_yaw_rate)``. ``v_x, v_y`` are NED
+    (north, east) or, with ``frame="heading"``, forward and right of the heading; ``v_z`` is down
+    (NED) in both frames; ``r`` is the yaw rate [rad/s] (positive turns right, towards east).
+
+    Args:
+        env: An environment of the suite (four-stick action, ``info["state"]``).
+        max_speed: Horizontal speed of an action of ``1`` per axis [m/s].
+        max_vertical_speed: Vertical speed of an action of ``1`` [m/s].
+        max_yaw_rate: Yaw rate of an action of ``1`` [rad/s].
+        frame: ``"ned"`` or ``"heading"``.
+        max_lead: Largest distance of the moving position reference from the vehicle [m].
+        max_yaw_lead: Largest heading reference error [rad].
+        controller: ``"thesis"`` (the RPT loops) or ``"simple"``
+            (:class:`~baselines.control.stick.StickController`).
+
+    Raises:
+        ValueError: For a non-positive limit, an unknown frame or controller, or an environment
+            whose action is not the four sticks.
+
+    >>> import gymnasium, numpy as np, uav_envs
+    >>> env = OracleVelocityCommand(gymnasium.make("uav_envs/QuadHover-v0", laser=None, noise=False))
+    >>> env.action_space
+    Box(-1.0, 1.0, (4,), float32)
+    >>> obs, info = env.reset(seed=0)
+    >>> for _ in range(150):  # 3 s at 0.5 m/s north
+    ...     obs, reward, terminated, truncated, info = env.step(np.array([0.5, 0, 0, 0], np.float32))
+    >>> bool(abs(info["state"]["velocity"][0] - 0.5) < 0.1)
+    True
+    """
+
+    def __init__(
+        self,
+        env: gymnasium.Env[Any, Any],
+        max_speed: float = 1.0,
+        max_vertical_speed: float = 0.5,
+        max_yaw_rate: float = 1.0,
+        frame: CommandFrame = "ned",
+        max_lead: float = 0.5,
+        max_yaw_lead: float = 0.5,
+        controller: str = "thesis",
+    ) -> None:
+        scale = np.array(
+            [
+                _positive("max_speed", max_speed),
+                max_speed,
+                _positive("max_vertical_speed", max_vertical_speed),
+                _positive("max_yaw_rate", max_yaw_rate),
+            ]
+        )
+        super().__init__(env, scale, frame, controller)
+        self.max_lead = _positive("max_lead", max_lead)
+        self.max_yaw_lead = _positive("max_yaw_lead", max_yaw_lead)
+        #: NED position reference (the carrot) [m] and heading reference [rad].
+        self.position_ref: FloatArray = np.zeros(3)
+        self.yaw_ref = 0.0
+
+    def _on_reset(self, state: Mapping[str, Any]) -> None:
+        self.position_ref = np.asarray(state["position"], dtype=np.float64).copy()
+        self.yaw_ref = float(state["euler"][2])
+
+    def _references(self, cmd: FloatArray, state: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, float]:
+        p = np.asarray(state["position"], dtype=np.float64)
+        yaw = float(state["euler"][2])
+        v = np.concatenate([self._to_ned(cmd[:2], yaw), cmd[2:3]])
+        pr = self.position_ref + v * self.dt
+        lead = pr - p
+        dist = float(np.linalg.norm(lead))
+        if dist > self.max_lead:
+            pr = p + lead * (self.max_lead / dist)
+        e = wrap_angle(self.yaw_ref + float(cmd[3]) * self.dt - yaw)
+        e = float(np.clip(e, -self.max_yaw_lead, self.max_yaw_lead))
+        self.position_ref = pr
+        self.yaw_ref = wrap_angle(yaw + e)
+        return pr, v, self.yaw_ref
+
+
+class OraclePositionCommand(_OracleCommand):
+    """Action: a position offset from the vehicle and a heading offset (a relative waypoint).
+
+    The action is ``Box(-1, 1, (4,), float32)``: ``(dx, dy, dz, dpsi)`` as fractions of
+    ``(max_offset, max_offset, max_vertical_offset, max_yaw_offset)``; the reference of the
+    step is the vehicle's position plus the offset (horizontal part in NED or, with
+    ``frame="heading"``, forward and right; ``dz`` down), at rest, and its heading plus ``dpsi``.
+    Holding a waypoint means giving the offset to it at each step (it shrinks as the vehicle
+    approaches); an action of zero asks the vehicle to stop where it is.
+
+    Args:
+        env: An environment of the suite (four-stick action, ``info["state"]``).
+        max_offset: Horizontal offset of an action of ``1`` per axis [m].
+        max_vertical_offset: Vertical offset of an action of ``1`` [m].
+        max_yaw_offset: Heading offset of an action of ``1`` [rad].
+        frame: ``"ned"`` or ``"heading"``.
+        controller: ``"thesis"`` or ``"simple"``.
+
+    Raises:
+        ValueError: For a non-positive limit, an unknown frame or controller, or an environment
+            whose action is not the four sticks.
+
+    >>> import gymnasium, numpy as np, uav_envs
+    >>> env = OraclePositionCommand(gymnasium.make("uav_envs/QuadHover-v0", laser=None, noise=False))
+    >>> obs, info = env.reset(seed=0)
+    >>> goal = info["state"]["position"] + np.array([1.0, 0.0, 0.0])
+    >>> for _ in range(400):  # fly to 1 m north of the start
+    ...     a = np.clip((goal - info["state"]["position"]) / env.scale[:3], -1, 1)
+    ...     obs, reward, terminated, truncated, info = env.step(np.append(a, 0).astype(np.float32))
+    >>> bool(np.linalg.norm(goal - info["state"]["position"]) < 0.1)
+    True
+    """
+
+    def __init__(
+        self,
+        env: gymnasium.Env[Any, Any],
+        max_offset: float = 1.0,
+        max_vertical_offset: float = 0.5,
+        max_yaw_offset: float = math.pi / 4,
+        frame: CommandFrame = "ned",
+        controller: str = "thesis",
+    ) -> None:
+        scale = np.array(
+            [
+                _positive("max_offset", max_offset),
+                max_offset,
+                _positive("max_vertical_offset", max_vertical_offset),
+                _positive("max_yaw_offset", max_yaw_offset),
+            ]
+        )
+        super().__init__(env, scale, frame, controller)
+
+    def _on_reset(self, state: Mapping[str, Any]) -> None:
+        pass
+
+    def _references(self, cmd: FloatArray, state: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, float]:
+        p = np.asarray(state["position"], dtype=np.float64)
+        yaw = float(state["euler"][2])
+        pr = p + np.concatenate([self._to_ned(cmd[:2], yaw), cmd[2:3]])
+        return pr, np.zeros(3), wrap_angle(yaw + float(cmd[3]))
