@@ -1,0 +1,466 @@
+"""Planar localization against a known map of corners and walls (thesis section 9.2.1, Table 9.1).
+
+The thesis tracks the planar pose ``(x, y, psi)`` of the UAV frame by frame from one horizontal
+laser scan, under three assumptions: the scene is sparse lines and corners, the walls lie at
+multiples of a constant angle ``alpha`` (90 deg, 45 deg, ...), and the corners are known.
+
+1. **Features**: the scan is levelled with the IMU's roll and pitch, lines are extracted by
+   split-and-merge and corners taken where two lines meet
+   (:func:`baselines.features.extract_lines_from_points`, :func:`baselines.features.extract_corners`).
+2. **Heading**, eqs. (9.1)-(9.3): a wall seen at direction ``beta_l`` in the heading frame lies
+   at ``psi + beta_l = n alpha`` in the map, so ``delta psi = -((psi_{t-1} + beta_l) % alpha)``
+   with the symmetric remainder (9.2). The thesis uses the longest line; here the
+   inverse-variance mean deviation of the lines at least ``heading_min_length`` long that agree
+   with the longest one within ``heading_consensus`` (a piece of furniture off the wall grid or
+   a line fitted across an occlusion is left out).
+3. **Association**, eqs. (9.4)-(9.5): the observed corners are moved into the map with the new
+   heading and the previous position and paired with the nearest known corner of the same
+   convexity within ``corner_gate``.
+4. **Position**, eqs. (9.6)-(9.7): the increment is the weighted mean of the paired
+   displacements ``p_i - q_{j,m}``, ``w_j`` the inverse variance of the corner (nearer corners
+   are more precise). When fewer than ``min_corners`` corners pair, lines paired with known
+   walls (same direction, within ``wall_gate``, overlapping the wall) add one equation each,
+   ``n^T delta = e``, and the increment is the weighted least-squares solution of all of them;
+   with corners alone that solution is exactly (9.7).
+
+**Heading ambiguity.** (9.1) returns the deviation from the *nearest* multiple of ``alpha``, so
+a turn of more than ``alpha / 2`` between two scans is read as a turn of ``alpha`` less in the
+other direction, and nothing in the lines tells the two apart. The thesis relies on a 10 Hz
+scanner and gentle flight. Here a heading step larger than ``max_heading_step`` (default
+``alpha / 4``) is reported as :attr:`LocalizationResult.heading_ambiguous` and
+``heading_valid = False``; the localizer then also tries the headings one ``alpha`` either side
+and keeps the one whose corners pair best (most pairs, then the smallest residual), so the
+known corners can resolve the ambiguity, but the flag stays set for that scan. Passing the
+IMU's yaw (``yaw_imu``) predicts the heading by the yaw change since the last scan, so only the
+gyro's drift between two scans has to be within ``alpha / 2``.
+
+Pure numpy; takes no ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from baselines.features import (
+    Corner,
+    CornerConfig,
+    LineExtractionConfig,
+    LineSegment,
+    extract_corners,
+    extract_lines_from_points,
+    range_sigma,
+)
+from baselines.geometry import wrap_angle
+from uav_envs.frames import FloatArray, euler_to_rotation
+
+if TYPE_CHECKING:
+    from uav_envs.maps.model import FloorPlan
+
+
+def angle_remainder(a: ArrayLike, b: float) -> FloatArray:
+    """The symmetric remainder ``a % b`` of eq. (9.2): ``a mod b`` in ``[-b/2, b/2)`` [rad].
+
+    Args:
+        a: Angles [rad], any shape.
+        b: The constant angle ``alpha`` [rad], ``> 0``.
+    """
+    m = np.mod(np.asarray(a, dtype=np.float64), b)
+    return np.asarray(np.where(m < b / 2.0, m, m - b))
+
+
+@dataclass(frozen=True)
+class KnownMap:
+    """The known features the localizer matches against (Assumptions 2 and 3 of section 9.1).
+
+    Attributes:
+        corners: Known corners ``(x, y)`` in the map frame [m], shape ``(m, 2)``.
+        wall_angle: Walls lie at multiples of this angle [rad]; ``pi`` must be a multiple of it.
+        convex: Per corner, ``True`` if it sticks out into free space, shape ``(m,)``; ``None``
+            pairs corners of either kind.
+        walls: Known wall segments, end points ``(x, y)`` [m], shape ``(k, 2, 2)``; used only
+            when too few corners pair. ``None`` for none.
+    """
+
+    corners: FloatArray
+    wall_angle: float
+    convex: NDArray[np.bool_] | None = None
+    walls: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.corners, dtype=np.float64)
+        if c.ndim != 2 or c.shape[1] != 2 or not np.all(np.isfinite(c)):
+            raise ValueError(f"KnownMap: corners must be finite with shape (m, 2), got {c.shape}")
+        object.__setattr__(self, "corners", c)
+        if not (0.0 < self.wall_angle <= math.pi / 2):
+            raise ValueError(f"KnownMap: wall_angle must be in (0, pi/2] rad, got {self.wall_angle}")
+        k = math.pi / self.wall_angle
+        if abs(k - round(k)) > 1e-6:
+            raise ValueError(f"KnownMap: pi must be a multiple of wall_angle, got {self.wall_angle} rad")
+        if self.convex is not None:
+            v = np.asarray(self.convex, dtype=bool).reshape(-1)
+            if v.shape != (len(c),):
+                raise ValueError(f"KnownMap: convex must have shape ({len(c)},), got {v.shape}")
+            object.__setattr__(self, "convex", v)
+        if self.walls is not None:
+            w = np.asarray(self.walls, dtype=np.float64)
+            if w.ndim != 3 or w.shape[1:] != (2, 2):
+                raise ValueError(f"KnownMap: walls must have shape (k, 2, 2), got {w.shape}")
+            object.__setattr__(self, "walls", w)
+
+
+def known_map_from_plan(plan: FloorPlan, height: float = 1.0) -> KnownMap:
+    """Build a :class:`KnownMap` from a :class:`uav_envs.maps.FloorPlan` at the scan height.
+
+    Args:
+        plan: A floor plan (its ``corners``, ``wall_lines`` and ``wall_angle``).
+        height: Height of the laser's scan plane above the floor [m].
+    """
+    corners = np.asarray(plan.corners(height), dtype=np.float64)
+    walls = np.asarray(plan.wall_lines(height), dtype=np.float64)
+    return KnownMap(corners[:, :2], float(plan.wall_angle), corners[:, 2] > 0.0, walls)
+
+
+@dataclass(frozen=True)
+class PlanarLocalizerConfig:
+    """Settings of :class:`PlanarLocalizer`.
+
+    Attributes:
+        mount_rotation: Scanner-to-body rotation, shape ``(3, 3)``.
+        mount_position: Scanner origin in the body frame (FRD) [m], shape ``(3,)``.
+        max_range: Readings at or beyond are no return [m].
+        range_accuracy: Relative range noise of the scanner (1 % for the Hokuyo, Table 3.2).
+        heading_min_length: Shortest line used for the heading (9.1) [m] (Fig. 9.4: longer
+            lines give a better direction).
+        heading_consensus: Lines whose deviation (9.1) differs from the longest line's by more
+            are not averaged into the heading [rad].
+        heading_model_sigma: Direction error of a wall added to each line's (walls are not
+            exactly straight nor exactly at multiples of the angle) [rad].
+        max_heading_step: Larger heading steps between two scans are reported as ambiguous
+            [rad]; ``None`` for a quarter of the wall angle.
+        corner_gate: Largest distance of an observed corner from its known corner [m] (9.4).
+        min_corners: With fewer paired corners, lines paired with known walls are added.
+        wall_gate: Largest distance of an observed line from its known wall [m].
+        wall_angle_gate: Largest direction difference of a line from its known wall [rad].
+        model_sigma: Standard deviation added to every feature's position [m] (map error).
+        iterations: Rounds of association and increment per scan (the thesis does one).
+        line_config: Line extraction settings.
+        corner_config: Corner extraction settings.
+    """
+
+    mount_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
+    mount_position: FloatArray = field(default_factory=lambda: np.zeros(3))
+    max_range: float = 30.0
+    range_accuracy: float = 0.01
+    heading_min_length: float = 1.0
+    heading_consensus: float = math.radians(0.5)
+    heading_model_sigma: float = math.radians(0.05)
+    max_heading_step: float | None = None
+    corner_gate: float = 0.5
+    min_corners: int = 2
+    wall_gate: float = 0.3
+    wall_angle_gate: float = math.radians(5.0)
+    model_sigma: float = 0.01
+    iterations: int = 2
+    line_config: LineExtractionConfig = field(default_factory=LineExtractionConfig)
+    corner_config: CornerConfig = field(default_factory=CornerConfig)
+
+    def __post_init__(self) -> None:
+        checks = {
+            "mount_rotation": np.shape(self.mount_rotation) == (3, 3),
+            "mount_position": np.shape(self.mount_position) == (3,),
+            "max_range": self.max_range > 0.0,
+            "range_accuracy": self.range_accuracy > 0.0,
+            "heading_min_length": self.heading_min_length >= 0.0,
+            "heading_consensus": self.heading_consensus > 0.0,
+            "heading_model_sigma": self.heading_model_sigma >= 0.0,
+            "max_heading_step": self.max_heading_step is None or self.max_heading_step > 0.0,
+            "corner_gate": self.corner_gate > 0.0,
+            "min_corners": self.min_corners >= 0,
+            "wall_gate": self.wall_gate > 0.0,
+            "wall_angle_gate": self.wall_angle_gate > 0.0,
+            "model_sigma": self.model_sigma >= 0.0,
+            "iterations": self.iterations >= 1,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            raise ValueError(f"PlanarLocalizerConfig: invalid {', '.join(bad)}")
+
+
+@dataclass(frozen=True)
+class LocalizationResult:
+    """One scan's estimate.
+
+    Attributes:
+        pose: ``(x, y, yaw)`` of the CG in the map frame [m, m, rad], shape ``(3,)``.
+        covariance: Of ``pose``, shape ``(3, 3)`` (position from the paired features, heading
+            from the lines; infinite where not observed).
+        n_corners_matched: Corners paired with known corners.
+        n_walls_matched: Lines paired with known walls (0 unless corners were few).
+        heading_valid: A long line corrected the heading and the step was not ambiguous.
+        heading_ambiguous: The heading step exceeded ``max_heading_step``; see the module
+            docstring.
+        position_valid: The paired features fixed both position axes.
+    """
+
+    pose: FloatArray
+    covariance: FloatArray
+    n_corners_matched: int
+    n_walls_matched: int
+    heading_valid: bool
+    heading_ambiguous: bool
+    position_valid: bool
+
+
+@dataclass
+class _Fix:
+    delta: FloatArray
+    info: FloatArray
+    n_corners: int
+    n_walls: int
+    cost: float
+
+
+class PlanarLocalizer:
+    """Frame-by-frame planar pose tracking against a :class:`KnownMap`, section 9.2.1.
+
+    Args:
+        known: The known corners, walls and wall angle.
+        config: Settings (default :class:`PlanarLocalizerConfig`).
+    """
+
+    def __init__(self, known: KnownMap, config: PlanarLocalizerConfig | None = None) -> None:
+        self.known = known
+        self.config = config if config is not None else PlanarLocalizerConfig()
+        step = self.config.max_heading_step
+        self._max_step = known.wall_angle / 4.0 if step is None else step
+        self._pose = np.zeros(3)
+        self._yaw_imu: float | None = None
+        self._started = False
+
+    @property
+    def pose(self) -> FloatArray:
+        """Current ``(x, y, yaw)`` [m, m, rad], shape ``(3,)``."""
+        return self._pose.copy()
+
+    def reset(self, pose: ArrayLike) -> None:
+        """Start from a known pose (the thesis needs the initial state).
+
+        Args:
+            pose: ``(x, y, yaw)`` [m, m, rad], shape ``(3,)``.
+
+        Raises:
+            ValueError: If ``pose`` is not 3 finite numbers.
+        """
+        p = np.asarray(pose, dtype=np.float64).reshape(-1)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"PlanarLocalizer.reset: pose must be 3 finite numbers (x, y, yaw), got {p}")
+        self._pose = np.array([p[0], p[1], wrap_angle(float(p[2]))])
+        self._yaw_imu = None
+        self._started = True
+
+    # ------------------------------------------------------------------------------ features
+    def level_points(
+        self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
+    ) -> FloatArray:
+        """Valid returns in the heading frame (x forward, y right, level) [m], ``(k, 2)``, scan order."""
+        r = np.asarray(ranges, dtype=np.float64).reshape(-1)
+        a = np.asarray(beam_angles, dtype=np.float64).reshape(-1)
+        if r.shape != a.shape:
+            raise ValueError(f"PlanarLocalizer: ranges {r.shape} and beam_angles {a.shape} differ")
+        if not (math.isfinite(roll) and math.isfinite(pitch)):
+            raise ValueError(f"PlanarLocalizer: roll and pitch must be finite, got {roll}, {pitch}")
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(r) & (r > 0.0) & (r < self.config.max_range)
+        s = np.column_stack([r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok]), np.zeros(int(ok.sum()))])
+        body = s @ np.asarray(self.config.mount_rotation).T + np.asarray(self.config.mount_position)
+        return np.asarray((body @ euler_to_rotation(roll, pitch, 0.0).T)[:, :2])
+
+    def features(
+        self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float = 0.0, pitch: float = 0.0
+    ) -> tuple[list[LineSegment], list[Corner]]:
+        """Lines and corners of a levelled scan, in the heading frame (step 1)."""
+        pts = self.level_points(ranges, beam_angles, roll, pitch)
+        if len(pts) < self.config.line_config.min_points:
+            return [], []
+        sigma = range_sigma(np.hypot(pts[:, 0], pts[:, 1]), self.config.range_accuracy)
+        lines = extract_lines_from_points(pts, sigma, self.config.line_config)
+        return lines, extract_corners(lines, self.config.corner_config)
+
+    # ------------------------------------------------------------------------------- update
+    def update(
+        self,
+        ranges: ArrayLike,
+        beam_angles: ArrayLike,
+        roll: float = 0.0,
+        pitch: float = 0.0,
+        yaw_imu: float | None = None,
+    ) -> LocalizationResult:
+        """Track the pose over one scan, eqs. (9.1)-(9.7).
+
+        Args:
+            ranges: One scan [m], shape ``(n,)``; 0, non-finite or ``>= max_range`` is no return.
+            beam_angles: Beam angles in the scanner frame [rad], shape ``(n,)``, monotonic.
+            roll: IMU roll [rad].
+            pitch: IMU pitch [rad].
+            yaw_imu: IMU yaw [rad] (any offset); its change since the last scan predicts the
+                heading before (9.1).
+
+        Returns:
+            The new estimate (the localizer keeps it as the previous pose for the next scan).
+
+        Raises:
+            RuntimeError: Before :meth:`reset`.
+            ValueError: For mismatched or non-finite inputs.
+        """
+        if not self._started:
+            raise RuntimeError("PlanarLocalizer.update: call reset(pose) with the initial pose first")
+        cfg, known = self.config, self.known
+        lines, corners = self.features(ranges, beam_angles, roll, pitch)
+
+        # Heading prediction (gyro) and correction (9.1)-(9.3).
+        psi_pred = float(self._pose[2])
+        if yaw_imu is not None:
+            if not math.isfinite(yaw_imu):
+                raise ValueError(f"PlanarLocalizer.update: yaw_imu must be finite, got {yaw_imu}")
+            if self._yaw_imu is not None:
+                psi_pred += wrap_angle(yaw_imu - self._yaw_imu)
+            self._yaw_imu = float(yaw_imu)
+        long_lines = [ln for ln in lines if ln.length >= cfg.heading_min_length]
+        heading_var = math.inf
+        psi = psi_pred
+        ambiguous = False
+        if long_lines:
+            beta = np.array([ln.alpha + math.pi / 2.0 for ln in long_lines])  # line directions
+            length = np.array([ln.length for ln in long_lines])
+            dev = angle_remainder(psi_pred + beta, known.wall_angle)
+            # Average deviations about the longest line's, so +-alpha/2 wrap-around does not cancel.
+            ref = dev[int(np.argmax(length))]
+            dev = ref + angle_remainder(dev - ref, known.wall_angle)
+            # Lines that disagree with the longest one (a tilted piece, furniture) are left out.
+            inlier = np.abs(dev - ref) <= cfg.heading_consensus
+            var_alpha = np.array([ln.covariance[0, 0] for ln in long_lines])[inlier]
+            w = 1.0 / (np.maximum(var_alpha, 1e-12) + cfg.heading_model_sigma**2)
+            d_psi = -float(np.sum(w * dev[inlier]) / np.sum(w))
+            psi = psi_pred + d_psi
+            heading_var = float(1.0 / np.sum(w))
+            ambiguous = abs(d_psi) > self._max_step
+
+        # Association (9.4)-(9.5) and increment (9.6)-(9.7), about the chosen heading.
+        candidates = [psi]
+        if ambiguous:
+            candidates += [psi - known.wall_angle, psi + known.wall_angle]
+        best: tuple[float, FloatArray, _Fix] | None = None
+        for cand in candidates:
+            position = self._pose[:2].copy()
+            fix = _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
+            for _ in range(cfg.iterations):
+                fix = self._increment(position, cand, lines, corners)
+                position = position + fix.delta
+            key = (-fix.n_corners - fix.n_walls, fix.cost)
+            if best is None or key < (-best[2].n_corners - best[2].n_walls, best[2].cost):
+                best = (cand, position, fix)
+        assert best is not None
+        psi, position, fix = best
+        position_valid = bool(np.linalg.eigvalsh(fix.info)[0] > 1e-9)
+        cov = np.full((3, 3), 0.0)
+        cov[:2, :2] = np.linalg.inv(fix.info) if position_valid else np.diag([math.inf, math.inf])
+        cov[2, 2] = heading_var
+        self._pose = np.array([position[0], position[1], wrap_angle(psi)])
+        return LocalizationResult(
+            pose=self._pose.copy(),
+            covariance=cov,
+            n_corners_matched=fix.n_corners,
+            n_walls_matched=fix.n_walls,
+            heading_valid=bool(long_lines) and not ambiguous,
+            heading_ambiguous=ambiguous,
+            position_valid=position_valid,
+        )
+
+    def _increment(
+        self, position: FloatArray, psi: float, lines: list[LineSegment], corners: list[Corner]
+    ) -> _Fix:
+        """Pair features at ``(position, psi)`` and solve for the position increment."""
+        cfg, known = self.config, self.known
+        c, s = math.cos(psi), math.sin(psi)
+        rot = np.array([[c, -s], [s, c]])  # heading frame -> map, (9.5) for x forward, y right
+        rows: list[FloatArray] = []
+        rhs: list[float] = []
+        weights: list[float] = []
+        n_corners = 0
+        if corners and len(known.corners):
+            q_l = np.array([k.position for k in corners])
+            q_m = position + q_l @ rot.T  # (9.4)
+            d = np.linalg.norm(q_m[:, None, :] - known.corners[None, :, :], axis=2)
+            if known.convex is not None:
+                conv = np.array([k.convex for k in corners])
+                d = np.where(conv[:, None] == known.convex[None, :], d, np.inf)
+            nearest = np.argmin(d, axis=1)
+            used: set[int] = set()
+            for j in np.argsort(d[np.arange(len(corners)), nearest]):
+                i = int(nearest[j])
+                if d[j, i] > cfg.corner_gate or i in used:
+                    continue
+                used.add(i)
+                var = 0.5 * float(np.trace(corners[j].covariance)) + cfg.model_sigma**2
+                e = known.corners[i] - q_m[j]
+                rows += [np.array([1.0, 0.0]), np.array([0.0, 1.0])]
+                rhs += [float(e[0]), float(e[1])]
+                weights += [1.0 / var, 1.0 / var]
+                n_corners += 1
+        n_walls = 0
+        if n_corners < cfg.min_corners and known.walls is not None and len(known.walls):
+            for ln in lines:
+                n_m = rot @ ln.normal
+                off = float(n_m @ position) + ln.r  # n_m . p on the observed line
+                ends = position + ln.end_points @ rot.T
+                match = self._match_wall(n_m, off, ends)
+                if match is None:
+                    continue
+                e = match - off
+                var = float(ln.covariance[1, 1]) + cfg.model_sigma**2
+                rows.append(n_m)
+                rhs.append(e)
+                weights.append(1.0 / var)
+                n_walls += 1
+        if not rows:
+            return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
+        a = np.array(rows)
+        b = np.array(rhs)
+        w = np.array(weights)
+        info = (a * w[:, None]).T @ a
+        if np.linalg.eigvalsh(info)[0] <= 1e-9 * max(1.0, float(np.trace(info))):
+            # Only one direction observed: move along it (least-norm), report it unobserved.
+            delta = np.linalg.pinv(info) @ (a.T @ (w * b))
+            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, float(np.sum(w * b**2)))
+        delta = np.linalg.solve(info, a.T @ (w * b))  # (9.7) when all rows are corners
+        return _Fix(delta, info, n_corners, n_walls, float(np.sum(w * (b - a @ delta) ** 2)))
+
+    def _match_wall(self, n_m: FloatArray, off: float, ends: FloatArray) -> float | None:
+        """Offset ``n_m . p`` of the known wall an observed line pairs with, or ``None``."""
+        cfg = self.config
+        walls = self.known.walls
+        assert walls is not None
+        d = walls[:, 1] - walls[:, 0]
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = d / length[:, None]
+        normal = np.column_stack([d[:, 1], -d[:, 0]]) / length[:, None]
+        cos = normal @ n_m
+        ok = np.abs(cos) >= math.cos(cfg.wall_angle_gate)
+        sign = np.sign(cos)
+        wall_off = sign * np.einsum("ij,ij->i", normal, walls[:, 0])
+        ok &= np.abs(wall_off - off) <= cfg.wall_gate
+        # The observed piece must overlap the wall along it.
+        t0 = np.einsum("ij,ij->i", u, walls[:, 0])
+        t_obs = ends @ u.T  # (2, k)
+        lo, hi = np.min(t_obs, axis=0), np.max(t_obs, axis=0)
+        ok &= (hi > t0) & (lo < t0 + length)
+        if not np.any(ok):
+            return None
+        k = np.flatnonzero(ok)
+        best = k[int(np.argmin(np.abs(wall_off[k] - off)))]
+        return float(wall_off[best])

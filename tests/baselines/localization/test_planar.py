@@ -1,0 +1,173 @@
+"""Planar known-map localization (section 9.2.1) on analytic scans of segment rooms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.typing import ArrayLike, NDArray
+
+from baselines.localization.planar import (
+    KnownMap,
+    PlanarLocalizer,
+    PlanarLocalizerConfig,
+    angle_remainder,
+)
+
+FloatArray = NDArray[np.float64]
+#: UTM-30LX beams: 1081 over 270 deg (Table 3.2).
+ANGLES = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 1081)
+
+
+def cast(
+    segments: ArrayLike, pose: ArrayLike, angles: FloatArray = ANGLES, max_range: float = 30.0
+) -> FloatArray:
+    """Exact ranges from ``pose`` ``(x, y, yaw)`` to the nearest segment, 0 for no hit.
+
+    A beam at scanner angle ``a`` points along ``yaw + a`` in the map (x forward, y right, yaw
+    from x towards y, as the NED plane). Solves ``o + s u = p + v (q - p)``.
+    """
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 2)
+    x, y, yaw = np.asarray(pose, dtype=np.float64)
+    phi = yaw + angles
+    u = np.stack([np.cos(phi), np.sin(phi)], -1)[:, None, :]
+    a = seg[None, :, 0, :] - np.array([x, y])
+    e = seg[None, :, 1, :] - seg[None, :, 0, :]
+    den = u[..., 0] * e[..., 1] - u[..., 1] * e[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (a[..., 0] * e[..., 1] - a[..., 1] * e[..., 0]) / den
+        v = (a[..., 0] * u[..., 1] - a[..., 1] * u[..., 0]) / den
+    hit = (np.abs(den) > 1e-12) & (s > 1e-9) & (v >= 0.0) & (v <= 1.0)
+    s = np.where(hit, s, np.inf).min(axis=1)
+    return np.where(s <= max_range, s, 0.0)
+
+
+def polygon(vertices: ArrayLike) -> FloatArray:
+    """Closed polygon as segments, shape ``(n, 2, 2)``."""
+    c = np.asarray(vertices, dtype=np.float64)
+    return np.stack([c, np.roll(c, -1, axis=0)], axis=1)
+
+
+# An L-shaped room (8 x 6 m less a 3 x 2 m notch) and a 0.6 m square pillar.
+ROOM = np.array([[0.0, 0.0], [8.0, 0.0], [8.0, 4.0], [5.0, 4.0], [5.0, 6.0], [0.0, 6.0]])
+PILLAR = np.array([[2.5, 3.5], [3.1, 3.5], [3.1, 4.1], [2.5, 4.1]])
+SEGMENTS = np.concatenate([polygon(ROOM), polygon(PILLAR)])
+# Seen from inside, the room's vertices are concave except the notch's (5, 4); the pillar's convex.
+CORNERS = np.concatenate([ROOM, PILLAR])
+CONVEX = np.array([False, False, False, True, False, False, True, True, True, True])
+KNOWN = KnownMap(CORNERS, math.pi / 2, CONVEX, SEGMENTS)
+
+
+def noisy(ranges: FloatArray, rng: np.random.Generator, accuracy: float = 0.01) -> FloatArray:
+    return np.where(ranges > 0, ranges * (1.0 + accuracy * rng.standard_normal(ranges.shape)), 0.0)
+
+
+def test_angle_remainder_is_eq_9_2() -> None:
+    a = math.pi / 2
+    got = angle_remainder(np.array([0.1, 0.7, 1.5, -0.1, 2 * math.pi + 0.2]), a)
+    np.testing.assert_allclose(got, [0.1, 0.7, 1.5 - a, -0.1, 0.2], atol=1e-12)
+
+
+@pytest.mark.parametrize("truth", [(1.5, 1.2, 0.3), (6.5, 2.0, -2.0), (3.0, 5.0, 1.2)])
+def test_noise_free_scan_converges_to_the_true_pose(truth: tuple[float, float, float]) -> None:
+    loc = PlanarLocalizer(KNOWN)
+    loc.reset(np.add(truth, [0.2, -0.15, 0.08]))  # a small error, as after a 10 Hz frame
+    ranges = cast(SEGMENTS, truth)
+    for _ in range(3):
+        res = loc.update(ranges, ANGLES)
+    assert res.heading_valid and res.position_valid and not res.heading_ambiguous
+    assert res.n_corners_matched >= 2
+    np.testing.assert_allclose(res.pose[:2], truth[:2], atol=2e-3)
+    assert abs(math.remainder(res.pose[2] - truth[2], 2 * math.pi)) < math.radians(0.05)
+
+
+def test_noisy_scans_track_a_moving_pose_within_centimetres() -> None:
+    rng = np.random.default_rng(3)
+    loc = PlanarLocalizer(KNOWN)
+    start = np.array([1.5, 1.5, 0.0])
+    loc.reset(start)
+    errors = []
+    for k in range(40):  # 0.5 m/s and 20 deg/s at 10 Hz
+        truth = start + k * np.array([0.05, 0.03, math.radians(2.0)])
+        res = loc.update(noisy(cast(SEGMENTS, truth), rng), ANGLES)
+        assert res.position_valid
+        errors.append(np.r_[res.pose[:2] - truth[:2], math.remainder(res.pose[2] - truth[2], 2 * math.pi)])
+    e = np.array(errors)
+    rms = np.sqrt(np.mean(e**2, axis=0))
+    assert np.all(rms[:2] < 0.02) and rms[2] < math.radians(0.3), rms
+
+
+def test_rotation_beyond_half_the_wall_angle_is_reported() -> None:
+    # 0.6 alpha between two scans: (9.1) reads it as -0.4 alpha. Without the IMU the step is
+    # flagged; with the IMU's yaw change it is tracked.
+    truth0 = np.array([1.5, 1.2, 0.0])
+    truth1 = np.add(truth0, [0.0, 0.0, 0.6 * math.pi / 2])
+    loc = PlanarLocalizer(KNOWN)
+    loc.reset(truth0)
+    res = loc.update(cast(SEGMENTS, truth1), ANGLES)
+    assert res.heading_ambiguous and not res.heading_valid
+    # The candidate headings one alpha apart are tried; the corners pick the right one here.
+    assert abs(math.remainder(res.pose[2] - truth1[2], 2 * math.pi)) < math.radians(0.1)
+    # Without the corners to decide, the wrong multiple is kept, and still flagged.
+    lines_only = PlanarLocalizer(KnownMap(np.zeros((0, 2)), math.pi / 2))
+    lines_only.reset(truth0)
+    res = lines_only.update(cast(SEGMENTS, truth1), ANGLES)
+    assert res.heading_ambiguous and not res.heading_valid and not res.position_valid
+    assert abs(math.remainder(res.pose[2] - (truth1[2] - math.pi / 2), 2 * math.pi)) < math.radians(0.1)
+    # The IMU's yaw change predicts the turn; the lines then correct only the residual.
+    loc.reset(truth0)
+    loc.update(cast(SEGMENTS, truth0), ANGLES, yaw_imu=0.5)
+    res = loc.update(cast(SEGMENTS, truth1), ANGLES, yaw_imu=0.5 + 0.6 * math.pi / 2 + 0.01)
+    assert res.heading_valid and not res.heading_ambiguous
+    assert abs(math.remainder(res.pose[2] - truth1[2], 2 * math.pi)) < math.radians(0.1)
+
+
+def test_a_box_not_in_the_map_does_not_pull_the_estimate() -> None:
+    # A 1.0 x 0.6 m cabinet near the pose, 12 deg off the walls, absent from the known map: its
+    # convex corners lie more than the gate from every known convex corner, and its faces are
+    # shorter than the wall lines that set the heading.
+    c, s = math.cos(0.2), math.sin(0.2)
+    box = np.array([[0, 0], [1.0, 0], [1.0, 0.6], [0, 0.6]]) @ np.array([[c, s], [-s, c]]) + [5.5, 1.0]
+    scene = np.concatenate([SEGMENTS, polygon(box)])
+    rng = np.random.default_rng(5)
+    truth = np.array([4.0, 2.0, 0.1])
+    loc = PlanarLocalizer(KNOWN)
+    loc.reset(np.add(truth, [0.1, 0.1, 0.03]))
+    for _ in range(20):
+        res = loc.update(noisy(cast(scene, truth), rng), ANGLES)
+    assert res.position_valid
+    assert np.hypot(*(res.pose[:2] - truth[:2])) < 0.03
+    assert abs(res.pose[2] - truth[2]) < math.radians(0.5)
+
+
+def test_few_corners_fall_back_to_known_walls() -> None:
+    # A long corridor seen without any corner: the walls fix the cross-track position only.
+    walls = np.array([[[0.0, 0.0], [40.0, 0.0]], [[40.0, 2.0], [0.0, 2.0]]])
+    known = KnownMap(np.zeros((0, 2)), math.pi / 2, None, walls)
+    angles = np.linspace(-0.6, 0.6, 400) + math.pi / 2  # a narrow fan sideways
+    angles = np.concatenate([angles - math.pi, angles])[np.argsort(np.r_[angles - math.pi, angles])]
+    truth = np.array([20.0, 0.8, 0.0])
+    loc = PlanarLocalizer(known)
+    loc.reset(np.add(truth, [0.0, 0.1, 0.0]))
+    res = loc.update(cast(walls, truth, angles), angles)
+    assert res.n_corners_matched == 0 and res.n_walls_matched == 2
+    assert not res.position_valid  # along the corridor it is not observed
+    assert abs(res.pose[1] - truth[1]) < 2e-3
+
+
+def test_bad_input_is_named() -> None:
+    with pytest.raises(ValueError, match="wall_angle"):
+        KnownMap(CORNERS, 0.7)
+    with pytest.raises(ValueError, match="corners"):
+        KnownMap(np.zeros((3, 3)), math.pi / 2)
+    with pytest.raises(ValueError, match="corner_gate"):
+        PlanarLocalizerConfig(corner_gate=0.0)
+    loc = PlanarLocalizer(KNOWN)
+    with pytest.raises(RuntimeError, match="reset"):
+        loc.update(cast(SEGMENTS, (1, 1, 0)), ANGLES)
+    with pytest.raises(ValueError, match="pose"):
+        loc.reset([1.0, 2.0])
+    loc.reset([1.0, 1.0, 0.0])
+    with pytest.raises(ValueError, match="beam_angles"):
+        loc.update(np.ones(10), ANGLES)
