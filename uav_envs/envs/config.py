@@ -33,6 +33,16 @@ from uav_envs.vehicles.registry import airframe_equipment as _lookup_airframe
 
 #: Control rate of the thesis's flight computers [Hz] (section 3.6).
 DEFAULT_CONTROL_HZ = 50.0
+#: Range of ``control_hz`` [Hz]: one environment step lasts between 1 ms and 1 s.
+CONTROL_HZ_RANGE = (1.0, 1000.0)
+#: Highest ``physics_hz`` [Hz].
+MAX_PHYSICS_HZ = 10_000.0
+#: Most physics sub-steps per environment step (``physics_hz / control_hz``).
+MAX_SUBSTEPS = 1000
+#: Highest gust intensity ``wind`` [m/s] (a gale indoors; the gust model is not meant beyond it).
+MAX_WIND = 20.0
+#: Highest ``noise`` scale (times the hardware's nominal noise).
+MAX_NOISE = 100.0
 #: Domain randomisation used for ``domain_randomization=True``: +-10 % mass, +-20 % inertia,
 #: +-10 % actuator and inner-loop gains.
 DEFAULT_RANDOMIZATION = RandomizationBounds(mass=(0.9, 1.1), inertia=(0.8, 1.2), gains=(0.9, 1.1))
@@ -89,6 +99,20 @@ def _is_number(value: Any) -> bool:
     return not isinstance(value, bool) and isinstance(value, int | float | np.integer | np.floating)
 
 
+def _as_float(value: Any) -> float:
+    """``float(value)``, or NaN where it overflows (a huge integer)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.nan
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for messages."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[: limit - 3]}..."
+
+
 def check_rates(control_hz: Any, physics_hz: Any) -> tuple[float, float, int]:
     """Validate the control and physics rates.
 
@@ -100,13 +124,20 @@ def check_rates(control_hz: Any, physics_hz: Any) -> tuple[float, float, int]:
         ``(control_hz, physics_hz, substeps)`` with ``substeps = physics_hz / control_hz``.
 
     Raises:
-        EnvConfigError: If a rate is not a positive finite number, the physics rate is below the
-            control rate, or not an integer multiple of it (the message suggests the nearest).
+        EnvConfigError: If a rate is not a positive finite number, ``control_hz`` is outside
+            :data:`CONTROL_HZ_RANGE`, ``physics_hz`` is above :data:`MAX_PHYSICS_HZ`, the physics
+            rate is below the control rate, not an integer multiple of it (the message suggests
+            the nearest), or gives more than :data:`MAX_SUBSTEPS` sub-steps.
     """
     for name, value in (("control_hz", control_hz), ("physics_hz", physics_hz)):
-        if not _is_number(value) or not math.isfinite(float(value)) or float(value) <= 0.0:
-            raise EnvConfigError(f"{name} must be a positive finite number of Hz, got {value!r}")
+        if not _is_number(value) or not math.isfinite(_as_float(value)) or _as_float(value) <= 0.0:
+            raise EnvConfigError(f"{name} must be a positive finite number of Hz, got {_short(value)}")
     c, p = float(control_hz), float(physics_hz)
+    lo, hi = CONTROL_HZ_RANGE
+    if not lo <= c <= hi:
+        raise EnvConfigError(f"control_hz must be in [{lo:g}, {hi:g}] Hz, got {c:g}")
+    if p > MAX_PHYSICS_HZ:
+        raise EnvConfigError(f"physics_hz must be at most {MAX_PHYSICS_HZ:g} Hz, got {p:g}")
     ratio = p / c
     n = round(ratio)
     if n < 1:
@@ -120,32 +151,42 @@ def check_rates(control_hz: Any, physics_hz: Any) -> tuple[float, float, int]:
             f"physics_hz ({p:g}) must be an integer multiple of control_hz ({c:g}); "
             f"the nearest are {lower:g} and {upper:g} Hz"
         )
+    if n > MAX_SUBSTEPS:
+        raise EnvConfigError(
+            f"physics_hz / control_hz ({p:g} / {c:g}) gives {n} physics sub-steps per step; "
+            f"at most {MAX_SUBSTEPS} are allowed"
+        )
     return c, p, int(n)
 
 
 def noise_scale(noise: Any) -> float:
-    """Turn the ``noise`` keyword into a scale: ``False`` -> 0, ``True`` -> 1, a number >= 0 as is.
+    """Turn the ``noise`` keyword into a scale: ``False`` -> 0, ``True`` -> 1, a number in
+    ``[0, MAX_NOISE]`` as is.
 
     Raises:
         EnvConfigError: For anything else.
     """
     if isinstance(noise, bool | np.bool_):
         return 1.0 if noise else 0.0
-    if not _is_number(noise) or not math.isfinite(float(noise)) or float(noise) < 0.0:
-        raise EnvConfigError(f"noise must be True, False or a finite number >= 0, got {noise!r}")
+    if not _is_number(noise) or not 0.0 <= _as_float(noise) <= MAX_NOISE:
+        raise EnvConfigError(
+            f"noise must be True, False or a number in [0, {MAX_NOISE:g}], got {_short(noise)}"
+        )
     return float(noise)
 
 
 def wind_intensity(wind: Any) -> float:
-    """Validate the gust intensity [m/s] (0 turns the wind off).
+    """Validate the gust intensity [m/s] (0 turns the wind off), at most :data:`MAX_WIND`.
 
     Raises:
-        EnvConfigError: For a negative, non-finite or non-numeric value.
+        EnvConfigError: For a value outside ``[0, MAX_WIND]``, non-finite or non-numeric.
     """
     if wind is None or wind is False:
         return 0.0
-    if not _is_number(wind) or not math.isfinite(float(wind)) or float(wind) < 0.0:
-        raise EnvConfigError(f"wind must be a gust intensity >= 0 in m/s (0 for none), got {wind!r}")
+    if not _is_number(wind) or not 0.0 <= _as_float(wind) <= MAX_WIND:
+        raise EnvConfigError(
+            f"wind must be a gust intensity in [0, {MAX_WIND:g}] m/s (0 for none), got {_short(wind)}"
+        )
     return float(wind)
 
 
@@ -165,9 +206,14 @@ def randomization_bounds(value: Any) -> RandomizationBounds | None:
 __all__ = [
     "CAMERA_MOUNTS",
     "COMMON_DEFAULTS",
+    "CONTROL_HZ_RANGE",
     "DEFAULT",
     "DEFAULT_CONTROL_HZ",
     "DEFAULT_RANDOMIZATION",
+    "MAX_NOISE",
+    "MAX_PHYSICS_HZ",
+    "MAX_SUBSTEPS",
+    "MAX_WIND",
     "CommonKeywords",
     "EnvConfigError",
     "airframe_equipment",

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Self
 
@@ -39,6 +40,15 @@ class StickInputError(ValueError):
     """A stick input has the wrong shape or is not finite."""
 
 
+def _short(value: object, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for messages."""
+    try:
+        text = repr(value)
+    except ValueError:  # an integer too long to print
+        text = f"<{type(value).__name__} too long to print>"
+    return text if len(text) <= limit else f"{text[: limit - 3]}..."
+
+
 def validate_sticks(action: ArrayLike) -> tuple[FloatArray, int]:
     """Check and clip the four normalised stick inputs.
 
@@ -50,9 +60,26 @@ def validate_sticks(action: ArrayLike) -> tuple[FloatArray, int]:
         The inputs clipped to ``[-1, 1]`` (float64, shape ``(4,)``) and how many were clipped.
 
     Raises:
-        StickInputError: If the shape is not ``(4,)`` or a value is NaN or infinite.
+        StickInputError: If the input is not four real numbers (a string, a mapping, an object,
+            a complex number, an integer too large for a float), the shape is not ``(4,)``, or a
+            value is NaN or infinite.
     """
-    a = np.asarray(action, dtype=np.float64)
+    if isinstance(action, str | bytes | Mapping):
+        raise StickInputError(
+            f"stick input must be four numbers (ail, ele, thr, rud), got {type(action).__name__} "
+            f"{_short(action)}"
+        )
+    try:
+        raw = np.asarray(action)
+        complex_input = np.iscomplexobj(raw)
+        a = np.asarray(raw, dtype=np.float64) if not complex_input else raw
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise StickInputError(
+            f"stick input must be four finite numbers (ail, ele, thr, rud), got {type(action).__name__} "
+            f"{_short(action)} ({type(exc).__name__}: {str(exc)[:80]})"
+        ) from None
+    if complex_input:
+        raise StickInputError(f"stick input must be real numbers, got complex values {_short(action)}")
     if a.shape != (4,):
         raise StickInputError(f"stick input must have shape (4,) = (ail, ele, thr, rud), got shape {a.shape}")
     if not np.all(np.isfinite(a)):
