@@ -11,8 +11,9 @@ multiples of a constant angle ``alpha`` (90 deg, 45 deg, ...), and the corners a
    at ``psi + beta_l = n alpha`` in the map, so ``delta psi = -((psi_{t-1} + beta_l) % alpha)``
    with the symmetric remainder (9.2). The thesis uses the longest line; here the
    inverse-variance mean deviation of the lines at least ``heading_min_length`` long that agree
-   with the longest one within ``heading_consensus`` (a piece of furniture off the wall grid or
-   a line fitted across an occlusion is left out).
+   within ``heading_consensus`` with the deviation supported by the greatest total line length
+   (a piece of furniture off the wall grid, a line fitted across an occlusion or a row of
+   pillars is left out, even when it is the longest line).
 3. **Association**, eqs. (9.4)-(9.5): the observed corners are moved into the map with the new
    heading and the previous position and paired with the nearest known corner of the same
    convexity within ``corner_gate``.
@@ -136,8 +137,8 @@ class PlanarLocalizerConfig:
         range_accuracy: Relative range noise of the scanner (1 % for the Hokuyo, Table 3.2).
         heading_min_length: Shortest line used for the heading (9.1) [m] (Fig. 9.4: longer
             lines give a better direction).
-        heading_consensus: Lines whose deviation (9.1) differs from the longest line's by more
-            are not averaged into the heading [rad].
+        heading_consensus: Lines whose deviation (9.1) differs from the consensus by more are
+            not averaged into the heading [rad].
         heading_model_sigma: Direction error of a wall added to each line's (walls are not
             exactly straight nor exactly at multiples of the angle) [rad].
         max_heading_step: Larger heading steps between two scans are reported as ambiguous
@@ -338,10 +339,13 @@ class PlanarLocalizer:
             beta = np.array([ln.alpha + math.pi / 2.0 for ln in long_lines])  # line directions
             length = np.array([ln.length for ln in long_lines])
             dev = angle_remainder(psi_pred + beta, known.wall_angle)
-            # Average deviations about the longest line's, so +-alpha/2 wrap-around does not cancel.
-            ref = dev[int(np.argmax(length))]
+            # Consensus: the deviation agreed on by the greatest length of lines (the longest line
+            # alone, as in the thesis, can be a spurious one across pillars or furniture).
+            rel = angle_remainder(dev[None, :] - dev[:, None], known.wall_angle)
+            support = (np.abs(rel) <= cfg.heading_consensus) @ length
+            ref = dev[int(np.argmax(support + 1e-6 * length))]
+            # Average about it, so the +-alpha/2 wrap-around does not cancel; others are left out.
             dev = ref + angle_remainder(dev - ref, known.wall_angle)
-            # Lines that disagree with the longest one (a tilted piece, furniture) are left out.
             inlier = np.abs(dev - ref) <= cfg.heading_consensus
             var_alpha = np.array([ln.covariance[0, 0] for ln in long_lines])[inlier]
             w = 1.0 / (np.maximum(var_alpha, 1e-12) + cfg.heading_model_sigma**2)
