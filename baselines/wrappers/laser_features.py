@@ -6,13 +6,14 @@ A 1081-beam scan is a large, redundant input. :class:`LaserFeatures` replaces (o
 - ``"laser_sectors"``: the scan min-pooled over ``n_sectors`` contiguous sectors of beams, shape
   ``(n_sectors,)`` [m] (the nearest return in each sector; ``max_range`` for a sector with no
   return), the clearance a collision-avoiding policy needs;
-- optionally ``"laser_lines"`` ``(k_lines, 3)``: the ``k_lines`` longest lines
+- optionally ``"laser_lines"`` ``(3 k_lines,)``: the ``k_lines`` longest lines
   ``(alpha [rad], r [m], length [m])`` of :func:`baselines.features.extract_lines`
   (split-and-merge and the maximum-likelihood fit of section 8.3.2, (8.22)-(8.24)), and
-  ``"laser_corners"`` ``(k_corners, 4)``: ``(x [m], y [m], opening angle [rad], convex)`` of the
+  ``"laser_corners"`` ``(4 k_corners,)``: ``(x [m], y [m], opening angle [rad], convex)`` of the
   first ``k_corners`` corners of :func:`baselines.features.extract_corners` ((8.25)-(8.26)),
-  nearest first; both zero-padded, with ``"laser_lines_mask"`` and ``"laser_corners_mask"``
-  (``1`` for a real feature, ``0`` for padding).
+  nearest first; both flattened row by row (``reshape(k, 3)`` gives the table back; flat vectors
+  are what SB3's ``MultiInputPolicy`` expects) and zero-padded, with ``"laser_lines_mask"`` and
+  ``"laser_corners_mask"`` (``1`` for a real feature, ``0`` for padding).
 
 Everything is in the scanner's frame (beam angle ``0`` forward, positive towards its ``y`` axis).
 The features are recomputed at each step from the held scan; the laser samples at its own rate
@@ -61,7 +62,9 @@ def sector_minima(ranges: ArrayLike, starts: np.ndarray, max_range: float) -> Fl
     return np.asarray(np.minimum(m, max_range), dtype=np.float64)
 
 
-class LaserFeatures(gymnasium.ObservationWrapper[dict[str, Any], Any, dict[str, Any]]):
+class LaserFeatures(
+    gymnasium.ObservationWrapper[dict[str, Any], Any, dict[str, Any]], gymnasium.utils.RecordConstructorArgs
+):
     """Observation: the laser scan summarised as sector minima and, optionally, lines and corners.
 
     Args:
@@ -80,7 +83,7 @@ class LaserFeatures(gymnasium.ObservationWrapper[dict[str, Any], Any, dict[str, 
     >>> env = LaserFeatures(gymnasium.make("uav_envs/QuadHover-v0"), n_sectors=36, k_lines=4)
     >>> obs, info = env.reset(seed=0)
     >>> obs["laser_sectors"].shape, obs["laser_lines"].shape, "laser" in obs
-    ((36,), (4, 3), False)
+    ((36,), (12,), False)
     """
 
     def __init__(
@@ -91,7 +94,10 @@ class LaserFeatures(gymnasium.ObservationWrapper[dict[str, Any], Any, dict[str, 
         k_corners: int = 0,
         keep_laser: bool = False,
     ) -> None:
-        super().__init__(env)
+        gymnasium.utils.RecordConstructorArgs.__init__(
+            self, n_sectors=n_sectors, k_lines=k_lines, k_corners=k_corners, keep_laser=keep_laser
+        )
+        gymnasium.ObservationWrapper.__init__(self, env)
         space = env.observation_space
         if not (isinstance(space, spaces.Dict) and "laser" in space.spaces):
             raise ValueError(
@@ -122,12 +128,12 @@ class LaserFeatures(gymnasium.ObservationWrapper[dict[str, Any], Any, dict[str, 
             low = np.tile(np.array([-math.pi, 0.0, 0.0], np.float32), (self.k_lines, 1))
             top = np.array([math.pi, self.max_range, 2.0 * self.max_range], np.float32)
             high = np.tile(top, (self.k_lines, 1))
-            entries["laser_lines"] = spaces.Box(low, high, dtype=np.float32)
+            entries["laser_lines"] = spaces.Box(low.ravel(), high.ravel(), dtype=np.float32)
             entries["laser_lines_mask"] = spaces.MultiBinary(self.k_lines)
         if self.k_corners:
             low = np.tile(np.array([-big, -big, 0.0, 0.0], np.float32), (self.k_corners, 1))
             high = np.tile(np.array([big, big, math.pi, 1.0], np.float32), (self.k_corners, 1))
-            entries["laser_corners"] = spaces.Box(low, high, dtype=np.float32)
+            entries["laser_corners"] = spaces.Box(low.ravel(), high.ravel(), dtype=np.float32)
             entries["laser_corners_mask"] = spaces.MultiBinary(self.k_corners)
         self.observation_space = spaces.Dict(entries)
 
@@ -148,16 +154,16 @@ class LaserFeatures(gymnasium.ObservationWrapper[dict[str, Any], Any, dict[str, 
             ln = lines[i]
             table[row] = (ln.alpha, min(ln.r, self.max_range), min(ln.length, 2.0 * self.max_range))
             mask[row] = 1
-        out["laser_lines"], out["laser_lines_mask"] = table, mask
+        out["laser_lines"], out["laser_lines_mask"] = table.ravel(), mask
         if self.k_corners:
             corners = sorted(extract_corners(lines), key=lambda c: float(np.hypot(*c.position)))
             ctab = np.zeros((self.k_corners, 4), np.float32)
             cmask = np.zeros(self.k_corners, np.int8)
-            lim = float(self.observation_space["laser_corners"].high[0, 0])  # type: ignore[index]
+            lim = float(self.observation_space["laser_corners"].high[0])  # type: ignore[index]
             for row, c in enumerate(corners[: self.k_corners]):
                 ctab[row] = (*np.clip(c.position, -lim, lim), c.angle, float(c.convex))
                 cmask[row] = 1
-            out["laser_corners"], out["laser_corners_mask"] = ctab, cmask
+            out["laser_corners"], out["laser_corners_mask"] = ctab.ravel(), cmask
         return out
 
     def observation(self, observation: dict[str, Any]) -> dict[str, Any]:

@@ -70,7 +70,7 @@ def _state(info: Mapping[str, Any], who: str) -> Mapping[str, Any]:
     return st
 
 
-class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any]):
+class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
     """Shared by the command wrappers: limits, frame, controller and the last ground truth."""
 
     def __init__(
@@ -186,6 +186,16 @@ class OracleVelocityCommand(_OracleCommand):
         max_yaw_lead: float = 0.5,
         controller: str = "thesis",
     ) -> None:
+        gymnasium.utils.RecordConstructorArgs.__init__(
+            self,
+            max_speed=max_speed,
+            max_vertical_speed=max_vertical_speed,
+            max_yaw_rate=max_yaw_rate,
+            frame=frame,
+            max_lead=max_lead,
+            max_yaw_lead=max_yaw_lead,
+            controller=controller,
+        )
         scale = np.array(
             [
                 _positive("max_speed", max_speed),
@@ -226,16 +236,19 @@ class OraclePositionCommand(_OracleCommand):
 
     The action is ``Box(-1, 1, (4,), float32)``: ``(dx, dy, dz, dpsi)`` as fractions of
     ``(max_offset, max_offset, max_vertical_offset, max_yaw_offset)``; the reference of the
-    step is the vehicle's position plus the offset (horizontal part in NED or, with
-    ``frame="heading"``, forward and right; ``dz`` down), at rest, and its heading plus ``dpsi``.
-    Holding a waypoint means giving the offset to it at each step (it shrinks as the vehicle
-    approaches); an action of zero asks the vehicle to stop where it is.
+    step is the waypoint ``p + offset`` (horizontal part in NED or, with ``frame="heading"``,
+    forward and right; ``dz`` down) and the heading ``psi + dpsi``. The position reference of the
+    outer loop does not jump there: it moves towards the waypoint at ``max_speed`` at most, with
+    that motion as velocity feed-forward (a step to a far waypoint would otherwise wind up the
+    integral of (5.9) and overshoot). Holding a waypoint means giving the offset to it at each step
+    (it shrinks as the vehicle approaches); an action of zero brings the reference to the vehicle.
 
     Args:
         env: An environment of the suite (four-stick action, ``info["state"]``).
         max_offset: Horizontal offset of an action of ``1`` per axis [m].
         max_vertical_offset: Vertical offset of an action of ``1`` [m].
         max_yaw_offset: Heading offset of an action of ``1`` [rad].
+        max_speed: Largest speed of the position reference towards the waypoint [m/s].
         frame: ``"ned"`` or ``"heading"``.
         controller: ``"thesis"`` or ``"simple"``.
 
@@ -260,9 +273,19 @@ class OraclePositionCommand(_OracleCommand):
         max_offset: float = 1.0,
         max_vertical_offset: float = 0.5,
         max_yaw_offset: float = math.pi / 4,
+        max_speed: float = 0.5,
         frame: CommandFrame = "ned",
         controller: str = "thesis",
     ) -> None:
+        gymnasium.utils.RecordConstructorArgs.__init__(
+            self,
+            max_offset=max_offset,
+            max_vertical_offset=max_vertical_offset,
+            max_yaw_offset=max_yaw_offset,
+            max_speed=max_speed,
+            frame=frame,
+            controller=controller,
+        )
         scale = np.array(
             [
                 _positive("max_offset", max_offset),
@@ -272,12 +295,21 @@ class OraclePositionCommand(_OracleCommand):
             ]
         )
         super().__init__(env, scale, frame, controller)
+        self.max_speed = _positive("max_speed", max_speed)
+        #: NED position reference [m], moving towards the waypoint.
+        self.position_ref: FloatArray = np.zeros(3)
 
     def _on_reset(self, state: Mapping[str, Any]) -> None:
-        pass
+        self.position_ref = np.asarray(state["position"], dtype=np.float64).copy()
 
     def _references(self, cmd: FloatArray, state: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, float]:
         p = np.asarray(state["position"], dtype=np.float64)
         yaw = float(state["euler"][2])
-        pr = p + np.concatenate([self._to_ned(cmd[:2], yaw), cmd[2:3]])
-        return pr, np.zeros(3), wrap_angle(yaw + float(cmd[3]))
+        waypoint = p + np.concatenate([self._to_ned(cmd[:2], yaw), cmd[2:3]])
+        move = waypoint - self.position_ref
+        dist = float(np.linalg.norm(move))
+        reach = self.max_speed * self.dt
+        if dist > reach:
+            move *= reach / dist
+        self.position_ref = self.position_ref + move
+        return self.position_ref, move / self.dt, wrap_angle(yaw + float(cmd[3]))
