@@ -320,8 +320,29 @@ class PlanarLocalizer:
         """
         if not self._started:
             raise RuntimeError("PlanarLocalizer.update: call reset(pose) with the initial pose first")
-        cfg, known = self.config, self.known
         lines, corners = self.features(ranges, beam_angles, roll, pitch)
+        return self.update_features(lines, corners, yaw_imu)
+
+    def update_features(
+        self, lines: list[LineSegment], corners: list[Corner], yaw_imu: float | None = None
+    ) -> LocalizationResult:
+        """Steps 2-4 of :meth:`update` on features already extracted in the heading frame.
+
+        Args:
+            lines: Lines of the levelled scan (:meth:`features`).
+            corners: Their corners.
+            yaw_imu: As in :meth:`update`.
+
+        Returns:
+            The new estimate.
+
+        Raises:
+            RuntimeError: Before :meth:`reset`.
+            ValueError: For a non-finite ``yaw_imu``.
+        """
+        if not self._started:
+            raise RuntimeError("PlanarLocalizer.update: call reset(pose) with the initial pose first")
+        cfg, known = self.config, self.known
 
         # Heading prediction (gyro) and correction (9.1)-(9.3).
         psi_pred = float(self._pose[2])
