@@ -18,6 +18,7 @@ from baselines.agents.base import (
     run_agent_step,
 )
 from baselines.agents.registry import AGENTS, AgentSpec, agent_spec, default_agent, make_agent
+from baselines.agents.visual_hover import VisualHoverAgent, VisualHoverConfig
 
 __all__ = [
     "AGENTS",
@@ -26,6 +27,8 @@ __all__ = [
     "AgentSpec",
     "OracleAccessError",
     "SensorInfoView",
+    "VisualHoverAgent",
+    "VisualHoverConfig",
     "agent_spec",
     "default_agent",
     "info_view",

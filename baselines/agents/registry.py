@@ -17,6 +17,7 @@ import numpy as np
 from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.agents.hover import CornerHoverAgent, OracleHoverAgent, corner_heading, corner_walls
+from baselines.agents.visual_hover import VisualHoverAgent
 from baselines.agents.waypoints import WaypointAgent
 from baselines.control.stick import StickController
 
@@ -89,6 +90,18 @@ def _oracle_hover(env: Any, kind: str = "thesis") -> Agent:
         target,
         corner_heading(walls),
         controller=_controller(env, kind),
+    )
+
+
+def _visual_hover(env: Any, kind: str = "thesis") -> Agent:
+    envinfo.sensor(env, "camera")  # a clear error without the downward camera
+    plan = envinfo.plan(env)
+    name = getattr(envinfo.task(env), "goal_name", None)
+    if name not in plan.goals:
+        raise AgentError(f"the task names no goal of plan {plan.name!r} (goal_name={name!r})")
+    height = float(plan.goals[name][2])
+    return VisualHoverAgent(
+        envinfo.control_dt(env), envinfo.baro_p0(env), height, controller=_controller(env, kind)
     )
 
 
@@ -173,6 +186,15 @@ for _af, _prefix, _env, _ctl in (
         f"tracking of the rectangular waypoint path on the ground-truth state (section 5.6); {_ctl}",
         _waypoints,
     )
+_add(
+    "quadrotor-hover-vo",
+    "quadrotor",
+    "hover",
+    "sensors",
+    "uav_envs/QuadHover-v0",
+    f"position hold at the start on downward-camera visual odometry, IMU and barometer (6.1); {_THESIS_QUAD}",
+    _visual_hover,
+)
 _add(
     "coaxial-hover-sensors-lqr",
     "coaxial",
