@@ -5,7 +5,8 @@
   cost grows with the square of the state, the UKF's with its cube: section 8.2.4);
 - ``jcbb_ekf_200lm_ms``: the JCBB association of five observations against 200 landmarks;
 - ``fastslam_100p_intel_ms``: one FastSLAM update with 100 particles on a scan of the real Intel
-  log (180 beams; feature extraction excluded, timed apart as ``features_intel_ms``), taken over
+  log (180 beams, the odometry fused with the features as in ``python -m baselines.slam``; feature
+  extraction excluded, timed apart as ``features_intel_ms``), taken over
   the log's first 150 scans; absent when ``../shared/datasets`` is not there.
 
 Run on its own with ``python -m bench.slam_bench`` or with the others through ``uav-bench``.
@@ -78,7 +79,7 @@ def fastslam_intel_ms(particles: int, scans: int = 150) -> tuple[float, float] |
         feat_t.append(time.perf_counter() - t0)
     assert log.odometry is not None
     odo = odometry_increments(log.odometry)
-    slam = FastSlam(FastSlamConfig(particles=particles))
+    slam = FastSlam(FastSlamConfig(particles=particles, motion="fused", alpha=(0.0, 0.015, 0.0, 0.035)))
     times = []
     for k, frame in enumerate(frames):
         t0 = time.perf_counter()

@@ -6,7 +6,9 @@ log (:func:`baselines.datasets.read_log`), runs :func:`baselines.slam.pipeline.r
 writes the best particle's trajectory as a TUM file, renders the occupancy grid of the scans at
 the estimated poses with the feature map and the reference, and prints the ``evo`` scores
 (:func:`baselines.odometry.scoring.score`, the same as the odometry command's) of the estimate and
-of the log's raw odometry. A missing or unreadable log exits with status 2.
+of its motion prior: the log's raw odometry, or on a log without odometry (ACES) ICP laser
+odometry (:func:`baselines.odometry.laser_run.run_icp`) in its place. A missing or unreadable log
+exits with status 2.
 """
 
 from __future__ import annotations
@@ -48,6 +50,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
     parser.add_argument("--no-odometry", action="store_true", help="ignore the log's odometry")
+    parser.add_argument(
+        "--no-icp-prior",
+        action="store_true",
+        help="on a log without odometry, do not use ICP laser odometry as the motion prior",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the particle filter")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -72,6 +79,18 @@ def main(argv: list[str] | None = None) -> int:
         particles=args.particles, motion=args.motion, alpha=PROPOSAL[args.motion], seed=args.seed
     )
     use_odometry = not args.no_odometry
+    prior = "odometry" if (log.odometry is not None and use_odometry) else "none"
+    if log.odometry is None and use_odometry and not args.no_icp_prior:
+        # A laser-only log: ICP scan matching (chapter 6.2) stands in for the wheel odometry.
+        import dataclasses
+
+        from baselines.odometry.__main__ import HEADING_SEARCH
+        from baselines.odometry.icp import IcpConfig
+        from baselines.odometry.laser_run import run_icp
+
+        icp = run_icp(log, IcpConfig(heading_search=HEADING_SEARCH), use_odometry=False)
+        log = dataclasses.replace(log, odometry=icp.poses)
+        prior = "icp"
     with tqdm(total=len(log), desc=log.name, unit="scan", disable=args.quiet) as bar:
         run = run_fastslam(log, config, use_odometry, progress=lambda done, total: bar.update(1))
     times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
@@ -80,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         "scans": len(log),
         "particles": args.particles,
         "motion": args.motion,
+        "prior": prior,
         "slam_ms_per_scan": 1e3 * run.seconds_per_scan,
         "features_ms_per_scan": 1e3 * run.feature_seconds_per_scan,
         "resamples": run.slam.resamples,
@@ -95,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
 
         report["fastslam"] = score(times, poses, log.reference).as_dict()
         if log.odometry is not None:
-            report["odometry"] = score(times, log.odometry, log.reference).as_dict()
+            report[prior] = score(times, log.odometry, log.reference).as_dict()
         reference_local = compose(np.zeros(3), relative(log.reference[0], log.reference))
     if args.trajectory is not None:
         write_tum(args.trajectory, times, poses)
