@@ -1,0 +1,114 @@
+"""Every wrapper, alone and composed: both environment checkers, pickling, AsyncVectorEnv.
+
+The checkers are run on the wrapper itself (``env.unwrapped`` would not see it). Gymnasium's
+checker then warns once that the environment "is different from the unwrapped version", which is
+what a wrapper is; no other warning is allowed.
+"""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+from collections.abc import Callable
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import uav_envs  # noqa: F401  (registers the ids)
+from baselines.wrappers import LaserFeatures, OraclePositionCommand, OracleVelocityCommand
+
+
+def _velocity() -> gymnasium.Env:
+    return OracleVelocityCommand(gymnasium.make("uav_envs/CoaxialHover-v0"), frame="heading")
+
+
+def _position() -> gymnasium.Env:
+    return OraclePositionCommand(gymnasium.make("uav_envs/QuadHover-v0"))
+
+
+def _laser() -> gymnasium.Env:
+    return LaserFeatures(gymnasium.make("uav_envs/QuadHover-v0"), k_lines=3, k_corners=2)
+
+
+def _composed() -> gymnasium.Env:
+    return LaserFeatures(OracleVelocityCommand(gymnasium.make("uav_envs/QuadWaypoints-v0")), k_lines=2)
+
+
+FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
+    "velocity": _velocity,
+    "position": _position,
+    "laser": _laser,
+    "composed": _composed,
+}
+
+
+@pytest.fixture(params=list(FACTORIES))
+def make(request: pytest.FixtureRequest) -> Callable[[], gymnasium.Env]:
+    return FACTORIES[request.param]
+
+
+def _rollout(env: gymnasium.Env, n: int = 15) -> list[dict]:
+    obs, _ = env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    out = [obs]
+    for _ in range(n):
+        obs, *_ = env.step(rng.uniform(-0.5, 0.5, 4).astype(np.float32))
+        assert obs in env.observation_space
+        out.append(obs)
+    return out
+
+
+def test_gymnasium_checker_passes(make: Callable[[], gymnasium.Env]) -> None:
+    env = make()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env, skip_render_check=True)
+        messages = [str(w.message) for w in caught]
+        assert all("is different from the unwrapped version" in m for m in messages), messages
+    finally:
+        env.close()
+
+
+def test_sb3_checker_passes(make: Callable[[], gymnasium.Env]) -> None:
+    env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = make()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            env_checker.check_env(env, warn=True)
+        assert [str(w.message) for w in caught if issubclass(w.category, UserWarning)] == []
+    finally:
+        env.close()
+
+
+def test_pickled_wrapper_repeats_the_rollout(make: Callable[[], gymnasium.Env]) -> None:
+    env = make()
+    try:
+        ref = _rollout(env)
+        clone = pickle.loads(pickle.dumps(env))
+        try:
+            assert type(clone) is type(env)
+            got = _rollout(clone)
+            for a, b in zip(ref, got, strict=True):
+                assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+        finally:
+            clone.close()
+    finally:
+        env.close()
+
+
+@pytest.mark.slow
+def test_async_vector_env_with_two_workers() -> None:
+    envs = gymnasium.vector.AsyncVectorEnv([_composed] * 2)
+    try:
+        obs, _ = envs.reset(seed=[1, 2])
+        assert obs["laser_sectors"].shape == (2, 36)
+        for _ in range(5):
+            obs, reward, _, _, _ = envs.step(envs.action_space.sample())
+        assert reward.shape == (2,)
+        assert obs in envs.observation_space
+    finally:
+        envs.close()
