@@ -14,6 +14,18 @@ and runs on the observations alone:
 It prints the RMS error of the body-frame velocity against ``info["state"]``: of the raw method-2
 velocities (against the true mean velocity over each frame interval) and of the filter (against
 the true velocity at every step), and the RMS of the true velocity itself for scale.
+
+``--hold`` flies the optical-flow position hold instead (``quadrotor-hover-vo``, no laser, wind
+0.3 m/s, Figs. 6.22-6.29): the agent flies on its own estimate through
+:func:`baselines.agents.base.run_agent_step` and holds the point where it starts; the script
+prints, per seed, the RMS over the episode of the true horizontal distance from the true start
+position, its maximum, and the agent's final position error (estimate against the true
+displacement from the start).
+
+``--out-and-back`` flies the test of Fig. 6.19 in the ``corridor`` plan: the same agent flies
+15 m along the corridor and back on its estimate (the held point moves at 0.5 m/s, then the
+agent holds the start for 10 s), and the script prints the true end-point distance from the
+start as a percentage of the 30 m flown.
 """
 
 from __future__ import annotations
@@ -27,7 +39,9 @@ import gymnasium
 import numpy as np
 
 import uav_envs  # noqa: F401  (registers the environments)
+from baselines.agents.base import run_agent_step
 from baselines.agents.registry import make_agent
+from baselines.agents.visual_hover import VisualHoverAgent, start_offset
 from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_acceleration
 from baselines.odometry.optical_flow import OpticalFlowTracker
 from baselines.odometry.visual import DownwardVisualOdometry
@@ -104,12 +118,109 @@ def fly(seconds: float, seed: int) -> dict[str, np.ndarray]:
     }
 
 
+def _true_position(info: dict[str, Any]) -> np.ndarray:
+    return np.asarray(info["state"]["position"], dtype=np.float64)
+
+
+def hold(seconds: float, seed: int) -> dict[str, Any]:
+    """Fly the optical-flow position hold and measure the true drift from the start."""
+    steps = round(seconds * 50)
+    env = gymnasium.make(
+        "uav_envs/QuadHover-v0", camera="down", laser=None, wind=0.3, max_episode_steps=steps + 1
+    )
+    agent = make_agent("quadrotor-hover-vo", env)
+    assert isinstance(agent, VisualHoverAgent)
+    obs, info = env.reset(seed=seed)
+    agent.reset(seed=seed)
+    start = _true_position(info)
+    drift: list[np.ndarray] = []
+    crashed = ""
+    for _ in range(steps):
+        obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
+        drift.append(_true_position(info)[:2] - start[:2])
+        if terminated or truncated:
+            crashed = str(info.get("crash_reason") or "") if terminated else ""
+            break
+    env.close()
+    d = np.linalg.norm(np.array(drift), axis=1)
+    return {
+        "seconds": len(drift) / 50.0,
+        "rms": float(np.sqrt(np.mean(d**2))),
+        "max": float(d.max()),
+        "final_est_err": float(np.linalg.norm(agent.position[:2] - drift[-1])),
+        "valid": agent.n_valid,
+        "frames": agent.n_frames,
+        "crash": crashed,
+    }
+
+
+def out_and_back(
+    seed: int, distance: float = 15.0, speed: float = 0.5, rest: float = 10.0
+) -> dict[str, float]:
+    """Fly ``distance`` along the corridor and back on the estimate (Fig. 6.19); the true end-point error."""
+    leg = distance / speed
+    seconds = 2.0 + 2.0 * leg + rest
+    steps = round(seconds * 50)
+    env = gymnasium.make(
+        "uav_envs/QuadHover-v0", camera="down", laser=None, floor_plan="corridor", max_episode_steps=steps + 1
+    )
+    task: Any = env.unwrapped.task  # type: ignore[attr-defined]
+    task.start_name, task.goal_name = "default", "far_end"  # the corridor's start pose and goal
+    agent = make_agent("quadrotor-hover-vo", env)
+    assert isinstance(agent, VisualHoverAgent)
+    obs, info = env.reset(seed=seed)
+    agent.reset(seed=seed)
+    start = _true_position(info)
+    furthest = 0.0
+    for k in range(steps):
+        t = k / 50.0 - 2.0  # 2 s of hover first
+        s = min(max(t, 0.0), leg) * speed - min(max(t - leg, 0.0), leg) * speed
+        start_offset(agent, [s, 0.0])
+        obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
+        furthest = max(furthest, float(np.linalg.norm(_true_position(info)[:2] - start[:2])))
+        if terminated or truncated:
+            break
+    env.close()
+    end = float(np.linalg.norm(_true_position(info)[:2] - start[:2]))
+    return {
+        "furthest": furthest,
+        "end": end,
+        "percent": 100.0 * end / (2.0 * distance),
+        "terminated": float(terminated),
+        "seconds": (k + 1) / 50.0,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     """Fly, then print the RMS figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated flight time [s]")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seeds", type=int, nargs="*", default=None, help="several seeds (--hold)")
+    parser.add_argument("--hold", action="store_true", help="fly the optical-flow position hold")
+    parser.add_argument("--out-and-back", action="store_true", help="fly 15 m out and back (Fig. 6.19)")
     args = parser.parse_args(argv)
+    seeds = args.seeds if args.seeds else [args.seed]
+    if args.hold:
+        print(f"quadrotor-hover-vo, QuadHover-v0, camera down, no laser, wind 0.3 m/s, {args.seconds:g} s")
+        for seed in seeds:
+            res = hold(args.seconds, seed)
+            crash = f"; crash {res['crash']}" if res["crash"] else ""
+            print(
+                f"seed {seed}: {res['seconds']:.1f} s, horizontal drift from the start "
+                f"RMS {res['rms']:.3f} m, max {res['max']:.3f} m; final estimate error "
+                f"{res['final_est_err']:.3f} m; method 2 valid {res['valid']} of {res['frames']}{crash}"
+            )
+        return 0
+    if args.out_and_back:
+        for seed in seeds:
+            ob = out_and_back(seed)
+            print(
+                f"seed {seed}: corridor out and back 2 x 15 m, {ob['seconds']:.1f} s"
+                f"{' (terminated)' if ob['terminated'] else ''}: furthest {ob['furthest']:.2f} m, "
+                f"end point {ob['end']:.3f} m from the start = {ob['percent']:.2f} % of the distance flown"
+            )
+        return 0
     r = fly(args.seconds, args.seed)
     n_valid, n_frames = (int(x) for x in r["counts"])
     fmt = "({:.3f}, {:.3f}, {:.3f}) m/s"
