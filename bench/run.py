@@ -28,6 +28,7 @@ SUITES = (
     "bench.slam_bench",
     "bench.features_bench",
     "bench.icp_bench",
+    "bench.wrappers_bench",
     "bench.localization_bench",
 )
 

@@ -16,8 +16,12 @@ A 1081-beam scan is a large, redundant input. :class:`LaserFeatures` replaces (o
   ``"laser_corners_mask"`` (``1`` for a real feature, ``0`` for padding).
 
 Everything is in the scanner's frame (beam angle ``0`` forward, positive towards its ``y`` axis).
-The features are recomputed at each step from the held scan; the laser samples at its own rate
-(``info["sample_time"]["laser"]``), so they change when the scan does.
+The laser samples at its own rate and the environment holds the scan in between
+(``info["sample_time"]["laser"]``); the features are recomputed only when the scan changes.
+
+Cost (``bench/wrappers_bench.py``, ``docs/wrappers.md``): the sector minima are a small fraction of
+an environment step; the line extraction of a 1081-beam scan costs several environment steps,
+which is why lines and corners are off by default.
 """
 
 from __future__ import annotations
@@ -136,6 +140,8 @@ class LaserFeatures(
             entries["laser_corners"] = spaces.Box(low.ravel(), high.ravel(), dtype=np.float32)
             entries["laser_corners_mask"] = spaces.MultiBinary(self.k_corners)
         self.observation_space = spaces.Dict(entries)
+        self._last_scan: np.ndarray | None = None
+        self._last_features: dict[str, np.ndarray] = {}
 
     def features(self, ranges: ArrayLike) -> dict[str, np.ndarray]:
         """The summary entries of one scan (``ranges`` [m], shape ``(n_beams,)``, ``0`` = no return)."""
@@ -169,5 +175,9 @@ class LaserFeatures(
     def observation(self, observation: dict[str, Any]) -> dict[str, Any]:
         """The observation with the laser entry summarised (and dropped unless ``keep_laser``)."""
         obs = {k: v for k, v in observation.items() if k != "laser" or self.keep_laser}
-        obs.update(self.features(observation["laser"]))
+        scan = np.asarray(observation["laser"])
+        if self._last_scan is None or not np.array_equal(scan, self._last_scan):
+            self._last_features = self.features(scan)
+            self._last_scan = scan.copy()
+        obs.update({k: v.copy() for k, v in self._last_features.items()})
         return obs
