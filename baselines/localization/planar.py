@@ -16,7 +16,9 @@ multiples of a constant angle ``alpha`` (90 deg, 45 deg, ...), and the corners a
    pillars is left out, even when it is the longest line).
 3. **Association**, eqs. (9.4)-(9.5): the observed corners are moved into the map with the new
    heading and the previous position and paired with the nearest known corner of the same
-   convexity within ``corner_gate``.
+   convexity within ``corner_gate``. Further rounds (``iterations``) pair again from the new
+   position and keep only pairs within the chi-square gate of the corner's covariance: a
+   feature corner misplaced by an occlusion or a window reveal is rejected there.
 4. **Position**, eqs. (9.6)-(9.7): the increment is the weighted mean of the paired
    displacements ``p_i - q_{j,m}``, ``w_j`` the inverse variance of the corner (nearer corners
    are more precise). When fewer than ``min_corners`` corners pair, lines paired with known
@@ -148,7 +150,10 @@ class PlanarLocalizerConfig:
         wall_gate: Largest distance of an observed line from its known wall [m].
         wall_angle_gate: Largest direction difference of a line from its known wall [rad].
         model_sigma: Standard deviation added to every feature's position [m] (map error).
-        iterations: Rounds of association and increment per scan (the thesis does one).
+        refine_gate: Chi-square gate (2 degrees of freedom, default 99.9 %) on a corner pair's
+            displacement in the rounds after the first.
+        iterations: Rounds of association and increment per scan (the thesis does one, with
+            the distance gate; the later rounds use the chi-square gate too).
         line_config: Line extraction settings.
         corner_config: Corner extraction settings.
     """
@@ -166,7 +171,8 @@ class PlanarLocalizerConfig:
     wall_gate: float = 0.3
     wall_angle_gate: float = math.radians(5.0)
     model_sigma: float = 0.01
-    iterations: int = 2
+    refine_gate: float = 13.8
+    iterations: int = 3
     line_config: LineExtractionConfig = field(default_factory=LineExtractionConfig)
     corner_config: CornerConfig = field(default_factory=CornerConfig)
 
@@ -185,6 +191,7 @@ class PlanarLocalizerConfig:
             "wall_gate": self.wall_gate > 0.0,
             "wall_angle_gate": self.wall_angle_gate > 0.0,
             "model_sigma": self.model_sigma >= 0.0,
+            "refine_gate": self.refine_gate > 0.0,
             "iterations": self.iterations >= 1,
         }
         bad = [name for name, ok in checks.items() if not ok]
@@ -239,6 +246,17 @@ class PlanarLocalizer:
         self.config = config if config is not None else PlanarLocalizerConfig()
         step = self.config.max_heading_step
         self._max_step = known.wall_angle / 4.0 if step is None else step
+        self._walls: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        self._wall_offsets = np.zeros(0)
+        if known.walls is not None and len(known.walls):
+            d = known.walls[:, 1] - known.walls[:, 0]
+            length = np.hypot(d[:, 0], d[:, 1])
+            if np.any(length <= 0.0):
+                raise ValueError("PlanarLocalizer: every known wall needs two distinct end points")
+            u = d / length[:, None]
+            normal = np.column_stack([u[:, 1], -u[:, 0]])
+            self._walls = (normal, u, np.einsum("ij,ij->i", u, known.walls[:, 0]), length)
+            self._wall_offsets = np.einsum("ij,ij->i", normal, known.walls[:, 0])
         self._pose = np.zeros(3)
         self._yaw_imu: float | None = None
         self._started = False
@@ -376,6 +394,7 @@ class PlanarLocalizer:
             ambiguous = abs(d_psi) > self._max_step
 
         # Association (9.4)-(9.5) and increment (9.6)-(9.7), about the chosen heading.
+        obs = _Observed.build(lines, corners, cfg.model_sigma)
         candidates = [psi]
         if ambiguous:
             candidates += [psi - known.wall_angle, psi + known.wall_angle]
@@ -383,8 +402,8 @@ class PlanarLocalizer:
         for cand in candidates:
             position = self._pose[:2].copy()
             fix = _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
-            for _ in range(cfg.iterations):
-                fix = self._increment(position, cand, lines, corners)
+            for it in range(cfg.iterations):
+                fix = self._increment(position, cand, obs, refine=it > 0)
                 position = position + fix.delta
             key = (-fix.n_corners - fix.n_walls, fix.cost)
             if best is None or key < (-best[2].n_corners - best[2].n_walls, best[2].cost):
@@ -406,57 +425,69 @@ class PlanarLocalizer:
             position_valid=position_valid,
         )
 
-    def _increment(
-        self, position: FloatArray, psi: float, lines: list[LineSegment], corners: list[Corner]
-    ) -> _Fix:
+    def _increment(self, position: FloatArray, psi: float, obs: _Observed, refine: bool) -> _Fix:
         """Pair features at ``(position, psi)`` and solve for the position increment."""
         cfg, known = self.config, self.known
         c, s = math.cos(psi), math.sin(psi)
         rot = np.array([[c, -s], [s, c]])  # heading frame -> map, (9.5) for x forward, y right
-        rows: list[FloatArray] = []
-        rhs: list[float] = []
-        weights: list[float] = []
+        a_rows: list[FloatArray] = []
+        b_rows: list[FloatArray] = []
+        w_rows: list[FloatArray] = []
         n_corners = 0
-        if corners and len(known.corners):
-            q_l = np.array([k.position for k in corners])
-            q_m = position + q_l @ rot.T  # (9.4)
-            d = np.linalg.norm(q_m[:, None, :] - known.corners[None, :, :], axis=2)
+        if len(obs.corners) and len(known.corners):
+            q_m = position + obs.corners @ rot.T  # (9.4)
+            diff = known.corners[None, :, :] - q_m[:, None, :]
+            d = np.hypot(diff[..., 0], diff[..., 1])
             if known.convex is not None:
-                conv = np.array([k.convex for k in corners])
-                d = np.where(conv[:, None] == known.convex[None, :], d, np.inf)
+                d = np.where(obs.convex[:, None] == known.convex[None, :], d, np.inf)
+            if refine:
+                # Once the first increment removed the motion, a pair must also pass the
+                # chi-square gate of its corner covariance plus the model error.
+                cov = obs.corner_cov[:, None, :, :] + cfg.model_sigma**2 * np.eye(2)
+                m2 = np.einsum("jki,jkil,jkl->jk", diff, np.linalg.inv(cov), diff)
+                d = np.where(m2 <= cfg.refine_gate, d, np.inf)
             nearest = np.argmin(d, axis=1)
-            used: set[int] = set()
-            for j in np.argsort(d[np.arange(len(corners)), nearest]):
-                i = int(nearest[j])
-                if d[j, i] > cfg.corner_gate or i in used:
-                    continue
-                used.add(i)
-                var = 0.5 * float(np.trace(corners[j].covariance)) + cfg.model_sigma**2
-                e = known.corners[i] - q_m[j]
-                rows += [np.array([1.0, 0.0]), np.array([0.0, 1.0])]
-                rhs += [float(e[0]), float(e[1])]
-                weights += [1.0 / var, 1.0 / var]
-                n_corners += 1
+            dist = d[np.arange(len(nearest)), nearest]
+            order = np.argsort(dist)
+            order = order[dist[order] <= cfg.corner_gate]
+            # One observed corner per known corner: the nearest.
+            _, first = np.unique(nearest[order], return_index=True)
+            j = order[first]
+            n_corners = len(j)
+            if n_corners:
+                e = diff[j, nearest[j]]  # p_i - q_{j,m}
+                w = 1.0 / obs.corner_var[j]
+                a_rows.append(np.tile(np.eye(2), (n_corners, 1)))
+                b_rows.append(e.reshape(-1))
+                w_rows.append(np.repeat(w, 2))
         n_walls = 0
-        if n_corners < cfg.min_corners and known.walls is not None and len(known.walls):
-            for ln in lines:
-                n_m = rot @ ln.normal
-                off = float(n_m @ position) + ln.r  # n_m . p on the observed line
-                ends = position + ln.end_points @ rot.T
-                match = self._match_wall(n_m, off, ends)
-                if match is None:
-                    continue
-                e = match - off
-                var = float(ln.covariance[1, 1]) + cfg.model_sigma**2
-                rows.append(n_m)
-                rhs.append(e)
-                weights.append(1.0 / var)
-                n_walls += 1
-        if not rows:
+        if n_corners < cfg.min_corners and self._walls is not None and len(obs.normals):
+            n_m = obs.normals @ rot.T  # (L, 2)
+            off = n_m @ position + obs.r  # n_m . p on each observed line
+            ends = position + obs.ends @ rot.T  # (L, 2, 2)
+            normal, u, t0, length = self._walls
+            cos = n_m @ normal.T  # (L, K)
+            wall_off = np.sign(cos) * self._wall_offsets[None, :]
+            t_obs = np.einsum("lej,kj->lek", ends, u)  # (L, 2, K)
+            ok = (
+                (np.abs(cos) >= math.cos(cfg.wall_angle_gate))
+                & (np.abs(wall_off - off[:, None]) <= cfg.wall_gate)
+                & (t_obs.max(axis=1) > t0[None, :])
+                & (t_obs.min(axis=1) < (t0 + length)[None, :])
+            )
+            err = np.where(ok, np.abs(wall_off - off[:, None]), np.inf)
+            best = np.argmin(err, axis=1)
+            hit = np.isfinite(err[np.arange(len(best)), best])
+            n_walls = int(hit.sum())
+            if n_walls:
+                a_rows.append(n_m[hit])
+                b_rows.append(wall_off[hit, best[hit]] - off[hit])
+                w_rows.append(1.0 / obs.line_var[hit])
+        if not a_rows:
             return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
-        a = np.array(rows)
-        b = np.array(rhs)
-        w = np.array(weights)
+        a = np.concatenate(a_rows)
+        b = np.concatenate(b_rows)
+        w = np.concatenate(w_rows)
         info = (a * w[:, None]).T @ a
         if np.linalg.eigvalsh(info)[0] <= 1e-9 * max(1.0, float(np.trace(info))):
             # Only one direction observed: move along it (least-norm), report it unobserved.
@@ -465,27 +496,30 @@ class PlanarLocalizer:
         delta = np.linalg.solve(info, a.T @ (w * b))  # (9.7) when all rows are corners
         return _Fix(delta, info, n_corners, n_walls, float(np.sum(w * (b - a @ delta) ** 2)))
 
-    def _match_wall(self, n_m: FloatArray, off: float, ends: FloatArray) -> float | None:
-        """Offset ``n_m . p`` of the known wall an observed line pairs with, or ``None``."""
-        cfg = self.config
-        walls = self.known.walls
-        assert walls is not None
-        d = walls[:, 1] - walls[:, 0]
-        length = np.hypot(d[:, 0], d[:, 1])
-        u = d / length[:, None]
-        normal = np.column_stack([d[:, 1], -d[:, 0]]) / length[:, None]
-        cos = normal @ n_m
-        ok = np.abs(cos) >= math.cos(cfg.wall_angle_gate)
-        sign = np.sign(cos)
-        wall_off = sign * np.einsum("ij,ij->i", normal, walls[:, 0])
-        ok &= np.abs(wall_off - off) <= cfg.wall_gate
-        # The observed piece must overlap the wall along it.
-        t0 = np.einsum("ij,ij->i", u, walls[:, 0])
-        t_obs = ends @ u.T  # (2, k)
-        lo, hi = np.min(t_obs, axis=0), np.max(t_obs, axis=0)
-        ok &= (hi > t0) & (lo < t0 + length)
-        if not np.any(ok):
-            return None
-        k = np.flatnonzero(ok)
-        best = k[int(np.argmin(np.abs(wall_off[k] - off)))]
-        return float(wall_off[best])
+
+@dataclass(frozen=True)
+class _Observed:
+    """One scan's features as arrays, heading frame."""
+
+    corners: FloatArray  # (k, 2)
+    convex: NDArray[np.bool_]  # (k,)
+    corner_var: FloatArray  # (k,) position variance per axis [m^2]
+    corner_cov: FloatArray  # (k, 2, 2) [m^2]
+    normals: FloatArray  # (L, 2)
+    r: FloatArray  # (L,)
+    ends: FloatArray  # (L, 2, 2)
+    line_var: FloatArray  # (L,) [m^2]
+
+    @staticmethod
+    def build(lines: list[LineSegment], corners: list[Corner], model_sigma: float) -> _Observed:
+        k, n = len(corners), len(lines)
+        return _Observed(
+            corners=np.array([c.position for c in corners]).reshape(k, 2),
+            convex=np.array([c.convex for c in corners], dtype=bool),
+            corner_var=np.array([0.5 * np.trace(c.covariance) for c in corners]).reshape(k) + model_sigma**2,
+            corner_cov=np.array([c.covariance for c in corners]).reshape(k, 2, 2),
+            normals=np.array([ln.normal for ln in lines]).reshape(n, 2),
+            r=np.array([ln.r for ln in lines]).reshape(n),
+            ends=np.array([ln.end_points for ln in lines]).reshape(n, 2, 2),
+            line_var=np.array([ln.covariance[1, 1] for ln in lines]).reshape(n) + model_sigma**2,
+        )
