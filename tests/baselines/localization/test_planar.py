@@ -171,3 +171,28 @@ def test_bad_input_is_named() -> None:
     loc.reset([1.0, 1.0, 0.0])
     with pytest.raises(ValueError, match="beam_angles"):
         loc.update(np.ones(10), ANGLES)
+
+
+def test_the_longest_line_off_the_wall_grid_does_not_set_the_heading() -> None:
+    # Four room corners with 1.5 m arms and a 6 m board at 24 deg, the longest line seen; the
+    # thesis's longest-line rule would turn the heading by 24 deg, the consensus of the arms not.
+    vertices = np.array([[3.0, 3.0], [3.0, -3.0], [-3.0, 3.0], [-3.0, -3.0]])
+    arms = np.array(
+        [[[x, y], [x - 1.5 * np.sign(x), y]] for x, y in vertices]
+        + [[[x, y], [x, y - 1.5 * np.sign(y)]] for x, y in vertices]
+    )
+    board = np.array([[[4.0, -2.0], [9.5, 0.5]]])
+    known = KnownMap(vertices, math.pi / 2, np.zeros(4, dtype=bool), arms)
+    truth = np.array([0.0, 0.0, 0.05])
+    scene = np.concatenate([arms, board])
+    loc = PlanarLocalizer(known)
+    lines, _ = loc.features(cast(scene, truth), ANGLES)
+    longest = max(lines, key=lambda ln: ln.length)
+    # Its normal in the map is the board's: perpendicular to (5.5, 2.5).
+    assert abs(math.remainder(longest.alpha + truth[2] - math.atan2(-5.5, 2.5), math.pi)) < 0.01
+    loc.reset(np.add(truth, [0.05, -0.05, 0.02]))
+    for _ in range(3):
+        res = loc.update(cast(scene, truth), ANGLES)
+    assert res.heading_valid and res.position_valid
+    assert abs(res.pose[2] - truth[2]) < math.radians(0.05)
+    np.testing.assert_allclose(res.pose[:2], truth[:2], atol=5e-3)
