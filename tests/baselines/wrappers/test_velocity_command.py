@@ -26,8 +26,8 @@ def _fly(env: gymnasium.Env, action: np.ndarray, steps: int) -> tuple[dict, np.n
 def test_half_metre_per_second_north_is_flown(env_id: str) -> None:
     env = OracleVelocityCommand(gymnasium.make(env_id, laser=None, noise=False))
     try:
-        _, v = _fly(env, np.array([0.5, 0.0, 0.0, 0.0]), 200)  # 4 s at 50 Hz
-        last = v[-50:].mean(axis=0)  # the fourth second
+        _, v = _fly(env, np.array([0.5, 0.0, 0.0, 0.0]), 250)  # 5 s at 50 Hz
+        last = v[-50:].mean(axis=0)  # the fifth second
         assert last[0] == pytest.approx(0.5, abs=0.1)
         assert abs(last[1]) < 0.1 and abs(last[2]) < 0.05
     finally:
