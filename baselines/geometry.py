@@ -29,6 +29,15 @@ def wrap_angle(angle: float) -> float:
     return math.remainder(angle, 2.0 * math.pi)
 
 
+def wrap_angles(angle: ArrayLike) -> FloatArray:
+    """Angles of any shape wrapped to ``[-pi, pi)`` [rad], as float64 of the input's shape.
+
+    The array form of :func:`wrap_angle` (which is the faster call for one float).
+    """
+    a = np.asarray(angle, dtype=np.float64)
+    return np.asarray((a + np.pi) % (2.0 * np.pi) - np.pi, dtype=np.float64)
+
+
 def scan_points(
     ranges: ArrayLike,
     angles: ArrayLike,

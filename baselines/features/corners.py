@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.features.lines import FloatArray, LineSegment
-from baselines.features.merge import wrap_angle
+from baselines.geometry import wrap_angles
 
 
 @dataclass(frozen=True)
@@ -191,9 +191,9 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
         dirs.append(np.where(flip[:, None], -u, u))
     th1 = np.arctan2(dirs[0][:, 1], dirs[0][:, 0])
     th2 = np.arctan2(dirs[1][:, 1], dirs[1][:, 0])
-    turn = wrap_angle(th2 - th1)
+    turn = wrap_angles(th2 - th1)
     sign = np.where(turn >= 0.0, 1.0, -1.0)
-    direction = wrap_angle(th1 + 0.5 * turn)
+    direction = wrap_angles(th1 + 0.5 * turn)
     # Concave iff the scanner (the origin) is inside the wedge: -c = s d1 + t d2 with s, t > 0
     # (Cramer's rule on the 2 x 2 system).
     det = dirs[0][:, 0] * dirs[1][:, 1] - dirs[0][:, 1] * dirs[1][:, 0]

@@ -25,17 +25,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
+from baselines.geometry import wrap_angles
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 #: Default gate: the 99.9 % quantile of the chi-square distribution with 2 degrees of freedom.
 DEFAULT_MERGE_GATE: float = float(chi2.ppf(0.999, 2))
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Angles wrapped to ``[-pi, pi)`` [rad], same shape as ``angle``."""
-    a = np.asarray(angle, dtype=np.float64)
-    return np.asarray((a + np.pi) % (2.0 * np.pi) - np.pi)
 
 
 def line_difference(mu_1: ArrayLike, mu_2: ArrayLike) -> FloatArray:
@@ -48,7 +44,7 @@ def line_difference(mu_1: ArrayLike, mu_2: ArrayLike) -> FloatArray:
     a = np.asarray(mu_1, dtype=np.float64)
     b = np.asarray(mu_2, dtype=np.float64)
     d = b - a
-    d[..., 0] = wrap_angle(d[..., 0])
+    d[..., 0] = wrap_angles(d[..., 0])
     return d
 
 
@@ -104,7 +100,7 @@ def fuse_lines(
     m2 = m1 + line_difference(m1, mu_2)  # the second angle unwrapped next to the first
     cov = np.linalg.inv(i1 + i2)
     mu = cov @ (i1 @ m1 + i2 @ m2)
-    mu[0] = float(wrap_angle(mu[0]))
+    mu[0] = float(wrap_angles(mu[0]))
     return mu, np.asarray(cov, dtype=np.float64)
 
 

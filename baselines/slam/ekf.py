@@ -37,6 +37,7 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints
 from numpy.typing import ArrayLike, NDArray
 
+from baselines.geometry import wrap_angles
 from baselines.slam.association import (
     CONFIDENCE,
     Hypothesis,
@@ -45,7 +46,7 @@ from baselines.slam.association import (
     jcbb,
     nearest_neighbour,
 )
-from baselines.slam.geometry import rotation, wrap_angle
+from baselines.slam.geometry import rotation
 
 FloatArray = NDArray[np.float64]
 Association = Literal["known", "nn", "jcbb"]
@@ -234,7 +235,7 @@ class _Base:
         k = np.linalg.solve(s, pht.T).T  # K = P H^T S^-1 (step 4)
         self.x = self.x + k @ (obs.reshape(-1) - zhat)  # step 5
         if self.pose_dim == 3:
-            self.x[2] = float(wrap_angle(self.x[2]))
+            self.x[2] = float(wrap_angles(self.x[2]))
         self.P = self.P - k @ pht.T  # step 6: (I - K H) P = P - K (P H^T)^T
         self.P = 0.5 * (self.P + self.P.T)
 
@@ -306,7 +307,7 @@ class KfSlam(_Base):
         if heading is not None:
             self.heading = float(heading)
         elif len(d) == 3:
-            self.heading = float(wrap_angle(self.heading + d[2]))
+            self.heading = float(wrap_angles(self.heading + d[2]))
 
 
 @dataclass
@@ -358,7 +359,7 @@ class EkfSlam(_Base):
         v[:2, :2] = rotation(th)  # Jacobian of g w.r.t. u
         self.x[0] += c * d[0] - s * d[1]
         self.x[1] += s * d[0] + c * d[1]
-        self.x[2] = float(wrap_angle(th + d[2]))
+        self.x[2] = float(wrap_angles(th + d[2]))
         self.P[:3, :] = g @ self.P[:3, :]
         self.P[:, :3] = self.P[:, :3] @ g.T
         self.P[:3, :3] += v @ q @ v.T
@@ -422,7 +423,7 @@ class UkfSlam(EkfSlam):
         moved[:, 2] += d[2]
         mean = _weighted_mean(moved, wm)  # step 4, (8.20)
         dev = moved - mean
-        dev[:, 2] = wrap_angle(dev[:, 2])
+        dev[:, 2] = wrap_angles(dev[:, 2])
         p_new = (wc[:, None] * dev).T @ dev  # step 5, (8.21)
         v = np.eye(3)
         v[:2, :2] = rotation(float(mean[2]))
@@ -446,18 +447,18 @@ class UkfSlam(EkfSlam):
             r[2 * a : 2 * a + 2, 2 * a : 2 * a + 2] = cov[a]
         s_mat = (wc[:, None] * dz).T @ dz + r  # step 9
         dx_ = chi - self.x
-        dx_[:, 2] = wrap_angle(dx_[:, 2])
+        dx_[:, 2] = wrap_angles(dx_[:, 2])
         pxz = (wc[:, None] * dx_).T @ dz  # step 10
         k = np.linalg.solve(s_mat, pxz.T).T  # step 11
         self.x = self.x + k @ (obs.reshape(-1) - zhat)  # step 12
-        self.x[2] = float(wrap_angle(self.x[2]))
+        self.x[2] = float(wrap_angles(self.x[2]))
         self.P = self.P - k @ s_mat @ k.T  # step 13
         self.P = 0.5 * (self.P + self.P.T)
 
 
 def _residual(a: FloatArray, b: FloatArray) -> FloatArray:
     out = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    out[2] = float(wrap_angle(out[2]))
+    out[2] = float(wrap_angles(out[2]))
     return out
 
 

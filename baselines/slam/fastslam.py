@@ -46,8 +46,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from baselines.features import Corner, LineSegment
+from baselines.geometry import wrap_angles
 from baselines.slam.association import chi2_gate, jcbb_independent
-from baselines.slam.geometry import compose, wrap_angle
+from baselines.slam.geometry import compose
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -127,7 +128,7 @@ def lines_to_world(pose: FloatArray, lines: FloatArray, cov: FloatArray) -> tupl
     jac[..., 0, 0] = 1.0
     jac[..., 1, 0] = sign * dr_da
     jac[..., 1, 1] = sign
-    out = np.stack([wrap_angle(a + np.where(r < 0.0, np.pi, 0.0)), np.abs(r)], axis=-1)
+    out = np.stack([wrap_angles(a + np.where(r < 0.0, np.pi, 0.0)), np.abs(r)], axis=-1)
     return out, _sandwich2(jac, cov[None])
 
 
@@ -205,7 +206,7 @@ def line_motion(
         return None
     w_a = np.ones(len(p)) if cov is None else 1.0 / np.asarray(cov, dtype=float)[:, 0, 0]
     w_r = np.ones(len(p)) if cov is None else 1.0 / np.asarray(cov, dtype=float)[:, 1, 1]
-    diff = wrap_angle(p[:, 0] - q[:, 0])
+    diff = wrap_angles(p[:, 0] - q[:, 0])
     dc = float(np.arctan2(w_a @ np.sin(diff), w_a @ np.cos(diff)))
     normals = np.stack([np.cos(p[:, 0]), np.sin(p[:, 0])], axis=1)
     a = normals * np.sqrt(w_r)[:, None]
@@ -244,10 +245,10 @@ def fused_motion(
     diffs = [0.0]
     if lines is not None and len(lines[0]):
         lp, lq, lc = lines
-        diffs.extend(wrap_angle(lp[:, 0] - lq[:, 0] - u[2]).tolist())
+        diffs.extend(wrap_angles(lp[:, 0] - lq[:, 0] - u[2]).tolist())
         w_a.extend((1.0 / lc[:, 0, 0]).tolist())
     wa, df = np.asarray(w_a), np.asarray(diffs)
-    dc = float(wrap_angle(u[2] + np.arctan2(wa @ np.sin(df), wa @ np.cos(df))))
+    dc = float(wrap_angles(u[2] + np.arctan2(wa @ np.sin(df), wa @ np.cos(df))))
     rows, rhs, wts = [np.eye(2)], [u[:2]], [np.full(2, 1.0 / sxy**2)]
     if lines is not None and len(lines[0]):
         lp, lq, lc = lines
@@ -355,7 +356,7 @@ class _FeatureMap:
     def residual(self, a: FloatArray, b: FloatArray) -> FloatArray:
         d = a - b
         if self.angular:
-            d[..., 0] = wrap_angle(d[..., 0])
+            d[..., 0] = wrap_angles(d[..., 0])
         return d
 
     def reserve(self, needed: int) -> None:
@@ -608,7 +609,7 @@ class FastSlam:
         q, qc = lines_to_world(guess[None], cur.lines, cur.line_cov)
         s = prev.line_cov[None, :] + (qc[0] + np.diag([sc**2, sxy**2]))[:, None]
         v = q[0][:, None, :] - prev.lines[None, :, :]
-        v[..., 0] = wrap_angle(v[..., 0])
+        v[..., 0] = wrap_angles(v[..., 0])
         d, _ = _quad2(v, s)
         hyp = jcbb_independent(d, 2, self.config.confidence)
         cur_i = np.flatnonzero(hyp.pairs >= 0)
@@ -650,7 +651,7 @@ class FastSlam:
             gain = sig @ _inv2(z[pm, pk, pn])[0]  # (8.41)
             fm.mean[pm, pn] = fm.mean[pm, pn] + np.einsum("nij,nj->ni", gain, v[pm, pk, pn])  # (8.42)
             if fm.angular:
-                fm.mean[pm, pn, 0] = wrap_angle(fm.mean[pm, pn, 0])
+                fm.mean[pm, pn, 0] = wrap_angles(fm.mean[pm, pn, 0])
             new_cov = (np.eye(2) - gain) @ sig  # (8.43)
             fm.cov[pm, pn] = 0.5 * (new_cov + np.swapaxes(new_cov, -1, -2))
             np.add.at(fm.hits, (pm, pn), 1)
@@ -779,7 +780,7 @@ class FastSlam:
             cov = _inv2(info_sum[tm, tn])[0]
             mean = np.einsum("kij,kj->ki", cov, vec[tm, tn])
             if fm.angular:
-                mean[:, 0] = wrap_angle(mean[:, 0])
+                mean[:, 0] = wrap_angles(mean[:, 0])
             fm.mean[tm, tn], fm.cov[tm, tn] = mean, 0.5 * (cov + np.swapaxes(cov, -1, -2))
             np.add.at(fm.hits, (pm, pa), fm.hits[pm, pb])
             fm.born[pm, pa] = np.minimum(fm.born[pm, pa], fm.born[pm, pb])

@@ -10,20 +10,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from baselines.geometry import wrap_angles
+
 FloatArray = NDArray[np.float64]
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Wrap angles to ``[-pi, pi)``.
-
-    Args:
-        angle: Angles of any shape [rad].
-
-    Returns:
-        The same angles wrapped, as float64 of the input's shape [rad].
-    """
-    a = np.asarray(angle, dtype=float)
-    return np.asarray((a + np.pi) % (2.0 * np.pi) - np.pi, dtype=float)
 
 
 def rotation(theta: float) -> FloatArray:
@@ -48,7 +37,7 @@ def compose(pose: ArrayLike, delta: ArrayLike) -> FloatArray:
     out = np.empty(np.broadcast_shapes(p.shape, d.shape))
     out[..., 0] = p[..., 0] + c * d[..., 0] - s * d[..., 1]
     out[..., 1] = p[..., 1] + s * d[..., 0] + c * d[..., 1]
-    out[..., 2] = wrap_angle(p[..., 2] + d[..., 2])
+    out[..., 2] = wrap_angles(p[..., 2] + d[..., 2])
     return out
 
 
@@ -69,7 +58,7 @@ def relative(pose_a: ArrayLike, pose_b: ArrayLike) -> FloatArray:
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
     out[..., 0] = c * ex + s * ey
     out[..., 1] = -s * ex + c * ey
-    out[..., 2] = wrap_angle(b[..., 2] - a[..., 2])
+    out[..., 2] = wrap_angles(b[..., 2] - a[..., 2])
     return out
 
 

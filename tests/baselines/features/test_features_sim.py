@@ -19,7 +19,7 @@ from scipy.stats import chi2
 import uav_envs  # noqa: F401  (registers the environments)
 from baselines.agents.envinfo import laser_geometry
 from baselines.features import extract_features, range_sigma
-from baselines.features.merge import wrap_angle
+from baselines.geometry import wrap_angles
 from uav_envs.frames import euler_to_rotation
 
 #: A ground-truth wall is visible if at least this many returns lie on it ...
@@ -114,7 +114,7 @@ def evaluate(case: dict[str, Any]) -> dict[str, Any]:
         for line in lines:
             if np.isin(beams[on], line.indices).mean() < 0.3:
                 continue  # a line made of other returns
-            e = np.array([float(wrap_angle(line.alpha - alpha)), line.r - r])
+            e = np.array([float(wrap_angles(line.alpha - alpha)), line.r - r])
             d2 = float(e @ np.linalg.solve(line.covariance + ALLOWANCE, e))
             if d2 < MATCH_GATE and (best is None or d2 < best[2]):
                 best = (abs(e[0]), abs(e[1]), d2, r, int(on.sum()))

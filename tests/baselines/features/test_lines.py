@@ -16,7 +16,7 @@ from baselines.features import (
     fit_line,
     range_sigma,
 )
-from baselines.features.merge import wrap_angle
+from baselines.geometry import wrap_angles
 
 #: A full-circle scanner: 1440 beams, 0.25 deg apart.
 FULL = np.linspace(-math.pi, math.pi, 1440, endpoint=False)
@@ -35,7 +35,7 @@ def truth_polar(segment: np.ndarray) -> np.ndarray:
 
 
 def error(line_params: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    return np.array([float(wrap_angle(line_params[0] - truth[0])), line_params[1] - truth[1]])
+    return np.array([float(wrap_angles(line_params[0] - truth[0])), line_params[1] - truth[1]])
 
 
 def match(lines: list, truths: np.ndarray) -> list[int]:

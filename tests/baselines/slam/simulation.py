@@ -94,9 +94,10 @@ def simulate_features(
     vel = np.gradient(pos, axis=0)
     poses = np.column_stack([pos, np.arctan2(vel[:, 1], vel[:, 0])])
     poses[:, 2] = np.unwrap(poses[:, 2])
-    from baselines.slam.geometry import relative, wrap_angle
+    from baselines.geometry import wrap_angles
+    from baselines.slam.geometry import relative
 
-    poses[:, 2] = wrap_angle(poses[:, 2])
+    poses[:, 2] = wrap_angles(poses[:, 2])
     inc = relative(poses[:-1], poses[1:])
     odo = inc + rng.normal(0.0, odometry_std, size=inc.shape)
     frames, lids, cids = [], [], []
@@ -113,7 +114,7 @@ def simulate_features(
         a = lines[vis_l, 0] - p[2]
         r = lines[vis_l, 1] - (p[0] * np.cos(lines[vis_l, 0]) + p[1] * np.sin(lines[vis_l, 0]))
         a = np.where(r < 0, a + np.pi, a)
-        obs_l = np.stack([wrap_angle(a), np.abs(r)], axis=1) + rng.normal(0.0, line_std, (len(vis_l), 2))
+        obs_l = np.stack([wrap_angles(a), np.abs(r)], axis=1) + rng.normal(0.0, line_std, (len(vis_l), 2))
         zc = to_robot_frame(p, corners)
         vis_c = np.flatnonzero(np.linalg.norm(zc, axis=1) < max_range)
         obs_c = zc[vis_c] + rng.normal(0.0, corner_std, (len(vis_c), 2))

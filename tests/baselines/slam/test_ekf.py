@@ -7,8 +7,9 @@ import pytest
 from filterpy.kalman import KalmanFilter
 from scipy.stats import chi2
 
+from baselines.geometry import wrap_angles
 from baselines.slam.ekf import EkfSlam, KfSlam, SlamNoise, UkfSlam
-from baselines.slam.geometry import compose, rotation, wrap_angle
+from baselines.slam.geometry import compose, rotation
 from tests.baselines.slam.simulation import simulate_points
 
 NOISE = SlamNoise(odometry_std=(0.02, 0.02, np.deg2rad(0.5)), observation_std=0.03)
@@ -23,7 +24,7 @@ def _run(filt: EkfSlam, run, known: bool = True) -> EkfSlam:
 
 def _pose_error(filt: EkfSlam, truth: np.ndarray) -> np.ndarray:
     e = filt.pose - truth
-    e[2] = wrap_angle(e[2])
+    e[2] = wrap_angles(e[2])
     return e
 
 

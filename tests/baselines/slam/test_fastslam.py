@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from baselines.geometry import wrap_angles
 from baselines.slam.association import jcbb_independent
 from baselines.slam.fastslam import (
     FastSlam,
@@ -15,7 +16,7 @@ from baselines.slam.fastslam import (
     line_motion,
     lines_to_world,
 )
-from baselines.slam.geometry import compose, relative, to_robot_frame, to_world_frame, wrap_angle
+from baselines.slam.geometry import compose, relative, to_robot_frame, to_world_frame
 from tests.baselines.slam.simulation import hall_world, simulate_features
 
 LINE_STD = (np.deg2rad(0.5), 0.01)
@@ -53,7 +54,7 @@ def test_line_motion_recovers_an_exact_motion_and_refuses_parallel_lines() -> No
     def observe(pose: np.ndarray) -> np.ndarray:
         al = lines[:, 0] - pose[2]
         r = lines[:, 1] - (pose[0] * np.cos(lines[:, 0]) + pose[1] * np.sin(lines[:, 0]))
-        return np.stack([wrap_angle(np.where(r < 0, al + np.pi, al)), np.abs(r)], axis=1)
+        return np.stack([wrap_angles(np.where(r < 0, al + np.pi, al)), np.abs(r)], axis=1)
 
     # Lines 0 and 1 are perpendicular walls of the hall.
     got = line_motion(observe(a)[:2], observe(b)[:2])
@@ -69,7 +70,7 @@ def test_fused_motion_follows_exact_features_over_a_weak_prior_and_the_prior_alo
     def observe(pose: np.ndarray) -> np.ndarray:
         al = lines[:, 0] - pose[2]
         r = lines[:, 1] - (pose[0] * np.cos(lines[:, 0]) + pose[1] * np.sin(lines[:, 0]))
-        return np.stack([wrap_angle(np.where(r < 0, al + np.pi, al)), np.abs(r)], axis=1)
+        return np.stack([wrap_angles(np.where(r < 0, al + np.pi, al)), np.abs(r)], axis=1)
 
     truth = relative(a, b)
     lc = np.broadcast_to(np.diag([1e-6, 1e-6]), (len(lines), 2, 2))
