@@ -22,12 +22,16 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uav_envs.frames import euler_to_rotation
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 
 def euler_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     """The rotation matrix of eqs. (9.13) and (9.15) from roll, pitch, yaw (z-y-x order).
+
+    It is the body-to-NED matrix of eq. (4.1), :func:`uav_envs.frames.euler_to_rotation`.
 
     Args:
         roll: phi [rad].
@@ -37,16 +41,7 @@ def euler_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     Returns:
         ``R`` with ``v_parent = R @ v_child``, shape ``(3, 3)``.
     """
-    sf, cf = math.sin(roll), math.cos(roll)
-    st, ct = math.sin(pitch), math.cos(pitch)
-    sp, cp = math.sin(yaw), math.cos(yaw)
-    return np.array(
-        [
-            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
+    return euler_to_rotation(roll, pitch, yaw)
 
 
 def axis_rotation(axis: ArrayLike, angle: float) -> FloatArray:
