@@ -152,8 +152,9 @@ class PlanarLocalizerConfig:
         model_sigma: Standard deviation added to every feature's position [m] (map error).
         refine_gate: Chi-square gate (2 degrees of freedom, default 99.9 %) on a corner pair's
             displacement in the rounds after the first.
-        iterations: Rounds of association and increment per scan (the thesis does one, with
-            the distance gate; the later rounds use the chi-square gate too).
+        iterations: Most rounds of association and increment per scan (the thesis does one,
+            with the distance gate; the later rounds use the chi-square gate too).
+        converged: A refined round that moves the position by less ends the rounds [m].
         line_config: Line extraction settings.
         corner_config: Corner extraction settings.
     """
@@ -173,6 +174,7 @@ class PlanarLocalizerConfig:
     model_sigma: float = 0.01
     refine_gate: float = 13.8
     iterations: int = 3
+    converged: float = 1e-4
     line_config: LineExtractionConfig = field(default_factory=LineExtractionConfig)
     corner_config: CornerConfig = field(default_factory=CornerConfig)
 
@@ -193,6 +195,7 @@ class PlanarLocalizerConfig:
             "model_sigma": self.model_sigma >= 0.0,
             "refine_gate": self.refine_gate > 0.0,
             "iterations": self.iterations >= 1,
+            "converged": self.converged >= 0.0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -405,6 +408,8 @@ class PlanarLocalizer:
             for it in range(cfg.iterations):
                 fix = self._increment(position, cand, obs, refine=it > 0)
                 position = position + fix.delta
+                if it > 0 and float(np.hypot(fix.delta[0], fix.delta[1])) < cfg.converged:
+                    break
             key = (-fix.n_corners - fix.n_walls, fix.cost)
             if best is None or key < (-best[2].n_corners - best[2].n_walls, best[2].cost):
                 best = (cand, position, fix)
