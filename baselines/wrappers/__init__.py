@@ -4,13 +4,17 @@
   (:class:`OracleVelocityCommand`) or position offsets (:class:`OraclePositionCommand`), flown by
   the thesis's outer loops on the ground-truth state;
 - :mod:`~baselines.wrappers.laser_features`: the laser scan as sector minima, lines and corners
-  (:class:`LaserFeatures`).
+  (:class:`LaserFeatures`);
+- :mod:`~baselines.wrappers.estimated_state`: the sensor-only state estimate of the corner-hover
+  agent as an observation (:class:`CornerEstimatedState`).
 """
 
+from baselines.wrappers.estimated_state import CornerEstimatedState
 from baselines.wrappers.laser_features import LaserFeatures, sector_bounds, sector_minima
 from baselines.wrappers.velocity_command import OraclePositionCommand, OracleVelocityCommand
 
 __all__ = [
+    "CornerEstimatedState",
     "LaserFeatures",
     "OraclePositionCommand",
     "OracleVelocityCommand",

@@ -17,7 +17,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import uav_envs  # noqa: F401  (registers the ids)
-from baselines.wrappers import LaserFeatures, OraclePositionCommand, OracleVelocityCommand
+from baselines.wrappers import (
+    CornerEstimatedState,
+    LaserFeatures,
+    OraclePositionCommand,
+    OracleVelocityCommand,
+)
 
 
 def _velocity() -> gymnasium.Env:
@@ -32,6 +37,10 @@ def _laser() -> gymnasium.Env:
     return LaserFeatures(gymnasium.make("uav_envs/QuadHover-v0"), k_lines=3, k_corners=2)
 
 
+def _estimated() -> gymnasium.Env:
+    return CornerEstimatedState(gymnasium.make("uav_envs/CoaxialHover-v0"))
+
+
 def _composed() -> gymnasium.Env:
     return LaserFeatures(OracleVelocityCommand(gymnasium.make("uav_envs/QuadWaypoints-v0")), k_lines=2)
 
@@ -40,6 +49,7 @@ FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
     "velocity": _velocity,
     "position": _position,
     "laser": _laser,
+    "estimated": _estimated,
     "composed": _composed,
 }
 

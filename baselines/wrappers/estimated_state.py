@@ -1,0 +1,112 @@
+"""The agents' sensor-only state estimate as an observation, for the corner-hover tasks.
+
+:class:`CornerEstimatedState` runs the estimator the sensor-only hover agent flies with
+(:class:`baselines.estimation.wall_state.WallStateEstimator`: laser distances to the corner's two
+known walls, IMU heading corrected by the wall directions, barometer height (6.22), Kalman-filtered
+velocities; thesis sections 4.6-4.7) and adds its output to the observation as ``"estimate"``,
+shape ``(9,)``: NED position [m], NED velocity [m/s], roll, pitch and corrected yaw [rad]
+(clipped to :data:`ESTIMATE_BOUNDS` and ``pi``, finite bounds as the checkers ask). It
+never reads ``info["state"]``. It is configured like the agent
+(:func:`baselines.agents.registry.make_agent` for ``corner_hover``): the corner's walls from the
+plan and the task's goal, the laser geometry, the barometer's floor pressure, the tilt filter for a
+complementary-filter IMU (the ArduIMU) and the thrust-tilt correction for the coaxial helicopter.
+
+The estimator needs the raw ``"laser"``, ``"imu"`` and ``"baro"`` entries, so this wrapper goes
+*inside* :class:`~baselines.wrappers.LaserFeatures` (which may drop the scan).
+"""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from baselines.agents import envinfo
+from baselines.agents.hover import corner_walls
+from baselines.estimation.wall_state import WallStateEstimator
+
+#: Bounds of the ``"estimate"`` entry: position [m] and velocity [m/s] per axis (angles: pi).
+ESTIMATE_BOUNDS = (1000.0, 50.0)
+
+
+def _complementary_imu(env: Any) -> bool:
+    from uav_envs.sensors.imu import ComplementaryAttitudeSpec
+
+    imu = envinfo.sensor(env, "imu")
+    return isinstance(getattr(getattr(imu, "spec", None), "attitude", None), ComplementaryAttitudeSpec)
+
+
+class CornerEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
+    """Observation: adds the sensor-only estimate ``"estimate"`` ``(9,)`` of the corner-hover estimator.
+
+    Args:
+        env: A corner-hover environment (``QuadHover-v0``, ``CoaxialHover-v0``) with a laser.
+        thrust_tilt: Correct roll and pitch through the thrust direction (``None``: on for the
+            coaxial helicopter, as the sensor-only agent does).
+
+    Raises:
+        ValueError: If the environment has no ``Dict`` observation with ``laser``, ``imu`` and
+            ``baro``, or its task names no goal of its plan (not a corner task).
+
+    >>> import gymnasium, numpy as np, uav_envs
+    >>> env = CornerEstimatedState(gymnasium.make("uav_envs/QuadHover-v0"))
+    >>> obs, info = env.reset(seed=0)
+    >>> obs["estimate"].shape
+    (9,)
+    >>> bool(np.linalg.norm(obs["estimate"][:2] - info["state"]["position"][:2]) < 0.1)
+    True
+    """
+
+    def __init__(self, env: gymnasium.Env[Any, Any], thrust_tilt: bool | None = None) -> None:
+        gymnasium.utils.RecordConstructorArgs.__init__(self, thrust_tilt=thrust_tilt)
+        gymnasium.Wrapper.__init__(self, env)
+        space = env.observation_space
+        needed = {"laser", "imu", "baro"}
+        if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
+            got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
+            raise ValueError(f"CornerEstimatedState needs Dict observations with {sorted(needed)}, got {got}")
+        plan, task = envinfo.plan(env), envinfo.task(env)
+        name = getattr(task, "goal_name", None)
+        if name not in getattr(plan, "goals", {}):
+            raise ValueError(
+                f"CornerEstimatedState needs a corner task whose goal is in the plan; "
+                f"{type(task).__name__} names goal {name!r}"
+            )
+        gx, gy, gh = plan.goals[name]
+        airframe = envinfo.airframe_name(env)
+        self.estimator = WallStateEstimator(
+            envinfo.control_dt(env),
+            envinfo.laser_geometry(env),
+            list(corner_walls(plan.wall_lines(gh), (gx, gy))),
+            envinfo.baro_p0(env),
+            [gx, gy],
+            tilt_filter=_complementary_imu(env),
+            thrust_tilt=(airframe == "coaxial") if thrust_tilt is None else bool(thrust_tilt),
+        )
+        entries = dict(space.spaces)
+        high = np.repeat(np.array([*ESTIMATE_BOUNDS, np.pi], np.float32), 3)  # position, velocity, angles
+        entries["estimate"] = spaces.Box(-high, high, dtype=np.float32)
+        self.observation_space = spaces.Dict(entries)
+
+    def _add(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+        est = self.estimator.update(obs, info)
+        out = dict(obs)
+        space = self.observation_space["estimate"]  # type: ignore[index]
+        values = np.concatenate([est.position, est.velocity, est.euler])
+        out["estimate"] = np.clip(values, space.low, space.high).astype(np.float32)
+        return out
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment and the estimator; the first estimate is from the first sample."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.estimator.reset()
+        return self._add(obs, info), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the environment and fuse its observation."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._add(obs, info), reward, terminated, truncated, info
