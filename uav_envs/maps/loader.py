@@ -9,7 +9,7 @@ from typing import Any
 import yaml
 
 from uav_envs.maps.model import FloorPlan
-from uav_envs.maps.schema import MapError
+from uav_envs.maps.schema import MapError, short_repr
 
 _PACKAGE = "uav_envs.plans"
 
@@ -20,8 +20,22 @@ def packaged_floor_plans() -> list[str]:
     return sorted(p.name[: -len(".yaml")] for p in root.iterdir() if p.name.endswith(".yaml"))
 
 
+#: Largest floor-plan file accepted [bytes]; the packaged plans are under 4 kB.
+MAX_PLAN_BYTES = 1_000_000
+#: Deepest nesting of lists and mappings accepted; a plan needs 4 (walls[i].points[j][k]).
+MAX_PLAN_NESTING = 32
+
+#: libyaml's parser where PyYAML was built with it (about 100 times faster), else pure Python.
+_YamlLoader: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
     """Load and validate a floor plan.
+
+    Untrusted files are safe to load: a file over :data:`MAX_PLAN_BYTES`, text that is not
+    UTF-8, YAML aliases (``*name``, which can expand a short file into an enormous document),
+    nesting deeper than :data:`MAX_PLAN_NESTING` and plans over the limits of
+    :mod:`uav_envs.maps.schema` are each refused with a one-line :class:`MapError`.
 
     Args:
         name_or_path: A packaged plan name (``"corner"``, see :func:`packaged_floor_plans`) or a
@@ -31,8 +45,10 @@ def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
         The validated plan.
 
     Raises:
-        MapError: If the name is unknown, the file is missing or unreadable, or the plan is
-            malformed (the message names the file, the entry and the fault).
+        MapError: If the name is unknown, the file is missing, unreadable, too large or not
+            UTF-8, the YAML is invalid (the message gives the line and column) or uses
+            aliases, or the plan is malformed (the message names the file, the entry and the
+            fault).
     """
     text_source: str
     if (
@@ -46,25 +62,107 @@ def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
         if not path.is_file():
             raise MapError(f"{path}: floor plan file not found")
         try:
-            text = path.read_text()
+            size = path.stat().st_size
+            if size > MAX_PLAN_BYTES:
+                raise MapError(
+                    f"{path}: file is {size} bytes, over the limit of {MAX_PLAN_BYTES} bytes for a floor plan"
+                )
+            with path.open("rb") as f:
+                raw = f.read(MAX_PLAN_BYTES + 1)
         except OSError as exc:
             raise MapError(f"{path}: cannot read floor plan ({exc})") from exc
+        if len(raw) > MAX_PLAN_BYTES:
+            raise MapError(f"{path}: file is over the limit of {MAX_PLAN_BYTES} bytes for a floor plan")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise MapError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
         text_source = str(path)
     else:
         name = str(name_or_path)
         res = resources.files(_PACKAGE).joinpath(f"{name}.yaml")
         if not res.is_file():
             raise MapError(
-                f"unknown floor plan {name!r}; packaged plans are {packaged_floor_plans()} "
+                f"unknown floor plan {short_repr(name)}; packaged plans are {packaged_floor_plans()} "
                 "(or give a path to a YAML file)"
             )
-        text = res.read_text()
+        text = res.read_text(encoding="utf-8")
         text_source = f"{name}.yaml (packaged)"
+    return FloorPlan.from_dict(parse_yaml(text, text_source), source=text_source)
+
+
+def parse_yaml(text: str, source: str = "<string>") -> Any:
+    """Parse one YAML document of a floor plan, refusing what could make it large or deep.
+
+    Args:
+        text: The YAML text.
+        source: Where it came from, for messages.
+
+    Returns:
+        The document (mappings, lists and scalars; ``None`` for an empty one).
+
+    Raises:
+        MapError: One line naming ``source``: invalid YAML (with its line and column), an alias,
+            or nesting deeper than :data:`MAX_PLAN_NESTING`.
+    """
+    loader = _YamlLoader(text)
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise MapError(f"{text_source}: not valid YAML ({exc})") from exc
-    return FloorPlan.from_dict(data, source=text_source)
+        try:
+            node = loader.get_single_node()
+        except yaml.MarkedYAMLError as exc:
+            raise MapError(f"{source}: not valid YAML: {_yaml_problem(exc)}") from None
+        except yaml.YAMLError as exc:
+            raise MapError(
+                f"{source}: not valid YAML: {short_repr(str(exc).replace(chr(10), ' '))}"
+            ) from None
+        except RecursionError:
+            raise MapError(f"{source}: nested deeper than {MAX_PLAN_NESTING} levels") from None
+        if node is None:
+            return None
+        _check_nodes(node, source)
+        try:
+            return loader.construct_document(node)
+        except yaml.MarkedYAMLError as exc:
+            raise MapError(f"{source}: not valid YAML: {_yaml_problem(exc)}") from None
+        except (yaml.YAMLError, ValueError, OverflowError) as exc:
+            raise MapError(f"{source}: bad YAML value ({short_repr(str(exc))})") from None
+    finally:
+        loader.dispose()
+
+
+def _yaml_problem(exc: yaml.MarkedYAMLError) -> str:
+    """A PyYAML error on one line: ``line L, column C: <context>: <problem>``."""
+    mark = exc.problem_mark or exc.context_mark
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    parts = [p for p in (exc.context, exc.problem) if p]
+    return where + short_repr(": ".join(parts) or "syntax error", 160)
+
+
+def _check_nodes(root: yaml.Node, source: str) -> None:
+    """Refuse aliases and deep nesting in a composed document (iteratively, so no recursion)."""
+    seen: set[int] = set()
+    stack: list[tuple[yaml.Node, int]] = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if id(node) in seen:
+            mark = node.start_mark
+            raise MapError(
+                f"{source}: line {mark.line + 1}, column {mark.column + 1}: the value anchored here is "
+                "reused through an alias; YAML aliases (*name) and merge keys are not allowed in plans, "
+                "write the value out"
+            )
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode | yaml.MappingNode):
+            if depth > MAX_PLAN_NESTING:
+                mark = node.start_mark
+                raise MapError(
+                    f"{source}: line {mark.line + 1}, column {mark.column + 1}: nested deeper than "
+                    f"{MAX_PLAN_NESTING} levels"
+                )
+            children = (
+                node.value if isinstance(node, yaml.SequenceNode) else [n for kv in node.value for n in kv]
+            )
+            stack.extend((child, depth + 1) for child in children)
 
 
 class _PlanDumper(yaml.SafeDumper):

@@ -39,8 +39,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from shapely.geometry import Point
 
 from uav_envs.frames import FloatArray
+from uav_envs.maps.compile import FLOOR_MARGIN
 from uav_envs.maps.geometry import Box, Cylinder, Solid
 from uav_envs.maps.model import FloorPlan, MagneticZone, Opening, Pose, Wall
 
@@ -48,8 +50,48 @@ from uav_envs.maps.model import FloorPlan, MagneticZone, Opening, Pose, Wall
 WALL_ANGLE_TOL_DEG = 0.05
 
 
+#: Smallest ``wall_angle_deg`` [deg] (90 / 900): finer angles are below the tolerance above.
+MIN_WALL_ANGLE_DEG = 0.1
+#: Limits on the size of a plan, so that an untrusted file cannot take minutes or gigabytes.
+#: The packaged and generated plans stay far below them (at most 11 walls, 25 wall points,
+#: 14 openings and 9 pillars and obstacles).
+MAX_WALLS = 1000
+#: Most wall points, all walls together.
+MAX_WALL_POINTS = 10_000
+#: Most openings, all walls together.
+MAX_OPENINGS = 2000
+#: Most pillars and obstacles together.
+MAX_SOLIDS = 1000
+#: Most entries in each of ``starts``, ``goals``, ``waypoints`` and ``magnetic_disturbances``.
+MAX_NAMED = 1000
+#: Most waypoints, all paths together.
+MAX_WAYPOINT_POINTS = 10_000
+#: Smallest ``floor_texture.cell`` [m].
+MIN_TEXTURE_CELL = 0.02
+#: Most rectangles in the floor texture (``1.2 * floor area / cell**2``, see
+#: :func:`uav_envs.maps.texture.floor_texture`); about 3 s of drawing.
+MAX_TEXTURE_RECTANGLES = 100_000
+#: Largest ``floor_texture.seed`` (integers up to it are exact as floats).
+MAX_TEXTURE_SEED = 2**53
+#: Horizontal clearance of a start or goal from every solid at its height [m]: the rotor
+#: radius of the smaller airframe, the coaxial's 0.25 m (Table 4.2), so that no vehicle starts
+#: with a rotor inside a solid.
+POINT_CLEARANCE = 0.25
+#: Longest value ``repr`` in a message [characters].
+MESSAGE_VALUE_CHARS = 80
+
+
 class MapError(ValueError):
     """A floor plan is malformed; the message names the file, the entry and the fault."""
+
+
+def short_repr(value: Any, limit: int = MESSAGE_VALUE_CHARS) -> str:
+    """``repr(value)`` cut to ``limit`` characters (``...`` marks a cut), for messages."""
+    try:
+        text = repr(value)
+    except ValueError:  # an integer with too many digits to print
+        text = f"<{type(value).__name__} too long to print>"
+    return text if len(text) <= limit else f"{text[: limit - 3]}..."
 
 
 # ------------------------------------------------------------------------------------ parsing
@@ -79,7 +121,13 @@ class _Ctx:
         self.source = source
 
     def fail(self, where: str, what: str) -> MapError:
+        if len(what) > 4 * MESSAGE_VALUE_CHARS:
+            what = what[: 4 * MESSAGE_VALUE_CHARS - 3] + "..."
         return MapError(f"{self.source}: {where}: {what}")
+
+    def count(self, n: int, where: str, limit: int, what: str) -> None:
+        if n > limit:
+            raise self.fail(where, f"{n} {what}, over the limit of {limit}")
 
     def mapping(self, value: Any, where: str, allowed: set[str], required: set[str]) -> Mapping[str, Any]:
         if not isinstance(value, Mapping):
@@ -94,8 +142,11 @@ class _Ctx:
 
     def number(self, value: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(where, f"expected a number, got {value!r}")
-        v = float(value)
+            raise self.fail(where, f"expected a number, got {short_repr(value)}")
+        try:
+            v = float(value)
+        except OverflowError:
+            raise self.fail(where, f"number too large, got {short_repr(value)}") from None
         if not math.isfinite(v):
             raise self.fail(where, f"must be finite, got {v}")
         if positive and v <= 0:
@@ -106,7 +157,7 @@ class _Ctx:
 
     def vector(self, value: Any, where: str, n: int) -> tuple[float, ...]:
         if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != n:
-            raise self.fail(where, f"expected a list of {n} numbers, got {value!r}")
+            raise self.fail(where, f"expected a list of {n} numbers, got {short_repr(value)}")
         return tuple(self.number(v, f"{where}[{i}]") for i, v in enumerate(value))
 
     def interval(self, value: Any, where: str) -> tuple[float, float]:
@@ -158,7 +209,7 @@ def _parse_solid(ctx: _Ctx, item: Any, where: str, kind: str, default_height: fl
             raise ctx.fail(where, "missing field 'radius'")
         r = ctx.number(m["radius"], f"{where}.radius", positive=True)
         return Cylinder((center[0], center[1]), r, z0, z1, kind, name)  # type: ignore[arg-type]
-    raise ctx.fail(f"{where}.shape", f"unknown shape {shape!r}; expected 'box' or 'cylinder'")
+    raise ctx.fail(f"{where}.shape", f"unknown shape {short_repr(shape)}; expected 'box' or 'cylinder'")
 
 
 def _parse_wall(ctx: _Ctx, item: Any, where: str) -> Wall:
@@ -184,11 +235,12 @@ def _parse_wall(ctx: _Ctx, item: Any, where: str) -> Wall:
         seg_i = om.get("segment", 0)
         if isinstance(seg_i, bool) or not isinstance(seg_i, int) or not 0 <= seg_i < len(lengths):
             raise ctx.fail(
-                f"{ow}.segment", f"must be a segment index in [0, {len(lengths) - 1}], got {seg_i!r}"
+                f"{ow}.segment",
+                f"must be a segment index in [0, {len(lengths) - 1}], got {short_repr(seg_i)}",
             )
         kind = str(om.get("kind", "door"))
         if kind not in ("door", "window"):
-            raise ctx.fail(f"{ow}.kind", f"must be 'door' or 'window', got {kind!r}")
+            raise ctx.fail(f"{ow}.kind", f"must be 'door' or 'window', got {short_repr(kind)}")
         offset = ctx.number(om["offset"], f"{ow}.offset", nonneg=True)
         width = ctx.number(om["width"], f"{ow}.width", positive=True)
         bottom = ctx.number(om.get("bottom", 0.0), f"{ow}.bottom", nonneg=True)
@@ -228,7 +280,7 @@ def parse_floor_plan(data: Any, source: str = "<dict>") -> FloorPlan:
     top = ctx.mapping(data, "top level", _TOP_KEYS, _REQUIRED_TOP)
     name = top["name"]
     if not isinstance(name, str) or not name:
-        raise ctx.fail("name", f"expected a non-empty string, got {name!r}")
+        raise ctx.fail("name", f"expected a non-empty string, got {short_repr(name)}")
     b = ctx.mapping(top["bounds"], "bounds", {"x", "y", "height"}, {"x", "y", "height"})
     bounds = (
         ctx.interval(b["x"], "bounds.x"),
@@ -245,9 +297,17 @@ def parse_floor_plan(data: Any, source: str = "<dict>") -> FloorPlan:
                 "ceiling", f"ceiling {ceiling} m is below the top of the flight bounds {bounds[2][1]} m"
             )
     wall_angle_deg = ctx.number(top.get("wall_angle_deg", 90.0), "wall_angle_deg", positive=True)
-    if wall_angle_deg > 90.0 or abs(90.0 / wall_angle_deg - round(90.0 / wall_angle_deg)) > 1e-6:
-        raise ctx.fail("wall_angle_deg", f"must divide 90 degrees (90, 45, 30, ...), got {wall_angle_deg}")
-    walls = tuple(_parse_wall(ctx, w, f"walls[{i}]") for i, w in enumerate(ctx.seq(top["walls"], "walls")))
+    if (
+        not MIN_WALL_ANGLE_DEG <= wall_angle_deg <= 90.0
+        or abs(90.0 / wall_angle_deg - round(90.0 / wall_angle_deg)) > 1e-6
+    ):
+        raise ctx.fail(
+            "wall_angle_deg",
+            f"must divide 90 degrees (90, 45, 30, ..., at least {MIN_WALL_ANGLE_DEG}), got {wall_angle_deg}",
+        )
+    walls_raw = ctx.seq(top["walls"], "walls")
+    _check_sizes(ctx, top, walls_raw)
+    walls = tuple(_parse_wall(ctx, w, f"walls[{i}]") for i, w in enumerate(walls_raw))
     for wi, wall in enumerate(walls):
         for si, (p0, p1) in enumerate(itertools.pairwise(wall.points)):
             direction = math.degrees(math.atan2(p1[1] - p0[1], p1[0] - p0[0]))
@@ -268,12 +328,22 @@ def parse_floor_plan(data: Any, source: str = "<dict>") -> FloorPlan:
     )
     ft = ctx.mapping(top.get("floor_texture", {}), "floor_texture", {"seed", "cell"}, set())
     seed = ft.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ctx.fail("floor_texture.seed", f"must be a non-negative integer, got {seed!r}")
-    floor_texture = {
-        "seed": float(seed),
-        "cell": ctx.number(ft.get("cell", 0.25), "floor_texture.cell", positive=True),
-    }
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_TEXTURE_SEED:
+        raise ctx.fail(
+            "floor_texture.seed", f"must be a non-negative integer at most 2**53, got {short_repr(seed)}"
+        )
+    cell = ctx.number(ft.get("cell", 0.25), "floor_texture.cell", positive=True)
+    (bx0, bx1), (by0, by1) = bounds[0], bounds[1]
+    floor_area = (bx1 - bx0 + 2 * FLOOR_MARGIN) * (by1 - by0 + 2 * FLOOR_MARGIN)
+    rectangles = 1.2 * floor_area / (cell * cell)
+    if cell < MIN_TEXTURE_CELL or rectangles > MAX_TEXTURE_RECTANGLES:
+        raise ctx.fail(
+            "floor_texture.cell",
+            f"cell {cell:g} m gives {rectangles:.3g} texture rectangles over the {floor_area:.4g} m^2 floor; "
+            f"need cell >= {MIN_TEXTURE_CELL} m and at most {MAX_TEXTURE_RECTANGLES} rectangles "
+            f"(cell >= {math.sqrt(1.2 * floor_area / MAX_TEXTURE_RECTANGLES):.3g} m here)",
+        )
+    floor_texture = {"seed": float(seed), "cell": cell}
     wt = ctx.mapping(top.get("wall_texture", {}), "wall_texture", {"color"}, set())
     color = ctx.vector(wt.get("color", [0.85, 0.85, 0.8]), "wall_texture.color", 3)
     if not all(0.0 <= c <= 1.0 for c in color):
@@ -354,7 +424,58 @@ def parse_floor_plan(data: Any, source: str = "<dict>") -> FloorPlan:
             raise ctx.fail(
                 where, f"position {[x, y, h]} is inside an obstacle ({blocker.kind} '{blocker.name}')"
             )
+        if where.startswith(("starts.", "goals.")):
+            near = _solid_within(plan, x, y, h, POINT_CLEARANCE)
+            if near is not None:
+                raise ctx.fail(
+                    where,
+                    f"position {[x, y, h]} is {near[1]:.3f} m from {near[0].kind} '{near[0].name}'; "
+                    f"a start or goal needs {POINT_CLEARANCE} m (a rotor radius) "
+                    "to every solid at its height",
+                )
     return plan
+
+
+def _check_sizes(ctx: _Ctx, top: Mapping[str, Any], walls: Sequence[Any]) -> None:
+    """Refuse a plan over the size limits before any of it is parsed."""
+    ctx.count(len(walls), "walls", MAX_WALLS, "walls")
+    n_points = n_openings = 0
+    for w in walls:
+        if isinstance(w, Mapping):
+            for key in ("points", "openings"):
+                v = w.get(key)
+                n = len(v) if isinstance(v, Sequence) and not isinstance(v, str) else 0
+                if key == "points":
+                    n_points += n
+                else:
+                    n_openings += n
+    ctx.count(n_points, "walls", MAX_WALL_POINTS, "wall points in all")
+    ctx.count(n_openings, "walls", MAX_OPENINGS, "openings in all")
+    n_solids = sum(len(ctx.seq(top.get(k), k)) for k in ("pillars", "obstacles"))
+    ctx.count(n_solids, "pillars/obstacles", MAX_SOLIDS, "pillars and obstacles together")
+    for key in ("starts", "goals", "waypoints", "magnetic_disturbances"):
+        v = top.get(key)
+        if isinstance(v, Mapping | Sequence) and not isinstance(v, str):
+            ctx.count(len(v), key, MAX_NAMED, "entries")
+    paths = top.get("waypoints")
+    if isinstance(paths, Mapping):
+        total = sum(len(p) for p in paths.values() if isinstance(p, Sequence) and not isinstance(p, str))
+        ctx.count(total, "waypoints", MAX_WAYPOINT_POINTS, "waypoints in all")
+
+
+def _solid_within(
+    plan: FloorPlan, x: float, y: float, h: float, clearance: float
+) -> tuple[Solid, float] | None:
+    """The first wall, pillar or obstacle spanning height ``h`` within ``clearance`` of ``(x, y)``
+    horizontally, with its distance [m]; floor and ceiling do not count."""
+    pt = Point(x, y)
+    for s in plan.solids:
+        if s.kind in ("floor", "ceiling") or not s.z_min <= h <= s.z_max:
+            continue
+        d = float(s.polygon().distance(pt))
+        if d < clearance:
+            return s, d
+    return None
 
 
 def _keys(value: Any) -> list[Any]:

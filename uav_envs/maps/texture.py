@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from uav_envs.maps.compile import FLOOR_MARGIN
 from uav_envs.maps.model import FloorPlan
+from uav_envs.maps.schema import MAX_TEXTURE_RECTANGLES, MapError
 
 
 def floor_extent(plan: FloorPlan) -> tuple[float, float, float, float]:
@@ -42,6 +43,11 @@ def floor_texture(
 
     Returns:
         Image of shape ``(rows, cols)``, ``uint8``.
+
+    Raises:
+        MapError: If the cell is so small that the texture would need more than
+            :data:`uav_envs.maps.schema.MAX_TEXTURE_RECTANGLES` rectangles (a plan loaded from
+            YAML is refused earlier, at load).
     """
     x0, x1, y0, y1 = floor_extent(plan)
     ppm = min(pixels_per_metre, max_pixels / (x1 - x0), max_pixels / (y1 - y0))
@@ -50,7 +56,13 @@ def floor_texture(
     cell = float(plan.floor_texture["cell"])
     img = np.full((rows, cols), 128, dtype=np.uint8)
     area = (x1 - x0) * (y1 - y0)
-    n = int(1.2 * area / (cell * cell))
+    n_float = 1.2 * area / (cell * cell)
+    if not n_float <= MAX_TEXTURE_RECTANGLES:
+        raise MapError(
+            f"{plan.source}: floor_texture.cell: cell {cell:g} m needs {n_float:.3g} texture rectangles, "
+            f"over the limit of {MAX_TEXTURE_RECTANGLES}"
+        )
+    n = int(n_float)
     centres = rng.uniform(0.0, 1.0, size=(n, 2)) * np.array([rows, cols])
     sizes = cell * ppm * rng.uniform(0.25, 1.0, size=(n, 2))
     angles = rng.choice(np.array([0.0, 0.0, 30.0, 45.0, 60.0]), size=n)
