@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
-from baselines.geometry import wrap_angles
+from baselines.geometry import wrap_angle, wrap_angles
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -169,7 +169,7 @@ def merge_groups(
                 continue
             (a1, r1), (a2, r2) = g_mu[a], g_mu[b]
             (p11, p12, p22), (q11, q12, q22) = g_cov[a], g_cov[b]
-            da = math.remainder(a2 - a1, 2.0 * math.pi)
+            da = wrap_angle(a2 - a1)
             dr = r2 - r1
             s11, s12, s22 = p11 + q11 + qa, p12 + q12, p22 + q22 + qr
             if (s22 * da * da - 2.0 * s12 * da * dr + s11 * dr * dr) / (s11 * s22 - s12 * s12) >= gate:
@@ -183,7 +183,7 @@ def merge_groups(
             c11, c12, c22 = f22 / fd, -f12 / fd, f11 / fd
             v1 = i1[0] * a1 + i1[1] * r1 + i2[0] * (a1 + da) + i2[1] * r2
             v2 = i1[1] * a1 + i1[2] * r1 + i2[1] * (a1 + da) + i2[2] * r2
-            f_mu = (math.remainder(c11 * v1 + c12 * v2, 2.0 * math.pi), c12 * v1 + c22 * v2)
+            f_mu = (wrap_angle(c11 * v1 + c12 * v2), c12 * v1 + c22 * v2)
             both = np.vstack([g_ends[a], g_ends[b]])
             if math.isfinite(max_gap):
                 lo_a, hi_a = _extent(f_mu, g_ends[a])

@@ -40,6 +40,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from baselines.geometry import wrap_angle
+
 FloatArray = NDArray[np.float64]
 
 #: Error metrics :class:`Icp` can minimise.
@@ -61,7 +63,7 @@ def compose(a: ArrayLike, b: ArrayLike) -> FloatArray:
     ax, ay, at = np.asarray(a, dtype=np.float64)
     bx, by, bt = np.asarray(b, dtype=np.float64)
     c, s = math.cos(at), math.sin(at)
-    return np.array([ax + c * bx - s * by, ay + s * bx + c * by, math.remainder(at + bt, 2 * math.pi)])
+    return np.array([ax + c * bx - s * by, ay + s * bx + c * by, wrap_angle(at + bt)])
 
 
 def relative(a: ArrayLike, b: ArrayLike) -> FloatArray:
@@ -70,7 +72,7 @@ def relative(a: ArrayLike, b: ArrayLike) -> FloatArray:
     bx, by, bt = np.asarray(b, dtype=np.float64)
     c, s = math.cos(at), math.sin(at)
     dx, dy = bx - ax, by - ay
-    return np.array([c * dx + s * dy, -s * dx + c * dy, math.remainder(bt - at, 2 * math.pi)])
+    return np.array([c * dx + s * dy, -s * dx + c * dy, wrap_angle(bt - at)])
 
 
 # --------------------------------------------------------------------------------------------------
