@@ -14,7 +14,9 @@ wrapper's own cost is their difference. Figures are medians over steps of the re
 - ``wrappers_position_command_ms``: :class:`~baselines.wrappers.OraclePositionCommand`;
 - ``wrappers_laser_sectors_ms``: :class:`~baselines.wrappers.LaserFeatures` with 36 sectors only;
 - ``wrappers_laser_lines_corners_ms``: the same with the 4 longest lines and 2 corners (the
-  line extraction of :mod:`baselines.features` on every step).
+  line extraction of :mod:`baselines.features` whenever the scan changes);
+- ``wrappers_estimated_state_ms``: :class:`~baselines.wrappers.CornerEstimatedState` on
+  ``QuadHover-v0`` (its own environment step is not in ``wrappers_env_step_ms``).
 
 The target is a wrapper costing at most one environment step. Run on its own with
 ``python -m bench.wrappers_bench`` or through ``uav-bench --suite wrappers``.
@@ -81,7 +83,12 @@ def _measure(make: Callable[[Any], Any], env_id: str, repeats: int) -> tuple[flo
 
 def benchmarks(repeats: int = 7) -> dict[str, float]:
     """Median CPU time per step [ms] of the environment and of each wrapper's own work."""
-    from baselines.wrappers import LaserFeatures, OraclePositionCommand, OracleVelocityCommand
+    from baselines.wrappers import (
+        CornerEstimatedState,
+        LaserFeatures,
+        OraclePositionCommand,
+        OracleVelocityCommand,
+    )
 
     quad, coax = "uav_envs/QuadWaypoints-v0", "uav_envs/CoaxialWaypoints-v0"
     cases: dict[str, tuple[Callable[[Any], Any], str]] = {
@@ -90,6 +97,7 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         "position_command": (OraclePositionCommand, quad),
         "laser_sectors": (LaserFeatures, quad),
         "laser_lines_corners": (lambda e: LaserFeatures(e, k_lines=4, k_corners=2), quad),
+        "estimated_state": (CornerEstimatedState, "uav_envs/QuadHover-v0"),
     }
     out: dict[str, float] = {}
     steps: list[float] = []

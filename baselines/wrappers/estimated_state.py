@@ -6,8 +6,8 @@ known walls, IMU heading corrected by the wall directions, barometer height (6.2
 velocities; thesis sections 4.6-4.7) and adds its output to the observation as ``"estimate"``,
 shape ``(9,)``: NED position [m], NED velocity [m/s], roll, pitch and corrected yaw [rad]
 (clipped to :data:`ESTIMATE_BOUNDS` and ``pi``, finite bounds as the checkers ask). It
-never reads ``info["state"]``. It is configured like the agent
-(:func:`baselines.agents.registry.make_agent` for ``corner_hover``): the corner's walls from the
+never reads ``info["state"]``. It is configured like the agents ``quadrotor-hover-sensors`` and
+``coaxial-hover-sensors`` (:func:`baselines.agents.registry.make_agent`): the corner's walls from the
 plan and the task's goal, the laser geometry, the barometer's floor pressure, the tilt filter for a
 complementary-filter IMU (the ArduIMU) and the thrust-tilt correction for the coaxial helicopter.
 
