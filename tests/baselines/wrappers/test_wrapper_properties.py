@@ -122,3 +122,10 @@ def test_async_vector_env_with_two_workers() -> None:
         assert obs in envs.observation_space
     finally:
         envs.close()
+
+
+def test_close_twice(make: Callable[[], gymnasium.Env]) -> None:
+    env = make()
+    env.reset(seed=0)
+    env.close()
+    env.close()
