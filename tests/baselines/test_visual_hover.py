@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import uav_envs  # noqa: F401
-from baselines.agents import AGENTS, AgentError, OracleAccessError, make_agent, run_agent_step
+from baselines.agents import AGENTS, AgentError, OracleAccessError, info_view, make_agent, run_agent_step
 from baselines.agents.visual_hover import VisualHoverAgent, VisualHoverConfig, start_offset
 
 
@@ -42,8 +42,6 @@ def test_the_view_refuses_the_state_to_it() -> None:
     agent = VisualHoverAgent(0.02, 101325.0, 1.0)
     assert agent.measures == "sensors"
     with pytest.raises(OracleAccessError):
-        from baselines.agents import info_view
-
         info_view(agent, {"t": 0.0, "state": {}})["state"]
 
 
