@@ -208,7 +208,10 @@ def test_floor_texture_refuses_a_directly_built_plan_with_a_tiny_cell() -> None:
             "name:\n" + "".join("  " * i + "- \n" for i in range(1, 200)),
             (f"deeper than {loader.MAX_PLAN_NESTING}",),
         ),
-        ("name: [1, 2\nbounds: {x: [0, 1]\n", ("not valid YAML: line ", "column")),
+        (
+            "name: [1, 2\nbounds: {x: [0, 1]\n",
+            ("not valid YAML: line 2, column 7: while parsing a flow sequence: did not find",),
+        ),
         ("name: x\n  bad: indent\n", ("not valid YAML: line 2, column",)),
         ("a: !!python/object:os.system {}\n", ("not valid YAML: line 1, column 4",)),
     ],

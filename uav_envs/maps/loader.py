@@ -112,9 +112,7 @@ def parse_yaml(text: str, source: str = "<string>") -> Any:
         except yaml.MarkedYAMLError as exc:
             raise MapError(f"{source}: not valid YAML: {_yaml_problem(exc)}") from None
         except yaml.YAMLError as exc:
-            raise MapError(
-                f"{source}: not valid YAML: {short_repr(str(exc).replace(chr(10), ' '))}"
-            ) from None
+            raise MapError(f"{source}: not valid YAML: {' '.join(str(exc).split())[:160]}") from None
         except RecursionError:
             raise MapError(f"{source}: nested deeper than {MAX_PLAN_NESTING} levels") from None
         if node is None:
@@ -135,7 +133,8 @@ def _yaml_problem(exc: yaml.MarkedYAMLError) -> str:
     mark = exc.problem_mark or exc.context_mark
     where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
     parts = [p for p in (exc.context, exc.problem) if p]
-    return where + short_repr(": ".join(parts) or "syntax error", 160)
+    text = " ".join((": ".join(parts) or "syntax error").split())
+    return where + (text if len(text) <= 160 else text[:157] + "...")
 
 
 def _check_nodes(root: yaml.Node, source: str) -> None:
