@@ -113,6 +113,15 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
             for name, p in inspect.signature(cls.make_task).parameters.items()
             if p.kind is inspect.Parameter.KEYWORD_ONLY
         }
+        if "weights_type" in cls.__dict__ or "make_task" in cls.__dict__:
+            # ``help()``, ``inspect.signature`` and editors see every keyword with its default,
+            # although ``__init__`` takes them as ``**kwargs`` from the one declaration.
+            cls.__signature__ = inspect.Signature(  # type: ignore[attr-defined]
+                [
+                    inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default)
+                    for name, default in cls.keyword_defaults().items()
+                ]
+            )
 
     @classmethod
     def keyword_defaults(cls) -> dict[str, Any]:
