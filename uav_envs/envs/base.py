@@ -15,8 +15,8 @@ One step (:meth:`UavEnv.step`) of ``1 / control_hz`` seconds:
    <uav_envs.world.World.advance>`): the airframe's wrench, PyBullet's integration, the contacts
    with static geometry after every sub-step; it returns the state and the specific force for
    the IMU, the mean over the step, ``f = R^T ((v_k - v_(k-1)) / dt - g e_3)``;
-5. due sensors sample, the others hold;
-6. the task prices the step; a crash or leaving the bounds terminates, as does the task's own
+4. due sensors sample, the others hold;
+5. the task prices the step; a crash or leaving the bounds terminates, as does the task's own
    end (a final goal); the time limit (the registration's ``max_episode_steps``) truncates.
 """
 
