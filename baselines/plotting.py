@@ -65,11 +65,7 @@ def plot_trajectories(
     ax.legend(loc="best", fontsize=8)
     if title:
         ax.set_title(title)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)
 
 
 def plot_hover_zoom(
@@ -99,8 +95,13 @@ def plot_hover_zoom(
     ax.grid(True, alpha=0.3)
     if title:
         ax.set_title(title)
+    return save_figure(fig, path)
+
+
+def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
+    """Write ``fig`` to ``path`` (its folder created if missing), close it, and return the path."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120, bbox_inches="tight")
+    fig.savefig(out, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return out

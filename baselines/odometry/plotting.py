@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import ArrayLike
 
+from baselines.plotting import save_figure
+
 
 def plot_odometry(
     path: str | Path,
@@ -45,8 +47,4 @@ def plot_odometry(
     ax.legend(loc="best", fontsize=8)
     if title:
         ax.set_title(title)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)

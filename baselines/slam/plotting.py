@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from baselines.plotting import save_figure
 from baselines.slam.occupancy import OccupancyGrid
 
 
@@ -65,8 +66,4 @@ def plot_slam(
     ax.set_ylabel("y [m]")
     ax.set_title(title)
     ax.legend(loc="upper right")
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, dpi=150)
