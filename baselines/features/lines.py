@@ -490,8 +490,10 @@ def extract_lines(
         alpha[fit], r[fit] = alpha_f, r_f
         if final:
             # A segment whose returns do not fit one line is split where two lines fit best.
+            if passes == 1 + cfg.max_refits:
+                break  # no refit left: the cuts would not be used
             cuts = _misfit_cuts(x, y, phi, var_rho, var_phi, s, stop, count, alpha, r, cfg.min_points)
-            if not cuts or passes == 1 + cfg.max_refits:
+            if not cuts:
                 break
             s, e, shared, stop, alpha = _insert_cuts(s, e, shared, stop, alpha, cuts)
             continue
@@ -748,30 +750,54 @@ def _misfit_cuts(
     Returns:
         Segment index to the first return of its new second part.
     """
-    cuts: dict[int, int] = {}
-    for k in np.flatnonzero(count >= 2 * min_points):
-        idx = np.arange(s[k], stop[k])
-        n = idx.size
-        a = alpha[k]
-        c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
-        w = 1.0 / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2))
-        d = x[idx] * math.cos(a) + y[idx] * math.sin(a) - r[k]
-        if float(np.sum(w * d * d)) <= _chi2_999(n - 2):
-            continue
-        px = x[idx] - x[idx].mean()
-        py = y[idx] - y[idx].mean()
-        mom = np.cumsum(np.column_stack([w, w * px, w * py, w * px * px, w * py * py, w * px * py]), axis=0)
-        total = mom[-1]
-        q = np.arange(min_points, n - min_points + 1)
-        cost = np.zeros(q.size)
-        for part in (mom[q - 1], total - mom[q - 1]):
-            sw, sx, sy, sxx, syy, sxy = part.T
+    cand = np.flatnonzero(count >= 2 * min_points)
+    if not cand.size:
+        return {}
+    # The chi-square test of every candidate at once.
+    seg, idx = _label(s[cand], stop[cand])
+    n = stop[cand] - s[cand]
+    a = alpha[cand][seg]
+    c2 = np.cos(phi[idx] - a)
+    c2 = np.maximum(c2 * c2, GRAZING_FLOOR)
+    w = 1.0 / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2))
+    px, py = x[idx], y[idx]
+    d = px * np.cos(a) + py * np.sin(a) - r[cand][seg]
+    offsets = np.cumsum(n) - n
+    chi = np.add.reduceat(w * d * d, offsets)
+    fail = chi > _chi2_999(n - 2)
+    if not fail.any():
+        return {}
+    # Cut where two weighted total-least-squares lines leave the least residual: the moments of
+    # each failing segment, centred on its mean, as prefix sums in one padded (f, n_max, 6) array.
+    f = np.flatnonzero(fail)
+    nf = n[f]
+    width = int(nf.max())
+    pos = np.arange(seg.size) - offsets[seg]
+    sel = fail[seg]
+    row = np.cumsum(fail)[seg[sel]] - 1
+    col = pos[sel]
+    wf, xf, yf = w[sel], px[sel], py[sel]
+    first = np.cumsum(nf) - nf
+    xf = xf - (np.add.reduceat(xf, first) / nf)[row]
+    yf = yf - (np.add.reduceat(yf, first) / nf)[row]
+    mom = np.zeros((f.size, width, 6))
+    mom[row, col] = np.column_stack([wf, wf * xf, wf * yf, wf * xf * xf, wf * yf * yf, wf * xf * yf])
+    mom = np.cumsum(mom, axis=1)
+    total = mom[np.arange(f.size), nf - 1]
+    # Cut q (first return of the second part) for q in [min_points, n - min_points].
+    head = mom[:, min_points - 1 : width - min_points]  # prefix up to q - 1
+    q = np.arange(min_points, width - min_points + 1)
+    cost = np.zeros(head.shape[:2])
+    with np.errstate(invalid="ignore", divide="ignore"):  # the padding beyond each segment
+        for part in (head, total[:, None, :] - head):
+            sw, sx, sy, sxx, syy, sxy = np.moveaxis(part, -1, 0)
             a_ = sxx - sx * sx / sw
             c_ = syy - sy * sy / sw
             b_ = sxy - sx * sy / sw
             cost += 0.5 * (a_ + c_) - np.sqrt(0.25 * (a_ - c_) ** 2 + b_ * b_)  # least eigenvalue
-        cuts[int(k)] = int(s[k] + q[int(np.argmin(cost))])
-    return cuts
+    cost = np.where(q[None, :] <= (nf - min_points)[:, None], cost, np.inf)
+    best = q[np.argmin(cost, axis=1)]
+    return {int(k): int(start + c) for k, start, c in zip(cand[f], s[cand[f]], best, strict=True)}
 
 
 def _insert_cuts(
