@@ -116,6 +116,7 @@ def train(
     verbose: int = 0,
     torch_threads: int | None = 1,
     command: str | None = None,
+    vectorization: str = "subproc",
 ) -> Any:
     """Train one agent and save it with its statistics, logs and checkpoints under ``out``.
 
@@ -128,6 +129,10 @@ def train(
         torch_threads: CPU threads for torch; ``None`` keeps torch's default. One thread is fastest
             for the small networks here.
         command: the command line, recorded in ``config.yaml``.
+        vectorization: how the training copies run (:func:`train.envs.make_vec_env`):
+            ``"subproc"`` (worker processes, the default) or ``"native"`` (the vehicles of one
+            :class:`uav_envs.vector.UavVectorEnv` in this process; the environment as registered,
+            so the run's configuration must have no observation wrappers or action repeat).
 
     Returns:
         The trained model.
@@ -142,7 +147,12 @@ def train(
         torch.set_num_threads(torch_threads)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    record: dict[str, Any] = {"command": command, "seed": seed, **asdict(config)}
+    record: dict[str, Any] = {
+        "command": command,
+        "seed": seed,
+        "vectorization": vectorization,
+        **asdict(config),
+    }
     (out / RUN_CONFIG_NAME).write_text(yaml.safe_dump(record, sort_keys=False))
     algo_class = algorithm_classes()[config.algo]
     algo_kwargs = build_algo_kwargs(config.algo_kwargs)
@@ -156,6 +166,7 @@ def train(
         monitor_path=out / "train",
         normalize=config.normalize,
         gamma=gamma,
+        vectorization=vectorization,
     )
     eval_env = settings.make() if config.eval_freq > 0 else None
     try:
@@ -242,6 +253,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         help="policy decisions between checkpoints, >= 0; 0 for none (default: from the file)",
     )
+    parser.add_argument(
+        "--vec",
+        choices=("subproc", "native"),
+        default="subproc",
+        help="how the copies run: 'subproc' (worker processes) or 'native' (the vehicles of one "
+        "uav_envs vector environment in this process; needs a configuration without observation "
+        "wrappers or action repeat) (default subproc)",
+    )
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads, >= 1 (default 1)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -312,6 +331,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{path}: eval_freq and checkpoint_freq must be >= 0 and n_eval_episodes >= 1, got "
                 f"{config.eval_freq}, {config.checkpoint_freq} and {config.n_eval_episodes}"
             )
+        if args.vec == "native":
+            wrapped = (config.obs_keys, config.delta_keys, config.frame_stack, config.action_repeat)
+            if wrapped != (None, None, 1, 1):
+                raise TrainInputError(
+                    f"--vec native takes {args.env} as registered, but {path} gives it obs_keys "
+                    f"{config.obs_keys}, delta_keys {config.delta_keys}, frame_stack {config.frame_stack} "
+                    f"and action_repeat {config.action_repeat}: use --vec subproc or a file without them"
+                )
         out = Path(args.out or Path("runs") / f"{args.env.replace('/', '_')}_{args.algo}_s{args.seed}")
         check_output_folder(out)
     except ValueError as exc:  # TrainInputError, and resolve's errors for the file's settings
@@ -326,6 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         verbose=args.verbose,
         torch_threads=args.threads,
         command=command,
+        vectorization=args.vec,
     )
     return 0
 
