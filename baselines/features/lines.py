@@ -248,13 +248,18 @@ def _fit(
     cy = np.add.reduceat(y, starts) / count
     dx = x - cx[lab]
     dy = y - cy[lab]
-    moments = np.column_stack([np.ones_like(dx), dx, dy, dx * dx, dy * dy, dx * dy])
+    # Rows (not columns): the per-group sums then run along contiguous memory.
+    moments = np.empty((6, x.size))
+    moments[0] = 1.0
+    moments[1], moments[2] = dx, dy
+    np.multiply(dx, dx, out=moments[3])
+    np.multiply(dy, dy, out=moments[4])
+    np.multiply(dx, dy, out=moments[5])
+    angular = bool(var_phi.any())  # else the angular term is exactly zero and is skipped
     alpha = alpha0.copy()
     for it in range(max_iterations):
-        inc = np.cos(phi - alpha[lab])
-        c2 = np.maximum(inc * inc, GRAZING_FLOOR)
-        w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
-        sw, swx, swy, swxx, swyy, swxy = np.add.reduceat(moments * w[:, None], starts).T
+        w = _weights(phi - alpha[lab], var_rho, var_phi, angular)
+        sw, swx, swy, swxx, swyy, swxy = np.add.reduceat(moments * w, starts, axis=1)
         mx, my = swx / sw, swy / sw
         sxx = swxx / sw - mx * mx
         syy = swyy / sw - my * my
@@ -274,13 +279,12 @@ def _fit(
         return alpha, r, np.empty((0, 2, 2)), np.empty(0)
     # Fisher information of (alpha, r) at the estimate (see the module docstring).
     sa, ca = np.sin(alpha), np.cos(alpha)
-    inc = np.cos(phi - alpha[lab])
-    c2 = np.maximum(inc * inc, GRAZING_FLOOR)
-    w = 1.0 / (var_rho * c2 + var_phi * (1.0 - c2))
+    w = _weights(phi - alpha[lab], var_rho, var_phi, angular)
     t0 = -cx * sa + cy * ca  # along-line coordinate of each group's mean
     tc = -dx * sa[lab] + dy * ca[lab]  # along-line coordinate from the group's mean
     t = tc + t0[lab]
-    sw, st, stt = np.add.reduceat(np.column_stack([w, w * tc, w * tc * tc]), starts).T
+    wt = w * tc
+    sw, st, stt = np.add.reduceat(np.stack([w, wt, wt * tc]), starts, axis=1)
     # det = sum w sum w t^2 - (sum w t)^2 does not change when t is shifted: compute it centred.
     det = sw * stt - st * st
     s1 = st + t0 * sw  # sum w t
@@ -290,6 +294,16 @@ def _fit(
     cov[:, 0, 1] = cov[:, 1, 0] = s1 / det
     cov[:, 1, 1] = s2 / det
     return alpha, r, cov, t
+
+
+def _weights(incidence: FloatArray, var_rho: FloatArray, var_phi: FloatArray, angular: bool) -> FloatArray:
+    """Inverse perpendicular variances ``1 / s_k^2`` of returns at angle ``phi_k - alpha`` to the normal."""
+    c2 = np.cos(incidence)
+    c2 *= c2
+    np.maximum(c2, GRAZING_FLOOR, out=c2)
+    if angular:
+        return np.asarray(1.0 / (var_rho * c2 + var_phi * (1.0 - c2)))
+    return np.asarray(1.0 / (var_rho * c2))
 
 
 def fit_line(
@@ -780,17 +794,18 @@ def _misfit_cuts(
     first = np.cumsum(nf) - nf
     xf = xf - (np.add.reduceat(xf, first) / nf)[row]
     yf = yf - (np.add.reduceat(yf, first) / nf)[row]
-    mom = np.zeros((f.size, width, 6))
-    mom[row, col] = np.column_stack([wf, wf * xf, wf * yf, wf * xf * xf, wf * yf * yf, wf * xf * yf])
-    mom = np.cumsum(mom, axis=1)
-    total = mom[np.arange(f.size), nf - 1]
+    mom = np.zeros((6, f.size, width))
+    wx, wy = wf * xf, wf * yf
+    mom[:, row, col] = np.stack([wf, wx, wy, wx * xf, wy * yf, wx * yf])
+    mom = np.cumsum(mom, axis=2)
+    total = mom[:, np.arange(f.size), nf - 1]
     # Cut q (first return of the second part) for q in [min_points, n - min_points].
-    head = mom[:, min_points - 1 : width - min_points]  # prefix up to q - 1
+    head = mom[:, :, min_points - 1 : width - min_points]  # prefix up to q - 1
     q = np.arange(min_points, width - min_points + 1)
-    cost = np.zeros(head.shape[:2])
+    cost = np.zeros(head.shape[1:])
     with np.errstate(invalid="ignore", divide="ignore"):  # the padding beyond each segment
-        for part in (head, total[:, None, :] - head):
-            sw, sx, sy, sxx, syy, sxy = np.moveaxis(part, -1, 0)
+        for part in (head, total[:, :, None] - head):
+            sw, sx, sy, sxx, syy, sxy = part
             a_ = sxx - sx * sx / sw
             c_ = syy - sy * sy / sw
             b_ = sxy - sx * sy / sw
