@@ -26,11 +26,16 @@ displacement from the start).
 15 m along the corridor and back on its estimate (the held point moves at 0.5 m/s, then the
 agent holds the start for 10 s), and the script prints the true end-point distance from the
 start as a percentage of the 30 m flown.
+
+``--hold --furnished 3 4 5`` flies the hold in generated furnished corners instead
+(:func:`uav_envs.maps.generator.generate_furnished_corner` of each number, the plan drawn once and
+the same for every ``--seeds``), as ``docs/hover_furnished.py`` does for the laser agents.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from typing import Any
@@ -46,6 +51,8 @@ from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_accel
 from baselines.odometry.optical_flow import OpticalFlowTracker
 from baselines.odometry.visual import DownwardVisualOdometry
 from uav_envs.frames import euler_to_rotation
+from uav_envs.maps import FloorPlan, load_floor_plan
+from uav_envs.maps.generator import generate_furnished_corner
 from uav_envs.sensors.barometer import SEA_LEVEL_PRESSURE, pressure_to_height
 
 #: Measurement figures given to the filter: barometer height [m], method-2 velocity [m/s].
@@ -122,11 +129,18 @@ def _true_position(info: dict[str, Any]) -> np.ndarray:
     return np.asarray(info["state"]["position"], dtype=np.float64)
 
 
-def hold(seconds: float, seed: int) -> dict[str, Any]:
-    """Fly the optical-flow position hold and measure the true drift from the start."""
+def hold(seconds: float, seed: int, floor_plan: FloorPlan | None = None) -> dict[str, Any]:
+    """Fly the optical-flow position hold and measure the true drift from the start.
+
+    Args:
+        seconds: Flight time [s].
+        seed: Environment seed.
+        floor_plan: The plan (``None``: ``QuadHover-v0``'s ``corner``).
+    """
     steps = round(seconds * 50)
+    kwargs: dict[str, Any] = {} if floor_plan is None else {"floor_plan": floor_plan}
     env = gymnasium.make(
-        "uav_envs/QuadHover-v0", camera="down", laser=None, wind=0.3, max_episode_steps=steps + 1
+        "uav_envs/QuadHover-v0", camera="down", laser=None, wind=0.3, max_episode_steps=steps + 1, **kwargs
     )
     agent = make_agent("quadrotor-hover-vo", env)
     assert isinstance(agent, VisualHoverAgent)
@@ -154,6 +168,20 @@ def hold(seconds: float, seed: int) -> dict[str, Any]:
     }
 
 
+def corridor_hover_plan() -> FloorPlan:
+    """The ``corridor`` plan with the hover task's start and goal names added.
+
+    The hover task checks for a ``hover`` start and a ``hover_point`` goal when the environment
+    is built; they are the corridor's ``default`` start and its ``far_end`` goal.
+    """
+    plan = load_floor_plan("corridor")
+    return dataclasses.replace(
+        plan,
+        starts={**plan.starts, "hover": plan.starts["default"]},
+        goals={**plan.goals, "hover_point": plan.goals["far_end"]},
+    )
+
+
 def out_and_back(
     seed: int, distance: float = 15.0, speed: float = 0.5, rest: float = 10.0
 ) -> dict[str, float]:
@@ -162,10 +190,12 @@ def out_and_back(
     seconds = 2.0 + 2.0 * leg + rest
     steps = round(seconds * 50)
     env = gymnasium.make(
-        "uav_envs/QuadHover-v0", camera="down", laser=None, floor_plan="corridor", max_episode_steps=steps + 1
+        "uav_envs/QuadHover-v0",
+        camera="down",
+        laser=None,
+        floor_plan=corridor_hover_plan(),
+        max_episode_steps=steps + 1,
     )
-    task: Any = env.unwrapped.task  # type: ignore[attr-defined]
-    task.start_name, task.goal_name = "default", "far_end"  # the corridor's start pose and goal
     agent = make_agent("quadrotor-hover-vo", env)
     assert isinstance(agent, VisualHoverAgent)
     obs, info = env.reset(seed=seed)
@@ -199,15 +229,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="*", default=None, help="several seeds (--hold)")
     parser.add_argument("--hold", action="store_true", help="fly the optical-flow position hold")
     parser.add_argument("--out-and-back", action="store_true", help="fly 15 m out and back (Fig. 6.19)")
+    parser.add_argument(
+        "--furnished", type=int, nargs="*", default=None, help="--hold in these generated furnished corners"
+    )
     args = parser.parse_args(argv)
     seeds = args.seeds if args.seeds else [args.seed]
     if args.hold:
         print(f"quadrotor-hover-vo, QuadHover-v0, camera down, no laser, wind 0.3 m/s, {args.seconds:g} s")
-        for seed in seeds:
-            res = hold(args.seconds, seed)
+        plans: list[tuple[str, FloorPlan | None]] = [("corner", None)]
+        if args.furnished:
+            plans = [(f"furnished corner {p}", generate_furnished_corner(p)) for p in args.furnished]
+        for (label, fp), seed in [(pl, s) for pl in plans for s in seeds]:
+            res = hold(args.seconds, seed, fp)
             crash = f"; crash {res['crash']}" if res["crash"] else ""
             print(
-                f"seed {seed}: {res['seconds']:.1f} s, horizontal drift from the start "
+                f"{label}, seed {seed}: {res['seconds']:.1f} s, horizontal drift from the start "
                 f"RMS {res['rms']:.3f} m, max {res['max']:.3f} m; final estimate error "
                 f"{res['final_est_err']:.3f} m; method 2 valid {res['valid']} of {res['frames']}{crash}"
             )
