@@ -260,14 +260,101 @@ def jcbb_independent(
     pairs = np.full(m, -1, dtype=np.intp)
     if m == 0 or n == 0:
         return Hypothesis(pairs, 0.0)
-    compatible = _candidates(d, chi2_gate(dof, confidence))
-    gates = [0.0] + [chi2_gate(dof * p, confidence) for p in range(1, m + 1)]
-    dl = d.tolist()
-
-    def joint(hyp: list[tuple[int, int]]) -> float:
-        return sum(dl[i][j] for i, j in hyp)
-
-    best, best_d = _branch_and_bound(compatible, joint, lambda p: gates[p], max_nodes)
-    for i, j in best:
+    gate = chi2_gate(dof, confidence)
+    candidates = []
+    for row in d:
+        (idx,) = np.nonzero(row < gate)
+        idx = idx[np.argsort(row[idx], kind="stable")]
+        candidates.append(list(zip(idx.tolist(), row[idx].tolist(), strict=True)))
+    best, best_d = jcbb_sum(candidates, joint_gates(dof, m, confidence), max_nodes)
+    for i, j in enumerate(best):
         pairs[i] = j
     return Hypothesis(pairs, best_d)
+
+
+_GATES: dict[tuple[int, int, float], list[float]] = {}
+
+
+def joint_gates(dof: int, most: int, confidence: float = CONFIDENCE) -> list[float]:
+    """Joint gates ``[0, chi2(dof), chi2(2 dof), ..., chi2(most dof)]`` (cached).
+
+    Args:
+        dof: Degrees of freedom of one pairing.
+        most: Largest number of pairings.
+        confidence: Gate confidence.
+
+    Returns:
+        ``most + 1`` gates; entry ``p`` is the gate of ``p`` pairings.
+    """
+    key = (dof, most, confidence)
+    if key not in _GATES:
+        _GATES[key] = [0.0] + [chi2_gate(dof * p, confidence) for p in range(1, most + 1)]
+    return _GATES[key]
+
+
+def jcbb_sum(
+    candidates: list[list[tuple[int, float]]], gates: list[float], max_nodes: int = 20000
+) -> tuple[list[int], float]:
+    """The branch and bound of :func:`jcbb_independent` on sparse candidate lists.
+
+    The same depth-first search as :func:`jcbb` (Neira & Tardos 2001, Fig. 2), in the same
+    order and with the same node budget, but the joint distance of a hypothesis is carried down
+    the tree as a running sum (one addition per node instead of a sum over the hypothesis), which
+    is exact for independent features and gives the same floating-point sums. Measurements
+    without candidates are left out of the tree (they can only take the star branch), which
+    tightens the cardinality bound without changing the optimum; only where ``max_nodes`` cuts
+    the search short can the answer differ from :func:`jcbb`'s.
+
+    Args:
+        candidates: For each measurement, its individually compatible features as
+            ``(feature, distance)`` in increasing distance.
+        gates: ``gates[p]``: joint gate of ``p`` pairings (:func:`joint_gates`), at least
+            ``len(candidates) + 1`` entries.
+        max_nodes: Bound on the number of tree nodes visited.
+
+    Returns:
+        ``(pairs, distance)``: the feature of each measurement (-1 unpaired) of the hypothesis
+        with the most pairings, and among those the lowest summed distance.
+    """
+    hyp = [-1] * len(candidates)
+    rows = [i for i, c in enumerate(candidates) if c]
+    lists = [candidates[i] for i in rows]
+    m = len(rows)
+    best = list(hyp)
+    best_len = 0
+    best_d = 0.0
+    nodes = 0
+    used: set[int] = set()
+
+    def recurse(i: int, n_hyp: int, d_hyp: float) -> None:
+        nonlocal best, best_len, best_d, nodes
+        nodes += 1
+        if i == m:
+            if n_hyp > best_len or (n_hyp == best_len and d_hyp < best_d):
+                best, best_len, best_d = list(hyp), n_hyp, d_hyp
+            return
+        remaining = m - i - 1
+        gate = gates[n_hyp + 1]
+        row = rows[i]
+        for j, dj in lists[i]:
+            if j in used or nodes > max_nodes:
+                continue
+            # Bound: this branch can at best reach n_hyp + 1 + remaining pairings.
+            if n_hyp + 1 + remaining < best_len:
+                break
+            d = d_hyp + dj
+            if d >= gate:
+                continue
+            if n_hyp + 1 + remaining == best_len and d >= best_d:
+                continue  # distances only grow as pairings are added
+            used.add(j)
+            hyp[row] = j
+            recurse(i + 1, n_hyp + 1, d)
+            hyp[row] = -1
+            used.discard(j)
+        # The star branch: measurement i left unpaired.
+        if n_hyp + remaining > best_len or (n_hyp + remaining == best_len and d_hyp < best_d):
+            recurse(i + 1, n_hyp, d_hyp)
+
+    recurse(0, 0, 0.0)
+    return best, best_d

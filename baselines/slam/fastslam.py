@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from baselines.features import Corner, LineSegment
 from baselines.geometry import wrap_angles
-from baselines.slam.association import chi2_gate, jcbb_independent
+from baselines.slam.association import chi2_gate, jcbb_independent, jcbb_sum, joint_gates
 from baselines.slam.geometry import compose
 
 FloatArray = NDArray[np.float64]
@@ -409,6 +409,12 @@ def _sandwich2(j: FloatArray, s: FloatArray) -> FloatArray:
     return out
 
 
+def _lambda_max2(s: FloatArray) -> FloatArray:
+    """Largest eigenvalue of a stack of symmetric 2x2 matrices."""
+    a, b, c = s[..., 0, 0], s[..., 0, 1], s[..., 1, 1]
+    return np.asarray(0.5 * (a + c) + np.sqrt(0.25 * (a - c) ** 2 + b * b), dtype=float)
+
+
 def _inv2(s: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Inverse and determinant of a stack of 2x2 matrices."""
     det = s[..., 0, 0] * s[..., 1, 1] - s[..., 0, 1] * s[..., 1, 0]
@@ -631,32 +637,36 @@ class FastSlam:
         out = np.zeros(m_part)
         if k == 0:
             return out
-        # Individual compatibility of every measurement with every feature, all particles.
-        v = fm.residual(meas[:, :, None, :], fm.mean[:, None, :, :])  # (M, k, N, 2)
-        z = fm.cov[:, None] + mcov[:, :, None]  # (8.40): Z = Sigma + Sigma^z
+        # Individual compatibility of the (particle, measurement, feature) triples that pass a
+        # conservative bound (every other triple is outside the widest gate used below).
+        pm, pk, pn = self._coarse_gate(fm, meas, mcov)
+        v = fm.residual(meas[pm, pk], fm.mean[pm, pn])  # (t, 2)
+        z = fm.cov[pm, pn] + mcov[pm, pk]  # (8.40): Z = Sigma + Sigma^z
         d, zdet = _quad2(v, z)
-        d = np.where(fm.valid[:, None, :], d, np.inf)
-        pairs = self._associate(d)  # (M, k), -1 unpaired
+        pair = self._associate_sparse(m_part, k, pm, pk, pn, d)  # (M, k) entry, -1 unpaired
         # Weight (8.44): paired measurements by their likelihood, unpaired by the gate's edge.
-        pm, pk = np.nonzero(pairs >= 0)
-        pn = pairs[pm, pk]
-        log_norm = -0.5 * np.log((2.0 * np.pi) ** 2 * zdet[pm, pk, pn])
-        np.add.at(out, pm, log_norm - 0.5 * d[pm, pk, pn])
-        um, uk = np.nonzero(pairs < 0)
+        am, ak = np.nonzero(pair >= 0)
+        e = pair[am, ak]
+        an = pn[e]
+        np.add.at(out, am, -0.5 * np.log((2.0 * np.pi) ** 2 * zdet[e]) - 0.5 * d[e])
+        um, uk = np.nonzero(pair < 0)
         mdet = mcov[um, uk, 0, 0] * mcov[um, uk, 1, 1] - mcov[um, uk, 0, 1] ** 2
         np.add.at(out, um, -0.5 * np.log((2.0 * np.pi) ** 2 * mdet) - 0.5 * self._gate)
         # EKF update of the paired features (8.41)-(8.43).
-        if len(pm):
-            sig = fm.cov[pm, pn]
-            gain = sig @ _inv2(z[pm, pk, pn])[0]  # (8.41)
-            fm.mean[pm, pn] = fm.mean[pm, pn] + np.einsum("nij,nj->ni", gain, v[pm, pk, pn])  # (8.42)
+        if len(am):
+            sig = fm.cov[am, an]
+            gain = sig @ _inv2(z[e])[0]  # (8.41)
+            fm.mean[am, an] = fm.mean[am, an] + np.einsum("nij,nj->ni", gain, v[e])  # (8.42)
             if fm.angular:
-                fm.mean[pm, pn, 0] = wrap_angles(fm.mean[pm, pn, 0])
+                fm.mean[am, an, 0] = wrap_angles(fm.mean[am, an, 0])
             new_cov = (np.eye(2) - gain) @ sig  # (8.43)
-            fm.cov[pm, pn] = 0.5 * (new_cov + np.swapaxes(new_cov, -1, -2))
-            np.add.at(fm.hits, (pm, pn), 1)
+            fm.cov[am, an] = 0.5 * (new_cov + np.swapaxes(new_cov, -1, -2))
+            np.add.at(fm.hits, (am, an), 1)
         # New features: unpaired and outside the wide gate of every feature of the particle.
-        fresh = (pairs < 0) & (d.min(axis=2, initial=np.inf) >= self._gate_new)
+        near = np.zeros((m_part, k), dtype=bool)
+        inside = d < self._gate_new
+        near[pm[inside], pk[inside]] = True
+        fresh = (pair < 0) & ~near
         nm, nk = np.nonzero(fresh)
         if len(nm):
             counts = fm.valid.sum(axis=1)  # valid features are always a prefix (see compact)
@@ -670,8 +680,69 @@ class FastSlam:
             fm.born[nm, slot] = self.scans
         return out
 
+    def _coarse_gate(
+        self, fm: _FeatureMap, meas: FloatArray, mcov: FloatArray
+    ) -> tuple[IntArray, IntArray, IntArray]:
+        """The ``(particle, measurement, feature)`` triples that may lie inside the new-feature gate.
+
+        A squared Mahalanobis distance is at least ``v_0^2 / Z_00`` (one coordinate) and at least
+        ``|v|^2 / lambda_max(Z)``; with ``Z = Sigma + Sigma^z`` both denominators are bounded by
+        the particle's largest feature (co)variance plus the measurement's. Lines are tested on the
+        angle (``cos(alpha_z - alpha) > cos(bound)``, no wrapping), corners on the distance. Every
+        triple left out has a distance of at least the new-feature gate, so it can neither be
+        paired (the individual gate is narrower) nor stop a measurement from starting a feature:
+        the result equals the dense computation over all triples.
+        """
+        gate = self._gate_new * 1.001  # a margin against rounding: extra triples cost only time
+        valid = fm.valid
+        if fm.angular:
+            var = np.where(valid, fm.cov[..., 0, 0], 0.0).max(axis=1, initial=0.0)  # (M,)
+            bound = np.sqrt(gate * (var[:, None] + mcov[..., 0, 0]))  # (M, k)
+            thr = np.where(bound >= np.pi, -2.0, np.cos(np.minimum(bound, np.pi)))
+            ca, sa = np.cos(fm.mean[..., 0]), np.sin(fm.mean[..., 0])
+            cz, sz = np.cos(meas[..., 0]), np.sin(meas[..., 0])
+            close = cz[:, :, None] * ca[:, None, :] + sz[:, :, None] * sa[:, None, :] > thr[..., None]
+            close &= valid[:, None, :]
+            pm, pk, pn = np.nonzero(close)
+            # Then the distance coordinate of the survivors (the same bound on v_1^2 / Z_11; the
+            # residual of r is not wrapped).
+            var_r = np.where(valid, fm.cov[..., 1, 1], 0.0).max(axis=1, initial=0.0)
+            dr = meas[pm, pk, 1] - fm.mean[pm, pn, 1]
+            ok = dr * dr < gate * (var_r[pm] + mcov[pm, pk, 1, 1])
+            return pm[ok], pk[ok], pn[ok]
+        lam = np.where(valid, _lambda_max2(fm.cov), 0.0).max(axis=1, initial=0.0)
+        bound = gate * (lam[:, None] + _lambda_max2(mcov))  # (M, k)
+        dx = meas[:, :, None, 0] - fm.mean[:, None, :, 0]
+        dy = meas[:, :, None, 1] - fm.mean[:, None, :, 1]
+        close = dx * dx + dy * dy < bound[..., None]
+        close &= valid[:, None, :]
+        cm, ck, cn = np.nonzero(close)
+        return cm, ck, cn
+
     def _associate(self, d: FloatArray) -> IntArray:
-        """JCBB per particle; unambiguous particles in one vectorised step.
+        """:meth:`_associate_sparse` on a dense ``(M, k, N)`` distance array (infinite: no pair).
+
+        Returns:
+            ``(M, k)`` the feature paired with each measurement, -1 unpaired.
+        """
+        m_part, k, _ = d.shape
+        pm, pk, pn = np.nonzero(np.isfinite(d))
+        pair = self._associate_sparse(m_part, k, pm, pk, pn, d[pm, pk, pn])
+        return np.where(pair >= 0, pn[np.maximum(pair, 0)], -1)
+
+    def _associate_sparse(
+        self, m_part: int, k: int, pm: IntArray, pk: IntArray, pn: IntArray, d: FloatArray
+    ) -> IntArray:
+        """JCBB per particle on sparse distances; unambiguous particles in one vectorised step.
+
+        Args:
+            m_part: Number of particles.
+            k: Number of measurements.
+            pm, pk, pn: ``(t,)`` particle, measurement and feature of each computed distance.
+            d: ``(t,)`` the distances (pairs not listed are incompatible).
+
+        Returns:
+            ``(M, k)`` index into the ``t`` entries of each measurement's pairing, -1 unpaired.
 
         A particle is unambiguous when each measurement has at most one individually compatible
         feature and each feature at most one measurement. Then JCBB's answer (the most pairings
@@ -679,32 +750,52 @@ class FastSlam:
         largest ``p`` such that the ``p`` smallest distances pass ``chi2(2 p)``: for any ``p``
         those ``p`` have the smallest sum of all size-``p`` subsets.
         """
-        m_part, k, n = d.shape
-        pairs = np.full((m_part, k), -1, dtype=np.intp)
-        if n == 0:
-            return pairs
-        cand = d < self._gate
-        per_meas = cand.sum(axis=2)
-        simple = (per_meas.max(axis=1) <= 1) & (cand.sum(axis=1).max(axis=1) <= 1)
-        nearest = np.argmin(d, axis=2)
-        direct = np.where(per_meas == 1, nearest, -1)
-        dist = np.where(
-            direct >= 0, np.take_along_axis(d, np.maximum(direct, 0)[..., None], 2)[..., 0], np.inf
-        )
+        pair = np.full((m_part, k), -1, dtype=np.intp)
+        c = np.flatnonzero(d < self._gate)
+        if len(c) == 0:
+            return pair
+        cm, ck, cn, cd = pm[c], pk[c], pn[c], d[c]
+        per_meas = np.bincount(cm * k + ck, minlength=m_part * k).reshape(m_part, k)
+        n_feat = int(cn.max()) + 1
+        per_feat = np.bincount(cm * n_feat + cn, minlength=m_part * n_feat).reshape(m_part, n_feat)
+        simple = (per_meas.max(axis=1) <= 1) & (per_feat.max(axis=1) <= 1)
+        one = simple[cm]
+        direct = np.full((m_part, k), -1, dtype=np.intp)
+        dist = np.full((m_part, k), np.inf)
+        direct[cm[one], ck[one]] = c[one]
+        dist[cm[one], ck[one]] = cd[one]
         order = np.argsort(dist, axis=1)
         cums = np.cumsum(np.take_along_axis(dist, order, axis=1), axis=1)  # (M, k), inf past the pairs
         passes = cums < _chi2_table(2, k, self.config.confidence)[1:]
         # Largest p with the p smallest passing (passes is not monotone in p in general).
         p_best = np.where(passes.any(axis=1), k - np.argmax(passes[:, ::-1], axis=1), 0)
         keep = np.arange(k)[None, :] < p_best[:, None]  # in sorted order
-        chosen = np.full((m_part, k), -1, dtype=np.intp)
-        np.put_along_axis(
-            chosen, order, np.where(keep, np.take_along_axis(direct, order, axis=1), -1), axis=1
-        )
-        pairs[simple] = chosen[simple]
-        for p in np.flatnonzero(~simple):
-            pairs[p] = jcbb_independent(d[p], 2, self.config.confidence).pairs
-        return pairs
+        np.put_along_axis(pair, order, np.where(keep, np.take_along_axis(direct, order, axis=1), -1), axis=1)
+        # Ambiguous particles: JCBB over each one's candidate lists (in increasing distance).
+        hard = ~one
+        if hard.any():
+            hs = np.lexsort((cd[hard], ck[hard], cm[hard]))
+            hm, hk, hn, hd, he = cm[hard][hs], ck[hard][hs], cn[hard][hs], cd[hard][hs], c[hard][hs]
+            group = hm * k + hk  # one candidate list per (particle, measurement), in order
+            cut = np.flatnonzero(np.diff(group)) + 1
+            starts, ends = np.r_[0, cut], np.r_[cut, len(group)]
+            g_m, g_k = hm[starts].tolist(), hk[starts].tolist()
+            hn_l, hd_l = hn.tolist(), hd.tolist()
+            gates = joint_gates(2, k, self.config.confidence)
+            chosen = np.full((m_part, k), -1, dtype=np.intp)
+            cands: list[list[tuple[int, float]]] = [[] for _ in range(k)]
+            for g, (a, b) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
+                cands[g_k[g]] = list(zip(hn_l[a:b], hd_l[a:b], strict=True))
+                if g + 1 == len(g_m) or g_m[g + 1] != g_m[g]:  # the particle's last list
+                    chosen[g_m[g]] = jcbb_sum(cands, gates)[0]
+                    cands = [[] for _ in range(k)]
+            # The entry of each chosen (particle, measurement, feature), found by its key.
+            key = group * n_feat + hn
+            rank = np.argsort(key, kind="stable")
+            sm, sk = np.nonzero(chosen >= 0)
+            want = (sm * k + sk) * n_feat + chosen[sm, sk]
+            pair[sm, sk] = he[rank[np.searchsorted(key[rank], want)]]
+        return pair
 
     def _resample(self) -> None:
         """Low-variance (systematic) resampling of particles and their maps."""

@@ -106,6 +106,24 @@ def test_independent_form_equals_full_form_with_block_diagonal_covariance() -> N
     assert full.distance == pytest.approx(ind.distance)
 
 
+def test_running_sum_search_equals_the_full_form_search_on_many_cases() -> None:
+    # jcbb_independent carries the joint distance down the tree and skips measurements without
+    # candidates; jcbb recomputes x^T S^-1 x with the full covariance at every node.
+    rng = np.random.default_rng(12)
+    m, n, k = 7, 8, 2
+    for _ in range(60):
+        cov = np.zeros((n, k, n, k))
+        for j in range(n):
+            cov[j, :, j, :] = np.diag(rng.uniform(0.01, 0.05, 2))
+        noise = np.broadcast_to(np.eye(2) * 0.01, (m, 2, 2)).copy()
+        innov = rng.normal(0.0, 0.25, (m, n, k))
+        innov[rng.random(m) < 0.3] += 5.0  # measurements with no candidate at all
+        full = jcbb(innov, cov, noise)
+        ind = jcbb_independent(individual_distances(innov, cov, noise), k)
+        np.testing.assert_array_equal(full.pairs, ind.pairs)
+        assert full.distance == pytest.approx(ind.distance, rel=1e-9)
+
+
 def test_empty_inputs_and_bad_shapes() -> None:
     assert jcbb(np.zeros((2, 0, 2)), np.zeros((0, 2, 0, 2)), np.zeros((2, 2, 2))).n_pairs == 0
     with pytest.raises(ValueError, match="distances must have shape"):

@@ -114,6 +114,34 @@ def test_vectorised_association_equals_jcbb_per_particle() -> None:
         np.testing.assert_array_equal(got[p], jcbb_independent(d[p], 2).pairs)
 
 
+def test_coarse_gate_keeps_every_triple_inside_the_new_feature_gate() -> None:
+    # The dense distances of all (particle, measurement, feature) triples, computed directly.
+    rng = np.random.default_rng(5)
+    slam = FastSlam(FastSlamConfig(particles=40))
+    for fm, angular in ((slam.lines, True), (slam.corners, False)):
+        n, k = 30, 12
+        fm.reserve(n)
+        fm.valid[:, :n] = rng.random((40, n)) < 0.8
+        fm.mean[:, :n] = rng.uniform([-np.pi, 0.0], [np.pi, 3.0], (40, n, 2))
+        meas = rng.uniform([-np.pi, 0.0], [np.pi, 3.0], (40, k, 2))
+        meas[:, :4] = fm.mean[:, :4] + rng.normal(0.0, 0.05, (40, 4, 2))  # some close ones
+        a = rng.normal(0.0, 0.04, (40, 60, 2, 2))
+        fm.cov[:] = a[:, : fm.cov.shape[1]] @ np.swapaxes(a[:, : fm.cov.shape[1]], -1, -2) + 1e-4 * np.eye(2)
+        mcov = a[:, 40:52] @ np.swapaxes(a[:, 40:52], -1, -2) + 1e-4 * np.eye(2)
+        v = meas[:, :, None, :] - fm.mean[:, None, :, :]
+        if angular:
+            v[..., 0] = wrap_angles(v[..., 0])
+        z = fm.cov[:, None] + mcov[:, :, None]
+        d = np.einsum("mkni,mknij,mknj->mkn", v, np.linalg.inv(z), v)
+        inside = (d < slam._gate_new) & fm.valid[:, None, :]
+        pm, pk, pn = slam._coarse_gate(fm, meas, mcov)
+        kept = np.zeros_like(inside)
+        kept[pm, pk, pn] = True
+        assert inside.sum() > 20
+        assert not np.any(inside & ~kept)  # nothing inside the gate is left out
+        assert kept.sum() < 0.5 * fm.valid[:, None, :].repeat(k, 1).sum()  # and it does prune
+
+
 def test_low_variance_resampling_gives_each_particle_floor_or_ceil_of_m_w() -> None:
     slam = FastSlam(FastSlamConfig(particles=50, seed=3))
     w = np.random.default_rng(1).dirichlet(np.ones(50))
