@@ -4,10 +4,13 @@
   five known-association observations, on a state of 10, 50 and 200 point landmarks (the EKF's
   cost grows with the square of the state, the UKF's with its cube: section 8.2.4);
 - ``jcbb_ekf_200lm_ms``: the JCBB association of five observations against 200 landmarks;
-- ``fastslam_100p_intel_ms``: one FastSLAM update with 100 particles on a scan of the real Intel
-  log (180 beams, the odometry fused with the features as in ``python -m baselines.slam``; feature
-  extraction excluded, timed apart as ``features_intel_ms``), taken over
-  the log's first 150 scans; absent when ``../shared/datasets`` is not there.
+- ``fastslam_100p_intel_ms`` / ``_mean_ms``: one FastSLAM update with 100 particles on a scan of
+  the real Intel log (180 beams, the odometry fused with the features as in
+  ``python -m baselines.slam``), median and mean over the log's first 300 scans; the feature
+  extraction of the same scans is timed in the same run as ``features_intel_ms``, the reference
+  against the machine's load (``fastslam_100p_intel_over_features``: the ratio of the means);
+  ``fastslam_100p_intel_scans_per_s`` is the rate with the features included, next to the target
+  ``fastslam_target_scans_per_s`` (10); absent when ``../shared/datasets`` is not there.
 
 Run on its own with ``python -m bench.slam_bench`` or with the others through ``uav-bench``.
 """
@@ -63,8 +66,17 @@ def jcbb_ms(n: int, repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
-def fastslam_intel_ms(particles: int, scans: int = 150) -> tuple[float, float] | None:
-    """Median FastSLAM update and feature extraction time per Intel scan [ms], or ``None``."""
+def fastslam_intel(particles: int, scans: int = 300) -> dict[str, float] | None:
+    """FastSLAM on the first ``scans`` Intel scans, with the feature extraction as the reference.
+
+    Returns:
+        ``fastslam_{M}p_intel_ms`` (median update), ``fastslam_{M}p_intel_mean_ms`` (mean update:
+        the maps grow along the log), ``features_intel_ms`` (median feature extraction of the
+        same scans, in the same run: the reference against the machine's load),
+        ``fastslam_{M}p_intel_scans_per_s`` (scans a second, features included, from the means)
+        and ``fastslam_{M}p_intel_over_features`` (mean update over mean extraction); ``None`` when
+        the log is not there.
+    """
     if not INTEL.exists():
         return None
     from baselines.datasets import read_log
@@ -85,7 +97,19 @@ def fastslam_intel_ms(particles: int, scans: int = 150) -> tuple[float, float] |
         t0 = time.perf_counter()
         slam.update(frame, None if k == 0 else odo[k - 1])
         times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times), 1e3 * statistics.median(feat_t)
+    mean_slam, mean_feat = statistics.fmean(times), statistics.fmean(feat_t)
+    tag = f"fastslam_{particles}p_intel"
+    return {
+        f"{tag}_ms": 1e3 * statistics.median(times),
+        f"{tag}_mean_ms": 1e3 * mean_slam,
+        "features_intel_ms": 1e3 * statistics.median(feat_t),
+        f"{tag}_scans_per_s": 1.0 / (mean_slam + mean_feat),
+        f"{tag}_over_features": mean_slam / mean_feat,
+    }
+
+
+#: The issue's target: 100 particles at 10 scans a second or faster on one core (180 beams).
+TARGET_SCANS_PER_S = 10.0
 
 
 def benchmarks(repeats: int = 7) -> dict[str, float]:
@@ -96,12 +120,14 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
     for n in (10, 50, 200):
         out[f"ukf_update_{n}lm_ms"] = filter_update_ms(UkfSlam, n, repeats)
     out["jcbb_ekf_200lm_ms"] = jcbb_ms(200, repeats)
-    found = fastslam_intel_ms(100)
+    found = fastslam_intel(100)
     if found is not None:
-        out["fastslam_100p_intel_ms"], out["features_intel_ms"] = found
+        out.update(found)
+        out["fastslam_target_scans_per_s"] = TARGET_SCANS_PER_S
     return out
 
 
 if __name__ == "__main__":
     for key, value in benchmarks().items():
-        print(f"{key:<28} {value:10.3f} ms")
+        unit = "ms" if key.endswith("_ms") else ""
+        print(f"{key:<34} {value:10.3f} {unit}".rstrip())
