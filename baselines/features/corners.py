@@ -157,7 +157,7 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
     m = len(lines)
     if m < 2:
         return []
-    params = np.array([ln.params for ln in lines])
+    params = np.array([(ln.alpha, ln.r) for ln in lines])
     covs = np.array([ln.covariance for ln in lines])
     i, j = np.triu_indices(m, k=1)
     crossing = np.abs(np.sin(params[j, 0] - params[i, 0])) >= math.sin(cfg.min_angle) - 1e-12

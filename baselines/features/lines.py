@@ -485,12 +485,13 @@ def extract_lines(
         m = int(fit.sum())
         if m == 0:
             return []
+        ii = idx[sel]
         alpha_f, r_f, cov, t = _fit(
-            x[idx[sel]],
-            y[idx[sel]],
-            phi[idx[sel]],
-            var_rho[idx[sel]],
-            var_phi[idx[sel]],
+            x[ii],
+            y[ii],
+            phi[ii],
+            var_rho[ii],
+            var_phi[ii],
             lab[sel],
             m,
             alpha[fit],
@@ -731,7 +732,7 @@ def _absorb(
         right = np.concatenate((np.cumsum(zs[1][::-1])[::-1], [0.0]))
         cost = left + right
         q = int(np.argmin(cost))
-        if cost[q] < _chi2_999(n):
+        if cost[q] < _chi2_999_scalar(n):
             cut = int(s[k]) + q
             s[k] = cut
             if right_ok[k]:
@@ -826,14 +827,18 @@ def _insert_cuts(
     """Segment arrays with each segment ``k`` in ``cuts`` split in two at ``cuts[k]``."""
     ks = np.array(sorted(cuts), dtype=np.intp)
     c = np.array([cuts[int(k)] for k in ks], dtype=np.intp)
-    s2 = np.insert(s, ks + 1, c)
-    e2 = np.insert(e, ks + 1, e[ks])
-    e2[ks + np.arange(ks.size)] = c
-    shared2 = np.insert(shared, ks + 1, shared[ks])
-    shared2[ks + np.arange(ks.size)] = True
+    # Each cut segment appears twice; the copy at ``second`` becomes its second part.
+    rep = np.ones(s.size, dtype=np.intp)
+    rep[ks] = 2
+    second = ks + 1 + np.arange(ks.size)
+    s2 = np.repeat(s, rep)
+    s2[second] = c
+    e2 = np.repeat(e, rep)
+    e2[second - 1] = c
+    shared2 = np.repeat(shared, rep)
+    shared2[second - 1] = True
     stop2 = np.maximum(np.where(shared2, np.concatenate((s2[1:], [0])), e2 + 1), s2)
-    alpha2 = np.insert(alpha, ks + 1, alpha[ks])
-    return s2, e2, shared2, stop2, alpha2
+    return s2, e2, shared2, stop2, np.repeat(alpha, rep)
 
 
 def _chi2_999(n: ArrayLike) -> FloatArray:
@@ -844,6 +849,12 @@ def _chi2_999(n: ArrayLike) -> FloatArray:
     k = np.asarray(n, dtype=np.float64)
     h = 2.0 / (9.0 * k)
     return np.asarray(k * (1.0 - h + 3.090232 * np.sqrt(h)) ** 3)
+
+
+def _chi2_999_scalar(n: int) -> float:
+    """:func:`_chi2_999` of one number of degrees of freedom, in plain floats."""
+    h = 2.0 / (9.0 * n)
+    return float(n * (1.0 - h + 3.090232 * math.sqrt(h)) ** 3)
 
 
 def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:

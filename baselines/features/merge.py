@@ -104,10 +104,11 @@ def fuse_lines(
     return mu, np.asarray(cov, dtype=np.float64)
 
 
-def _extent(mu: tuple[float, float], ends: FloatArray) -> tuple[float, float]:
+def _extent(mu: tuple[float, float], ends: list[tuple[float, float]]) -> tuple[float, float]:
     """Interval of along-line coordinates ``t = -x sin(alpha) + y cos(alpha)`` of points [m]."""
-    t = -ends[:, 0] * math.sin(mu[0]) + ends[:, 1] * math.cos(mu[0])
-    return float(t.min()), float(t.max())
+    sa, ca = math.sin(mu[0]), math.cos(mu[0])
+    t = [-x * sa + y * ca for x, y in ends]
+    return min(t), max(t)
 
 
 def merge_groups(
@@ -162,7 +163,7 @@ def merge_groups(
         # Per group: (alpha, r), information matrix (a, b, c) = [[a, b], [b, c]], and end points.
         g_mu = [(float(p[0]), float(p[1])) for p in mu]
         g_cov = [(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])) for c in cov]
-        g_ends = list(ends)
+        g_ends = [[(float(x), float(y)) for x, y in e] for e in ends.tolist()]
         for i, j in zip(i_idx[order].tolist(), j_idx[order].tolist(), strict=True):
             a, b = int(parent[i]), int(parent[j])
             if a == b:
@@ -184,7 +185,7 @@ def merge_groups(
             v1 = i1[0] * a1 + i1[1] * r1 + i2[0] * (a1 + da) + i2[1] * r2
             v2 = i1[1] * a1 + i1[2] * r1 + i2[1] * (a1 + da) + i2[2] * r2
             f_mu = (wrap_angle(c11 * v1 + c12 * v2), c12 * v1 + c22 * v2)
-            both = np.vstack([g_ends[a], g_ends[b]])
+            both = g_ends[a] + g_ends[b]
             if math.isfinite(max_gap):
                 lo_a, hi_a = _extent(f_mu, g_ends[a])
                 lo_b, hi_b = _extent(f_mu, g_ends[b])
