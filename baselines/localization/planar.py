@@ -55,7 +55,7 @@ from baselines.features import (
     LineExtractionConfig,
     LineSegment,
     extract_corners,
-    extract_lines_from_points,
+    extract_lines,
     range_sigma,
 )
 from baselines.geometry import wrap_angle
@@ -309,8 +309,11 @@ class PlanarLocalizer:
         pts = self.level_points(ranges, beam_angles, roll, pitch)
         if len(pts) < self.config.line_config.min_points:
             return [], []
-        sigma = range_sigma(np.hypot(pts[:, 0], pts[:, 1]), self.config.range_accuracy)
-        lines = extract_lines_from_points(pts, sigma, self.config.line_config)
+        # extract_lines_from_points, with the ranges computed once for the sigma and the lines.
+        rho = np.hypot(pts[:, 0], pts[:, 1])
+        sigma = range_sigma(rho, self.config.range_accuracy)
+        phi = np.unwrap(np.arctan2(pts[:, 1], pts[:, 0]))
+        lines = extract_lines(rho, phi, sigma, self.config.line_config)
         return lines, extract_corners(lines, self.config.corner_config)
 
     # ------------------------------------------------------------------------------- update
@@ -373,13 +376,14 @@ class PlanarLocalizer:
             if self._yaw_imu is not None:
                 psi_pred += wrap_angle(yaw_imu - self._yaw_imu)
             self._yaw_imu = float(yaw_imu)
-        long_lines = [ln for ln in lines if ln.length >= cfg.heading_min_length]
+        obs = _Observed.build(lines, corners, cfg.model_sigma)
+        long_lines = obs.length >= cfg.heading_min_length
         heading_var = math.inf
         psi = psi_pred
         ambiguous = False
-        if long_lines:
-            beta = np.array([ln.alpha + math.pi / 2.0 for ln in long_lines])  # line directions
-            length = np.array([ln.length for ln in long_lines])
+        if long_lines.any():
+            beta = obs.alpha[long_lines] + math.pi / 2.0  # line directions
+            length = obs.length[long_lines]
             dev = angle_remainder(psi_pred + beta, known.wall_angle)
             # Consensus: the deviation agreed on by the greatest length of lines (the longest line
             # alone, as in the thesis, can be a spurious one across pillars or furniture).
@@ -389,7 +393,7 @@ class PlanarLocalizer:
             # Average about it, so the +-alpha/2 wrap-around does not cancel; others are left out.
             dev = ref + angle_remainder(dev - ref, known.wall_angle)
             inlier = np.abs(dev - ref) <= cfg.heading_consensus
-            var_alpha = np.array([ln.covariance[0, 0] for ln in long_lines])[inlier]
+            var_alpha = obs.var_alpha[long_lines][inlier]
             w = 1.0 / (np.maximum(var_alpha, 1e-12) + cfg.heading_model_sigma**2)
             d_psi = -float(np.sum(w * dev[inlier]) / np.sum(w))
             psi = psi_pred + d_psi
@@ -397,7 +401,6 @@ class PlanarLocalizer:
             ambiguous = abs(d_psi) > self._max_step
 
         # Association (9.4)-(9.5) and increment (9.6)-(9.7), about the chosen heading.
-        obs = _Observed.build(lines, corners, cfg.model_sigma)
         candidates = [psi]
         if ambiguous:
             candidates += [psi - known.wall_angle, psi + known.wall_angle]
@@ -415,9 +418,11 @@ class PlanarLocalizer:
                 best = (cand, position, fix)
         assert best is not None
         psi, position, fix = best
-        position_valid = bool(np.linalg.eigvalsh(fix.info)[0] > 1e-9)
+        (p, q), (_, r) = fix.info.tolist()
+        det = p * r - q * q
+        position_valid = _least_eigenvalue(p, q, r) > 1e-9
         cov = np.full((3, 3), 0.0)
-        cov[:2, :2] = np.linalg.inv(fix.info) if position_valid else np.diag([math.inf, math.inf])
+        cov[:2, :2] = np.array([[r, -q], [-q, p]]) / det if position_valid else np.diag([math.inf, math.inf])
         cov[2, 2] = heading_var
         self._pose = np.array([position[0], position[1], wrap_angle(psi)])
         return LocalizationResult(
@@ -425,7 +430,7 @@ class PlanarLocalizer:
             covariance=cov,
             n_corners_matched=fix.n_corners,
             n_walls_matched=fix.n_walls,
-            heading_valid=bool(long_lines) and not ambiguous,
+            heading_valid=bool(long_lines.any()) and not ambiguous,
             heading_ambiguous=ambiguous,
             position_valid=position_valid,
         )
@@ -448,8 +453,13 @@ class PlanarLocalizer:
             if refine:
                 # Once the first increment removed the motion, a pair must also pass the
                 # chi-square gate of its corner covariance plus the model error.
-                cov = obs.corner_cov[:, None, :, :] + cfg.model_sigma**2 * np.eye(2)
-                m2 = np.einsum("jki,jkil,jkl->jk", diff, np.linalg.inv(cov), diff)
+                # (C + s^2 I)^-1 of each observed corner, in closed form (2 x 2).
+                ms2 = cfg.model_sigma**2
+                c00 = (obs.corner_cov[:, 0, 0] + ms2)[:, None]
+                c01 = obs.corner_cov[:, 0, 1][:, None]
+                c11 = (obs.corner_cov[:, 1, 1] + ms2)[:, None]
+                dx, dy = diff[..., 0], diff[..., 1]
+                m2 = (c11 * dx * dx - 2.0 * c01 * dx * dy + c00 * dy * dy) / (c00 * c11 - c01 * c01)
                 d = np.where(m2 <= cfg.refine_gate, d, np.inf)
             nearest = np.argmin(d, axis=1)
             dist = d[np.arange(len(nearest)), nearest]
@@ -490,16 +500,26 @@ class PlanarLocalizer:
                 w_rows.append(1.0 / obs.line_var[hit])
         if not a_rows:
             return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
-        a = np.concatenate(a_rows)
-        b = np.concatenate(b_rows)
-        w = np.concatenate(w_rows)
+        a = np.concatenate(a_rows) if len(a_rows) > 1 else a_rows[0]
+        b = np.concatenate(b_rows) if len(b_rows) > 1 else b_rows[0]
+        w = np.concatenate(w_rows) if len(w_rows) > 1 else w_rows[0]
         info = (a * w[:, None]).T @ a
-        if np.linalg.eigvalsh(info)[0] <= 1e-9 * max(1.0, float(np.trace(info))):
+        g = a.T @ (w * b)
+        (p, q), (_, r) = info.tolist()
+        if _least_eigenvalue(p, q, r) <= 1e-9 * max(1.0, p + r):
             # Only one direction observed: move along it (least-norm), report it unobserved.
-            delta = np.linalg.pinv(info) @ (a.T @ (w * b))
+            delta = np.linalg.pinv(info) @ g
             return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, float(np.sum(w * b**2)))
-        delta = np.linalg.solve(info, a.T @ (w * b))  # (9.7) when all rows are corners
+        # (9.7) when all rows are corners; the 2 x 2 normal equations by Cramer's rule.
+        det = p * r - q * q
+        g0, g1 = g.tolist()
+        delta = np.array([(r * g0 - q * g1) / det, (p * g1 - q * g0) / det])
         return _Fix(delta, info, n_corners, n_walls, float(np.sum(w * (b - a @ delta) ** 2)))
+
+
+def _least_eigenvalue(p: float, q: float, r: float) -> float:
+    """Least eigenvalue of the symmetric matrix ``[[p, q], [q, r]]``."""
+    return 0.5 * (p + r) - math.hypot(0.5 * (p - r), q)
 
 
 @dataclass(frozen=True)
@@ -510,21 +530,32 @@ class _Observed:
     convex: NDArray[np.bool_]  # (k,)
     corner_var: FloatArray  # (k,) position variance per axis [m^2]
     corner_cov: FloatArray  # (k, 2, 2) [m^2]
+    alpha: FloatArray  # (L,) normal angles [rad]
     normals: FloatArray  # (L, 2)
     r: FloatArray  # (L,)
     ends: FloatArray  # (L, 2, 2)
+    length: FloatArray  # (L,) [m]
+    var_alpha: FloatArray  # (L,) [rad^2]
     line_var: FloatArray  # (L,) [m^2]
 
     @staticmethod
     def build(lines: list[LineSegment], corners: list[Corner], model_sigma: float) -> _Observed:
         k, n = len(corners), len(lines)
+        corner_cov = np.array([c.covariance for c in corners]).reshape(k, 2, 2)
+        alpha = np.array([ln.alpha for ln in lines], dtype=np.float64)
+        line_cov = np.array([ln.covariance for ln in lines]).reshape(n, 2, 2)
+        ends = np.array([ln.end_points for ln in lines]).reshape(n, 2, 2)
+        span = ends[:, 1] - ends[:, 0]
         return _Observed(
             corners=np.array([c.position for c in corners]).reshape(k, 2),
             convex=np.array([c.convex for c in corners], dtype=bool),
-            corner_var=np.array([0.5 * np.trace(c.covariance) for c in corners]).reshape(k) + model_sigma**2,
-            corner_cov=np.array([c.covariance for c in corners]).reshape(k, 2, 2),
-            normals=np.array([ln.normal for ln in lines]).reshape(n, 2),
-            r=np.array([ln.r for ln in lines]).reshape(n),
-            ends=np.array([ln.end_points for ln in lines]).reshape(n, 2, 2),
-            line_var=np.array([ln.covariance[1, 1] for ln in lines]).reshape(n) + model_sigma**2,
+            corner_var=0.5 * (corner_cov[:, 0, 0] + corner_cov[:, 1, 1]) + model_sigma**2,
+            corner_cov=corner_cov,
+            alpha=alpha,
+            normals=np.column_stack([np.cos(alpha), np.sin(alpha)]),
+            r=np.array([ln.r for ln in lines], dtype=np.float64),
+            ends=ends,
+            length=np.hypot(span[:, 0], span[:, 1]),
+            var_alpha=line_cov[:, 0, 0],
+            line_var=line_cov[:, 1, 1] + model_sigma**2,
         )
