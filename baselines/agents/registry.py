@@ -156,6 +156,33 @@ def _navigate(env: Any, kind: str = "thesis") -> Agent:
     )
 
 
+def _navigate_sensors(env: Any, kind: str = "thesis") -> Agent:
+    from baselines.agents.navigate_sensors import SensorNavigateAgent
+
+    base = envinfo.unwrapped(env)
+    radius = getattr(getattr(getattr(base, "airframe", None), "collision", None), "radius", None)
+    if radius is None:
+        raise AgentError(f"{type(base).__name__} does not say its collision radius (airframe.collision)")
+
+    def mission() -> tuple[Any, np.ndarray, np.ndarray]:  # after each reset: Navigate draws a new plan
+        goal = envinfo.task(env).goal_point()
+        if goal is None:
+            raise AgentError(f"the task of {type(base).__name__} has no goal point")
+        plan = envinfo.plan(env)
+        return plan, np.asarray(goal, dtype=np.float64), np.asarray(plan.start().ned, dtype=np.float64)
+
+    return SensorNavigateAgent(
+        envinfo.airframe_name(env),  # type: ignore[arg-type]
+        envinfo.control_dt(env),
+        float(radius),
+        mission,
+        envinfo.laser_geometry(env),
+        envinfo.baro_p0(env),
+        tilt_filter=_uses_complementary_imu(env),
+        controller=_controller(env, kind),
+    )
+
+
 def _simple(factory: Callable[..., Agent]) -> Callable[[Any], Agent]:
     def build(env: Any) -> Agent:
         return factory(env, "simple")
@@ -225,6 +252,16 @@ for _af, _prefix, _env, _ctl in _AIRFRAMES:
         f"uav_envs/{_env}Navigate-v0",
         f"grid A* on the episode's plan, walls inflated by the radius, waypoint path, true state; {_ctl}",
         _navigate,
+    )
+for _af, _prefix, _env, _ctl in _AIRFRAMES:
+    _add(
+        f"{_prefix}-navigate-sensors",
+        _af,
+        "navigate",
+        "sensors",
+        f"uav_envs/{_env}Navigate-v0",
+        f"grid A* on the episode's plan, flown on known-map localization (9.1)-(9.7), IMU, barometer; {_ctl}",
+        _navigate_sensors,
     )
 _add(
     "quadrotor-hover-vo",

@@ -19,12 +19,18 @@ State source. Closing the loop needs the vehicle's position, velocity, attitude 
 The ``Oracle`` wrappers read them from the ground truth ``info["state"]``: cheap and exact, which
 separates what the policy learns from the estimation error; a policy trained on them is not a
 sensor-only policy. :class:`EstimatedVelocityCommand` and :class:`EstimatedPositionCommand`
-(``state="corner"``) close the loop on the sensor-only estimate of the corner-hover agents
-instead (:func:`baselines.wrappers.estimated_state.corner_estimator`: laser fixes on the corner's
-two known walls, IMU, barometer (6.22), Kalman-filtered velocities; sections 4.6-4.7), which sees
-only the sensor entries of the observation and the timing keys of ``info``
+close the loop on a sensor-only estimate instead. With ``state="corner"`` it is the estimate of
+the corner-hover agents (:func:`baselines.wrappers.estimated_state.corner_estimator`: laser fixes
+on the corner's two known walls, IMU, barometer (6.22), Kalman-filtered velocities; sections
+4.6-4.7). Either sees only the sensor entries of the observation and the timing keys of ``info``
 (:class:`~baselines.agents.base.SensorInfoView`). That estimator needs the known walls of a corner
-task, so those wrappers are for ``QuadHover-v0`` and ``CoaxialHover-v0``.
+task, so that source is for ``QuadHover-v0`` and ``CoaxialHover-v0``. With ``state="map"`` it is
+the estimate of the sensor-only Navigate agents
+(:class:`baselines.agents.navigate_sensors.MapStateEstimator`: the known-map localization of
+section 9.2.1 on the episode's plan, fused with the IMU in the Kalman filter of section 6.1.4, the
+barometer for the height), rebuilt on the plan at every reset and started at the plan's first
+start point; it is for tasks that start there (``QuadNavigate-v0``, ``CoaxialNavigate-v0``: exactly;
+tasks whose start is perturbed by more than the localizer's gates, 0.3 m, would start lost).
 
 Velocity tracking. The RPT laws track a position, velocity and acceleration reference; a pure
 velocity command is given to them as a "carrot": the position reference starts at the vehicle and
@@ -54,9 +60,10 @@ from uav_envs.frames import FloatArray
 #: Frames an action can be given in.
 CommandFrame = Literal["ned", "heading"]
 FRAMES: tuple[str, ...] = ("ned", "heading")
-#: Where the command wrappers take the state from: the ground truth, or the corner estimator.
-StateName = Literal["oracle", "corner"]
-STATES: tuple[str, ...] = ("oracle", "corner")
+#: Where the command wrappers take the state from: the ground truth, the corner estimator, or the
+#: known-map localization estimator.
+StateName = Literal["oracle", "corner", "map"]
+STATES: tuple[str, ...] = ("oracle", "corner", "map")
 
 
 def _positive(name: str, value: float) -> float:
@@ -120,6 +127,42 @@ class _CornerState:
         }
 
 
+class _MapState:
+    """The sensor-only state source on the known plan: known-map localization, IMU and barometer.
+
+    :class:`~baselines.agents.navigate_sensors.MapStateEstimator` (section 9.2.1 with the filter
+    of section 6.1.4), rebuilt on the environment's plan at every reset (the Navigate tasks draw a
+    new one) and started at the plan's first start point, with the IMU's heading.
+    """
+
+    def __init__(self, env: gymnasium.Env[Any, Any], who: str) -> None:
+        from baselines.agents.navigate_sensors import map_estimator
+
+        space = env.observation_space
+        needed = {"laser", "imu", "baro"}
+        if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
+            got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
+            raise ValueError(f"{who} needs Dict observations with {sorted(needed)}, got {got}")
+        self.who = who
+        self.env = env
+        self.build = map_estimator
+        self.estimator: Any = None
+
+    def reset(self, obs: Any, info: Mapping[str, Any]) -> Mapping[str, Any]:
+        self.estimator = self.build(self.env)
+        return self.update(obs, info)
+
+    def update(self, obs: Any, info: Mapping[str, Any]) -> Mapping[str, Any]:
+        sensors = {k: v for k, v in obs.items() if k in SENSOR_OBS_KEYS}
+        est = self.estimator.update(sensors, SensorInfoView(info, self.who))
+        return {
+            "position": est.position,
+            "velocity": est.velocity,
+            "euler": est.euler,
+            "body_rates": est.body_rates,
+        }
+
+
 class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
     """Shared by the command wrappers: limits, frame, controller, the state source and its last state."""
 
@@ -149,10 +192,17 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
         self.scale = np.asarray(scale, dtype=np.float64)
         self.controller = StickController(self.airframe, self.dt, controller)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        #: ``"oracle"`` (``info["state"]``) or ``"corner"`` (the sensor-only corner estimator).
+        #: ``"oracle"`` (``info["state"]``), ``"corner"`` (the sensor-only corner estimator) or
+        #: ``"map"`` (the sensor-only known-map localization estimator).
         self.state_source: StateName = state
         who = type(self).__name__
-        self._source = _TrueState(who) if state == "oracle" else _CornerState(env, who)
+        self._source: _TrueState | _CornerState | _MapState
+        if state == "oracle":
+            self._source = _TrueState(who)
+        elif state == "corner":
+            self._source = _CornerState(env, who)
+        else:
+            self._source = _MapState(env, who)
         self._state: Mapping[str, Any] | None = None
         #: Sticks sent to the environment at the last step, shape ``(4,)``.
         self.last_sticks: FloatArray = np.zeros(4)
@@ -216,8 +266,8 @@ class OracleVelocityCommand(_OracleCommand):
         max_yaw_lead: Largest heading reference error [rad].
         controller: ``"thesis"`` (the RPT loops) or ``"simple"``
             (:class:`~baselines.control.stick.StickController`).
-        state: ``"oracle"`` (``info["state"]``) or ``"corner"`` (sensor-only, see
-            :class:`EstimatedVelocityCommand`).
+        state: ``"oracle"`` (``info["state"]``), ``"corner"`` (sensor-only, see
+            :class:`EstimatedVelocityCommand`) or ``"map"`` (sensor-only, known-map localization).
 
     Raises:
         ValueError: For a non-positive limit, an unknown frame or controller, or an environment
@@ -312,8 +362,8 @@ class OraclePositionCommand(_OracleCommand):
         max_speed: Largest speed of the position reference towards the waypoint [m/s].
         frame: ``"ned"`` or ``"heading"``.
         controller: ``"thesis"`` or ``"simple"``.
-        state: ``"oracle"`` (``info["state"]``) or ``"corner"`` (sensor-only, see
-            :class:`EstimatedPositionCommand`).
+        state: ``"oracle"`` (``info["state"]``), ``"corner"`` (sensor-only, see
+            :class:`EstimatedPositionCommand`) or ``"map"`` (sensor-only, known-map localization).
 
     Raises:
         ValueError: For a non-positive limit, an unknown frame or controller, or an environment
@@ -380,27 +430,31 @@ class OraclePositionCommand(_OracleCommand):
         return self.position_ref, move / self.dt, wrap_angle(yaw + float(cmd[3]))
 
 
-def _corner_kwargs(cls: str, kwargs: dict[str, Any]) -> dict[str, Any]:
+def _sensor_kwargs(cls: str, kwargs: dict[str, Any]) -> tuple[StateName, dict[str, Any]]:
     state = kwargs.pop("state", "corner")
-    if state != "corner":
+    if state not in ("corner", "map"):
         raise ValueError(
-            f"{cls} closes the loop on the corner estimator (state='corner'), got state={state!r}"
+            f"{cls} closes the loop on a sensor-only estimator (state='corner' or state='map'), "
+            f"got state={state!r}"
         )
-    return kwargs
+    return state, kwargs
 
 
 class EstimatedVelocityCommand(OracleVelocityCommand):
-    """:class:`OracleVelocityCommand` closed on the sensor-only corner estimate, never on ``info["state"]``.
+    """:class:`OracleVelocityCommand` closed on a sensor-only estimate, never on ``info["state"]``.
 
     The position, velocity, attitude and body rates the outer loop flies on come from the
     estimator of the sensor-only corner-hover agents
-    (:func:`baselines.wrappers.estimated_state.corner_estimator`), which gets only the sensor
-    entries of the observation and a :class:`~baselines.agents.base.SensorInfoView` of ``info``.
-    For the corner-hover tasks (``QuadHover-v0``, ``CoaxialHover-v0``) with a laser.
+    (:func:`baselines.wrappers.estimated_state.corner_estimator`, ``state="corner"``, for the
+    corner-hover tasks ``QuadHover-v0`` and ``CoaxialHover-v0``) or of the sensor-only Navigate
+    agents (:class:`~baselines.agents.navigate_sensors.MapStateEstimator`, ``state="map"``, for
+    ``QuadNavigate-v0`` and ``CoaxialNavigate-v0``); either gets only the sensor entries of the
+    observation and a :class:`~baselines.agents.base.SensorInfoView` of ``info``.
 
     Args:
-        env: A corner-hover environment with ``laser``, ``imu`` and ``baro``.
-        **kwargs: Those of :class:`OracleVelocityCommand` (``state``, if given, must be ``"corner"``).
+        env: An environment with ``laser``, ``imu`` and ``baro`` (a corner task for ``"corner"``).
+        **kwargs: Those of :class:`OracleVelocityCommand`; ``state`` is ``"corner"`` (the
+            default) or ``"map"`` (the known-map estimator, for the Navigate tasks).
 
     Raises:
         ValueError: As :class:`OracleVelocityCommand`, and for an environment that is not a corner
@@ -414,15 +468,17 @@ class EstimatedVelocityCommand(OracleVelocityCommand):
     """
 
     def __init__(self, env: gymnasium.Env[Any, Any], **kwargs: Any) -> None:
-        super().__init__(env, state="corner", **_corner_kwargs(type(self).__name__, kwargs))
+        state, rest = _sensor_kwargs(type(self).__name__, kwargs)
+        super().__init__(env, state=state, **rest)
 
 
 class EstimatedPositionCommand(OraclePositionCommand):
-    """:class:`OraclePositionCommand` closed on the sensor-only corner estimate.
+    """:class:`OraclePositionCommand` closed on a sensor-only estimate (as :class:`EstimatedVelocityCommand`).
 
     Args:
-        env: A corner-hover environment with ``laser``, ``imu`` and ``baro``.
-        **kwargs: Those of :class:`OraclePositionCommand` (``state``, if given, must be ``"corner"``).
+        env: An environment with ``laser``, ``imu`` and ``baro`` (a corner task for ``"corner"``).
+        **kwargs: Those of :class:`OraclePositionCommand`; ``state`` is ``"corner"`` (the
+            default) or ``"map"``.
 
     Raises:
         ValueError: As :class:`OraclePositionCommand`, and for an environment that is not a corner
@@ -430,4 +486,5 @@ class EstimatedPositionCommand(OraclePositionCommand):
     """
 
     def __init__(self, env: gymnasium.Env[Any, Any], **kwargs: Any) -> None:
-        super().__init__(env, state="corner", **_corner_kwargs(type(self).__name__, kwargs))
+        state, rest = _sensor_kwargs(type(self).__name__, kwargs)
+        super().__init__(env, state=state, **rest)

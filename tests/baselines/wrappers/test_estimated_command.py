@@ -94,3 +94,42 @@ def test_composes_pickles_and_validates() -> None:
         EstimatedVelocityCommand(gymnasium.make("uav_envs/QuadHover-v0"), state="oracle")
     with pytest.raises(ValueError, match="state must be one of"):
         OracleVelocityCommand(gymnasium.make("uav_envs/QuadHover-v0"), state="kalman")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadNavigate-v0", "uav_envs/CoaxialNavigate-v0"])
+def test_map_source_flies_like_the_oracle_without_the_state(env_id: str) -> None:
+    """state='map' (known-map localization on the episode's plan) under a view that hides info['state']:
+    0.3 m/s forward for 1 s, then hold for 0.5 s; it moves the 0.3 m asked, ending near the oracle loop."""
+
+    class HideState(gymnasium.Wrapper[Any, Any, Any, Any]):
+        def reset(self, **kwargs: Any) -> Any:
+            obs, info = self.env.reset(**kwargs)
+            self.truth = info["state"]
+            return obs, SensorInfoView(info, "test")
+
+        def step(self, action: Any) -> Any:
+            obs, r, term, trunc, info = self.env.step(action)
+            self.truth = info["state"]
+            return obs, r, term, trunc, SensorInfoView(info, "test")
+
+    hidden = HideState(gymnasium.make(env_id, plan_size=(8.0, 6.0)))
+    est = EstimatedVelocityCommand(hidden, state="map", frame="heading")
+    ora = OracleVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), frame="heading")
+    ends, starts = [], []
+    for env in (est, ora):
+        _, info = env.reset(seed=1)
+        starts.append(np.array(hidden.truth["position"] if env is est else info["state"]["position"]))
+        for k in range(75):
+            a = np.array([0.3 if k < 50 else 0.0, 0.0, 0.0, 0.0], np.float32)
+            _, _, terminated, _, info = env.step(a)
+            assert not terminated
+        ends.append(np.array(hidden.truth["position"] if env is est else info["state"]["position"]))
+        env.close()
+    assert est.state_source == "map"
+    moved = np.linalg.norm(ends[0][:2] - starts[0][:2])
+    # Measured (seed 1): the quadrotor moved 0.294 m (the oracle loop 0.284 m), end points 0.012 m
+    # apart; the coaxial 0.271 m (0.232 m), 0.050 m apart.
+    assert moved == pytest.approx(0.3, abs=0.1)  # [m]
+    assert np.linalg.norm(ends[0][:2] - ends[1][:2]) < 0.15  # [m]
+    with pytest.raises(ValueError, match="'laser'"):
+        EstimatedVelocityCommand(gymnasium.make("uav_envs/QuadNavigate-v0", laser=None), state="map")

@@ -19,6 +19,8 @@ from gymnasium.utils.env_checker import check_env
 import uav_envs  # noqa: F401  (registers the ids)
 from baselines.wrappers import (
     CornerEstimatedState,
+    EstimatedPositionCommand,
+    EstimatedVelocityCommand,
     LaserFeatures,
     OraclePositionCommand,
     OracleVelocityCommand,
@@ -45,12 +47,30 @@ def _composed() -> gymnasium.Env:
     return LaserFeatures(OracleVelocityCommand(gymnasium.make("uav_envs/QuadWaypoints-v0")), k_lines=2)
 
 
+def _estimated_velocity() -> gymnasium.Env:
+    return EstimatedVelocityCommand(gymnasium.make("uav_envs/CoaxialHover-v0"))
+
+
+def _map_position() -> gymnasium.Env:
+    env = gymnasium.make("uav_envs/QuadNavigate-v0", plan_size=(8.0, 6.0))
+    return EstimatedPositionCommand(env, state="map")
+
+
+def _composed_sensors() -> gymnasium.Env:
+    """The sensor-only stack: the corner estimate observed, the command closed on it, sectors."""
+    inner = EstimatedVelocityCommand(CornerEstimatedState(gymnasium.make("uav_envs/QuadHover-v0")))
+    return LaserFeatures(inner)
+
+
 FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
     "velocity": _velocity,
     "position": _position,
     "laser": _laser,
     "estimated": _estimated,
     "composed": _composed,
+    "estimated_velocity": _estimated_velocity,
+    "map_position": _map_position,
+    "composed_sensors": _composed_sensors,
 }
 
 
@@ -111,11 +131,15 @@ def test_pickled_wrapper_repeats_the_rollout(make: Callable[[], gymnasium.Env]) 
 
 
 @pytest.mark.slow
-def test_async_vector_env_with_two_workers() -> None:
-    envs = gymnasium.vector.AsyncVectorEnv([_composed] * 2)
+@pytest.mark.parametrize("factory", [_composed, _composed_sensors, _map_position])
+def test_async_vector_env_with_two_workers(factory: Callable[[], gymnasium.Env]) -> None:
+    envs = gymnasium.vector.AsyncVectorEnv([factory] * 2)
     try:
         obs, _ = envs.reset(seed=[1, 2])
-        assert obs["laser_sectors"].shape == (2, 36)
+        if factory is not _map_position:
+            assert obs["laser_sectors"].shape == (2, 36)
+        else:
+            assert obs["laser"].shape[0] == 2
         for _ in range(5):
             obs, reward, _, _, _ = envs.step(envs.action_space.sample())
         assert reward.shape == (2,)

@@ -1,0 +1,510 @@
+"""Point-to-point flight through a known floor plan on the sensors only: known-map localization + IMU.
+
+The sensor-only twin of :class:`~baselines.agents.navigate.NavigateAgent` for the Navigate tasks
+(``QuadNavigate-v0``, ``CoaxialNavigate-v0``). The route is the same (grid A* on the episode's
+plan, pruned by line of sight, flown with the waypoint reference and the RPT outer loops); the
+state the loops fly on comes from :class:`MapStateEstimator`, which reads only the laser, the IMU
+and the barometer:
+
+- **Planar pose** from the known-map localization of section 9.2.1
+  (:class:`~baselines.localization.planar.PlanarLocalizer` on
+  :func:`~baselines.localization.planar.known_map_from_plan` of the episode's plan, at the scan
+  height): the heading against the wall grid (9.1)-(9.3), the position from the paired corners
+  (9.4)-(9.7), or from the paired walls where corners are few. Each scan the localizer starts
+  from the filter's prediction, so that it associates around where the IMU says the vehicle is.
+- **Position and velocity** from :class:`~baselines.estimation.kalman.NedKalmanFilter`
+  (section 6.1.4, (6.23)-(6.31)), driven by the IMU's specific force turned into NED and updated
+  by the localizer's position (with its covariance, gated by the normalised innovation) and by the
+  barometer's height (6.22). An acceleration-bias state takes up a tilt error of the IMU.
+- **Heading**: the IMU's yaw plus an offset that each valid, unambiguous localizer heading pulls
+  towards itself (a low-pass, as :class:`~baselines.estimation.wall_state.WallStateEstimator`
+  does with its wall directions).
+- **Roll and pitch** as the IMU reports them; for a complementary-filter unit (the coaxial's
+  ArduIMU) re-filtered by :class:`~baselines.estimation.tilt.TiltFilter`.
+
+The start is the mission's start point (the plan's first start, where the Navigate tasks put the
+vehicle at rest, 1 m up); the heading the IMU's, since the tasks draw it at random. Nothing reads
+``info["state"]``: the agent measures ``"sensors"`` and is handed a
+:class:`~baselines.agents.base.SensorInfoView`.
+
+Pure numpy and filterpy; no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.stats import chi2
+
+from baselines.agents.base import AgentError, AirframeName, Measures
+from baselines.agents.navigate import NavigateAgent, NavigateConfig, plan_route
+from baselines.agents.waypoints import WaypointTrajectory
+from baselines.control.stick import StickController
+from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_acceleration
+from baselines.estimation.position_velocity import baro_height
+from baselines.estimation.samples import new_sample
+from baselines.estimation.tilt import TiltFilter
+from baselines.geometry import LaserGeometry, wrap_angle
+from baselines.localization.planar import (
+    KnownMap,
+    LocalizationResult,
+    PlanarLocalizer,
+    PlanarLocalizerConfig,
+    known_map_from_plan,
+)
+from uav_envs.frames import FloatArray
+
+#: The mission of a sensor-only episode: the floor plan, the goal point and the start point, NED [m].
+SensorMission = Callable[[], tuple[Any, FloatArray, FloatArray]]
+
+
+@dataclass(frozen=True)
+class MapEstimatorConfig:
+    """Settings of :class:`MapStateEstimator`.
+
+    Attributes:
+        accel_sigma: Acceleration input noise of the filter per NED axis [m/s^2] ((6.31)).
+        bias_sigma: Random-walk density of the filter's acceleration bias [m/s^2/sqrt(s)];
+            ``None`` for the six-state filter of the thesis.
+        start_sigma: Standard deviation of the start point per axis [m].
+        fix_sigma: Model error added to each localizer position, per axis [m] (the localizer's
+            own covariance counts only the range noise of the features).
+        max_fix_sigma: A localizer position is fused only along the directions in which its
+            standard deviation is at most this [m] (a corridor's side walls fix only the
+            position across it).
+        baro_sigma: Standard deviation of a barometer height [m].
+        gate: Probability of the chi-square gate on a localizer position's innovation.
+        relock_after: Valid localizer fixes refused by the gate in a row after which the
+            position covariance is widened by ``start_sigma^2`` (so that a filter that drifted
+            away can take the fixes again).
+        heading_gain: Fraction of a localizer heading correction applied per scan [1].
+        heading_gate: Largest heading correction taken from one scan [rad].
+        scan_interval: Shortest time between two scans localized [s]; ``0`` localizes every scan.
+        imu_acceleration: Drive the horizontal filter with the IMU's acceleration; ``False`` makes
+            it a constant-velocity filter horizontally (for a hobby AHRS whose tilt leans towards
+            the level in accelerating flight, section 3.6; the vertical axis keeps the IMU).
+        tilt_time_constant: Time constant of the tilt filter's pull to the IMU's attitude once
+            warmed up [s] (where the tilt filter runs).
+        tilt_warmup: Its warm-up at the start, during which it follows the IMU closely [s].
+        localizer: Settings of the localizer; its mount and range are replaced by the laser's.
+    """
+
+    accel_sigma: float = 0.5
+    bias_sigma: float | None = 0.05
+    start_sigma: float = 0.2
+    fix_sigma: float = 0.03
+    max_fix_sigma: float = 0.1
+    baro_sigma: float = 0.12
+    gate: float = 0.9999
+    relock_after: int = 10
+    heading_gain: float = 0.3
+    heading_gate: float = math.radians(10.0)
+    scan_interval: float = 0.0
+    imu_acceleration: bool = True
+    tilt_time_constant: float = 8.0
+    tilt_warmup: float = 0.5
+    localizer: PlanarLocalizerConfig = field(default_factory=PlanarLocalizerConfig)
+
+    def __post_init__(self) -> None:
+        positive = ("accel_sigma", "start_sigma", "fix_sigma", "max_fix_sigma", "baro_sigma", "heading_gate")
+        for name in positive:
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise AgentError(f"MapEstimatorConfig.{name} must be positive, got {v!r}")
+        if self.bias_sigma is not None and not (math.isfinite(self.bias_sigma) and self.bias_sigma > 0.0):
+            raise AgentError(
+                f"MapEstimatorConfig.bias_sigma must be positive or None, got {self.bias_sigma!r}"
+            )
+        if not 0.0 < self.gate < 1.0:
+            raise AgentError(f"MapEstimatorConfig.gate must be a probability in (0, 1), got {self.gate!r}")
+        if not 0.0 < self.heading_gain <= 1.0:
+            raise AgentError(f"MapEstimatorConfig.heading_gain must be in (0, 1], got {self.heading_gain!r}")
+        if self.relock_after < 1:
+            raise AgentError(f"MapEstimatorConfig.relock_after must be >= 1, got {self.relock_after!r}")
+        if not (math.isfinite(self.scan_interval) and self.scan_interval >= 0.0):
+            raise AgentError(f"MapEstimatorConfig.scan_interval must be >= 0, got {self.scan_interval!r}")
+
+
+@dataclass
+class MapEstimate:
+    """One step's estimate, NED and SI.
+
+    Attributes:
+        position: ``(x, y, z)`` [m], shape ``(3,)``.
+        velocity: ``(v_n, v_e, v_d)`` [m/s], shape ``(3,)``.
+        euler: Roll, pitch and the corrected yaw [rad], shape ``(3,)``.
+        body_rates: ``(p, q, r)`` from the gyros [rad/s], shape ``(3,)`` (less the tilt filter's
+            gyro-bias estimate where it runs).
+        covariance: Covariance of ``(position, velocity)``, shape ``(6, 6)``.
+        fix: Whether a localizer position was fused this step.
+    """
+
+    position: FloatArray
+    velocity: FloatArray
+    euler: FloatArray
+    body_rates: FloatArray
+    covariance: FloatArray
+    fix: bool
+
+
+@dataclass
+class MapFixStatus:
+    """Counters of :class:`MapStateEstimator` since its last reset.
+
+    Attributes:
+        scans: Scans localized.
+        fixes: Localizer positions fused.
+        rejected: Valid localizer positions refused by the innovation gate.
+        no_fix: Scans whose features fixed no position direction well.
+        partial: Fused positions that fixed one direction only.
+        heading_fixes: Localizer headings taken.
+        relocks: Times the position covariance was widened after refused fixes.
+        inertial_s: Time since the last fused position [s].
+        longest_inertial_s: Longest such time [s].
+    """
+
+    scans: int = 0
+    fixes: int = 0
+    rejected: int = 0
+    no_fix: int = 0
+    partial: int = 0
+    heading_fixes: int = 0
+    relocks: int = 0
+    inertial_s: float = 0.0
+    longest_inertial_s: float = 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        """The counters as a flat dictionary (``map_`` prefix), for the evaluation tool's metrics."""
+        return {f"map_{k}": float(v) for k, v in self.__dict__.items()}
+
+
+class MapStateEstimator:
+    """Position, velocity and heading from known-map localization, the IMU and the barometer.
+
+    See the module docstring. Call :meth:`reset` with the start point, then :meth:`update` once
+    per control step with the step's observation (``imu`` (9,), ``baro`` (1,), ``laser`` (n,)) and
+    ``info`` (only ``info["sample_time"]["laser"]`` is read, to localize each scan once).
+
+    Args:
+        dt: Control period [s].
+        laser: The laser's beam angles, mount and range.
+        known: The known corners and walls (:func:`known_map_from_plan`).
+        p0: Barometer floor pressure [Pa] ((6.22)).
+        tilt_filter: Re-filter the IMU's roll and pitch (for a complementary-filter IMU).
+        config: Settings.
+
+    Raises:
+        AgentError: For a non-positive ``dt`` or ``p0``.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        laser: LaserGeometry,
+        known: KnownMap,
+        p0: float,
+        tilt_filter: bool = False,
+        config: MapEstimatorConfig | None = None,
+    ) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise AgentError(f"MapStateEstimator: dt must be positive, got {dt!r}")
+        if not (math.isfinite(p0) and p0 > 0.0):
+            raise AgentError(f"MapStateEstimator: p0 must be a positive pressure [Pa], got {p0!r}")
+        self.dt = float(dt)
+        self.laser = laser
+        self.p0 = float(p0)
+        self.config = config if config is not None else MapEstimatorConfig()
+        c = self.config
+        loc_cfg = PlanarLocalizerConfig(
+            **{
+                **c.localizer.__dict__,
+                "mount_rotation": np.asarray(laser.mount_rotation, dtype=np.float64),
+                "mount_position": np.asarray(laser.mount_position, dtype=np.float64),
+                "max_range": float(laser.max_range) * 0.999,
+            }
+        )
+        self.localizer = PlanarLocalizer(known, loc_cfg)
+        self.tilt = (
+            TiltFilter(
+                self.dt,
+                time_constant=2.0 if c.tilt_warmup > 0.0 else c.tilt_time_constant,
+                warmup=c.tilt_warmup,
+                slow_time_constant=c.tilt_time_constant if c.tilt_warmup > 0.0 else None,
+            )
+            if tilt_filter
+            else None
+        )
+        self.filter = NedKalmanFilter(KalmanConfig(accel_sigma=c.accel_sigma, bias_sigma=c.bias_sigma))
+        self.status = MapFixStatus()
+        #: The localizer's result of the last scan localized (``None`` before the first).
+        self.last_result: LocalizationResult | None = None
+        self.reset(np.zeros(3))
+
+    def reset(self, start: ArrayLike) -> None:
+        """Start at rest at ``start``, NED ``(x, y, z)`` [m] (its ``z`` is replaced by the barometer's).
+
+        Raises:
+            AgentError: If ``start`` is not 3 finite numbers.
+        """
+        s = np.asarray(start, dtype=np.float64).reshape(-1)
+        if s.shape != (3,) or not np.all(np.isfinite(s)):
+            raise AgentError(f"MapStateEstimator.reset: start must be NED (x, y, z), got {start!r}")
+        c = self.config
+        x0 = np.zeros(self.filter.dim)
+        x0[:3] = s
+        self.filter.x = x0
+        p = [c.start_sigma**2] * 2 + [1.0] + [0.05**2] * 3
+        if self.filter.dim == 9:
+            p += [0.2**2] * 3
+        self.filter.P = np.diag(p)
+        self.yaw_offset = 0.0
+        self.laser_time = -math.inf
+        self.last_scan_time = -math.inf
+        self.started = False
+        self.refused = 0
+        self.status = MapFixStatus()
+        self.last_result = None
+        if self.tilt is not None:
+            self.tilt.reset()
+
+    def update(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> MapEstimate:
+        """Fuse one step's observation (never reads ``info["state"]``).
+
+        Args:
+            obs: With ``imu`` (9,) and ``baro`` (1,); ``laser`` (n,) when the laser samples.
+            info: The step's info (only ``sample_time`` is read).
+
+        Raises:
+            AgentError: Without ``imu`` or ``baro`` in ``obs``.
+        """
+        if "imu" not in obs or "baro" not in obs:
+            raise AgentError(f"MapStateEstimator needs 'imu' and 'baro' observations, got {sorted(obs)}")
+        c = self.config
+        imu = np.asarray(obs["imu"], dtype=np.float64).reshape(-1)
+        f, rates, att = imu[0:3], imu[3:6].copy(), imu[6:9].copy()
+        if self.tilt is not None:
+            att[0], att[1] = self.tilt.update(rates, float(att[0]), float(att[1]))
+            rates[:2] -= self.tilt.bias
+        roll, pitch = float(att[0]), float(att[1])
+        yaw = wrap_angle(float(att[2]) + self.yaw_offset)
+        kf = self.filter
+        if self.started:
+            acc = ned_acceleration(f, [roll, pitch, yaw])
+            if not c.imu_acceleration:
+                acc[:2] = 0.0
+            kf.predict(acc, self.dt)
+        self.started = True
+        kf.update_height(baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0), c.baro_sigma)
+        self.status.inertial_s += self.dt
+        fix = False
+        if "laser" in obs:
+            is_new, self.laser_time = new_sample(info, "laser", self.laser_time)
+            if is_new and self.laser_time >= self.last_scan_time + c.scan_interval - 1e-9:
+                self.last_scan_time = self.laser_time
+                fix = self._localize(np.asarray(obs["laser"], dtype=np.float64), roll, pitch, yaw)
+                yaw = wrap_angle(float(att[2]) + self.yaw_offset)
+        self.status.longest_inertial_s = max(self.status.longest_inertial_s, self.status.inertial_s)
+        x = kf.x
+        return MapEstimate(
+            position=x[0:3].copy(),
+            velocity=x[3:6].copy(),
+            euler=np.array([roll, pitch, yaw]),
+            body_rates=rates,
+            covariance=kf.P[:6, :6].copy(),
+            fix=fix,
+        )
+
+    def _localize(self, ranges: FloatArray, roll: float, pitch: float, yaw: float) -> bool:
+        """Localize one scan about the prediction and fuse it; whether a position was fused."""
+        c, kf = self.config, self.filter
+        st = self.status
+        st.scans += 1
+        p = kf.x[:2]
+        self.localizer.reset([float(p[0]), float(p[1]), yaw])
+        res = self.localizer.update(ranges, self.laser.angles, roll, pitch)
+        self.last_result = res
+        if res.heading_valid:
+            d_psi = wrap_angle(float(res.pose[2]) - yaw)
+            if abs(d_psi) <= c.heading_gate:
+                self.yaw_offset = wrap_angle(self.yaw_offset + c.heading_gain * d_psi)
+                st.heading_fixes += 1
+        # Fuse the position only along the directions the features fix well: along a corridor
+        # seen by its side walls alone the localizer's least-squares step is unconstrained.
+        cov = res.covariance[:2, :2]
+        if not (res.position_valid and np.all(np.isfinite(cov))):
+            st.no_fix += 1
+            return False
+        var, vec = np.linalg.eigh(0.5 * (cov + cov.T))
+        keep = var <= c.max_fix_sigma**2
+        if not np.any(keep):
+            st.no_fix += 1
+            return False
+        d = vec[:, keep].T  # (m, 2) observed directions
+        r = np.diag(var[keep]) + c.fix_sigma**2 * np.eye(len(d))
+        nu = d @ (res.pose[:2] - p)
+        s = d @ kf.P[:2, :2] @ d.T + r
+        if float(nu @ np.linalg.solve(s, nu)) > chi2.ppf(c.gate, len(d)):
+            st.rejected += 1
+            self.refused += 1
+            if self.refused >= c.relock_after:
+                pp = kf.P
+                pp[:2, :2] += c.start_sigma**2 * np.eye(2)
+                kf.P = pp
+                self.refused = 0
+                st.relocks += 1
+            return False
+        if len(d) < 2:
+            st.partial += 1
+        self.refused = 0
+        kf.update_projection(np.column_stack([d, np.zeros(len(d))]), d @ res.pose[:2], r)
+        st.fixes += 1
+        st.inertial_s = 0.0
+        return True
+
+
+def scan_height(height: float, laser: LaserGeometry) -> float:
+    """Height of the laser's scan plane above the floor for the vehicle at ``height`` [m] (level)."""
+    return float(height) - float(np.asarray(laser.mount_position)[2])  # FRD z is down
+
+
+def map_estimator(env: Any, config: MapEstimatorConfig | None = None) -> MapStateEstimator:
+    """A :class:`MapStateEstimator` on an environment's current plan, reset at its first start point.
+
+    Reads only the mission and the equipment (:mod:`baselines.agents.envinfo`): the plan (after
+    the environment's ``reset``, as the Navigate tasks draw a new one), its first start point, the
+    laser's geometry, the barometer's floor pressure and whether the IMU is a complementary filter
+    (the tilt filter then runs). The known map is taken at the scan height of the start.
+
+    Raises:
+        AgentError: If the environment lacks a plan with a start, a laser or a barometer.
+    """
+    from baselines.agents import envinfo
+    from uav_envs.sensors.imu import ComplementaryAttitudeSpec
+
+    plan = envinfo.plan(env)
+    if not getattr(plan, "starts", None):
+        raise AgentError(f"the known-map estimator needs a plan with a start; {plan.name!r} has none")
+    start = np.asarray(plan.start().ned, dtype=np.float64)
+    laser = envinfo.laser_geometry(env)
+    imu = envinfo.sensor(env, "imu")
+    tilt = isinstance(getattr(getattr(imu, "spec", None), "attitude", None), ComplementaryAttitudeSpec)
+    est = MapStateEstimator(
+        envinfo.control_dt(env),
+        laser,
+        known_map_from_plan(plan, scan_height(-float(start[2]), laser)),
+        envinfo.baro_p0(env),
+        tilt,
+        config,
+    )
+    est.reset(start)
+    return est
+
+
+class SensorNavigateAgent(NavigateAgent):
+    """:class:`~baselines.agents.navigate.NavigateAgent` flown on :class:`MapStateEstimator`, sensors only.
+
+    At the first step of an episode the agent asks the mission for the plan, the goal and the
+    start point, builds the known map at the scan height (the goal's height less the laser's
+    mount offset), starts the estimator at the start point, plans the route from there and holds
+    the heading the IMU reports at that step.
+
+    Args:
+        airframe: ``"quadrotor"`` or ``"coaxial"``.
+        dt: Control period [s].
+        radius: Collision radius of the vehicle [m].
+        mission: Returns the episode's floor plan, goal point and start point (NED) after ``reset``.
+        laser: Geometry of the laser.
+        p0: Barometer floor pressure [Pa].
+        tilt_filter: Re-filter the IMU's roll and pitch (a complementary-filter IMU, the ArduIMU).
+        config: Planner and reference settings.
+        estimator: Estimator settings.
+        controller: Stick controller (default the thesis's of the airframe).
+
+    Attributes:
+        diagnostics: The estimator's counters after the last step (:meth:`MapFixStatus.as_dict`).
+    """
+
+    measures: ClassVar[Measures] = "sensors"
+
+    def __init__(
+        self,
+        airframe: AirframeName,
+        dt: float,
+        radius: float,
+        mission: SensorMission,
+        laser: LaserGeometry,
+        p0: float,
+        tilt_filter: bool = False,
+        config: NavigateConfig | None = None,
+        estimator: MapEstimatorConfig | None = None,
+        controller: StickController | None = None,
+    ) -> None:
+        super().__init__(airframe, dt, radius, lambda: mission()[:2], config, controller)
+        self.sensor_mission = mission
+        self.laser = laser
+        self.p0 = float(p0)
+        self.tilt_filter = bool(tilt_filter)
+        self.estimator_config = estimator if estimator is not None else MapEstimatorConfig()
+        self.estimator: MapStateEstimator | None = None
+        self.last_estimate: MapEstimate | None = None
+        self.diagnostics: dict[str, float] = MapFixStatus().as_dict()
+
+    def reset(self, seed: int | None = None) -> None:
+        """Forget the route, the estimator and the controller (the next step builds them on the new plan)."""
+        super().reset(seed)
+        self.estimator = None
+        self.last_estimate = None
+        self.diagnostics = MapFixStatus().as_dict()
+
+    def _begin(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> None:
+        plan, goal, start = self.sensor_mission()
+        self.estimator = MapStateEstimator(
+            self.dt,
+            self.laser,
+            known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)),
+            self.p0,
+            self.tilt_filter,
+            self.estimator_config,
+        )
+        self.estimator.reset(start)
+        est = self.estimator.update(obs, info)
+        position = np.array([start[0], start[1], est.position[2]])
+        self.route = plan_route(plan, position, goal, self.radius, self.config)
+        c = self.config
+        self.trajectory = WaypointTrajectory(self.route, c.speed, c.acceleration, c.start_delay)
+        self.yaw_ref = float(est.euler[2])
+        self.t0 = float(info.get("t", 0.0))
+        self.last_estimate = est
+
+    def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
+        """Sticks from the sensor estimate and the route's reference at ``info["t"]``."""
+        t = float(info.get("t", 0.0))
+        if self.estimator is None:
+            self._begin(obs, info)
+            est = self.last_estimate
+        else:
+            est = self.estimator.update(obs, info)
+            self.last_estimate = est
+        assert est is not None and self.trajectory is not None and self.estimator is not None
+        self.diagnostics = self.estimator.status.as_dict()
+        pr, vr, ar = self.trajectory.at(t - self.t0)
+        return self.controller.command(
+            est.position, est.velocity, est.euler, est.body_rates, pr, vr, ar[:2], self.yaw_ref
+        )
+
+
+__all__ = [
+    "MapEstimate",
+    "MapEstimatorConfig",
+    "MapFixStatus",
+    "MapStateEstimator",
+    "SensorMission",
+    "SensorNavigateAgent",
+    "map_estimator",
+    "scan_height",
+]

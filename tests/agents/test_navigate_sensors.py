@@ -1,0 +1,134 @@
+"""The sensor-only Navigate agents: they never read the ground truth, track it, and reach the goal."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+import pytest
+
+import uav_envs  # noqa: F401  (registers the ids)
+from baselines.agents import AGENTS, AgentError, make_agent
+from baselines.agents.base import SENSOR_OBS_KEYS
+from baselines.agents.navigate_sensors import MapEstimatorConfig, MapStateEstimator, SensorNavigateAgent
+
+
+class _NoState(Mapping[str, Any]):
+    """An ``info`` that fails the test on any look-up of ``"state"`` (or anything but the timing keys)."""
+
+    def __init__(self, info: Mapping[str, Any]) -> None:
+        self._info = {k: v for k, v in info.items() if k in ("t", "sample_time")}
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self._info:
+            raise AssertionError(f"the sensor-only agent read info[{key!r}]")
+        return self._info[key]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        if key not in ("t", "sample_time"):
+            raise AssertionError(f"the sensor-only agent read info.get({key!r})")
+        return self._info.get(key, default)
+
+    def __contains__(self, key: object) -> bool:
+        if key == "state":
+            raise AssertionError("the sensor-only agent asked whether info has 'state'")
+        return key in self._info
+
+    def __iter__(self) -> Any:
+        return iter(self._info)
+
+    def __len__(self) -> int:
+        return len(self._info)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "agent"),
+    [
+        ("uav_envs/QuadNavigate-v0", "quadrotor-navigate-sensors"),
+        ("uav_envs/CoaxialNavigate-v0", "coaxial-navigate-sensors"),
+    ],
+)
+def test_sensor_agent_flies_without_the_state_and_tracks_it(env_id: str, agent: str) -> None:
+    """25 steps (0.5 s) on an 8 m x 6 m plan: the agent sees only the sensor entries and an info
+    whose 'state' fails the test; its estimate, checked against the truth here, is within 0.1 m and
+    0.05 rad."""
+    env = gymnasium.make(env_id, plan_size=(8.0, 6.0))
+    pilot = make_agent(agent, env)
+    assert isinstance(pilot, SensorNavigateAgent) and pilot.measures == "sensors"
+    assert AGENTS[agent].measures == "sensors" and AGENTS[agent].task == "navigate"
+    obs, info = env.reset(seed=1)
+    pilot.reset(1)
+    for _ in range(25):
+        sensors = {k: v for k, v in obs.items() if k in SENSOR_OBS_KEYS}
+        assert "goal" not in sensors
+        sticks = pilot.act(sensors, _NoState(info))
+        assert sticks.shape == (4,) and np.all(np.isfinite(sticks))
+        obs, _, terminated, _, info = env.step(np.clip(sticks, -1, 1).astype(np.float32))
+        assert not terminated, info.get("crash_reason")
+    env.close()
+    est = pilot.last_estimate
+    assert est is not None
+    truth = info["state"]
+    assert np.linalg.norm(est.position[:2] - truth["position"][:2]) < 0.1  # [m]
+    assert abs(math.remainder(float(est.euler[2] - truth["euler"][2]), math.tau)) < 0.05  # [rad]
+    assert pilot.diagnostics["map_fixes"] >= 1
+    # The route starts at the mission's start point (the plan's), not at the true position.
+    assert pilot.route is not None and np.allclose(pilot.route[0, :2], env.unwrapped.plan.start().ned[:2])
+
+
+def test_estimator_fuses_a_position_only_along_the_observed_direction() -> None:
+    """A localizer fix whose covariance pins only east (side walls of a corridor along north) moves
+    the east estimate onto it and leaves north alone; a fix that pins nothing is not fused."""
+    from baselines.geometry import LaserGeometry
+    from baselines.localization.planar import KnownMap, LocalizationResult
+
+    class Localizer:
+        """Returns a set result whatever the scan."""
+
+        def __init__(self, pose: list[float], sd: tuple[float, float]) -> None:
+            cov = np.zeros((3, 3))
+            cov[0, 0], cov[1, 1], cov[2, 2] = sd[0] ** 2, sd[1] ** 2, math.inf
+            self.result = LocalizationResult(np.array(pose), cov, 0, 2, False, False, True)
+
+        def reset(self, pose: Any) -> None:
+            pass
+
+        def update(self, *args: Any) -> LocalizationResult:
+            return self.result
+
+    laser = LaserGeometry(np.linspace(-2.0, 2.0, 11), np.eye(3), np.zeros(3), 30.0)
+    known = KnownMap(np.zeros((0, 2)), math.pi / 2)
+    est = MapStateEstimator(0.02, laser, known, 101325.0, config=MapEstimatorConfig(start_sigma=0.3))
+    est.reset([0.5, 0.3, -1.0])
+    est.localizer = Localizer([-3.0, 0.0, 0.0], (3.0, 0.01))  # type: ignore[assignment]
+    imu = np.array([0, 0, -9.81, 0, 0, 0, 0, 0, 0.0])
+    obs = {"imu": imu, "baro": np.array([101313.0]), "laser": np.ones(11)}
+    out = est.update(obs, {})
+    assert est.status.partial == 1 and est.status.fixes == 1
+    # East: the Kalman update of a 0.3 m prior by a 0.01 m fix (+ the 0.03 m model error) at 0.
+    w = 0.3**2 / (0.3**2 + 0.01**2 + 0.03**2)
+    assert out.position[1] == pytest.approx(0.3 * (1.0 - w), abs=1e-9)
+    assert out.position[0] == pytest.approx(0.5, abs=1e-9)  # north untouched by the -3 m
+    est.localizer = Localizer([-3.0, 0.0, 0.0], (3.0, 2.0))  # type: ignore[assignment]
+    est.update({**obs, "laser": np.full(11, 2.0)}, {})
+    assert est.status.no_fix == 1 and est.status.fixes == 1
+    with pytest.raises(AgentError, match="imu"):
+        est.update({"baro": obs["baro"]}, {})
+    with pytest.raises(AgentError, match="max_fix_sigma"):
+        MapEstimatorConfig(max_fix_sigma=0.0)
+
+
+@pytest.mark.slow
+def test_sensor_agent_reaches_the_goal() -> None:
+    """Seed 1 on an 8 m x 6 m plan (a 5.5 m start-goal distance): the coaxial reaches it on its sensors."""
+    from baselines.evaluate import run_episode
+
+    env = gymnasium.make("uav_envs/CoaxialNavigate-v0", plan_size=(8.0, 6.0), max_episode_steps=1250)
+    pilot = make_agent("coaxial-navigate-sensors", env)
+    log = run_episode(env, pilot, seed=1)
+    env.close()
+    assert log.success and not log.collision
+    assert log.goal is not None and np.linalg.norm(np.array(log.position[-1]) - log.goal) <= 0.5
