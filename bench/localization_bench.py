@@ -5,8 +5,17 @@ extraction, heading (9.1)-(9.3), association (9.4)-(9.5), increment (9.6)-(9.7))
 1081-beam UTM-30LX scans of ``lab_room`` from ``QuadWaypoints-v0`` at reset.
 ``localization_features_ms``: the levelling and feature extraction alone
 (:meth:`PlanarLocalizer.features`); ``localization_match_ms``: the rest alone
-(:meth:`PlanarLocalizer.update_features`), the part the thesis's 1 ms budget concerns once the
-features are given. Medians over scans and repeats.
+(:meth:`PlanarLocalizer.update_features`). Medians over scans and repeats in wall-clock time;
+the ``..._cpu_ms`` figures are the same in the calling thread's CPU time (``time.thread_time``),
+which the waiting on a loaded machine does not inflate.
+
+Same-run reference: ``localization_ref_kdtree_ms``, one ``scipy.spatial.cKDTree`` build over the
+points of one of these scans and a query of all of them, timed the same way, and
+``localization_update_per_kdtree`` the ratio of the update's CPU time to its CPU time.
+
+Targets, printed with the figures: ``localization_target_ms`` (1 ms a scan for everything, the
+issue's goal) and ``localization_thesis_atom_ms`` (about 12 ms a scan on the thesis's 1.6 GHz
+Atom flight computer, section 9.2.1, for context: a different machine).
 
 Run on its own with ``python -m bench.localization_bench`` or through ``uav-bench``.
 """
@@ -18,6 +27,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from baselines.localization.planar import PlanarLocalizer, PlanarLocalizerConfig, known_map_from_plan
 
@@ -25,19 +35,26 @@ from baselines.localization.planar import PlanarLocalizer, PlanarLocalizerConfig
 SCANS = 5
 #: Calls per scan and repeat.
 CALLS = 5
+#: The goal for one update, everything included [ms].
+TARGET_MS = 1.0
+#: The thesis's cost of one frame on its 1.6 GHz Atom [ms] (section 9.2.1), for context.
+THESIS_ATOM_MS = 12.0
 
 
-def _median_ms(calls: list[Callable[[], object]], repeats: int) -> float:
-    times: list[float] = []
+def _median_ms(calls: list[Callable[[], object]], repeats: int) -> tuple[float, float]:
+    """Median (wall, thread CPU) time of one call [ms] over the calls and repeats."""
+    wall: list[float] = []
+    cpu: list[float] = []
     for call in calls:
         call()  # warm-up
     for _ in range(repeats):
         for call in calls:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             for _ in range(CALLS):
                 call()
-            times.append((time.perf_counter() - t0) / CALLS)
-    return 1e3 * statistics.median(times)
+            wall.append((time.perf_counter() - t0) / CALLS)
+            cpu.append((time.thread_time() - c0) / CALLS)
+    return 1e3 * statistics.median(wall), 1e3 * statistics.median(cpu)
 
 
 def benchmarks(repeats: int = 5) -> dict[str, float]:
@@ -88,13 +105,31 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
 
         return call
 
+    def kdtree(ranges: np.ndarray) -> Callable[[], object]:
+        ok = (ranges > 0) & (ranges < geometry.max_range)
+        p = np.column_stack([ranges[ok] * np.cos(angles[ok]), ranges[ok] * np.sin(angles[ok])])
+        return lambda: cKDTree(p).query(p + 0.01)
+
+    ref_wall, ref_cpu = _median_ms([kdtree(r) for r, _ in scans], repeats)
+    update_wall, update_cpu = _median_ms([update(r, p) for r, p in scans], repeats)
+    features_wall, features_cpu = _median_ms([features(r) for r, _ in scans], repeats)
+    match_wall, match_cpu = _median_ms([match(r, p) for r, p in scans], repeats)
     return {
-        "localization_update_ms": _median_ms([update(r, p) for r, p in scans], repeats),
-        "localization_features_ms": _median_ms([features(r) for r, _ in scans], repeats),
-        "localization_match_ms": _median_ms([match(r, p) for r, p in scans], repeats),
+        "localization_update_ms": update_wall,
+        "localization_update_cpu_ms": update_cpu,
+        "localization_features_ms": features_wall,
+        "localization_features_cpu_ms": features_cpu,
+        "localization_match_ms": match_wall,
+        "localization_match_cpu_ms": match_cpu,
+        "localization_ref_kdtree_ms": ref_wall,
+        "localization_ref_kdtree_cpu_ms": ref_cpu,
+        "localization_update_per_kdtree": update_cpu / ref_cpu,
+        "localization_target_ms": TARGET_MS,
+        "localization_thesis_atom_ms": THESIS_ATOM_MS,
     }
 
 
 if __name__ == "__main__":
     for key, value in benchmarks().items():
-        print(f"{key:<28} {value:8.3f} ms")
+        unit = "ms" if key.endswith("_ms") else ""
+        print(f"{key:<32} {value:8.3f} {unit}".rstrip())
