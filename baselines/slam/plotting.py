@@ -5,10 +5,42 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from baselines.plotting import save_figure
 from baselines.slam.occupancy import OccupancyGrid
+
+FloatArray = NDArray[np.float64]
+
+
+def line_extents(
+    lines: ArrayLike, grid: OccupancyGrid, tolerance: float = 0.1, occupied: float = 0.65
+) -> FloatArray:
+    """End points of infinite map lines ``(alpha, r)``: the span of the occupied cells near each.
+
+    The feature map's lines carry no end points; for a figure each is cut to the extent, along
+    its direction, of the grid's occupied cells within ``tolerance`` of it.
+
+    Args:
+        lines: ``(n, 2)`` world lines ``(alpha, r)`` [rad, m].
+        grid: The occupancy grid.
+        tolerance: Largest distance of a supporting cell's centre from the line [m].
+        occupied: Occupancy probability above which a cell supports a line.
+
+    Returns:
+        ``(n, 2, 2)`` end points [m]; NaN for a line with no supporting cell.
+    """
+    ln = np.asarray(lines, dtype=float).reshape(-1, 2)
+    rows, cols = np.nonzero(grid.probability > occupied)
+    pts = np.asarray(grid.origin) + (np.stack([cols, rows], axis=1) + 0.5) * grid.resolution
+    out = np.full((len(ln), 2, 2), np.nan)
+    for i, (a, r) in enumerate(ln):
+        n, d = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+        near = np.abs(pts @ n - r) < tolerance
+        if near.any():
+            t = pts[near] @ d
+            out[i] = r * n + np.array([t.min(), t.max()])[:, None] * d
+    return out
 
 
 def plot_slam(
@@ -19,9 +51,14 @@ def plot_slam(
     lines: ArrayLike | None = None,
     corners: ArrayLike | None = None,
     title: str = "",
+    size: float = 9.0,
+    dpi: int = 150,
+    levels: bool = False,
+    reference_label: str = "reference",
 ) -> Path:
-    """Write a PNG: the grid in grey, the estimated path (red), the reference (blue, aligned at
-    the first pose), the map's line features (green, clipped to the grid) and corners (black).
+    """Write a PNG: the grid in grey, the estimated path (red), the reference (blue), the map's
+    line features (green, cut to the occupied cells along them, :func:`line_extents`) and
+    corners (black).
 
     Args:
         path: Output file.
@@ -31,6 +68,11 @@ def plot_slam(
         lines: ``(n, 2)`` world lines ``(alpha, r)`` of the feature map, or ``None``.
         corners: ``(c, 2)`` world corners [m], or ``None``.
         title: Figure title.
+        size: Figure side [inch].
+        dpi: Resolution of the PNG.
+        levels: Draw the grid in three levels (free, unknown, occupied) instead of its
+            probability (a much smaller PNG).
+        reference_label: Legend entry of the reference.
 
     Returns:
         The path written.
@@ -44,18 +86,19 @@ def plot_slam(
     rows, cols = grid.shape
     x0, y0 = grid.origin
     extent = (x0, x0 + cols * grid.resolution, y0, y0 + rows * grid.resolution)
-    fig, ax = plt.subplots(figsize=(9, 9))
-    ax.imshow(1.0 - grid.probability, cmap="gray", origin="lower", extent=extent, vmin=0.0, vmax=1.0)
+    fig, ax = plt.subplots(figsize=(size, size))
+    prob = grid.probability
+    if levels:
+        prob = np.where(prob > 0.65, 1.0, np.where(prob < 0.35, 0.0, 0.25))
+    ax.imshow(1.0 - prob, cmap="gray", origin="lower", extent=extent, vmin=0.0, vmax=1.0)
     if lines is not None:
-        for a, r in np.asarray(lines, dtype=float).reshape(-1, 2):
-            n, d = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
-            t = np.linspace(-200.0, 200.0, 2)
-            seg = r * n + t[:, None] * d
-            ax.plot(seg[:, 0], seg[:, 1], color="tab:green", lw=0.3, alpha=0.4)
+        for seg in line_extents(lines, grid):
+            if np.all(np.isfinite(seg)):
+                ax.plot(seg[:, 0], seg[:, 1], color="tab:green", lw=0.8, alpha=0.8)
     if reference is not None:
         ref = np.asarray(reference, dtype=float)
-        ax.plot(ref[:, 0], ref[:, 1], color="tab:blue", lw=1.0, label="reference")
-    ax.plot(traj[:, 0], traj[:, 1], color="tab:red", lw=1.0, label="estimate")
+        ax.plot(ref[:, 0], ref[:, 1], color="tab:blue", lw=0.8, label=reference_label)
+    ax.plot(traj[:, 0], traj[:, 1], color="tab:red", lw=0.8, label="estimate")
     if corners is not None:
         c = np.asarray(corners, dtype=float).reshape(-1, 2)
         ax.plot(c[:, 0], c[:, 1], "k+", ms=4, label="corners")
@@ -66,4 +109,4 @@ def plot_slam(
     ax.set_ylabel("y [m]")
     ax.set_title(title)
     ax.legend(loc="upper right")
-    return save_figure(fig, path, dpi=150)
+    return save_figure(fig, path, dpi=dpi)
