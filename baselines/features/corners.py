@@ -168,7 +168,7 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
 
     # Distance from each intersection to the nearest piece end of each of its lines.
     ends = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
-    owner = np.concatenate([np.full(len(ln.pieces), k) for k, ln in enumerate(lines)])
+    owner = np.repeat(np.arange(m), [len(ln.pieces) for ln in lines])
     dist = np.hypot(*(ends[None, :, :] - pos[:, None, :]).transpose(2, 0, 1))  # (q, K)
     big = np.inf
     d_i = np.where(owner[None, :] == i[:, None], dist, big)

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -240,6 +241,42 @@ def _fit(
         ``(alpha, r, covariance, t)``: shapes ``(m,)``, ``(m,)``, ``(m, 2, 2)`` and the
         along-line coordinate of every point ``(k,)`` [m].
     """
+    alpha, r, state = _fit_lines(x, y, phi, var_rho, var_phi, lab, m, alpha0, max_iterations, tolerance)
+    if not with_covariance:
+        return alpha, r, np.empty((0, 2, 2)), np.empty(0)
+    cov, t = _fit_covariance(state, alpha)
+    return alpha, r, cov, t
+
+
+class _FitState(NamedTuple):
+    """What :func:`_fit_covariance` needs of a :func:`_fit_lines` call."""
+
+    phi: FloatArray
+    var_rho: FloatArray
+    var_phi: FloatArray
+    lab: IntArray
+    m: int
+    starts: IntArray
+    cx: FloatArray
+    cy: FloatArray
+    dx: FloatArray
+    dy: FloatArray
+    angular: bool
+
+
+def _fit_lines(
+    x: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    var_rho: FloatArray,
+    var_phi: FloatArray,
+    lab: IntArray,
+    m: int,
+    alpha0: FloatArray,
+    max_iterations: int,
+    tolerance: float,
+) -> tuple[FloatArray, FloatArray, _FitState]:
+    """The iterations of :func:`_fit` (same arguments): ``(alpha, r, state)``, no covariance yet."""
     # Groups are contiguous runs of the sorted labels: one reduceat sums all moments at once.
     starts = np.flatnonzero(np.concatenate(([True], lab[1:] != lab[:-1])))
     count = np.diff(np.append(starts, lab.size)).astype(np.float64)
@@ -274,9 +311,13 @@ def _fit(
         alpha = np.remainder(new + np.pi, 2.0 * np.pi) - np.pi
         if float(step.max()) < tolerance:
             break
-    r = np.abs(r)
-    if not with_covariance:
-        return alpha, r, np.empty((0, 2, 2)), np.empty(0)
+    return alpha, np.abs(r), _FitState(phi, var_rho, var_phi, lab, m, starts, cx, cy, dx, dy, angular)
+
+
+def _fit_covariance(state: _FitState, alpha: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Covariance (8.24) of the lines of :func:`_fit_lines` at ``alpha``, and the along-line
+    coordinate of every point: shapes ``(m, 2, 2)`` and ``(k,)``."""
+    phi, var_rho, var_phi, lab, m, starts, cx, cy, dx, dy, angular = state
     # Fisher information of (alpha, r) at the estimate (see the module docstring).
     sa, ca = np.sin(alpha), np.cos(alpha)
     w = _weights(phi - alpha[lab], var_rho, var_phi, angular)
@@ -293,7 +334,7 @@ def _fit(
     cov[:, 0, 0] = sw / det
     cov[:, 0, 1] = cov[:, 1, 0] = s1 / det
     cov[:, 1, 1] = s2 / det
-    return alpha, r, cov, t
+    return cov, t
 
 
 def _weights(incidence: FloatArray, var_rho: FloatArray, var_phi: FloatArray, angular: bool) -> FloatArray:
@@ -486,7 +527,7 @@ def extract_lines(
         if m == 0:
             return []
         ii = idx[sel]
-        alpha_f, r_f, cov, t = _fit(
+        alpha_f, r_f, state = _fit_lines(
             x[ii],
             y[ii],
             phi[ii],
@@ -498,17 +539,19 @@ def extract_lines(
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
             1 if passes == 1 else 2,
             cfg.tolerance,
-            with_covariance=final,
         )
         alpha = np.zeros(s.size)
         r = np.zeros(s.size)
         alpha[fit], r[fit] = alpha_f, r_f
         if final:
             # A segment whose returns do not fit one line is split where two lines fit best.
+            # The covariance is only needed of the last fit.
             if passes == 1 + cfg.max_refits:
+                cov, t = _fit_covariance(state, alpha_f)
                 break  # no refit left: the cuts would not be used
             cuts = _misfit_cuts(x, y, phi, var_rho, var_phi, s, stop, count, alpha, r, cfg.min_points)
             if not cuts:
+                cov, t = _fit_covariance(state, alpha_f)
                 break
             s, e, shared, stop, alpha = _insert_cuts(s, e, shared, stop, alpha, cuts)
             continue
