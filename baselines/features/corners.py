@@ -168,16 +168,16 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
 
     # Distance from each intersection to the nearest piece end of each of its lines.
     ends = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
-    owner = np.repeat(np.arange(m), [len(ln.pieces) for ln in lines])
+    owner = np.arange(m).repeat([len(ln.pieces) for ln in lines])
     dist = np.hypot(*(ends[None, :, :] - pos[:, None, :]).transpose(2, 0, 1))  # (q, K)
     big = np.inf
     d_i = np.where(owner[None, :] == i[:, None], dist, big)
     d_j = np.where(owner[None, :] == j[:, None], dist, big)
-    near_i, near_j = np.argmin(d_i, axis=1), np.argmin(d_j, axis=1)
+    near_i, near_j = d_i.argmin(axis=1), d_j.argmin(axis=1)
     rows = np.arange(i.size)
     real = (d_i[rows, near_i] <= cfg.max_distance) & (d_j[rows, near_j] <= cfg.max_distance)
 
-    q = np.flatnonzero(real)
+    q = real.nonzero()[0]
     if not q.size:
         return []
     a, b, c = i[q], j[q], pos[q]

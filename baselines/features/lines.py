@@ -278,8 +278,8 @@ def _fit_lines(
 ) -> tuple[FloatArray, FloatArray, _FitState]:
     """The iterations of :func:`_fit` (same arguments): ``(alpha, r, state)``, no covariance yet."""
     # Groups are contiguous runs of the sorted labels: one reduceat sums all moments at once.
-    starts = np.flatnonzero(np.concatenate(([True], lab[1:] != lab[:-1])))
-    count = np.diff(np.append(starts, lab.size)).astype(np.float64)
+    starts = (np.concatenate(([True], lab[1:] != lab[:-1]))).nonzero()[0]
+    count = (np.concatenate((starts[1:], [lab.size])) - starts).astype(np.float64)
     # Centre each group on its plain mean, so the moments below do not cancel digits.
     cx = np.add.reduceat(x, starts) / count
     cy = np.add.reduceat(y, starts) / count
@@ -413,8 +413,8 @@ def _split(
         s, e, n_in = s[~leaf], e[~leaf], n_in[~leaf]
         if not s.size:
             break
-        seg = np.repeat(np.arange(s.size), n_in)
-        offsets = np.concatenate(([0], np.cumsum(n_in)[:-1]))
+        seg = np.arange(s.size).repeat(n_in)
+        offsets = np.concatenate(([0], n_in.cumsum()[:-1]))
         idx = np.arange(seg.size) - offsets[seg] + s[seg] + 1
         ax, ay = x[s], y[s]
         dx, dy = x[e] - ax, y[e] - ay
@@ -423,7 +423,7 @@ def _split(
         dist = np.abs(dx[seg] * (y[idx] - ay[seg]) - dy[seg] * (x[idx] - ax[seg])) / norm[seg]
         ratio = dist / thr[idx]
         best = np.maximum.reduceat(ratio, offsets)
-        hit = np.flatnonzero(ratio == best[seg])
+        hit = (ratio == best[seg]).nonzero()[0]
         first = np.concatenate(([True], seg[hit][1:] != seg[hit][:-1]))
         c = idx[hit[first]]
         split = best > 1.0
@@ -483,7 +483,7 @@ def extract_lines(
     rho_all, phi_all, sig_all = _check_scan(ranges, angles, sigma, "extract_lines")
     with np.errstate(invalid="ignore"):
         valid = np.isfinite(rho_all) & (rho_all > 0.0) & (rho_all < cfg.max_range)
-    beam = np.flatnonzero(valid)
+    beam = valid.nonzero()[0]
     rho, phi, sig = rho_all[beam], phi_all[beam], sig_all[beam]
     if not np.all(np.isfinite(sig) & (sig > 0.0)):
         raise ValueError("extract_lines: the range sigma must be finite and > 0 on every beam with a return")
@@ -492,14 +492,14 @@ def extract_lines(
     x, y = rho * np.cos(phi), rho * np.sin(phi)
 
     # 1. Clusters: breakpoints between consecutive returns.
-    dphi = np.abs(np.diff(phi))
-    jump = np.hypot(np.diff(x), np.diff(y))
+    dphi = np.abs(phi[1:] - phi[:-1])
+    jump = np.hypot(x[1:] - x[:-1], y[1:] - y[:-1])
     lam = cfg.breakpoint_angle
     wide = dphi >= lam
     reach = rho[:-1] * np.sin(dphi) / np.sin(np.where(wide, 1.0, lam - dphi))
     reach += cfg.breakpoint_sigma * np.hypot(sig[:-1], sig[1:])
-    cut = wide | (jump > reach) | (np.diff(beam) > cfg.max_missing + 1)
-    edges = np.flatnonzero(cut)
+    cut = wide | (jump > reach) | ((beam[1:] - beam[:-1]) > cfg.max_missing + 1)
+    edges = cut.nonzero()[0]
     c_start = np.concatenate(([0], edges + 1))
     c_end = np.concatenate((edges, [beam.size - 1]))
     big = c_end - c_start + 1 >= cfg.min_points
@@ -521,7 +521,7 @@ def extract_lines(
         seg, idx = _label(s, stop)
         count = np.bincount(seg, minlength=s.size)
         fit = count >= 2
-        lab = (np.cumsum(fit) - 1)[seg]
+        lab = (fit.cumsum() - 1)[seg]
         sel = fit[seg]
         m = int(fit.sum())
         if m == 0:
@@ -559,7 +559,7 @@ def extract_lines(
         s = s.copy()
         movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
         if movable.any():
-            k = np.flatnonzero(movable)
+            k = movable.nonzero()[0]
             s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
             s = np.maximum.accumulate(s)
             stop = np.maximum(np.where(shared, np.concatenate((s[1:], [0])), e + 1), s)
@@ -569,7 +569,7 @@ def extract_lines(
             stop = np.maximum(np.where(shared, np.concatenate((s[1:], [0])), e + 1), s)
 
     # Keep segments with enough points and long enough (legs, clutter out) for merging.
-    fit_index = np.cumsum(fit) - 1
+    fit_index = fit.cumsum() - 1
     lo, hi = _group_min_max(t, lab[sel], int(fit.sum()))
     seg_length = np.where(fit, (hi - lo)[fit_index], 0.0)
     keep_seg = (count >= cfg.min_points) & (seg_length >= cfg.min_length)
@@ -578,7 +578,7 @@ def extract_lines(
     alpha, r = alpha[keep_seg], r[keep_seg]
     cov = cov[fit_index[keep_seg]]
     keep_pt = keep_seg[seg]
-    relabel = np.cumsum(keep_seg) - 1
+    relabel = keep_seg.cumsum() - 1
     seg, idx = relabel[seg[keep_pt]], idx[keep_pt]
     m = int(keep_seg.sum())
     px, py, pphi, pvr, pvp = x[idx], y[idx], phi[idx], var_rho[idx], var_phi[idx]
@@ -633,9 +633,9 @@ def extract_lines(
     # Filtering: enough points and long enough.
     count = np.bincount(seg, minlength=m)
     length = t_hi - t_lo
-    kept = np.flatnonzero((count >= cfg.min_points) & (length >= cfg.min_length))
+    kept = ((count >= cfg.min_points) & (length >= cfg.min_length)).nonzero()[0]
     order = np.argsort(seg, kind="stable")
-    split_at = np.cumsum(count)[:-1]
+    split_at = count.cumsum()[:-1]
     point_groups = np.split(beam[idx[order]], split_at)
     piece_groups = [pieces[groups == k].reshape(-1, 2) for k in range(m)]
     lines = [
@@ -679,8 +679,8 @@ def extract_lines_from_points(
 def _label(start: IntArray, stop: IntArray) -> tuple[IntArray, IntArray]:
     """Segment label and point index of every point of segments ``[start, stop)``."""
     n = np.maximum(stop - start, 0)
-    seg = np.repeat(np.arange(start.size), n)
-    offsets = np.cumsum(n) - n
+    seg = np.arange(start.size).repeat(n)
+    offsets = n.cumsum() - n
     return seg, np.arange(seg.size) - offsets[seg] + start[seg]
 
 
@@ -713,9 +713,9 @@ def _best_boundaries(
         c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
         z.append(d * d / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2)))
     n = hi - lo
-    offsets = np.cumsum(n) - n
-    cum_a = np.cumsum(z[0])
-    cum_b = np.cumsum(z[1])
+    offsets = n.cumsum() - n
+    cum_a = z[0].cumsum()
+    cum_b = z[1].cumsum()
     base_a = np.concatenate(([0.0], cum_a))[offsets]
     base_b = np.concatenate(([0.0], cum_b))[offsets]
     total_b = cum_b[offsets + n - 1] - base_b
@@ -724,7 +724,7 @@ def _best_boundaries(
     pos = np.arange(win.size) - offsets[win]
     cost = np.where(pos < n[win] - 1, cost, np.inf)
     best = np.minimum.reduceat(cost, offsets)
-    hit = np.flatnonzero(cost == best[win])
+    hit = (cost == best[win]).nonzero()[0]
     first = np.concatenate(([True], win[hit][1:] != win[hit][:-1]))
     return np.asarray(lo + pos[hit[first]] + 1, dtype=np.intp)
 
@@ -758,7 +758,7 @@ def _absorb(
     big = count >= absorb_points
     left_ok = np.concatenate(([False], shared[:-1] & big[:-1]))
     right_ok = np.concatenate((shared[:-1] & big[1:], [False]))
-    for k in np.flatnonzero((count > 0) & ~big & (left_ok | right_ok)):
+    for k in ((count > 0) & ~big & (left_ok | right_ok)).nonzero()[0]:
         idx = np.arange(s[k], stop[k])
         n = idx.size
         zs = []
@@ -771,10 +771,10 @@ def _absorb(
             c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
             zs.append(d * d / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2)))
         # cost[q]: the first q returns to the left line, the rest to the right one.
-        left = np.concatenate(([0.0], np.cumsum(zs[0])))
-        right = np.concatenate((np.cumsum(zs[1][::-1])[::-1], [0.0]))
+        left = np.concatenate(([0.0], zs[0].cumsum()))
+        right = np.concatenate((zs[1][::-1].cumsum()[::-1], [0.0]))
         cost = left + right
-        q = int(np.argmin(cost))
+        q = int(cost.argmin())
         if cost[q] < _chi2_999_scalar(n):
             cut = int(s[k]) + q
             s[k] = cut
@@ -808,7 +808,7 @@ def _misfit_cuts(
     Returns:
         Segment index to the first return of its new second part.
     """
-    cand = np.flatnonzero(count >= 2 * min_points)
+    cand = (count >= 2 * min_points).nonzero()[0]
     if not cand.size:
         return {}
     # The chi-square test of every candidate at once.
@@ -820,28 +820,28 @@ def _misfit_cuts(
     w = 1.0 / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2))
     px, py = x[idx], y[idx]
     d = px * np.cos(a) + py * np.sin(a) - r[cand][seg]
-    offsets = np.cumsum(n) - n
+    offsets = n.cumsum() - n
     chi = np.add.reduceat(w * d * d, offsets)
     fail = chi > _chi2_999(n - 2)
     if not fail.any():
         return {}
     # Cut where two weighted total-least-squares lines leave the least residual: the moments of
     # each failing segment, centred on its mean, as prefix sums in one padded (f, n_max, 6) array.
-    f = np.flatnonzero(fail)
+    f = fail.nonzero()[0]
     nf = n[f]
     width = int(nf.max())
     pos = np.arange(seg.size) - offsets[seg]
     sel = fail[seg]
-    row = np.cumsum(fail)[seg[sel]] - 1
+    row = fail.cumsum()[seg[sel]] - 1
     col = pos[sel]
     wf, xf, yf = w[sel], px[sel], py[sel]
-    first = np.cumsum(nf) - nf
+    first = nf.cumsum() - nf
     xf = xf - (np.add.reduceat(xf, first) / nf)[row]
     yf = yf - (np.add.reduceat(yf, first) / nf)[row]
     mom = np.zeros((6, f.size, width))
     wx, wy = wf * xf, wf * yf
     mom[:, row, col] = np.stack([wf, wx, wy, wx * xf, wy * yf, wx * yf])
-    mom = np.cumsum(mom, axis=2)
+    mom = mom.cumsum(axis=2)
     total = mom[:, np.arange(f.size), nf - 1]
     # Cut q (first return of the second part) for q in [min_points, n - min_points].
     head = mom[:, :, min_points - 1 : width - min_points]  # prefix up to q - 1
@@ -855,7 +855,7 @@ def _misfit_cuts(
             b_ = sxy - sx * sy / sw
             cost += 0.5 * (a_ + c_) - np.sqrt(0.25 * (a_ - c_) ** 2 + b_ * b_)  # least eigenvalue
     cost = np.where(q[None, :] <= (nf - min_points)[:, None], cost, np.inf)
-    best = q[np.argmin(cost, axis=1)]
+    best = q[cost.argmin(axis=1)]
     return {int(k): int(start + c) for k, start, c in zip(cand[f], s[cand[f]], best, strict=True)}
 
 
@@ -874,14 +874,14 @@ def _insert_cuts(
     rep = np.ones(s.size, dtype=np.intp)
     rep[ks] = 2
     second = ks + 1 + np.arange(ks.size)
-    s2 = np.repeat(s, rep)
+    s2 = s.repeat(rep)
     s2[second] = c
-    e2 = np.repeat(e, rep)
+    e2 = e.repeat(rep)
     e2[second - 1] = c
-    shared2 = np.repeat(shared, rep)
+    shared2 = shared.repeat(rep)
     shared2[second - 1] = True
     stop2 = np.maximum(np.where(shared2, np.concatenate((s2[1:], [0])), e2 + 1), s2)
-    return s2, e2, shared2, stop2, np.repeat(alpha, rep)
+    return s2, e2, shared2, stop2, alpha.repeat(rep)
 
 
 def _chi2_999(n: ArrayLike) -> FloatArray:
@@ -902,7 +902,7 @@ def _chi2_999_scalar(n: int) -> float:
 
 def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:
     """Per-group minimum and maximum of ``values``, shapes ``(m,)`` (``lab`` sorted, no group empty)."""
-    starts = np.flatnonzero(np.concatenate(([True], lab[1:] != lab[:-1])))
+    starts = (np.concatenate(([True], lab[1:] != lab[:-1]))).nonzero()[0]
     return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
 
 
