@@ -634,21 +634,20 @@ def extract_lines(
     count = np.bincount(seg, minlength=m)
     length = t_hi - t_lo
     kept = ((count >= cfg.min_points) & (length >= cfg.min_length)).nonzero()[0]
-    order = np.argsort(seg, kind="stable")
-    split_at = count.cumsum()[:-1]
-    point_groups = np.split(beam[idx[order]], split_at)
-    piece_groups = [pieces[groups == k].reshape(-1, 2) for k in range(m)]
+    sorted_beams = beam[idx[seg.argsort(kind="stable")]]
+    stop_at = count.cumsum().tolist()
+    counts, alphas, rs = count.tolist(), alpha.tolist(), r.tolist()
     lines = [
         LineSegment(
-            alpha=float(alpha[k]),
-            r=float(r[k]),
+            alpha=alphas[k],
+            r=rs[k],
             covariance=cov[k],
             end_points=ends[k],
-            n_points=int(count[k]),
-            indices=np.sort(point_groups[k]),
-            pieces=piece_groups[k],
+            n_points=counts[k],
+            indices=np.sort(sorted_beams[stop_at[k] - counts[k] : stop_at[k]]),
+            pieces=pieces[groups == k].reshape(-1, 2),
         )
-        for k in kept
+        for k in kept.tolist()
     ]
     lines.sort(key=lambda line: int(line.indices[0]))
     return lines
@@ -908,7 +907,12 @@ def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArra
 
 def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) -> FloatArray:
     """End points ``r n + t d`` of lines, shape ``(m, 2, 2)`` [m]."""
-    n = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
-    d = np.stack([-np.sin(alpha), np.cos(alpha)], axis=-1)
-    base = r[:, None] * n
-    return np.stack([base + t_lo[:, None] * d, base + t_hi[:, None] * d], axis=1)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    nsa = -sa  # d = (-sin, cos), n = (cos, sin)
+    bx, by = r * ca, r * sa
+    out = np.empty((alpha.size, 2, 2))
+    out[:, 0, 0] = bx + t_lo * nsa
+    out[:, 0, 1] = by + t_lo * ca
+    out[:, 1, 0] = bx + t_hi * nsa
+    out[:, 1, 1] = by + t_hi * ca
+    return out
