@@ -29,7 +29,14 @@ SHORT = {
 @pytest.mark.skipif(ENV_ID not in gymnasium.registry, reason=f"{ENV_ID} is not registered")
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_train_save_reload_and_evaluate(algo: str, tmp_path: Path) -> None:
-    overrides = {**SHORT[algo], "eval_freq": 10_000, "n_eval_episodes": 1, "checkpoint_freq": 128}
+    # Episodes cut to 4 s (200 steps) keep the evaluations short.
+    overrides = {
+        **SHORT[algo],
+        "eval_freq": 10_000,
+        "n_eval_episodes": 1,
+        "checkpoint_freq": 128,
+        "env_kwargs": {"max_episode_steps": 200},
+    }
     config = resolve(ENV_ID, algo, overrides=overrides)
     model = train(config, tmp_path, seed=0, progress=False)
 

@@ -50,8 +50,10 @@ def test_action_repeat_rejects_zero() -> None:
 @needs_hover
 def test_zero_sticks_give_the_same_return_with_and_without_repeat() -> None:
     """Holding zero sticks for five steps is zero sticks: returns and lengths must agree exactly."""
-    plain = EnvSettings(HOVER).make()
-    held = EnvSettings(HOVER, action_repeat=5).make()
+    # 203 steps: the time limit cuts the last held action to 3 steps.
+    limit = {"max_episode_steps": 203}
+    plain = EnvSettings(HOVER, env_kwargs=limit).make()
+    held = EnvSettings(HOVER, env_kwargs=limit, action_repeat=5).make()
     seeds = [1000, 1001]
     a = run_episodes(plain, zero_policy(plain.action_space), seeds)
     b = run_episodes(held, zero_policy(held.action_space), seeds)
