@@ -16,7 +16,11 @@ wrapper's own cost is their difference. Figures are medians over steps of the re
 - ``wrappers_laser_lines_corners_ms``: the same with the 4 longest lines and 2 corners (the
   line extraction of :mod:`baselines.features` whenever the scan changes);
 - ``wrappers_estimated_state_ms``: :class:`~baselines.wrappers.CornerEstimatedState` on
-  ``QuadHover-v0`` (its own environment step is not in ``wrappers_env_step_ms``).
+  ``QuadHover-v0`` (its own environment step is not in ``wrappers_env_step_ms``);
+- ``wrappers_velocity_command_corner_ms``: :class:`~baselines.wrappers.EstimatedVelocityCommand`
+  closed on the corner estimator (``state="corner"``) on ``QuadHover-v0``;
+- ``wrappers_velocity_command_map_ms``: the same closed on the known-map localization estimator
+  (``state="map"``) on ``QuadNavigate-v0`` (a localization of every 40 Hz scan).
 
 The target is a wrapper costing at most one environment step. Run on its own with
 ``python -m bench.wrappers_bench`` or through ``uav-bench --suite wrappers``.
@@ -85,6 +89,7 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
     """Median CPU time per step [ms] of the environment and of each wrapper's own work."""
     from baselines.wrappers import (
         CornerEstimatedState,
+        EstimatedVelocityCommand,
         LaserFeatures,
         OraclePositionCommand,
         OracleVelocityCommand,
@@ -98,6 +103,11 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         "laser_sectors": (LaserFeatures, quad),
         "laser_lines_corners": (lambda e: LaserFeatures(e, k_lines=4, k_corners=2), quad),
         "estimated_state": (CornerEstimatedState, "uav_envs/QuadHover-v0"),
+        "velocity_command_corner": (EstimatedVelocityCommand, "uav_envs/QuadHover-v0"),
+        "velocity_command_map": (
+            lambda e: EstimatedVelocityCommand(e, state="map"),
+            "uav_envs/QuadNavigate-v0",
+        ),
     }
     out: dict[str, float] = {}
     steps: list[float] = []

@@ -11,15 +11,29 @@ training from the raw observations:
    :class:`ReplayEnv` that hands each raw observation on;
 2. ``action_repeat``: one decision every ``k`` control steps, the sticks held in between (as
    ``train.wrappers.ActionRepeat`` does; the observation wrappers see only the decision steps);
-3. the ``VecNormalize`` statistics saved beside the model (``NAME_vecnormalize.pkl``, frozen).
+3. the ``VecNormalize`` statistics saved beside the model (``NAME_vecnormalize.pkl``, frozen);
+4. ``command``: for a policy trained through a command wrapper of :mod:`baselines.wrappers`
+   (its actions are velocity or position commands, not sticks), the same wrapper class with the
+   same arguments is built on the raw environment and flies each command as it did in training:
+   its state source sees every control step's observation and ``info``
+   (:meth:`~baselines.wrappers.OracleVelocityCommand.begin`,
+   :meth:`~baselines.wrappers.OracleVelocityCommand.observe`) and turns the held command into
+   sticks at every control step (:meth:`~baselines.wrappers.OracleVelocityCommand.sticks`), also
+   between the decisions of ``action_repeat`` (the repeat goes outside the command wrapper). In
+   ``config.yaml``::
+
+       command:
+         wrapper: EstimatedVelocityCommand   # one of COMMAND_WRAPPERS
+         kwargs: {state: map, frame: heading}
 
 The settings are read from the run's ``config.yaml`` (beside the model or one folder up, where
 ``python -m train.train`` writes it); a model without one is taken to see the raw observation.
 
 What it measures: a policy whose observation keys are all sensors (``obs_keys`` within
 :data:`~baselines.agents.base.SENSOR_OBS_KEYS`) is a ``"sensors"`` agent and gets only those
-entries; one that sees ``goal`` (computed from the true position) or all keys is an ``"oracle"``
-agent.
+entries; one that sees ``goal`` (computed from the true position) or all keys, or that flies
+through a command wrapper closed on ``info["state"]`` (``state: oracle``, the ``Oracle`` wrappers'
+default), is an ``"oracle"`` agent.
 
 Security: loading a model or statistics file unpickles it, which can run arbitrary code. Load only
 files you trust (your own runs).
@@ -52,6 +66,14 @@ ALGORITHMS: tuple[str, ...] = ("ppo", "sac", "a2c", "td3")
 RUN_CONFIG_NAME = "config.yaml"
 #: Suffix of the normalisation statistics beside a model (``train.envs.VECNORMALIZE_SUFFIX``).
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
+
+#: The command wrappers (:mod:`baselines.wrappers`) a run's ``command`` setting may name.
+COMMAND_WRAPPERS: tuple[str, ...] = (
+    "OracleVelocityCommand",
+    "OraclePositionCommand",
+    "EstimatedVelocityCommand",
+    "EstimatedPositionCommand",
+)
 
 #: Wraps an environment in a run's observation wrappers.
 ObservationWrap = Callable[[gymnasium.Env[Any, Any]], gymnasium.Env[Any, Any]]
@@ -186,6 +208,37 @@ def observation_wrap(
     return wrap
 
 
+def command_wrapper(env: gymnasium.Env[Any, Any], setting: Mapping[str, Any] | None) -> Any:
+    """The command wrapper of a run's ``command`` setting, built on ``env`` (``None`` for none).
+
+    Args:
+        env: The raw environment the policy will fly.
+        setting: ``{"wrapper": NAME, "kwargs": {...}}`` with ``NAME`` in :data:`COMMAND_WRAPPERS`.
+
+    Raises:
+        AgentError: For an unknown wrapper, a setting of the wrong form, or arguments the wrapper
+            refuses (the message names them).
+    """
+    if setting is None:
+        return None
+    if not isinstance(setting, Mapping) or "wrapper" not in setting:
+        raise AgentError(
+            f"the run's command setting must be {{wrapper: NAME, kwargs: {{...}}}}, got {setting!r}"
+        )
+    name = setting["wrapper"]
+    if name not in COMMAND_WRAPPERS:
+        raise AgentError(f"unknown command wrapper {name!r}; choose one of {', '.join(COMMAND_WRAPPERS)}")
+    kwargs = setting.get("kwargs") or {}
+    if not isinstance(kwargs, Mapping):
+        raise AgentError(f"the command setting's kwargs must be a mapping, got {kwargs!r}")
+    import baselines.wrappers as wrappers
+
+    try:
+        return getattr(wrappers, name)(env, **dict(kwargs))
+    except (TypeError, ValueError) as exc:
+        raise AgentError(f"cannot build the run's {name} on this environment: {exc}") from exc
+
+
 def space_shapes(space: spaces.Space[Any]) -> dict[str, tuple[int, ...]] | tuple[int, ...] | None:
     """Keys and shapes of an observation space (bounds left out: ``VecNormalize`` rewrites some)."""
     if isinstance(space, spaces.Dict):
@@ -204,7 +257,10 @@ class SB3Agent(Agent):
         action_repeat: Control steps per decision, the sticks held in between.
         normalizer: Frozen ``VecNormalize`` statistics, or ``None``.
         deterministic: Act with the distribution's mode rather than sampling.
-        measures: ``"sensors"`` or ``"oracle"``; ``None`` derives it from the keys the policy sees.
+        measures: ``"sensors"`` or ``"oracle"``; ``None`` derives it from the keys the policy sees
+            and the command wrapper's state source.
+        command: The run's command wrapper built on ``env`` (:func:`command_wrapper`), or
+            ``None`` for a policy whose actions are the sticks.
 
     Raises:
         AgentError: If the policy was trained on observations of other keys or shapes than the
@@ -223,6 +279,7 @@ class SB3Agent(Agent):
         normalizer: Any = None,
         deterministic: bool = True,
         measures: Measures | None = None,
+        command: Any = None,
     ) -> None:
         if action_repeat < 1:
             raise AgentError(f"action_repeat must be at least 1, got {action_repeat}")
@@ -231,7 +288,9 @@ class SB3Agent(Agent):
         self.normalizer = normalizer
         self.deterministic = bool(deterministic)
         self.action_repeat = int(action_repeat)
-        self.replay = ReplayEnv(env.observation_space, env.action_space)
+        self.command = command
+        actions = env.action_space if command is None else command.action_space
+        self.replay = ReplayEnv(env.observation_space, actions)
         self.pipeline: gymnasium.Env[Any, Any] = self.replay if wrap is None else wrap(self.replay)
         seen = self.pipeline.observation_space
         if space_shapes(model.observation_space) != space_shapes(seen):
@@ -244,6 +303,8 @@ class SB3Agent(Agent):
             keys = set(seen.spaces) if isinstance(seen, spaces.Dict) else {"?"}
             raw = {k[: -len("_delta")] if k.endswith("_delta") else k for k in keys}
             measures = "sensors" if raw <= SENSOR_OBS_KEYS else "oracle"
+            if command is not None and command.state_source == "oracle":
+                measures = "oracle"
         self.measures = measures  # type: ignore[misc]
         self._count = 0
         self._action: FloatArray = np.zeros(4)
@@ -262,11 +323,18 @@ class SB3Agent(Agent):
         return seen
 
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
-        """A new decision every ``action_repeat`` steps, else the held sticks."""
+        """A new decision every ``action_repeat`` steps, else the held one; through the command wrapper."""
+        if self.command is not None:
+            if self._count == 0:
+                self.command.begin(obs, info)
+            else:
+                self.command.observe(obs, info)
         if self._count % self.action_repeat == 0:
             action, _ = self.model.predict(self.policy_observation(obs), deterministic=self.deterministic)
             self._action = np.asarray(action, dtype=np.float64).reshape(-1)
         self._count += 1
+        if self.command is not None:
+            return np.asarray(self.command.sticks(self._action), dtype=np.float64)
         return self._action.copy()
 
 
@@ -355,7 +423,10 @@ def load_sb3_agent(
     stats_path = Path(vecnormalize) if vecnormalize is not None else vecnormalize_path(file)
     if vecnormalize is not None and not stats_path.is_file():
         raise AgentError(f"no VecNormalize statistics at {stats_path}")
-    agent = SB3Agent(model, env, wrap=wrap, action_repeat=repeat, deterministic=deterministic)
+    command = command_wrapper(env, config.get("command"))
+    agent = SB3Agent(
+        model, env, wrap=wrap, action_repeat=repeat, deterministic=deterministic, command=command
+    )
     if stats_path.is_file():
         agent.normalizer = load_normalizer(stats_path, agent.pipeline.observation_space)
     agent.name = f"{SB3_PREFIX}{path}"
@@ -364,10 +435,12 @@ def load_sb3_agent(
 
 __all__ = [
     "ALGORITHMS",
+    "COMMAND_WRAPPERS",
     "SB3_PREFIX",
     "ReplayEnv",
     "SB3Agent",
     "algorithm_class",
+    "command_wrapper",
     "load_sb3_agent",
     "observation_wrap",
     "run_settings",

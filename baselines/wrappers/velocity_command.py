@@ -223,18 +223,27 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
     def _references(self, cmd: FloatArray, state: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, float]:
         raise NotImplementedError
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[Any, dict[str, Any]]:
-        """Reset the environment, the controller and the references (to the start pose)."""
-        obs, info = self.env.reset(seed=seed, options=options)
+    def begin(self, obs: Any, info: Mapping[str, Any]) -> None:
+        """Start an episode on its first observation: the state source, the controller, the references.
+
+        :meth:`reset` calls it; a replay of a trained policy on the raw environment
+        (:class:`baselines.agents.sb3.SB3Agent`) calls it with the raw reset observation.
+        """
         self._state = self._source.reset(obs, info)
         self.controller.reset()
         self._on_reset(self._state)
-        return obs, info
 
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Turn the command into sticks from the last ground truth, then step the environment."""
+    def observe(self, obs: Any, info: Mapping[str, Any]) -> None:
+        """Update the state source with one step's observation and ``info`` (after the step)."""
+        self._state = self._source.update(obs, info)
+
+    def sticks(self, action: Any) -> FloatArray:
+        """The sticks for a command from the last state, shape ``(4,)`` (advances the references).
+
+        Raises:
+            RuntimeError: Before :meth:`begin` (or :meth:`reset`).
+            ValueError: For an action that is not 4 finite numbers.
+        """
         if self._state is None:
             raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
         st = self._state
@@ -243,8 +252,21 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
             st["position"], st["velocity"], st["euler"], st["body_rates"], pr, vr, (0.0, 0.0), yaw_ref
         )
         self.last_sticks = sticks
+        return sticks
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment, the controller and the references (to the start pose)."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.begin(obs, info)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Turn the command into sticks from the last state, then step the environment."""
+        sticks = self.sticks(action)
         obs, reward, terminated, truncated, info = self.env.step(sticks.astype(np.float32))
-        self._state = self._source.update(obs, info)
+        self.observe(obs, info)
         return obs, reward, terminated, truncated, info
 
 
