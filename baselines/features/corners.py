@@ -83,7 +83,11 @@ class CornerConfig:
 
 
 def _intersect(
-    params_1: ArrayLike, cov_1: ArrayLike, params_2: ArrayLike, cov_2: ArrayLike
+    params_1: ArrayLike,
+    cov_1: ArrayLike,
+    params_2: ArrayLike,
+    cov_2: ArrayLike,
+    with_covariance: bool = True,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Intersection of two polar lines and its covariance (see the module docstring).
 
@@ -92,6 +96,7 @@ def _intersect(
         cov_1: Its covariance, shape ``(..., 2, 2)``.
         params_2: As ``params_1`` for line 2 (not parallel to line 1).
         cov_2: As ``cov_1`` for line 2.
+        with_covariance: Compute the covariance (else it is returned empty).
 
     Returns:
         ``(position, covariance, jacobian)``: shapes ``(..., 2)`` [m], ``(..., 2, 2)`` [m^2]
@@ -118,6 +123,8 @@ def _intersect(
         ],
         axis=-1,
     )
+    if not with_covariance:
+        return pos, np.empty((0, 2, 2)), j
     block = np.zeros((*pos.shape[:-1], 4, 4))
     block[..., :2, :2] = np.asarray(cov_1, dtype=np.float64)
     block[..., 2:, 2:] = np.asarray(cov_2, dtype=np.float64)
@@ -164,7 +171,8 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
     i, j = i[crossing], j[crossing]
     if not i.size:
         return []
-    pos, _, jac_p = _intersect(params[i], covs[i], params[j], covs[j])
+    # Only the Jacobian is needed here: the covariance (8.27) is formed of the real corners below.
+    pos, _, jac_p = _intersect(params[i], covs[i], params[j], covs[j], with_covariance=False)
 
     # Distance from each intersection to the nearest piece end of each of its lines.
     ends = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
