@@ -5,16 +5,21 @@
 - ``icp_180_beams_real_ms``: consecutive 180-beam scans of the Intel Research Lab log with the
   odometry increment as the guess (skipped when ``../shared/datasets`` is absent);
 - ``icp_*_p2p_ms``: the same with the point-to-point error (6.33);
-- ``icp_naive_180_beams_real_ms``: a plain point-to-point loop on the same real scans (:func:`naive_icp`:
-  tree, query and SVD, up to 40 iterations, no rejection), the cost the options above are measured
-  against;
+- ``icp_naive_*_ms``: a plain point-to-point loop on the same scans (:func:`naive_icp`: tree, query
+  and SVD, up to 40 iterations, no rejection), the cost the options above are measured against;
 - ``small_gicp_*_ms``: the same scans registered by ``small_gicp`` (its point-to-point ICP in
   C++; its point-to-plane error needs 3-D normals, which a flat scan does not have), a reference
   for speed, when it is installed (``pip install small_gicp``; a benchmark-only package, not a
   project dependency), with ``small_gicp_1081_beams_err_mm`` its translation error against the
-  truth next to ``icp_1081_beams_err_mm``.
+  truth next to ``icp_1081_beams_err_mm``;
+- ``icp_*_ratio_small_gicp`` and ``icp_*_ratio_naive``: the point-to-line figure over the two
+  references measured in the same run, so that a loaded machine can still judge the targets;
+  ``icp_*_target_ms`` and ``icp_*_target_ratio_small_gicp`` are the targets (5 ms for 1081 beams and
+  2 ms for 180, on an idle core; as ratios, over the 10.7 ms and 1.34 ms that small_gicp took in the
+  run on an idle machine where the figures that set them were taken).
 
-Each figure is the median over repeats of the processor time of one call (tree build included).
+Each figure is the median over repeats of the processor time of one call, the reference's tree and
+normals included: in an odometry run each scan is registered and then made the next reference.
 Run on its own with ``python -m bench.icp_bench`` or with the others through ``uav-bench``.
 """
 
@@ -33,6 +38,10 @@ from baselines.odometry.icp import IcpConfig, align, make_reference, relative, r
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "datasets" / "intel" / "intel_gfs.json"
 #: Scan pairs of the Intel log timed per repeat.
 REAL_PAIRS = 20
+#: Targets on an idle core [ms] (issue 10), and as ratios over small_gicp on the same scans (the
+#: 10.7 ms and 1.34 ms it took in the idle-machine run of the first figures).
+TARGET_MS = {"icp_1081_beams": 5.0, "icp_180_beams_real": 2.0}
+TARGET_RATIO_SMALL_GICP = {"icp_1081_beams": 5.0 / 10.7, "icp_180_beams_real": 2.0 / 1.34}
 ROOM = [
     (-3.0, -2.5, 5.0, -2.5), (5.0, -2.5, 5.0, 3.5), (5.0, 3.5, -3.0, 3.5), (-3.0, 3.5, -3.0, -2.5),
     (1.5, 0.8, 2.1, 0.8), (2.1, 0.8, 2.1, 1.4), (2.1, 1.4, 1.5, 1.4), (1.5, 1.4, 1.5, 0.8),
@@ -140,6 +149,7 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         out[f"{name}_ms"] = _median_ms(_icp_call((a, b, zero), cfg), repeats)
         est = align(make_reference(a, cfg), b, zero, cfg).increment
         out[f"{name}_err_mm"] = 1e3 * float(np.hypot(*(est[:2] - inc[:2])))
+    out["icp_naive_1081_beams_ms"] = _median_ms(_naive_call((a, b, zero)), repeats)
     if _small_gicp(b, a, zero) is not None:
         out["small_gicp_1081_beams_ms"] = _median_ms(lambda: _small_gicp(b, a, zero), repeats)
         ref_est = _small_gicp(b, a, zero)
@@ -165,9 +175,18 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         if _small_gicp(pairs[0][1], pairs[0][0], pairs[0][2]) is not None:
             per = [_median_ms(_gicp_call(p), repeats) for p in pairs]
             out["small_gicp_180_beams_real_ms"] = statistics.median(per)
+    for name, suffix in (("icp_1081_beams", "1081_beams"), ("icp_180_beams_real", "180_beams_real")):
+        if f"{name}_ms" not in out:
+            continue
+        out[f"{name}_target_ms"] = TARGET_MS[name]
+        if f"small_gicp_{suffix}_ms" in out:
+            out[f"{name}_ratio_small_gicp"] = out[f"{name}_ms"] / out[f"small_gicp_{suffix}_ms"]
+            out[f"{name}_target_ratio_small_gicp"] = TARGET_RATIO_SMALL_GICP[name]
+        out[f"{name}_ratio_naive"] = out[f"{name}_ms"] / out[f"icp_naive_{suffix}_ms"]
     return out
 
 
 if __name__ == "__main__":
     for key, value in benchmarks().items():
-        print(f"{key:<32} {value:8.3f} {'ms' if key.endswith('_ms') else 'mm'}")
+        unit = "ms" if key.endswith("_ms") else "mm" if key.endswith("_mm") else ""
+        print(f"{key:<40} {value:8.3f} {unit}")

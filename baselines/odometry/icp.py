@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -163,7 +164,7 @@ def scan_normals(points: ArrayLike, window: int = 5, max_gap: float = 0.3) -> tu
 
     A scan's points come in beam order, so a point's neighbours on a wall are the points next to
     it in the array: the normal is the minor axis of the scatter of ``window`` consecutive points
-    (no tree search; sums over the windows by cumulative sums). Neighbours farther than
+    (no tree search; all windows at once as one ``(n, window)`` gather). Neighbours farther than
     ``max_gap`` from the point (a jump to another surface) are left out of its window.
 
     Args:
@@ -181,33 +182,43 @@ def scan_normals(points: ArrayLike, window: int = 5, max_gap: float = 0.3) -> tu
     half = max(int(window) // 2, 1)
     if n < 2:
         return np.tile([1.0, 0.0], (n, 1)), np.ones(n)
-    pad = np.pad(p, ((half, half), (0, 0)), mode="edge")
-    sx = np.zeros(n)
-    sy = np.zeros(n)
-    sxx = np.zeros(n)
-    syy = np.zeros(n)
-    sxy = np.zeros(n)
-    cnt = np.zeros(n)
-    for k in range(-half, half + 1):
-        q = pad[half + k : half + k + n] - p  # relative to the centre point: better conditioned
-        ok = (np.einsum("ij,ij->i", q, q) <= max_gap**2).astype(np.float64)
-        if k != 0:
-            idx = np.arange(n) + k
-            ok *= (idx >= 0) & (idx < n)
-        cnt += ok
-        sx += ok * q[:, 0]
-        sy += ok * q[:, 1]
-        sxx += ok * q[:, 0] ** 2
-        syy += ok * q[:, 1] ** 2
-        sxy += ok * q[:, 0] * q[:, 1]
-    mx, my = sx / cnt, sy / cnt
-    cxx, cyy, cxy = sxx / cnt - mx**2, syy / cnt - my**2, sxy / cnt - mx * my
-    phi = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+    idx, inside = _windows(n, half)
+    q = p[idx] - p[:, None, :]  # (n, w, 2), relative to the centre point: better conditioned
+    qx, qy = q[..., 0], q[..., 1]
+    xx, yy = qx * qx, qy * qy
+    ok = xx + yy <= max_gap**2
+    ok &= inside
+    w = ok.astype(np.float64)
+    cnt = w.sum(axis=1)
+    inv = 1.0 / cnt
+    mx = np.einsum("ij,ij->i", w, qx) * inv
+    my = np.einsum("ij,ij->i", w, qy) * inv
+    cxx = np.einsum("ij,ij->i", w, xx) * inv - mx * mx
+    cyy = np.einsum("ij,ij->i", w, yy) * inv - my * my
+    b = 2.0 * (np.einsum("ij,ij->i", w, qx * qy) * inv - mx * my)
+    # The major axis is at angle phi with (cos 2 phi, sin 2 phi) = (cxx - cyy, 2 cxy) / r; the
+    # normal (-sin phi, cos phi) follows from the half-angle formulas (no trigonometric calls).
+    a = cxx - cyy
+    r = np.hypot(a, b)
+    cos2 = np.divide(a, r, out=np.ones(n), where=r > 0)
+    normals = np.empty((n, 2))
+    normals[:, 0] = np.copysign(np.sqrt(np.maximum(0.5 * (1.0 - cos2), 0.0)), -b)
+    normals[:, 1] = np.sqrt(0.5 * (1.0 + cos2))
     tr = cxx + cyy
-    disc = np.sqrt(np.maximum((0.5 * (cxx - cyy)) ** 2 + cxy**2, 0.0))
-    major, minor = 0.5 * tr + disc, 0.5 * tr - disc
-    spread = np.where((cnt >= 3) & (major > 0), minor / np.maximum(major, 1e-30), 1.0)
-    return np.stack([-np.sin(phi), np.cos(phi)], axis=1), spread
+    major = 0.5 * (tr + r)
+    spread = np.where((cnt >= 3) & (major > 0), 0.5 * (tr - r) / np.maximum(major, 1e-30), 1.0)
+    return normals, spread
+
+
+@lru_cache(maxsize=32)
+def _windows(n: int, half: int) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
+    """Indices ``(n, 2 half + 1)`` of each point's window (clipped to the scan) and which lie inside it."""
+    idx = np.arange(n)[:, None] + np.arange(-half, half + 1)[None, :]
+    inside = (idx >= 0) & (idx < n)
+    clipped = np.clip(idx, 0, n - 1)
+    clipped.setflags(write=False)
+    inside.setflags(write=False)
+    return clipped, inside
 
 
 def line_hessian(points: ArrayLike, normals: ArrayLike, weights: ArrayLike | None = None) -> FloatArray:
@@ -403,6 +414,7 @@ class Reference:
         spread: Line spread of each point's neighbourhood (see :func:`scan_normals`), shape ``(m,)``.
         tree: The k-d tree over :attr:`points`.
         offset: ``n_i . q_i`` of each point, shape ``(m,)`` [m] (computed).
+        line_data: ``(n_x, n_y, -n . q)`` of each point, shape ``(m, 3)`` (computed).
     """
 
     points: FloatArray
@@ -411,9 +423,13 @@ class Reference:
     tree: cKDTree = field(repr=False)
     offset: FloatArray = field(init=False, repr=False)
 
+    line_data: FloatArray = field(init=False, repr=False)
+
     def __post_init__(self) -> None:
         # n_i . q_i of every point: the point-to-line residual is n . x - offset.
         self.offset = np.einsum("ij,ij->i", self.normals, self.points)
+        # (n_x, n_y, -n . q) of each point, gathered per pair by the point-to-line solver.
+        self.line_data = np.column_stack([self.normals, -self.offset])
 
 
 def _as_points(points: ArrayLike) -> FloatArray:
@@ -468,6 +484,12 @@ def align(
     ``1 - trim_fraction``, weights the rest (Cauchy), and solves either (6.33) in closed form
     (:func:`svd_alignment`) or the point-to-line Gauss-Newton step on the constrained subspace.
 
+    Point-to-line, one Gauss-Newton step per look-up: the residuals are linear in
+    ``v = (cos theta, sin theta, tx, ty, 1)``, so with ``A`` the ``(n, 5)`` matrix of the pairs
+    (rebuilt only when the pairs change), ``r = A v``, and the Hessian and gradient are
+    ``Q^T M Q`` and ``Q^T M v`` of the ``5 x 5`` moment matrix ``M = A^T W A``; the 3 x 3 system is
+    solved in closed form unless it is degenerate. No per-point arrays are built for the Jacobian.
+
     Args:
         reference: The reference cloud (:func:`make_reference`).
         points: The new scan in its own frame, shape ``(n, 2)`` [m].
@@ -482,7 +504,7 @@ def align(
     x0 = np.asarray(initial_guess, dtype=np.float64).reshape(3)
     theta = float(x0[2])
     tx, ty = float(x0[0]), float(x0[1])
-    ref_p, ref_n = reference.points, reference.normals
+    ref_p = reference.points
     line = cfg.error == "point_to_line"
     converged = False
     it = 0
@@ -491,72 +513,69 @@ def align(
     w = np.zeros(0)
     rms = math.inf
     radius = float(np.sqrt(np.mean(src[:, 0] ** 2 + src[:, 1] ** 2))) if len(src) else 1.0
-    scale = np.array([1.0, 1.0, 1.0 / max(radius, 1e-9)])
-    outer = np.outer(scale, scale)
-    perp = np.array([[0.0, 1.0], [-1.0, 0.0]])  # x @ perp = (-y, x)
+    inv_l = 1.0 / max(radius, 1e-9)
     inv_scale = 1.0 / cfg.robust_scale if cfg.robust_scale > 0 else 0.0
+    tree, gate = reference.tree, cfg.max_correspondence_distance
+    spread_gate = line and cfg.max_line_spread < 1.0
+    rt = np.empty((2, 2))
+    a_mat = np.zeros((0, 5))
+    c = s_ = 0.0
     for it in range(1, cfg.max_iterations + 1):
         c, s_ = math.cos(theta), math.sin(theta)
-        rp = src @ np.array([[c, s_], [-s_, c]])  # R p_i, rows
-        t = np.array([tx, ty])
-        moved = rp + t
+        rt[0, 0], rt[0, 1], rt[1, 0], rt[1, 1] = c, s_, -s_, c
+        moved = src @ rt
+        moved[:, 0] += tx
+        moved[:, 1] += ty
         # Correspondences (6.32) by the k-d tree, rejected beyond the distance, then trimmed.
-        dist, j = reference.tree.query(moved, distance_upper_bound=cfg.max_correspondence_distance)
-        sel = np.flatnonzero(dist < math.inf)
-        if line and cfg.max_line_spread < 1.0:
-            sel = sel[reference.spread[j[sel]] <= cfg.max_line_spread]
-        if cfg.trim_fraction < 1 and len(sel) > cfg.min_correspondences:
-            kth = int(cfg.trim_fraction * (len(sel) - 1))
-            sel = sel[dist[sel] <= np.partition(dist[sel], kth)[kth]]
-        if len(sel) < cfg.min_correspondences:
-            return _failed(x0, it, len(sel))
-        idx = j[sel]
-        if line:
-            # r_i = n_i . (R p_i + t - q_i), with n_i . q_i stored with the reference.
-            nrm = ref_n[idx]
-            rps = rp[sel]
-            res = np.einsum("ij,ij->i", nrm, rps) + nrm @ t - reference.offset[idx]
-            w = 1.0 / (1.0 + (res * inv_scale) ** 2)
-            jac = np.empty((len(sel), 3))
-            jac[:, :2] = nrm
-            jac[:, 2] = np.einsum("ij,ij->i", nrm, rps @ perp)
-            jw = jac * w[:, None]
-            h = jw.T @ jac
-            g = jw.T @ res
-            # Gauss-Newton on the constrained subspace only: a degenerate direction keeps its guess.
-            ev, v = np.linalg.eigh(h * outer)
-            good = ev > cfg.degeneracy_ratio * ev[-1]
-            vg = v[:, good]
-            delta = -scale * (vg @ ((vg.T @ (g * scale)) / ev[good]))
-            tx += float(delta[0])
-            ty += float(delta[1])
-            theta += float(delta[2])
-            step_t, step_r = math.hypot(delta[0], delta[1]), abs(float(delta[2]))
+        dist, j = tree.query(moved, distance_upper_bound=gate)
+        new_sel = np.flatnonzero(dist < math.inf)
+        if spread_gate:
+            new_sel = new_sel[reference.spread[j[new_sel]] <= cfg.max_line_spread]
+        if cfg.trim_fraction < 1 and len(new_sel) > cfg.min_correspondences:
+            kth = int(cfg.trim_fraction * (len(new_sel) - 1))
+            new_sel = new_sel[dist[new_sel] <= np.partition(dist[new_sel], kth)[kth]]
+        if len(new_sel) < cfg.min_correspondences:
+            return _failed(x0, it, len(new_sel))
+        new_idx = j[new_sel]
+        if not line:
+            sel, idx = new_sel, new_idx
+            # Point-to-point: the closed form (6.33)-(6.51) on the pairs, composed onto the estimate.
+            t = np.array([tx, ty])
+            err = dist[sel]
+            w = _cauchy(err, cfg.robust_scale)
+            dr, dt = svd_alignment(moved[sel], ref_p[idx], w)
+            theta += math.atan2(dr[1, 0], dr[0, 0])
+            tx, ty = dr @ t + dt
+            step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
+            rms = math.sqrt(float(w @ err**2) / float(w.sum()))
             if step_t < cfg.tolerance and step_r < cfg.tolerance:
                 converged = True
                 break
             continue
-        # Point-to-point: the closed form (6.33)-(6.51) on the pairs, composed onto the estimate.
-        err = dist[sel]
-        w = _cauchy(err, cfg.robust_scale)
-        dr, dt = svd_alignment(moved[sel], ref_p[idx], w)
-        theta += math.atan2(dr[1, 0], dr[0, 0])
-        tx, ty = dr @ t + dt
-        step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
-        rms = math.sqrt(float(w @ err**2) / float(w.sum()))
-        if step_t < cfg.tolerance and step_r < cfg.tolerance:
+        if len(new_sel) != len(sel) or not (bool((new_idx == idx).all()) and bool((new_sel == sel).all())):
+            sel, idx = new_sel, new_idx
+            a_mat = _line_terms(reference, src[sel], idx)
+        # r_i = n_i . (R p_i + t - q_i) = A_i . (cos, sin, tx, ty, 1), Cauchy-weighted.
+        res, w, m = _line_moments(a_mat, (c, s_, tx, ty), inv_scale)
+        dx, dy, dth = _line_step(m, c, s_, tx, ty, inv_l, cfg.degeneracy_ratio)
+        tx += dx
+        ty += dy
+        theta += dth
+        if math.hypot(dx, dy) < cfg.tolerance and abs(dth) < cfg.tolerance:
             converged = True
             break
     # Conditioning and information at the solution, from the point-to-line Hessian either way.
-    r = rotation_2d(theta)
+    c, s_ = math.cos(theta), math.sin(theta)
+    r = np.array([[c, -s_], [s_, c]])
     t = np.array([tx, ty])
-    rp = src[sel] @ r.T
-    nrm = ref_n[idx]
-    res = np.einsum("ij,ij->i", nrm, rp + t - ref_p[idx])
+    if not line:
+        a_mat = _line_terms(reference, src[sel], idx)
+    res, w_line, m = _line_moments(a_mat, (c, s_, tx, ty), inv_scale)
     if line:
-        w = _cauchy(res, cfg.robust_scale)
-        rms = math.sqrt(float(w @ res**2) / float(w.sum()))
-    h = line_hessian(rp, nrm, w)
+        w = w_line
+        wm = w * res
+        rms = math.sqrt(float(wm @ res) / float(w.sum()))
+    h = _line_hessian_from_moments(m, c, s_) if line else line_hessian(src[sel] @ r.T, a_mat[:, 2:4], w)
     cond = conditioning(h, radius)
     degenerate = cond.directions[:, 0] if cond.ratio < cfg.degeneracy_ratio else None
     # Weights normalised to a mean of 1, sigma^2 the weighted mean squared line residual.
@@ -573,6 +592,106 @@ def align(
         conditioning=cond,
         degenerate_direction=degenerate,
     )
+
+
+def _line_terms(reference: Reference, src: FloatArray, idx: NDArray[np.intp]) -> FloatArray:
+    """``A (n, 5)``: ``(n . p, n x p, n_x, n_y, -n . q)`` of each pair, ``r = A (cos, sin, tx, ty, 1)``."""
+    a = np.empty((len(idx), 5))
+    a[:, 2:] = reference.line_data[idx]
+    nx, ny = a[:, 2], a[:, 3]
+    px, py = src[:, 0], src[:, 1]
+    a[:, 0] = nx * px + ny * py
+    a[:, 1] = ny * px - nx * py
+    return a
+
+
+def _line_moments(
+    a: FloatArray, pose: tuple[float, float, float, float], inv_scale: float
+) -> tuple[FloatArray, FloatArray, list[list[float]]]:
+    """Residuals ``r = A v``, Cauchy weights and the moment matrix ``A^T W A`` (as nested lists)."""
+    v = np.array([pose[0], pose[1], pose[2], pose[3], 1.0])
+    res = a @ v
+    u = res * inv_scale
+    u *= u
+    u += 1.0
+    w = 1.0 / u
+    m = (a.T * w) @ a
+    return res, w, m.tolist()
+
+
+def _line_hessian_from_moments(m: list[list[float]], c: float, s: float) -> FloatArray:
+    """``J^T W J`` of ``(dx, dy, dtheta)``: ``J = A Q``, ``Q`` the columns ``e_2, e_3, (-s, c, 0, 0, 0)``.
+
+    Args:
+        m: The moment matrix ``A^T W A``, ``5 x 5`` nested lists.
+        c: ``cos theta`` of the estimate.
+        s: ``sin theta``.
+    """
+    h00, h01, h11, h02, h12, h22 = _hessian_entries(m, c, s)
+    return np.array([[h00, h01, h02], [h01, h11, h12], [h02, h12, h22]])
+
+
+def _hessian_entries(
+    m: list[list[float]], c: float, s: float
+) -> tuple[float, float, float, float, float, float]:
+    """The six entries ``(h00, h01, h11, h02, h12, h22)`` of :func:`_line_hessian_from_moments`."""
+    m0, m1 = m[0], m[1]
+    h22 = s * s * m0[0] - 2.0 * s * c * m0[1] + c * c * m1[1]
+    return m[2][2], m[2][3], m[3][3], -s * m0[2] + c * m1[2], -s * m0[3] + c * m1[3], h22
+
+
+def _line_step(
+    m: list[list[float]], c: float, s: float, tx: float, ty: float, inv_l: float, ratio: float
+) -> tuple[float, float, float]:
+    """The Gauss-Newton step ``-H^-1 g`` on the constrained subspace, from the moment matrix ``m``.
+
+    The Hessian is scaled by ``D = diag(1, 1, 1 / L)`` (:func:`conditioning`). Where its smallest
+    eigenvalue (closed form for a symmetric 3 x 3 matrix) is at least ``ratio`` times the largest,
+    the step is the plain solution (Cramer's rule); otherwise the degenerate directions are left
+    out through the eigen-decomposition, as the solver always did.
+    """
+    mv = [row[0] * c + row[1] * s + row[2] * tx + row[3] * ty + row[4] for row in m]
+    # g = Q^T M v, scaled by D.
+    g0, g1, g2 = mv[2], mv[3], (-s * mv[0] + c * mv[1]) * inv_l
+    a00, a01, a11, h02, h12, h22 = _hessian_entries(m, c, s)
+    a02, a12, a22 = h02 * inv_l, h12 * inv_l, h22 * inv_l * inv_l
+    lo, hi = _symmetric_3x3_extremes(a00, a01, a02, a11, a12, a22)
+    if hi > 0 and lo > ratio * hi:
+        # Cofactors of the symmetric matrix; delta = -A^-1 g.
+        c00 = a11 * a22 - a12 * a12
+        c01 = a02 * a12 - a01 * a22
+        c02 = a01 * a12 - a02 * a11
+        c11 = a00 * a22 - a02 * a02
+        c12 = a01 * a02 - a00 * a12
+        c22 = a00 * a11 - a01 * a01
+        det = a00 * c00 + a01 * c01 + a02 * c02
+        d0 = -(c00 * g0 + c01 * g1 + c02 * g2) / det
+        d1 = -(c01 * g0 + c11 * g1 + c12 * g2) / det
+        d2 = -(c02 * g0 + c12 * g1 + c22 * g2) / det
+        return d0, d1, d2 * inv_l
+    hs = np.array([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
+    ev, vec = np.linalg.eigh(hs)
+    good = ev > ratio * ev[-1]
+    vg = vec[:, good]
+    delta = -(vg @ ((vg.T @ np.array([g0, g1, g2])) / ev[good]))
+    return float(delta[0]), float(delta[1]), float(delta[2]) * inv_l
+
+
+def _symmetric_3x3_extremes(
+    a00: float, a01: float, a02: float, a11: float, a12: float, a22: float
+) -> tuple[float, float]:
+    """Smallest and largest eigenvalue of a symmetric 3 x 3 matrix (the trigonometric closed form)."""
+    p1 = a01 * a01 + a02 * a02 + a12 * a12
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
+    if p2 <= 1e-300:
+        return q, q
+    p = math.sqrt(p2 / 6.0)
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    half = det / (2.0 * p**3)
+    phi = math.acos(min(max(half, -1.0), 1.0)) / 3.0
+    return q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0), q + 2.0 * p * math.cos(phi)
 
 
 def _cauchy(residual: FloatArray, scale: float) -> FloatArray:
