@@ -47,9 +47,14 @@ obstacles:
 starts:
   # The take-off point, hovering at 1 m and facing north, towards the partition.
   default: {position: [0.0, 0.0], height: 1.0, yaw_deg: 0}
+  # The same point on the floor, for the take-off of the mission (QuadSAFMC-v0): the
+  # quadrotor's CG is 0.175 m up when it stands on the floor (collision cylinder 0.35 m tall).
+  takeoff: {position: [0.0, 0.0], height: 0.18, yaw_deg: 0}
 goals:
   # Release the payload 1.5 m above the centre of the target mat.
   drop_target: {position: [10.0, -2.0], height: 1.5}
+  # Where to land after the drop, 1.6 m south-east of the mat's centre, clear of the mat.
+  landing: {position: [11.0, -3.2], height: 1.5}
   # The stationary test positions of Table 9.4, at 1 m.
   station_1: {position: [-2.0, -4.0], height: 1.0}
   station_2: {position: [2.0, -5.0], height: 1.0}

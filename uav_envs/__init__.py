@@ -26,6 +26,7 @@ ENVIRONMENTS: dict[str, tuple[str, str, int]] = {
     "uav_envs/CoaxialWaypoints-v0": ("uav_envs.envs.waypoints:WaypointsEnv", "coaxial", 4500),
     "uav_envs/QuadNavigate-v0": ("uav_envs.envs.navigate:NavigateEnv", "quadrotor", 3000),
     "uav_envs/CoaxialNavigate-v0": ("uav_envs.envs.navigate:NavigateEnv", "coaxial", 3000),
+    "uav_envs/QuadSAFMC-v0": ("uav_envs.envs.safmc:SAFMCEnv", "quadrotor", 6000),
 }
 
 
@@ -35,6 +36,8 @@ ENVIRONMENTS: dict[str, tuple[str, str, int]] = {
 #: ``laser="URG-04LX"`` to fly it anyway.
 EXTRA_KWARGS: dict[str, dict[str, object]] = {
     "uav_envs/CoaxialWallFollow-v0": {"laser": "UTM-30LX"},
+    # The SAFMC 2013 mission flies with the second, vertical laser for height (section 9.2.2).
+    "uav_envs/QuadSAFMC-v0": {"height_laser": True},
 }
 
 

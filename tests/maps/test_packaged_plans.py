@@ -40,7 +40,9 @@ def test_plan_loads_with_free_starts_and_goals(name: str) -> None:
     assert len(plan.wall_lines(1.0)) >= 2
     for key, pose in plan.starts.items():
         assert plan.in_bounds(pose.ned), key
-        assert plan.is_free(pose.ned, clearance=0.3), key
+        # A take-off start stands on the floor (safmc2013's `takeoff`): clear of everything else.
+        on_floor = pose.height < 0.3
+        assert plan.obstacle_at(pose.ned, 0.3, floor_and_ceiling=not on_floor) is None, key
     for key, (x, y, h) in plan.goals.items():
         assert plan.in_bounds([x, y, -h]), key
         assert plan.is_free([x, y, -h], clearance=0.3), key

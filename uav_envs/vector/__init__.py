@@ -8,6 +8,7 @@ Every registered id has a ``vector_entry_point`` here, so that
 from uav_envs.vector.env import (
     HoverVectorEnv,
     NavigateVectorEnv,
+    SAFMCVectorEnv,
     UavVectorEnv,
     WallFollowVectorEnv,
     WaypointsVectorEnv,
@@ -18,6 +19,7 @@ __all__ = [
     "HoverVectorEnv",
     "InfoBatcher",
     "NavigateVectorEnv",
+    "SAFMCVectorEnv",
     "UavVectorEnv",
     "WallFollowVectorEnv",
     "WaypointsVectorEnv",

@@ -311,11 +311,13 @@ HoverVectorEnv = _vector_class("HoverVectorEnv", "uav_envs.envs.hover:HoverEnv")
 WallFollowVectorEnv = _vector_class("WallFollowVectorEnv", "uav_envs.envs.wall_follow:WallFollowEnv")
 WaypointsVectorEnv = _vector_class("WaypointsVectorEnv", "uav_envs.envs.waypoints:WaypointsEnv")
 NavigateVectorEnv = _vector_class("NavigateVectorEnv", "uav_envs.envs.navigate:NavigateEnv")
+SAFMCVectorEnv = _vector_class("SAFMCVectorEnv", "uav_envs.envs.safmc:SAFMCEnv")
 
 
 __all__ = [
     "HoverVectorEnv",
     "NavigateVectorEnv",
+    "SAFMCVectorEnv",
     "UavVectorEnv",
     "WallFollowVectorEnv",
     "WaypointsVectorEnv",
