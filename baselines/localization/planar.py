@@ -440,9 +440,10 @@ class PlanarLocalizer:
         cfg, known = self.config, self.known
         c, s = math.cos(psi), math.sin(psi)
         rot = np.array([[c, -s], [s, c]])  # heading frame -> map, (9.5) for x forward, y right
-        a_rows: list[FloatArray] = []
-        b_rows: list[FloatArray] = []
-        w_rows: list[FloatArray] = []
+        # Rows of the weighted least squares: corner displacements (each fixes both axes) and
+        # wall equations n^T delta = b; plain floats, a scan has a few of each.
+        corner_rows: list[tuple[float, float, float]] = []  # (w, e_x, e_y)
+        wall_rows: list[tuple[float, float, float, float]] = []  # (w, n_x, n_y, b)
         n_corners = 0
         if len(obs.corners) and len(known.corners):
             q_m = position + obs.corners @ rot.T  # (9.4)
@@ -461,20 +462,20 @@ class PlanarLocalizer:
                 dx, dy = diff[..., 0], diff[..., 1]
                 m2 = (c11 * dx * dx - 2.0 * c01 * dx * dy + c00 * dy * dy) / (c00 * c11 - c01 * c01)
                 d = np.where(m2 <= cfg.refine_gate, d, np.inf)
-            nearest = np.argmin(d, axis=1)
+            nearest = d.argmin(axis=1)
             dist = d[np.arange(len(nearest)), nearest]
-            order = np.argsort(dist)
+            order = dist.argsort()
             order = order[dist[order] <= cfg.corner_gate]
-            # One observed corner per known corner: the nearest.
-            _, first = np.unique(nearest[order], return_index=True)
-            j = order[first]
-            n_corners = len(j)
-            if n_corners:
-                e = diff[j, nearest[j]]  # p_i - q_{j,m}
-                w = 1.0 / obs.corner_var[j]
-                a_rows.append(np.tile(np.eye(2), (n_corners, 1)))
-                b_rows.append(e.reshape(-1))
-                w_rows.append(np.repeat(w, 2))
+            # One observed corner per known corner: the nearest (in the order of the known ones).
+            first: dict[int, int] = {}
+            for o, known_k in zip(order.tolist(), nearest[order].tolist(), strict=True):
+                first.setdefault(known_k, o)
+            n_corners = len(first)
+            var = obs.corner_var.tolist()
+            for known_k in sorted(first):
+                o = first[known_k]
+                ex, ey = diff[o, known_k].tolist()  # p_i - q_{j,m}
+                corner_rows.append((1.0 / var[o], ex, ey))
         n_walls = 0
         if n_corners < cfg.min_corners and self._walls is not None and len(obs.normals):
             n_m = obs.normals @ rot.T  # (L, 2)
@@ -495,26 +496,37 @@ class PlanarLocalizer:
             hit = np.isfinite(err[np.arange(len(best)), best])
             n_walls = int(hit.sum())
             if n_walls:
-                a_rows.append(n_m[hit])
-                b_rows.append(wall_off[hit, best[hit]] - off[hit])
-                w_rows.append(1.0 / obs.line_var[hit])
-        if not a_rows:
+                wall_rows = list(
+                    zip(
+                        (1.0 / obs.line_var[hit]).tolist(),
+                        n_m[hit, 0].tolist(),
+                        n_m[hit, 1].tolist(),
+                        (wall_off[hit, best[hit]] - off[hit]).tolist(),
+                        strict=True,
+                    )
+                )
+        if not corner_rows and not wall_rows:
             return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
-        a = np.concatenate(a_rows) if len(a_rows) > 1 else a_rows[0]
-        b = np.concatenate(b_rows) if len(b_rows) > 1 else b_rows[0]
-        w = np.concatenate(w_rows) if len(w_rows) > 1 else w_rows[0]
-        info = (a * w[:, None]).T @ a
-        g = a.T @ (w * b)
-        (p, q), (_, r) = info.tolist()
+        # Normal equations [[p, q], [q, r]] delta = (g0, g1).
+        sw = sum(w for w, _, _ in corner_rows)
+        p = sw + sum(w * nx * nx for w, nx, _, _ in wall_rows)
+        q = sum(w * nx * ny for w, nx, ny, _ in wall_rows)
+        r = sw + sum(w * ny * ny for w, _, ny, _ in wall_rows)
+        g0 = sum(w * ex for w, ex, _ in corner_rows) + sum(w * nx * b for w, nx, _, b in wall_rows)
+        g1 = sum(w * ey for w, _, ey in corner_rows) + sum(w * ny * b for w, _, ny, b in wall_rows)
+        info = np.array([[p, q], [q, r]])
         if _least_eigenvalue(p, q, r) <= 1e-9 * max(1.0, p + r):
             # Only one direction observed: move along it (least-norm), report it unobserved.
-            delta = np.linalg.pinv(info) @ g
-            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, float(np.sum(w * b**2)))
+            delta = np.linalg.pinv(info) @ np.array([g0, g1])
+            cost = sum(w * (ex * ex + ey * ey) for w, ex, ey in corner_rows)
+            cost += sum(w * b * b for w, _, _, b in wall_rows)
+            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, cost)
         # (9.7) when all rows are corners; the 2 x 2 normal equations by Cramer's rule.
         det = p * r - q * q
-        g0, g1 = g.tolist()
-        delta = np.array([(r * g0 - q * g1) / det, (p * g1 - q * g0) / det])
-        return _Fix(delta, info, n_corners, n_walls, float(np.sum(w * (b - a @ delta) ** 2)))
+        d0, d1 = (r * g0 - q * g1) / det, (p * g1 - q * g0) / det
+        cost = sum(w * ((ex - d0) ** 2 + (ey - d1) ** 2) for w, ex, ey in corner_rows)
+        cost += sum(w * (b - nx * d0 - ny * d1) ** 2 for w, nx, ny, b in wall_rows)
+        return _Fix(np.array([d0, d1]), info, n_corners, n_walls, cost)
 
 
 def _least_eigenvalue(p: float, q: float, r: float) -> float:
