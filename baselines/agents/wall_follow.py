@@ -19,10 +19,14 @@ Guidance, each scan, in the level heading frame (x forward, y right):
   ``t`` being ``n`` turned towards the direction of travel;
 - the heading follows the direction of travel.
 
-Velocity, needed by the controllers, comes from a Kalman filter driven by the IMU acceleration
-and updated by the translation between consecutive scans (point-to-line ICP,
-:func:`~baselines.odometry.scan_matching.match_scans`) in the directions the scene constrains; heading
-changes come from the gyros. Height from the barometer (6.22).
+Velocity, needed by the controllers, comes from the chapter-6 Kalman filter
+(:class:`~baselines.estimation.kalman.NedKalmanFilter`, (6.23)-(6.31)) driven by the IMU acceleration
+and updated by laser odometry: each scan registered against a keyframe by the chapter-6 ICP
+(:class:`~baselines.odometry.icp.Icp`, point-to-line, section 6.2), fused only in the directions the
+scene constrains. Where ICP reports the problem degenerate (section 6.2.1: beside a single wall,
+along a corridor) the direction along it is dropped, a projected update across it instead of a
+full position fix. Heading changes come from the gyros; height from the barometer (6.22) in the
+same filter.
 
 With a hobby AHRS (the coaxial helicopter's ArduIMU, ``thrust_tilt``) the reported roll and pitch
 lean by 0.01-0.03 rad; the inner loop holds the *reported* angle at its command, so a lean is a
@@ -43,17 +47,22 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.stats import chi2
 
 from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.control.reference import wall_following_reference
 from baselines.control.stick import StickController
-from baselines.estimation.position_velocity import PositionVelocityFilter, baro_height
+from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_acceleration
+from baselines.estimation.position_velocity import baro_height
 from baselines.estimation.samples import new_sample
 from baselines.estimation.tilt import TiltFilter
 from baselines.geometry import LaserGeometry, Line, wrap_angle
-from baselines.odometry.scan_matching import match_scans
+from baselines.odometry.icp import Icp, IcpConfig, relative
 from uav_envs.frames import GRAVITY, FloatArray
+
+#: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
+_GATE_PROBABILITY = float(chi2.cdf(16.0, 1))
 
 
 def rot2(angle: float) -> FloatArray:
@@ -125,6 +134,10 @@ class WallFollowAgent(Agent):
         ramp_time: Time over which the speed reference ramps up to ``speed`` [s].
         slow_distance: The speed reference falls linearly to 30 % as a wall straight ahead comes
             within ``distance + slow_distance`` [m].
+        slow_error: The speed reference also falls, linearly to 40 %, as the distance error
+            ``|d - distance|`` grows from 0.1 m to ``0.1 + slow_error`` [m] (a step in the wall:
+            a cabinet front, the end of a window, a protruding corner), so that the outer loop
+            catches up before the vehicle is carried past; ``0`` disables it.
         thrust_tilt: Estimate the AHRS's roll and pitch error as an acceleration bias and
             correct the angles by it (see the module docstring); ``None``: with ``tilt_filter``.
         max_tilt_correction: Bound on that correction [rad].
@@ -148,6 +161,7 @@ class WallFollowAgent(Agent):
         hold_time: float = 0.0,
         ramp_time: float = 2.0,
         slow_distance: float = 1.5,
+        slow_error: float = 0.0,
         thrust_tilt: bool | None = None,
         max_tilt_correction: float = 0.06,
     ) -> None:
@@ -171,6 +185,9 @@ class WallFollowAgent(Agent):
         self.hold_time = float(hold_time)
         self.ramp_time = float(ramp_time)
         self.slow_distance = float(slow_distance)
+        if slow_error < 0.0:
+            raise AgentError(f"slow_error must be >= 0 [m], got {slow_error}")
+        self.slow_error = float(slow_error)
         self.tilt = TiltFilter(dt) if tilt_filter else None
         self.planner: Any = None
         if use_planner:
@@ -182,16 +199,27 @@ class WallFollowAgent(Agent):
         self.thrust_tilt = bool(tilt_filter if thrust_tilt is None else thrust_tilt)
         self.max_tilt_correction = float(max_tilt_correction)
         # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more,
-        # or (thrust_tilt) estimate its error as a bias.
-        self.horizontal = PositionVelocityFilter(
-            dt,
-            n_axes=2,
-            accel_sigma=3.0 if tilt_filter and not self.thrust_tilt else 1.0,
-            position_sigma=0.05,
-            bias_sigma=0.1 if self.thrust_tilt else None,
+        # or (thrust_tilt) estimate its error as a horizontal bias (the height has none).
+        accel = 3.0 if tilt_filter and not self.thrust_tilt else 1.0
+        self.filter_config = KalmanConfig(
+            accel_sigma=(accel, accel, 0.8),
+            bias_sigma=(0.1, 0.1, 0.0) if self.thrust_tilt else None,
+            position_sigma=0.1,
+            velocity_sigma=0.5,
+            bias_initial_sigma=(0.3, 0.3, 0.0) if self.thrust_tilt else 0.3,
         )
-        self.vertical = PositionVelocityFilter(dt, n_axes=1, accel_sigma=0.8, position_sigma=0.12)
+        self.baro_sigma = 0.12
         self.odometry_sigma = 0.02
+        # Each scan is registered against a keyframe (the reference never advances inside Icp:
+        # the agent starts a new run at each keyframe), within 0.3 m of the filter's prediction,
+        # on locally straight structure only.
+        self.icp_config = IcpConfig(
+            max_correspondence_distance=0.3,
+            max_line_spread=0.05,
+            keyframe_distance=math.inf,
+            keyframe_angle=math.inf,
+        )
+        self.icp = Icp(self.icp_config)
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
@@ -199,8 +227,11 @@ class WallFollowAgent(Agent):
         self.controller.reset()
         if self.tilt is not None:
             self.tilt.reset()
-        self.horizontal.reset(np.zeros(2))
-        self.vertical.reset()
+        #: The chapter-6 Kalman filter (6.23)-(6.31): NED position and velocity in the odometry
+        #: frame (its x axis the heading at the start), plus the acceleration bias with thrust_tilt.
+        self.kf = NedKalmanFilter(self.filter_config)
+        self.height_initialised = False
+        self.icp.reset()
         self.yaw = 0.0  # gyro-integrated heading of the odometry frame [rad]
         self.laser_time = -math.inf
         self.key_points: FloatArray | None = None
@@ -208,6 +239,7 @@ class WallFollowAgent(Agent):
         self.key_position = np.zeros(2)
         self.key_time = 0.0
         self.rejections = 0
+        self.degenerate_scans = 0
         self.t = 0.0
         self.t0: float | None = None
         self.reference = (np.zeros(2), np.zeros(2), 0.0)
@@ -249,6 +281,9 @@ class WallFollowAgent(Agent):
         if len(ahead):
             gap = float(np.min(ahead[:, 0])) - self.distance
             slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
+        if self.slow_error > 0.0 and d <= self.distance + 1.0:
+            excess = max(0.0, abs(d - self.distance) - 0.1) / self.slow_error
+            slow = min(slow, max(0.4, 1.0 - 0.6 * excess))
         # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
         # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
         near = Line(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
@@ -285,14 +320,21 @@ class WallFollowAgent(Agent):
         if self.thrust_tilt:
             self._turn_bias(d_yaw)
         euler = np.array([roll, pitch, self.yaw])
-        acc = PositionVelocityFilter.ned_acceleration(f, euler)
-        if self.thrust_tilt:  # thrust along body z only: the rest is the bias state's
-            self.horizontal.predict(PositionVelocityFilter.ned_acceleration([0.0, 0.0, f[2]], euler)[:2])
-        else:
-            self.horizontal.predict(acc[:2])
-        if self.vertical.initialised:
-            self.vertical.predict([-acc[2]])
-        self.vertical.update([baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0)])
+        acc = ned_acceleration(f, euler)
+        if self.thrust_tilt:  # horizontally the thrust along body z only: the rest is the bias state's
+            acc[:2] = ned_acceleration([0.0, 0.0, f[2]], euler)[:2]
+        height = baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0)
+        if self.height_initialised:
+            self.kf.predict(acc, self.dt)
+        else:  # the first barometer sample sets the height
+            x = self.kf.x
+            x[2] = -height
+            self.kf.x = x
+            p = self.kf.P
+            p[2, 2] = self.baro_sigma**2
+            self.kf.P = p
+            self.height_initialised = True
+        self.kf.update_height(height, self.baro_sigma)
         if "laser" not in obs:
             raise AgentError("the wall follower needs a laser observation")
         if self._new_laser(info):
@@ -301,9 +343,9 @@ class WallFollowAgent(Agent):
             self._odometry(points)
             self.reference = self.guidance(points, ranges)
         p_ref, v_ref, dpsi = self.reference
-        v_h = rot2(-self.yaw) @ self.horizontal.velocity  # odometry frame -> heading frame
-        h = float(self.vertical.position[0])
-        vh = float(self.vertical.velocity[0])
+        v_h = rot2(-self.yaw) @ self.kf.velocity[:2]  # odometry frame -> heading frame
+        h = -float(self.kf.position[2])
+        vh = -float(self.kf.velocity[2])
         corr = self._tilt_correction(float(f[2])) if self.thrust_tilt else np.zeros(2)
         if self.tilt is not None:  # a gyro bias in p, q makes the inner loop hold the angle off
             rates = rates.copy()
@@ -333,73 +375,118 @@ class WallFollowAgent(Agent):
         The bias is the AHRS's lean, fixed in the body: kept in the odometry frame it must turn
         as the vehicle does, or round a corner it would be applied along the new direction.
         """
-        kf, stride = self.horizontal.kf, self.horizontal.stride
-        t = np.eye(2 * stride)
-        idx = [2, 2 + stride]  # the bias of each axis
-        t[np.ix_(idx, idx)] = rot2(d_yaw)
-        kf.x = t @ kf.x
-        kf.P = t @ kf.P @ t.T
+        if self.kf.dim != 9:
+            return
+        t = np.eye(9)
+        t[6:8, 6:8] = rot2(d_yaw)  # the horizontal bias
+        self.kf.x = t @ self.kf.x
+        self.kf.P = t @ self.kf.P @ t.T
 
     def _tilt_correction(self, specific_force_z: float) -> FloatArray:
         """``(d phi, d theta)`` [rad] from the filter's acceleration bias (module docstring)."""
-        b = rot2(-self.yaw) @ self.horizontal.bias  # odometry frame -> heading frame
+        # The filter's bias is subtracted from its input: the acceleration the thrust-only input
+        # misses is -b, turned from the odometry frame into the heading frame.
+        b = -(rot2(-self.yaw) @ self.kf.bias[:2])
         thrust = max(-specific_force_z, 0.5 * GRAVITY)  # specific force of the thrust [m/s^2]
         corr = np.array([b[1] / thrust, -b[0] / thrust])
         return np.asarray(np.clip(corr, -self.max_tilt_correction, self.max_tilt_correction))
 
     def _odometry(self, points: FloatArray) -> None:
-        """Fuse the translation from a keyframe scan into the position and velocity filter.
+        """Fuse the position from a keyframe scan match into the Kalman filter.
 
-        Each scan is matched against a keyframe (an earlier scan with the filter's position and
-        the gyro heading at its time); the match measures the position in the directions that the
-        scene constrains. A keyframe is replaced after 1 m or 0.3 rad of motion, or when a match
-        fails, so that the displacement measured is large against the range noise.
+        Each scan is registered against a keyframe (an earlier scan with the filter's position
+        and the gyro heading at its time) by the chapter-6 ICP (:class:`~baselines.odometry.icp.Icp`,
+        point-to-line), from the filter's predicted motion since the keyframe. The match measures
+        the position in the directions that the scene constrains: those in which its information
+        is at least ``1 / odometry_sigma^2`` and, when ICP reports the problem degenerate along a
+        direction (a single wall, a corridor: section 6.2.1), only across it. They are fused as
+        one projected update (:meth:`~baselines.estimation.kalman.NedKalmanFilter.update_projection`),
+        gated at 4 sigma by their innovation. A keyframe is replaced after 1 m, 0.3 rad or 0.5 s
+        of motion, or when a match fails, so that the displacement measured is large against the
+        range noise.
         """
-        kf = self.horizontal.kf
         if self.key_points is None:
             self._new_key(points)
             return
         d_yaw = wrap_angle(self.yaw - self.key_yaw)
         r_key = rot2(self.key_yaw)
-        guess = r_key.T @ (self.horizontal.position - self.key_position)
-        m = match_scans(self.key_points, points, d_yaw, guess)
-        if m is None:  # the filter's guess may be off: try again from no motion, wider pairing
-            m = match_scans(self.key_points, points, d_yaw, (0.0, 0.0), max_pair_distance=0.8)
-        if m is None:
+        predicted = np.array([*(r_key.T @ (self.kf.position[:2] - self.key_position)), d_yaw])
+        previous = self.icp.pose.copy()
+        found = self.icp.register_frame(points, initial_guess=relative(previous, predicted))
+        if not found.ok:
             self._new_key(points)
             return
-        measured = self.key_position + r_key @ m.translation  # odometry frame
-        stride = self.horizontal.stride  # (p, v) or (p, v, b) per axis
-        w, vecs = np.linalg.eigh(m.information)
-        for i in range(2):
-            if w[i] < 1.0 / self.odometry_sigma**2:  # too weakly constrained by the scene
-                continue
-            e = r_key @ vecs[:, i]
-            h = np.zeros((1, 2 * stride))
-            h[0, 0], h[0, stride] = e[0], e[1]
-            rr = self.odometry_sigma**2 + 1.0 / w[i]
-            innovation = float(e @ measured) - float((h @ kf.x)[0, 0])
-            s = float((h @ kf.P @ h.T)[0, 0]) + rr
-            if innovation * innovation > 16.0 * s and self.rejections < 3:  # a mismatch: 4-sigma gate
-                self.rejections += 1
-                continue
-            if self.rejections >= 3:  # the filter has lost the scene: trust the match again
-                kf.P = kf.P + np.diag(([0.25, 1.0] + [0.0] * (stride - 2)) * 2)
-                s = float((h @ kf.P @ h.T)[0, 0]) + rr
-            self.rejections = 0
-            k = (kf.P @ h.T) / s
-            kf.x = kf.x + k * innovation
-            i_kh = np.eye(2 * stride) - k @ h
-            kf.P = i_kh @ kf.P @ i_kh.T + rr * (k @ k.T)
-        moved = float(np.hypot(*(self.horizontal.position - self.key_position)))
+        # Icp reports the increment from the previous scan; its information and degenerate
+        # direction are in that scan's frame: turn them back into the keyframe's.
+        a = np.eye(3)
+        a[:2, :2] = rot2(-float(previous[2]))
+        info = a.T @ found.information @ a
+        degenerate = None if found.degenerate_direction is None else a.T @ found.degenerate_direction
+        self._fuse(self.key_position + r_key @ self.icp.pose[:2], info, degenerate, r_key)
+        moved = float(np.hypot(*(self.kf.position[:2] - self.key_position)))
         if moved > 1.0 or abs(d_yaw) > 0.3 or self.t - self.key_time > 0.5:
             self._new_key(points)
+
+    def _fuse(
+        self, measured: FloatArray, information: FloatArray, degenerate: FloatArray | None, r_key: FloatArray
+    ) -> None:
+        """Fuse a measured horizontal position in the directions a match constrains.
+
+        Args:
+            measured: Position from the match, odometry frame [m], shape ``(2,)``.
+            information: Information of the match's ``(dx, dy, dtheta)``, keyframe axes, ``(3, 3)``.
+            degenerate: The match's degenerate direction ``(dx, dy, dtheta)`` (keyframe axes), or ``None``.
+            r_key: Rotation from the keyframe's axes to the odometry frame, ``(2, 2)``.
+        """
+        # The heading is estimated with the translation: its information marginalised out.
+        h_tt, h_tr, h_rr = information[:2, :2], information[:2, 2], float(information[2, 2])
+        marginal = h_tt - np.outer(h_tr, h_tr) / h_rr if h_rr > 1e-9 else h_tt
+        w, vecs = np.linalg.eigh(0.5 * (marginal + marginal.T))
+        rows: list[FloatArray] = []
+        variances: list[float] = []
+        along = None if degenerate is None else degenerate[:2]
+        if along is not None and float(np.hypot(*along)) > 0.5:
+            # Degenerate along ``along``: only the direction across it is measured.
+            along = along / float(np.hypot(*along))
+            self.degenerate_scans += 1
+            e = np.array([-along[1], along[0]])
+            w_e = float(e @ marginal @ e)
+            if w_e >= 1.0 / self.odometry_sigma**2:
+                rows.append(e)
+                variances.append(1.0 / w_e)
+        else:
+            for i in range(2):
+                if w[i] >= 1.0 / self.odometry_sigma**2:  # else too weakly constrained by the scene
+                    rows.append(vecs[:, i])
+                    variances.append(1.0 / float(w[i]))
+        if not rows:
+            return
+        d = np.zeros((len(rows), 3))
+        d[:, :2] = np.array(rows) @ r_key.T  # keyframe axes -> odometry frame
+        z = d[:, :2] @ measured
+        r = np.diag(self.odometry_sigma**2 + np.array(variances))
+        h = np.zeros((len(rows), self.kf.dim))
+        h[:, :3] = d
+        nu = z - h @ self.kf.x
+        s = h @ self.kf.P @ h.T + r
+        nis = float(nu @ np.linalg.solve(s, nu))
+        if nis > chi2.ppf(_GATE_PROBABILITY, len(rows)) and self.rejections < 3:  # a mismatch
+            self.rejections += 1
+            return
+        if self.rejections >= 3:  # the filter has lost the scene: trust the match again
+            p = self.kf.P
+            p[[0, 1, 3, 4], [0, 1, 3, 4]] += [0.25, 0.25, 1.0, 1.0]
+            self.kf.P = p
+        self.rejections = 0
+        self.kf.update_projection(d, z, r)
 
     def _new_key(self, points: FloatArray) -> None:
         self.key_points = points
         self.key_time = self.t
         self.key_yaw = self.yaw
-        self.key_position = self.horizontal.position.copy()
+        self.key_position = self.kf.position[:2].copy()
+        self.icp.reset()
+        self.icp.register_frame(points)
 
 
 def make_wall_follower(env: Any, **kwargs: Any) -> WallFollowAgent:

@@ -80,30 +80,44 @@ class KalmanConfig:
     Attributes:
         accel_sigma: Standard deviation of the acceleration input noise ``w`` per axis, NED
             [m/s^2]; ``Q = diag(accel_sigma^2)`` (6.31). A scalar applies to all three axes.
-        bias_sigma: Random-walk density of the accelerometer-bias state [m/s^2/sqrt(s)]; ``None``
-            for the thesis's six-state filter without bias.
+        bias_sigma: Random-walk density of the accelerometer-bias state [m/s^2/sqrt(s)], one for all
+            axes or one per NED axis (``0`` on an axis holds its bias constant); ``None`` for the
+            thesis's six-state filter without bias.
         position_sigma: Initial standard deviation of the position [m].
         velocity_sigma: Initial standard deviation of the velocity [m/s].
-        bias_initial_sigma: Initial standard deviation of the bias [m/s^2].
+        bias_initial_sigma: Initial standard deviation of the bias [m/s^2], one for all axes or
+            one per NED axis; ``0`` on an axis whose ``bias_sigma`` is ``0`` too keeps that axis
+            without bias (its bias stays at zero).
         gate: Probability of the chi-square gate on each update's normalised innovation; an
             update whose innovation lies outside is rejected (an outlier). ``None`` for no gate.
     """
 
     accel_sigma: float | tuple[float, float, float] = 0.2
-    bias_sigma: float | None = None
+    bias_sigma: float | tuple[float, float, float] | None = None
     position_sigma: float = 1.0
     velocity_sigma: float = 1.0
-    bias_initial_sigma: float = 0.2
+    bias_initial_sigma: float | tuple[float, float, float] = 0.2
     gate: float | None = None
 
     def __post_init__(self) -> None:
         _sigma3(self.accel_sigma, "accel_sigma")
-        for name in ("position_sigma", "velocity_sigma", "bias_initial_sigma"):
+        for name in ("position_sigma", "velocity_sigma"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise KalmanError(f"KalmanConfig: {name} must be finite and > 0, got {v}")
-        if self.bias_sigma is not None and not (math.isfinite(self.bias_sigma) and self.bias_sigma >= 0.0):
-            raise KalmanError(f"KalmanConfig: bias_sigma must be >= 0 or None, got {self.bias_sigma}")
+        initial = _sigma3(self.bias_initial_sigma, "bias_initial_sigma")
+        if self.bias_sigma is None:
+            if np.any(initial <= 0.0):
+                raise KalmanError(
+                    f"KalmanConfig: bias_initial_sigma must be > 0, got {self.bias_initial_sigma}"
+                )
+        else:
+            walk = _sigma3(self.bias_sigma, "bias_sigma")
+            if np.any((initial <= 0.0) & (walk > 0.0)):
+                raise KalmanError(
+                    "KalmanConfig: bias_initial_sigma must be > 0 on every axis whose bias walks "
+                    f"(bias_sigma > 0), got {self.bias_initial_sigma} with bias_sigma {self.bias_sigma}"
+                )
         if self.gate is not None and not 0.0 < self.gate < 1.0:
             raise KalmanError(f"KalmanConfig: gate must be a probability in (0, 1), got {self.gate}")
 
@@ -164,7 +178,7 @@ class NedKalmanFilter:
             self.kf.x = x.reshape(-1, 1)
         p = [c.position_sigma**2] * 3 + [c.velocity_sigma**2] * 3
         if self.dim == 9:
-            p += [c.bias_initial_sigma**2] * 3
+            p += list(_sigma3(c.bias_initial_sigma, "bias_initial_sigma") ** 2)
         self.kf.P = np.diag(p)
         #: The thesis's input-noise covariance ``Q = E{w w^T}`` (6.31), 3 x 3 [m^2/s^4].
         self.Q: FloatArray = np.diag(_sigma3(c.accel_sigma, "accel_sigma") ** 2)
@@ -255,8 +269,8 @@ class NedKalmanFilter:
         if self.dim == 9:
             f[0:3, 6:9] = -0.5 * dt * dt * i3  # the bias enters like the input, with a minus sign
             f[3:6, 6:9] = -dt * i3
-            sb = float(self.config.bias_sigma or 0.0)
-            q[6:9, 6:9] = sb * sb * dt * i3  # bias random walk
+            sb = _sigma3(self.config.bias_sigma or 0.0, "bias_sigma")
+            q[6:9, 6:9] = np.diag(sb * sb * dt)  # bias random walk
         self.F, self.B = f, b
         self.kf.predict(u=u.reshape(3, 1), B=b, F=f, Q=q)  # (6.24), (6.25)
 

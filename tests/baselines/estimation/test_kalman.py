@@ -170,6 +170,23 @@ def test_bias_state_learns_an_accelerometer_bias() -> None:
     np.testing.assert_allclose(kf.bias, bias, atol=0.03)
 
 
+def test_per_axis_bias_walks_only_where_asked() -> None:
+    # Bias walk only north and east, none down: after a long prediction the covariance of the
+    # horizontal biases grows by sigma^2 t (worked out: 0.1^2 * 10 s = 0.1 m^2/s^4 on 0.3^2),
+    # while the down bias, with no walk and no initial doubt, stays exactly zero and certain.
+    kf = NedKalmanFilter(KalmanConfig(bias_sigma=(0.1, 0.1, 0.0), bias_initial_sigma=(0.3, 0.3, 0.0)))
+    for _ in range(500):
+        kf.predict([0.0, 0.0, 0.5], DT)
+    np.testing.assert_allclose(np.diag(kf.P)[6:8], 0.3**2 + 0.1**2 * 500 * DT, rtol=1e-9)
+    assert kf.P[8, 8] == 0.0 and kf.bias[2] == 0.0
+    kf.update_height(1.0, 0.1)
+    assert kf.bias[2] == 0.0
+    with pytest.raises(KalmanError, match="bias_initial_sigma"):
+        KalmanConfig(bias_sigma=(0.1, 0.1, 0.1), bias_initial_sigma=(0.3, 0.3, 0.0))
+    with pytest.raises(KalmanError, match="bias_sigma"):
+        KalmanConfig(bias_sigma=(0.1, -0.1, 0.0))
+
+
 def test_ned_acceleration_of_a_hovering_and_a_tilted_imu() -> None:
     np.testing.assert_allclose(ned_acceleration([0.0, 0.0, -GRAVITY], [0.0, 0.0, 1.0]), 0.0, atol=1e-12)
     # Tilted by pitch theta with thrust T along -z_body: horizontal acceleration -T sin(theta) north.
