@@ -44,10 +44,16 @@ obstacles:
 starts:
   # The back-left corner of the waypoint rectangle, facing the front of the class.
   default: {position: [1.5, 1.2], height: 1.0, yaw_deg: 0}
+  # The hover task's start (QuadHover-v0, CoaxialHover-v0): 1.2 m above the middle of table_3
+  # (x 3.9-4.5, y 2.0-3.2, top 0.75 m), facing the front. The hover start is perturbed by up to
+  # 0.5 m, so the table is under the vehicle or beside it: the height case of section 9.2.2.
+  hover: {position: [4.2, 2.6], height: 1.2, yaw_deg: 0}
 goals:
   # Hover 0.75 m above the teacher's desk (the height laser then sees the desk top).
   over_desk: {position: [8.2, 3.5], height: 1.5}
   far_corner: {position: [7.0, 5.8], height: 1.0}
+  # The point the hover task holds: its start, over table_3.
+  hover_point: {position: [4.2, 2.6], height: 1.2}
 waypoints:
   # A rectangle around the tables at a constant 1 m, at least 0.8 m from every table edge.
   rectangle: [[1.5, 1.2, 1.0], [7.0, 1.2, 1.0], [7.0, 5.8, 1.0], [1.5, 5.8, 1.0], [1.5, 1.2, 1.0]]

@@ -180,7 +180,7 @@ def test_flight_over_a_table_against_truth_and_barometer() -> None:
 
 @pytest.mark.slow
 def test_hover_over_a_table_in_quad_hover() -> None:
-    # QuadHover-v0 in lab_room, with the plan's hover start and goal put over table_3 (x 3.9-4.5,
+    # QuadHover-v0 in lab_room as packaged: its hover start and goal lie over table_3 (x 3.9-4.5,
     # y 2.0-3.2, top 0.75 m); the start is perturbed by up to 0.5 m, so the table is under the
     # vehicle or beside it, and the floor must be found either way.
     import gymnasium
@@ -189,16 +189,9 @@ def test_hover_over_a_table_in_quad_hover() -> None:
     from baselines.agents import envinfo
     from baselines.agents.waypoints import WaypointAgent
     from baselines.estimation import baro_height
-    from uav_envs.maps import load_floor_plan
-    from uav_envs.maps.model import Pose
 
-    plan = load_floor_plan("lab_room")
-    plan = dataclasses.replace(
-        plan,
-        starts={**plan.starts, "hover": Pose((4.2, 2.6), 1.2, 0.0)},
-        goals={**plan.goals, "hover_point": (4.2, 2.6, 1.2)},
-    )
-    env = gymnasium.make("uav_envs/QuadHover-v0", height_laser=True, floor_plan=plan)
+    env = gymnasium.make("uav_envs/QuadHover-v0", height_laser=True, floor_plan="lab_room")
+    assert env.unwrapped.plan.goals["hover_point"] == (4.2, 2.6, 1.2)  # type: ignore[attr-defined]
     obs, info = env.reset(seed=2)
     laser = envinfo.sensor(env, "height_laser")
     est = HeightEstimator(laser.angles, laser.mount.rotation, laser.mount.position)
