@@ -52,7 +52,7 @@ from uav_envs.tasks.base import RewardWeights, StartState, StepContext, Task
 from uav_envs.tasks.crash import CrashRules, crash_reason
 from uav_envs.vehicles.base import Airframe
 from uav_envs.vehicles.wind import GustModel
-from uav_envs.world import World, WorldError
+from uav_envs.world import StepResult, World, WorldError
 from uav_envs.world.scene import BoxShape
 
 Obs = dict[str, NDArray[Any]]
@@ -345,8 +345,7 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         world = self._world()
         if self._state is None:
             raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
-        sticks = self.airframe.set_sticks(action)
-        wind = self._draw_wind(self._state)
+        sticks, wind = self._begin_step(action)
         if self.sensor_model.timing == "control":
             result = world.advance(self.body, self.substeps, wind, self.control_hz)
             self.suite.update(SensorContext(world.t, world, result.state, result.specific_force))
@@ -354,8 +353,20 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
             # Each sensor samples at its own times on the physics grid (SensorSuite.substep).
             result = world.advance(self.body, self.substeps, wind, self.control_hz, self._sample_substep)
             self.suite.deliver(world.t)
+        return self._end_step(sticks, result)
+
+    def _begin_step(self, action: NDArray[np.float32]) -> tuple[FloatArray, FloatArray | None]:
+        """A step's start: hold the checked sticks and draw the wind; ``(sticks, wind)``."""
+        assert self._state is not None
+        sticks = self.airframe.set_sticks(action)
+        return sticks, self._draw_wind(self._state)
+
+    def _end_step(
+        self, sticks: FloatArray, result: StepResult
+    ) -> tuple[Obs, SupportsFloat, bool, bool, dict[str, Any]]:
+        """A step's end after the physics (and the sensors' delivery): rewards, flags, ``info``."""
         state, contacts = result.state, result.contacts
-        t = world.t
+        t = self._world().t
         self._state = state
         reason = crash_reason(contacts, state, self.crash_rules) if contacts or self._tilted(state) else None
         crashed = reason is not None

@@ -59,6 +59,12 @@ class SensorSuite:
         self._queue: dict[str, deque[tuple[float, NDArray[Any], float]]] = {k: deque() for k in self.sensors}
         self._pending: dict[str, float] = {}
         self._track: list[tuple[float, Any]] = []
+        #: Keys of sensors without acquisition time whose due samples :meth:`substep` leaves to
+        #: the caller: it counts them on the sensor's grid and appends ``(key, context)`` to
+        #: :attr:`deferred`; the caller samples them in that order (several suites' at once),
+        #: hands each value to :meth:`complete`, and then calls :meth:`deliver`.
+        self.defer: frozenset[str] = frozenset()
+        self.deferred: list[tuple[str, SensorContext]] = []
 
     def reset(self, rng: np.random.Generator) -> None:
         """Give each sensor its own generator, drawn from ``rng`` in a fixed order."""
@@ -70,6 +76,7 @@ class SensorSuite:
             self._queue[key].clear()
         self._pending.clear()
         self._track.clear()
+        self.deferred.clear()
 
     def update(self, ctx: SensorContext) -> None:
         """Sample every sensor that is due at ``ctx.t``; the others hold."""
@@ -112,6 +119,9 @@ class SensorSuite:
                 continue
             if sensor.acquisition_time > 0.0:
                 pending[key] = t
+            elif key in self.defer:
+                self.deferred.append((key, SensorContext(t, world, state())))
+                sensor.schedule(t)
             else:
                 sensor.update(SensorContext(t, world, state()))
                 self._queue[key].append((t + sensor.latency, sensor.last, sensor.last_time))
@@ -136,6 +146,14 @@ class SensorSuite:
             self._track = [row for row in track if row[0] >= first]
         else:
             track.clear()
+
+    def complete(self, key: str, ctx: SensorContext, value: NDArray[Any]) -> None:
+        """Take the sample of a deferred ``(key, ctx)`` of :attr:`deferred`, sampled by the caller
+        as the sensor's :meth:`~uav_envs.sensors.base.Sensor.sample` would have (queued for its
+        latency, as :meth:`substep` queues the others)."""
+        sensor = self.sensors[key]
+        sensor.hold(ctx.t, value)
+        self._queue[key].append((ctx.t + sensor.latency, sensor.last, sensor.last_time))
 
     def deliver(self, t: float) -> None:
         """Observe every sample whose latency has passed by ``t`` [s] (the latest of them)."""

@@ -344,14 +344,32 @@ class Sensor(ABC):
         """
         if not self.due(ctx.t):
             return False
-        value = self.sample(ctx)
-        if math.isnan(self._t0):
-            self._t0 = float(ctx.t)
-        # Skip grid points already passed (a step longer than the period gives one sample).
-        self._count = math.floor((ctx.t - self._t0) * self.rate_hz + _TIME_EPS) + 1
-        self._last = value
-        self._last_time = float(ctx.t)
+        self.record(ctx.t, self.sample(ctx))
         return True
+
+    def record(self, t: float, value: NDArray[Any]) -> None:
+        """Hold ``value`` as the sample taken at ``t`` [s] (what :meth:`update` does after
+        :meth:`sample`; for a caller that took the sample itself): :meth:`schedule` then
+        :meth:`hold`."""
+        self.schedule(t)
+        self.hold(t, value)
+
+    def schedule(self, t: float) -> None:
+        """Count a sample at ``t`` [s] on the sampling grid, so that :meth:`due` looks past it.
+
+        With :meth:`hold` of the value afterwards, a caller can take a sensor's samples later
+        than their times (several sensors' at once), as long as each is held before the next
+        one of the same sensor is taken.
+        """
+        if math.isnan(self._t0):
+            self._t0 = float(t)
+        # Skip grid points already passed (a step longer than the period gives one sample).
+        self._count = math.floor((t - self._t0) * self.rate_hz + _TIME_EPS) + 1
+
+    def hold(self, t: float, value: NDArray[Any]) -> None:
+        """Hold ``value`` as the last sample, taken at ``t`` [s] (after :meth:`schedule`)."""
+        self._last = value
+        self._last_time = float(t)
 
     # ------------------------------------------------------------------------------ readings
     def default_value(self) -> NDArray[Any]:

@@ -490,3 +490,151 @@ class Imu(Sensor):
         euler[1] = min(math.pi / 2, max(-math.pi / 2, float(euler[1])))
         euler[2] = wrap_angle(float(euler[2]))
         return np.concatenate([f_meas, w_meas, euler]).astype(np.float32)
+
+
+# ------------------------------------------------------------------ several IMUs at once
+def _batch_key(imu: Imu, ctx: SensorContext) -> tuple[Any, ...] | None:
+    """What IMUs must share to be sampled together by :func:`sample_imus`; ``None``: sample alone."""
+    if (
+        type(imu) is not Imu
+        or not isinstance(imu.attitude, AhrsAttitudeModel)
+        or ctx.specific_force is not None
+    ):
+        return None
+    if np.any(imu.mount.position != 0.0):
+        return None
+    a = imu.attitude
+    return (
+        imu.spec,
+        imu.noise_scale,
+        imu.rate_hz,
+        imu.gravity,
+        imu.mount.rotation.tobytes(),
+        imu.accelerometer.noise_scale,
+        imu.gyroscope.noise_scale,
+        a.spec,
+        a.noise_scale,
+    )
+
+
+def sample_imus(imus: list[Imu], contexts: list[SensorContext]) -> list[NDArray[np.float32]]:
+    """:meth:`Imu.sample` of several IMUs (one per vehicle), with the array work done once.
+
+    IMU ``k`` is sampled in context ``k``; each result equals, to the bit, what
+    ``imus[k].sample(contexts[k])`` returns, and each IMU's state (biases, attitude error,
+    previous velocity and rates) and generator advance as they would. IMUs that share their
+    figures, with an AHRS attitude model, a mount at the CG and no given specific force, are
+    computed together: the stacked ``numpy.matmul`` calls reproduce the single ones per matrix,
+    the element-wise operations are those of the single path in the same order, and what has no
+    element-wise equivalent in ``numpy`` (the Euler angles, the angle wrap) stays per IMU. The
+    others are sampled one by one.
+
+    Args:
+        imus: The IMUs, each reset.
+        contexts: Their contexts, as many.
+
+    Returns:
+        The readings, shape ``(9,)``, ``float32`` each, in the order of ``imus``.
+    """
+    if len(imus) != len(contexts):
+        raise ValueError(f"sample_imus: {len(imus)} IMUs for {len(contexts)} contexts")
+    out: list[NDArray[np.float32] | None] = [None] * len(imus)
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
+        key = _batch_key(imu, ctx)
+        if key is None:
+            out[k] = imu.sample(ctx)
+        else:
+            groups.setdefault(key, []).append(k)
+    for members in groups.values():
+        values = _sample_group([imus[k] for k in members], [contexts[k] for k in members])
+        for k, value in zip(members, values, strict=True):
+            out[k] = value
+    return [v for v in out if v is not None]
+
+
+def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.float32]:
+    """The readings ``(B, 9)`` of IMUs of one :func:`_batch_key` (see :func:`sample_imus`)."""
+    first = imus[0]
+    b = len(imus)
+    g = first.gravity
+    dts = [imu._dt(ctx.t) for imu, ctx in zip(imus, contexts, strict=True)]
+    states = [ctx.state for ctx in contexts]
+    velocity = np.array([st.velocity for st in states], dtype=np.float64)
+    rates = np.array([st.body_rates for st in states], dtype=np.float64)
+    rotation = np.array([st.rotation for st in states], dtype=np.float64)
+    # True values (Imu.true_values): acceleration by differencing, zero at the first sample.
+    prev = np.zeros((b, 3))
+    fresh = np.zeros(b, dtype=np.bool_)
+    for k, imu in enumerate(imus):
+        if imu._prev_velocity is None:
+            fresh[k] = True
+        else:
+            prev[k] = imu._prev_velocity
+    acc = (velocity - prev) / np.array(dts)[:, None]
+    acc[fresh] = 0.0
+    f = (rotation.transpose(0, 2, 1) @ (acc - g * _E3)[:, :, None])[:, :, 0]
+    rb_t = np.broadcast_to(first.mount.rotation.T, (b, 3, 3))
+    f_true = (rb_t @ f[:, :, None])[:, :, 0]
+    w_true = (rb_t @ rates[:, :, None])[:, :, 0]
+    # Per IMU: the state to difference next, the random draws (the single path's order: the
+    # accelerometer's walk and white noise, the gyroscope's, the attitude error's).
+    draws = np.empty((b, 15))
+    for k, imu in enumerate(imus):
+        imu._prev_rates = rates[k].copy()
+        imu._prev_velocity = velocity[k].copy()
+        draws[k] = imu.rng.standard_normal(size=15)
+    f_meas = _apply_errors([imu.accelerometer for imu in imus], f_true, dts, draws[:, 0:3], draws[:, 3:6])
+    w_meas = _apply_errors([imu.gyroscope for imu in imus], w_true, dts, draws[:, 6:9], draws[:, 9:12])
+    # Mount.world_pose, then the attitude (AhrsAttitudeModel.update).
+    position = np.array([st.position for st in states], dtype=np.float64)
+    pos = position + (rotation @ np.broadcast_to(first.mount.position, (b, 3))[:, :, None])[:, :, 0]
+    r_ns = rotation @ np.broadcast_to(first.mount.rotation, (b, 3, 3))
+    down = (r_ns.transpose(0, 2, 1) @ np.broadcast_to(_E3, (b, 3))[:, :, None])[:, :, 0]
+    non_grav = f_true + g * down
+    a_ng = np.sqrt((non_grav[:, None, :] @ non_grav[:, :, None])[:, 0, 0])
+    w_norm = np.sqrt((w_true[:, None, :] @ w_true[:, :, None])[:, 0, 0])
+    true_euler = np.empty((b, 3))
+    phi = np.empty(b)
+    noise = np.empty(b)
+    bound = np.empty(b)
+    yaw_bias = np.empty(b)
+    error = np.empty((b, 3))
+    for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
+        fn = imu.magnetic_yaw_error if imu.magnetic_yaw_error is not None else _world_yaw_error(ctx.world)
+        yaw_bias[k] = float(fn(float(pos[k, 0]), float(pos[k, 1]))) if fn is not None else 0.0
+        true_euler[k] = rotation_to_euler(r_ns[k])
+        model = imu.attitude
+        assert isinstance(model, AhrsAttitudeModel)
+        p = math.exp(-max(dts[k], 0.0) / model.spec.correlation_time)
+        sigma = model.noise_scale * model.sigma(model.dynamics(float(a_ng[k]), float(w_norm[k])))
+        phi[k] = p
+        noise[k] = sigma * math.sqrt(1.0 - p * p)
+        bound[k] = 3.0 * sigma
+        error[k] = model.error
+    error = phi[:, None] * error + noise[:, None] * draws[:, 12:15]
+    euler = true_euler + np.clip(error, -bound[:, None], bound[:, None])
+    euler[:, 2] += yaw_bias
+    for k, imu in enumerate(imus):
+        model = imu.attitude
+        assert isinstance(model, AhrsAttitudeModel)
+        model.error = error[k].copy()
+        euler[k, 0] = wrap_angle(float(euler[k, 0]))
+        euler[k, 1] = min(math.pi / 2, max(-math.pi / 2, float(euler[k, 1])))
+        euler[k, 2] = wrap_angle(float(euler[k, 2]))
+    return np.concatenate([f_meas, w_meas, euler], axis=1).astype(np.float32)
+
+
+def _apply_errors(
+    models: list[InertialErrorModel], truth: FloatArray, dts: list[float], walk: FloatArray, white: FloatArray
+) -> FloatArray:
+    """:meth:`InertialErrorModel.apply` of models with the same figures, rows of ``(B, 3)``."""
+    m = models[0]
+    s = m.noise_scale
+    step = np.array([s * m.spec.bias_walk * math.sqrt(max(dt, 0.0)) for dt in dts])
+    bias = np.array([model.bias for model in models], dtype=np.float64) + step[:, None] * walk
+    for k, model in enumerate(models):
+        model.bias = bias[k].copy()
+    sigma = s * m.spec.noise_density * math.sqrt(m.rate_hz)
+    fs = m.spec.full_scale
+    return np.clip(truth + bias + sigma * white, -fs, fs)

@@ -27,8 +27,9 @@ step's action and returning the first observation with reward 0 and both flags `
 
 What is shared across the vehicles: the vector's own loop (one time limit, one action check, the
 observation and ``info`` assembled with one ``numpy`` call per entry, no wrapper chain per
-vehicle). The physics, sensors and task still run per vehicle, with the single environment's
-code, which is what keeps the numbers identical.
+vehicle) and the IMU samples, taken for all vehicles at once with the same floats
+(:mod:`uav_envs.vector.lockstep`). The physics, the other sensors and the task still run per
+vehicle, with the single environment's code, which is what keeps the numbers identical.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from numpy.typing import NDArray
 
 from uav_envs.envs.base import Obs, UavEnv
 from uav_envs.vector.info import InfoBatcher, merge_infos
+from uav_envs.vector.lockstep import StepOutput, can_step_together, step_together
 
 
 def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
@@ -133,6 +135,9 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
         self._started = np.zeros(self.num_envs, dtype=np.bool_)
         self.env_infos: tuple[dict[str, Any], ...] = ()
+        # The vehicles' steps with their IMU samples taken together (uav_envs.vector.lockstep),
+        # where that gives the single environment's numbers (base-class step, physics timing).
+        self._together = all(can_step_together(env) for env in self.envs)
 
     @staticmethod
     def _env_type(env_class: str | type[UavEnv] | None) -> type[UavEnv]:
@@ -223,17 +228,23 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         final_ids: list[int] = []
         mode = self.autoreset_mode
         limit = self.max_episode_steps
+        if mode is AutoresetMode.DISABLED and self._autoreset.any():
+            i = int(np.flatnonzero(self._autoreset)[0])
+            raise RuntimeError(
+                f"vehicle {i}'s episode has ended: with autoreset_mode DISABLED, reset it "
+                "with reset(options={'reset_mask': mask}) first"
+            )
+        stepping = [i for i in range(n) if not self._autoreset[i]]
+        together: dict[int, StepOutput] = {}
+        if self._together and stepping:
+            outputs = step_together([self.envs[i] for i in stepping], [a[i] for i in stepping])
+            together = dict(zip(stepping, outputs, strict=True))
         for i, env in enumerate(self.envs):
             if self._autoreset[i]:
-                if mode is AutoresetMode.DISABLED:
-                    raise RuntimeError(
-                        f"vehicle {i}'s episode has ended: with autoreset_mode DISABLED, reset it "
-                        "with reset(options={'reset_mask': mask}) first"
-                    )
                 obs_i, info_i = env.reset()
                 self._elapsed[i] = 0
             else:
-                obs_i, r, term, _, info_i = env.step(a[i])
+                obs_i, r, term, _, info_i = together[i] if together else env.step(a[i])
                 self._elapsed[i] += 1
                 rewards[i] = r
                 terminated[i] = term

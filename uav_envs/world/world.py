@@ -630,7 +630,7 @@ class World:
         Raises:
             WorldError: If the body is not tracked or the world is closed.
         """
-        vehicle = self._vehicle(body)
+        self._vehicle(body)
         rate = 1.0 / (substeps * self.timestep) if step_hz is None else step_hz
         contacts: list[Contact] = []
         read: _SubstepReader | None = None
@@ -642,6 +642,29 @@ class World:
                 read = _SubstepReader(self, body)
                 after_substep(self.t, read.state, read.pose)
         state = read.cached if read is not None and read.cached is not None else self.state(body)
+        return self.finish_advance(body, state, contacts, rate)
+
+    def substep_reader(self, body: int) -> _SubstepReader:
+        """The readers ``state()`` / ``pose()`` of ``body`` that :meth:`advance` hands its
+        ``after_substep`` hook (one per sub-step; the state is read at most once)."""
+        return _SubstepReader(self, body)
+
+    def finish_advance(
+        self, body: int, state: VehicleState, contacts: list[Contact], rate: float
+    ) -> StepResult:
+        """The end of a control step of :meth:`advance`, for a caller that ran its sub-steps itself.
+
+        Args:
+            body: A tracked vehicle body.
+            state: Its state after the last sub-step.
+            contacts: Its contacts with the static map gathered after the sub-steps.
+            rate: The step rate of the specific force's finite difference [Hz].
+
+        Returns:
+            The step's :class:`StepResult` (the specific force differences the velocity against
+            the one at the end of the previous step, which this then records).
+        """
+        vehicle = self._vehicle(body)
         specific_force = state.rotation.T @ ((state.velocity - vehicle.velocity) * rate + _MINUS_GRAVITY)
         vehicle.velocity = state.velocity
         return StepResult(state, contacts, specific_force)

@@ -1,0 +1,96 @@
+"""The vector step's shared sensor work against the single environment's, to the bit.
+
+:func:`uav_envs.sensors.imu.sample_imus` is checked against each IMU's own ``sample`` (readings
+and the state it leaves: biases, attitude error, generator), and the vector environment against
+Gymnasium's ``SyncVectorEnv`` of single environments when the vehicles' episodes end at
+different steps, so that some vehicles step while others reset.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import gymnasium
+import numpy as np
+import pytest
+
+import uav_envs  # noqa: F401
+from tests.vector.bits import assert_bit_equal
+from uav_envs.sensors.base import Mount, SensorContext
+from uav_envs.sensors.imu import Imu, sample_imus
+from uav_envs.state import VehicleState
+from uav_envs.vector.lockstep import can_step_together
+
+
+def _imus() -> list[Imu]:
+    """IMUs that are batched together, and some that are not (another attitude model, a lever
+    arm, a different noise scale), each reset with its own seed."""
+
+    def yaw(x: float, y: float) -> float:
+        return 0.01 * x - 0.02 * y
+
+    imus = [Imu("IG-500N") for _ in range(5)]
+    imus += [Imu("IG-500N", magnetic_yaw_error=yaw), Imu("IG-500N", noise_scale=0.5)]
+    imus += [Imu("ArduIMU"), Imu("IG-500N", mount=Mount(np.array([0.05, 0.0, -0.02]), np.eye(3)))]
+    for k, imu in enumerate(imus):
+        imu.reset(np.random.default_rng(100 + k))
+    return imus
+
+
+def _state(rng: np.random.Generator) -> VehicleState:
+    return VehicleState.from_euler(
+        position=rng.uniform(-3.0, 3.0, 3),
+        euler=rng.uniform(-1.0, 1.0, 3),
+        body_rates=rng.normal(0.0, 2.0, 3),
+        velocity=rng.normal(0.0, 1.0, 3),
+    )
+
+
+def test_sample_imus_equals_each_imus_own_samples() -> None:
+    batched, single = _imus(), _imus()
+    rng = np.random.default_rng(0)
+    for k in range(25):
+        # Every IMU at its own times (some late, some repeated), from its first sample on.
+        ctxs = [SensorContext(0.01 * k + 0.003 * (i % 3), None, _state(rng)) for i in range(len(batched))]
+        expected = [imu.sample(ctx) for imu, ctx in zip(single, ctxs, strict=True)]
+        got = sample_imus(batched, ctxs)
+        for i, (imu_a, imu_b, ctx) in enumerate(zip(single, batched, ctxs, strict=True)):
+            assert got[i].dtype == np.float32 and got[i].shape == (9,)
+            assert got[i].tobytes() == expected[i].tobytes(), (k, i, got[i], expected[i])
+            imu_a.record(ctx.t, expected[i])
+            imu_b.record(ctx.t, got[i])
+            assert imu_a.accelerometer.bias.tobytes() == imu_b.accelerometer.bias.tobytes()
+            assert imu_a.gyroscope.bias.tobytes() == imu_b.gyroscope.bias.tobytes()
+            assert copy.deepcopy(imu_a.rng).standard_normal() == copy.deepcopy(imu_b.rng).standard_normal()
+    with pytest.raises(ValueError, match="2 IMUs for 1 contexts"):
+        sample_imus(batched[:2], ctxs[:1])
+
+
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialWallFollow-v0"])
+def test_staggered_episodes_equal_sync_vector(env_id: str) -> None:
+    n, limit = 3, 3
+    vec = gymnasium.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=limit
+    )
+    ref = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="sync", max_episode_steps=limit)
+    try:
+        assert all(can_step_together(e) for e in vec.unwrapped.envs)
+        assert_bit_equal(vec.reset(seed=11), ref.reset(seed=11), "reset")
+        rng = np.random.default_rng(4)
+        a = rng.uniform(-0.3, 0.3, size=(n, 4)).astype(np.float32)
+        assert_bit_equal(vec.step(a), ref.step(a), "step 0")
+        # Vehicle 1 starts a new episode one step later than the others: from now on the
+        # vehicles' episodes end (and autoreset) at different steps.
+        mask = np.array([False, True, False])
+        assert_bit_equal(
+            vec.reset(options={"reset_mask": mask}), ref.reset(options={"reset_mask": mask}), "masked reset"
+        )
+        for k in range(8):
+            a = rng.uniform(-0.3, 0.3, size=(n, 4)).astype(np.float32)
+            out, expected = vec.step(a), ref.step(a)
+            assert_bit_equal(out, expected, f"step {k + 1}")
+        # The deferral of the IMU samples does not outlive a vector step.
+        assert all(not e.suite.defer and not e.suite.deferred for e in vec.unwrapped.envs)
+    finally:
+        vec.close()
+        ref.close()

@@ -1,0 +1,108 @@
+"""Several vehicles' control steps with the sensor work shared across them.
+
+:func:`step_together` is :meth:`uav_envs.envs.base.UavEnv.step` of several environments at
+once. Each vehicle keeps its own PyBullet world, airframe, sensors and generators and runs its
+physics sub-steps as the single environment does (one world after the other: interleaving the
+worlds sub-step by sub-step was measured slower, PyBullet's per-world data then falling out of
+the caches). The IMU samples due during the sub-steps are only counted on their sensors' grids
+there, with the state of their sub-step kept, and taken afterwards: the ``j``-th sample of every
+vehicle in one :func:`uav_envs.sensors.imu.sample_imus` call (stacked ``numpy`` calls instead
+of one chain per vehicle), the ``j + 1``-th after it, each IMU's samples in their own order.
+Nothing in the physics or the other sensors reads an IMU, so every vehicle's numbers are those
+of its own ``step``, to the bit; only the order of work *across* vehicles changes, and they
+share nothing.
+
+It applies to environments with the physics-grid sensor timing that keep the base class's
+``step`` (:func:`can_step_together`); the vector environment steps the others one by one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uav_envs.envs.base import Obs, UavEnv
+from uav_envs.sensors.imu import Imu, sample_imus
+from uav_envs.vehicles.base import validate_sticks
+from uav_envs.world.world import StepResult
+
+#: One vehicle's step result: ``(obs, reward, terminated, truncated, info)``.
+StepOutput = tuple[Obs, Any, bool, bool, dict[str, Any]]
+
+
+def can_step_together(env: UavEnv) -> bool:
+    """Whether :func:`step_together` reproduces ``env.step``: the base class's step, the
+    physics-grid sensor timing and no GUI (which draws after each step)."""
+    return (
+        type(env).step is UavEnv.step and env.sensor_model.timing == "physics" and env.render_mode != "human"
+    )
+
+
+def batched_keys(env: UavEnv) -> frozenset[str]:
+    """The sensor keys of ``env`` whose samples :func:`step_together` takes for all vehicles at once."""
+    return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) is Imu)
+
+
+def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]) -> list[StepOutput]:
+    """One control step of each environment (all :func:`can_step_together`).
+
+    Args:
+        envs: The environments, each reset.
+        actions: One action each.
+
+    Returns:
+        Each environment's ``step`` result, in order; the same as ``[e.step(a) for e, a in
+        zip(envs, actions)]`` to the bit.
+
+    Raises:
+        StickInputError: For a bad action, before any vehicle's step has started.
+        RuntimeError: For an environment that was not reset.
+    """
+    for action in actions:
+        validate_sticks(action)  # a bad action fails before any vehicle has moved
+    begun: list[tuple[Any, StepResult]] = []
+    suites = [env.suite for env in envs]
+    try:
+        for env, action in zip(envs, actions, strict=True):
+            world = env._world()
+            if env._state is None:
+                raise RuntimeError(f"{type(env).__name__}: call reset() before step()")
+            env.suite.defer = batched_keys(env)
+            sticks, wind = env._begin_step(action)
+            result = world.advance(env.body, env.substeps, wind, env.control_hz, env._sample_substep)
+            begun.append((sticks, result))
+        _take_deferred(envs[: len(begun)])
+    finally:
+        # The deferral lasts one call: a plain step() samples every sensor itself again.
+        for suite in suites:
+            suite.defer = frozenset()
+            suite.deferred.clear()
+    out: list[StepOutput] = []
+    for env, (sticks, result) in zip(envs, begun, strict=True):
+        env.suite.deliver(env._world().t)
+        out.append(env._end_step(sticks, result))
+    return out
+
+
+def _take_deferred(envs: Sequence[UavEnv]) -> None:
+    """Take every deferred sample, round by round: the ``j``-th of every vehicle in one call."""
+    queues = [(env, env.suite.deferred) for env in envs if env.suite.deferred]
+    j = 0
+    while True:
+        owners = [(env, *queue[j]) for env, queue in queues if len(queue) > j]
+        if not owners:
+            break
+        imus: list[Imu] = []
+        for env, key, _ in owners:
+            sensor = env.suite.sensors[key]
+            assert isinstance(sensor, Imu)
+            imus.append(sensor)
+        values = sample_imus(imus, [ctx for _, _, ctx in owners])
+        for (env, key, ctx), value in zip(owners, values, strict=True):
+            env.suite.complete(key, ctx, value)
+        j += 1
+    for _, queue in queues:
+        queue.clear()
