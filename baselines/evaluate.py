@@ -76,6 +76,8 @@ class EpisodeLog:
         plan_use: The starts, goals and paths of the plan the task flies, or ``None``.
         diagnostics: The agent's ``diagnostics`` at the end of the episode (for the corner-hover
             agents the wall-fix counters: fixes fused and rejected, inertial holds [s]), or empty.
+        mission: The task's own outcome figures of :data:`MISSION_KEYS` in the last ``info``
+            (the SAFMC mission's drop error and flags), as numbers.
     """
 
     seed: int
@@ -93,6 +95,7 @@ class EpisodeLog:
     corners: np.ndarray | None = None
     plan_use: Any = None
     diagnostics: dict[str, Any] = field(default_factory=dict)
+    mission: dict[str, float] = field(default_factory=dict)
 
     def record(self, info: dict[str, Any]) -> None:
         """Append one step's ground truth."""
@@ -104,6 +107,11 @@ class EpisodeLog:
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t (n,), position (n, 3), velocity (n, 3))``."""
         return np.array(self.t), np.array(self.position), np.array(self.velocity)
+
+
+#: Keys of the last ``info`` recorded as per-episode figures where a task reports them (the
+#: SAFMC mission: drop error [m], ``inf`` when the payload never came to rest; its flags).
+MISSION_KEYS: tuple[str, ...] = ("drop_error_m", "payload_released", "payload_landed", "window_passed")
 
 
 def task_kind(env: gymnasium.Env[Any, Any]) -> str:
@@ -172,6 +180,9 @@ def run_episode(
             log.terminated = bool(terminated)
             break
     log.success = bool(info.get("is_success", False))
+    for key in MISSION_KEYS:
+        if key in info:
+            log.mission[key] = float(info[key])
     log.diagnostics = dict(getattr(agent, "diagnostics", None) or {})
     goal = task.goal_point()
     log.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
@@ -199,6 +210,9 @@ def log_metrics(kind: str, log: EpisodeLog, settle_time: float = metrics.SETTLE_
     out["success"] = log.success
     out["collision"] = log.collision
     out["crash_reason"] = log.crash_reason
+    out.update(log.mission)
+    if "drop_error_m" in log.mission:  # the summary then gives the mean and the largest
+        out["max_drop_error_m"] = log.mission["drop_error_m"]
     # The agent's own counters, as numbers (``agent_wall_fix_rejected``, ``agent_longest_inertial_hold_s``).
     for key, value in log.diagnostics.items():
         if isinstance(value, bool | int | float):
@@ -287,6 +301,7 @@ _TABLE_KEYS: tuple[tuple[str, str, str], ...] = (
     ("mean_speed_mps", "speed [m/s]", "{:.2f}"),
     ("duration_s", "time [s]", "{:.1f}"),
     ("return", "return", "{:.1f}"),
+    ("drop_error_m", "drop err [m]", "{:.3f}"),
 )
 
 

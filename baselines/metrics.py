@@ -296,7 +296,7 @@ def summarize(episodes: Sequence[Mapping[str, Any]]) -> dict[str, float]:
 
 
 #: Task kinds whose figures :func:`episode_metrics` knows.
-TASK_KINDS: tuple[str, ...] = ("hover", "waypoints", "wall_follow", "navigate")
+TASK_KINDS: tuple[str, ...] = ("hover", "waypoints", "wall_follow", "navigate", "safmc")
 
 
 def episode_metrics(
@@ -316,8 +316,9 @@ def episode_metrics(
     """The figures of one episode from its ground-truth log.
 
     Args:
-        kind: ``"hover"`` (needs ``goal``), ``"waypoints"`` or ``"wall_follow"`` (need
-            ``reference_path``).
+        kind: ``"hover"`` (needs ``goal``), ``"waypoints"``, ``"wall_follow"`` or ``"safmc"``
+            (need ``reference_path``; for the SAFMC mission the error is the distance from its
+            path, which the take-off, the hold and the landing leave).
         t: Times [s], shape ``(n,)``.
         positions: NED positions [m], shape ``(n, 3)``.
         velocities: NED velocities [m/s], shape ``(n, 3)``.

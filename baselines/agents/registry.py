@@ -300,6 +300,65 @@ _add(
     _simple(_wall_follow),
 )
 
+
+def _safmc(env: Any, measures: str, kind: str = "thesis") -> Agent:
+    from baselines.agents.safmc import (
+        OracleSAFMCAgent,
+        SAFMCReference,
+        SAFMCStateEstimator,
+        SensorSAFMCAgent,
+    )
+    from baselines.geometry import LaserGeometry
+
+    task = envinfo.task(env)
+    plan = envinfo.plan(env)
+    start, path = getattr(task, "start_name", None), getattr(task, "path_name", None)
+    if start not in plan.starts or path not in plan.waypoints:
+        raise AgentError(
+            f"the task names no start and mission path of plan {plan.name!r} "
+            f"(start_name={start!r}, path_name={path!r})"
+        )
+    pose = plan.starts[start]
+    landing = plan.goals.get(getattr(task, "landing_name", ""))
+    touchdown = None if landing is None else landing[:2]
+    reference = SAFMCReference(pose.ned, plan.waypoints[path], landing=touchdown)
+    airframe = envinfo.airframe_name(env)
+    dt = envinfo.control_dt(env)
+    if measures == "oracle":
+        return OracleSAFMCAgent(airframe, dt, reference, pose.yaw, controller=_controller(env, kind))  # type: ignore[arg-type]
+    sensors = getattr(getattr(envinfo.unwrapped(env), "suite", None), "sensors", {})
+    height = None
+    if "height_laser" in sensors:
+        laser = sensors["height_laser"]
+        height = LaserGeometry(
+            angles=np.asarray(laser.angles, dtype=np.float64),
+            mount_rotation=np.asarray(laser.mount.rotation, dtype=np.float64),
+            mount_position=np.asarray(laser.mount.position, dtype=np.float64),
+            max_range=float(laser.max_range),
+        )
+    estimator = SAFMCStateEstimator(dt, envinfo.laser_geometry(env), height, plan, envinfo.baro_p0(env))
+    return SensorSAFMCAgent(airframe, dt, reference, estimator, pose.yaw, controller=_controller(env, kind))  # type: ignore[arg-type]
+
+
+_add(
+    "quadrotor-safmc-sensors",
+    "quadrotor",
+    "safmc",
+    "sensors",
+    "uav_envs/QuadSAFMC-v0",
+    f"SAFMC 2013 mission on known-map localization (9.1)-(9.7), height laser (9.8)-(9.9); {_THESIS_QUAD}",
+    lambda env: _safmc(env, "sensors"),
+)
+_add(
+    "quadrotor-safmc-oracle",
+    "quadrotor",
+    "safmc",
+    "oracle",
+    "uav_envs/QuadSAFMC-v0",
+    f"SAFMC 2013 mission (climb, window, drop, land) on the ground-truth state; {_THESIS_QUAD}",
+    lambda env: _safmc(env, "oracle"),
+)
+
 #: Agent name -> spec, in listing order.
 AGENTS: dict[str, AgentSpec] = {s.name: s for s in _SPECS}
 
