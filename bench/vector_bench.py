@@ -194,8 +194,98 @@ def scan_costs(repeats: int = 7, n: int = 16) -> dict[str, float]:
         world.close()
 
 
+#: Where a vector step's time goes: ``component -> ((path suffix, function), ...)`` whose
+#: cumulative times are added (none of them calls another of the same component). Entries marked
+#: by a leading ``-`` are subtracted (their time belongs to another component).
+COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
+    "PyBullet: stepSimulation, state reads, force application": (
+        ("uav_envs/world/world.py", "step"),
+        ("-uav_envs/vehicles/quadrotor/model.py", "substep"),
+        ("-uav_envs/vehicles/coaxial/model.py", "substep"),
+        ("-uav_envs/frames.py", "bullet_to_ned_kinematics"),
+    ),
+    "airframe model (wrench, internal states)": (
+        ("uav_envs/vehicles/quadrotor/model.py", "substep"),
+        ("uav_envs/vehicles/coaxial/model.py", "substep"),
+    ),
+    "frame conversion of the body state (wrench input)": (
+        ("uav_envs/frames.py", "bullet_to_ned_kinematics"),
+    ),
+    "contact checks": (
+        ("uav_envs/world/world.py", "touches_static"),
+        ("uav_envs/world/world.py", "contacts"),
+    ),
+    "IMU (true values, noise, attitude; batched across vehicles)": (
+        ("uav_envs/sensors/imu.py", "sample"),
+        ("uav_envs/vector/lockstep.py", "_take_deferred"),
+    ),
+    "barometer": (("uav_envs/sensors/barometer.py", "sample"),),
+    "laser: swept ray build": (("uav_envs/sensors/laser.py", "swept_rays"),),
+    "laser: Embree cast": (("uav_envs/world/raycast.py", "cast"),),
+    "laser: range noise, dropouts, quantisation": (("uav_envs/sensors/laser.py", "measure"),),
+    "laser: pose track of the sweep": (("uav_envs/world/world.py", "pose_track"),),
+    "state reads for the sensors and the step's end (read_state)": (("uav_envs/state.py", "read_state"),),
+    "sensor scheduling (due, queues, delivery)": (
+        ("uav_envs/envs/suite.py", "substep"),
+        ("uav_envs/envs/suite.py", "deliver"),
+        ("-uav_envs/state.py", "read_state"),
+        ("-uav_envs/sensors/imu.py", "sample"),
+        ("-uav_envs/sensors/barometer.py", "sample"),
+        ("-uav_envs/sensors/laser.py", "swept_rays"),
+        ("-uav_envs/world/raycast.py", "cast"),
+        ("-uav_envs/sensors/laser.py", "measure"),
+        ("-uav_envs/world/world.py", "pose_track"),
+    ),
+    "stick check": (("uav_envs/vehicles/base.py", "set_sticks"),),
+    "task terms, crash and bounds checks": (
+        ("uav_envs/tasks/hover.py", "rewards"),
+        ("uav_envs/tasks/base.py", "done"),
+        ("uav_envs/tasks/crash.py", "crash_reason"),
+        ("uav_envs/maps/model.py", "in_bounds"),
+        ("uav_envs/envs/base.py", "_tilted"),
+        ("uav_envs/envs/base.py", "_draw_wind"),
+    ),
+    "observation and info (per vehicle and batched)": (
+        ("uav_envs/envs/base.py", "_observation"),
+        ("uav_envs/envs/base.py", "_info"),
+        ("uav_envs/vector/env.py", "_last_obs"),
+        ("uav_envs/vector/env.py", "_observation"),
+        ("uav_envs/vector/info.py", "batch"),
+    ),
+}
+
+
+def component_shares(stats: pstats.Stats) -> tuple[float, dict[str, float]]:
+    """The total time [s] of a profile and each :data:`COMPONENTS` entry's share of it.
+
+    ``"rest"`` is what no component claims (the environments' and the vector's own loops,
+    resets, wind, time keeping).
+    """
+    raw: dict[tuple[str, int, str], tuple[Any, ...]] = stats.stats  # type: ignore[attr-defined]
+    cum: dict[tuple[str, str], float] = {}
+    total = 0.0
+    for (path, _line, name), (_cc, _nc, _tt, ct, _callers) in raw.items():
+        key = (path.replace("\\", "/"), name)
+        cum[key] = cum.get(key, 0.0) + ct
+        if path.endswith("uav_envs/vector/env.py") and name == "step":
+            total = max(total, ct)
+
+    def time_of(suffix: str, name: str) -> float:
+        return sum(t for (path, fn), t in cum.items() if fn == name and path.endswith(suffix))
+
+    shares: dict[str, float] = {}
+    for component, entries in COMPONENTS.items():
+        t = 0.0
+        for suffix, name in entries:
+            t += -time_of(suffix[1:], name) if suffix.startswith("-") else time_of(suffix, name)
+        shares[component] = t / total if total > 0 else 0.0
+    shares["rest (environment and vector loops, resets, wind, time keeping)"] = 1.0 - sum(shares.values())
+    return total, shares
+
+
 def profile(n: int = 16, steps: int = 40, top: int = 18) -> str:
-    """cProfile of ``steps`` vector steps of ``n`` vehicles: the entries with the most own time."""
+    """cProfile of ``steps`` vector steps of ``n`` vehicles: the share of each component of the
+    step (:data:`COMPONENTS`), then the entries with the most own time."""
     runner = _Runner(n)
     try:
         prof = cProfile.Profile()
@@ -206,6 +296,12 @@ def profile(n: int = 16, steps: int = 40, top: int = 18) -> str:
         runner.close()
     buf = io.StringIO()
     stats = pstats.Stats(prof, stream=buf)
+    total, shares = component_shares(stats)
+    buf.write(
+        f"{steps} steps of {n} vehicles: {1e3 * total / (steps * n):.3f} ms per vehicle step (profiled)\n"
+    )
+    for component, share in shares.items():
+        buf.write(f"  {100 * share:5.1f} %  {component}\n")
     stats.sort_stats("tottime").print_stats(top)
     return buf.getvalue()
 

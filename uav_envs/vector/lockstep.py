@@ -61,8 +61,7 @@ def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]
         StickInputError: For a bad action, before any vehicle's step has started.
         RuntimeError: For an environment that was not reset.
     """
-    for action in actions:
-        validate_sticks(action)  # a bad action fails before any vehicle has moved
+    _check_sticks(actions)
     begun: list[tuple[Any, StepResult]] = []
     suites = [env.suite for env in envs]
     try:
@@ -85,6 +84,20 @@ def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]
         env.suite.deliver(env._world().t)
         out.append(env._end_step(sticks, result))
     return out
+
+
+def _check_sticks(actions: Sequence[NDArray[np.float32]]) -> None:
+    """Fail on a bad action before any vehicle has moved: one ``isfinite`` over all of them, and
+    :func:`~uav_envs.vehicles.base.validate_sticks` (which names what is wrong) only if that fails."""
+    arr: NDArray[Any]
+    try:
+        arr = np.asarray(actions)
+    except ValueError:
+        arr = np.zeros(0)
+    if arr.dtype.kind in "fiu" and arr.ndim == 2 and arr.shape[1] == 4 and bool(np.isfinite(arr).all()):
+        return
+    for action in actions:
+        validate_sticks(action)
 
 
 def _take_deferred(envs: Sequence[UavEnv]) -> None:
