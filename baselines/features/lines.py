@@ -39,8 +39,12 @@ The four steps of section 8.3.2:
    returns, unless the merged line fails the chi-square test of those returns.
 4. Corners: :mod:`baselines.features.corners`.
 
-Everything is vectorised over segments (sums by ``numpy.bincount``), so the cost per scan does
-not grow with a Python loop over points.
+Everything is vectorised over segments (per-segment sums by ``numpy.add.reduceat`` over moment
+rows, prefix sums for the cut searches), so the cost per scan does not grow with a Python loop
+over points; what remains is a roughly fixed number of numpy calls a scan (about 1100 for a
+1081-beam scan), so a short scan costs little less than a long one.
+``tests/baselines/features/reference_extraction.py`` keeps the earlier, more literal
+implementation, and a test checks that both give the same lines and corners.
 """
 
 from __future__ import annotations
