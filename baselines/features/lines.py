@@ -412,27 +412,34 @@ def _split(
     while s.size:
         n_in = e - s - 1
         leaf = n_in <= 0
-        out_s.append(s[leaf])
-        out_e.append(e[leaf])
-        s, e, n_in = s[~leaf], e[~leaf], n_in[~leaf]
-        if not s.size:
-            break
-        seg = np.arange(s.size).repeat(n_in)
-        offsets = np.concatenate(([0], n_in.cumsum()[:-1]))
-        idx = np.arange(seg.size) - offsets[seg] + s[seg] + 1
+        if leaf.any():
+            out_s.append(s[leaf])
+            out_e.append(e[leaf])
+            inner = ~leaf
+            s, e, n_in = s[inner], e[inner], n_in[inner]
+            if not s.size:
+                break
+        # Interior points of every segment, segment by segment (per-segment values by repeat).
+        offsets = n_in.cumsum() - n_in
+        total = int(offsets[-1] + n_in[-1])
+        idx = np.arange(total) + (s + 1 - offsets).repeat(n_in)
         ax, ay = x[s], y[s]
         dx, dy = x[e] - ax, y[e] - ay
         norm = np.hypot(dx, dy)
-        norm = np.where(norm > 0.0, norm, 1.0)
-        dist = np.abs(dx[seg] * (y[idx] - ay[seg]) - dy[seg] * (x[idx] - ax[seg])) / norm[seg]
+        norm[~(norm > 0.0)] = 1.0
+        dist = np.abs(
+            dx.repeat(n_in) * (y[idx] - ay.repeat(n_in)) - dy.repeat(n_in) * (x[idx] - ax.repeat(n_in))
+        ) / norm.repeat(n_in)
         ratio = dist / thr[idx]
         best = np.maximum.reduceat(ratio, offsets)
-        hit = (ratio == best[seg]).nonzero()[0]
-        first = np.concatenate(([True], seg[hit][1:] != seg[hit][:-1]))
-        c = idx[hit[first]]
         split = best > 1.0
-        out_s.append(s[~split])
-        out_e.append(e[~split])
+        keep = ~split
+        out_s.append(s[keep])
+        out_e.append(e[keep])
+        if not split.any():
+            break
+        # The first point of each segment where the ratio is greatest.
+        c = np.minimum.reduceat(np.where(ratio == best.repeat(n_in), idx, total + x.size), offsets)
         s, e, c = s[split], e[split], c[split]
         s, e = np.concatenate((s, c)), np.concatenate((c, e))
     start = np.concatenate(out_s) if out_s else np.zeros(0, dtype=np.intp)
