@@ -1,14 +1,16 @@
 """Run FastSLAM over a real laser log and score it against the log's reference poses.
 
 ``python -m baselines.slam --log PATH [--method fastslam] [--particles 100] [--plot map.png]
-[--trajectory out.txt] [--max-scans N] [--motion features|odometry] [--json out.json]`` reads the
-log (:func:`baselines.datasets.read_log`), runs :func:`baselines.slam.pipeline.run_fastslam`,
-writes the best particle's trajectory as a TUM file, renders the occupancy grid of the scans at
-the estimated poses with the feature map and the reference, and prints the ``evo`` scores
-(:func:`baselines.odometry.scoring.score`, the same as the odometry command's) of the estimate and
-of its motion prior: the log's raw odometry, or on a log without odometry (ACES) ICP laser
-odometry (:func:`baselines.odometry.laser_run.run_icp`) in its place. A missing or unreadable log
-exits with status 2.
+[--trajectory out.txt] [--max-scans N] [--prior icp|odometry|none] [--motion ...] [--json out.json]``
+reads the log (:func:`baselines.datasets.read_log`), runs
+:func:`baselines.slam.pipeline.run_fastslam`, writes the best particle's trajectory as a TUM file,
+renders the occupancy grid of the scans at the estimated poses with the feature map and the
+reference, and prints the ``evo`` scores (:func:`baselines.odometry.scoring.score`, the same as
+the odometry command's) of the estimate and of its motion priors. The default prior is ICP laser
+odometry (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as its guesses
+where there is any) as the proposal mean: the "improved proposal" of scan-matching particle
+filters, which on Intel halves the error of the raw-odometry proposal. A missing or unreadable
+log exits with status 2.
 """
 
 from __future__ import annotations
@@ -21,10 +23,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from baselines.datasets import LaserLog
     from baselines.slam.pipeline import SlamRun
+
+FloatArray = NDArray[np.float64]
 
 #: Proposal noise (alpha_1..alpha_4 of (8.34)-(8.36)) per motion source on the public logs, whose
 #: scans are about 0.7 m and 0.2 rad apart: with the odometry alone the proposal must cover its
@@ -35,74 +40,101 @@ PROPOSAL: dict[str, tuple[float, float, float, float]] = {
     "odometry": (0.0, 0.05, 0.0, 0.04),
     "fused": (0.0, 0.015, 0.0, 0.035),
 }
+#: The same with ICP laser odometry in place of the wheel odometry (``--prior icp``): ICP errs by
+#: about a centimetre and a few milliradians a scan on Intel, so the proposal is that narrow
+#: (measured on Intel: 0.038 m RPE at this noise, 0.044 m at twice it, 0.066 m with the wheel
+#: odometry's "fused" noise), and the fused estimate weighs it as such (``ICP_STD``).
+PROPOSAL_ICP: dict[str, tuple[float, float, float, float]] = {
+    "features": PROPOSAL["features"],
+    "odometry": (0.0, 0.005, 0.0, 0.01),
+    "fused": (0.0, 0.005, 0.0, 0.01),
+}
+#: ``(sigma_xy [m], sigma_c [rad])`` of an ICP increment as the prior of ``motion="fused"``.
+ICP_STD = (0.01, 0.005)
+#: The proposal mean of each prior when ``--motion`` is not given.
+DEFAULT_MOTION: dict[str, Literal["features", "odometry", "fused"]] = {
+    "icp": "odometry",
+    "odometry": "fused",
+    "none": "features",
+}
 
 
 def run_on_log(
     log: LaserLog,
     particles: int = 100,
-    motion: Literal["features", "odometry", "fused"] = "fused",
+    prior: Literal["icp", "odometry", "none"] = "icp",
+    motion: Literal["features", "odometry", "fused"] | None = None,
     seed: int | None = 0,
-    use_odometry: bool = True,
-    icp_prior: bool = True,
     progress: Callable[[int, int], object] | None = None,
-) -> tuple[SlamRun, LaserLog, str]:
-    """FastSLAM over a log with the command line's settings (:data:`PROPOSAL`).
+) -> tuple[SlamRun, dict[str, FloatArray]]:
+    """FastSLAM over a log with the command line's settings (:data:`PROPOSAL`, :data:`PROPOSAL_ICP`).
 
     Args:
         log: The log.
         particles: Number of particles.
-        motion: ``"features"``, ``"odometry"`` or ``"fused"`` (the proposal mean).
+        prior: The motion prior: ``"icp"`` (ICP laser odometry, seeded with the log's odometry
+            where it has any), ``"odometry"`` (the log's odometry; none on a log without it) or
+            ``"none"`` (the features alone).
+        motion: The proposal mean (:class:`FastSlamConfig`'s ``motion``); default per prior,
+            :data:`DEFAULT_MOTION`.
         seed: Seed of the particle filter.
-        use_odometry: Use the log's odometry (or, with ``icp_prior``, ICP in its place).
-        icp_prior: On a log without odometry, run ICP laser odometry first and use it as the
-            odometry (:func:`baselines.odometry.laser_run.run_icp`).
         progress: Called as ``progress(done, total)`` after each scan.
 
     Returns:
-        ``(run, log, prior)``: the run, the log it ran on (with the ICP poses as its odometry
-        where that prior was used) and the prior's name (``"odometry"``, ``"icp"`` or ``"none"``).
+        ``(run, priors)``: the run and the prior trajectories to score next to it (``"odometry"``:
+        the log's odometry where it has any; ``"icp"``: the ICP poses where they were used).
     """
     import dataclasses
 
     from baselines.slam.fastslam import FastSlamConfig
     from baselines.slam.pipeline import run_fastslam
 
-    if motion not in PROPOSAL:
-        raise ValueError(f"motion must be one of {sorted(PROPOSAL)}, got {motion!r}")
-    config = FastSlamConfig(particles=particles, motion=motion, alpha=PROPOSAL[motion], seed=seed)
-    prior = "odometry" if (log.odometry is not None and use_odometry) else "none"
-    if log.odometry is None and use_odometry and icp_prior:
-        # A laser-only log: ICP scan matching (chapter 6.2) stands in for the wheel odometry.
+    if prior not in DEFAULT_MOTION:
+        raise ValueError(f"prior must be one of {sorted(DEFAULT_MOTION)}, got {prior!r}")
+    chosen = DEFAULT_MOTION[prior] if motion is None else motion
+    if chosen not in PROPOSAL:
+        raise ValueError(f"motion must be one of {sorted(PROPOSAL)}, got {chosen!r}")
+    priors: dict[str, FloatArray] = {}
+    if log.odometry is not None:
+        priors["odometry"] = log.odometry
+    alpha, std = PROPOSAL[chosen], FastSlamConfig.odometry_std
+    if prior == "icp":
+        # ICP scan matching (chapter 6.2) as the proposal mean, in place of the wheel odometry.
         from baselines.odometry.__main__ import HEADING_SEARCH
         from baselines.odometry.icp import IcpConfig
         from baselines.odometry.laser_run import run_icp
 
-        icp = run_icp(log, IcpConfig(heading_search=HEADING_SEARCH), use_odometry=False)
+        icp = run_icp(log, IcpConfig(heading_search=HEADING_SEARCH), use_odometry=log.odometry is not None)
         log = dataclasses.replace(log, odometry=icp.poses)
-        prior = "icp"
-    return run_fastslam(log, config, use_odometry, progress=progress), log, prior
+        priors["icp"] = icp.poses
+        alpha, std = PROPOSAL_ICP[chosen], ICP_STD
+    config = FastSlamConfig(particles=particles, motion=chosen, alpha=alpha, odometry_std=std, seed=seed)
+    return run_fastslam(log, config, prior != "none", progress=progress), priors
 
 
-def run_report(run: SlamRun, log: LaserLog, prior: str, particles: int, motion: str) -> dict[str, object]:
+def run_report(
+    run: SlamRun, log: LaserLog, priors: dict[str, FloatArray], prior: str, particles: int
+) -> dict[str, object]:
     """The command line's JSON report of a run: counts, timing and the ``evo`` scores.
 
     Args:
         run: The run (:func:`run_on_log`).
         log: The log it ran on.
+        priors: The prior trajectories to score next to the estimate, by name.
         prior: The prior's name.
         particles: Number of particles.
-        motion: The proposal mean's source.
 
     Returns:
-        A flat-ish dictionary (scores under ``"fastslam"`` and the prior's name).
+        A dictionary (scores under ``"fastslam"`` and each prior's name).
     """
     times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
     report: dict[str, object] = {
         "log": log.name,
         "scans": len(log),
         "particles": particles,
-        "motion": motion,
         "prior": prior,
+        "motion": run.slam.config.motion,
+        "alpha": list(run.slam.config.alpha),
         "slam_ms_per_scan": 1e3 * run.seconds_per_scan,
         "features_ms_per_scan": 1e3 * run.feature_seconds_per_scan,
         "resamples": run.slam.resamples,
@@ -115,8 +147,8 @@ def run_report(run: SlamRun, log: LaserLog, prior: str, particles: int, motion: 
         from baselines.odometry.scoring import score
 
         report["fastslam"] = score(times, poses, log.reference).as_dict()
-        if log.odometry is not None:
-            report[prior] = score(times, log.odometry, log.reference).as_dict()
+        for name, trajectory in priors.items():
+            report[name] = score(times, trajectory, log.reference).as_dict()
     return report
 
 
@@ -150,21 +182,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--method", choices=("fastslam",), default="fastslam", help="SLAM method")
     parser.add_argument("--particles", type=int, default=100, help="number of particles (default 100)")
     parser.add_argument(
+        "--prior",
+        choices=("icp", "odometry", "none"),
+        default="icp",
+        help="motion prior: ICP laser odometry (default; seeded with the log's odometry), the "
+        "log's odometry, or none (the features alone)",
+    )
+    parser.add_argument(
         "--motion",
         choices=("features", "odometry", "fused"),
-        default="fused",
-        help="proposal mean: the feature-based motion (thesis), the odometry, or both fused",
+        help="proposal mean: the feature-based motion (thesis), the prior, or both fused "
+        "(default: the prior for icp, fused for odometry, features for none)",
     )
     parser.add_argument("--plot", type=Path, help="write a PNG of the map and trajectories")
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
-    parser.add_argument("--no-odometry", action="store_true", help="ignore the log's odometry")
-    parser.add_argument(
-        "--no-icp-prior",
-        action="store_true",
-        help="on a log without odometry, do not use ICP laser odometry as the motion prior",
-    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the particle filter")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -183,16 +216,15 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
     with tqdm(total=len(log), desc=log.name, unit="scan", disable=args.quiet) as bar:
-        run, log, prior = run_on_log(
+        run, priors = run_on_log(
             log,
             particles=args.particles,
+            prior=args.prior,
             motion=args.motion,
             seed=args.seed,
-            use_odometry=not args.no_odometry,
-            icp_prior=not args.no_icp_prior,
             progress=lambda done, total: bar.update(1),
         )
-    report = run_report(run, log, prior, args.particles, args.motion)
+    report = run_report(run, log, priors, args.prior, args.particles)
     times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
     fmap = run.slam.feature_map()
     reference_local = None if log.reference is None else reference_in_estimate_frame(poses, log.reference)
@@ -210,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
             reference_local,
             fmap["lines"][0],
             fmap["corners"][0],
-            title=f"{log.name}: FastSLAM, {args.particles} particles, motion from {args.motion}",
+            title=f"{log.name}: FastSLAM, {args.particles} particles, prior {args.prior}",
             reference_label="reference (rigid fit)",
         )
     text = json.dumps(report, indent=2, default=float)
