@@ -300,11 +300,11 @@ def _fit_lines(
     alpha = alpha0.copy()
     for it in range(max_iterations):
         w = _weights(phi - alpha[lab], var_rho, var_phi, angular)
-        sw, swx, swy, swxx, swyy, swxy = np.add.reduceat(moments * w, starts, axis=1)
-        mx, my = swx / sw, swy / sw
-        sxx = swxx / sw - mx * mx
-        syy = swyy / sw - my * my
-        sxy = swxy / sw - mx * my
+        sums = np.add.reduceat(moments * w, starts, axis=1)
+        _, mx, my, exx, eyy, exy = sums / sums[0]  # weighted means of the moments
+        sxx = exx - mx * mx
+        syy = eyy - my * my
+        sxy = exy - mx * my
         new = 0.5 * np.arctan2(-2.0 * sxy, syy - sxx)  # weighted total least squares normal
         r = (cx + mx) * np.cos(new) + (cy + my) * np.sin(new)
         new = np.where(r < 0.0, new + np.pi, new)
@@ -527,6 +527,7 @@ def extract_lines(
     var_rho = sig**2
     var_phi = (rho * cfg.angle_sigma) ** 2
     alpha = np.arctan2(x[e] - x[s], y[s] - y[e])
+    columns = np.stack([x, y, phi, var_rho, var_phi])  # one gather per pass for all five
     final = False
     for passes in range(2 + cfg.max_refits):
         seg, idx = _label(s, stop)
@@ -537,14 +538,19 @@ def extract_lines(
         m = int(fit.sum())
         if m == 0:
             return []
-        ii = idx[sel]
+        if m == s.size:  # every segment is fitted
+            px, py, pphi, pvr, pvp = columns[:, idx]
+            plab = lab
+        else:
+            px, py, pphi, pvr, pvp = columns[:, idx[sel]]
+            plab = lab[sel]
         alpha_f, r_f, state = _fit_lines(
-            x[ii],
-            y[ii],
-            phi[ii],
-            var_rho[ii],
-            var_phi[ii],
-            lab[sel],
+            px,
+            py,
+            pphi,
+            pvr,
+            pvp,
+            plab,
             m,
             alpha[fit],
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
