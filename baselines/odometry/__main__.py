@@ -1,7 +1,7 @@
 """Run ICP laser odometry over a real laser log and score it against the log's reference poses.
 
 ``python -m baselines.odometry --log PATH [--plot out.png] [--trajectory out.txt] [--max-scans N]
-[--json out.json]`` reads the log (:func:`baselines.datasets.read_log`), registers every scan
+[--json out.json] [--local-map K]`` reads the log (:func:`baselines.datasets.read_log`), registers every scan
 (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as the prior where it has
 one), writes the trajectory as a TUM file, plots it over the reference and prints the ``evo``
 scores (:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
@@ -24,6 +24,8 @@ HEADING_SEARCH = (-1.0, -0.6, -0.3, 0.3, 0.6, 1.0)
 #: With an odometry prior, registrations farther than this from it are rejected ([m], [rad]; see
 #: IcpConfig.guess_gate): wheel odometry between two scans errs by centimetres, false minima by more.
 GUESS_GATE = (0.25, 0.2)
+#: With ``--local-map K``: a scan joins the local map after the sensor moved this far ([m], [rad]).
+LOCAL_MAP_KEYFRAME = (0.1, 0.05)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,10 +49,20 @@ def main(argv: list[str] | None = None) -> int:
         default="auto",
         help="multi-start at other headings (auto: only without an odometry prior)",
     )
+    parser.add_argument(
+        "--local-map",
+        type=int,
+        default=1,
+        metavar="K",
+        help="match against the last K key scans (a scan becomes a key after 0.1 m or 0.05 rad; "
+        "default 1: scan to scan)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.max_scans is not None and args.max_scans < 2:
         parser.error(f"--max-scans must be at least 2, got {args.max_scans}")
+    if args.local_map < 1:
+        parser.error(f"--local-map must be at least 1, got {args.local_map}")
     try:
         log = read_log(args.log)
     except (FileNotFoundError, IsADirectoryError, LogFormatError, OSError) as exc:
@@ -73,6 +85,9 @@ def main(argv: list[str] | None = None) -> int:
         error=args.error,
         heading_search=HEADING_SEARCH if search else (),
         guess_gate=GUESS_GATE if prior else (math.inf, math.inf),
+        local_map_scans=args.local_map,
+        keyframe_distance=LOCAL_MAP_KEYFRAME[0] if args.local_map > 1 else 0.0,
+        keyframe_angle=LOCAL_MAP_KEYFRAME[1] if args.local_map > 1 else 0.0,
     )
     run = run_icp(log, config, use_odometry=prior, progress=bar)
     summary: dict[str, object] = {
@@ -81,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         "error": args.error,
         "odometry_prior": prior,
         "heading_search": search,
+        "local_map_scans": args.local_map,
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),
         "failed_scans": sum(not r.ok for r in run.results),

@@ -11,6 +11,7 @@ import pytest
 
 from baselines.datasets import beam_angles, read_log, read_tum_planar
 from baselines.odometry.__main__ import main
+from baselines.odometry.icp import IcpConfig, relative
 from baselines.odometry.laser_run import run_icp
 from baselines.odometry.scoring import score
 from tests.baselines.odometry.laser_scenes import ROOM, cast, step
@@ -67,6 +68,10 @@ def test_the_command_rejects_bad_input_with_status_2(
     assert main(["--log", str(junk)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("error: cannot read the log") for line in err)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--log", str(junk), "--local-map", "0"])
+    assert exit_info.value.code == 2
+    assert "--local-map must be at least 1" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not INTEL.is_file(), reason=f"Intel log not found at {INTEL.resolve()}")
@@ -81,3 +86,29 @@ def test_icp_on_the_first_100_intel_scans_beats_odometry_and_gmapping_error() ->
     assert icp.rpe_short_relations > 50
     assert icp.rpe_short_mean < 0.5 * 0.070
     assert icp.rpe_short_mean < 0.5 * odo.rpe_short_mean
+
+
+@pytest.mark.slow  # about 3 s of ICP on an idle core
+@pytest.mark.skipif(not INTEL.is_file(), reason=f"Intel log not found at {INTEL.resolve()}")
+def test_a_local_map_halves_the_drift_over_50_scans_on_intel() -> None:
+    """Matching the last 10 key scans (0.1 m / 0.05 rad apart) instead of the last scan, first 450 scans.
+
+    The error of the 50-scan relative motions against GMapping's poses, from every 10th scan:
+    0.45 m scan to scan, 0.19 m with the local map (the full log: drift 0.0145 and 0.0094 m/m).
+    """
+    log = read_log(INTEL).head(450)
+    assert log.reference is not None
+    errors = {}
+    for scans in (1, 10):
+        key = (0.1, 0.05) if scans > 1 else (0.0, 0.0)
+        cfg = IcpConfig(
+            guess_gate=(0.25, 0.2), local_map_scans=scans, keyframe_distance=key[0], keyframe_angle=key[1]
+        )
+        poses = run_icp(log, cfg).poses
+        ref = log.reference
+        rel = [
+            np.hypot(*(relative(poses[i], poses[i + 50])[:2] - relative(ref[i], ref[i + 50])[:2]))
+            for i in range(0, len(log) - 50, 10)
+        ]
+        errors[scans] = float(np.mean(rel))
+    assert errors[10] < 0.6 * errors[1]
