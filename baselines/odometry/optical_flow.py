@@ -9,8 +9,11 @@ only if it returns to within :attr:`OpticalFlowConfig.fb_threshold` pixels of wh
 
 :class:`OpticalFlowTracker` takes frames one by one (``uint8`` arrays of shape ``(H, W)``, the
 camera's reading) with their sample times and returns, from the second frame on, the matched
-pixel positions in the previous and the current frame (:class:`FlowMatches`). Features are detected
-afresh in every frame, to be tracked into the next one.
+pixel positions in the previous and the current frame (:class:`FlowMatches`). By default features
+are detected afresh in every frame, to be tracked into the next one; with
+:attr:`OpticalFlowConfig.redetect_below` set, the points that survive a pair are tracked on into
+the next frame and features are detected afresh only when fewer than that survive, which saves the
+detector's cost on most frames.
 
 Pixel coordinates are ``(u, v)`` = (column, row), counted from the centre of the top-left pixel,
 the convention of :class:`uav_envs.sensors.camera.CameraIntrinsics`.
@@ -48,6 +51,9 @@ class OpticalFlowConfig:
         fb_threshold: Largest forward-backward round-trip error of a kept point [px].
         border: Points whose tracked position lies closer than this to the image edge are
             dropped [px].
+        redetect_below: When fewer tracked points than this survive into a frame, features are
+            detected afresh in it for the next pair; otherwise the survivors are tracked on.
+            ``None`` (the default): detect in every frame.
     """
 
     max_features: int = 150
@@ -60,6 +66,7 @@ class OpticalFlowConfig:
     epsilon: float = 0.01
     fb_threshold: float = 0.5
     border: float = 2.0
+    redetect_below: int | None = None
 
     def __post_init__(self) -> None:
         if self.max_features < 1:
@@ -78,8 +85,22 @@ class OpticalFlowConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise OpticalFlowError(f"OpticalFlowConfig: {name} must be finite and > 0, got {value}")
+        if self.redetect_below is not None and self.redetect_below < 0:
+            raise OpticalFlowError(
+                f"OpticalFlowConfig: redetect_below must be >= 0, got {self.redetect_below}"
+            )
         if self.block_size < 1 or self.max_iterations < 1 or self.border < 0.0:
             raise OpticalFlowError("OpticalFlowConfig: block_size, max_iterations must be >= 1, border >= 0")
+
+
+#: The survivors of each pair tracked on; features detected afresh when fewer than half of the
+#: default 150 remain. Saves the detector on most frames with the default tracker settings.
+TRACKED_FLOW = OpticalFlowConfig(redetect_below=75)
+#: Faster still for a downward camera's method 2: 100 features tracked on (re-detected below 50),
+#: a 9 px window and at most 10 iterations to 0.03 px. About 0.4 of the default's cost per frame,
+#: at some cost in noise (see ``docs/visual_odometry.md``); method 1, which needs many features
+#: near the laser plane, keeps the default.
+FAST_FLOW = OpticalFlowConfig(max_features=100, window=9, max_iterations=10, epsilon=0.03, redetect_below=50)
 
 
 @dataclass(frozen=True)
@@ -238,7 +259,12 @@ class OpticalFlowTracker:
         if self._prev_img is not None:
             result = self._track_pair(self._prev_img, self._prev_pts, img, self._prev_t, t)
         self._prev_img = img
-        self._prev_pts = detect_features(img, self.config)
+        below = self.config.redetect_below
+        if result is not None and below is not None and len(result) >= below:
+            # Track the survivors on; their positions in this frame start the next pair.
+            self._prev_pts = result.cur.astype(np.float32).reshape(-1, 1, 2)
+        else:
+            self._prev_pts = detect_features(img, self.config)
         self._prev_t = t
         self._shape = (int(img.shape[0]), int(img.shape[1]))
         return result

@@ -68,6 +68,33 @@ def test_sequence_pairs_consecutive_frames() -> None:
     assert tracker.track(frames[0], 0.0) is None
 
 
+def test_survivors_are_tracked_on_and_features_redetected_when_few_remain() -> None:
+    base = texture((300, 400))
+    frames = [np.ascontiguousarray(base[20:260, 20 + 2 * k : 340 + 2 * k]) for k in range(3)]
+    config = OpticalFlowConfig(redetect_below=75)
+    tracker = OpticalFlowTracker(config)
+    out = [tracker.track(f, 0.1 * k) for k, f in enumerate(frames)]
+    assert out[1] is not None and out[2] is not None
+    # Enough survived the first pair: the second pair starts from where they landed, at 2 px a frame.
+    assert len(out[1]) >= 75
+    on = {tuple(p) for p in np.round(out[1].cur, 3)}
+    assert all(tuple(p) in on for p in np.round(out[2].prev, 3))
+    assert np.median(out[2].flow[:, 0]) == pytest.approx(-2.0, abs=0.05)
+    # The default detects in every frame: the second pair starts from the detector's corners.
+    fresh = OpticalFlowTracker()
+    fresh_out = [fresh.track(f, 0.1 * k) for k, f in enumerate(frames)]
+    assert fresh_out[2] is not None
+    corners = {tuple(p) for p in np.round(detect_features(frames[1], fresh.config).reshape(-1, 2), 3)}
+    assert {tuple(p) for p in np.round(fresh_out[2].prev, 3)} <= corners
+    assert not {tuple(p) for p in np.round(out[2].prev, 3)} <= corners
+    # A scene change loses the tracks; the frame after it is detected afresh.
+    cut = texture(seed=9)
+    lost = tracker.track(cut, 0.3)
+    assert lost is not None and len(lost) < 75
+    again = tracker.track(cut, 0.4)
+    assert again is not None and len(again) > 0.7 * config.max_features
+
+
 def test_featureless_frame_gives_no_matches() -> None:
     flat = np.full((240, 320), 128, np.uint8)
     assert detect_features(flat, OpticalFlowConfig()).shape == (0, 1, 2)
