@@ -66,7 +66,10 @@ class CorridorRun:
         err: Body-velocity error of the valid estimates against the true mean velocity, ``(k, 3)`` [m/s].
         err_inst: The same against the true body velocity at ``t2``, ``(k, 3)`` [m/s].
         true_mean: True mean body velocity of the valid pairs, ``(k, 3)`` [m/s].
-        n_depth: Features with laser depth, one per scored pair, ``(n,)``.
+        n_depth: Features with laser depth that method 1 kept (after its outlier rejection),
+            one per scored pair, ``(n,)``.
+        n_depth_all: Features with a projected beam within the depth gate, before any
+            rejection, ``(n,)``.
         scaled: Whether each scored pair was scaled, ``(n,)`` bool.
         dir_err: Direction error of the unscaled pairs that moved [rad], ``(m,)``.
         n_pairs: Scored frame pairs.
@@ -78,6 +81,7 @@ class CorridorRun:
     err_inst: np.ndarray
     true_mean: np.ndarray
     n_depth: np.ndarray
+    n_depth_all: np.ndarray
     scaled: np.ndarray
     dir_err: np.ndarray
     n_pairs: int
@@ -113,6 +117,7 @@ def fly_corridor(
     noise: bool = True,
     height_laser: bool = False,
     settle: float = SETTLE,
+    true_attitude: bool = False,
 ) -> CorridorRun:
     """Fly ``seconds`` down the corridor at ``speed`` (after :data:`SETTLE`) and run method 1.
 
@@ -125,6 +130,8 @@ def fly_corridor(
             points of both scans (its beams sweep the floor ahead, down the image's middle).
         settle: Seconds to turn north and hold before the flight; the speed command then ramps
             up over :data:`RAMP` seconds. Scoring starts half a second after the settle.
+        true_attitude: Give method 1 the true attitude instead of the IMU's (a diagnostic: how
+            much of the error is the IMU's attitude noise in the derotation).
 
     Returns:
         The scored figures (:class:`CorridorRun`).
@@ -150,7 +157,7 @@ def fly_corridor(
     obs, info = env.reset(seed=seed)
     last_cam = float(info["sample_time"]["camera"])
     prev: tuple[np.ndarray, np.ndarray] | None = None  # IMU euler, true position at the previous frame
-    err, err_inst, true_mean, n_depth, scaled, dir_err = [], [], [], [], [], []
+    err, err_inst, true_mean, n_depth, n_depth_all, scaled, dir_err = [], [], [], [], [], [], []
     start_xy: np.ndarray | None = None
     crash = ""
     dt = 1.0 / 50.0
@@ -166,7 +173,7 @@ def fly_corridor(
         t_cam = float(info["sample_time"]["camera"])
         if t_cam != last_cam:
             last_cam = t_cam
-            euler = np.asarray(obs["imu"], dtype=np.float64)[6:9].copy()
+            euler = np.asarray(info["state"]["euler"] if true_attitude else obs["imu"][6:9], dtype=np.float64)
             pos, v_body, r2 = _body(info["state"])
             matches = tracker.track(obs["camera"], t_cam)
             scoring = (k + 1) * dt > settle + 0.5  # half a second into the flight phase
@@ -179,6 +186,7 @@ def fly_corridor(
                 est = vo.estimate(matches.prev, matches.cur, prev[0], euler, matches.dt, beams)
                 mean_v = r2.T @ ((pos - prev[1]) / matches.dt)
                 n_depth.append(est.n_depth)
+                n_depth_all.append(int(np.isfinite(vo.feature_depths(matches.cur, beams)).sum()))
                 scaled.append(bool(est.scaled and est.valid))
                 if est.valid:
                     err.append(est.velocity_body - mean_v)
@@ -205,6 +213,7 @@ def fly_corridor(
         err_inst=np.array(err_inst).reshape(-1, 3),
         true_mean=np.array(true_mean).reshape(-1, 3),
         n_depth=np.array(n_depth, dtype=int),
+        n_depth_all=np.array(n_depth_all, dtype=int),
         scaled=np.array(scaled, dtype=bool),
         dir_err=np.array(dir_err),
         n_pairs=len(n_depth),
@@ -231,6 +240,7 @@ def report(runs: dict[int, CorridorRun], min_depth: int) -> None:
         inst = np.vstack([r.err_inst for r in rs])
         tm = np.vstack([r.true_mean for r in rs])
         nd = np.concatenate([r.n_depth for r in rs])
+        nda = np.concatenate([r.n_depth_all for r in rs])
         sc = np.concatenate([r.scaled for r in rs])
         de = np.concatenate([r.dir_err for r in rs])
         n = sum(r.n_pairs for r in rs)
@@ -242,6 +252,10 @@ def report(runs: dict[int, CorridorRun], min_depth: int) -> None:
                 f"  laser depth: >= {min_depth} features on {int(sc.sum())} of {n} pairs "
                 f"({100.0 * sc.mean():.1f} %); features with depth per pair: median "
                 f"{float(np.median(nd)):.0f}, max {int(nd.max())}"
+            )
+            print(
+                f"  before the outlier rejection: median {float(np.median(nda)):.0f} features with depth, "
+                f">= {min_depth} on {100.0 * np.mean(nda >= min_depth):.1f} % of the pairs"
             )
         if err.shape[0]:
             print(f"  scaled pairs, body velocity RMS error (x, y, z) vs true mean: {_fmt(rms(err))}")
@@ -265,17 +279,33 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speed", type=float, default=0.5, help="speed along the corridor [m/s]")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--no-noise", action="store_true", help="sensor noise off")
+    parser.add_argument("--true-attitude", action="store_true", help="true attitude instead of the IMU's")
     parser.add_argument(
         "--height-laser", action="store_true", help="add the vertical scanner's beams (section 9.2.2)"
     )
     args = parser.parse_args(argv)
     print(
         f"QuadNavigate-v0, corridor, camera forward, UTM-30LX"
-        f"{' + vertical scanner' if args.height_laser else ''}, noise {'off' if args.no_noise else 'on'}; "
+        f"{' + vertical scanner' if args.height_laser else ''}, noise {'off' if args.no_noise else 'on'}"
+        f"{'; true attitude' if args.true_attitude else ''}; "
         f"{SETTLE:g} s to face north, then {args.seconds:g} s at {args.speed:g} m/s"
     )
+    print(f"optical flow: {OpticalFlowTracker().config}")
+    c = ForwardVisualOdometry().config
+    print(
+        f"method 1: depth_gate {c.depth_gate:g} px, min_features {c.min_features}, "
+        f"min_depth_features {c.min_depth_features}, outlier_factor {c.outlier_factor:g}"
+    )
     runs = {
-        s: fly_corridor(s, args.seconds, args.speed, not args.no_noise, args.height_laser) for s in args.seeds
+        s: fly_corridor(
+            s,
+            args.seconds,
+            args.speed,
+            not args.no_noise,
+            args.height_laser,
+            true_attitude=args.true_attitude,
+        )
+        for s in args.seeds
     }
     report(runs, ForwardVisualOdometry().config.min_depth_features)
     return 0
