@@ -48,10 +48,19 @@ def _same_corners(fast: list[Corner], slow: list[ref.Corner], where: str) -> Non
         np.testing.assert_allclose(a.full_covariance, b.full_covariance, rtol=TOL, atol=1e-18, err_msg=what)
 
 
-def _compare(ranges: np.ndarray, angles: np.ndarray, sigma: np.ndarray, max_range: float, where: str) -> int:
-    """Run both extractions on one scan; returns the number of lines found."""
-    fast = extract_features(ranges, angles, sigma, LineExtractionConfig(max_range=max_range))
-    slow = ref.extract_features(ranges, angles, sigma, ref.LineExtractionConfig(max_range=max_range))
+def _compare(
+    ranges: np.ndarray,
+    angles: np.ndarray,
+    sigma: np.ndarray,
+    max_range: float,
+    where: str,
+    **settings: float | int | bool,
+) -> int:
+    """Run both extractions on one scan with the same settings; returns the number of lines found."""
+    fast = extract_features(ranges, angles, sigma, LineExtractionConfig(max_range=max_range, **settings))
+    slow = ref.extract_features(
+        ranges, angles, sigma, ref.LineExtractionConfig(max_range=max_range, **settings)
+    )
     _same_lines(fast[0], slow[0], where)
     _same_corners(fast[1], slow[1], where)
     return len(fast[0])
@@ -96,6 +105,27 @@ def test_fast_matches_reference_on_analytic_scenes(beams: int) -> None:
         # The same scene without noise (exactly collinear returns, ties in the split).
         found += _compare(exact, angles, sigma, 30.0, f"{beams} beams, exact scene {trial}")
     assert found > 100  # the scenes do produce lines to compare
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"angle_sigma": 0.002},  # the angular variance term of the weights
+        {"merge": False, "max_refits": 0},
+        {"max_refits": 4, "absorb_points": 80, "min_points": 4},
+    ],
+)
+def test_fast_matches_reference_with_other_settings(settings: dict[str, float | int | bool]) -> None:
+    rng = np.random.default_rng(7)
+    angles = np.linspace(-math.radians(135.0), math.radians(135.0), 1081)
+    found = 0
+    for trial in range(8):
+        segs, origin = _scene(rng)
+        exact = cast(segs, origin, angles + rng.uniform(-math.pi, math.pi), max_range=30.0)
+        sigma = range_sigma(np.where(exact > 0, exact, 1.0))
+        ranges = np.where(exact > 0, exact + rng.normal(0.0, 1.0, angles.size) * sigma, 0.0)
+        found += _compare(ranges, angles, sigma, 30.0, f"{settings}, scene {trial}", **settings)
+    assert found > 20
 
 
 def test_fast_matches_reference_on_simulated_scans() -> None:
