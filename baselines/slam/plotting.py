@@ -14,18 +14,24 @@ FloatArray = NDArray[np.float64]
 
 
 def line_extents(
-    lines: ArrayLike, grid: OccupancyGrid, tolerance: float = 0.1, occupied: float = 0.65
+    lines: ArrayLike,
+    grid: OccupancyGrid,
+    tolerance: float = 0.1,
+    occupied: float = 0.65,
+    max_gap: float = 0.3,
 ) -> FloatArray:
-    """End points of infinite map lines ``(alpha, r)``: the span of the occupied cells near each.
+    """End points of infinite map lines ``(alpha, r)``: the longest run of occupied cells along each.
 
-    The feature map's lines carry no end points; for a figure each is cut to the extent, along
-    its direction, of the grid's occupied cells within ``tolerance`` of it.
+    The feature map's lines carry no end points; for a figure each is cut to the longest run,
+    along its direction, of the grid's occupied cells within ``tolerance`` of it with no gap
+    longer than ``max_gap`` (a line also crosses the walls across it, a cell wide each).
 
     Args:
         lines: ``(n, 2)`` world lines ``(alpha, r)`` [rad, m].
         grid: The occupancy grid.
         tolerance: Largest distance of a supporting cell's centre from the line [m].
         occupied: Occupancy probability above which a cell supports a line.
+        max_gap: Largest gap within one run [m].
 
     Returns:
         ``(n, 2, 2)`` end points [m]; NaN for a line with no supporting cell.
@@ -38,8 +44,11 @@ def line_extents(
         n, d = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
         near = np.abs(pts @ n - r) < tolerance
         if near.any():
-            t = pts[near] @ d
-            out[i] = r * n + np.array([t.min(), t.max()])[:, None] * d
+            t = np.sort(pts[near] @ d)
+            cut = np.flatnonzero(np.diff(t) > max_gap)
+            starts, ends = np.r_[0, cut + 1], np.r_[cut, len(t) - 1]
+            k = int(np.argmax(t[ends] - t[starts]))
+            out[i] = r * n + np.array([t[starts[k]], t[ends[k]]])[:, None] * d
     return out
 
 
@@ -89,7 +98,7 @@ def plot_slam(
     fig, ax = plt.subplots(figsize=(size, size))
     prob = grid.probability
     if levels:
-        prob = np.where(prob > 0.65, 1.0, np.where(prob < 0.35, 0.0, 0.25))
+        prob = np.where(prob > 0.65, 1.0, np.where(prob < 0.35, 0.0, 0.4))
     ax.imshow(1.0 - prob, cmap="gray", origin="lower", extent=extent, vmin=0.0, vmax=1.0)
     if lines is not None:
         for seg in line_extents(lines, grid):
