@@ -155,17 +155,21 @@ def merge_groups(
     parent = np.arange(m)
     if m < 2:
         return parent
-    d2 = line_mahalanobis(mu[:, None, :], cov[:, None], mu[None, :, :], cov[None, :], model_sigma)
-    i_idx, j_idx = np.nonzero(np.triu(d2 < gate, k=1))
+    # Every pair i < j once, in row-major order.
+    i_all, j_all = np.triu_indices(m, k=1)
+    d2 = line_mahalanobis(mu[i_all], cov[i_all], mu[j_all], cov[j_all], model_sigma)
+    close = d2 < gate
+    i_idx, j_idx = i_all[close], j_all[close]
+    group = list(range(m))  # the group (lowest member) of each line
     if i_idx.size:
-        order = np.argsort(d2[i_idx, j_idx], kind="stable")
+        order = d2[close].argsort(kind="stable")
         qa, qr = model_sigma[0] ** 2, model_sigma[1] ** 2
         # Per group: (alpha, r), information matrix (a, b, c) = [[a, b], [b, c]], and end points.
         g_mu = [(float(p[0]), float(p[1])) for p in mu]
         g_cov = [(float(c[0, 0]), float(c[0, 1]), float(c[1, 1])) for c in cov]
         g_ends = [[(float(x), float(y)) for x, y in e] for e in ends.tolist()]
         for i, j in zip(i_idx[order].tolist(), j_idx[order].tolist(), strict=True):
-            a, b = int(parent[i]), int(parent[j])
+            a, b = group[i], group[j]
             if a == b:
                 continue
             (a1, r1), (a2, r2) = g_mu[a], g_mu[b]
@@ -192,7 +196,7 @@ def merge_groups(
                 if max(lo_a, lo_b) - min(hi_a, hi_b) > max_gap:
                     continue
             keep, gone = min(a, b), max(a, b)
-            parent[parent == gone] = keep
+            group = [keep if g == gone else g for g in group]
             g_mu[keep], g_cov[keep], g_ends[keep] = f_mu, (c11, c12, c22), both
-    _, labels = np.unique(parent, return_inverse=True)
-    return np.asarray(labels, dtype=np.intp)
+    rank = {g: k for k, g in enumerate(sorted(set(group)))}
+    return np.array([rank[g] for g in group], dtype=np.intp)
