@@ -422,7 +422,6 @@ class Reference:
     spread: FloatArray
     tree: cKDTree = field(repr=False)
     offset: FloatArray = field(init=False, repr=False)
-
     line_data: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:

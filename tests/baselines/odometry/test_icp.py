@@ -173,3 +173,39 @@ def test_too_few_pairs_fail_and_keep_the_guess() -> None:
     result = align(make_reference(a), far, (0.1, 0.0, 0.0))
     assert not result.ok
     np.testing.assert_allclose(result.increment, (0.1, 0.0, 0.0))
+
+
+def test_closed_form_eigenvalues_match_numpy() -> None:
+    """The degeneracy test's trigonometric eigenvalues against LAPACK, including near-degenerate matrices."""
+    from baselines.odometry.icp import _symmetric_3x3_extremes
+
+    rng = np.random.default_rng(3)
+    for k in range(200):
+        v, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        ev = np.sort(rng.uniform(0.0, 10.0, 3))
+        if k % 4 == 0:
+            ev[0] = 1e-9 * ev[2]  # a corridor: one direction unconstrained
+        h = (v * ev) @ v.T
+        lo, hi = _symmetric_3x3_extremes(h[0, 0], h[0, 1], h[0, 2], h[1, 1], h[1, 2], h[2, 2])
+        ref = np.linalg.eigvalsh(h)
+        assert lo == pytest.approx(ref[0], abs=1e-9 * ref[2])
+        assert hi == pytest.approx(ref[2], rel=1e-9)
+
+
+def test_moment_matrix_hessian_equals_the_jacobian_form() -> None:
+    """``Q^T (A^T W A) Q`` of the solver against ``J^T W J`` built per point by :func:`line_hessian`."""
+    from baselines.odometry.icp import _line_hessian_from_moments, _line_moments, _line_terms, line_hessian
+
+    ref = make_reference(cast(ROOM, START))
+    src = cast(ROOM, step(START, (0.05, 0.02, 0.03)))[::4]
+    idx = ref.tree.query(src)[1]
+    theta, tx, ty = 0.03, 0.05, 0.02
+    c, s = np.cos(theta), np.sin(theta)
+    res, w, m = _line_moments(_line_terms(ref, src, idx), (c, s, tx, ty), 10.0)
+    rp = src @ rotation_2d(theta).T
+    nrm = ref.normals[idx]
+    moved = rp + np.array([tx, ty])
+    np.testing.assert_allclose(res, np.einsum("ij,ij->i", nrm, moved - ref.points[idx]), atol=1e-12)
+    np.testing.assert_allclose(w, 1.0 / (1.0 + (res / 0.1) ** 2), rtol=1e-12)
+    expected = line_hessian(rp, nrm, w)
+    np.testing.assert_allclose(_line_hessian_from_moments(m, c, s), expected, rtol=1e-9, atol=1e-9)
