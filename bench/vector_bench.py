@@ -9,6 +9,8 @@ change of the machine's load falls on all of them alike:
 * ``vector_n{1,4,16,64}_steps_per_s``: :class:`uav_envs.vector.UavVectorEnv` of N vehicles
   (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``), vehicle steps per
   second, and ``vector_n*_speedup``, its ratio to the single environment;
+* ``vector_n16_loop_*``: the same 16 vehicles stepped one after the other without the shared
+  IMU work of :mod:`uav_envs.vector.lockstep` (what that sharing gains);
 * ``vector_2x16_steps_per_s`` / ``_speedup``: two processes of 16 vehicles at once, their vehicle
   steps added;
 * ``*_cpu_*``: the same divided by the process's CPU time (the cost, without the waiting for a
@@ -51,13 +53,15 @@ AMPLITUDE = 0.2
 class _Runner:
     """One configuration: a single environment (``n=0``) or a vector of ``n`` vehicles."""
 
-    def __init__(self, n: int, seed: int = 0) -> None:
+    def __init__(self, n: int, seed: int = 0, together: bool = True) -> None:
         self.n = n
         self.rng = np.random.default_rng(seed)
         if n == 0:
             self.env: Any = gymnasium.make(ENV_ID)
         else:
             self.env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+            # The reference without shared sensor work: each vehicle's own step, one after the other.
+            self.env.unwrapped._together = self.env.unwrapped._together and together
         self.env.reset(seed=seed)
         self.run(max(8, 2 * max(n, 1)))  # first-use costs
 
@@ -115,8 +119,9 @@ def two_process_rate(n: int = 16, seconds: float = 6.0) -> tuple[float, float]:
 
 
 def throughput(repeats: int = 3, sizes: tuple[int, ...] = SIZES) -> dict[str, float]:
-    """Median vehicle steps per second of the single environment and of each vector size."""
-    runners = {0: _Runner(0), **{n: _Runner(n) for n in sizes}}
+    """Median vehicle steps per second of the single environment and of each vector size, and of
+    16 vehicles stepped one after the other (``n16_loop``: no shared sensor work)."""
+    runners = {0: _Runner(0), **{n: _Runner(n) for n in sizes}, -16: _Runner(16, together=False)}
     wall: dict[int, list[float]] = {n: [] for n in runners}
     cpu: dict[int, list[float]] = {n: [] for n in runners}
     try:
@@ -137,6 +142,9 @@ def throughput(repeats: int = 3, sizes: tuple[int, ...] = SIZES) -> dict[str, fl
         out[f"vector_n{n}_speedup"] = statistics.median(wall[n]) / single
         out[f"vector_n{n}_cpu_steps_per_s"] = statistics.median(cpu[n])
         out[f"vector_n{n}_cpu_speedup"] = statistics.median(cpu[n]) / single_cpu
+    out["vector_n16_loop_steps_per_s"] = statistics.median(wall[-16])
+    out["vector_n16_loop_speedup"] = statistics.median(wall[-16]) / single
+    out["vector_n16_loop_cpu_speedup"] = statistics.median(cpu[-16]) / single_cpu
     return out
 
 
@@ -306,6 +314,56 @@ def profile(n: int = 16, steps: int = 40, top: int = 18) -> str:
     return buf.getvalue()
 
 
+def engine_costs(repeats: int = 5, n: int = 16, loops: int = 200) -> dict[str, float]:
+    """What PyBullet itself costs a vehicle's physics sub-step, the floor under any batching.
+
+    ``vector_engine_step_1_us``: ``stepSimulation`` of QuadHover's world with its one vehicle;
+    ``vector_engine_step_shared{n}_per_vehicle_us``: the same world with ``n`` vehicles (the
+    others spawned beside it, not colliding with each other), per vehicle: what one world shared
+    by the vehicles of a plan would cost; ``vector_engine_reads_us``: the reads and writes a
+    sub-step makes per vehicle (pose, velocity, force, torque, contact points).
+    """
+    env = gymnasium.make(ENV_ID).unwrapped
+    try:
+        env.reset(seed=0)
+        world, client, body = env.world, env.world.client, env.body
+
+        def timed(f: Callable[[], object]) -> float:
+            times = []
+            for _ in range(repeats):
+                t0 = time.process_time()
+                for _ in range(loops):
+                    f()
+                times.append((time.process_time() - t0) / loops)
+            return statistics.median(times)
+
+        def reads() -> None:
+            pos, _ = client.getBasePositionAndOrientation(body)
+            client.getBaseVelocity(body)
+            client.applyExternalForce(body, -1, (0.0, 0.0, 0.0), pos, client.WORLD_FRAME)
+            client.applyExternalTorque(body, -1, (0.0, 0.0, 0.0), client.WORLD_FRAME)
+            client.getContactPoints(bodyA=body)
+
+        one = timed(client.stepSimulation)
+        io_cost = timed(reads)
+        from uav_envs.world.scene import VEHICLE_GROUP
+
+        assert env._state is not None
+        # The others at the same start, in the vehicle group with a mask without it: they touch
+        # the map but not each other.
+        others = [world.add_vehicle(env.airframe, env._state.position) for _ in range(n - 1)]
+        for b in (body, *others):
+            client.setCollisionFilterGroupMask(b, -1, VEHICLE_GROUP, ~VEHICLE_GROUP & 0xFFFF)
+        shared = timed(client.stepSimulation) / n
+        return {
+            "vector_engine_step_1_us": 1e6 * one,
+            f"vector_engine_step_shared{n}_per_vehicle_us": 1e6 * shared,
+            "vector_engine_reads_us": 1e6 * io_cost,
+        }
+    finally:
+        env.close()
+
+
 def benchmarks(repeats: int = 3) -> dict[str, float]:
     """Every figure of the module docstring (steps per second, ratios, milliseconds).
 
@@ -318,6 +376,7 @@ def benchmarks(repeats: int = 3) -> dict[str, float]:
     out["vector_2x16_speedup"] = wall / out["vector_single_steps_per_s"]
     out["vector_2x16_cpu_steps_per_s"] = cpu
     out.update(scan_costs(max(3, repeats)))
+    out.update(engine_costs(max(3, repeats)))
     return out
 
 

@@ -1,7 +1,9 @@
 """The vector step's shared sensor work against the single environment's, to the bit.
 
 :func:`uav_envs.sensors.imu.sample_imus` is checked against each IMU's own ``sample`` (readings
-and the state it leaves: biases, attitude error, generator), and the vector environment against
+and the state it leaves: biases, attitude error, generator), :func:`uav_envs.sensors.laser.
+sample_lasers` (several worlds' swept scans in one Embree call) against each laser's own scan,
+and the vector environment against
 Gymnasium's ``SyncVectorEnv`` of single environments when the vehicles' episodes end at
 different steps, so that some vehicles step while others reset.
 """
@@ -16,10 +18,13 @@ import pytest
 
 import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
-from uav_envs.sensors.base import Mount, SensorContext
+from uav_envs.frames import euler_to_rotation
+from uav_envs.sensors.base import Mount, PoseTrack, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
+from uav_envs.sensors.laser import Laser, sample_lasers
 from uav_envs.state import VehicleState
 from uav_envs.vector.lockstep import can_step_together
+from uav_envs.world import World
 
 
 def _imus() -> list[Imu]:
@@ -94,3 +99,40 @@ def test_staggered_episodes_equal_sync_vector(env_id: str) -> None:
     finally:
         vec.close()
         ref.close()
+
+
+def _track(rng: np.random.Generator, t0: float) -> PoseTrack:
+    """Six sub-steps of a vehicle moving through the middle of the corner plan."""
+    times = t0 + np.arange(6) * 0.004
+    start = np.array([rng.uniform(1.0, 3.0), rng.uniform(1.0, 3.0), -1.0])
+    position = start + np.outer(np.arange(6), rng.normal(0.0, 0.01, 3))
+    rotation = np.stack([euler_to_rotation(0.02 * j, -0.01 * j, rng.uniform(-3, 3)) for j in range(6)])
+    return PoseTrack(times, position, rotation)
+
+
+def test_sample_lasers_equals_each_lasers_own_scan() -> None:
+    worlds = [World("corner"), World("corner"), World("corner"), World("lab_room")]
+    worlds[2].add_moving_box("door", (0.5, 0.5, 2.0), (4.0, 4.0, -1.0))  # cast alone
+    try:
+        rng = np.random.default_rng(3)
+        batched = [Laser("UTM-30LX") for _ in worlds]
+        single = [Laser("UTM-30LX") for _ in worlds]
+        for k, (a, b) in enumerate(zip(batched, single, strict=True)):
+            a.reset(np.random.default_rng(k))
+            b.reset(np.random.default_rng(k))
+        assert worlds[0].caster().scene_key == worlds[1].caster().scene_key != worlds[3].caster().scene_key
+        for step in range(3):
+            ctxs = []
+            for world in worlds:
+                track = _track(rng, 0.025 * step)
+                zero = np.zeros(3)
+                end = VehicleState(track.position[-1], zero, zero, zero, track.rotation[-1])
+                ctxs.append(SensorContext(float(track.t[0]), world, end, None, track))
+            expected = [laser.sample(ctx) for laser, ctx in zip(single, ctxs, strict=True)]
+            got = sample_lasers(batched, ctxs)
+            for k in range(len(worlds)):
+                assert got[k].tobytes() == expected[k].tobytes(), (step, k)
+                assert np.count_nonzero(got[k] > 0) > 100, (step, k)  # the scans see walls
+    finally:
+        for world in worlds:
+            world.close()

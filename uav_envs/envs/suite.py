@@ -59,12 +59,13 @@ class SensorSuite:
         self._queue: dict[str, deque[tuple[float, NDArray[Any], float]]] = {k: deque() for k in self.sensors}
         self._pending: dict[str, float] = {}
         self._track: list[tuple[float, Any]] = []
-        #: Keys of sensors without acquisition time whose due samples :meth:`substep` leaves to
-        #: the caller: it counts them on the sensor's grid and appends ``(key, context)`` to
-        #: :attr:`deferred`; the caller samples them in that order (several suites' at once),
-        #: hands each value to :meth:`complete`, and then calls :meth:`deliver`.
+        #: Keys of sensors whose due samples :meth:`substep` leaves to the caller: it counts
+        #: them on the sensor's grid and appends ``(key, context, observe_at)`` to
+        #: :attr:`deferred` (a sweep: when its last beam is in); the caller samples them in that
+        #: order (several suites' at once), hands each value to :meth:`complete`, and then calls
+        #: :meth:`deliver`.
         self.defer: frozenset[str] = frozenset()
-        self.deferred: list[tuple[str, SensorContext]] = []
+        self.deferred: list[tuple[str, SensorContext, float]] = []
 
     def reset(self, rng: np.random.Generator) -> None:
         """Give each sensor its own generator, drawn from ``rng`` in a fixed order."""
@@ -120,7 +121,7 @@ class SensorSuite:
             if sensor.acquisition_time > 0.0:
                 pending[key] = t
             elif key in self.defer:
-                self.deferred.append((key, SensorContext(t, world, state())))
+                self.deferred.append((key, SensorContext(t, world, state()), t + sensor.latency))
                 sensor.schedule(t)
             else:
                 sensor.update(SensorContext(t, world, state()))
@@ -138,8 +139,13 @@ class SensorSuite:
             # The sweep reads only the track; the context's state is its last pose (no rates).
             zero = np.zeros(3)
             end = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
-            sensor.update(SensorContext(t0, world, end, None, poses))
-            self._queue[key].append((t + sensor.latency, sensor.last, sensor.last_time))
+            ctx = SensorContext(t0, world, end, None, poses)
+            if key in self.defer and sensor.due(t0):
+                self.deferred.append((key, ctx, t + sensor.latency))
+                sensor.schedule(t0)
+            else:
+                sensor.update(ctx)
+                self._queue[key].append((t + sensor.latency, sensor.last, sensor.last_time))
             del pending[key]
         if pending:
             first = min(pending.values()) - _EPS
@@ -147,13 +153,14 @@ class SensorSuite:
         else:
             track.clear()
 
-    def complete(self, key: str, ctx: SensorContext, value: NDArray[Any]) -> None:
-        """Take the sample of a deferred ``(key, ctx)`` of :attr:`deferred`, sampled by the caller
-        as the sensor's :meth:`~uav_envs.sensors.base.Sensor.sample` would have (queued for its
-        latency, as :meth:`substep` queues the others)."""
+    def complete(self, key: str, ctx: SensorContext, observe_at: float, value: NDArray[Any]) -> None:
+        """Take the sample of a deferred ``(key, ctx, observe_at)`` of :attr:`deferred`, sampled
+        by the caller as the sensor's :meth:`~uav_envs.sensors.base.Sensor.sample` would have
+        (held, and queued to be observed at ``observe_at`` [s], as :meth:`substep` queues the
+        others)."""
         sensor = self.sensors[key]
         sensor.hold(ctx.t, value)
-        self._queue[key].append((ctx.t + sensor.latency, sensor.last, sensor.last_time))
+        self._queue[key].append((observe_at, sensor.last, sensor.last_time))
 
     def deliver(self, t: float) -> None:
         """Observe every sample whose latency has passed by ``t`` [s] (the latest of them)."""

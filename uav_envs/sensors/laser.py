@@ -623,6 +623,69 @@ class Laser(Sensor):
         return self.measure(self.true_ranges(ctx.world, ctx.state, ctx.t))
 
 
+def _cast_key(laser: Laser, ctx: SensorContext) -> tuple[Any, ...] | None:
+    """What swept scans must share to be cast in one call by :func:`sample_lasers` (the same
+    static scene, no moving boxes, the range); ``None``: sampled alone."""
+    world = ctx.world
+    if type(laser) is not Laser or laser.backend != "embree" or not laser.sweep:
+        return None
+    if ctx.track is None or len(ctx.track.t) < 2 or len(getattr(world, "moving", ())) > 0:
+        return None
+    scene = getattr(world.caster(laser.backend), "scene_key", None)
+    return None if scene is None else (scene, laser.spec.max_range)
+
+
+def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[NDArray[np.float32]]:
+    """:meth:`Laser.sample` of several lasers (one per vehicle), the swept scans of vehicles in
+    worlds with the same static scene (the same floor plan) cast in one Embree call.
+
+    Each result equals ``lasers[k].sample(contexts[k])`` to the bit: the rays of each scan are
+    built and measured by the laser itself, and the caster answers every ray on its own (the
+    ranges of the rays of several scans in one call are those of the scans alone; casters with
+    the same :attr:`~uav_envs.world.raycast.EmbreeCaster.scene_key` hold the same float32 mesh,
+    and none sees the vehicles). Worlds with moving
+    boxes, other backends and scans without a track are sampled one by one.
+
+    Args:
+        lasers: The lasers, each reset.
+        contexts: Their contexts, as many.
+
+    Returns:
+        The scans, ``float32`` of shape ``(n_beams,)`` each, in the order of ``lasers``.
+    """
+    if len(lasers) != len(contexts):
+        raise ValueError(f"sample_lasers: {len(lasers)} lasers for {len(contexts)} contexts")
+    out: list[NDArray[np.float32] | None] = [None] * len(lasers)
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for k, (laser, ctx) in enumerate(zip(lasers, contexts, strict=True)):
+        key = _cast_key(laser, ctx)
+        if key is None:
+            out[k] = laser.sample(ctx)
+        else:
+            groups.setdefault(key, []).append(k)
+    for members in groups.values():
+        rays = []
+        for k in members:
+            laser, ctx = lasers[k], contexts[k]
+            assert ctx.track is not None
+            laser._last_servo_angle = laser.servo_angle(ctx.t)
+            rays.append(laser.swept_rays(ctx.track, ctx.t))
+        first = lasers[members[0]]
+        caster = contexts[members[0]].world.caster(first.backend)
+        if len(members) == 1:
+            ranges = [caster.cast(rays[0][0], rays[0][1], first.spec.max_range)]
+        else:
+            cast = caster.cast(
+                np.concatenate([o for o, _ in rays]),
+                np.concatenate([d for _, d in rays]),
+                first.spec.max_range,
+            )
+            ranges = np.split(cast, np.cumsum([len(d) for _, d in rays])[:-1])
+        for k, r in zip(members, ranges, strict=True):
+            out[k] = lasers[k].measure(r)
+    return [v for v in out if v is not None]
+
+
 def airframe_laser(airframe: str, offset: float | None = None, **kwargs: Any) -> Laser:
     """The horizontal scanning laser an airframe carries (its
     :class:`~uav_envs.vehicles.equipment.Equipment`).

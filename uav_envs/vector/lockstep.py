@@ -18,14 +18,16 @@ It applies to environments with the physics-grid sensor timing that keep the bas
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from uav_envs.envs.base import Obs, UavEnv
+from uav_envs.sensors.base import Sensor, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
+from uav_envs.sensors.laser import Laser, sample_lasers
 from uav_envs.vehicles.base import validate_sticks
 from uav_envs.world.world import StepResult
 
@@ -42,8 +44,9 @@ def can_step_together(env: UavEnv) -> bool:
 
 
 def batched_keys(env: UavEnv) -> frozenset[str]:
-    """The sensor keys of ``env`` whose samples :func:`step_together` takes for all vehicles at once."""
-    return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) is Imu)
+    """The sensor keys of ``env`` whose samples :func:`step_together` takes for all vehicles at
+    once: the IMUs and the scanning lasers."""
+    return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) in _BATCHED)
 
 
 def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]) -> list[StepOutput]:
@@ -101,21 +104,29 @@ def _check_sticks(actions: Sequence[NDArray[np.float32]]) -> None:
 
 
 def _take_deferred(envs: Sequence[UavEnv]) -> None:
-    """Take every deferred sample, round by round: the ``j``-th of every vehicle in one call."""
+    """Take every deferred sample, round by round: the ``j``-th of every vehicle, each kind of
+    sensor in one call."""
     queues = [(env, env.suite.deferred) for env in envs if env.suite.deferred]
     j = 0
     while True:
         owners = [(env, *queue[j]) for env, queue in queues if len(queue) > j]
         if not owners:
             break
-        imus: list[Imu] = []
-        for env, key, _ in owners:
-            sensor = env.suite.sensors[key]
-            assert isinstance(sensor, Imu)
-            imus.append(sensor)
-        values = sample_imus(imus, [ctx for _, _, ctx in owners])
-        for (env, key, ctx), value in zip(owners, values, strict=True):
-            env.suite.complete(key, ctx, value)
+        for kind, sample in _BATCHED.items():
+            mine = [o for o in owners if type(o[0].suite.sensors[o[1]]) is kind]
+            if not mine:
+                continue
+            sensors = [env.suite.sensors[key] for env, key, _, _ in mine]
+            values = sample(sensors, [ctx for _, _, ctx, _ in mine])
+            for (env, key, ctx, observe_at), value in zip(mine, values, strict=True):
+                env.suite.complete(key, ctx, observe_at, value)
         j += 1
     for _, queue in queues:
         queue.clear()
+
+
+#: The sensor classes whose samples are taken for several vehicles at once, and how.
+_BATCHED: dict[type[Sensor], Callable[[Any, list[SensorContext]], list[NDArray[np.float32]]]] = {
+    Imu: sample_imus,
+    Laser: sample_lasers,
+}

@@ -29,6 +29,7 @@ within 1 mm (``tests/world``).
 
 from __future__ import annotations
 
+import hashlib
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
@@ -256,10 +257,14 @@ class EmbreeCaster(RayCaster):
         # Robust mode makes the ray-triangle test watertight at shared edges.
         self._scene = rtcore_scene.EmbreeScene(robust=True)
         self._empty = len(triangles) == 0
+        vertices32, triangles32 = vertices.astype(np.float32), triangles.astype(np.int32)
         if not self._empty:
-            mesh_construction.TriangleMesh(
-                self._scene, vertices.astype(np.float32), triangles.astype(np.int32)
-            )
+            mesh_construction.TriangleMesh(self._scene, vertices32, triangles32)
+        #: A digest of the static scene (the float32 mesh and the frame origin): casters with the
+        #: same key answer every ray alike, so one of them can cast the rays of all.
+        self.scene_key: bytes = hashlib.sha256(
+            vertices32.tobytes() + triangles32.tobytes() + self.frame_origin.tobytes()
+        ).digest()
         self.moving = moving
         # Preallocated float32 buffers per ray count (a vehicle may carry lasers of different
         # sizes): origins, a shared-origin view, directions in both layouts, and the ray lengths
