@@ -25,7 +25,8 @@ new sample of its sensor, and scored against ``info["state"]``:
 * visual odometry method 2 (:class:`~baselines.odometry.visual.DownwardVisualOdometry` with the
   optical flow and the barometer's height (6.22)) and method 1
   (:class:`~baselines.odometry.visual.ForwardVisualOdometry`, the beams of both scanners), their
-  velocities integrated over each frame pair (a pair without an estimate keeps the last one);
+  velocities integrated over each frame pair (a pair without an estimate keeps the last one;
+  method 1 also with a plain speed gate, estimates over 1.5 m/s counted as none);
 * the NED Kalman filter with method 2: the estimator of ``quadrotor-hover-vo``
   (:class:`baselines.agents.visual_hover.VisualHoverAgent`, run on every step, its sticks unused);
 * FastSLAM (:class:`baselines.slam.fastslam.FastSlam` on
@@ -366,8 +367,15 @@ def run_method2(rec: Recording, start: int = 0) -> Track:
     return tr
 
 
-def run_method1(rec: Recording, start: int = 0) -> Track:
-    """Flow + method 1 on every new frame with the beams of both scanners; velocities integrated."""
+def run_method1(rec: Recording, start: int = 0, max_speed: float = math.inf) -> Track:
+    """Flow + method 1 on every new frame with the beams of both scanners; velocities integrated.
+
+    Args:
+        rec: The flight.
+        start: First step.
+        max_speed: Estimates faster than this [m/s] are treated as no estimate (the last one is
+            kept), the plainest gate a filter would apply.
+    """
     tracker = OpticalFlowTracker()
     vo = ForwardVisualOdometry()
     geos = [(key, g) for key, g in rec.geometry.items()]
@@ -392,14 +400,15 @@ def run_method1(rec: Recording, start: int = 0) -> Track:
         ns = time.process_time_ns() - t0
         if est is not None:
             tr.cost_ns.append(ns)
-            if est.valid:
+            if est.valid and float(np.linalg.norm(est.velocity_ned)) <= max_speed:
                 v_last = est.velocity_ned
             else:
                 invalid += 1
             pos = _integrate(tr, k, pos, v_last, m.dt, float(euler[2]))
         prev = euler
     n = len(tr.cost_ns)
-    tr.note = f"{n - invalid} of {n} pairs scaled" if n else ""
+    gate = f" and under {max_speed:g} m/s" if math.isfinite(max_speed) else ""
+    tr.note = f"{n - invalid} of {n} pairs scaled{gate}" if n else ""
     return tr
 
 
@@ -612,6 +621,7 @@ def main(argv: list[str] | None = None) -> int:
     start = int(corridor.agents["start_step"])
     for name, fn in [
         ("VO method 1 (forward)", run_method1),
+        ("VO method 1, speed gate 1.5 m/s", lambda r, s: run_method1(r, s, max_speed=1.5)),
         ("ICP laser odometry", run_icp),
     ]:
         rows.append(score_track(name, corridor, fn(corridor, start), start))
