@@ -15,10 +15,12 @@ change of the machine's load falls on all of them alike:
   steps added;
 * ``*_cpu_*``: the same divided by the process's CPU time (the cost, without the waiting for a
   core on a shared machine);
-* ``vector_scan_single_ms``: one 1081-beam UTM-30LX scan cast by the Embree caster in one call,
+* ``vector_scan_single_ms``: one 1081-beam UTM-30LX scan cast by the Embree caster in one call
+  (CPU time, as the figures below),
   ``vector_scan_batched16_per_scan_ms``: 16 such scans from 16 origins in one call, per scan
   (the results are checked to equal the single casts to the bit), and
-  ``vector_scan_raytestbatch_ms``: PyBullet's ``rayTestBatch`` of one scan.
+  ``vector_scan_raytestbatch_ms``: PyBullet's ``rayTestBatch`` of one scan;
+* ``vector_engine_*`` [us, CPU]: PyBullet's own cost of a physics sub-step (:func:`engine_costs`).
 
 ``python -m bench.vector_bench --profile`` also prints where a vector step of 16 vehicles spends
 its time (cProfile, the entries with the most own time).
@@ -182,10 +184,10 @@ def scan_costs(repeats: int = 7, n: int = 16) -> dict[str, float]:
         def timed(f: Callable[[], object], loops: int) -> float:
             times = []
             for _ in range(repeats):
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 for _ in range(loops):
                     f()
-                times.append((time.perf_counter() - t0) / loops)
+                times.append((time.process_time() - t0) / loops)
             return statistics.median(times)
 
         o0, d0 = rays[0]
@@ -204,7 +206,9 @@ def scan_costs(repeats: int = 7, n: int = 16) -> dict[str, float]:
 
 #: Where a vector step's time goes: ``component -> ((path suffix, function), ...)`` whose
 #: cumulative times are added (none of them calls another of the same component). Entries marked
-#: by a leading ``-`` are subtracted (their time belongs to another component).
+#: by a leading ``-`` are subtracted (their time belongs to another component). The IMU's entry
+#: assumes what QuadHover has: IMUs that are all sampled together (``sample_imus`` then calls no
+#: ``Imu.sample``).
 COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "PyBullet: stepSimulation, state reads, force application": (
         ("uav_envs/world/world.py", "step"),
@@ -225,7 +229,7 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     ),
     "IMU (true values, noise, attitude; batched across vehicles)": (
         ("uav_envs/sensors/imu.py", "sample"),
-        ("uav_envs/vector/lockstep.py", "_take_deferred"),
+        ("uav_envs/sensors/imu.py", "sample_imus"),
     ),
     "barometer": (("uav_envs/sensors/barometer.py", "sample"),),
     "laser: swept ray build": (("uav_envs/sensors/laser.py", "swept_rays"),),
@@ -236,7 +240,9 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "sensor scheduling (due, queues, delivery)": (
         ("uav_envs/envs/suite.py", "substep"),
         ("uav_envs/envs/suite.py", "deliver"),
+        ("uav_envs/vector/lockstep.py", "_take_deferred"),
         ("-uav_envs/state.py", "read_state"),
+        ("-uav_envs/sensors/imu.py", "sample_imus"),
         ("-uav_envs/sensors/imu.py", "sample"),
         ("-uav_envs/sensors/barometer.py", "sample"),
         ("-uav_envs/sensors/laser.py", "swept_rays"),

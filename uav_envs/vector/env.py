@@ -27,9 +27,10 @@ step's action and returning the first observation with reward 0 and both flags `
 
 What is shared across the vehicles: the vector's own loop (one time limit, one action check, the
 observation and ``info`` assembled with one ``numpy`` call per entry, no wrapper chain per
-vehicle) and the IMU samples, taken for all vehicles at once with the same floats
-(:mod:`uav_envs.vector.lockstep`). The physics, the other sensors and the task still run per
-vehicle, with the single environment's code, which is what keeps the numbers identical.
+vehicle), the IMU samples (taken for all vehicles at once with the same floats) and the laser
+casts (the vehicles' swept scans on one static scene in one Embree call), see
+:mod:`uav_envs.vector.lockstep`. The physics, the barometer and the task still run per vehicle,
+with the single environment's code, which is what keeps the numbers identical.
 """
 
 from __future__ import annotations
@@ -135,7 +136,7 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
         self._started = np.zeros(self.num_envs, dtype=np.bool_)
         self.env_infos: tuple[dict[str, Any], ...] = ()
-        # The vehicles' steps with their IMU samples taken together (uav_envs.vector.lockstep),
+        # The vehicles' steps with their IMU and laser samples taken together (vector.lockstep),
         # where that gives the single environment's numbers (base-class step, physics timing).
         self._together = all(can_step_together(env) for env in self.envs)
 

@@ -2,15 +2,17 @@
 
 :func:`step_together` is :meth:`uav_envs.envs.base.UavEnv.step` of several environments at
 once. Each vehicle keeps its own PyBullet world, airframe, sensors and generators and runs its
-physics sub-steps as the single environment does (one world after the other: interleaving the
-worlds sub-step by sub-step was measured slower, PyBullet's per-world data then falling out of
-the caches). The IMU samples due during the sub-steps are only counted on their sensors' grids
-there, with the state of their sub-step kept, and taken afterwards: the ``j``-th sample of every
-vehicle in one :func:`uav_envs.sensors.imu.sample_imus` call (stacked ``numpy`` calls instead
-of one chain per vehicle), the ``j + 1``-th after it, each IMU's samples in their own order.
-Nothing in the physics or the other sensors reads an IMU, so every vehicle's numbers are those
-of its own ``step``, to the bit; only the order of work *across* vehicles changes, and they
-share nothing.
+physics sub-steps as the single environment does, one world after the other (the worlds share
+no physics, so interleaving them sub-step by sub-step would share no work). The samples of the
+IMUs and of the swept lasers due during the sub-steps are only counted on their sensors' grids
+there, with their context kept (the sub-step's state; a sweep's pose track), and taken
+afterwards: the ``j``-th sample of every vehicle in one call per kind of sensor
+(:func:`uav_envs.sensors.imu.sample_imus`: stacked ``numpy`` calls instead of one chain per
+vehicle; :func:`uav_envs.sensors.laser.sample_lasers`: the scans of vehicles on the same static
+scene in one Embree call), the ``j + 1``-th after it, each sensor's samples in their own order.
+Nothing in the physics or the other sensors reads these sensors, so every vehicle's numbers are
+those of its own ``step``, to the bit; only the order of work *across* vehicles changes, and
+they share nothing.
 
 It applies to environments with the physics-grid sensor timing that keep the base class's
 ``step`` (:func:`can_step_together`); the vector environment steps the others one by one.
