@@ -20,7 +20,15 @@ and the barometer:
   towards itself (a low-pass, as :class:`~baselines.estimation.wall_state.WallStateEstimator`
   does with its wall directions).
 - **Roll and pitch** as the IMU reports them; for a complementary-filter unit (the coaxial's
-  ArduIMU) re-filtered by :class:`~baselines.estimation.tilt.TiltFilter`.
+  ArduIMU) re-filtered by :class:`~baselines.estimation.tilt.TiltFilter` and corrected through the
+  thrust direction (:data:`AHRS_CONFIG`: the horizontal filter takes the thrust-only acceleration,
+  and its acceleration bias over the thrust is the unit's tilt error, as in
+  :class:`~baselines.estimation.wall_state.WallStateEstimator`).
+
+**Where it fails.** The coaxial's URG-04LX sees 4 m: in the larger rooms and along corridors of
+the generated plans whole seconds pass without a corner or two crossing walls in range, the
+estimate runs on the IMU, and once it is off by more than the localizer's gates (0.3 m for a wall,
+0.5 m for a corner) the scans no longer pair and it does not recover (no relocalization).
 
 The start is the mission's start point (the plan's first start, where the Navigate tasks put the
 vehicle at rest, 1 m up); the heading the IMU's, since the tasks draw it at random. Nothing reads
@@ -57,7 +65,7 @@ from baselines.localization.planar import (
     PlanarLocalizerConfig,
     known_map_from_plan,
 )
-from uav_envs.frames import FloatArray
+from uav_envs.frames import GRAVITY, FloatArray
 
 #: The mission of a sensor-only episode: the floor plan, the goal point and the start point, NED [m].
 SensorMission = Callable[[], tuple[Any, FloatArray, FloatArray]]
@@ -91,6 +99,13 @@ class MapEstimatorConfig:
         tilt_time_constant: Time constant of the tilt filter's pull to the IMU's attitude once
             warmed up [s] (where the tilt filter runs).
         tilt_warmup: Its warm-up at the start, during which it follows the IMU closely [s].
+        thrust_tilt: Drive the horizontal filter with the thrust-only acceleration
+            ``R (0, 0, f_z) + g e_3`` and correct the roll and pitch by the acceleration bias over
+            the thrust (as :class:`~baselines.estimation.wall_state.WallStateEstimator` does for
+            the coaxial helicopter: near hover its horizontal acceleration is its tilt times its
+            thrust, so a bias the fixes reveal is a tilt error of the AHRS). Needs ``bias_sigma``.
+        max_tilt_correction: Bound on each tilt correction [rad].
+        tilt_bias_time_constant: ``bias_time_constant`` of the tilt filter [s].
         localizer: Settings of the localizer; its mount and range are replaced by the laser's.
     """
 
@@ -106,8 +121,11 @@ class MapEstimatorConfig:
     heading_gate: float = math.radians(10.0)
     scan_interval: float = 0.0
     imu_acceleration: bool = True
-    tilt_time_constant: float = 8.0
-    tilt_warmup: float = 0.5
+    tilt_time_constant: float = 2.0
+    tilt_warmup: float = 0.0
+    thrust_tilt: bool = False
+    max_tilt_correction: float = 0.1
+    tilt_bias_time_constant: float = 2.0
     localizer: PlanarLocalizerConfig = field(default_factory=PlanarLocalizerConfig)
 
     def __post_init__(self) -> None:
@@ -128,6 +146,20 @@ class MapEstimatorConfig:
             raise AgentError(f"MapEstimatorConfig.relock_after must be >= 1, got {self.relock_after!r}")
         if not (math.isfinite(self.scan_interval) and self.scan_interval >= 0.0):
             raise AgentError(f"MapEstimatorConfig.scan_interval must be >= 0, got {self.scan_interval!r}")
+
+
+#: The settings for a hobby AHRS (the coaxial's ArduIMU, a complementary filter that leans its tilt
+#: towards the level in accelerating flight, section 3.6): the thrust-tilt correction with a slow
+#: bias, as the coaxial's wall follower (``bias_sigma`` 0.1, 0.06 rad bound). Measured on
+#: ``CoaxialNavigate-v0`` seeds 9, 5, 0 with the UTM-30LX: the unit's own tilt (8 s pull, no
+#: correction) kept the estimate within 0.10 m but all three flights hit a wall (the inner loop holds
+#: the leaning angle); with these settings two of three reached the goal.
+AHRS_CONFIG = MapEstimatorConfig(
+    accel_sigma=1.0,
+    bias_sigma=0.1,
+    thrust_tilt=True,
+    max_tilt_correction=0.06,
+)
 
 
 @dataclass
@@ -234,6 +266,7 @@ class MapStateEstimator:
                 self.dt,
                 time_constant=2.0 if c.tilt_warmup > 0.0 else c.tilt_time_constant,
                 warmup=c.tilt_warmup,
+                bias_time_constant=c.tilt_bias_time_constant,
                 slow_time_constant=c.tilt_time_constant if c.tilt_warmup > 0.0 else None,
             )
             if tilt_filter
@@ -295,6 +328,8 @@ class MapStateEstimator:
         kf = self.filter
         if self.started:
             acc = ned_acceleration(f, [roll, pitch, yaw])
+            if c.thrust_tilt:
+                acc[:2] = ned_acceleration([0.0, 0.0, f[2]], [roll, pitch, yaw])[:2]
             if not c.imu_acceleration:
                 acc[:2] = 0.0
             kf.predict(acc, self.dt)
@@ -310,6 +345,13 @@ class MapStateEstimator:
                 yaw = wrap_angle(float(att[2]) + self.yaw_offset)
         self.status.longest_inertial_s = max(self.status.longest_inertial_s, self.status.inertial_s)
         x = kf.x
+        if c.thrust_tilt and kf.dim == 9:
+            # NED bias b (true acceleration = input - b) into the heading frame, over the thrust.
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            b_x, b_y = cy * x[6] + sy * x[7], -sy * x[6] + cy * x[7]
+            thrust = max(-float(f[2]), 0.5 * GRAVITY)
+            corr = np.clip([-b_y / thrust, b_x / thrust], -c.max_tilt_correction, c.max_tilt_correction)
+            roll, pitch = roll + float(corr[0]), pitch + float(corr[1])
         return MapEstimate(
             position=x[0:3].copy(),
             velocity=x[3:6].copy(),
@@ -378,7 +420,8 @@ def map_estimator(env: Any, config: MapEstimatorConfig | None = None) -> MapStat
     Reads only the mission and the equipment (:mod:`baselines.agents.envinfo`): the plan (after
     the environment's ``reset``, as the Navigate tasks draw a new one), its first start point, the
     laser's geometry, the barometer's floor pressure and whether the IMU is a complementary filter
-    (the tilt filter then runs). The known map is taken at the scan height of the start.
+    (the tilt filter then runs, with :data:`AHRS_CONFIG` unless ``config`` is given). The known map
+    is taken at the scan height of the start.
 
     Raises:
         AgentError: If the environment lacks a plan with a start, a laser or a barometer.
@@ -399,7 +442,7 @@ def map_estimator(env: Any, config: MapEstimatorConfig | None = None) -> MapStat
         known_map_from_plan(plan, scan_height(-float(start[2]), laser)),
         envinfo.baro_p0(env),
         tilt,
-        config,
+        config if config is not None else (AHRS_CONFIG if tilt else MapEstimatorConfig()),
     )
     est.reset(start)
     return est
@@ -422,7 +465,8 @@ class SensorNavigateAgent(NavigateAgent):
         p0: Barometer floor pressure [Pa].
         tilt_filter: Re-filter the IMU's roll and pitch (a complementary-filter IMU, the ArduIMU).
         config: Planner and reference settings.
-        estimator: Estimator settings.
+        estimator: Estimator settings (default :data:`AHRS_CONFIG` with ``tilt_filter``, else
+            :class:`MapEstimatorConfig`'s).
         controller: Stick controller (default the thesis's of the airframe).
 
     Attributes:
@@ -449,7 +493,9 @@ class SensorNavigateAgent(NavigateAgent):
         self.laser = laser
         self.p0 = float(p0)
         self.tilt_filter = bool(tilt_filter)
-        self.estimator_config = estimator if estimator is not None else MapEstimatorConfig()
+        if estimator is None:
+            estimator = AHRS_CONFIG if tilt_filter else MapEstimatorConfig()
+        self.estimator_config = estimator
         self.estimator: MapStateEstimator | None = None
         self.last_estimate: MapEstimate | None = None
         self.diagnostics: dict[str, float] = MapFixStatus().as_dict()
@@ -499,6 +545,7 @@ class SensorNavigateAgent(NavigateAgent):
 
 
 __all__ = [
+    "AHRS_CONFIG",
     "MapEstimate",
     "MapEstimatorConfig",
     "MapFixStatus",
