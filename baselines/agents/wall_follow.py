@@ -19,6 +19,13 @@ Guidance, each scan, in the level heading frame (x forward, y right):
   ``t`` being ``n`` turned towards the direction of travel;
 - the heading follows the direction of travel.
 
+Steps in the followed wall (a cabinet standing 0.5 m out of it, a window's far jamb, a protruding
+corner) are met only when the vehicle is beside them, and the outer loop (4.63, about 0.76 rad/s)
+then lags the step: in the warehouse fixture (``tests/baselines/plans/warehouse_l.yaml``, seed 0)
+the coaxial comes within 1.14 m of the cabinet's corner and swings 0.26 m wide past its end,
+measured against the cabinet front. ``lookahead`` meets the steps earlier but costs more in the
+packaged hall, so it is off.
+
 Velocity, needed by the controllers, comes from the chapter-6 Kalman filter
 (:class:`~baselines.estimation.kalman.NedKalmanFilter`, (6.23)-(6.31)) driven by the IMU acceleration
 and updated by laser odometry: each scan registered against a keyframe by the chapter-6 ICP
@@ -134,10 +141,13 @@ class WallFollowAgent(Agent):
         ramp_time: Time over which the speed reference ramps up to ``speed`` [s].
         slow_distance: The speed reference falls linearly to 30 % as a wall straight ahead comes
             within ``distance + slow_distance`` [m].
-        slow_error: The speed reference also falls, linearly to 40 %, as the distance error
-            ``|d - distance|`` grows from 0.1 m to ``0.1 + slow_error`` [m] (a step in the wall:
-            a cabinet front, the end of a window, a protruding corner), so that the outer loop
-            catches up before the vehicle is carried past; ``0`` disables it.
+        lookahead: Take the nearest structure from a point this far ahead of the vehicle at the
+            set speed (in proportion below it) [m], so that a step in the followed wall (a
+            cabinet front, a window's far jamb, a protruding corner) is met earlier. Off by
+            default: 0.4 m took the largest error beside the warehouse fixture's cabinet from
+            0.26 to 0.15 m (coaxial, seed 0) and 0.24 to 0.21 m (quadrotor, seed 1), but made
+            the packaged hall worse (seeds 0-4, 60 s: wall RMS mean 0.039 -> 0.054 m coaxial,
+            0.035 -> 0.068 m quadrotor, whose largest error grew to 0.59 m).
         thrust_tilt: Estimate the AHRS's roll and pitch error as an acceleration bias and
             correct the angles by it (see the module docstring); ``None``: with ``tilt_filter``.
         max_tilt_correction: Bound on that correction [rad].
@@ -161,7 +171,7 @@ class WallFollowAgent(Agent):
         hold_time: float = 0.0,
         ramp_time: float = 2.0,
         slow_distance: float = 1.5,
-        slow_error: float = 0.0,
+        lookahead: float = 0.0,
         thrust_tilt: bool | None = None,
         max_tilt_correction: float = 0.06,
     ) -> None:
@@ -185,9 +195,9 @@ class WallFollowAgent(Agent):
         self.hold_time = float(hold_time)
         self.ramp_time = float(ramp_time)
         self.slow_distance = float(slow_distance)
-        if slow_error < 0.0:
-            raise AgentError(f"slow_error must be >= 0 [m], got {slow_error}")
-        self.slow_error = float(slow_error)
+        if lookahead < 0.0:
+            raise AgentError(f"lookahead must be >= 0 [m], got {lookahead}")
+        self.lookahead = float(lookahead)
         self.tilt = TiltFilter(dt) if tilt_filter else None
         self.planner: Any = None
         if use_planner:
@@ -239,7 +249,12 @@ class WallFollowAgent(Agent):
         self.key_position = np.zeros(2)
         self.key_time = 0.0
         self.rejections = 0
+        #: Laser-odometry counters of the episode: scans fused (all or some directions), of
+        #: which degenerate (only the direction across fused), gated out, and failed matches.
         self.degenerate_scans = 0
+        self.fused_scans = 0
+        self.gated_scans = 0
+        self.failed_matches = 0
         self.t = 0.0
         self.t0: float | None = None
         self.reference = (np.zeros(2), np.zeros(2), 0.0)
@@ -257,7 +272,9 @@ class WallFollowAgent(Agent):
             ``(p_r (2,), v_r (2,), dpsi)`` in the heading frame [m, m/s, rad].
         """
         sign = -1.0 if self.side == "left" else 1.0
-        found = nearest_structure(points, self.side)
+        # The structure as seen from the look-ahead point (the vehicle once the speed is up).
+        lead = self.lookahead * (self._speed_now() / self.speed if self.speed > 0.0 else 0.0)
+        found = nearest_structure(points - np.array([lead, 0.0]), self.side)
         travel: FloatArray | None = None
         if self.planner is not None:
             cmd = self.planner.plan(ranges, self.body_angles, 0.0)
@@ -281,9 +298,6 @@ class WallFollowAgent(Agent):
         if len(ahead):
             gap = float(np.min(ahead[:, 0])) - self.distance
             slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
-        if self.slow_error > 0.0 and d <= self.distance + 1.0:
-            excess = max(0.0, abs(d - self.distance) - 0.1) / self.slow_error
-            slow = min(slow, max(0.4, 1.0 - 0.6 * excess))
         # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
         # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
         near = Line(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
@@ -369,6 +383,16 @@ class WallFollowAgent(Agent):
             dpsi,
         )
 
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        """The laser odometry's counters of the episode (``uav-evaluate`` reports them as ``agent_*``)."""
+        return {
+            "odometry_fused_scans": self.fused_scans,
+            "odometry_degenerate_scans": self.degenerate_scans,
+            "odometry_gated_scans": self.gated_scans,
+            "odometry_failed_matches": self.failed_matches,
+        }
+
     def _turn_bias(self, d_yaw: float) -> None:
         """Turn the acceleration-bias state (odometry frame) with the heading by ``d_yaw`` [rad].
 
@@ -414,6 +438,7 @@ class WallFollowAgent(Agent):
         previous = self.icp.pose.copy()
         found = self.icp.register_frame(points, initial_guess=relative(previous, predicted))
         if not found.ok:
+            self.failed_matches += 1
             self._new_key(points)
             return
         # Icp reports the increment from the previous scan; its information and degenerate
@@ -472,6 +497,7 @@ class WallFollowAgent(Agent):
         nis = float(nu @ np.linalg.solve(s, nu))
         if nis > chi2.ppf(_GATE_PROBABILITY, len(rows)) and self.rejections < 3:  # a mismatch
             self.rejections += 1
+            self.gated_scans += 1
             return
         if self.rejections >= 3:  # the filter has lost the scene: trust the match again
             p = self.kf.P
@@ -479,6 +505,7 @@ class WallFollowAgent(Agent):
             self.kf.P = p
         self.rejections = 0
         self.kf.update_projection(d, z, r)
+        self.fused_scans += 1
 
     def _new_key(self, points: FloatArray) -> None:
         self.key_points = points

@@ -79,7 +79,8 @@ def test_beside_a_single_wall_only_the_distance_to_it_is_fused(agent: WallFollow
     p[0, 0] = p[1, 1] = 0.04
     agent.kf.P = p
     agent._odometry(_wall(-1.45))  # the wall is 0.05 m farther: the vehicle moved 0.05 m right
-    assert agent.degenerate_scans == 1
+    assert agent.diagnostics["odometry_degenerate_scans"] == 1
+    assert agent.diagnostics["odometry_fused_scans"] == 1
     assert agent.kf.position[0] == pytest.approx(0.3, abs=1e-6)  # along the wall: the prediction
     assert agent.kf.position[1] == pytest.approx(0.05, abs=0.01)  # across: the scan (P >> R)
 
@@ -96,7 +97,8 @@ def test_in_a_room_both_directions_are_fused(agent: WallFollowAgent) -> None:
     p = agent.kf.P
     p[0, 0] = p[1, 1] = 0.04
     agent.kf.P = p
-    moved = np.vstack([_wall(-1.45), ahead - [0.2, 0.0]]) - [0.0, 0.0]
+    moved = np.vstack([_wall(-1.45), ahead - [0.2, 0.0]])
     agent._odometry(moved)
-    assert agent.degenerate_scans == 0
+    assert agent.diagnostics["odometry_degenerate_scans"] == 0
+    assert agent.diagnostics["odometry_fused_scans"] == 1
     assert agent.kf.position[:2] == pytest.approx([0.2, 0.05], abs=0.01)
