@@ -119,6 +119,24 @@ def test_release_on_request_drops_straight_down_and_reports_the_drop_error() -> 
     env.close()
 
 
+def test_same_seed_same_release_and_fall() -> None:
+    # The payload's fall is part of the trajectory that a seed fixes.
+    runs = []
+    for _ in range(2):
+        env = _hover_env(9.9, -2.0, payload_release="action")
+        env.reset(seed=11)
+        rng = np.random.default_rng(0)
+        trace = []
+        for k in range(40):
+            if k == 5:
+                env.unwrapped.release_payload()  # type: ignore[attr-defined]
+            _, r, _, _, info = env.step((0.2 * rng.uniform(-1, 1, 4)).astype(np.float32))
+            trace.append((r, *info["state"]["position"], *info["payload_position"]))
+        runs.append(np.array(trace))
+        env.close()
+    assert np.array_equal(runs[0], runs[1])
+
+
 def test_automatic_release_waits_for_the_last_waypoint() -> None:
     # Hovering right above the target does not release before the mission path is flown.
     env = _hover_env(10.0, -2.0)
