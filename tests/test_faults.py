@@ -292,8 +292,14 @@ def test_env_checker_passes_with_every_fault() -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("env_id", [k for k in gymnasium.registry if k.startswith("uav_envs/")])
 def test_env_checker_passes_for_every_environment(env_id: str) -> None:
-    faults = [*_all_faults(), CameraBlackout(0.0, 0.2)]
-    _check(SensorFaults(gymnasium.make(env_id, camera="down"), faults))
+    # The camera fault on the small hover plans only: rendering the large Navigate and mission plans
+    # at every checker step takes minutes and checks nothing more.
+    if "Hover" in env_id:
+        _check(
+            SensorFaults(gymnasium.make(env_id, camera="down"), [*_all_faults(), CameraBlackout(0.0, 0.2)])
+        )
+    else:
+        _check(SensorFaults(gymnasium.make(env_id), _all_faults()))
 
 
 def test_faults_reach_the_sensor_agents() -> None:
