@@ -33,6 +33,7 @@ SUITES = (
     "bench.icp_bench",
     "bench.wrappers_bench",
     "bench.localization_bench",
+    "bench.ray_bench",
 )
 
 
