@@ -9,6 +9,11 @@ extraction, heading (9.1)-(9.3), association (9.4)-(9.5), increment (9.6)-(9.7))
 the ``..._cpu_ms`` figures are the same in the calling thread's CPU time (``time.thread_time``),
 which the waiting on a loaded machine does not inflate.
 
+``localization_fast_update_ms`` and ``localization_fast_features_ms`` (and ``..._cpu_ms``): the
+same with ``PlanarLocalizerConfig(extraction="fast")``
+(:func:`baselines.features.fast.extract_lines_fast`),
+timed in the same run; ``localization_exact_per_fast`` is the ratio of the two updates' CPU times.
+
 Same-run reference: ``localization_ref_kdtree_ms``, one ``scipy.spatial.cKDTree`` build over the
 points of one of these scans and a query of all of them, timed the same way, and
 ``localization_update_per_kdtree`` the ratio of the update's CPU time to its CPU time.
@@ -22,6 +27,7 @@ Run on its own with ``python -m bench.localization_bench`` or through ``uav-benc
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 from collections.abc import Callable
@@ -85,15 +91,16 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         env.close()
     angles = geometry.angles
     loc = PlanarLocalizer(known, config)
+    fast = PlanarLocalizer(known, dataclasses.replace(config, extraction="fast"))
 
-    def update(ranges: np.ndarray, pose: np.ndarray) -> Callable[[], object]:
+    def update(ranges: np.ndarray, pose: np.ndarray, loc: PlanarLocalizer = loc) -> Callable[[], object]:
         def call() -> object:
             loc.reset(pose)
             return loc.update(ranges, angles)
 
         return call
 
-    def features(ranges: np.ndarray) -> Callable[[], object]:
+    def features(ranges: np.ndarray, loc: PlanarLocalizer = loc) -> Callable[[], object]:
         return lambda: loc.features(ranges, angles)
 
     def match(ranges: np.ndarray, pose: np.ndarray) -> Callable[[], object]:
@@ -114,6 +121,8 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
     update_wall, update_cpu = _median_ms([update(r, p) for r, p in scans], repeats)
     features_wall, features_cpu = _median_ms([features(r) for r, _ in scans], repeats)
     match_wall, match_cpu = _median_ms([match(r, p) for r, p in scans], repeats)
+    fast_wall, fast_cpu = _median_ms([update(r, p, fast) for r, p in scans], repeats)
+    fast_features_wall, fast_features_cpu = _median_ms([features(r, fast) for r, _ in scans], repeats)
     return {
         "localization_update_ms": update_wall,
         "localization_update_cpu_ms": update_cpu,
@@ -121,9 +130,15 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         "localization_features_cpu_ms": features_cpu,
         "localization_match_ms": match_wall,
         "localization_match_cpu_ms": match_cpu,
+        "localization_fast_update_ms": fast_wall,
+        "localization_fast_update_cpu_ms": fast_cpu,
+        "localization_fast_features_ms": fast_features_wall,
+        "localization_fast_features_cpu_ms": fast_features_cpu,
+        "localization_exact_per_fast": update_cpu / fast_cpu,
         "localization_ref_kdtree_ms": ref_wall,
         "localization_ref_kdtree_cpu_ms": ref_cpu,
         "localization_update_per_kdtree": update_cpu / ref_cpu,
+        "localization_fast_update_per_kdtree": fast_cpu / ref_cpu,
         "localization_target_ms": TARGET_MS,
         "localization_thesis_atom_ms": THESIS_ATOM_MS,
     }

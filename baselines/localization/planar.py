@@ -58,11 +58,16 @@ from baselines.features import (
     extract_lines,
     range_sigma,
 )
+from baselines.features.fast import extract_lines_fast
 from baselines.geometry import wrap_angle
 from uav_envs.frames import FloatArray, euler_to_rotation
 
 if TYPE_CHECKING:
     from uav_envs.maps.model import FloorPlan
+
+
+#: Values of :attr:`PlanarLocalizerConfig.extraction`.
+EXTRACTIONS = ("fast", "exact")
 
 
 def angle_remainder(a: ArrayLike, b: float) -> FloatArray:
@@ -157,6 +162,10 @@ class PlanarLocalizerConfig:
         converged: A refined round that moves the position by less ends the rounds [m].
         line_config: Line extraction settings.
         corner_config: Corner extraction settings.
+        extraction: ``"exact"`` for :func:`baselines.features.extract_lines`, the chapter-8
+            extraction (the default), or ``"fast"`` for
+            :func:`baselines.features.fast.extract_lines_fast` (fewer passes; cheaper, a little
+            less accurate at some points: docs/localization.md, Cost).
     """
 
     mount_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
@@ -177,6 +186,7 @@ class PlanarLocalizerConfig:
     converged: float = 1e-4
     line_config: LineExtractionConfig = field(default_factory=LineExtractionConfig)
     corner_config: CornerConfig = field(default_factory=CornerConfig)
+    extraction: str = "exact"
 
     def __post_init__(self) -> None:
         checks = {
@@ -196,6 +206,7 @@ class PlanarLocalizerConfig:
             "refine_gate": self.refine_gate > 0.0,
             "iterations": self.iterations >= 1,
             "converged": self.converged >= 0.0,
+            "extraction": self.extraction in EXTRACTIONS,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -313,7 +324,10 @@ class PlanarLocalizer:
         rho = np.hypot(pts[:, 0], pts[:, 1])
         sigma = range_sigma(rho, self.config.range_accuracy)
         phi = np.unwrap(np.arctan2(pts[:, 1], pts[:, 0]))
-        lines = extract_lines(rho, phi, sigma, self.config.line_config)
+        if self.config.extraction == "fast":
+            lines = extract_lines_fast(rho, phi, sigma, self.config.line_config)
+        else:
+            lines = extract_lines(rho, phi, sigma, self.config.line_config)
         return lines, extract_corners(lines, self.config.corner_config)
 
     # ------------------------------------------------------------------------------- update

@@ -59,6 +59,12 @@ CONVEX = np.array([False, False, False, True, False, False, True, True, True, Tr
 KNOWN = KnownMap(CORNERS, math.pi / 2, CONVEX, SEGMENTS)
 
 
+@pytest.fixture(params=["exact", "fast"])
+def config(request: pytest.FixtureRequest) -> PlanarLocalizerConfig:
+    """The localizer's settings with each line extraction (the tests hold for both)."""
+    return PlanarLocalizerConfig(extraction=request.param)
+
+
 def noisy(ranges: FloatArray, rng: np.random.Generator, accuracy: float = 0.01) -> FloatArray:
     return np.where(ranges > 0, ranges * (1.0 + accuracy * rng.standard_normal(ranges.shape)), 0.0)
 
@@ -70,8 +76,10 @@ def test_angle_remainder_is_eq_9_2() -> None:
 
 
 @pytest.mark.parametrize("truth", [(1.5, 1.2, 0.3), (6.5, 2.0, -2.0), (3.0, 5.0, 1.2)])
-def test_noise_free_scan_converges_to_the_true_pose(truth: tuple[float, float, float]) -> None:
-    loc = PlanarLocalizer(KNOWN)
+def test_noise_free_scan_converges_to_the_true_pose(
+    truth: tuple[float, float, float], config: PlanarLocalizerConfig
+) -> None:
+    loc = PlanarLocalizer(KNOWN, config)
     loc.reset(np.add(truth, [0.2, -0.15, 0.08]))  # a small error, as after a 10 Hz frame
     ranges = cast(SEGMENTS, truth)
     for _ in range(3):
@@ -82,9 +90,9 @@ def test_noise_free_scan_converges_to_the_true_pose(truth: tuple[float, float, f
     assert abs(math.remainder(res.pose[2] - truth[2], 2 * math.pi)) < math.radians(0.05)
 
 
-def test_noisy_scans_track_a_moving_pose_within_centimetres() -> None:
+def test_noisy_scans_track_a_moving_pose_within_centimetres(config: PlanarLocalizerConfig) -> None:
     rng = np.random.default_rng(3)
-    loc = PlanarLocalizer(KNOWN)
+    loc = PlanarLocalizer(KNOWN, config)
     start = np.array([1.5, 1.5, 0.0])
     loc.reset(start)
     errors = []
@@ -98,19 +106,19 @@ def test_noisy_scans_track_a_moving_pose_within_centimetres() -> None:
     assert np.all(rms[:2] < 0.02) and rms[2] < math.radians(0.3), rms
 
 
-def test_rotation_beyond_half_the_wall_angle_is_reported() -> None:
+def test_rotation_beyond_half_the_wall_angle_is_reported(config: PlanarLocalizerConfig) -> None:
     # 0.6 alpha between two scans: (9.1) reads it as -0.4 alpha. Without the IMU the step is
     # flagged; with the IMU's yaw change it is tracked.
     truth0 = np.array([1.5, 1.2, 0.0])
     truth1 = np.add(truth0, [0.0, 0.0, 0.6 * math.pi / 2])
-    loc = PlanarLocalizer(KNOWN)
+    loc = PlanarLocalizer(KNOWN, config)
     loc.reset(truth0)
     res = loc.update(cast(SEGMENTS, truth1), ANGLES)
     assert res.heading_ambiguous and not res.heading_valid
     # The candidate headings one alpha apart are tried; the corners pick the right one here.
     assert abs(math.remainder(res.pose[2] - truth1[2], 2 * math.pi)) < math.radians(0.1)
     # Without the corners to decide, the wrong multiple is kept, and still flagged.
-    lines_only = PlanarLocalizer(KnownMap(np.zeros((0, 2)), math.pi / 2))
+    lines_only = PlanarLocalizer(KnownMap(np.zeros((0, 2)), math.pi / 2), config)
     lines_only.reset(truth0)
     res = lines_only.update(cast(SEGMENTS, truth1), ANGLES)
     assert res.heading_ambiguous and not res.heading_valid and not res.position_valid
@@ -123,7 +131,7 @@ def test_rotation_beyond_half_the_wall_angle_is_reported() -> None:
     assert abs(math.remainder(res.pose[2] - truth1[2], 2 * math.pi)) < math.radians(0.1)
 
 
-def test_a_box_not_in_the_map_does_not_pull_the_estimate() -> None:
+def test_a_box_not_in_the_map_does_not_pull_the_estimate(config: PlanarLocalizerConfig) -> None:
     # A 1.0 x 0.6 m cabinet near the pose, 12 deg off the walls, absent from the known map: its
     # convex corners lie more than the gate from every known convex corner, and its faces are
     # shorter than the wall lines that set the heading.
@@ -132,7 +140,7 @@ def test_a_box_not_in_the_map_does_not_pull_the_estimate() -> None:
     scene = np.concatenate([SEGMENTS, polygon(box)])
     rng = np.random.default_rng(5)
     truth = np.array([4.0, 2.0, 0.1])
-    loc = PlanarLocalizer(KNOWN)
+    loc = PlanarLocalizer(KNOWN, config)
     loc.reset(np.add(truth, [0.1, 0.1, 0.03]))
     for _ in range(20):
         res = loc.update(noisy(cast(scene, truth), rng), ANGLES)
@@ -141,14 +149,14 @@ def test_a_box_not_in_the_map_does_not_pull_the_estimate() -> None:
     assert abs(res.pose[2] - truth[2]) < math.radians(0.5)
 
 
-def test_few_corners_fall_back_to_known_walls() -> None:
+def test_few_corners_fall_back_to_known_walls(config: PlanarLocalizerConfig) -> None:
     # A long corridor seen without any corner: the walls fix the cross-track position only.
     walls = np.array([[[0.0, 0.0], [40.0, 0.0]], [[40.0, 2.0], [0.0, 2.0]]])
     known = KnownMap(np.zeros((0, 2)), math.pi / 2, None, walls)
     angles = np.linspace(-0.6, 0.6, 400) + math.pi / 2  # a narrow fan sideways
     angles = np.concatenate([angles - math.pi, angles])[np.argsort(np.r_[angles - math.pi, angles])]
     truth = np.array([20.0, 0.8, 0.0])
-    loc = PlanarLocalizer(known)
+    loc = PlanarLocalizer(known, config)
     loc.reset(np.add(truth, [0.0, 0.1, 0.0]))
     res = loc.update(cast(walls, truth, angles), angles)
     assert res.n_corners_matched == 0 and res.n_walls_matched == 2
@@ -173,7 +181,7 @@ def test_bad_input_is_named() -> None:
         loc.update(np.ones(10), ANGLES)
 
 
-def test_the_longest_line_off_the_wall_grid_does_not_set_the_heading() -> None:
+def test_the_longest_line_off_the_wall_grid_does_not_set_the_heading(config: PlanarLocalizerConfig) -> None:
     # Four room corners with 1.5 m arms and a 6 m board at 24 deg, the longest line seen; the
     # thesis's longest-line rule would turn the heading by 24 deg, the consensus of the arms not.
     vertices = np.array([[3.0, 3.0], [3.0, -3.0], [-3.0, 3.0], [-3.0, -3.0]])
@@ -185,7 +193,7 @@ def test_the_longest_line_off_the_wall_grid_does_not_set_the_heading() -> None:
     known = KnownMap(vertices, math.pi / 2, np.zeros(4, dtype=bool), arms)
     truth = np.array([0.0, 0.0, 0.05])
     scene = np.concatenate([arms, board])
-    loc = PlanarLocalizer(known)
+    loc = PlanarLocalizer(known, config)
     lines, _ = loc.features(cast(scene, truth), ANGLES)
     longest = max(lines, key=lambda ln: ln.length)
     # Its normal in the map is the board's: perpendicular to (5.5, 2.5).
