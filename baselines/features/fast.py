@@ -1,27 +1,33 @@
 """A cheaper line extraction for known-map localization (sections 8.3.2 and 9.2.1).
 
 :func:`extract_lines_fast` finds the same kind of lines as
-:func:`baselines.features.lines.extract_lines`, but with fewer passes over the scan, for users
-that need only the long wall lines and their corners (the planar localizer of section 9.2.1):
+:func:`baselines.features.lines.extract_lines` with fewer numpy passes over the scan, for the
+planar localizer of section 9.2.1, which needs the wall lines and their corners:
 
 1. Clusters by the same adaptive breakpoint test and the same recursive end-point split
-   (section 8.3.2 steps 1-5).
-2. Each segment's unweighted total-least-squares line, in closed form from prefix sums of the
-   point moments (O(1) per segment). The returns nearest to a split point (``trim`` of them,
-   the split point included), which may belong to the other wall of a corner, are left out.
+   (section 8.3.2 steps 1-5), on every ``step``-th return (default 3); a segment with too few
+   returns to give a kept line is not split further.
+2. Every test of a segment is O(1) from prefix sums of the moments of all returns: its
+   unweighted total-least-squares line (the least eigenvalue of the scatter matrix is its
+   residual). Each boundary between two segments of a cluster moves to where two such lines
+   explain the returns between the two segments' middles best; a segment whose residual fails
+   the 99.9 % chi-square test against its mean perpendicular range variance
+   ``sigma^2 cos^2(phi - alpha)`` (also from prefix sums) is cut where two lines fit best
+   (``max_refits`` rounds).
 3. Segments with too few returns or shorter than ``min_length`` are dropped before any weighted
-   fit: no covariance is computed for lines the caller discards.
+   fit: no covariance is computed for lines that would be discarded.
 4. One maximum-likelihood fit (eqs. (8.22)-(8.24), the weights of
-   :func:`baselines.features.lines._weights`) with its covariance of every kept segment,
-   started from its total-least-squares line; collinear segments are merged by the same
-   Mahalanobis test (:func:`baselines.features.merge.merge_groups`) and the merged groups
-   refitted once from all their returns.
+   :func:`baselines.features.lines._weights`, two iterations from the total-least-squares line)
+   with its covariance (8.24) of every kept segment; collinear segments are merged by the same
+   Mahalanobis test (:func:`baselines.features.merge.merge_groups`) and refitted from all their
+   returns once, unless the merged line fails the chi-square test of those returns.
 
-Left out against the exact extraction: the boundary search between neighbouring segments, the
-hand-over of short segments to their neighbours, the chi-square cuts of segments that do not fit
-one line, and the chi-square check of merged lines. The lines therefore differ from
-:func:`extract_lines` in the last digits (and, rarely, in a short piece); this function is not a
-replacement for it, only an option of the localizer, whose accuracy the docs report.
+Left out against :func:`extract_lines`: its weighted boundary moves and refit passes, and the
+hand-over of short segments to their neighbours. The lines are therefore not the same: on the
+test room's exact scans the wall lines are exact, and with noise they agree within their
+covariance; the localizer's accuracy with them is in docs/localization.md (Cost). This is an
+option of the localizer (``PlanarLocalizerConfig(extraction="fast")``), not a replacement of
+the chapter-8 extraction.
 """
 
 from __future__ import annotations
@@ -52,7 +58,7 @@ def extract_lines_fast(
     config: LineExtractionConfig | None = None,
     min_length: float | None = None,
     step: int = 3,
-    trim: int = 2,
+    trim: int = 0,
 ) -> list[LineSegment]:
     """Long line features of one scan, cheaply (see the module docstring).
 
