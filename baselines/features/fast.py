@@ -191,7 +191,11 @@ def extract_lines_fast(
     joined = lo[1:] == hi[:-1] + 1
     lo = lo + trim * np.concatenate(([False], joined))
     hi = hi - trim * np.concatenate((joined, [False]))
-    keep = (hi - lo + 1 >= cfg.min_points) & (length >= shortest)
+    # A line seen more obliquely than the breakpoint angle cannot be a surface whose returns
+    # stayed in one cluster (the breakpoint test of extract_lines): a jump across a depth
+    # edge, e.g. the returns between a box's edge and the wall behind it.
+    seen = np.abs(np.cos(phi[(lo + hi) // 2] - alpha)) >= np.sin(cfg.breakpoint_angle)
+    keep = (hi - lo + 1 >= cfg.min_points) & (length >= shortest) & seen
     if not keep.any():
         return []
     lo, hi, alpha = lo[keep], hi[keep], alpha[keep]
