@@ -12,7 +12,8 @@ which the waiting on a loaded machine does not inflate.
 ``localization_fast_update_ms`` and ``localization_fast_features_ms`` (and ``..._cpu_ms``): the
 same with ``PlanarLocalizerConfig(extraction="fast")``
 (:func:`baselines.features.fast.extract_lines_fast`),
-timed in the same run; ``localization_exact_per_fast`` is the ratio of the two updates' CPU times.
+timed in the same run, call by call in turn with the exact ones; ``localization_exact_per_fast`` is
+the ratio of the two updates' CPU times.
 
 Same-run reference: ``localization_ref_kdtree_ms``, one ``scipy.spatial.cKDTree`` build over the
 points of one of these scans and a query of all of them, timed the same way, and
@@ -49,18 +50,26 @@ THESIS_ATOM_MS = 12.0
 
 def _median_ms(calls: list[Callable[[], object]], repeats: int) -> tuple[float, float]:
     """Median (wall, thread CPU) time of one call [ms] over the calls and repeats."""
-    wall: list[float] = []
-    cpu: list[float] = []
-    for call in calls:
-        call()  # warm-up
-    for _ in range(repeats):
+    return _interleaved_ms([calls], repeats)[0]
+
+
+def _interleaved_ms(sets: list[list[Callable[[], object]]], repeats: int) -> list[tuple[float, float]]:
+    """:func:`_median_ms` of several sets of calls, timed in turn call by call (so that a change
+    of the machine's load during the run affects all sets alike)."""
+    wall: list[list[float]] = [[] for _ in sets]
+    cpu: list[list[float]] = [[] for _ in sets]
+    for calls in sets:
         for call in calls:
-            t0, c0 = time.perf_counter(), time.thread_time()
-            for _ in range(CALLS):
-                call()
-            wall.append((time.perf_counter() - t0) / CALLS)
-            cpu.append((time.thread_time() - c0) / CALLS)
-    return 1e3 * statistics.median(wall), 1e3 * statistics.median(cpu)
+            call()  # warm-up
+    for _ in range(repeats):
+        for k in range(len(sets[0])):
+            for s, calls in enumerate(sets):
+                t0, c0 = time.perf_counter(), time.thread_time()
+                for _ in range(CALLS):
+                    calls[k]()
+                wall[s].append((time.perf_counter() - t0) / CALLS)
+                cpu[s].append((time.thread_time() - c0) / CALLS)
+    return [(1e3 * statistics.median(w), 1e3 * statistics.median(c)) for w, c in zip(wall, cpu, strict=True)]
 
 
 def benchmarks(repeats: int = 5) -> dict[str, float]:
@@ -118,11 +127,13 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         return lambda: cKDTree(p).query(p + 0.01)
 
     ref_wall, ref_cpu = _median_ms([kdtree(r) for r, _ in scans], repeats)
-    update_wall, update_cpu = _median_ms([update(r, p) for r, p in scans], repeats)
-    features_wall, features_cpu = _median_ms([features(r) for r, _ in scans], repeats)
+    (update_wall, update_cpu), (fast_wall, fast_cpu) = _interleaved_ms(
+        [[update(r, p) for r, p in scans], [update(r, p, fast) for r, p in scans]], repeats
+    )
+    (features_wall, features_cpu), (fast_features_wall, fast_features_cpu) = _interleaved_ms(
+        [[features(r) for r, _ in scans], [features(r, fast) for r, _ in scans]], repeats
+    )
     match_wall, match_cpu = _median_ms([match(r, p) for r, p in scans], repeats)
-    fast_wall, fast_cpu = _median_ms([update(r, p, fast) for r, p in scans], repeats)
-    fast_features_wall, fast_features_cpu = _median_ms([features(r, fast) for r, _ in scans], repeats)
     return {
         "localization_update_ms": update_wall,
         "localization_update_cpu_ms": update_cpu,
