@@ -10,7 +10,11 @@ of wall-clock steps per second seen by the caller (a Ray call's overhead include
 * ``ray_workers1_steps_per_s``: one actor;
 * ``ray_workers2_steps_per_s``: two actors stepping at the same time (steps of both);
 * ``ray_workers2_scaling``: their ratio, 2 workers / 1 worker (2 is perfect scaling);
-* ``ray_workers1_overhead``: in-process / 1 worker (1 is no overhead).
+* ``ray_workers1_overhead``: in-process / 1 worker (1 is no overhead);
+* ``ray_inprocess_cpu_steps_per_s``, ``ray_workers1_cpu_steps_per_s``,
+  ``ray_workers2_cpu_steps_per_s``: the same per worker over the CPU time the worker's process
+  spent in its steps, i.e. the cost of a step without the waiting for a CPU (on a shared machine
+  the wall-clock scaling is bounded by the free cores, this one is not).
 
 The Ray instance is the one already connected, or a local one of 2 CPUs started (and shut down)
 here; without the ``ray`` extra the suite gives no figures. Run on its own with
@@ -57,20 +61,20 @@ class Stepper:
         self.high = np.asarray(space.high, dtype=np.float32)  # type: ignore[attr-defined]
         self.run(WARMUP)
 
-    def run(self, steps: int) -> float:
+    def run(self, steps: int) -> tuple[float, float]:
         """Step ``steps`` times.
 
         Returns:
-            Wall time of the steps on the worker [s].
+            ``(wall time, CPU time of this process)`` of the steps [s].
         """
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         noise = self.rng.normal(0.0, STICK_NOISE, size=(steps, self.trim.size)).astype(np.float32)
         for k in range(steps):
             action = np.clip(self.trim + noise[k], self.low, self.high)
             _, _, terminated, truncated, _ = self.env.step(action)
             if terminated or truncated:
                 self.env.reset()
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, time.process_time() - c0
 
 
 def ray_rates(repeats: int = 5, steps: int = STEPS) -> dict[str, float]:
@@ -94,16 +98,20 @@ def ray_rates(repeats: int = 5, steps: int = STEPS) -> dict[str, float]:
         actors = [remote.remote(ENV_ID, seed) for seed in (1, 2)]
         ray.get([a.run.remote(1) for a in actors])  # both built and warm
         inproc, one, two = [], [], []
+        cpu: dict[str, list[float]] = {"inprocess": [], "workers1": [], "workers2": []}
         for _ in range(repeats):
             t0 = time.perf_counter()
-            here.run(steps)
+            _, c = here.run(steps)
             inproc.append(steps / (time.perf_counter() - t0))
+            cpu["inprocess"].append(steps / max(c, 1e-9))
             t0 = time.perf_counter()
-            ray.get(actors[0].run.remote(steps))
+            _, c = ray.get(actors[0].run.remote(steps))
             one.append(steps / (time.perf_counter() - t0))
+            cpu["workers1"].append(steps / max(c, 1e-9))
             t0 = time.perf_counter()
-            ray.get([a.run.remote(steps) for a in actors])
+            both = ray.get([a.run.remote(steps) for a in actors])
             two.append(2 * steps / (time.perf_counter() - t0))
+            cpu["workers2"].extend(steps / max(c, 1e-9) for _, c in both)
         here.env.close()
         for actor in actors:
             ray.kill(actor)
@@ -117,6 +125,7 @@ def ray_rates(repeats: int = 5, steps: int = STEPS) -> dict[str, float]:
     }
     rates["ray_workers2_scaling"] = rates["ray_workers2_steps_per_s"] / rates["ray_workers1_steps_per_s"]
     rates["ray_workers1_overhead"] = rates["ray_inprocess_steps_per_s"] / rates["ray_workers1_steps_per_s"]
+    rates.update({f"ray_{k}_cpu_steps_per_s": statistics.median(v) for k, v in cpu.items()})
     return rates
 
 
