@@ -96,6 +96,11 @@ def test_fanned_out_training_equals_in_process_training(local_ray: dict[str, obj
     kwargs = build_algo_kwargs(config.algo_kwargs)
     fresh = PPO("MultiInputPolicy", here.get_env(), seed=5, device="cpu", **kwargs).policy.state_dict()
     assert not all(torch.equal(fresh[k], local[k]) for k in local)
+    # The saved policy, fanned out as an sb3: agent, scores as uav-evaluate scores it.
+    agent = f"sb3:{run.out}/final_model.zip"
+    (episode,) = dist.evaluate_many(HOVER, agent, [7], duration=0.5)
+    report, *_ = evaluate(HOVER, agent, episodes=1, seed=7, duration=0.5)
+    assert _as_json([episode.metrics]) == _as_json(report["episodes"])
 
 
 def test_two_trial_sweep_returns_a_best_config_from_the_space(
