@@ -33,7 +33,7 @@ import numpy as np
 
 import uav_envs  # noqa: F401  (registers the environments)
 from baselines import metrics
-from baselines.agents import AGENTS, Agent, AgentError, default_agent, make_agent, run_agent_step
+from baselines.agents import AGENTS, Agent, AgentError, agent_spec, default_agent, make_agent, run_agent_step
 from baselines.cli import OutputPathError, check_output_path
 
 #: What a bare ``uav-evaluate`` flies: the thesis's coaxial corner hover (section 4.7).
@@ -126,6 +126,51 @@ def task_kind(env: gymnasium.Env[Any, Any]) -> str:
     return str(name)
 
 
+def forward_release(agent: Agent, env: gymnasium.Env[Any, Any]) -> bool:
+    """Release the payload if the agent asked to with its last ``act`` (:meth:`Agent.release_requested`).
+
+    Call it between the agent's ``act`` and ``env.step``: the payload leaves from the state the
+    agent acted on, as with :class:`uav_envs.envs.PayloadReleaseAction`.
+
+    Returns:
+        Whether the agent asked.
+
+    Raises:
+        AgentError: If it asks and ``env.unwrapped`` has no ``release_payload()``.
+    """
+    request = getattr(agent, "release_requested", None)
+    if request is None or not request():
+        return False
+    release = getattr(env.unwrapped, "release_payload", None)
+    if release is None:
+        raise AgentError(
+            f"agent {agent.name or type(agent).__name__} asks to release a payload but "
+            f"{type(env.unwrapped).__name__} has no release_payload()"
+        )
+    release()
+    return True
+
+
+def agent_env_kwargs(agent_name: str, env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """``env_kwargs`` with the keyword arguments the agent needs (:attr:`AgentSpec.env_kwargs
+    <baselines.agents.registry.AgentSpec.env_kwargs>`) added.
+
+    Raises:
+        AgentError: For an unknown agent name.
+        EvaluationError: If ``env_kwargs`` sets one of them to another value.
+    """
+    kwargs = dict(env_kwargs or {})
+    if agent_name.startswith("sb3:"):
+        return kwargs
+    for key, value in agent_spec(agent_name).env_kwargs.items():
+        if key in kwargs and kwargs[key] != value:
+            raise EvaluationError(
+                f"--env-kwargs: agent {agent_name!r} needs {key}={value!r}, got {key}={kwargs[key]!r}"
+            )
+        kwargs[key] = value
+    return kwargs
+
+
 def run_episode(
     env: gymnasium.Env[Any, Any],
     agent: Agent,
@@ -138,7 +183,8 @@ def run_episode(
 
     Args:
         env: The environment.
-        agent: The agent (sensor-only agents get no ``info["state"]``).
+        agent: The agent (sensor-only agents get no ``info["state"]``); its release requests are
+            forwarded to the environment (:func:`forward_release`).
         seed: Reset seed.
         frames: If given (a list, or a :class:`VideoStream` that writes each frame at once),
             rendered frames are appended (``render_mode="rgb_array"``).
@@ -163,6 +209,7 @@ def run_episode(
     step = 0
     while True:
         action = run_agent_step(agent, obs, info)
+        forward_release(agent, env)
         obs, reward, terminated, truncated, info = env.step(action)
         log.episode_return += float(reward)
         log.record(info)
@@ -523,7 +570,8 @@ def evaluate(
         episodes: Number of episodes, at least 1.
         seed: Seed of the first episode (>= 0); episode ``i`` is reset with ``seed + i``.
         duration: Episode time limit [s], or ``None`` for the environment's.
-        env_kwargs: Keyword arguments of ``gymnasium.make`` (not ``render_mode``).
+        env_kwargs: Keyword arguments of ``gymnasium.make`` (not ``render_mode``); those the
+            agent needs are added (:func:`agent_env_kwargs`).
         settle_time: Errors count from this time on [s].
         video: Keep the first episode's frames in memory and return them.
         progress: Show a progress bar on stderr.
@@ -541,7 +589,7 @@ def evaluate(
     """
     check_env_id(env_id)
     check_options(episodes, seed, duration, settle_time, env_kwargs)
-    kwargs = dict(env_kwargs or {})
+    kwargs = agent_env_kwargs(agent_name, env_kwargs)
     if video or video_path is not None:
         kwargs["render_mode"] = "rgb_array"
     if duration is not None:

@@ -26,6 +26,7 @@ import uav_envs  # noqa: F401
 from baselines.agents.base import run_agent_step
 from baselines.agents.registry import make_agent
 from baselines.agents.safmc import SensorSAFMCAgent
+from baselines.evaluate import agent_env_kwargs, forward_release
 from uav_envs.maps.plot import plot_floor_plan
 
 OUT = Path(__file__).resolve().parent / "figures"
@@ -35,7 +36,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
-    env = gymnasium.make("uav_envs/QuadSAFMC-v0")
+    env = gymnasium.make("uav_envs/QuadSAFMC-v0", **agent_env_kwargs("quadrotor-safmc-sensors", {}))
     agent = make_agent("quadrotor-safmc-sensors", env)
     assert isinstance(agent, SensorSAFMCAgent)
     obs, info = env.reset(seed=args.seed)
@@ -43,7 +44,9 @@ def main(argv: list[str] | None = None) -> None:
     t, truth, est, phase = [], [], [], []
     release = None
     while True:
-        obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
+        action = run_agent_step(agent, obs, info)
+        forward_release(agent, env)  # the agent drops on its own estimate
+        obs, _, terminated, truncated, info = env.step(action)
         assert agent.last_estimate is not None
         t.append(info["t"])
         truth.append(info["state"]["position"])

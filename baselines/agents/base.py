@@ -2,7 +2,8 @@
 
 An agent is a stateful policy over the raw environment: :meth:`Agent.reset` starts an episode and
 :meth:`Agent.act` maps one observation (and the step's ``info``) to the four normalised sticks
-``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]`` (docs/environments.md).
+``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]`` (docs/environments.md); an agent
+that drops a payload also answers :meth:`Agent.release_requested` after each ``act``.
 
 Each agent declares what it measures (:data:`Measures`):
 
@@ -142,6 +143,16 @@ class Agent(ABC):
         Returns:
             ``(delta_ail, delta_ele, delta_thr, delta_rud)`` in ``[-1, 1]``, shape ``(4,)``.
         """
+
+    def release_requested(self) -> bool:
+        """Whether the last :meth:`act` asks for the payload to be released before the step.
+
+        The sticks stay the environment's four; an agent that carries a payload (the SAFMC
+        mission, section 9.4) says here, from what it measures, when to let it go, and the
+        evaluation loop calls the environment's ``release_payload()``
+        (:func:`baselines.evaluate.forward_release`). ``False`` unless overridden.
+        """
+        return False
 
 
 def info_view(agent: Agent, info: Mapping[str, Any]) -> Mapping[str, Any]:

@@ -8,8 +8,8 @@ mission from ``env.unwrapped`` (see :mod:`baselines.agents.envinfo`), never the 
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -40,6 +40,8 @@ class AgentSpec:
         env_id: Its default registered environment.
         description: One line.
         factory: Builds the agent for an environment.
+        env_kwargs: Keyword arguments of ``gymnasium.make`` the agent needs (``uav-evaluate``
+            adds them, and refuses ``--env-kwargs`` that set them otherwise); empty for most.
     """
 
     name: str
@@ -49,6 +51,7 @@ class AgentSpec:
     env_id: str
     description: str
     factory: Callable[[Any], Agent]
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
 
 def _uses_complementary_imu(env: Any) -> bool:
@@ -193,8 +196,8 @@ def _simple(factory: Callable[..., Agent]) -> Callable[[Any], Agent]:
 _SPECS: list[AgentSpec] = []
 
 
-def _add(*args: Any) -> None:
-    _SPECS.append(AgentSpec(*args))
+def _add(*args: Any, **kwargs: Any) -> None:
+    _SPECS.append(AgentSpec(*args, **kwargs))
 
 
 _THESIS_COAX = "thesis dual loop (4.5-4.6)"
@@ -304,6 +307,7 @@ _add(
 def _safmc(env: Any, measures: str, kind: str = "thesis") -> Agent:
     from baselines.agents.safmc import (
         OracleSAFMCAgent,
+        ReleaseRule,
         SAFMCReference,
         SAFMCStateEstimator,
         SensorSAFMCAgent,
@@ -318,6 +322,20 @@ def _safmc(env: Any, measures: str, kind: str = "thesis") -> Agent:
             f"the task names no start and mission path of plan {plan.name!r} "
             f"(start_name={start!r}, path_name={path!r})"
         )
+    if getattr(task, "payload_release", None) != "action":
+        raise AgentError(
+            f"the SAFMC agents release the payload themselves: make the environment with "
+            f"payload_release='action' (got {getattr(task, 'payload_release', None)!r}, in which the "
+            "environment would release it from the true state); uav-evaluate does so"
+        )
+    target = plan.goals.get(getattr(task, "target_name", ""))
+    if target is None:
+        raise AgentError(f"the task names no target goal of plan {plan.name!r}")
+    release = ReleaseRule(
+        (float(target[0]), float(target[1])),
+        float(getattr(task, "release_radius", 0.15)),
+        float(getattr(task, "release_speed", 0.1)),
+    )
     pose = plan.starts[start]
     landing = plan.goals.get(getattr(task, "landing_name", ""))
     touchdown = None if landing is None else landing[:2]
@@ -325,7 +343,14 @@ def _safmc(env: Any, measures: str, kind: str = "thesis") -> Agent:
     airframe = envinfo.airframe_name(env)
     dt = envinfo.control_dt(env)
     if measures == "oracle":
-        return OracleSAFMCAgent(airframe, dt, reference, pose.yaw, controller=_controller(env, kind))  # type: ignore[arg-type]
+        return OracleSAFMCAgent(
+            airframe,  # type: ignore[arg-type]
+            dt,
+            reference,
+            pose.yaw,
+            controller=_controller(env, kind),
+            release=release,
+        )
     sensors = getattr(getattr(envinfo.unwrapped(env), "suite", None), "sensors", {})
     height = None
     if "height_laser" in sensors:
@@ -337,17 +362,29 @@ def _safmc(env: Any, measures: str, kind: str = "thesis") -> Agent:
             max_range=float(laser.max_range),
         )
     estimator = SAFMCStateEstimator(dt, envinfo.laser_geometry(env), height, plan, envinfo.baro_p0(env))
-    return SensorSAFMCAgent(airframe, dt, reference, estimator, pose.yaw, controller=_controller(env, kind))  # type: ignore[arg-type]
+    return SensorSAFMCAgent(
+        airframe,  # type: ignore[arg-type]
+        dt,
+        reference,
+        estimator,
+        pose.yaw,
+        controller=_controller(env, kind),
+        release=release,
+    )
 
 
+#: The SAFMC agents decide the drop themselves (``Agent.release_requested``).
+_SAFMC_RELEASE: dict[str, Any] = {"payload_release": "action"}
 _add(
     "quadrotor-safmc-sensors",
     "quadrotor",
     "safmc",
     "sensors",
     "uav_envs/QuadSAFMC-v0",
-    f"SAFMC 2013 mission on known-map localization (9.1)-(9.7), height laser (9.8)-(9.9); {_THESIS_QUAD}",
+    f"SAFMC 2013 mission on known-map localization (9.1)-(9.7), height laser (9.8)-(9.9), "
+    f"drop decided on the estimate; {_THESIS_QUAD}",
     lambda env: _safmc(env, "sensors"),
+    env_kwargs=_SAFMC_RELEASE,
 )
 _add(
     "quadrotor-safmc-oracle",
@@ -357,6 +394,7 @@ _add(
     "uav_envs/QuadSAFMC-v0",
     f"SAFMC 2013 mission (climb, window, drop, land) on the ground-truth state; {_THESIS_QUAD}",
     lambda env: _safmc(env, "oracle"),
+    env_kwargs=_SAFMC_RELEASE,
 )
 
 #: Agent name -> spec, in listing order.

@@ -5,9 +5,17 @@ so that the payload is released onto it, land. :class:`SAFMCReference` is the fl
 from the floor plan known before take-off: a vertical climb from the take-off point to the first
 waypoint of the plan's ``mission`` path, the path itself with a trapezoidal speed profile that
 stops at each waypoint (:class:`~baselines.agents.waypoints.WaypointTrajectory`), a hold over the
-release point (the environment's release fires while the vehicle is slow there), the way to the
-plan's ``landing`` goal beside the target mat and a slow vertical descent to the floor, after
-which the throttle stick is held fully down.
+release point, the way to the plan's ``landing`` goal beside the target mat and a slow vertical
+descent to the floor, after which the throttle stick is held fully down.
+
+The agents decide the drop themselves (:class:`ReleaseRule`): during the hold, at the first step
+at which their own state (the estimate, or the truth for the oracle) puts them within
+``radius`` of the target's centre horizontally and slower than ``speed``, :meth:`Agent.act
+<baselines.agents.base.Agent.act>` returns the four sticks as always and
+:meth:`~baselines.agents.base.Agent.release_requested` turns ``True`` for that step; the
+evaluation loop forwards it to the environment's ``release_payload()``
+(:func:`baselines.evaluate.forward_release`), in the environment's ``payload_release="action"``
+mode, so that nothing is released from the true state. The hold lasts until the agent has asked.
 
 Two agents fly it with the RPT outer loop of (5.9)-(5.14)
 (:class:`~baselines.control.stick.StickController`):
@@ -137,8 +145,55 @@ class SAFMCReference:
         return t >= self.total + 1.0
 
 
+@dataclass(frozen=True)
+class ReleaseRule:
+    """When an agent asks for the payload's release: over the target and slow, by its own state.
+
+    The same test as the environment's automatic release (its ``release_radius`` and
+    ``release_speed``), applied to the state the agent flies on.
+
+    Attributes:
+        target: ``(x, y)`` of the target's centre [m], shape ``(2,)``.
+        radius: Largest horizontal distance from the target's centre [m].
+        speed: Highest speed [m/s].
+
+    Raises:
+        AgentError: For a target that is not two finite numbers, or a non-positive radius or speed.
+    """
+
+    target: tuple[float, float]
+    radius: float = 0.15
+    speed: float = 0.1
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.target, dtype=np.float64).reshape(-1)
+        if t.shape != (2,) or not np.all(np.isfinite(t)):
+            raise AgentError(f"ReleaseRule: target must be (x, y) [m], got {self.target!r}")
+        for name in ("radius", "speed"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise AgentError(f"ReleaseRule.{name} must be positive, got {v!r}")
+
+    def offset(self, position: ArrayLike) -> float:
+        """Horizontal distance of an NED ``position`` [m] from the target's centre [m]."""
+        p = np.asarray(position, dtype=np.float64).reshape(-1)
+        return math.hypot(float(p[0]) - float(self.target[0]), float(p[1]) - float(self.target[1]))
+
+    def fires(self, position: ArrayLike, velocity: ArrayLike) -> bool:
+        """Whether NED ``position`` [m] and ``velocity`` [m/s], each ``(3,)``, are over the
+        target and slow."""
+        v = np.asarray(velocity, dtype=np.float64).reshape(-1)
+        return self.offset(position) <= self.radius and float(np.linalg.norm(v)) <= self.speed
+
+
 class _SAFMCBase(Agent):
-    """The reference and the loop shared by the two agents."""
+    """The reference, the release decision and the loop shared by the two agents.
+
+    Attributes:
+        release_time: ``info["t"]`` of the step at which the agent asked for the release [s], or ``None``.
+        release_state: The agent's NED position [m] and velocity [m/s] there (the estimate, for
+            the sensor agent), or ``None``.
+    """
 
     def __init__(
         self,
@@ -147,6 +202,7 @@ class _SAFMCBase(Agent):
         reference: SAFMCReference,
         yaw_ref: float = 0.0,
         controller: StickController | None = None,
+        release: ReleaseRule | None = None,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -155,17 +211,41 @@ class _SAFMCBase(Agent):
         self.reference = reference
         self.yaw_ref = float(yaw_ref)
         self.controller = controller if controller is not None else StickController(airframe, dt)
+        self.release = release
         self.t0: float | None = None
+        self.release_time: float | None = None
+        self.release_state: tuple[FloatArray, FloatArray] | None = None
+        self._release_now = False
 
     def reset(self, seed: int | None = None) -> None:
         """Restart the mission."""
         self.controller.reset()
         self.t0 = None
+        self.release_time = None
+        self.release_state = None
+        self._release_now = False
+
+    def release_requested(self) -> bool:
+        """Whether the last :meth:`act` asks for the payload's release (on one step only; always
+        ``False`` without a :class:`ReleaseRule`)."""
+        return self._release_now
 
     def _sticks(self, t: float, position: Any, velocity: Any, euler: Any, rates: Any) -> FloatArray:
         if self.t0 is None:
             self.t0 = t
         tau = t - self.t0
+        self._release_now = False
+        if self.release is not None and self.release_time is None and tau >= self.reference.hold_start:
+            if self.release.fires(position, velocity):
+                self._release_now = True
+                self.release_time = t
+                self.release_state = (
+                    np.array(position, dtype=np.float64),
+                    np.array(velocity, dtype=np.float64),
+                )
+            elif tau >= self.reference.hold_end - 0.5 * self.dt:  # hold on until the agent has asked
+                self.t0 = t - (self.reference.hold_end - 0.5 * self.dt)
+                tau = t - self.t0
         if self.reference.finished(tau):
             return MOTORS_DOWN.copy()
         pr, vr, ar = self.reference.at(tau)
@@ -181,6 +261,8 @@ class OracleSAFMCAgent(_SAFMCBase):
         reference: The mission's reference.
         yaw_ref: Heading held [rad].
         controller: Stick controller (default the airframe's thesis loop).
+        release: When to ask for the release, tested on the true state; ``None`` never asks
+            (for the environment's automatic release).
     """
 
     measures: ClassVar[Measures] = "oracle"
@@ -460,6 +542,7 @@ class SensorSAFMCAgent(_SAFMCBase):
         estimator: The state estimator.
         yaw_ref: Heading held [rad] (also the start heading the estimator takes).
         controller: Stick controller (default the airframe's thesis loop).
+        release: When to ask for the release, tested on the estimate; ``None`` never asks.
 
     Attributes:
         last_estimate: The estimate of the last step (``None`` before the first).
@@ -476,8 +559,9 @@ class SensorSAFMCAgent(_SAFMCBase):
         estimator: SAFMCStateEstimator,
         yaw_ref: float = 0.0,
         controller: StickController | None = None,
+        release: ReleaseRule | None = None,
     ) -> None:
-        super().__init__(airframe, dt, reference, yaw_ref, controller)
+        super().__init__(airframe, dt, reference, yaw_ref, controller, release)
         self.estimator = estimator
         self.last_estimate: SAFMCEstimate | None = None
         self.diagnostics: dict[str, float] = estimator.status.as_dict()
@@ -490,8 +574,14 @@ class SensorSAFMCAgent(_SAFMCBase):
         self.last_estimate = None
 
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
-        """Sticks from the sensor estimate (never reads ``info["state"]``)."""
+        """Sticks from the sensor estimate (never reads ``info["state"]``); the release decision
+        (:meth:`release_requested`) is taken on the estimate too."""
         est = self.estimator.update(obs, info)
         self.last_estimate = est
+        t = float(info.get("t", 0.0))
+        sticks = self._sticks(t, est.position, est.velocity, est.euler, est.body_rates)
         self.diagnostics = self.estimator.status.as_dict()
-        return self._sticks(float(info.get("t", 0.0)), est.position, est.velocity, est.euler, est.body_rates)
+        if self.release is not None and self.release_state is not None:
+            # Where the estimate put the vehicle when it asked: its offset from the target [m].
+            self.diagnostics["release_estimate_offset_m"] = self.release.offset(self.release_state[0])
+        return sticks

@@ -87,7 +87,8 @@ def test_bad_actions_are_refused() -> None:
 def test_registered_sensor_agents_never_touch_the_state(name: str) -> None:
     # run_agent_step hands them a SensorInfoView, which raises on any access to "state".
     spec = AGENTS[name]
-    env = gymnasium.make(spec.env_id, **({"camera": "down"} if name == "quadrotor-hover-vo" else {}))
+    extra = {"camera": "down"} if name == "quadrotor-hover-vo" else {}
+    env = gymnasium.make(spec.env_id, **spec.env_kwargs, **extra)  # the agent's own keywords too
     try:
         agent = make_agent(name, env)
         obs, info = env.reset(seed=3)

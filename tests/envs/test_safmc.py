@@ -147,6 +147,33 @@ def test_automatic_release_waits_for_the_last_waypoint() -> None:
     env.close()
 
 
+def test_action_mode_never_releases_where_the_automatic_mode_does() -> None:
+    # Hovering 1.5 m over the target with the one-point mission path already flown (the start
+    # is within 0.1 m of it): the automatic mode releases from the true state on the first
+    # step; the "action" mode, on the same flight, only when asked.
+    plan = load_floor_plan("safmc2013")
+    plan = dataclasses.replace(
+        plan,
+        starts={**plan.starts, "takeoff": Pose((10.0, -2.0), 1.5, 0.0)},
+        waypoints={**plan.waypoints, "mission": ((10.0, -2.0, 1.5),)},
+    )
+    released = {}
+    for mode in ("auto_over_target", "action"):
+        env = gymnasium.make(ENV_ID, floor_plan=plan, payload_release=mode)
+        env.reset(seed=2)
+        flags = []
+        for _ in range(20):
+            _, _, _, _, info = env.step(np.zeros(4, np.float32))
+            flags.append(info["payload_released"])
+        released[mode] = flags
+        if mode == "action":
+            assert env.unwrapped.release_payload() is True  # type: ignore[attr-defined]
+            _, _, _, _, info = env.step(np.zeros(4, np.float32))
+            assert info["payload_released"]
+        env.close()
+    assert all(released["auto_over_target"]) and not any(released["action"])
+
+
 def test_wrapper_adds_a_release_entry_and_passes_the_env_checker() -> None:
     import warnings
 
