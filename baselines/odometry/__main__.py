@@ -1,7 +1,8 @@
 """Run ICP laser odometry over a real laser log and score it against the log's reference poses.
 
 ``python -m baselines.odometry --log PATH [--plot out.png] [--trajectory out.txt] [--max-scans N]
-[--json out.json] [--local-map K]`` reads the log (:func:`baselines.datasets.read_log`), registers every scan
+[--json out.json] [--local-map K] [--motion-limits SPEED YAW_RATE] [--no-motion-guard]``
+reads the log (:func:`baselines.datasets.read_log`), registers every scan
 (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as the prior where it has
 one), writes the trajectory as a TUM file, plots it over the reference and prints the ``evo``
 scores (:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
@@ -57,10 +58,24 @@ def main(argv: list[str] | None = None) -> int:
         help="match against the last K key scans (a scan becomes a key after 0.1 m or 0.05 rad; "
         "default 1: scan to scan)",
     )
+    parser.add_argument(
+        "--motion-limits",
+        type=float,
+        nargs=2,
+        default=(1.0, 1.0),
+        metavar=("SPEED", "YAW_RATE"),
+        help="largest speed [m/s] and turn rate [rad/s] of the vehicle: a registration beyond "
+        "1.5 times what they allow in the scan interval (at least 0.5 m / 0.5 rad, the turn at most "
+        "half the field of view; only without an odometry prior) is replaced by a plausible "
+        "heading-search candidate or the prediction (default 1 1)",
+    )
+    parser.add_argument("--no-motion-guard", action="store_true", help="do not bound the registrations")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.max_scans is not None and args.max_scans < 2:
         parser.error(f"--max-scans must be at least 2, got {args.max_scans}")
+    if not all(v > 0 for v in args.motion_limits):
+        parser.error(f"--motion-limits must both be > 0, got {args.motion_limits}")
     if args.local_map < 1:
         parser.error(f"--local-map must be at least 1, got {args.local_map}")
     try:
@@ -73,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from tqdm import tqdm
 
-    from baselines.odometry.laser_run import run_icp
+    from baselines.odometry.laser_run import MotionLimits, run_icp
 
     def bar(indices: Iterable[int]) -> Iterable[int]:
         return tqdm(indices, desc=log.name, unit="scan", disable=args.quiet)
@@ -89,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         keyframe_distance=LOCAL_MAP_KEYFRAME[0] if args.local_map > 1 else 0.0,
         keyframe_angle=LOCAL_MAP_KEYFRAME[1] if args.local_map > 1 else 0.0,
     )
-    run = run_icp(log, config, use_odometry=prior, progress=bar)
+    limits = None if args.no_motion_guard else MotionLimits(*args.motion_limits)
+    run = run_icp(log, config, use_odometry=prior, progress=bar, limits=limits)
     summary: dict[str, object] = {
         "log": str(args.log),
         "scans": len(log),
@@ -97,9 +113,11 @@ def main(argv: list[str] | None = None) -> int:
         "odometry_prior": prior,
         "heading_search": search,
         "local_map_scans": args.local_map,
+        "motion_limits": None if limits is None else [limits.max_speed, limits.max_yaw_rate],
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),
         "failed_scans": sum(not r.ok for r in run.results),
+        "guarded_scans": run.guarded_scans,
     }
     if args.trajectory is not None:
         write_tum(args.trajectory, log.timestamps, run.poses)

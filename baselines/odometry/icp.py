@@ -33,6 +33,7 @@ Everything here is pure numpy/scipy: no I/O, no plotting.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Literal
@@ -322,6 +323,16 @@ class IcpConfig:
         guess_gate: A registration farther than this from an explicit initial guess (odometry),
             ``(translation [m], rotation [rad])``, is taken for a false minimum: the guess is kept
             and the result marked not ``ok``.
+        motion_bound: The largest plausible motion between consecutive scans, ``(translation [m],
+            rotation [rad])`` of the increment from the last scan (default unbounded: no guard).
+            A registration beyond it is taken for a false minimum (in a corridor, the
+            back-to-front match of a symmetric scan pair): the heading search's plausible
+            candidates are refined instead, else the prediction is kept, and the result is marked
+            :attr:`IcpResult.guarded`. :meth:`Icp.register_frame` can override it per scan (a
+            bound derived from the scan interval, see ``baselines.odometry.laser_run.MotionLimits``).
+        candidate_margin: Heading-search starts whose fit (pairs within a tenth of the
+            correspondence distance) is within this fraction of the best plausible fit count as
+            equally good; of those, the one nearest the prediction is refined.
     """
 
     error: ErrorMetric = "point_to_line"
@@ -342,8 +353,13 @@ class IcpConfig:
     min_correspondences: int = 10
     heading_search: tuple[float, ...] = ()
     guess_gate: tuple[float, float] = (math.inf, math.inf)
+    motion_bound: tuple[float, float] = (math.inf, math.inf)
+    candidate_margin: float = 0.05
 
     def __post_init__(self) -> None:
+        _check_bound(self.motion_bound, "motion_bound")
+        if not 0 <= self.candidate_margin < 1:
+            raise ValueError(f"candidate_margin must be in [0, 1), got {self.candidate_margin}")
         if self.error not in ("point_to_point", "point_to_line"):
             raise ValueError(f"error must be 'point_to_point' or 'point_to_line', got {self.error!r}")
         if self.max_iterations < 1:
@@ -375,6 +391,9 @@ class IcpResult:
         degenerate_direction: Unit vector in ``(dx, dy, dtheta)`` the scans do not constrain, or
             ``None`` when all are constrained.
         ok: Whether enough pairs were found (otherwise the increment is the initial guess).
+        guarded: Whether :attr:`IcpConfig.motion_bound` changed the outcome: the heading-search
+            start chosen without it, or the registration first found, lay beyond it and was replaced
+            (by a plausible candidate, or by the prediction, in which case :attr:`ok` is false).
     """
 
     rotation: FloatArray
@@ -387,6 +406,7 @@ class IcpResult:
     conditioning: Conditioning | None = None
     degenerate_direction: FloatArray | None = None
     ok: bool = True
+    guarded: bool = False
 
     @property
     def increment(self) -> FloatArray:
@@ -429,6 +449,11 @@ class Reference:
         self.offset = np.einsum("ij,ij->i", self.normals, self.points)
         # (n_x, n_y, -n . q) of each point, gathered per pair by the point-to-line solver.
         self.line_data = np.column_stack([self.normals, -self.offset])
+
+
+def _check_bound(bound: tuple[float, float], name: str) -> None:
+    if len(bound) != 2 or not all(b > 0 for b in bound):
+        raise ValueError(f"{name} must be (translation [m], rotation [rad]), both > 0, got {bound}")
 
 
 def _as_points(points: ArrayLike) -> FloatArray:
@@ -756,6 +781,7 @@ class Icp:
         points: ArrayLike,
         initial_guess: ArrayLike | None = None,
         yaw_increment: float | None = None,
+        motion_bound: tuple[float, float] | None = None,
     ) -> IcpResult:
         """Register a new scan and advance the pose.
 
@@ -765,6 +791,8 @@ class Icp:
                 (e.g. from wheel odometry); default: the last increment (constant velocity).
             yaw_increment: Heading change since the last scan from the IMU [rad]; replaces the
                 guess's ``dtheta``.
+            motion_bound: The largest plausible increment for this scan, ``(translation [m],
+                rotation [rad])``; default :attr:`IcpConfig.motion_bound`.
 
         Returns:
             The registration, expressed as the increment from the last scan (its information and
@@ -781,15 +809,42 @@ class Icp:
             raise ValueError(f"initial_guess must be (dx, dy, dtheta), got shape {guess.shape}")
         if yaw_increment is not None:
             guess = np.array([guess[0], guess[1], float(yaw_increment)])
+        bound = cfg.motion_bound if motion_bound is None else motion_bound
+        _check_bound(bound, "motion_bound")
+
+        def plausible(in_ref: FloatArray) -> bool:
+            inc = relative(self.pose, compose(self._reference_pose, in_ref))
+            return math.hypot(inc[0], inc[1]) <= bound[0] and abs(float(inc[2])) <= bound[1]
+
         # Register against the reference, which lives in the frame of the last key scan.
         in_reference = relative(self._reference_pose, compose(self.pose, guess))
+        ranked: list[FloatArray] = []
+        rejected = False
         if cfg.heading_search:
-            in_reference = _best_start(self._reference, pts, in_reference, cfg)
-        found = align(self._reference, pts, in_reference, cfg)
+            candidates = _start_candidates(self._reference, pts, in_reference, cfg)
+            radius = float(np.sqrt(np.mean(np.sum(pts**2, axis=1)))) if len(pts) else 1.0
+            ranked = _rank_candidates(candidates, in_reference, plausible, cfg.candidate_margin, radius)
+            # The bound changed the choice where, unbounded, the start refined would lie beyond it.
+            free = _rank_candidates(candidates, in_reference, lambda _: True, cfg.candidate_margin, radius)
+            rejected = bool(free) and not plausible(free[0])
+        start = ranked[0] if ranked else in_reference
+        found = align(self._reference, pts, start, cfg)
         if initial_guess is not None and found.ok:
             off = relative(in_reference, found.increment)
             if math.hypot(off[0], off[1]) > cfg.guess_gate[0] or abs(off[2]) > cfg.guess_gate[1]:
                 found = _failed(in_reference, found.iterations, found.correspondences)
+        if found.ok and not plausible(found.increment):
+            # A false minimum beyond the bound: refine the next plausible candidates (at most
+            # three), else keep the prediction.
+            for other in ranked[1:4]:
+                trial = align(self._reference, pts, other, cfg)
+                if trial.ok and plausible(trial.increment):
+                    found = replace(trial, guarded=True)
+                    break
+            else:
+                found = replace(_failed(in_reference, found.iterations, found.correspondences), guarded=True)
+        elif rejected:
+            found = replace(found, guarded=True)
         new_pose = compose(self._reference_pose, found.increment)
         increment = relative(self.pose, new_pose)
         result = _reexpress(found, increment, self._reference_pose[2] - self.pose[2])
@@ -817,12 +872,18 @@ class Icp:
         self._reference_pose = pose.copy()
 
 
-def _best_start(reference: Reference, points: FloatArray, guess: FloatArray, cfg: IcpConfig) -> FloatArray:
-    """The start, among the guess, the guess without translation and their heading offsets, that fits best.
+def _start_candidates(
+    reference: Reference, points: FloatArray, guess: FloatArray, cfg: IcpConfig
+) -> list[tuple[FloatArray, int]]:
+    """The heading search's starts, each after a few coarse iterations, with its fit.
 
-    Each start runs a few coarse iterations with a three times wider correspondence gate (a wider
-    basin); the winner has the most points within a tenth of the normal gate, by a margin of 5 %
-    over the guess (which wins ties).
+    The starts are the guess, the guess without translation and their heading offsets
+    (:attr:`IcpConfig.heading_search`); each runs 8 iterations with a three times wider
+    correspondence gate (a wider basin). The fit is the number of points within a tenth of the
+    normal gate. The guess itself comes first, with the fit it has as it is.
+
+    Returns:
+        ``(pose in the reference's frame (3,), fit)`` of each start that found enough pairs.
     """
     coarse = replace(
         cfg,
@@ -833,20 +894,49 @@ def _best_start(reference: Reference, points: FloatArray, guess: FloatArray, cfg
     )
     near = 0.1 * cfg.max_correspondence_distance
     src = _subsample(points, cfg.max_points)
-    best, best_inliers = guess, -1
+
+    def fit(rotation: FloatArray, translation: FloatArray) -> int:
+        dist, _ = reference.tree.query(src @ rotation.T + translation, distance_upper_bound=near)
+        return int(np.count_nonzero(dist < near))
+
+    out = [(guess, fit(rotation_2d(float(guess[2])), guess[:2]))]
     starts = [guess[:2], np.zeros(2)] if np.any(guess[:2] != 0) else [guess[:2]]
     for offset in (0.0, *cfg.heading_search):
         for shift in starts:
             trial = align(reference, points, np.array([shift[0], shift[1], guess[2] + offset]), coarse)
-            if not trial.ok:
-                continue
-            moved = src @ trial.rotation.T + trial.translation
-            dist, _ = reference.tree.query(moved, distance_upper_bound=near)
-            inliers = int(np.count_nonzero(dist < near))
-            # The guess wins ties: along a corridor other starts fit as well but are not better.
-            if inliers > 1.05 * best_inliers + 2:
-                best, best_inliers = trial.increment, inliers
-    return best
+            if trial.ok:
+                out.append((trial.increment, fit(trial.rotation, trial.translation)))
+    return out
+
+
+def _rank_candidates(
+    candidates: list[tuple[FloatArray, int]],
+    prediction: FloatArray,
+    plausible: Callable[[FloatArray], bool],
+    margin: float,
+    radius: float,
+) -> list[FloatArray]:
+    """The plausible candidates in the order to try them: the nearly best, nearest the prediction first.
+
+    A candidate is nearly best when its fit is at least ``(1 - margin)`` times the best plausible
+    fit, less 2 points; those come first, ordered by their distance from ``prediction``
+    (translation plus the rotation as an arc of ``radius`` [m]); the other plausible ones follow
+    by fit. Implausible candidates are left out.
+    """
+    kept = [(c, f) for c, f in candidates if plausible(c)]
+    if not kept:
+        return []
+    best = max(f for _, f in kept)
+
+    def distance(c: FloatArray) -> float:
+        d = relative(prediction, c)
+        return math.hypot(d[0], d[1]) + radius * abs(float(d[2]))
+
+    good = [(c, f) for c, f in kept if f >= (1.0 - margin) * best - 2]
+    rest = [(c, f) for c, f in kept if f < (1.0 - margin) * best - 2]
+    good.sort(key=lambda cf: distance(cf[0]))
+    rest.sort(key=lambda cf: -cf[1])
+    return [c for c, _ in good + rest]
 
 
 def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpResult:
@@ -872,4 +962,5 @@ def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpRes
         conditioning=cond,
         degenerate_direction=direction,
         ok=found.ok,
+        guarded=found.guarded,
     )

@@ -72,6 +72,10 @@ def test_the_command_rejects_bad_input_with_status_2(
         main(["--log", str(junk), "--local-map", "0"])
     assert exit_info.value.code == 2
     assert "--local-map must be at least 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--log", str(junk), "--motion-limits", "1", "0"])
+    assert exit_info.value.code == 2
+    assert "--motion-limits must both be > 0" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not INTEL.is_file(), reason=f"Intel log not found at {INTEL.resolve()}")
