@@ -57,6 +57,9 @@ RUNS: tuple[Run, ...] = (
     Run("uav_envs/CoaxialWaypoints-v0", "coaxial-waypoints-oracle", 3, None, ""),
     Run("uav_envs/CoaxialWallFollow-v0", "coaxial-wallfollow-sensors", 10, None, "wall RMS <= 0.15 m"),
     Run("uav_envs/QuadWallFollow-v0", "quadrotor-wallfollow-sensors", 10, None, "wall RMS <= 0.15 m"),
+    Run("uav_envs/QuadNavigate-v0", "quadrotor-navigate-sensors", 10, None, "reach the goal"),
+    Run("uav_envs/CoaxialNavigate-v0", "coaxial-navigate-sensors", 10, None, "reach the goal"),
+    Run("uav_envs/QuadSAFMC-v0", "quadrotor-safmc-sensors", 10, None, "payload on the 0.5 m mat (9.4)"),
 )
 
 #: Gust intensity of every run [m/s].
@@ -75,7 +78,19 @@ def fly(env_id: str, agent: str, seed: int, duration: float | None) -> dict[str,
 
 def figure_key(run: Run) -> str:
     """The error that the row's target is about."""
-    return "rms_wall_distance_error_m" if "WallFollow" in run.env_id else "rms_position_error_m"
+    if "WallFollow" in run.env_id:
+        return "rms_wall_distance_error_m"
+    if "SAFMC" in run.env_id:
+        return "drop_error_m"  # the payload's distance from the target; no RMS
+    return "rms_position_error_m"  # Navigate has none: its columns stay empty
+
+
+#: The table's name of each figure.
+ERROR_NAMES = {
+    "rms_wall_distance_error_m": "wall distance",
+    "drop_error_m": "payload drop",
+    "rms_position_error_m": "position",
+}
 
 
 def _f(value: float, fmt: str = "{:.3f}") -> str:
@@ -99,7 +114,7 @@ def row(run: Run, episodes: list[dict[str, Any]]) -> str:
     crashed = f"{len(collisions)} ({', '.join(map(str, collisions))})" if collisions else "0"
     return (
         f"| `{run.env_id.removeprefix('uav_envs/')}` | `{run.agent}` | {episodes[0]['measures']} | {seeds} "
-        f"| {'wall distance' if 'wall' in key else 'position'} | {_f(mean)} "
+        f"| {ERROR_NAMES[key]} | {_f(mean)} "
         f"| {_f(worst)} (seed {worst_seed}) | {_f(worst_max)} | {_f(speed, '{:.2f}')} "
         f"| {successes}/{len(episodes)} | {crashed} | {run.target} |"
     )
