@@ -102,9 +102,16 @@ def run_on_log(
         # ICP scan matching (chapter 6.2) as the proposal mean, in place of the wheel odometry.
         from baselines.odometry.__main__ import HEADING_SEARCH
         from baselines.odometry.icp import IcpConfig
-        from baselines.odometry.laser_run import run_icp
+        from baselines.odometry.laser_run import MotionLimits, run_icp
 
-        icp = run_icp(log, IcpConfig(heading_search=HEADING_SEARCH), use_odometry=log.odometry is not None)
+        # The same motion guard as `python -m baselines.odometry` (it matters where the log has no
+        # odometry: a corridor matched back to front).
+        icp = run_icp(
+            log,
+            IcpConfig(heading_search=HEADING_SEARCH),
+            use_odometry=log.odometry is not None,
+            limits=MotionLimits(),
+        )
         log = dataclasses.replace(log, odometry=icp.poses)
         priors["icp"] = icp.poses
         alpha, std = PROPOSAL_ICP[chosen], ICP_STD
