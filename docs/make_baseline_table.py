@@ -107,15 +107,17 @@ def row(run: Run, episodes: list[dict[str, Any]]) -> str:
     mean = sum(f for f, _ in finite) / len(finite) if finite else math.nan
     max_key = key.replace("rms_", "max_")
     worst_max = max((float(e.get(max_key, math.nan)) for e in episodes), default=math.nan)
-    speed = sum(float(e["mean_speed_mps"]) for e in episodes) / len(episodes)
+    speeds = [float(e["mean_speed_mps"]) for e in episodes if math.isfinite(float(e["mean_speed_mps"]))]
+    speed = sum(speeds) / len(speeds) if speeds else math.nan
     successes = sum(bool(e["success"]) for e in episodes)
     collisions = [int(e["seed"]) for e in episodes if e["collision"]]
+    worst_text = f"{_f(worst)} (seed {worst_seed})" if finite else ""
     seeds = f"0-{len(episodes) - 1}" if len(episodes) > 1 else "0"
     crashed = f"{len(collisions)} ({', '.join(map(str, collisions))})" if collisions else "0"
     return (
         f"| `{run.env_id.removeprefix('uav_envs/')}` | `{run.agent}` | {episodes[0]['measures']} | {seeds} "
         f"| {ERROR_NAMES[key]} | {_f(mean)} "
-        f"| {_f(worst)} (seed {worst_seed}) | {_f(worst_max)} | {_f(speed, '{:.2f}')} "
+        f"| {worst_text} | {_f(worst_max)} | {_f(speed, '{:.2f}')} "
         f"| {successes}/{len(episodes)} | {crashed} | {run.target} |"
     )
 
