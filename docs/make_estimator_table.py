@@ -612,6 +612,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     lap_s, corridor_s, square_s, every = (30.0, 16.0, 20.0, 2) if args.quick else (60.0, 40.0, 40.0, 1)
     load0 = os.getloadavg()
+    commit = _commit()  # at the start: the code imported is the code run
     wall0 = time.perf_counter()
     ref_before = reference_ms()
     rows: list[Row] = []
@@ -646,7 +647,7 @@ def main(argv: list[str] | None = None) -> int:
     load1 = os.getloadavg()
     stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     head = (
-        f"{stamp}, commit {_commit()}, seed {args.seed}{', --quick' if args.quick else ''}; "
+        f"{stamp}, commit {commit}, seed {args.seed}{', --quick' if args.quick else ''}; "
         f"load average {load0[0]:.1f} at the start, {load1[0]:.1f} at the end; "
         f"{time.perf_counter() - wall0:.0f} s of wall time; reference ({REFERENCE_OP}) "
         f"{ref_before:.3f} ms before, {ref_after:.3f} ms after"
