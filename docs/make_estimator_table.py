@@ -13,8 +13,8 @@ every estimator sees the same sensors and none of them steers):
   height scanner (section 9.2.2) beside the UTM-30LX, flown north at 0.5 m/s by
   :class:`~baselines.wrappers.velocity_command.OracleVelocityCommand` (as
   ``docs/vo_method1_corridor.py``);
-* ``corner square``: ``uav_envs/QuadHover-v0`` in ``corner``, a 1 m square about the hover point
-  at 0.3 m/s, by the same command wrapper.
+* ``corner square``: ``uav_envs/QuadHover-v0`` in ``corner``, a 1 m square from the hover point
+  at 0.3 m/s, facing the corner as the corner-hover agents do, by the same command wrapper.
 
 Each estimator is then run on the recorded observations as an agent would run it, one call per
 new sample of its sensor, and scored against ``info["state"]``:
@@ -234,6 +234,8 @@ def record_corner_square(seed: int, seconds: float, speed: float = 0.3, side: fl
     gx, gy, _ = rec.plan.goals["hover_point"]
     corners = np.array([[gx, gy], [gx + side, gy], [gx + side, gy + side], [gx, gy + side]])
     state = {"leg": 0}
+    # The heading the corner-hover agent holds (facing the corner, both walls in the scan).
+    yaw_ref = float(rec.agents["wall_state"].yaw_ref)
 
     def command(t: float, st: Any) -> np.ndarray:
         p = np.asarray(st["position"], dtype=np.float64)[:2]
@@ -243,7 +245,7 @@ def record_corner_square(seed: int, seconds: float, speed: float = 0.3, side: fl
             state["leg"] += 1
             d = corners[state["leg"] % 4] - p
         v = d / max(float(np.linalg.norm(d)), 1e-9) * min(speed, float(np.linalg.norm(d)))
-        r = float(np.clip(-2.0 * wrap_angle(float(st["euler"][2])), -1.0, 1.0))
+        r = float(np.clip(-2.0 * wrap_angle(float(st["euler"][2]) - yaw_ref), -1.0, 1.0))
         return np.array([v[0], v[1], 0.0, r], dtype=np.float32)
 
     _velocity_flight(env, rec, seed, steps, command)
