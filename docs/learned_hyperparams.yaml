@@ -1,0 +1,161 @@
+# Hyperparameters of the learned-against-classical runs in docs/training.md ("Learned against
+# classical"): the packaged train/hyperparams.yaml (its defaults and its QuadHover-v0 entry,
+# unchanged) plus an entry for uav_envs/QuadWaypoints-v0 that reuses the QuadHover-v0 PPO
+# settings: the goal vector (here to the current waypoint), its change per decision and the IMU,
+# decisions at 10 Hz (5 control steps), on raw sticks. Not tuned: one guess, sized to this
+# machine (see docs/training.md for the budget).
+#
+# Hyperparameters per environment id and algorithm, read by `python -m train.train`.
+#
+# `defaults.<algo>` applies to every environment; an entry `<env id>.<algo>` overrides it key by key
+# (a key's whole value is replaced: `policy_kwargs` or `normalize` are not merged).
+# An environment id without an entry trains with the defaults; an algorithm without defaults is an error.
+#
+# Keys that are not arguments of the algorithm's constructor:
+#   n_timesteps      total policy steps (SB3 timesteps) over all parallel copies (--timesteps overrides);
+#                    with action_repeat k, each is k control steps of the environment
+#   n_envs           parallel copies (SubprocVecEnv when > 1, else DummyVecEnv; --n-envs overrides)
+#   policy           "auto" (MultiInputPolicy for a Dict observation space, else MlpPolicy) or an SB3 name
+#   normalize        false, true, or VecNormalize keyword arguments (norm_obs, norm_reward, clip_obs, ...);
+#                    its `gamma` is taken from the algorithm's
+#   env_kwargs       keyword arguments for gymnasium.make
+#   obs_keys         Dict observation keys the policy sees (null: all)
+#   delta_keys       Dict observation keys whose per-step change is added as <key>_delta (null: none);
+#                    a feed-forward policy then sees rates of change, e.g. the velocity in the goal vector
+#   frame_stack      consecutive observations stacked for the policy (1: none)
+#   action_repeat    environment steps per policy action, rewards summed (1: the control rate); the
+#                    return still sums every step's reward, so it compares with full-rate policies
+#   eval_freq        policy steps (all copies together) between seeded evaluations
+#   n_eval_episodes  episodes per evaluation, seeds eval_seed, eval_seed + 1, ...
+#   eval_seed        first evaluation seed (training uses --seed, evaluation seeds are kept apart from it)
+#   checkpoint_freq  policy steps (all copies together) between checkpoints
+# `learning_rate` and `clip_range` accept "lin_<value>": linear decay from <value> to 0 over training.
+# `policy_kwargs.activation_fn` is a name: tanh, relu, elu, leaky_relu.
+
+defaults:
+  ppo:
+    n_timesteps: 200000
+    n_envs: 2
+    policy: auto
+    normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+    eval_freq: 10000
+    n_eval_episodes: 10
+    eval_seed: 1000
+    checkpoint_freq: 50000
+    learning_rate: 3.0e-4
+    n_steps: 1024
+    batch_size: 64
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.2
+    ent_coef: 0.0
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}
+  sac:
+    n_timesteps: 100000
+    n_envs: 1
+    policy: auto
+    normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
+    eval_freq: 10000
+    n_eval_episodes: 10
+    eval_seed: 1000
+    checkpoint_freq: 50000
+    learning_rate: 3.0e-4
+    buffer_size: 300000
+    learning_starts: 1000
+    batch_size: 256
+    tau: 0.005
+    gamma: 0.99
+    train_freq: 1
+    gradient_steps: 1
+    ent_coef: auto
+    policy_kwargs: {net_arch: [256, 256], activation_fn: relu}
+  a2c:
+    n_timesteps: 200000
+    n_envs: 2
+    policy: auto
+    normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+    eval_freq: 10000
+    n_eval_episodes: 10
+    eval_seed: 1000
+    checkpoint_freq: 50000
+    learning_rate: 7.0e-4
+    n_steps: 8
+    gamma: 0.99
+    gae_lambda: 0.9
+    ent_coef: 0.0
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}
+  td3:
+    n_timesteps: 100000
+    n_envs: 1
+    policy: auto
+    normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
+    eval_freq: 10000
+    n_eval_episodes: 10
+    eval_seed: 1000
+    checkpoint_freq: 50000
+    learning_rate: 1.0e-3
+    buffer_size: 300000
+    learning_starts: 1000
+    batch_size: 256
+    gamma: 0.99
+    train_freq: 1
+    gradient_steps: 1
+    policy_kwargs: {net_arch: [256, 256], activation_fn: relu}
+
+# Gymnasium's pendulum: a quick check of the training stack (after the RL Baselines3 Zoo settings).
+Pendulum-v1:
+  ppo:
+    n_timesteps: 100000
+    n_envs: 2
+    n_steps: 1024
+    gamma: 0.9
+    learning_rate: 1.0e-3
+    use_sde: true
+    sde_sample_freq: 4
+    normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  sac:
+    n_timesteps: 20000
+    learning_rate: 1.0e-3
+    normalize: false
+
+# Corner hover with the quadrotor. Zero sticks already hold attitude and height (the stabilising
+# board), but the horizontal motion is a lightly damped double integrator (drag pole 0.095 1/s,
+# (5.2)): the start drift or any stick noise walks the vehicle into the walls 2 m away. The policy
+# must learn position and velocity feedback. It sees the goal vector, its change per decision
+# (the velocity, which no single observation holds) and the IMU, and decides at 10 Hz (5 control
+# steps per action) so that the discount spans seconds of flight; a small initial action spread
+# keeps early exploration from crashing every episode.
+uav_envs/QuadHover-v0:
+  ppo:
+    n_timesteps: 100000
+    n_envs: 2
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 10000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+
+uav_envs/QuadWaypoints-v0:
+  ppo:
+    n_timesteps: 100000
+    n_envs: 2
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
