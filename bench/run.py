@@ -34,6 +34,7 @@ SUITES = (
     "bench.wrappers_bench",
     "bench.localization_bench",
     "bench.ray_bench",
+    "bench.pyflyt_bench",
 )
 
 
