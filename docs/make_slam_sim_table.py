@@ -354,9 +354,17 @@ def run_point_filter(
     return poses, slam.landmarks
 
 
-def fastslam_segments(run_poses: FloatArray, lines: FloatArray, log: LaserLog) -> FloatArray:
-    """FastSLAM's infinite lines cut to their extent on the occupancy grid of its trajectory."""
-    grid = render_occupancy(run_poses, log.ranges, log.angles, log.max_range)
+def fastslam_segments(
+    run_poses: FloatArray, lines: FloatArray, log: LaserLog, scan_step: int = 4, beam_step: int = 2
+) -> FloatArray:
+    """FastSLAM's infinite lines cut to their extent on the occupancy grid of its trajectory.
+
+    The grid integrates every ``scan_step``-th scan with every ``beam_step``-th beam, free space
+    out to 12 m (enough for a grid that only cuts lines; the full scans cost minutes on a long flight).
+    """
+    k = slice(None, None, scan_step)
+    b = slice(None, None, beam_step)
+    grid = render_occupancy(run_poses[k], log.ranges[k][:, b], log.angles[b], log.max_range, free_range=12.0)
     seg = line_extents(lines, grid)
     return np.asarray(seg[np.all(np.isfinite(seg), axis=(1, 2))], dtype=np.float64)
 
@@ -522,14 +530,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     specs: list[tuple[str, FloorPlan, FloatArray | None]] = []
     from uav_envs.maps import load_floor_plan
 
-    if not args.quick:
-        hall = load_floor_plan("hall_pillars")
-        specs.append(("hall_pillars", hall, flight_route(hall, "wall_loop")))
     lab = load_floor_plan("lab_room")
     specs.append(("lab_room", lab, flight_route(lab, "rectangle", laps=1 if args.quick else 2)))
     for s in gen:
         g = generate_floor_plan(s)
         specs.append((f"generated {s}", g, None))
+    if not args.quick:
+        hall = load_floor_plan("hall_pillars")
+        specs.append(("hall_pillars", hall, flight_route(hall, "wall_loop")))
     rows: list[Row] = []
     for name, fp, route in specs:
         length = 60.0 if route is None else float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
@@ -538,16 +546,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         runs = run_methods(flight, particles, args.seed, args.methods)
         rows.extend(score_flight(flight, runs))
         print(f"{name}: {len(flight.timestamps)} scans, {flight.distance:.1f} m", file=sys.stderr)
-    table = markdown(rows)
-    load = os.getloadavg()
-    footer = (
-        f"\n{began:%Y-%m-%d %H:%M} UTC, commit {commit}, {particles} particles, seed {args.seed}, "
-        f"load average at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min), "
-        f"{time.perf_counter() - wall0:.0f} s wall time\n"
-    )
-    print(table + footer)
-    if args.out is not None:
-        args.out.write_text(table + footer)
+        load = os.getloadavg()
+        footer = (
+            f"\n{began:%Y-%m-%d %H:%M} UTC, commit {commit}, {particles} particles, seed {args.seed}, "
+            f"scans at {40.0 / args.scan_every:g} Hz, load average {load[0]:.1f} / {load[1]:.1f} / "
+            f"{load[2]:.1f} (1 / 5 / 15 min) after {time.perf_counter() - wall0:.0f} s\n"
+        )
+        # The table so far after every flight (a long run can be stopped and still leave one).
+        if args.out is not None:
+            args.out.write_text(markdown(rows) + footer)
+    print(markdown(rows) + footer)
     return 0
 
 
