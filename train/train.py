@@ -128,7 +128,8 @@ def train(
         verbose: SB3 verbosity (0: quiet, 1: training statistics); 1 also prints each evaluation.
         torch_threads: CPU threads for torch; ``None`` keeps torch's default. One thread is fastest
             for the small networks here.
-        command: the command line, recorded in ``config.yaml``.
+        command: the command line, recorded in ``config.yaml`` as ``command_line`` (the key
+            ``command`` names a command wrapper, :mod:`baselines.agents.sb3`).
         vectorization: how the training copies run (:func:`train.envs.make_vec_env`):
             ``"subproc"`` (worker processes, the default) or ``"native"`` (the vehicles of one
             :class:`uav_envs.vector.UavVectorEnv` in this process; the environment as registered,
@@ -148,7 +149,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     record: dict[str, Any] = {
-        "command": command,
+        "command_line": command,
         "seed": seed,
         "vectorization": vectorization,
         **asdict(config),

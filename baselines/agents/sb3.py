@@ -193,13 +193,8 @@ def observation_wrap(
         if obs_keys is not None:
             env = FilterObservation(env, list(obs_keys))
         if delta_keys:
-            try:
-                from train.wrappers import ObservationDelta
-            except ImportError as exc:
-                raise AgentError(
-                    "this run adds observation deltas (delta_keys), which train/wrappers.py computes; "
-                    "run from the repository root so that train/ is importable"
-                ) from exc
+            from baselines.wrappers.observation_delta import ObservationDelta
+
             env = ObservationDelta(env, delta_keys)
         if frame_stack > 1:
             env = FrameStackObservation(env, frame_stack)
@@ -423,7 +418,10 @@ def load_sb3_agent(
     stats_path = Path(vecnormalize) if vecnormalize is not None else vecnormalize_path(file)
     if vecnormalize is not None and not stats_path.is_file():
         raise AgentError(f"no VecNormalize statistics at {stats_path}")
-    command = command_wrapper(env, config.get("command"))
+    setting = config.get("command")
+    if isinstance(setting, str):  # run folders written before 2026-12-20 kept the command line here
+        setting = None
+    command = command_wrapper(env, setting)
     agent = SB3Agent(
         model, env, wrap=wrap, action_repeat=repeat, deterministic=deterministic, command=command
     )

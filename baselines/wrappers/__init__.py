@@ -6,12 +6,15 @@
   estimate (:class:`EstimatedVelocityCommand`, :class:`EstimatedPositionCommand`);
 - :mod:`~baselines.wrappers.laser_features`: the laser scan as sector minima, lines and corners
   (:class:`LaserFeatures`);
+- :mod:`~baselines.wrappers.observation_delta`: per-step changes of Dict entries
+  (:class:`ObservationDelta`), as the policies of ``train/`` see them;
 - :mod:`~baselines.wrappers.estimated_state`: the sensor-only state estimate of the corner-hover
   agent as an observation (:class:`CornerEstimatedState`).
 """
 
 from baselines.wrappers.estimated_state import CornerEstimatedState
 from baselines.wrappers.laser_features import LaserFeatures, sector_bounds, sector_minima
+from baselines.wrappers.observation_delta import ObservationDelta
 from baselines.wrappers.velocity_command import (
     EstimatedPositionCommand,
     EstimatedVelocityCommand,
@@ -24,6 +27,7 @@ __all__ = [
     "EstimatedPositionCommand",
     "EstimatedVelocityCommand",
     "LaserFeatures",
+    "ObservationDelta",
     "OraclePositionCommand",
     "OracleVelocityCommand",
     "sector_bounds",

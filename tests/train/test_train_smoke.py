@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 pytest.importorskip("stable_baselines3")
 
@@ -38,7 +39,8 @@ def test_train_save_reload_and_evaluate(algo: str, tmp_path: Path) -> None:
         "env_kwargs": {"max_episode_steps": 200},
     }
     config = resolve(ENV_ID, algo, overrides=overrides)
-    model = train(config, tmp_path, seed=0, progress=False)
+    command_line = f"python -m train.train --env {ENV_ID} --algo {algo}"
+    model = train(config, tmp_path, seed=0, progress=False, command=command_line)
 
     assert model.num_timesteps >= config.n_timesteps
     for name in ("final_model.zip", "config.yaml", "train.monitor.csv", "eval/evaluations.npz"):
@@ -62,6 +64,20 @@ def test_train_save_reload_and_evaluate(algo: str, tmp_path: Path) -> None:
         assert env.action_space.contains(action.astype(np.float32))
         obs, *_ = env.step(action)
     env.close()
+
+    # The folder loads as uav-evaluate's sb3: agent: the command line is kept apart from the key
+    # that names a command wrapper, and a folder of the older layout (the command line under
+    # "command") loads too.
+    from baselines.agents import make_agent
+
+    recorded = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    assert recorded["command_line"] == command_line and "command" not in recorded
+    raw = gymnasium.make(ENV_ID, **config.env_kwargs)
+    assert make_agent(f"sb3:{tmp_path / 'final_model.zip'}", raw, algo=algo).command is None
+    recorded["command"] = recorded.pop("command_line")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(recorded))
+    assert make_agent(f"sb3:{tmp_path / 'final_model.zip'}", raw, algo=algo).command is None
+    raw.close()
 
     # One evaluation episode from the saved files reproduces the training run's last seeded
     # evaluation (same policy, same seed).
