@@ -114,16 +114,20 @@ def main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         args.json.write_text(json.dumps(digests, indent=1) + "\n")
     reference = json.loads(args.compare.read_text()) if args.compare is not None else {}
-    differ = 0
+    differ = new = 0
     for key, digest in digests.items():
-        mark = ""
+        mark = "  new" if args.compare is not None else ""
         if key in reference:
             same = reference[key] == digest
             differ += not same
             mark = "  same" if same else "  DIFFERENT"
+        else:
+            new += args.compare is not None
         print(f"{key:50s} {digest[:16]}{mark}")
     if args.compare is not None:
-        print(f"{len(digests) - differ} of {len(digests)} identical")
+        compared = len(digests) - new
+        extra = f" ({new} new, not in the reference)" if new else ""
+        print(f"{compared - differ} of {compared} identical{extra}")
     return 1 if differ else 0
 
 
