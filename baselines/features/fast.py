@@ -47,6 +47,8 @@ from baselines.features.lines import (
     _fit_covariance,
     _fit_lines,
     _label,
+    _misfit_groups,
+    _split_groups,
 )
 from baselines.features.merge import merge_groups
 
@@ -232,18 +234,9 @@ def extract_lines_fast(
             a_g, r_g, state = _fit_lines(ox_, oy_, ophi, ovr, ovp, lab, g, a_f[lead], 2, cfg.tolerance)
             # A merged line must still explain its returns (chi-square test, as in
             # extract_lines); else its pieces stay apart.
-            a_pt = a_g[lab]
-            c2 = np.maximum(np.cos(ophi - a_pt) ** 2, GRAZING_FLOOR)
-            res = ox_ * np.cos(a_pt) + oy_ * np.sin(a_pt) - r_g[lab]
-            chi = np.bincount(lab, res * res / (ovr * c2 + ovp * (1.0 - c2)), g)
-            n_g = np.bincount(lab, minlength=g)
-            bad = (np.bincount(groups, minlength=g) > 1) & (chi > _chi2_999(np.maximum(n_g - 2, 1)))
+            bad = _misfit_groups(ox_, oy_, ophi, ovr, ovp, lab, groups, a_g, r_g)
             if bad.any() and attempt == 0:
-                groups = np.where(bad[groups], g + np.arange(m), groups)
-                _, first = np.unique(groups, return_index=True)
-                rank = np.empty(first.size, dtype=np.intp)
-                rank[np.argsort(first, kind="stable")] = np.arange(first.size)
-                groups = rank[np.unique(groups, return_inverse=True)[1]]
+                groups = _split_groups(groups, bad)
                 continue
             a_f, r_f = a_g, r_g
             cov, t = _fit_covariance(state, a_f)

@@ -628,18 +628,9 @@ def extract_lines(
             )
             # A merged line must still explain its returns (a short piece's wide covariance
             # passes the Mahalanobis gate even 5 sigma off the wall): else its pieces stay apart.
-            a_pt = alpha_g[lab]
-            c2 = np.maximum(np.cos(pphi - a_pt) ** 2, GRAZING_FLOOR)
-            d = px * np.cos(a_pt) + py * np.sin(a_pt) - r_g[lab]
-            chi = np.bincount(lab, d * d / (pvr * c2 + pvp * (1.0 - c2)), g)
-            n_g = np.bincount(lab, minlength=g)
-            bad = (np.bincount(groups, minlength=g) > 1) & (chi > _chi2_999(np.maximum(n_g - 2, 1)))
+            bad = _misfit_groups(px, py, pphi, pvr, pvp, lab, groups, alpha_g, r_g)
             if bad.any() and attempt == 0:
-                groups = np.where(bad[groups], g + np.arange(m), groups)
-                _, first = np.unique(groups, return_index=True)
-                rank = np.empty(first.size, dtype=np.intp)
-                rank[np.argsort(first, kind="stable")] = np.arange(first.size)
-                groups = rank[np.unique(groups, return_inverse=True)[1]]
+                groups = _split_groups(groups, bad)
                 continue
             alpha, r, cov = alpha_g, r_g, cov_g
             t_lo, t_hi = _group_min_max(t, lab, g)
@@ -933,3 +924,44 @@ def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) 
     out[:, 1, 0] = bx + t_hi * nsa
     out[:, 1, 1] = by + t_hi * ca
     return out
+
+
+def _misfit_groups(
+    x: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    var_r: FloatArray,
+    var_phi: FloatArray,
+    lab: IntArray,
+    groups: IntArray,
+    alpha: FloatArray,
+    r: FloatArray,
+) -> NDArray[np.bool_]:
+    """Merged groups whose line fails the chi-square test (99.9 %) on its own returns.
+
+    Args:
+        x, y, phi, var_r, var_phi: The returns (m, rad, variances), sorted by group; shape (n,).
+        lab: Group of each return, shape (n,).
+        groups: Group of each merged segment, shape (segments,).
+        alpha, r: Each group's line (rad, m), shape (g,).
+
+    Returns:
+        Shape (g,): True for a group of two or more segments whose residuals fail the test.
+    """
+    g = alpha.shape[0]
+    a_pt = alpha[lab]
+    c2 = np.maximum(np.cos(phi - a_pt) ** 2, GRAZING_FLOOR)
+    d = x * np.cos(a_pt) + y * np.sin(a_pt) - r[lab]
+    chi = np.bincount(lab, d * d / (var_r * c2 + var_phi * (1.0 - c2)), g)
+    n_g = np.bincount(lab, minlength=g)
+    return (np.bincount(groups, minlength=g) > 1) & (chi > _chi2_999(np.maximum(n_g - 2, 1)))
+
+
+def _split_groups(groups: IntArray, bad: NDArray[np.bool_]) -> IntArray:
+    """Each segment of a ``bad`` group in a group of its own; groups renumbered by first segment."""
+    m = groups.shape[0]
+    groups = np.where(bad[groups], bad.shape[0] + np.arange(m), groups)
+    _, first = np.unique(groups, return_index=True)
+    rank = np.empty(first.size, dtype=np.intp)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.size)
+    return rank[np.unique(groups, return_inverse=True)[1]]
