@@ -64,6 +64,7 @@ from baselines.localization.planar import (
     PlanarLocalizer,
     PlanarLocalizerConfig,
     known_map_from_plan,
+    mounted_config,
 )
 from uav_envs.frames import GRAVITY, FloatArray
 
@@ -252,14 +253,7 @@ class MapStateEstimator:
         self.p0 = float(p0)
         self.config = config if config is not None else MapEstimatorConfig()
         c = self.config
-        loc_cfg = PlanarLocalizerConfig(
-            **{
-                **c.localizer.__dict__,
-                "mount_rotation": np.asarray(laser.mount_rotation, dtype=np.float64),
-                "mount_position": np.asarray(laser.mount_position, dtype=np.float64),
-                "max_range": float(laser.max_range) * 0.999,
-            }
-        )
+        loc_cfg = mounted_config(c.localizer, laser)
         self.localizer = PlanarLocalizer(known, loc_cfg)
         self.tilt = (
             TiltFilter(

@@ -66,6 +66,7 @@ from baselines.localization.planar import (
     PlanarLocalizer,
     PlanarLocalizerConfig,
     known_map_from_plan,
+    mounted_config,
 )
 from uav_envs.frames import FloatArray
 
@@ -400,14 +401,7 @@ class SAFMCStateEstimator:
         self.p0 = float(p0)
         self.config = config if config is not None else SAFMCEstimatorConfig()
         c = self.config
-        loc_cfg = PlanarLocalizerConfig(
-            **{
-                **c.localizer.__dict__,
-                "mount_rotation": np.asarray(laser.mount_rotation, dtype=np.float64),
-                "mount_position": np.asarray(laser.mount_position, dtype=np.float64),
-                "max_range": float(laser.max_range) * 0.999,
-            }
-        )
+        loc_cfg = mounted_config(c.localizer, laser)
         (_, _), (_, _), (h0, h1) = plan.bounds
         edges = [h0, *c.band_edges, max(h1, c.band_edges[-1] + 0.1 if c.band_edges else h1)]
         self.bands = [(lo, hi) for lo, hi in itertools.pairwise(edges) if hi > lo]

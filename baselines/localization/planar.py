@@ -43,7 +43,7 @@ Pure numpy; takes no ground truth.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -59,7 +59,7 @@ from baselines.features import (
     range_sigma,
 )
 from baselines.features.fast import extract_lines_fast
-from baselines.geometry import wrap_angle
+from baselines.geometry import LaserGeometry, wrap_angle
 from uav_envs.frames import FloatArray, euler_to_rotation
 
 if TYPE_CHECKING:
@@ -245,6 +245,22 @@ class _Fix:
     n_corners: int
     n_walls: int
     cost: float
+
+
+def mounted_config(base: PlanarLocalizerConfig, laser: LaserGeometry) -> PlanarLocalizerConfig:
+    """``base`` with the scanner's mounting and range taken from ``laser``.
+
+    Args:
+        base: The localizer settings.
+        laser: The scanner: ``mount_rotation`` (3, 3), ``mount_position`` (3,) [m] and
+            ``max_range`` [m]; readings from 0.999 of the range on count as no return.
+    """
+    return replace(
+        base,
+        mount_rotation=np.asarray(laser.mount_rotation, dtype=np.float64),
+        mount_position=np.asarray(laser.mount_position, dtype=np.float64),
+        max_range=float(laser.max_range) * 0.999,
+    )
 
 
 class PlanarLocalizer:
