@@ -32,6 +32,7 @@ RUN_KEYS = (
     "delta_keys",
     "frame_stack",
     "action_repeat",
+    "command",
     "eval_freq",
     "n_eval_episodes",
     "eval_seed",
@@ -67,6 +68,11 @@ class RunConfig:
         delta_keys: Dict observation keys whose per-step change the policy also sees.
         frame_stack: consecutive observations stacked for the policy (1: none).
         action_repeat: environment steps per policy action (1: the environment's control rate).
+        command: the command wrapper the policy acts through, ``{"wrapper": NAME, "kwargs": {...}}``
+            with ``NAME`` one of :data:`baselines.agents.sb3.COMMAND_WRAPPERS` (its actions are then
+            velocity or position commands flown by the thesis's outer loops, not sticks); ``None``
+            for raw sticks. Written to ``config.yaml`` under ``command``, where the ``sb3:`` agent
+            of ``uav-evaluate`` reads it.
         eval_freq: policy steps (all copies together) between evaluations; 0 disables them.
         n_eval_episodes: episodes per evaluation.
         eval_seed: seed of the first evaluation episode; episode ``i`` is reset with ``eval_seed + i``.
@@ -90,6 +96,7 @@ class RunConfig:
     eval_seed: int
     checkpoint_freq: int
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    command: dict[str, Any] | None = None
 
     def env_settings(self) -> EnvSettings:
         """The environment and observation wrappers of this run."""
@@ -98,8 +105,50 @@ class RunConfig:
         keys = None if self.obs_keys is None else tuple(self.obs_keys)
         deltas = None if self.delta_keys is None else tuple(self.delta_keys)
         return EnvSettings(
-            self.env_id, dict(self.env_kwargs), keys, deltas, self.frame_stack, self.action_repeat
+            self.env_id,
+            dict(self.env_kwargs),
+            keys,
+            deltas,
+            self.frame_stack,
+            self.action_repeat,
+            command=None if self.command is None else dict(self.command),
         )
+
+
+def check_command(setting: Any, where: str = "command") -> dict[str, Any] | None:
+    """Check a ``command`` setting and return it in its canonical form.
+
+    Args:
+        setting: ``None`` (raw sticks), a wrapper name, or ``{"wrapper": NAME, "kwargs": {...}}``
+            with ``NAME`` one of :data:`baselines.agents.sb3.COMMAND_WRAPPERS`.
+        where: what to call the setting in the error message.
+
+    Returns:
+        ``None``, or ``{"wrapper": NAME, "kwargs": dict}``.
+
+    Raises:
+        ValueError: for an unknown wrapper name (the message names it and the choices) or a setting
+            of the wrong form. The wrapper's own arguments are checked when it is built.
+    """
+    from baselines.agents.sb3 import COMMAND_WRAPPERS
+
+    if setting is None:
+        return None
+    if isinstance(setting, str):
+        setting = {"wrapper": setting}
+    if not isinstance(setting, Mapping) or "wrapper" not in setting or set(setting) - {"wrapper", "kwargs"}:
+        raise ValueError(
+            f"{where} must be a wrapper name or {{wrapper: NAME, kwargs: {{...}}}}, got {setting!r}"
+        )
+    name = setting["wrapper"]
+    if name not in COMMAND_WRAPPERS:
+        raise ValueError(
+            f"{where}: unknown command wrapper {name!r}; choose one of {', '.join(COMMAND_WRAPPERS)}"
+        )
+    kwargs = setting.get("kwargs") or {}
+    if not isinstance(kwargs, Mapping) or not all(isinstance(k, str) for k in kwargs):
+        raise ValueError(f"{where}: kwargs must be a mapping of argument names, got {kwargs!r}")
+    return {"wrapper": str(name), "kwargs": dict(kwargs)}
 
 
 def load_hyperparams(path: str | Path = DEFAULT_HYPERPARAMS) -> dict[str, Any]:
@@ -197,6 +246,7 @@ def resolve(
         eval_seed=int(run.get("eval_seed", 1000)),
         checkpoint_freq=int(run.get("checkpoint_freq", 0)),
         algo_kwargs=merged,
+        command=check_command(run.get("command"), f"{env_id}/{algo}: command"),
     )
 
 

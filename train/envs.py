@@ -37,6 +37,12 @@ class EnvSettings:
             with the reset observation, applied last); 1 for none.
         action_repeat: environment steps per policy action (:class:`train.wrappers.ActionRepeat`,
             applied first, so the observation wrappers see the policy's steps); 1 for none.
+        command: a command wrapper of :mod:`baselines.wrappers`, ``{"wrapper": NAME, "kwargs":
+            {...}}`` (:func:`train.config.check_command`), built on the registered environment
+            before everything else, so that the policy's actions are velocity or position commands
+            and the action repeat holds a command (not sticks) for ``action_repeat`` control steps;
+            the observation is the environment's own. This is the order in which the ``sb3:``
+            agent (:mod:`baselines.agents.sb3`) replays a run. ``None`` for raw sticks.
     """
 
     env_id: str
@@ -45,6 +51,7 @@ class EnvSettings:
     delta_keys: tuple[str, ...] | None = None
     frame_stack: int = 1
     action_repeat: int = 1
+    command: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.action_repeat < 1:
@@ -53,6 +60,9 @@ class EnvSettings:
             raise ValueError(f"frame_stack must be at least 1, got {self.frame_stack}")
         if self.obs_keys is not None and len(self.obs_keys) == 0:
             raise ValueError("obs_keys must name at least one key, or be None for all")
+        from train.config import check_command
+
+        object.__setattr__(self, "command", check_command(self.command))
 
     def make(self) -> gym.Env:
         """Build one environment.
@@ -61,9 +71,18 @@ class EnvSettings:
             ``gymnasium.make(env_id, **env_kwargs)`` with the observation wrappers.
 
         Raises:
-            ValueError: if ``obs_keys`` names a key the observation space lacks.
+            ValueError: if ``obs_keys`` names a key the observation space lacks, or the command
+                wrapper refuses its arguments or the environment (the message names them).
         """
         env = gym.make(self.env_id, **self.env_kwargs)
+        if self.command is not None:
+            from baselines.agents.sb3 import command_wrapper
+
+            try:
+                env = command_wrapper(env, self.command)
+            except ValueError:
+                env.close()
+                raise
         if self.action_repeat > 1:
             env = ActionRepeat(env, self.action_repeat)
         if self.obs_keys is not None:
@@ -91,6 +110,9 @@ class EnvSettings:
             The settings.
         """
         keys, deltas = data.get("obs_keys"), data.get("delta_keys")
+        command = data.get("command")
+        if isinstance(command, str):  # run folders written before 2026-12-20 kept the command line here
+            command = None
         return cls(
             env_id=str(data["env_id"]),
             env_kwargs=dict(data.get("env_kwargs") or {}),
@@ -98,6 +120,7 @@ class EnvSettings:
             delta_keys=None if deltas is None else tuple(str(k) for k in deltas),
             frame_stack=int(data.get("frame_stack", 1)),
             action_repeat=int(data.get("action_repeat", 1)),
+            command=command,
         )
 
 
@@ -202,11 +225,17 @@ def make_vec_env(
         raise ValueError(f"n_envs must be at least 1, got {n_envs}")
     venv: VecEnv
     if vectorization == "native":
-        wrapped = (settings.obs_keys, settings.delta_keys, settings.frame_stack, settings.action_repeat)
-        if wrapped != (None, None, 1, 1):
+        wrapped = (
+            settings.obs_keys,
+            settings.delta_keys,
+            settings.frame_stack,
+            settings.action_repeat,
+            settings.command,
+        )
+        if wrapped != (None, None, 1, 1, None):
             raise ValueError(
                 "vectorization='native' takes the environment as registered: no obs_keys, delta_keys, "
-                f"frame_stack or action_repeat (got {settings})"
+                f"frame_stack, action_repeat or command (got {settings})"
             )
         from train.vec_env import make_native_vec_env
 

@@ -419,6 +419,7 @@ def run_model_episodes(
             "delta_keys": settings.delta_keys,
             "frame_stack": settings.frame_stack,
             "action_repeat": settings.action_repeat,
+            "command": settings.command,
         }
         try:
             name = detect_algo(path if path.exists() else path.with_suffix(".zip")) if algo is None else algo

@@ -136,3 +136,73 @@ uav_envs/QuadHover-v0:
     gamma: 0.99
     gae_lambda: 0.95
     policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  # SAC on the same observations and decision rate as the PPO entry above (goal, its change per
+  # decision, IMU; 5 control steps per action). Not tuned: the defaults' network and learning rate,
+  # a smaller replay buffer (the experiment grid's runs are 30k-50k decisions); SB3's SAC already
+  # starts with a small action spread (log_std_init -3).
+  sac:
+    n_timesteps: 100000
+    n_envs: 1
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 10000
+    buffer_size: 100000
+    learning_starts: 1000
+    policy_kwargs: {net_arch: [256, 256], activation_fn: relu}
+
+# Waypoint following with the quadrotor: the QuadHover-v0 settings unchanged (the goal vector points
+# to the current waypoint). Not tuned; docs/training.md gives the budgets the grid ran.
+uav_envs/QuadWaypoints-v0:
+  ppo:
+    n_timesteps: 100000
+    n_envs: 2
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  sac:
+    n_timesteps: 100000
+    n_envs: 1
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    buffer_size: 100000
+    learning_starts: 1000
+    policy_kwargs: {net_arch: [256, 256], activation_fn: relu}
+
+# Corner hover with the coaxial helicopter: the quadrotor's hover settings (the coaxial's own
+# stabilisation also holds attitude and height at zero sticks). Not tuned.
+uav_envs/CoaxialHover-v0:
+  ppo:
+    n_timesteps: 100000
+    n_envs: 2
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 10000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  sac:
+    n_timesteps: 100000
+    n_envs: 1
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 10000
+    buffer_size: 100000
+    learning_starts: 1000
+    policy_kwargs: {net_arch: [256, 256], activation_fn: relu}

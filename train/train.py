@@ -26,10 +26,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -250,9 +251,27 @@ def build_parser() -> argparse.ArgumentParser:
         "--eval-episodes", type=int, help="episodes per seeded evaluation, >= 1 (default: from the file)"
     )
     parser.add_argument(
+        "--eval-seed",
+        type=int,
+        help="seed of the first seeded evaluation episode, >= 0; keep it apart from the seeds a "
+        "policy is scored on afterwards if the best model is chosen by these evaluations (default: "
+        "from the file)",
+    )
+    parser.add_argument(
         "--checkpoint-freq",
         type=int,
         help="policy decisions between checkpoints, >= 0; 0 for none (default: from the file)",
+    )
+    parser.add_argument(
+        "--command",
+        help="fly the policy's actions through a command wrapper of baselines.wrappers: one of "
+        "OracleVelocityCommand, OraclePositionCommand, EstimatedVelocityCommand, "
+        "EstimatedPositionCommand, or 'none' for raw sticks (default: from the file, else raw sticks)",
+    )
+    parser.add_argument(
+        "--command-kwargs",
+        help='JSON object of the command wrapper\'s arguments, e.g. \'{"state": "corner"}\' '
+        "(default: the file's, else none)",
     )
     parser.add_argument(
         "--vec",
@@ -291,10 +310,63 @@ def check_arguments(args: argparse.Namespace) -> None:
         ("--n-envs", args.n_envs, 1),
         ("--eval-freq", args.eval_freq, 0),
         ("--eval-episodes", args.eval_episodes, 1),
+        ("--eval-seed", args.eval_seed, 0),
         ("--checkpoint-freq", args.checkpoint_freq, 0),
     ):
         if value is not None and value < low:
             raise TrainInputError(f"{option} must be at least {low}, got {value}")
+
+
+def apply_command_options(config: RunConfig, name: str | None, kwargs_json: str | None) -> RunConfig:
+    """The configuration with ``--command`` and ``--command-kwargs`` applied.
+
+    Args:
+        config: the resolved settings of the file.
+        name: a command wrapper name, ``"none"`` for raw sticks, or ``None`` to keep the file's.
+        kwargs_json: a JSON object of the wrapper's arguments, or ``None`` to keep the file's.
+
+    Returns:
+        The configuration, its ``command`` replaced.
+
+    Raises:
+        TrainInputError: for an unknown wrapper name (named with the choices), malformed JSON, or
+            ``--command-kwargs`` without a command wrapper.
+    """
+    from train.config import check_command
+
+    command = config.command
+    if name == "none":
+        command = None
+    elif name is not None:  # the file's arguments are kept for the same wrapper only
+        same = command is not None and command["wrapper"] == name
+        command = {"wrapper": name, "kwargs": dict(command["kwargs"]) if same and command else {}}
+    if kwargs_json is not None:
+        try:
+            kwargs = json.loads(kwargs_json)
+        except json.JSONDecodeError as exc:
+            raise TrainInputError(f"--command-kwargs: not JSON ({exc.msg})") from None
+        if not isinstance(kwargs, dict):
+            raise TrainInputError(f"--command-kwargs: expected a JSON object, got {kwargs_json!r}")
+        if command is None:
+            raise TrainInputError("--command-kwargs needs a command wrapper (--command NAME)")
+        command = {"wrapper": command["wrapper"], "kwargs": kwargs}
+    try:
+        return replace(config, command=check_command(command, "--command"))
+    except ValueError as exc:
+        raise TrainInputError(str(exc)) from None
+
+
+def check_command_builds(config: RunConfig) -> None:
+    """Build the command wrapper once, so that arguments it refuses are an error before training.
+
+    Raises:
+        TrainInputError: naming the wrapper and what it refused.
+    """
+    try:
+        env = config.env_settings().make()
+    except ValueError as exc:
+        raise TrainInputError(f"--command {config.command}: {exc}") from None
+    env.close()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -310,6 +382,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "n_envs": args.n_envs,
         "eval_freq": args.eval_freq,
         "n_eval_episodes": args.eval_episodes,
+        "eval_seed": args.eval_seed,
         "checkpoint_freq": args.checkpoint_freq,
     }
     try:
@@ -325,6 +398,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"--hyperparams {path}: cannot read it ({(str(exc).splitlines() or [type(exc).__name__])[0]})"
             ) from None
         config = resolve_config(args.env, args.algo, hyperparams, overrides)
+        config = apply_command_options(config, args.command, args.command_kwargs)
         if args.seed > MAX_SEED - config.n_envs:
             raise TrainInputError(f"--seed must be in [0, 2**32 - 1 - n_envs], got {args.seed}")
         if config.eval_freq < 0 or config.checkpoint_freq < 0 or config.n_eval_episodes < 1:
@@ -333,13 +407,22 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{config.eval_freq}, {config.checkpoint_freq} and {config.n_eval_episodes}"
             )
         if args.vec == "native":
-            wrapped = (config.obs_keys, config.delta_keys, config.frame_stack, config.action_repeat)
-            if wrapped != (None, None, 1, 1):
+            wrapped = (
+                config.obs_keys,
+                config.delta_keys,
+                config.frame_stack,
+                config.action_repeat,
+                config.command,
+            )
+            if wrapped != (None, None, 1, 1, None):
                 raise TrainInputError(
                     f"--vec native takes {args.env} as registered, but {path} gives it obs_keys "
-                    f"{config.obs_keys}, delta_keys {config.delta_keys}, frame_stack {config.frame_stack} "
-                    f"and action_repeat {config.action_repeat}: use --vec subproc or a file without them"
+                    f"{config.obs_keys}, delta_keys {config.delta_keys}, frame_stack {config.frame_stack}, "
+                    f"action_repeat {config.action_repeat} and command {config.command}: use --vec "
+                    "subproc or a file without them"
                 )
+        if config.command is not None:
+            check_command_builds(config)
         out = Path(args.out or Path("runs") / f"{args.env.replace('/', '_')}_{args.algo}_s{args.seed}")
         check_output_folder(out)
     except ValueError as exc:  # TrainInputError, and resolve's errors for the file's settings

@@ -71,7 +71,7 @@ def test_train_save_reload_and_evaluate(algo: str, tmp_path: Path) -> None:
     from baselines.agents import make_agent
 
     recorded = yaml.safe_load((tmp_path / "config.yaml").read_text())
-    assert recorded["command_line"] == command_line and "command" not in recorded
+    assert recorded["command_line"] == command_line and recorded["command"] is None
     raw = gymnasium.make(ENV_ID, **config.env_kwargs)
     assert make_agent(f"sb3:{tmp_path / 'final_model.zip'}", raw, algo=algo).command is None
     recorded["command"] = recorded.pop("command_line")
