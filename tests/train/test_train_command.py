@@ -136,5 +136,5 @@ def test_command_settings_forms() -> None:
     with pytest.raises(ValueError, match="kwargs must be a mapping"):
         check_command({"wrapper": "OracleVelocityCommand", "kwargs": [1]})
     hp = {"defaults": {"ppo": {"n_timesteps": 1, "n_envs": 1, "command": {"wrapper": "Nope"}}}}
-    with pytest.raises(ValueError, match="uav_envs/QuadHover-v0/ppo: command: unknown command wrapper 'Nope'"):
+    with pytest.raises(ValueError, match="QuadHover-v0/ppo: command: unknown command wrapper 'Nope'"):
         resolve(ENV, "ppo", hp)
