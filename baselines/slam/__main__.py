@@ -1,16 +1,20 @@
-"""Run FastSLAM over a real laser log and score it against the log's reference poses.
+"""Run a SLAM method over a real laser log and score it against the log's reference poses.
 
-``python -m baselines.slam --log PATH [--method fastslam] [--particles 100] [--plot map.png]
-[--trajectory out.txt] [--max-scans N] [--prior icp|odometry|none] [--motion ...] [--json out.json]``
-reads the log (:func:`baselines.datasets.read_log`), runs
-:func:`baselines.slam.pipeline.run_fastslam`, writes the best particle's trajectory as a TUM file,
+``python -m baselines.slam --log PATH [--method fastslam|kf|ekf|ukf] [--particles 100]
+[--plot map.png] [--trajectory out.txt] [--max-scans N] [--prior icp|odometry|none] [--motion ...]
+[--json out.json]`` reads the log (:func:`baselines.datasets.read_log`), runs
+:func:`baselines.slam.pipeline.run_fastslam` (``fastslam``, the default) or
+:func:`baselines.slam.pipeline.run_point_slam` (``kf``, ``ekf``, ``ukf``: section 8.2's filters
+with the scans' corners as point landmarks, driven by the same motion prior as FastSLAM's
+proposal, the KF taking the prior's heading as exact; they need a prior, ``icp`` or
+``odometry``), writes the estimated trajectory (FastSLAM's best particle) as a TUM file,
 renders the occupancy grid of the scans at the estimated poses with the feature map and the
 reference, and prints the ``evo`` scores (:func:`baselines.odometry.scoring.score`, the same as
 the odometry command's) of the estimate and of its motion priors. The default prior is ICP laser
 odometry (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as its guesses
 where there is any) as the proposal mean: the "improved proposal" of scan-matching particle
 filters, which on Intel halves the error of the raw-odometry proposal. A missing or unreadable
-log exits with status 2.
+log, an unknown method or a point filter without a prior exits with status 2.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from baselines.datasets import LaserLog
-    from baselines.slam.pipeline import SlamRun
+    from baselines.slam.pipeline import PointSlamRun, SlamRun
 
 FloatArray = NDArray[np.float64]
 
@@ -57,6 +61,92 @@ DEFAULT_MOTION: dict[str, Literal["features", "odometry", "fused"]] = {
     "odometry": "fused",
     "none": "features",
 }
+
+
+#: Odometry noise per scan ``(dx, dy, dtheta)`` [m, m, rad] of the point filters by prior. ICP's
+#: is FastSLAM's :data:`ICP_STD` (measured on the first 400 Intel scans, EKF SLAM: RPE 1 m
+#: 0.036 m at this noise, 0.068 m at twice it, ICP alone 0.028 m); the raw odometry's errs by about
+#: 0.04 m and 0.05 rad a scan (against GMapping, see :data:`PROPOSAL`).
+POINT_ODOMETRY_STD: dict[str, tuple[float, float, float]] = {
+    "icp": (0.01, 0.01, 0.005),
+    "odometry": (0.05, 0.05, 0.05),
+}
+#: Model error added to each corner's covariance in the point filters [m] (FastSLAM's
+#: ``corner_sigma``).
+POINT_CORNER_SIGMA = 0.05
+#: The SLAM methods of the command line.
+METHODS = ("fastslam", "kf", "ekf", "ukf")
+
+
+def icp_prior(log: LaserLog) -> FloatArray:
+    """ICP laser odometry poses ``(T, 3)`` over a log, seeded with its odometry where it has any.
+
+    (Chapter 6.2's scan matching with the odometry command's heading search and motion guard:
+    :func:`baselines.odometry.laser_run.run_icp` with :class:`MotionLimits`; the guard matters
+    where the log has no odometry, in corridors matched back to front.)
+    """
+    from baselines.odometry.__main__ import HEADING_SEARCH
+    from baselines.odometry.icp import IcpConfig
+    from baselines.odometry.laser_run import MotionLimits, run_icp
+
+    icp = run_icp(
+        log,
+        IcpConfig(heading_search=HEADING_SEARCH),
+        use_odometry=log.odometry is not None,
+        limits=MotionLimits(),
+    )
+    return np.asarray(icp.poses, dtype=np.float64)
+
+
+def run_point_on_log(
+    log: LaserLog,
+    method: Literal["kf", "ekf", "ukf"],
+    prior: Literal["icp", "odometry"] = "icp",
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[PointSlamRun, dict[str, FloatArray]]:
+    """KF, EKF or UKF SLAM with corner landmarks over a log, the prior's increments as odometry.
+
+    Args:
+        log: The log.
+        method: ``"kf"``, ``"ekf"`` or ``"ukf"``.
+        prior: ``"icp"`` (:func:`icp_prior`) or ``"odometry"`` (the log's own).
+        progress: Called as ``progress(done, total)`` after each scan.
+
+    Returns:
+        ``(run, priors)`` as :func:`run_on_log`'s; the run's ``feature_seconds_per_scan`` is the
+        corner extraction's mean.
+
+    Raises:
+        ValueError: For an unknown method or prior, or ``"odometry"`` on a log without odometry.
+    """
+    import dataclasses
+
+    from baselines.slam.ekf import SlamNoise
+    from baselines.slam.geometry import relative
+    from baselines.slam.pipeline import corner_frames, run_point_slam
+
+    if prior not in POINT_ODOMETRY_STD:
+        raise ValueError(
+            f"the point filters need a prior, one of {sorted(POINT_ODOMETRY_STD)}; got {prior!r}"
+        )
+    priors: dict[str, FloatArray] = {}
+    if log.odometry is not None:
+        priors["odometry"] = log.odometry
+    if prior == "icp":
+        poses = icp_prior(log)
+        priors["icp"] = poses
+    elif log.odometry is None:
+        raise ValueError(f"the log {log.name!r} has no odometry: use --prior icp")
+    else:
+        poses = np.asarray(log.odometry, dtype=np.float64)
+    frames, feature_seconds = corner_frames(log)
+    increments = relative(poses[:-1], poses[1:])
+    headings = np.unwrap(poses[:, 2] - poses[0, 2])
+    noise = SlamNoise(odometry_std=POINT_ODOMETRY_STD[prior], observation_std=POINT_CORNER_SIGMA)
+    run = run_point_slam(
+        method, log.timestamps, frames, increments, noise, POINT_CORNER_SIGMA, headings, progress
+    )
+    return dataclasses.replace(run, feature_seconds_per_scan=feature_seconds), priors
 
 
 def run_on_log(
@@ -100,20 +190,9 @@ def run_on_log(
     alpha, std = PROPOSAL[chosen], FastSlamConfig.odometry_std
     if prior == "icp":
         # ICP scan matching (chapter 6.2) as the proposal mean, in place of the wheel odometry.
-        from baselines.odometry.__main__ import HEADING_SEARCH
-        from baselines.odometry.icp import IcpConfig
-        from baselines.odometry.laser_run import MotionLimits, run_icp
-
-        # The same motion guard as `python -m baselines.odometry` (it matters where the log has no
-        # odometry: a corridor matched back to front).
-        icp = run_icp(
-            log,
-            IcpConfig(heading_search=HEADING_SEARCH),
-            use_odometry=log.odometry is not None,
-            limits=MotionLimits(),
-        )
-        log = dataclasses.replace(log, odometry=icp.poses)
-        priors["icp"] = icp.poses
+        icp = icp_prior(log)
+        log = dataclasses.replace(log, odometry=icp)
+        priors["icp"] = icp
         alpha, std = PROPOSAL_ICP[chosen], ICP_STD
     config = FastSlamConfig(particles=particles, motion=chosen, alpha=alpha, odometry_std=std, seed=seed)
     return run_fastslam(log, config, prior != "none", progress=progress), priors
@@ -159,6 +238,44 @@ def run_report(
     return report
 
 
+def point_run_report(
+    run: PointSlamRun, log: LaserLog, priors: dict[str, FloatArray], method: str, prior: str
+) -> dict[str, object]:
+    """The JSON report of a point-filter run: counts, timing and the ``evo`` scores.
+
+    Args:
+        run: The run (:func:`run_point_on_log`).
+        log: The log it ran on.
+        priors: The prior trajectories to score next to the estimate, by name.
+        method: ``"kf"``, ``"ekf"`` or ``"ukf"`` (the key of its scores).
+        prior: The prior's name.
+
+    Returns:
+        A dictionary (scores under ``method`` and each prior's name).
+    """
+    times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
+    report: dict[str, object] = {
+        "log": log.name,
+        "scans": len(log),
+        "method": method,
+        "prior": prior,
+        "odometry_std": list(POINT_ODOMETRY_STD[prior]),
+        "corner_sigma": POINT_CORNER_SIGMA,
+        "slam_ms_per_scan": 1e3 * run.seconds_per_scan,
+        "slam_max_ms_per_scan": 1e3 * run.max_seconds_per_scan,
+        "features_ms_per_scan": 1e3 * run.feature_seconds_per_scan,
+        "corners_observed": run.observations,
+        "map_corners": len(run.landmarks),
+    }
+    if log.reference is not None:
+        from baselines.odometry.scoring import score
+
+        report[method] = score(times, poses, log.reference).as_dict()
+        for name, trajectory in priors.items():
+            report[name] = score(times, trajectory, log.reference).as_dict()
+    return report
+
+
 def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """The reference poses moved by the rigid motion that best fits their positions to the estimate's.
 
@@ -186,19 +303,25 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(prog="python -m baselines.slam", description=__doc__.splitlines()[0])
     parser.add_argument("--log", type=Path, required=True, help="laser log (CARMEN .log/.gz or Intel .json)")
-    parser.add_argument("--method", choices=("fastslam",), default="fastslam", help="SLAM method")
+    parser.add_argument(
+        "--method",
+        choices=METHODS,
+        default="fastslam",
+        help="SLAM method: the customised FastSLAM (default), or KF, EKF or UKF SLAM with corner "
+        "landmarks driven by the prior's increments",
+    )
     parser.add_argument("--particles", type=int, default=100, help="number of particles (default 100)")
     parser.add_argument(
         "--prior",
         choices=("icp", "odometry", "none"),
         default="icp",
         help="motion prior: ICP laser odometry (default; seeded with the log's odometry), the "
-        "log's odometry, or none (the features alone)",
+        "log's odometry, or none (the features alone; FastSLAM only)",
     )
     parser.add_argument(
         "--motion",
         choices=("features", "odometry", "fused"),
-        help="proposal mean: the feature-based motion (thesis), the prior, or both fused "
+        help="FastSLAM's proposal mean: the feature-based motion (thesis), the prior, or both fused "
         "(default: the prior for icp, fused for odometry, features for none)",
     )
     parser.add_argument("--plot", type=Path, help="write a PNG of the map and trajectories")
@@ -212,6 +335,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--particles must be at least 1, got {args.particles}")
     if args.max_scans is not None and args.max_scans < 2:
         parser.error(f"--max-scans must be at least 2, got {args.max_scans}")
+    point = args.method != "fastslam"
+    if point and args.prior == "none":
+        parser.error(f"--method {args.method} needs a motion prior: --prior icp or --prior odometry")
+    if point and args.motion is not None:
+        parser.error(f"--motion is FastSLAM's proposal mean; --method {args.method} does not take it")
     try:
         log = read_log(args.log)
     except (FileNotFoundError, IsADirectoryError, LogFormatError, OSError) as exc:
@@ -219,21 +347,36 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.max_scans is not None:
         log = log.head(args.max_scans)
+    if point and args.prior == "odometry" and log.odometry is None:
+        print(f"error: the log {log.name!r} has no odometry: use --prior icp", file=sys.stderr)
+        return 2
 
     from tqdm import tqdm
 
-    with tqdm(total=len(log), desc=log.name, unit="scan", disable=args.quiet) as bar:
-        run, priors = run_on_log(
-            log,
-            particles=args.particles,
-            prior=args.prior,
-            motion=args.motion,
-            seed=args.seed,
-            progress=lambda done, total: bar.update(1),
-        )
-    report = run_report(run, log, priors, args.prior, args.particles)
-    times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
-    fmap = run.slam.feature_map()
+    lines: FloatArray | None
+    with tqdm(total=len(log), desc=f"{log.name} {args.method}", unit="scan", disable=args.quiet) as bar:
+        if point:
+            prun, priors = run_point_on_log(
+                log, args.method, args.prior, progress=lambda done, total: bar.update(1)
+            )
+            report = point_run_report(prun, log, priors, args.method, args.prior)
+            times, poses = prun.trajectory[:, 0], prun.trajectory[:, 1:]
+            lines, corners = None, prun.landmarks
+            title = f"{log.name}: {args.method.upper()} SLAM (corners), prior {args.prior}"
+        else:
+            run, priors = run_on_log(
+                log,
+                particles=args.particles,
+                prior=args.prior,
+                motion=args.motion,
+                seed=args.seed,
+                progress=lambda done, total: bar.update(1),
+            )
+            report = run_report(run, log, priors, args.prior, args.particles)
+            times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
+            fmap = run.slam.feature_map()
+            lines, corners = fmap["lines"][0], fmap["corners"][0]
+            title = f"{log.name}: FastSLAM, {args.particles} particles, prior {args.prior}"
     reference_local = None if log.reference is None else reference_in_estimate_frame(poses, log.reference)
     if args.trajectory is not None:
         write_tum(args.trajectory, times, poses)
@@ -247,9 +390,9 @@ def main(argv: list[str] | None = None) -> int:
             grid,
             poses,
             reference_local,
-            fmap["lines"][0],
-            fmap["corners"][0],
-            title=f"{log.name}: FastSLAM, {args.particles} particles, prior {args.prior}",
+            lines,
+            corners,
+            title=title,
             reference_label="reference (rigid fit)",
         )
     text = json.dumps(report, indent=2, default=float)

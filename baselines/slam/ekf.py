@@ -42,8 +42,8 @@ from baselines.slam.association import (
     CONFIDENCE,
     Hypothesis,
     chi2_gate,
-    individual_distances,
     jcbb,
+    mahalanobis_sq,
     nearest_neighbour,
 )
 from baselines.slam.geometry import rotation
@@ -153,7 +153,10 @@ class _Base:
 
     # --- association -------------------------------------------------------------------
     def _all_predictions(self, obs: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Innovations ``(m, N, 2)``, ``H P H^T`` ``(N, 2, N, 2)`` and stacked ``H`` ``(2N, n)``."""
+        """Innovations ``(m, N, 2)``, ``H P H^T`` ``(N, 2, N, 2)`` and stacked ``H`` ``(2N, n)``.
+
+        The dense form, O(N^3): the filters use :meth:`_predictions`; this is its check.
+        """
         n_l = self.n_landmarks
         if n_l == 0:
             return np.zeros((len(obs), 0, 2)), np.zeros((0, 2, 0, 2)), np.zeros((0, len(self.x)))
@@ -161,6 +164,92 @@ class _Base:
         zhat = np.array([self._predict_obs(self.x, j) for j in range(n_l)])
         cov = (h_all @ self.P @ h_all.T).reshape(n_l, 2, n_l, 2)
         return obs[:, None, :] - zhat[None, :, :], cov, h_all
+
+    def _pose_blocks(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The Jacobian blocks of every ``h_j``: ``A`` ``(N, 2, p)`` on the pose, ``B`` ``(2, 2)``.
+
+        ``H_j`` is ``A_j`` on the pose columns, ``B = R(theta)^T`` (the same for every landmark) on
+        landmark ``j``'s and zero elsewhere; also returns the predictions ``h_j(x)`` ``(N, 2)``.
+        """
+        p = self.pose_dim
+        th = self._heading() if p == 2 else float(self.x[2])
+        rt = rotation(th).T
+        d = self.x[p:].reshape(-1, 2) - self.x[:2]
+        a = np.zeros((len(d), 2, p))
+        a[:, :, 0:2] = -rt
+        if p == 3:
+            c, s = np.cos(th), np.sin(th)
+            a[:, :, 2] = d @ np.array([[-s, c], [-c, -s]]).T
+        return a, rt, d @ rt.T
+
+    def _predictions(
+        self, subset: NDArray[np.intp] | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Predicted observations and the blocks of ``H P H^T`` without forming ``H`` densely.
+
+        ``(H P H^T)_jk = A_j P_ss A_k^T + A_j P_sk B^T + B P_js A_k^T + B P_jk B^T`` with ``s`` the
+        pose and ``j, k`` landmarks: O(N) for the diagonal blocks of all landmarks and O(K^2) for
+        the full covariance of a subset of ``K``, instead of the O(N^3) of ``H P H^T``.
+
+        Args:
+            subset: Landmark indices whose full joint covariance is wanted, or ``None``.
+
+        Returns:
+            ``(zhat (N, 2), diagonal blocks (N, 2, 2), joint (K, 2, K, 2))`` (joint empty without
+            a subset).
+        """
+        p = self.pose_dim
+        n_l = self.n_landmarks
+        a, b, zhat = self._pose_blocks()
+        pss = self.P[:p, :p]
+        psl = self.P[:p, p:].reshape(p, n_l, 2).transpose(1, 0, 2)  # (N, p, 2): P_s,l_j
+        lj = np.arange(n_l)
+        idx = p + 2 * lj
+        pll = np.empty((n_l, 2, 2))
+        pll[:, 0, 0] = self.P[idx, idx]
+        pll[:, 0, 1] = self.P[idx, idx + 1]
+        pll[:, 1, 0] = self.P[idx + 1, idx]
+        pll[:, 1, 1] = self.P[idx + 1, idx + 1]
+        cross = a @ psl @ b.T  # (N, 2, 2): A_j P_sj B^T
+        diag = a @ pss @ a.transpose(0, 2, 1) + cross + cross.transpose(0, 2, 1) + b @ pll @ b.T
+        if subset is None or len(subset) == 0:
+            return zhat, diag, np.zeros((0, 2, 0, 2))
+        sub = np.asarray(subset, dtype=np.intp)
+        k = len(sub)
+        asub = a[sub]  # (K, 2, p)
+        ps_sub = psl[sub]  # (K, p, 2)
+        cols = (p + 2 * sub[:, None] + np.arange(2)[None, :]).reshape(-1)
+        pll_sub = self.P[np.ix_(cols, cols)].reshape(k, 2, k, 2)
+        t1 = np.einsum("jap,pq,kbq->jakb", asub, pss, asub)
+        t2 = np.einsum("jap,kpc,bc->jakb", asub, ps_sub, b)  # A_j P_s,k B^T
+        t3 = t2.transpose(2, 3, 0, 1)  # B P_j,s A_k^T
+        t4 = np.einsum("ac,jckd,bd->jakb", b, pll_sub, b)
+        return zhat, diag, t1 + t2 + t3 + t4
+
+    def _distances(self, obs: FloatArray, cov: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Innovations ``(m, N, 2)``, individual distances ``(m, N)`` and predictions ``(N, 2)``."""
+        zhat, diag, _ = self._predictions()
+        innov = obs[:, None, :] - zhat[None, :, :]
+        d = mahalanobis_sq(innov, diag[None, :, :, :] + cov[:, None, :, :])
+        return innov, d, zhat
+
+    def _jcbb(self, innov: FloatArray, d: FloatArray, cov: FloatArray) -> Hypothesis:
+        """JCBB over the landmarks individually compatible with some observation.
+
+        A landmark outside every observation's individual gate is never paired by JCBB, so it is
+        left out before the joint covariance is formed; the answer is the same.
+        """
+        m = len(innov)
+        pairs = np.full(m, -1, dtype=np.intp)
+        if d.shape[1] == 0:
+            return Hypothesis(pairs, 0.0)
+        sub = np.flatnonzero((d < chi2_gate(2, self.confidence)).any(axis=0))
+        if len(sub) == 0:
+            return Hypothesis(pairs, 0.0)
+        _, _, joint = self._predictions(sub)
+        hyp = jcbb(innov[:, sub], joint, cov, self.confidence)
+        pairs[hyp.pairs >= 0] = sub[hyp.pairs[hyp.pairs >= 0]]
+        return Hypothesis(pairs, hyp.distance)
 
     def associate(self, z: ArrayLike, R: ArrayLike | None = None) -> Hypothesis:
         """Pair observations with landmarks by nearest neighbour or JCBB (the configured method).
@@ -173,10 +262,10 @@ class _Base:
             The association hypothesis (``pairs[i] == -1`` for an unpaired observation).
         """
         obs, cov = _as_observations(z, R, self.noise.R)
-        innov, pcov, _ = self._all_predictions(obs)
+        innov, d, _ = self._distances(obs, cov)
         if self.association == "nn":
-            return nearest_neighbour(individual_distances(innov, pcov, cov), 2, self.confidence)
-        return jcbb(innov, pcov, cov, self.confidence)
+            return nearest_neighbour(d, 2, self.confidence)
+        return self._jcbb(innov, d, cov)
 
     def update(
         self, z: ArrayLike, R: ArrayLike | None = None, labels: Sequence[object] | None = None
@@ -204,12 +293,11 @@ class _Base:
             pairs = np.array([index.get(lab, -1) for lab in labels], dtype=np.intp)
             new = [i for i in range(m) if pairs[i] < 0]
         else:
-            innov, pcov, _ = self._all_predictions(obs)
-            d = individual_distances(innov, pcov, cov)
+            innov, d, _ = self._distances(obs, cov)
             hyp = (
                 nearest_neighbour(d, 2, self.confidence)
                 if self.association == "nn"
-                else jcbb(innov, pcov, cov, self.confidence)
+                else self._jcbb(innov, d, cov)
             )
             pairs = hyp.pairs
             gate = chi2_gate(2, self.new_landmark_confidence)

@@ -9,7 +9,7 @@ from scipy.stats import chi2
 
 from baselines.geometry import wrap_angles
 from baselines.slam.ekf import EkfSlam, KfSlam, SlamNoise, UkfSlam
-from baselines.slam.geometry import compose, rotation
+from baselines.slam.geometry import compose, rotation, to_robot_frame
 from tests.baselines.slam.simulation import simulate_points
 
 NOISE = SlamNoise(odometry_std=(0.02, 0.02, np.deg2rad(0.5)), observation_std=0.03)
@@ -135,3 +135,37 @@ def test_bad_input_is_rejected() -> None:
         EkfSlam(association="known").update(np.zeros((2, 2)))
     with pytest.raises(ValueError, match="odometry_std"):
         SlamNoise(odometry_std=(0.1, 0.0, 0.1))
+
+
+@pytest.mark.parametrize("cls", [KfSlam, EkfSlam])
+def test_sparse_prediction_blocks_equal_the_dense_h_p_ht(cls: type[EkfSlam]) -> None:
+    """The blocks of ``H P H^T`` formed per landmark equal the dense product, diagonal and joint."""
+    rng = np.random.default_rng(11)
+    run = simulate_points(rng, 25, NOISE.odometry_std, NOISE.observation_std)
+    filt = cls(noise=NOISE, association="jcbb")
+    for u, (z, _) in zip(run.odometry, run.observations, strict=True):
+        if isinstance(filt, KfSlam):
+            filt.predict(u[:2], heading=filt.heading + u[2])
+        else:
+            filt.predict(u)
+        filt.update(z)
+    assert filt.n_landmarks >= 10
+    obs = rng.normal(0.0, 2.0, (4, 2))
+    innov, dense, _ = filt._all_predictions(obs)
+    sub = np.array([1, 4, 7, filt.n_landmarks - 1])
+    zhat, diag, joint = filt._predictions(sub)
+    n = filt.n_landmarks
+    np.testing.assert_allclose(obs[:, None, :] - zhat[None], innov, atol=1e-12)
+    np.testing.assert_allclose(diag, dense[np.arange(n), :, np.arange(n), :], atol=1e-12)
+    np.testing.assert_allclose(joint, dense[sub][:, :, sub, :], atol=1e-12)
+    # JCBB over the individually compatible landmarks pairs as JCBB over all of them does.
+    from baselines.slam.association import jcbb
+
+    z = to_robot_frame(filt.pose, filt.landmarks[sub]) + rng.normal(0.0, 0.03, (len(sub), 2))
+    r = np.broadcast_to(NOISE.R, (len(z), 2, 2)).copy()
+    innov_z, dense_z, _ = filt._all_predictions(z)
+    expected = jcbb(innov_z, dense_z, r, filt.confidence)
+    got = filt.associate(z)
+    np.testing.assert_array_equal(got.pairs, expected.pairs)
+    assert got.distance == pytest.approx(expected.distance, rel=1e-9)
+    assert got.n_pairs == len(sub)

@@ -68,3 +68,83 @@ def test_cli_on_the_intel_log_writes_a_tum_trajectory_and_a_map(tmp_path: Path) 
     assert poses.shape == (15, 3) and np.all(np.diff(t) > 0)
     np.testing.assert_allclose(poses[0], 0.0, atol=1e-12)
     assert png.stat().st_size > 10_000
+
+
+@pytest.mark.skipif(not INTEL.exists(), reason="the Intel log is not in ../shared/datasets")
+@pytest.mark.parametrize("method", ["kf", "ekf", "ukf"])
+def test_cli_runs_each_point_filter_on_intel_scans(
+    method: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """KF/EKF/UKF SLAM on 20 Intel scans with the raw odometry as the prior: TUM, JSON, scores."""
+    import json
+
+    from baselines.datasets import read_log, read_tum_planar
+
+    out, js = tmp_path / "t.txt", tmp_path / "r.json"
+    args = ["--log", str(INTEL), "--max-scans", "20", "--method", method, "--prior", "odometry"]
+    assert main([*args, "--trajectory", str(out), "--json", str(js), "--quiet"]) == 0
+    t, poses = read_tum_planar(out)
+    assert poses.shape == (20, 3) and np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(poses[0], 0.0, atol=1e-12)
+    report = json.loads(js.read_text())
+    assert report["method"] == method and report["scans"] == 20
+    assert set(report[method]) == set(report["odometry"])
+    # Without a corner the filter's mean is the dead-reckoned odometry; it moved with it.
+    odo = read_log(INTEL).head(20).odometry
+    assert odo is not None
+    travelled = np.linalg.norm(odo[-1, :2] - odo[0, :2])
+    assert abs(np.linalg.norm(poses[-1, :2]) - travelled) < 0.5 * travelled
+    assert report["map_corners"] <= report["corners_observed"]
+
+
+def test_cli_rejects_an_unknown_method_and_a_point_filter_without_prior(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / "none.json"
+    with pytest.raises(SystemExit) as exc:
+        main(["--log", str(log), "--method", "graphslam"])
+    assert exc.value.code == 2
+    assert "invalid choice: 'graphslam'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["--log", str(log), "--method", "ekf", "--prior", "none"])
+    assert exc.value.code == 2
+    assert "--method ekf needs a motion prior" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("method", ["kf", "ekf", "ukf"])
+def test_point_slam_without_corners_dead_reckons_exactly(method: str) -> None:
+    """No landmark seen: each filter's mean is the composition of the increments (8.15)-(8.17).
+
+    (With a heading noise of 1e-6 rad a step: the UKF's mean of ``p + R(theta) u`` is the
+    composition only as far as the heading is certain, E[cos theta] = cos(mu) exp(-sigma^2 / 2).)
+    """
+    from baselines.slam.ekf import SlamNoise
+    from baselines.slam.geometry import compose
+    from baselines.slam.pipeline import run_point_slam
+
+    rng = np.random.default_rng(2)
+    inc = np.column_stack([rng.uniform(0.0, 0.3, 9), rng.uniform(-0.05, 0.05, 9), rng.uniform(-0.2, 0.2, 9)])
+    truth = [np.zeros(3)]
+    for u in inc:
+        truth.append(compose(truth[-1], u))
+    poses = np.array(truth)
+    empty = [(np.zeros((0, 2)), np.zeros((0, 2, 2)))] * 10
+    noise = SlamNoise(odometry_std=(0.02, 0.02, 1e-6))
+    run = run_point_slam(method, np.arange(10.0), empty, inc, noise, headings=poses[:, 2])  # type: ignore[arg-type]
+    np.testing.assert_allclose(run.trajectory[:, 0], np.arange(10.0))
+    np.testing.assert_allclose(run.trajectory[:, 1:3], poses[:, :2], atol=1e-9)
+    np.testing.assert_allclose(np.unwrap(run.trajectory[:, 3]), poses[:, 2], atol=1e-9)
+    assert run.landmarks.shape == (0, 2) and run.observations == 0
+
+
+def test_point_slam_rejects_bad_input() -> None:
+    from baselines.slam.ekf import SlamNoise
+    from baselines.slam.pipeline import run_point_slam
+
+    frames = [(np.zeros((0, 2)), np.zeros((0, 2, 2)))] * 3
+    with pytest.raises(ValueError, match="method must be one of"):
+        run_point_slam("pf", np.arange(3.0), frames, np.zeros((2, 3)), SlamNoise())  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"\(2, 3\) increments"):
+        run_point_slam("ekf", np.arange(3.0), frames, np.zeros((3, 3)), SlamNoise())
+    with pytest.raises(ValueError, match="needs one heading per scan"):
+        run_point_slam("kf", np.arange(3.0), frames, np.zeros((2, 3)), SlamNoise())
