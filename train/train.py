@@ -263,6 +263,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="policy decisions between checkpoints, >= 0; 0 for none (default: from the file)",
     )
     parser.add_argument(
+        "--env-kwargs",
+        help="JSON object of gymnasium.make keywords, e.g. '{\"wind\": 0.3}'; replaces the file's "
+        "env_kwargs (default: the file's)",
+    )
+    parser.add_argument(
         "--command",
         help="fly the policy's actions through a command wrapper of baselines.wrappers: one of "
         "OracleVelocityCommand, OraclePositionCommand, EstimatedVelocityCommand, "
@@ -317,6 +322,21 @@ def check_arguments(args: argparse.Namespace) -> None:
             raise TrainInputError(f"{option} must be at least {low}, got {value}")
 
 
+def json_object(text: str, option: str) -> dict[str, Any]:
+    """A JSON object given on the command line.
+
+    Raises:
+        TrainInputError: naming ``option`` when ``text`` is not JSON or not an object.
+    """
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TrainInputError(f"{option}: not JSON ({exc.msg})") from None
+    if not isinstance(value, dict):
+        raise TrainInputError(f"{option}: expected a JSON object, got {text!r}")
+    return value
+
+
 def apply_command_options(config: RunConfig, name: str | None, kwargs_json: str | None) -> RunConfig:
     """The configuration with ``--command`` and ``--command-kwargs`` applied.
 
@@ -341,12 +361,7 @@ def apply_command_options(config: RunConfig, name: str | None, kwargs_json: str 
         same = command is not None and command["wrapper"] == name
         command = {"wrapper": name, "kwargs": dict(command["kwargs"]) if same and command else {}}
     if kwargs_json is not None:
-        try:
-            kwargs = json.loads(kwargs_json)
-        except json.JSONDecodeError as exc:
-            raise TrainInputError(f"--command-kwargs: not JSON ({exc.msg})") from None
-        if not isinstance(kwargs, dict):
-            raise TrainInputError(f"--command-kwargs: expected a JSON object, got {kwargs_json!r}")
+        kwargs = json_object(kwargs_json, "--command-kwargs")
         if command is None:
             raise TrainInputError("--command-kwargs needs a command wrapper (--command NAME)")
         command = {"wrapper": command["wrapper"], "kwargs": kwargs}
@@ -387,6 +402,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     try:
         check_arguments(args)
+        if args.env_kwargs is not None:
+            overrides["env_kwargs"] = json_object(args.env_kwargs, "--env-kwargs")
         require_train_extra()
         path = Path(args.hyperparams)
         if not path.is_file():

@@ -1,0 +1,140 @@
+"""The experiment runner on a tiny grid: runs trained and skipped, the table and curves from their folders.
+
+Two PPO runs of 64 decisions (seeds 0 and 1) on ``QuadHover-v0`` without the laser, trained in
+process by ``python -m train.experiments run``; the table flies each run's best model and the
+classical ``quadrotor-hover-oracle`` with ``uav-evaluate`` on one seed. The table's pooled figures
+are checked against ``uav-evaluate``'s own summaries and the curves against the runs'
+``evaluations.npz``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from train.config import DEFAULT_HYPERPARAMS, load_hyperparams
+from train.experiments import (
+    combine_seeds,
+    grid_curves,
+    load_grid,
+    main,
+    pooled_errors,
+    run_grid,
+    run_status,
+    table_rows,
+)
+
+ENV = "uav_envs/QuadHover-v0"
+
+
+@pytest.fixture(scope="module")
+def grid_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("grid")
+    hp = load_hyperparams(DEFAULT_HYPERPARAMS)
+    hp[ENV] = {
+        "ppo": {"n_timesteps": 64, "n_envs": 1, "n_steps": 32, "batch_size": 16, "n_epochs": 1,
+                "obs_keys": ["goal", "imu"], "action_repeat": 2}
+    }  # fmt: skip
+    (tmp / "hp.yaml").write_text(yaml.safe_dump(hp))
+    grid = {
+        "root": str(tmp / "runs"),
+        "hyperparams": str(tmp / "hp.yaml"),
+        "training": {"eval_freq": 64, "eval_episodes": 1, "eval_seed": 2000, "checkpoint_freq": 0},
+        "evaluation": {"episodes": 1, "seed": 1000},
+        "experiments": [
+            {"env": ENV, "algos": ["ppo"], "seeds": [0, 1], "timesteps": 64,
+             "env_kwargs": {"laser": None, "max_episode_steps": 270},
+             "classical": ["quadrotor-hover-oracle"]}
+        ],
+    }  # fmt: skip
+    path = tmp / "grid.yaml"
+    path.write_text(yaml.safe_dump(grid))
+    assert main(["run", "--grid", str(path), "--in-process"]) == 0
+    return path
+
+
+def test_runs_are_trained_once(grid_file: Path) -> None:
+    grid = load_grid(grid_file)
+    specs = grid.runs()
+    assert [s.folder.name for s in specs] == ["ppo_s0", "ppo_s1"]
+    for spec in specs:
+        assert run_status(spec.folder) == "done"
+        record = json.loads((spec.folder / "run.json").read_text())
+        assert record["returncode"] == 0 and record["wall_s"] > 0 and record["timesteps"] == 64
+        config = yaml.safe_load((spec.folder / "config.yaml").read_text())
+        assert config["n_timesteps"] == 64 and config["eval_seed"] == 2000 and config["seed"] == spec.seed
+        assert config["env_kwargs"] == {"laser": None, "max_episode_steps": 270}
+    assert run_grid(grid, in_process=True, say=lambda s: None) == []  # finished runs are skipped
+
+
+def test_table_pools_the_runs_uav_evaluate_scored(grid_file: Path) -> None:
+    grid = load_grid(grid_file)
+    rows = table_rows(grid, say=lambda s: None)
+    learned, classical = rows
+    assert (learned.agent, learned.variant, learned.runs, learned.budget) == ("PPO", "raw", 2, 64)
+    assert classical.agent == "quadrotor-hover-oracle" and classical.measures == "oracle"
+    reports = []
+    for spec in grid.runs():
+        report = json.loads((spec.folder / "table_default.json").read_text())
+        assert report["agent"] == f"sb3:{spec.folder / 'eval' / 'best_model.zip'}"
+        assert [e["seed"] for e in report["episodes"]] == [1000]
+        reports.append(report)
+    # Pooling one report gives uav-evaluate's own summary; two are pooled over all episodes.
+    for report in [*reports, classical.reports[0]]:
+        rms, peak = pooled_errors(report["episodes"])
+        assert rms == pytest.approx(report["summary"]["rms_position_error_m"], rel=1e-12)
+        assert peak == pytest.approx(report["summary"]["max_position_error_m"], rel=1e-12)
+    line = learned.markdown()
+    n_ok = sum(bool(r["episodes"][0]["success"]) for r in reports)
+    assert f"| {n_ok}/2 |" in line and "| 64 |" in line and "| 2 |" in line
+    # A second table flies nothing again: the kept evaluations are reused.
+    stamp = (grid.runs()[0].folder / "table_default.json").stat().st_mtime_ns
+    table_rows(grid, say=lambda s: None)
+    assert (grid.runs()[0].folder / "table_default.json").stat().st_mtime_ns == stamp
+
+
+def test_curves_are_the_runs_evaluations(grid_file: Path, tmp_path: Path) -> None:
+    grid = load_grid(grid_file)
+    curves = grid_curves(grid)["QuadHover-v0"][("ppo", "raw")]
+    per_seed = []
+    for spec in grid.runs():
+        with np.load(spec.folder / "eval" / "evaluations.npz") as data:
+            per_seed.append((data["timesteps"], data["results"].mean(axis=1)))
+    np.testing.assert_array_equal(curves.timesteps, per_seed[0][0])
+    np.testing.assert_allclose(curves.mean, (per_seed[0][1] + per_seed[1][1]) / 2)
+    np.testing.assert_allclose(curves.high, np.maximum(per_seed[0][1], per_seed[1][1]))
+    assert main(["curves", "--grid", str(grid_file), "--out-dir", str(tmp_path)]) == 0
+    assert (tmp_path / "learning_QuadHover-v0.png").stat().st_size > 0
+
+
+def test_combine_seeds_keeps_the_shared_points() -> None:
+    c = combine_seeds(
+        [(np.array([0, 10, 20]), np.array([1.0, 2.0, 3.0])), (np.array([0, 20]), np.array([3.0, 7.0]))]
+    )
+    np.testing.assert_array_equal(c.timesteps, [0, 20])
+    np.testing.assert_allclose(c.mean, [2.0, 5.0])
+    np.testing.assert_allclose((c.low, c.high), ([1.0, 3.0], [3.0, 7.0]))
+
+
+def test_bad_grids_are_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cases = {
+        "colour: 1\nexperiments: []": "unknown keys ['colour']",
+        "experiments: [{env: uav_envs/QuadHover-v0, algos: [ppo], timesteps: 10, variants: [fancy]}]":
+            "unknown ['fancy']",
+        "experiments: [{env: uav_envs/QuadHover-v0, algos: [ppo], timesteps: 0}]": "timesteps",
+        "variants: {v: {command: {wrapper: Sticks}}}\nexperiments: [{env: x, algos: [ppo], timesteps: 1}]":
+            "unknown command wrapper 'Sticks'",
+    }  # fmt: skip
+    for text, message in cases.items():
+        path = tmp_path / "g.yaml"
+        path.write_text(text)
+        assert main(["status", "--grid", str(path)]) == 2
+        assert message in capsys.readouterr().err
+    assert main(["status", "--grid", str(tmp_path / "none.yaml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
