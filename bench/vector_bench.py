@@ -206,22 +206,27 @@ def scan_costs(repeats: int = 7, n: int = 16) -> dict[str, float]:
 
 #: Where a vector step's time goes: ``component -> ((path suffix, function), ...)`` whose
 #: cumulative times are added (none of them calls another of the same component). Entries marked
-#: by a leading ``-`` are subtracted (their time belongs to another component). The IMU's entry
-#: assumes what QuadHover has: IMUs that are all sampled together (``sample_imus`` then calls no
-#: ``Imu.sample``).
+#: by a leading ``-`` are subtracted (their time belongs to another component); a leading ``=``
+#: takes the function's own time only (the PyBullet calls, which cProfile does not list apart,
+#: are the own time of the functions that make them). The IMU's entry assumes what QuadHover
+#: has: IMUs that are all sampled together (``sample_imus`` then calls no ``Imu.sample``).
 COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "PyBullet: stepSimulation, state reads, force application": (
-        ("uav_envs/world/world.py", "step"),
-        ("-uav_envs/vehicles/quadrotor/model.py", "substep"),
-        ("-uav_envs/vehicles/coaxial/model.py", "substep"),
-        ("-uav_envs/frames.py", "bullet_to_ned_kinematics"),
+        ("=uav_envs/world/world.py", "step"),
+        ("=uav_envs/world/body.py", "push_wrench"),
+        ("=uav_envs/vector/physics.py", "advance_together"),
+        ("=uav_envs/vector/physics.py", "read_raw"),
     ),
-    "airframe model (wrench, internal states)": (
+    "airframe model (wrench, internal states; batched for quadrotors)": (
         ("uav_envs/vehicles/quadrotor/model.py", "substep"),
         ("uav_envs/vehicles/coaxial/model.py", "substep"),
+        ("uav_envs/vector/physics.py", "substep"),
     ),
-    "frame conversion of the body state (wrench input)": (
+    "frame conversion of the body state and the wrench": (
         ("uav_envs/frames.py", "bullet_to_ned_kinematics"),
+        ("uav_envs/frames.py", "frd_to_bullet_world"),
+        ("uav_envs/vector/physics.py", "batched_kinematics"),
+        ("uav_envs/vector/physics.py", "_to_bullet"),
     ),
     "contact checks": (
         ("uav_envs/world/world.py", "touches_static"),
@@ -236,12 +241,16 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "laser: Embree cast": (("uav_envs/world/raycast.py", "cast"),),
     "laser: range noise, dropouts, quantisation": (("uav_envs/sensors/laser.py", "measure"),),
     "laser: pose track of the sweep": (("uav_envs/world/world.py", "pose_track"),),
-    "state reads for the sensors and the step's end (read_state)": (("uav_envs/state.py", "read_state"),),
+    "state conversion for the sensors and the step's end": (
+        ("uav_envs/state.py", "read_state"),
+        ("uav_envs/vector/physics.py", "batched_states"),
+    ),
     "sensor scheduling (due, queues, delivery)": (
         ("uav_envs/envs/suite.py", "substep"),
         ("uav_envs/envs/suite.py", "deliver"),
         ("uav_envs/vector/lockstep.py", "_take_deferred"),
         ("-uav_envs/state.py", "read_state"),
+        ("-uav_envs/vector/physics.py", "state"),
         ("-uav_envs/sensors/imu.py", "sample_imus"),
         ("-uav_envs/sensors/imu.py", "sample"),
         ("-uav_envs/sensors/barometer.py", "sample"),
@@ -250,7 +259,11 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("-uav_envs/sensors/laser.py", "measure"),
         ("-uav_envs/world/world.py", "pose_track"),
     ),
-    "stick check": (("uav_envs/vehicles/base.py", "set_sticks"),),
+    "stick check and clipping": (
+        ("uav_envs/vector/lockstep.py", "_check_sticks"),
+        ("uav_envs/vector/lockstep.py", "_begin_steps"),
+        ("-uav_envs/envs/base.py", "_draw_wind"),
+    ),
     "task terms, crash and bounds checks": (
         ("uav_envs/tasks/hover.py", "rewards"),
         ("uav_envs/tasks/base.py", "done"),
@@ -277,21 +290,25 @@ def component_shares(stats: pstats.Stats) -> tuple[float, dict[str, float]]:
     """
     raw: dict[tuple[str, int, str], tuple[Any, ...]] = stats.stats  # type: ignore[attr-defined]
     cum: dict[tuple[str, str], float] = {}
+    own: dict[tuple[str, str], float] = {}
     total = 0.0
-    for (path, _line, name), (_cc, _nc, _tt, ct, _callers) in raw.items():
+    for (path, _line, name), (_cc, _nc, tt, ct, _callers) in raw.items():
         key = (path.replace("\\", "/"), name)
         cum[key] = cum.get(key, 0.0) + ct
+        own[key] = own.get(key, 0.0) + tt
         if path.endswith("uav_envs/vector/env.py") and name == "step":
             total = max(total, ct)
 
     def time_of(suffix: str, name: str) -> float:
-        return sum(t for (path, fn), t in cum.items() if fn == name and path.endswith(suffix))
+        times = own if suffix.startswith("=") else cum
+        suffix = suffix.lstrip("-=")
+        return sum(t for (path, fn), t in times.items() if fn == name and path.endswith(suffix))
 
     shares: dict[str, float] = {}
     for component, entries in COMPONENTS.items():
         t = 0.0
         for suffix, name in entries:
-            t += -time_of(suffix[1:], name) if suffix.startswith("-") else time_of(suffix, name)
+            t += -time_of(suffix, name) if suffix.startswith("-") else time_of(suffix, name)
         shares[component] = t / total if total > 0 else 0.0
     shares["rest (environment and vector loops, resets, wind, time keeping)"] = 1.0 - sum(shares.values())
     return total, shares
@@ -370,6 +387,74 @@ def engine_costs(repeats: int = 5, n: int = 16, loops: int = 200) -> dict[str, f
         env.close()
 
 
+def vehicle_floor(engine: dict[str, float], scan_ms: float) -> dict[str, float]:
+    """The cost of a vehicle step that no batching in Python removes, from measured parts.
+
+    Per vehicle and control step of QuadHover-v0: ``substeps`` times (``stepSimulation`` of its
+    world plus the reads and writes PyBullet needs per body and sub-step: pose, velocity, force,
+    torque, contact points), and the Embree cast of the laser's scans (scans per step = laser
+    rate / control rate). Each vehicle keeps its own world; ``_shared`` puts the engine step at
+    its per-vehicle cost in one world of 16 (``engine_costs``).
+
+    Args:
+        engine: :func:`engine_costs`'s figures [us].
+        scan_ms: One scan's Embree cast [ms] (:func:`scan_costs`).
+
+    Returns:
+        ``vector_floor_us`` and ``vector_floor_shared_world_us`` [us per vehicle step], with
+        their parts ``vector_floor_engine_us`` and ``vector_floor_cast_us``.
+    """
+    env = gymnasium.make(ENV_ID).unwrapped
+    try:
+        substeps = env.substeps
+        scans = env.suite.sensors["laser"].rate_hz / env.control_hz
+    finally:
+        env.close()
+    shared = next(v for k, v in engine.items() if k.startswith("vector_engine_step_shared"))
+    reads = engine["vector_engine_reads_us"]
+    cast = 1e3 * scan_ms * scans
+    return {
+        "vector_floor_engine_us": substeps * (engine["vector_engine_step_1_us"] + reads),
+        "vector_floor_cast_us": cast,
+        "vector_floor_us": substeps * (engine["vector_engine_step_1_us"] + reads) + cast,
+        "vector_floor_shared_world_us": substeps * (shared + reads) + cast,
+    }
+
+
+def ceiling(repeats: int = 3) -> dict[str, float]:
+    """The largest speed-up over one environment that amortising Python can give.
+
+    One environment's CPU time per step (``gymnasium.make``, the benchmark's sticks, resets
+    included) against :func:`vehicle_floor`, all measured in this call: ``vector_ceiling_speedup``
+    (separate worlds) and ``vector_ceiling_shared_world_speedup`` (one world per plan).
+    """
+    single = _Runner(0)
+    try:
+        rates = []
+        for _ in range(repeats):
+            steps, _, cpu = single.run(VEHICLE_STEPS)
+            rates.append(steps / max(cpu, 1e-9))
+    finally:
+        single.close()
+    out = {"vector_single_cpu_steps_per_s": statistics.median(rates)}
+    out.update(_ceiling_of(out["vector_single_cpu_steps_per_s"], engine_costs(repeats), scan_costs(repeats)))
+    return out
+
+
+def _ceiling_of(
+    single_cpu_rate: float, engine: dict[str, float], scans: dict[str, float]
+) -> dict[str, float]:
+    out = dict(engine)
+    out["vector_scan_single_ms"] = scans["vector_scan_single_ms"]
+    floor = vehicle_floor(engine, scans["vector_scan_single_ms"])
+    out.update(floor)
+    step_us = 1e6 / single_cpu_rate
+    out["vector_single_cpu_step_us"] = step_us
+    out["vector_ceiling_speedup"] = step_us / floor["vector_floor_us"]
+    out["vector_ceiling_shared_world_speedup"] = step_us / floor["vector_floor_shared_world_us"]
+    return out
+
+
 def benchmarks(repeats: int = 3) -> dict[str, float]:
     """Every figure of the module docstring (steps per second, ratios, milliseconds).
 
@@ -381,8 +466,11 @@ def benchmarks(repeats: int = 3) -> dict[str, float]:
     out["vector_2x16_steps_per_s"] = wall
     out["vector_2x16_speedup"] = wall / out["vector_single_steps_per_s"]
     out["vector_2x16_cpu_steps_per_s"] = cpu
-    out.update(scan_costs(max(3, repeats)))
-    out.update(engine_costs(max(3, repeats)))
+    out["vector_2x16_cpu_speedup"] = cpu / out["vector_single_cpu_steps_per_s"]
+    scans = scan_costs(max(3, repeats))
+    engine = engine_costs(max(3, repeats))
+    out.update(scans)
+    out.update(_ceiling_of(out["vector_single_cpu_steps_per_s"], engine, scans))
     return out
 
 
@@ -390,10 +478,14 @@ def _main() -> None:
     parser = argparse.ArgumentParser(prog="python -m bench.vector_bench", description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per median (default 3)")
     parser.add_argument("--profile", action="store_true", help="also print a profile of 16 vehicles' steps")
+    parser.add_argument(
+        "--ceiling", action="store_true", help="only the per-vehicle floor and the speed-up ceiling (quick)"
+    )
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
-    for key, value in benchmarks(args.repeats).items():
+    figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats)
+    for key, value in figures.items():
         print(f"{key:<40} {value:12.3f}")
     if args.profile:
         print(profile())

@@ -14,7 +14,7 @@ def test_components_name_existing_functions() -> None:
     # A renamed function would silently drop out of the breakdown: each entry must exist.
     for component, entries in COMPONENTS.items():
         for suffix, name in entries:
-            source = (ROOT / suffix.lstrip("-")).read_text()
+            source = (ROOT / suffix.lstrip("-=")).read_text()
             assert re.search(rf"^\s*def {name}\(", source, re.MULTILINE), (component, suffix, name)
 
 

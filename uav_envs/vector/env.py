@@ -139,6 +139,7 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         # The vehicles' steps with their IMU and laser samples taken together (vector.lockstep),
         # where that gives the single environment's numbers (base-class step, physics timing).
         self._together = all(can_step_together(env) for env in self.envs)
+        self._lockstep_cache: dict[str, Any] = {}
 
     @staticmethod
     def _env_type(env_class: str | type[UavEnv] | None) -> type[UavEnv]:
@@ -238,7 +239,7 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         stepping = [i for i in range(n) if not self._autoreset[i]]
         together: dict[int, StepOutput] = {}
         if self._together and stepping:
-            outputs = step_together([self.envs[i] for i in stepping], [a[i] for i in stepping])
+            outputs = step_together([self.envs[i] for i in stepping], a[stepping], self._lockstep_cache)
             together = dict(zip(stepping, outputs, strict=True))
         for i, env in enumerate(self.envs):
             if self._autoreset[i]:

@@ -1,15 +1,20 @@
-"""Several vehicles' control steps with the sensor work shared across them.
+"""Several vehicles' control steps with the physics arithmetic and the sensor work shared.
 
 :func:`step_together` is :meth:`uav_envs.envs.base.UavEnv.step` of several environments at
-once. Each vehicle keeps its own PyBullet world, airframe, sensors and generators and runs its
-physics sub-steps as the single environment does, one world after the other (the worlds share
-no physics, so interleaving them sub-step by sub-step would share no work). The samples of the
-IMUs and of the swept lasers due during the sub-steps are only counted on their sensors' grids
-there, with their context kept (the sub-step's state; a sweep's pose track), and taken
-afterwards: the ``j``-th sample of every vehicle in one call per kind of sensor
-(:func:`uav_envs.sensors.imu.sample_imus`: stacked ``numpy`` calls instead of one chain per
-vehicle; :func:`uav_envs.sensors.laser.sample_lasers`: the scans of vehicles on the same static
-scene in one Embree call), the ``j + 1``-th after it, each sensor's samples in their own order.
+once. Each vehicle keeps its own PyBullet world, airframe, sensors and generators:
+
+* the sticks of all vehicles are checked and clipped in one call;
+* the physics sub-steps run interleaved, sub-step by sub-step, with one read of each body per
+  sub-step, the kinematics, the states the sensors see and the quadrotors' wrenches computed in
+  ``numpy`` across the vehicles (:func:`uav_envs.vector.physics.advance_together`);
+* the samples of the IMUs and of the swept lasers due during the sub-steps are only counted on
+  their sensors' grids there, with their context kept (the sub-step's state; a sweep's pose
+  track), and taken afterwards: the ``j``-th sample of every vehicle in one call per kind of
+  sensor (:func:`uav_envs.sensors.imu.sample_imus`: stacked ``numpy`` calls instead of one chain
+  per vehicle; :func:`uav_envs.sensors.laser.sample_lasers`: the scans of vehicles on the same
+  static scene in one Embree call), the ``j + 1``-th after it, each sensor's samples in their
+  own order.
+
 Nothing in the physics or the other sensors reads these sensors, so every vehicle's numbers are
 those of its own ``step``, to the bit; only the order of work *across* vehicles changes, and
 they share nothing.
@@ -30,6 +35,7 @@ from uav_envs.envs.base import Obs, UavEnv
 from uav_envs.sensors.base import Sensor, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
 from uav_envs.sensors.laser import Laser, sample_lasers
+from uav_envs.vector.physics import advance_together, can_advance_together
 from uav_envs.vehicles.base import validate_sticks
 from uav_envs.world.world import StepResult
 
@@ -51,12 +57,18 @@ def batched_keys(env: UavEnv) -> frozenset[str]:
     return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) in _BATCHED)
 
 
-def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]) -> list[StepOutput]:
+def step_together(
+    envs: Sequence[UavEnv],
+    actions: Sequence[NDArray[np.float32]] | NDArray[Any],
+    cache: dict[str, Any] | None = None,
+) -> list[StepOutput]:
     """One control step of each environment (all :func:`can_step_together`).
 
     Args:
         envs: The environments, each reset.
-        actions: One action each.
+        actions: One action each (a sequence, or an array ``(N, 4)``).
+        cache: A dict kept by the caller from step to step: what the batched physics builds
+            once for a set of airframes (:class:`~uav_envs.vector.physics.QuadrotorBatch`).
 
     Returns:
         Each environment's ``step`` result, in order; the same as ``[e.step(a) for e, a in
@@ -66,19 +78,20 @@ def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]
         StickInputError: For a bad action, before any vehicle's step has started.
         RuntimeError: For an environment that was not reset.
     """
-    _check_sticks(actions)
+    checked = _check_sticks(actions)
+    for env in envs:
+        env._world()
+        if env._state is None:
+            raise RuntimeError(f"{type(env).__name__}: call reset() before step()")
     begun: list[tuple[Any, StepResult]] = []
     suites = [env.suite for env in envs]
     try:
-        for env, action in zip(envs, actions, strict=True):
-            world = env._world()
-            if env._state is None:
-                raise RuntimeError(f"{type(env).__name__}: call reset() before step()")
+        starts = _begin_steps(envs, actions, checked)
+        for env in envs:
             env.suite.defer = batched_keys(env)
-            sticks, wind = env._begin_step(action)
-            result = world.advance(env.body, env.substeps, wind, env.control_hz, env._sample_substep)
-            begun.append((sticks, result))
-        _take_deferred(envs[: len(begun)])
+        results = _advance(envs, [wind for _, wind in starts], {} if cache is None else cache)
+        begun = [(sticks, result) for (sticks, _), result in zip(starts, results, strict=True)]
+        _take_deferred(envs)
     finally:
         # The deferral lasts one call: a plain step() samples every sensor itself again.
         for suite in suites:
@@ -91,18 +104,77 @@ def step_together(envs: Sequence[UavEnv], actions: Sequence[NDArray[np.float32]]
     return out
 
 
-def _check_sticks(actions: Sequence[NDArray[np.float32]]) -> None:
+def _begin_steps(
+    envs: Sequence[UavEnv], actions: Any, checked: NDArray[np.float64] | None
+) -> list[tuple[Any, Any]]:
+    """Every vehicle's :meth:`UavEnv._begin_step`: ``(sticks, wind)`` each. With the actions
+    checked as one array, the sticks are clipped in one call (what
+    :func:`~uav_envs.vehicles.base.validate_sticks` does row by row) and held by each airframe
+    as :meth:`~uav_envs.vehicles.base.Airframe.set_sticks` holds them."""
+    if checked is None:
+        return [env._begin_step(action) for env, action in zip(envs, actions, strict=True)]
+    clipped = np.clip(checked, -1.0, 1.0)
+    counts = np.count_nonzero(clipped != checked, axis=1).tolist()
+    out = []
+    for env, sticks, count in zip(envs, clipped, counts, strict=True):
+        airframe = env.airframe
+        airframe.clipped_count += count
+        airframe.sticks = sticks
+        assert env._state is not None
+        out.append((sticks, env._draw_wind(env._state)))
+    return out
+
+
+def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]) -> list[StepResult]:
+    """Every vehicle's ``world.advance`` of its step: the single-vehicle worlds of a common
+    sub-step count together (:func:`~uav_envs.vector.physics.advance_together`), any other one
+    by itself."""
+    results: list[StepResult | None] = [None] * len(envs)
+    group = [i for i, env in enumerate(envs) if can_advance_together(env._world(), env.body)]
+    if len({(envs[i].substeps, envs[i]._world().timestep) for i in group}) > 1:
+        group = []
+    if group:
+        outs, batch = advance_together(
+            [envs[i]._world() for i in group],
+            [envs[i].body for i in group],
+            [envs[i].substeps for i in group],
+            [winds[i] for i in group],
+            [envs[i].control_hz for i in group],
+            [envs[i]._sample_substep for i in group],
+            cache.get("quadrotors"),
+        )
+        # The group's quadrotor batch, kept for the next step (rebuilt when the airframes change).
+        cache["quadrotors"] = batch
+        for i, done in zip(group, outs, strict=True):
+            results[i] = done
+    out: list[StepResult] = []
+    for env, wind, result in zip(envs, winds, results, strict=True):
+        out.append(
+            result
+            if result is not None
+            else env._world().advance(env.body, env.substeps, wind, env.control_hz, env._sample_substep)
+        )
+    return out
+
+
+def _check_sticks(actions: Sequence[NDArray[np.float32]] | NDArray[Any]) -> NDArray[np.float64] | None:
     """Fail on a bad action before any vehicle has moved: one ``isfinite`` over all of them, and
-    :func:`~uav_envs.vehicles.base.validate_sticks` (which names what is wrong) only if that fails."""
+    :func:`~uav_envs.vehicles.base.validate_sticks` (which names what is wrong) only if that fails.
+
+    Returns:
+        The actions as one float64 array ``(N, 4)`` when they are one finite real array (what
+        ``validate_sticks`` converts each row to), else ``None`` (each row passed the check).
+    """
     arr: NDArray[Any]
     try:
         arr = np.asarray(actions)
     except ValueError:
         arr = np.zeros(0)
     if arr.dtype.kind in "fiu" and arr.ndim == 2 and arr.shape[1] == 4 and bool(np.isfinite(arr).all()):
-        return
+        return np.asarray(arr, dtype=np.float64)
     for action in actions:
         validate_sticks(action)
+    return None
 
 
 def _take_deferred(envs: Sequence[UavEnv]) -> None:

@@ -1,0 +1,155 @@
+"""The batched physics of the vector step against the single environment's code, to the bit.
+
+:func:`uav_envs.vector.physics.batched_states` against :func:`uav_envs.state.read_state`,
+:func:`~uav_envs.vector.physics.batched_kinematics` against
+:func:`uav_envs.frames.bullet_to_ned_kinematics`, :class:`~uav_envs.vector.physics.QuadrotorBatch`
+against each quadrotor's own ``substep`` (randomised airframes, states that reach every clamp),
+and whole vector episodes with wind and domain randomisation against single environments.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+
+import uav_envs  # noqa: F401
+from tests.vector.bits import assert_bit_equal
+from uav_envs.frames import BodyKinematics, bullet_to_ned_kinematics
+from uav_envs.state import read_state
+from uav_envs.vector.physics import QuadrotorBatch, batched_kinematics, batched_states
+from uav_envs.vehicles.base import RandomizationBounds
+from uav_envs.vehicles.quadrotor.model import Quadrotor
+
+
+class _Client:
+    """A stand-in for a PyBullet client that returns given reads (``read_state``'s two calls)."""
+
+    def __init__(self, reads: list[tuple[tuple[float, ...], ...]]) -> None:
+        self.reads = reads
+
+    def getBasePositionAndOrientation(self, body: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        pos, quat, _, _ = self.reads[body]
+        return pos, quat
+
+    def getBaseVelocity(self, body: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        _, _, lin, ang = self.reads[body]
+        return lin, ang
+
+
+def _reads(rng: np.random.Generator, n: int) -> list[tuple[tuple[float, ...], ...]]:
+    """Raw reads: random unit quaternions, with exact zeros (level and upright bodies, a signed
+    zero, a half turn) where a sign of zero could go astray."""
+    out = []
+    for k in range(n):
+        q = rng.normal(size=4)
+        if k % 4 == 1:
+            q[:2] = 0.0  # level: yaw only
+        elif k % 4 == 2:
+            q = np.array([-0.0, 0.0, 0.0, 1.0]) if k % 8 == 2 else np.array([0.0, 0.0, 1.0, 0.0])
+        q /= np.linalg.norm(q)
+        lin, ang = rng.normal(size=3), rng.normal(size=3)
+        if k % 3 == 0:
+            ang[:] = 0.0
+        out.append(
+            (
+                tuple(rng.uniform(-5, 5, 3).tolist()),
+                tuple(q.tolist()),
+                tuple(lin.tolist()),
+                tuple(ang.tolist()),
+            )
+        )
+    return out
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 64])
+def test_batched_states_equal_read_state(n: int) -> None:
+    reads = _reads(np.random.default_rng(n), n)
+    client = _Client(reads)
+    raws = [((p, q), (v, w)) for p, q, v, w in reads]
+    for k, state in enumerate(batched_states(raws)):
+        expected = read_state(client, k)
+        for field in ("position", "velocity", "euler", "body_rates", "rotation"):
+            assert_bit_equal(getattr(state, field), getattr(expected, field), f"vehicle {k} {field}")
+
+
+@pytest.mark.parametrize("n", [1, 5, 64])
+def test_batched_kinematics_equal_scalar_kinematics(n: int) -> None:
+    reads = _reads(np.random.default_rng(10 + n), n)
+    kin = batched_kinematics([((p, q), (v, w)) for p, q, v, w in reads])
+    for k, (p, q, v, w) in enumerate(reads):
+        ref: BodyKinematics = bullet_to_ned_kinematics(p, q, v, w)
+        got = (
+            tuple(c[k] for c in kin.velocity),
+            tuple(c[k] for c in kin.rotation),
+            (kin.phi[k], kin.theta[k]),
+            tuple(c[k] for c in kin.rates),
+        )
+        want = (ref.velocity, ref.rotation, ref.euler[:2], ref.body_rates)
+        assert np.array(got[0]).tobytes() == np.array(want[0]).tobytes()
+        for a, b in zip(got, want, strict=True):
+            assert np.array(a, dtype=np.float64).tobytes() == np.array(b, dtype=np.float64).tobytes()
+
+
+def test_quadrotor_batch_equals_each_quadrotors_substep() -> None:
+    rng = np.random.default_rng(3)
+    bounds = RandomizationBounds(mass=(0.8, 1.2), inertia=(0.7, 1.3), gains=(0.7, 1.3))
+    nominal = Quadrotor()
+    n = 12
+    batch_frames = [nominal.randomized(np.random.default_rng(k), bounds) for k in range(n)]
+    single_frames = [nominal.randomized(np.random.default_rng(k), bounds) for k in range(n)]
+    batch = QuadrotorBatch(batch_frames)
+    assert batch.matches(batch_frames) and not batch.matches(single_frames)
+    dt = 1.0 / 250.0
+    internal = np.array([a.internal for a in batch_frames])
+    for step in range(60):
+        reads = _reads(rng, n)
+        # Internal states and sticks from ordinary to beyond every limit: thrust below 0 and above
+        # its maximum, torques and the integral at their clamps (both signs), the anti-windup.
+        scale = 1.0 if step % 3 else 50.0
+        internal = internal + scale * rng.normal(size=internal.shape) * 0.05
+        sticks = np.clip(rng.normal(size=(n, 4)), -1.0, 1.0)
+        wind = rng.normal(size=(n, 3)) if step % 2 else np.zeros((n, 3))
+        for a, row, s in zip(single_frames, internal, sticks, strict=True):
+            a.internal = row.copy()
+            a.sticks = s.copy()
+        expected = [
+            a.substep(bullet_to_ned_kinematics(*r), dt, None if step % 2 == 0 else wind[k])
+            for k, (a, r) in enumerate(zip(single_frames, reads, strict=True))
+        ]
+        wrench, internal = batch.substep(
+            internal, sticks, batched_kinematics([((p, q), (v, w)) for p, q, v, w in reads]), dt, wind
+        )
+        got = np.stack(wrench, axis=1)
+        assert got.tobytes() == np.array(expected, dtype=np.float64).tobytes(), step
+        assert internal.tobytes() == np.array([a.internal for a in single_frames]).tobytes(), step
+
+
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialHover-v0"])
+def test_vector_with_wind_and_randomisation_equals_single_envs(env_id: str) -> None:
+    # Wind (a gust per vehicle) and randomised airframes: every vehicle's own parameters in the
+    # batch; large sticks reach the limits. 30 steps: 150 sub-steps of batched physics.
+    kwargs = {"wind": 0.6, "domain_randomization": True}
+    n, steps = 3, 30
+    vec = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gymnasium.make(env_id, **kwargs) for _ in range(n)]
+    try:
+        obs, _ = vec.reset(seed=40)
+        for k, env in enumerate(singles):
+            o, _ = env.reset(seed=40 + k)
+            assert_bit_equal({key: v[k] for key, v in obs.items()}, o, "reset")
+        rng = np.random.default_rng(1)
+        for step in range(steps):
+            actions = rng.uniform(-1.3, 1.3, size=(n, 4)).astype(np.float32)
+            obs, rewards, terms, _, info = vec.step(actions)
+            for k, env in enumerate(singles):
+                o, r, term, trunc, inf = env.step(actions[k])
+                assert_bit_equal({key: v[k] for key, v in obs.items()}, o, f"step {step} vehicle {k}")
+                assert float(rewards[k]) == float(r) and bool(terms[k]) == term
+                assert_bit_equal(info["state"]["position"][k], inf["state"]["position"], f"step {step}")
+                if term or trunc:
+                    pytest.fail(f"vehicle {k} ended at step {step}: the test wants full episodes")
+    finally:
+        vec.close()
+        for env in singles:
+            env.close()
