@@ -33,6 +33,7 @@ RUN_KEYS = (
     "frame_stack",
     "action_repeat",
     "command",
+    "plans",
     "eval_freq",
     "n_eval_episodes",
     "eval_seed",
@@ -73,6 +74,11 @@ class RunConfig:
             velocity or position commands flown by the thesis's outer loops, not sticks); ``None``
             for raw sticks. Written to ``config.yaml`` under ``command``, where the ``sb3:`` agent
             of ``uav-evaluate`` reads it.
+        plans: floor plans of the training copies (``floor_plan`` values: a plan file or a packaged
+            name): copy ``k`` flies ``plans[k % len(plans)]`` and the seeded evaluations fly
+            ``plans[0]``; ``None`` for the environment's ``env_kwargs`` alone. The environment's own
+            plan stays fixed within a copy (a hover task cannot change its plan at a reset), so
+            the policy meets ``min(n_envs, len(plans))`` plans in training.
         eval_freq: policy steps (all copies together) between evaluations; 0 disables them.
         n_eval_episodes: episodes per evaluation.
         eval_seed: seed of the first evaluation episode; episode ``i`` is reset with ``eval_seed + i``.
@@ -97,6 +103,7 @@ class RunConfig:
     checkpoint_freq: int
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     command: dict[str, Any] | None = None
+    plans: list[str] | None = None
 
     def env_settings(self) -> EnvSettings:
         """The environment and observation wrappers of this run."""
@@ -113,6 +120,22 @@ class RunConfig:
             self.action_repeat,
             command=None if self.command is None else dict(self.command),
         )
+
+    def copy_settings(self) -> list[EnvSettings]:
+        """The environment of each training copy: :meth:`env_settings` with copy ``k``'s plan."""
+        from dataclasses import replace
+
+        base = self.env_settings()
+        if not self.plans:
+            return [base] * self.n_envs
+        return [
+            replace(base, env_kwargs={**base.env_kwargs, "floor_plan": self.plans[k % len(self.plans)]})
+            for k in range(self.n_envs)
+        ]
+
+    def eval_settings(self) -> EnvSettings:
+        """The environment of the seeded evaluations (the first plan of ``plans``, if any)."""
+        return self.copy_settings()[0]
 
 
 def check_command(setting: Any, where: str = "command") -> dict[str, Any] | None:
@@ -247,7 +270,16 @@ def resolve(
         checkpoint_freq=int(run.get("checkpoint_freq", 0)),
         algo_kwargs=merged,
         command=check_command(run.get("command"), f"{env_id}/{algo}: command"),
+        plans=_check_plans(run.get("plans"), f"{env_id}/{algo}: plans"),
     )
+
+
+def _check_plans(value: Any, where: str) -> list[str] | None:
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value or not all(isinstance(p, str) and p for p in value):
+        raise ValueError(f"{where} must be a non-empty list of plan files or names, got {value!r}")
+    return [str(p) for p in value]
 
 
 def linear_schedule(initial: float) -> Callable[[float], float]:

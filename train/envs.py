@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -195,6 +195,7 @@ def make_vec_env(
     normalize: Mapping[str, Any] | None = None,
     gamma: float = 0.99,
     vectorization: str = "subproc",
+    copies: Sequence[EnvSettings] | None = None,
 ) -> VecEnv:
     """Parallel, monitored and optionally normalised copies of one environment.
 
@@ -213,6 +214,9 @@ def make_vec_env(
         gamma: discount of the algorithm, used by ``VecNormalize`` to scale rewards.
         vectorization: ``"subproc"`` (worker processes) or ``"native"`` (one process; a
             ``uav_envs`` id without observation wrappers or action repeat).
+        copies: each copy's own settings (e.g. another floor plan,
+            :meth:`train.config.RunConfig.copy_settings`), ``n_envs`` of them with the same spaces;
+            ``None`` builds every copy from ``settings``.
 
     Returns:
         The vectorised environment.
@@ -223,6 +227,10 @@ def make_vec_env(
     """
     if n_envs < 1:
         raise ValueError(f"n_envs must be at least 1, got {n_envs}")
+    if copies is not None and len(copies) != n_envs:
+        raise ValueError(f"copies must give {n_envs} settings, got {len(copies)}")
+    if copies is not None and vectorization == "native" and any(c != settings for c in copies):
+        raise ValueError("vectorization='native' runs copies of one environment: no per-copy settings")
     venv: VecEnv
     if vectorization == "native":
         wrapped = (
@@ -245,7 +253,8 @@ def make_vec_env(
             env.observation_space.seed(seed + k)
         venv = native
     elif vectorization == "subproc":
-        factories = [_env_factory(settings, seed + k) for k in range(n_envs)]
+        each = list(copies) if copies is not None else [settings] * n_envs
+        factories = [_env_factory(each[k], seed + k) for k in range(n_envs)]
         venv = SubprocVecEnv(factories) if n_envs > 1 else DummyVecEnv(factories)
     else:
         raise ValueError(f"vectorization must be 'subproc' or 'native', got {vectorization!r}")

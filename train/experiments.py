@@ -73,11 +73,13 @@ class EvalSet:
             experiment's ``env_kwargs``).
         plans: floor plans (files or packaged names), each flown on the seeds; ``()`` for the
             environment's own plan.
+        episodes: episodes per plan (from the evaluation seed); ``None`` for the grid's.
     """
 
     label: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     plans: tuple[str, ...] = ()
+    episodes: int | None = None
 
     def kwargs_list(self, base: Mapping[str, Any]) -> list[dict[str, Any]]:
         """The ``gymnasium.make`` keywords of each evaluation of the set."""
@@ -138,7 +140,7 @@ class Grid:
     episodes: int
     eval_seed: int
     duration: float | None
-    variants: dict[str, dict[str, Any] | None]
+    variants: dict[str, Variant]
     experiments: tuple[Experiment, ...]
 
     def runs(self, only: Sequence[str] = ()) -> list[RunSpec]:
@@ -171,11 +173,13 @@ class Grid:
                         if self.hyperparams is not None:
                             argv += ["--hyperparams", str(self.hyperparams)]
                         if ex.env_kwargs:
-                            argv += ["--env-kwargs", json.dumps(ex.env_kwargs)]
-                        command = self.variants[variant]
-                        if command is not None:
-                            argv += ["--command", str(command["wrapper"])]
-                            argv += ["--command-kwargs", json.dumps(command.get("kwargs") or {})]
+                            argv += ["--env-kwargs", _json(ex.env_kwargs)]
+                        spec = self.variants[variant]
+                        if spec.settings:
+                            argv += ["--set", _json(spec.settings)]
+                        if spec.command is not None:
+                            argv += ["--command", str(spec.command["wrapper"])]
+                            argv += ["--command-kwargs", _json(spec.command.get("kwargs") or {})]
                         argv += ["--out", str(folder)]
                         out.append(
                             RunSpec(
@@ -183,6 +187,25 @@ class Grid:
                             )
                         )
         return out
+
+
+def _json(value: Any) -> str:
+    """Compact JSON without spaces (one shell word)."""
+    return json.dumps(value, separators=(",", ":"))
+
+
+@dataclass(frozen=True)
+class Variant:
+    """How a variant's runs differ from the raw-stick runs.
+
+    Attributes:
+        command: the command wrapper (``train.train --command``), ``None`` for raw sticks.
+        settings: settings that replace the hyperparameter file's (``train.train --set``), e.g.
+            ``obs_keys`` or the training ``plans``.
+    """
+
+    command: dict[str, Any] | None = None
+    settings: dict[str, Any] = field(default_factory=dict)
 
 
 def env_name(env_id: str) -> str:
@@ -261,16 +284,17 @@ def parse_grid(data: Any) -> Grid:
         isinstance(duration, int | float) and math.isfinite(duration) and duration > 0
     ):
         raise GridError(f"evaluation.duration: expected a positive number of seconds, got {duration!r}")
-    variants: dict[str, dict[str, Any] | None] = {"raw": None}
+    variants: dict[str, Variant] = {"raw": Variant()}
     for name, spec in _mapping(data.get("variants"), "variants").items():
         spec = _mapping(spec, f"variants.{name}")
-        bad = sorted(set(spec) - {"command"})
+        bad = sorted(set(spec) - {"command", "set"})
         if bad:
-            raise GridError(f"variants.{name}: unknown keys {bad}; a variant takes 'command'")
+            raise GridError(f"variants.{name}: unknown keys {bad}; a variant takes 'command' and 'set'")
         try:
-            variants[str(name)] = check_command(spec.get("command"), f"variants.{name}.command")
+            command = check_command(spec.get("command"), f"variants.{name}.command")
         except ValueError as exc:
             raise GridError(str(exc)) from None
+        variants[str(name)] = Variant(command, _mapping(spec.get("set"), f"variants.{name}.set"))
     entries = data.get("experiments")
     if not isinstance(entries, list) or not entries:
         raise GridError("experiments: expected a non-empty list of experiments")
@@ -298,15 +322,17 @@ def parse_grid(data: Any) -> Grid:
         sets = []
         for j, item in enumerate(entry.get("eval_sets") or [{"label": "default"}]):
             item = _mapping(item, f"{where}.eval_sets[{j}]")
-            bad = sorted(set(item) - {"label", "env_kwargs", "plans"})
+            bad = sorted(set(item) - {"label", "env_kwargs", "plans", "episodes"})
             if bad or not isinstance(item.get("label"), str):
                 raise GridError(
-                    f"{where}.eval_sets[{j}]: needs a label (and env_kwargs, plans), got {item!r}"
+                    f"{where}.eval_sets[{j}]: needs a label (and env_kwargs, plans, episodes), got {item!r}"
                 )
             plans = _strs(item.get("plans") or [], f"{where}.eval_sets[{j}].plans", allow_empty=True)
-            sets.append(
-                EvalSet(item["label"], _mapping(item.get("env_kwargs"), f"{where}.env_kwargs"), plans)
-            )
+            n = item.get("episodes")
+            if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 1):
+                raise GridError(f"{where}.eval_sets[{j}].episodes: expected a positive integer, got {n!r}")
+            kw = _mapping(item.get("env_kwargs"), f"{where}.eval_sets[{j}].env_kwargs")
+            sets.append(EvalSet(item["label"], kw, plans, n))
         experiments.append(
             Experiment(
                 env_id=env_id,
@@ -569,7 +595,7 @@ class Row:
 
 TABLE_HEADER = (
     "| environment | evaluated on | agent | variant | measures | runs (seeds) | budget [decisions] "
-    "| wall time per run (median) | episodes per run (seeds) | success | RMS error [m] (range over runs) "
+    "| wall time per run (median) | episodes (seeds) | success | RMS error [m] (range over runs) "
     "| max error [m] | collisions | return (mean) |"
 )
 
@@ -615,14 +641,16 @@ def best_model(folder: Path) -> Path:
     return best if best.is_file() else folder / "final_model.zip"
 
 
-def _eval_argv(grid: Grid, env_id: str, agent: str, kwargs: Mapping[str, Any]) -> list[str]:
+def _eval_argv(
+    grid: Grid, env_id: str, agent: str, kwargs: Mapping[str, Any], episodes: int | None = None
+) -> list[str]:
     argv = [
         "--env",
         env_id,
         "--agent",
         agent,
         "--episodes",
-        str(grid.episodes),
+        str(episodes or grid.episodes),
         "--seed",
         str(grid.eval_seed),
     ]
@@ -655,7 +683,11 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
                         if isinstance(record.get("wall_s"), int | float):
                             row.wall_s.append(float(record["wall_s"]))
                         for k, kw in enumerate(kwargs_list):
-                            argv = [*_eval_argv(grid, ex.env_id, f"sb3:{model}", kw), "--algo", algo]
+                            argv = [
+                                *_eval_argv(grid, ex.env_id, f"sb3:{model}", kw, es.episodes),
+                                "--algo",
+                                algo,
+                            ]
                             name = f"table_{es.label}" + (f"_{k}" if len(kwargs_list) > 1 else "") + ".json"
                             report = evaluate_cached(argv, spec.folder / name, model)
                             row.measures = str(report.get("measures", "-"))
@@ -665,7 +697,7 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
             for agent in ex.classical:
                 row = Row(env_name(ex.env_id), es.label, agent, "classical", "-", [])
                 for k, kw in enumerate(kwargs_list):
-                    argv = _eval_argv(grid, ex.env_id, agent, kw)
+                    argv = _eval_argv(grid, ex.env_id, agent, kw, es.episodes)
                     name = f"{agent}_{es.label}" + (f"_{k}" if len(kwargs_list) > 1 else "") + ".json"
                     report = evaluate_cached(argv, grid.root / "classical" / env_name(ex.env_id) / name)
                     row.measures = str(report.get("measures", "-"))

@@ -169,8 +169,9 @@ def train(
         normalize=config.normalize,
         gamma=gamma,
         vectorization=vectorization,
+        copies=config.copy_settings() if config.plans else None,
     )
-    eval_env = settings.make() if config.eval_freq > 0 else None
+    eval_env = config.eval_settings().make() if config.eval_freq > 0 else None
     try:
         model = algo_class(
             choose_policy(config, venv.observation_space),
@@ -261,6 +262,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--checkpoint-freq",
         type=int,
         help="policy decisions between checkpoints, >= 0; 0 for none (default: from the file)",
+    )
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        help="JSON object of settings that replace the file's (run settings or the algorithm's "
+        'arguments), e.g. \'{"obs_keys": ["goal", "imu", "laser"], "plans": [...]}\'; '
+        "the other options apply after it",
     )
     parser.add_argument(
         "--env-kwargs",
@@ -402,6 +410,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     try:
         check_arguments(args)
+        if args.settings is not None:
+            given = json_object(args.settings, "--set")
+            overrides = {**given, **{k: v for k, v in overrides.items() if v is not None}}
         if args.env_kwargs is not None:
             overrides["env_kwargs"] = json_object(args.env_kwargs, "--env-kwargs")
         require_train_extra()
@@ -430,13 +441,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 config.frame_stack,
                 config.action_repeat,
                 config.command,
+                config.plans,
             )
-            if wrapped != (None, None, 1, 1, None):
+            if wrapped != (None, None, 1, 1, None, None):
                 raise TrainInputError(
                     f"--vec native takes {args.env} as registered, but {path} gives it obs_keys "
                     f"{config.obs_keys}, delta_keys {config.delta_keys}, frame_stack {config.frame_stack}, "
-                    f"action_repeat {config.action_repeat} and command {config.command}: use --vec "
-                    "subproc or a file without them"
+                    f"action_repeat {config.action_repeat}, command {config.command} and plans "
+                    f"{config.plans}: use --vec subproc or a file without them"
                 )
         if config.command is not None:
             check_command_builds(config)
