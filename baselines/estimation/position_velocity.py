@@ -1,11 +1,13 @@
 """Kalman filtering of position and velocity, and the barometer height (thesis section 6.1, (6.22)-(6.31)).
 
-:class:`PositionVelocityFilter` is a filterpy Kalman filter per axis, position and velocity,
+:class:`PositionVelocityFilter` is a linear Kalman filter per axis, position and velocity,
 driven by the IMU's specific force turned into NED acceleration (the structure of (6.23)) and
 updated by position fixes (laser walls, barometer height), optionally with an acceleration-bias
 state per axis. :func:`baro_height` is the barometer height of (6.22).
 
-Pure numpy and filterpy; takes no ground truth.
+Pure numpy; takes no ground truth. The filter's steps are written out on the small matrices
+(the equations of filterpy's ``KalmanFilter``, which it used until the per-call overhead of that
+general class, about 50 us an update, was more than the rest of the estimator).
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 from numpy.typing import ArrayLike
 
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
@@ -25,7 +26,7 @@ class PositionVelocityFilter:
     State per axis ``(p, v)``; :meth:`predict` integrates a known acceleration (the IMU's
     specific force turned into NED, :meth:`ned_acceleration`, the structure of (6.23)),
     :meth:`update` fuses a position fix (laser walls, barometer height). The axes share one
-    filterpy :class:`~filterpy.kalman.KalmanFilter` with state ``(p_1, v_1, p_2, v_2, ...)``.
+    filter with state ``(p_1, v_1, p_2, v_2, ...)``.
 
     With ``bias_sigma`` the state of each axis is ``(p, v, b)``: the true acceleration is the
     input plus a slowly varying bias ``b`` (a random walk), which the position fixes make
@@ -80,13 +81,22 @@ class PositionVelocityFilter:
             b_axis = np.array([[0.5 * dt * dt], [dt]])
             h_axis = np.array([[1.0, 0.0]])
             q_axis = q_pv
-        kf = KalmanFilter(dim_x=self.stride * self.n, dim_z=self.n, dim_u=self.n)
-        kf.F = np.kron(eye, f_axis)
-        kf.B = np.kron(eye, b_axis)
-        kf.H = np.kron(eye, h_axis)
-        kf.Q = np.kron(eye, q_axis)
-        kf.R = eye * position_sigma**2
-        self.kf = kf
+        dim = self.stride * self.n
+        #: Transition, input, measurement, process-noise and fix covariance matrices (filterpy's
+        #: names: ``F``, ``B``, ``H``, ``Q``, ``R``).
+        self.F: FloatArray = np.kron(eye, f_axis)
+        self.B: FloatArray = np.kron(eye, b_axis)
+        self.H: FloatArray = np.kron(eye, h_axis)
+        self.Q: FloatArray = np.asarray(np.kron(eye, q_axis), dtype=np.float64)
+        self.R: FloatArray = eye * position_sigma**2
+        self._eye = np.eye(dim)
+        self._ft = np.ascontiguousarray(self.F.T)
+        self._ht = np.ascontiguousarray(self.H.T)
+        #: State ``(p_1, v_1[, b_1], p_2, ...)``, shape ``(dim, 1)``, and its covariance ``(dim, dim)``.
+        self.x: FloatArray = np.zeros((dim, 1))
+        self.P: FloatArray = np.eye(dim)
+        #: Covariance after the last :meth:`predict` (before any fix of that step).
+        self.P_prior: FloatArray = self.P
         self.initialised = False
 
     def _initial_covariance(self, position_variance: float) -> FloatArray:
@@ -100,13 +110,13 @@ class PositionVelocityFilter:
             position: Initial position [m], shape ``(n_axes,)``; ``None``: not initialised.
             position_variance: Its variance per axis [m^2] (0.01: a fix; larger for a guess).
         """
-        self.kf.x = np.zeros((self.stride * self.n, 1))
-        self.kf.P = self._initial_covariance(1.0)
+        self.x = np.zeros((self.stride * self.n, 1))
+        self.P = self._initial_covariance(1.0)
         self.initialised = position is not None
         if position is not None:
             p = np.asarray(position, dtype=np.float64).reshape(self.n)
-            self.kf.x[0 :: self.stride, 0] = p
-            self.kf.P = self._initial_covariance(float(position_variance))
+            self.x[0 :: self.stride, 0] = p
+            self.P = self._initial_covariance(float(position_variance))
 
     @staticmethod
     def ned_acceleration(specific_force: ArrayLike, euler: ArrayLike) -> FloatArray:
@@ -116,19 +126,41 @@ class PositionVelocityFilter:
         return np.asarray(r @ np.asarray(specific_force, dtype=np.float64) + np.array([0.0, 0.0, GRAVITY]))
 
     def predict(self, acceleration: ArrayLike) -> None:
-        """Propagate one ``dt`` with the acceleration [m/s^2], shape ``(n_axes,)``."""
+        """Propagate one ``dt`` with the acceleration [m/s^2], shape ``(n_axes,)``.
+
+        ``x <- F x + B a``, ``P <- F P F^T + Q``.
+        """
         a = np.asarray(acceleration, dtype=np.float64).reshape(self.n, 1)
-        self.kf.predict(u=a)
+        self.x = self.F @ self.x + self.B @ a
+        self.P = self.F @ self.P @ self._ft + self.Q
+        self.P_prior = self.P
 
     def update(self, position: ArrayLike | None) -> None:
-        """Fuse a position fix [m], shape ``(n_axes,)``; ``None`` when there is none this step."""
+        """Fuse a position fix [m], shape ``(n_axes,)``; ``None`` when there is none this step.
+
+        The Kalman update with the Joseph form of the covariance,
+        ``P <- (I - K H) P (I - K H)^T + K R K^T``.
+        """
         if position is None:
             return
         p = np.asarray(position, dtype=np.float64).reshape(self.n)
         if not self.initialised:
             self.reset(p)
             return
-        self.kf.update(p.reshape(self.n, 1))
+        y = p.reshape(self.n, 1) - self.H @ self.x
+        pht = self.P @ self._ht
+        s = self.H @ pht + self.R
+        if self.n == 1:
+            k = pht / s[0, 0]
+        elif self.n == 2:
+            det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
+            si = np.array([[s[1, 1], -s[0, 1]], [-s[1, 0], s[0, 0]]]) / det
+            k = pht @ si
+        else:
+            k = pht @ np.linalg.inv(s)
+        self.x = self.x + k @ y
+        i_kh = self._eye - k @ self.H
+        self.P = i_kh @ self.P @ i_kh.T + k @ self.R @ k.T
 
     def update_projection(self, direction: ArrayLike, value: float, sigma: float | None = None) -> None:
         """Fuse one scalar fix of ``direction . p`` [m] (e.g. the distance to a single wall).
@@ -139,16 +171,15 @@ class PositionVelocityFilter:
             sigma: Its standard deviation [m] (default: that of a position fix).
         """
         u = np.asarray(direction, dtype=np.float64).reshape(self.n)
-        kf = self.kf
         h = np.zeros((1, self.stride * self.n))
         h[0, 0 :: self.stride] = u
-        r = float(kf.R[0, 0]) if sigma is None else float(sigma) ** 2
-        innovation = float(value) - float((h @ kf.x)[0, 0])
-        s = float((h @ kf.P @ h.T)[0, 0]) + r
-        k = (kf.P @ h.T) / s  # Kalman gain of a scalar measurement
-        kf.x = kf.x + k * innovation
-        i_kh = np.eye(self.stride * self.n) - k @ h
-        kf.P = i_kh @ kf.P @ i_kh.T + r * (k @ k.T)  # Joseph form
+        r = float(self.R[0, 0]) if sigma is None else float(sigma) ** 2
+        innovation = float(value) - float((h @ self.x)[0, 0])
+        s = float((h @ self.P @ h.T)[0, 0]) + r
+        k = (self.P @ h.T) / s  # Kalman gain of a scalar measurement
+        self.x = self.x + k * innovation
+        i_kh = self._eye - k @ h
+        self.P = i_kh @ self.P @ i_kh.T + r * (k @ k.T)  # Joseph form
 
     def projection_innovation(self, direction: ArrayLike, value: float, sigma: float) -> tuple[float, float]:
         """Innovation of a scalar fix of ``direction . p`` and its variance, before fusing it.
@@ -167,8 +198,8 @@ class PositionVelocityFilter:
         u = np.asarray(direction, dtype=np.float64).reshape(self.n)
         h = np.zeros((1, self.stride * self.n))
         h[0, 0 :: self.stride] = u
-        nu = float(value) - float((h @ self.kf.x)[0, 0])
-        return nu, float((h @ self.kf.P @ h.T)[0, 0]) + float(sigma) ** 2
+        nu = float(value) - float((h @ self.x)[0, 0])
+        return nu, float((h @ self.P @ h.T)[0, 0]) + float(sigma) ** 2
 
     def inflate(self, direction: ArrayLike, variance: float) -> None:
         """Add ``variance`` [m^2] to the position uncertainty along a unit ``direction``, shape ``(n_axes,)``.
@@ -179,24 +210,24 @@ class PositionVelocityFilter:
         u = np.asarray(direction, dtype=np.float64).reshape(self.n)
         h = np.zeros((self.stride * self.n, 1))
         h[0 :: self.stride, 0] = u
-        self.kf.P = self.kf.P + float(variance) * (h @ h.T)
+        self.P = self.P + float(variance) * (h @ h.T)
 
     @property
     def position(self) -> FloatArray:
         """Estimated position [m], shape ``(n_axes,)``."""
-        return np.asarray(self.kf.x[0 :: self.stride, 0].copy())
+        return np.asarray(self.x[0 :: self.stride, 0].copy())
 
     @property
     def velocity(self) -> FloatArray:
         """Estimated velocity [m/s], shape ``(n_axes,)``."""
-        return np.asarray(self.kf.x[1 :: self.stride, 0].copy())
+        return np.asarray(self.x[1 :: self.stride, 0].copy())
 
     @property
     def bias(self) -> FloatArray:
         """Estimated acceleration bias (true minus input) [m/s^2], shape ``(n_axes,)`` (zeros without it)."""
         if not self.has_bias:
             return np.zeros(self.n)
-        return np.asarray(self.kf.x[2 :: self.stride, 0].copy())
+        return np.asarray(self.x[2 :: self.stride, 0].copy())
 
 
 def baro_height(pressure: float, p0: float) -> float:

@@ -57,12 +57,13 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2
 
+from baselines.estimation.fast_walls import CompiledWallLocator, ScanLeveller
 from baselines.estimation.position_velocity import PositionVelocityFilter, baro_height
 from baselines.estimation.samples import new_sample
 from baselines.estimation.tilt import TiltFilter
 from baselines.geometry import LaserGeometry, wrap_angle
 from baselines.localization.wall_segments import SegmentLocatorConfig, SegmentWallLocator
-from baselines.localization.walls import KnownWall, WallLocator
+from baselines.localization.walls import KnownWall
 from uav_envs.frames import GRAVITY, FloatArray
 
 
@@ -219,7 +220,8 @@ class WallStateEstimator:
             )
         self.dt = float(dt)
         self.laser = laser
-        self.locator = WallLocator(walls, gate=first_gate)
+        self._leveller = ScanLeveller(laser)
+        self.locator = CompiledWallLocator(walls, gate=first_gate)
         self.robust = bool(robust)
         lines = list(walls) if landmarks is None or len(landmarks) == 0 else list(landmarks)
         self.landmark_owner = []
@@ -312,11 +314,11 @@ class WallStateEstimator:
         new_scan = "laser" in obs and self._new_laser(info)
         if new_scan and self.robust and self.laser_time >= self.last_fix_time + self.fix_interval - 1e-9:
             self.last_fix_time = self.laser_time
-            pts = self.laser.level_points(obs["laser"], float(att[0]), float(att[1]))
+            pts = self._leveller.level_points(obs["laser"], float(att[0]), float(att[1]))
             n_fixed, n_rejected = self._robust_fix(pts, yaw)
             fix = n_fixed > 0
         elif new_scan and not self.robust:
-            pts = self.laser.level_points(obs["laser"], float(att[0]), float(att[1]))
+            pts = self._leveller.level_points(obs["laser"], float(att[0]), float(att[1]))
             guess = self.horizontal.position if self.horizontal.initialised else self.position_guess
             wf = self.locator.locate(pts, guess, yaw)
             if wf.yaw is not None:

@@ -46,8 +46,8 @@ def test_bias_state_removes_a_constant_input_error_from_the_velocity() -> None:
     fn = np.linalg.matrix_power(f, fix_every)
     c = sum(np.linalg.matrix_power(f, j) @ g for j in range(fix_every))
     h = np.array([[1.0, 0.0]])
-    p = plain.kf.P_prior  # prior covariance at the last fix (converged)
-    k = p @ h.T / (h @ p @ h.T + plain.kf.R)
+    p = plain.P_prior  # prior covariance at the last fix (converged)
+    k = p @ h.T / (h @ p @ h.T + plain.R)
     m = np.eye(2) - k @ h
     e = np.linalg.solve(np.eye(2) - m @ fn, m @ c)
     assert plain.velocity[0] == pytest.approx(e[1], rel=1e-3)
@@ -60,14 +60,14 @@ def test_projection_fix_equals_a_full_fix_of_that_component() -> None:
     a.reset(np.array([0.3, -0.2]))
     for _ in range(7):
         a.predict([0.1, -0.05])
-    x0, p0 = a.kf.x.copy(), a.kf.P.copy()
+    x0, p0 = a.x.copy(), a.P.copy()
     a.update_projection(np.array([1.0, 0.0]), 0.45)
     h = np.zeros((1, 6))
     h[0, 0] = 1.0
     k = p0 @ h.T / (h @ p0 @ h.T + 0.03**2)
     x1 = x0 + k * (0.45 - float((h @ x0)[0, 0]))
-    assert a.kf.x == pytest.approx(x1, abs=1e-12)
-    p1 = a.kf.P
+    assert a.x == pytest.approx(x1, abs=1e-12)
+    p1 = a.P
     assert p1 == pytest.approx((np.eye(6) - k @ h) @ p0, abs=1e-12)
 
 

@@ -1,0 +1,1132 @@
+"""The sensor-only estimators as they were before their speed-up (commit 904608e), kept as the reference.
+
+:mod:`baselines.estimation` (the wall, tilt and Kalman filters) and the wall fits the corner
+estimator calls (:class:`baselines.localization.walls.WallLocator`, :func:`baselines.geometry.fit_line`,
+:meth:`baselines.geometry.LaserGeometry.level_points`) were rewritten for speed: the per-beam
+association and line fits compiled, the filters' small-matrix algebra written out instead of
+filterpy's general calls. This module is the earlier implementation, copied unchanged except that
+the modules are one file here, the wall locator fits with the copied ``fit_line`` and the
+estimator levels the scan with the copied ``level_points``.
+``tests/baselines/wrappers/test_fast_estimators.py`` checks that both give the same estimates,
+sticks and flights. Do not optimise this file: it is the yardstick.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from numpy.typing import ArrayLike
+from scipy.stats import chi2
+
+from baselines.estimation.kalman import KalmanConfig, KalmanError
+from baselines.estimation.position_velocity import baro_height
+from baselines.estimation.samples import new_sample
+from baselines.estimation.wall_state import Estimate, WallFixStatus
+from baselines.geometry import NO_RETURN, LaserGeometry, Line, line_direction, scan_points, wrap_angle
+from baselines.localization.wall_segments import SegmentLocatorConfig, SegmentWallLocator
+from baselines.localization.walls import KnownWall, WallFix
+from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
+
+
+# ======================================== geometry.py (fit_line, LaserGeometry.level_points)
+def fit_line(points: ArrayLike) -> Line:
+    """Total-least-squares line through 2-D points.
+
+    The normal is the eigenvector of the points' scatter matrix with the smallest eigenvalue (the
+    principal axis of the centred points is the direction), chosen to point from the origin
+    towards the line; the RMS orthogonal residual is the square root of that eigenvalue.
+
+    Args:
+        points: Points ``(x, y)`` [m], shape ``(k, 2)``, ``k >= 2``, finite and not all equal.
+
+    Returns:
+        The :class:`Line`.
+
+    Raises:
+        ValueError: For a wrong shape, fewer than two points, non-finite points or points that
+            all coincide (no direction).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"fit_line needs points of shape (k, 2), got {p.shape}")
+    if len(p) < 2 or not np.all(np.isfinite(p)):
+        raise ValueError(f"fit_line needs at least 2 finite points, got {len(p)}")
+    mean = p.mean(axis=0)
+    cov = np.cov((p - mean).T, bias=True)
+    w, v = np.linalg.eigh(cov)
+    if float(w[1]) <= 1e-24:
+        raise ValueError("fit_line: all points coincide, the line direction is undefined")
+    n = v[:, 0]  # smallest eigenvalue: the normal
+    c = float(n @ mean)
+    if c < 0.0:
+        n, c = -n, -c
+    t = line_direction(n)
+    return Line(
+        normal=n,
+        distance=c,
+        direction=t,
+        angle=math.atan2(float(t[1]), float(t[0])),
+        rms=math.sqrt(max(float(w[0]), 0.0)),
+        n_points=len(p),
+    )
+
+
+class ReferenceLaserGeometry:
+    """``LaserGeometry.body_points`` and ``level_points`` of a :class:`LaserGeometry`."""
+
+    def __init__(self, laser: LaserGeometry) -> None:
+        self.angles = laser.angles
+        self.mount_rotation = laser.mount_rotation
+        self.mount_position = laser.mount_position
+        self.max_range = laser.max_range
+
+    def body_points(self, ranges: ArrayLike) -> FloatArray:
+        """Body-frame FRD points of the valid returns (eqs. (9.10)-(9.12)).
+
+        Args:
+            ranges: One scan [m], shape ``(n,)``; :data:`NO_RETURN` and max-range beams are dropped.
+
+        Returns:
+            Points [m], shape ``(k, 3)``.
+
+        Raises:
+            ValueError: If the scan does not have one range per beam.
+        """
+        r = np.asarray(ranges, dtype=np.float64).reshape(-1)
+        if r.shape != self.angles.shape:
+            raise ValueError(f"scan has {r.size} beams, the laser geometry {self.angles.size}")
+        xy = scan_points(r, self.angles, NO_RETURN, self.max_range * 0.999)
+        pts = np.column_stack([xy[:, 0], xy[:, 1], np.zeros(len(xy))])
+        return np.asarray(pts @ self.mount_rotation.T + self.mount_position)
+
+    def level_points(self, ranges: ArrayLike, roll: float, pitch: float) -> FloatArray:
+        """Scan points in the heading frame (body turned level: x forward, y right), horizontal part.
+
+        Args:
+            ranges: One scan [m], shape ``(n,)``.
+            roll: Roll [rad] (from the IMU).
+            pitch: Pitch [rad].
+
+        Returns:
+            ``(x, y)`` [m], shape ``(k, 2)``, relative to the CG.
+        """
+        pb = self.body_points(ranges)
+        r_level = euler_to_rotation(roll, pitch, 0.0)  # body -> heading frame, eq. (4.1) with psi = 0
+        return np.asarray((pb @ r_level.T)[:, :2])
+
+
+# ======================================== localization/walls.py (WallLocator)
+class WallLocator:
+    """Position and heading from laser lines fitted to known walls (local-wall frame, (4.65)-(4.69)).
+
+    Each scan, the levelled points are turned by the predicted heading into NED directions and
+    shifted by the predicted position; points within ``gate`` of a known wall face (and along
+    it) are its inliers. A total-least-squares line through them gives the wall's normal angle
+    in the heading frame, hence a heading correction (walls lie at known directions, as in
+    (9.1)-(9.3)), and the perpendicular distance ``d``. With two walls of independent normals
+    the position solves ``n_i . p = offset_i + d_i``.
+
+    Args:
+        walls: The walls to track.
+        gate: Largest distance of an inlier from the predicted face [m].
+        min_points: Fewest inliers for a wall to count.
+        ambiguity: A point counts for a face only if every other face is this much farther [m].
+        max_residual: Fits with a larger RMS residual are rejected [m].
+    """
+
+    def __init__(
+        self,
+        walls: Sequence[KnownWall],
+        gate: float = 0.35,
+        min_points: int = 8,
+        ambiguity: float = 0.3,
+        max_residual: float = 0.06,
+    ) -> None:
+        if len(walls) == 0:
+            raise ValueError("WallLocator needs at least one wall")
+        self.walls = list(walls)
+        self.gate = float(gate)
+        self.min_points = int(min_points)
+        self.ambiguity = float(ambiguity)
+        self.max_residual = float(max_residual)
+
+    def locate(
+        self, points_heading: ArrayLike, position_guess: ArrayLike, yaw_guess: float, iterations: int = 3
+    ) -> WallFix:
+        """Fit the known walls in one scan, re-associating the points with each new pose.
+
+        Args:
+            points_heading: Levelled scan points in the heading frame [m], shape ``(k, 2)``.
+            position_guess: Predicted NED ``(x, y)`` [m].
+            yaw_guess: Predicted heading [rad].
+            iterations: Association passes (each starts from the previous pass's pose).
+
+        Returns:
+            The :class:`WallFix` of the last pass that saw a wall.
+        """
+        fix = self._locate_once(points_heading, position_guess, yaw_guess)
+        for _ in range(iterations - 1):
+            if fix.yaw is None:
+                break
+            guess = fix.position if fix.position is not None else position_guess
+            nxt = self._locate_once(points_heading, guess, fix.yaw)
+            if nxt.yaw is None:
+                break
+            fix = nxt
+        return fix
+
+    def _locate_once(self, points_heading: ArrayLike, position_guess: ArrayLike, yaw_guess: float) -> WallFix:
+        """One association and fit pass.
+
+        Args:
+            points_heading: Levelled scan points in the heading frame [m], shape ``(k, 2)``.
+            position_guess: Predicted NED ``(x, y)`` [m].
+            yaw_guess: Predicted heading [rad].
+
+        Returns:
+            The :class:`WallFix`.
+        """
+        q = np.asarray(points_heading, dtype=np.float64)
+        p0 = np.asarray(position_guess, dtype=np.float64)[:2]
+        c, s = math.cos(yaw_guess), math.sin(yaw_guess)
+        rot = np.array([[c, -s], [s, c]])  # heading frame -> NED, about down
+        world = q @ rot.T + p0
+        m = len(self.walls)
+        dist = np.full(m, math.nan)
+        counts = np.zeros(m, dtype=int)
+        yaw_corrections: list[tuple[float, int]] = []
+        rows: list[FloatArray] = []
+        rhs: list[float] = []
+        if len(world) == 0:
+            return WallFix(None, None, dist, counts)
+        # Signed distance of every point from every face; a point belongs to the nearest face only,
+        # and not at all where two faces are about as near (the corner region is ambiguous).
+        err = world @ np.array([w.normal for w in self.walls]).T - np.array([w.offset for w in self.walls])
+        along_ok = np.zeros_like(err, dtype=bool)
+        for i, wall in enumerate(self.walls):
+            t_dir = wall.end - wall.start
+            length = float(np.hypot(*t_dir))
+            along = (world - wall.start) @ (t_dir / length)
+            along_ok[:, i] = (along > -0.1) & (along < length + 0.1)
+        abs_err = np.where(along_ok, np.abs(err), np.inf)
+        nearest = np.argmin(abs_err, axis=1)
+        best = abs_err[np.arange(len(world)), nearest]
+        second = np.partition(abs_err, 1, axis=1)[:, 1] if m > 1 else np.full(len(world), np.inf)
+        for i, wall in enumerate(self.walls):
+            sel = (nearest == i) & (best < self.gate) & (second > best + self.ambiguity)
+            counts[i] = int(sel.sum())
+            if counts[i] < self.min_points:
+                continue
+            line = fit_line(q[sel])
+            alpha, off = line.normal_angle, line.distance
+            if line.rms > self.max_residual:
+                continue
+            # The wall's normal seen from the vehicle points from the CG to the wall, i.e. -n.
+            expected = math.atan2(-float(wall.normal[1]), -float(wall.normal[0])) - yaw_guess
+            dalpha = wrap_angle(alpha - expected)
+            if abs(dalpha) > math.pi / 2:  # the fit chose the opposite normal (vehicle behind the face)
+                continue
+            yaw_corrections.append((-dalpha, counts[i]))
+            dist[i] = off
+            rows.append(wall.normal)
+            rhs.append(wall.offset + off)
+        yaw = None
+        if yaw_corrections:
+            w = np.array([n for _, n in yaw_corrections], dtype=np.float64)
+            corr = float(np.sum(w * np.array([d for d, _ in yaw_corrections])) / np.sum(w))
+            yaw = wrap_angle(yaw_guess + corr)
+        position = None
+        if len(rows) >= 2:
+            a = np.array(rows)
+            if np.linalg.matrix_rank(a, tol=0.3) >= 2:
+                position = np.linalg.lstsq(a, np.array(rhs), rcond=None)[0]
+        return WallFix(position, yaw, dist, counts)
+
+
+# ======================================== estimation/position_velocity.py
+class PositionVelocityFilter:
+    """Kalman filter of position and velocity per axis, acceleration in, position fixes out.
+
+    State per axis ``(p, v)``; :meth:`predict` integrates a known acceleration (the IMU's
+    specific force turned into NED, :meth:`ned_acceleration`, the structure of (6.23)),
+    :meth:`update` fuses a position fix (laser walls, barometer height). The axes share one
+    filterpy :class:`~filterpy.kalman.KalmanFilter` with state ``(p_1, v_1, p_2, v_2, ...)``.
+
+    With ``bias_sigma`` the state of each axis is ``(p, v, b)``: the true acceleration is the
+    input plus a slowly varying bias ``b`` (a random walk), which the position fixes make
+    observable. A constant error of the acceleration input then biases neither the velocity
+    nor the position (without it the velocity is off by ``L1 / L2`` times the input error, with
+    ``L1``, ``L2`` the filter's steady position and velocity gains).
+
+    Args:
+        dt: Prediction step [s].
+        n_axes: Number of axes (2 for the horizontal plane, 1 for height).
+        accel_sigma: Standard deviation of the acceleration input error [m/s^2].
+        position_sigma: Standard deviation of a position fix [m].
+        bias_sigma: Random-walk density of the acceleration bias [m/s^2/sqrt(s)]; ``None`` (the
+            default) for no bias state.
+        bias_initial: Standard deviation of the bias at the first fix [m/s^2].
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        n_axes: int = 2,
+        accel_sigma: float = 0.6,
+        position_sigma: float = 0.03,
+        bias_sigma: float | None = None,
+        bias_initial: float = 0.3,
+    ) -> None:
+        if not dt > 0.0:
+            raise ValueError(f"dt must be positive, got {dt}")
+        if n_axes < 1:
+            raise ValueError(f"n_axes must be >= 1, got {n_axes}")
+        if bias_sigma is not None and not (math.isfinite(bias_sigma) and bias_sigma > 0.0):
+            raise ValueError(f"bias_sigma must be positive and finite or None, got {bias_sigma}")
+        if not (math.isfinite(bias_initial) and bias_initial > 0.0):
+            raise ValueError(f"bias_initial must be positive and finite, got {bias_initial}")
+        self.dt = float(dt)
+        self.n = int(n_axes)
+        self.has_bias = bias_sigma is not None
+        #: States per axis (2, or 3 with the bias).
+        self.stride = 3 if self.has_bias else 2
+        self.bias_initial = float(bias_initial)
+        eye = np.eye(self.n)
+        q_pv = accel_sigma**2 * np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]])
+        if self.has_bias:
+            f_axis = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+            b_axis = np.array([[0.5 * dt * dt], [dt], [0.0]])
+            h_axis = np.array([[1.0, 0.0, 0.0]])
+            q_axis = np.zeros((3, 3))
+            q_axis[:2, :2] = q_pv
+            q_axis[2, 2] = float(bias_sigma) ** 2 * dt  # type: ignore[arg-type]
+        else:
+            f_axis = np.array([[1.0, dt], [0.0, 1.0]])
+            b_axis = np.array([[0.5 * dt * dt], [dt]])
+            h_axis = np.array([[1.0, 0.0]])
+            q_axis = q_pv
+        kf = KalmanFilter(dim_x=self.stride * self.n, dim_z=self.n, dim_u=self.n)
+        kf.F = np.kron(eye, f_axis)
+        kf.B = np.kron(eye, b_axis)
+        kf.H = np.kron(eye, h_axis)
+        kf.Q = np.kron(eye, q_axis)
+        kf.R = eye * position_sigma**2
+        self.kf = kf
+        self.initialised = False
+
+    def _initial_covariance(self, position_variance: float) -> FloatArray:
+        diag = [position_variance, 0.25] + ([self.bias_initial**2] if self.has_bias else [])
+        return np.asarray(np.kron(np.eye(self.n), np.diag(diag)))
+
+    def reset(self, position: ArrayLike | None = None, position_variance: float = 0.01) -> None:
+        """Forget the state; start at ``position`` (shape ``(n_axes,)``) [m] at rest if given.
+
+        Args:
+            position: Initial position [m], shape ``(n_axes,)``; ``None``: not initialised.
+            position_variance: Its variance per axis [m^2] (0.01: a fix; larger for a guess).
+        """
+        self.kf.x = np.zeros((self.stride * self.n, 1))
+        self.kf.P = self._initial_covariance(1.0)
+        self.initialised = position is not None
+        if position is not None:
+            p = np.asarray(position, dtype=np.float64).reshape(self.n)
+            self.kf.x[0 :: self.stride, 0] = p
+            self.kf.P = self._initial_covariance(float(position_variance))
+
+    @staticmethod
+    def ned_acceleration(specific_force: ArrayLike, euler: ArrayLike) -> FloatArray:
+        """NED acceleration ``R(euler) f + g e_3`` [m/s^2], shape ``(3,)`` (eq. (4.3) at the CG)."""
+        e = np.asarray(euler, dtype=np.float64)
+        r = euler_to_rotation(float(e[0]), float(e[1]), float(e[2]))
+        return np.asarray(r @ np.asarray(specific_force, dtype=np.float64) + np.array([0.0, 0.0, GRAVITY]))
+
+    def predict(self, acceleration: ArrayLike) -> None:
+        """Propagate one ``dt`` with the acceleration [m/s^2], shape ``(n_axes,)``."""
+        a = np.asarray(acceleration, dtype=np.float64).reshape(self.n, 1)
+        self.kf.predict(u=a)
+
+    def update(self, position: ArrayLike | None) -> None:
+        """Fuse a position fix [m], shape ``(n_axes,)``; ``None`` when there is none this step."""
+        if position is None:
+            return
+        p = np.asarray(position, dtype=np.float64).reshape(self.n)
+        if not self.initialised:
+            self.reset(p)
+            return
+        self.kf.update(p.reshape(self.n, 1))
+
+    def update_projection(self, direction: ArrayLike, value: float, sigma: float | None = None) -> None:
+        """Fuse one scalar fix of ``direction . p`` [m] (e.g. the distance to a single wall).
+
+        Args:
+            direction: Unit vector of the measured component, shape ``(n_axes,)``.
+            value: Measured ``direction . p`` [m].
+            sigma: Its standard deviation [m] (default: that of a position fix).
+        """
+        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
+        kf = self.kf
+        h = np.zeros((1, self.stride * self.n))
+        h[0, 0 :: self.stride] = u
+        r = float(kf.R[0, 0]) if sigma is None else float(sigma) ** 2
+        innovation = float(value) - float((h @ kf.x)[0, 0])
+        s = float((h @ kf.P @ h.T)[0, 0]) + r
+        k = (kf.P @ h.T) / s  # Kalman gain of a scalar measurement
+        kf.x = kf.x + k * innovation
+        i_kh = np.eye(self.stride * self.n) - k @ h
+        kf.P = i_kh @ kf.P @ i_kh.T + r * (k @ k.T)  # Joseph form
+
+    def projection_innovation(self, direction: ArrayLike, value: float, sigma: float) -> tuple[float, float]:
+        """Innovation of a scalar fix of ``direction . p`` and its variance, before fusing it.
+
+        The normalised innovation squared ``nu^2 / s`` is chi-square with one degree of
+        freedom when the fix is consistent with the filter; a gate on it drops an outlier.
+
+        Args:
+            direction: Unit vector of the measured component, shape ``(n_axes,)``.
+            value: Measured ``direction . p`` [m].
+            sigma: Standard deviation of the fix [m].
+
+        Returns:
+            ``(nu, s)``: innovation [m] and its variance ``h P h^T + sigma^2`` [m^2].
+        """
+        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
+        h = np.zeros((1, self.stride * self.n))
+        h[0, 0 :: self.stride] = u
+        nu = float(value) - float((h @ self.kf.x)[0, 0])
+        return nu, float((h @ self.kf.P @ h.T)[0, 0]) + float(sigma) ** 2
+
+    def inflate(self, direction: ArrayLike, variance: float) -> None:
+        """Add ``variance`` [m^2] to the position uncertainty along a unit ``direction``, shape ``(n_axes,)``.
+
+        For a filter that has to doubt its position along one direction (a fix it had
+        taken may have been wrong), so that the next fixes are weighed and gated afresh.
+        """
+        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
+        h = np.zeros((self.stride * self.n, 1))
+        h[0 :: self.stride, 0] = u
+        self.kf.P = self.kf.P + float(variance) * (h @ h.T)
+
+    @property
+    def position(self) -> FloatArray:
+        """Estimated position [m], shape ``(n_axes,)``."""
+        return np.asarray(self.kf.x[0 :: self.stride, 0].copy())
+
+    @property
+    def velocity(self) -> FloatArray:
+        """Estimated velocity [m/s], shape ``(n_axes,)``."""
+        return np.asarray(self.kf.x[1 :: self.stride, 0].copy())
+
+    @property
+    def bias(self) -> FloatArray:
+        """Estimated acceleration bias (true minus input) [m/s^2], shape ``(n_axes,)`` (zeros without it)."""
+        if not self.has_bias:
+            return np.zeros(self.n)
+        return np.asarray(self.kf.x[2 :: self.stride, 0].copy())
+
+
+# ======================================== estimation/tilt.py
+class TiltFilter:
+    """Roll and pitch from the gyros, pulled slowly to the IMU's own attitude, with gyro-bias estimation.
+
+    A hobby AHRS such as the ArduIMU pulls its tilt towards the direction of the measured specific
+    force within about half a second (section 3.6: "inherently flawed in non-zero acceleration
+    flight conditions"), so in accelerating flight its roll and pitch lean towards making the
+    acceleration look like gravity. This filter integrates the body rates through the Euler
+    kinematics (4.2) and corrects towards the unit's attitude (a complementary filter), with the
+    gyro biases estimated. During an optional warm-up (the vehicle holding still) it follows the
+    unit closely and takes the mean gyro reading as the bias; afterwards it trusts the gyros over
+    ``slow_time_constant``.
+
+    Args:
+        dt: Step [s].
+        time_constant: Time constant of the pull to the unit's attitude [s] (after the warm-up
+            when ``slow_time_constant`` is given).
+        bias_time_constant: Time constant of the bias integral [s].
+        warmup: Duration of the warm-up [s] (0: none).
+        slow_time_constant: Time constant after the warm-up [s] (``None``: ``time_constant``).
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        time_constant: float = 2.0,
+        bias_time_constant: float = 10.0,
+        warmup: float = 0.0,
+        slow_time_constant: float | None = None,
+    ) -> None:
+        self.dt = float(dt)
+        self.kp = 1.0 / float(time_constant)
+        self.ki = self.kp / float(bias_time_constant)
+        self.warmup = float(warmup)
+        self.kp_slow = self.kp if slow_time_constant is None else 1.0 / float(slow_time_constant)
+        # After the warm-up the bias integral is slowed with the pull so that the error dynamics
+        # s^2 + kp s + ki keep a damping ratio of 0.707 (ki = kp^2 / 2).
+        self.ki_slow = min(self.ki, 0.5 * self.kp_slow**2)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state (the next :meth:`update` starts from the unit's attitude)."""
+        self.tilt: FloatArray | None = None
+        self.bias = np.zeros(2)
+        self.elapsed = 0.0
+        self._rate_sum = np.zeros(2)
+        self._warm_start = np.zeros(2)
+        self._n = 0
+
+    def update(self, body_rates: ArrayLike, unit_roll: float, unit_pitch: float) -> tuple[float, float]:
+        """One step: returns the filtered ``(roll, pitch)`` [rad].
+
+        Args:
+            body_rates: ``(p, q, r)`` [rad/s].
+            unit_roll: The IMU's roll [rad].
+            unit_pitch: The IMU's pitch [rad].
+        """
+        w = np.asarray(body_rates, dtype=np.float64)
+        self.elapsed += self.dt
+        if self.tilt is None:
+            self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
+            return float(self.tilt[0]), float(self.tilt[1])
+        phi, theta = float(self.tilt[0]), float(self.tilt[1])
+        # Roll and pitch rows of the Euler kinematics (4.2).
+        dphi = w[0] + math.tan(theta) * (math.sin(phi) * w[1] + math.cos(phi) * w[2])
+        dtheta = math.cos(phi) * w[1] - math.sin(phi) * w[2]
+        err = np.array([wrap_angle(unit_roll - phi), wrap_angle(unit_pitch - theta)])
+        kp = self.kp
+        if self.warmup > 0.0:
+            if self.elapsed <= self.warmup:
+                if self._n == 0:
+                    self._warm_start = np.array([unit_roll, unit_pitch], dtype=np.float64)
+                self._rate_sum += np.array([dphi, dtheta])
+                self._n += 1
+                self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
+                return unit_roll, unit_pitch
+            if self._n:
+                # Mean gyro Euler rate minus the mean true one (the unit's tilt change, right on
+                # average when the vehicle holds still).
+                change = (np.asarray(self.tilt) - self._warm_start) / (self._n * self.dt)
+                self.bias = self._rate_sum / self._n - change
+                self._n = 0
+            kp = self.kp_slow
+        ki = self.ki_slow if self.warmup > 0.0 else self.ki
+        self.bias -= ki * err * self.dt
+        self.tilt = self.tilt + self.dt * (np.array([dphi, dtheta]) - self.bias + kp * err)
+        return float(self.tilt[0]), float(self.tilt[1])
+
+
+# ======================================== estimation/wall_state.py (WallStateEstimator)
+class WallStateEstimator:
+    """Position, velocity and heading from a laser that sees known walls, the IMU and the barometer.
+
+    Args:
+        dt: Control period [s].
+        laser: The laser's geometry.
+        walls: Known wall faces used for the position fix.
+        p0: Barometer floor pressure [Pa].
+        position_guess: Where the episode is expected to start, ``(x, y)`` [m] (gates the first fit).
+        yaw_gain: Fraction of the laser heading correction applied per scan (a low-pass) [1].
+        first_gate: Inlier gate of the first scan [m] (the start is uncertain); later scans use
+            ``gate``.
+        gate: Inlier gate once tracking [m].
+        imu_acceleration: Drive the horizontal filter with the IMU acceleration; ``False`` makes it a
+            constant-velocity filter (for IMUs whose attitude is poor in accelerating flight, such
+            as the ArduIMU, section 3.6, whose tilt error would bias the acceleration).
+        accel_sigma: Acceleration uncertainty of the horizontal filter [m/s^2].
+        tilt_filter: Re-filter the IMU's roll and pitch with :class:`~baselines.estimation.tilt.TiltFilter`
+            (for the ArduIMU); ``False`` uses them as they come (the IG-500N). The filter's gyro-bias
+            estimate is then also taken off the reported roll and pitch rates (near level the
+            Euler-rate biases it estimates are those of ``p`` and ``q``).
+        thrust_tilt: Estimate the roll and pitch error from the laser positions through the
+            thrust direction (see the module docstring); only for a vehicle whose horizontal
+            acceleration near hover is its tilt times its thrust.
+        bias_sigma: Random-walk density of the acceleration bias with ``thrust_tilt``
+            [m/s^2/sqrt(s)]; it sets how fast the tilt correction follows.
+        max_tilt_correction: Bound on each tilt correction [rad].
+        gyro_bias_time_constant: ``bias_time_constant`` of the tilt filter [s]. With its 2 s pull
+            the error dynamics are ``s^2 + 0.5 s + 0.25`` (0.5 rad/s, damping 0.5): a gyro bias is
+            learnt within about 10 s, which matters because the inner loop turns a rate bias
+            ``b`` into an angle offset of about ``0.5 b`` [s] that no tilt correction sees.
+        vertical_bias_sigma: Random-walk density of the vertical accelerometer bias with
+            ``thrust_tilt`` [m/s^2/sqrt(s)].
+        robust: Take the walls from the dominant scan lines and gate every wall distance by its
+            innovation (see the module docstring); ``False`` (default) keeps the inlier-gate
+            fits of :class:`~baselines.localization.walls.WallLocator`.
+        segments: Settings of the segment search in robust mode.
+        gate_probability: Probability of the chi-square innovation gate in robust mode [1].
+        initial_sigma: Standard deviation of ``position_guess`` per axis in robust mode [m].
+        wall_sigma: Model error added to a fitted wall distance in robust mode [m].
+        yaw_gate: Largest heading correction of one scan once the heading is fixed, in robust
+            mode [rad]; a larger one (a scan skewed by a fast turn) leaves the heading as it is.
+        fix_interval: Shortest time between two scans processed in robust mode [s]; ``0``
+            (default) processes every scan (on the quadrotor's 40 Hz UTM-30LX, 20 Hz made the
+            bare-corner hover 0.054 m RMS instead of 0.045 m over 20 s); a larger value bounds
+            the cost of the line extraction.
+        landmarks: Known faces the robust fixes are taken from, each parallel to one of
+            ``walls`` (the pieces of the walls between openings, the fronts of furniture against
+            them, section 9.2); a segment matched to a face of offset ``c`` measures
+            ``n . p = c + d`` along that wall's normal. ``None``: the walls themselves.
+        relock_scans: Processed scans in a row in which a wall's fix came from a nearer line
+            while its farthest candidate failed the gate, after which the position variance
+            along the wall's normal is raised by ``initial_sigma^2`` (robust mode).
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        laser: LaserGeometry,
+        walls: Sequence[KnownWall],
+        p0: float,
+        position_guess: Sequence[float],
+        yaw_gain: float = 0.3,
+        first_gate: float = 1.0,
+        gate: float = 0.35,
+        imu_acceleration: bool = True,
+        accel_sigma: float = 0.8,
+        tilt_filter: bool = False,
+        thrust_tilt: bool = False,
+        bias_sigma: float = 0.6,
+        max_tilt_correction: float = 0.1,
+        gyro_bias_time_constant: float = 2.0,
+        vertical_bias_sigma: float = 0.05,
+        robust: bool = False,
+        segments: SegmentLocatorConfig | None = None,
+        gate_probability: float = 0.999,
+        initial_sigma: float = 0.5,
+        wall_sigma: float = 0.03,
+        yaw_gate: float = math.radians(5.0),
+        fix_interval: float = 0.0,
+        relock_scans: int = 10,
+        landmarks: Sequence[KnownWall] | None = None,
+    ) -> None:
+        if not 0.0 < gate_probability < 1.0:
+            raise ValueError(f"gate_probability must be in (0, 1), got {gate_probability}")
+        if not (initial_sigma > 0.0 and wall_sigma > 0.0 and yaw_gate > 0.0):
+            raise ValueError(
+                f"initial_sigma, wall_sigma and yaw_gate must be positive, got {initial_sigma}, "
+                f"{wall_sigma}, {yaw_gate}"
+            )
+        self.dt = float(dt)
+        self.laser = ReferenceLaserGeometry(laser)
+        self.locator = WallLocator(walls, gate=first_gate)
+        self.robust = bool(robust)
+        lines = list(walls) if landmarks is None or len(landmarks) == 0 else list(landmarks)
+        self.landmark_owner = []
+        for f in lines:
+            owner = [i for i, w in enumerate(walls) if float(f.normal @ w.normal) > 0.999]
+            if not owner:
+                raise ValueError(f"landmark {f} is parallel to none of the walls")
+            self.landmark_owner.append(owner[0])
+        self.walls = list(walls)
+        self.segment_locator = SegmentWallLocator(lines, segments)
+        self.gate_threshold = float(chi2.ppf(gate_probability, 1))
+        self.initial_sigma = float(initial_sigma)
+        self.wall_sigma = float(wall_sigma)
+        self.yaw_gate = float(yaw_gate)
+        self.fix_interval = float(fix_interval)
+        self.relock_scans = int(relock_scans)
+        self.status = WallFixStatus()
+        self.first_gate = float(first_gate)
+        self.gate = float(gate)
+        self.p0 = float(p0)
+        self.position_guess = np.asarray(position_guess, dtype=np.float64)[:2]
+        self.yaw_gain = float(yaw_gain)
+        self.imu_acceleration = bool(imu_acceleration)
+        self.tilt = TiltFilter(self.dt, bias_time_constant=gyro_bias_time_constant) if tilt_filter else None
+        self.thrust_tilt = bool(thrust_tilt)
+        self.max_tilt_correction = float(max_tilt_correction)
+        self.horizontal = PositionVelocityFilter(
+            self.dt,
+            n_axes=2,
+            accel_sigma=accel_sigma,
+            position_sigma=0.03,
+            bias_sigma=bias_sigma if self.thrust_tilt else None,
+        )
+        self.vertical = PositionVelocityFilter(
+            self.dt,
+            n_axes=1,
+            accel_sigma=0.8,
+            position_sigma=0.12,
+            bias_sigma=vertical_bias_sigma if self.thrust_tilt else None,
+        )
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything but the configuration."""
+        self.horizontal.reset()
+        self.vertical.reset()
+        self.yaw_offset = 0.0
+        self.laser_time = -math.inf
+        self.have_yaw_fix = False
+        self.locator.gate = self.first_gate
+        self.status = WallFixStatus()
+        self.last_fix_time = -math.inf
+        self._suspect = [0] * len(self.walls)
+        if self.tilt is not None:
+            self.tilt.reset()
+
+    def _new_laser(self, info: Mapping[str, Any]) -> bool:
+        is_new, self.laser_time = new_sample(info, "laser", self.laser_time)
+        return is_new
+
+    def update(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> Estimate:
+        """Fuse one step's observation.
+
+        Args:
+            obs: With ``imu`` (9,), ``baro`` (1,) and ``laser`` (n,).
+            info: The step's info (only ``sample_time`` is read).
+        """
+        imu = np.asarray(obs["imu"], dtype=np.float64)
+        f, rates, att = imu[0:3], imu[3:6], imu[6:9].copy()
+        if self.tilt is not None:
+            att[0], att[1] = self.tilt.update(rates, float(att[0]), float(att[1]))
+        yaw = wrap_angle(float(att[2]) + self.yaw_offset)
+        euler = np.array([float(att[0]), float(att[1]), yaw])
+        acc = PositionVelocityFilter.ned_acceleration(f, euler)
+        if self.robust and not self.horizontal.initialised:
+            self.horizontal.reset(self.position_guess, self.initial_sigma**2)
+        if self.horizontal.initialised:
+            if self.thrust_tilt:
+                # Thrust along body z only: the rest of the horizontal acceleration is the bias.
+                acc_h = PositionVelocityFilter.ned_acceleration([0.0, 0.0, f[2]], euler)[:2]
+            else:
+                acc_h = acc[:2] if self.imu_acceleration else np.zeros(2)
+            self.horizontal.predict(acc_h)
+        if self.vertical.initialised:
+            self.vertical.predict([-acc[2]])
+        self.vertical.update([baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0)])
+        fix = False
+        n_fixed = n_rejected = 0
+        self.status.inertial_time += self.dt
+        new_scan = "laser" in obs and self._new_laser(info)
+        if new_scan and self.robust and self.laser_time >= self.last_fix_time + self.fix_interval - 1e-9:
+            self.last_fix_time = self.laser_time
+            pts = self.laser.level_points(obs["laser"], float(att[0]), float(att[1]))
+            n_fixed, n_rejected = self._robust_fix(pts, yaw)
+            fix = n_fixed > 0
+        elif new_scan and not self.robust:
+            pts = self.laser.level_points(obs["laser"], float(att[0]), float(att[1]))
+            guess = self.horizontal.position if self.horizontal.initialised else self.position_guess
+            wf = self.locator.locate(pts, guess, yaw)
+            if wf.yaw is not None:
+                gain = self.yaw_gain if self.have_yaw_fix else 1.0
+                self.yaw_offset = wrap_angle(self.yaw_offset + gain * wrap_angle(wf.yaw - yaw))
+                self.have_yaw_fix = True
+            if wf.position is not None:
+                self.horizontal.update(wf.position)
+                self.locator.gate = self.gate
+                fix = True
+                self.status.inertial_time = 0.0
+            elif wf.yaw is not None and self.horizontal.initialised:
+                self._partial_update(wf)
+        self.status.longest_inertial_time = max(self.status.longest_inertial_time, self.status.inertial_time)
+        h = float(self.vertical.position[0]) if self.vertical.initialised else 0.0
+        vh = float(self.vertical.velocity[0]) if self.vertical.initialised else 0.0
+        p = self.horizontal.position if self.horizontal.initialised else self.position_guess.copy()
+        v = self.horizontal.velocity if self.horizontal.initialised else np.zeros(2)
+        euler[2] = wrap_angle(float(att[2]) + self.yaw_offset)
+        corr = self._tilt_correction(float(euler[2]), float(f[2])) if self.thrust_tilt else np.zeros(2)
+        euler[:2] += corr
+        rates_out = rates.copy()
+        if self.tilt is not None:
+            # A gyro bias left in the rates makes the observer of the inner loop (section 4.5)
+            # hold the angle off its command.
+            rates_out[:2] -= self.tilt.bias
+        return Estimate(
+            np.array([p[0], p[1], -h]),
+            np.array([v[0], v[1], -vh]),
+            euler,
+            rates_out,
+            fix,
+            corr,
+            n_fixed if self.robust else 2 * int(fix),
+            n_rejected,
+        )
+
+    def _robust_fix(self, points: FloatArray, yaw: float) -> tuple[int, int]:
+        """Gate and fuse each wall's distance from the scan's dominant lines (robust mode).
+
+        Args:
+            points: Levelled returns in the heading frame, in beam order [m], shape ``(k, 2)``.
+            yaw: Predicted heading [rad].
+
+        Returns:
+            ``(walls fused, walls rejected by the gate)``.
+        """
+        st = self.status
+        st.scans += 1
+        hf = self.horizontal
+        # The first scans of an episode must find the start's heading error too.
+        cands = self.segment_locator.candidates(points, hf.position, yaw)
+        accepted: list[tuple[KnownWall, float, float, float, int]] = []
+        rejected = 0
+        for i, wall in enumerate(self.walls):
+            # This wall's candidates, from every known face along it, farthest first.
+            options = sorted(
+                (
+                    (cd, self.segment_locator.walls[k].offset)
+                    for k, cl in enumerate(cands)
+                    if self.landmark_owner[k] == i
+                    for cd in cl
+                ),
+                key=lambda o: -o[0].distance,
+            )
+            best = None
+            for j, (cd, offset) in enumerate(options):
+                sigma = math.sqrt(cd.variance + self.wall_sigma**2)
+                nu, s = hf.projection_innovation(wall.normal, offset + cd.distance, sigma)
+                if nu * nu / s <= self.gate_threshold:
+                    # The pieces of the same line (a wall the extraction split) are one fix:
+                    # their values weighted by their returns, so that no piece is preferred.
+                    value = offset + cd.distance
+                    same = [(o + c.distance, c) for c, o in options if abs(o + c.distance - value) < 0.1]
+                    w_n = np.array([float(c.n_points) for _, c in same])
+                    value = float(np.sum(w_n * np.array([v for v, _ in same])) / np.sum(w_n))
+                    angle = float(np.sum(w_n * np.array([c.angle_error for _, c in same])) / np.sum(w_n))
+                    best = (wall, value, sigma, angle, int(np.sum(w_n)))
+                    # A nearer line taken while a farther one, parallel and long, is refused:
+                    # the fix may be a furniture front. Held for `relock_scans`, the filter
+                    # doubts its position along the wall's normal (the gate opens again).
+                    self._suspect[i] = self._suspect[i] + 1 if j > 0 else 0
+                    break
+            if best is not None:
+                accepted.append(best)
+            elif options:
+                rejected += 1
+            if self._suspect[i] >= self.relock_scans:
+                hf.inflate(wall.normal, self.initial_sigma**2)
+                self._suspect[i] = 0
+        st.rejected += rejected
+        if not accepted:
+            return 0, rejected
+        w = np.array([a[4] for a in accepted], dtype=np.float64)
+        dalpha = float(np.sum(w * np.array([a[3] for a in accepted])) / np.sum(w))
+        # The heading from the walls, unless it jumps (a scan taken in a fast turn is skewed).
+        if not self.have_yaw_fix or abs(dalpha) <= self.yaw_gate:
+            gain = self.yaw_gain if self.have_yaw_fix else 1.0
+            self.yaw_offset = wrap_angle(self.yaw_offset - gain * dalpha)
+            self.have_yaw_fix = True
+        for wall, value, sigma, _, _ in accepted:
+            hf.update_projection(wall.normal, value, sigma)
+        st.fix_scans += 1
+        st.full_fix_scans += int(len(accepted) == len(self.walls))
+        st.inertial_time = 0.0
+        return len(accepted), rejected
+
+    def _tilt_correction(self, yaw: float, specific_force_z: float) -> FloatArray:
+        """``(d phi, d theta)`` [rad] from the acceleration bias, see the module docstring."""
+        if not self.horizontal.initialised:
+            return np.zeros(2)
+        b = self.horizontal.bias
+        c, s = math.cos(yaw), math.sin(yaw)
+        b_x, b_y = c * b[0] + s * b[1], -s * b[0] + c * b[1]  # NED -> heading frame
+        thrust = max(-specific_force_z, 0.5 * GRAVITY)  # specific force of the thrust [m/s^2]
+        corr = np.array([b_y / thrust, -b_x / thrust])
+        return np.asarray(np.clip(corr, -self.max_tilt_correction, self.max_tilt_correction))
+
+    def _partial_update(self, wf: Any) -> None:
+        """Fuse the distance to a single seen wall (only the position along its normal)."""
+        for wall, d in zip(self.locator.walls, wf.distances, strict=True):
+            if np.isfinite(d):
+                self.horizontal.update_projection(wall.normal, wall.offset + float(d))
+
+
+# ======================================== estimation/kalman.py (NedKalmanFilter)
+def _sigma3(value: float | Sequence[float], what: str) -> FloatArray:
+    s = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,)).copy()
+    if not np.all(np.isfinite(s)) or np.any(s < 0.0):
+        raise KalmanError(f"KalmanConfig: {what} must be finite and >= 0, got {value!r}")
+    return s
+
+
+def _covariance(sigma: float | ArrayLike, m: int, what: str) -> FloatArray:
+    """A measurement covariance ``R`` (6.30) from a scalar or per-axis sigma, or a full matrix."""
+    s = np.asarray(sigma, dtype=np.float64)
+    if s.ndim == 0 or s.shape == (m,):
+        if not (np.all(np.isfinite(s)) and np.all(s > 0.0)):
+            raise KalmanError(
+                f"{what}: sigma must be finite and > 0 (a positive definite covariance), got {sigma!r}"
+            )
+        return np.diag(np.broadcast_to(s * s, (m,)))
+    if s.shape != (m, m):
+        raise KalmanError(
+            f"{what}: sigma must be a scalar, shape ({m},) or a ({m}, {m}) covariance, got {s.shape}"
+        )
+    if not (np.all(np.isfinite(s)) and np.allclose(s, s.T)):
+        raise KalmanError(f"{what}: covariance must be finite and symmetric")
+    try:
+        np.linalg.cholesky(s)
+    except np.linalg.LinAlgError:
+        raise KalmanError(f"{what}: measurement covariance must be positive definite") from None
+    return s.copy()
+
+
+class NedKalmanFilter:
+    """IMU-driven NED position/velocity filter with multi-rate measurement updates (section 6.1.4).
+
+    Example::
+
+        >>> kf = NedKalmanFilter(KalmanConfig(accel_sigma=0.1))
+        >>> for _ in range(50):
+        ...     kf.predict([0.0, 0.0, 0.0], 0.02)
+        >>> kf.update_velocity([0.5, 0.0], sigma=0.05, axes=(0, 1))
+        True
+        >>> kf.update_height(None, 0.1)  # no barometer sample this step
+        False
+        >>> bool(abs(kf.velocity[0] - 0.5) < 0.05)
+        True
+
+    Args:
+        config: Noise figures.
+        x0: Initial state, shape ``(6,)`` (``(9,)`` with the bias state); zeros by default.
+    """
+
+    def __init__(self, config: KalmanConfig | None = None, x0: ArrayLike | None = None) -> None:
+        self.config = config if config is not None else KalmanConfig()
+        c = self.config
+        self.dim = 6 if c.bias_sigma is None else 9
+        self.kf = KalmanFilter(dim_x=self.dim, dim_z=1, dim_u=3)
+        if x0 is not None:
+            x = np.asarray(x0, dtype=np.float64).reshape(-1)
+            if x.shape != (self.dim,) or not np.all(np.isfinite(x)):
+                raise KalmanError(
+                    f"NedKalmanFilter: x0 must be {self.dim} finite numbers, got shape {x.shape}"
+                )
+            self.kf.x = x.reshape(-1, 1)
+        p = [c.position_sigma**2] * 3 + [c.velocity_sigma**2] * 3
+        if self.dim == 9:
+            p += list(_sigma3(c.bias_initial_sigma, "bias_initial_sigma") ** 2)
+        self.kf.P = np.diag(p)
+        #: The thesis's input-noise covariance ``Q = E{w w^T}`` (6.31), 3 x 3 [m^2/s^4].
+        self.Q: FloatArray = np.diag(_sigma3(c.accel_sigma, "accel_sigma") ** 2)
+        self.F: FloatArray = np.eye(self.dim)
+        self.B: FloatArray = np.zeros((self.dim, 3))
+        #: Measurement matrix (the thesis's ``C``) and covariance of the last update.
+        self.H: FloatArray = np.zeros((0, self.dim))
+        self.R: FloatArray = np.zeros((0, 0))
+        #: Normalised innovation squared of the last update attempt (NaN before any).
+        self.last_nis = math.nan
+
+    # ------------------------------------------------------------------------------ state
+    @property
+    def x(self) -> FloatArray:
+        """State estimate ``(x_g, y_g, z_g, u_g, v_g, w_g[, b])``, shape ``(6,)`` or ``(9,)``."""
+        return np.asarray(self.kf.x, dtype=np.float64).reshape(-1).copy()
+
+    @x.setter
+    def x(self, value: ArrayLike) -> None:
+        v = np.asarray(value, dtype=np.float64).reshape(-1)
+        if v.shape != (self.dim,):
+            raise KalmanError(f"NedKalmanFilter: x must have {self.dim} elements, got {v.shape}")
+        self.kf.x = v.reshape(-1, 1)
+
+    @property
+    def P(self) -> FloatArray:
+        """State covariance (6.29), shape ``(dim, dim)``."""
+        return np.asarray(self.kf.P, dtype=np.float64)
+
+    @P.setter
+    def P(self, value: ArrayLike) -> None:
+        p = np.asarray(value, dtype=np.float64)
+        if p.shape != (self.dim, self.dim):
+            raise KalmanError(f"NedKalmanFilter: P must be {self.dim} x {self.dim}, got {p.shape}")
+        self.kf.P = p.copy()
+
+    @property
+    def K(self) -> FloatArray:
+        """Gain of the last update, the thesis's ``H(k)`` (6.26)."""
+        return np.asarray(self.kf.K, dtype=np.float64)
+
+    @property
+    def position(self) -> FloatArray:
+        """NED position [m], shape ``(3,)``."""
+        return self.x[0:3]
+
+    @property
+    def velocity(self) -> FloatArray:
+        """NED velocity [m/s], shape ``(3,)``."""
+        return self.x[3:6]
+
+    @property
+    def bias(self) -> FloatArray:
+        """NED acceleration bias [m/s^2], shape ``(3,)`` (zeros without the bias state)."""
+        return self.x[6:9] if self.dim == 9 else np.zeros(3)
+
+    # ------------------------------------------------------------------------ time update
+    def predict(self, acceleration_ned: ArrayLike | None, dt: float) -> None:
+        """Time update over ``dt`` with the IMU's NED acceleration as input, (6.24)-(6.25).
+
+        Args:
+            acceleration_ned: ``u = (ax_g, ay_g, az_g)`` [m/s^2], shape ``(3,)``
+                (:func:`ned_acceleration`); ``None`` propagates with zero acceleration.
+            dt: Step [s], > 0.
+
+        Raises:
+            KalmanError: For a non-positive ``dt`` or an input of the wrong shape.
+        """
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise KalmanError(f"NedKalmanFilter.predict: dt must be finite and > 0, got {dt}")
+        u = (
+            np.zeros(3)
+            if acceleration_ned is None
+            else np.asarray(acceleration_ned, dtype=np.float64).reshape(-1)
+        )
+        if u.shape != (3,) or not np.all(np.isfinite(u)):
+            raise KalmanError(
+                f"NedKalmanFilter.predict: acceleration must be 3 finite numbers, got {acceleration_ned!r}"
+            )
+        i3 = np.eye(3)
+        f = np.eye(self.dim)
+        f[0:3, 3:6] = dt * i3  # A of (6.23)
+        b = np.zeros((self.dim, 3))
+        b[0:3] = 0.5 * dt * dt * i3  # B of (6.23)
+        b[3:6] = dt * i3
+        q = b @ self.Q @ b.T  # B Q B^T of (6.25)
+        if self.dim == 9:
+            f[0:3, 6:9] = -0.5 * dt * dt * i3  # the bias enters like the input, with a minus sign
+            f[3:6, 6:9] = -dt * i3
+            sb = _sigma3(self.config.bias_sigma or 0.0, "bias_sigma")
+            q[6:9, 6:9] = np.diag(sb * sb * dt)  # bias random walk
+        self.F, self.B = f, b
+        self.kf.predict(u=u.reshape(3, 1), B=b, F=f, Q=q)  # (6.24), (6.25)
+
+    # ------------------------------------------------------------------- measurement updates
+    def _update(self, z: FloatArray, h: FloatArray, r: FloatArray) -> bool:
+        gate = self.config.gate
+        if gate is not None:
+            innovation = z - (h @ self.kf.x).reshape(-1)
+            s = h @ self.kf.P @ h.T + r
+            self.last_nis = float(innovation @ np.linalg.solve(s, innovation))
+            if self.last_nis > chi2.ppf(gate, df=z.shape[0]):
+                return False
+        self.H, self.R = h, r
+        self.kf.update(z.reshape(-1, 1), R=r, H=h)  # (6.26)-(6.28)
+        y = np.asarray(self.kf.y).reshape(-1)
+        self.last_nis = float(y @ np.asarray(self.kf.SI) @ y)
+        return True
+
+    def _rows(self, offset: int, axes: Sequence[int]) -> FloatArray:
+        ax = [int(a) for a in axes]
+        if not ax or any(a not in (0, 1, 2) for a in ax) or len(set(ax)) != len(ax):
+            raise KalmanError(f"NedKalmanFilter: axes must be distinct values of 0, 1, 2, got {axes!r}")
+        h = np.zeros((len(ax), self.dim))
+        for i, a in enumerate(ax):
+            h[i, offset + a] = 1.0
+        return h
+
+    @staticmethod
+    def _values(value: ArrayLike, m: int, what: str) -> FloatArray:
+        z = np.asarray(value, dtype=np.float64).reshape(-1)
+        if z.shape != (m,) or not np.all(np.isfinite(z)):
+            raise KalmanError(f"NedKalmanFilter.{what}: expected {m} finite values, got {value!r}")
+        return z
+
+    def update_height(self, height: float | None, sigma: float) -> bool:
+        """Height above the floor (barometer (6.22) or height laser): ``z_g = -height``.
+
+        Args:
+            height: Height [m] (positive up); ``None`` when the sensor has no sample this step.
+            sigma: Its standard deviation [m].
+
+        Returns:
+            Whether the update was applied (False for ``None`` or a gated outlier).
+        """
+        if height is None:
+            return False
+        h = self._rows(0, (2,))
+        return self._update(
+            -self._values(height, 1, "update_height"), h, _covariance(sigma, 1, "update_height")
+        )
+
+    def update_velocity(
+        self, velocity_ned: ArrayLike | None, sigma: float | ArrayLike, axes: Sequence[int] = (0, 1, 2)
+    ) -> bool:
+        """NED velocity (visual odometry), all or some axes.
+
+        Args:
+            velocity_ned: Measured velocity on ``axes`` [m/s], shape ``(len(axes),)``; ``None`` (or
+                any NaN, as an invalid VO frame gives) skips the update.
+            sigma: Standard deviation [m/s] (scalar or per axis) or covariance ``(m, m)`` [m^2/s^2].
+            axes: Which NED axes are measured (the thesis: ``(0, 1)``, ``u_g`` and ``v_g``).
+
+        Returns:
+            Whether the update was applied.
+        """
+        if velocity_ned is None or not np.all(np.isfinite(np.asarray(velocity_ned, dtype=np.float64))):
+            return False
+        h = self._rows(3, axes)
+        m = h.shape[0]
+        return self._update(
+            self._values(velocity_ned, m, "update_velocity"), h, _covariance(sigma, m, "update_velocity")
+        )
+
+    def update_position(
+        self, position_ned: ArrayLike | None, sigma: float | ArrayLike, axes: Sequence[int] = (0, 1, 2)
+    ) -> bool:
+        """NED position (a laser fix, known-map localization), all or some axes.
+
+        Args:
+            position_ned: Measured position on ``axes`` [m], shape ``(len(axes),)``; ``None`` skips.
+            sigma: Standard deviation [m] (scalar or per axis) or covariance ``(m, m)`` [m^2].
+            axes: Which NED axes are measured.
+
+        Returns:
+            Whether the update was applied.
+        """
+        if position_ned is None:
+            return False
+        h = self._rows(0, axes)
+        m = h.shape[0]
+        return self._update(
+            self._values(position_ned, m, "update_position"), h, _covariance(sigma, m, "update_position")
+        )
+
+    def update_projection(
+        self,
+        direction: ArrayLike,
+        value: ArrayLike | None,
+        sigma: float | ArrayLike,
+        quantity: str = "position",
+    ) -> bool:
+        """Position or velocity along given directions only, ``z = D p`` (or ``D v``).
+
+        For a measurement that constrains some directions and not others: the distance to one wall
+        fixes the position along its normal only, laser odometry in a corridor fixes the velocity
+        across it but not along it. Give only the observable directions; the others keep the
+        prediction.
+
+        Args:
+            direction: Unit NED direction(s), shape ``(3,)`` or ``(m, 3)`` (normalised here).
+            value: The measured projection(s) [m or m/s], shape ``(m,)``; ``None`` skips.
+            sigma: Standard deviation (scalar or per row) or covariance ``(m, m)``.
+            quantity: ``"position"`` or ``"velocity"``.
+
+        Returns:
+            Whether the update was applied.
+        """
+        if value is None:
+            return False
+        d = np.atleast_2d(np.asarray(direction, dtype=np.float64))
+        if d.ndim != 2 or d.shape[1] != 3 or not np.all(np.isfinite(d)):
+            raise KalmanError(
+                f"NedKalmanFilter.update_projection: direction must have shape (3,) or (m, 3), got {d.shape}"
+            )
+        norms = np.linalg.norm(d, axis=1)
+        if np.any(norms <= 0.0):
+            raise KalmanError("NedKalmanFilter.update_projection: a direction is zero")
+        d = d / norms[:, None]
+        if quantity not in ("position", "velocity"):
+            raise KalmanError(
+                f"NedKalmanFilter.update_projection: quantity must be 'position' or 'velocity', "
+                f"got {quantity!r}"
+            )
+        offset = 0 if quantity == "position" else 3
+        m = d.shape[0]
+        h = np.zeros((m, self.dim))
+        h[:, offset : offset + 3] = d
+        return self._update(
+            self._values(value, m, "update_projection"), h, _covariance(sigma, m, "update_projection")
+        )

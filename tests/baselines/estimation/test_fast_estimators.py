@@ -1,0 +1,211 @@
+"""The faster estimators against the implementations they replaced (``reference_estimation``).
+
+:mod:`tests.baselines.estimation.reference_estimation` is the code of commit 904608e: the wall
+fits with numpy and ``fit_line``, the filters on filterpy. Here the compiled wall fits, the
+written-out filters and the estimators and wrappers built on them must give the same numbers to
+1e-9: on simulated scans from random poses, on random filter sequences, and in closed loop, where
+the wrapper flown on the new estimator and the same wrapper flown on the reference see the same
+commands and must give the same estimates, sticks and true positions at every step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium
+import numpy as np
+import pytest
+
+import uav_envs  # noqa: F401  (registers the environments)
+from baselines.agents import make_agent
+from baselines.agents.base import run_agent_step
+from baselines.estimation import PositionVelocityFilter
+from baselines.estimation.fast_walls import CompiledWallLocator, ScanLeveller
+from baselines.wrappers import CornerEstimatedState, EstimatedVelocityCommand
+from baselines.wrappers.estimated_state import corner_estimator
+from tests.baselines.estimation import reference_estimation as ref
+
+TOL = 1e-9
+
+
+def _close(a: Any, b: Any, what: str) -> None:
+    np.testing.assert_allclose(np.asarray(a, float), np.asarray(b, float), rtol=0, atol=TOL, err_msg=what)
+
+
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialHover-v0"])
+def test_compiled_wall_fits_match_the_numpy_fits(env_id: str) -> None:
+    """Levelled points and wall fixes from scans of a flight, at perturbed guesses, both gates."""
+    env = gymnasium.make(env_id)
+    est = corner_estimator(env)
+    fast_level, ref_level = ScanLeveller(est.laser), ref.ReferenceLaserGeometry(est.laser)
+    rng = np.random.default_rng(3)
+    env.reset(seed=2)
+    seen = fixes = 0
+    for k in range(60):
+        obs, _, _, _, info = env.step(rng.uniform(-0.1, 0.1, 4).astype(np.float32))
+        roll, pitch = rng.normal(0.0, 0.05, 2)
+        pts = fast_level.level_points(obs["laser"], roll, pitch)
+        expected = ref_level.level_points(obs["laser"], roll, pitch)
+        assert pts.shape == expected.shape
+        _close(pts, expected, "levelled points")
+        gate = 1.0 if k % 2 else 0.35
+        fast = CompiledWallLocator(est.walls, gate=gate)
+        slow = ref.WallLocator(est.walls, gate=gate)
+        guess = info["state"]["position"][:2] + rng.normal(0.0, 0.15, 2)
+        yaw = float(info["state"]["euler"][2] + rng.normal(0.0, 0.08))
+        got, want = fast.locate(expected, guess, yaw), slow.locate(expected, guess, yaw)
+        np.testing.assert_array_equal(got.n_points, want.n_points)
+        np.testing.assert_allclose(got.distances, want.distances, rtol=0, atol=TOL, equal_nan=True)
+        assert (got.yaw is None) == (want.yaw is None)
+        assert (got.position is None) == (want.position is None)
+        if want.yaw is not None:
+            _close(got.yaw, want.yaw, "yaw")
+            seen += 1
+        if want.position is not None:
+            _close(got.position, want.position, "position")
+            fixes += 1
+    # The coaxial's 4 m URG-04LX sees one of the corner's walls from most poses (docs/wrappers.md).
+    assert seen > 40 and fixes >= 5, f"{seen} headings, {fixes} positions of 60 scans: too thin a comparison"
+
+
+def test_compiled_wall_fit_without_points_and_with_coincident_inliers() -> None:
+    """No points: nothing seen; inliers at one point: the same error as ``fit_line``."""
+    walls = [
+        ref.KnownWall.from_segment([0.0, 0.0], [0.0, 5.0]),
+        ref.KnownWall.from_segment([5.0, 0.0], [0.0, 0.0]),
+    ]
+    fix = CompiledWallLocator(walls).locate(np.zeros((0, 2)), [1.0, 1.0], 0.0)
+    assert fix.position is None and fix.yaw is None and np.all(np.isnan(fix.distances))
+    same = np.tile([[-1.0, 0.0]], (10, 1))  # ten returns from one spot of the wall x = 0, seen from (1, 1)
+    with pytest.raises(ValueError, match="coincide"):
+        ref.WallLocator(walls).locate(same, [1.0, 1.0], 0.0)
+    with pytest.raises(ValueError, match="coincide"):
+        CompiledWallLocator(walls).locate(same, [1.0, 1.0], 0.0)
+
+
+@pytest.mark.parametrize(("n_axes", "bias"), [(1, None), (2, None), (1, 0.6), (2, 0.5)])
+def test_position_velocity_filter_matches_filterpy_version(n_axes: int, bias: float | None) -> None:
+    """Predictions, fixes, one-direction fixes and inflation in random order."""
+    rng = np.random.default_rng(n_axes + (0 if bias is None else 10))
+    new = PositionVelocityFilter(0.02, n_axes=n_axes, accel_sigma=0.7, bias_sigma=bias)
+    old = ref.PositionVelocityFilter(0.02, n_axes=n_axes, accel_sigma=0.7, bias_sigma=bias)
+    for f in (new, old):
+        f.reset(np.ones(n_axes), 0.2)
+    for _ in range(300):
+        a = rng.normal(0.0, 1.0, n_axes)
+        new.predict(a)
+        old.predict(a)
+        u = rng.normal(size=n_axes)
+        u /= np.linalg.norm(u)
+        value, choice = float(rng.normal(1.0, 0.2)), rng.integers(4)
+        if choice == 0:
+            z = rng.normal(1.0, 0.1, n_axes)
+            new.update(z)
+            old.update(z)
+        elif choice == 1:
+            new.update_projection(u, value, 0.05)
+            old.update_projection(u, value, 0.05)
+        elif choice == 2:
+            _close(new.projection_innovation(u, value, 0.05), old.projection_innovation(u, value, 0.05), "nu")
+        else:
+            new.inflate(u, 0.01)
+            old.inflate(u, 0.01)
+        for name in ("position", "velocity", "bias"):
+            _close(getattr(new, name), getattr(old, name), name)
+        _close(new.P, old.kf.P, "P")
+
+
+def _fly_pair(
+    make: Callable[[], gymnasium.Env[Any, Any]],
+    use_reference: Callable[[gymnasium.Env[Any, Any]], None],
+    steps: int,
+    seed: int,
+    compare: Callable[[Any, Any, Any, Any], None],
+) -> int:
+    """Fly the new and the reference stack with the same random commands; compare every step."""
+    new, old = make(), make()
+    use_reference(old)
+    rng = np.random.default_rng(seed)
+    new.reset(seed=seed)
+    old.reset(seed=seed)
+    for k in range(steps):
+        action = np.clip(rng.normal(0.0, 0.25, 4), -1.0, 1.0).astype(np.float32)
+        obs_n, _, term_n, trunc_n, info_n = new.step(action)
+        obs_o, _, term_o, trunc_o, info_o = old.step(action)
+        compare(new, old, (obs_n, info_n), (obs_o, info_o))
+        _close(info_n["state"]["position"], info_o["state"]["position"], f"true position, step {k}")
+        assert (term_n, trunc_n) == (term_o, trunc_o)
+        if term_n or trunc_n:
+            return k + 1
+    return steps
+
+
+def _reference_corner_estimator(env: EstimatedVelocityCommand, monkeypatch: pytest.MonkeyPatch) -> None:
+    import baselines.wrappers.estimated_state as es
+
+    with monkeypatch.context() as m:
+        m.setattr(es, "WallStateEstimator", ref.WallStateEstimator)
+        env._source.estimator = corner_estimator(env.env)  # type: ignore[union-attr]
+
+
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialHover-v0"])
+def test_corner_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``EstimatedVelocityCommand(state="corner")``: estimate and sticks of every step (3 s of flight)."""
+
+    def compare(new: Any, old: Any, _n: Any, _o: Any) -> None:
+        for key in ("position", "velocity", "euler", "body_rates"):
+            _close(new._state[key], old._state[key], key)
+        _close(new.last_sticks, old.last_sticks, "sticks")
+
+    flown = _fly_pair(
+        lambda: EstimatedVelocityCommand(gymnasium.make(env_id)),
+        lambda env: _reference_corner_estimator(env, monkeypatch),  # type: ignore[arg-type]
+        150,
+        4,
+        compare,
+    )
+    assert flown >= 100, f"the episode ended after {flown} steps"
+
+
+def test_estimated_state_observation_as_before(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``CornerEstimatedState``: the ``estimate`` entry of every step (float32, so equal to its rounding)."""
+    import baselines.wrappers.estimated_state as es
+
+    def reference(env: Any) -> None:
+        with monkeypatch.context() as m:
+            m.setattr(es, "WallStateEstimator", ref.WallStateEstimator)
+            env.estimator = corner_estimator(env.env, who="test")
+
+    def compare(_new: Any, _old: Any, n: Any, o: Any) -> None:
+        np.testing.assert_allclose(n[0]["estimate"], o[0]["estimate"], rtol=0, atol=1e-6)
+
+    assert _fly_pair(
+        lambda: CornerEstimatedState(gymnasium.make("uav_envs/QuadHover-v0")), reference, 150, 5, compare
+    )
+
+
+@pytest.mark.parametrize("name", ["quadrotor-hover-sensors", "coaxial-hover-sensors"])
+def test_sensor_hover_agent_flies_as_before(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The robust-mode estimator of the hover agents: same estimates and sticks over 3 s."""
+    import baselines.agents.hover as hover
+
+    env_id = "uav_envs/QuadHover-v0" if name.startswith("quad") else "uav_envs/CoaxialHover-v0"
+    envs = [gymnasium.make(env_id), gymnasium.make(env_id)]
+    agents = [make_agent(name, envs[0])]
+    with monkeypatch.context() as m:
+        m.setattr(hover, "WallStateEstimator", ref.WallStateEstimator)
+        agents.append(make_agent(name, envs[1]))
+    assert isinstance(agents[1].estimator, ref.WallStateEstimator)  # type: ignore[attr-defined]
+    pairs = [env.reset(seed=6) for env in envs]
+    for agent in agents:
+        agent.reset(6)
+    for k in range(150):
+        sticks = [run_agent_step(agent, obs, info) for agent, (obs, info) in zip(agents, pairs, strict=True)]
+        _close(sticks[0], sticks[1], f"sticks, step {k}")
+        pairs = []
+        for env, s in zip(envs, sticks, strict=True):
+            obs, _, _, _, info = env.step(s)
+            pairs.append((obs, info))
+        _close(pairs[0][1]["state"]["position"], pairs[1][1]["state"]["position"], f"true position, step {k}")
+    assert agents[0].diagnostics == agents[1].diagnostics  # type: ignore[attr-defined]
