@@ -14,14 +14,17 @@ from uav_envs.vector.env import (
     WaypointsVectorEnv,
 )
 from uav_envs.vector.info import InfoBatcher, merge_infos
+from uav_envs.vector.training import TrainingVectorEnv, make_training_vector_env
 
 __all__ = [
     "HoverVectorEnv",
     "InfoBatcher",
     "NavigateVectorEnv",
     "SAFMCVectorEnv",
+    "TrainingVectorEnv",
     "UavVectorEnv",
     "WallFollowVectorEnv",
     "WaypointsVectorEnv",
+    "make_training_vector_env",
     "merge_infos",
 ]

@@ -216,12 +216,40 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
             RuntimeError: Before :meth:`reset`.
             StickInputError: For a NaN or infinite stick (from the vehicle it was meant for).
         """
+        return self._step(actions, None)
+
+    def step_some(
+        self, actions: NDArray[np.float32], active: NDArray[np.bool_]
+    ) -> tuple[Obs, NDArray[Any], NDArray[Any], NDArray[Any], dict[str, Any]]:
+        """One control step of the vehicles of ``active`` only (an action repeat whose vehicles
+        end at different steps, :class:`uav_envs.vector.training.TrainingVectorEnv`).
+
+        The other vehicles are left as they are: their observation rows are unchanged, their
+        reward is 0 and their flags ``False``, and the vector ``info`` masks them out;
+        :attr:`env_infos` holds the stepped vehicles' dicts, in vehicle order.
+
+        Args:
+            actions: Sticks, shape ``(N, 4)`` (the rows of inactive vehicles are not looked at).
+            active: Which vehicles step, bool ``(N,)``.
+
+        Raises:
+            ValueError: For actions of another shape than ``(N, 4)`` or a bad ``active``.
+        """
+        active = np.asarray(active)
+        if active.shape != (self.num_envs,) or active.dtype != np.bool_:
+            raise ValueError(f"active must be a bool array of shape ({self.num_envs},), got {active!r}")
+        return self._step(actions, active)
+
+    def _step(
+        self, actions: NDArray[np.float32], active: NDArray[np.bool_] | None
+    ) -> tuple[Obs, NDArray[Any], NDArray[Any], NDArray[Any], dict[str, Any]]:
         a = np.asarray(actions)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         if not self._started.all():
             raise RuntimeError("UavVectorEnv: call reset() before step()")
         n = self.num_envs
+        moving = np.ones(n, dtype=np.bool_) if active is None else active
         rewards = np.zeros(n, dtype=np.float64)
         terminated = np.zeros(n, dtype=np.bool_)
         truncated = np.zeros(n, dtype=np.bool_)
@@ -230,18 +258,20 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         final_ids: list[int] = []
         mode = self.autoreset_mode
         limit = self.max_episode_steps
-        if mode is AutoresetMode.DISABLED and self._autoreset.any():
-            i = int(np.flatnonzero(self._autoreset)[0])
+        if mode is AutoresetMode.DISABLED and (self._autoreset & moving).any():
+            i = int(np.flatnonzero(self._autoreset & moving)[0])
             raise RuntimeError(
                 f"vehicle {i}'s episode has ended: with autoreset_mode DISABLED, reset it "
                 "with reset(options={'reset_mask': mask}) first"
             )
-        stepping = [i for i in range(n) if not self._autoreset[i]]
+        stepping = [i for i in range(n) if moving[i] and not self._autoreset[i]]
         together: dict[int, StepOutput] = {}
         if self._together and stepping:
             outputs = step_together([self.envs[i] for i in stepping], a[stepping], self._lockstep_cache)
             together = dict(zip(stepping, outputs, strict=True))
         for i, env in enumerate(self.envs):
+            if not moving[i]:
+                continue
             if self._autoreset[i]:
                 obs_i, info_i = env.reset()
                 self._elapsed[i] = 0
@@ -259,9 +289,9 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
             self._last_obs(i, obs_i)
             infos.append(info_i)
         if mode is not AutoresetMode.SAME_STEP:
-            self._autoreset = terminated | truncated
+            self._autoreset = np.where(moving, terminated | truncated, self._autoreset)
         self.env_infos = tuple(infos)
-        info = self._info.batch(infos)
+        info = self._info.batch(infos) if active is None else merge_infos(infos, n, np.flatnonzero(moving))
         if finals:
             info = {**merge_infos(finals, n, final_ids), **info}
         return self._observation(), rewards, terminated, truncated, info
