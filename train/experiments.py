@@ -48,7 +48,7 @@ import yaml
 
 DEFAULT_GRID = Path(__file__).with_name("experiments.yaml")
 RUN_RECORD = "run.json"
-GRID_KEYS = {"root", "hyperparams", "training", "evaluation", "variants", "experiments"}
+GRID_KEYS = {"root", "hyperparams", "training", "evaluation", "variants", "experiments", "furnished_corners"}
 EXPERIMENT_KEYS = {"env", "algos", "seeds", "variants", "timesteps", "classical", "env_kwargs", "eval_sets"}
 TRAINING_OPTIONS = {
     "eval_freq": "--eval-freq",
@@ -142,6 +142,31 @@ class Grid:
     duration: float | None
     variants: dict[str, Variant]
     experiments: tuple[Experiment, ...]
+    corner_dir: Path | None = None
+    corner_seeds: tuple[int, ...] = ()
+
+    def corner_files(self) -> list[tuple[int, Path]]:
+        """The generated corners of ``furnished_corners``: ``(p, dir/furnished_corner_<p>.yaml)``."""
+        if self.corner_dir is None:
+            return []
+        return [(p, self.corner_dir / f"furnished_corner_{p}.yaml") for p in self.corner_seeds]
+
+    def write_plans(self) -> list[Path]:
+        """Write the generated corners that are not there yet (``generate_furnished_corner(p)``).
+
+        Returns:
+            The files written.
+        """
+        from uav_envs.maps import save_floor_plan
+        from uav_envs.maps.generator import generate_furnished_corner
+
+        written = []
+        for p, path in self.corner_files():
+            if not path.is_file():
+                path.parent.mkdir(parents=True, exist_ok=True)
+                save_floor_plan(generate_furnished_corner(p), path)
+                written.append(path)
+        return written
 
     def runs(self, only: Sequence[str] = ()) -> list[RunSpec]:
         """Every run of the grid in file order (seed, then variant, then algorithm per experiment).
@@ -345,6 +370,11 @@ def parse_grid(data: Any) -> Grid:
                 eval_sets=tuple(sets),
             )
         )
+    corners = _mapping(data.get("furnished_corners"), "furnished_corners")
+    bad = sorted(set(corners) - {"dir", "seeds"})
+    if bad:
+        raise GridError(f"furnished_corners: unknown keys {bad}; it takes 'dir' and 'seeds'")
+    corner_seeds = _ints(corners.get("seeds", []), "furnished_corners.seeds") if corners else ()
     hp = data.get("hyperparams")
     return Grid(
         root=Path(str(data.get("root", "runs/grid"))),
@@ -355,6 +385,8 @@ def parse_grid(data: Any) -> Grid:
         duration=None if duration is None else float(duration),
         variants=variants,
         experiments=tuple(experiments),
+        corner_dir=Path(str(corners["dir"])) if corners.get("dir") else None,
+        corner_seeds=corner_seeds,
     )
 
 
@@ -838,7 +870,7 @@ def plot_curves(curves: Mapping[tuple[str, str], SeedCurves], out: Path, title: 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``python -m train.experiments``."""
     parser = argparse.ArgumentParser(prog="python -m train.experiments", description=__doc__.split("\n")[0])
-    parser.add_argument("action", choices=("status", "run", "table", "curves"), help="what to do")
+    parser.add_argument("action", choices=("status", "plans", "run", "table", "curves"), help="what to do")
     parser.add_argument(
         "--grid", default=str(DEFAULT_GRID), help="grid file (default train/experiments.yaml)"
     )
@@ -867,8 +899,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         if args.stop_at is not None and (len(args.stop_at) != 5 or args.stop_at[2] != ":"):
             raise GridError(f"--stop-at: expected HH:MM, got {args.stop_at!r}")
+        if args.action in ("plans", "run", "table"):
+            for path in grid.write_plans():
+                print(f"wrote {path}", file=sys.stderr)
         if args.action == "status":
             print(status_table(grid, args.only), end="")
+        elif args.action == "plans":
+            pass
         elif args.action == "run":
             if args.ray:
                 try:

@@ -15,6 +15,10 @@ training:
 evaluation:
   episodes: 10
   seed: 1000
+# Generated furnished corners (uav_envs.maps.generator.generate_furnished_corner(p)) written to
+# dir/furnished_corner_<p>.yaml by `run`, `table` and `plans` where missing: 10-13 for training,
+# 0-4 for scoring on plans no training copy flew.
+furnished_corners: {dir: runs/plans, seeds: [0, 1, 2, 3, 4, 10, 11, 12, 13]}
 variants:
   # raw: the environment's sticks (always defined)
   # wrapped: the policy outputs a velocity reference and a yaw rate (at most 0.5 m/s), flown by the
@@ -22,6 +26,15 @@ variants:
   # barometer), never on the true state.
   wrapped:
     command: {wrapper: EstimatedVelocityCommand, kwargs: {state: corner, max_speed: 0.5}}
+  # generated: raw sticks, the laser scan added to the observation, four copies on four generated
+  # furnished corners (the generalisation experiment below).
+  generated:
+    set:
+      obs_keys: [goal, imu, laser]
+      n_envs: 4
+      n_steps: 256
+      plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+              runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
 experiments:
   - env: uav_envs/QuadHover-v0
     algos: [ppo, sac]
@@ -41,3 +54,20 @@ experiments:
     variants: [raw]
     timesteps: 30000
     classical: [coaxial-hover-oracle, coaxial-hover-sensors]
+  # Generalisation: one PPO whose four training copies fly four generated furnished corners
+  # (uav_envs.maps.generator.generate_furnished_corner(p), p = 10-13, written by
+  # `python -m train.experiments plans`), with the laser scan in its observation, scored on the
+  # packaged corner and on five generated corners no copy flew (p = 0-4), beside the classical agents.
+  - env: uav_envs/QuadHover-v0
+    algos: [ppo]
+    seeds: [0]
+    variants: [generated]
+    timesteps: 30000
+    classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
+    eval_sets:
+      - {label: packaged-corner}
+      - label: unseen-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_0.yaml, runs/plans/furnished_corner_1.yaml,
+                runs/plans/furnished_corner_2.yaml, runs/plans/furnished_corner_3.yaml,
+                runs/plans/furnished_corner_4.yaml]

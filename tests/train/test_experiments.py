@@ -138,3 +138,17 @@ def test_bad_grids_are_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
         assert message in capsys.readouterr().err
     assert main(["status", "--grid", str(tmp_path / "none.yaml")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_plans_writes_the_generated_corners(tmp_path: Path) -> None:
+    from uav_envs.maps import save_floor_plan
+    from uav_envs.maps.generator import generate_furnished_corner
+
+    grid = tmp_path / "g.yaml"
+    grid.write_text(
+        f"furnished_corners: {{dir: {tmp_path / 'plans'}, seeds: [3]}}\n"
+        "experiments: [{env: uav_envs/QuadHover-v0, algos: [ppo], timesteps: 1}]"
+    )
+    assert main(["plans", "--grid", str(grid)]) == 0
+    reference = save_floor_plan(generate_furnished_corner(3), tmp_path / "reference.yaml")
+    assert (tmp_path / "plans" / "furnished_corner_3.yaml").read_text() == reference.read_text()
