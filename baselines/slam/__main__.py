@@ -103,6 +103,8 @@ def run_point_on_log(
     method: Literal["kf", "ekf", "ukf"],
     prior: Literal["icp", "odometry"] = "icp",
     progress: Callable[[int, int], object] | None = None,
+    prior_poses: FloatArray | None = None,
+    max_seconds: float | None = None,
 ) -> tuple[PointSlamRun, dict[str, FloatArray]]:
     """KF, EKF or UKF SLAM with corner landmarks over a log, the prior's increments as odometry.
 
@@ -111,6 +113,9 @@ def run_point_on_log(
         method: ``"kf"``, ``"ekf"`` or ``"ukf"``.
         prior: ``"icp"`` (:func:`icp_prior`) or ``"odometry"`` (the log's own).
         progress: Called as ``progress(done, total)`` after each scan.
+        prior_poses: ``(T, 3)`` ICP poses computed before (with ``prior="icp"``), to run several
+            filters on one ICP run; default: computed here.
+        max_seconds: The filter's time budget (:func:`run_point_slam`); default none.
 
     Returns:
         ``(run, priors)`` as :func:`run_on_log`'s; the run's ``feature_seconds_per_scan`` is the
@@ -133,7 +138,7 @@ def run_point_on_log(
     if log.odometry is not None:
         priors["odometry"] = log.odometry
     if prior == "icp":
-        poses = icp_prior(log)
+        poses = icp_prior(log) if prior_poses is None else np.asarray(prior_poses, dtype=np.float64)
         priors["icp"] = poses
     elif log.odometry is None:
         raise ValueError(f"the log {log.name!r} has no odometry: use --prior icp")
@@ -144,7 +149,7 @@ def run_point_on_log(
     headings = np.unwrap(poses[:, 2] - poses[0, 2])
     noise = SlamNoise(odometry_std=POINT_ODOMETRY_STD[prior], observation_std=POINT_CORNER_SIGMA)
     run = run_point_slam(
-        method, log.timestamps, frames, increments, noise, POINT_CORNER_SIGMA, headings, progress
+        method, log.timestamps, frames, increments, noise, POINT_CORNER_SIGMA, headings, progress, max_seconds
     )
     return dataclasses.replace(run, feature_seconds_per_scan=feature_seconds), priors
 
@@ -266,13 +271,16 @@ def point_run_report(
         "features_ms_per_scan": 1e3 * run.feature_seconds_per_scan,
         "corners_observed": run.observations,
         "map_corners": len(run.landmarks),
+        "scans_run": len(times),
     }
     if log.reference is not None:
         from baselines.odometry.scoring import score
 
-        report[method] = score(times, poses, log.reference).as_dict()
+        # A run stopped by its time budget is scored, with its priors, over the scans it ran.
+        k = len(times)
+        report[method] = score(times, poses, log.reference[:k]).as_dict()
         for name, trajectory in priors.items():
-            report[name] = score(times, trajectory, log.reference).as_dict()
+            report[name] = score(times, trajectory[:k], log.reference[:k]).as_dict()
     return report
 
 

@@ -131,7 +131,8 @@ class PointSlamRun:
 
     Attributes:
         trajectory: ``(T, 4)`` rows ``(t, x, y, theta)`` [s, m, m, rad], the filter's mean after
-            each scan's update, in the first scan's frame.
+            each scan's update, in the first scan's frame (fewer rows than scans when the run
+            was stopped by its time budget).
         landmarks: ``(N, 2)`` landmark (corner) positions after the last scan [m].
         seconds_per_scan: Mean wall time of one predict + update, features excluded [s].
         feature_seconds_per_scan: Mean wall time of the corner extraction [s] (0 when the
@@ -173,6 +174,7 @@ def run_point_slam(
     corner_sigma: float = 0.05,
     headings: FloatArray | None = None,
     progress: Callable[[int, int], object] | None = None,
+    max_seconds: float | None = None,
 ) -> PointSlamRun:
     """KF, EKF or UKF SLAM (section 8.2) with corner landmarks, driven by odometry increments.
 
@@ -192,9 +194,13 @@ def run_point_slam(
             lines is not a point of the world to the extractor's precision).
         headings: ``(T,)`` heading at each scan in the first scan's frame [rad]; needed by the KF.
         progress: Called as ``progress(done, total)`` after each scan.
+        max_seconds: Stop after the scan during which the filter's own time (predict + update)
+            passes this [s]; the run then covers the first scans only (the UKF's O(N^3) steps
+            make a long log take hours).
 
     Returns:
-        The run; the first pose is the origin.
+        The run, over every scan or up to where ``max_seconds`` stopped it; the first pose is the
+        origin.
     """
     import time
 
@@ -220,6 +226,7 @@ def run_point_slam(
     extra = np.eye(2) * corner_sigma**2
     times = np.zeros(n)
     used = 0
+    done = 0
     for k in range(n):
         t0 = time.perf_counter()
         if k:
@@ -234,11 +241,16 @@ def run_point_slam(
             used += len(z)
         times[k] = time.perf_counter() - t0
         poses[k] = slam.pose
+        done = k + 1
         if progress is not None:
-            progress(k + 1, n)
-    traj = np.column_stack([np.asarray(timestamps, dtype=float), poses])
-    mean = float(times.mean()) if n else 0.0
-    worst = float(times.max()) if n else 0.0
+            progress(done, n)
+        if max_seconds is not None and float(times[:done].sum()) > max_seconds:
+            break
+    else:
+        done = n
+    traj = np.column_stack([np.asarray(timestamps, dtype=float)[:done], poses[:done]])
+    mean = float(times[:done].mean()) if done else 0.0
+    worst = float(times[:done].max()) if done else 0.0
     return PointSlamRun(traj, slam.landmarks, mean, 0.0, worst, used)
 
 

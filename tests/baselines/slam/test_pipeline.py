@@ -135,6 +135,9 @@ def test_point_slam_without_corners_dead_reckons_exactly(method: str) -> None:
     np.testing.assert_allclose(run.trajectory[:, 1:3], poses[:, :2], atol=1e-9)
     np.testing.assert_allclose(np.unwrap(run.trajectory[:, 3]), poses[:, 2], atol=1e-9)
     assert run.landmarks.shape == (0, 2) and run.observations == 0
+    # A zero time budget stops after the first scan.
+    short = run_point_slam(method, np.arange(10.0), empty, inc, noise, headings=poses[:, 2], max_seconds=0.0)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(short.trajectory, run.trajectory[:1])
 
 
 def test_point_slam_rejects_bad_input() -> None:
