@@ -13,7 +13,12 @@ Figures:
   (within ``angle_tolerance``) and near its line (both end points within ``distance_tolerance``)
   cover at least ``coverage`` of its length, their projections onto it united;
 - **corners recovered**: a true corner counts as recovered when a map corner lies within
-  ``radius`` of it; the corner error is the distance of each map corner to the nearest true one.
+  ``radius`` of it; the corner error is the distance of each map corner to the nearest true one;
+- **gated errors**: a map feature (a segment's end point, a corner) farther than ``gate`` from
+  every true wall segment is **off-map**: its share is reported as a fraction and it is left out
+  of the gated mean and median, which then measure the accuracy of what is on the plan's walls;
+  :func:`off_map_causes` sorts the off-map ones into those on a round solid (cylinders are no
+  wall lines), those on a wall's line past its end, and the rest.
 
 Which true walls and corners a flight could have recovered is judged from the scans at the true
 poses (:func:`observed_length`, :func:`observed_corners`).
@@ -233,6 +238,81 @@ def observed_corners(
     return np.asarray(np.asarray(hits) >= count)
 
 
+def nearest_wall_distances(points: ArrayLike, true_segments: ArrayLike) -> FloatArray:
+    """Distance of each point to the nearest true wall segment [m], shape ``(n,)``."""
+    p = _points(points, "points")
+    ts = _segments(true_segments, "true_segments")
+    if len(ts) == 0:
+        raise ValueError("true_segments is empty: no wall to measure against")
+    if len(p) == 0:
+        return np.zeros(0)
+    return np.asarray(point_segment_distances(p, ts).min(axis=1), dtype=np.float64)
+
+
+#: Codes of :func:`off_map_causes`.
+ON_MAP, ROUND_SOLID, PAST_WALL_END, OTHER = 0, 1, 2, 3
+#: Names of the off-map causes, by code.
+OFF_MAP_CAUSES = {ROUND_SOLID: "round solid", PAST_WALL_END: "past a wall end", OTHER: "other"}
+
+
+def off_map_causes(
+    points: ArrayLike, true_segments: ArrayLike, circles: ArrayLike | None = None, gate: float = 0.3
+) -> NDArray[np.intp]:
+    """Why each map feature point is (or is not) off the plan's walls.
+
+    Codes: :data:`ON_MAP` (within ``gate`` of a true wall segment); :data:`ROUND_SOLID` (within
+    ``gate`` of the outline of a circle, a cylinder's cross-section, which has no wall line);
+    :data:`PAST_WALL_END` (within ``gate`` of the infinite line of a true wall, beyond the
+    segment's end: a map line carried past a corner or a door post); :data:`OTHER` (none of these).
+
+    Args:
+        points: ``(n, 2)`` map feature points in the plan's frame [m].
+        true_segments: ``(m, 2, 2)`` true walls [m], ``m >= 1``.
+        circles: ``(k, 3)`` rows ``(x, y, radius)`` [m] of the round solids at the scan height.
+        gate: The gate [m].
+
+    Returns:
+        ``(n,)`` codes.
+    """
+    if gate <= 0.0:
+        raise ValueError(f"gate must be positive, got {gate}")
+    p = _points(points, "points")
+    ts = _segments(true_segments, "true_segments")
+    out = np.full(len(p), OTHER, dtype=np.intp)
+    if len(p) == 0:
+        return out
+    on = nearest_wall_distances(p, ts) <= gate
+    d, length = _direction(ts)
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1)
+    rel = p[:, None, :] - ts[None, :, 0, :]
+    along = np.einsum("nmj,mj->nm", rel, d)
+    across = np.abs(np.einsum("nmj,mj->nm", rel, normal))
+    past = np.any((across <= gate) & ((along < 0.0) | (along > length[None, :])), axis=1)
+    out[past] = PAST_WALL_END
+    if circles is not None and np.size(circles):
+        c = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+        ring = np.abs(np.linalg.norm(p[:, None, :] - c[None, :, :2], axis=2) - c[None, :, 2])
+        out[np.any(ring <= gate, axis=1)] = ROUND_SOLID
+    out[on] = ON_MAP
+    return out
+
+
+def _gated(errors: FloatArray, causes: NDArray[np.intp]) -> tuple[float, float, float, tuple[int, int, int]]:
+    """Gated mean, median, off-map fraction and off-map counts by cause of feature errors."""
+    nan = float("nan")
+    if len(errors) == 0:
+        return nan, nan, nan, (0, 0, 0)
+    on = causes == ON_MAP
+    mean = float(errors[on].mean()) if on.any() else nan
+    median = float(np.median(errors[on])) if on.any() else nan
+    counts = (
+        int(np.sum(causes == ROUND_SOLID)),
+        int(np.sum(causes == PAST_WALL_END)),
+        int(np.sum(causes == OTHER)),
+    )
+    return mean, median, float(1.0 - on.mean()), counts
+
+
 @dataclass(frozen=True)
 class MapScore:
     """Map error of one feature map (NaN where the map has no feature of that kind).
@@ -247,6 +327,18 @@ class MapScore:
         corner_mean: Mean distance of a map corner to the nearest true corner [m].
         corners_recovered: Fraction of the eligible true corners recovered.
         true_corners: Eligible true corners.
+        corner_median: Median distance of a map corner to the nearest true corner [m].
+        gate: The off-map gate [m].
+        endpoint_gated_mean: Mean end point error over the end points within ``gate`` of a true
+            wall [m].
+        endpoint_gated_median: Median of the same [m].
+        endpoint_off_map: Fraction of the end points farther than ``gate`` from every true wall.
+        endpoint_off_causes: Off-map end points ``(on a round solid, past a wall end, other)``
+            (:func:`off_map_causes`).
+        corner_gated_mean: Mean corner error over the map corners within ``gate`` of a true wall [m].
+        corner_gated_median: Median of the same [m].
+        corner_off_map: Fraction of the map corners farther than ``gate`` from every true wall.
+        corner_off_causes: Off-map corners by cause, as ``endpoint_off_causes``.
     """
 
     lines: int
@@ -258,6 +350,16 @@ class MapScore:
     corner_mean: float
     corners_recovered: float
     true_corners: int
+    corner_median: float = float("nan")
+    gate: float = 0.3
+    endpoint_gated_mean: float = float("nan")
+    endpoint_gated_median: float = float("nan")
+    endpoint_off_map: float = float("nan")
+    endpoint_off_causes: tuple[int, int, int] = (0, 0, 0)
+    corner_gated_mean: float = float("nan")
+    corner_gated_median: float = float("nan")
+    corner_off_map: float = float("nan")
+    corner_off_causes: tuple[int, int, int] = (0, 0, 0)
 
 
 def score_map(
@@ -271,6 +373,8 @@ def score_map(
     angle_tolerance: float = float(np.deg2rad(5.0)),
     coverage: float = 0.5,
     corner_radius: float = 0.2,
+    gate: float = 0.3,
+    circles: ArrayLike | None = None,
 ) -> MapScore:
     """All map figures of one map (``None`` for a kind of feature the method does not map).
 
@@ -285,6 +389,8 @@ def score_map(
         angle_tolerance: See :func:`walls_recovered`.
         coverage: See :func:`walls_recovered`.
         corner_radius: See :func:`corners_recovered`.
+        gate: Features farther than this from every true wall are off-map [m].
+        circles: ``(k, 3)`` round solids ``(x, y, radius)`` [m] for :func:`off_map_causes`.
     """
     ts = _segments(true_segments, "true_segments")
     tc = _points(true_corners, "true_corners")
@@ -294,32 +400,60 @@ def score_map(
         raise ValueError(f"masks must have shapes ({len(ts)},) and ({len(tc)},), got {wm.shape}, {cm.shape}")
     nan = float("nan")
     lines, e_mean, e_med, w_frac = 0, nan, nan, nan
+    e_gated: tuple[float, float, float, tuple[int, int, int]] = (nan, nan, nan, (0, 0, 0))
     if map_segments is not None:
         ms = _segments(map_segments, "map_segments")
         lines = len(ms)
         if lines:
-            e = endpoint_errors(ms, ts)
+            e = endpoint_errors(ms, ts).reshape(-1)
             e_mean, e_med = float(e.mean()), float(np.median(e))
+            e_gated = _gated(e, off_map_causes(ms.reshape(-1, 2), ts, circles, gate))
         rec = walls_recovered(ms, ts[wm], distance_tolerance, angle_tolerance, coverage)
         w_frac = float(rec.mean()) if len(rec) else nan
-    corners, c_mean, c_frac = 0, nan, nan
+    corners, c_mean, c_med, c_frac = 0, nan, nan, nan
+    c_gated: tuple[float, float, float, tuple[int, int, int]] = (nan, nan, nan, (0, 0, 0))
     if map_corners is not None:
         mc = _points(map_corners, "map_corners")
         corners = len(mc)
         if corners and len(tc):
-            c_mean = float(corner_errors(mc, tc).mean())
+            ce = corner_errors(mc, tc)
+            c_mean, c_med = float(ce.mean()), float(np.median(ce))
+            c_gated = _gated(ce, off_map_causes(mc, ts, circles, gate))
         rc = corners_recovered(mc, tc[cm], corner_radius)
         c_frac = float(rc.mean()) if len(rc) else nan
-    return MapScore(lines, e_mean, e_med, w_frac, int(wm.sum()), corners, c_mean, c_frac, int(cm.sum()))
+    return MapScore(
+        lines,
+        e_mean,
+        e_med,
+        w_frac,
+        int(wm.sum()),
+        corners,
+        c_mean,
+        c_frac,
+        int(cm.sum()),
+        corner_median=c_med,
+        gate=gate,
+        endpoint_gated_mean=e_gated[0],
+        endpoint_gated_median=e_gated[1],
+        endpoint_off_map=e_gated[2],
+        endpoint_off_causes=e_gated[3],
+        corner_gated_mean=c_gated[0],
+        corner_gated_median=c_gated[1],
+        corner_off_map=c_gated[2],
+        corner_off_causes=c_gated[3],
+    )
 
 
 __all__ = [
+    "OFF_MAP_CAUSES",
     "MapScore",
     "corner_errors",
     "corners_recovered",
     "endpoint_errors",
+    "nearest_wall_distances",
     "observed_corners",
     "observed_length",
+    "off_map_causes",
     "point_segment_distances",
     "score_map",
     "transform_points",

@@ -6,11 +6,16 @@ import numpy as np
 import pytest
 
 from baselines.slam.evaluation import (
+    ON_MAP,
+    OTHER,
+    PAST_WALL_END,
+    ROUND_SOLID,
     corner_errors,
     corners_recovered,
     endpoint_errors,
     observed_corners,
     observed_length,
+    off_map_causes,
     score_map,
     transform_points,
     walls_recovered,
@@ -93,3 +98,41 @@ def test_bad_input_is_named() -> None:
         endpoint_errors(np.zeros((3, 2)), ROOM)
     with pytest.raises(ValueError, match="radius"):
         corners_recovered(ROOM_CORNERS, ROOM_CORNERS, radius=0.0)
+
+
+def test_gated_errors_leave_out_and_sort_the_off_map_features() -> None:
+    """Medians, gated means and the off-map causes of a hand-made map of the 8 m x 6 m room."""
+    circle = np.array([[4.0, 3.0, 0.5]])  # a round pillar in the middle of the room
+    segments = np.array(
+        [
+            [[1.0, 0.05], [5.0, 0.05]],  # the bottom wall, 5 cm off: on the map
+            [[3.0, 3.0], [5.0, 3.0]],  # across the middle, 3 m from every wall: other
+            [[8.5, 0.0], [9.5, 0.0]],  # the bottom wall's line past its end at x = 8
+            [[4.5, 3.0], [4.6, 3.0]],  # on the pillar's outline (0.0 and 0.1 m off it)
+        ]
+    )
+    corners = np.array([[0.1, 0.0], [4.0, 3.0], [4.4, 3.0], [-0.5, 6.0]])
+    np.testing.assert_array_equal(
+        off_map_causes(segments.reshape(-1, 2), ROOM, circle),
+        [ON_MAP, ON_MAP, OTHER, OTHER, PAST_WALL_END, PAST_WALL_END, ROUND_SOLID, ROUND_SOLID],
+    )
+    # Without the circle the pillar's points are "other"; a wider gate takes the past-end ones in.
+    assert list(off_map_causes(segments[3], ROOM)) == [OTHER, OTHER]
+    assert off_map_causes(segments[2], ROOM, gate=0.6)[0] == ON_MAP
+    s = score_map(segments, corners, ROOM, ROOM_CORNERS, circles=circle, gate=0.3)
+    # End point errors 0.05, 0.05, 3, 3, 0.5, 1.5, 3, 3.
+    assert s.endpoint_mean == pytest.approx(14.1 / 8)
+    assert s.endpoint_median == pytest.approx(2.25)
+    assert s.endpoint_gated_mean == pytest.approx(0.05) and s.endpoint_gated_median == pytest.approx(0.05)
+    assert s.endpoint_off_map == 0.75 and s.endpoint_off_causes == (2, 2, 2)
+    # Corner errors 0.1, 5, sqrt(3.6^2 + 3^2), 0.5; only the first is on a wall.
+    far = np.hypot(3.6, 3.0)
+    assert s.corner_mean == pytest.approx((0.1 + 5.0 + far + 0.5) / 4)
+    assert s.corner_median == pytest.approx((0.5 + far) / 2)
+    assert s.corner_gated_mean == pytest.approx(0.1) and s.corner_gated_median == pytest.approx(0.1)
+    assert s.corner_off_map == 0.75 and s.corner_off_causes == (1, 1, 1)
+    # A perfect map: nothing off it, gated figures equal to the plain ones.
+    p = score_map(ROOM, ROOM_CORNERS, ROOM, ROOM_CORNERS)
+    assert p.endpoint_off_map == 0.0 and p.corner_off_map == 0.0 and p.endpoint_gated_mean == 0.0
+    with pytest.raises(ValueError, match="gate"):
+        off_map_causes(corners, ROOM, gate=0.0)
