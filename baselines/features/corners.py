@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from baselines.features import kernels
 from baselines.features.lines import FloatArray, LineSegment
-from baselines.geometry import wrap_angles
 
 
 @dataclass(frozen=True)
@@ -166,65 +166,29 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
         return []
     params = np.array([(ln.alpha, ln.r) for ln in lines])
     covs = np.array([ln.covariance for ln in lines])
-    i, j = np.triu_indices(m, k=1)
-    crossing = np.abs(np.sin(params[j, 0] - params[i, 0])) >= math.sin(cfg.min_angle) - 1e-12
-    i, j = i[crossing], j[crossing]
-    if not i.size:
-        return []
-    # Only the Jacobian is needed here: the covariance (8.27) is formed of the real corners below.
-    pos, _, jac_p = _intersect(params[i], covs[i], params[j], covs[j], with_covariance=False)
-
-    # Distance from each intersection to the nearest piece end of each of its lines.
-    ends = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
-    owner = np.arange(m).repeat([len(ln.pieces) for ln in lines])
-    dist = np.hypot(*(ends[None, :, :] - pos[:, None, :]).transpose(2, 0, 1))  # (q, K)
-    big = np.inf
-    d_i = np.where(owner[None, :] == i[:, None], dist, big)
-    d_j = np.where(owner[None, :] == j[:, None], dist, big)
-    near_i, near_j = d_i.argmin(axis=1), d_j.argmin(axis=1)
-    rows = np.arange(i.size)
-    real = (d_i[rows, near_i] <= cfg.max_distance) & (d_j[rows, near_j] <= cfg.max_distance)
-
-    q = real.nonzero()[0]
-    if not q.size:
-        return []
-    a, b, c = i[q], j[q], pos[q]
-    # Wall directions from the corner towards the returns of the nearest piece of each line.
-    dirs = []
-    for line_k, piece_end in ((a, near_i[q]), (b, near_j[q])):
-        first = piece_end - piece_end % 2
-        mid = 0.5 * (ends[first] + ends[first + 1])
-        u = np.column_stack([-np.sin(params[line_k, 0]), np.cos(params[line_k, 0])])
-        flip = np.einsum("ij,ij->i", u, mid - c) < 0.0
-        dirs.append(np.where(flip[:, None], -u, u))
-    th1 = np.arctan2(dirs[0][:, 1], dirs[0][:, 0])
-    th2 = np.arctan2(dirs[1][:, 1], dirs[1][:, 0])
-    turn = wrap_angles(th2 - th1)
-    sign = np.where(turn >= 0.0, 1.0, -1.0)
-    direction = wrap_angles(th1 + 0.5 * turn)
-    # Concave iff the scanner (the origin) is inside the wedge: -c = s d1 + t d2 with s, t > 0
-    # (Cramer's rule on the 2 x 2 system).
-    det = dirs[0][:, 0] * dirs[1][:, 1] - dirs[0][:, 1] * dirs[1][:, 0]
-    s_ = (-c[:, 0] * dirs[1][:, 1] + c[:, 1] * dirs[1][:, 0]) / det
-    t_ = (-dirs[0][:, 0] * c[:, 1] + dirs[0][:, 1] * c[:, 0]) / det
-    convex = ~((s_ > 0.0) & (t_ > 0.0))
-    # (8.27): angle and direction rows of the Jacobian in (alpha_1, r_1, alpha_2, r_2).
-    jac_ab = np.zeros((q.size, 2, 4))
-    jac_ab[:, 0, 0], jac_ab[:, 0, 2] = -sign, sign
-    jac_ab[:, 1, 0] = jac_ab[:, 1, 2] = 0.5
-    block = np.zeros((q.size, 4, 4))
-    block[:, :2, :2], block[:, 2:, 2:] = covs[a], covs[b]
-    jac = np.concatenate([jac_p[q], jac_ab], axis=1)
-    full = jac @ block @ np.swapaxes(jac, 1, 2)
+    pieces = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
+    piece_off = np.zeros(m + 1, dtype=np.int64)
+    np.cumsum([len(ln.pieces) for ln in lines], out=piece_off[1:])
+    pairs, position, angle, direction, full, convex = kernels.corners(
+        params[:, 0].copy(),
+        params[:, 1].copy(),
+        covs,
+        pieces,
+        piece_off,
+        math.sin(cfg.min_angle),
+        float(cfg.max_distance),
+    )
+    pair_list, angles, directions = pairs.tolist(), angle.tolist(), direction.tolist()
+    convexity = convex.tolist()
     return [
         Corner(
-            position=c[k].copy(),
+            position=position[k],
             covariance=full[k, :2, :2].copy(),
-            angle=float(abs(turn[k])),
-            direction=float(direction[k]),
+            angle=angles[k],
+            direction=directions[k],
             full_covariance=full[k],
-            lines=(int(a[k]), int(b[k])),
-            convex=bool(convex[k]),
+            lines=(pair_list[k][0], pair_list[k][1]),
+            convex=convexity[k],
         )
-        for k in range(q.size)
+        for k in range(len(angles))
     ]

@@ -39,11 +39,10 @@ The four steps of section 8.3.2:
    returns, unless the merged line fails the chi-square test of those returns.
 4. Corners: :mod:`baselines.features.corners`.
 
-Everything is vectorised over segments (per-segment sums by ``numpy.add.reduceat`` over moment
-rows, prefix sums for the cut searches), so the cost per scan does not grow with a Python loop
-over points; what remains is a roughly fixed number of numpy calls a scan (about 1100 for a
-1081-beam scan), so a short scan costs little less than a long one.
-``tests/baselines/features/reference_extraction.py`` keeps the earlier, more literal
+The steps run as compiled loops over the returns and segments of the scan
+(:mod:`baselines.features.kernels`, ``numba``), so that a 1081-beam scan costs a few hundred
+microseconds instead of the per-call overhead of about a thousand small numpy calls.
+``tests/baselines/features/reference_extraction.py`` keeps the earlier, array-based
 implementation, and a test checks that both give the same lines and corners.
 """
 
@@ -56,14 +55,15 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.features.merge import DEFAULT_MERGE_GATE, merge_groups
+from baselines.features import kernels
+from baselines.features.merge import DEFAULT_MERGE_GATE
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 #: Floor on ``cos^2`` of the incidence angle in the perpendicular variance, so that a return at
 #: grazing incidence (its range noise along the line) cannot take all the weight of a fit.
-GRAZING_FLOOR = 1e-3
+GRAZING_FLOOR = kernels.GRAZING_FLOOR
 
 
 @dataclass(frozen=True)
@@ -390,64 +390,7 @@ def fit_line(
     return np.array([alpha[0], r[0]]), cov[0]
 
 
-# ---------------------------------------------------------------------------------- splitting
-def _split(
-    x: FloatArray, y: FloatArray, thr: FloatArray, s: IntArray, e: IntArray
-) -> tuple[IntArray, IntArray]:
-    """Recursive end-point split of all clusters at once, breadth first.
-
-    Args:
-        x: Point coordinates [m], shape ``(k,)``.
-        y: As ``x``.
-        thr: Split threshold of each point [m], shape ``(k,)``.
-        s: First point of each cluster, shape ``(c,)``.
-        e: Last point of each cluster (inclusive), shape ``(c,)``.
-
-    Returns:
-        ``(start, end)`` of the final segments (inclusive, sorted; a split point ends one
-        segment and starts the next).
-    """
-    out_s: list[IntArray] = []
-    out_e: list[IntArray] = []
-    while s.size:
-        n_in = e - s - 1
-        leaf = n_in <= 0
-        if leaf.any():
-            out_s.append(s[leaf])
-            out_e.append(e[leaf])
-            inner = ~leaf
-            s, e, n_in = s[inner], e[inner], n_in[inner]
-            if not s.size:
-                break
-        # Interior points of every segment, segment by segment (per-segment values by repeat).
-        offsets = n_in.cumsum() - n_in
-        total = int(offsets[-1] + n_in[-1])
-        idx = np.arange(total) + (s + 1 - offsets).repeat(n_in)
-        ax, ay = x[s], y[s]
-        dx, dy = x[e] - ax, y[e] - ay
-        norm = np.hypot(dx, dy)
-        norm[~(norm > 0.0)] = 1.0
-        dist = np.abs(
-            dx.repeat(n_in) * (y[idx] - ay.repeat(n_in)) - dy.repeat(n_in) * (x[idx] - ax.repeat(n_in))
-        ) / norm.repeat(n_in)
-        ratio = dist / thr[idx]
-        best = np.maximum.reduceat(ratio, offsets)
-        split = best > 1.0
-        keep = ~split
-        out_s.append(s[keep])
-        out_e.append(e[keep])
-        if not split.any():
-            break
-        # The first point of each segment where the ratio is greatest.
-        c = np.minimum.reduceat(np.where(ratio == best.repeat(n_in), idx, total + x.size), offsets)
-        s, e, c = s[split], e[split], c[split]
-        s, e = np.concatenate((s, c)), np.concatenate((c, e))
-    start = np.concatenate(out_s) if out_s else np.zeros(0, dtype=np.intp)
-    end = np.concatenate(out_e) if out_e else np.zeros(0, dtype=np.intp)
-    order = np.argsort(start, kind="stable")
-    return start[order], end[order]
-
-
+# ------------------------------------------------------------------------------ input checks
 def _check_scan(ranges: ArrayLike, angles: ArrayLike, sigma: ArrayLike, who: str) -> tuple[FloatArray, ...]:
     rho = np.asarray(ranges, dtype=np.float64)
     phi = np.asarray(angles, dtype=np.float64)
@@ -500,165 +443,32 @@ def extract_lines(
         raise ValueError("extract_lines: the range sigma must be finite and > 0 on every beam with a return")
     if beam.size < cfg.min_points:
         return []
-    x, y = rho * np.cos(phi), rho * np.sin(phi)
-
-    # 1. Clusters: breakpoints between consecutive returns.
-    dphi = np.abs(phi[1:] - phi[:-1])
-    jump = np.hypot(x[1:] - x[:-1], y[1:] - y[:-1])
-    lam = cfg.breakpoint_angle
-    wide = dphi >= lam
-    reach = rho[:-1] * np.sin(dphi) / np.sin(np.where(wide, 1.0, lam - dphi))
-    reach += cfg.breakpoint_sigma * np.hypot(sig[:-1], sig[1:])
-    cut = wide | (jump > reach) | ((beam[1:] - beam[:-1]) > cfg.max_missing + 1)
-    edges = cut.nonzero()[0]
-    c_start = np.concatenate(([0], edges + 1))
-    c_end = np.concatenate((edges, [beam.size - 1]))
-    big = c_end - c_start + 1 >= cfg.min_points
-    thr = cfg.split_distance + cfg.split_sigma * sig
-    s, e = _split(x, y, thr, c_start[big], c_end[big])
-
-    # Partition each cluster into its segments; a split point starts the later segment.
-    shared = np.concatenate((s[1:] == e[:-1], [False]))
-    stop = np.where(shared, np.concatenate((s[1:], [0])), e + 1)
-
-    # 2. Maximum-likelihood fit of every segment, started from its chord's normal; then each
-    # boundary between two segments of a cluster moves to where the two lines explain the
-    # returns best (the split point is only the farthest from a chord), and all are refitted.
-    var_rho = sig**2
-    var_phi = (rho * cfg.angle_sigma) ** 2
-    alpha = np.arctan2(x[e] - x[s], y[s] - y[e])
-    columns = np.stack([x, y, phi, var_rho, var_phi])  # one gather per pass for all five
-    final = False
-    for passes in range(2 + cfg.max_refits):
-        seg, idx = _label(s, stop)
-        count = np.bincount(seg, minlength=s.size)
-        fit = count >= 2
-        lab = (fit.cumsum() - 1)[seg]
-        sel = fit[seg]
-        m = int(fit.sum())
-        if m == 0:
-            return []
-        if m == s.size:  # every segment is fitted
-            px, py, pphi, pvr, pvp = columns[:, idx]
-            plab = lab
-        else:
-            px, py, pphi, pvr, pvp = columns[:, idx[sel]]
-            plab = lab[sel]
-        alpha_f, r_f, state = _fit_lines(
-            px,
-            py,
-            pphi,
-            pvr,
-            pvp,
-            plab,
-            m,
-            alpha[fit],
-            # The weights hardly depend on alpha: two steps from the chord, one from a fit.
-            1 if passes == 1 else 2,
-            cfg.tolerance,
-        )
-        alpha = np.zeros(s.size)
-        r = np.zeros(s.size)
-        alpha[fit], r[fit] = alpha_f, r_f
-        if final:
-            # A segment whose returns do not fit one line is split where two lines fit best.
-            # The covariance is only needed of the last fit.
-            if passes == 1 + cfg.max_refits:
-                cov, t = _fit_covariance(state, alpha_f)
-                break  # no refit left: the cuts would not be used
-            cuts = _misfit_cuts(x, y, phi, var_rho, var_phi, s, stop, count, alpha, r, cfg.min_points)
-            if not cuts:
-                cov, t = _fit_covariance(state, alpha_f)
-                break
-            s, e, shared, stop, alpha = _insert_cuts(s, e, shared, stop, alpha, cuts)
-            continue
-        final = True
-        s = s.copy()
-        movable = shared & (count >= 3) & np.concatenate((count[1:] >= 3, [False]))
-        if movable.any():
-            k = movable.nonzero()[0]
-            s[k + 1] = _best_boundaries(x, y, phi, var_rho, var_phi, s[k], stop[k + 1], alpha, r, k)
-            s = np.maximum.accumulate(s)
-            stop = np.maximum(np.where(shared, np.concatenate((s[1:], [0])), e + 1), s)
-        # Short pieces go to their neighbours, judged by the same lines.
-        if _absorb(x, y, phi, var_rho, var_phi, s, stop, shared, stop - s, alpha, r, cfg.absorb_points):
-            s = np.maximum.accumulate(s)
-            stop = np.maximum(np.where(shared, np.concatenate((s[1:], [0])), e + 1), s)
-
-    # Keep segments with enough points and long enough (legs, clutter out) for merging.
-    fit_index = fit.cumsum() - 1
-    lo, hi = _group_min_max(t, lab[sel], int(fit.sum()))
-    seg_length = np.where(fit, (hi - lo)[fit_index], 0.0)
-    keep_seg = (count >= cfg.min_points) & (seg_length >= cfg.min_length)
-    if not keep_seg.any():
-        return []
-    alpha, r = alpha[keep_seg], r[keep_seg]
-    cov = cov[fit_index[keep_seg]]
-    keep_pt = keep_seg[seg]
-    relabel = keep_seg.cumsum() - 1
-    seg, idx = relabel[seg[keep_pt]], idx[keep_pt]
-    m = int(keep_seg.sum())
-    px, py, pphi, pvr, pvp = x[idx], y[idx], phi[idx], var_rho[idx], var_phi[idx]
-    t = -px * np.sin(alpha[seg]) + py * np.cos(alpha[seg])
-    t_lo, t_hi = _group_min_max(t, seg, m)
-    ends = _ends(alpha, r, t_lo, t_hi)
-
-    # 3. Merge collinear segments anywhere in the scan and refit them from all their points.
-    pieces = ends
-    groups = np.arange(m)
-    if cfg.merge and m > 1:
-        groups = merge_groups(
-            np.column_stack([alpha, r]), cov, ends, cfg.merge_gate, cfg.merge_model_sigma, cfg.merge_max_gap
-        )
-        for attempt in range(2):
-            g = int(groups.max()) + 1
-            if g == m:
-                break
-            lab = groups[seg]
-            order = np.argsort(lab, kind="stable")
-            lab, seg, idx = lab[order], seg[order], idx[order]
-            px, py, pphi, pvr, pvp = px[order], py[order], pphi[order], pvr[order], pvp[order]
-            # Start each group from its largest segment's fit.
-            size = np.bincount(seg, minlength=m)
-            lead = np.full(g, -1)
-            for k in np.argsort(size, kind="stable"):
-                lead[groups[k]] = k
-            alpha_g, r_g, cov_g, t = _fit(
-                px, py, pphi, pvr, pvp, lab, g, alpha[lead], min(cfg.max_iterations, 3), cfg.tolerance
-            )
-            # A merged line must still explain its returns (a short piece's wide covariance
-            # passes the Mahalanobis gate even 5 sigma off the wall): else its pieces stay apart.
-            bad = _misfit_groups(px, py, pphi, pvr, pvp, lab, groups, alpha_g, r_g)
-            if bad.any() and attempt == 0:
-                groups = _split_groups(groups, bad)
-                continue
-            alpha, r, cov = alpha_g, r_g, cov_g
-            t_lo, t_hi = _group_min_max(t, lab, g)
-            ends = _ends(alpha, r, t_lo, t_hi)
-            seg, m = lab, g
-            break
-
-    # Filtering: enough points and long enough.
-    count = np.bincount(seg, minlength=m)
-    length = t_hi - t_lo
-    kept = ((count >= cfg.min_points) & (length >= cfg.min_length)).nonzero()[0]
-    sorted_beams = beam[idx[seg.argsort(kind="stable")]]
-    stop_at = count.cumsum().tolist()
-    counts, alphas, rs = count.tolist(), alpha.tolist(), r.tolist()
-    lines = [
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    x, y = rho * cphi, rho * sphi
+    alpha, r, cov, ends, idx, idx_off, pieces, piece_off = kernels.extract(
+        x, y, rho, phi, cphi, sphi, sig, beam.astype(np.int64),
+        # One type per argument, so that a setting given as an int does not compile anew.
+        float(cfg.breakpoint_angle), float(cfg.breakpoint_sigma), int(cfg.max_missing),
+        float(cfg.split_distance), float(cfg.split_sigma), float(cfg.angle_sigma),
+        int(cfg.absorb_points), int(cfg.max_refits), int(cfg.min_points), float(cfg.min_length),
+        bool(cfg.merge), float(cfg.merge_gate), float(cfg.merge_model_sigma[0]) ** 2,
+        float(cfg.merge_model_sigma[1]) ** 2, float(cfg.merge_max_gap), int(cfg.max_iterations),
+        float(cfg.tolerance),
+    )  # fmt: skip
+    bounds, piece_bounds = idx_off.tolist(), piece_off.tolist()
+    alphas, rs = alpha.tolist(), r.tolist()
+    return [
         LineSegment(
             alpha=alphas[k],
             r=rs[k],
             covariance=cov[k],
             end_points=ends[k],
-            n_points=counts[k],
-            indices=np.sort(sorted_beams[stop_at[k] - counts[k] : stop_at[k]]),
-            pieces=pieces[groups == k].reshape(-1, 2),
+            n_points=bounds[k + 1] - bounds[k],
+            indices=idx[bounds[k] : bounds[k + 1]],
+            pieces=pieces[piece_bounds[k] : piece_bounds[k + 1]],
         )
-        for k in kept.tolist()
+        for k in range(len(alphas))
     ]
-    lines.sort(key=lambda line: int(line.indices[0]))
-    return lines
 
 
 def extract_lines_from_points(
@@ -691,206 +501,6 @@ def _label(start: IntArray, stop: IntArray) -> tuple[IntArray, IntArray]:
     return seg, np.arange(seg.size) - offsets[seg] + start[seg]
 
 
-def _best_boundaries(
-    x: FloatArray,
-    y: FloatArray,
-    phi: FloatArray,
-    var_rho: FloatArray,
-    var_phi: FloatArray,
-    lo: IntArray,
-    hi: IntArray,
-    alpha: FloatArray,
-    r: FloatArray,
-    k: IntArray,
-) -> IntArray:
-    """Boundaries between segments ``k`` and ``k + 1`` that minimise the normalised residuals.
-
-    Over the window ``[lo, hi)`` of both segments, the returns before the boundary are scored
-    against line ``k`` and the rest against line ``k + 1`` (squared perpendicular distance over
-    its variance); the boundary with the least total wins.
-
-    Returns:
-        New first point of each segment ``k + 1``, shape ``(len(k),)``.
-    """
-    win, idx = _label(lo, hi)
-    z = []
-    for line in (k, k + 1):
-        a = alpha[line][win]
-        d = x[idx] * np.cos(a) + y[idx] * np.sin(a) - r[line][win]
-        c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
-        z.append(d * d / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2)))
-    n = hi - lo
-    offsets = n.cumsum() - n
-    cum_a = z[0].cumsum()
-    cum_b = z[1].cumsum()
-    base_a = np.concatenate(([0.0], cum_a))[offsets]
-    base_b = np.concatenate(([0.0], cum_b))[offsets]
-    total_b = cum_b[offsets + n - 1] - base_b
-    # Left part = window positions 0 .. q, right part q + 1 .. n - 1 (q < n - 1).
-    cost = (cum_a - base_a[win]) + total_b[win] - (cum_b - base_b[win])
-    pos = np.arange(win.size) - offsets[win]
-    cost = np.where(pos < n[win] - 1, cost, np.inf)
-    best = np.minimum.reduceat(cost, offsets)
-    hit = (cost == best[win]).nonzero()[0]
-    first = np.concatenate(([True], win[hit][1:] != win[hit][:-1]))
-    return np.asarray(lo + pos[hit[first]] + 1, dtype=np.intp)
-
-
-def _absorb(
-    x: FloatArray,
-    y: FloatArray,
-    phi: FloatArray,
-    var_rho: FloatArray,
-    var_phi: FloatArray,
-    s: IntArray,
-    stop: IntArray,
-    shared: NDArray[np.bool_],
-    count: IntArray,
-    alpha: FloatArray,
-    r: FloatArray,
-    absorb_points: int,
-) -> bool:
-    """Hand the returns of short segments to their neighbours where those lines explain them.
-
-    A segment of fewer than ``absorb_points`` returns between (or next to) segments of at least
-    that many is dissolved if, for the best cut of its returns between the two neighbouring
-    lines, the sum of squared normalised residuals passes the 99.9 % chi-square quantile of its
-    number of returns. Short pieces cut off by a noise split or around a corner thus rejoin
-    their walls. ``s`` is updated in place.
-
-    Returns:
-        Whether any segment was dissolved.
-    """
-    changed = False
-    big = count >= absorb_points
-    left_ok = np.concatenate(([False], shared[:-1] & big[:-1]))
-    right_ok = np.concatenate((shared[:-1] & big[1:], [False]))
-    for k in ((count > 0) & ~big & (left_ok | right_ok)).nonzero()[0]:
-        idx = np.arange(s[k], stop[k])
-        n = idx.size
-        zs = []
-        for nb, ok in ((k - 1, left_ok[k]), (k + 1, right_ok[k])):
-            if not ok:
-                zs.append(np.full(n, np.inf))
-                continue
-            a = alpha[nb]
-            d = x[idx] * math.cos(a) + y[idx] * math.sin(a) - r[nb]
-            c2 = np.maximum(np.cos(phi[idx] - a) ** 2, GRAZING_FLOOR)
-            zs.append(d * d / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2)))
-        # cost[q]: the first q returns to the left line, the rest to the right one.
-        left = np.concatenate(([0.0], zs[0].cumsum()))
-        right = np.concatenate((zs[1][::-1].cumsum()[::-1], [0.0]))
-        cost = left + right
-        q = int(cost.argmin())
-        if cost[q] < _chi2_999_scalar(n):
-            cut = int(s[k]) + q
-            s[k] = cut
-            if right_ok[k]:
-                s[k + 1] = cut
-            changed = True
-    return changed
-
-
-def _misfit_cuts(
-    x: FloatArray,
-    y: FloatArray,
-    phi: FloatArray,
-    var_rho: FloatArray,
-    var_phi: FloatArray,
-    s: IntArray,
-    stop: IntArray,
-    count: IntArray,
-    alpha: FloatArray,
-    r: FloatArray,
-    min_points: int,
-) -> dict[int, int]:
-    """Where to split segments whose returns do not fit one line.
-
-    A segment of at least ``2 min_points`` returns fails if its sum of squared normalised
-    residuals exceeds the 99.9 % chi-square quantile of ``n - 2`` degrees of freedom (a step
-    hidden in the noise of the chord test, such as a wall column seen from afar). It is cut where
-    two weighted total-least-squares lines (weights of the current line) leave the least
-    residual, found for every cut at once from prefix sums of the weighted moments.
-
-    Returns:
-        Segment index to the first return of its new second part.
-    """
-    cand = (count >= 2 * min_points).nonzero()[0]
-    if not cand.size:
-        return {}
-    # The chi-square test of every candidate at once.
-    seg, idx = _label(s[cand], stop[cand])
-    n = stop[cand] - s[cand]
-    a = alpha[cand][seg]
-    c2 = np.cos(phi[idx] - a)
-    c2 = np.maximum(c2 * c2, GRAZING_FLOOR)
-    w = 1.0 / (var_rho[idx] * c2 + var_phi[idx] * (1.0 - c2))
-    px, py = x[idx], y[idx]
-    d = px * np.cos(a) + py * np.sin(a) - r[cand][seg]
-    offsets = n.cumsum() - n
-    chi = np.add.reduceat(w * d * d, offsets)
-    fail = chi > _chi2_999(n - 2)
-    if not fail.any():
-        return {}
-    # Cut where two weighted total-least-squares lines leave the least residual: the moments of
-    # each failing segment, centred on its mean, as prefix sums in one padded (f, n_max, 6) array.
-    f = fail.nonzero()[0]
-    nf = n[f]
-    width = int(nf.max())
-    pos = np.arange(seg.size) - offsets[seg]
-    sel = fail[seg]
-    row = fail.cumsum()[seg[sel]] - 1
-    col = pos[sel]
-    wf, xf, yf = w[sel], px[sel], py[sel]
-    first = nf.cumsum() - nf
-    xf = xf - (np.add.reduceat(xf, first) / nf)[row]
-    yf = yf - (np.add.reduceat(yf, first) / nf)[row]
-    mom = np.zeros((6, f.size, width))
-    wx, wy = wf * xf, wf * yf
-    mom[:, row, col] = np.stack([wf, wx, wy, wx * xf, wy * yf, wx * yf])
-    mom = mom.cumsum(axis=2)
-    total = mom[:, np.arange(f.size), nf - 1]
-    # Cut q (first return of the second part) for q in [min_points, n - min_points].
-    head = mom[:, :, min_points - 1 : width - min_points]  # prefix up to q - 1
-    q = np.arange(min_points, width - min_points + 1)
-    cost = np.zeros(head.shape[1:])
-    with np.errstate(invalid="ignore", divide="ignore"):  # the padding beyond each segment
-        for part in (head, total[:, :, None] - head):
-            sw, sx, sy, sxx, syy, sxy = part
-            a_ = sxx - sx * sx / sw
-            c_ = syy - sy * sy / sw
-            b_ = sxy - sx * sy / sw
-            cost += 0.5 * (a_ + c_) - np.sqrt(0.25 * (a_ - c_) ** 2 + b_ * b_)  # least eigenvalue
-    cost = np.where(q[None, :] <= (nf - min_points)[:, None], cost, np.inf)
-    best = q[cost.argmin(axis=1)]
-    return {int(k): int(start + c) for k, start, c in zip(cand[f], s[cand[f]], best, strict=True)}
-
-
-def _insert_cuts(
-    s: IntArray,
-    e: IntArray,
-    shared: NDArray[np.bool_],
-    stop: IntArray,
-    alpha: FloatArray,
-    cuts: dict[int, int],
-) -> tuple[IntArray, IntArray, NDArray[np.bool_], IntArray, FloatArray]:
-    """Segment arrays with each segment ``k`` in ``cuts`` split in two at ``cuts[k]``."""
-    ks = np.array(sorted(cuts), dtype=np.intp)
-    c = np.array([cuts[int(k)] for k in ks], dtype=np.intp)
-    # Each cut segment appears twice; the copy at ``second`` becomes its second part.
-    rep = np.ones(s.size, dtype=np.intp)
-    rep[ks] = 2
-    second = ks + 1 + np.arange(ks.size)
-    s2 = s.repeat(rep)
-    s2[second] = c
-    e2 = e.repeat(rep)
-    e2[second - 1] = c
-    shared2 = shared.repeat(rep)
-    shared2[second - 1] = True
-    stop2 = np.maximum(np.where(shared2, np.concatenate((s2[1:], [0])), e2 + 1), s2)
-    return s2, e2, shared2, stop2, alpha.repeat(rep)
-
-
 def _chi2_999(n: ArrayLike) -> FloatArray:
     """99.9 % quantile of the chi-square distribution with ``n`` degrees of freedom.
 
@@ -899,18 +509,6 @@ def _chi2_999(n: ArrayLike) -> FloatArray:
     k = np.asarray(n, dtype=np.float64)
     h = 2.0 / (9.0 * k)
     return np.asarray(k * (1.0 - h + 3.090232 * np.sqrt(h)) ** 3)
-
-
-def _chi2_999_scalar(n: int) -> float:
-    """:func:`_chi2_999` of one number of degrees of freedom, in plain floats."""
-    h = 2.0 / (9.0 * n)
-    return float(n * (1.0 - h + 3.090232 * math.sqrt(h)) ** 3)
-
-
-def _group_min_max(values: FloatArray, lab: IntArray, m: int) -> tuple[FloatArray, FloatArray]:
-    """Per-group minimum and maximum of ``values``, shapes ``(m,)`` (``lab`` sorted, no group empty)."""
-    starts = (np.concatenate(([True], lab[1:] != lab[:-1]))).nonzero()[0]
-    return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
 
 
 def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) -> FloatArray:

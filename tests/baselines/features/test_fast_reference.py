@@ -5,6 +5,13 @@ speed-up. Both run on the same scans: analytic rooms with boxes, pillars, doors,
 range noise at 1081 and 180 beams, the simulator's ``lab_room`` and ``hall_pillars`` scans, and
 Intel scans where the shared datasets are present. They must give the same segmentation (the
 same beams in every line, the same corner pairs and convexity) and the same numbers to 1e-9.
+
+One exception, in the noise-free scenes only: where the split put its point inside a straight
+wall, the two segments on either side are exactly collinear and the cost of the boundary between
+them is flat, so where each implementation moves that boundary is decided by its rounding. The
+merged line is the same, but its ``pieces`` may be divided at a different point of the wall: there
+the test asks for the same outer piece ends and every piece end on the line (to 1e-9), and the
+corners (which are looked for near piece ends) must still be the same.
 """
 
 from __future__ import annotations
@@ -25,7 +32,9 @@ LOG = Path(__file__).resolve().parents[3] / ".." / "shared" / "datasets" / "inte
 TOL = 1e-9
 
 
-def _same_lines(fast: list[LineSegment], slow: list[ref.LineSegment], where: str) -> None:
+def _same_lines(
+    fast: list[LineSegment], slow: list[ref.LineSegment], where: str, exact_scene: bool = False
+) -> None:
     assert len(fast) == len(slow), f"{where}: {len(fast)} lines against {len(slow)}"
     for k, (a, b) in enumerate(zip(fast, slow, strict=True)):
         what = f"{where}, line {k}"
@@ -34,7 +43,13 @@ def _same_lines(fast: list[LineSegment], slow: list[ref.LineSegment], where: str
         assert abs(a.alpha - b.alpha) <= TOL and abs(a.r - b.r) <= TOL, what
         np.testing.assert_allclose(a.covariance, b.covariance, rtol=TOL, atol=1e-18, err_msg=what)
         np.testing.assert_allclose(a.end_points, b.end_points, rtol=0.0, atol=TOL, err_msg=what)
-        np.testing.assert_allclose(a.pieces, b.pieces, rtol=0.0, atol=TOL, err_msg=what)
+        same = a.pieces.shape == b.pieces.shape and np.allclose(a.pieces, b.pieces, rtol=0.0, atol=TOL)
+        if not same:
+            assert exact_scene, f"{what}: pieces {a.pieces.tolist()} against {b.pieces.tolist()}"
+            # A straight wall divided elsewhere (see the module docstring).
+            np.testing.assert_allclose(a.pieces[[0, -1]], b.pieces[[0, -1]], rtol=0.0, atol=TOL, err_msg=what)
+            for pieces in (a.pieces, b.pieces):
+                assert np.all(np.abs(pieces @ a.normal - a.r) <= TOL), what
 
 
 def _same_corners(fast: list[Corner], slow: list[ref.Corner], where: str) -> None:
@@ -54,14 +69,17 @@ def _compare(
     sigma: np.ndarray,
     max_range: float,
     where: str,
+    exact_scene: bool = False,
     **settings: float | int | bool,
 ) -> int:
-    """Run both extractions on one scan with the same settings; returns the number of lines found."""
+    """Run both extractions on one scan with the same settings; returns the number of lines found.
+
+    ``exact_scene``: noise-free returns (see the module docstring on their pieces)."""
     fast = extract_features(ranges, angles, sigma, LineExtractionConfig(max_range=max_range, **settings))
     slow = ref.extract_features(
         ranges, angles, sigma, ref.LineExtractionConfig(max_range=max_range, **settings)
     )
-    _same_lines(fast[0], slow[0], where)
+    _same_lines(fast[0], slow[0], where, exact_scene)
     _same_corners(fast[1], slow[1], where)
     return len(fast[0])
 
@@ -103,7 +121,7 @@ def test_fast_matches_reference_on_analytic_scenes(beams: int) -> None:
         ranges[rng.random(beams) < 0.02] = 0.0  # dropouts
         found += _compare(ranges, angles, sigma, 30.0, f"{beams} beams, scene {trial}")
         # The same scene without noise (exactly collinear returns, ties in the split).
-        found += _compare(exact, angles, sigma, 30.0, f"{beams} beams, exact scene {trial}")
+        found += _compare(exact, angles, sigma, 30.0, f"{beams} beams, exact scene {trial}", exact_scene=True)
     assert found > 100  # the scenes do produce lines to compare
 
 
@@ -113,6 +131,7 @@ def test_fast_matches_reference_on_analytic_scenes(beams: int) -> None:
         {"angle_sigma": 0.002},  # the angular variance term of the weights
         {"merge": False, "max_refits": 0},
         {"max_refits": 4, "absorb_points": 80, "min_points": 4},
+        {"merge_max_gap": math.inf, "merge_model_sigma": (0.0, 0.0)},  # no gap test, no model error
     ],
 )
 def test_fast_matches_reference_with_other_settings(settings: dict[str, float | int | bool]) -> None:
