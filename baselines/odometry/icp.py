@@ -48,6 +48,9 @@ FloatArray = NDArray[np.float64]
 
 #: Error metrics :class:`Icp` can minimise.
 ErrorMetric = Literal["point_to_point", "point_to_line"]
+#: Shifts of the position the heading search also starts from [m] (:attr:`IcpConfig.translation_search`):
+#: forward and back half a metre and a metre, sideways half a metre.
+TRANSLATION_SEARCH = ((0.5, 0.0), (1.0, 0.0), (-0.5, 0.0), (-1.0, 0.0), (0.0, 0.5), (0.0, -0.5))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -320,6 +323,13 @@ class IcpConfig:
             odometry whose scans are far apart: each start runs a few iterations and the one
             with the most pairs within a tenth of the correspondence distance is refined (the
             "zero guess, many iterations" approach of section 6.2.1, made robust). Empty: off.
+        translation_search: With the heading search, shifts ``(dx, dy)`` [m] of the position to
+            also start from, applied to the best of the guess and the heading search's starts, in
+            its frame and at its heading (ranked with those starts; default
+            :data:`TRANSLATION_SEARCH`). The constant-velocity guess of a vehicle that turned on
+            the spot is no translation; in a corridor, where the scan barely changes along the
+            walls, ICP started there stays at zero while the vehicle drives off (ACES: a metre a
+            scan). Empty: no shifts.
         guess_gate: A registration farther than this from an explicit initial guess (odometry),
             ``(translation [m], rotation [rad])``, is taken for a false minimum: the guess is kept
             and the result marked not ``ok``.
@@ -333,6 +343,15 @@ class IcpConfig:
         candidate_margin: Heading-search starts whose fit (pairs within a tenth of the
             correspondence distance) is within this fraction of the best plausible fit count as
             equally good; of those, the one nearest the prediction is refined.
+        refine_candidates: With the heading search, refine this many starts (1: only the first
+            ranked; more: with it the distinct plausible starts of the most coarse support) and
+            keep the plausible registration of the most :attr:`IcpResult.support`, the one
+            nearest the prediction among those within :attr:`support_margin` of it. The coarse
+            fit counts points near reference points, which along a corridor favours no motion
+            (the beams hit the same spots again); the refined support counts points on the
+            reference's surfaces.
+        support_margin: Fraction of the most support within which refined candidates count as
+            equally good (see :attr:`refine_candidates`).
     """
 
     error: ErrorMetric = "point_to_line"
@@ -352,12 +371,23 @@ class IcpConfig:
     degeneracy_ratio: float = 0.01
     min_correspondences: int = 10
     heading_search: tuple[float, ...] = ()
+    translation_search: tuple[tuple[float, float], ...] = TRANSLATION_SEARCH
     guess_gate: tuple[float, float] = (math.inf, math.inf)
     motion_bound: tuple[float, float] = (math.inf, math.inf)
     candidate_margin: float = 0.05
+    refine_candidates: int = 5
+    support_margin: float = 0.03
 
     def __post_init__(self) -> None:
         _check_bound(self.motion_bound, "motion_bound")
+        if not all(len(v) == 2 and all(math.isfinite(x) for x in v) for v in self.translation_search):
+            raise ValueError(
+                f"translation_search must hold finite (dx, dy) shifts [m], got {self.translation_search}"
+            )
+        if self.refine_candidates < 1:
+            raise ValueError(f"refine_candidates must be >= 1, got {self.refine_candidates}")
+        if not 0 <= self.support_margin < 1:
+            raise ValueError(f"support_margin must be in [0, 1), got {self.support_margin}")
         if not 0 <= self.candidate_margin < 1:
             raise ValueError(f"candidate_margin must be in [0, 1), got {self.candidate_margin}")
         if self.error not in ("point_to_point", "point_to_line"):
@@ -394,6 +424,9 @@ class IcpResult:
         guarded: Whether :attr:`IcpConfig.motion_bound` changed the outcome: the heading-search
             start chosen without it, or the registration first found, lay beyond it and was replaced
             (by a plausible candidate, or by the prediction, in which case :attr:`ok` is false).
+        support: Sum of the Cauchy weights of the kept pairs' point-to-line residuals at the
+            solution: a soft count of the scan's points that lie on the reference's surfaces
+            (how the multi-start search compares refined candidates).
     """
 
     rotation: FloatArray
@@ -407,6 +440,7 @@ class IcpResult:
     degenerate_direction: FloatArray | None = None
     ok: bool = True
     guarded: bool = False
+    support: float = 0.0
 
     @property
     def increment(self) -> FloatArray:
@@ -615,6 +649,7 @@ def align(
         correspondences=len(sel),
         conditioning=cond,
         degenerate_direction=degenerate,
+        support=float(w_line.sum()),
     )
 
 
@@ -819,16 +854,34 @@ class Icp:
         # Register against the reference, which lives in the frame of the last key scan.
         in_reference = relative(self._reference_pose, compose(self.pose, guess))
         ranked: list[FloatArray] = []
+        candidates: list[tuple[FloatArray, int, float]] = []
         rejected = False
+        radius = float(np.sqrt(np.mean(np.sum(pts**2, axis=1)))) if len(pts) else 1.0
         if cfg.heading_search:
-            candidates = _start_candidates(self._reference, pts, in_reference, cfg)
-            radius = float(np.sqrt(np.mean(np.sum(pts**2, axis=1)))) if len(pts) else 1.0
+            still = relative(self._reference_pose, self.pose)
+            candidates = _start_candidates(self._reference, pts, in_reference, cfg, still)
             ranked = _rank_candidates(candidates, in_reference, plausible, cfg.candidate_margin, radius)
             # The bound changed the choice where, unbounded, the start refined would lie beyond it.
             free = _rank_candidates(candidates, in_reference, lambda _: True, cfg.candidate_margin, radius)
             rejected = bool(free) and not plausible(free[0])
         start = ranked[0] if ranked else in_reference
         found = align(self._reference, pts, start, cfg)
+        if cfg.refine_candidates > 1 and len(ranked) > 1:
+            # Besides the start nearest the prediction, the plausible starts of the most support.
+            fitted = sorted((cf for cf in candidates if plausible(cf[0])), key=lambda cf: -cf[2])
+            others: list[FloatArray] = []
+            for c, _, _ in fitted:
+                if len(others) == cfg.refine_candidates - 1:
+                    break
+                if all(_distinct(c, o) for o in [start, *others]):
+                    others.append(c)
+            found = _best_refined(
+                [found] + [align(self._reference, pts, c, cfg) for c in others],
+                in_reference,
+                plausible,
+                cfg.support_margin,
+                radius,
+            )
         if initial_guess is not None and found.ok:
             off = relative(in_reference, found.increment)
             if math.hypot(off[0], off[1]) > cfg.guess_gate[0] or abs(off[2]) > cfg.guess_gate[1]:
@@ -873,22 +926,33 @@ class Icp:
 
 
 def _start_candidates(
-    reference: Reference, points: FloatArray, guess: FloatArray, cfg: IcpConfig
-) -> list[tuple[FloatArray, int]]:
-    """The heading search's starts, each after a few coarse iterations, with its fit.
+    reference: Reference,
+    points: FloatArray,
+    guess: FloatArray,
+    cfg: IcpConfig,
+    still: FloatArray | None = None,
+) -> list[tuple[FloatArray, int, float]]:
+    """The multi-start search's starts, each after a few coarse iterations, with its fit.
 
     The starts are the guess, the guess without translation and their heading offsets
-    (:attr:`IcpConfig.heading_search`); each runs 8 iterations with a three times wider
+    (:attr:`IcpConfig.heading_search`); where the guess turns (its heading differs from
+    ``still``'s by more than 0.1 rad), also ``still`` (no motion since the last scan) and its
+    heading offsets, since after a turn on the spot the constant-velocity guess keeps turning;
+    then the best of those (most support) shifted by each of
+    :attr:`IcpConfig.translation_search` (in its frame, at its heading: the heading search finds
+    the turn, the shifts the distance). Each runs 8 iterations with a three times wider
     correspondence gate (a wider basin). The fit is the number of points within a tenth of the
-    normal gate. The guess itself comes first, with the fit it has as it is.
+    normal gate, the support :attr:`IcpResult.support` after those iterations. The guess
+    itself comes first, with the fit it has as it is (and no support).
 
     Returns:
-        ``(pose in the reference's frame (3,), fit)`` of each start that found enough pairs.
+        ``(pose in the reference's frame (3,), fit, support)`` of each start that found enough pairs.
     """
     coarse = replace(
         cfg,
         max_iterations=8,
         heading_search=(),
+        translation_search=(),
         max_correspondence_distance=3.0 * cfg.max_correspondence_distance,
         trim_fraction=min(cfg.trim_fraction, 0.8),
     )
@@ -899,18 +963,32 @@ def _start_candidates(
         dist, _ = reference.tree.query(src @ rotation.T + translation, distance_upper_bound=near)
         return int(np.count_nonzero(dist < near))
 
-    out = [(guess, fit(rotation_2d(float(guess[2])), guess[:2]))]
-    starts = [guess[:2], np.zeros(2)] if np.any(guess[:2] != 0) else [guess[:2]]
-    for offset in (0.0, *cfg.heading_search):
-        for shift in starts:
-            trial = align(reference, points, np.array([shift[0], shift[1], guess[2] + offset]), coarse)
-            if trial.ok:
-                out.append((trial.increment, fit(trial.rotation, trial.translation)))
+    out: list[tuple[FloatArray, int, float]] = [(guess, fit(rotation_2d(float(guess[2])), guess[:2]), 0.0)]
+
+    def trial_from(start: ArrayLike) -> None:
+        trial = align(reference, points, start, coarse)
+        if trial.ok:
+            out.append((trial.increment, fit(trial.rotation, trial.translation), trial.support))
+
+    bases = [guess]
+    if still is not None and abs(wrap_angle(float(guess[2]) - float(still[2]))) > 0.1:
+        bases.append(np.asarray(still, dtype=np.float64))
+    for base in bases:
+        starts = [base[:2], np.zeros(2)] if np.any(base[:2] != 0) else [base[:2]]
+        for offset in (0.0, *cfg.heading_search):
+            for shift in starts:
+                trial_from(np.array([shift[0], shift[1], base[2] + offset]))
+    if cfg.translation_search:
+        # Shifts around the best start so far: its heading is found, its position may be the
+        # zero-motion look-alike of a corridor.
+        around = max(out, key=lambda cf: cf[2])[0]
+        for dx, dy in cfg.translation_search:
+            trial_from(compose(around, (dx, dy, 0.0)))
     return out
 
 
 def _rank_candidates(
-    candidates: list[tuple[FloatArray, int]],
+    candidates: list[tuple[FloatArray, int, float]],
     prediction: FloatArray,
     plausible: Callable[[FloatArray], bool],
     margin: float,
@@ -923,7 +1001,7 @@ def _rank_candidates(
     (translation plus the rotation as an arc of ``radius`` [m]); the other plausible ones follow
     by fit. Implausible candidates are left out.
     """
-    kept = [(c, f) for c, f in candidates if plausible(c)]
+    kept = [(c, f) for c, f, _ in candidates if plausible(c)]
     if not kept:
         return []
     best = max(f for _, f in kept)
@@ -937,6 +1015,37 @@ def _rank_candidates(
     good.sort(key=lambda cf: distance(cf[0]))
     rest.sort(key=lambda cf: -cf[1])
     return [c for c, _ in good + rest]
+
+
+def _distinct(a: FloatArray, b: FloatArray) -> bool:
+    """Whether two starts differ by more than 2 cm or 0.01 rad (refining both would be repeated work)."""
+    d = relative(a, b)
+    return math.hypot(d[0], d[1]) > 0.02 or abs(float(d[2])) > 0.01
+
+
+def _best_refined(
+    trials: list[IcpResult],
+    prediction: FloatArray,
+    plausible: Callable[[FloatArray], bool],
+    margin: float,
+    radius: float,
+) -> IcpResult:
+    """Of refined registrations (the first the default), the plausible one of the most support.
+
+    Those within ``margin`` of the most support count as equally good; of those, the nearest the
+    prediction (translation plus the rotation as an arc of ``radius`` [m]) wins. Where none is
+    ``ok`` and plausible, the first is returned as it is.
+    """
+    kept = [t for t in trials if t.ok and plausible(t.increment)]
+    if not kept:
+        return trials[0]
+    best = max(t.support for t in kept)
+
+    def distance(t: IcpResult) -> float:
+        d = relative(prediction, t.increment)
+        return math.hypot(d[0], d[1]) + radius * abs(float(d[2]))
+
+    return min((t for t in kept if t.support >= (1.0 - margin) * best), key=distance)
 
 
 def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpResult:
@@ -963,4 +1072,5 @@ def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpRes
         degenerate_direction=direction,
         ok=found.ok,
         guarded=found.guarded,
+        support=found.support,
     )

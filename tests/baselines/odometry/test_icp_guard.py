@@ -57,7 +57,8 @@ def test_the_back_to_front_match_fits_as_well_as_the_true_one() -> None:
 
     def best_at(heading: float) -> int:
         return max(
-            (f for c, f in candidates if abs(math.remainder(c[2] - heading, 2 * math.pi)) < 0.01), default=-1
+            (f for c, f, _ in candidates if abs(math.remainder(c[2] - heading, 2 * math.pi)) < 0.01),
+            default=-1,
         )
 
     true_fit, flipped_fit = best_at(TRUE[2]), best_at(float(FLIPPED[2]))
