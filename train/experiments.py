@@ -525,11 +525,21 @@ def run_grid(
     return records
 
 
+def _train_in(cwd: str, spec: RunSpec) -> dict[str, Any]:
+    """A Ray task: :func:`train_run` in process, from the driver's working folder (relative paths)."""
+    os.chdir(cwd)
+    return train_run(spec, in_process=True)
+
+
 def run_grid_ray(grid: Grid, only: Sequence[str] = (), address: str | None = None) -> list[dict[str, Any]]:
     """Train the runs that are not done as Ray tasks of one CPU each (:mod:`train.distributed`).
 
-    Each task is :func:`train_run` in process on the node that runs it, with absolute folders
-    (give a ``root`` on storage every node shares).
+    Each task is :func:`train_run` in process on the node that runs it, started in the driver's
+    working folder, so the grid's relative paths (root, hyperparameter file, plans) mean the same
+    on every node: on a cluster, run the driver from a checkout on storage all nodes share.
+
+    Returns:
+        The records of the runs trained, in grid order.
     """
     from train.distributed import connect, require_ray_extra
 
@@ -538,20 +548,8 @@ def run_grid_ray(grid: Grid, only: Sequence[str] = (), address: str | None = Non
 
     connect(address)
     pending = [s for s in grid.runs(only) if run_status(s.folder) != "done"]
-    task: Any = ray.remote(num_cpus=1)(train_run)
-    absolute = [
-        RunSpec(
-            s.env_id,
-            s.algo,
-            s.seed,
-            s.variant,
-            s.timesteps,
-            s.folder.resolve(),
-            tuple(str(Path(a).resolve()) if a == str(s.folder) else a for a in s.argv),
-        )
-        for s in pending
-    ]
-    return list(ray.get([task.remote(s, True) for s in absolute]))
+    task: Any = ray.remote(num_cpus=1)(_train_in)
+    return list(ray.get([task.remote(os.getcwd(), s) for s in pending]))
 
 
 # --- the table ---------------------------------------------------------------------------------

@@ -165,3 +165,32 @@ def test_command_line_evaluate_writes_json(local_ray: dict[str, object], tmp_pat
     assert document["episodes"][0].pop("floor_plan") is None
     assert _as_json(document["episodes"]) == _as_json(json.loads(json.dumps(_jsonable(report["episodes"]))))
     assert document["summary"]["None"]["n_episodes"] == 1.0
+
+
+def test_experiment_grid_on_ray_equals_in_process(local_ray: dict[str, object], tmp_path: Path) -> None:
+    """``python -m train.experiments run --ray``: the grid's run as a Ray task, bit for bit the same."""
+    import yaml
+    from stable_baselines3 import PPO
+
+    from train.config import DEFAULT_HYPERPARAMS, load_hyperparams
+    from train.experiments import load_grid, run_grid_ray, run_status
+    from train.train import main as train_main
+
+    hp = load_hyperparams(DEFAULT_HYPERPARAMS)
+    hp[HOVER] = {"ppo": {k: v for k, v in TINY.items() if k not in ("eval_freq", "n_eval_episodes")}}
+    (tmp_path / "hp.yaml").write_text(yaml.safe_dump(hp))
+    grid = {"root": str(tmp_path / "grid"), "hyperparams": str(tmp_path / "hp.yaml"),
+            "training": {"eval_freq": 0, "checkpoint_freq": 0},
+            "experiments": [{"env": HOVER, "algos": ["ppo"], "seeds": [3], "timesteps": 64}]}  # fmt: skip
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(grid))
+    (spec,) = load_grid(tmp_path / "grid.yaml").runs()
+    (record,) = run_grid_ray(load_grid(tmp_path / "grid.yaml"))
+    assert record["returncode"] == 0 and run_status(spec.folder) == "done"
+    assert run_grid_ray(load_grid(tmp_path / "grid.yaml")) == []  # done runs are skipped
+    argv = list(spec.argv)
+    argv[argv.index("--out") + 1] = str(tmp_path / "here")
+    assert train_main([*argv, "--no-progress", "-v", "0"]) == 0
+    remote = PPO.load(spec.folder / "final_model.zip", device="cpu").policy.state_dict()
+    local = PPO.load(tmp_path / "here" / "final_model.zip", device="cpu").policy.state_dict()
+    for key in local:
+        assert torch.equal(remote[key], local[key]), key
