@@ -217,16 +217,12 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("=uav_envs/vector/physics.py", "advance_together"),
         ("=uav_envs/vector/physics.py", "read_raw"),
     ),
-    "airframe model (wrench, internal states; batched for quadrotors)": (
+    "airframe model and its frame conversions (quadrotors: compiled across the vehicles)": (
         ("uav_envs/vehicles/quadrotor/model.py", "substep"),
         ("uav_envs/vehicles/coaxial/model.py", "substep"),
-        ("uav_envs/vector/physics.py", "substep"),
-    ),
-    "frame conversion of the body state and the wrench": (
         ("uav_envs/frames.py", "bullet_to_ned_kinematics"),
         ("uav_envs/frames.py", "frd_to_bullet_world"),
-        ("uav_envs/vector/physics.py", "batched_kinematics"),
-        ("uav_envs/vector/physics.py", "_to_bullet"),
+        ("uav_envs/vector/physics.py", "push"),
     ),
     "contact checks": (
         ("uav_envs/world/world.py", "touches_static"),

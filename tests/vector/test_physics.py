@@ -1,13 +1,14 @@
 """The batched physics of the vector step against the single environment's code, to the bit.
 
 :func:`uav_envs.vector.physics.batched_states` against :func:`uav_envs.state.read_state`,
-:func:`~uav_envs.vector.physics.batched_kinematics` against
-:func:`uav_envs.frames.bullet_to_ned_kinematics`, :class:`~uav_envs.vector.physics.QuadrotorBatch`
-against each quadrotor's own ``substep`` (randomised airframes, states that reach every clamp),
+:class:`~uav_envs.vector.physics.QuadrotorBatch` against each quadrotor's own
+:func:`~uav_envs.world.body.push_wrench` (randomised airframes, states that reach every clamp),
 and whole vector episodes with wind and domain randomisation against single environments.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -15,11 +16,11 @@ import pytest
 
 import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
-from uav_envs.frames import BodyKinematics, bullet_to_ned_kinematics
 from uav_envs.state import read_state
-from uav_envs.vector.physics import QuadrotorBatch, batched_kinematics, batched_states
+from uav_envs.vector.physics import QuadrotorBatch, batched_states
 from uav_envs.vehicles.base import RandomizationBounds
 from uav_envs.vehicles.quadrotor.model import Quadrotor
+from uav_envs.world.body import push_wrench
 
 
 class _Client:
@@ -73,25 +74,24 @@ def test_batched_states_equal_read_state(n: int) -> None:
             assert_bit_equal(getattr(state, field), getattr(expected, field), f"vehicle {k} {field}")
 
 
-@pytest.mark.parametrize("n", [1, 5, 64])
-def test_batched_kinematics_equal_scalar_kinematics(n: int) -> None:
-    reads = _reads(np.random.default_rng(10 + n), n)
-    kin = batched_kinematics([((p, q), (v, w)) for p, q, v, w in reads])
-    for k, (p, q, v, w) in enumerate(reads):
-        ref: BodyKinematics = bullet_to_ned_kinematics(p, q, v, w)
-        got = (
-            tuple(c[k] for c in kin.velocity),
-            tuple(c[k] for c in kin.rotation),
-            (kin.phi[k], kin.theta[k]),
-            tuple(c[k] for c in kin.rates),
-        )
-        want = (ref.velocity, ref.rotation, ref.euler[:2], ref.body_rates)
-        assert np.array(got[0]).tobytes() == np.array(want[0]).tobytes()
-        for a, b in zip(got, want, strict=True):
-            assert np.array(a, dtype=np.float64).tobytes() == np.array(b, dtype=np.float64).tobytes()
+class _Recorder(_Client):
+    """The stand-in client, recording what ``push_wrench`` applies."""
+
+    WORLD_FRAME = 2
+
+    def __init__(self, reads: list[tuple[tuple[float, ...], ...]]) -> None:
+        super().__init__(reads)
+        self.applied: list[float] = []
+
+    def applyExternalForce(self, body: int, link: int, force: Any, pos: Any, frame: int) -> None:
+        assert pos == self.reads[body][0] and frame == self.WORLD_FRAME
+        self.applied.extend(force)
+
+    def applyExternalTorque(self, body: int, link: int, torque: Any, frame: int) -> None:
+        self.applied.extend(torque)
 
 
-def test_quadrotor_batch_equals_each_quadrotors_substep() -> None:
+def test_quadrotor_batch_equals_each_quadrotors_push_wrench() -> None:
     rng = np.random.default_rng(3)
     bounds = RandomizationBounds(mass=(0.8, 1.2), inertia=(0.7, 1.3), gains=(0.7, 1.3))
     nominal = Quadrotor()
@@ -110,18 +110,13 @@ def test_quadrotor_batch_equals_each_quadrotors_substep() -> None:
         internal = internal + scale * rng.normal(size=internal.shape) * 0.05
         sticks = np.clip(rng.normal(size=(n, 4)), -1.0, 1.0)
         wind = rng.normal(size=(n, 3)) if step % 2 else np.zeros((n, 3))
-        for a, row, s in zip(single_frames, internal, sticks, strict=True):
+        client = _Recorder(reads)
+        for k, (a, row, s) in enumerate(zip(single_frames, internal, sticks, strict=True)):
             a.internal = row.copy()
             a.sticks = s.copy()
-        expected = [
-            a.substep(bullet_to_ned_kinematics(*r), dt, None if step % 2 == 0 else wind[k])
-            for k, (a, r) in enumerate(zip(single_frames, reads, strict=True))
-        ]
-        wrench, internal = batch.substep(
-            internal, sticks, batched_kinematics([((p, q), (v, w)) for p, q, v, w in reads]), dt, wind
-        )
-        got = np.stack(wrench, axis=1)
-        assert got.tobytes() == np.array(expected, dtype=np.float64).tobytes(), step
+            push_wrench(client, k, a, dt, None if step % 2 == 0 else wind[k])
+        got = batch.push([((p, q), (v, w)) for p, q, v, w in reads], internal, sticks, dt, wind)
+        assert got.tobytes() == np.array(client.applied, dtype=np.float64).reshape(n, 6).tobytes(), step
         assert internal.tobytes() == np.array([a.internal for a in single_frames]).tobytes(), step
 
 

@@ -12,15 +12,18 @@ engine:
   environment reads them again for each of these (:func:`~uav_envs.world.body.push_wrench`,
   :func:`~uav_envs.state.read_state`), and gets the same floats, since nothing moves the body
   in between;
-* :func:`batched_kinematics` is :func:`uav_envs.frames.bullet_to_ned_kinematics` over ``N``
-  vehicles and :func:`batched_states` is :func:`uav_envs.state.read_state` over ``N`` vehicles,
-  both to the bit: element-wise operations in the scalar code's order, stacked ``matmul`` where
-  the single code multiplies 3 x 3 matrices (the same kernel per matrix), and ``math``'s
-  ``asin`` / ``atan2`` per vehicle (``numpy``'s differ from them in the last bit);
-* :class:`QuadrotorBatch` is :meth:`uav_envs.vehicles.quadrotor.Quadrotor.substep` over ``N``
-  quadrotors, to the bit (the same element-wise arithmetic in the same order; the clamps as
-  ``where``). Other airframes (the coaxial, whose model calls ``math.sin`` / ``remainder``)
-  keep their own scalar ``substep`` inside the batched loop.
+* :func:`batched_states` is :func:`uav_envs.state.read_state` over ``N`` vehicles, to the bit:
+  element-wise operations in the scalar code's order, stacked ``matmul`` where the single code
+  multiplies 3 x 3 matrices (the same kernel per matrix), and ``math``'s ``asin`` / ``atan2``
+  per vehicle (``numpy``'s differ from them in the last bit);
+* :class:`QuadrotorBatch` is :func:`uav_envs.world.body.push_wrench`'s arithmetic (the
+  kinematics, :meth:`uav_envs.vehicles.quadrotor.Quadrotor.substep` and the frame change of the
+  wrench) for ``N`` quadrotors in one compiled call, to the bit: the scalar code's operations in
+  its order, compiled by ``numba`` without fast-math (no fused multiply-adds, no reordering) and
+  with the C library's ``asin`` / ``atan2``, which ``math`` calls too. (The same arithmetic in
+  ``numpy`` columns was bit-equal as well, but at 16 vehicles cost more than the scalar code:
+  some 60 array calls of about a microsecond each.) Other airframes (the coaxial) keep their own
+  scalar ``substep`` inside the batched loop.
 
 Nothing else changes: the contacts, the sensors' hooks and the step's end run the single
 environment's code per vehicle, in each vehicle's own order, so every vehicle's numbers equal
@@ -30,9 +33,10 @@ those of its own :meth:`~uav_envs.world.World.advance`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
+import numba
 import numpy as np
 
 from uav_envs.frames import C_FLIP, GRAVITY, FloatArray, bullet_to_ned_kinematics, frd_to_bullet_world
@@ -49,9 +53,14 @@ def read_raw(client: Any, body: int) -> RawRead:
     return client.getBasePositionAndOrientation(body), client.getBaseVelocity(body)
 
 
+def _flat(raws: Sequence[RawRead]) -> FloatArray:
+    """Raw reads as rows ``(N, 13)``: position, quaternion, linear and angular velocity."""
+    return np.array([(*p, *q, *v, *w) for (p, q), (v, w) in raws], dtype=np.float64).reshape(-1, 13)
+
+
 def _columns(raws: Sequence[RawRead]) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """``(position (N, 3), quaternion (N, 4), linear (N, 3), angular (N, 3))`` of raw reads."""
-    flat = np.array([(*p, *q, *v, *w) for (p, q), (v, w) in raws], dtype=np.float64).reshape(-1, 13)
+    flat = _flat(raws)
     return flat[:, 0:3], flat[:, 3:7], flat[:, 7:10], flat[:, 10:13]
 
 
@@ -102,104 +111,150 @@ def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
     return [VehicleState(position[i], velocity[i], euler[i], body_rates[i], rotation[i]) for i in range(n)]
 
 
-class Kinematics:
-    """:class:`~uav_envs.frames.BodyKinematics` of ``N`` bodies as columns ``(N,)``.
+#: The per-vehicle constants of :func:`_quadrotor_substeps`, in its order (attribute readers).
+_QUAD_CONSTANTS: tuple[Callable[[Quadrotor], float], ...] = (
+    lambda a: a._g_ail,
+    lambda a: a._g_ele,
+    lambda a: a._g_thr,
+    lambda a: a._g_rud,
+    lambda a: a.params.heave_pole,
+    lambda a: a.params.heave_ki,
+    lambda a: a.params.heave_kp,
+    lambda a: a.params.heave_integral_limit,
+    lambda a: a._mass_board,
+    lambda a: a.params.max_thrust,
+    lambda a: a.apparent_mass,
+    lambda a: a._tau_am,
+    lambda a: a.drag_horizontal,
+    lambda a: a.params.drag_vertical,
+    lambda a: a._kp_x,
+    lambda a: a._kd_x,
+    lambda a: a._kp_y,
+    lambda a: a._kd_y,
+    lambda a: a._kr,
+    lambda a: a.params.max_roll_pitch_torque,
+    lambda a: a.params.max_yaw_torque,
+    lambda a: a._a,
+    lambda a: a._b,
+    lambda a: a._b_yaw,
+)
 
-    Attributes:
-        velocity: NED ground velocity ``(vn, ve, vd)`` [m/s].
-        rotation: Body-to-NED rotation entries ``(r00, r01, ..., r22)``, row-major.
-        phi: Roll [rad].
-        theta: Pitch [rad].
-        rates: Body rates ``(p, q, r)`` [rad/s].
+
+@numba.njit(cache=True, nogil=True)
+def _quadrotor_substeps(
+    raw: FloatArray, internal: FloatArray, sticks: FloatArray, wind: FloatArray, c: FloatArray, dt: float
+) -> FloatArray:
+    """Push of ``N`` quadrotors for one sub-step, compiled: row ``k`` is, to the bit,
+    :func:`uav_envs.world.body.push_wrench`'s force and torque in PyBullet's world frame
+    (:func:`~uav_envs.frames.bullet_to_ned_kinematics`, :meth:`Quadrotor.substep
+    <uav_envs.vehicles.quadrotor.Quadrotor.substep>`, :func:`~uav_envs.frames.frd_to_bullet_world`:
+    the same scalar operations in the same order, ``math``'s functions, no fast-math). The
+    internal states ``(N, 9)`` are stepped in place.
+
+    Args:
+        raw: PyBullet reads ``(N, 13)``: position, quaternion ``(x, y, z, w)``, linear and
+            angular velocity (z-up world).
+        internal: Internal states ``(N, 9)``.
+        sticks: Held sticks ``(N, 4)``.
+        wind: Air velocity NED ``(N, 3)`` (zeros for still air: ``v - 0`` is ``v``).
+        c: The constants ``(N, 24)`` of :data:`_QUAD_CONSTANTS`.
+        dt: Physics sub-step [s].
+
+    Returns:
+        ``(N, 6)``: force [N] then torque [N m], PyBullet world frame.
     """
-
-    __slots__ = ("phi", "rates", "rotation", "theta", "velocity")
-
-    def __init__(
-        self,
-        velocity: tuple[FloatArray, FloatArray, FloatArray],
-        rotation: tuple[FloatArray, ...],
-        phi: FloatArray,
-        theta: FloatArray,
-        rates: tuple[FloatArray, FloatArray, FloatArray],
-    ) -> None:
-        self.velocity = velocity
-        self.rotation = rotation
-        self.phi = phi
-        self.theta = theta
-        self.rates = rates
-
-
-def batched_kinematics(raws: Sequence[RawRead]) -> Kinematics:
-    """:func:`uav_envs.frames.bullet_to_ned_kinematics` of ``N`` raw reads, to the bit (yaw and
-    position left out: the wrenches do not use them)."""
-    _, quat, lin, ang = _columns(raws)
-    qx, qy, qz, qw = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
-    b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    b01 = 2.0 * (qx * qy - qz * qw)
-    b02 = 2.0 * (qx * qz + qy * qw)
-    b10 = 2.0 * (qx * qy + qz * qw)
-    b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    b12 = 2.0 * (qy * qz - qx * qw)
-    b20 = 2.0 * (qx * qz - qy * qw)
-    b21 = 2.0 * (qy * qz + qx * qw)
-    b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-    r10, r20, r01, r02 = -b10, -b20, -b01, -b02
-    on, oe, od = ang[:, 0], -ang[:, 1], -ang[:, 2]
-    p_rate = b00 * on + r10 * oe + r20 * od
-    q_rate = r01 * on + b11 * oe + b21 * od
-    r_rate = r02 * on + b12 * oe + b22 * od
-    asin, atan2 = math.asin, math.atan2
-    theta = np.array(
-        [-asin(1.0 if r > 1.0 else -1.0 if r < -1.0 else r) for r in r20.tolist()], dtype=np.float64
-    )
-    phi = np.array([atan2(a, b) for a, b in zip(b21.tolist(), b22.tolist(), strict=True)], dtype=np.float64)
-    return Kinematics(
-        (lin[:, 0], -lin[:, 1], -lin[:, 2]),
-        (b00, r01, r02, r10, b11, b12, r20, b21, b22),
-        phi,
-        theta,
-        (p_rate, q_rate, r_rate),
-    )
-
-
-def _clamp(x: FloatArray, lim: FloatArray) -> FloatArray:
-    """``lim if x > lim else -lim if x < -lim else x``, element-wise (NaN stays NaN)."""
-    return np.where(x > lim, lim, np.where(x < -lim, -lim, x))
+    n = raw.shape[0]
+    out = np.empty((n, 6))
+    for k in range(n):
+        # bullet_to_ned_kinematics
+        qx, qy, qz, qw = raw[k, 3], raw[k, 4], raw[k, 5], raw[k, 6]
+        b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        b01 = 2.0 * (qx * qy - qz * qw)
+        b02 = 2.0 * (qx * qz + qy * qw)
+        b10 = 2.0 * (qx * qy + qz * qw)
+        b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        b12 = 2.0 * (qy * qz - qx * qw)
+        b20 = 2.0 * (qx * qz - qy * qw)
+        b21 = 2.0 * (qy * qz + qx * qw)
+        b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        r10, r20, r01, r02 = -b10, -b20, -b01, -b02
+        r00, r11, r12, r21, r22 = b00, b11, b12, b21, b22
+        on, oe, od = raw[k, 10], -raw[k, 11], -raw[k, 12]
+        p_rate = b00 * on + r10 * oe + r20 * od
+        q_rate = r01 * on + b11 * oe + b21 * od
+        r_rate = r02 * on + b12 * oe + b22 * od
+        theta = -math.asin(1.0 if r20 > 1.0 else -1.0 if r20 < -1.0 else r20)
+        phi = math.atan2(b21, b22)
+        vn, ve, vd = raw[k, 7], -raw[k, 8], -raw[k, 9]
+        i0, i1, i2, i3, i4 = internal[k, 0], internal[k, 1], internal[k, 2], internal[k, 3], internal[k, 4]
+        i5, i6, i7, i8 = internal[k, 5], internal[k, 6], internal[k, 7], internal[k, 8]
+        s0, s1, s2, s3 = sticks[k, 0], sticks[k, 1], sticks[k, 2], sticks[k, 3]
+        g_ail, g_ele, g_thr, g_rud = c[k, 0], c[k, 1], c[k, 2], c[k, 3]
+        heave_pole, heave_ki, heave_kp, lim = c[k, 4], c[k, 5], c[k, 6], c[k, 7]
+        mass_board, max_thrust, apparent_mass, tau_am = c[k, 8], c[k, 9], c[k, 10], c[k, 11]
+        drag_h, drag_v = c[k, 12], c[k, 13]
+        kp_x, kd_x, kp_y, kd_y, kr = c[k, 14], c[k, 15], c[k, 16], c[k, 17], c[k, 18]
+        lrp, lyaw, a, b, b_yaw = c[k, 19], c[k, 20], c[k, 21], c[k, 22], c[k, 23]
+        # Quadrotor._thrust
+        dw_ref = -heave_pole * i5 + g_thr * s2
+        integral = heave_ki * i6
+        integral = lim if integral > lim else -lim if integral < -lim else integral
+        accel = GRAVITY - dw_ref + heave_kp * (vd - i5) + integral
+        thrust = mass_board * accel / (r22 if r22 > MIN_TILT_COSINE else MIN_TILT_COSINE)
+        thrust = 0.0 if thrust < 0.0 else max_thrust if thrust > max_thrust else thrust
+        # Quadrotor._force
+        an, ae, ad = vn - wind[k, 0], ve - wind[k, 1], vd - wind[k, 2]
+        kam = apparent_mass / tau_am
+        fn = -kam * (vn - i7)
+        fe = -kam * (ve - i8)
+        ub = r00 * an + r10 * ae + r20 * ad
+        vb = r01 * an + r11 * ae + r21 * ad
+        wb = r02 * an + r12 * ae + r22 * ad
+        fx = -drag_h * ub + r00 * fn + r10 * fe
+        fy = -drag_h * vb + r01 * fn + r11 * fe
+        fz = -drag_v * wb + r02 * fn + r12 * fe - thrust
+        # Quadrotor._internal_rates
+        lc = kp_x * (i0 - phi) - kd_x * p_rate
+        mc = kp_y * (i1 - theta) - kd_y * q_rate
+        nc = kr * (g_rud * s3 - r_rate)
+        lc = lrp if lc > lrp else -lrp if lc < -lrp else lc
+        mc = lrp if mc > lrp else -lrp if mc < -lrp else mc
+        nc = lyaw if nc > lyaw else -lyaw if nc < -lyaw else nc
+        err = vd - i5
+        integral = heave_ki * i6
+        if (integral >= lim and err > 0.0) or (integral <= -lim and err < 0.0):
+            err = 0.0
+        inv_tau = 1.0 / tau_am
+        internal[k, 0] = i0 + dt * (a * (g_ail * s0 - i0))
+        internal[k, 1] = i1 + dt * (a * (g_ele * s1 - i1))
+        internal[k, 2] = i2 + dt * (b * (lc - i2))
+        internal[k, 3] = i3 + dt * (b * (mc - i3))
+        internal[k, 4] = i4 + dt * (b_yaw * (nc - i4))
+        internal[k, 5] = i5 + dt * (-heave_pole * i5 + g_thr * s2)
+        internal[k, 6] = i6 + dt * err
+        internal[k, 7] = i7 + dt * (inv_tau * (vn - i7))
+        internal[k, 8] = i8 + dt * (inv_tau * (ve - i8))
+        # frd_to_bullet_world of the force and of the torque (i2, i3, i4 before the step)
+        out[k, 0] = r00 * fx + r01 * fy + r02 * fz
+        out[k, 1] = -r10 * fx - r11 * fy - r12 * fz
+        out[k, 2] = -r20 * fx - r21 * fy - r22 * fz
+        out[k, 3] = r00 * i2 + r01 * i3 + r02 * i4
+        out[k, 4] = -r10 * i2 - r11 * i3 - r12 * i4
+        out[k, 5] = -r20 * i2 - r21 * i3 - r22 * i4
+    return out
 
 
 class QuadrotorBatch:
-    """:meth:`Quadrotor.substep <uav_envs.vehicles.quadrotor.Quadrotor.substep>` of ``N``
-    quadrotors in element-wise ``numpy`` (the same operations in the same order: the same bits).
+    """:func:`uav_envs.world.body.push_wrench` of ``N`` quadrotors for one sub-step, in one
+    compiled call (:func:`_quadrotor_substeps`; the same bits as each quadrotor's own).
 
     Args:
-        airframes: The quadrotors (their gains, parameters and internal states).
+        airframes: The quadrotors (their gains and parameters are read once, here).
     """
 
     def __init__(self, airframes: Sequence[Quadrotor]) -> None:
         self.airframes = tuple(airframes)
-
-        def col(f: Any) -> FloatArray:
-            return np.array([f(a) for a in self.airframes], dtype=np.float64)
-
-        self.g_ail, self.g_ele = col(lambda a: a._g_ail), col(lambda a: a._g_ele)
-        self.g_thr, self.g_rud = col(lambda a: a._g_thr), col(lambda a: a._g_rud)
-        self.heave_pole = col(lambda a: a.params.heave_pole)
-        self.heave_ki = col(lambda a: a.params.heave_ki)
-        self.heave_kp = col(lambda a: a.params.heave_kp)
-        self.int_lim = col(lambda a: a.params.heave_integral_limit)
-        self.mass_board = col(lambda a: a._mass_board)
-        self.max_thrust = col(lambda a: a.params.max_thrust)
-        self.k_am = col(lambda a: a.apparent_mass / a._tau_am)
-        self.inv_tau = col(lambda a: 1.0 / a._tau_am)
-        self.drag_h = col(lambda a: a.drag_horizontal)
-        self.drag_v = col(lambda a: a.params.drag_vertical)
-        self.kp_x, self.kd_x = col(lambda a: a._kp_x), col(lambda a: a._kd_x)
-        self.kp_y, self.kd_y = col(lambda a: a._kp_y), col(lambda a: a._kd_y)
-        self.kr = col(lambda a: a._kr)
-        self.lrp = col(lambda a: a.params.max_roll_pitch_torque)
-        self.lyaw = col(lambda a: a.params.max_yaw_torque)
-        self.a, self.b, self.b_yaw = col(lambda a: a._a), col(lambda a: a._b), col(lambda a: a._b_yaw)
+        self.constants = np.array([[f(a) for f in _QUAD_CONSTANTS] for a in self.airframes], dtype=np.float64)
 
     def matches(self, airframes: Sequence[Any]) -> bool:
         """Whether this batch was built for exactly these airframe objects."""
@@ -207,76 +262,23 @@ class QuadrotorBatch:
             a is b for a, b in zip(airframes, self.airframes, strict=True)
         )
 
-    def substep(
-        self, internal: FloatArray, sticks: FloatArray, kin: Kinematics, dt: float, wind: FloatArray
-    ) -> tuple[tuple[FloatArray, ...], FloatArray]:
+    def push(
+        self, raws: Sequence[RawRead], internal: FloatArray, sticks: FloatArray, dt: float, wind: FloatArray
+    ) -> FloatArray:
         """One sub-step of every quadrotor.
 
         Args:
-            internal: Internal states ``(N, 9)`` (:attr:`Quadrotor.internal_names`).
+            raws: The bodies' reads at the sub-step's start (:func:`read_raw`).
+            internal: Internal states ``(N, 9)`` (:attr:`Quadrotor.internal_names`), stepped in place.
             sticks: Held sticks ``(N, 4)``.
-            kin: The bodies' kinematics at the sub-step's start.
             dt: Physics sub-step [s].
-            wind: Air velocity NED ``(N, 3)`` [m/s] (zeros for still air: ``v - 0`` is ``v``).
+            wind: Air velocity NED ``(N, 3)`` [m/s] (zeros for still air).
 
         Returns:
-            ``((f_x, f_y, f_z, m_x, m_y, m_z), internal')``: the FRD body wrench columns [N],
-            [N m] and the internal states after the sub-step ``(N, 9)``.
+            ``(N, 6)``: each body's force [N] and torque [N m] in PyBullet's world frame, what
+            ``push_wrench`` applies.
         """
-        i = [internal[:, k] for k in range(9)]
-        s0, s1, s2, s3 = sticks[:, 0], sticks[:, 1], sticks[:, 2], sticks[:, 3]
-        vn, ve, vd = kin.velocity
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = kin.rotation
-        # Quadrotor._thrust
-        dw_ref = -self.heave_pole * i[5] + self.g_thr * s2
-        integral = _clamp(self.heave_ki * i[6], self.int_lim)
-        accel = GRAVITY - dw_ref + self.heave_kp * (vd - i[5]) + integral
-        thrust = self.mass_board * accel / np.where(r22 > MIN_TILT_COSINE, r22, MIN_TILT_COSINE)
-        thrust = np.where(thrust < 0.0, 0.0, np.where(thrust > self.max_thrust, self.max_thrust, thrust))
-        # Quadrotor._force
-        an, ae, ad = vn - wind[:, 0], ve - wind[:, 1], vd - wind[:, 2]
-        k = self.k_am
-        fn = -k * (vn - i[7])
-        fe = -k * (ve - i[8])
-        ub = r00 * an + r10 * ae + r20 * ad
-        vb = r01 * an + r11 * ae + r21 * ad
-        wb = r02 * an + r12 * ae + r22 * ad
-        ch = self.drag_h
-        fx = -ch * ub + r00 * fn + r10 * fe
-        fy = -ch * vb + r01 * fn + r11 * fe
-        fz = -self.drag_v * wb + r02 * fn + r12 * fe - thrust
-        # Quadrotor._internal_rates
-        p_rate, q_rate, r_rate = kin.rates
-        lc = _clamp(self.kp_x * (i[0] - kin.phi) - self.kd_x * p_rate, self.lrp)
-        mc = _clamp(self.kp_y * (i[1] - kin.theta) - self.kd_y * q_rate, self.lrp)
-        nc = _clamp(self.kr * (self.g_rud * s3 - r_rate), self.lyaw)
-        err = vd - i[5]
-        held = ((integral_raw := self.heave_ki * i[6]) >= self.int_lim) & (err > 0.0)
-        held |= (integral_raw <= -self.int_lim) & (err < 0.0)
-        err = np.where(held, 0.0, err)
-        rates = np.stack(
-            [
-                self.a * (self.g_ail * s0 - i[0]),
-                self.a * (self.g_ele * s1 - i[1]),
-                self.b * (lc - i[2]),
-                self.b * (mc - i[3]),
-                self.b_yaw * (nc - i[4]),
-                -self.heave_pole * i[5] + self.g_thr * s2,
-                err,
-                self.inv_tau * (vn - i[7]),
-                self.inv_tau * (ve - i[8]),
-            ],
-            axis=1,
-        )
-        return (fx, fy, fz, i[2], i[3], i[4]), internal + dt * rates
-
-
-def _to_bullet(rot: tuple[FloatArray, ...], x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray:
-    """:func:`uav_envs.frames.frd_to_bullet_world` of ``N`` vectors: shape ``(N, 3)``."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-    return np.stack(
-        [r00 * x + r01 * y + r02 * z, -r10 * x - r11 * y - r12 * z, -r20 * x - r21 * y - r22 * z], 1
-    )
+        return _quadrotor_substeps(_flat(raws), internal, sticks, wind, self.constants, dt)
 
 
 class _Reader:
@@ -371,14 +373,11 @@ def advance_together(
     for _ in range(count):
         if quads:
             assert batch is not None
-            kin = batched_kinematics(raws)
-            wrench, internal = batch.substep(internal, sticks, kin, dt, wind)
-            forces = _to_bullet(kin.rotation, wrench[0], wrench[1], wrench[2]).tolist()
-            torques = _to_bullet(kin.rotation, wrench[3], wrench[4], wrench[5]).tolist()
-            for c, b, raw, f, m in zip(clients, bodies, raws, forces, torques, strict=True):
+            wrenches = batch.push(raws, internal, sticks, dt, wind).tolist()
+            for c, b, raw, w6 in zip(clients, bodies, raws, wrenches, strict=True):
                 frame = c.WORLD_FRAME
-                c.applyExternalForce(b, -1, f, raw[0][0], frame)
-                c.applyExternalTorque(b, -1, m, frame)
+                c.applyExternalForce(b, -1, w6[0:3], raw[0][0], frame)
+                c.applyExternalTorque(b, -1, w6[3:6], frame)
         else:
             for c, b, raw, airframe, wind_i in zip(clients, bodies, raws, airframes, winds, strict=True):
                 # uav_envs.world.body.push_wrench from the shared read.
@@ -413,11 +412,9 @@ def advance_together(
 
 
 __all__ = [
-    "Kinematics",
     "QuadrotorBatch",
     "RawRead",
     "advance_together",
-    "batched_kinematics",
     "batched_states",
     "can_advance_together",
     "read_raw",
