@@ -267,6 +267,9 @@ class MapStateEstimator:
             else None
         )
         self.filter = NedKalmanFilter(KalmanConfig(accel_sigma=c.accel_sigma, bias_sigma=c.bias_sigma))
+        # The gate's chi-square quantile for a fix of one and of two directions (scipy's ppf
+        # costs ~0.1 ms a call).
+        self._gate = {m: float(chi2.ppf(c.gate, m)) for m in (1, 2)}
         self.status = MapFixStatus()
         #: The localizer's result of the last scan localized (``None`` before the first).
         self.last_result: LocalizationResult | None = None
@@ -384,7 +387,7 @@ class MapStateEstimator:
         r = np.diag(var[keep]) + c.fix_sigma**2 * np.eye(len(d))
         nu = d @ (res.pose[:2] - p)
         s = d @ kf.P[:2, :2] @ d.T + r
-        if float(nu @ np.linalg.solve(s, nu)) > chi2.ppf(c.gate, len(d)):
+        if float(nu @ np.linalg.solve(s, nu)) > self._gate[len(d)]:
             st.rejected += 1
             self.refused += 1
             if self.refused >= c.relock_after:

@@ -14,11 +14,13 @@ and covariance ``R`` (6.30) when it has a sample, at its own rate; the thesis's
 ``y = (z_g, u_g, v_g)`` is :meth:`NedKalmanFilter.update_height` plus
 :meth:`NedKalmanFilter.update_velocity` on the two horizontal axes.
 
-Names: the filter is filterpy's :class:`~filterpy.kalman.KalmanFilter`, whose names differ from
-the thesis's: ``F`` is the thesis's ``A``, ``H`` its ``C`` (the measurement matrix), and ``K`` its
-gain ``H(k)`` of (6.26). :attr:`NedKalmanFilter.Q` is the thesis's input-noise covariance (3 x 3,
-(6.31)); the state-space process noise filterpy propagates is ``B Q B^T`` (6.25), plus the bias
-random walk when the optional accelerometer-bias state is on.
+Names: the filter follows filterpy's :class:`~filterpy.kalman.KalmanFilter` (the same predict and
+Joseph-form update, written out on the small matrices here because that general class's per-call
+overhead was most of the cost), whose names differ from the thesis's: ``F`` is the thesis's ``A``,
+``H`` its ``C`` (the measurement matrix), and ``K`` its gain ``H(k)`` of (6.26).
+:attr:`NedKalmanFilter.Q` is the thesis's input-noise covariance (3 x 3, (6.31)); the state-space
+process noise propagated is ``B Q B^T`` (6.25), plus the bias random walk when the optional
+accelerometer-bias state is on.
 
 With ``bias_sigma`` set, the state has three more components, a NED acceleration bias ``b`` [m/s^2]
 that is subtracted from the input (``v(k+1) = v(k) + (u(k) - b(k)) dt``) and walks randomly with
@@ -36,7 +38,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
@@ -135,12 +136,21 @@ def _covariance(sigma: float | ArrayLike, m: int, what: str) -> FloatArray:
         raise KalmanError(
             f"{what}: sigma must be a scalar, shape ({m},) or a ({m}, {m}) covariance, got {s.shape}"
         )
-    if not (np.all(np.isfinite(s)) and np.allclose(s, s.T)):
+    # np.allclose(s, s.T) written out (its default tolerances), without its per-call overhead.
+    if not (np.all(np.isfinite(s)) and np.all(np.abs(s - s.T) <= 1e-8 + 1e-5 * np.abs(s.T))):
         raise KalmanError(f"{what}: covariance must be finite and symmetric")
-    try:
-        np.linalg.cholesky(s)
-    except np.linalg.LinAlgError:
-        raise KalmanError(f"{what}: measurement covariance must be positive definite") from None
+    if m == 1:
+        definite = s[0, 0] > 0.0
+    elif m == 2:  # Sylvester's criterion, as Cholesky would decide it
+        definite = s[0, 0] > 0.0 and s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0] > 0.0
+    else:
+        try:
+            np.linalg.cholesky(s)
+            definite = True
+        except np.linalg.LinAlgError:
+            definite = False
+    if not definite:
+        raise KalmanError(f"{what}: measurement covariance must be positive definite")
     return s.copy()
 
 
@@ -168,18 +178,18 @@ class NedKalmanFilter:
         self.config = config if config is not None else KalmanConfig()
         c = self.config
         self.dim = 6 if c.bias_sigma is None else 9
-        self.kf = KalmanFilter(dim_x=self.dim, dim_z=1, dim_u=3)
+        self._x = np.zeros((self.dim, 1))
         if x0 is not None:
             x = np.asarray(x0, dtype=np.float64).reshape(-1)
             if x.shape != (self.dim,) or not np.all(np.isfinite(x)):
                 raise KalmanError(
                     f"NedKalmanFilter: x0 must be {self.dim} finite numbers, got shape {x.shape}"
                 )
-            self.kf.x = x.reshape(-1, 1)
+            self._x = x.reshape(-1, 1).copy()
         p = [c.position_sigma**2] * 3 + [c.velocity_sigma**2] * 3
         if self.dim == 9:
             p += list(_sigma3(c.bias_initial_sigma, "bias_initial_sigma") ** 2)
-        self.kf.P = np.diag(p)
+        self._P: FloatArray = np.diag(p)
         #: The thesis's input-noise covariance ``Q = E{w w^T}`` (6.31), 3 x 3 [m^2/s^4].
         self.Q: FloatArray = np.diag(_sigma3(c.accel_sigma, "accel_sigma") ** 2)
         self.F: FloatArray = np.eye(self.dim)
@@ -189,36 +199,43 @@ class NedKalmanFilter:
         self.R: FloatArray = np.zeros((0, 0))
         #: Normalised innovation squared of the last update attempt (NaN before any).
         self.last_nis = math.nan
+        self._K: FloatArray = np.zeros((self.dim, 1))
+        self._eye = np.eye(self.dim)
+        # The step's F, B, F^T and state-space process noise, for the last dt (see predict).
+        self._model_dt = math.nan
+        self._ft: FloatArray = self.F
+        self._q: FloatArray = np.zeros((self.dim, self.dim))
+        self._gates: dict[int, float] = {}
 
     # ------------------------------------------------------------------------------ state
     @property
     def x(self) -> FloatArray:
         """State estimate ``(x_g, y_g, z_g, u_g, v_g, w_g[, b])``, shape ``(6,)`` or ``(9,)``."""
-        return np.asarray(self.kf.x, dtype=np.float64).reshape(-1).copy()
+        return self._x.reshape(-1).copy()
 
     @x.setter
     def x(self, value: ArrayLike) -> None:
         v = np.asarray(value, dtype=np.float64).reshape(-1)
         if v.shape != (self.dim,):
             raise KalmanError(f"NedKalmanFilter: x must have {self.dim} elements, got {v.shape}")
-        self.kf.x = v.reshape(-1, 1)
+        self._x = v.reshape(-1, 1).copy()
 
     @property
     def P(self) -> FloatArray:
         """State covariance (6.29), shape ``(dim, dim)``."""
-        return np.asarray(self.kf.P, dtype=np.float64)
+        return self._P
 
     @P.setter
     def P(self, value: ArrayLike) -> None:
         p = np.asarray(value, dtype=np.float64)
         if p.shape != (self.dim, self.dim):
             raise KalmanError(f"NedKalmanFilter: P must be {self.dim} x {self.dim}, got {p.shape}")
-        self.kf.P = p.copy()
+        self._P = p.copy()
 
     @property
     def K(self) -> FloatArray:
         """Gain of the last update, the thesis's ``H(k)`` (6.26)."""
-        return np.asarray(self.kf.K, dtype=np.float64)
+        return self._K
 
     @property
     def position(self) -> FloatArray:
@@ -259,34 +276,50 @@ class NedKalmanFilter:
             raise KalmanError(
                 f"NedKalmanFilter.predict: acceleration must be 3 finite numbers, got {acceleration_ned!r}"
             )
-        i3 = np.eye(3)
-        f = np.eye(self.dim)
-        f[0:3, 3:6] = dt * i3  # A of (6.23)
-        b = np.zeros((self.dim, 3))
-        b[0:3] = 0.5 * dt * dt * i3  # B of (6.23)
-        b[3:6] = dt * i3
-        q = b @ self.Q @ b.T  # B Q B^T of (6.25)
-        if self.dim == 9:
-            f[0:3, 6:9] = -0.5 * dt * dt * i3  # the bias enters like the input, with a minus sign
-            f[3:6, 6:9] = -dt * i3
-            sb = _sigma3(self.config.bias_sigma or 0.0, "bias_sigma")
-            q[6:9, 6:9] = np.diag(sb * sb * dt)  # bias random walk
-        self.F, self.B = f, b
-        self.kf.predict(u=u.reshape(3, 1), B=b, F=f, Q=q)  # (6.24), (6.25)
+        if dt != self._model_dt:
+            i3 = np.eye(3)
+            f = np.eye(self.dim)
+            f[0:3, 3:6] = dt * i3  # A of (6.23)
+            b = np.zeros((self.dim, 3))
+            b[0:3] = 0.5 * dt * dt * i3  # B of (6.23)
+            b[3:6] = dt * i3
+            q = b @ self.Q @ b.T  # B Q B^T of (6.25)
+            if self.dim == 9:
+                f[0:3, 6:9] = -0.5 * dt * dt * i3  # the bias enters like the input, with a minus sign
+                f[3:6, 6:9] = -dt * i3
+                sb = _sigma3(self.config.bias_sigma or 0.0, "bias_sigma")
+                q[6:9, 6:9] = np.diag(sb * sb * dt)  # bias random walk
+            self.F, self.B, self._q, self._ft = f, b, q, np.ascontiguousarray(f.T)
+            self._model_dt = dt
+        # (6.24), (6.25): x <- F x + B u, P <- F P F^T + B Q B^T.
+        self._x = self.F @ self._x + self.B @ u.reshape(3, 1)
+        self._P = self.F @ self._P @ self._ft + self._q
 
     # ------------------------------------------------------------------- measurement updates
     def _update(self, z: FloatArray, h: FloatArray, r: FloatArray) -> bool:
+        """The update (6.26)-(6.28) of ``z = h x + v``, ``E{v v^T} = r``; Joseph form for ``P``."""
         gate = self.config.gate
+        x, p = self._x, self._P
+        y = z.reshape(-1, 1) - h @ x  # innovation
+        pht = p @ h.T
+        s = h @ pht + r
+        m = z.shape[0]
+        si = np.array([[1.0 / s[0, 0]]]) if m == 1 else np.linalg.inv(s)
         if gate is not None:
-            innovation = z - (h @ self.kf.x).reshape(-1)
-            s = h @ self.kf.P @ h.T + r
-            self.last_nis = float(innovation @ np.linalg.solve(s, innovation))
-            if self.last_nis > chi2.ppf(gate, df=z.shape[0]):
+            nis = float((y.T @ si @ y)[0, 0])
+            self.last_nis = nis
+            threshold = self._gates.get(m)
+            if threshold is None:
+                threshold = self._gates[m] = float(chi2.ppf(gate, df=m))
+            if nis > threshold:
                 return False
         self.H, self.R = h, r
-        self.kf.update(z.reshape(-1, 1), R=r, H=h)  # (6.26)-(6.28)
-        y = np.asarray(self.kf.y).reshape(-1)
-        self.last_nis = float(y @ np.asarray(self.kf.SI) @ y)
+        k = pht @ si
+        self._K = k
+        self._x = x + k @ y
+        i_kh = self._eye - k @ h
+        self._P = i_kh @ p @ i_kh.T + k @ r @ k.T
+        self.last_nis = float((y.T @ si @ y)[0, 0])
         return True
 
     def _rows(self, offset: int, axes: Sequence[int]) -> FloatArray:

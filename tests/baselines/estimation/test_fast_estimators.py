@@ -209,3 +209,80 @@ def test_sensor_hover_agent_flies_as_before(name: str, monkeypatch: pytest.Monke
             pairs.append((obs, info))
         _close(pairs[0][1]["state"]["position"], pairs[1][1]["state"]["position"], f"true position, step {k}")
     assert agents[0].diagnostics == agents[1].diagnostics  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("bias", [None, 0.1])
+def test_ned_kalman_filter_matches_filterpy_version(bias: float | None) -> None:
+    """Predictions (two step lengths), height, velocity, position and projection fixes, with the gate."""
+    from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter
+
+    config = KalmanConfig(accel_sigma=(0.3, 0.4, 0.5), bias_sigma=bias, gate=0.999)
+    new, old = NedKalmanFilter(config), ref.NedKalmanFilter(config)
+    rng = np.random.default_rng(7 if bias is None else 8)
+    accepted = rejected = 0
+    pos, vel = np.zeros(3), np.zeros(3)  # a truth the measurements come from
+    for k in range(400):
+        dt = 0.02 if k % 7 else 0.025
+        a = rng.normal(0.0, 0.5, 3)
+        pos, vel = pos + vel * dt + 0.5 * a * dt * dt, vel + a * dt
+        u = a + rng.normal(0.0, 0.3, 3)
+        new.predict(u, dt)
+        old.predict(u, dt)
+        choice = rng.integers(5)
+        if choice == 0:
+            h = float(-pos[2] + rng.normal(0.0, 0.1))
+            results = new.update_height(h, 0.1), old.update_height(h, 0.1)
+        elif choice == 1:
+            v = vel[:2] + rng.normal(0.0, 0.05, 2)
+            results = (
+                new.update_velocity(v, (0.05, 0.08), axes=(0, 1)),
+                old.update_velocity(v, (0.05, 0.08), (0, 1)),
+            )
+        elif choice == 2:
+            p = pos + rng.normal(0.0, 0.05, 3) + (0.0 if k % 4 else 3.0)  # every fourth an outlier
+            results = new.update_position(p, 0.05), old.update_position(p, 0.05)
+        elif choice == 3:
+            d = rng.normal(size=(2, 3))
+            d /= np.linalg.norm(d, axis=1)[:, None]
+            cov = np.array([[0.01, 0.002], [0.002, 0.02]])
+            z = d @ pos + rng.multivariate_normal(np.zeros(2), cov)
+            results = new.update_projection(d, z, cov), old.update_projection(d, z, cov)
+        else:
+            continue
+        assert results[0] == results[1], f"gate decision, step {k}"
+        accepted += results[0]
+        rejected += not results[0]
+        _close(new.last_nis, old.last_nis, "NIS")
+        _close(new.x, old.x, f"x, step {k}")
+        _close(new.P, old.P, f"P, step {k}")
+        _close(new.K, old.K, f"K, step {k}")
+    assert accepted > 150 and rejected > 5, (accepted, rejected)
+    _close(new.F, old.F, "F")
+    _close(new.B, old.B, "B")
+
+
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadNavigate-v0", "uav_envs/CoaxialNavigate-v0"])
+def test_map_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``EstimatedVelocityCommand(state="map")`` against its estimator on the filterpy filter (2 s)."""
+    import baselines.agents.navigate_sensors as ns
+
+    def reference(env: Any) -> None:
+        source = env._source
+        build = source.build
+
+        def build_reference(e: Any) -> Any:
+            with monkeypatch.context() as m:
+                m.setattr(ns, "NedKalmanFilter", ref.NedKalmanFilter)
+                return build(e)
+
+        source.build = build_reference
+
+    def compare(new: Any, old: Any, _n: Any, _o: Any) -> None:
+        assert isinstance(old._source.estimator.filter, ref.NedKalmanFilter)
+        for key in ("position", "velocity", "euler", "body_rates"):
+            _close(new._state[key], old._state[key], key)
+        _close(new.last_sticks, old.last_sticks, "sticks")
+        assert new._source.estimator.status == old._source.estimator.status
+
+    make = lambda: EstimatedVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), state="map")  # noqa: E731
+    assert _fly_pair(make, reference, 80, 1, compare) >= 60
