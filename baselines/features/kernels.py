@@ -24,6 +24,7 @@ arrays only; the typed entry points are in :mod:`baselines.features.lines` and
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -34,7 +35,8 @@ GRAZING_FLOOR = 1e-3
 
 _TWO_PI = 2.0 * math.pi
 
-jit = numba.njit(cache=True, nogil=True)
+#: The compiler settings of every kernel here (typed ``Any``: numba has no type hints).
+jit: Any = numba.njit(cache=True, nogil=True)
 
 
 @jit

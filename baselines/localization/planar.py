@@ -60,6 +60,7 @@ from baselines.features import (
 )
 from baselines.features.fast import extract_lines_fast
 from baselines.geometry import LaserGeometry, wrap_angle
+from baselines.localization import kernels
 from uav_envs.frames import FloatArray, euler_to_rotation
 
 if TYPE_CHECKING:
@@ -287,6 +288,16 @@ class PlanarLocalizer:
             normal = np.column_stack([u[:, 1], -u[:, 0]])
             self._walls = (normal, u, np.einsum("ij,ij->i", u, known.walls[:, 0]), length)
             self._wall_offsets = np.einsum("ij,ij->i", normal, known.walls[:, 0])
+        # The known features as the arrays kernels.increment takes (empty where absent).
+        self._known_convex = (
+            np.zeros(len(known.corners), dtype=bool) if known.convex is None else np.asarray(known.convex)
+        )
+        walls = (
+            self._walls
+            if self._walls is not None
+            else (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+        )
+        self._wall_arrays = (*(np.ascontiguousarray(w, dtype=np.float64) for w in walls), self._wall_offsets)
         self._pose = np.zeros(3)
         self._yaw_imu: float | None = None
         self._started = False
@@ -339,7 +350,9 @@ class PlanarLocalizer:
         # extract_lines_from_points, with the ranges computed once for the sigma and the lines.
         rho = np.hypot(pts[:, 0], pts[:, 1])
         sigma = range_sigma(rho, self.config.range_accuracy)
-        phi = np.unwrap(np.arctan2(pts[:, 1], pts[:, 0]))
+        phi = np.arctan2(pts[:, 1], pts[:, 0])
+        if not (np.abs(np.diff(phi)) < math.pi).all():  # else np.unwrap returns phi unchanged
+            phi = np.unwrap(phi)
         if self.config.extraction == "fast":
             lines = extract_lines_fast(rho, phi, sigma, self.config.line_config)
         else:
@@ -466,97 +479,26 @@ class PlanarLocalizer:
         )
 
     def _increment(self, position: FloatArray, psi: float, obs: _Observed, refine: bool) -> _Fix:
-        """Pair features at ``(position, psi)`` and solve for the position increment."""
+        """Pair features at ``(position, psi)`` and solve for the position increment.
+
+        The pairing and the weighted least squares of (9.4)-(9.7) are
+        :func:`baselines.localization.kernels.increment`; here only the degenerate case (one
+        direction observed: move along it, least-norm, and report it unobserved).
+        """
         cfg, known = self.config, self.known
-        c, s = math.cos(psi), math.sin(psi)
-        rot = np.array([[c, -s], [s, c]])  # heading frame -> map, (9.5) for x forward, y right
-        # Rows of the weighted least squares: corner displacements (each fixes both axes) and
-        # wall equations n^T delta = b; plain floats, a scan has a few of each.
-        corner_rows: list[tuple[float, float, float]] = []  # (w, e_x, e_y)
-        wall_rows: list[tuple[float, float, float, float]] = []  # (w, n_x, n_y, b)
-        n_corners = 0
-        if len(obs.corners) and len(known.corners):
-            q_m = position + obs.corners @ rot.T  # (9.4)
-            diff = known.corners[None, :, :] - q_m[:, None, :]
-            d = np.hypot(diff[..., 0], diff[..., 1])
-            if known.convex is not None:
-                d = np.where(obs.convex[:, None] == known.convex[None, :], d, np.inf)
-            if refine:
-                # Once the first increment removed the motion, a pair must also pass the
-                # chi-square gate of its corner covariance plus the model error.
-                # (C + s^2 I)^-1 of each observed corner, in closed form (2 x 2).
-                ms2 = cfg.model_sigma**2
-                c00 = (obs.corner_cov[:, 0, 0] + ms2)[:, None]
-                c01 = obs.corner_cov[:, 0, 1][:, None]
-                c11 = (obs.corner_cov[:, 1, 1] + ms2)[:, None]
-                dx, dy = diff[..., 0], diff[..., 1]
-                m2 = (c11 * dx * dx - 2.0 * c01 * dx * dy + c00 * dy * dy) / (c00 * c11 - c01 * c01)
-                d = np.where(m2 <= cfg.refine_gate, d, np.inf)
-            nearest = d.argmin(axis=1)
-            dist = d[np.arange(len(nearest)), nearest]
-            order = dist.argsort()
-            order = order[dist[order] <= cfg.corner_gate]
-            # One observed corner per known corner: the nearest (in the order of the known ones).
-            first: dict[int, int] = {}
-            for o, known_k in zip(order.tolist(), nearest[order].tolist(), strict=True):
-                first.setdefault(known_k, o)
-            n_corners = len(first)
-            var = obs.corner_var.tolist()
-            for known_k in sorted(first):
-                o = first[known_k]
-                ex, ey = diff[o, known_k].tolist()  # p_i - q_{j,m}
-                corner_rows.append((1.0 / var[o], ex, ey))
-        n_walls = 0
-        if n_corners < cfg.min_corners and self._walls is not None and len(obs.normals):
-            n_m = obs.normals @ rot.T  # (L, 2)
-            off = n_m @ position + obs.r  # n_m . p on each observed line
-            ends = position + obs.ends @ rot.T  # (L, 2, 2)
-            normal, u, t0, length = self._walls
-            cos = n_m @ normal.T  # (L, K)
-            wall_off = np.sign(cos) * self._wall_offsets[None, :]
-            t_obs = np.einsum("lej,kj->lek", ends, u)  # (L, 2, K)
-            ok = (
-                (np.abs(cos) >= math.cos(cfg.wall_angle_gate))
-                & (np.abs(wall_off - off[:, None]) <= cfg.wall_gate)
-                & (t_obs.max(axis=1) > t0[None, :])
-                & (t_obs.min(axis=1) < (t0 + length)[None, :])
-            )
-            err = np.where(ok, np.abs(wall_off - off[:, None]), np.inf)
-            best = np.argmin(err, axis=1)
-            hit = np.isfinite(err[np.arange(len(best)), best])
-            n_walls = int(hit.sum())
-            if n_walls:
-                wall_rows = list(
-                    zip(
-                        (1.0 / obs.line_var[hit]).tolist(),
-                        n_m[hit, 0].tolist(),
-                        n_m[hit, 1].tolist(),
-                        (wall_off[hit, best[hit]] - off[hit]).tolist(),
-                        strict=True,
-                    )
-                )
-        if not corner_rows and not wall_rows:
+        n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, cost = kernels.increment(
+            float(position[0]), float(position[1]), math.cos(psi), math.sin(psi),
+            obs.corners, obs.convex, obs.corner_cov, obs.corner_var, known.corners, self._known_convex,
+            known.convex is not None, refine, cfg.model_sigma**2, float(cfg.refine_gate),
+            float(cfg.corner_gate), int(cfg.min_corners), obs.normals, obs.r, obs.ends, obs.line_var,
+            *self._wall_arrays, math.cos(cfg.wall_angle_gate), float(cfg.wall_gate),
+        )  # fmt: skip
+        if not n_rows:
             return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
-        # Normal equations [[p, q], [q, r]] delta = (g0, g1).
-        sw = sum(w for w, _, _ in corner_rows)
-        p = sw + sum(w * nx * nx for w, nx, _, _ in wall_rows)
-        q = sum(w * nx * ny for w, nx, ny, _ in wall_rows)
-        r = sw + sum(w * ny * ny for w, _, ny, _ in wall_rows)
-        g0 = sum(w * ex for w, ex, _ in corner_rows) + sum(w * nx * b for w, nx, _, b in wall_rows)
-        g1 = sum(w * ey for w, _, ey in corner_rows) + sum(w * ny * b for w, _, ny, b in wall_rows)
-        info = np.array([[p, q], [q, r]])
-        if _least_eigenvalue(p, q, r) <= 1e-9 * max(1.0, p + r):
-            # Only one direction observed: move along it (least-norm), report it unobserved.
-            delta = np.linalg.pinv(info) @ np.array([g0, g1])
-            cost = sum(w * (ex * ex + ey * ey) for w, ex, ey in corner_rows)
-            cost += sum(w * b * b for w, _, _, b in wall_rows)
+        if degenerate:
+            delta = np.linalg.pinv(np.array([[p, q], [q, r]])) @ np.array([g0, g1])
             return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, cost)
-        # (9.7) when all rows are corners; the 2 x 2 normal equations by Cramer's rule.
-        det = p * r - q * q
-        d0, d1 = (r * g0 - q * g1) / det, (p * g1 - q * g0) / det
-        cost = sum(w * ((ex - d0) ** 2 + (ey - d1) ** 2) for w, ex, ey in corner_rows)
-        cost += sum(w * (b - nx * d0 - ny * d1) ** 2 for w, nx, ny, b in wall_rows)
-        return _Fix(np.array([d0, d1]), info, n_corners, n_walls, cost)
+        return _Fix(np.array([d0, d1]), np.array([[p, q], [q, r]]), n_corners, n_walls, cost)
 
 
 def _least_eigenvalue(p: float, q: float, r: float) -> float:
