@@ -136,3 +136,34 @@ def test_sample_lasers_equals_each_lasers_own_scan() -> None:
     finally:
         for world in worlds:
             world.close()
+
+
+@pytest.mark.parametrize(
+    "settings", [{}, {"dropout": 0.2}, {"range_noise": "thesis", "noise_scale": 2.0}, {"noise_scale": 0.0}]
+)
+def test_lasers_measured_together_equal_each_lasers_own_scan(settings: dict[str, object]) -> None:
+    # Three vehicles on one plan with the same measurement settings (measured in one call) and a
+    # fourth with other settings (measured alone), against each laser's own scans.
+    worlds = [World("corner") for _ in range(4)]
+    try:
+        rng = np.random.default_rng(8)
+        kinds = [settings, settings, settings, {"dropout": 0.05}]
+        batched = [Laser("UTM-30LX", **kind) for kind in kinds]  # type: ignore[arg-type]
+        single = [Laser("UTM-30LX", **kind) for kind in kinds]  # type: ignore[arg-type]
+        for k, (a, b) in enumerate(zip(batched, single, strict=True)):
+            a.reset(np.random.default_rng(20 + k))
+            b.reset(np.random.default_rng(20 + k))
+        for step in range(3):
+            ctxs = []
+            for world in worlds:
+                track = _track(rng, 0.025 * step)
+                zero = np.zeros(3)
+                end = VehicleState(track.position[-1], zero, zero, zero, track.rotation[-1])
+                ctxs.append(SensorContext(float(track.t[0]), world, end, None, track))
+            expected = [laser.sample(ctx) for laser, ctx in zip(single, ctxs, strict=True)]
+            got = sample_lasers(batched, ctxs)
+            for k in range(len(worlds)):
+                assert got[k].tobytes() == expected[k].tobytes(), (step, k)
+    finally:
+        for world in worlds:
+            world.close()

@@ -643,7 +643,8 @@ def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[ND
     built and measured by the laser itself, and the caster answers every ray on its own (the
     ranges of the rays of several scans in one call are those of the scans alone; casters with
     the same :attr:`~uav_envs.world.raycast.EmbreeCaster.scene_key` hold the same float32 mesh,
-    and none sees the vehicles). Worlds with moving
+    and none sees the vehicles), and the scans of lasers with the same spec and measurement
+    settings are measured together (:func:`_measure_many`). Worlds with moving
     boxes, other backends and scans without a track are sampled one by one.
 
     Args:
@@ -681,9 +682,44 @@ def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[ND
                 first.spec.max_range,
             )
             ranges = np.split(cast, np.cumsum([len(d) for _, d in rays])[:-1])
-        for k, r in zip(members, ranges, strict=True):
-            out[k] = lasers[k].measure(r)
+        by_model: dict[tuple[Any, ...], list[int]] = {}
+        for j, k in enumerate(members):
+            laser = lasers[k]
+            by_model.setdefault(
+                (id(laser.spec), laser.noise_scale, laser.range_noise, laser.dropout), []
+            ).append(j)
+        for rows in by_model.values():
+            group = [lasers[members[j]] for j in rows]
+            if len(group) == 1:
+                out[members[rows[0]]] = group[0].measure(ranges[rows[0]])
+                continue
+            for j, scan in zip(rows, _measure_many(group, np.stack([ranges[j] for j in rows])), strict=True):
+                out[members[j]] = scan
     return [v for v in out if v is not None]
+
+
+def _measure_many(lasers: list[Laser], true_ranges: FloatArray) -> NDArray[np.float32]:
+    """:meth:`Laser.measure` of lasers with the same spec and measurement settings, one scan
+    each (rows of ``true_ranges``, ``(B, n_beams)``): the same element-wise operations on all the
+    rows at once, each laser's draws from its own generator in the single path's order (normals,
+    then uniforms). Row ``k`` equals ``lasers[k].measure(true_ranges[k])`` to the bit."""
+    first = lasers[0]
+    spec = first.spec
+    n = spec.n_beams
+    r = np.asarray(true_ranges, dtype=np.float64)
+    valid = (r >= spec.min_range) & (r <= spec.max_range)
+    r = np.where(valid, r, 0.0)
+    if first.noise_scale > 0.0:
+        if first.range_noise == "thesis":
+            sigma = (first.noise_scale * spec.range_accuracy) * r
+        else:
+            sigma = first.noise_scale * spec.noise_sigma(r, first.range_noise)
+        r = r + sigma * np.stack([laser.rng.standard_normal(n) for laser in lasers])
+    if first.dropout > 0.0:
+        valid &= np.stack([laser.rng.random(n) for laser in lasers]) >= first.dropout
+    q = spec.range_resolution
+    r = np.clip(np.round(r / q) * q, spec.min_range, spec.max_range)
+    return np.where(valid, r, NO_RETURN).astype(np.float32)
 
 
 def airframe_laser(airframe: str, offset: float | None = None, **kwargs: Any) -> Laser:
