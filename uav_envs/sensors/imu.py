@@ -594,34 +594,49 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     non_grav = f_true + g * down
     a_ng = np.sqrt((non_grav[:, None, :] @ non_grav[:, :, None])[:, 0, 0])
     w_norm = np.sqrt((w_true[:, None, :] @ w_true[:, :, None])[:, 0, 0])
-    true_euler = np.empty((b, 3))
-    phi = np.empty(b)
-    noise = np.empty(b)
-    bound = np.empty(b)
-    yaw_bias = np.empty(b)
-    error = np.empty((b, 3))
+    # Per IMU, in plain floats (the values of the single path's scalar expressions): the yaw
+    # bias, the true Euler angles (rotation_to_euler's math calls) and the error's decay and
+    # spread.
+    pos_x, pos_y = pos[:, 0].tolist(), pos[:, 1].tolist()
+    a_ngs, w_norms = a_ng.tolist(), w_norm.tolist()
+    r00, r10, r20 = r_ns[:, 0, 0].tolist(), r_ns[:, 1, 0].tolist(), r_ns[:, 2, 0].tolist()
+    r21, r22 = r_ns[:, 2, 1].tolist(), r_ns[:, 2, 2].tolist()
+    asin, atan2, exp, sqrt = math.asin, math.atan2, math.exp, math.sqrt
+    angles: list[tuple[float, float, float]] = []
+    phi: list[float] = []
+    noise: list[float] = []
+    bound: list[float] = []
+    yaw_bias: list[float] = []
+    errors: list[FloatArray] = []
     for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
         fn = imu.magnetic_yaw_error if imu.magnetic_yaw_error is not None else _world_yaw_error(ctx.world)
-        yaw_bias[k] = float(fn(float(pos[k, 0]), float(pos[k, 1]))) if fn is not None else 0.0
-        true_euler[k] = rotation_to_euler(r_ns[k])
+        yaw_bias.append(float(fn(pos_x[k], pos_y[k])) if fn is not None else 0.0)
+        angles.append((atan2(r21[k], r22[k]), -asin(max(-1.0, min(1.0, r20[k]))), atan2(r10[k], r00[k])))
         model = imu.attitude
         assert isinstance(model, AhrsAttitudeModel)
-        p = math.exp(-max(dts[k], 0.0) / model.spec.correlation_time)
-        sigma = model.noise_scale * model.sigma(model.dynamics(float(a_ng[k]), float(w_norm[k])))
-        phi[k] = p
-        noise[k] = sigma * math.sqrt(1.0 - p * p)
-        bound[k] = 3.0 * sigma
-        error[k] = model.error
-    error = phi[:, None] * error + noise[:, None] * draws[:, 12:15]
-    euler = true_euler + np.clip(error, -bound[:, None], bound[:, None])
-    euler[:, 2] += yaw_bias
+        p = exp(-max(dts[k], 0.0) / model.spec.correlation_time)
+        sigma = model.noise_scale * model.sigma(model.dynamics(a_ngs[k], w_norms[k]))
+        phi.append(p)
+        noise.append(sigma * sqrt(1.0 - p * p))
+        bound.append(3.0 * sigma)
+        errors.append(model.error)
+    true_euler = np.array(angles, dtype=np.float64).reshape(b, 3)
+    bounds = np.array(bound)[:, None]
+    error = (
+        np.array(phi)[:, None] * np.array(errors, dtype=np.float64)
+        + np.array(noise)[:, None] * draws[:, 12:15]
+    )
+    euler = true_euler + np.clip(error, -bounds, bounds)
+    euler[:, 2] += np.array(yaw_bias)
+    rows = euler.tolist()
+    half_pi = math.pi / 2
     for k, imu in enumerate(imus):
         model = imu.attitude
         assert isinstance(model, AhrsAttitudeModel)
         model.error = error[k].copy()
-        euler[k, 0] = wrap_angle(float(euler[k, 0]))
-        euler[k, 1] = min(math.pi / 2, max(-math.pi / 2, float(euler[k, 1])))
-        euler[k, 2] = wrap_angle(float(euler[k, 2]))
+        roll, pitch, yaw = rows[k]
+        rows[k] = [wrap_angle(roll), min(half_pi, max(-half_pi, pitch)), wrap_angle(yaw)]
+    euler = np.array(rows, dtype=np.float64)
     return np.concatenate([f_meas, w_meas, euler], axis=1).astype(np.float32)
 
 
