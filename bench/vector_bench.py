@@ -20,7 +20,14 @@ change of the machine's load falls on all of them alike:
   ``vector_scan_batched16_per_scan_ms``: 16 such scans from 16 origins in one call, per scan
   (the results are checked to equal the single casts to the bit), and
   ``vector_scan_raytestbatch_ms``: PyBullet's ``rayTestBatch`` of one scan;
-* ``vector_engine_*`` [us, CPU]: PyBullet's own cost of a physics sub-step (:func:`engine_costs`).
+* ``vector_engine_*`` [us, CPU]: PyBullet's own cost of a physics sub-step (:func:`engine_costs`);
+* ``vector_floor_*`` [us, CPU] and ``vector_ceiling_speedup``: the cost of a vehicle step that
+  no batching in Python removes (the sub-steps' ``stepSimulation`` and per-body reads and
+  writes, the laser's casts) and the largest ratio to one environment it leaves
+  (:func:`vehicle_floor`, :func:`ceiling`; ``python -m bench.vector_bench --ceiling`` measures
+  only these, in a few seconds);
+* ``vector_shared_world_*``: whether one world shared by the vehicles of a plan would keep
+  each vehicle's numbers to the bit (:func:`shared_world_bits`).
 
 ``python -m bench.vector_bench --profile`` also prints where a vector step of 16 vehicles spends
 its time (cProfile, the entries with the most own time).
@@ -383,6 +390,57 @@ def engine_costs(repeats: int = 5, n: int = 16, loops: int = 200) -> dict[str, f
         env.close()
 
 
+def shared_world_bits(extra: int = 6, steps: int = 150) -> dict[str, float]:
+    """Whether one PyBullet world shared by several vehicles (in the vehicle collision group,
+    filtered so that they never touch) gives a vehicle the trajectory it has alone, to the bit.
+
+    QuadHover-v0's vehicle is flown by the same sticks alone and with ``extra`` other vehicles
+    in its world that sit on the floor (in contact with the static map) while it sinks to the
+    floor and is pushed along it, then compared by position, velocity and attitude every step.
+
+    Returns:
+        ``vector_shared_world_bit_equal`` (1 or 0) and ``vector_shared_world_contact_steps``
+        (steps in which the flown vehicle touched the floor: the case where a solver shared by
+        several bodies could change the numbers).
+    """
+    from uav_envs.world.scene import VEHICLE_GROUP
+
+    def flight(others: int) -> tuple[bytes, int]:
+        env = gymnasium.make(ENV_ID).unwrapped
+        try:
+            env.reset(seed=0)
+            world = env.world
+            assert env._state is not None
+            bodies = [env.body]
+            for k in range(others):
+                airframe = type(env.airframe)()
+                airframe.reset()
+                airframe.sticks = np.array([0.0, 0.0, -1.0, 0.0])
+                start = env._state.position + np.array([0.4 * (k + 1), 0.0, 0.0])
+                start[2] = -0.3
+                bodies.append(world.add_vehicle(airframe, start))
+            for body in bodies:
+                world.client.setCollisionFilterGroupMask(body, -1, VEHICLE_GROUP, ~VEHICLE_GROUP & 0xFFFF)
+            rows, touched = [], 0
+            for k in range(steps):
+                sticks = (0.0, 0.0, -1.0, 0.0) if k < steps // 3 else (0.5, 0.3, -1.0, 0.2)
+                _, wind = env._begin_step(np.array(sticks, dtype=np.float32))
+                result = world.advance(env.body, env.substeps, wind, env.control_hz)
+                touched += bool(result.contacts)
+                s = result.state
+                rows.append(np.concatenate([s.position, s.velocity, s.euler]))
+            return np.concatenate(rows).tobytes(), touched
+        finally:
+            env.close()
+
+    alone, touched = flight(0)
+    shared, _ = flight(extra)
+    return {
+        "vector_shared_world_bit_equal": float(alone == shared),
+        "vector_shared_world_contact_steps": touched,
+    }
+
+
 def vehicle_floor(engine: dict[str, float], scan_ms: float) -> dict[str, float]:
     """The cost of a vehicle step that no batching in Python removes, from measured parts.
 
@@ -434,6 +492,7 @@ def ceiling(repeats: int = 3) -> dict[str, float]:
         single.close()
     out = {"vector_single_cpu_steps_per_s": statistics.median(rates)}
     out.update(_ceiling_of(out["vector_single_cpu_steps_per_s"], engine_costs(repeats), scan_costs(repeats)))
+    out.update(shared_world_bits())
     return out
 
 
@@ -467,6 +526,7 @@ def benchmarks(repeats: int = 3) -> dict[str, float]:
     engine = engine_costs(max(3, repeats))
     out.update(scans)
     out.update(_ceiling_of(out["vector_single_cpu_steps_per_s"], engine, scans))
+    out.update(shared_world_bits())
     return out
 
 
