@@ -242,7 +242,10 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "barometer": (("uav_envs/sensors/barometer.py", "sample"),),
     "laser: swept ray build": (("uav_envs/sensors/laser.py", "swept_rays"),),
     "laser: Embree cast": (("uav_envs/world/raycast.py", "cast"),),
-    "laser: range noise, dropouts, quantisation": (("uav_envs/sensors/laser.py", "measure"),),
+    "laser: range noise, dropouts, quantisation": (
+        ("uav_envs/sensors/laser.py", "measure"),
+        ("uav_envs/sensors/laser.py", "_measure_many"),
+    ),
     "laser: pose track of the sweep": (("uav_envs/world/world.py", "pose_track"),),
     "state conversion for the sensors and the step's end": (
         ("uav_envs/state.py", "read_state"),
@@ -260,6 +263,7 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("-uav_envs/sensors/laser.py", "swept_rays"),
         ("-uav_envs/world/raycast.py", "cast"),
         ("-uav_envs/sensors/laser.py", "measure"),
+        ("-uav_envs/sensors/laser.py", "_measure_many"),
         ("-uav_envs/world/world.py", "pose_track"),
     ),
     "stick check and clipping": (
