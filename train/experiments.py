@@ -631,9 +631,12 @@ TABLE_HEADER = (
 
 
 def _evaluate(argv: list[str], out: Path) -> dict[str, Any]:
+    import contextlib
+
     from baselines.evaluate import main as uav_evaluate
 
-    code = uav_evaluate([*argv, "--json", str(out), "--no-progress"])
+    with contextlib.redirect_stdout(sys.stderr):  # its episode table; the Markdown table is ours
+        code = uav_evaluate([*argv, "--json", str(out), "--no-progress"])
     if code != 0:
         raise GridError(f"uav-evaluate {' '.join(argv)} exited with {code}")
     report: dict[str, Any] = json.loads(out.read_text())
