@@ -21,7 +21,13 @@ points of one of these scans and a query of all of them, timed the same way, and
 
 Targets, printed with the figures: ``localization_target_ms`` (1 ms a scan for everything, the
 issue's goal) and ``localization_thesis_atom_ms`` (about 12 ms a scan on the thesis's 1.6 GHz
-Atom flight computer, section 9.2.1, for context: a different machine).
+Atom flight computer, section 9.2.1, for context: a different machine). The verdict:
+``localization_update_per_target`` is the update's CPU time over the target and
+``localization_target_met`` is 1 when that is at most 1, else 0 (CPU time, so that the waiting
+of a loaded machine does not count; its slower cores still do, hence the same-run reference).
+
+The feature kernels (:mod:`baselines.features.kernels`) are compiled, or loaded from numba's
+cache, before anything is timed (the first call of the warm-up).
 
 Run on its own with ``python -m bench.localization_bench`` or through ``uav-bench``.
 """
@@ -151,6 +157,8 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         "localization_update_per_kdtree": update_cpu / ref_cpu,
         "localization_fast_update_per_kdtree": fast_cpu / ref_cpu,
         "localization_target_ms": TARGET_MS,
+        "localization_update_per_target": update_cpu / TARGET_MS,
+        "localization_target_met": float(update_cpu <= TARGET_MS),
         "localization_thesis_atom_ms": THESIS_ATOM_MS,
     }
 

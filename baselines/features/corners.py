@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from baselines.features import kernels
 from baselines.features.lines import FloatArray, LineSegment
@@ -169,14 +169,29 @@ def extract_corners(lines: Sequence[LineSegment], config: CornerConfig | None = 
     pieces = np.concatenate([ln.pieces for ln in lines])  # (K, 2): two rows per piece
     piece_off = np.zeros(m + 1, dtype=np.int64)
     np.cumsum([len(ln.pieces) for ln in lines], out=piece_off[1:])
+    return _corners_of(params[:, 0].copy(), params[:, 1].copy(), covs, pieces, piece_off, cfg)
+
+
+def _corners_of(
+    alpha: FloatArray,
+    r: FloatArray,
+    cov: FloatArray,
+    pieces: FloatArray,
+    piece_off: NDArray[np.int64],
+    cfg: CornerConfig,
+) -> list[Corner]:
+    """:func:`extract_corners` of lines given as arrays.
+
+    Args:
+        alpha, r: The lines' ``(alpha, r)`` [rad, m], shapes ``(m,)``.
+        cov: Their covariances, shape ``(m, 2, 2)``.
+        pieces: Their pieces' end points [m], shape ``(K, 2)``; line ``k``'s are
+            ``pieces[piece_off[k]:piece_off[k + 1]]``, two rows a piece.
+        piece_off: Shape ``(m + 1,)``.
+        cfg: Settings.
+    """
     pairs, position, angle, direction, full, convex = kernels.corners(
-        params[:, 0].copy(),
-        params[:, 1].copy(),
-        covs,
-        pieces,
-        piece_off,
-        math.sin(cfg.min_angle),
-        float(cfg.max_distance),
+        alpha, r, cov, pieces, piece_off, math.sin(cfg.min_angle), float(cfg.max_distance)
     )
     pair_list, angles, directions = pairs.tolist(), angle.tolist(), direction.tolist()
     convexity = convex.tolist()

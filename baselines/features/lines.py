@@ -443,9 +443,31 @@ def extract_lines(
         raise ValueError("extract_lines: the range sigma must be finite and > 0 on every beam with a return")
     if beam.size < cfg.min_points:
         return []
+    return _segments(_extract_valid(rho, phi, sig, beam, cfg))
+
+
+_Extracted = tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray]
+
+
+def _extract_valid(
+    rho: FloatArray, phi: FloatArray, sig: FloatArray, beam: IntArray, cfg: LineExtractionConfig
+) -> _Extracted:
+    """The lines of valid returns (finite ranges > 0, finite sigmas > 0), as arrays.
+
+    Args:
+        rho, phi, sig: Ranges [m], beam angles [rad] and range sigmas [m] of the valid returns,
+            shape ``(k,)``, in scan order.
+        beam: Their beam indices in the scan, shape ``(k,)``, increasing.
+        cfg: Settings.
+
+    Returns:
+        ``(alpha, r, cov, ends, idx, idx_off, pieces, piece_off)`` of
+        :func:`baselines.features.kernels.extract` (line ``k``'s beams are
+        ``idx[idx_off[k]:idx_off[k + 1]]``, its pieces ``pieces[piece_off[k]:piece_off[k + 1]]``).
+    """
     cphi, sphi = np.cos(phi), np.sin(phi)
     x, y = rho * cphi, rho * sphi
-    alpha, r, cov, ends, idx, idx_off, pieces, piece_off = kernels.extract(
+    return kernels.extract(
         x, y, rho, phi, cphi, sphi, sig, beam.astype(np.int64),
         # One type per argument, so that a setting given as an int does not compile anew.
         float(cfg.breakpoint_angle), float(cfg.breakpoint_sigma), int(cfg.max_missing),
@@ -455,6 +477,11 @@ def extract_lines(
         float(cfg.merge_model_sigma[1]) ** 2, float(cfg.merge_max_gap), int(cfg.max_iterations),
         float(cfg.tolerance),
     )  # fmt: skip
+
+
+def _segments(extracted: _Extracted) -> list[LineSegment]:
+    """:class:`LineSegment` objects of :func:`_extract_valid`'s arrays."""
+    alpha, r, cov, ends, idx, idx_off, pieces, piece_off = extracted
     bounds, piece_bounds = idx_off.tolist(), piece_off.tolist()
     alphas, rs = alpha.tolist(), r.tolist()
     return [

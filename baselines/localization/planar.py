@@ -58,7 +58,9 @@ from baselines.features import (
     extract_lines,
     range_sigma,
 )
+from baselines.features.corners import _corners_of
 from baselines.features.fast import extract_lines_fast
+from baselines.features.lines import _extract_valid, _segments
 from baselines.geometry import LaserGeometry, wrap_angle
 from baselines.localization import kernels
 from uav_envs.frames import FloatArray, euler_to_rotation
@@ -355,6 +357,14 @@ class PlanarLocalizer:
             phi = np.unwrap(phi)
         if self.config.extraction == "fast":
             lines = extract_lines_fast(rho, phi, sigma, self.config.line_config)
+        elif ((rho > 0.0) & (rho < self.config.line_config.max_range)).all():
+            # Every levelled return is valid (finite by construction): extract_lines without its
+            # input checks and selection, and the corners from the same arrays.
+            extracted = _extract_valid(rho, phi, sigma, np.arange(rho.size), self.config.line_config)
+            alpha, r, cov, _, _, _, pieces, piece_off = extracted
+            return _segments(extracted), _corners_of(
+                alpha, r, cov, pieces, piece_off, self.config.corner_config
+            )
         else:
             lines = extract_lines(rho, phi, sigma, self.config.line_config)
         return lines, extract_corners(lines, self.config.corner_config)
