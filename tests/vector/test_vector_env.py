@@ -21,7 +21,7 @@ from tests.vector.bits import assert_bit_equal
 from uav_envs.vector import UavVectorEnv
 
 ENV_IDS: list[str] = sorted(uav_envs.ENVIRONMENTS)
-N = 2
+N = 3  # at least lockstep.MIN_BATCHED_PHYSICS: the batched physics runs for every id
 LIMIT = 4
 STEPS = 10
 

@@ -39,6 +39,12 @@ from uav_envs.vector.physics import advance_together, can_advance_together
 from uav_envs.vehicles.base import validate_sticks
 from uav_envs.world.world import StepResult
 
+#: The fewest vehicles whose sub-steps are run together (:func:`~uav_envs.vector.physics.
+#: advance_together`): with one vehicle the batched arithmetic costs more than the single
+#: environment's (CPU per vehicle step, one process: 1678 against 1447 us at one vehicle, about
+#: even at two, 877 against 1041 us at four; load 7.5).
+MIN_BATCHED_PHYSICS = 3
+
 #: One vehicle's step result: ``(obs, reward, terminated, truncated, info)``.
 StepOutput = tuple[Obs, Any, bool, bool, dict[str, Any]]
 
@@ -131,7 +137,10 @@ def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]
     by itself."""
     results: list[StepResult | None] = [None] * len(envs)
     group = [i for i, env in enumerate(envs) if can_advance_together(env._world(), env.body)]
-    if len({(envs[i].substeps, envs[i]._world().timestep) for i in group}) > 1:
+    if (
+        len(group) < MIN_BATCHED_PHYSICS
+        or len({(envs[i].substeps, envs[i]._world().timestep) for i in group}) > 1
+    ):
         group = []
     if group:
         outs, batch = advance_together(
