@@ -300,6 +300,15 @@ class FastSlamConfig:
             least-squares estimate, :func:`fused_motion`; the features alone without odometry).
         odometry_std: ``(sigma_xy [m], sigma_c [rad])`` of the odometry increment per scan, the
             prior's weight with ``motion="fused"``.
+        pose_correction: Draw each particle's pose from the proposal corrected by its own map
+            (the FastSLAM 2.0 proposal, Montemerlo et al. 2003): the scan's lines and corners,
+            paired with the particle's features by nearest neighbour at the predicted pose,
+            update the proposal Gaussian by one EKF step on the pose (information form), the
+            pose is drawn from the result, and the weight carries the ratio of the motion
+            model's density to the drawn one's, ``N(x; mu_p, Sigma_p) / N(x; mu', Sigma')``, so
+            that the draw stays an importance sample of the same posterior. The proposal of
+            (8.34)-(8.36) is taken as a Gaussian with those variances (exact when
+            ``alpha_1 = alpha_3 = 0``).
         seed: Seed of the particle filter's generator.
     """
 
@@ -316,6 +325,7 @@ class FastSlamConfig:
     match_sigma: tuple[float, float] = (0.1, np.deg2rad(5.0))
     motion: Literal["features", "odometry", "fused"] = "features"
     odometry_std: tuple[float, float] = (0.05, 0.05)
+    pose_correction: bool = False
     seed: int | None = 0
 
     def __post_init__(self) -> None:
@@ -521,10 +531,13 @@ class FastSlam:
         cfg = self.config
         frame = self._inflate(frame)
         odo = None if odometry is None else np.asarray(odometry, dtype=float).reshape(3)
+        log_lik = np.zeros(cfg.particles)
         if self._previous is not None:
             motion = self._estimate_motion(self._previous, frame, odo)
-            self._propagate(motion)
-        log_lik = np.zeros(cfg.particles)
+            if cfg.pose_correction:
+                log_lik += self._propagate_corrected(motion, frame)
+            else:
+                self._propagate(motion)
         meas, mcov = lines_to_world(self.poses, frame.lines, frame.line_cov)
         log_lik += self._observe(self.lines, meas, mcov)
         meas, mcov = corners_to_world(self.poses, frame.corners, frame.corner_cov)
@@ -630,6 +643,83 @@ class FastSlam:
         dy = motion[1] * (1.0 + a3 * n[:, 2]) + a4 * n[:, 4]  # (8.36)
         # (8.37)-(8.39) with the increment expressed in the frame at the start of the step.
         self.poses = compose(self.poses, np.stack([dx, dy, dc], axis=1))
+
+    def _proposal_covariance(self, motion: FloatArray) -> FloatArray:
+        """``(M, 3, 3)`` world-frame covariance of the proposal (8.34)-(8.36) taken as a Gaussian."""
+        a1, a2, a3, a4 = self.config.alpha
+        var = np.array(
+            [(a3 * motion[0]) ** 2 + a4**2, (a3 * motion[1]) ** 2 + a4**2, (a1 * motion[2]) ** 2 + a2**2]
+        )
+        var = np.maximum(var, 1e-12)
+        c, s = np.cos(self.poses[:, 2]), np.sin(self.poses[:, 2])
+        cov = np.zeros((self.config.particles, 3, 3))
+        cov[:, 0, 0] = c * c * var[0] + s * s * var[1]
+        cov[:, 1, 1] = s * s * var[0] + c * c * var[1]
+        cov[:, 0, 1] = cov[:, 1, 0] = c * s * (var[0] - var[1])
+        cov[:, 2, 2] = var[2]
+        return cov
+
+    def _propagate_corrected(self, motion: FloatArray, frame: FeatureFrame) -> FloatArray:
+        """The proposal corrected by each particle's map (:attr:`FastSlamConfig.pose_correction`).
+
+        Returns:
+            ``(M,)`` log of ``N(x; mu_p, Sigma_p) / N(x; mu', Sigma')`` at the drawn poses.
+        """
+        m = self.config.particles
+        mu = compose(self.poses, np.tile(motion, (m, 1)))
+        cov_p = self._proposal_covariance(motion)
+        info_p = np.asarray(np.linalg.inv(cov_p), dtype=np.float64)
+        info = info_p.copy()
+        vec = np.zeros((m, 3))
+        for fm, to_world in ((self.lines, lines_to_world), (self.corners, corners_to_world)):
+            means = frame.lines if fm is self.lines else frame.corners
+            covs = frame.line_cov if fm is self.lines else frame.corner_cov
+            if len(means) == 0 or not fm.valid.any():
+                continue
+            meas, mcov = to_world(mu, means, covs)
+            pm, pk, pn = self._coarse_gate(fm, meas, mcov)
+            if len(pm) == 0:
+                continue
+            v = fm.residual(fm.mean[pm, pn], meas[pm, pk])  # innovation, map minus measurement
+            h = np.zeros((len(pm), 2, 3))
+            if fm.angular:
+                a = meas[pm, pk, 0]
+                h[:, 0, 2] = 1.0
+                h[:, 1, 0], h[:, 1, 1] = np.cos(a), np.sin(a)
+                h[:, 1, 2] = -mu[pm, 0] * np.sin(a) + mu[pm, 1] * np.cos(a)
+            else:
+                rz = meas[pm, pk] - mu[pm, :2]
+                h[:, 0, 0] = h[:, 1, 1] = 1.0
+                h[:, 0, 2], h[:, 1, 2] = -rz[:, 1], rz[:, 0]
+            z = fm.cov[pm, pn] + mcov[pm, pk]
+            # Gate with the pose's uncertainty too; keep each measurement's nearest feature.
+            d, _ = _quad2(v, z + h @ cov_p[pm] @ np.swapaxes(h, 1, 2))
+            ok = np.flatnonzero(d < self._gate)
+            if len(ok) == 0:
+                continue
+            order = ok[np.lexsort((d[ok], pk[ok], pm[ok]))]
+            key = pm[order] * len(means) + pk[order]
+            first = order[np.r_[True, key[1:] != key[:-1]]]
+            hi = h[first]
+            zi = _inv2(z[first])[0]
+            ht_zi = np.swapaxes(hi, 1, 2) @ zi  # (n, 3, 2)
+            np.add.at(info, pm[first], ht_zi @ hi)
+            np.add.at(vec, pm[first], np.einsum("nij,nj->ni", ht_zi, v[first]))
+        cov_q = np.linalg.inv(info)
+        cov_q = 0.5 * (cov_q + np.swapaxes(cov_q, 1, 2))
+        mu_q = mu + np.einsum("mij,mj->mi", cov_q, vec)
+        chol = np.linalg.cholesky(cov_q)
+        draw = mu_q + np.einsum("mij,mj->mi", chol, self._rng.standard_normal((m, 3)))
+        draw[:, 2] = wrap_angles(draw[:, 2])
+        self.poses = draw
+
+        def log_density(x: FloatArray, mean: FloatArray, inf: FloatArray) -> FloatArray:
+            e = x - mean
+            e[:, 2] = wrap_angles(e[:, 2])
+            out = 0.5 * np.linalg.slogdet(inf)[1] - 0.5 * np.einsum("mi,mij,mj->m", e, inf, e)
+            return np.asarray(out, dtype=np.float64)
+
+        return np.asarray(log_density(draw, mu, info_p) - log_density(draw, mu_q, info), dtype=np.float64)
 
     def _observe(self, fm: _FeatureMap, meas: FloatArray, mcov: FloatArray) -> FloatArray:
         """Per-particle association, EKF update (8.40)-(8.43), new features; the log-likelihood."""
