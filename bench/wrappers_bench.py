@@ -1,29 +1,48 @@
-"""Cost per step of the learned-policy wrappers (:mod:`baselines.wrappers`) beside the environment step.
+"""Cost per step of the learned-policy wrappers (:mod:`baselines.wrappers`) against the environment step.
 
-Each wrapper is put over ``QuadWaypoints-v0`` (``lab_room``, the 1081-beam UTM-30LX, nominal
-noise) with a timing layer between it and the environment, so that one step gives both the CPU
-time spent inside the environment's ``step`` and the CPU time of the whole wrapped ``step``; the
-wrapper's own cost is their difference. Figures are medians over steps of the repeats
-(``time.process_time``, CPU time of this process):
+The budget (issue 13): learning needs millions of steps, so a wrapper may cost at most one
+environment step of CPU time (median). Each wrapper is put over its environment with a timing
+layer between the two, so that one step gives both the CPU time spent inside the environment's
+``step`` and the CPU time of the whole wrapped ``step``; the wrapper's own cost is their
+difference, and its budget is the environment step of the same steps. Figures are medians over
+the steps of all repeats (``time.process_time``, CPU time of this process; :data:`STEPS` steps
+of zero command after a reset and :data:`WARMUP` untimed steps, per repeat):
 
-- ``wrappers_env_step_ms``: the environment step;
-- ``wrappers_velocity_command_ms``: :class:`~baselines.wrappers.OracleVelocityCommand` (the
-  quadrotor's RPT outer loop and command generator);
-- ``wrappers_velocity_command_coaxial_ms``: the same on ``CoaxialWaypoints-v0`` (RPT outer loops,
-  (4.64) and the observer-based inner loop);
-- ``wrappers_position_command_ms``: :class:`~baselines.wrappers.OraclePositionCommand`;
-- ``wrappers_laser_sectors_ms``: :class:`~baselines.wrappers.LaserFeatures` with 36 sectors only;
-- ``wrappers_laser_lines_corners_ms``: the same with the 4 longest lines and 2 corners (the
-  line extraction of :mod:`baselines.features` whenever the scan changes);
-- ``wrappers_estimated_state_ms``: :class:`~baselines.wrappers.CornerEstimatedState` on
-  ``QuadHover-v0`` (its own environment step is not in ``wrappers_env_step_ms``);
-- ``wrappers_velocity_command_corner_ms``: :class:`~baselines.wrappers.EstimatedVelocityCommand`
-  closed on the corner estimator (``state="corner"``) on ``QuadHover-v0``;
-- ``wrappers_velocity_command_map_ms``: the same closed on the known-map localization estimator
-  (``state="map"``) on ``QuadNavigate-v0`` (a localization of every 40 Hz scan).
+- ``wrappers_<case>_ms``: the wrapper's own work per step;
+- ``wrappers_<case>_env_step_ms``: the step of the environment it wraps, in the same steps;
+- ``wrappers_<case>_per_env_step``: their ratio (at most 1 meets the budget);
+- ``wrappers_env_step_ms``: the step of ``QuadWaypoints-v0`` (``lab_room``, 1081-beam UTM-30LX,
+  nominal noise), the environment of the oracle cases.
 
-The target is a wrapper costing at most one environment step. Run on its own with
-``python -m bench.wrappers_bench`` or through ``uav-bench --suite wrappers``.
+The cases:
+
+- ``velocity_command``: :class:`~baselines.wrappers.OracleVelocityCommand` on ``QuadWaypoints-v0``
+  (the quadrotor's RPT outer loop and command generator);
+- ``velocity_command_coaxial``: the same on ``CoaxialWaypoints-v0`` (RPT outer loops, (4.64) and
+  the observer-based inner loop);
+- ``position_command``: :class:`~baselines.wrappers.OraclePositionCommand` on ``QuadWaypoints-v0``;
+- ``laser_sectors``: :class:`~baselines.wrappers.LaserFeatures` with 36 sectors only;
+- ``laser_lines_corners``: the same with the 4 longest lines and 2 corners (the line extraction
+  of :mod:`baselines.features` whenever the scan changes);
+- ``estimated_state``: :class:`~baselines.wrappers.CornerEstimatedState` on ``QuadHover-v0``;
+- ``velocity_command_corner``: :class:`~baselines.wrappers.EstimatedVelocityCommand` closed on the
+  corner estimator (``state="corner"``) on ``QuadHover-v0``;
+- ``velocity_command_map``: the same closed on the known-map localization estimator
+  (``state="map"``) on ``QuadNavigate-v0`` (a localization of every 40 Hz scan, so on 4 of 5
+  control steps), split into ``wrappers_velocity_command_map_localization_ms`` (the calls of the
+  :class:`~baselines.localization.planar.PlanarLocalizer`: line and corner extraction, pairing,
+  the pose; median over the steps) and ``wrappers_velocity_command_map_rest_ms`` (the wrapper's
+  own work less those calls: the Kalman filter, heading, tilt, the outer loop; median over the
+  steps); the two medians need not add up to the total's.
+
+Beside them, the two sensor-only agents the issue quotes, flown by their own guidance on their
+default environments (:func:`baselines.agents.base.run_agent_step` against the environment's
+``step``): ``wrappers_agent_quadrotor_hover_sensors_ms`` (on ``QuadHover-v0``) and
+``wrappers_agent_quadrotor_wallfollow_sensors_ms`` (``QuadWallFollow-v0``), each with its
+``_env_step_ms`` and ``_per_env_step``.
+
+Run on its own with ``python -m bench.wrappers_bench`` (a table with the verdicts) or through
+``uav-bench --suite wrappers``.
 """
 
 from __future__ import annotations
@@ -35,8 +54,15 @@ from typing import Any
 
 import numpy as np
 
-#: Steps timed per repeat (after a reset and a few untimed steps).
+#: Steps timed per repeat (after a reset and :data:`WARMUP` untimed steps).
 STEPS = 40
+#: Untimed steps after each reset (first-use costs: numba's compiled loops, caches).
+WARMUP = 3
+#: The two sensor-only agents the issue quotes, with their default environments.
+AGENTS = {
+    "quadrotor_hover_sensors": ("quadrotor-hover-sensors", "uav_envs/QuadHover-v0"),
+    "quadrotor_wallfollow_sensors": ("quadrotor-wallfollow-sensors", "uav_envs/QuadWallFollow-v0"),
+}
 
 
 def _timed_layer() -> Any:
@@ -56,8 +82,44 @@ def _timed_layer() -> Any:
     return Timed
 
 
-def _measure(make: Callable[[Any], Any], env_id: str, repeats: int) -> tuple[float, float]:
-    """Median CPU time of the environment step and of the wrapper's own work [ms]."""
+class _CallTimer:
+    """Adds the CPU time of some bound methods of an object to :attr:`total` [s]."""
+
+    def __init__(self) -> None:
+        self.total = 0.0
+
+    def wrap(self, obj: Any, *names: str) -> None:
+        for name in names:
+            method = getattr(obj, name)
+
+            def timed(*args: Any, _method: Any = method, **kwargs: Any) -> Any:
+                t0 = time.process_time()
+                try:
+                    return _method(*args, **kwargs)
+                finally:
+                    self.total += time.process_time() - t0
+
+            setattr(obj, name, timed)
+
+    def take(self) -> float:
+        """The time added since the last call [s]."""
+        t, self.total = self.total, 0.0
+        return t
+
+
+def _localizer_split(env: Any, timer: _CallTimer) -> None:
+    """Time the known-map estimator's localizer calls (after each reset: it is rebuilt there)."""
+    estimator = env._source.estimator
+    timer.wrap(estimator.localizer, "reset", "update")
+
+
+def _measure(
+    make: Callable[[Any], Any],
+    env_id: str,
+    repeats: int,
+    split: Callable[[Any, _CallTimer], None] | None = None,
+) -> dict[str, float]:
+    """Median CPU time of the environment step, of the wrapper's own work and of a split part [ms]."""
     import gymnasium
 
     import uav_envs  # noqa: F401  (registers the environments)
@@ -66,27 +128,69 @@ def _measure(make: Callable[[Any], Any], env_id: str, repeats: int) -> tuple[flo
     env = make(timed)
     inner: list[float] = []
     own: list[float] = []
+    part: list[float] = []
+    timer = _CallTimer()
     action = np.zeros(4, np.float32)
     try:
         for seed in range(repeats):
             env.reset(seed=seed)
-            for _ in range(3):
+            if split is not None:
+                split(env, timer)
+            for _ in range(WARMUP):
                 env.step(action)
+            timer.take()
             for _ in range(STEPS):
                 t0 = time.process_time()
                 _, _, terminated, truncated, _ = env.step(action)
                 total = time.process_time() - t0
                 inner.append(timed.last)
                 own.append(total - timed.last)
+                part.append(timer.take())
                 if terminated or truncated:
                     break
     finally:
         env.close()
-    return 1e3 * statistics.median(inner), 1e3 * statistics.median(own)
+    out = {"env": 1e3 * statistics.median(inner), "own": 1e3 * statistics.median(own)}
+    if split is not None:
+        out["part"] = 1e3 * statistics.median(part)
+        out["rest"] = 1e3 * statistics.median(o - p for o, p in zip(own, part, strict=True))
+    return out
+
+
+def _measure_agent(name: str, env_id: str, repeats: int) -> dict[str, float]:
+    """Median CPU time of an agent's step and of its environment's step [ms]."""
+    import gymnasium
+
+    import uav_envs  # noqa: F401  (registers the environments)
+    from baselines.agents import make_agent
+    from baselines.agents.base import run_agent_step
+
+    env = gymnasium.make(env_id)
+    agent = make_agent(name, env)
+    act: list[float] = []
+    step: list[float] = []
+    try:
+        for seed in range(repeats):
+            obs, info = env.reset(seed=seed)
+            agent.reset(seed)
+            for k in range(WARMUP + STEPS):
+                t0 = time.process_time()
+                sticks = run_agent_step(agent, obs, info)
+                t1 = time.process_time()
+                obs, _, terminated, truncated, info = env.step(sticks)
+                t2 = time.process_time()
+                if k >= WARMUP:
+                    act.append(t1 - t0)
+                    step.append(t2 - t1)
+                if terminated or truncated:
+                    break
+    finally:
+        env.close()
+    return {"env": 1e3 * statistics.median(step), "own": 1e3 * statistics.median(act)}
 
 
 def benchmarks(repeats: int = 7) -> dict[str, float]:
-    """Median CPU time per step [ms] of the environment and of each wrapper's own work."""
+    """Median CPU time per step [ms] of each wrapper's own work, its environment's step and their ratio."""
     from baselines.wrappers import (
         CornerEstimatedState,
         EstimatedVelocityCommand,
@@ -96,29 +200,62 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
     )
 
     quad, coax = "uav_envs/QuadWaypoints-v0", "uav_envs/CoaxialWaypoints-v0"
-    cases: dict[str, tuple[Callable[[Any], Any], str]] = {
-        "velocity_command": (OracleVelocityCommand, quad),
-        "velocity_command_coaxial": (OracleVelocityCommand, coax),
-        "position_command": (OraclePositionCommand, quad),
-        "laser_sectors": (LaserFeatures, quad),
-        "laser_lines_corners": (lambda e: LaserFeatures(e, k_lines=4, k_corners=2), quad),
-        "estimated_state": (CornerEstimatedState, "uav_envs/QuadHover-v0"),
-        "velocity_command_corner": (EstimatedVelocityCommand, "uav_envs/QuadHover-v0"),
+    cases: dict[str, tuple[Callable[[Any], Any], str, Any]] = {
+        "velocity_command": (OracleVelocityCommand, quad, None),
+        "velocity_command_coaxial": (OracleVelocityCommand, coax, None),
+        "position_command": (OraclePositionCommand, quad, None),
+        "laser_sectors": (LaserFeatures, quad, None),
+        "laser_lines_corners": (lambda e: LaserFeatures(e, k_lines=4, k_corners=2), quad, None),
+        "estimated_state": (CornerEstimatedState, "uav_envs/QuadHover-v0", None),
+        "velocity_command_corner": (EstimatedVelocityCommand, "uav_envs/QuadHover-v0", None),
         "velocity_command_map": (
             lambda e: EstimatedVelocityCommand(e, state="map"),
             "uav_envs/QuadNavigate-v0",
+            _localizer_split,
         ),
     }
     out: dict[str, float] = {}
     steps: list[float] = []
-    for name, (make, env_id) in cases.items():
-        env_ms, own_ms = _measure(make, env_id, repeats)
+    for name, (make, env_id, split) in cases.items():
+        m = _measure(make, env_id, repeats, split)
         if env_id == quad:
-            steps.append(env_ms)
-        out[f"wrappers_{name}_ms"] = own_ms
+            steps.append(m["env"])
+        out[f"wrappers_{name}_ms"] = m["own"]
+        out[f"wrappers_{name}_env_step_ms"] = m["env"]
+        out[f"wrappers_{name}_per_env_step"] = m["own"] / m["env"]
+        if split is not None:
+            out[f"wrappers_{name}_localization_ms"] = m["part"]
+            out[f"wrappers_{name}_rest_ms"] = m["rest"]
+            out[f"wrappers_{name}_rest_per_env_step"] = m["rest"] / m["env"]
+    for key, (agent, env_id) in AGENTS.items():
+        m = _measure_agent(agent, env_id, repeats)
+        out[f"wrappers_agent_{key}_ms"] = m["own"]
+        out[f"wrappers_agent_{key}_env_step_ms"] = m["env"]
+        out[f"wrappers_agent_{key}_per_env_step"] = m["own"] / m["env"]
     return {"wrappers_env_step_ms": statistics.median(steps), **out}
 
 
+def table(results: dict[str, float]) -> str:
+    """The figures as a table: cost, environment step, ratio and the verdict against the budget."""
+    rows = [f"{'case':<36} {'own [ms]':>9} {'env step [ms]':>14} {'ratio':>6}  verdict"]
+    for key in results:
+        if not key.endswith("_per_env_step"):
+            continue
+        base = key.removesuffix("_per_env_step")
+        env = results[
+            base.removesuffix("_rest") + "_env_step_ms" if base.endswith("_rest") else base + "_env_step_ms"
+        ]
+        ratio = results[key]
+        verdict = "within one env step" if ratio <= 1.0 else f"over ({ratio:.1f} env steps)"
+        name = base.removeprefix("wrappers_")
+        rows.append(f"{name:<36} {results[base + '_ms']:>9.3f} {env:>14.3f} {ratio:>6.2f}  {verdict}")
+        if base + "_localization_ms" in results:
+            loc = results[base + "_localization_ms"]
+            label = "  of which localization (median)"
+            rows.append(f"{label:<36} {loc:>9.3f} {env:>14.3f} {loc / env:>6.2f}")
+    return "\n".join(rows)
+
+
 if __name__ == "__main__":
-    for key, value in benchmarks().items():
-        print(f"{key:<40} {value:8.3f} ms")
+    figures = benchmarks()
+    print(table(figures))

@@ -43,7 +43,7 @@ def _vec(x: ArrayLike, n: int, name: str) -> FloatArray:
     v = np.asarray(x, dtype=np.float64)
     if v.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {v.shape}")
-    if not np.all(np.isfinite(v)):
+    if not np.isfinite(v).all():
         raise ValueError(f"{name} must be finite, got {v.tolist()}")
     return v
 

@@ -109,6 +109,11 @@ QUAD_Z_DESIGN = RptDesign(omega_n=0.559, zeta=2.0, epsilon=1.0)
 COAXIAL_DESIGN = RptDesign(omega_n=0.76, zeta=0.707, epsilon=1.0)
 
 
+def _clip(value: float, limit: float) -> float:
+    """``np.clip(value, -limit, limit)`` of one finite float (the same value, without numpy's call)."""
+    return float(min(max(value, -limit), limit))
+
+
 class RptAxis:
     """RPT controller of one acceleration-driven axis, (4.58)-(4.63), optionally with (5.9)-(5.11).
 
@@ -142,13 +147,11 @@ class RptAxis:
             dt: Period [s].
         """
         x = np.array([self.integral, p_r, v_r, a_r, p, v], dtype=np.float64)
-        if not np.all(np.isfinite(x)) or not dt > 0.0:
+        if not (all(map(math.isfinite, x.tolist())) and dt > 0.0):
             raise ValueError(f"RptAxis.step needs finite inputs and dt > 0, got {x.tolist()}, dt={dt}")
         u = float(self.f @ x)
         if self.design.k_i > 0.0:
-            self.integral = float(
-                np.clip(self.integral + (p_r - p) * dt, -self.integral_limit, self.integral_limit)
-            )
+            self.integral = _clip(self.integral + (p_r - p) * dt, self.integral_limit)
         return u
 
 
@@ -175,10 +178,8 @@ class RptHeaveAxis:
     def step(self, p_r: float, v_r: float, p: float, dt: float) -> float:
         """Commanded velocity [m/s] (5.13); the integral then advances by ``dt`` [s]."""
         x = np.array([self.integral, p_r, v_r, p], dtype=np.float64)
-        if not np.all(np.isfinite(x)) or not dt > 0.0:
+        if not (all(map(math.isfinite, x.tolist())) and dt > 0.0):
             raise ValueError(f"RptHeaveAxis.step needs finite inputs and dt > 0, got {x.tolist()}, dt={dt}")
         u = float(self.f @ x)
-        self.integral = float(
-            np.clip(self.integral + (p_r - p) * dt, -self.integral_limit, self.integral_limit)
-        )
+        self.integral = _clip(self.integral + (p_r - p) * dt, self.integral_limit)
         return u

@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
+from baselines.estimation import kernels
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
 
@@ -125,6 +126,12 @@ class KalmanConfig:
 
 def _covariance(sigma: float | ArrayLike, m: int, what: str) -> FloatArray:
     """A measurement covariance ``R`` (6.30) from a scalar or per-axis sigma, or a full matrix."""
+    if isinstance(sigma, float | int) and not isinstance(sigma, bool):
+        if not (math.isfinite(sigma) and sigma > 0.0):
+            raise KalmanError(
+                f"{what}: sigma must be finite and > 0 (a positive definite covariance), got {sigma!r}"
+            )
+        return np.diag(np.full(m, float(sigma) * float(sigma)))
     s = np.asarray(sigma, dtype=np.float64)
     if s.ndim == 0 or s.shape == (m,):
         if not (np.all(np.isfinite(s)) and np.all(s > 0.0)):
@@ -137,7 +144,7 @@ def _covariance(sigma: float | ArrayLike, m: int, what: str) -> FloatArray:
             f"{what}: sigma must be a scalar, shape ({m},) or a ({m}, {m}) covariance, got {s.shape}"
         )
     # np.allclose(s, s.T) written out (its default tolerances), without its per-call overhead.
-    if not (np.all(np.isfinite(s)) and np.all(np.abs(s - s.T) <= 1e-8 + 1e-5 * np.abs(s.T))):
+    if not (np.isfinite(s).all() and (np.abs(s - s.T) <= 1e-8 + 1e-5 * np.abs(s.T)).all()):
         raise KalmanError(f"{what}: covariance must be finite and symmetric")
     if m == 1:
         definite = s[0, 0] > 0.0
@@ -206,6 +213,7 @@ class NedKalmanFilter:
         self._ft: FloatArray = self.F
         self._q: FloatArray = np.zeros((self.dim, self.dim))
         self._gates: dict[int, float] = {}
+        self._row_cache: dict[tuple[int, ...], FloatArray] = {}
 
     # ------------------------------------------------------------------------------ state
     @property
@@ -272,7 +280,7 @@ class NedKalmanFilter:
             if acceleration_ned is None
             else np.asarray(acceleration_ned, dtype=np.float64).reshape(-1)
         )
-        if u.shape != (3,) or not np.all(np.isfinite(u)):
+        if u.shape != (3,) or not np.isfinite(u).all():
             raise KalmanError(
                 f"NedKalmanFilter.predict: acceleration must be 3 finite numbers, got {acceleration_ned!r}"
             )
@@ -292,49 +300,46 @@ class NedKalmanFilter:
             self.F, self.B, self._q, self._ft = f, b, q, np.ascontiguousarray(f.T)
             self._model_dt = dt
         # (6.24), (6.25): x <- F x + B u, P <- F P F^T + B Q B^T.
-        self._x = self.F @ self._x + self.B @ u.reshape(3, 1)
-        self._P = self.F @ self._P @ self._ft + self._q
+        self._x, self._P = kernels.predict(self._x, self._P, self.F, self.B, u.reshape(3, 1), self._q)
 
     # ------------------------------------------------------------------- measurement updates
     def _update(self, z: FloatArray, h: FloatArray, r: FloatArray) -> bool:
         """The update (6.26)-(6.28) of ``z = h x + v``, ``E{v v^T} = r``; Joseph form for ``P``."""
         gate = self.config.gate
-        x, p = self._x, self._P
-        y = z.reshape(-1, 1) - h @ x  # innovation
-        pht = p @ h.T
-        s = h @ pht + r
         m = z.shape[0]
-        si = np.array([[1.0 / s[0, 0]]]) if m == 1 else np.linalg.inv(s)
+        threshold = math.inf
         if gate is not None:
-            nis = float((y.T @ si @ y)[0, 0])
-            self.last_nis = nis
-            threshold = self._gates.get(m)
-            if threshold is None:
+            threshold = self._gates.get(m, math.nan)
+            if math.isnan(threshold):
                 threshold = self._gates[m] = float(chi2.ppf(gate, df=m))
-            if nis > threshold:
-                return False
-        self.H, self.R = h, r
-        k = pht @ si
-        self._K = k
-        self._x = x + k @ y
-        i_kh = self._eye - k @ h
-        self._P = i_kh @ p @ i_kh.T + k @ r @ k.T
-        self.last_nis = float((y.T @ si @ y)[0, 0])
+        applied, nis, x, p, k = kernels.update(self._x, self._P, h, z.reshape(m, 1), r, threshold)
+        self.last_nis = nis
+        if not applied:
+            return False
+        self.H, self.R, self._K, self._x, self._P = h, r, k, x, p
         return True
 
     def _rows(self, offset: int, axes: Sequence[int]) -> FloatArray:
+        key = (offset, *axes) if isinstance(axes, tuple) else None
+        h = self._row_cache.get(key) if key is not None else None
+        if h is not None:
+            return h
         ax = [int(a) for a in axes]
         if not ax or any(a not in (0, 1, 2) for a in ax) or len(set(ax)) != len(ax):
             raise KalmanError(f"NedKalmanFilter: axes must be distinct values of 0, 1, 2, got {axes!r}")
         h = np.zeros((len(ax), self.dim))
         for i, a in enumerate(ax):
             h[i, offset + a] = 1.0
+        if key is not None:
+            self._row_cache[key] = h  # shared by the updates: never written to
         return h
 
     @staticmethod
     def _values(value: ArrayLike, m: int, what: str) -> FloatArray:
+        if m == 1 and isinstance(value, float | int) and math.isfinite(value):
+            return np.array([float(value)])
         z = np.asarray(value, dtype=np.float64).reshape(-1)
-        if z.shape != (m,) or not np.all(np.isfinite(z)):
+        if z.shape != (m,) or not np.isfinite(z).all():
             raise KalmanError(f"NedKalmanFilter.{what}: expected {m} finite values, got {value!r}")
         return z
 
@@ -424,12 +429,12 @@ class NedKalmanFilter:
         if value is None:
             return False
         d = np.atleast_2d(np.asarray(direction, dtype=np.float64))
-        if d.ndim != 2 or d.shape[1] != 3 or not np.all(np.isfinite(d)):
+        if d.ndim != 2 or d.shape[1] != 3 or not np.isfinite(d).all():
             raise KalmanError(
                 f"NedKalmanFilter.update_projection: direction must have shape (3,) or (m, 3), got {d.shape}"
             )
-        norms = np.linalg.norm(d, axis=1)
-        if np.any(norms <= 0.0):
+        norms = np.sqrt(np.add.reduce(d * d, axis=1))  # np.linalg.norm(d, axis=1), without its overhead
+        if (norms <= 0.0).any():
             raise KalmanError("NedKalmanFilter.update_projection: a direction is zero")
         d = d / norms[:, None]
         if quantity not in ("position", "velocity"):

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from baselines.estimation import kernels
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
 
@@ -89,9 +90,6 @@ class PositionVelocityFilter:
         self.H: FloatArray = np.kron(eye, h_axis)
         self.Q: FloatArray = np.asarray(np.kron(eye, q_axis), dtype=np.float64)
         self.R: FloatArray = eye * position_sigma**2
-        self._eye = np.eye(dim)
-        self._ft = np.ascontiguousarray(self.F.T)
-        self._ht = np.ascontiguousarray(self.H.T)
         #: State ``(p_1, v_1[, b_1], p_2, ...)``, shape ``(dim, 1)``, and its covariance ``(dim, dim)``.
         self.x: FloatArray = np.zeros((dim, 1))
         self.P: FloatArray = np.eye(dim)
@@ -131,8 +129,7 @@ class PositionVelocityFilter:
         ``x <- F x + B a``, ``P <- F P F^T + Q``.
         """
         a = np.asarray(acceleration, dtype=np.float64).reshape(self.n, 1)
-        self.x = self.F @ self.x + self.B @ a
-        self.P = self.F @ self.P @ self._ft + self.Q
+        self.x, self.P = kernels.predict(self.x, self.P, self.F, self.B, a, self.Q)
         self.P_prior = self.P
 
     def update(self, position: ArrayLike | None) -> None:
@@ -147,20 +144,13 @@ class PositionVelocityFilter:
         if not self.initialised:
             self.reset(p)
             return
-        y = p.reshape(self.n, 1) - self.H @ self.x
-        pht = self.P @ self._ht
-        s = self.H @ pht + self.R
-        if self.n == 1:
-            k = pht / s[0, 0]
-        elif self.n == 2:
-            det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
-            si = np.array([[s[1, 1], -s[0, 1]], [-s[1, 0], s[0, 0]]]) / det
-            k = pht @ si
-        else:
-            k = pht @ np.linalg.inv(s)
-        self.x = self.x + k @ y
-        i_kh = self._eye - k @ self.H
-        self.P = i_kh @ self.P @ i_kh.T + k @ self.R @ k.T
+        _, _, self.x, self.P, _ = kernels.update(self.x, self.P, self.H, p.reshape(self.n, 1), self.R)
+
+    def _row(self, direction: ArrayLike) -> FloatArray:
+        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
+        h = np.zeros((1, self.stride * self.n))
+        h[0, 0 :: self.stride] = u
+        return h
 
     def update_projection(self, direction: ArrayLike, value: float, sigma: float | None = None) -> None:
         """Fuse one scalar fix of ``direction . p`` [m] (e.g. the distance to a single wall).
@@ -170,16 +160,11 @@ class PositionVelocityFilter:
             value: Measured ``direction . p`` [m].
             sigma: Its standard deviation [m] (default: that of a position fix).
         """
-        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
-        h = np.zeros((1, self.stride * self.n))
-        h[0, 0 :: self.stride] = u
+        h = self._row(direction)
         r = float(self.R[0, 0]) if sigma is None else float(sigma) ** 2
-        innovation = float(value) - float((h @ self.x)[0, 0])
-        s = float((h @ self.P @ h.T)[0, 0]) + r
-        k = (self.P @ h.T) / s  # Kalman gain of a scalar measurement
-        self.x = self.x + k * innovation
-        i_kh = self._eye - k @ h
-        self.P = i_kh @ self.P @ i_kh.T + r * (k @ k.T)  # Joseph form
+        # The scalar Kalman update in Joseph form.
+        z = np.array([[float(value)]])
+        _, _, self.x, self.P, _ = kernels.update(self.x, self.P, h, z, np.array([[r]]))
 
     def projection_innovation(self, direction: ArrayLike, value: float, sigma: float) -> tuple[float, float]:
         """Innovation of a scalar fix of ``direction . p`` and its variance, before fusing it.
@@ -195,11 +180,12 @@ class PositionVelocityFilter:
         Returns:
             ``(nu, s)``: innovation [m] and its variance ``h P h^T + sigma^2`` [m^2].
         """
-        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
-        h = np.zeros((1, self.stride * self.n))
-        h[0, 0 :: self.stride] = u
-        nu = float(value) - float((h @ self.x)[0, 0])
-        return nu, float((h @ self.P @ h.T)[0, 0]) + float(sigma) ** 2
+        u = np.asarray(direction, dtype=np.float64).reshape(self.n).tolist()
+        k, x, p = self.stride, self.x, self.P
+        idx = range(self.n)
+        nu = float(value) - sum(u[i] * float(x[i * k, 0]) for i in idx)
+        s = sum(u[i] * u[j] * float(p[i * k, j * k]) for i in idx for j in idx)
+        return nu, s + float(sigma) ** 2
 
     def inflate(self, direction: ArrayLike, variance: float) -> None:
         """Add ``variance`` [m^2] to the position uncertainty along a unit ``direction``, shape ``(n_axes,)``.
@@ -207,10 +193,8 @@ class PositionVelocityFilter:
         For a filter that has to doubt its position along one direction (a fix it had
         taken may have been wrong), so that the next fixes are weighed and gated afresh.
         """
-        u = np.asarray(direction, dtype=np.float64).reshape(self.n)
-        h = np.zeros((self.stride * self.n, 1))
-        h[0 :: self.stride, 0] = u
-        self.P = self.P + float(variance) * (h @ h.T)
+        h = self._row(direction)
+        self.P = self.P + float(variance) * (h.T @ h)
 
     @property
     def position(self) -> FloatArray:

@@ -209,9 +209,9 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
 
     def _command(self, action: Any) -> FloatArray:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (4,) or not np.all(np.isfinite(a)):
+        if a.shape != (4,) or not np.isfinite(a).all():
             raise ValueError(f"{type(self).__name__}: action must be 4 finite numbers, got {action!r}")
-        return np.clip(a, -1.0, 1.0) * self.scale
+        return np.minimum(np.maximum(a, -1.0), 1.0) * self.scale  # np.clip, without its overhead
 
     def _to_ned(self, xy: FloatArray, yaw: float) -> FloatArray:
         """Horizontal vector from the action frame to NED."""
@@ -354,11 +354,11 @@ class OracleVelocityCommand(_OracleCommand):
         v = np.concatenate([self._to_ned(cmd[:2], yaw), cmd[2:3]])
         pr = self.position_ref + v * self.dt
         lead = pr - p
-        dist = float(np.linalg.norm(lead))
+        dist = math.sqrt(float(lead.dot(lead)))  # np.linalg.norm, the same operations
         if dist > self.max_lead:
             pr = p + lead * (self.max_lead / dist)
         e = wrap_angle(self.yaw_ref + float(cmd[3]) * self.dt - yaw)
-        e = float(np.clip(e, -self.max_yaw_lead, self.max_yaw_lead))
+        e = min(max(e, -self.max_yaw_lead), self.max_yaw_lead)
         self.position_ref = pr
         self.yaw_ref = wrap_angle(yaw + e)
         return pr, v, self.yaw_ref
@@ -444,7 +444,7 @@ class OraclePositionCommand(_OracleCommand):
         yaw = float(state["euler"][2])
         waypoint = p + np.concatenate([self._to_ned(cmd[:2], yaw), cmd[2:3]])
         move = waypoint - self.position_ref
-        dist = float(np.linalg.norm(move))
+        dist = math.sqrt(float(move.dot(move)))  # np.linalg.norm, the same operations
         reach = self.max_speed * self.dt
         if dist > reach:
             move *= reach / dist

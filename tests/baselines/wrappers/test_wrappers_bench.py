@@ -16,9 +16,37 @@ def test_wrappers_suite_reports_every_figure(monkeypatch: pytest.MonkeyPatch) ->
     assert "bench.wrappers_bench" in SUITES
     monkeypatch.setattr(wb, "STEPS", 3)
     out = wb.benchmarks(repeats=1)
-    names = {"env_step", "velocity_command", "velocity_command_coaxial", "position_command"}
-    names |= {"laser_sectors", "laser_lines_corners", "estimated_state"}
-    names |= {"velocity_command_corner", "velocity_command_map"}
-    assert set(out) == {f"wrappers_{n}_ms" for n in names}
+    cases = {"velocity_command", "velocity_command_coaxial", "position_command"}
+    cases |= {"laser_sectors", "laser_lines_corners", "estimated_state"}
+    cases |= {"velocity_command_corner", "velocity_command_map"}
+    cases |= {f"agent_{a}" for a in wb.AGENTS}
+    names = {"env_step_ms", "velocity_command_map_localization_ms", "velocity_command_map_rest_ms"}
+    names |= {"velocity_command_map_rest_per_env_step"}
+    names |= {f"{c}_{s}" for c in cases for s in ("ms", "env_step_ms", "per_env_step")}
+    assert set(out) == {f"wrappers_{n}" for n in names}
     assert all(math.isfinite(v) and v >= 0.0 for v in out.values())
-    assert out["wrappers_env_step_ms"] > 0.0
+    for c in cases:
+        assert out[f"wrappers_{c}_per_env_step"] == pytest.approx(
+            out[f"wrappers_{c}_ms"] / out[f"wrappers_{c}_env_step_ms"]
+        )
+    localization = out["wrappers_velocity_command_map_localization_ms"]
+    assert 0.0 < localization <= out["wrappers_velocity_command_map_ms"]
+    text = wb.table(out)
+    assert "of which localization" in text
+    assert text.count("\n") == len(cases) + 2  # header, a row per case, localization and the rest
+
+
+def test_table_gives_the_verdict_against_one_environment_step() -> None:
+    import bench.wrappers_bench as wb
+
+    figures = {
+        "wrappers_a_ms": 0.5,
+        "wrappers_a_env_step_ms": 1.0,
+        "wrappers_a_per_env_step": 0.5,
+        "wrappers_b_ms": 3.0,
+        "wrappers_b_env_step_ms": 1.5,
+        "wrappers_b_per_env_step": 2.0,
+    }
+    rows = wb.table(figures).splitlines()
+    assert rows[1].split()[0] == "a" and rows[1].endswith("within one env step")
+    assert rows[2].split()[0] == "b" and rows[2].endswith("over (2.0 env steps)")
