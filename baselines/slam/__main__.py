@@ -161,6 +161,7 @@ def run_on_log(
     motion: Literal["features", "odometry", "fused"] | None = None,
     seed: int | None = 0,
     progress: Callable[[int, int], object] | None = None,
+    pose_correction: bool = False,
 ) -> tuple[SlamRun, dict[str, FloatArray]]:
     """FastSLAM over a log with the command line's settings (:data:`PROPOSAL`, :data:`PROPOSAL_ICP`).
 
@@ -174,6 +175,8 @@ def run_on_log(
             :data:`DEFAULT_MOTION`.
         seed: Seed of the particle filter.
         progress: Called as ``progress(done, total)`` after each scan.
+        pose_correction: Correct each particle's proposal by its map
+            (:attr:`FastSlamConfig.pose_correction`).
 
     Returns:
         ``(run, priors)``: the run and the prior trajectories to score next to it (``"odometry"``:
@@ -199,7 +202,14 @@ def run_on_log(
         log = dataclasses.replace(log, odometry=icp)
         priors["icp"] = icp
         alpha, std = PROPOSAL_ICP[chosen], ICP_STD
-    config = FastSlamConfig(particles=particles, motion=chosen, alpha=alpha, odometry_std=std, seed=seed)
+    config = FastSlamConfig(
+        particles=particles,
+        motion=chosen,
+        alpha=alpha,
+        odometry_std=std,
+        seed=seed,
+        pose_correction=pose_correction,
+    )
     return run_fastslam(log, config, prior != "none", progress=progress), priors
 
 
@@ -337,6 +347,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
     parser.add_argument("--seed", type=int, default=0, help="seed of the particle filter")
+    parser.add_argument(
+        "--pose-correction",
+        action="store_true",
+        help="FastSLAM: draw each particle's pose from the proposal corrected by its own map",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.particles < 1:
@@ -379,6 +394,7 @@ def main(argv: list[str] | None = None) -> int:
                 motion=args.motion,
                 seed=args.seed,
                 progress=lambda done, total: bar.update(1),
+                pose_correction=args.pose_correction,
             )
             report = run_report(run, log, priors, args.prior, args.particles)
             times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
