@@ -171,6 +171,20 @@ def fit_groups(
     covariance (8.24), zeros without ``with_covariance``) and the least and greatest along-line
     coordinate ``-x sin(alpha) + y cos(alpha)`` of each group's returns [m].
     """
+    cx, cy, dx, dy, angular = _centred(x, y, var_phi, pts, off)
+    alpha, r = _fit_iterate(
+        cphi, sphi, var_rho, var_phi, pts, off, alpha0, max_iterations, tolerance, cx, cy, dx, dy, angular
+    )
+    cov, t_lo, t_hi = _fit_finish(
+        cphi, sphi, var_rho, var_phi, pts, off, alpha, cx, cy, dx, dy, angular, with_covariance
+    )
+    return alpha, r, cov, t_lo, t_hi
+
+
+@jit
+def _centred(x, y, var_phi, pts, off):
+    """Each group's mean ``(cx, cy)``, the returns about it ``(dx, dy)``, and whether any return
+    has an angular variance: the first step of :func:`fit_groups`."""
     g = off.size - 1
     k_all = pts.size
     angular = False
@@ -194,6 +208,15 @@ def fit_groups(
         for q in range(off[j], off[j + 1]):
             dx[q] = x[pts[q]] - cx[j]
             dy[q] = y[pts[q]] - cy[j]
+    return cx, cy, dx, dy, angular
+
+
+@jit
+def _fit_iterate(
+    cphi, sphi, var_rho, var_phi, pts, off, alpha0, max_iterations, tolerance, cx, cy, dx, dy, angular
+):
+    """The iterations of :func:`fit_groups`: ``(alpha, r)`` of every group."""
+    g = off.size - 1
     alpha = alpha0.copy()
     r = np.zeros(g)
     new = np.empty(g)
@@ -231,7 +254,14 @@ def fit_groups(
             alpha[j] = _wrap(new[j])
         if step < tolerance:
             break
+    return alpha, r
 
+
+@jit
+def _fit_finish(cphi, sphi, var_rho, var_phi, pts, off, alpha, cx, cy, dx, dy, angular, with_covariance):
+    """The extent along each line and (with ``with_covariance``) the covariance (8.24) of the
+    lines of :func:`_fit_iterate`: ``(cov, t_lo, t_hi)`` as returned by :func:`fit_groups`."""
+    g = off.size - 1
     cov = np.zeros((g, 2, 2))
     t_lo = np.empty(g)
     t_hi = np.empty(g)
@@ -264,7 +294,7 @@ def fit_groups(
             cov[j, 0, 1] = s1 / det
             cov[j, 1, 0] = s1 / det
             cov[j, 1, 1] = s2 / det
-    return alpha, r, cov, t_lo, t_hi
+    return cov, t_lo, t_hi
 
 
 @jit
@@ -463,9 +493,7 @@ def _stops(s, e, shared):
 
 
 @jit
-def segment_lines(
-    x, y, cphi, sphi, var_rho, var_phi, s, e, absorb_points, max_refits, min_points, tolerance
-):
+def segment_lines(x, y, cphi, sphi, var_rho, var_phi, s, e, absorb_points, max_refits, min_points, tolerance):
     """Step 2 of the extraction: fit, move boundaries, absorb short pieces, cut misfits.
 
     Returns ``(s, stop, count, alpha, r, cov, length)`` of the final segments: ``cov`` and
@@ -490,10 +518,11 @@ def segment_lines(
             return empty, empty, empty, np.zeros(0), np.zeros(0), np.zeros((0, 2, 2)), np.zeros(0)
         pts, off = _ranges(s, stop, fit)
         last = final and passes == 1 + max_refits
-        alpha_f, r_f, cov_f, lo_f, hi_f = fit_groups(
-            x, y, cphi, sphi, var_rho, var_phi, pts, off, alpha[fit],
+        cx, cy, dx, dy, angular = _centred(x, y, var_phi, pts, off)
+        alpha_f, r_f = _fit_iterate(
+            cphi, sphi, var_rho, var_phi, pts, off, alpha[fit],
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
-            1 if passes == 1 else 2, tolerance, final,
+            1 if passes == 1 else 2, tolerance, cx, cy, dx, dy, angular,
         )  # fmt: skip
         alpha = np.zeros(n_seg)
         r = np.zeros(n_seg)
@@ -514,6 +543,10 @@ def segment_lines(
                         if cuts[k] >= 0:
                             n_cuts += 1
             if n_cuts == 0:
+                # The covariance and extent only of the fit that ends the passes.
+                cov_f, lo_f, hi_f = _fit_finish(
+                    cphi, sphi, var_rho, var_phi, pts, off, alpha_f, cx, cy, dx, dy, angular, final
+                )
                 cov = np.zeros((n_seg, 2, 2))
                 length = np.zeros(n_seg)
                 j = 0

@@ -300,6 +300,7 @@ class PlanarLocalizer:
             else (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
         )
         self._wall_arrays = (*(np.ascontiguousarray(w, dtype=np.float64) for w in walls), self._wall_offsets)
+        self._trig: tuple[FloatArray, FloatArray, FloatArray] | None = None  # beam angles, cos, sin
         self._pose = np.zeros(3)
         self._yaw_imu: float | None = None
         self._started = False
@@ -338,9 +339,18 @@ class PlanarLocalizer:
             raise ValueError(f"PlanarLocalizer: roll and pitch must be finite, got {roll}, {pitch}")
         with np.errstate(invalid="ignore"):
             ok = np.isfinite(r) & (r > 0.0) & (r < self.config.max_range)
-        s = np.column_stack([r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok]), np.zeros(int(ok.sum()))])
+        cos_a, sin_a = self._beam_trig(a)
+        s = np.column_stack([r[ok] * cos_a[ok], r[ok] * sin_a[ok], np.zeros(int(ok.sum()))])
         body = s @ np.asarray(self.config.mount_rotation).T + np.asarray(self.config.mount_position)
         return np.asarray((body @ euler_to_rotation(roll, pitch, 0.0).T)[:, :2])
+
+    def _beam_trig(self, angles: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``cos`` and ``sin`` of the beam angles, kept while the same angles come (every scan)."""
+        kept = self._trig
+        if kept is None or kept[0].shape != angles.shape or not np.array_equal(kept[0], angles):
+            kept = (angles.copy(), np.cos(angles), np.sin(angles))
+            self._trig = kept
+        return kept[1], kept[2]
 
     def features(
         self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float = 0.0, pitch: float = 0.0
