@@ -19,7 +19,9 @@
   increments with noise of ICP's size; ``features_lab1081_ms`` (median extraction of the same
   scans, same run), ``fastslam_100p_lab1081_scans_per_s`` (features included, from the means),
   ``fastslam_100p_lab1081_over_features`` and ``fastslam_100p_lab1081_ate_m`` (RMS position
-  error of the best particle's path against the truth, a check that the filter tracked).
+  error of the best particle's path against the truth, a check that the filter tracked, beside
+  the dead-reckoned prior's, ``odometry_lab1081_ate_m``). The first feature extraction of each
+  log is made untimed before the others (the numba kernels compile or load on their first call).
 
 Run on its own with ``python -m bench.slam_bench`` or with the others through ``uav-bench``.
 """
@@ -97,6 +99,8 @@ def fastslam_intel(particles: int, scans: int = 300) -> dict[str, float] | None:
     from baselines.slam.pipeline import odometry_increments, scan_features
 
     log = read_log(INTEL).head(scans)
+    # One untimed extraction first: the numba kernels compile (or load) on their first call.
+    scan_features(log.ranges[0], log.angles, log.max_range)
     feat_t, frames = [], []
     for k in range(len(log)):
         t0 = time.perf_counter()
@@ -190,8 +194,9 @@ def fastslam_simulated(particles: int, scans: int = 300) -> dict[str, float]:
     Returns:
         ``fastslam_{M}p_lab1081_ms`` (median update), ``_mean_ms``, ``features_lab1081_ms`` (median
         extraction of the same scans, same run), ``_scans_per_s`` (features included, from the
-        means), ``_over_features`` (mean update over mean extraction) and ``_ate_m`` (RMS position
-        error against the truth, in the first scan's frame) [m].
+        means), ``_over_features`` (mean update over mean extraction), ``_ate_m`` (RMS position
+        error against the truth, in the first scan's frame) [m] and ``odometry_lab1081_ate_m``
+        (the same of the noisy prior dead-reckoned, the figure the filter should come under) [m].
     """
     from baselines.slam.__main__ import ICP_STD, PROPOSAL_ICP
     from baselines.slam.fastslam import FastSlam, FastSlamConfig
@@ -200,6 +205,7 @@ def fastslam_simulated(particles: int, scans: int = 300) -> dict[str, float]:
 
     log = simulated_flight(scans)
     assert log.odometry is not None and log.reference is not None
+    scan_features(log.ranges[0], log.angles, log.max_range)  # untimed: the kernels' first call
     feat_t, frames = [], []
     for k in range(len(log)):
         t0 = time.perf_counter()
@@ -218,6 +224,8 @@ def fastslam_simulated(particles: int, scans: int = 300) -> dict[str, float]:
     est = slam.trajectory()
     truth = relative(log.reference[0], log.reference)
     ate = float(np.sqrt(np.mean(np.sum((est[:, :2] - truth[:, :2]) ** 2, axis=1))))
+    dead = relative(log.odometry[0], log.odometry)
+    dead_ate = float(np.sqrt(np.mean(np.sum((dead[:, :2] - truth[:, :2]) ** 2, axis=1))))
     mean_slam, mean_feat = statistics.fmean(times), statistics.fmean(feat_t)
     tag = f"fastslam_{particles}p_lab1081"
     return {
@@ -227,6 +235,7 @@ def fastslam_simulated(particles: int, scans: int = 300) -> dict[str, float]:
         f"{tag}_scans_per_s": 1.0 / (mean_slam + mean_feat),
         f"{tag}_over_features": mean_slam / mean_feat,
         f"{tag}_ate_m": ate,
+        "odometry_lab1081_ate_m": dead_ate,
     }
 
 

@@ -49,7 +49,7 @@ def test_fastslam_simulated_figures() -> None:
     figures = fastslam_simulated(particles=5, scans=25)
     tag = "fastslam_5p_lab1081"
     expected = {f"{tag}_{k}" for k in ("ms", "mean_ms", "scans_per_s", "over_features", "ate_m")}
-    assert set(figures) == expected | {"features_lab1081_ms"}
+    assert set(figures) == expected | {"features_lab1081_ms", "odometry_lab1081_ate_m"}
     assert all(v > 0.0 and np.isfinite(v) for v in figures.values())
     # Scans a second from the means of the update and the extraction.
     assert figures[f"{tag}_scans_per_s"] < 1e3 / figures[f"{tag}_mean_ms"]
