@@ -124,7 +124,7 @@ class Experiment:
     algos: tuple[str, ...]
     seeds: tuple[int, ...]
     variants: tuple[str, ...]
-    timesteps: dict[str, int]
+    timesteps: dict[tuple[str, str], int]
     classical: tuple[str, ...]
     env_kwargs: dict[str, Any]
     eval_sets: tuple[EvalSet, ...]
@@ -190,7 +190,7 @@ class Grid:
                             "--seed",
                             str(seed),
                             "--timesteps",
-                            str(ex.timesteps[variant]),
+                            str(ex.timesteps[variant, algo]),
                         ]
                         for key, option in TRAINING_OPTIONS.items():
                             if key in self.training:
@@ -208,7 +208,13 @@ class Grid:
                         argv += ["--out", str(folder)]
                         out.append(
                             RunSpec(
-                                ex.env_id, algo, seed, variant, ex.timesteps[variant], folder, tuple(argv)
+                                ex.env_id,
+                                algo,
+                                seed,
+                                variant,
+                                ex.timesteps[variant, algo],
+                                folder,
+                                tuple(argv),
                             )
                         )
         return out
@@ -264,6 +270,17 @@ def _mapping(value: Any, where: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise GridError(f"{where}: expected a mapping, got {value!r}")
     return dict(value)
+
+
+def _budget(value: Any, variant: str, algo: str, where: str) -> int:
+    """The budget of one (variant, algorithm): an integer, or a mapping by variant or algorithm
+    name (its values integers or such a mapping by the other name)."""
+    for _ in range(2):
+        if isinstance(value, dict):
+            value = value.get(variant, value.get(algo))
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise GridError(f"{where}: expected a positive integer for {variant}/{algo}, got {value!r}")
+    return value
 
 
 def parse_grid(data: Any) -> Grid:
@@ -338,12 +355,12 @@ def parse_grid(data: Any) -> Grid:
         missing = sorted(set(ex_variants) - set(variants))
         if missing:
             raise GridError(f"{where}.variants: unknown {missing}; the grid defines {sorted(variants)}")
-        budget = entry.get("timesteps")
-        per_variant = budget if isinstance(budget, dict) else {v: budget for v in ex_variants}
-        for v in ex_variants:
-            b = per_variant.get(v)
-            if not isinstance(b, int) or isinstance(b, bool) or b < 1:
-                raise GridError(f"{where}.timesteps: expected a positive integer for {v!r}, got {b!r}")
+        ex_algos = _strs(entry.get("algos"), f"{where}.algos")
+        budgets = {
+            (v, a): _budget(entry.get("timesteps"), v, a, f"{where}.timesteps")
+            for v in ex_variants
+            for a in ex_algos
+        }
         sets = []
         for j, item in enumerate(entry.get("eval_sets") or [{"label": "default"}]):
             item = _mapping(item, f"{where}.eval_sets[{j}]")
@@ -361,10 +378,10 @@ def parse_grid(data: Any) -> Grid:
         experiments.append(
             Experiment(
                 env_id=env_id,
-                algos=_strs(entry.get("algos"), f"{where}.algos"),
+                algos=ex_algos,
                 seeds=_ints(entry.get("seeds", [0]), f"{where}.seeds"),
                 variants=ex_variants,
-                timesteps={v: int(per_variant[v]) for v in ex_variants},
+                timesteps=budgets,
                 classical=_strs(entry.get("classical") or [], f"{where}.classical", allow_empty=True),
                 env_kwargs=_mapping(entry.get("env_kwargs"), f"{where}.env_kwargs"),
                 eval_sets=tuple(sets),

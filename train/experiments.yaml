@@ -40,19 +40,19 @@ experiments:
     algos: [ppo, sac]
     seeds: [0, 1, 2]
     variants: [raw, wrapped]
-    timesteps: {raw: 30000, wrapped: 20000}
+    timesteps: {raw: {ppo: 30000, sac: 15000}, wrapped: {ppo: 20000, sac: 15000}}
     classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
   - env: uav_envs/QuadWaypoints-v0
     algos: [ppo, sac]
     seeds: [0, 1, 2]
     variants: [raw]
-    timesteps: 30000
+    timesteps: {ppo: 30000, sac: 15000}
     classical: [quadrotor-waypoints-oracle]
   - env: uav_envs/CoaxialHover-v0
     algos: [ppo, sac]
     seeds: [0, 1, 2]
     variants: [raw]
-    timesteps: 30000
+    timesteps: {ppo: 30000, sac: 15000}
     classical: [coaxial-hover-oracle, coaxial-hover-sensors]
   # Generalisation: one PPO whose four training copies fly four generated furnished corners
   # (uav_envs.maps.generator.generate_furnished_corner(p), p = 10-13, written by

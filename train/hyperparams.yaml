@@ -137,11 +137,11 @@ uav_envs/QuadHover-v0:
     gae_lambda: 0.95
     policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
   # SAC on the same observations and decision rate as the PPO entry above (goal, its change per
-  # decision, IMU; 5 control steps per action). Not tuned. The defaults' 256 x 256 networks and
-  # batches of 256 ran at 11 decisions/s on the shared 2-core machine (one gradient step per
-  # decision dominates), so the entry takes the PPO entry's 64 x 64 network and batches of 128,
-  # and a replay buffer the size of the grid's runs (30k decisions). SB3's SAC already starts with
-  # a small action spread (log_std_init -3).
+  # decision, IMU; 5 control steps per action). Not tuned. The defaults (256 x 256 networks,
+  # batches of 256, a gradient step per decision) ran at 11 decisions/s on the shared 2-core
+  # machine, and with 64 x 64 networks and batches of 128 still at 12-23 decisions/s (the gradient
+  # steps dominate), so the entry also takes one gradient step every second decision (train_freq 2).
+  # SB3's SAC already starts with a small action spread (log_std_init -3).
   sac:
     n_timesteps: 100000
     n_envs: 1
@@ -152,6 +152,8 @@ uav_envs/QuadHover-v0:
     buffer_size: 100000
     learning_starts: 1000
     batch_size: 128
+    train_freq: 2
+    gradient_steps: 1
     policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
 
 # Waypoint following with the quadrotor: the QuadHover-v0 settings unchanged (the goal vector points
@@ -182,6 +184,8 @@ uav_envs/QuadWaypoints-v0:
     buffer_size: 100000
     learning_starts: 1000
     batch_size: 128
+    train_freq: 2
+    gradient_steps: 1
     policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
 
 # Corner hover with the coaxial helicopter: the quadrotor's hover settings (the coaxial's own
@@ -211,4 +215,6 @@ uav_envs/CoaxialHover-v0:
     buffer_size: 100000
     learning_starts: 1000
     batch_size: 128
+    train_freq: 2
+    gradient_steps: 1
     policy_kwargs: {net_arch: [64, 64], activation_fn: relu}

@@ -128,6 +128,8 @@ def test_bad_grids_are_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
         "experiments: [{env: uav_envs/QuadHover-v0, algos: [ppo], timesteps: 10, variants: [fancy]}]":
             "unknown ['fancy']",
         "experiments: [{env: uav_envs/QuadHover-v0, algos: [ppo], timesteps: 0}]": "timesteps",
+        "experiments: [{env: e, algos: [ppo, sac], timesteps: {ppo: 3}}]":
+            "timesteps: expected a positive integer for raw/sac, got None",
         "variants: {v: {command: {wrapper: Sticks}}}\nexperiments: [{env: x, algos: [ppo], timesteps: 1}]":
             "unknown command wrapper 'Sticks'",
     }  # fmt: skip
