@@ -11,7 +11,8 @@ stdout, with FastSLAM's row from ``docs/figures/slam_real_logs.json``
 (``docs/make_slam_figures.py``) where it is there.
 
 ``python docs/make_slam_real_table.py [--logs intel aces fr079] [--methods kf ekf ukf]
-[--max-seconds 300] [--max-scans N]``
+[--max-seconds 300] [--max-scans N] [--table-only]`` (``--table-only`` prints the table of the
+kept JSON without running).
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--methods", nargs="+", choices=("kf", "ekf", "ukf"), default=["kf", "ekf", "ukf"])
     parser.add_argument("--max-seconds", type=float, default=300.0, help="time budget of one filter run [s]")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans of each log")
+    parser.add_argument("--table-only", action="store_true", help="only print the table of the kept JSON")
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "figures")
     parser.add_argument(
         "--cache", type=Path, default=Path(tempfile.gettempdir()) / "uav_envs_slam_figures", help="ICP runs"
@@ -73,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     results_path = args.out / "slam_filters_real_logs.json"
     results = json.loads(results_path.read_text()) if results_path.exists() else {}
-    for name in args.logs:
+    for name in [] if args.table_only else args.logs:
         log = read_log(LOGS[name])
         if args.max_scans is not None:
             log = log.head(args.max_scans)
@@ -98,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     fast_path = args.out / "slam_real_logs.json"
     fast = json.loads(fast_path.read_text()) if fast_path.exists() else {}
     head = ["log", "method", "scans run", "RPE 1 m [m]", "ICP's RPE 1 m [m]", "drift [m/m]", "ICP's drift"]
+    head += ["APE RMSE [m]", "ICP's APE [m]"]
     head += ["map corners", "filter ms a scan: mean / max", "features [ms]"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
@@ -118,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
             cells.append(f"{icp_s.get('rpe_short_mean', nan):.3f}")
             cells.append(f"{est.get('drift_per_metre', nan):.3f}")
             cells.append(f"{icp_s.get('drift_per_metre', nan):.3f}")
+            cells.append(f"{est.get('ape_rmse', nan):.2f}")
+            cells.append(f"{icp_s.get('ape_rmse', nan):.2f}")
             cells.append(str(r.get("map_corners", "-")))
             worst = r.get("slam_max_ms_per_scan")
             cells.append(f"{r['slam_ms_per_scan']:.1f}" + ("" if worst is None else f" / {worst:.0f}"))
