@@ -1,13 +1,15 @@
 """The batched physics of the vector step against the single environment's code, to the bit.
 
 :func:`uav_envs.vector.physics.batched_states` against :func:`uav_envs.state.read_state`,
-:class:`~uav_envs.vector.physics.QuadrotorBatch` against each quadrotor's own
-:func:`~uav_envs.world.body.push_wrench` (randomised airframes, states that reach every clamp),
+:class:`~uav_envs.vector.physics.AirframeBatch` against each quadrotor's and coaxial
+helicopter's own :func:`~uav_envs.world.body.push_wrench` (randomised airframes, states that
+reach every clamp), the compiled ``remainder`` against ``math.remainder``,
 and whole vector episodes with wind and domain randomisation against single environments.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium
@@ -17,8 +19,9 @@ import pytest
 import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
 from uav_envs.state import read_state
-from uav_envs.vector.physics import QuadrotorBatch, batched_states
+from uav_envs.vector.physics import _ieee_remainder, batch_for, batched_states
 from uav_envs.vehicles.base import RandomizationBounds
+from uav_envs.vehicles.coaxial.model import CoaxialHelicopter
 from uav_envs.vehicles.quadrotor.model import Quadrotor
 from uav_envs.world.body import push_wrench
 
@@ -91,24 +94,28 @@ class _Recorder(_Client):
         self.applied.extend(torque)
 
 
-def test_quadrotor_batch_equals_each_quadrotors_push_wrench() -> None:
+@pytest.mark.parametrize("airframe", [Quadrotor, CoaxialHelicopter])
+def test_airframe_batch_equals_each_airframes_push_wrench(airframe: type) -> None:
     rng = np.random.default_rng(3)
     bounds = RandomizationBounds(mass=(0.8, 1.2), inertia=(0.7, 1.3), gains=(0.7, 1.3))
-    nominal = Quadrotor()
+    nominal = airframe()
     n = 12
     batch_frames = [nominal.randomized(np.random.default_rng(k), bounds) for k in range(n)]
     single_frames = [nominal.randomized(np.random.default_rng(k), bounds) for k in range(n)]
-    batch = QuadrotorBatch(batch_frames)
-    assert batch.matches(batch_frames) and not batch.matches(single_frames)
+    batch = batch_for(batch_frames)
+    assert batch is not None and batch.matches(batch_frames) and not batch.matches(single_frames)
+    assert batch_for(batch_frames, batch) is batch and batch_for([Quadrotor(), CoaxialHelicopter()]) is None
     dt = 1.0 / 250.0
     internal = np.array([a.internal for a in batch_frames])
+    spread = np.abs(internal).max(axis=0) + 0.05
     for step in range(60):
         reads = _reads(rng, n)
-        # Internal states and sticks from ordinary to beyond every limit: thrust below 0 and above
-        # its maximum, torques and the integral at their clamps (both signs), the anti-windup.
-        scale = 1.0 if step % 3 else 50.0
-        internal = internal + scale * rng.normal(size=internal.shape) * 0.05
-        sticks = np.clip(rng.normal(size=(n, 4)), -1.0, 1.0)
+        # Internal states and sticks from ordinary to beyond every limit: the quadrotor's thrust
+        # below 0 and above its maximum, torques and integral at their clamps (both signs), the
+        # anti-windup; the coaxial's ESC range, swashplate angles beyond +-pi.
+        scale = 0.05 if step % 3 else 2.0
+        internal = internal + scale * spread * rng.normal(size=internal.shape)
+        sticks = np.clip(1.3 * rng.normal(size=(n, 4)), -1.0, 1.0)
         wind = rng.normal(size=(n, 3)) if step % 2 else np.zeros((n, 3))
         client = _Recorder(reads)
         for k, (a, row, s) in enumerate(zip(single_frames, internal, sticks, strict=True)):
@@ -118,6 +125,23 @@ def test_quadrotor_batch_equals_each_quadrotors_push_wrench() -> None:
         got = batch.push([((p, q), (v, w)) for p, q, v, w in reads], internal, sticks, dt, wind)
         assert got.tobytes() == np.array(client.applied, dtype=np.float64).reshape(n, 6).tobytes(), step
         assert internal.tobytes() == np.array([a.internal for a in single_frames]).tobytes(), step
+
+
+def test_compiled_remainder_equals_math_remainder() -> None:
+    rng = np.random.default_rng(0)
+    two_pi = 2.0 * math.pi
+    xs = np.concatenate(
+        [
+            rng.uniform(-20.0, 20.0, 2000),
+            np.arange(-6, 7) * two_pi,  # exact multiples
+            (np.arange(-6, 7) + 0.5) * two_pi,  # half way
+            np.nextafter(np.arange(-6, 7) * two_pi, np.inf),
+            [0.0, -0.0, 1e-300, -1e-300, 3.0e5],
+        ]
+    )
+    for x in xs.tolist():
+        got, want = _ieee_remainder(x, two_pi), math.remainder(x, two_pi)
+        assert np.float64(got).tobytes() == np.float64(want).tobytes(), x
 
 
 @pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialHover-v0"])

@@ -74,7 +74,7 @@ def step_together(
         envs: The environments, each reset.
         actions: One action each (a sequence, or an array ``(N, 4)``).
         cache: A dict kept by the caller from step to step: what the batched physics builds
-            once for a set of airframes (:class:`~uav_envs.vector.physics.QuadrotorBatch`).
+            once for a set of airframes (:class:`~uav_envs.vector.physics.AirframeBatch`).
 
     Returns:
         Each environment's ``step`` result, in order; the same as ``[e.step(a) for e, a in
@@ -150,10 +150,10 @@ def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]
             [winds[i] for i in group],
             [envs[i].control_hz for i in group],
             [envs[i]._sample_substep for i in group],
-            cache.get("quadrotors"),
+            cache.get("airframes"),
         )
-        # The group's quadrotor batch, kept for the next step (rebuilt when the airframes change).
-        cache["quadrotors"] = batch
+        # The group's airframe batch, kept for the next step (rebuilt when the airframes change).
+        cache["airframes"] = batch
         for i, done in zip(group, outs, strict=True):
             results[i] = done
     out: list[StepResult] = []

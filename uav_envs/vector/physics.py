@@ -16,14 +16,15 @@ engine:
   element-wise operations in the scalar code's order, stacked ``matmul`` where the single code
   multiplies 3 x 3 matrices (the same kernel per matrix), and ``math``'s ``asin`` / ``atan2``
   per vehicle (``numpy``'s differ from them in the last bit);
-* :class:`QuadrotorBatch` is :func:`uav_envs.world.body.push_wrench`'s arithmetic (the
-  kinematics, :meth:`uav_envs.vehicles.quadrotor.Quadrotor.substep` and the frame change of the
-  wrench) for ``N`` quadrotors in one compiled call, to the bit: the scalar code's operations in
-  its order, compiled by ``numba`` without fast-math (no fused multiply-adds, no reordering) and
-  with the C library's ``asin`` / ``atan2``, which ``math`` calls too. (The same arithmetic in
-  ``numpy`` columns was bit-equal as well, but at 16 vehicles cost more than the scalar code:
-  some 60 array calls of about a microsecond each.) Other airframes (the coaxial) keep their own
-  scalar ``substep`` inside the batched loop.
+* :class:`AirframeBatch` is :func:`uav_envs.world.body.push_wrench`'s arithmetic (the
+  kinematics, the airframe's ``substep`` and the frame change of the wrench) for ``N``
+  quadrotors or ``N`` coaxial helicopters in one compiled call, to the bit: the scalar code's
+  operations in its order, compiled by ``numba`` without fast-math (no fused multiply-adds, no
+  reordering), with the C library's ``asin``, ``atan2``, ``sin``, ``cos`` and ``sqrt``, which
+  ``math`` calls too, and ``math.remainder`` as CPython computes it. (The quadrotor's arithmetic
+  in ``numpy`` columns was bit-equal as well, but at 16 vehicles cost more than the scalar
+  code: some 60 array calls of about a microsecond each.) Other or mixed airframes keep their
+  own scalar ``substep`` inside the batched loop.
 
 Nothing else changes: the contacts, the sensors' hooks and the step's end run the single
 environment's code per vehicle, in each vehicle's own order, so every vehicle's numbers equal
@@ -41,6 +42,7 @@ import numpy as np
 
 from uav_envs.frames import C_FLIP, GRAVITY, FloatArray, bullet_to_ned_kinematics, frd_to_bullet_world
 from uav_envs.state import VehicleState
+from uav_envs.vehicles.coaxial.model import CoaxialHelicopter
 from uav_envs.vehicles.quadrotor.model import MIN_TILT_COSINE, Quadrotor
 from uav_envs.world.world import Contact, PoseRecord, StepResult, SubstepHook, World
 
@@ -244,17 +246,32 @@ def _quadrotor_substeps(
     return out
 
 
-class QuadrotorBatch:
-    """:func:`uav_envs.world.body.push_wrench` of ``N`` quadrotors for one sub-step, in one
-    compiled call (:func:`_quadrotor_substeps`; the same bits as each quadrotor's own).
+class AirframeBatch:
+    """:func:`uav_envs.world.body.push_wrench` of ``N`` airframes of one kind for one sub-step,
+    in one compiled call (the same bits as each airframe's own).
 
     Args:
-        airframes: The quadrotors (their gains and parameters are read once, here).
+        airframes: The airframes, all :class:`~uav_envs.vehicles.quadrotor.Quadrotor` or all
+            :class:`~uav_envs.vehicles.coaxial.CoaxialHelicopter` (their gains and parameters are
+            read once, here).
+
+    Raises:
+        TypeError: For another mix (:func:`batch_for` tells whether there is a batch).
     """
 
-    def __init__(self, airframes: Sequence[Quadrotor]) -> None:
+    def __init__(self, airframes: Sequence[Any]) -> None:
         self.airframes = tuple(airframes)
-        self.constants = np.array([[f(a) for f in _QUAD_CONSTANTS] for a in self.airframes], dtype=np.float64)
+        kinds = {type(a) for a in self.airframes}
+        rows: list[list[float]]
+        if kinds == {Quadrotor}:
+            rows = [[f(a) for f in _QUAD_CONSTANTS] for a in self.airframes]
+            self._kernel = _quadrotor_substeps
+        elif kinds == {CoaxialHelicopter}:
+            rows = [_coaxial_constants(a) for a in self.airframes]
+            self._kernel = _coaxial_substeps
+        else:
+            raise TypeError(f"AirframeBatch: no compiled push for {sorted(k.__name__ for k in kinds)}")
+        self.constants = np.array(rows, dtype=np.float64)
 
     def matches(self, airframes: Sequence[Any]) -> bool:
         """Whether this batch was built for exactly these airframe objects."""
@@ -265,11 +282,11 @@ class QuadrotorBatch:
     def push(
         self, raws: Sequence[RawRead], internal: FloatArray, sticks: FloatArray, dt: float, wind: FloatArray
     ) -> FloatArray:
-        """One sub-step of every quadrotor.
+        """One sub-step of every airframe.
 
         Args:
             raws: The bodies' reads at the sub-step's start (:func:`read_raw`).
-            internal: Internal states ``(N, 9)`` (:attr:`Quadrotor.internal_names`), stepped in place.
+            internal: Internal states ``(N, n_internal)``, stepped in place.
             sticks: Held sticks ``(N, 4)``.
             dt: Physics sub-step [s].
             wind: Air velocity NED ``(N, 3)`` [m/s] (zeros for still air).
@@ -278,7 +295,163 @@ class QuadrotorBatch:
             ``(N, 6)``: each body's force [N] and torque [N m] in PyBullet's world frame, what
             ``push_wrench`` applies.
         """
-        return _quadrotor_substeps(_flat(raws), internal, sticks, wind, self.constants, dt)
+        return self._kernel(_flat(raws), internal, sticks, wind, self.constants, dt)
+
+
+def batch_for(airframes: Sequence[Any], previous: AirframeBatch | None = None) -> AirframeBatch | None:
+    """The compiled batch of these airframes: ``previous`` if it was built for them, a new one
+    if they are all quadrotors or all coaxial helicopters, else ``None``."""
+    if previous is not None and previous.matches(airframes):
+        return previous
+    kinds = {type(a) for a in airframes}
+    return AirframeBatch(airframes) if kinds in ({Quadrotor}, {CoaxialHelicopter}) else None
+
+
+@numba.njit(cache=True, nogil=True)
+def _ieee_remainder(x: float, y: float) -> float:
+    """``math.remainder(x, y)`` for finite ``x`` and ``y > 0``: CPython's own algorithm
+    (``m_remainder`` of ``Modules/mathmodule.c``; ``fmod`` is exact)."""
+    absx, absy = abs(x), abs(y)
+    m = np.fmod(absx, absy)
+    c = absy - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:
+        r = m - 2.0 * np.fmod(0.5 * (absx - m), absy)
+    return math.copysign(1.0, x) * r
+
+
+@numba.njit(cache=True, nogil=True)
+def _coaxial_substeps(
+    raw: FloatArray, internal: FloatArray, sticks: FloatArray, wind: FloatArray, c: FloatArray, dt: float
+) -> FloatArray:
+    """:func:`_quadrotor_substeps` for ``N`` coaxial helicopters: row ``k`` is, to the bit,
+    :func:`uav_envs.world.body.push_wrench`'s force and torque with
+    :meth:`CoaxialHelicopter.substep <uav_envs.vehicles.coaxial.CoaxialHelicopter.substep>`
+    (``_flapping``, ``_rates``, ``_wrench`` in their order; ``math.sin``, ``cos``, ``sqrt`` from
+    the C library, ``remainder`` as CPython computes it; Python's ``min`` / ``max`` written out
+    as it evaluates them). ``internal`` ``(N, 5)`` is stepped in place; ``c`` ``(N, 35)`` holds
+    :data:`_COAXIAL_CONSTANTS`.
+    """
+    two_pi = 2.0 * math.pi
+    n = raw.shape[0]
+    out = np.empty((n, 6))
+    for k in range(n):
+        qx, qy, qz, qw = raw[k, 3], raw[k, 4], raw[k, 5], raw[k, 6]
+        b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        b01 = 2.0 * (qx * qy - qz * qw)
+        b02 = 2.0 * (qx * qz + qy * qw)
+        b10 = 2.0 * (qx * qy + qz * qw)
+        b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        b12 = 2.0 * (qy * qz - qx * qw)
+        b20 = 2.0 * (qx * qz - qy * qw)
+        b21 = 2.0 * (qy * qz + qx * qw)
+        b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        r10, r20, r01, r02 = -b10, -b20, -b01, -b02
+        r00, r11, r12, r21, r22 = b00, b11, b12, b21, b22
+        on, oe, od = raw[k, 10], -raw[k, 11], -raw[k, 12]
+        p_rate = b00 * on + r10 * oe + r20 * od
+        q_rate = r01 * on + b11 * oe + b21 * od
+        r_rate = r02 * on + b12 * oe + b22 * od
+        theta = -math.asin(1.0 if r20 > 1.0 else -1.0 if r20 < -1.0 else r20)
+        phi = math.atan2(b21, b22)
+        an, ae, ad = raw[k, 7] - wind[k, 0], -raw[k, 8] - wind[k, 1], -raw[k, 9] - wind[k, 2]
+        u_air = r00 * an + r10 * ae + r20 * ad
+        v_air = r01 * an + r11 * ae + r21 * ad
+        w_air = r02 * an + r12 * ae + r22 * ad
+        om_up, om_dw, phi_sb, theta_sb, r_fb = (
+            internal[k, 0],
+            internal[k, 1],
+            internal[k, 2],
+            internal[k, 3],
+            internal[k, 4],
+        )
+        ail, ele, thr, rud = sticks[k, 0], sticks[k, 1], sticks[k, 2], sticks[k, 3]
+        (k_a, k_p, k_i, m_up, om_up_star, m_dw, om_dw_star, inv_tau_mt, inv_tau_sb) = (
+            c[k, 0], c[k, 1], c[k, 2], c[k, 3], c[k, 4], c[k, 5], c[k, 6], c[k, 7], c[k, 8],
+        )  # fmt: skip
+        (a_a_up, a_b_up, a_q_up, b_b_up, b_a_up, b_p_up, a_a_dw, a_b_dw, a_q, b_b_dw, b_a_dw, b_p) = (
+            c[k, 9], c[k, 10], c[k, 11], c[k, 12], c[k, 13], c[k, 14],
+            c[k, 15], c[k, 16], c[k, 17], c[k, 18], c[k, 19], c[k, 20],
+        )  # fmt: skip
+        (k_t_up, k_t_dw, vi_scale, h, s_fx, s_fy, s_fz, l_up, l_dw, k_beta, k_q_up, k_q_dw, j_up, j_dw) = (
+            c[k, 21], c[k, 22], c[k, 23], c[k, 24], c[k, 25], c[k, 26], c[k, 27],
+            c[k, 28], c[k, 29], c[k, 30], c[k, 31], c[k, 32], c[k, 33], c[k, 34],
+        )  # fmt: skip
+        # CoaxialHelicopter._rates
+        yaw_error = k_a * rud - r_rate
+        rud_bar = k_p * yaw_error + k_i * r_fb
+        x = thr + rud_bar
+        x = x if x > -1.0 else -1.0
+        d_up = x if x < 1.0 else 1.0
+        x = thr - rud_bar
+        x = x if x > -1.0 else -1.0
+        d_dw = x if x < 1.0 else 1.0
+        domega_up = (m_up * d_up + om_up_star - om_up) * inv_tau_mt
+        domega_dw = (m_dw * d_dw + om_dw_star - om_dw) * inv_tau_mt
+        dphi_sb = _ieee_remainder(phi - phi_sb, two_pi) * inv_tau_sb
+        dtheta_sb = (theta - theta_sb) * inv_tau_sb
+        # CoaxialHelicopter._flapping
+        e_phi = _ieee_remainder(phi_sb - phi, two_pi)
+        e_theta = theta_sb - theta
+        a_up = a_a_up * e_theta + a_b_up * e_phi - a_q_up * q_rate
+        b_up = b_b_up * e_phi + b_a_up * e_theta - b_p_up * p_rate
+        a_dw = a_a_dw * ele + a_b_dw * ail - a_q * q_rate
+        b_dw = b_b_dw * ail + b_a_dw * ele - b_p * p_rate
+        # CoaxialHelicopter._wrench
+        t_up = k_t_up * om_up * om_up
+        t_dw = k_t_dw * om_dw * om_dw
+        sa_up, ca_up = math.sin(a_up), math.cos(a_up)
+        sb_up, cb_up = math.sin(b_up), math.cos(b_up)
+        sa_dw, ca_dw = math.sin(a_dw), math.cos(a_dw)
+        sb_dw, cb_dw = math.sin(b_dw), math.cos(b_dw)
+        v_i = math.sqrt(t_dw * vi_scale)
+        ca_cb_up, ca_cb_dw = ca_up * cb_up, ca_dw * cb_dw
+        mu = abs(u_air)
+        mu = mu if mu > v_i else v_i
+        mv = abs(v_air)
+        mv = mv if mv > v_i else v_i
+        mw = abs(w_air)
+        mw = mw if mw > v_i else v_i
+        fx = -t_up * sa_up - t_dw * sa_dw - h * s_fx * u_air * mu
+        fy = t_up * sb_up + t_dw * sb_dw - h * s_fy * v_air * mv
+        fz = -t_up * ca_cb_up - t_dw * ca_cb_dw - h * s_fz * w_air * mw
+        mx = l_up * t_up * sb_up + l_dw * t_dw * sb_dw + k_beta * (b_up + b_dw)
+        my = l_up * t_up * sa_up + l_dw * t_dw * sa_dw + k_beta * (a_up + a_dw)
+        mz = k_q_up * om_up * om_up - k_q_dw * om_dw * om_dw + j_up * domega_up - j_dw * domega_dw
+        internal[k, 0] = om_up + dt * domega_up
+        internal[k, 1] = om_dw + dt * domega_dw
+        internal[k, 2] = phi_sb + dt * dphi_sb
+        internal[k, 3] = theta_sb + dt * dtheta_sb
+        internal[k, 4] = r_fb + dt * yaw_error
+        out[k, 0] = r00 * fx + r01 * fy + r02 * fz
+        out[k, 1] = -r10 * fx - r11 * fy - r12 * fz
+        out[k, 2] = -r20 * fx - r21 * fy - r22 * fz
+        out[k, 3] = r00 * mx + r01 * my + r02 * mz
+        out[k, 4] = -r10 * mx - r11 * my - r12 * mz
+        out[k, 5] = -r20 * mx - r21 * my - r22 * mz
+    return out
+
+
+#: The per-vehicle constants of :func:`_coaxial_substeps`, in its order: entries of the
+#: parameters, or (a leading ``_``) the airframe's derived constants.
+_COAXIAL_CONSTANTS: tuple[str, ...] = (
+    "k_a", "k_p", "k_i", "m_up", "omega_up_star", "m_dw", "omega_dw_star", "_inv_tau_mt", "_inv_tau_sb",
+    "a_a_up", "a_b_up", "a_q_up", "b_b_up", "b_a_up", "b_p_up",
+    "a_a_dw", "a_b_dw", "a_q", "b_b_dw", "b_a_dw", "b_p",
+    "k_t_up", "k_t_dw", "_vi_scale", "_half_rho", "s_fx", "s_fy", "s_fz",
+    "l_up", "l_dw", "k_beta", "k_q_up", "k_q_dw", "j_up", "j_dw",
+)  # fmt: skip
+
+
+def _coaxial_constants(airframe: CoaxialHelicopter) -> list[float]:
+    """One row of :data:`_COAXIAL_CONSTANTS`."""
+    return [
+        float(getattr(airframe, name) if name.startswith("_") else getattr(airframe.params, name))
+        for name in _COAXIAL_CONSTANTS
+    ]
 
 
 class _Reader:
@@ -327,8 +500,8 @@ def advance_together(
     winds: Sequence[FloatArray | None],
     rates: Sequence[float],
     hooks: Sequence[SubstepHook | None],
-    batch: QuadrotorBatch | None = None,
-) -> tuple[list[StepResult], QuadrotorBatch | None]:
+    batch: AirframeBatch | None = None,
+) -> tuple[list[StepResult], AirframeBatch | None]:
     """``[w.advance(b, n, wind, rate, hook) for ...]`` of single-vehicle worlds, interleaved
     sub-step by sub-step with the arithmetic batched (see the module docstring).
 
@@ -339,12 +512,13 @@ def advance_together(
         winds: Each vehicle's wind NED [m/s] ``(3,)`` for the step, or ``None``.
         rates: Each step's rate for the specific force [Hz].
         hooks: Each vehicle's ``after_substep`` hook, or ``None``.
-        batch: The :class:`QuadrotorBatch` of the previous call (reused while it
-            :meth:`~QuadrotorBatch.matches` the airframes).
+        batch: The :class:`AirframeBatch` of the previous call (reused while it
+            :meth:`~AirframeBatch.matches` the airframes).
 
     Returns:
         Each world's :class:`~uav_envs.world.world.StepResult` (equal to its own ``advance``'s
-        to the bit), and the quadrotor batch used (``None`` if not all airframes are quadrotors).
+        to the bit), and the airframe batch used (``None`` for airframes of mixed or other kinds,
+        which push their own wrenches).
 
     Raises:
         ValueError: For worlds with different sub-step counts or time steps.
@@ -357,21 +531,18 @@ def advance_together(
         w._check_open()
     vehicles = [w._vehicle(b) for w, b in zip(worlds, bodies, strict=True)]
     airframes = [v.airframe for v in vehicles]
-    quads = all(type(a) is Quadrotor for a in airframes)
-    if quads:
-        if batch is None or not batch.matches(airframes):
-            batch = QuadrotorBatch(airframes)  # type: ignore[arg-type]
+    batch = batch_for(airframes, batch)
+    compiled = batch is not None
+    if compiled:
         internal = np.array([a.internal for a in airframes], dtype=np.float64)  # type: ignore[union-attr]
         sticks = np.array([a.sticks for a in airframes], dtype=np.float64)  # type: ignore[union-attr]
         wind = np.array([(0.0, 0.0, 0.0) if w is None else w for w in winds], dtype=np.float64)
-    else:
-        batch = None
     clients = [w.client for w in worlds]
     raws = [read_raw(c, b) for c, b in zip(clients, bodies, strict=True)]
     contacts: list[list[Contact]] = [[] for _ in range(n)]
     shared: _SubstepStates | None = None
     for _ in range(count):
-        if quads:
+        if compiled:
             assert batch is not None
             wrenches = batch.push(raws, internal, sticks, dt, wind).tolist()
             for c, b, raw, w6 in zip(clients, bodies, raws, wrenches, strict=True):
@@ -400,7 +571,7 @@ def advance_together(
             if hook is not None:
                 reader = _Reader(shared, i)
                 hook(w.t, reader.state, reader.pose)
-    if quads:
+    if compiled:
         for a, row in zip(airframes, internal, strict=True):
             a.internal = row.copy()  # type: ignore[union-attr]
     if shared is None:
@@ -412,7 +583,7 @@ def advance_together(
 
 
 __all__ = [
-    "QuadrotorBatch",
+    "AirframeBatch",
     "RawRead",
     "advance_together",
     "batched_states",
