@@ -64,20 +64,43 @@ def _predict(
 
 @numba.njit(cache=True)
 def _inverse(s: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """Inverse of a small positive definite matrix (closed form up to 2 x 2, else Gauss-Jordan)."""
     m = s.shape[0]
+    out = np.empty((m, m))
     if m == 1:
-        out = np.empty((1, 1))
         out[0, 0] = 1.0 / s[0, 0]
         return out
     if m == 2:
         det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
-        out = np.empty((2, 2))
         out[0, 0] = s[1, 1] / det
         out[0, 1] = -s[0, 1] / det
         out[1, 0] = -s[1, 0] / det
         out[1, 1] = s[0, 0] / det
         return out
-    return np.linalg.inv(s)
+    a = s.copy()
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = 1.0 if i == j else 0.0
+    for c in range(m):
+        piv = c  # partial pivoting
+        for r in range(c + 1, m):
+            if abs(a[r, c]) > abs(a[piv, c]):
+                piv = r
+        if piv != c:
+            for j in range(m):
+                a[c, j], a[piv, j] = a[piv, j], a[c, j]
+                out[c, j], out[piv, j] = out[piv, j], out[c, j]
+        d = a[c, c]
+        for j in range(m):
+            a[c, j] /= d
+            out[c, j] /= d
+        for r in range(m):
+            if r != c:
+                f = a[r, c]
+                for j in range(m):
+                    a[r, j] -= f * a[c, j]
+                    out[r, j] -= f * out[c, j]
+    return out
 
 
 @numba.njit(cache=True)
@@ -88,7 +111,10 @@ def _update(
     pht = _mul_t(p, h)
     s = _mul(h, pht) + r
     si = _inverse(s)
-    nis = _mul(y.T, _mul(si, y))[0, 0]
+    siy = _mul(si, y)
+    nis = 0.0
+    for i in range(y.shape[0]):
+        nis += y[i, 0] * siy[i, 0]
     if not nis <= gate:
         return False, nis, x, p, np.zeros((x.shape[0], z.shape[0]))
     k = _mul(pht, si)

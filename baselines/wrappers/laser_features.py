@@ -19,9 +19,10 @@ Everything is in the scanner's frame (beam angle ``0`` forward, positive towards
 The laser samples at its own rate and the environment holds the scan in between
 (``info["sample_time"]["laser"]``); the features are recomputed only when the scan changes.
 
-Cost (``bench/wrappers_bench.py``, ``docs/wrappers.md``): the sector minima are a small fraction of
-an environment step; the line extraction of a 1081-beam scan costs several environment steps,
-which is why lines and corners are off by default.
+Cost (``bench/wrappers_bench.py``, ``docs/wrappers.md``): the sector minima are a few percent of
+an environment step; with the 4 longest lines and 2 corners of a 1081-beam scan (the compiled
+extraction of :mod:`baselines.features`) about half a step, within the one-step budget. Lines and
+corners are off by default all the same: most policies need only the clearances.
 """
 
 from __future__ import annotations
