@@ -266,7 +266,9 @@ class Sensor(ABC):
     ) -> None:
         name = type(self).__name__
         self.latency: float = check_latency(latency, name)
-        self.rate_hz: float = check_rate(rate_hz, name)
+        self._t0: float = math.nan
+        self._count: int = 0
+        self.rate_hz = check_rate(rate_hz, name)
         self.mount: Mount = mount if mount is not None else Mount.identity()
         if not isinstance(self.mount, Mount):
             raise SensorError(f"{name}: mount must be a Mount, got {type(mount).__name__}")
@@ -274,8 +276,6 @@ class Sensor(ABC):
         self._rng: np.random.Generator | None = None
         self._last: NDArray[Any] | None = None
         self._last_time: float = math.nan
-        self._t0: float = math.nan
-        self._count: int = 0
 
     # ---------------------------------------------------------------------------- interface
     @property
@@ -288,6 +288,16 @@ class Sensor(ABC):
         """Take one measurement now (noise from :attr:`rng`), in the observation space's dtype."""
 
     # ------------------------------------------------------------------------------- timing
+    @property
+    def rate_hz(self) -> float:
+        """Sample rate [Hz]."""
+        return self._rate_hz
+
+    @rate_hz.setter
+    def rate_hz(self, value: float) -> None:
+        self._rate_hz = float(value)
+        self._refresh_due()
+
     @property
     def period(self) -> float:
         """Sample period ``1 / rate_hz`` [s]."""
@@ -317,6 +327,7 @@ class Sensor(ABC):
         self._last_time = math.nan
         self._t0 = math.nan
         self._count = 0
+        self._refresh_due()
 
     def next_time(self) -> float:
         """Time of the next due sample [s] (``-inf`` before the first one)."""
@@ -330,8 +341,13 @@ class Sensor(ABC):
         Samples fall on the grid ``t0 + k / rate_hz`` anchored at the first sample, so the
         average rate is right even when control steps do not divide the period.
         """
+        return t >= self._due_from
+
+    def _refresh_due(self) -> None:
+        """Keep the threshold of :meth:`due`, ``next_time() - eps * max(1, |next_time()|)``,
+        which changes only when the grid does (:meth:`reset`, :meth:`schedule`, the rate)."""
         nt = self.next_time()
-        return t >= nt - _TIME_EPS * max(1.0, abs(nt))
+        self._due_from = nt - _TIME_EPS * max(1.0, abs(nt))
 
     def update(self, ctx: SensorContext) -> bool:
         """Sample if due, otherwise hold.
@@ -365,6 +381,7 @@ class Sensor(ABC):
             self._t0 = float(t)
         # Skip grid points already passed (a step longer than the period gives one sample).
         self._count = math.floor((t - self._t0) * self.rate_hz + _TIME_EPS) + 1
+        self._refresh_due()
 
     def hold(self, t: float, value: NDArray[Any]) -> None:
         """Hold ``value`` as the last sample, taken at ``t`` [s] (after :meth:`schedule`)."""
