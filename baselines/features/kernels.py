@@ -512,15 +512,24 @@ def segment_lines(x, y, cphi, sphi, var_rho, var_phi, s, e, absorb_points, max_r
     empty = np.zeros(0, np.int64)
     for passes in range(2 + max_refits):
         n_seg = s.size
-        count = np.maximum(stop - s, 0)
-        fit = count >= 2
-        if not fit.any():
+        # Plain loops rather than array expressions here and below: they compile much faster.
+        count = np.empty(n_seg, np.int64)
+        fit = np.empty(n_seg, np.bool_)
+        alpha0 = np.empty(n_seg)
+        n_fit = 0
+        for k in range(n_seg):
+            count[k] = max(stop[k] - s[k], 0)
+            fit[k] = count[k] >= 2
+            if fit[k]:
+                alpha0[n_fit] = alpha[k]
+                n_fit += 1
+        if n_fit == 0:
             return empty, empty, empty, np.zeros(0), np.zeros(0), np.zeros((0, 2, 2)), np.zeros(0)
         pts, off = _ranges(s, stop, fit)
         last = final and passes == 1 + max_refits
         cx, cy, dx, dy, angular = _centred(x, y, var_phi, pts, off)
         alpha_f, r_f = _fit_iterate(
-            cphi, sphi, var_rho, var_phi, pts, off, alpha[fit],
+            cphi, sphi, var_rho, var_phi, pts, off, alpha0[:n_fit],
             # The weights hardly depend on alpha: two steps from the chord, one from a fit.
             1 if passes == 1 else 2, tolerance, cx, cy, dx, dy, angular,
         )  # fmt: skip
@@ -719,6 +728,19 @@ def _renumber(labels):
 
 
 @jit
+def _take(alpha, r, m22, rows):
+    """``alpha[rows]``, ``r[rows]`` (shapes ``(n,)``) and ``m22[rows]`` (shape ``(n, 2, 2)``)."""
+    a2 = np.empty(rows.size)
+    r2 = np.empty(rows.size)
+    m2 = np.empty((rows.size, 2, 2))
+    for o in range(rows.size):
+        a2[o] = alpha[rows[o]]
+        r2[o] = r[rows[o]]
+        m2[o] = m22[rows[o]]
+    return a2, r2, m2
+
+
+@jit
 def _ends(alpha, r, t_lo, t_hi):
     """End points ``r n + t d`` of lines, shape ``(m, 2, 2)`` [m]."""
     out = np.empty((alpha.size, 2, 2))
@@ -745,8 +767,12 @@ def extract(
     indices are ``idx[idx_off[k]:idx_off[k + 1]]`` (increasing) and its pieces' end points
     ``pieces[piece_off[k]:piece_off[k + 1]]`` (two rows a piece).
     """
-    var_rho = sig * sig
-    var_phi = (rho * angle_sigma) ** 2
+    var_rho = np.empty(rho.size)
+    var_phi = np.empty(rho.size)
+    for p in range(rho.size):
+        var_rho[p] = sig[p] * sig[p]
+        v = rho[p] * angle_sigma
+        var_phi[p] = v * v
     s, e = split_segments(
         x, y, rho, phi, sig, beam, lam, bp_sigma, max_missing, min_points, split_distance, split_sigma
     )
@@ -754,10 +780,12 @@ def extract(
         x, y, cphi, sphi, var_rho, var_phi, s, e, absorb_points, max_refits, min_points, tolerance
     )
     # Keep segments with enough points and long enough (legs, clutter out) for merging.
-    keep = (count >= min_points) & (length >= min_length)
-    m = int(keep.sum())
+    keep = np.empty(s.size, np.bool_)
+    for k in range(s.size):
+        keep[k] = count[k] >= min_points and length[k] >= min_length
     pts, off = _ranges(s, stop, keep)
-    alpha, r, cov = alpha[keep], r[keep], cov[keep]
+    alpha, r, cov = _take(alpha, r, cov, keep.nonzero()[0])
+    m = alpha.size
     t_lo = np.empty(m)
     t_hi = np.empty(m)
     for j in range(m):
@@ -856,7 +884,15 @@ def extract(
             first[n_lines] = lowest
             kept[n_lines] = j
             n_lines += 1
-    kept = kept[:n_lines][np.argsort(first[:n_lines], kind="mergesort")]
+    # In order of the first beam (distinct; a few lines: insertion sort).
+    for o in range(1, n_lines):
+        f, line = first[o], kept[o]
+        q = o
+        while q > 0 and first[q - 1] > f:
+            first[q], kept[q] = first[q - 1], kept[q - 1]
+            q -= 1
+        first[q], kept[q] = f, line
+    kept = kept[:n_lines]
     idx_off = np.zeros(n_lines + 1, np.int64)
     piece_off = np.zeros(n_lines + 1, np.int64)
     for o, line in enumerate(kept):
@@ -869,14 +905,18 @@ def extract(
     idx = np.empty(idx_off[n_lines], np.int64)
     out_pieces = np.empty((piece_off[n_lines], 2))
     for o, line in enumerate(kept):
-        idx[idx_off[o] : idx_off[o + 1]] = np.sort(beam[pts[off[line] : off[line + 1]]])
+        # A line's returns are in scan order (its segments in turn), so its beams increase.
+        for q in range(off[line + 1] - off[line]):
+            idx[idx_off[o] + q] = beam[pts[off[line] + q]]
         row = piece_off[o]
         for k in range(groups.size):
             if groups[k] == line:
                 out_pieces[row] = pieces[k, 0]
                 out_pieces[row + 1] = pieces[k, 1]
                 row += 2
-    return alpha[kept], r[kept], cov[kept], ends[kept], idx, idx_off, out_pieces, piece_off
+    ends = _take(alpha, r, ends, kept)[2]
+    alpha, r, cov = _take(alpha, r, cov, kept)
+    return alpha, r, cov, ends, idx, idx_off, out_pieces, piece_off
 
 
 # ---------------------------------------------------------------------------------- corners
