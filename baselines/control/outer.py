@@ -66,8 +66,10 @@ def quad_command_generator(accel_nav: ArrayLike, yaw: float, g: float = GRAVITY)
     c, s = math.cos(yaw), math.sin(yaw)
     a_bx = c * a[0] + s * a[1]
     a_by = -s * a[0] + c * a[1]
-    g_c = np.array([[0.0, 1.0 / g], [-1.0 / g, 0.0]])  # (5.14)
-    return np.asarray(g_c @ np.array([a_bx, a_by]), dtype=np.float64)
+    # G_c = [[0, 1/g], [-1/g, 0]] of (5.14) times (a_bx, a_by): the products summed in order onto
+    # a zero, as the matrix product does (the same values and signed zeros).
+    g_01, g_10 = 1.0 / g, -1.0 / g
+    return np.array([0.0 + 0.0 * a_bx + g_01 * a_by, 0.0 + g_10 * a_bx + 0.0 * a_by])
 
 
 @dataclass(frozen=True)
@@ -176,12 +178,13 @@ class QuadPositionController:
             [self.axes[i].step(pr[i], vr[i], ar[i], p[i], v[i], self.dt) for i in range(2)]
         )  # (5.10)
         w_c = self.heave.step(pr[2], vr[2], p[2], self.dt)  # (5.13)
-        att = np.clip(quad_command_generator(acc, yaw), -self.max_tilt, self.max_tilt)  # (5.14)
+        att = quad_command_generator(acc, yaw)  # (5.14), clipped
+        att = np.minimum(np.maximum(att, -self.max_tilt), self.max_tilt)
         rate = self.yaw_gain * wrap_angle(yaw_ref - yaw)
         gn = self.gains
         sticks = np.array([att[0] / gn.attitude, att[1] / gn.attitude, w_c / gn.heave, rate / gn.yaw_rate])
         self.last_accel, self.last_velocity_z, self.last_attitude, self.last_yaw_rate = acc, w_c, att, rate
-        return np.clip(sticks, -1.0, 1.0)
+        return np.minimum(np.maximum(sticks, -1.0), 1.0)  # np.clip, without its overhead
 
 
 class CoaxialCommandGenerator:
