@@ -378,16 +378,31 @@ class MapStateEstimator:
         if not (res.position_valid and np.all(np.isfinite(cov))):
             st.no_fix += 1
             return False
-        var, vec = np.linalg.eigh(0.5 * (cov + cov.T))
-        keep = var <= c.max_fix_sigma**2
-        if not np.any(keep):
+        var, d = _observed_directions(cov, c.max_fix_sigma**2)
+        if not var:
             st.no_fix += 1
             return False
-        d = vec[:, keep].T  # (m, 2) observed directions
-        r = np.diag(var[keep]) + c.fix_sigma**2 * np.eye(len(d))
-        nu = d @ (res.pose[:2] - p)
-        s = d @ kf.P[:2, :2] @ d.T + r
-        if float(nu @ np.linalg.solve(s, nu)) > self._gate[len(d)]:
+        # In the m kept directions d (rows): the innovation nu, its covariance s = D P D^T + r.
+        m = len(var)
+        r = np.diag(var) + c.fix_sigma**2 * np.eye(m)
+        p00, p01, p10, p11 = kf.P[:2, :2].ravel().tolist()
+        ex, ey = float(res.pose[0]) - float(p[0]), float(res.pose[1]) - float(p[1])
+        nu = [dx * ex + dy * ey for dx, dy in d]
+        s = [
+            [
+                di[0] * (p00 * dj[0] + p01 * dj[1]) + di[1] * (p10 * dj[0] + p11 * dj[1]) + float(r[i, j])
+                for j, dj in enumerate(d)
+            ]
+            for i, di in enumerate(d)
+        ]
+        if m == 1:
+            nis = nu[0] * nu[0] / s[0][0]
+        else:
+            det = s[0][0] * s[1][1] - s[0][1] * s[1][0]
+            nis = (
+                s[1][1] * nu[0] * nu[0] - (s[0][1] + s[1][0]) * nu[0] * nu[1] + s[0][0] * nu[1] * nu[1]
+            ) / det
+        if nis > self._gate[m]:
             st.rejected += 1
             self.refused += 1
             if self.refused >= c.relock_after:
@@ -397,13 +412,39 @@ class MapStateEstimator:
                 self.refused = 0
                 st.relocks += 1
             return False
-        if len(d) < 2:
+        if m < 2:
             st.partial += 1
         self.refused = 0
-        kf.update_projection(np.column_stack([d, np.zeros(len(d))]), d @ res.pose[:2], r)
+        rows = np.array(d)  # (m, 2) observed directions
+        kf.update_projection(np.column_stack([rows, np.zeros(m)]), rows @ res.pose[:2], r)
         st.fixes += 1
         st.inertial_s = 0.0
         return True
+
+
+def _observed_directions(
+    cov: FloatArray, max_variance: float
+) -> tuple[list[float], list[tuple[float, float]]]:
+    """The eigen-directions of a 2 x 2 position covariance whose variance is at most ``max_variance``.
+
+    The eigenproblem of the symmetric part in closed form (ascending variances, orthonormal
+    directions, as ``np.linalg.eigh`` up to each direction's sign, which no use here depends on).
+
+    Returns:
+        The kept variances [m^2] and their unit directions ``(x, y)``, in ascending variance.
+    """
+    a, c = float(cov[0, 0]), float(cov[1, 1])
+    b = 0.5 * (float(cov[0, 1]) + float(cov[1, 0]))
+    half, h = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
+    lam0, lam1 = half - h, half + h
+    # Eigenvector of lam0 from the better conditioned row of (C - lam0 I) v = 0.
+    v1, v2 = (b, lam0 - a), (lam0 - c, b)
+    vx, vy = v1 if v1[0] ** 2 + v1[1] ** 2 >= v2[0] ** 2 + v2[1] ** 2 else v2
+    norm = math.hypot(vx, vy)
+    vx, vy = (vx / norm, vy / norm) if norm > 0.0 else (1.0, 0.0)  # a multiple of I: any basis
+    pairs = ((lam0, (vx, vy)), (lam1, (-vy, vx)))
+    kept = [(lam, v) for lam, v in pairs if lam <= max_variance]
+    return [lam for lam, _ in kept], [v for _, v in kept]
 
 
 def scan_height(height: float, laser: LaserGeometry) -> float:

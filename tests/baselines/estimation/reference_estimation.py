@@ -5,8 +5,11 @@ estimator calls (:class:`baselines.localization.walls.WallLocator`, :func:`basel
 :meth:`baselines.geometry.LaserGeometry.level_points`) were rewritten for speed: the per-beam
 association and line fits compiled, the filters' small-matrix algebra written out instead of
 filterpy's general calls. This module is the earlier implementation, copied unchanged except that
-the modules are one file here, the wall locator fits with the copied ``fit_line`` and the
-estimator levels the scan with the copied ``level_points``.
+the modules are one file here, the wall locator fits with the copied ``fit_line``, the
+estimator levels the scan with the copied ``level_points``, and the known-map estimator's fusion
+of a localizer pose (``MapStateEstimator._localize`` of :mod:`baselines.agents.navigate_sensors`,
+numpy's ``eigh`` and ``solve``, scipy's ``chi2.ppf`` per scan) is a subclass of the current
+estimator.
 ``tests/baselines/wrappers/test_fast_estimators.py`` checks that both give the same estimates,
 sticks and flights. Do not optimise this file: it is the yardstick.
 """
@@ -22,6 +25,7 @@ from filterpy.kalman import KalmanFilter
 from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
+from baselines.agents.navigate_sensors import MapStateEstimator
 from baselines.estimation.kalman import KalmanConfig, KalmanError
 from baselines.estimation.position_velocity import baro_height
 from baselines.estimation.samples import new_sample
@@ -1130,3 +1134,56 @@ class NedKalmanFilter:
         return self._update(
             self._values(value, m, "update_projection"), h, _covariance(sigma, m, "update_projection")
         )
+
+
+# ======================================== agents/navigate_sensors.py (MapStateEstimator._localize)
+class ReferenceMapStateEstimator(MapStateEstimator):
+    """:class:`~baselines.agents.navigate_sensors.MapStateEstimator` with the fusion of each scan's
+    localizer pose as it was (numpy's ``eigh`` and ``solve``, scipy's ``chi2.ppf`` per scan)."""
+
+    def _localize(self, ranges: FloatArray, roll: float, pitch: float, yaw: float) -> bool:
+        """Localize one scan about the prediction and fuse it; whether a position was fused."""
+        c, kf = self.config, self.filter
+        st = self.status
+        st.scans += 1
+        p = kf.x[:2]
+        self.localizer.reset([float(p[0]), float(p[1]), yaw])
+        res = self.localizer.update(ranges, self.laser.angles, roll, pitch)
+        self.last_result = res
+        if res.heading_valid:
+            d_psi = wrap_angle(float(res.pose[2]) - yaw)
+            if abs(d_psi) <= c.heading_gate:
+                self.yaw_offset = wrap_angle(self.yaw_offset + c.heading_gain * d_psi)
+                st.heading_fixes += 1
+        # Fuse the position only along the directions the features fix well: along a corridor
+        # seen by its side walls alone the localizer's least-squares step is unconstrained.
+        cov = res.covariance[:2, :2]
+        if not (res.position_valid and np.all(np.isfinite(cov))):
+            st.no_fix += 1
+            return False
+        var, vec = np.linalg.eigh(0.5 * (cov + cov.T))
+        keep = var <= c.max_fix_sigma**2
+        if not np.any(keep):
+            st.no_fix += 1
+            return False
+        d = vec[:, keep].T  # (m, 2) observed directions
+        r = np.diag(var[keep]) + c.fix_sigma**2 * np.eye(len(d))
+        nu = d @ (res.pose[:2] - p)
+        s = d @ kf.P[:2, :2] @ d.T + r
+        if float(nu @ np.linalg.solve(s, nu)) > chi2.ppf(c.gate, len(d)):
+            st.rejected += 1
+            self.refused += 1
+            if self.refused >= c.relock_after:
+                pp = kf.P
+                pp[:2, :2] += c.start_sigma**2 * np.eye(2)
+                kf.P = pp
+                self.refused = 0
+                st.relocks += 1
+            return False
+        if len(d) < 2:
+            st.partial += 1
+        self.refused = 0
+        kf.update_projection(np.column_stack([d, np.zeros(len(d))]), d @ res.pose[:2], r)
+        st.fixes += 1
+        st.inertial_s = 0.0
+        return True

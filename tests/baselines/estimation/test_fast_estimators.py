@@ -263,7 +263,7 @@ def test_ned_kalman_filter_matches_filterpy_version(bias: float | None) -> None:
 
 @pytest.mark.parametrize("env_id", ["uav_envs/QuadNavigate-v0", "uav_envs/CoaxialNavigate-v0"])
 def test_map_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """``EstimatedVelocityCommand(state="map")`` against its estimator on the filterpy filter (2 s)."""
+    """``EstimatedVelocityCommand(state="map")`` against its estimator as it was (filterpy, eigh) (1.6 s)."""
     import baselines.agents.navigate_sensors as ns
 
     def reference(env: Any) -> None:
@@ -273,16 +273,42 @@ def test_map_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatc
         def build_reference(e: Any) -> Any:
             with monkeypatch.context() as m:
                 m.setattr(ns, "NedKalmanFilter", ref.NedKalmanFilter)
+                m.setattr(ns, "MapStateEstimator", ref.ReferenceMapStateEstimator)
                 return build(e)
 
         source.build = build_reference
 
     def compare(new: Any, old: Any, _n: Any, _o: Any) -> None:
+        assert isinstance(old._source.estimator, ref.ReferenceMapStateEstimator)
         assert isinstance(old._source.estimator.filter, ref.NedKalmanFilter)
         for key in ("position", "velocity", "euler", "body_rates"):
             _close(new._state[key], old._state[key], key)
         _close(new.last_sticks, old.last_sticks, "sticks")
         assert new._source.estimator.status == old._source.estimator.status
+        fixes.append(new._source.estimator.status.fixes)
 
+    fixes: list[int] = []
     make = lambda: EstimatedVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), state="map")  # noqa: E731
     assert _fly_pair(make, reference, 80, 1, compare) >= 60
+    assert fixes[-1] > 10, f"only {fixes[-1]} localizer fixes fused: too thin a comparison"
+
+
+def test_observed_directions_match_eigh() -> None:
+    """The closed-form eigen-directions of the map estimator against numpy's, on random covariances."""
+    from baselines.agents.navigate_sensors import _observed_directions
+
+    rng = np.random.default_rng(11)
+    covs = [np.diag([0.004, 0.004]), np.diag([0.02, 0.001]), np.array([[0.0, 0.0], [0.0, 0.0]])]
+    for _ in range(300):
+        a = rng.normal(size=(2, 2)) * rng.choice([0.01, 0.05, 0.2])
+        covs.append(a @ a.T + np.diag(rng.uniform(0, 1e-4, 2)))
+    for cov in covs:
+        for limit in (0.01, 1.0):
+            var, dirs = _observed_directions(cov, limit)
+            w = np.linalg.eigvalsh(cov)
+            _close(var, w[w <= limit], "variances")
+            for lam, d in zip(var, dirs, strict=True):
+                _close(cov @ np.array(d), lam * np.array(d), "eigenvector")
+                assert abs(np.hypot(*d) - 1.0) < 1e-12
+            if len(dirs) == 2:
+                assert abs(float(np.dot(dirs[0], dirs[1]))) < 1e-12
