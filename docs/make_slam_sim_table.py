@@ -11,9 +11,11 @@ along it, at ``--speed``):
 * ``hall_pillars``: the plan's ``wall_loop`` waypoints (89 m round the hall, 1.4 m off the walls);
 * ``lab_room``: its ``rectangle`` waypoints (20 m round the tables), twice;
 * ``generated <seed>``: :func:`uav_envs.maps.generate_floor_plan`, flown from the start to the
-  goal by the ``quadrotor-navigate-oracle`` agent (its A* route; the episode ends at the goal, so
-  these flights are one way, without a loop). :func:`flight_route` can give the route there and
-  back for :func:`route_command`, but the door posts are too close to its turns for that follower.
+  goal by the ``quadrotor-navigate-oracle`` agent (its A* route), then (``generated <seed> loop``)
+  back to the start along the path it flew (:func:`back_route`, followed by :func:`route_command`;
+  the A* route itself, :func:`flight_route`, passes too close to the door posts for that
+  follower). One recording gives both rows: the way to the goal alone, as a one-way flight, and
+  the whole loop (``--no-loops``: one way only).
 
 Kept per scan (every ``--scan-every``-th laser sample, 10 Hz by default): the ranges and beam
 angles, the IMU's yaw (``obs["imu"][8]``) and the true pose ``(x, y, yaw)`` from
@@ -39,12 +41,17 @@ points to the nearest true wall (:meth:`uav_envs.maps.FloorPlan.wall_lines` at t
 the fraction of the true walls longer than 1 m with at least 1 m seen (returns at the true poses
 within 5 cm) that the map recovers (parallel within 5 deg, within 0.15 m, covering half the wall);
 the mean distance of the map corners to the nearest true corner, and the fraction of the seen true
-corners (at least 3 returns within 0.1 m) with a map corner within 0.2 m.
+corners (at least 3 returns within 0.1 m) with a map corner within 0.2 m. The second table gives
+the means and medians of the end point and corner errors, and the same over the features within
+:data:`GATE` of a true wall only, with the share of those farther away (off-map) and why
+(:func:`baselines.slam.evaluation.off_map_causes`: on a round pillar, on a wall's line past its
+end, other).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import math
 import os
@@ -68,11 +75,11 @@ from baselines.datasets import LaserLog
 from baselines.geometry import wrap_angle
 from baselines.odometry.scoring import score
 from baselines.slam.__main__ import run_on_log
-from baselines.slam.ekf import EkfSlam, KfSlam, SlamNoise, UkfSlam
+from baselines.slam.ekf import SlamNoise
 from baselines.slam.evaluation import MapScore, observed_corners, observed_length, score_map, transform_points
 from baselines.slam.geometry import relative
 from baselines.slam.occupancy import render_occupancy
-from baselines.slam.pipeline import scan_features
+from baselines.slam.pipeline import PointMethod, run_point_slam, scan_features
 from baselines.slam.plotting import line_extents
 from baselines.wrappers.velocity_command import OracleVelocityCommand
 from uav_envs.maps import FloorPlan, generate_floor_plan
@@ -90,6 +97,8 @@ CORNER_RADIUS = 0.2
 #: Clearance radius of the planned routes in generated plans [m] (more than the airframe's, so
 #: that the turns at doorways stay clear of the door posts).
 ROUTE_RADIUS = 0.5
+#: Map features farther than this from every true wall are off-map [m].
+GATE = 0.3
 #: Noise of the ICP increments as the point filters' odometry, per scan [m, m, rad].
 ODOMETRY_STD = (0.02, 0.02, float(np.deg2rad(0.5)))
 #: Model error added to each extracted corner's covariance in the point filters [m].
@@ -193,6 +202,26 @@ def flight_route(floor_plan: FloorPlan, name: str, laps: int = 1) -> FloatArray:
     return np.vstack([out, out[-2::-1]])
 
 
+def back_route(path: FloatArray, spacing: float = 0.25) -> FloatArray:
+    """A flown path reversed, thinned to points ``spacing`` apart [m]: the way back to its start.
+
+    Args:
+        path: ``(n, 2)`` true positions along the flight, in order [m].
+        spacing: Least distance between kept points [m].
+
+    Returns:
+        ``(k, 2)`` points from the path's end back to its start (both kept).
+    """
+    rev = np.asarray(path, dtype=np.float64)[::-1]
+    keep = [rev[0]]
+    for q in rev[1:]:
+        if float(np.linalg.norm(q - keep[-1])) >= spacing:
+            keep.append(q)
+    if float(np.linalg.norm(rev[-1] - keep[-1])) > 1e-9:
+        keep.append(rev[-1])
+    return np.array(keep)
+
+
 def record_flight(
     name: str,
     floor_plan: FloorPlan,
@@ -201,11 +230,18 @@ def record_flight(
     speed: float,
     scan_every: int,
     max_seconds: float,
-) -> Flight:
+    loop: bool = False,
+) -> tuple[Flight, int]:
     """Fly a plan in ``QuadNavigate-v0`` on the true state and keep every ``scan_every``-th scan.
 
     With a ``route`` the vehicle follows it (:func:`route_command`); without one the
-    ``quadrotor-navigate-oracle`` agent flies from the start to the goal (the episode ends there).
+    ``quadrotor-navigate-oracle`` agent flies from the start to the goal (the episode ends there,
+    within 0.5 m), and with ``loop`` the vehicle then flies back along its own path
+    (:func:`back_route`, :func:`route_command`) to the start.
+
+    Returns:
+        ``(flight, turn)``: the flight and the number of scans kept up to the goal (``turn`` is
+        the whole flight's length without ``loop``).
     """
     from baselines.agents.registry import make_agent
 
@@ -213,7 +249,7 @@ def record_flight(
     env = gymnasium.make(
         "uav_envs/QuadNavigate-v0",
         floor_plan=floor_plan,
-        goal_radius=0.05 if route is not None else 0.5,
+        goal_radius=0.05 if route is not None else (0.01 if loop else 0.5),
         max_episode_steps=steps + 1,
     )
     agent = make_agent("quadrotor-navigate-oracle", env) if route is None else None
@@ -233,6 +269,9 @@ def record_flight(
     last_t = -1.0
     n_new = 0
     index = 0
+    goal = np.asarray(next(iter(fp.goals.values())), dtype=np.float64)[:2]
+    flown: list[FloatArray] = []
+    turn = -1
 
     def keep(o: dict[str, Any], i: dict[str, Any]) -> None:
         nonlocal last_t, n_new
@@ -251,7 +290,13 @@ def record_flight(
 
     keep(obs, info)
     for _ in _progress(range(steps), steps, f"fly {name}"):
+        here = np.asarray(info["state"]["position"], dtype=np.float64)[:2]
+        if agent is not None and loop and float(np.linalg.norm(here - goal)) < 0.5:
+            # At the goal: fly back along the path flown, with the route follower.
+            route, index, agent, turn = back_route(np.array(flown)), 0, None, len(t_list)
+            wrapped.begin(obs, info)
         if agent is not None:
+            flown.append(here)
             obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
         else:
             assert route is not None
@@ -268,7 +313,9 @@ def record_flight(
                 raise RuntimeError(f"{name}: the flight collided ({info.get('crash_reason')})")
             break
     wrapped.close()
-    return Flight(
+    if loop and turn < 0:
+        raise RuntimeError(f"{name}: the goal was not reached in {max_seconds:.0f} s")
+    flight = Flight(
         name,
         fp,
         np.array(t_list),
@@ -278,6 +325,19 @@ def record_flight(
         np.array(yaw_list),
         np.array(truth),
         scan_height,
+    )
+    return flight, (turn if turn >= 0 else len(t_list))
+
+
+def head(flight: Flight, n: int, name: str) -> Flight:
+    """The first ``n`` scans of a flight, renamed."""
+    return dataclasses.replace(
+        flight,
+        name=name,
+        timestamps=flight.timestamps[:n],
+        ranges=flight.ranges[:n],
+        imu_yaw=flight.imu_yaw[:n],
+        truth=flight.truth[:n],
     )
 
 
@@ -311,15 +371,17 @@ class MethodRun:
 
 def run_point_filter(
     kind: Method,
+    flight: Flight,
     corner_frames: Sequence[tuple[FloatArray, FloatArray]],
     increments: FloatArray,
     headings: FloatArray,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """KF, EKF or UKF SLAM with corner landmarks over a flight.
+    """KF, EKF or UKF SLAM with corner landmarks over a flight (``pipeline.run_point_slam``).
 
     Args:
         kind: ``"KF"`` (heading from ``headings``), ``"EKF"`` or ``"UKF"``.
+        flight: The flight (its scan times).
         corner_frames: Per scan ``(corners (c, 2), covariances (c, 2, 2))`` in the scanner frame.
         increments: ``(n - 1, 3)`` odometry increments between scans [m, m, rad].
         headings: ``(n,)`` the IMU heading in the first scan's frame [rad] (KF only).
@@ -329,29 +391,11 @@ def run_point_filter(
         ``(poses (n, 3), landmarks (N, 2))`` in the first scan's frame.
     """
     noise = SlamNoise(odometry_std=ODOMETRY_STD, observation_std=CORNER_SIGMA)
-    slam: KfSlam | EkfSlam
-    if kind == "KF":
-        slam = KfSlam(noise=noise, heading=float(headings[0]))
-    elif kind == "EKF":
-        slam = EkfSlam(noise=noise)
-    else:
-        slam = UkfSlam(noise=noise)
-    n = len(corner_frames)
-    poses = np.zeros((n, 3))
-    extra = np.eye(2) * CORNER_SIGMA**2
-    for k in range(n):
-        if k:
-            if isinstance(slam, KfSlam):
-                slam.predict(increments[k - 1], heading=float(headings[k]))
-            else:
-                slam.predict(increments[k - 1])
-        z, cov = corner_frames[k]
-        if len(z):
-            slam.update(z, cov + extra)
-        poses[k] = slam.pose
-        if progress is not None:
-            progress(k + 1, n)
-    return poses, slam.landmarks
+    method: PointMethod = "kf" if kind == "KF" else ("ekf" if kind == "EKF" else "ukf")
+    run = run_point_slam(
+        method, flight.timestamps, corner_frames, increments, noise, CORNER_SIGMA, headings, progress
+    )
+    return run.trajectory[:, 1:], run.landmarks
 
 
 def fastslam_segments(
@@ -403,7 +447,7 @@ def run_methods(flight: Flight, particles: int, seed: int, only: Sequence[str]) 
             def ptick(done: int, total: int, pbar: Any = pbar) -> None:
                 pbar.update(done - pbar.n)
 
-            poses, lms = run_point_filter(kind, frames, increments, headings, ptick)
+            poses, lms = run_point_filter(kind, flight, frames, increments, headings, ptick)
         out[f"{kind} SLAM"] = MethodRun(poses, None, lms, time.perf_counter() - t0)
     return out
 
@@ -435,9 +479,22 @@ def world_returns(flight: Flight, every: int = 1) -> FloatArray:
     return np.vstack(pts) if pts else np.zeros((0, 2))
 
 
+def round_solids(floor_plan: FloorPlan, height: float) -> FloatArray:
+    """``(k, 3)`` rows ``(x, y, radius)`` [m] of the plan's cylinders that the scan plane cuts."""
+    from uav_envs.maps.geometry import Cylinder
+
+    rows = [
+        (c.center[0], c.center[1], c.radius)
+        for c in floor_plan.solids
+        if isinstance(c, Cylinder) and c.z_min <= height <= c.z_max
+    ]
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+
+
 def score_flight(flight: Flight, runs: dict[str, MethodRun]) -> list[Row]:
     """ATE and map error of every method's run on one flight."""
     walls = flight.plan.wall_lines(height=flight.scan_height)
+    circles = round_solids(flight.plan, flight.scan_height)
     corners = flight.plan.corners(height=flight.scan_height)[:, :2]
     pts = world_returns(flight)
     length = np.linalg.norm(walls[:, 1] - walls[:, 0], axis=1)
@@ -452,7 +509,17 @@ def score_flight(flight: Flight, runs: dict[str, MethodRun]) -> list[Row]:
         s = score(flight.timestamps, world, flight.truth)
         lines = None if run.lines is None else transform_points(run.lines, start)
         cs = None if run.corners is None else transform_points(run.corners, start)
-        m = score_map(lines, cs, walls, corners, wall_mask, corner_mask, corner_radius=CORNER_RADIUS)
+        m = score_map(
+            lines,
+            cs,
+            walls,
+            corners,
+            wall_mask,
+            corner_mask,
+            corner_radius=CORNER_RADIUS,
+            gate=GATE,
+            circles=circles,
+        )
         rows.append(
             Row(
                 flight.name,
@@ -473,11 +540,11 @@ def _f(x: float, fmt: str) -> str:
 
 
 def markdown(rows: Sequence[Row]) -> str:
-    """The table."""
+    """The two tables: trajectories and recovered features, then the map errors."""
     head = (
-        "| flight | scans / m | method | ATE RMSE [m] | ATE max [m] | map lines | end point error [m] "
-        "| walls recovered | map corners | corner error [m] | corners recovered | run [s] |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| flight | scans / m | method | ATE RMSE [m] | ATE max [m] | map lines | walls recovered "
+        "| map corners | corners recovered | run [s] |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
     )
     body = []
     for r in rows:
@@ -492,11 +559,36 @@ def markdown(rows: Sequence[Row]) -> str:
         )
         body.append(
             f"| {r.flight} | {r.scans} / {r.distance:.0f} | {r.method} | {r.ate_rmse:.3f} | {r.ate_max:.3f} "
-            f"| {n_lines} | {_f(m.endpoint_mean, '.3f')} "
-            f"| {walls} | {n_corners} | {_f(m.corner_mean, '.3f')} "
-            f"| {cors} | {_f(r.seconds, '.0f')} |"
+            f"| {n_lines} | {walls} | {n_corners} | {cors} | {_f(r.seconds, '.0f')} |"
         )
-    return head + "\n".join(body) + "\n"
+    gate = rows[0].map.gate if rows else GATE
+    head2 = (
+        f"\n| flight | method | end point error mean / median [m] | within {gate:g} m: mean / median [m] "
+        "| end points off-map (round / past end / other) "
+        f"| corner error mean / median [m] | within {gate:g} m: mean / median [m] "
+        "| corners off-map (round / past end / other) |\n"
+        "|---|---|---|---|---|---|---|---|\n"
+    )
+    body2 = []
+    for r in rows:
+        m = r.map
+        if m.lines == 0 and m.corners == 0:
+            continue
+
+        def pair(a: float, b: float) -> str:
+            return "-" if not math.isfinite(a) else f"{a:.3f} / {b:.3f}"
+
+        def off(frac: float, causes: tuple[int, int, int]) -> str:
+            return "-" if not math.isfinite(frac) else f"{frac:.0%} ({causes[0]} / {causes[1]} / {causes[2]})"
+
+        body2.append(
+            f"| {r.flight} | {r.method} | {pair(m.endpoint_mean, m.endpoint_median)} "
+            f"| {pair(m.endpoint_gated_mean, m.endpoint_gated_median)} "
+            f"| {off(m.endpoint_off_map, m.endpoint_off_causes)} "
+            f"| {pair(m.corner_mean, m.corner_median)} | {pair(m.corner_gated_mean, m.corner_gated_median)} "
+            f"| {off(m.corner_off_map, m.corner_off_causes)} |"
+        )
+    return head + "\n".join(body) + "\n" + head2 + "\n".join(body2) + "\n"
 
 
 def _commit() -> str:
@@ -520,6 +612,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--generated", type=int, nargs="*", default=None, help="seeds of generated plans (default 1 2 3)"
     )
     p.add_argument("--methods", nargs="*", default=["KF", "EKF", "UKF"], help="point filters to run")
+    p.add_argument("--no-loops", action="store_true", help="generated plans one way only (no flight back)")
     p.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = p.parse_args(argv)
     commit = _commit()
@@ -527,25 +620,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall0 = time.perf_counter()
     particles = args.particles or (20 if args.quick else 100)
     gen = args.generated if args.generated is not None else ([1] if args.quick else [1, 2, 3])
-    specs: list[tuple[str, FloorPlan, FloatArray | None]] = []
+    specs: list[tuple[str, FloorPlan, FloatArray | None, bool]] = []
     from uav_envs.maps import load_floor_plan
 
     lab = load_floor_plan("lab_room")
-    specs.append(("lab_room", lab, flight_route(lab, "rectangle", laps=1 if args.quick else 2)))
+    specs.append(("lab_room", lab, flight_route(lab, "rectangle", laps=1 if args.quick else 2), False))
     for s in gen:
         g = generate_floor_plan(s)
-        specs.append((f"generated {s}", g, None))
+        specs.append((f"generated {s}", g, None, not args.no_loops))
     if not args.quick:
         hall = load_floor_plan("hall_pillars")
-        specs.append(("hall_pillars", hall, flight_route(hall, "wall_loop")))
+        specs.append(("hall_pillars", hall, flight_route(hall, "wall_loop"), False))
     rows: list[Row] = []
-    for name, fp, route in specs:
+    for name, fp, route, loop in specs:
         length = 60.0 if route is None else float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
         seconds = 3.0 * length / args.speed + 30.0
-        flight = record_flight(name, fp, route, args.seed, args.speed, args.scan_every, seconds)
-        runs = run_methods(flight, particles, args.seed, args.methods)
-        rows.extend(score_flight(flight, runs))
-        print(f"{name}: {len(flight.timestamps)} scans, {flight.distance:.1f} m", file=sys.stderr)
+        whole, turn = record_flight(name, fp, route, args.seed, args.speed, args.scan_every, seconds, loop)
+        # A loop flight is scored twice: its way to the goal alone (as the one-way flight), then whole.
+        flights = (
+            [head(whole, turn, name), dataclasses.replace(whole, name=f"{name} loop")] if loop else [whole]
+        )
+        for flight in flights:
+            runs = run_methods(flight, particles, args.seed, args.methods)
+            rows.extend(score_flight(flight, runs))
+            print(f"{flight.name}: {len(flight.timestamps)} scans, {flight.distance:.1f} m", file=sys.stderr)
         load = os.getloadavg()
         footer = (
             f"\n{began:%Y-%m-%d %H:%M} UTC, commit {commit}, {particles} particles, seed {args.seed}, "
