@@ -167,3 +167,14 @@ def test_lasers_measured_together_equal_each_lasers_own_scan(settings: dict[str,
     finally:
         for world in worlds:
             world.close()
+
+
+def test_imu_batch_keys_are_shared_and_follow_changes() -> None:
+    from uav_envs.sensors.imu import _batch_key
+
+    a, b = Imu("IG-500N"), Imu("IG-500N")
+    ctx = SensorContext(0.0, None, _state(np.random.default_rng(0)))
+    assert _batch_key(a, ctx) is _batch_key(b, ctx) is not None  # one group, by identity
+    b.noise_scale = 0.5  # a figure of the key changed after it was kept: a key of its own
+    assert _batch_key(b, ctx) is not _batch_key(a, ctx)
+    assert _batch_key(a, SensorContext(0.0, None, ctx.state, np.zeros(3))) is None

@@ -494,12 +494,43 @@ class Imu(Sensor):
 
 # ------------------------------------------------------------------ several IMUs at once
 def _batch_key(imu: Imu, ctx: SensorContext) -> tuple[Any, ...] | None:
-    """What IMUs must share to be sampled together by :func:`sample_imus`; ``None``: sample alone."""
-    if (
-        type(imu) is not Imu
-        or not isinstance(imu.attitude, AhrsAttitudeModel)
-        or ctx.specific_force is not None
-    ):
+    """What IMUs must share to be sampled together by :func:`sample_imus`; ``None``: sample alone.
+
+    Equal keys are the same object (interned), so that the IMUs can be grouped by identity. The
+    key is kept on the IMU with the attributes it was built from and built again when one of
+    them is another object or value.
+    """
+    if type(imu) is not Imu or ctx.specific_force is not None:
+        return None
+    a = imu.attitude
+    attrs = (
+        imu.spec,
+        imu.noise_scale,
+        imu.rate_hz,
+        imu.gravity,
+        imu.mount,
+        imu.accelerometer.noise_scale,
+        imu.gyroscope.noise_scale,
+        a,
+        getattr(a, "spec", None),
+        getattr(a, "noise_scale", None),
+    )
+    cached = imu.__dict__.get("_batch_key_cache")
+    if cached is not None and cached[0] == attrs:
+        return cached[1]
+    key = _static_batch_key(imu)
+    key = None if key is None else _INTERNED_KEYS.setdefault(key, key)
+    imu.__dict__["_batch_key_cache"] = (attrs, key)
+    return key
+
+
+#: The batch keys seen, each kept once (``_batch_key`` returns these objects).
+_INTERNED_KEYS: dict[tuple[Any, ...], tuple[Any, ...]] = {}
+
+
+def _static_batch_key(imu: Imu) -> tuple[Any, ...] | None:
+    """The key of :func:`_batch_key` from the IMU's figures (``None``: sample alone)."""
+    if not isinstance(imu.attitude, AhrsAttitudeModel):
         return None
     if np.any(imu.mount.position != 0.0):
         return None
@@ -539,13 +570,13 @@ def sample_imus(imus: list[Imu], contexts: list[SensorContext]) -> list[NDArray[
     if len(imus) != len(contexts):
         raise ValueError(f"sample_imus: {len(imus)} IMUs for {len(contexts)} contexts")
     out: list[NDArray[np.float32] | None] = [None] * len(imus)
-    groups: dict[tuple[Any, ...], list[int]] = {}
+    groups: dict[int, list[int]] = {}  # by the interned key's identity
     for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
         key = _batch_key(imu, ctx)
         if key is None:
             out[k] = imu.sample(ctx)
         else:
-            groups.setdefault(key, []).append(k)
+            groups.setdefault(id(key), []).append(k)
     for members in groups.values():
         values = _sample_group([imus[k] for k in members], [contexts[k] for k in members])
         for k, value in zip(members, values, strict=True):
