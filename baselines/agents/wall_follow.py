@@ -70,6 +70,8 @@ from uav_envs.frames import GRAVITY, FloatArray
 
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
 _GATE_PROBABILITY = float(chi2.cdf(16.0, 1))
+#: Its chi-square quantile for a fix of one and of two directions (scipy's ppf costs ~0.1 ms a call).
+_GATE_THRESHOLD = {m: float(chi2.ppf(_GATE_PROBABILITY, m)) for m in (1, 2)}
 
 
 def rot2(angle: float) -> FloatArray:
@@ -495,7 +497,7 @@ class WallFollowAgent(Agent):
         nu = z - h @ self.kf.x
         s = h @ self.kf.P @ h.T + r
         nis = float(nu @ np.linalg.solve(s, nu))
-        if nis > chi2.ppf(_GATE_PROBABILITY, len(rows)) and self.rejections < 3:  # a mismatch
+        if nis > _GATE_THRESHOLD[len(rows)] and self.rejections < 3:  # a mismatch
             self.rejections += 1
             self.gated_scans += 1
             return

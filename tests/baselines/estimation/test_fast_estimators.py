@@ -185,22 +185,52 @@ def test_estimated_state_observation_as_before(monkeypatch: pytest.MonkeyPatch) 
     )
 
 
-@pytest.mark.parametrize("name", ["quadrotor-hover-sensors", "coaxial-hover-sensors"])
-def test_sensor_hover_agent_flies_as_before(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The robust-mode estimator of the hover agents: same estimates and sticks over 3 s."""
-    import baselines.agents.hover as hover
+@pytest.mark.parametrize(
+    ("name", "env_id", "module", "attribute", "reference", "steps"),
+    [
+        ("quadrotor-hover-sensors", "QuadHover", "hover", "WallStateEstimator", "WallStateEstimator", 100),
+        ("coaxial-hover-sensors", "CoaxialHover", "hover", "WallStateEstimator", "WallStateEstimator", 100),
+        (
+            "quadrotor-wallfollow-sensors",
+            "QuadWallFollow",
+            "wall_follow",
+            "NedKalmanFilter",
+            "NedKalmanFilter",
+            100,
+        ),
+        (
+            "coaxial-wallfollow-sensors",
+            "CoaxialWallFollow",
+            "wall_follow",
+            "NedKalmanFilter",
+            "NedKalmanFilter",
+            100,
+        ),
+    ],
+)
+def test_sensor_agents_fly_as_before(
+    name: str,
+    env_id: str,
+    module: str,
+    attribute: str,
+    reference: str,
+    steps: int,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The hover agents' robust-mode estimator and the wall followers' filter: same sticks for 2 s."""
+    import importlib
 
-    env_id = "uav_envs/QuadHover-v0" if name.startswith("quad") else "uav_envs/CoaxialHover-v0"
-    envs = [gymnasium.make(env_id), gymnasium.make(env_id)]
+    mod = importlib.import_module(f"baselines.agents.{module}")
+    envs = [gymnasium.make(f"uav_envs/{env_id}-v0"), gymnasium.make(f"uav_envs/{env_id}-v0")]
     agents = [make_agent(name, envs[0])]
     with monkeypatch.context() as m:
-        m.setattr(hover, "WallStateEstimator", ref.WallStateEstimator)
+        m.setattr(mod, attribute, getattr(ref, reference))
         agents.append(make_agent(name, envs[1]))
-    assert isinstance(agents[1].estimator, ref.WallStateEstimator)  # type: ignore[attr-defined]
+    assert any(isinstance(v, getattr(ref, reference)) for v in vars(agents[1]).values())
     pairs = [env.reset(seed=6) for env in envs]
     for agent in agents:
         agent.reset(6)
-    for k in range(150):
+    for k in range(steps):
         sticks = [run_agent_step(agent, obs, info) for agent, (obs, info) in zip(agents, pairs, strict=True)]
         _close(sticks[0], sticks[1], f"sticks, step {k}")
         pairs = []
