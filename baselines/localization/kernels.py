@@ -21,7 +21,7 @@ jit: Any = numba.njit(cache=True, nogil=True)
 @jit
 def increment(
     px, py, c, s, corners, convex, corner_cov, corner_var, known, known_convex, use_convex, refine,
-    model_var, refine_gate, corner_gate, min_corners, normals, line_r, line_ends, line_var,
+    model_var, refine_gate, corner_gate, min_corners, normals, line_ends, line_var,
     wall_normal, wall_u, wall_t0, wall_length, wall_offsets, cos_angle_gate, wall_gate,
 ):  # fmt: skip
     """Pair the features at position ``(px, py)`` and heading ``(cos, sin) = (c, s)``.
@@ -32,7 +32,9 @@ def increment(
     gate of the corner's covariance plus ``model_var``. A known corner keeps the nearest of the
     observed corners paired with it. With fewer than ``min_corners`` pairs, each observed line
     (normals ``(L, 2)``, distances, end points ``(L, 2, 2)``) is paired with the known wall
-    (``(K, ...)``) of the same direction that overlaps it and is nearest within ``wall_gate``.
+    (``(K, ...)``) of the same direction that overlaps it and whose line passes nearest the
+    middle of its end points, within ``wall_gate``; its row is ``N . delta = d - N . M`` with the
+    wall's normal ``N``, offset ``d`` and that middle ``M``.
 
     Returns ``(n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, cost)``: the
     normal equations ``[[p, q], [q, r]] delta = (g0, g1)`` of the weighted least squares (9.7),
@@ -98,18 +100,25 @@ def increment(
         for ln in range(n_lines):
             nx = normals[ln, 0] * c - normals[ln, 1] * s
             ny = normals[ln, 0] * s + normals[ln, 1] * c
-            off = nx * px + ny * py + line_r[ln]  # n_m . p on the observed line
             ax = px + (line_ends[ln, 0, 0] * c - line_ends[ln, 0, 1] * s)
             ay = py + (line_ends[ln, 0, 0] * s + line_ends[ln, 0, 1] * c)
             bx = px + (line_ends[ln, 1, 0] * c - line_ends[ln, 1, 1] * s)
             by = py + (line_ends[ln, 1, 0] * s + line_ends[ln, 1, 1] * c)
+            mx, my = 0.5 * (ax + bx), 0.5 * (ay + by)  # the observed piece's middle in the map
             best = math.inf
             best_b = 0.0
+            best_nx = 0.0
+            best_ny = 0.0
             for w_k in range(n_known):
                 cs = nx * wall_normal[w_k, 0] + ny * wall_normal[w_k, 1]
                 sign = 1.0 if cs > 0.0 else (-1.0 if cs < 0.0 else 0.0)
-                wall_off = sign * wall_offsets[w_k]
-                e = abs(wall_off - off)
+                # The known wall's normal, towards the same side as the observed one, and the
+                # distance of the piece's middle from the wall along it: independent of where
+                # the map origin is (the observed normal's small direction error would else be
+                # multiplied by the distance from the origin).
+                wnx, wny = sign * wall_normal[w_k, 0], sign * wall_normal[w_k, 1]
+                res = sign * wall_offsets[w_k] - (wnx * mx + wny * my)
+                e = abs(res)
                 ta = ax * wall_u[w_k, 0] + ay * wall_u[w_k, 1]
                 tb = bx * wall_u[w_k, 0] + by * wall_u[w_k, 1]
                 ok = (
@@ -120,11 +129,12 @@ def increment(
                 )
                 if ok and e < best:
                     best = e
-                    best_b = wall_off - off
+                    best_b = res
+                    best_nx, best_ny = wnx, wny
             if best < math.inf:
                 wall_w[n_walls] = 1.0 / line_var[ln]
-                wall_nx[n_walls] = nx
-                wall_ny[n_walls] = ny
+                wall_nx[n_walls] = best_nx
+                wall_ny[n_walls] = best_ny
                 wall_b[n_walls] = best_b
                 n_walls += 1
 

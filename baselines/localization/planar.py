@@ -22,9 +22,12 @@ multiples of a constant angle ``alpha`` (90 deg, 45 deg, ...), and the corners a
 4. **Position**, eqs. (9.6)-(9.7): the increment is the weighted mean of the paired
    displacements ``p_i - q_{j,m}``, ``w_j`` the inverse variance of the corner (nearer corners
    are more precise). When fewer than ``min_corners`` corners pair, lines paired with known
-   walls (same direction, within ``wall_gate``, overlapping the wall) add one equation each,
-   ``n^T delta = e``, and the increment is the weighted least-squares solution of all of them;
-   with corners alone that solution is exactly (9.7).
+   walls (same direction, the middle of the observed piece within ``wall_gate`` of the wall's
+   line, overlapping the wall) add one equation each, ``N^T delta = d - N^T M`` (the wall's
+   normal ``N`` and offset ``d``, the piece's middle ``M`` in the map, so that the small
+   direction error of a short piece is not multiplied by its distance from the map origin), and
+   the increment is the weighted least-squares solution of all of them; with corners alone that
+   solution is exactly (9.7).
 
 **Heading ambiguity.** (9.1) returns the deviation from the *nearest* multiple of ``alpha``, so
 a turn of more than ``alpha / 2`` between two scans is read as a turn of ``alpha`` less in the
@@ -510,7 +513,7 @@ class PlanarLocalizer:
             float(position[0]), float(position[1]), math.cos(psi), math.sin(psi),
             obs.corners, obs.convex, obs.corner_cov, obs.corner_var, known.corners, self._known_convex,
             known.convex is not None, refine, cfg.model_sigma**2, float(cfg.refine_gate),
-            float(cfg.corner_gate), int(cfg.min_corners), obs.normals, obs.r, obs.ends, obs.line_var,
+            float(cfg.corner_gate), int(cfg.min_corners), obs.normals, obs.ends, obs.line_var,
             *self._wall_arrays, math.cos(cfg.wall_angle_gate), float(cfg.wall_gate),
         )  # fmt: skip
         if not n_rows:

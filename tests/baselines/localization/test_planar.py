@@ -204,3 +204,37 @@ def test_the_longest_line_off_the_wall_grid_does_not_set_the_heading(config: Pla
     assert res.heading_valid and res.position_valid
     assert abs(res.pose[2] - truth[2]) < math.radians(0.05)
     np.testing.assert_allclose(res.pose[:2], truth[:2], atol=5e-3)
+
+
+def test_a_short_tilted_piece_far_from_the_map_origin_does_not_pull_the_wall_fix() -> None:
+    # A room 20 m from the map origin along its end wall x = 30. The vehicle at (28, 21), yaw 0,
+    # sees the long wall y = 20 exactly and a 0.4 m piece of the end wall whose direction is off
+    # by 0.5 deg, its middle exactly on the wall. The piece's residual must be measured at the
+    # piece (0 m), not along its tilted normal from the map origin (30 - n . M = -0.18 m, which
+    # passed the 0.3 m gate and moved the fix by as much).
+    from baselines.features import LineSegment
+
+    walls = np.array([[[0.0, 20.0], [40.0, 20.0]], [[30.0, 20.0], [30.0, 22.0]], [[40.0, 22.0], [0.0, 22.0]]])
+    known = KnownMap(np.zeros((0, 2)), math.pi / 2, None, walls)
+    truth = np.array([28.0, 21.0, 0.0])
+
+    def line(alpha: float, middle: tuple[float, float], half: float) -> LineSegment:
+        n, d = np.array([math.cos(alpha), math.sin(alpha)]), np.array([-math.sin(alpha), math.cos(alpha)])
+        ends = np.array([np.add(middle, -half * d), np.add(middle, half * d)])
+        return LineSegment(
+            alpha=alpha,
+            r=float(n @ np.asarray(middle)),
+            covariance=np.diag([1e-4, 1e-6]),
+            end_points=ends,
+            n_points=40,
+            indices=np.arange(40),
+            pieces=ends,
+        )
+
+    # Heading frame = map less the position (yaw 0): the long wall 1 m to -y, the piece 2 m ahead.
+    lines = [line(-math.pi / 2, (0.0, -1.0), 10.0), line(math.radians(0.5), (2.0, 0.2), 0.2)]
+    loc = PlanarLocalizer(known)
+    loc.reset(truth)
+    res = loc.update_features(lines, [])
+    assert res.n_corners_matched == 0 and res.n_walls_matched == 2 and res.position_valid
+    np.testing.assert_allclose(res.pose[:2], truth[:2], atol=1e-9)
