@@ -26,11 +26,16 @@ step's action and returning the first observation with reward 0 and both flags `
 {"reset_mask": mask})``.
 
 What is shared across the vehicles: the vector's own loop (one time limit, one action check, the
-observation and ``info`` assembled with one ``numpy`` call per entry, no wrapper chain per
-vehicle), the IMU samples (taken for all vehicles at once with the same floats) and the laser
-casts (the vehicles' swept scans on one static scene in one Embree call), see
-:mod:`uav_envs.vector.lockstep`. The physics, the barometer and the task still run per vehicle,
-with the single environment's code, which is what keeps the numbers identical.
+sticks clipped in one call, the observation and ``info`` assembled with one ``numpy`` call per
+entry, no wrapper chain per vehicle), the physics sub-steps (interleaved, one read per body and
+sub-step, the airframes' wrenches in one compiled call, the sensors' states converted together;
+:mod:`uav_envs.vector.physics`), the IMU samples (taken for all vehicles at once with the same
+floats) and the laser scans (the vehicles' swept scans on one static scene in one Embree call,
+their noise in one set of array calls), see :mod:`uav_envs.vector.lockstep`. PyBullet's engine
+step, the contacts, the barometer, the sensors' scheduling and the task still run per vehicle,
+with the single environment's code; every batched part reproduces the single code's floats,
+which is what keeps the numbers identical. :meth:`UavVectorEnv.step_some` steps only some of
+the vehicles (an action repeat, :mod:`uav_envs.vector.training`).
 """
 
 from __future__ import annotations

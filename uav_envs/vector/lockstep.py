@@ -5,8 +5,9 @@ once. Each vehicle keeps its own PyBullet world, airframe, sensors and generator
 
 * the sticks of all vehicles are checked and clipped in one call;
 * the physics sub-steps run interleaved, sub-step by sub-step, with one read of each body per
-  sub-step, the kinematics, the states the sensors see and the quadrotors' wrenches computed in
-  ``numpy`` across the vehicles (:func:`uav_envs.vector.physics.advance_together`);
+  sub-step, the airframes' wrenches computed in one compiled call and the states the sensors
+  see in ``numpy`` across the vehicles (:func:`uav_envs.vector.physics.advance_together`, for
+  groups of at least :data:`MIN_BATCHED_PHYSICS` vehicles);
 * the samples of the IMUs and of the swept lasers due during the sub-steps are only counted on
   their sensors' grids there, with their context kept (the sub-step's state; a sweep's pose
   track), and taken afterwards: the ``j``-th sample of every vehicle in one call per kind of

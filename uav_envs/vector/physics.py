@@ -2,8 +2,8 @@
 
 :func:`advance_together` is :meth:`uav_envs.world.World.advance` of several single-vehicle
 worlds at once, sub-step by sub-step: every vehicle's wrench of a sub-step is computed in one
-set of ``numpy`` calls, then each world applies it and runs PyBullet's ``stepSimulation``, and
-the sensors' hooks get the vehicles' states from one batched conversion. The vehicles share no
+compiled call, then each world applies it and runs PyBullet's ``stepSimulation``, and the
+sensors' hooks get the vehicles' states from one batched conversion. The vehicles share no
 physics (each still has its own world); what is shared is the Python arithmetic around the
 engine:
 
