@@ -9,8 +9,9 @@ change of the machine's load falls on all of them alike:
 * ``vector_n{1,4,16,64}_steps_per_s``: :class:`uav_envs.vector.UavVectorEnv` of N vehicles
   (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``), vehicle steps per
   second, and ``vector_n*_speedup``, its ratio to the single environment;
-* ``vector_n16_loop_*``: the same 16 vehicles stepped one after the other without the shared
-  IMU work of :mod:`uav_envs.vector.lockstep` (what that sharing gains);
+* ``vector_n16_loop_*``: the same 16 vehicles stepped one after the other, each by its own
+  ``step``, without the shared physics and sensor work of :mod:`uav_envs.vector.lockstep` (what
+  that sharing gains);
 * ``vector_2x16_steps_per_s`` / ``_speedup``: two processes of 16 vehicles at once, their vehicle
   steps added;
 * ``*_cpu_*``: the same divided by the process's CPU time (the cost, without the waiting for a
@@ -69,7 +70,7 @@ class _Runner:
             self.env: Any = gymnasium.make(ENV_ID)
         else:
             self.env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
-            # The reference without shared sensor work: each vehicle's own step, one after the other.
+            # The reference without shared work: each vehicle's own step, one after the other.
             self.env.unwrapped._together = self.env.unwrapped._together and together
         self.env.reset(seed=seed)
         self.run(max(8, 2 * max(n, 1)))  # first-use costs
@@ -129,7 +130,7 @@ def two_process_rate(n: int = 16, seconds: float = 6.0) -> tuple[float, float]:
 
 def throughput(repeats: int = 3, sizes: tuple[int, ...] = SIZES) -> dict[str, float]:
     """Median vehicle steps per second of the single environment and of each vector size, and of
-    16 vehicles stepped one after the other (``n16_loop``: no shared sensor work)."""
+    16 vehicles stepped one after the other (``n16_loop``: no shared physics or sensor work)."""
     runners = {0: _Runner(0), **{n: _Runner(n) for n in sizes}, -16: _Runner(16, together=False)}
     wall: dict[int, list[float]] = {n: [] for n in runners}
     cpu: dict[int, list[float]] = {n: [] for n in runners}
