@@ -581,8 +581,10 @@ class Laser(Sensor):
         # Beam k: sum_j w[j, k] R_j (cos a_k, sin a_k, 0), one product (n, 2m) @ (2m, 3) with
         # the rows of the first (w[j, k] cos a_k, w[j, k] sin a_k) kept from scan to scan.
         dirs = a_cs @ r_ns[:, :, :2].transpose(0, 2, 1).reshape(2 * m, 3)
-        dirs /= np.sqrt(np.einsum("ij,ij->i", dirs, dirs))[:, None]
-        return w.T @ origins, dirs
+        norms = np.sqrt(np.einsum("ij,ij->i", dirs, dirs))
+        # The same divisions as dirs / norms[:, None], along the contiguous axis (about twice as
+        # fast as the broadcast); the directions come out column-major, which the casters take.
+        return w.T @ origins, (dirs.T / norms).T
 
     def _weights(self, track: PoseTrack, t: float) -> tuple[FloatArray, FloatArray]:
         """Linear-interpolation weights of the track's sub-steps for each beam, shape ``(m, n)``
