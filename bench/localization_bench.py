@@ -9,12 +9,6 @@ extraction, heading (9.1)-(9.3), association (9.4)-(9.5), increment (9.6)-(9.7))
 the ``..._cpu_ms`` figures are the same in the calling thread's CPU time (``time.thread_time``),
 which the waiting on a loaded machine does not inflate.
 
-``localization_fast_update_ms`` and ``localization_fast_features_ms`` (and ``..._cpu_ms``): the
-same with ``PlanarLocalizerConfig(extraction="fast")``
-(:func:`baselines.features.fast.extract_lines_fast`),
-timed in the same run, call by call in turn with the exact ones; ``localization_exact_per_fast`` is
-the ratio of the two updates' CPU times.
-
 Same-run reference: ``localization_ref_kdtree_ms``, one ``scipy.spatial.cKDTree`` build over the
 points of one of these scans and a query of all of them, timed the same way, and
 ``localization_update_per_kdtree`` the ratio of the update's CPU time to its CPU time.
@@ -34,7 +28,6 @@ Run on its own with ``python -m bench.localization_bench`` or through ``uav-benc
 
 from __future__ import annotations
 
-import dataclasses
 import statistics
 import time
 from collections.abc import Callable
@@ -106,7 +99,6 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         env.close()
     angles = geometry.angles
     loc = PlanarLocalizer(known, config)
-    fast = PlanarLocalizer(known, dataclasses.replace(config, extraction="fast"))
 
     def update(ranges: np.ndarray, pose: np.ndarray, loc: PlanarLocalizer = loc) -> Callable[[], object]:
         def call() -> object:
@@ -133,12 +125,8 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         return lambda: cKDTree(p).query(p + 0.01)
 
     ref_wall, ref_cpu = _median_ms([kdtree(r) for r, _ in scans], repeats)
-    (update_wall, update_cpu), (fast_wall, fast_cpu) = _interleaved_ms(
-        [[update(r, p) for r, p in scans], [update(r, p, fast) for r, p in scans]], repeats
-    )
-    (features_wall, features_cpu), (fast_features_wall, fast_features_cpu) = _interleaved_ms(
-        [[features(r) for r, _ in scans], [features(r, fast) for r, _ in scans]], repeats
-    )
+    update_wall, update_cpu = _median_ms([update(r, p) for r, p in scans], repeats)
+    features_wall, features_cpu = _median_ms([features(r) for r, _ in scans], repeats)
     match_wall, match_cpu = _median_ms([match(r, p) for r, p in scans], repeats)
     return {
         "localization_update_ms": update_wall,
@@ -147,15 +135,9 @@ def benchmarks(repeats: int = 5) -> dict[str, float]:
         "localization_features_cpu_ms": features_cpu,
         "localization_match_ms": match_wall,
         "localization_match_cpu_ms": match_cpu,
-        "localization_fast_update_ms": fast_wall,
-        "localization_fast_update_cpu_ms": fast_cpu,
-        "localization_fast_features_ms": fast_features_wall,
-        "localization_fast_features_cpu_ms": fast_features_cpu,
-        "localization_exact_per_fast": update_cpu / fast_cpu,
         "localization_ref_kdtree_ms": ref_wall,
         "localization_ref_kdtree_cpu_ms": ref_cpu,
         "localization_update_per_kdtree": update_cpu / ref_cpu,
-        "localization_fast_update_per_kdtree": fast_cpu / ref_cpu,
         "localization_target_ms": TARGET_MS,
         "localization_update_per_target": update_cpu / TARGET_MS,
         "localization_target_met": float(update_cpu <= TARGET_MS),

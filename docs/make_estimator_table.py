@@ -33,7 +33,7 @@ new sample of its sensor, and scored against ``info["state"]``:
   :func:`baselines.slam.pipeline.scan_features`, no odometry);
 * planar known-map localization (:class:`baselines.localization.planar.PlanarLocalizer` on the
   plan's corners and walls, started at the true pose, IMU yaw), with the chapter-8 line
-  extraction and with its ``extraction="fast"`` option;
+  extraction;
 * the wall-state filter of the corner-hover agents
   (:class:`baselines.estimation.wall_state.WallStateEstimator` as ``quadrotor-hover-sensors``
   builds it), on the corner square.
@@ -458,14 +458,13 @@ def run_fastslam(rec: Recording, start: int = 0, every: int = 1) -> Track:
     return tr
 
 
-def run_localization(rec: Recording, start: int = 0, every: int = 1, extraction: str = "exact") -> Track:
+def run_localization(rec: Recording, start: int = 0, every: int = 1) -> Track:
     """:class:`PlanarLocalizer` on the plan's corners and walls, on every ``every``-th new scan.
 
     Args:
         rec: The flight.
         start: First step.
         every: Use every ``every``-th scan.
-        extraction: :attr:`PlanarLocalizerConfig.extraction` (``"exact"`` or ``"fast"``).
     """
     geo = rec.geometry["laser"]
     mount_height = 1.0 - float(geo.mount_position[2])
@@ -473,7 +472,6 @@ def run_localization(rec: Recording, start: int = 0, every: int = 1, extraction:
         mount_rotation=geo.mount_rotation,
         mount_position=geo.mount_position,
         max_range=geo.max_range * 0.999,
-        extraction=extraction,
     )
     loc = PlanarLocalizer(known_map_from_plan(rec.plan, mount_height), cfg)
     loc.reset(rec.true_pose(start))
@@ -627,7 +625,6 @@ def main(argv: list[str] | None = None) -> int:
         ("Kalman filter + method 2", lambda r: run_vo_filter(r)),
         ("FastSLAM", lambda r: run_fastslam(r, every=every)),
         ("planar localization", lambda r: run_localization(r, every=every)),
-        ("planar localization, fast lines", lambda r: run_localization(r, every=every, extraction="fast")),
     ]:
         rows.append(score_track(name, lab, fn(lab)))
         print(table(rows[-1:]).splitlines()[-1], flush=True)

@@ -465,10 +465,12 @@ def _extract_valid(
         :func:`baselines.features.kernels.extract` (line ``k``'s beams are
         ``idx[idx_off[k]:idx_off[k + 1]]``, its pieces ``pieces[piece_off[k]:piece_off[k + 1]]``).
     """
+    # One dtype and layout per array, so that the kernel is compiled (and cached) only once.
+    rho, phi, sig = (np.ascontiguousarray(v, np.float64) for v in (rho, phi, sig))
     cphi, sphi = np.cos(phi), np.sin(phi)
     x, y = rho * cphi, rho * sphi
     return kernels.extract(
-        x, y, rho, phi, cphi, sphi, sig, beam.astype(np.int64),
+        x, y, rho, phi, cphi, sphi, sig, np.ascontiguousarray(beam, np.int64),
         # One type per argument, so that a setting given as an int does not compile anew.
         float(cfg.breakpoint_angle), float(cfg.breakpoint_sigma), int(cfg.max_missing),
         float(cfg.split_distance), float(cfg.split_sigma), float(cfg.angle_sigma),
@@ -518,75 +520,3 @@ def extract_lines_from_points(
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"extract_lines_from_points: points must have shape (n, 2), got {p.shape}")
     return extract_lines(np.hypot(p[:, 0], p[:, 1]), np.unwrap(np.arctan2(p[:, 1], p[:, 0])), sigma, config)
-
-
-def _label(start: IntArray, stop: IntArray) -> tuple[IntArray, IntArray]:
-    """Segment label and point index of every point of segments ``[start, stop)``."""
-    n = np.maximum(stop - start, 0)
-    seg = np.arange(start.size).repeat(n)
-    offsets = n.cumsum() - n
-    return seg, np.arange(seg.size) - offsets[seg] + start[seg]
-
-
-def _chi2_999(n: ArrayLike) -> FloatArray:
-    """99.9 % quantile of the chi-square distribution with ``n`` degrees of freedom.
-
-    Wilson-Hilferty approximation (within 1 % for ``n >= 3``, a little high below).
-    """
-    k = np.asarray(n, dtype=np.float64)
-    h = 2.0 / (9.0 * k)
-    return np.asarray(k * (1.0 - h + 3.090232 * np.sqrt(h)) ** 3)
-
-
-def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) -> FloatArray:
-    """End points ``r n + t d`` of lines, shape ``(m, 2, 2)`` [m]."""
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    nsa = -sa  # d = (-sin, cos), n = (cos, sin)
-    bx, by = r * ca, r * sa
-    out = np.empty((alpha.size, 2, 2))
-    out[:, 0, 0] = bx + t_lo * nsa
-    out[:, 0, 1] = by + t_lo * ca
-    out[:, 1, 0] = bx + t_hi * nsa
-    out[:, 1, 1] = by + t_hi * ca
-    return out
-
-
-def _misfit_groups(
-    x: FloatArray,
-    y: FloatArray,
-    phi: FloatArray,
-    var_r: FloatArray,
-    var_phi: FloatArray,
-    lab: IntArray,
-    groups: IntArray,
-    alpha: FloatArray,
-    r: FloatArray,
-) -> NDArray[np.bool_]:
-    """Merged groups whose line fails the chi-square test (99.9 %) on its own returns.
-
-    Args:
-        x, y, phi, var_r, var_phi: The returns (m, rad, variances), sorted by group; shape (n,).
-        lab: Group of each return, shape (n,).
-        groups: Group of each merged segment, shape (segments,).
-        alpha, r: Each group's line (rad, m), shape (g,).
-
-    Returns:
-        Shape (g,): True for a group of two or more segments whose residuals fail the test.
-    """
-    g = alpha.shape[0]
-    a_pt = alpha[lab]
-    c2 = np.maximum(np.cos(phi - a_pt) ** 2, GRAZING_FLOOR)
-    d = x * np.cos(a_pt) + y * np.sin(a_pt) - r[lab]
-    chi = np.bincount(lab, d * d / (var_r * c2 + var_phi * (1.0 - c2)), g)
-    n_g = np.bincount(lab, minlength=g)
-    return (np.bincount(groups, minlength=g) > 1) & (chi > _chi2_999(np.maximum(n_g - 2, 1)))
-
-
-def _split_groups(groups: IntArray, bad: NDArray[np.bool_]) -> IntArray:
-    """Each segment of a ``bad`` group in a group of its own; groups renumbered by first segment."""
-    m = groups.shape[0]
-    groups = np.where(bad[groups], bad.shape[0] + np.arange(m), groups)
-    _, first = np.unique(groups, return_index=True)
-    rank = np.empty(first.size, dtype=np.intp)
-    rank[np.argsort(first, kind="stable")] = np.arange(first.size)
-    return rank[np.unique(groups, return_inverse=True)[1]]

@@ -62,7 +62,6 @@ from baselines.features import (
     range_sigma,
 )
 from baselines.features.corners import _corners_of
-from baselines.features.fast import extract_lines_fast
 from baselines.features.lines import _extract_valid, _segments
 from baselines.geometry import LaserGeometry, wrap_angle
 from baselines.localization import kernels
@@ -70,10 +69,6 @@ from uav_envs.frames import FloatArray, euler_to_rotation
 
 if TYPE_CHECKING:
     from uav_envs.maps.model import FloorPlan
-
-
-#: Values of :attr:`PlanarLocalizerConfig.extraction`.
-EXTRACTIONS = ("fast", "exact")
 
 
 def angle_remainder(a: ArrayLike, b: float) -> FloatArray:
@@ -168,10 +163,6 @@ class PlanarLocalizerConfig:
         converged: A refined round that moves the position by less ends the rounds [m].
         line_config: Line extraction settings.
         corner_config: Corner extraction settings.
-        extraction: ``"exact"`` for :func:`baselines.features.extract_lines`, the chapter-8
-            extraction (the default), or ``"fast"`` for
-            :func:`baselines.features.fast.extract_lines_fast` (fewer passes; cheaper, a little
-            less accurate at some points: docs/localization.md, Cost).
     """
 
     mount_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
@@ -192,7 +183,6 @@ class PlanarLocalizerConfig:
     converged: float = 1e-4
     line_config: LineExtractionConfig = field(default_factory=LineExtractionConfig)
     corner_config: CornerConfig = field(default_factory=CornerConfig)
-    extraction: str = "exact"
 
     def __post_init__(self) -> None:
         checks = {
@@ -212,7 +202,6 @@ class PlanarLocalizerConfig:
             "refine_gate": self.refine_gate > 0.0,
             "iterations": self.iterations >= 1,
             "converged": self.converged >= 0.0,
-            "extraction": self.extraction in EXTRACTIONS,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -368,9 +357,7 @@ class PlanarLocalizer:
         phi = np.arctan2(pts[:, 1], pts[:, 0])
         if not (np.abs(np.diff(phi)) < math.pi).all():  # else np.unwrap returns phi unchanged
             phi = np.unwrap(phi)
-        if self.config.extraction == "fast":
-            lines = extract_lines_fast(rho, phi, sigma, self.config.line_config)
-        elif ((rho > 0.0) & (rho < self.config.line_config.max_range)).all():
+        if ((rho > 0.0) & (rho < self.config.line_config.max_range)).all():
             # Every levelled return is valid (finite by construction): extract_lines without its
             # input checks and selection, and the corners from the same arrays.
             extracted = _extract_valid(rho, phi, sigma, np.arange(rho.size), self.config.line_config)
@@ -378,8 +365,7 @@ class PlanarLocalizer:
             return _segments(extracted), _corners_of(
                 alpha, r, cov, pieces, piece_off, self.config.corner_config
             )
-        else:
-            lines = extract_lines(rho, phi, sigma, self.config.line_config)
+        lines = extract_lines(rho, phi, sigma, self.config.line_config)
         return lines, extract_corners(lines, self.config.corner_config)
 
     # ------------------------------------------------------------------------------- update

@@ -59,10 +59,10 @@ CONVEX = np.array([False, False, False, True, False, False, True, True, True, Tr
 KNOWN = KnownMap(CORNERS, math.pi / 2, CONVEX, SEGMENTS)
 
 
-@pytest.fixture(params=["exact", "fast"])
-def config(request: pytest.FixtureRequest) -> PlanarLocalizerConfig:
-    """The localizer's settings with each line extraction (the tests hold for both)."""
-    return PlanarLocalizerConfig(extraction=request.param)
+@pytest.fixture
+def config() -> PlanarLocalizerConfig:
+    """The localizer's default settings."""
+    return PlanarLocalizerConfig()
 
 
 def noisy(ranges: FloatArray, rng: np.random.Generator, accuracy: float = 0.01) -> FloatArray:
@@ -171,6 +171,9 @@ def test_bad_input_is_named() -> None:
         KnownMap(np.zeros((3, 3)), math.pi / 2)
     with pytest.raises(ValueError, match="corner_gate"):
         PlanarLocalizerConfig(corner_gate=0.0)
+    # The removed line-extraction option: a config that still passes it is refused by name.
+    with pytest.raises(TypeError, match="extraction"):
+        PlanarLocalizerConfig(extraction="fast")  # type: ignore[call-arg]
     loc = PlanarLocalizer(KNOWN)
     with pytest.raises(RuntimeError, match="reset"):
         loc.update(cast(SEGMENTS, (1, 1, 0)), ANGLES)
