@@ -190,9 +190,13 @@ def _corners_of(
         piece_off: Shape ``(m + 1,)``.
         cfg: Settings.
     """
+    # One dtype and layout per argument, so that the kernel is compiled (and cached) only once.
+    f64, i64 = np.float64, np.int64
     pairs, position, angle, direction, full, convex = kernels.corners(
-        alpha, r, cov, pieces, piece_off, math.sin(cfg.min_angle), float(cfg.max_distance)
-    )
+        np.ascontiguousarray(alpha, f64), np.ascontiguousarray(r, f64),
+        np.ascontiguousarray(cov, f64), np.ascontiguousarray(pieces, f64),
+        np.ascontiguousarray(piece_off, i64), math.sin(cfg.min_angle), float(cfg.max_distance),
+    )  # fmt: skip
     pair_list, angles, directions = pairs.tolist(), angle.tolist(), direction.tolist()
     convexity = convex.tolist()
     return [

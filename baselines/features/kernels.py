@@ -455,7 +455,8 @@ def _misfit_cut(x, y, cphi, sphi, var_rho, var_phi, lo, hi, a, r, min_points):
         acc[3] += wx * xf
         acc[4] += wy * yf
         acc[5] += wx * yf
-        mom[q] = acc
+        for c in range(6):
+            mom[q, c] = acc[c]
     best = math.inf
     best_q = min_points
     for q in range(min_points, n - min_points + 1):
@@ -553,15 +554,16 @@ def segment_lines(x, y, cphi, sphi, var_rho, var_phi, s, e, absorb_points, max_r
                             n_cuts += 1
             if n_cuts == 0:
                 # The covariance and extent only of the fit that ends the passes.
-                cov_f, lo_f, hi_f = _fit_finish(
-                    cphi, sphi, var_rho, var_phi, pts, off, alpha_f, cx, cy, dx, dy, angular, final
+                cov_f, lo_f, hi_f = _fit_finish(  # (n_cuts == 0: True, typed bool, not a literal)
+                    cphi, sphi, var_rho, var_phi, pts, off, alpha_f, cx, cy, dx, dy, angular, n_cuts == 0
                 )
                 cov = np.zeros((n_seg, 2, 2))
                 length = np.zeros(n_seg)
                 j = 0
                 for k in range(n_seg):
                     if fit[k]:
-                        cov[k] = cov_f[j]
+                        cov[k, 0, 0], cov[k, 0, 1] = cov_f[j, 0, 0], cov_f[j, 0, 1]
+                        cov[k, 1, 0], cov[k, 1, 1] = cov_f[j, 1, 0], cov_f[j, 1, 1]
                         length[k] = hi_f[j] - lo_f[j]
                         j += 1
                 return s, stop, count, alpha, r, cov, length
@@ -631,6 +633,42 @@ def _extent(a, ends, lo_row, hi_row):
 
 
 @jit
+def _stable_order(v, n):
+    """Indices that sort ``v[:n]`` ascending, equal values in their given order: what
+    ``numpy.argsort(v[:n], kind="stable")`` returns for values without NaN (a bottom-up merge
+    sort in plain loops, cheaper to compile than numba's ``argsort``)."""
+    order = np.empty(n, np.int64)
+    for k in range(n):
+        order[k] = k
+    tmp = np.empty(n, np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                if v[order[j]] < v[order[i]]:  # the left one first when equal: stable
+                    tmp[k] = order[j]
+                    j += 1
+                else:
+                    tmp[k] = order[i]
+                    i += 1
+                k += 1
+            while i < mid:
+                tmp[k] = order[i]
+                i += 1
+                k += 1
+            while j < hi:
+                tmp[k] = order[j]
+                j += 1
+                k += 1
+        order, tmp = tmp, order
+        width *= 2
+    return order
+
+
+@jit
 def merge_groups(alpha, r, cov, ends, gate, qa, qr, max_gap):
     """:func:`baselines.features.merge.merge_groups` (the same greedy test): group labels.
 
@@ -656,7 +694,7 @@ def merge_groups(alpha, r, cov, ends, gate, qa, qr, max_gap):
                 d2[q], pi_[q], pj[q] = dist, i, j
                 q += 1
     group = np.arange(m)
-    order = np.argsort(d2[:q], kind="mergesort")
+    order = _stable_order(d2, q)
     # Per group: (alpha, r), covariance (p11, p12, p22) and its end points (rows of g_ends).
     g_a = alpha.copy()
     g_r = r.copy()
@@ -666,8 +704,9 @@ def merge_groups(alpha, r, cov, ends, gate, qa, qr, max_gap):
     g_ends = np.empty((m, 2 * m, 2))
     g_n = np.full(m, 2, np.int64)
     for k in range(m):
-        g_ends[k, 0] = ends[k, 0]
-        g_ends[k, 1] = ends[k, 1]
+        for c in range(2):
+            g_ends[k, 0, c] = ends[k, 0, c]
+            g_ends[k, 1, c] = ends[k, 1, c]
     for o in order:
         a, b = group[pi_[o]], group[pj[o]]
         if a == b:
@@ -703,9 +742,12 @@ def merge_groups(alpha, r, cov, ends, gate, qa, qr, max_gap):
         # The kept group's end points: those of group a, then of group b.
         na, nb = g_n[a], g_n[b]
         both = np.empty((na + nb, 2))
-        both[:na] = g_ends[a, :na]
-        both[na:] = g_ends[b, :nb]
-        g_ends[keep, : na + nb] = both
+        for k in range(na):
+            both[k, 0], both[k, 1] = g_ends[a, k, 0], g_ends[a, k, 1]
+        for k in range(nb):
+            both[na + k, 0], both[na + k, 1] = g_ends[b, k, 0], g_ends[b, k, 1]
+        for k in range(na + nb):
+            g_ends[keep, k, 0], g_ends[keep, k, 1] = both[k, 0], both[k, 1]
         g_n[keep] = na + nb
         g_a[keep], g_r[keep] = f_a, f_r
         g_c[keep, 0], g_c[keep, 1], g_c[keep, 2] = c11, c12, c22
@@ -717,7 +759,10 @@ def _renumber(labels):
     """Labels ``0 .. g-1`` in order of each label's first appearance."""
     m = labels.size
     out = np.empty(m, np.int64)
-    seen = np.full(labels.max() + 1 if m else 1, -1, np.int64)
+    top = 0
+    for k in range(m):
+        top = max(top, labels[k])
+    seen = np.full(top + 1, -1, np.int64)
     g = 0
     for k in range(m):
         if seen[labels[k]] < 0:
@@ -736,7 +781,9 @@ def _take(alpha, r, m22, rows):
     for o in range(rows.size):
         a2[o] = alpha[rows[o]]
         r2[o] = r[rows[o]]
-        m2[o] = m22[rows[o]]
+        for a in range(2):
+            for b in range(2):
+                m2[o, a, b] = m22[rows[o], a, b]
     return a2, r2, m2
 
 
@@ -784,7 +831,13 @@ def extract(
     for k in range(s.size):
         keep[k] = count[k] >= min_points and length[k] >= min_length
     pts, off = _ranges(s, stop, keep)
-    alpha, r, cov = _take(alpha, r, cov, keep.nonzero()[0])
+    rows = np.empty(off.size - 1, np.int64)
+    j = 0
+    for k in range(s.size):
+        if keep[k]:
+            rows[j] = k
+            j += 1
+    alpha, r, cov = _take(alpha, r, cov, rows)
     m = alpha.size
     t_lo = np.empty(m)
     t_hi = np.empty(m)
@@ -806,7 +859,9 @@ def extract(
     if merge and m > 1:
         groups = merge_groups(alpha, r, cov, ends, gate, qa, qr, max_gap)
         for attempt in range(2):
-            g = groups.max() + 1
+            g = 0
+            for k in range(m):
+                g = max(g, groups[k] + 1)
             if g == m:
                 break
             # The returns of each group, segment by segment (each group's in scan order).
@@ -828,6 +883,9 @@ def extract(
                     or off[k + 1] - off[k] >= off[lead[groups[k]] + 1] - off[lead[groups[k]]]
                 ):
                     lead[groups[k]] = k
+            alpha_lead = np.empty(g)
+            for j in range(g):
+                alpha_lead[j] = alpha[lead[j]]
             alpha_g, r_g, cov_g, lo_g, hi_g = fit_groups(
                 x,
                 y,
@@ -837,7 +895,7 @@ def extract(
                 var_phi,
                 g_pts,
                 g_off,
-                alpha[lead],
+                alpha_lead,
                 min(max_iterations, 3),
                 tolerance,
                 merge,
@@ -911,8 +969,9 @@ def extract(
         row = piece_off[o]
         for k in range(groups.size):
             if groups[k] == line:
-                out_pieces[row] = pieces[k, 0]
-                out_pieces[row + 1] = pieces[k, 1]
+                for c in range(2):
+                    out_pieces[row, c] = pieces[k, 0, c]
+                    out_pieces[row + 1, c] = pieces[k, 1, c]
                 row += 2
     ends = _take(alpha, r, ends, kept)[2]
     alpha, r, cov = _take(alpha, r, cov, kept)
@@ -994,8 +1053,10 @@ def corners(alpha, r, cov, pieces, piece_off, min_sin, max_distance):
             jac[1, 0], jac[1, 1], jac[1, 2], jac[1, 3] = -i10 * t1, i10, -i11 * t2, i11
             jac[2, 0], jac[2, 2] = -sign, sign
             jac[3, 0], jac[3, 2] = 0.5, 0.5
-            block[:2, :2] = cov[i]
-            block[2:, 2:] = cov[j]
+            for a in range(2):
+                for b in range(2):
+                    block[a, b] = cov[i, a, b]
+                    block[2 + a, 2 + b] = cov[j, a, b]
             # jac block jac^T, the products in the order of numpy's matmul.
             for a in range(4):
                 for b in range(4):

@@ -266,3 +266,14 @@ def test_a_column_hidden_in_the_noise_leaves_the_wall_intact(render) -> None:
         for line in lines:
             if line is not walls[0]:
                 assert column[0] - 15 <= line.indices[0] and line.indices[-1] <= column[-1] + 15
+
+
+def test_the_merge_order_is_numpy_stable_argsort() -> None:
+    """The order in which the kernel tries pairs for merging: numpy's stable argsort, ties kept."""
+    from baselines.features import kernels
+
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 2, 7, 64, 1000):
+        v = np.round(rng.random(n + 3) * 5.0) / 5.0  # many equal values; the last 3 not sorted
+        v[rng.random(v.size) < 0.1] = -0.0
+        np.testing.assert_array_equal(kernels._stable_order(v, n), np.argsort(v[:n], kind="stable"))
