@@ -22,7 +22,9 @@ HEADINGS = (-1.0, -0.6, -0.3, 0.3, 0.6, 1.0)
 ANGLES = np.linspace(-math.pi / 2, math.pi / 2, 181)
 
 
-def _wall(side: int, doors: list[float], width: float = 2.0, depth: float = 0.3) -> list[tuple[float, ...]]:
+def _wall(
+    side: int, doors: list[float], width: float = 2.0, depth: float = 0.3
+) -> list[tuple[float, float, float, float]]:
     """A wall along x at ``y = 1.5 side`` [m] with doorways starting at ``doors`` [m]."""
     xs = [-40.0, *[x for d in doors for x in (d, d + width)], 40.0]
     y, back = 1.5 * side, 1.5 * side + side * depth
