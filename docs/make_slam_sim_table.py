@@ -74,7 +74,7 @@ from baselines.agents.navigate import NavigateConfig, plan_route
 from baselines.datasets import LaserLog
 from baselines.geometry import wrap_angle
 from baselines.odometry.scoring import score
-from baselines.slam.__main__ import run_on_log
+from baselines.slam.__main__ import icp_prior, run_on_log
 from baselines.slam.ekf import SlamNoise
 from baselines.slam.evaluation import MapScore, observed_corners, observed_length, score_map, transform_points
 from baselines.slam.geometry import relative
@@ -417,19 +417,23 @@ def run_methods(flight: Flight, particles: int, seed: int, only: Sequence[str]) 
     """Every method on one flight (see the module docstring)."""
     log = to_laser_log(flight)
     out: dict[str, MethodRun] = {}
-    with tqdm(total=len(log), desc=f"FastSLAM {flight.name}", leave=False, mininterval=2.0) as bar:
+    if "FastSLAM" in only:
+        with tqdm(total=len(log), desc=f"FastSLAM {flight.name}", leave=False, mininterval=2.0) as bar:
 
-        def tick(done: int, total: int) -> None:
-            bar.update(done - bar.n)
+            def tick(done: int, total: int) -> None:
+                bar.update(done - bar.n)
 
-        t0 = time.perf_counter()
-        run, priors = run_on_log(log, particles=particles, prior="icp", seed=seed, progress=tick)
-        seconds = time.perf_counter() - t0
-    icp = priors["icp"]
-    fmap = run.slam.feature_map()
-    segs = fastslam_segments(run.trajectory[:, 1:], fmap["lines"][0], log)
-    out["ICP odometry"] = MethodRun(icp, None, None, float("nan"))
-    out["FastSLAM"] = MethodRun(run.trajectory[:, 1:], segs, fmap["corners"][0], seconds)
+            t0 = time.perf_counter()
+            run, priors = run_on_log(log, particles=particles, prior="icp", seed=seed, progress=tick)
+            seconds = time.perf_counter() - t0
+        icp = priors["icp"]
+        fmap = run.slam.feature_map()
+        segs = fastslam_segments(run.trajectory[:, 1:], fmap["lines"][0], log)
+        out["ICP odometry"] = MethodRun(icp, None, None, float("nan"))
+        out["FastSLAM"] = MethodRun(run.trajectory[:, 1:], segs, fmap["corners"][0], seconds)
+    else:
+        icp = icp_prior(log)
+        out["ICP odometry"] = MethodRun(icp, None, None, float("nan"))
 
     frames = []
     for k in range(len(log)):
@@ -611,7 +615,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument(
         "--generated", type=int, nargs="*", default=None, help="seeds of generated plans (default 1 2 3)"
     )
-    p.add_argument("--methods", nargs="*", default=["KF", "EKF", "UKF"], help="point filters to run")
+    p.add_argument(
+        "--methods",
+        nargs="*",
+        default=["FastSLAM", "KF", "EKF", "UKF"],
+        choices=["FastSLAM", "KF", "EKF", "UKF"],
+        help="methods to run (ICP odometry always)",
+    )
+    p.add_argument(
+        "--flights",
+        nargs="*",
+        default=None,
+        help="run only the flights whose names are given (lab_room, generated, hall_pillars)",
+    )
     p.add_argument("--no-loops", action="store_true", help="generated plans one way only (no flight back)")
     p.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = p.parse_args(argv)
@@ -631,6 +647,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.quick:
         hall = load_floor_plan("hall_pillars")
         specs.append(("hall_pillars", hall, flight_route(hall, "wall_loop"), False))
+    if args.flights is not None:
+        specs = [sp for sp in specs if sp[0].split()[0] in args.flights]
     rows: list[Row] = []
     for name, fp, route, loop in specs:
         length = 60.0 if route is None else float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
