@@ -633,10 +633,11 @@ def _extent(a, ends, lo_row, hi_row):
 
 
 @jit
-def _stable_order(v, n):
-    """Indices that sort ``v[:n]`` ascending, equal values in their given order: what
-    ``numpy.argsort(v[:n], kind="stable")`` returns for values without NaN (a bottom-up merge
-    sort in plain loops, cheaper to compile than numba's ``argsort``)."""
+def _stable_order(v):
+    """Indices that sort ``v`` ascending, equal values in their given order: what
+    ``numpy.argsort(v, kind="stable")`` returns for values without NaN (a bottom-up merge sort
+    in plain loops, cheaper to compile than numba's ``argsort``)."""
+    n = v.size
     order = np.empty(n, np.int64)
     for k in range(n):
         order[k] = k
@@ -694,7 +695,7 @@ def merge_groups(alpha, r, cov, ends, gate, qa, qr, max_gap):
                 d2[q], pi_[q], pj[q] = dist, i, j
                 q += 1
     group = np.arange(m)
-    order = _stable_order(d2, q)
+    order = _stable_order(d2[:q])  # (a slice: a count argument compiled twice, once as literal 0)
     # Per group: (alpha, r), covariance (p11, p12, p22) and its end points (rows of g_ends).
     g_a = alpha.copy()
     g_r = r.copy()

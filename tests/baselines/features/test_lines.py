@@ -276,4 +276,4 @@ def test_the_merge_order_is_numpy_stable_argsort() -> None:
     for n in (0, 1, 2, 7, 64, 1000):
         v = np.round(rng.random(n + 3) * 5.0) / 5.0  # many equal values; the last 3 not sorted
         v[rng.random(v.size) < 0.1] = -0.0
-        np.testing.assert_array_equal(kernels._stable_order(v, n), np.argsort(v[:n], kind="stable"))
+        np.testing.assert_array_equal(kernels._stable_order(v[:n]), np.argsort(v[:n], kind="stable"))
