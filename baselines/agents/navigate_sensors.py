@@ -28,7 +28,15 @@ and the barometer:
 **Where it fails.** The coaxial's URG-04LX sees 4 m: in the larger rooms and along corridors of
 the generated plans whole seconds pass without a corner or two crossing walls in range, the
 estimate runs on the IMU, and once it is off by more than the localizer's gates (0.3 m for a wall,
-0.5 m for a corner) the scans no longer pair and it does not recover (no relocalization).
+0.5 m for a corner) the scans no longer pair. After ``recover_after`` without a fused position each
+scan is also localized from a window of starts about the prediction and the pose whose points fit
+the known walls best, if unambiguous, is fused as a new start (:meth:`MapStateEstimator.recover`).
+On ``CoaxialNavigate-v0`` seeds 0-9 that search fired in 5 of 10 flights and left the successes at
+3 of 10: most collisions there come with the estimate's position within 0.1 m of the truth and the
+vehicle 0.4-0.9 m off the reference (true position, velocity and tilt fed to the loops fly seeds 3
+and 4 to the goal; the true position alone does not). Not handled either: a corner paired with
+its neighbour on a feature as wide as the error is a self-consistent wrong fix the ordinary scans
+keep taking, so no search starts.
 
 The start is the mission's start point (the plan's first start, where the Navigate tasks put the
 vehicle at rest, 1 m up); the heading the IMU's, since the tasks draw it at random. Nothing reads
@@ -107,6 +115,22 @@ class MapEstimatorConfig:
             thrust, so a bias the fixes reveal is a tilt error of the AHRS). Needs ``bias_sigma``.
         max_tilt_correction: Bound on each tilt correction [rad].
         tilt_bias_time_constant: ``bias_time_constant`` of the tilt filter [s].
+        recover_after: Time without a fused position after which each scan that gives none is
+            also searched for over a window of start positions about the prediction [s]
+            (:meth:`MapStateEstimator.recover`); ``math.inf`` never searches.
+        recover_radius: Half-width of the square window of start positions [m].
+        recover_step: Spacing of the start positions in the window [m] (below the localizer's
+            corner gate, so that one start lies within it of the true position).
+        recover_tolerance: A scan point within this of a known wall fits the pose [m].
+        recover_min_fit: Least fraction of the scan's points a recovered pose must fit [1].
+        recover_margin: The best pose must fit more points than any other pose found by at
+            least this fraction of the scan's points [1] (else the search is ambiguous).
+        recover_separation: Poses found from different starts closer than this are the same
+            pose [m].
+        recover_sigma: Standard deviation the position is given before a recovered pose is
+            fused (its correlations with the rest of the state dropped) [m].
+        recover_velocity_sigma: Added to the velocity's standard deviation on recovery [m/s]
+            (the drift that lost the fixes was a velocity error too).
         localizer: Settings of the localizer; its mount and range are replaced by the laser's.
     """
 
@@ -127,10 +151,30 @@ class MapEstimatorConfig:
     thrust_tilt: bool = False
     max_tilt_correction: float = 0.1
     tilt_bias_time_constant: float = 2.0
+    recover_after: float = 0.5
+    recover_radius: float = 0.8
+    recover_step: float = 0.4
+    recover_tolerance: float = 0.05
+    recover_min_fit: float = 0.5
+    recover_margin: float = 0.05
+    recover_separation: float = 0.1
+    recover_sigma: float = 1.0
+    recover_velocity_sigma: float = 0.3
     localizer: PlanarLocalizerConfig = field(default_factory=PlanarLocalizerConfig)
 
     def __post_init__(self) -> None:
-        positive = ("accel_sigma", "start_sigma", "fix_sigma", "max_fix_sigma", "baro_sigma", "heading_gate")
+        positive = (
+            "accel_sigma",
+            "start_sigma",
+            "fix_sigma",
+            "max_fix_sigma",
+            "baro_sigma",
+            "heading_gate",
+            "recover_step",
+            "recover_separation",
+            "recover_tolerance",
+            "recover_sigma",
+        )
         for name in positive:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
@@ -145,6 +189,18 @@ class MapEstimatorConfig:
             raise AgentError(f"MapEstimatorConfig.heading_gain must be in (0, 1], got {self.heading_gain!r}")
         if self.relock_after < 1:
             raise AgentError(f"MapEstimatorConfig.relock_after must be >= 1, got {self.relock_after!r}")
+        if not self.recover_after > 0.0:  # math.inf allowed (no search), NaN refused
+            raise AgentError(f"MapEstimatorConfig.recover_after must be positive, got {self.recover_after!r}")
+        if not (math.isfinite(self.recover_radius) and self.recover_radius >= 0.0):
+            raise AgentError(f"MapEstimatorConfig.recover_radius must be >= 0, got {self.recover_radius!r}")
+        if not (math.isfinite(self.recover_velocity_sigma) and self.recover_velocity_sigma >= 0.0):
+            raise AgentError(
+                f"MapEstimatorConfig.recover_velocity_sigma must be >= 0, got {self.recover_velocity_sigma!r}"
+            )
+        for name in ("recover_min_fit", "recover_margin"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise AgentError(f"MapEstimatorConfig.{name} must be a fraction in [0, 1], got {v!r}")
         if not (math.isfinite(self.scan_interval) and self.scan_interval >= 0.0):
             raise AgentError(f"MapEstimatorConfig.scan_interval must be >= 0, got {self.scan_interval!r}")
 
@@ -197,6 +253,9 @@ class MapFixStatus:
         partial: Fused positions that fixed one direction only.
         heading_fixes: Localizer headings taken.
         relocks: Times the position covariance was widened after refused fixes.
+        searches: Scans searched over the window of start positions (:meth:`MapStateEstimator.recover`).
+        recoveries: Searches whose pose was fused.
+        ambiguous: Searches refused because two distinct poses paired as many features.
         inertial_s: Time since the last fused position [s].
         longest_inertial_s: Longest such time [s].
     """
@@ -208,6 +267,9 @@ class MapFixStatus:
     partial: int = 0
     heading_fixes: int = 0
     relocks: int = 0
+    searches: int = 0
+    recoveries: int = 0
+    ambiguous: int = 0
     inertial_s: float = 0.0
     longest_inertial_s: float = 0.0
 
@@ -255,6 +317,11 @@ class MapStateEstimator:
         c = self.config
         loc_cfg = mounted_config(c.localizer, laser)
         self.localizer = PlanarLocalizer(known, loc_cfg)
+        # The recovery's start offsets, nearest first (a tie between equal fits keeps the nearest).
+        k = math.floor(c.recover_radius / c.recover_step + 1e-9)
+        grid = [(i * c.recover_step, j * c.recover_step) for i in range(-k, k + 1) for j in range(-k, k + 1)]
+        self._offsets = sorted(grid, key=lambda o: (math.hypot(*o), o))
+        self._walls = None if known.walls is None or not len(known.walls) else np.asarray(known.walls, float)
         self.tilt = (
             TiltFilter(
                 self.dt,
@@ -338,8 +405,11 @@ class MapStateEstimator:
             is_new, self.laser_time = new_sample(info, "laser", self.laser_time)
             if is_new and self.laser_time >= self.last_scan_time + c.scan_interval - 1e-9:
                 self.last_scan_time = self.laser_time
-                fix = self._localize(np.asarray(obs["laser"], dtype=np.float64), roll, pitch, yaw)
+                ranges = np.asarray(obs["laser"], dtype=np.float64)
+                fix = self._localize(ranges, roll, pitch, yaw)
                 yaw = wrap_angle(float(att[2]) + self.yaw_offset)
+                if not fix and self.status.inertial_s >= c.recover_after - 1e-9:
+                    fix = self.recover(ranges, roll, pitch, yaw)
         self.status.longest_inertial_s = max(self.status.longest_inertial_s, self.status.inertial_s)
         x = kf.x
         if c.thrust_tilt and kf.dim == 9:
@@ -357,6 +427,83 @@ class MapStateEstimator:
             covariance=kf.P[:6, :6].copy(),
             fix=fix,
         )
+
+    def recover(self, ranges: FloatArray, roll: float, pitch: float, yaw: float) -> bool:
+        """Relocalize one scan from a window of start positions about the prediction and fuse it.
+
+        The localizer (section 9.2.1) pairs features only within its gates of where it starts, so
+        an estimate that drifted further than them on the IMU never pairs again. Here the scan's
+        features are localized from every start of a square grid (``recover_step`` apart,
+        ``recover_radius`` either side of the predicted position, the current heading), and the
+        pose whose scan fits the known walls best is kept: each start's result is scored by the
+        number of the scan's points (levelled, moved into the map with that pose) within
+        ``recover_tolerance`` of a known wall, independently of which features the localizer
+        paired (a corner paired with its neighbour on a pillar as wide as the error is a
+        self-consistent wrong fix). It is fused if
+
+        - it fixes both position directions to ``max_fix_sigma`` and fits at least
+          ``recover_min_fit`` of the points, and
+        - every pose found more than ``recover_separation`` from it fits fewer points by at least
+          ``recover_margin`` of them (else the scan is ambiguous and nothing is fused).
+
+        The kept pose is then fused as a new start: the position's variance set to
+        ``recover_sigma^2`` with its correlations dropped, ``recover_velocity_sigma^2`` added to
+        the velocity's, and the fix applied as in every scan (no innovation gate).
+
+        Args:
+            ranges: The scan [m], shape ``(n,)``.
+            roll: Roll the scan is levelled with [rad].
+            pitch: Pitch [rad].
+            yaw: Heading the localizer starts from [rad].
+
+        Returns:
+            Whether a pose was fused.
+        """
+        c, kf, st = self.config, self.filter, self.status
+        st.searches += 1
+        loc = self.localizer
+        lines, corners = loc.features(ranges, self.laser.angles, roll, pitch)
+        if not lines or self._walls is None:
+            return False
+        pts = loc.level_points(ranges, self.laser.angles, roll, pitch)
+        p = kf.x[:2]
+        found: list[tuple[int, LocalizationResult]] = []
+        for dx, dy in self._offsets:
+            loc.reset([float(p[0]) + dx, float(p[1]) + dy, yaw])
+            res = loc.update_features(lines, corners)
+            if not res.position_valid:
+                continue
+            cov = res.covariance[:2, :2]
+            if not np.all(np.isfinite(cov)) or len(_observed_directions(cov, c.max_fix_sigma**2)[0]) < 2:
+                continue
+            found.append((_wall_fit(pts, res.pose, self._walls, c.recover_tolerance), res))
+        if not found:
+            return False
+        fit, best = max(found, key=lambda f: f[0])  # the first (nearest start) of equal fits
+        if fit < c.recover_min_fit * len(pts):
+            return False
+        for other, res in found:
+            far = math.hypot(*(res.pose[:2] - best.pose[:2]).tolist()) > c.recover_separation
+            if far and other > fit - c.recover_margin * len(pts):
+                st.ambiguous += 1
+                return False
+        self.last_result = best
+        var, d = _observed_directions(best.covariance[:2, :2], c.max_fix_sigma**2)
+        pp = kf.P.copy()
+        pp[:2, :] = 0.0
+        pp[:, :2] = 0.0
+        pp[0, 0] = pp[1, 1] = c.recover_sigma**2
+        pp[3, 3] += c.recover_velocity_sigma**2
+        pp[4, 4] += c.recover_velocity_sigma**2
+        kf.P = pp
+        rows = np.array(d)
+        r = np.diag(var) + c.fix_sigma**2 * np.eye(2)
+        kf.update_projection(np.column_stack([rows, np.zeros(2)]), rows @ best.pose[:2], r)
+        self.refused = 0
+        st.recoveries += 1
+        st.fixes += 1
+        st.inertial_s = 0.0
+        return True
 
     def _localize(self, ranges: FloatArray, roll: float, pitch: float, yaw: float) -> bool:
         """Localize one scan about the prediction and fuse it; whether a position was fused."""
@@ -420,6 +567,27 @@ class MapStateEstimator:
         st.fixes += 1
         st.inertial_s = 0.0
         return True
+
+
+def _wall_fit(points: FloatArray, pose: FloatArray, walls: FloatArray, tolerance: float) -> int:
+    """How many levelled scan points lie within ``tolerance`` [m] of a wall for the vehicle at ``pose``.
+
+    Args:
+        points: Scan points in the heading frame (x forward, y right) [m], shape ``(n, 2)``.
+        pose: ``(x, y, yaw)`` in the map [m, m, rad].
+        walls: Wall segments' end points [m], shape ``(k, 2, 2)``.
+        tolerance: Largest point-to-segment distance that counts [m].
+    """
+    cy, sy = math.cos(float(pose[2])), math.sin(float(pose[2]))
+    mx = float(pose[0]) + cy * points[:, 0] - sy * points[:, 1]
+    my = float(pose[1]) + sy * points[:, 0] + cy * points[:, 1]
+    a = walls[:, 0]
+    e = walls[:, 1] - a
+    length2 = np.maximum(np.einsum("ij,ij->i", e, e), 1e-12)
+    rx, ry = mx[:, None] - a[None, :, 0], my[:, None] - a[None, :, 1]
+    u = np.clip((rx * e[None, :, 0] + ry * e[None, :, 1]) / length2, 0.0, 1.0)
+    d2 = (rx - u * e[None, :, 0]) ** 2 + (ry - u * e[None, :, 1]) ** 2
+    return int(np.count_nonzero(d2.min(axis=1) <= tolerance * tolerance))
 
 
 def _observed_directions(

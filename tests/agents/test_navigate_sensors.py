@@ -136,3 +136,78 @@ def test_sensor_agent_reaches_the_goal() -> None:
     env.close()
     assert log.success and not log.collision
     assert log.goal is not None and np.linalg.norm(np.array(log.position[-1]) - log.goal) <= 0.5
+
+
+def _cast(segments: np.ndarray, pose: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
+    """Exact ranges from ``pose`` ``(x, y, yaw)`` to the nearest segment (``(k, 2, 2)``), 0 for none."""
+    x, y, yaw = pose
+    phi = yaw + angles
+    u = np.stack([np.cos(phi), np.sin(phi)], -1)[:, None, :]
+    a = segments[None, :, 0, :] - np.array([x, y])
+    e = segments[None, :, 1, :] - segments[None, :, 0, :]
+    den = u[..., 0] * e[..., 1] - u[..., 1] * e[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (a[..., 0] * e[..., 1] - a[..., 1] * e[..., 0]) / den
+        v = (a[..., 0] * u[..., 1] - a[..., 1] * u[..., 0]) / den
+    hit = (np.abs(den) > 1e-12) & (s > 1e-9) & (v >= 0.0) & (v <= 1.0)
+    r = np.where(hit, s, np.inf).min(axis=1)
+    return np.where(r < max_range, r, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("pose", "offset"),
+    [((2.0, 2.5, 0.4), (0.0, -0.75)), ((3.5, 2.0, 2.0), (0.7, 0.0)), ((3.5, 2.0, 2.0), (0.5, 0.5))],
+)
+def test_estimator_recovers_a_displaced_estimate_from_a_window_of_starts(
+    pose: tuple[float, float, float], offset: tuple[float, float]
+) -> None:
+    """An estimate 0.7-0.75 m off (beyond the localizer's 0.5 m corner and 0.3 m wall gates) at
+    rest in an L-shaped room with a 0.6 m pillar, seen by a 4 m, 240-degree laser: without the
+    search no scan pairs and the estimate stays off; with it, after 0.5 s without a fix, one scan
+    brings it back within 0.02 m of the pose the scans were cast from.
+
+    (Other offsets, e.g. 0.6 m along a pillar side, pair an observed pillar corner with its
+    neighbour: a self-consistent wrong fix the ordinary scans take, so no search starts.)"""
+    from baselines.geometry import LaserGeometry
+    from baselines.localization.planar import KnownMap
+
+    room = np.array([[0.0, 0.0], [8.0, 0.0], [8.0, 4.0], [5.0, 4.0], [5.0, 6.0], [0.0, 6.0]])
+    pillar = np.array([[2.5, 3.5], [3.1, 3.5], [3.1, 4.1], [2.5, 4.1]])
+    segments = np.concatenate([np.stack([c, np.roll(c, -1, axis=0)], axis=1) for c in (room, pillar)])
+    convex = np.array([False, False, False, True, False, False, True, True, True, True])
+    known = KnownMap(np.concatenate([room, pillar]), math.pi / 2, convex, segments)
+    angles = np.linspace(-2.0 / 3.0 * math.pi, 2.0 / 3.0 * math.pi, 682)
+    laser = LaserGeometry(angles, np.eye(3), np.zeros(3), 4.0)
+    truth = np.array(pose)
+    ranges = _cast(segments, truth, angles, 4.0)
+    imu = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.0, 0.0, truth[2]])
+    start = [truth[0] + offset[0], truth[1] + offset[1], -1.0]
+
+    def fly(config: MapEstimatorConfig, steps: int) -> MapStateEstimator:
+        est = MapStateEstimator(0.02, laser, known, 101325.0, config=config)
+        est.reset(start)
+        for k in range(steps):
+            obs = {"imu": imu, "baro": np.array([101313.0]), "laser": ranges}
+            est.update(obs, {"sample_time": {"laser": 0.02 * k}})
+        return est
+
+    off = fly(MapEstimatorConfig(recover_after=math.inf), 40)
+    assert off.status.fixes == 0 and off.status.searches == 0
+    assert np.linalg.norm(off.filter.x[:2] - truth[:2]) > 0.5
+    est = fly(MapEstimatorConfig(), 40)
+    assert est.status.recoveries == 1 and est.status.ambiguous == 0
+    assert np.linalg.norm(est.filter.x[:2] - truth[:2]) < 0.02  # [m]
+    # Once back, the ordinary scans fix it: no further search.
+    assert est.status.searches == 1 and est.status.fixes > 10
+
+
+def test_recovery_settings_are_checked() -> None:
+    for bad in (
+        {"recover_after": 0.0},
+        {"recover_step": -1.0},
+        {"recover_radius": math.nan},
+        {"recover_min_fit": 1.5},
+        {"recover_tolerance": 0.0},
+    ):
+        with pytest.raises(AgentError, match=next(iter(bad))):
+            MapEstimatorConfig(**bad)
