@@ -867,7 +867,11 @@ def plot_curves(curves: Mapping[tuple[str, str], SeedCurves], out: Path, title: 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for (algo, variant), c in sorted(curves.items()):
         (line,) = ax.plot(
-            c.timesteps, c.mean, marker="o", ms=3, label=f"{algo.upper()} {variant} ({c.seeds} seeds)"
+            c.timesteps,
+            c.mean,
+            marker="o",
+            ms=3,
+            label=f"{algo.upper()} {variant} ({c.seeds} seed{'s' if c.seeds > 1 else ''})",
         )
         if c.seeds > 1:
             ax.fill_between(c.timesteps, c.low, c.high, color=line.get_color(), alpha=0.2)

@@ -57,7 +57,8 @@ experiments:
   # Generalisation: one PPO whose four training copies fly four generated furnished corners
   # (uav_envs.maps.generator.generate_furnished_corner(p), p = 10-13, written by
   # `python -m train.experiments plans`), with the laser scan in its observation, scored on the
-  # packaged corner and on five generated corners no copy flew (p = 0-4), beside the classical agents.
+  # packaged corner, on its four training corners and on five generated corners no copy flew
+  # (p = 0-4), beside the classical agents.
   - env: uav_envs/QuadHover-v0
     algos: [ppo]
     seeds: [0]
@@ -66,6 +67,10 @@ experiments:
     classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
     eval_sets:
       - {label: packaged-corner}
+      - label: training-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+                runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
       - label: unseen-generated
         episodes: 2
         plans: [runs/plans/furnished_corner_0.yaml, runs/plans/furnished_corner_1.yaml,
