@@ -329,7 +329,11 @@ class IcpConfig:
             :data:`TRANSLATION_SEARCH`). The constant-velocity guess of a vehicle that turned on
             the spot is no translation; in a corridor, where the scan barely changes along the
             walls, ICP started there stays at zero while the vehicle drives off (ACES: a metre a
-            scan). Empty: no shifts.
+            scan). Only where the guess is that prediction (no explicit guess passed to
+            :meth:`Icp.register_frame`): with an explicit one (odometry) a shifted start can win
+            a look-alike fit far from it (the simulated flights of ``docs/make_slam_sim_table.py``,
+            a few centimetres a scan, whose IMU-heading guess has no translation: ICP ATE on
+            generated plan 3 0.41 -> 1.08 m with the shifts). Empty: no shifts.
         guess_gate: A registration farther than this from an explicit initial guess (odometry),
             ``(translation [m], rotation [rad])``, is taken for a false minimum: the guess is kept
             and the result marked not ``ok``.
@@ -343,7 +347,8 @@ class IcpConfig:
         candidate_margin: Heading-search starts whose fit (pairs within a tenth of the
             correspondence distance) is within this fraction of the best plausible fit count as
             equally good; of those, the one nearest the prediction is refined.
-        refine_candidates: With the heading search, refine this many starts (1: only the first
+        refine_candidates: With the heading search and no explicit guess (the constant-velocity
+            prediction; with odometry always 1), refine this many starts (1: only the first
             ranked; more: with it the distinct plausible starts of the most coarse support) and
             keep the plausible registration of the most :attr:`IcpResult.support`, the one
             nearest the prediction among those within :attr:`support_margin` of it. The coarse
@@ -856,22 +861,24 @@ class Icp:
         ranked: list[FloatArray] = []
         candidates: list[tuple[FloatArray, int, float]] = []
         rejected = False
+        search = cfg
         radius = float(np.sqrt(np.mean(np.sum(pts**2, axis=1)))) if len(pts) else 1.0
         if cfg.heading_search:
-            still = relative(self._reference_pose, self.pose)
-            candidates = _start_candidates(self._reference, pts, in_reference, cfg, still)
+            search, from_still = _search_config(cfg, initial_guess is None)
+            still = relative(self._reference_pose, self.pose) if from_still else None
+            candidates = _start_candidates(self._reference, pts, in_reference, search, still)
             ranked = _rank_candidates(candidates, in_reference, plausible, cfg.candidate_margin, radius)
             # The bound changed the choice where, unbounded, the start refined would lie beyond it.
             free = _rank_candidates(candidates, in_reference, lambda _: True, cfg.candidate_margin, radius)
             rejected = bool(free) and not plausible(free[0])
         start = ranked[0] if ranked else in_reference
         found = align(self._reference, pts, start, cfg)
-        if cfg.refine_candidates > 1 and len(ranked) > 1:
+        if search.refine_candidates > 1 and len(ranked) > 1:
             # Besides the start nearest the prediction, the plausible starts of the most support.
             fitted = sorted((cf for cf in candidates if plausible(cf[0])), key=lambda cf: -cf[2])
             others: list[FloatArray] = []
             for c, _, _ in fitted:
-                if len(others) == cfg.refine_candidates - 1:
+                if len(others) == search.refine_candidates - 1:
                     break
                 if all(_distinct(c, o) for o in [start, *others]):
                     others.append(c)
@@ -923,6 +930,20 @@ class Icp:
                 parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
             self._reference = merge_references(parts)
         self._reference_pose = pose.copy()
+
+
+def _search_config(cfg: IcpConfig, predicted: bool) -> tuple[IcpConfig, bool]:
+    """The heading search's settings for one scan, and whether to start from no motion too.
+
+    The starts from no motion, the shifted starts (:attr:`IcpConfig.translation_search`) and the
+    refinement of several candidates (:attr:`IcpConfig.refine_candidates`) are for the
+    constant-velocity guess (``predicted``), which after a turn on the spot keeps turning and
+    has no translation. With an explicit guess (odometry) the search is the heading offsets
+    alone and the start nearest the guess among those of the best fit is refined.
+    """
+    if not predicted:
+        return replace(cfg, translation_search=(), refine_candidates=1), False
+    return cfg, True
 
 
 def _start_candidates(

@@ -58,6 +58,25 @@ def test_after_a_turn_on_the_spot_the_shifted_starts_find_the_drive() -> None:
     assert found.support > stuck.support + 5
 
 
+def test_an_explicit_guess_is_searched_around_its_heading_only() -> None:
+    # The scans of the first test, with the guess (0, 0, 0.5) given as odometry (the simulated
+    # flights' IMU heading with no translation): the shifted starts, the no-motion starts and the
+    # refinement of several candidates are for the constant-velocity prediction only, so the
+    # registration is the heading search's alone (which here stays near no motion).
+    scans = [cast(CORRIDOR, p, angles=ANGLES) for p in [(0.0, 0.0, -0.5), (0.0, 0.0, 0.0), (1.0, 0.05, 0.02)]]
+    out = []
+    for config in (
+        IcpConfig(heading_search=HEADINGS),
+        IcpConfig(heading_search=HEADINGS, translation_search=(), refine_candidates=1),
+    ):
+        icp = Icp(config)
+        icp.register_frame(scans[0])
+        icp.register_frame(scans[1], initial_guess=(0.0, 0.0, 0.5))
+        out.append(icp.register_frame(scans[2], initial_guess=(0.0, 0.0, 0.5)).increment)
+    np.testing.assert_array_equal(out[0], out[1])
+    assert abs(out[0][0]) < 0.2
+
+
 def test_after_a_long_turn_the_no_motion_heading_is_searched_too(monkeypatch: pytest.MonkeyPatch) -> None:
     # Turned -1.3 rad on the spot, then drove 1 m turning +0.3: the guess's heading (-1.3) is
     # 1.6 rad off, beyond the heading offsets around it.
