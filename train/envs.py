@@ -213,7 +213,8 @@ def make_vec_env(
         normalize: ``VecNormalize`` keyword arguments, or ``None`` for raw observations and rewards.
         gamma: discount of the algorithm, used by ``VecNormalize`` to scale rewards.
         vectorization: ``"subproc"`` (worker processes) or ``"native"`` (one process; a
-            ``uav_envs`` id without observation wrappers or action repeat).
+            ``uav_envs`` id, with ``obs_keys``, ``delta_keys`` and an action repeat computed
+            across the vehicles by :func:`uav_envs.vector.make_training_vector_env`).
         copies: each copy's own settings (e.g. another floor plan,
             :meth:`train.config.RunConfig.copy_settings`), ``n_envs`` of them with the same spaces;
             ``None`` builds every copy from ``settings``.
@@ -223,7 +224,7 @@ def make_vec_env(
 
     Raises:
         ValueError: if ``n_envs < 1``, for an unknown ``vectorization``, or for ``"native"``
-            with observation wrappers or an action repeat in ``settings``.
+            with a frame stack or a command wrapper in ``settings``.
     """
     if n_envs < 1:
         raise ValueError(f"n_envs must be at least 1, got {n_envs}")
@@ -233,21 +234,28 @@ def make_vec_env(
         raise ValueError("vectorization='native' runs copies of one environment: no per-copy settings")
     venv: VecEnv
     if vectorization == "native":
-        wrapped = (
-            settings.obs_keys,
-            settings.delta_keys,
-            settings.frame_stack,
-            settings.action_repeat,
-            settings.command,
-        )
-        if wrapped != (None, None, 1, 1, None):
+        if settings.frame_stack != 1 or settings.command is not None:
             raise ValueError(
-                "vectorization='native' takes the environment as registered: no obs_keys, delta_keys, "
-                f"frame_stack, action_repeat or command (got {settings})"
+                "vectorization='native' takes obs_keys, delta_keys and an action repeat, but no "
+                f"frame_stack or command (got {settings})"
             )
-        from train.vec_env import make_native_vec_env
+        from train.vec_env import NativeVecEnv, make_native_vec_env
 
-        native = make_native_vec_env(settings.env_id, n_envs, settings.env_kwargs)
+        if (settings.obs_keys, settings.delta_keys, settings.action_repeat) == (None, None, 1):
+            native = make_native_vec_env(settings.env_id, n_envs, settings.env_kwargs)
+        else:
+            from uav_envs.vector import make_training_vector_env
+
+            native = NativeVecEnv(
+                make_training_vector_env(  # type: ignore[arg-type]
+                    settings.env_id,
+                    n_envs,
+                    settings.env_kwargs,
+                    obs_keys=settings.obs_keys,
+                    delta_keys=settings.delta_keys,
+                    action_repeat=settings.action_repeat,
+                )
+            )
         for k, env in enumerate(native.venv.envs):
             env.action_space.seed(seed + k)
             env.observation_space.seed(seed + k)

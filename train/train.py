@@ -435,19 +435,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{config.eval_freq}, {config.checkpoint_freq} and {config.n_eval_episodes}"
             )
         if args.vec == "native":
-            wrapped = (
-                config.obs_keys,
-                config.delta_keys,
-                config.frame_stack,
-                config.action_repeat,
-                config.command,
-                config.plans,
-            )
-            if wrapped != (None, None, 1, 1, None, None):
+            wrapped = (config.frame_stack, config.command, config.plans)
+            if wrapped != (1, None, None):
                 raise TrainInputError(
-                    f"--vec native takes {args.env} as registered, but {path} gives it obs_keys "
-                    f"{config.obs_keys}, delta_keys {config.delta_keys}, frame_stack {config.frame_stack}, "
-                    f"action_repeat {config.action_repeat}, command {config.command} and plans "
+                    f"--vec native takes obs_keys, delta_keys and action_repeat, but {path} gives "
+                    f"{args.env} frame_stack {config.frame_stack}, command {config.command} and plans "
                     f"{config.plans}: use --vec subproc or a file without them"
                 )
         if config.command is not None:

@@ -49,12 +49,30 @@ def test_native_training_equals_dummy_vec_env_training(tmp_path: Path) -> None:
     assert "vectorization: native" in (tmp_path / "native" / "config.yaml").read_text()
 
 
-def test_native_option_rejects_wrapped_configuration(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    # QuadHover's PPO entry has observation wrappers and an action repeat: native cannot take it.
-    code = main(["--env", ENV_ID, "--algo", "ppo", "--vec", "native", "--out", str(tmp_path / "run")])
+@pytest.mark.skipif(ENV_ID not in gymnasium.registry, reason=f"{ENV_ID} is not registered")
+def test_native_training_with_the_tuned_wrappers_equals_dummy_vec_env(tmp_path: Path) -> None:
+    # QuadHover's tuned PPO entry: obs_keys, delta_keys and an action repeat, which the native
+    # path computes across the vehicles (uav_envs.vector.make_training_vector_env; several
+    # vehicles against DummyVecEnv: tests/vector/test_training.py).
+    config = resolve(ENV_ID, "ppo", overrides={**TINY, "eval_freq": 0, "checkpoint_freq": 0})
+    assert config.obs_keys is not None and config.delta_keys is not None and config.action_repeat > 1
+    native = train(config, tmp_path / "native", seed=5, progress=False, vectorization="native")
+    subproc = train(config, tmp_path / "subproc", seed=5, progress=False, vectorization="subproc")
+    assert native.num_timesteps == subproc.num_timesteps >= config.n_timesteps
+    a, b = native.policy.state_dict(), subproc.policy.state_dict()
+    for key in a:
+        assert np.array_equal(a[key].numpy(), b[key].numpy()), key
+
+
+def test_native_option_rejects_a_frame_stack(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Stacked frames are not computed across the vehicles: native refuses them with exit 2.
+    code = main(
+        [
+            "--env", ENV_ID, "--algo", "ppo", "--vec", "native", "--set", '{"frame_stack": 3}',
+            "--out", str(tmp_path / "run"),
+        ]
+    )  # fmt: skip
     assert code == 2
     err = capsys.readouterr().err
-    assert "--vec native" in err and "action_repeat" in err
+    assert "--vec native" in err and "frame_stack 3" in err
     assert not (tmp_path / "run" / "config.yaml").exists()
