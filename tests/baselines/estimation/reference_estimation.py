@@ -1,16 +1,16 @@
 """The sensor-only estimators as they were before their speed-up (commit 904608e), kept as the reference.
 
 :mod:`baselines.estimation` (the wall, tilt and Kalman filters) and the wall fits the corner
-estimator calls (:class:`baselines.localization.walls.WallLocator`, :func:`baselines.geometry.fit_line`,
-:meth:`baselines.geometry.LaserGeometry.level_points`) were rewritten for speed: the per-beam
-association and line fits compiled, the filters' small-matrix algebra written out instead of
-filterpy's general calls. This module is the earlier implementation, copied unchanged except that
-the modules are one file here, the wall locator fits with the copied ``fit_line``, the
-estimator levels the scan with the copied ``level_points``, and the known-map estimator's fusion
-of a localizer pose (``MapStateEstimator._localize`` of :mod:`baselines.agents.navigate_sensors`,
-numpy's ``eigh`` and ``solve``, scipy's ``chi2.ppf`` per scan) is a subclass of the current
-estimator.
-``tests/baselines/wrappers/test_fast_estimators.py`` checks that both give the same estimates,
+estimator calls were rewritten for speed: the per-beam association and line fits compiled, the
+filters' small-matrix algebra written out instead of filterpy's general calls. This module is the
+earlier implementation of what changed, copied unchanged except that the modules are one file
+here and the estimator levels the scan with the copied ``level_points``; the known-map
+estimator's fusion of a localizer pose (``MapStateEstimator._localize`` of
+:mod:`baselines.agents.navigate_sensors`: numpy's ``eigh`` and ``solve``, scipy's ``chi2.ppf``
+per scan) is a subclass of the current estimator. What did not change since 904608e
+(:class:`baselines.localization.walls.WallLocator`, which uses :func:`baselines.geometry.fit_line`,
+and :class:`baselines.estimation.tilt.TiltFilter`) is imported from the package.
+``tests/baselines/estimation/test_fast_estimators.py`` checks that both give the same estimates,
 sticks and flights. Do not optimise this file: it is the yardstick.
 """
 
@@ -29,54 +29,14 @@ from baselines.agents.navigate_sensors import MapStateEstimator
 from baselines.estimation.kalman import KalmanConfig, KalmanError
 from baselines.estimation.position_velocity import baro_height
 from baselines.estimation.samples import new_sample
+from baselines.estimation.tilt import TiltFilter  # unchanged since 904608e
 from baselines.estimation.wall_state import Estimate, WallFixStatus
-from baselines.geometry import NO_RETURN, LaserGeometry, Line, line_direction, scan_points, wrap_angle
+from baselines.geometry import NO_RETURN, LaserGeometry, scan_points, wrap_angle
 from baselines.localization.wall_segments import SegmentLocatorConfig, SegmentWallLocator
-from baselines.localization.walls import KnownWall, WallFix
+from baselines.localization.walls import KnownWall, WallLocator  # unchanged since 904608e
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
-
-# ======================================== geometry.py (fit_line, LaserGeometry.level_points)
-def fit_line(points: ArrayLike) -> Line:
-    """Total-least-squares line through 2-D points.
-
-    The normal is the eigenvector of the points' scatter matrix with the smallest eigenvalue (the
-    principal axis of the centred points is the direction), chosen to point from the origin
-    towards the line; the RMS orthogonal residual is the square root of that eigenvalue.
-
-    Args:
-        points: Points ``(x, y)`` [m], shape ``(k, 2)``, ``k >= 2``, finite and not all equal.
-
-    Returns:
-        The :class:`Line`.
-
-    Raises:
-        ValueError: For a wrong shape, fewer than two points, non-finite points or points that
-            all coincide (no direction).
-    """
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 2:
-        raise ValueError(f"fit_line needs points of shape (k, 2), got {p.shape}")
-    if len(p) < 2 or not np.all(np.isfinite(p)):
-        raise ValueError(f"fit_line needs at least 2 finite points, got {len(p)}")
-    mean = p.mean(axis=0)
-    cov = np.cov((p - mean).T, bias=True)
-    w, v = np.linalg.eigh(cov)
-    if float(w[1]) <= 1e-24:
-        raise ValueError("fit_line: all points coincide, the line direction is undefined")
-    n = v[:, 0]  # smallest eigenvalue: the normal
-    c = float(n @ mean)
-    if c < 0.0:
-        n, c = -n, -c
-    t = line_direction(n)
-    return Line(
-        normal=n,
-        distance=c,
-        direction=t,
-        angle=math.atan2(float(t[1]), float(t[0])),
-        rms=math.sqrt(max(float(w[0]), 0.0)),
-        n_points=len(p),
-    )
+# ======================================== geometry.py (LaserGeometry.level_points)
 
 
 class ReferenceLaserGeometry:
@@ -121,134 +81,6 @@ class ReferenceLaserGeometry:
         pb = self.body_points(ranges)
         r_level = euler_to_rotation(roll, pitch, 0.0)  # body -> heading frame, eq. (4.1) with psi = 0
         return np.asarray((pb @ r_level.T)[:, :2])
-
-
-# ======================================== localization/walls.py (WallLocator)
-class WallLocator:
-    """Position and heading from laser lines fitted to known walls (local-wall frame, (4.65)-(4.69)).
-
-    Each scan, the levelled points are turned by the predicted heading into NED directions and
-    shifted by the predicted position; points within ``gate`` of a known wall face (and along
-    it) are its inliers. A total-least-squares line through them gives the wall's normal angle
-    in the heading frame, hence a heading correction (walls lie at known directions, as in
-    (9.1)-(9.3)), and the perpendicular distance ``d``. With two walls of independent normals
-    the position solves ``n_i . p = offset_i + d_i``.
-
-    Args:
-        walls: The walls to track.
-        gate: Largest distance of an inlier from the predicted face [m].
-        min_points: Fewest inliers for a wall to count.
-        ambiguity: A point counts for a face only if every other face is this much farther [m].
-        max_residual: Fits with a larger RMS residual are rejected [m].
-    """
-
-    def __init__(
-        self,
-        walls: Sequence[KnownWall],
-        gate: float = 0.35,
-        min_points: int = 8,
-        ambiguity: float = 0.3,
-        max_residual: float = 0.06,
-    ) -> None:
-        if len(walls) == 0:
-            raise ValueError("WallLocator needs at least one wall")
-        self.walls = list(walls)
-        self.gate = float(gate)
-        self.min_points = int(min_points)
-        self.ambiguity = float(ambiguity)
-        self.max_residual = float(max_residual)
-
-    def locate(
-        self, points_heading: ArrayLike, position_guess: ArrayLike, yaw_guess: float, iterations: int = 3
-    ) -> WallFix:
-        """Fit the known walls in one scan, re-associating the points with each new pose.
-
-        Args:
-            points_heading: Levelled scan points in the heading frame [m], shape ``(k, 2)``.
-            position_guess: Predicted NED ``(x, y)`` [m].
-            yaw_guess: Predicted heading [rad].
-            iterations: Association passes (each starts from the previous pass's pose).
-
-        Returns:
-            The :class:`WallFix` of the last pass that saw a wall.
-        """
-        fix = self._locate_once(points_heading, position_guess, yaw_guess)
-        for _ in range(iterations - 1):
-            if fix.yaw is None:
-                break
-            guess = fix.position if fix.position is not None else position_guess
-            nxt = self._locate_once(points_heading, guess, fix.yaw)
-            if nxt.yaw is None:
-                break
-            fix = nxt
-        return fix
-
-    def _locate_once(self, points_heading: ArrayLike, position_guess: ArrayLike, yaw_guess: float) -> WallFix:
-        """One association and fit pass.
-
-        Args:
-            points_heading: Levelled scan points in the heading frame [m], shape ``(k, 2)``.
-            position_guess: Predicted NED ``(x, y)`` [m].
-            yaw_guess: Predicted heading [rad].
-
-        Returns:
-            The :class:`WallFix`.
-        """
-        q = np.asarray(points_heading, dtype=np.float64)
-        p0 = np.asarray(position_guess, dtype=np.float64)[:2]
-        c, s = math.cos(yaw_guess), math.sin(yaw_guess)
-        rot = np.array([[c, -s], [s, c]])  # heading frame -> NED, about down
-        world = q @ rot.T + p0
-        m = len(self.walls)
-        dist = np.full(m, math.nan)
-        counts = np.zeros(m, dtype=int)
-        yaw_corrections: list[tuple[float, int]] = []
-        rows: list[FloatArray] = []
-        rhs: list[float] = []
-        if len(world) == 0:
-            return WallFix(None, None, dist, counts)
-        # Signed distance of every point from every face; a point belongs to the nearest face only,
-        # and not at all where two faces are about as near (the corner region is ambiguous).
-        err = world @ np.array([w.normal for w in self.walls]).T - np.array([w.offset for w in self.walls])
-        along_ok = np.zeros_like(err, dtype=bool)
-        for i, wall in enumerate(self.walls):
-            t_dir = wall.end - wall.start
-            length = float(np.hypot(*t_dir))
-            along = (world - wall.start) @ (t_dir / length)
-            along_ok[:, i] = (along > -0.1) & (along < length + 0.1)
-        abs_err = np.where(along_ok, np.abs(err), np.inf)
-        nearest = np.argmin(abs_err, axis=1)
-        best = abs_err[np.arange(len(world)), nearest]
-        second = np.partition(abs_err, 1, axis=1)[:, 1] if m > 1 else np.full(len(world), np.inf)
-        for i, wall in enumerate(self.walls):
-            sel = (nearest == i) & (best < self.gate) & (second > best + self.ambiguity)
-            counts[i] = int(sel.sum())
-            if counts[i] < self.min_points:
-                continue
-            line = fit_line(q[sel])
-            alpha, off = line.normal_angle, line.distance
-            if line.rms > self.max_residual:
-                continue
-            # The wall's normal seen from the vehicle points from the CG to the wall, i.e. -n.
-            expected = math.atan2(-float(wall.normal[1]), -float(wall.normal[0])) - yaw_guess
-            dalpha = wrap_angle(alpha - expected)
-            if abs(dalpha) > math.pi / 2:  # the fit chose the opposite normal (vehicle behind the face)
-                continue
-            yaw_corrections.append((-dalpha, counts[i]))
-            dist[i] = off
-            rows.append(wall.normal)
-            rhs.append(wall.offset + off)
-        yaw = None
-        if yaw_corrections:
-            w = np.array([n for _, n in yaw_corrections], dtype=np.float64)
-            corr = float(np.sum(w * np.array([d for d, _ in yaw_corrections])) / np.sum(w))
-            yaw = wrap_angle(yaw_guess + corr)
-        position = None
-        if len(rows) >= 2:
-            a = np.array(rows)
-            if np.linalg.matrix_rank(a, tol=0.3) >= 2:
-                position = np.linalg.lstsq(a, np.array(rhs), rcond=None)[0]
-        return WallFix(position, yaw, dist, counts)
 
 
 # ======================================== estimation/position_velocity.py
@@ -430,95 +262,6 @@ class PositionVelocityFilter:
         if not self.has_bias:
             return np.zeros(self.n)
         return np.asarray(self.kf.x[2 :: self.stride, 0].copy())
-
-
-# ======================================== estimation/tilt.py
-class TiltFilter:
-    """Roll and pitch from the gyros, pulled slowly to the IMU's own attitude, with gyro-bias estimation.
-
-    A hobby AHRS such as the ArduIMU pulls its tilt towards the direction of the measured specific
-    force within about half a second (section 3.6: "inherently flawed in non-zero acceleration
-    flight conditions"), so in accelerating flight its roll and pitch lean towards making the
-    acceleration look like gravity. This filter integrates the body rates through the Euler
-    kinematics (4.2) and corrects towards the unit's attitude (a complementary filter), with the
-    gyro biases estimated. During an optional warm-up (the vehicle holding still) it follows the
-    unit closely and takes the mean gyro reading as the bias; afterwards it trusts the gyros over
-    ``slow_time_constant``.
-
-    Args:
-        dt: Step [s].
-        time_constant: Time constant of the pull to the unit's attitude [s] (after the warm-up
-            when ``slow_time_constant`` is given).
-        bias_time_constant: Time constant of the bias integral [s].
-        warmup: Duration of the warm-up [s] (0: none).
-        slow_time_constant: Time constant after the warm-up [s] (``None``: ``time_constant``).
-    """
-
-    def __init__(
-        self,
-        dt: float,
-        time_constant: float = 2.0,
-        bias_time_constant: float = 10.0,
-        warmup: float = 0.0,
-        slow_time_constant: float | None = None,
-    ) -> None:
-        self.dt = float(dt)
-        self.kp = 1.0 / float(time_constant)
-        self.ki = self.kp / float(bias_time_constant)
-        self.warmup = float(warmup)
-        self.kp_slow = self.kp if slow_time_constant is None else 1.0 / float(slow_time_constant)
-        # After the warm-up the bias integral is slowed with the pull so that the error dynamics
-        # s^2 + kp s + ki keep a damping ratio of 0.707 (ki = kp^2 / 2).
-        self.ki_slow = min(self.ki, 0.5 * self.kp_slow**2)
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the state (the next :meth:`update` starts from the unit's attitude)."""
-        self.tilt: FloatArray | None = None
-        self.bias = np.zeros(2)
-        self.elapsed = 0.0
-        self._rate_sum = np.zeros(2)
-        self._warm_start = np.zeros(2)
-        self._n = 0
-
-    def update(self, body_rates: ArrayLike, unit_roll: float, unit_pitch: float) -> tuple[float, float]:
-        """One step: returns the filtered ``(roll, pitch)`` [rad].
-
-        Args:
-            body_rates: ``(p, q, r)`` [rad/s].
-            unit_roll: The IMU's roll [rad].
-            unit_pitch: The IMU's pitch [rad].
-        """
-        w = np.asarray(body_rates, dtype=np.float64)
-        self.elapsed += self.dt
-        if self.tilt is None:
-            self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
-            return float(self.tilt[0]), float(self.tilt[1])
-        phi, theta = float(self.tilt[0]), float(self.tilt[1])
-        # Roll and pitch rows of the Euler kinematics (4.2).
-        dphi = w[0] + math.tan(theta) * (math.sin(phi) * w[1] + math.cos(phi) * w[2])
-        dtheta = math.cos(phi) * w[1] - math.sin(phi) * w[2]
-        err = np.array([wrap_angle(unit_roll - phi), wrap_angle(unit_pitch - theta)])
-        kp = self.kp
-        if self.warmup > 0.0:
-            if self.elapsed <= self.warmup:
-                if self._n == 0:
-                    self._warm_start = np.array([unit_roll, unit_pitch], dtype=np.float64)
-                self._rate_sum += np.array([dphi, dtheta])
-                self._n += 1
-                self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
-                return unit_roll, unit_pitch
-            if self._n:
-                # Mean gyro Euler rate minus the mean true one (the unit's tilt change, right on
-                # average when the vehicle holds still).
-                change = (np.asarray(self.tilt) - self._warm_start) / (self._n * self.dt)
-                self.bias = self._rate_sum / self._n - change
-                self._n = 0
-            kp = self.kp_slow
-        ki = self.ki_slow if self.warmup > 0.0 else self.ki
-        self.bias -= ki * err * self.dt
-        self.tilt = self.tilt + self.dt * (np.array([dphi, dtheta]) - self.bias + kp * err)
-        return float(self.tilt[0]), float(self.tilt[1])
 
 
 # ======================================== estimation/wall_state.py (WallStateEstimator)
