@@ -143,6 +143,34 @@ _QUAD_CONSTANTS: tuple[Callable[[Quadrotor], float], ...] = (
 
 
 @numba.njit(cache=True, nogil=True)
+def _kinematics(raw: FloatArray, k: int) -> tuple[float, ...]:
+    """Row ``k`` of ``raw`` as :func:`uav_envs.frames.bullet_to_ned_kinematics` computes it, to the bit.
+
+    Returns the body-to-PyBullet-world rotation's entries ``b00 .. b22`` (the NED rotation's are
+    these with the signs of :data:`uav_envs.frames.C_FLIP`), the FRD body rates ``p, q, r``
+    [rad/s], pitch and roll [rad].
+    """
+    qx, qy, qz, qw = raw[k, 3], raw[k, 4], raw[k, 5], raw[k, 6]
+    b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    b01 = 2.0 * (qx * qy - qz * qw)
+    b02 = 2.0 * (qx * qz + qy * qw)
+    b10 = 2.0 * (qx * qy + qz * qw)
+    b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+    b12 = 2.0 * (qy * qz - qx * qw)
+    b20 = 2.0 * (qx * qz - qy * qw)
+    b21 = 2.0 * (qy * qz + qx * qw)
+    b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    on, oe, od = raw[k, 10], -raw[k, 11], -raw[k, 12]
+    p_rate = b00 * on + -b10 * oe + -b20 * od
+    q_rate = -b01 * on + b11 * oe + b21 * od
+    r_rate = -b02 * on + b12 * oe + b22 * od
+    r20 = -b20
+    theta = -math.asin(1.0 if r20 > 1.0 else -1.0 if r20 < -1.0 else r20)
+    phi = math.atan2(b21, b22)
+    return b00, b01, b02, b10, b11, b12, b20, b21, b22, p_rate, q_rate, r_rate, theta, phi
+
+
+@numba.njit(cache=True, nogil=True)
 def _quadrotor_substeps(
     raw: FloatArray, internal: FloatArray, sticks: FloatArray, wind: FloatArray, c: FloatArray, dt: float
 ) -> FloatArray:
@@ -168,25 +196,9 @@ def _quadrotor_substeps(
     n = raw.shape[0]
     out = np.empty((n, 6))
     for k in range(n):
-        # bullet_to_ned_kinematics
-        qx, qy, qz, qw = raw[k, 3], raw[k, 4], raw[k, 5], raw[k, 6]
-        b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        b01 = 2.0 * (qx * qy - qz * qw)
-        b02 = 2.0 * (qx * qz + qy * qw)
-        b10 = 2.0 * (qx * qy + qz * qw)
-        b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-        b12 = 2.0 * (qy * qz - qx * qw)
-        b20 = 2.0 * (qx * qz - qy * qw)
-        b21 = 2.0 * (qy * qz + qx * qw)
-        b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        b00, b01, b02, b10, b11, b12, b20, b21, b22, p_rate, q_rate, r_rate, theta, phi = _kinematics(raw, k)
         r10, r20, r01, r02 = -b10, -b20, -b01, -b02
         r00, r11, r12, r21, r22 = b00, b11, b12, b21, b22
-        on, oe, od = raw[k, 10], -raw[k, 11], -raw[k, 12]
-        p_rate = b00 * on + r10 * oe + r20 * od
-        q_rate = r01 * on + b11 * oe + b21 * od
-        r_rate = r02 * on + b12 * oe + b22 * od
-        theta = -math.asin(1.0 if r20 > 1.0 else -1.0 if r20 < -1.0 else r20)
-        phi = math.atan2(b21, b22)
         vn, ve, vd = raw[k, 7], -raw[k, 8], -raw[k, 9]
         i0, i1, i2, i3, i4 = internal[k, 0], internal[k, 1], internal[k, 2], internal[k, 3], internal[k, 4]
         i5, i6, i7, i8 = internal[k, 5], internal[k, 6], internal[k, 7], internal[k, 8]
@@ -339,24 +351,9 @@ def _coaxial_substeps(
     n = raw.shape[0]
     out = np.empty((n, 6))
     for k in range(n):
-        qx, qy, qz, qw = raw[k, 3], raw[k, 4], raw[k, 5], raw[k, 6]
-        b00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        b01 = 2.0 * (qx * qy - qz * qw)
-        b02 = 2.0 * (qx * qz + qy * qw)
-        b10 = 2.0 * (qx * qy + qz * qw)
-        b11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-        b12 = 2.0 * (qy * qz - qx * qw)
-        b20 = 2.0 * (qx * qz - qy * qw)
-        b21 = 2.0 * (qy * qz + qx * qw)
-        b22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        b00, b01, b02, b10, b11, b12, b20, b21, b22, p_rate, q_rate, r_rate, theta, phi = _kinematics(raw, k)
         r10, r20, r01, r02 = -b10, -b20, -b01, -b02
         r00, r11, r12, r21, r22 = b00, b11, b12, b21, b22
-        on, oe, od = raw[k, 10], -raw[k, 11], -raw[k, 12]
-        p_rate = b00 * on + r10 * oe + r20 * od
-        q_rate = r01 * on + b11 * oe + b21 * od
-        r_rate = r02 * on + b12 * oe + b22 * od
-        theta = -math.asin(1.0 if r20 > 1.0 else -1.0 if r20 < -1.0 else r20)
-        phi = math.atan2(b21, b22)
         an, ae, ad = raw[k, 7] - wind[k, 0], -raw[k, 8] - wind[k, 1], -raw[k, 9] - wind[k, 2]
         u_air = r00 * an + r10 * ae + r20 * ad
         v_air = r01 * an + r11 * ae + r21 * ad
