@@ -167,6 +167,37 @@ def _env_factory(settings: EnvSettings, seed: int) -> Callable[[], gym.Env]:
     return factory
 
 
+class Float32SubprocVecEnv(SubprocVecEnv):
+    """``SubprocVecEnv`` that hands out the same arrays as ``DummyVecEnv``, to the bit.
+
+    ``DummyVecEnv`` writes each copy's reward into a ``float32`` buffer and each observation into
+    a buffer of the observation space's dtype; ``SubprocVecEnv`` stacks what the workers return,
+    so a Python ``float`` reward stays ``float64``. The copies' numbers are the same either way,
+    but ``VecNormalize`` accumulates the discounted return from the rewards it is given, so the
+    unrounded rewards give other reward statistics, another scaled reward and, after the first
+    update, other parameters. Rounding here as ``DummyVecEnv`` does makes a run with worker
+    processes equal to the same run in one process (``tests/train/test_subproc_equals_dummy.py``).
+    """
+
+    def _as_dummy(self, obs: Any) -> Any:
+        space = self.observation_space
+        if isinstance(space, gym.spaces.Dict):
+            return {key: np.asarray(value, dtype=space[key].dtype) for key, value in obs.items()}
+        if isinstance(space, gym.spaces.Box):
+            return np.asarray(obs, dtype=space.dtype)
+        return obs
+
+    def reset(self) -> Any:
+        """Reset every copy; the observations in the observation space's dtype."""
+        return self._as_dummy(super().reset())
+
+    def step_wait(self) -> Any:
+        """Wait for the copies' steps; the rewards ``float32`` and the observations in the
+        observation space's dtype, as ``DummyVecEnv`` gives them."""
+        obs, rewards, dones, infos = super().step_wait()
+        return self._as_dummy(obs), rewards.astype(np.float32), dones, infos
+
+
 def normalized_obs_keys(space: gym.Space) -> list[str] | None:
     """The Dict observation keys that ``VecNormalize`` should normalise.
 
@@ -263,7 +294,7 @@ def make_vec_env(
     elif vectorization == "subproc":
         each = list(copies) if copies is not None else [settings] * n_envs
         factories = [_env_factory(each[k], seed + k) for k in range(n_envs)]
-        venv = SubprocVecEnv(factories) if n_envs > 1 else DummyVecEnv(factories)
+        venv = Float32SubprocVecEnv(factories) if n_envs > 1 else DummyVecEnv(factories)
     else:
         raise ValueError(f"vectorization must be 'subproc' or 'native', got {vectorization!r}")
     venv.seed(seed)
