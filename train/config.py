@@ -33,6 +33,7 @@ RUN_KEYS = (
     "frame_stack",
     "action_repeat",
     "command",
+    "observation",
     "plans",
     "eval_freq",
     "n_eval_episodes",
@@ -74,6 +75,12 @@ class RunConfig:
             velocity or position commands flown by the thesis's outer loops, not sticks); ``None``
             for raw sticks. Written to ``config.yaml`` under ``command``, where the ``sb3:`` agent
             of ``uav-evaluate`` reads it.
+        observation: the observation wrappers of :mod:`baselines.wrappers` the policy sees through,
+            ``[{"wrapper": NAME, "kwargs": {...}}, ...]`` with ``NAME`` in
+            :data:`baselines.agents.sb3.OBSERVATION_WRAPPERS` (``CornerEstimatedState``,
+            ``LaserFeatures``), applied in this order on the command wrapper (or the registered
+            environment), under the action repeat (:class:`train.envs.EnvSettings`); ``None`` for
+            none. Written to ``config.yaml`` under ``observation`` for the ``sb3:`` agent.
         plans: floor plans of the training copies (``floor_plan`` values: a plan file or a packaged
             name): copy ``k`` flies ``plans[k % len(plans)]`` and the seeded evaluations fly
             ``plans[0]``; ``None`` for the environment's ``env_kwargs`` alone. The environment's own
@@ -104,6 +111,7 @@ class RunConfig:
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     command: dict[str, Any] | None = None
     plans: list[str] | None = None
+    observation: list[dict[str, Any]] | None = None
 
     def env_settings(self) -> EnvSettings:
         """The environment and observation wrappers of this run."""
@@ -119,6 +127,7 @@ class RunConfig:
             self.frame_stack,
             self.action_repeat,
             command=None if self.command is None else dict(self.command),
+            observation=None if self.observation is None else tuple(dict(e) for e in self.observation),
         )
 
     def copy_settings(self) -> list[EnvSettings]:
@@ -172,6 +181,28 @@ def check_command(setting: Any, where: str = "command") -> dict[str, Any] | None
     if not isinstance(kwargs, Mapping) or not all(isinstance(k, str) for k in kwargs):
         raise ValueError(f"{where}: kwargs must be a mapping of argument names, got {kwargs!r}")
     return {"wrapper": str(name), "kwargs": dict(kwargs)}
+
+
+def check_observation(setting: Any, where: str = "observation") -> list[dict[str, Any]] | None:
+    """Check an ``observation`` setting and return it in its canonical form.
+
+    Args:
+        setting: ``None``, a wrapper name or comma-separated names, ``{"wrapper": NAME, "kwargs":
+            {...}}``, or a list of names and such mappings, with ``NAME`` in
+            :data:`baselines.agents.sb3.OBSERVATION_WRAPPERS`
+            (:func:`baselines.agents.sb3.observation_setting`).
+        where: what to call the setting in the error message.
+
+    Returns:
+        ``None``, or ``[{"wrapper": NAME, "kwargs": dict}, ...]`` in the order they are applied.
+
+    Raises:
+        ValueError: for an unknown or repeated name (the message names it and the choices) or a
+            setting of the wrong form. The wrappers' own arguments are checked when they are built.
+    """
+    from baselines.agents.sb3 import observation_setting
+
+    return observation_setting(setting, where)
 
 
 def load_hyperparams(path: str | Path = DEFAULT_HYPERPARAMS) -> dict[str, Any]:
@@ -271,6 +302,7 @@ def resolve(
         algo_kwargs=merged,
         command=check_command(run.get("command"), f"{env_id}/{algo}: command"),
         plans=_check_plans(run.get("plans"), f"{env_id}/{algo}: plans"),
+        observation=check_observation(run.get("observation"), f"{env_id}/{algo}: observation"),
     )
 
 

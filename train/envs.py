@@ -43,6 +43,17 @@ class EnvSettings:
             and the action repeat holds a command (not sticks) for ``action_repeat`` control steps;
             the observation is the environment's own. This is the order in which the ``sb3:``
             agent (:mod:`baselines.agents.sb3`) replays a run. ``None`` for raw sticks.
+        observation: observation wrappers of :mod:`baselines.wrappers`
+            (``CornerEstimatedState``, ``LaserFeatures``), ``({"wrapper": NAME, "kwargs": {...}},
+            ...)`` (:func:`train.config.check_observation`), built in this order on the command
+            wrapper (or the registered environment) and under the action repeat, so that they see
+            every control step (the estimator fuses every step's sensors) and ``obs_keys`` and
+            ``delta_keys`` may name their entries (``estimate``, ``laser_sectors``, ...).
+            ``None`` for none.
+
+    The stack, innermost first: ``gymnasium.make``, ``command``, ``observation``,
+    ``action_repeat``, ``obs_keys``, ``delta_keys``, ``frame_stack`` (then ``VecNormalize``, in
+    :func:`make_vec_env`).
     """
 
     env_id: str
@@ -52,6 +63,7 @@ class EnvSettings:
     frame_stack: int = 1
     action_repeat: int = 1
     command: dict[str, Any] | None = None
+    observation: tuple[dict[str, Any], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.action_repeat < 1:
@@ -60,9 +72,11 @@ class EnvSettings:
             raise ValueError(f"frame_stack must be at least 1, got {self.frame_stack}")
         if self.obs_keys is not None and len(self.obs_keys) == 0:
             raise ValueError("obs_keys must name at least one key, or be None for all")
-        from train.config import check_command
+        from train.config import check_command, check_observation
 
         object.__setattr__(self, "command", check_command(self.command))
+        observed = check_observation(self.observation)
+        object.__setattr__(self, "observation", None if observed is None else tuple(observed))
 
     def make(self) -> gym.Env:
         """Build one environment.
@@ -72,7 +86,8 @@ class EnvSettings:
 
         Raises:
             ValueError: if ``obs_keys`` names a key the observation space lacks, or the command
-                wrapper refuses its arguments or the environment (the message names them).
+                wrapper or an observation wrapper refuses its arguments or the environment (the
+                message names them).
         """
         env = gym.make(self.env_id, **self.env_kwargs)
         if self.command is not None:
@@ -80,6 +95,14 @@ class EnvSettings:
 
             try:
                 env = command_wrapper(env, self.command)
+            except ValueError:
+                env.close()
+                raise
+        if self.observation is not None:
+            from baselines.agents.sb3 import observation_wrappers
+
+            try:
+                env = observation_wrappers(env, list(self.observation))
             except ValueError:
                 env.close()
                 raise
@@ -121,6 +144,7 @@ class EnvSettings:
             frame_stack=int(data.get("frame_stack", 1)),
             action_repeat=int(data.get("action_repeat", 1)),
             command=command,
+            observation=data.get("observation"),
         )
 
 
@@ -255,7 +279,7 @@ def make_vec_env(
 
     Raises:
         ValueError: if ``n_envs < 1``, for an unknown ``vectorization``, or for ``"native"``
-            with a frame stack or a command wrapper in ``settings``.
+            with a frame stack, a command wrapper or observation wrappers in ``settings``.
     """
     if n_envs < 1:
         raise ValueError(f"n_envs must be at least 1, got {n_envs}")
@@ -265,6 +289,12 @@ def make_vec_env(
         raise ValueError("vectorization='native' runs copies of one environment: no per-copy settings")
     venv: VecEnv
     if vectorization == "native":
+        if settings.observation is not None:
+            names = [e["wrapper"] for e in settings.observation]
+            raise ValueError(
+                f"vectorization='native' cannot run the observation wrappers {names} (the vector "
+                "environment computes obs_keys, delta_keys and the action repeat only); use 'subproc'"
+            )
         if settings.frame_stack != 1 or settings.command is not None:
             raise ValueError(
                 "vectorization='native' takes obs_keys, delta_keys and an action repeat, but no "

@@ -384,7 +384,8 @@ def run_model_episodes(
     """A saved model on seeded episodes, flown by ``uav-evaluate``'s loop (the ``sb3:`` agent).
 
     The model acts on the raw environment through :class:`baselines.agents.sb3.SB3Agent`, which
-    replays the run's observation wrappers, action repeat and ``VecNormalize`` statistics, and
+    replays the run's command wrapper, ``observation`` wrappers (at every control step), action
+    repeat, key filter, deltas, frame stack and ``VecNormalize`` statistics, and
     :func:`baselines.evaluate.run_episode` flies it: the same episodes, returns and metrics as
     ``uav-evaluate --agent sb3:MODEL``. Loading unpickles the model: only load files you trust.
 
@@ -420,6 +421,7 @@ def run_model_episodes(
             "frame_stack": settings.frame_stack,
             "action_repeat": settings.action_repeat,
             "command": settings.command,
+            "observation": None if settings.observation is None else list(settings.observation),
         }
         try:
             name = detect_algo(path if path.exists() else path.with_suffix(".zip")) if algo is None else algo

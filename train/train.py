@@ -20,6 +20,14 @@ Bad input (a missing hyperparameter file, an output folder that cannot be writte
 seed or frequency, no ``train`` extra installed) is one line on stderr and exit status 2, before
 anything is built. Steps are SB3 timesteps, policy decisions (``action_repeat`` control steps
 each), in the options, the progress bar and the printed evaluations alike.
+
+The policy can act through a command wrapper of :mod:`baselines.wrappers` (``--command``, the
+file's ``command``) and see through its observation wrappers (``--observation
+CornerEstimatedState,LaserFeatures``, ``--observation-kwargs``, the file's ``observation``). The
+stack, innermost first: the registered environment, the command wrapper, the observation wrappers
+in their order, the action repeat, ``obs_keys``, ``delta_keys``, the frame stack, ``VecNormalize``
+(:class:`train.envs.EnvSettings`); ``config.yaml`` records both settings and the ``sb3:`` agent of
+``uav-evaluate`` replays them in that order.
 """
 
 from __future__ import annotations
@@ -287,6 +295,17 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: the file's, else none)",
     )
     parser.add_argument(
+        "--observation",
+        help="observation wrappers of baselines.wrappers the policy sees through, in this order "
+        "(on the command wrapper, under the action repeat): CornerEstimatedState and/or "
+        "LaserFeatures, comma-separated, or 'none' (default: from the file, else none)",
+    )
+    parser.add_argument(
+        "--observation-kwargs",
+        help="JSON object of the observation wrappers' arguments by wrapper name, e.g. "
+        '\'{"LaserFeatures": {"n_sectors": 18, "k_lines": 2}}\' (default: the file\'s, else none)',
+    )
+    parser.add_argument(
         "--vec",
         choices=("subproc", "native"),
         default="subproc",
@@ -379,6 +398,72 @@ def apply_command_options(config: RunConfig, name: str | None, kwargs_json: str 
         raise TrainInputError(str(exc)) from None
 
 
+def apply_observation_options(config: RunConfig, names: str | None, kwargs_json: str | None) -> RunConfig:
+    """The configuration with ``--observation`` and ``--observation-kwargs`` applied.
+
+    Args:
+        config: the resolved settings of the file.
+        names: wrapper names joined by commas (applied in that order), ``"none"`` for none, or
+            ``None`` to keep the file's list. A wrapper the file names keeps the file's arguments.
+        kwargs_json: a JSON object mapping wrapper names of the list to their arguments (which
+            replace those of the file), or ``None`` to keep them.
+
+    Returns:
+        The configuration, its ``observation`` replaced.
+
+    Raises:
+        TrainInputError: for an unknown or repeated wrapper name (named with the choices),
+            malformed JSON, or ``--observation-kwargs`` naming a wrapper not in the list.
+    """
+    from train.config import check_observation
+
+    try:
+        entries = config.observation
+        if names is not None and names.strip() == "none":
+            entries = None
+        elif names is not None:
+            given = check_observation(names, "--observation") or []
+            before = {e["wrapper"]: e["kwargs"] for e in config.observation or []}
+            entries = [{"wrapper": e["wrapper"], "kwargs": dict(before.get(e["wrapper"], {}))} for e in given]
+        if kwargs_json is not None:
+            by_name = json_object(kwargs_json, "--observation-kwargs")
+            listed = [e["wrapper"] for e in entries or []]
+            unknown = sorted(set(by_name) - set(listed))
+            if unknown:
+                raise TrainInputError(
+                    f"--observation-kwargs names {unknown}, not among the observation wrappers {listed} "
+                    "(give them with --observation NAME[,NAME])"
+                )
+            for name, kwargs in by_name.items():
+                if not isinstance(kwargs, dict):
+                    raise TrainInputError(f"--observation-kwargs: {name} needs a JSON object, got {kwargs!r}")
+            entries = [
+                {"wrapper": e["wrapper"], "kwargs": by_name.get(e["wrapper"], e["kwargs"])}
+                for e in entries or []
+            ]
+        return replace(config, observation=check_observation(entries, "--observation"))
+    except TrainInputError:
+        raise
+    except ValueError as exc:
+        raise TrainInputError(str(exc)) from None
+
+
+def check_observation_builds(config: RunConfig) -> None:
+    """Build the training environment once, so that a wrapper it refuses is an error before training.
+
+    The command wrapper, the observation wrappers and the key filter are built as in training.
+
+    Raises:
+        TrainInputError: naming the wrapper (command or observation), its arguments and what it
+            refused, or the ``obs_keys`` the stack does not give.
+    """
+    try:
+        env = config.env_settings().make()
+    except ValueError as exc:
+        raise TrainInputError(str(exc)) from None
+    env.close()
+
+
 def check_command_builds(config: RunConfig) -> None:
     """Build the command wrapper once, so that arguments it refuses are an error before training.
 
@@ -427,12 +512,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             ) from None
         config = resolve_config(args.env, args.algo, hyperparams, overrides)
         config = apply_command_options(config, args.command, args.command_kwargs)
+        config = apply_observation_options(config, args.observation, args.observation_kwargs)
         if args.seed > MAX_SEED - config.n_envs:
             raise TrainInputError(f"--seed must be in [0, 2**32 - 1 - n_envs], got {args.seed}")
         if config.eval_freq < 0 or config.checkpoint_freq < 0 or config.n_eval_episodes < 1:
             raise TrainInputError(
                 f"{path}: eval_freq and checkpoint_freq must be >= 0 and n_eval_episodes >= 1, got "
                 f"{config.eval_freq}, {config.checkpoint_freq} and {config.n_eval_episodes}"
+            )
+        if args.vec == "native" and config.observation is not None:
+            raise TrainInputError(
+                f"--vec native cannot run the observation wrappers "
+                f"{[e['wrapper'] for e in config.observation]} (the vector environment computes "
+                "obs_keys, delta_keys and action_repeat only): use --vec subproc, or no observation setting"
             )
         if args.vec == "native":
             wrapped = (config.frame_stack, config.command, config.plans)
@@ -442,8 +534,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"{args.env} frame_stack {config.frame_stack}, command {config.command} and plans "
                     f"{config.plans}: use --vec subproc or a file without them"
                 )
-        if config.command is not None:
+        if config.command is not None and config.observation is None:
             check_command_builds(config)
+        if config.observation is not None:
+            check_observation_builds(config)
         out = Path(args.out or Path("runs") / f"{args.env.replace('/', '_')}_{args.algo}_s{args.seed}")
         check_output_folder(out)
     except ValueError as exc:  # TrainInputError, and resolve's errors for the file's settings

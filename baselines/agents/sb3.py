@@ -3,7 +3,21 @@
 ``uav-evaluate --agent sb3:PATH.zip [--algo ppo]`` flies :class:`SB3Agent` through the same
 episode loop, metrics, JSON and plots as the classical agents (:mod:`baselines.evaluate`), on the
 same seeds. The policy acts on the raw environment, so the agent rebuilds what the policy saw in
-training from the raw observations:
+training from the raw observations, in the order in which ``train.envs.EnvSettings.make`` stacks
+the wrappers (innermost first: the command wrapper, the ``observation`` wrappers, the action
+repeat, the key filter, the deltas, the frame stack, then ``VecNormalize``):
+
+0. ``observation``: the observation wrappers of :mod:`baselines.wrappers` the run names
+   (:data:`OBSERVATION_WRAPPERS`: :class:`~baselines.wrappers.CornerEstimatedState`,
+   :class:`~baselines.wrappers.LaserFeatures`), in the run's order, with its arguments
+   (:func:`observation_wrappers`). In training they sit under the action repeat, so they see every
+   control step (the estimator must fuse every step's sensors); the agent builds them around a
+   :class:`ReplayEnv` of the raw environment and steps them at every control step, the raw
+   observation and ``info`` in. In ``config.yaml``::
+
+       observation:
+       - {wrapper: CornerEstimatedState, kwargs: {}}
+       - {wrapper: LaserFeatures, kwargs: {n_sectors: 18, k_lines: 2}}
 
 1. the observation wrappers of the run (``obs_keys``: :class:`gymnasium.wrappers.FilterObservation`;
    ``delta_keys``: ``train.wrappers.ObservationDelta``; ``frame_stack``:
@@ -30,8 +44,9 @@ The settings are read from the run's ``config.yaml`` (beside the model or one fo
 ``python -m train.train`` writes it); a model without one is taken to see the raw observation.
 
 What it measures: a policy whose observation keys are all sensors (``obs_keys`` within
-:data:`~baselines.agents.base.SENSOR_OBS_KEYS`) is a ``"sensors"`` agent and gets only those
-entries; one that sees ``goal`` (computed from the true position) or all keys, or that flies
+:data:`~baselines.agents.base.SENSOR_OBS_KEYS`, or entries that the ``observation`` wrappers
+compute from them: ``estimate``, ``laser_sectors``, ...) is a ``"sensors"`` agent and gets only
+those entries; one that sees ``goal`` (computed from the true position) or all keys, or that flies
 through a command wrapper closed on ``info["state"]`` (``state: oracle``, the ``Oracle`` wrappers'
 default), is an ``"oracle"`` agent.
 
@@ -75,6 +90,11 @@ COMMAND_WRAPPERS: tuple[str, ...] = (
     "EstimatedPositionCommand",
 )
 
+#: The observation wrappers (:mod:`baselines.wrappers`) a run's ``observation`` setting may name.
+#: Each computes its entries from the sensor entries alone (never from ``info["state"]``).
+#: ``ObservationDelta`` is the ``delta_keys`` setting, not one of these.
+OBSERVATION_WRAPPERS: tuple[str, ...] = ("CornerEstimatedState", "LaserFeatures")
+
 #: Wraps an environment in a run's observation wrappers.
 ObservationWrap = Callable[[gymnasium.Env[Any, Any]], gymnasium.Env[Any, Any]]
 
@@ -82,41 +102,59 @@ ObservationWrap = Callable[[gymnasium.Env[Any, Any]], gymnasium.Env[Any, Any]]
 class ReplayEnv(gymnasium.Env[Any, Any]):
     """An environment that returns the observation last handed to it, for replaying wrappers.
 
-    Observation wrappers (frame stacks, deltas, key filters) are stateful functions of the
-    observation stream; wrapping this environment in them and calling :meth:`push` then
-    ``reset``/``step`` on the wrapper applies exactly the code training ran.
+    Observation wrappers (frame stacks, deltas, key filters, the estimated state) are stateful
+    functions of the observation stream; wrapping this environment in them and calling
+    :meth:`push` then ``reset``/``step`` on the wrapper applies exactly the code training ran.
 
     Args:
         observation_space: The raw environment's observation space.
         action_space: The raw environment's action space.
+        source: The environment whose observations are replayed: ``unwrapped`` is its
+            ``unwrapped``, so that wrappers configured from the mission (the plan, the task's goal,
+            the sensors' geometry: :mod:`baselines.agents.envinfo`) read it there. ``None``:
+            ``unwrapped`` is this environment.
 
     >>> import numpy as np
     >>> from gymnasium import spaces
     >>> env = ReplayEnv(spaces.Box(-1.0, 1.0, (2,)), spaces.Box(-1.0, 1.0, (1,)))
-    >>> env.push(np.array([0.5, -0.5], np.float32))
-    >>> env.reset()[0].tolist()
-    [0.5, -0.5]
+    >>> env.push(np.array([0.5, -0.5], np.float32), {"t": 0.0})
+    >>> obs, info = env.reset()
+    >>> obs.tolist(), info
+    ([0.5, -0.5], {'t': 0.0})
     """
 
-    def __init__(self, observation_space: spaces.Space[Any], action_space: spaces.Space[Any]) -> None:
+    def __init__(
+        self,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
+        source: gymnasium.Env[Any, Any] | None = None,
+    ) -> None:
         self.observation_space = observation_space
         self.action_space = action_space
+        self._source = source
         self._obs: Any = None
+        self._info: Mapping[str, Any] = {}
 
-    def push(self, obs: Any) -> None:
-        """The observation the next ``reset`` or ``step`` returns."""
+    @property
+    def unwrapped(self) -> gymnasium.Env[Any, Any]:
+        """The source environment's ``unwrapped`` (this environment without a source)."""
+        return self if self._source is None else self._source.unwrapped
+
+    def push(self, obs: Any, info: Mapping[str, Any] | None = None) -> None:
+        """The observation (and ``info``, default ``{}``) the next ``reset`` or ``step`` returns."""
         self._obs = obs
+        self._info = {} if info is None else info
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
-        """Return the pushed observation."""
+        """Return the pushed observation and ``info``."""
         super().reset(seed=seed)
-        return self._obs, {}
+        return self._obs, self._info  # type: ignore[return-value]
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """Return the pushed observation (no reward, never done)."""
-        return self._obs, 0.0, False, False, {}
+        """Return the pushed observation and ``info`` (no reward, never done)."""
+        return self._obs, 0.0, False, False, self._info  # type: ignore[return-value]
 
 
 def algorithm_class(algo: str) -> type[Any]:
@@ -182,7 +220,7 @@ def observation_wrap(
         frame_stack: Consecutive observations stacked (1 for none).
 
     Raises:
-        AgentError: For ``frame_stack < 1``.
+        AgentError: For ``frame_stack < 1`` or, when applied, ``obs_keys`` the observation lacks.
     """
     if frame_stack < 1:
         raise AgentError(f"frame_stack must be at least 1, got {frame_stack}")
@@ -191,6 +229,14 @@ def observation_wrap(
         from gymnasium.wrappers import FilterObservation, FrameStackObservation
 
         if obs_keys is not None:
+            space = env.observation_space
+            have = sorted(space.spaces) if isinstance(space, spaces.Dict) else []
+            missing = sorted(set(obs_keys) - set(have))
+            if missing:
+                raise AgentError(
+                    f"the run's obs_keys {missing} are not in the observation keys {have} (entries such "
+                    "as estimate or laser_sectors come from the run's observation wrappers)"
+                )
             env = FilterObservation(env, list(obs_keys))
         if delta_keys:
             from baselines.wrappers.observation_delta import ObservationDelta
@@ -234,6 +280,93 @@ def command_wrapper(env: gymnasium.Env[Any, Any], setting: Mapping[str, Any] | N
         raise AgentError(f"cannot build the run's {name} on this environment: {exc}") from exc
 
 
+def observation_setting(setting: Any, where: str = "observation") -> list[dict[str, Any]] | None:
+    """Check a run's ``observation`` setting and return it in its canonical form.
+
+    Args:
+        setting: ``None`` or ``[]`` (no observation wrappers); a wrapper name, or names joined by
+            commas (``"CornerEstimatedState,LaserFeatures"``); ``{"wrapper": NAME, "kwargs":
+            {...}}``; or a list of names and such mappings. ``NAME`` is one of
+            :data:`OBSERVATION_WRAPPERS`, each at most once; they are applied in the given order.
+        where: What to call the setting in the error message.
+
+    Returns:
+        ``None``, or the list of ``{"wrapper": NAME, "kwargs": dict}``, innermost first.
+
+    Raises:
+        AgentError: For an unknown or repeated wrapper name (the message names it and the
+            choices), or a setting of the wrong form. The wrappers' own arguments are checked
+            when they are built (:func:`observation_wrappers`).
+
+    >>> observation_setting("CornerEstimatedState,LaserFeatures")[1]
+    {'wrapper': 'LaserFeatures', 'kwargs': {}}
+    """
+    if setting is None:
+        return None
+    if isinstance(setting, str):
+        setting = [name.strip() for name in setting.split(",") if name.strip()]
+    elif isinstance(setting, Mapping):
+        setting = [setting]
+    if not isinstance(setting, list | tuple):
+        raise AgentError(
+            f"{where} must be a wrapper name, a list of names or of {{wrapper: NAME, kwargs: {{...}}}}, "
+            f"got {setting!r}"
+        )
+    out: list[dict[str, Any]] = []
+    for item in setting:
+        entry: Any = {"wrapper": item} if isinstance(item, str) else item
+        if not isinstance(entry, Mapping) or "wrapper" not in entry or set(entry) - {"wrapper", "kwargs"}:
+            raise AgentError(
+                f"{where}: each entry must be a wrapper name or {{wrapper: NAME, kwargs: {{...}}}}, "
+                f"got {item!r}"
+            )
+        name = entry["wrapper"]
+        if name not in OBSERVATION_WRAPPERS:
+            hint = ""
+            if name in COMMAND_WRAPPERS:
+                hint = f" ({name} is a command wrapper: the command setting, --command)"
+            elif name == "ObservationDelta":
+                hint = " (the per-step changes are the delta_keys setting)"
+            raise AgentError(
+                f"{where}: unknown observation wrapper {name!r}; choose from "
+                f"{', '.join(OBSERVATION_WRAPPERS)}{hint}"
+            )
+        if any(e["wrapper"] == name for e in out):
+            raise AgentError(f"{where}: {name} is named twice; each observation wrapper goes in once")
+        kwargs = entry.get("kwargs") or {}
+        if not isinstance(kwargs, Mapping) or not all(isinstance(k, str) for k in kwargs):
+            raise AgentError(f"{where}: {name}'s kwargs must be a mapping of argument names, got {kwargs!r}")
+        out.append({"wrapper": str(name), "kwargs": dict(kwargs)})
+    return out or None
+
+
+def observation_wrappers(env: gymnasium.Env[Any, Any], setting: Any) -> gymnasium.Env[Any, Any]:
+    """``env`` wrapped in the observation wrappers of a run's ``observation`` setting, in its order.
+
+    Args:
+        env: The environment below them (in training the command wrapper or the registered
+            environment; in a replay a :class:`ReplayEnv` of the raw environment).
+        setting: The run's ``observation`` setting (:func:`observation_setting`'s forms).
+
+    Returns:
+        The wrapped environment (``env`` itself for no wrappers).
+
+    Raises:
+        AgentError: For a malformed setting, or arguments or an environment that a wrapper
+            refuses (the message names the wrapper, its arguments and why).
+    """
+    import baselines.wrappers as wrappers
+
+    for entry in observation_setting(setting) or []:
+        name, kwargs = entry["wrapper"], entry["kwargs"]
+        try:
+            env = getattr(wrappers, name)(env, **kwargs)
+        except (TypeError, ValueError) as exc:
+            on = getattr(getattr(env.unwrapped, "spec", None), "id", None) or type(env.unwrapped).__name__
+            raise AgentError(f"cannot build {name} with kwargs {kwargs} on {on}: {exc}") from exc
+    return env
+
+
 def space_shapes(space: spaces.Space[Any]) -> dict[str, tuple[int, ...]] | tuple[int, ...] | None:
     """Keys and shapes of an observation space (bounds left out: ``VecNormalize`` rewrites some)."""
     if isinstance(space, spaces.Dict):
@@ -256,6 +389,9 @@ class SB3Agent(Agent):
             and the command wrapper's state source.
         command: The run's command wrapper built on ``env`` (:func:`command_wrapper`), or
             ``None`` for a policy whose actions are the sticks.
+        step_wrap: The run's ``observation`` wrappers (e.g. ``lambda e: observation_wrappers(e,
+            setting)``), built around a :class:`ReplayEnv` of ``env`` and stepped at every
+            control step, below ``action_repeat`` and ``wrap`` (as in training); ``None`` for none.
 
     Raises:
         AgentError: If the policy was trained on observations of other keys or shapes than the
@@ -275,6 +411,7 @@ class SB3Agent(Agent):
         deterministic: bool = True,
         measures: Measures | None = None,
         command: Any = None,
+        step_wrap: ObservationWrap | None = None,
     ) -> None:
         if action_repeat < 1:
             raise AgentError(f"action_repeat must be at least 1, got {action_repeat}")
@@ -285,7 +422,14 @@ class SB3Agent(Agent):
         self.action_repeat = int(action_repeat)
         self.command = command
         actions = env.action_space if command is None else command.action_space
-        self.replay = ReplayEnv(env.observation_space, actions)
+        #: The per-control-step wrappers (``observation`` setting) around the raw observations.
+        self.step_replay = ReplayEnv(env.observation_space, actions, source=env)
+        self.step_pipeline: gymnasium.Env[Any, Any] | None = None
+        stepped = env.observation_space
+        if step_wrap is not None:
+            self.step_pipeline = step_wrap(self.step_replay)
+            stepped = self.step_pipeline.observation_space
+        self.replay = ReplayEnv(stepped, actions, source=env)
         self.pipeline: gymnasium.Env[Any, Any] = self.replay if wrap is None else wrap(self.replay)
         seen = self.pipeline.observation_space
         if space_shapes(model.observation_space) != space_shapes(seen):
@@ -297,6 +441,9 @@ class SB3Agent(Agent):
         if measures is None:
             keys = set(seen.spaces) if isinstance(seen, spaces.Dict) else {"?"}
             raw = {k[: -len("_delta")] if k.endswith("_delta") else k for k in keys}
+            if isinstance(stepped, spaces.Dict) and isinstance(env.observation_space, spaces.Dict):
+                # entries the observation wrappers compute from the sensors (estimate, laser_sectors, ...)
+                raw -= set(stepped.spaces) - set(env.observation_space.spaces)
             measures = "sensors" if raw <= SENSOR_OBS_KEYS else "oracle"
             if command is not None and command.state_source == "oracle":
                 measures = "oracle"
@@ -308,8 +455,22 @@ class SB3Agent(Agent):
         """Start an episode: the next observation restarts the wrappers (deltas, frame stack)."""
         self._count = 0
 
+    def step_observation(self, obs: Mapping[str, Any] | Any, info: Mapping[str, Any]) -> Any:
+        """One control step's observation through the ``observation`` wrappers (every step)."""
+        raw = dict(obs) if isinstance(obs, Mapping) else obs
+        if self.step_pipeline is None:
+            return raw
+        self.step_replay.push(raw, info)
+        first = self._count == 0
+        return self.step_pipeline.reset()[0] if first else self.step_pipeline.step(self._action)[0]
+
     def policy_observation(self, obs: Mapping[str, Any] | Any) -> Any:
-        """The observation the policy sees at a decision step (wrapped, then normalised)."""
+        """The observation the policy sees at a decision step (wrapped, then normalised).
+
+        Args:
+            obs: The step's observation after the ``observation`` wrappers
+                (:meth:`step_observation`; the raw observation for a run without them).
+        """
         raw = dict(obs) if isinstance(obs, Mapping) else obs
         self.replay.push(raw)
         seen = self.pipeline.reset()[0] if self._count == 0 else self.pipeline.step(self._action)[0]
@@ -318,14 +479,19 @@ class SB3Agent(Agent):
         return seen
 
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
-        """A new decision every ``action_repeat`` steps, else the held one; through the command wrapper."""
+        """A new decision every ``action_repeat`` steps, else the held one; through the command wrapper.
+
+        Every step feeds the command wrapper's state source and the ``observation`` wrappers
+        (as under the action repeat in training); the decision steps also the decision pipeline.
+        """
         if self.command is not None:
             if self._count == 0:
                 self.command.begin(obs, info)
             else:
                 self.command.observe(obs, info)
+        stepped = self.step_observation(obs, info)
         if self._count % self.action_repeat == 0:
-            action, _ = self.model.predict(self.policy_observation(obs), deterministic=self.deterministic)
+            action, _ = self.model.predict(self.policy_observation(stepped), deterministic=self.deterministic)
             self._action = np.asarray(action, dtype=np.float64).reshape(-1)
         self._count += 1
         if self.command is not None:
@@ -422,8 +588,15 @@ def load_sb3_agent(
     if isinstance(setting, str):  # run folders written before 2026-12-20 kept the command line here
         setting = None
     command = command_wrapper(env, setting)
+    observed = observation_setting(config.get("observation"), "the run's observation setting")
     agent = SB3Agent(
-        model, env, wrap=wrap, action_repeat=repeat, deterministic=deterministic, command=command
+        model,
+        env,
+        wrap=wrap,
+        action_repeat=repeat,
+        deterministic=deterministic,
+        command=command,
+        step_wrap=None if observed is None else (lambda e: observation_wrappers(e, observed)),
     )
     if stats_path.is_file():
         agent.normalizer = load_normalizer(stats_path, agent.pipeline.observation_space)
@@ -434,12 +607,15 @@ def load_sb3_agent(
 __all__ = [
     "ALGORITHMS",
     "COMMAND_WRAPPERS",
+    "OBSERVATION_WRAPPERS",
     "SB3_PREFIX",
     "ReplayEnv",
     "SB3Agent",
     "algorithm_class",
     "command_wrapper",
     "load_sb3_agent",
+    "observation_setting",
     "observation_wrap",
+    "observation_wrappers",
     "run_settings",
 ]
