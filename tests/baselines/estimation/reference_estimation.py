@@ -4,12 +4,16 @@
 estimator calls were rewritten for speed: the per-beam association and line fits compiled, the
 filters' small-matrix algebra written out instead of filterpy's general calls. This module is the
 earlier implementation of what changed, copied unchanged except that the modules are one file
-here and the estimator levels the scan with the copied ``level_points``; the known-map
-estimator's fusion of a localizer pose (``MapStateEstimator._localize`` of
+here; the known-map estimator's fusion of a localizer pose (``MapStateEstimator._localize`` of
 :mod:`baselines.agents.navigate_sensors`: numpy's ``eigh`` and ``solve``, scipy's ``chi2.ppf``
-per scan) is a subclass of the current estimator. What did not change since 904608e
-(:class:`baselines.localization.walls.WallLocator`, which uses :func:`baselines.geometry.fit_line`,
-and :class:`baselines.estimation.tilt.TiltFilter`) is imported from the package.
+per scan) is a subclass of the current estimator. What is still the 904608e text, and binds to
+nothing that changed, is imported from the package: :class:`baselines.localization.walls.WallLocator`
+(with :func:`baselines.geometry.fit_line`), :class:`baselines.estimation.tilt.TiltFilter`,
+``LaserGeometry.level_points``, ``_sigma3`` of :mod:`baselines.estimation.kalman` and five methods
+of :class:`baselines.estimation.wall_state.WallStateEstimator`, which the reference estimator
+inherits (it keeps its own ``__init__`` and ``update``). :data:`FROM_904608E` holds the SHA-256
+of each one's 904608e source; ``test_reference_imports.py`` fails when the package's text moves
+away from it (then copy the 904608e text here instead of importing it).
 ``tests/baselines/estimation/test_fast_estimators.py`` checks that both give the same estimates,
 sticks and flights. Do not optimise this file: it is the yardstick.
 """
@@ -26,61 +30,45 @@ from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
 from baselines.agents.navigate_sensors import MapStateEstimator
-from baselines.estimation.kalman import KalmanConfig, KalmanError
+from baselines.estimation import wall_state
+from baselines.estimation.kalman import KalmanConfig, KalmanError, _sigma3  # _sigma3 unchanged
 from baselines.estimation.position_velocity import baro_height
-from baselines.estimation.samples import new_sample
 from baselines.estimation.tilt import TiltFilter  # unchanged since 904608e
 from baselines.estimation.wall_state import Estimate, WallFixStatus
-from baselines.geometry import NO_RETURN, LaserGeometry, scan_points, wrap_angle
+from baselines.geometry import LaserGeometry, wrap_angle
 from baselines.localization.wall_segments import SegmentLocatorConfig, SegmentWallLocator
 from baselines.localization.walls import KnownWall, WallLocator  # unchanged since 904608e
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
-# ======================================== geometry.py (LaserGeometry.level_points)
-
-
-class ReferenceLaserGeometry:
-    """``LaserGeometry.body_points`` and ``level_points`` of a :class:`LaserGeometry`."""
-
-    def __init__(self, laser: LaserGeometry) -> None:
-        self.angles = laser.angles
-        self.mount_rotation = laser.mount_rotation
-        self.mount_position = laser.mount_position
-        self.max_range = laser.max_range
-
-    def body_points(self, ranges: ArrayLike) -> FloatArray:
-        """Body-frame FRD points of the valid returns (eqs. (9.10)-(9.12)).
-
-        Args:
-            ranges: One scan [m], shape ``(n,)``; :data:`NO_RETURN` and max-range beams are dropped.
-
-        Returns:
-            Points [m], shape ``(k, 3)``.
-
-        Raises:
-            ValueError: If the scan does not have one range per beam.
-        """
-        r = np.asarray(ranges, dtype=np.float64).reshape(-1)
-        if r.shape != self.angles.shape:
-            raise ValueError(f"scan has {r.size} beams, the laser geometry {self.angles.size}")
-        xy = scan_points(r, self.angles, NO_RETURN, self.max_range * 0.999)
-        pts = np.column_stack([xy[:, 0], xy[:, 1], np.zeros(len(xy))])
-        return np.asarray(pts @ self.mount_rotation.T + self.mount_position)
-
-    def level_points(self, ranges: ArrayLike, roll: float, pitch: float) -> FloatArray:
-        """Scan points in the heading frame (body turned level: x forward, y right), horizontal part.
-
-        Args:
-            ranges: One scan [m], shape ``(n,)``.
-            roll: Roll [rad] (from the IMU).
-            pitch: Pitch [rad].
-
-        Returns:
-            ``(x, y)`` [m], shape ``(k, 2)``, relative to the CG.
-        """
-        pb = self.body_points(ranges)
-        r_level = euler_to_rotation(roll, pitch, 0.0)  # body -> heading frame, eq. (4.1) with psi = 0
-        return np.asarray((pb @ r_level.T)[:, :2])
+#: ``module:qualified name`` of each package object this module imports or inherits -> the first
+#: 16 hex digits of the SHA-256 of its source text at 904608e (``textwrap.dedent(
+#: inspect.getsource(obj))``, UTF-8); the module globals these bind to are the ones imported here.
+#: What they call in turn is not covered: ``SegmentWallLocator`` fits its lines with
+#: ``baselines.features.lines``, whose speed-up has its own reference
+#: (``tests/baselines/features/reference_extraction.py``).
+FROM_904608E: dict[str, str] = {
+    "baselines.localization.walls:WallLocator": "892129eb38668cc0",
+    "baselines.geometry:fit_line": "f1ff22f7de4a85b2",
+    "baselines.estimation.tilt:TiltFilter": "68eec9146e0a9e96",
+    "baselines.geometry:LaserGeometry": "050fb3da677eb345",
+    "baselines.estimation.kalman:_sigma3": "bc3b4ef277c0ebd6",
+    "baselines.estimation.wall_state:WallStateEstimator.reset": "294fa2a9bce8546c",
+    "baselines.estimation.wall_state:WallStateEstimator._new_laser": "d0603b7847e46f0a",
+    "baselines.estimation.wall_state:WallStateEstimator._robust_fix": "e0c2bf2c2dbf0a24",
+    "baselines.estimation.wall_state:WallStateEstimator._tilt_correction": "0c4c6d04a8d3a1e7",
+    "baselines.estimation.wall_state:WallStateEstimator._partial_update": "37169d0fc7c50c34",
+    "baselines.estimation.position_velocity:baro_height": "81a077887f8b8afb",
+    "baselines.estimation.kalman:KalmanConfig": "410d8eed217840fe",
+    "baselines.estimation.kalman:KalmanError": "303bd964fa4ac4ba",
+    "baselines.localization.walls:KnownWall": "d2caa983961114c7",
+    "baselines.localization.wall_segments:SegmentWallLocator": "b493b9d0fa5a7b21",
+    "baselines.localization.wall_segments:SegmentLocatorConfig": "ff37f7fbd244c252",
+    "baselines.geometry:wrap_angle": "53bd8f91c06348ac",
+    "baselines.estimation.wall_state:Estimate": "1106fc23094b18ff",
+    "baselines.estimation.wall_state:WallFixStatus": "32acb592e685aa94",
+    "baselines.estimation.samples:new_sample": "796872d4bd76a6f2",
+    "uav_envs.frames:euler_to_rotation": "6202c71b6df92439",
+}
 
 
 # ======================================== estimation/position_velocity.py
@@ -265,59 +253,12 @@ class PositionVelocityFilter:
 
 
 # ======================================== estimation/wall_state.py (WallStateEstimator)
-class WallStateEstimator:
-    """Position, velocity and heading from a laser that sees known walls, the IMU and the barometer.
-
-    Args:
-        dt: Control period [s].
-        laser: The laser's geometry.
-        walls: Known wall faces used for the position fix.
-        p0: Barometer floor pressure [Pa].
-        position_guess: Where the episode is expected to start, ``(x, y)`` [m] (gates the first fit).
-        yaw_gain: Fraction of the laser heading correction applied per scan (a low-pass) [1].
-        first_gate: Inlier gate of the first scan [m] (the start is uncertain); later scans use
-            ``gate``.
-        gate: Inlier gate once tracking [m].
-        imu_acceleration: Drive the horizontal filter with the IMU acceleration; ``False`` makes it a
-            constant-velocity filter (for IMUs whose attitude is poor in accelerating flight, such
-            as the ArduIMU, section 3.6, whose tilt error would bias the acceleration).
-        accel_sigma: Acceleration uncertainty of the horizontal filter [m/s^2].
-        tilt_filter: Re-filter the IMU's roll and pitch with :class:`~baselines.estimation.tilt.TiltFilter`
-            (for the ArduIMU); ``False`` uses them as they come (the IG-500N). The filter's gyro-bias
-            estimate is then also taken off the reported roll and pitch rates (near level the
-            Euler-rate biases it estimates are those of ``p`` and ``q``).
-        thrust_tilt: Estimate the roll and pitch error from the laser positions through the
-            thrust direction (see the module docstring); only for a vehicle whose horizontal
-            acceleration near hover is its tilt times its thrust.
-        bias_sigma: Random-walk density of the acceleration bias with ``thrust_tilt``
-            [m/s^2/sqrt(s)]; it sets how fast the tilt correction follows.
-        max_tilt_correction: Bound on each tilt correction [rad].
-        gyro_bias_time_constant: ``bias_time_constant`` of the tilt filter [s]. With its 2 s pull
-            the error dynamics are ``s^2 + 0.5 s + 0.25`` (0.5 rad/s, damping 0.5): a gyro bias is
-            learnt within about 10 s, which matters because the inner loop turns a rate bias
-            ``b`` into an angle offset of about ``0.5 b`` [s] that no tilt correction sees.
-        vertical_bias_sigma: Random-walk density of the vertical accelerometer bias with
-            ``thrust_tilt`` [m/s^2/sqrt(s)].
-        robust: Take the walls from the dominant scan lines and gate every wall distance by its
-            innovation (see the module docstring); ``False`` (default) keeps the inlier-gate
-            fits of :class:`~baselines.localization.walls.WallLocator`.
-        segments: Settings of the segment search in robust mode.
-        gate_probability: Probability of the chi-square innovation gate in robust mode [1].
-        initial_sigma: Standard deviation of ``position_guess`` per axis in robust mode [m].
-        wall_sigma: Model error added to a fitted wall distance in robust mode [m].
-        yaw_gate: Largest heading correction of one scan once the heading is fixed, in robust
-            mode [rad]; a larger one (a scan skewed by a fast turn) leaves the heading as it is.
-        fix_interval: Shortest time between two scans processed in robust mode [s]; ``0``
-            (default) processes every scan (on the quadrotor's 40 Hz UTM-30LX, 20 Hz made the
-            bare-corner hover 0.054 m RMS instead of 0.045 m over 20 s); a larger value bounds
-            the cost of the line extraction.
-        landmarks: Known faces the robust fixes are taken from, each parallel to one of
-            ``walls`` (the pieces of the walls between openings, the fronts of furniture against
-            them, section 9.2); a segment matched to a face of offset ``c`` measures
-            ``n . p = c + d`` along that wall's normal. ``None``: the walls themselves.
-        relock_scans: Processed scans in a row in which a wall's fix came from a nearer line
-            while its farthest candidate failed the gate, after which the position variance
-            along the wall's normal is raised by ``initial_sigma^2`` (robust mode).
+class WallStateEstimator(wall_state.WallStateEstimator):
+    """904608e's estimator: its ``__init__`` and ``update`` as they were (the numpy
+    :class:`~baselines.localization.walls.WallLocator`, ``LaserGeometry.level_points`` and the
+    filterpy :class:`PositionVelocityFilter` above); ``reset``, ``_new_laser``, ``_robust_fix``,
+    ``_tilt_correction`` and ``_partial_update``, unchanged since, are inherited (see
+    :data:`FROM_904608E`). The arguments: :class:`baselines.estimation.wall_state.WallStateEstimator`.
     """
 
     def __init__(
@@ -356,7 +297,7 @@ class WallStateEstimator:
                 f"{wall_sigma}, {yaw_gate}"
             )
         self.dt = float(dt)
-        self.laser = ReferenceLaserGeometry(laser)
+        self.laser = laser
         self.locator = WallLocator(walls, gate=first_gate)
         self.robust = bool(robust)
         lines = list(walls) if landmarks is None or len(landmarks) == 0 else list(landmarks)
@@ -399,24 +340,6 @@ class WallStateEstimator:
             bias_sigma=vertical_bias_sigma if self.thrust_tilt else None,
         )
         self.reset()
-
-    def reset(self) -> None:
-        """Forget everything but the configuration."""
-        self.horizontal.reset()
-        self.vertical.reset()
-        self.yaw_offset = 0.0
-        self.laser_time = -math.inf
-        self.have_yaw_fix = False
-        self.locator.gate = self.first_gate
-        self.status = WallFixStatus()
-        self.last_fix_time = -math.inf
-        self._suspect = [0] * len(self.walls)
-        if self.tilt is not None:
-            self.tilt.reset()
-
-    def _new_laser(self, info: Mapping[str, Any]) -> bool:
-        is_new, self.laser_time = new_sample(info, "laser", self.laser_time)
-        return is_new
 
     def update(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> Estimate:
         """Fuse one step's observation.
@@ -492,102 +415,8 @@ class WallStateEstimator:
             n_rejected,
         )
 
-    def _robust_fix(self, points: FloatArray, yaw: float) -> tuple[int, int]:
-        """Gate and fuse each wall's distance from the scan's dominant lines (robust mode).
-
-        Args:
-            points: Levelled returns in the heading frame, in beam order [m], shape ``(k, 2)``.
-            yaw: Predicted heading [rad].
-
-        Returns:
-            ``(walls fused, walls rejected by the gate)``.
-        """
-        st = self.status
-        st.scans += 1
-        hf = self.horizontal
-        # The first scans of an episode must find the start's heading error too.
-        cands = self.segment_locator.candidates(points, hf.position, yaw)
-        accepted: list[tuple[KnownWall, float, float, float, int]] = []
-        rejected = 0
-        for i, wall in enumerate(self.walls):
-            # This wall's candidates, from every known face along it, farthest first.
-            options = sorted(
-                (
-                    (cd, self.segment_locator.walls[k].offset)
-                    for k, cl in enumerate(cands)
-                    if self.landmark_owner[k] == i
-                    for cd in cl
-                ),
-                key=lambda o: -o[0].distance,
-            )
-            best = None
-            for j, (cd, offset) in enumerate(options):
-                sigma = math.sqrt(cd.variance + self.wall_sigma**2)
-                nu, s = hf.projection_innovation(wall.normal, offset + cd.distance, sigma)
-                if nu * nu / s <= self.gate_threshold:
-                    # The pieces of the same line (a wall the extraction split) are one fix:
-                    # their values weighted by their returns, so that no piece is preferred.
-                    value = offset + cd.distance
-                    same = [(o + c.distance, c) for c, o in options if abs(o + c.distance - value) < 0.1]
-                    w_n = np.array([float(c.n_points) for _, c in same])
-                    value = float(np.sum(w_n * np.array([v for v, _ in same])) / np.sum(w_n))
-                    angle = float(np.sum(w_n * np.array([c.angle_error for _, c in same])) / np.sum(w_n))
-                    best = (wall, value, sigma, angle, int(np.sum(w_n)))
-                    # A nearer line taken while a farther one, parallel and long, is refused:
-                    # the fix may be a furniture front. Held for `relock_scans`, the filter
-                    # doubts its position along the wall's normal (the gate opens again).
-                    self._suspect[i] = self._suspect[i] + 1 if j > 0 else 0
-                    break
-            if best is not None:
-                accepted.append(best)
-            elif options:
-                rejected += 1
-            if self._suspect[i] >= self.relock_scans:
-                hf.inflate(wall.normal, self.initial_sigma**2)
-                self._suspect[i] = 0
-        st.rejected += rejected
-        if not accepted:
-            return 0, rejected
-        w = np.array([a[4] for a in accepted], dtype=np.float64)
-        dalpha = float(np.sum(w * np.array([a[3] for a in accepted])) / np.sum(w))
-        # The heading from the walls, unless it jumps (a scan taken in a fast turn is skewed).
-        if not self.have_yaw_fix or abs(dalpha) <= self.yaw_gate:
-            gain = self.yaw_gain if self.have_yaw_fix else 1.0
-            self.yaw_offset = wrap_angle(self.yaw_offset - gain * dalpha)
-            self.have_yaw_fix = True
-        for wall, value, sigma, _, _ in accepted:
-            hf.update_projection(wall.normal, value, sigma)
-        st.fix_scans += 1
-        st.full_fix_scans += int(len(accepted) == len(self.walls))
-        st.inertial_time = 0.0
-        return len(accepted), rejected
-
-    def _tilt_correction(self, yaw: float, specific_force_z: float) -> FloatArray:
-        """``(d phi, d theta)`` [rad] from the acceleration bias, see the module docstring."""
-        if not self.horizontal.initialised:
-            return np.zeros(2)
-        b = self.horizontal.bias
-        c, s = math.cos(yaw), math.sin(yaw)
-        b_x, b_y = c * b[0] + s * b[1], -s * b[0] + c * b[1]  # NED -> heading frame
-        thrust = max(-specific_force_z, 0.5 * GRAVITY)  # specific force of the thrust [m/s^2]
-        corr = np.array([b_y / thrust, -b_x / thrust])
-        return np.asarray(np.clip(corr, -self.max_tilt_correction, self.max_tilt_correction))
-
-    def _partial_update(self, wf: Any) -> None:
-        """Fuse the distance to a single seen wall (only the position along its normal)."""
-        for wall, d in zip(self.locator.walls, wf.distances, strict=True):
-            if np.isfinite(d):
-                self.horizontal.update_projection(wall.normal, wall.offset + float(d))
-
 
 # ======================================== estimation/kalman.py (NedKalmanFilter)
-def _sigma3(value: float | Sequence[float], what: str) -> FloatArray:
-    s = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,)).copy()
-    if not np.all(np.isfinite(s)) or np.any(s < 0.0):
-        raise KalmanError(f"KalmanConfig: {what} must be finite and >= 0, got {value!r}")
-    return s
-
-
 def _covariance(sigma: float | ArrayLike, m: int, what: str) -> FloatArray:
     """A measurement covariance ``R`` (6.30) from a scalar or per-axis sigma, or a full matrix."""
     s = np.asarray(sigma, dtype=np.float64)
