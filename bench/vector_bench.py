@@ -255,9 +255,11 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "sensor scheduling (due, queues, delivery)": (
         ("uav_envs/envs/suite.py", "substep"),
         ("uav_envs/envs/suite.py", "deliver"),
+        ("uav_envs/vector/schedule.py", "schedule_step"),
         ("uav_envs/vector/lockstep.py", "_take_deferred"),
         ("-uav_envs/state.py", "read_state"),
         ("-uav_envs/vector/physics.py", "state"),
+        ("-uav_envs/vector/lockstep.py", "_recorded_state"),
         ("-uav_envs/sensors/imu.py", "sample_imus"),
         ("-uav_envs/sensors/imu.py", "sample"),
         ("-uav_envs/sensors/barometer.py", "sample"),

@@ -27,6 +27,7 @@ It applies to environments with the physics-grid sensor timing that keep the bas
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -36,9 +37,11 @@ from uav_envs.envs.base import Obs, UavEnv
 from uav_envs.sensors.base import Sensor, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
 from uav_envs.sensors.laser import Laser, sample_lasers
-from uav_envs.vector.physics import advance_together, can_advance_together
+from uav_envs.state import VehicleState
+from uav_envs.vector.physics import SubstepReads, advance_together, can_advance_together
+from uav_envs.vector.schedule import can_schedule_after, schedule_step, substep_times
 from uav_envs.vehicles.base import validate_sticks
-from uav_envs.world.world import StepResult
+from uav_envs.world.world import PoseRecord, StepResult
 
 #: The fewest vehicles whose sub-steps are run together (:func:`~uav_envs.vector.physics.
 #: advance_together`): with one vehicle the batched arithmetic costs more than the single
@@ -144,19 +147,33 @@ def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]
     ):
         group = []
     if group:
+        # The vehicles whose sensors are scheduled once after the sub-steps (vector.schedule)
+        # get no per-sub-step hook; the others keep the single environment's.
+        after = [can_schedule_after(envs[i].suite, envs[i].suite.defer) for i in group]
+        record: list[SubstepReads] = []
+        worlds = [envs[i]._world() for i in group]
         outs, batch = advance_together(
-            [envs[i]._world() for i in group],
+            worlds,
             [envs[i].body for i in group],
             [envs[i].substeps for i in group],
             [winds[i] for i in group],
             [envs[i].control_hz for i in group],
-            [envs[i]._sample_substep for i in group],
+            [None if a else envs[i]._sample_substep for i, a in zip(group, after, strict=True)],
             cache.get("airframes"),
+            record if any(after) else None,
         )
         # The group's airframe batch, kept for the next step (rebuilt when the airframes change).
         cache["airframes"] = batch
-        for i, done in zip(group, outs, strict=True):
-            results[i] = done
+        for j, (i, world) in enumerate(zip(group, worlds, strict=True)):
+            results[i] = outs[j]
+            if after[j]:
+                schedule_step(
+                    envs[i].suite,
+                    world,
+                    substep_times(world.step_count, world.timestep, len(record)),
+                    partial(_recorded_state, record, j),
+                    partial(_recorded_pose, record, j),
+                )
     out: list[StepResult] = []
     for env, wind, result in zip(envs, winds, results, strict=True):
         out.append(
@@ -165,6 +182,16 @@ def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]
             else env._world().advance(env.body, env.substeps, wind, env.control_hz, env._sample_substep)
         )
     return out
+
+
+def _recorded_state(record: list[SubstepReads], i: int, k: int) -> VehicleState:
+    """Vehicle ``i``'s state after sub-step ``k`` of the recorded reads."""
+    return record[k].converted(i)
+
+
+def _recorded_pose(record: list[SubstepReads], i: int, k: int) -> PoseRecord:
+    """Vehicle ``i``'s raw pose after sub-step ``k`` of the recorded reads."""
+    return record[k].pose(i)
 
 
 def _check_sticks(actions: Sequence[NDArray[np.float32]] | NDArray[Any]) -> NDArray[np.float64] | None:

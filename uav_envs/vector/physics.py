@@ -457,7 +457,7 @@ class _Reader:
 
     __slots__ = ("index", "shared")
 
-    def __init__(self, shared: _SubstepStates, index: int) -> None:
+    def __init__(self, shared: SubstepReads, index: int) -> None:
         self.shared = shared
         self.index = index
 
@@ -468,8 +468,9 @@ class _Reader:
         return self.shared.raws[self.index][0]
 
 
-class _SubstepStates:
-    """The raw reads of a sub-step and their states, converted for all vehicles at once."""
+class SubstepReads:
+    """The raw reads of all vehicles after one sub-step, and their states, converted for all
+    vehicles at once on the first request."""
 
     __slots__ = ("_states", "raws")
 
@@ -478,9 +479,14 @@ class _SubstepStates:
         self._states: list[VehicleState] | None = None
 
     def converted(self, i: int) -> VehicleState:
+        """Vehicle ``i``'s state (:func:`uav_envs.state.read_state` of its read, to the bit)."""
         if self._states is None:
             self._states = batched_states(self.raws)
         return self._states[i]
+
+    def pose(self, i: int) -> PoseRecord:
+        """Vehicle ``i``'s raw pose record (the ``pose()`` of ``World.advance``'s hook)."""
+        return self.raws[i][0]
 
 
 def can_advance_together(world: World, body: int) -> bool:
@@ -498,6 +504,7 @@ def advance_together(
     rates: Sequence[float],
     hooks: Sequence[SubstepHook | None],
     batch: AirframeBatch | None = None,
+    record: list[SubstepReads] | None = None,
 ) -> tuple[list[StepResult], AirframeBatch | None]:
     """``[w.advance(b, n, wind, rate, hook) for ...]`` of single-vehicle worlds, interleaved
     sub-step by sub-step with the arithmetic batched (see the module docstring).
@@ -511,6 +518,10 @@ def advance_together(
         hooks: Each vehicle's ``after_substep`` hook, or ``None``.
         batch: The :class:`AirframeBatch` of the previous call (reused while it
             :meth:`~AirframeBatch.matches` the airframes).
+        record: A list that gets each sub-step's reads of all the vehicles, in order
+            (:class:`SubstepReads`: :meth:`~SubstepReads.converted` and :meth:`~SubstepReads.pose`
+            of vehicle ``i``), for the sensors' scheduling after the sub-steps
+            (:func:`uav_envs.vector.schedule.schedule_step`) of the vehicles without a hook.
 
     Returns:
         Each world's :class:`~uav_envs.world.world.StepResult` (equal to its own ``advance``'s
@@ -537,7 +548,7 @@ def advance_together(
     clients = [w.client for w in worlds]
     raws = [read_raw(c, b) for c, b in zip(clients, bodies, strict=True)]
     contacts: list[list[Contact]] = [[] for _ in range(n)]
-    shared: _SubstepStates | None = None
+    shared: SubstepReads | None = None
     for _ in range(count):
         if compiled:
             assert batch is not None
@@ -561,7 +572,9 @@ def advance_together(
             w.step_count += 1
             w.t = w.step_count * w.timestep
         raws = [read_raw(c, b) for c, b in zip(clients, bodies, strict=True)]
-        shared = _SubstepStates(raws)
+        shared = SubstepReads(raws)
+        if record is not None:
+            record.append(shared)
         for i, (w, b, hook) in enumerate(zip(worlds, bodies, hooks, strict=True)):
             if w.touches_static(b):
                 contacts[i].extend(w.contacts(b))
@@ -572,7 +585,7 @@ def advance_together(
         for a, row in zip(airframes, internal, strict=True):
             a.internal = row.copy()  # type: ignore[union-attr]
     if shared is None:
-        shared = _SubstepStates(raws)
+        shared = SubstepReads(raws)
     return [
         w.finish_advance(b, shared.converted(i), contacts[i], rate)
         for i, (w, b, rate) in enumerate(zip(worlds, bodies, rates, strict=True))
@@ -582,6 +595,7 @@ def advance_together(
 __all__ = [
     "AirframeBatch",
     "RawRead",
+    "SubstepReads",
     "advance_together",
     "batched_states",
     "can_advance_together",

@@ -1,0 +1,169 @@
+"""A control step's sensor scheduling of one vehicle, done once after its physics sub-steps.
+
+A single environment calls :meth:`uav_envs.envs.suite.SensorSuite.substep` after every physics
+sub-step: a Python call per sub-step that asks every sensor whether it is due, records the body's
+pose while a sweep is in progress and checks whether the sweep has ended. Most sub-steps find
+nothing to do (a 100 Hz IMU, a 50 Hz barometer and a 40 Hz laser on a 250 Hz grid sample on
+fewer than half of them), and the pose is recorded on nearly all of them.
+
+:func:`schedule_step` does the same work for the sub-steps of a whole control step at once,
+from the sub-steps' times and reads kept by the batched physics
+(:func:`uav_envs.vector.physics.advance_together`): for each sensor it finds its due sub-steps
+by bisection on the sub-step times (the comparison :meth:`~uav_envs.sensors.base.Sensor.due`
+makes, ``t >= next - eps``), takes or defers the samples there, starts and ends the sweeps at
+the sub-steps where ``substep`` would, and leaves the suite's pending sweeps and pose track as
+``substep`` leaves them, so that a later plain ``step`` carries on from them. The deferred
+samples come out in ``substep``'s order (sub-step, then the due sensors in the suite's order,
+then the sweeps ended). Every sensor draws only from its own generator and the samples of each
+sensor keep their order, which is what makes every value equal to the bit.
+
+It applies where every sensor the suite samples at its sub-step (not deferred to the caller)
+reads only its context's time and state and its own state (:func:`can_schedule_after`): the
+barometer. A camera renders the world as it stands, so a suite with one keeps the per-sub-step
+calls.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_left
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from uav_envs.envs.suite import _EPS, SensorSuite
+from uav_envs.sensors.barometer import Barometer
+from uav_envs.sensors.base import SensorContext
+from uav_envs.state import VehicleState
+from uav_envs.world.world import PoseRecord
+
+#: Sensor classes whose samples depend only on the context's time and state and on the sensor's
+#: own state and generator, so that they may be taken after the sub-steps (in their order).
+STATE_ONLY: tuple[type[Any], ...] = (Barometer,)
+
+
+def can_schedule_after(suite: SensorSuite, deferred: frozenset[str]) -> bool:
+    """Whether :func:`schedule_step` may replace ``suite``'s per-sub-step calls: every sensor
+    is deferred to the caller (``deferred``: the keys the vector step samples itself) or of a
+    :data:`STATE_ONLY` class."""
+    return all(key in deferred or type(s) in STATE_ONLY for key, s in suite.sensors.items())
+
+
+def substep_times(step_count: int, timestep: float, count: int) -> list[float]:
+    """The times [s] a world reports after each of its last ``count`` sub-steps, ending at
+    ``step_count``: ``World.t = step_count * timestep`` of each (the same products)."""
+    first = step_count - count + 1
+    return [(first + k) * timestep for k in range(count)]
+
+
+def schedule_step(
+    suite: SensorSuite,
+    world: Any,
+    times: Sequence[float],
+    state: Callable[[int], VehicleState],
+    pose: Callable[[int], PoseRecord],
+) -> None:
+    """``suite.substep(times[k], world, ...)`` for every sub-step ``k`` of a control step, to the bit.
+
+    Args:
+        suite: The vehicle's sensors (:func:`can_schedule_after`).
+        world: Its world (the contexts' world; ``pose_track`` for the sweeps).
+        times: The step's sub-step times [s], increasing (:func:`substep_times`).
+        state: ``state(k)``: the vehicle's state after sub-step ``k``.
+        pose: ``pose(k)``: its raw pose record after sub-step ``k``.
+    """
+    count = len(times)
+    defer = suite.defer
+    queues = suite._queue
+    # (sub-step, 0 for a sample of the due loop / 1 for an ended sweep, the sweep's start,
+    # the sensor's place in the suite, the entry): substep's order when sorted.
+    entries: list[tuple[int, int, float, int, tuple[str, SensorContext, float]]] = []
+    for order, (key, sensor) in enumerate(suite._items):
+        if sensor.acquisition_time > 0.0:
+            continue
+        k = bisect_left(times, sensor._due_from)
+        while k < count:
+            t = times[k]
+            ctx = SensorContext(t, world, state(k))
+            if key in defer:
+                entries.append((k, 0, 0.0, order, (key, ctx, t + sensor.latency)))
+                sensor.schedule(t)
+            else:
+                sensor.update(ctx)
+                queues[key].append((t + sensor.latency, sensor.last, sensor.last_time))
+            k = bisect_left(times, sensor._due_from, k + 1)
+    sweeps = [(order, key, s) for order, (key, s) in enumerate(suite._items) if s.acquisition_time > 0.0]
+    if sweeps:
+        _sweeps(suite, world, times, pose, sweeps, entries)
+    if entries:
+        entries.sort(key=lambda e: e[:4])
+        suite.deferred.extend(e[4] for e in entries)
+
+
+def _sweeps(
+    suite: SensorSuite,
+    world: Any,
+    times: Sequence[float],
+    pose: Callable[[int], PoseRecord],
+    sweeps: list[tuple[int, str, Any]],
+    entries: list[tuple[int, int, float, int, tuple[str, SensorContext, float]]],
+) -> None:
+    """The sweeping sensors of :func:`schedule_step`: a sweep starts at its sensor's first due
+    sub-step (not in a sweep), ends at the first sub-step at or after its start plus the
+    acquisition time, and is measured from the poses of the sub-steps between, those of earlier
+    steps included (the suite's track). The sweeps in progress are kept in the order of
+    ``substep``'s dict, that of their starts (then of the suite), and those that end at the
+    same sub-step are deferred in it."""
+    count = len(times)
+    pending = suite._pending
+    defer = suite.defer
+    queues = suite._queue
+    old = suite._track
+    rows: list[tuple[float, PoseRecord] | None] = [None] * count
+
+    def row(m: int) -> tuple[float, PoseRecord]:
+        r = rows[m]
+        if r is None:
+            r = rows[m] = (times[m], pose(m))
+        return r
+
+    for order, key, sensor in sweeps:
+        t0 = pending.get(key)
+        k = 0
+        while k < count:
+            if t0 is None:
+                k = bisect_left(times, sensor._due_from, k)
+                if k == count:
+                    break
+                t0 = times[k]
+                pending[key] = t0
+            j = bisect_left(times, t0 + sensor.acquisition_time - _EPS, k)
+            if j == count:
+                break
+            lo = t0 - _EPS
+            track = [r for r in old if r[0] >= lo] + [row(m) for m in range(j + 1) if times[m] >= lo]
+            poses = world.pose_track([r[0] for r in track], [r[1] for r in track])
+            zero = np.zeros(3)
+            end = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
+            ctx = SensorContext(t0, world, end, None, poses)
+            if key in defer and sensor.due(t0):
+                entries.append((j, 1, t0, order, (key, ctx, times[j] + sensor.latency)))
+                sensor.schedule(t0)
+            else:
+                sensor.update(ctx)
+                queues[key].append((times[j] + sensor.latency, sensor.last, sensor.last_time))
+            del pending[key]
+            t0 = None
+            k = j + 1
+    if pending:
+        place = {key: order for order, key, _ in sweeps}
+        ordered = sorted(pending.items(), key=lambda item: (item[1], place[item[0]]))
+        pending.clear()
+        pending.update(ordered)
+        first = min(pending.values()) - _EPS
+        suite._track = [r for r in old if r[0] >= first] + [row(m) for m in range(count) if times[m] >= first]
+    else:
+        suite._track = []
+
+
+__all__ = ["STATE_ONLY", "can_schedule_after", "schedule_step", "substep_times"]
