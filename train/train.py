@@ -141,8 +141,9 @@ def train(
             ``command`` names a command wrapper, :mod:`baselines.agents.sb3`).
         vectorization: how the training copies run (:func:`train.envs.make_vec_env`):
             ``"subproc"`` (worker processes, the default) or ``"native"`` (the vehicles of one
-            :class:`uav_envs.vector.UavVectorEnv` in this process; the environment as registered,
-            so the run's configuration must have no observation wrappers or action repeat).
+            :class:`uav_envs.vector.UavVectorEnv` in this process, with ``obs_keys``,
+            ``delta_keys`` and the action repeat computed across the vehicles; no frame stack,
+            command wrapper, ``observation`` wrappers or per-copy plans).
 
     Returns:
         The trained model.
@@ -310,8 +311,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("subproc", "native"),
         default="subproc",
         help="how the copies run: 'subproc' (worker processes) or 'native' (the vehicles of one "
-        "uav_envs vector environment in this process; needs a configuration without observation "
-        "wrappers or action repeat) (default subproc)",
+        "uav_envs vector environment in this process; takes obs_keys, delta_keys and action_repeat, "
+        "but no frame stack, command or observation wrappers, or plans) (default subproc)",
     )
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads, >= 1 (default 1)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
