@@ -244,12 +244,7 @@ def run_report(
     }
     fmap = run.slam.feature_map()
     report["map_lines"], report["map_corners"] = len(fmap["lines"][0]), len(fmap["corners"][0])
-    if log.reference is not None:
-        from baselines.odometry.scoring import score
-
-        report["fastslam"] = score(times, poses, log.reference).as_dict()
-        for name, trajectory in priors.items():
-            report[name] = score(times, trajectory, log.reference).as_dict()
+    report.update(_scores("fastslam", times, poses, log, priors))
     return report
 
 
@@ -283,15 +278,36 @@ def point_run_report(
         "map_corners": len(run.landmarks),
         "scans_run": len(times),
     }
-    if log.reference is not None:
-        from baselines.odometry.scoring import score
-
-        # A run stopped by its time budget is scored, with its priors, over the scans it ran.
-        k = len(times)
-        report[method] = score(times, poses, log.reference[:k]).as_dict()
-        for name, trajectory in priors.items():
-            report[name] = score(times, trajectory[:k], log.reference[:k]).as_dict()
+    report.update(_scores(method, times, poses, log, priors))
     return report
+
+
+def _scores(
+    key: str, times: FloatArray, poses: FloatArray, log: LaserLog, priors: dict[str, FloatArray]
+) -> dict[str, object]:
+    """The ``evo`` scores of a run's poses (under ``key``) and of each prior (under its name).
+
+    Args:
+        key: The estimate's name in the report (``"fastslam"``, ``"kf"``, ...).
+        times: ``(k,)`` times of the run's poses [s], the first ``k`` scans of the log.
+        poses: ``(k, 3)`` estimated poses ``(x [m], y [m], yaw [rad])``.
+        log: The log; without a reference trajectory there is nothing to score.
+        priors: ``(T, 3)`` prior trajectories by name.
+
+    Returns:
+        The scores (:meth:`baselines.odometry.scoring.OdometryScore.as_dict`) by name; empty
+        without a reference. A run stopped by its time budget (``k < T``) is scored, with its
+        priors, over the scans it ran.
+    """
+    if log.reference is None:
+        return {}
+    from baselines.odometry.scoring import score
+
+    k = len(times)
+    scores: dict[str, object] = {key: score(times, poses, log.reference[:k]).as_dict()}
+    for name, trajectory in priors.items():
+        scores[name] = score(times, trajectory[:k], log.reference[:k]).as_dict()
+    return scores
 
 
 def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -383,8 +399,7 @@ def main(argv: list[str] | None = None) -> int:
                 log, args.method, args.prior, progress=lambda done, total: bar.update(1)
             )
             report = point_run_report(prun, log, priors, args.method, args.prior)
-            times, poses = prun.trajectory[:, 0], prun.trajectory[:, 1:]
-            lines, corners = None, prun.landmarks
+            trajectory, lines, corners = prun.trajectory, None, prun.landmarks
             title = f"{log.name}: {args.method.upper()} SLAM (corners), prior {args.prior}"
         else:
             run, priors = run_on_log(
@@ -397,10 +412,10 @@ def main(argv: list[str] | None = None) -> int:
                 pose_correction=args.pose_correction,
             )
             report = run_report(run, log, priors, args.prior, args.particles)
-            times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
             fmap = run.slam.feature_map()
-            lines, corners = fmap["lines"][0], fmap["corners"][0]
+            trajectory, lines, corners = run.trajectory, fmap["lines"][0], fmap["corners"][0]
             title = f"{log.name}: FastSLAM, {args.particles} particles, prior {args.prior}"
+    times, poses = trajectory[:, 0], trajectory[:, 1:]
     reference_local = None if log.reference is None else reference_in_estimate_frame(poses, log.reference)
     if args.trajectory is not None:
         write_tum(args.trajectory, times, poses)
