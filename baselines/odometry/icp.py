@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Literal
 
 import numpy as np
@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from baselines.geometry import wrap_angle
+from baselines.odometry import kernels
 
 FloatArray = NDArray[np.float64]
 
@@ -63,18 +64,24 @@ def rotation_2d(theta: float) -> FloatArray:
     return np.array([[c, -s], [s, c]])
 
 
+def _pose(a: ArrayLike) -> list[float]:
+    """``(x, y, theta)`` as Python floats (the same values as numpy's: the arithmetic is IEEE either way)."""
+    p: list[float] = np.asarray(a, dtype=np.float64).tolist()
+    return p
+
+
 def compose(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """Pose ``a`` followed by ``b`` (``b`` expressed in ``a``'s frame), each ``(x, y, theta)`` [m, rad]."""
-    ax, ay, at = np.asarray(a, dtype=np.float64)
-    bx, by, bt = np.asarray(b, dtype=np.float64)
+    ax, ay, at = _pose(a)
+    bx, by, bt = _pose(b)
     c, s = math.cos(at), math.sin(at)
     return np.array([ax + c * bx - s * by, ay + s * bx + c * by, wrap_angle(at + bt)])
 
 
 def relative(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """Pose of ``b`` in the frame of ``a`` (the increment ``a^-1 b``), each ``(x, y, theta)`` [m, rad]."""
-    ax, ay, at = np.asarray(a, dtype=np.float64)
-    bx, by, bt = np.asarray(b, dtype=np.float64)
+    ax, ay, at = _pose(a)
+    bx, by, bt = _pose(b)
     c, s = math.cos(at), math.sin(at)
     dx, dy = bx - ax, by - ay
     return np.array([c * dx + s * dy, -s * dx + c * dy, wrap_angle(bt - at)])
@@ -465,29 +472,57 @@ class IcpResult:
 
 @dataclass
 class Reference:
-    """A reference cloud: points, their normals and line spread, and the k-d tree built once over them.
+    """A reference cloud: points, their normals and line spread, and the search structures over them.
 
     Attributes:
         points: Points, shape ``(m, 2)`` [m].
         normals: Unit normals, shape ``(m, 2)``.
         spread: Line spread of each point's neighbourhood (see :func:`scan_normals`), shape ``(m,)``.
-        tree: The k-d tree over :attr:`points`.
         offset: ``n_i . q_i`` of each point, shape ``(m,)`` [m] (computed).
         line_data: ``(n_x, n_y, -n . q)`` of each point, shape ``(m, 3)`` (computed).
+
+    The nearest-neighbour structures are built on first use and kept: :attr:`grid` (the uniform
+    grid of :mod:`baselines.odometry.kernels`, which the point-to-line registration and the
+    heading search query) and :attr:`tree` (a ``scipy.spatial.cKDTree``, for the point-to-point
+    error and the nearest-neighbour normals).
     """
 
     points: FloatArray
     normals: FloatArray
     spread: FloatArray
-    tree: cKDTree = field(repr=False)
     offset: FloatArray = field(init=False, repr=False)
     line_data: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        self.points = np.ascontiguousarray(self.points, dtype=np.float64)
         # n_i . q_i of every point: the point-to-line residual is n . x - offset.
         self.offset = np.einsum("ij,ij->i", self.normals, self.points)
         # (n_x, n_y, -n . q) of each point, gathered per pair by the point-to-line solver.
         self.line_data = np.column_stack([self.normals, -self.offset])
+        self.spread = np.ascontiguousarray(self.spread, dtype=np.float64)
+
+    @cached_property
+    def tree(self) -> cKDTree:
+        """The k-d tree over :attr:`points` (built on first use)."""
+        return cKDTree(self.points)
+
+    @cached_property
+    def grid(self) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+        """The uniform grid over :attr:`points` (:func:`baselines.odometry.kernels.build_grid`)."""
+        return kernels.build_grid(self.points)
+
+    def query(self, points: ArrayLike, bound: float) -> tuple[FloatArray, NDArray[np.int64]]:
+        """Nearest reference point of each of ``points (n, 2)`` within ``bound`` [m], on the grid.
+
+        Returns:
+            ``(distance (n,) [m], index (n,))`` as ``cKDTree.query(points, distance_upper_bound=bound)``
+            gives them: ``inf`` and ``m`` where no point is within the bound.
+        """
+        q = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+        dist, idx, tied = kernels.query(self.points, *self.grid, q, float(bound))
+        if tied.any():  # equally near points: the one the tree takes
+            idx[tied] = self.tree.query(q[tied], distance_upper_bound=float(bound))[1]
+        return dist, idx
 
 
 def _check_bound(bound: tuple[float, float], name: str) -> None:
@@ -499,7 +534,10 @@ def _as_points(points: ArrayLike) -> FloatArray:
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"points must have shape (n, 2) [m], got {p.shape}")
-    return p[np.all(np.isfinite(p), axis=1)]
+    finite = np.isfinite(p)
+    if finite.all():  # the common case, without the slow row-wise reduction and boolean gather
+        return p.copy()
+    return p[np.all(finite, axis=1)]
 
 
 def _subsample(points: FloatArray, max_points: int) -> FloatArray:
@@ -518,20 +556,20 @@ def make_reference(points: ArrayLike, config: IcpConfig | None = None) -> Refere
     """
     cfg = IcpConfig() if config is None else config
     p = _as_points(points)
-    tree = cKDTree(p)
     if cfg.normals == "nearest":
+        tree = cKDTree(p)
         normals, spread = estimate_normals(p, tree, cfg.normal_neighbours)
-    else:
-        normals, spread = scan_normals(p, cfg.normal_neighbours, cfg.normal_max_gap)
-    return Reference(p, normals, spread, tree)
+        reference = Reference(p, normals, spread)
+        reference.tree = tree
+        return reference
+    normals, spread = scan_normals(p, cfg.normal_neighbours, cfg.normal_max_gap)
+    return Reference(p, normals, spread)
 
 
 def merge_references(parts: list[tuple[FloatArray, FloatArray, FloatArray]]) -> Reference:
     """One :class:`Reference` from several ``(points, normals, spread)`` already in a common frame."""
     p = np.concatenate([a for a, _, _ in parts])
-    return Reference(
-        p, np.concatenate([b for _, b, _ in parts]), np.concatenate([c for _, _, c in parts]), cKDTree(p)
-    )
+    return Reference(p, np.concatenate([b for _, b, _ in parts]), np.concatenate([c for _, _, c in parts]))
 
 
 def align(
@@ -565,23 +603,21 @@ def align(
     cfg = IcpConfig() if config is None else config
     src = _subsample(_as_points(points), cfg.max_points)
     x0 = np.asarray(initial_guess, dtype=np.float64).reshape(3)
+    radius = float(np.sqrt(np.mean(src[:, 0] ** 2 + src[:, 1] ** 2))) if len(src) else 1.0
+    inv_scale = 1.0 / cfg.robust_scale if cfg.robust_scale > 0 else 0.0
+    if cfg.error == "point_to_line":
+        return _align_line(reference, src, x0, cfg, radius, inv_scale)
     theta = float(x0[2])
     tx, ty = float(x0[0]), float(x0[1])
     ref_p = reference.points
-    line = cfg.error == "point_to_line"
     converged = False
     it = 0
     sel = np.zeros(0, dtype=np.intp)
     idx = np.zeros(0, dtype=np.intp)
     w = np.zeros(0)
     rms = math.inf
-    radius = float(np.sqrt(np.mean(src[:, 0] ** 2 + src[:, 1] ** 2))) if len(src) else 1.0
-    inv_l = 1.0 / max(radius, 1e-9)
-    inv_scale = 1.0 / cfg.robust_scale if cfg.robust_scale > 0 else 0.0
     tree, gate = reference.tree, cfg.max_correspondence_distance
-    spread_gate = line and cfg.max_line_spread < 1.0
     rt = np.empty((2, 2))
-    a_mat = np.zeros((0, 5))
     c = s_ = 0.0
     for it in range(1, cfg.max_iterations + 1):
         c, s_ = math.cos(theta), math.sin(theta)
@@ -592,53 +628,31 @@ def align(
         # Correspondences (6.32) by the k-d tree, rejected beyond the distance, then trimmed.
         dist, j = tree.query(moved, distance_upper_bound=gate)
         new_sel = np.flatnonzero(dist < math.inf)
-        if spread_gate:
-            new_sel = new_sel[reference.spread[j[new_sel]] <= cfg.max_line_spread]
         if cfg.trim_fraction < 1 and len(new_sel) > cfg.min_correspondences:
             kth = int(cfg.trim_fraction * (len(new_sel) - 1))
             new_sel = new_sel[dist[new_sel] <= np.partition(dist[new_sel], kth)[kth]]
         if len(new_sel) < cfg.min_correspondences:
             return _failed(x0, it, len(new_sel))
-        new_idx = j[new_sel]
-        if not line:
-            sel, idx = new_sel, new_idx
-            # Point-to-point: the closed form (6.33)-(6.51) on the pairs, composed onto the estimate.
-            t = np.array([tx, ty])
-            err = dist[sel]
-            w = _cauchy(err, cfg.robust_scale)
-            dr, dt = svd_alignment(moved[sel], ref_p[idx], w)
-            theta += math.atan2(dr[1, 0], dr[0, 0])
-            tx, ty = dr @ t + dt
-            step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
-            rms = math.sqrt(float(w @ err**2) / float(w.sum()))
-            if step_t < cfg.tolerance and step_r < cfg.tolerance:
-                converged = True
-                break
-            continue
-        if len(new_sel) != len(sel) or not (bool((new_idx == idx).all()) and bool((new_sel == sel).all())):
-            sel, idx = new_sel, new_idx
-            a_mat = _line_terms(reference, src[sel], idx)
-        # r_i = n_i . (R p_i + t - q_i) = A_i . (cos, sin, tx, ty, 1), Cauchy-weighted.
-        res, w, m = _line_moments(a_mat, (c, s_, tx, ty), inv_scale)
-        dx, dy, dth = _line_step(m, c, s_, tx, ty, inv_l, cfg.degeneracy_ratio)
-        tx += dx
-        ty += dy
-        theta += dth
-        if math.hypot(dx, dy) < cfg.tolerance and abs(dth) < cfg.tolerance:
+        sel, idx = new_sel, j[new_sel]
+        # Point-to-point: the closed form (6.33)-(6.51) on the pairs, composed onto the estimate.
+        t = np.array([tx, ty])
+        err = dist[sel]
+        w = _cauchy(err, cfg.robust_scale)
+        dr, dt = svd_alignment(moved[sel], ref_p[idx], w)
+        theta += math.atan2(dr[1, 0], dr[0, 0])
+        tx, ty = dr @ t + dt
+        step_t, step_r = math.hypot(dt[0], dt[1]), abs(math.atan2(dr[1, 0], dr[0, 0]))
+        rms = math.sqrt(float(w @ err**2) / float(w.sum()))
+        if step_t < cfg.tolerance and step_r < cfg.tolerance:
             converged = True
             break
-    # Conditioning and information at the solution, from the point-to-line Hessian either way.
+    # Conditioning and information at the solution, from the point-to-line Hessian.
     c, s_ = math.cos(theta), math.sin(theta)
     r = np.array([[c, -s_], [s_, c]])
     t = np.array([tx, ty])
-    if not line:
-        a_mat = _line_terms(reference, src[sel], idx)
-    res, w_line, m = _line_moments(a_mat, (c, s_, tx, ty), inv_scale)
-    if line:
-        w = w_line
-        wm = w * res
-        rms = math.sqrt(float(wm @ res) / float(w.sum()))
-    h = _line_hessian_from_moments(m, c, s_) if line else line_hessian(src[sel] @ r.T, a_mat[:, 2:4], w)
+    a_mat = _line_terms(reference, src[sel], idx)
+    res, w_line, _ = _line_moments(a_mat, (c, s_, tx, ty), inv_scale)
+    h = line_hessian(src[sel] @ r.T, a_mat[:, 2:4], w)
     cond = conditioning(h, radius)
     degenerate = cond.directions[:, 0] if cond.ratio < cfg.degeneracy_ratio else None
     # Weights normalised to a mean of 1, sigma^2 the weighted mean squared line residual.
@@ -655,6 +669,67 @@ def align(
         conditioning=cond,
         degenerate_direction=degenerate,
         support=float(w_line.sum()),
+    )
+
+
+def _align_line(
+    reference: Reference, src: FloatArray, x0: FloatArray, cfg: IcpConfig, radius: float, inv_scale: float
+) -> IcpResult:
+    """The point-to-line registration of :func:`align`, its iterations compiled (:func:`kernels.line_icp`)."""
+    src = np.ascontiguousarray(src)
+    theta, tx, ty = float(x0[2]), float(x0[0]), float(x0[1])
+    first = 1
+    forced = np.full(len(src), -2, dtype=np.int64)  # no neighbour given: search every one
+    while True:
+        status, it, theta, tx, ty, count, m, sw, swr, _, _, moved, tied = kernels.line_icp(
+            src,
+            reference.points,
+            reference.line_data,
+            reference.spread,
+            *reference.grid,
+            theta,
+            tx,
+            ty,
+            first,
+            forced,
+            cfg.max_iterations,
+            cfg.tolerance,
+            cfg.max_correspondence_distance,
+            cfg.max_line_spread,
+            cfg.trim_fraction,
+            cfg.min_correspondences,
+            inv_scale,
+            1.0 / max(radius, 1e-9),
+            cfg.degeneracy_ratio,
+        )
+        if status != kernels.TIED:
+            break
+        # Two reference points at exactly the same distance from a moved point (quantised ranges
+        # do this): take the one the k-d tree takes, and rerun the iteration with it.
+        first = it
+        forced = np.full(len(src), -2, dtype=np.int64)
+        ties = np.flatnonzero(tied)
+        _, j = reference.tree.query(moved[ties], distance_upper_bound=cfg.max_correspondence_distance)
+        forced[ties] = np.where(j < len(reference.points), j, -1)
+    if status == kernels.TOO_FEW_PAIRS:
+        return _failed(x0, it, count)
+    c, s_ = math.cos(theta), math.sin(theta)
+    h = _line_hessian_from_moments(m.tolist(), c, s_)
+    cond = conditioning(h, radius)
+    # Weights normalised to a mean of 1, sigma^2 the weighted mean squared line residual.
+    wmean = max(sw / count, 1e-12)
+    sigma2 = max(swr / sw, 1e-8)
+    return IcpResult(
+        rotation=np.array([[c, -s_], [s_, c]]),
+        translation=np.array([tx, ty]),
+        information=h / (wmean * sigma2),
+        converged=status == kernels.CONVERGED,
+        iterations=it,
+        rms_residual=math.sqrt(swr / sw),
+        correspondences=count,
+        conditioning=cond,
+        degenerate_direction=cond.directions[:, 0] if cond.ratio < cfg.degeneracy_ratio else None,
+        support=sw,
     )
 
 
@@ -862,8 +937,9 @@ class Icp:
         candidates: list[tuple[FloatArray, int, float]] = []
         rejected = False
         search = cfg
-        radius = float(np.sqrt(np.mean(np.sum(pts**2, axis=1)))) if len(pts) else 1.0
+        radius = 1.0
         if cfg.heading_search:
+            radius = float(np.sqrt(np.mean(np.sum(pts**2, axis=1)))) if len(pts) else 1.0
             search, from_still = _search_config(cfg, initial_guess is None)
             still = relative(self._reference_pose, self.pose) if from_still else None
             candidates = _start_candidates(self._reference, pts, in_reference, search, still)
@@ -978,11 +1054,14 @@ def _start_candidates(
         trim_fraction=min(cfg.trim_fraction, 0.8),
     )
     near = 0.1 * cfg.max_correspondence_distance
-    src = _subsample(points, cfg.max_points)
+    src = np.ascontiguousarray(_subsample(points, cfg.max_points))
+    grid = reference.grid
 
     def fit(rotation: FloatArray, translation: FloatArray) -> int:
-        dist, _ = reference.tree.query(src @ rotation.T + translation, distance_upper_bound=near)
-        return int(np.count_nonzero(dist < near))
+        # The moved points within ``near`` of a reference point (the grid's exact nearest neighbour).
+        c, s = float(rotation[0, 0]), float(rotation[1, 0])
+        tx, ty = float(translation[0]), float(translation[1])
+        return int(kernels.count_near(reference.points, *grid, src, c, s, tx, ty, near))
 
     out: list[tuple[FloatArray, int, float]] = [(guess, fit(rotation_2d(float(guess[2])), guess[:2]), 0.0)]
 
