@@ -20,9 +20,14 @@ import json
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from baselines.datasets import LaserLog
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "datasets"
@@ -35,6 +40,20 @@ LOGS = {
 MAX_PNG = 300_000
 
 
+def missing_logs(names: Sequence[str]) -> str | None:
+    """The error naming those of the logs ``names`` (keys of :data:`LOGS`) not on disk; ``None``."""
+    missing = [str(LOGS[n]) for n in names if not LOGS[n].exists()]
+    return f"error: logs not found: {', '.join(missing)}" if missing else None
+
+
+def read_real_log(name: str, max_scans: int | None) -> LaserLog:
+    """The log ``name`` of :data:`LOGS`, cut to its first ``max_scans`` scans (``None``: all)."""
+    from baselines.datasets import read_log
+
+    log = read_log(LOGS[name])
+    return log if max_scans is None else log.head(max_scans)
+
+
 def rigid_fit_rmse(estimate: np.ndarray, reference: np.ndarray) -> float:
     """RMS position error [m] after the rigid motion that best fits the reference to the estimate."""
     from baselines.slam.__main__ import reference_in_estimate_frame
@@ -43,16 +62,13 @@ def rigid_fit_rmse(estimate: np.ndarray, reference: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((moved[:, :2] - estimate[:, :2]) ** 2, axis=1))))
 
 
-def one_log(name: str, path: Path, particles: int, max_scans: int | None, cache: Path) -> dict[str, object]:
+def one_log(name: str, particles: int, max_scans: int | None, cache: Path) -> dict[str, object]:
     """Run and score one log; keep its poses and feature map in ``cache``; return its report."""
     from tqdm import tqdm
 
-    from baselines.datasets import read_log
     from baselines.slam.__main__ import run_on_log, run_report
 
-    log = read_log(path)
-    if max_scans is not None:
-        log = log.head(max_scans)
+    log = read_real_log(name, max_scans)
     t0 = time.perf_counter()
     with tqdm(total=len(log), desc=name, unit="scan") as bar:
         run, priors = run_on_log(log, particles=particles, progress=lambda done, total: bar.update(1))
@@ -67,16 +83,13 @@ def one_log(name: str, path: Path, particles: int, max_scans: int | None, cache:
     return report
 
 
-def plot_log(name: str, path: Path, max_scans: int | None, cache: Path, out: Path, title: str) -> int:
+def plot_log(name: str, max_scans: int | None, cache: Path, out: Path, title: str) -> int:
     """Draw ``slam_<name>.png`` from the cached run; return its size [bytes]."""
-    from baselines.datasets import read_log
     from baselines.slam.__main__ import reference_in_estimate_frame
     from baselines.slam.occupancy import render_occupancy
     from baselines.slam.plotting import plot_slam
 
-    log = read_log(path)
-    if max_scans is not None:
-        log = log.head(max_scans)
+    log = read_real_log(name, max_scans)
     saved = np.load(cache / f"{name}.npz")
     poses = saved["poses"]
     reference = None if log.reference is None else reference_in_estimate_frame(poses, log.reference)
@@ -116,18 +129,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--replot", action="store_true", help="only redraw the figures from the cache")
     args = parser.parse_args(argv)
-    missing = [str(LOGS[n]) for n in args.logs if not LOGS[n].exists()]
-    if missing:
-        print(f"error: logs not found: {', '.join(missing)}", file=sys.stderr)
+    error = missing_logs(args.logs)
+    if error is not None:
+        print(error, file=sys.stderr)
         return 2
     results_path = args.out / "slam_real_logs.json"
     results = json.loads(results_path.read_text()) if results_path.exists() else {}
     for name in args.logs:
         if not args.replot:
-            results[name] = one_log(name, LOGS[name], args.particles, args.max_scans, args.cache)
+            results[name] = one_log(name, args.particles, args.max_scans, args.cache)
         r = results[name]
         title = f"{name}: FastSLAM, {r['particles']} particles, ICP prior ({r['scans']} scans)"
-        r["png_bytes"] = plot_log(name, LOGS[name], args.max_scans, args.cache, args.out, title)
+        r["png_bytes"] = plot_log(name, args.max_scans, args.cache, args.out, title)
         results_path.write_text(json.dumps(results, indent=2, default=float) + "\n")
     head = ["log", "scans", "RPE 1 m [m]", "ICP's RPE 1 m [m]", "raw odometry's [m]", "drift [m/m]"]
     head += ["rigid-fit RMSE [m]", "ms a scan (SLAM + features)"]

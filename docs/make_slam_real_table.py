@@ -26,14 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT.parent / "shared" / "datasets"
-LOGS = {
-    "intel": DATA / "intel" / "intel_gfs.json",
-    "aces": DATA / "aces" / "aces-corrected.log.gz",
-    "fr079": DATA / "fr079" / "freiburg-079-corrected.log.gz",
-}
+from make_slam_figures import LOGS, ROOT, missing_logs, read_real_log  # this folder's FastSLAM script
 
 
 def icp_poses(name: str, log: object, cache: Path) -> np.ndarray:
@@ -55,7 +48,6 @@ def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run the filters on the logs, write the JSON; print the table."""
     from tqdm import tqdm
 
-    from baselines.datasets import read_log
     from baselines.slam.__main__ import point_run_report, run_point_on_log
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -69,16 +61,14 @@ def main(argv: list[str] | None = None) -> int:
         "--cache", type=Path, default=Path(tempfile.gettempdir()) / "uav_envs_slam_figures", help="ICP runs"
     )
     args = parser.parse_args(argv)
-    missing = [str(LOGS[n]) for n in args.logs if not LOGS[n].exists()]
-    if missing:
-        print(f"error: logs not found: {', '.join(missing)}", file=sys.stderr)
+    error = missing_logs(args.logs)
+    if error is not None:
+        print(error, file=sys.stderr)
         return 2
     results_path = args.out / "slam_filters_real_logs.json"
     results = json.loads(results_path.read_text()) if results_path.exists() else {}
     for name in [] if args.table_only else args.logs:
-        log = read_log(LOGS[name])
-        if args.max_scans is not None:
-            log = log.head(args.max_scans)
+        log = read_real_log(name, args.max_scans)
         icp = icp_poses(name, log, args.cache)
         for method in args.methods:
             t0 = time.perf_counter()
