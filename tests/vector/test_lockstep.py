@@ -19,6 +19,7 @@ import pytest
 import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
 from uav_envs.frames import euler_to_rotation
+from uav_envs.sensors.barometer import Barometer, sample_barometers
 from uav_envs.sensors.base import Mount, PoseTrack, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
 from uav_envs.sensors.laser import Laser, sample_lasers
@@ -69,6 +70,47 @@ def test_sample_imus_equals_each_imus_own_samples() -> None:
             assert copy.deepcopy(imu_a.rng).standard_normal() == copy.deepcopy(imu_b.rng).standard_normal()
     with pytest.raises(ValueError, match="2 IMUs for 1 contexts"):
         sample_imus(batched[:2], ctxs[:1])
+
+
+def _barometers() -> list[Barometer]:
+    """Barometers sampled together (default figures; half the noise; no quantisation) and some
+    that are sampled alone (indoor disturbances, a port off the CG), each with its own seed."""
+    baros = [Barometer() for _ in range(4)] + [Barometer(noise_scale=0.5), Barometer(noise_scale=0.5)]
+    baros += [Barometer(resolution=0.0), Barometer(resolution=0.0), Barometer(disturbance=True)]
+    baros += [Barometer(mount=Mount(np.array([0.0, 0.1, -0.05]), np.eye(3)))]
+    for k, baro in enumerate(baros):
+        baro.reset(np.random.default_rng(200 + k))
+    return baros
+
+
+def test_sample_barometers_equals_each_barometers_own_samples() -> None:
+    batched, single = _barometers(), _barometers()
+    rng = np.random.default_rng(6)
+    for k in range(30):
+        # Heights from the floor (a zero of either sign) to a few metres; every barometer at its
+        # own times, some repeated (the single path's dt is then the period).
+        ctxs = []
+        for i in range(len(batched)):
+            st = _state(rng)
+            z = (0.0, -0.0, -rng.uniform(0.0, 4.0))[(k + i) % 3]
+            st = VehicleState(
+                np.array([st.position[0], st.position[1], z]),
+                *(st.velocity, st.euler),
+                st.body_rates,
+                st.rotation,
+            )
+            ctxs.append(SensorContext(0.02 * (k - k % 4) + 0.003 * (i % 3), None, st))
+        expected = [baro.sample(ctx) for baro, ctx in zip(single, ctxs, strict=True)]
+        got = sample_barometers(batched, ctxs)
+        for i, (a, b, ctx) in enumerate(zip(single, batched, ctxs, strict=True)):
+            assert got[i].dtype == np.float32 and got[i].shape == (1,)
+            assert got[i].tobytes() == expected[i].tobytes(), (k, i, got[i], expected[i])
+            assert type(b.drift) is type(a.drift) and b.drift == a.drift
+            a.record(ctx.t, expected[i])
+            b.record(ctx.t, got[i])
+            assert copy.deepcopy(a.rng).standard_normal() == copy.deepcopy(b.rng).standard_normal()
+    with pytest.raises(ValueError, match="2 barometers for 1 contexts"):
+        sample_barometers(batched[:2], ctxs[:1])
 
 
 @pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialWallFollow-v0"])

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -366,3 +367,81 @@ class Barometer(Sensor):
         if float(u[0]) < -math.expm1(-d.door_rate * dt):
             self.door += s * d.door_step * (1.0 if float(u[1]) < 0.5 else -1.0)
         return self.ventilation + self.door + d.downwash(height)
+
+
+# -------------------------------------------------------------- several barometers at once
+def _batch_key(barometer: Barometer) -> tuple[Any, ...] | None:
+    """What barometers must share to be sampled together by :func:`sample_barometers` (the
+    figures the arithmetic takes as constants); ``None``: sampled alone (a subclass, indoor
+    disturbances, a port away from the CG)."""
+    if type(barometer) is not Barometer or barometer.disturbance is not None:
+        return None
+    if np.any(barometer.mount.position != 0.0):
+        return None
+    return (barometer.spec, barometer.noise_scale, barometer.p0, barometer.resolution)
+
+
+def sample_barometers(
+    barometers: list[Barometer], contexts: list[SensorContext]
+) -> list[NDArray[np.float32]]:
+    """:meth:`Barometer.sample` of several barometers (one per vehicle), the arithmetic done once.
+
+    Barometer ``k`` is sampled in context ``k``; each result equals, to the bit, what
+    ``barometers[k].sample(contexts[k])`` returns, and each barometer's drift and generator
+    advance as they would. Barometers of the same figures without disturbances and with the
+    port at the CG are computed together: each draws its two normals from its own generator as
+    the single path does, and the single path's scalar operations become the same element-wise
+    operations in the same order (its ``round`` and ``min`` / ``max`` as ``numpy.round`` and
+    comparisons). The others are sampled one by one.
+
+    Args:
+        barometers: The barometers, each reset.
+        contexts: Their contexts, as many.
+
+    Returns:
+        The readings, pressure [Pa] of shape ``(1,)``, ``float32`` each, in the order of
+        ``barometers``.
+
+    Raises:
+        ValueError: For a different number of barometers and contexts.
+    """
+    if len(barometers) != len(contexts):
+        raise ValueError(f"sample_barometers: {len(barometers)} barometers for {len(contexts)} contexts")
+    out: list[NDArray[np.float32] | None] = [None] * len(barometers)
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for k, (barometer, ctx) in enumerate(zip(barometers, contexts, strict=True)):
+        key = _batch_key(barometer)
+        if key is None:
+            out[k] = barometer.sample(ctx)
+        else:
+            groups.setdefault(key, []).append(k)
+    for members in groups.values():
+        values = _sample_group([barometers[k] for k in members], [contexts[k] for k in members])
+        for k, value in zip(members, values, strict=True):
+            out[k] = value
+    return [v for v in out if v is not None]
+
+
+def _sample_group(barometers: list[Barometer], contexts: list[SensorContext]) -> NDArray[np.float32]:
+    """The readings ``(B, 1)`` of barometers of one :func:`_batch_key` (see :func:`sample_barometers`)."""
+    first = barometers[0]
+    spec, s = first.spec, first.noise_scale
+    dts = []
+    for barometer, ctx in zip(barometers, contexts, strict=True):
+        last = barometer.last_time
+        dts.append(barometer.period if math.isnan(last) or ctx.t <= last else ctx.t - last)
+    z = np.array([barometer.rng.standard_normal(size=2) for barometer in barometers], dtype=np.float64)
+    drift = np.array([barometer.drift for barometer in barometers], dtype=np.float64)
+    drift = drift + s * spec.drift * np.sqrt(np.array(dts, dtype=np.float64)) * z[:, 0]
+    # The port at the CG: Mount.world_pose's position is the state's (adding R @ 0 changes at
+    # most the sign of a zero height, which the pressure does not see).
+    height = -np.array([ctx.state.position[2] for ctx in contexts], dtype=np.float64)
+    p = first.p0 * np.power(1.0 - height / HEIGHT_SCALE, 1.0 / EXPONENT) + drift + s * spec.noise * z[:, 1]
+    if first.resolution > 0.0:
+        p = first.resolution * np.round(p / first.resolution)
+    # min(max_pressure, max(min_pressure, p)), NaN included.
+    p = np.where(p > spec.min_pressure, p, spec.min_pressure)
+    p = np.where(p < spec.max_pressure, p, spec.max_pressure)
+    for barometer, value in zip(barometers, drift.tolist(), strict=True):
+        barometer.drift = value
+    return p.reshape(-1, 1).astype(np.float32)

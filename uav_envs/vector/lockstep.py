@@ -8,13 +8,17 @@ once. Each vehicle keeps its own PyBullet world, airframe, sensors and generator
   sub-step, the airframes' wrenches computed in one compiled call and the states the sensors
   see in ``numpy`` across the vehicles (:func:`uav_envs.vector.physics.advance_together`, for
   groups of at least :data:`MIN_BATCHED_PHYSICS` vehicles);
-* the samples of the IMUs and of the swept lasers due during the sub-steps are only counted on
-  their sensors' grids there, with their context kept (the sub-step's state; a sweep's pose
-  track), and taken afterwards: the ``j``-th sample of every vehicle in one call per kind of
-  sensor (:func:`uav_envs.sensors.imu.sample_imus`: stacked ``numpy`` calls instead of one chain
-  per vehicle; :func:`uav_envs.sensors.laser.sample_lasers`: the scans of vehicles on the same
-  static scene in one Embree call), the ``j + 1``-th after it, each sensor's samples in their
-  own order.
+* the sensors' scheduling runs once per vehicle and step, after the sub-steps, from their
+  recorded reads (:func:`uav_envs.vector.schedule.schedule_step`, where the suite allows it),
+  instead of once per sub-step;
+* the samples of the IMUs, the lasers and the barometers due during the sub-steps are only
+  counted on their sensors' grids there, with their context kept (the sub-step's state; a
+  sweep's pose track), and taken afterwards: the ``j``-th sample of every vehicle in one call
+  per kind of sensor (:func:`uav_envs.sensors.imu.sample_imus` and
+  :func:`uav_envs.sensors.barometer.sample_barometers`: stacked ``numpy`` calls instead of one
+  chain per vehicle; :func:`uav_envs.sensors.laser.sample_lasers`: the scans of vehicles on the
+  same static scene in one Embree call), the ``j + 1``-th after it, each sensor's samples in
+  their own order.
 
 Nothing in the physics or the other sensors reads these sensors, so every vehicle's numbers are
 those of its own ``step``, to the bit; only the order of work *across* vehicles changes, and
@@ -34,6 +38,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_envs.envs.base import Obs, UavEnv
+from uav_envs.envs.suite import SensorSuite
+from uav_envs.sensors.barometer import Barometer, sample_barometers
 from uav_envs.sensors.base import Sensor, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
 from uav_envs.sensors.laser import Laser, sample_lasers
@@ -63,7 +69,7 @@ def can_step_together(env: UavEnv) -> bool:
 
 def batched_keys(env: UavEnv) -> frozenset[str]:
     """The sensor keys of ``env`` whose samples :func:`step_together` takes for all vehicles at
-    once: the IMUs and the scanning lasers."""
+    once: the IMUs, the lasers and the barometers."""
     return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) in _BATCHED)
 
 
@@ -215,29 +221,39 @@ def _check_sticks(actions: Sequence[NDArray[np.float32]] | NDArray[Any]) -> NDAr
 
 
 def _take_deferred(envs: Sequence[UavEnv]) -> None:
-    """Take every deferred sample, round by round: the ``j``-th of every vehicle, each kind of
-    sensor in one call."""
-    queues = [(env, env.suite.deferred) for env in envs if env.suite.deferred]
-    j = 0
-    while True:
-        owners = [(env, *queue[j]) for env, queue in queues if len(queue) > j]
-        if not owners:
-            break
-        for kind, sample in _BATCHED.items():
-            mine = [o for o in owners if type(o[0].suite.sensors[o[1]]) is kind]
-            if not mine:
-                continue
-            sensors = [env.suite.sensors[key] for env, key, _, _ in mine]
-            values = sample(sensors, [ctx for _, _, ctx, _ in mine])
-            for (env, key, ctx, observe_at), value in zip(mine, values, strict=True):
-                env.suite.complete(key, ctx, observe_at, value)
-        j += 1
-    for _, queue in queues:
+    """Take every deferred sample, kind of sensor by kind, round by round: the ``j``-th of that
+    kind of every vehicle in one call (a vehicle's samples of one kind, those of one sensor
+    among them, keep their order; samples of different sensors are independent)."""
+    by_kind: dict[type[Sensor], list[list[tuple[SensorSuite, str, Sensor, SensorContext, float]]]] = {}
+    for env in envs:
+        suite = env.suite
+        queue = suite.deferred
+        if not queue:
+            continue
+        sensors = suite.sensors
+        mine: dict[type[Sensor], list[tuple[SensorSuite, str, Sensor, SensorContext, float]]] = {}
+        for key, ctx, observe_at in queue:
+            sensor = sensors[key]
+            mine.setdefault(type(sensor), []).append((suite, key, sensor, ctx, observe_at))
+        for kind, entries in mine.items():
+            by_kind.setdefault(kind, []).append(entries)
         queue.clear()
+    for kind, lists in by_kind.items():
+        sample = _BATCHED[kind]
+        j = 0
+        while True:
+            batch = [entries[j] for entries in lists if len(entries) > j]
+            if not batch:
+                break
+            values = sample([e[2] for e in batch], [e[3] for e in batch])
+            for (suite, key, _, ctx, observe_at), value in zip(batch, values, strict=True):
+                suite.complete(key, ctx, observe_at, value)
+            j += 1
 
 
 #: The sensor classes whose samples are taken for several vehicles at once, and how.
 _BATCHED: dict[type[Sensor], Callable[[Any, list[SensorContext]], list[NDArray[np.float32]]]] = {
     Imu: sample_imus,
     Laser: sample_lasers,
+    Barometer: sample_barometers,
 }
