@@ -507,7 +507,7 @@ class Reference:
         return cKDTree(self.points)
 
     @cached_property
-    def grid(self) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    def grid(self) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], FloatArray]:
         """The uniform grid over :attr:`points` (:func:`baselines.odometry.kernels.build_grid`)."""
         return kernels.build_grid(self.points)
 
@@ -519,7 +519,7 @@ class Reference:
             gives them: ``inf`` and ``m`` where no point is within the bound.
         """
         q = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
-        dist, idx, tied = kernels.query(self.points, *self.grid, q, float(bound))
+        dist, idx, tied = kernels.query(*self.grid, q, float(bound))
         if tied.any():  # equally near points: the one the tree takes
             idx[tied] = self.tree.query(q[tied], distance_upper_bound=float(bound))[1]
         return dist, idx
@@ -714,8 +714,8 @@ def _align_line(
     if status == kernels.TOO_FEW_PAIRS:
         return _failed(x0, it, count)
     c, s_ = math.cos(theta), math.sin(theta)
-    h = _line_hessian_from_moments(m.tolist(), c, s_)
-    cond = conditioning(h, radius)
+    h, eigenvalues, directions, ratio = kernels.conditioning(m, c, s_, 1.0 / max(radius, 1e-9))
+    cond = Conditioning(eigenvalues, directions, max(float(ratio), 0.0), float(radius))
     # Weights normalised to a mean of 1, sigma^2 the weighted mean squared line residual.
     wmean = max(sw / count, 1e-12)
     sigma2 = max(swr / sw, 1e-8)
@@ -1061,7 +1061,7 @@ def _start_candidates(
         # The moved points within ``near`` of a reference point (the grid's exact nearest neighbour).
         c, s = float(rotation[0, 0]), float(rotation[1, 0])
         tx, ty = float(translation[0]), float(translation[1])
-        return int(kernels.count_near(reference.points, *grid, src, c, s, tx, ty, near))
+        return int(kernels.count_near(*grid, src, c, s, tx, ty, near))
 
     out: list[tuple[FloatArray, int, float]] = [(guess, fit(rotation_2d(float(guess[2])), guess[:2]), 0.0)]
 

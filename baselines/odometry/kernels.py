@@ -53,10 +53,11 @@ def build_grid(points):
     """A uniform grid over ``points (m, 2)`` [m], the points sorted by cell (stable counting sort).
 
     Returns:
-        ``(geometry (4,), shape (2,), start (cells + 1,), order (m,))``: ``geometry`` is
-        ``(x0, y0, cell, 1 / cell)`` with ``(x0, y0)`` the lower corner [m]; ``shape`` is
-        ``(nx, ny)``; the points of cell ``ix + nx * iy`` are ``order[start[c]:start[c + 1]]``,
-        in increasing index.
+        ``(geometry (4,), shape (2,), start (cells + 1,), order (m,), cell_points (m, 2))``:
+        ``geometry`` is ``(x0, y0, cell, 1 / cell)`` with ``(x0, y0)`` the lower corner [m];
+        ``shape`` is ``(nx, ny)``; the points of cell ``ix + nx * iy`` are
+        ``order[start[c]:start[c + 1]]``, in increasing index, and ``cell_points`` are the
+        points in that order (a row's cells are consecutive in it).
     """
     m = points.shape[0]
     x0 = y0 = 0.0
@@ -93,23 +94,28 @@ def build_grid(points):
         c = cell_of[i]
         order[fill[c]] = i
         fill[c] += 1
+    cell_points = np.empty((m, 2))
+    for k in range(m):
+        cell_points[k, 0] = points[order[k], 0]
+        cell_points[k, 1] = points[order[k], 1]
     geometry = np.array([x0, y0, cell, inv])
     shape = np.array([nx, ny], np.int64)
-    return geometry, shape, start, order
+    return geometry, shape, start, order, cell_points
 
 
 @inline
-def _scan_cell(points, start, order, c, qx, qy, best, best_j, tied):
-    """The nearest of cell ``c``'s points to ``(qx, qy)`` if nearer than ``best`` (squared) [m^2].
+def _scan(cell_points, order, k0, k1, qx, qy, best, best_j, tied):
+    """The nearest of ``cell_points[k0:k1]`` to ``(qx, qy)`` if nearer than ``best`` (squared) [m^2].
 
-    ``tied`` tells whether another point lies at exactly the best squared distance.
+    ``best_j`` is the point's index (through ``order``); ``tied`` tells whether another point lies
+    at exactly the best squared distance.
     """
-    for k in range(start[c], start[c + 1]):
-        j = order[k]
-        dx = qx - points[j, 0]
-        dy = qy - points[j, 1]
+    for k in range(k0, k1):
+        dx = qx - cell_points[k, 0]
+        dy = qy - cell_points[k, 1]
         d2 = dx * dx + dy * dy
         if d2 <= best:
+            j = order[k]
             if d2 < best:
                 best = d2
                 best_j = j
@@ -122,12 +128,14 @@ def _scan_cell(points, start, order, c, qx, qy, best, best_j, tied):
 
 
 @inline
-def nearest(points, geometry, shape, start, order, qx, qy, bound2):
-    """Index of the nearest of ``points`` to ``(qx, qy)`` with squared distance below ``bound2``.
+def nearest(geometry, shape, start, order, cell_points, qx, qy, bound2):
+    """Index of the grid's point nearest to ``(qx, qy)`` with squared distance below ``bound2``.
+
+    The rings of cells around the query's cell are searched outwards until every point left is
+    farther than the nearest found.
 
     Args:
-        points: The grid's points ``(m, 2)`` [m].
-        geometry, shape, start, order: The grid (:func:`build_grid`).
+        geometry, shape, start, order, cell_points: The grid (:func:`build_grid`).
         qx, qy: The query point [m].
         bound2: The bound squared [m^2]; a point is taken only if ``dx * dx + dy * dy < bound2``.
 
@@ -156,30 +164,34 @@ def nearest(points, geometry, shape, start, order, qx, qy, bound2):
             if low * low > best * (1.0 + 1e-9):
                 break
         ylo, yhi = max(cy - k, 0), min(cy + k, ny - 1)
+        xlo, xhi = max(cx - k, 0), min(cx + k, nx - 1)
         for iy in range(ylo, yhi + 1):
             row = iy * nx
             if iy == cy - k or iy == cy + k:
-                for ix in range(max(cx - k, 0), min(cx + k, nx - 1) + 1):
-                    best, best_j, tied = _scan_cell(
-                        points, start, order, row + ix, qx, qy, best, best_j, tied
+                # The ring's top or bottom row: its cells are consecutive in the sorted points.
+                if xlo <= xhi:
+                    best, best_j, tied = _scan(
+                        cell_points, order, start[row + xlo], start[row + xhi + 1], qx, qy, best, best_j, tied
                     )
             else:
                 ix = cx - k
                 if 0 <= ix < nx:
-                    best, best_j, tied = _scan_cell(
-                        points, start, order, row + ix, qx, qy, best, best_j, tied
+                    c = row + ix
+                    best, best_j, tied = _scan(
+                        cell_points, order, start[c], start[c + 1], qx, qy, best, best_j, tied
                     )
                 ix = cx + k
                 if k > 0 and 0 <= ix < nx:
-                    best, best_j, tied = _scan_cell(
-                        points, start, order, row + ix, qx, qy, best, best_j, tied
+                    c = row + ix
+                    best, best_j, tied = _scan(
+                        cell_points, order, start[c], start[c + 1], qx, qy, best, best_j, tied
                     )
         k += 1
     return best_j, best, tied
 
 
 @jit
-def query(points, geometry, shape, start, order, queries, bound):
+def query(geometry, shape, start, order, cell_points, queries, bound):
     """Nearest neighbours of ``queries (n, 2)`` within ``bound`` [m], as ``cKDTree.query`` reports them.
 
     Returns:
@@ -194,10 +206,10 @@ def query(points, geometry, shape, start, order, queries, bound):
     tied = np.zeros(n, np.bool_)
     bound2 = bound * bound
     for i in range(n):
-        j, d2, tie = nearest(points, geometry, shape, start, order, queries[i, 0], queries[i, 1], bound2)
+        j, d2, tie = nearest(geometry, shape, start, order, cell_points, queries[i, 0], queries[i, 1], bound2)
         if j < 0:
             dist[i] = np.inf
-            idx[i] = points.shape[0]
+            idx[i] = order.shape[0]
         else:
             dist[i] = math.sqrt(d2)
             idx[i] = j
@@ -206,7 +218,7 @@ def query(points, geometry, shape, start, order, queries, bound):
 
 
 @jit
-def count_near(points, geometry, shape, start, order, src, c, s, tx, ty, near):
+def count_near(geometry, shape, start, order, cell_points, src, c, s, tx, ty, near):
     """How many of ``src`` moved by ``(R(theta), t)`` lie within ``near`` [m] of a point.
 
     ``R = [[c, -s], [s, c]]``; a moved point counts where its nearest neighbour's distance (the
@@ -218,7 +230,7 @@ def count_near(points, geometry, shape, start, order, src, c, s, tx, ty, near):
         px, py = src[i, 0], src[i, 1]
         qx = px * c + py * -s + tx
         qy = px * s + py * c + ty
-        j, d2, _ = nearest(points, geometry, shape, start, order, qx, qy, bound2)
+        j, d2, _ = nearest(geometry, shape, start, order, cell_points, qx, qy, bound2)
         if j >= 0 and math.sqrt(d2) < near:
             count += 1
     return count
@@ -339,6 +351,7 @@ def line_icp(
     shape,
     start,
     order,
+    cell_points,
     theta,
     tx,
     ty,
@@ -406,7 +419,7 @@ def line_icp(
                     dy = qy - ref_points[j, 1]
                     d2 = dx * dx + dy * dy
             else:
-                j, d2, tie = nearest(ref_points, geometry, shape, start, order, qx, qy, bound2)
+                j, d2, tie = nearest(geometry, shape, start, order, cell_points, qx, qy, bound2)
                 if tie:
                     ties = True
                     tied[i] = True
@@ -446,3 +459,36 @@ def line_icp(
     c, s = math.cos(theta), math.sin(theta)
     sw, swr = _moments(src, line_data, sel, idx, count, c, s, tx, ty, inv_scale, m)
     return status, it, theta, tx, ty, count, m, sw, swr, sel, idx, moved, tied
+
+
+@jit
+def conditioning(m, c, s, inv_l):
+    """The point-to-line Hessian at ``(c, s) = (cos theta, sin theta)`` and its eigen-analysis.
+
+    As ``icp._line_hessian_from_moments`` and ``icp.conditioning``: ``H = J^T W J`` from the moment
+    matrix ``m (5, 5)``, and the eigenvalues and unit eigenvectors of ``D H D`` with
+    ``D = diag(1, 1, inv_l)`` (``numpy.linalg.eigh``, the same LAPACK routine as numpy's), the
+    vectors taken back to unscaled units and normalised.
+
+    Returns:
+        ``(H (3, 3), eigenvalues (3,) ascending, directions (3, 3) as columns, ratio)``, the ratio
+        the smallest over the largest eigenvalue (0 where the largest is not positive).
+    """
+    h00, h01, h11, h02, h12, h22 = _hessian_entries(m, c, s)
+    h = np.empty((3, 3))
+    h[0, 0], h[0, 1], h[0, 2] = h00, h01, h02
+    h[1, 0], h[1, 1], h[1, 2] = h01, h11, h12
+    h[2, 0], h[2, 1], h[2, 2] = h02, h12, h22
+    scale = np.array([1.0, 1.0, inv_l])
+    hs = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            hs[i, j] = h[i, j] * (scale[i] * scale[j])
+    w, v = np.linalg.eigh(hs)
+    dirs = np.empty((3, 3))
+    for k in range(3):
+        d0, d1, d2 = v[0, k] * scale[0], v[1, k] * scale[1], v[2, k] * scale[2]
+        norm = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        dirs[0, k], dirs[1, k], dirs[2, k] = d0 / norm, d1 / norm, d2 / norm
+    ratio = w[0] / w[2] if w[2] > 0 else 0.0
+    return h, w, dirs, ratio
