@@ -11,9 +11,9 @@ nothing that changed, is imported from the package: :class:`baselines.localizati
 (with :func:`baselines.geometry.fit_line`), :class:`baselines.estimation.tilt.TiltFilter`,
 ``LaserGeometry.level_points``, ``_sigma3`` of :mod:`baselines.estimation.kalman` and five methods
 of :class:`baselines.estimation.wall_state.WallStateEstimator`, which the reference estimator
-inherits (it keeps its own ``__init__`` and ``update``). :data:`FROM_904608E` holds the SHA-256
-of each one's 904608e source; ``test_reference_imports.py`` fails when the package's text moves
-away from it (then copy the 904608e text here instead of importing it).
+inherits (it keeps its own ``__init__`` and ``update``). :data:`UNCHANGED` holds a hash of each
+one's 904608e source; ``tests/baselines/test_frozen_references.py`` fails when the package's text
+moves away from it (then copy the 904608e text here instead of importing it).
 ``tests/baselines/estimation/test_fast_estimators.py`` checks that both give the same estimates,
 sticks and flights. Do not optimise this file: it is the yardstick.
 """
@@ -40,13 +40,15 @@ from baselines.localization.wall_segments import SegmentLocatorConfig, SegmentWa
 from baselines.localization.walls import KnownWall, WallLocator  # unchanged since 904608e
 from uav_envs.frames import GRAVITY, FloatArray, euler_to_rotation
 
+#: The commit this module keeps.
+UNCHANGED_SINCE = "904608e"
 #: ``module:qualified name`` of each package object this module imports or inherits -> the first
-#: 16 hex digits of the SHA-256 of its source text at 904608e (``textwrap.dedent(
+#: 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE` (``textwrap.dedent(
 #: inspect.getsource(obj))``, UTF-8); the module globals these bind to are the ones imported here.
 #: What they call in turn is not covered: ``SegmentWallLocator`` fits its lines with
 #: ``baselines.features.lines``, whose speed-up has its own reference
 #: (``tests/baselines/features/reference_extraction.py``).
-FROM_904608E: dict[str, str] = {
+UNCHANGED: dict[str, str] = {
     "baselines.localization.walls:WallLocator": "892129eb38668cc0",
     "baselines.geometry:fit_line": "f1ff22f7de4a85b2",
     "baselines.estimation.tilt:TiltFilter": "68eec9146e0a9e96",
@@ -258,7 +260,7 @@ class WallStateEstimator(wall_state.WallStateEstimator):
     :class:`~baselines.localization.walls.WallLocator`, ``LaserGeometry.level_points`` and the
     filterpy :class:`PositionVelocityFilter` above); ``reset``, ``_new_laser``, ``_robust_fix``,
     ``_tilt_correction`` and ``_partial_update``, unchanged since, are inherited (see
-    :data:`FROM_904608E`). The arguments: :class:`baselines.estimation.wall_state.WallStateEstimator`.
+    :data:`UNCHANGED`). The arguments: :class:`baselines.estimation.wall_state.WallStateEstimator`.
     """
 
     def __init__(

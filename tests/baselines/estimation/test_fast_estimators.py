@@ -38,7 +38,7 @@ def test_compiled_wall_fits_match_the_numpy_fits(env_id: str) -> None:
     """Levelled points and wall fixes from scans of a flight, at perturbed guesses, both gates."""
     env = gymnasium.make(env_id)
     est = corner_estimator(env)
-    # The reference levelling is LaserGeometry.level_points, the 904608e text (ref.FROM_904608E).
+    # The reference levelling is LaserGeometry.level_points, the 904608e text (ref.UNCHANGED).
     fast_level, ref_level = ScanLeveller(est.laser), est.laser
     rng = np.random.default_rng(3)
     env.reset(seed=2)

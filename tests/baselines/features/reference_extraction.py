@@ -3,8 +3,13 @@
 :mod:`baselines.features` was rewritten for speed (fewer numpy calls a scan); this module is the
 earlier, more literal implementation of the same algorithm (thesis section 8.3.2, eqs.
 (8.22)-(8.27)), copied unchanged except that the three modules ``lines``, ``merge`` and
-``corners`` are one file here. ``test_fast_matches_reference`` checks that both give the same
-lines and corners. Do not optimise this file: it is the yardstick.
+``corners`` are one file here. What is still the aef8045 text, and binds to nothing that changed,
+is imported from the package instead: the ``LineSegment``, ``LineExtractionConfig``, ``Corner``
+and ``CornerConfig`` classes, ``_check_scan`` and ``line_mahalanobis``. :data:`UNCHANGED` holds a
+hash of each one's aef8045 source; ``tests/baselines/test_frozen_references.py`` fails when the
+package's text moves away from it (then copy the aef8045 text here instead of importing it).
+``test_fast_matches_reference`` checks that both give the same lines and corners. Do not
+optimise this file: it is the yardstick.
 """
 
 from __future__ import annotations
@@ -12,89 +17,38 @@ from __future__ import annotations
 # ======================================== merge.py
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
+from baselines.features.corners import Corner, CornerConfig  # unchanged since aef8045
+from baselines.features.lines import LineExtractionConfig, LineSegment, _check_scan  # unchanged
+from baselines.features.merge import line_mahalanobis  # unchanged since aef8045
 from baselines.geometry import wrap_angle, wrap_angles
+
+#: The commit this module keeps.
+UNCHANGED_SINCE = "aef8045"
+#: ``module:qualified name`` of each package object this module imports, or that those call ->
+#: the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
+#: (``textwrap.dedent(inspect.getsource(obj))``, UTF-8).
+UNCHANGED: dict[str, str] = {
+    "baselines.features.corners:Corner": "09e2f917ce7ce06b",
+    "baselines.features.corners:CornerConfig": "0161da4e2c48c6a6",
+    "baselines.features.lines:LineExtractionConfig": "053927640d523526",
+    "baselines.features.lines:LineSegment": "aad9c97f1525ea31",
+    "baselines.features.lines:_check_scan": "652ef6f78ede7bb3",
+    "baselines.features.merge:line_mahalanobis": "7107f9820b4b40c8",
+    "baselines.features.merge:line_difference": "f896b8ef017c5c1d",
+    "baselines.geometry:wrap_angle": "53bd8f91c06348ac",
+    "baselines.geometry:wrap_angles": "ef6f3cb9c072a764",
+}
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 #: Default gate: the 99.9 % quantile of the chi-square distribution with 2 degrees of freedom.
 DEFAULT_MERGE_GATE: float = float(chi2.ppf(0.999, 2))
-
-
-def line_difference(mu_1: ArrayLike, mu_2: ArrayLike) -> FloatArray:
-    """Difference ``(wrap(alpha_2 - alpha_1), r_2 - r_1)`` of polar lines, shape ``(..., 2)``.
-
-    Args:
-        mu_1: ``(alpha, r)`` [rad, m], shape ``(..., 2)``.
-        mu_2: ``(alpha, r)`` [rad, m], broadcastable against ``mu_1``.
-    """
-    a = np.asarray(mu_1, dtype=np.float64)
-    b = np.asarray(mu_2, dtype=np.float64)
-    d = b - a
-    d[..., 0] = wrap_angles(d[..., 0])
-    return d
-
-
-def line_mahalanobis(
-    mu_1: ArrayLike,
-    cov_1: ArrayLike,
-    mu_2: ArrayLike,
-    cov_2: ArrayLike,
-    model_sigma: tuple[float, float] = (0.0, 0.0),
-) -> FloatArray:
-    """Squared Mahalanobis distance between polar lines (section 8.3.2), broadcasting.
-
-    Args:
-        mu_1: ``(alpha, r)`` [rad, m], shape ``(..., 2)``.
-        cov_1: Covariance of ``mu_1`` (eq. (8.24)), shape ``(..., 2, 2)``.
-        mu_2: As ``mu_1`` for the second line.
-        cov_2: As ``cov_1`` for the second line.
-        model_sigma: ``(sigma_alpha [rad], sigma_r [m])`` of the model-error term ``Q``.
-
-    Returns:
-        ``D^2``, shape ``(...)``.
-    """
-    d = line_difference(mu_1, mu_2)
-    s = np.asarray(cov_1, dtype=np.float64) + np.asarray(cov_2, dtype=np.float64)
-    s = s + np.diag([model_sigma[0] ** 2, model_sigma[1] ** 2])
-    det = s[..., 0, 0] * s[..., 1, 1] - s[..., 0, 1] * s[..., 1, 0]
-    quad = (
-        s[..., 1, 1] * d[..., 0] ** 2
-        - 2.0 * s[..., 0, 1] * d[..., 0] * d[..., 1]
-        + s[..., 0, 0] * d[..., 1] ** 2
-    )
-    return np.asarray(quad / det)
-
-
-def fuse_lines(
-    mu_1: ArrayLike, cov_1: ArrayLike, mu_2: ArrayLike, cov_2: ArrayLike
-) -> tuple[FloatArray, FloatArray]:
-    """Information-form fusion of two independent estimates of one polar line.
-
-    Args:
-        mu_1: ``(alpha, r)`` [rad, m], shape ``(2,)``.
-        cov_1: Its covariance, shape ``(2, 2)``.
-        mu_2: The second estimate, shape ``(2,)``.
-        cov_2: Its covariance, shape ``(2, 2)``.
-
-    Returns:
-        ``(mu, cov)``: fused ``(alpha, r)`` with ``alpha`` wrapped to ``[-pi, pi)``, and its
-        covariance ``(C_1^-1 + C_2^-1)^-1``.
-    """
-    m1 = np.asarray(mu_1, dtype=np.float64)
-    i1 = np.linalg.inv(np.asarray(cov_1, dtype=np.float64))
-    i2 = np.linalg.inv(np.asarray(cov_2, dtype=np.float64))
-    m2 = m1 + line_difference(m1, mu_2)  # the second angle unwrapped next to the first
-    cov = np.linalg.inv(i1 + i2)
-    mu = cov @ (i1 @ m1 + i2 @ m2)
-    mu[0] = float(wrap_angles(mu[0]))
-    return mu, np.asarray(cov, dtype=np.float64)
 
 
 def _extent(mu: tuple[float, float], ends: FloatArray) -> tuple[float, float]:
@@ -199,152 +153,6 @@ IntArray = NDArray[np.intp]
 #: Floor on ``cos^2`` of the incidence angle in the perpendicular variance, so that a return at
 #: grazing incidence (its range noise along the line) cannot take all the weight of a fit.
 GRAZING_FLOOR = 1e-3
-
-
-@dataclass(frozen=True)
-class LineSegment:
-    """A line feature, eqs. (8.22)-(8.24): polar parameters, covariance and extent.
-
-    Attributes:
-        alpha: Direction of the line's normal from the scanner [rad], in ``[-pi, pi)``.
-        r: Distance of the line from the scanner, ``>= 0`` [m].
-        covariance: Covariance of ``(alpha, r)`` [rad^2, rad m; rad m, m^2], shape ``(2, 2)``.
-        end_points: The extreme fitted points projected onto the line [m], shape ``(2, 2)``,
-            row 0 at the smaller beam angle.
-        n_points: Number of returns fitted.
-        indices: Beam indices of those returns (into the input scan), shape ``(n_points,)``,
-            increasing.
-        pieces: End points of the split segments merged into this line [m], shape
-            ``(2 k, 2)`` (rows ``2 i`` and ``2 i + 1`` are piece ``i``); equal to
-            ``end_points`` for a line of one piece. Corners are looked for near these.
-    """
-
-    alpha: float
-    r: float
-    covariance: FloatArray
-    end_points: FloatArray
-    n_points: int
-    indices: IntArray
-    pieces: FloatArray = field(repr=False)
-
-    @property
-    def params(self) -> FloatArray:
-        """``(alpha, r)`` [rad, m], shape ``(2,)``."""
-        return np.array([self.alpha, self.r])
-
-    @property
-    def normal(self) -> FloatArray:
-        """Unit normal from the scanner towards the line, shape ``(2,)``."""
-        return np.array([math.cos(self.alpha), math.sin(self.alpha)])
-
-    @property
-    def direction(self) -> FloatArray:
-        """Unit direction along the line from ``end_points[0]`` to ``end_points[1]``, shape ``(2,)``."""
-        return np.array([-math.sin(self.alpha), math.cos(self.alpha)])
-
-    @property
-    def length(self) -> float:
-        """Distance between the end points [m]."""
-        return float(np.hypot(*(self.end_points[1] - self.end_points[0])))
-
-    def distances(self, points: ArrayLike) -> FloatArray:
-        """Signed perpendicular distances of points from the line [m], shape ``(k,)``.
-
-        Args:
-            points: ``(x, y)`` [m], shape ``(k, 2)``; positive beyond the line (away from the
-                scanner).
-        """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        return np.asarray(p @ self.normal - self.r)
-
-
-@dataclass(frozen=True)
-class LineExtractionConfig:
-    """Settings of :func:`extract_lines`.
-
-    Attributes:
-        split_distance: Fixed part of the split threshold [m] (section 8.3.2 step 4).
-        split_sigma: Multiple of the farthest point's range sigma added to the threshold, so
-            that noise alone (about 1 % of the range) rarely splits a wall.
-        breakpoint_angle: ``lambda`` of the adaptive breakpoint detector [rad]: the shallowest
-            incidence on a wall that still keeps its returns in one cluster.
-        breakpoint_sigma: Multiple of the range sigma added to the breakpoint distance.
-        max_missing: Most consecutive no-return beams bridged inside a cluster.
-        absorb_points: Segments with fewer returns are handed to their neighbouring lines when
-            those explain them (chi-square test), before merging.
-        max_refits: Rounds of splitting segments whose returns fail the chi-square test of one
-            line (each round costs one more fit).
-        min_points: Fewest returns of a segment (fewer are dropped before merging).
-        min_length: Shortest segment [m] (furniture legs and clutter are shorter; dropped
-            before merging, so collinear legs do not make a line).
-        merge: Merge collinear segments across the scan.
-        merge_gate: Chi-square gate of the merge test (2 degrees of freedom).
-        merge_model_sigma: ``(sigma_alpha [rad], sigma_r [m])`` of the model error added to
-            the merge test's covariance (walls are not perfectly straight).
-        merge_max_gap: Largest gap along a line between merged pieces [m].
-        angle_sigma: Standard deviation of the beam angles [rad] (0 for the Hokuyo scanners,
-            whose encoder makes the angle exact to within the range noise).
-        max_range: Readings at or beyond this are no return [m] (0 is always no return).
-        max_iterations: Iterations of the maximum-likelihood fit.
-        tolerance: Convergence threshold on the change of ``alpha`` [rad].
-    """
-
-    split_distance: float = 0.02
-    split_sigma: float = 5.0
-    breakpoint_angle: float = math.radians(10.0)
-    breakpoint_sigma: float = 3.0
-    max_missing: int = 2
-    absorb_points: int = 40
-    max_refits: int = 2
-    min_points: int = 6
-    min_length: float = 0.3
-    merge: bool = True
-    merge_gate: float = DEFAULT_MERGE_GATE
-    merge_model_sigma: tuple[float, float] = (math.radians(0.5), 0.01)
-    merge_max_gap: float = 2.0
-    angle_sigma: float = 0.0
-    max_range: float = math.inf
-    max_iterations: int = 8
-    tolerance: float = 1e-7
-
-    def __post_init__(self) -> None:
-        checks = {
-            "split_distance": self.split_distance >= 0.0,
-            "split_sigma": self.split_sigma >= 0.0,
-            "breakpoint_angle": 0.0 < self.breakpoint_angle < math.pi / 2,
-            "breakpoint_sigma": self.breakpoint_sigma >= 0.0,
-            "max_missing": self.max_missing >= 0,
-            "absorb_points": self.absorb_points >= 0,
-            "max_refits": self.max_refits >= 0,
-            "min_points": self.min_points >= 2,
-            "min_length": self.min_length >= 0.0,
-            "merge_gate": self.merge_gate > 0.0,
-            "merge_model_sigma": len(self.merge_model_sigma) == 2 and min(self.merge_model_sigma) >= 0.0,
-            "merge_max_gap": self.merge_max_gap >= 0.0,
-            "angle_sigma": self.angle_sigma >= 0.0,
-            "max_range": self.max_range > 0.0,
-            "max_iterations": self.max_iterations >= 1,
-            "tolerance": self.tolerance > 0.0,
-        }
-        bad = [name for name, ok in checks.items() if not ok]
-        if bad:
-            values = ", ".join(f"{name}={getattr(self, name)!r}" for name in bad)
-            raise ValueError(f"LineExtractionConfig: invalid {values}")
-
-
-def range_sigma(ranges: ArrayLike, accuracy: float = 0.01, resolution: float = 0.001) -> FloatArray:
-    """Per-beam range standard deviation of a Hokuyo-like scanner [m], shape ``(n,)``.
-
-    ``sqrt((accuracy rho)^2 + resolution^2 / 12)``: the about 1 % range accuracy of Table 3.2
-    and the quantisation to ``resolution``.
-
-    Args:
-        ranges: Ranges [m], shape ``(n,)``.
-        accuracy: Standard deviation as a fraction of the range.
-        resolution: Quantisation step [m].
-    """
-    r = np.asarray(ranges, dtype=np.float64)
-    return np.asarray(np.sqrt((accuracy * r) ** 2 + resolution**2 / 12.0))
 
 
 # ------------------------------------------------------------------------------------ fitting
@@ -520,23 +328,6 @@ def _split(
     end = np.concatenate(out_e) if out_e else np.zeros(0, dtype=np.intp)
     order = np.argsort(start, kind="stable")
     return start[order], end[order]
-
-
-def _check_scan(ranges: ArrayLike, angles: ArrayLike, sigma: ArrayLike, who: str) -> tuple[FloatArray, ...]:
-    rho = np.asarray(ranges, dtype=np.float64)
-    phi = np.asarray(angles, dtype=np.float64)
-    if rho.ndim != 1 or rho.shape != phi.shape:
-        raise ValueError(
-            f"{who}: ranges and angles must be 1-D of one shape, got {rho.shape} and {phi.shape}"
-        )
-    sig = np.asarray(sigma, dtype=np.float64)
-    if sig.ndim == 0:
-        sig = np.full(rho.shape, float(sig))
-    if sig.shape != rho.shape:
-        raise ValueError(f"{who}: range sigma must be a scalar or of shape {rho.shape}, got {sig.shape}")
-    if not np.all(np.isfinite(phi)):
-        raise ValueError(f"{who}: beam angles must be finite")
-    return rho, phi, sig
 
 
 # --------------------------------------------------------------------------------- extraction
@@ -960,51 +751,6 @@ def _ends(alpha: FloatArray, r: FloatArray, t_lo: FloatArray, t_hi: FloatArray) 
 
 
 # ======================================== corners.py
-
-
-@dataclass(frozen=True)
-class Corner:
-    """A corner feature, eqs. (8.25)-(8.27).
-
-    Attributes:
-        position: ``(x, y)`` in the scan's frame [m], shape ``(2,)``.
-        covariance: Covariance of ``position`` [m^2], shape ``(2, 2)``.
-        angle: Opening angle between the two walls, in ``(0, pi)`` [rad] (``alpha`` of (8.26)).
-        direction: Direction of the bisector of the two walls, from the corner [rad]
-            (``beta`` of (8.26)).
-        full_covariance: Covariance of ``(x, y, angle, direction)``, shape ``(4, 4)`` (8.27).
-        lines: Indices of the two lines in the list given to :func:`extract_corners`.
-        convex: ``True`` for a corner sticking out towards the scanner (a pillar's), ``False``
-            for an inside corner (two room walls).
-    """
-
-    position: FloatArray
-    covariance: FloatArray
-    angle: float
-    direction: float
-    full_covariance: FloatArray
-    lines: tuple[int, int]
-    convex: bool
-
-
-@dataclass(frozen=True)
-class CornerConfig:
-    """Settings of :func:`extract_corners`.
-
-    Attributes:
-        min_angle: Smallest angle between the two lines [rad] (the acute one, in ``(0, pi/2]``).
-        max_distance: Largest distance from the intersection to the nearest end of a piece of
-            each line [m].
-    """
-
-    min_angle: float = math.radians(30.0)
-    max_distance: float = 0.3
-
-    def __post_init__(self) -> None:
-        if not (0.0 < self.min_angle <= math.pi / 2):
-            raise ValueError(f"CornerConfig: min_angle must be in (0, pi/2] rad, got {self.min_angle}")
-        if not self.max_distance >= 0.0:
-            raise ValueError(f"CornerConfig: max_distance must be >= 0 m, got {self.max_distance}")
 
 
 def _intersect(
