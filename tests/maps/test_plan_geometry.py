@@ -8,26 +8,10 @@ import numpy as np
 import pytest
 from shapely.geometry import Point
 
+from tests.maps.conftest import ROOM  # the 4 m x 3 m room with pillars and a table
 from uav_envs.maps import FloorPlan, load_floor_plan
 
 HALF_PI = 0.5 * math.pi
-
-#: A 4 m x 3 m room (inner faces x = 0 .. 4, y = 0 .. 3; walls 0.2 m thick, centre lines 0.1 m
-#: outside), a 0.4 m square pillar at (2, 1.5), a round pillar (not a line feature) and a
-#: table top at 0.70-0.75 m.
-ROOM = {
-    "name": "small_room",
-    "bounds": {"x": [0.2, 3.8], "y": [0.2, 2.8], "height": [0.0, 2.5]},
-    "walls": [{"points": [[-0.1, -0.1], [4.1, -0.1], [4.1, 3.1], [-0.1, 3.1], [-0.1, -0.1]], "height": 3.0}],
-    "pillars": [
-        {"shape": "box", "center": [2.0, 1.5], "size": [0.4, 0.4], "height": 3.0},
-        {"shape": "cylinder", "center": [1.0, 1.0], "radius": 0.2, "height": 3.0},
-    ],
-    "obstacles": [
-        {"name": "table", "shape": "box", "center": [3.0, 2.2], "size": [0.4, 0.6], "z": [0.7, 0.75]}
-    ],
-    "starts": {"a": {"position": [0.6, 0.6], "height": 1.0}},
-}
 
 
 def _segments(lines: np.ndarray) -> set[tuple[float, ...]]:
