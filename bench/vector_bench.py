@@ -288,6 +288,12 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("uav_envs/vector/env.py", "_last_obs"),
         ("uav_envs/vector/env.py", "_observation"),
         ("uav_envs/vector/info.py", "batch"),
+        ("uav_envs/vector/info.py", "batch_columns"),
+        ("uav_envs/vector/ends.py", "end_steps"),
+        ("uav_envs/vector/ends.py", "columns"),
+        ("-uav_envs/tasks/hover.py", "rewards"),
+        ("-uav_envs/tasks/base.py", "done"),
+        ("-uav_envs/tasks/crash.py", "crash_reason"),
     ),
 }
 

@@ -65,3 +65,32 @@ def test_merge_of_some_vehicles_equals_gymnasium_merge() -> None:
     assert_bit_equal(merge_infos(infos, 5, [1, 3]), gymnasium_merge(infos, 5, [1, 3]))
     finals = [{"final_obs": {"x": np.ones(2)}, "final_info": infos[0]}]
     assert_bit_equal(merge_infos(finals, 3, [2]), gymnasium_merge(finals, 3, [2]))
+
+
+def _columns(infos: list[dict[str, Any]]) -> dict[str, Any]:
+    """The dicts' entries as columns (values over the vehicles), nested as the dicts are."""
+    out: dict[str, Any] = {}
+    for key, value in infos[0].items():
+        values = [info[key] for info in infos]
+        out[key] = _columns(values) if isinstance(value, dict) else values
+    return out
+
+
+def test_batch_columns_equals_gymnasium_merge_and_falls_back() -> None:
+    batcher = InfoBatcher(3)
+    infos = _infos(3)
+    # Before a layout is known the dicts are built and merged.
+    assert_bit_equal(
+        batcher.batch_columns(_columns(infos), lambda: infos), gymnasium_merge(infos, 3, [0, 1, 2])
+    )
+    again = _infos(3)
+    assert_bit_equal(
+        batcher.batch_columns(_columns(again), lambda: pytest.fail("the layout is known")),
+        gymnasium_merge(again, 3, [0, 1, 2]),
+    )
+    extra = _infos(3)
+    for info in extra:
+        info["episode"] = {"r": 1.0}
+    assert_bit_equal(
+        batcher.batch_columns(_columns(extra), lambda: extra), gymnasium_merge(extra, 3, [0, 1, 2])
+    )

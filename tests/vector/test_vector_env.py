@@ -206,3 +206,27 @@ def test_keywords_reach_every_vehicle() -> None:
         assert obs["imu"].shape == (2, 9)
     finally:
         vec.close()
+
+
+def test_a_step_of_every_vehicle_builds_the_dicts_only_when_asked() -> None:
+    """The columns path (every vehicle stepped): the vector ``info`` and, on request, the
+    per-vehicle dicts equal the single environments' ``info``."""
+    env_id, n = "uav_envs/QuadWaypoints-v0", 3
+    vec = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    singles = [gymnasium.make(env_id) for _ in range(n)]
+    try:
+        vec.reset(seed=5)
+        for i, env in enumerate(singles):
+            env.reset(seed=5 + i)
+        rng = np.random.default_rng(3)
+        for k in range(4):
+            a = _actions(rng, n) * 0.2
+            vec.step(a)
+            assert vec.unwrapped._ends is not None  # not built yet
+            expected = tuple(env.step(a[i])[4] for i, env in enumerate(singles))
+            assert_bit_equal(vec.unwrapped.env_infos, expected, f"step {k}")
+            assert vec.unwrapped._ends is None
+    finally:
+        vec.close()
+        for env in singles:
+            env.close()

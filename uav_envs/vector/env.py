@@ -26,16 +26,20 @@ step's action and returning the first observation with reward 0 and both flags `
 {"reset_mask": mask})``.
 
 What is shared across the vehicles: the vector's own loop (one time limit, one action check, the
-sticks clipped in one call, the observation and ``info`` assembled with one ``numpy`` call per
-entry, no wrapper chain per vehicle), the physics sub-steps (interleaved, one read per body and
-sub-step, the airframes' wrenches in one compiled call, the sensors' states converted together;
-:mod:`uav_envs.vector.physics`), the IMU samples (taken for all vehicles at once with the same
-floats) and the laser scans (the vehicles' swept scans on one static scene in one Embree call,
-their noise in one set of array calls), see :mod:`uav_envs.vector.lockstep`. PyBullet's engine
-step, the contacts, the barometer, the sensors' scheduling and the task still run per vehicle,
-with the single environment's code; every batched part reproduces the single code's floats,
-which is what keeps the numbers identical. :meth:`UavVectorEnv.step_some` steps only some of
-the vehicles (an action repeat, :mod:`uav_envs.vector.training`).
+sticks clipped in one call, no wrapper chain per vehicle), the physics sub-steps (interleaved,
+one read per body and sub-step, the airframes' wrenches in one compiled call, the sensors'
+states converted together; :mod:`uav_envs.vector.physics`), the sensors' scheduling (once per
+vehicle and step instead of once per sub-step; :mod:`uav_envs.vector.schedule`), the IMU and
+barometer samples (taken for all vehicles at once with the same floats), the laser scans (the
+vehicles' swept scans on one static scene in one Embree call, their noise in one set of array
+calls), see :mod:`uav_envs.vector.lockstep`, and the steps' ends (:mod:`uav_envs.vector.ends`:
+the tilt and bounds checks in one comparison each, the observation one stacked array per key,
+the goal clipped in arrays, the vector ``info`` built from each entry's values over the
+vehicles, the per-vehicle dicts of :attr:`UavVectorEnv.env_infos` only when asked for).
+PyBullet's engine step, the contacts, the crash rules and the task's terms still run per
+vehicle, with the single environment's code; every batched part reproduces the single code's
+floats, which is what keeps the numbers identical. :meth:`UavVectorEnv.step_some` steps only
+some of the vehicles (an action repeat, :mod:`uav_envs.vector.training`).
 """
 
 from __future__ import annotations
@@ -50,8 +54,9 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from uav_envs.envs.base import Obs, UavEnv
+from uav_envs.vector.ends import StepEnds, StepOutput
 from uav_envs.vector.info import InfoBatcher, merge_infos
-from uav_envs.vector.lockstep import StepOutput, can_step_together, step_together
+from uav_envs.vector.lockstep import can_step_together, step_together_ends
 
 
 def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
@@ -79,7 +84,8 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         envs: The N task environments (unwrapped), vehicle ``i`` at index ``i``.
         env_infos: The per-vehicle ``info`` dicts behind the last call's vector ``info``, in
             vehicle order (:meth:`step`: every vehicle's; a ``reset_mask`` reset: the reset
-            vehicles'); what an adapter to a list-of-dicts API (stable-baselines3) hands on.
+            vehicles'); what an adapter to a list-of-dicts API (stable-baselines3) hands on
+            (built on the first read after a step of every vehicle).
         single_observation_space: One vehicle's observation space.
         single_action_space: One vehicle's sticks, ``Box(-1, 1, (4,), float32)``.
 
@@ -140,7 +146,8 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
         self._started = np.zeros(self.num_envs, dtype=np.bool_)
-        self.env_infos: tuple[dict[str, Any], ...] = ()
+        self._ends: StepEnds | None = None
+        self._env_infos: tuple[dict[str, Any], ...] = ()
         # The vehicles' steps with their IMU and laser samples taken together (vector.lockstep),
         # where that gives the single environment's numbers (base-class step, physics timing).
         self._together = all(can_step_together(env) for env in self.envs)
@@ -272,8 +279,12 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         stepping = [i for i in range(n) if moving[i] and not self._autoreset[i]]
         together: dict[int, StepOutput] = {}
         if self._together and stepping:
-            outputs = step_together([self.envs[i] for i in stepping], a[stepping], self._lockstep_cache)
-            together = dict(zip(stepping, outputs, strict=True))
+            done = step_together_ends([self.envs[i] for i in stepping], a[stepping], self._lockstep_cache)
+            if isinstance(done, StepEnds):
+                if len(stepping) == n and self._all_step(done):
+                    return self._all_stepped(done)
+                done = [done.output(j) for j in range(len(done))]
+            together = dict(zip(stepping, done, strict=True))
         for i, env in enumerate(self.envs):
             if not moving[i]:
                 continue
@@ -300,6 +311,49 @@ class UavVectorEnv(VectorEnv[Obs, NDArray[np.float32], NDArray[Any]]):
         if finals:
             info = {**merge_infos(finals, n, final_ids), **info}
         return self._observation(), rewards, terminated, truncated, info
+
+    def _all_step(self, ends: StepEnds) -> bool:
+        """Whether a step in which every vehicle stepped can be finished from the columns: no
+        vehicle is reset at once (``SAME_STEP`` with an episode's end)."""
+        if self.autoreset_mode is not AutoresetMode.SAME_STEP:
+            return True
+        limit = self.max_episode_steps
+        ended = np.asarray(ends.terminated, dtype=np.bool_)
+        if limit is not None:
+            ended |= self._elapsed + 1 >= limit
+        return not bool(ended.any())
+
+    def _all_stepped(
+        self, ends: StepEnds
+    ) -> tuple[Obs, NDArray[Any], NDArray[Any], NDArray[Any], dict[str, Any]]:
+        """The end of a step in which every vehicle stepped (:meth:`_step`'s loop, in arrays)."""
+        self._elapsed += 1
+        rewards = np.array(ends.rewards, dtype=np.float64)
+        terminated = np.array(ends.terminated, dtype=np.bool_)
+        limit = self.max_episode_steps
+        truncated = self._elapsed >= limit if limit is not None else np.zeros(self.num_envs, dtype=np.bool_)
+        if not hasattr(self, "_obs"):
+            self._last_obs(0, ends.output(0)[0])
+        for key in self._keys:
+            self._obs[key] = ends.obs[key]
+        if self.autoreset_mode is not AutoresetMode.SAME_STEP:
+            self._autoreset = terminated | truncated
+        self._ends = ends
+        info = self._info.batch_columns(ends.columns(), lambda: self.env_infos)
+        return self._observation(), rewards, terminated, truncated, info
+
+    @property
+    def env_infos(self) -> tuple[dict[str, Any], ...]:
+        """The per-vehicle ``info`` dicts behind the last call's vector ``info`` (see the class)."""
+        if self._ends is not None:
+            ends, self._ends = self._ends, None
+            self._env_infos = tuple(ends.info(j) for j in range(len(ends)))
+        return self._env_infos
+
+    @env_infos.setter
+    def env_infos(self, value: tuple[dict[str, Any], ...]) -> None:
+        self._ends = None
+        self._env_infos = value
 
     def render(self) -> tuple[Any, ...] | None:
         """Each vehicle's frame (``rgb_array``: ``uint8 (H, W, 3)``), or ``None`` without a render mode."""

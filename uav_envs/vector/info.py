@@ -10,7 +10,7 @@ boolean mask ``_key``; a nested dict (``state``, ``sample_time``) is a nested di
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -74,6 +74,62 @@ class InfoBatcher:
         except _LayoutChanged:
             return merge_infos(infos, self.num_envs, range(self.num_envs))
 
+    def batch_columns(
+        self, columns: dict[str, Any], infos: Callable[[], Sequence[dict[str, Any]]]
+    ) -> dict[str, Any]:
+        """The vector ``info`` from each entry's values over the N vehicles, the same as
+        :meth:`batch` of the vehicles' dicts.
+
+        Args:
+            columns: ``{key: list of N values}``, a nested dict of the same for a nested dict
+                (the values of the types the dicts hold).
+            infos: Builds the N dicts, for a layout that is not known yet or has changed.
+
+        Returns:
+            What :meth:`batch` returns for the dicts.
+        """
+        layout = self._layout
+        if layout is None:
+            return self.batch(infos())
+        try:
+            return self._build_columns(layout, columns)
+        except _LayoutChanged:
+            return self.batch(infos())
+
+    def _build_columns(self, layout: _Layout, columns: dict[str, Any]) -> dict[str, Any]:
+        if len(columns) != len(layout):
+            raise _LayoutChanged
+        out: dict[str, Any] = {}
+        for key, kind, shape in layout:
+            try:
+                values = columns[key]
+            except KeyError:
+                raise _LayoutChanged from None
+            if shape is None:
+                if not isinstance(values, dict):
+                    raise _LayoutChanged
+                out[key] = self._build_columns(kind, values)
+            else:
+                if isinstance(values, dict) or len(values) != self.num_envs:
+                    raise _LayoutChanged
+                out[key] = self._leaf(kind, shape, values)
+            out[f"_{key}"] = self._mask.copy()
+        return out
+
+    def _leaf(self, kind: Any, shape: tuple[int, ...], values: list[Any]) -> Any:
+        """One leaf's array from its N values (:meth:`_build`'s rule)."""
+        if kind is object:
+            array = np.empty(self.num_envs, dtype=object)
+            array[:] = values
+            return array
+        try:
+            array = np.array(values, dtype=kind)
+        except (TypeError, ValueError):
+            raise _LayoutChanged from None
+        if array.shape[1:] != shape:
+            raise _LayoutChanged
+        return array
+
     def _build(self, layout: _Layout, infos: Sequence[dict[str, Any]]) -> dict[str, Any]:
         # The layout is checked by the number of keys per dict and the keys' presence (a
         # KeyError), not value by value: the environments' info keeps its types.
@@ -91,18 +147,8 @@ class InfoBatcher:
                 if not all(isinstance(v, dict) for v in values):
                     raise _LayoutChanged
                 out[key] = self._build(kind, values)
-            elif kind is object:
-                array = np.empty(self.num_envs, dtype=object)
-                array[:] = values
-                out[key] = array
             else:
-                try:
-                    array = np.array(values, dtype=kind)
-                except (TypeError, ValueError):
-                    raise _LayoutChanged from None
-                if array.shape[1:] != shape:
-                    raise _LayoutChanged
-                out[key] = array
+                out[key] = self._leaf(kind, shape, values)
             out[f"_{key}"] = self._mask.copy()
         return out
 

@@ -37,13 +37,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_envs.envs.base import Obs, UavEnv
+from uav_envs.envs.base import UavEnv
 from uav_envs.envs.suite import SensorSuite
 from uav_envs.sensors.barometer import Barometer, sample_barometers
 from uav_envs.sensors.base import Sensor, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
 from uav_envs.sensors.laser import Laser, sample_lasers
 from uav_envs.state import VehicleState
+from uav_envs.vector.ends import StepEnds, StepOutput, can_end_together, end_steps
 from uav_envs.vector.physics import SubstepReads, advance_together, can_advance_together
 from uav_envs.vector.schedule import can_schedule_after, schedule_step, substep_times
 from uav_envs.vehicles.base import validate_sticks
@@ -54,9 +55,6 @@ from uav_envs.world.world import PoseRecord, StepResult
 #: environment's (CPU per vehicle step, one process: 1678 against 1447 us at one vehicle, about
 #: even at two, 877 against 1041 us at four; load 7.5).
 MIN_BATCHED_PHYSICS = 3
-
-#: One vehicle's step result: ``(obs, reward, terminated, truncated, info)``.
-StepOutput = tuple[Obs, Any, bool, bool, dict[str, Any]]
 
 
 def can_step_together(env: UavEnv) -> bool:
@@ -94,6 +92,31 @@ def step_together(
         StickInputError: For a bad action, before any vehicle's step has started.
         RuntimeError: For an environment that was not reset.
     """
+    begun = _physics_and_sensors(envs, actions, cache)
+    return [env._end_step(sticks, result) for env, (sticks, result) in zip(envs, begun, strict=True)]
+
+
+def step_together_ends(
+    envs: Sequence[UavEnv],
+    actions: Sequence[NDArray[np.float32]] | NDArray[Any],
+    cache: dict[str, Any] | None = None,
+) -> StepEnds | list[StepOutput]:
+    """:func:`step_together` with the steps' ends as columns (:func:`uav_envs.vector.ends.
+    end_steps`) where the environments allow it (:func:`~uav_envs.vector.ends.can_end_together`),
+    else each environment's own end, as :func:`step_together` returns them."""
+    begun = _physics_and_sensors(envs, actions, cache)
+    if can_end_together(envs):
+        return end_steps(envs, [s for s, _ in begun], [r for _, r in begun])
+    return [env._end_step(sticks, result) for env, (sticks, result) in zip(envs, begun, strict=True)]
+
+
+def _physics_and_sensors(
+    envs: Sequence[UavEnv],
+    actions: Sequence[NDArray[np.float32]] | NDArray[Any],
+    cache: dict[str, Any] | None,
+) -> list[tuple[Any, StepResult]]:
+    """Everything of :func:`step_together` but the steps' ends: ``(sticks, result)`` of each
+    environment, its sensors delivered."""
     checked = _check_sticks(actions)
     for env in envs:
         env._world()
@@ -113,11 +136,9 @@ def step_together(
         for suite in suites:
             suite.defer = frozenset()
             suite.deferred.clear()
-    out: list[StepOutput] = []
-    for env, (sticks, result) in zip(envs, begun, strict=True):
+    for env in envs:
         env.suite.deliver(env._world().t)
-        out.append(env._end_step(sticks, result))
-    return out
+    return begun
 
 
 def _begin_steps(
