@@ -52,6 +52,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.stats import chi2
@@ -60,11 +61,12 @@ from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.control.reference import wall_following_reference
 from baselines.control.stick import StickController
+from baselines.estimation.fast_walls import ScanLeveller
 from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_acceleration
 from baselines.estimation.position_velocity import baro_height
 from baselines.estimation.samples import new_sample
 from baselines.estimation.tilt import TiltFilter
-from baselines.geometry import LaserGeometry, Line, wrap_angle
+from baselines.geometry import LaserGeometry, Line, scan_points, wrap_angle
 from baselines.odometry.icp import Icp, IcpConfig, relative
 from uav_envs.frames import GRAVITY, FloatArray
 
@@ -99,27 +101,56 @@ def nearest_structure(
         ``(d, n)`` with ``d`` [m] and ``n`` (2,) the unit vector towards the structure, or ``None``
         without returns in the sector.
     """
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
     if side not in ("left", "right"):
         raise AgentError(f"side must be 'left' or 'right', got {side!r}")
-    if side == "right":
-        p = p * np.array([1.0, -1.0])
-    b = np.arctan2(p[:, 1], p[:, 0])
-    r = np.hypot(p[:, 0], p[:, 1])
-    sel = (b >= sector[0]) & (b <= sector[1]) & (r > 0.05)
-    if not np.any(sel):
+    sign = -1.0 if side == "right" else 1.0
+    found, d, nx, ny = _nearest_structure(p, sign, float(sector[0]), float(sector[1]), float(softness))
+    if not found:
         return None
-    p, r = p[sel], r[sel]
-    r_min = float(np.min(r))
-    near = r < r_min + 0.6
-    w = np.exp(-(r[near] - r_min) / softness)
-    n = (w[:, None] * (p[near] / r[near, None])).sum(axis=0)
-    n = n / max(float(np.hypot(*n)), 1e-9)
+    return d, np.array([nx, ny])
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_structure(p, sign, low, high, softness):  # pragma: no cover - compiled
+    """:func:`nearest_structure` as loops: ``(found, d, n_x, n_y)``, ``sign`` -1 mirroring for the right."""
+    k = p.shape[0]
+    xs = np.empty(k)
+    ys = np.empty(k)
+    rs = np.empty(k)
+    kept = 0
+    r_min = math.inf
+    for i in range(k):
+        x, y = p[i, 0], sign * p[i, 1]
+        r = math.hypot(x, y)
+        if r > 0.05:
+            b = math.atan2(y, x)
+            if b >= low and b <= high:
+                xs[kept], ys[kept], rs[kept] = x, y, r
+                kept += 1
+                r_min = min(r_min, r)
+    if kept == 0:
+        return False, 0.0, 0.0, 0.0
+    # The soft minimum over the returns within 0.6 m of the nearest one.
+    nx = ny = sw = 0.0
+    for i in range(kept):
+        r = rs[i]
+        if r < r_min + 0.6:
+            w = math.exp(-(r - r_min) / softness)
+            rs[i] = w
+            nx += w * (xs[i] / r)
+            ny += w * (ys[i] / r)
+            sw += w
+        else:
+            rs[i] = 0.0
+    norm = max(math.hypot(nx, ny), 1e-9)
+    nx, ny = nx / norm, ny / norm
     # Distance along n (the perpendicular distance for a straight wall, whatever the bearings).
-    d = float(np.sum(w * (p[near] @ n)) / np.sum(w))
-    if side == "right":
-        n = n * np.array([1.0, -1.0])
-    return d, n
+    sd = 0.0
+    for i in range(kept):
+        if rs[i] > 0.0:
+            sd += rs[i] * (xs[i] * nx + ys[i] * ny)
+    return True, sd / sw, nx, sign * ny
 
 
 class WallFollowAgent(Agent):
@@ -208,6 +239,7 @@ class WallFollowAgent(Agent):
             self.planner = WallFollowingPlanner(side=side, max_range=laser.max_range)  # type: ignore[arg-type]
         # Body-frame beam angles for the planner (the mount may mirror them, section 3.7).
         self.body_angles = laser.body_angles()
+        self.leveller = ScanLeveller(laser)  # LaserGeometry.level_points, compiled
         self.thrust_tilt = bool(tilt_filter if thrust_tilt is None else thrust_tilt)
         self.max_tilt_correction = float(max_tilt_correction)
         # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more,
@@ -279,8 +311,7 @@ class WallFollowAgent(Agent):
         found = nearest_structure(points - np.array([lead, 0.0]), self.side)
         travel: FloatArray | None = None
         if self.planner is not None:
-            cmd = self.planner.plan(ranges, self.body_angles, 0.0)
-            v = np.asarray(cmd.velocity, dtype=np.float64)
+            v = self._planner_velocity(ranges)
             if float(np.hypot(*v)) > 1e-6:
                 travel = v / float(np.hypot(*v))
         if found is None:
@@ -307,6 +338,23 @@ class WallFollowAgent(Agent):
         offset = float(np.clip(d - self.distance, -0.6, 0.6)) - (d - self.distance)
         p_ref = np.asarray(ref.position[:2]) + offset * n  # the distance error limited to 0.6 m
         return p_ref, np.asarray(ref.velocity[:2]), float(np.clip(turn, -0.6, 0.6))
+
+    def _planner_velocity(self, ranges: FloatArray) -> FloatArray:
+        """The velocity reference of the potential field, (7.1)-(7.3) (``WallFollowingPlanner.plan``).
+
+        The same steps as the planner's ``plan`` up to its velocity, without the heading's line
+        fit through the followed side, which the wall follower does not use.
+        """
+        from baselines.planning.wall_following import attractive_force, repulsive_force
+
+        planner = self.planner
+        pts = scan_points(ranges, self.body_angles, planner.min_range, planner.max_range)
+        force = attractive_force(planner.target, planner.sigma_1) - repulsive_force(pts, planner.sigma_2)
+        vel = planner.speed_gain * force
+        speed = float(np.hypot(vel[0], vel[1]))
+        if speed > planner.max_speed:
+            vel = vel * (planner.max_speed / speed)
+        return np.asarray(vel, dtype=np.float64)
 
     def _speed_now(self) -> float:
         """Speed reference: zero while holding, then ramping up to the set speed [m/s]."""
@@ -355,7 +403,7 @@ class WallFollowAgent(Agent):
             raise AgentError("the wall follower needs a laser observation")
         if self._new_laser(info):
             ranges = np.asarray(obs["laser"], dtype=np.float64)
-            points = self.laser.level_points(ranges, roll, pitch)
+            points = self.leveller.level_points(ranges, roll, pitch)
             self._odometry(points)
             self.reference = self.guidance(points, ranges)
         p_ref, v_ref, dpsi = self.reference
@@ -466,10 +514,12 @@ class WallFollowAgent(Agent):
             r_key: Rotation from the keyframe's axes to the odometry frame, ``(2, 2)``.
         """
         # The heading is estimated with the translation: its information marginalised out.
-        h_tt, h_tr, h_rr = information[:2, :2], information[:2, 2], float(information[2, 2])
-        marginal = h_tt - np.outer(h_tr, h_tr) / h_rr if h_rr > 1e-9 else h_tt
-        w, vecs = np.linalg.eigh(0.5 * (marginal + marginal.T))
-        rows: list[FloatArray] = []
+        (i00, i01, i02), (i10, i11, i12), (_, _, h_rr) = information.tolist()
+        if h_rr > 1e-9:
+            i00, i01 = i00 - i02 * i02 / h_rr, i01 - i02 * i12 / h_rr
+            i10, i11 = i10 - i12 * i02 / h_rr, i11 - i12 * i12 / h_rr
+        marginal = np.array([[i00, i01], [i10, i11]])
+        rows: list[tuple[float, float]] = []
         variances: list[float] = []
         along = None if degenerate is None else degenerate[:2]
         if along is not None and float(np.hypot(*along)) > 0.5:
@@ -479,24 +529,48 @@ class WallFollowAgent(Agent):
             e = np.array([-along[1], along[0]])
             w_e = float(e @ marginal @ e)
             if w_e >= 1.0 / self.odometry_sigma**2:
-                rows.append(e)
+                rows.append((float(e[0]), float(e[1])))
                 variances.append(1.0 / w_e)
         else:
+            w, vecs = np.linalg.eigh(0.5 * (marginal + marginal.T))
             for i in range(2):
                 if w[i] >= 1.0 / self.odometry_sigma**2:  # else too weakly constrained by the scene
-                    rows.append(vecs[:, i])
+                    rows.append((float(vecs[0, i]), float(vecs[1, i])))
                     variances.append(1.0 / float(w[i]))
         if not rows:
             return
+        # The rows in the odometry frame (keyframe axes turned by r_key), the measured projections,
+        # and the innovation's chi-square (the filter's position block only: the rows have no more).
+        (k00, k01), (k10, k11) = r_key.tolist()
+        mx, my = float(measured[0]), float(measured[1])
+        x = self.kf.x
+        p = self.kf.P
         d = np.zeros((len(rows), 3))
-        d[:, :2] = np.array(rows) @ r_key.T  # keyframe axes -> odometry frame
-        z = d[:, :2] @ measured
-        r = np.diag(self.odometry_sigma**2 + np.array(variances))
-        h = np.zeros((len(rows), self.kf.dim))
-        h[:, :3] = d
-        nu = z - h @ self.kf.x
-        s = h @ self.kf.P @ h.T + r
-        nis = float(nu @ np.linalg.solve(s, nu))
+        z = np.empty(len(rows))
+        r_diag = [self.odometry_sigma**2 + v for v in variances]
+        nu: list[float] = []
+        for k, (e0, e1) in enumerate(rows):
+            dx, dy = e0 * k00 + e1 * k01, e0 * k10 + e1 * k11
+            d[k, 0], d[k, 1] = dx, dy
+            z[k] = dx * mx + dy * my
+            nu.append(z[k] - (dx * x[0] + dy * x[1]))
+        ps = [[float(p[a, b]) for b in range(2)] for a in range(2)]
+        s = [
+            [
+                d[a, 0] * (ps[0][0] * d[b, 0] + ps[0][1] * d[b, 1])
+                + d[a, 1] * (ps[1][0] * d[b, 0] + ps[1][1] * d[b, 1])
+                + (r_diag[a] if a == b else 0.0)
+                for b in range(len(rows))
+            ]
+            for a in range(len(rows))
+        ]
+        if len(rows) == 1:
+            nis = nu[0] * nu[0] / s[0][0]
+        else:
+            det = s[0][0] * s[1][1] - s[0][1] * s[1][0]
+            nis = (
+                s[1][1] * nu[0] * nu[0] - (s[0][1] + s[1][0]) * nu[0] * nu[1] + s[0][0] * nu[1] * nu[1]
+            ) / det
         if nis > _GATE_THRESHOLD[len(rows)] and self.rejections < 3:  # a mismatch
             self.rejections += 1
             self.gated_scans += 1
@@ -506,7 +580,7 @@ class WallFollowAgent(Agent):
             p[[0, 1, 3, 4], [0, 1, 3, 4]] += [0.25, 0.25, 1.0, 1.0]
             self.kf.P = p
         self.rejections = 0
-        self.kf.update_projection(d, z, r)
+        self.kf.update_projection(d, z, np.diag(r_diag))
         self.fused_scans += 1
 
     def _new_key(self, points: FloatArray) -> None:

@@ -27,6 +27,7 @@ from baselines.odometry import icp, laser_run
 from baselines.odometry.__main__ import GUESS_GATE, HEADING_SEARCH
 from tests.baselines.odometry import reference_icp as ref
 from tests.baselines.odometry.laser_scenes import CORRIDOR, ROOM, cast, step
+from tests.baselines.odometry.reference_wall_follow import as_reference, nearest_structure
 
 TOL = 1e-9
 DATASETS = Path(__file__).resolve().parents[3] / ".." / "shared" / "datasets"
@@ -195,7 +196,7 @@ def _fly(agent_name: str, env_id: str, seed: int, steps: int, reference: bool) -
     env = gymnasium.make(env_id)
     agent = make_agent(agent_name, env)
     if reference:
-        agent.icp = ref.Icp(agent.icp_config)
+        agent = as_reference(agent)
     rows = []
     try:
         obs, info = env.reset(seed=seed)
@@ -211,6 +212,22 @@ def _fly(agent_name: str, env_id: str, seed: int, steps: int, reference: bool) -
     return np.array(rows), agent.diagnostics
 
 
+def test_the_compiled_nearest_structure_matches_the_reference() -> None:
+    """Scans of the room from random poses, both sides, with and without a look-ahead shift."""
+    rng = np.random.default_rng(5)
+    for k in range(20):
+        pts = cast(ROOM, (rng.uniform(-2.0, 4.0), rng.uniform(-1.5, 2.5), rng.uniform(-3.0, 3.0)), noise=0.01)
+        pts = pts - [0.4 * (k % 2), 0.0]
+        for side in ("left", "right"):
+            got, want = wall_follow.nearest_structure(pts, side), nearest_structure(pts, side)
+            assert got is not None and want is not None
+            np.testing.assert_allclose(got[0], want[0], rtol=0, atol=TOL)
+            np.testing.assert_allclose(got[1], want[1], rtol=0, atol=TOL)
+    assert wall_follow.nearest_structure(np.array([[1.0, 1.0]]), "left") is None  # outside the sector
+    assert nearest_structure(np.array([[1.0, 1.0]]), "left") is None
+    assert wall_follow.nearest_structure(np.zeros((0, 2)), "right") is None
+
+
 @pytest.mark.parametrize(
     ("agent_name", "env_id"),
     [
@@ -218,13 +235,42 @@ def _fly(agent_name: str, env_id: str, seed: int, steps: int, reference: bool) -
         ("coaxial-wallfollow-sensors", "uav_envs/CoaxialWallFollow-v0"),
     ],
 )
-def test_the_wall_follower_flies_the_same_on_either_icp(
-    agent_name: str, env_id: str, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """100 control steps (2 s, 80 scans) of seed 1: sticks, filter state, true position at each."""
+def test_the_wall_follower_flies_as_before(agent_name: str, env_id: str) -> None:
+    """The agent now and as it was (:mod:`.reference_wall_follow`, on the earlier ICP), 100 control
+    steps (2 s, 80 scans) of seed 1: the sticks, the filter's state and the true position at each."""
     got, got_counts = _fly(agent_name, env_id, 1, 100, reference=False)
-    monkeypatch.setattr(wall_follow, "relative", ref.relative)
     want, want_counts = _fly(agent_name, env_id, 1, 100, reference=True)
     assert got.shape == want.shape == (100, got.shape[1])
     np.testing.assert_allclose(got, want, rtol=0, atol=TOL)
     assert got_counts == want_counts and want_counts["odometry_fused_scans"] > 60
+
+
+def test_fusing_a_match_matches_the_reference() -> None:
+    """``_fuse`` of the agent and of the reference on random matches: full, degenerate, weak, gated."""
+    env = gymnasium.make("uav_envs/CoaxialWallFollow-v0")
+    new, old = (
+        make_agent("coaxial-wallfollow-sensors", env),
+        as_reference(make_agent("coaxial-wallfollow-sensors", env)),
+    )
+    rng = np.random.default_rng(2)
+    outcomes = set()
+    for k in range(60):
+        for agent in (new, old):
+            agent.reset(0)
+        a = rng.normal(size=(9, 9))
+        x, p = rng.normal(0.0, 1.0, 9), 1e-4 * (a @ a.T + np.eye(9))
+        j = rng.normal(size=(3, 3)) * [[1.0], [1.0], [0.1 + 3 * (k % 3 == 0)]]
+        information = 10.0 ** rng.uniform(1, 6) * j @ j.T
+        degenerate = None if k % 4 else rng.normal(size=3) / np.sqrt(3.0)
+        measured = x[:2] + rng.normal(0.0, 0.02 if k % 5 else 1.0, 2)
+        r_key = wall_follow.rot2(rng.uniform(-3.0, 3.0))
+        for agent in (new, old):
+            agent.kf.x, agent.kf.P = x, p
+            agent.rejections = k % 4
+            agent._fuse(measured, information, degenerate, r_key)
+        np.testing.assert_allclose(new.kf.x, old.kf.x, rtol=0, atol=TOL)
+        np.testing.assert_allclose(new.kf.P, old.kf.P, rtol=0, atol=TOL)
+        assert new.diagnostics == old.diagnostics and new.rejections == old.rejections
+        outcomes.add((new.fused_scans, new.gated_scans, new.degenerate_scans))
+    # Fused, gated and not fused at all, each with and without a degenerate direction.
+    assert {o[:2] for o in outcomes} == {(1, 0), (0, 1), (0, 0)} and {o[2] for o in outcomes} == {0, 1}

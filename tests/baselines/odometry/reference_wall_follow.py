@@ -1,0 +1,286 @@
+"""The wall follower's per-scan steps as they were before they were compiled (commit f9e2387), the reference.
+
+:class:`baselines.agents.wall_follow.WallFollowAgent` now levels the scan with the compiled
+:class:`~baselines.estimation.fast_walls.ScanLeveller`, finds the nearest structure in a compiled
+loop, takes the planner's velocity without its unused line fit, fuses a match with its small
+algebra written out, and registers the scans with the compiled ICP. :class:`ReferenceWallFollowAgent`
+is the agent with those methods as they were (``act``, ``guidance``, ``_odometry``, ``_fuse`` and
+:func:`nearest_structure` copied unchanged) on the earlier ICP of :mod:`.reference_icp`;
+``tests/baselines/odometry/test_fast_icp.py`` flies both and compares them step by step. Do not
+optimise this file: it is the yardstick.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from baselines.agents.base import AgentError
+from baselines.agents.wall_follow import _GATE_THRESHOLD, WallFollowAgent, rot2
+from baselines.control.reference import wall_following_reference
+from baselines.estimation.kalman import ned_acceleration
+from baselines.estimation.position_velocity import baro_height
+from baselines.geometry import Line, wrap_angle
+from tests.baselines.odometry import reference_icp
+from tests.baselines.odometry.reference_icp import relative
+from uav_envs.frames import FloatArray
+
+
+def nearest_structure(
+    points: ArrayLike, side: str = "left", sector: tuple[float, float] = (-2.8, 0.35), softness: float = 0.15
+) -> tuple[float, FloatArray] | None:
+    """Distance and unit direction of the nearest structure on the followed side.
+
+    A soft minimum: returns within ``0.6 m`` of the nearest one are weighted by
+    ``exp(-(r - r_min) / softness)``, so that at a corner the direction turns smoothly from the
+    wall beside to the wall ahead.
+
+    Args:
+        points: Levelled returns, heading frame ``(x, y)`` [m], shape ``(k, 2)``.
+        side: ``"left"`` or ``"right"``; for ``"right"`` the sector is mirrored.
+        sector: Bearings considered for the left side, ``(low, high)`` [rad] (``atan2(y, x)``).
+        softness: Length scale of the soft minimum [m].
+
+    Returns:
+        ``(d, n)`` with ``d`` [m] and ``n`` (2,) the unit vector towards the structure, or ``None``
+        without returns in the sector.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if side not in ("left", "right"):
+        raise AgentError(f"side must be 'left' or 'right', got {side!r}")
+    if side == "right":
+        p = p * np.array([1.0, -1.0])
+    b = np.arctan2(p[:, 1], p[:, 0])
+    r = np.hypot(p[:, 0], p[:, 1])
+    sel = (b >= sector[0]) & (b <= sector[1]) & (r > 0.05)
+    if not np.any(sel):
+        return None
+    p, r = p[sel], r[sel]
+    r_min = float(np.min(r))
+    near = r < r_min + 0.6
+    w = np.exp(-(r[near] - r_min) / softness)
+    n = (w[:, None] * (p[near] / r[near, None])).sum(axis=0)
+    n = n / max(float(np.hypot(*n)), 1e-9)
+    # Distance along n (the perpendicular distance for a straight wall, whatever the bearings).
+    d = float(np.sum(w * (p[near] @ n)) / np.sum(w))
+    if side == "right":
+        n = n * np.array([1.0, -1.0])
+    return d, n
+
+
+class ReferenceWallFollowAgent(WallFollowAgent):
+    """:class:`WallFollowAgent` with its per-scan steps and ICP as at commit f9e2387."""
+
+    def guidance(self, points: FloatArray, ranges: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        """Position reference relative to the vehicle, velocity reference and heading change.
+
+        Args:
+            points: Levelled returns, heading frame [m], shape ``(k, 2)``.
+            ranges: The raw scan [m] (for the planner).
+
+        Returns:
+            ``(p_r (2,), v_r (2,), dpsi)`` in the heading frame [m, m/s, rad].
+        """
+        sign = -1.0 if self.side == "left" else 1.0
+        # The structure as seen from the look-ahead point (the vehicle once the speed is up).
+        lead = self.lookahead * (self._speed_now() / self.speed if self.speed > 0.0 else 0.0)
+        found = nearest_structure(points - np.array([lead, 0.0]), self.side)
+        travel: FloatArray | None = None
+        if self.planner is not None:
+            cmd = self.planner.plan(ranges, self.body_angles, 0.0)
+            v = np.asarray(cmd.velocity, dtype=np.float64)
+            if float(np.hypot(*v)) > 1e-6:
+                travel = v / float(np.hypot(*v))
+        if found is None:
+            # Nothing on the wall's side: head for it, diagonally forward.
+            direction = travel if travel is not None else np.array([1.0, sign]) / math.sqrt(2.0)
+            heading = math.atan2(float(direction[1]), float(direction[0]))
+            return np.zeros(2), self._speed_now() * direction, float(np.clip(heading, -0.6, 0.6))
+        d, n = found
+        # Along the structure, keeping it on the followed side (left: n turned by +90 deg in (x, y)).
+        t = np.array([-n[1], n[0]]) if self.side == "left" else np.array([n[1], -n[0]])
+        if d > self.distance + 1.0 and travel is not None:
+            t = travel  # far from everything: the potential field leads back to a wall
+        turn = math.atan2(float(t[1]), float(t[0]))
+        slow = 0.5 + 0.5 * max(0.0, math.cos(turn))
+        # Slow down before a wall ahead, so that the turn at an inside corner starts in time.
+        ahead = points[(points[:, 0] > 0.0) & (np.abs(points[:, 1]) < 0.5)]
+        if len(ahead):
+            gap = float(np.min(ahead[:, 0])) - self.distance
+            slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
+        # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
+        # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
+        near = Line(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
+        ref = wall_following_reference(near, self.distance, self._speed_now() * slow, 0.0)
+        offset = float(np.clip(d - self.distance, -0.6, 0.6)) - (d - self.distance)
+        p_ref = np.asarray(ref.position[:2]) + offset * n  # the distance error limited to 0.6 m
+        return p_ref, np.asarray(ref.velocity[:2]), float(np.clip(turn, -0.6, 0.6))
+
+    def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
+        """Sticks from laser, IMU and barometer (never reads ``info["state"]``)."""
+        imu = np.asarray(obs["imu"], dtype=np.float64)
+        f, rates, att = imu[0:3], imu[3:6], imu[6:9].copy()
+        if self.tilt is not None:
+            att[0], att[1] = self.tilt.update(rates, float(att[0]), float(att[1]))
+        roll, pitch = float(att[0]), float(att[1])
+        self.t = float(info.get("t", self.t + self.dt))
+        if self.t0 is None:
+            self.t0 = self.t
+        # Heading of the odometry frame from the gyros, (4.2).
+        d_yaw = self.dt * (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / max(math.cos(pitch), 0.1)
+        self.yaw = wrap_angle(self.yaw + d_yaw)
+        if self.thrust_tilt:
+            self._turn_bias(d_yaw)
+        euler = np.array([roll, pitch, self.yaw])
+        acc = ned_acceleration(f, euler)
+        if self.thrust_tilt:  # horizontally the thrust along body z only: the rest is the bias state's
+            acc[:2] = ned_acceleration([0.0, 0.0, f[2]], euler)[:2]
+        height = baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0)
+        if self.height_initialised:
+            self.kf.predict(acc, self.dt)
+        else:  # the first barometer sample sets the height
+            x = self.kf.x
+            x[2] = -height
+            self.kf.x = x
+            p = self.kf.P
+            p[2, 2] = self.baro_sigma**2
+            self.kf.P = p
+            self.height_initialised = True
+        self.kf.update_height(height, self.baro_sigma)
+        if "laser" not in obs:
+            raise AgentError("the wall follower needs a laser observation")
+        if self._new_laser(info):
+            ranges = np.asarray(obs["laser"], dtype=np.float64)
+            points = self.laser.level_points(ranges, roll, pitch)
+            self._odometry(points)
+            self.reference = self.guidance(points, ranges)
+        p_ref, v_ref, dpsi = self.reference
+        v_h = rot2(-self.yaw) @ self.kf.velocity[:2]  # odometry frame -> heading frame
+        h = -float(self.kf.position[2])
+        vh = -float(self.kf.velocity[2])
+        corr = self._tilt_correction(float(f[2])) if self.thrust_tilt else np.zeros(2)
+        if self.tilt is not None:  # a gyro bias in p, q makes the inner loop hold the angle off
+            rates = rates.copy()
+            rates[:2] -= self.tilt.bias
+        self.last = {
+            "p_ref": p_ref,
+            "v_ref": v_ref,
+            "dpsi": dpsi,
+            "velocity": v_h,
+            "height": h,
+            "tilt_correction": corr,
+        }
+        return self.controller.command(
+            np.array([0.0, 0.0, -h]),
+            np.array([v_h[0], v_h[1], -vh]),
+            np.array([roll + corr[0], pitch + corr[1], 0.0]),
+            rates,
+            np.array([p_ref[0], p_ref[1], -self.height]),
+            np.array([v_ref[0], v_ref[1], 0.0]),
+            (0.0, 0.0),
+            dpsi,
+        )
+
+    def _odometry(self, points: FloatArray) -> None:
+        """Fuse the position from a keyframe scan match into the Kalman filter.
+
+        Each scan is registered against a keyframe (an earlier scan with the filter's position
+        and the gyro heading at its time) by the chapter-6 ICP (:class:`~baselines.odometry.icp.Icp`,
+        point-to-line), from the filter's predicted motion since the keyframe. The match measures
+        the position in the directions that the scene constrains: those in which its information
+        is at least ``1 / odometry_sigma^2`` and, when ICP reports the problem degenerate along a
+        direction (a single wall, a corridor: section 6.2.1), only across it. They are fused as
+        one projected update (:meth:`~baselines.estimation.kalman.NedKalmanFilter.update_projection`),
+        gated at 4 sigma by their innovation. A keyframe is replaced after 1 m, 0.3 rad or 0.5 s
+        of motion, or when a match fails, so that the displacement measured is large against the
+        range noise.
+        """
+        if self.key_points is None:
+            self._new_key(points)
+            return
+        d_yaw = wrap_angle(self.yaw - self.key_yaw)
+        r_key = rot2(self.key_yaw)
+        predicted = np.array([*(r_key.T @ (self.kf.position[:2] - self.key_position)), d_yaw])
+        previous = self.icp.pose.copy()
+        found = self.icp.register_frame(points, initial_guess=relative(previous, predicted))
+        if not found.ok:
+            self.failed_matches += 1
+            self._new_key(points)
+            return
+        # Icp reports the increment from the previous scan; its information and degenerate
+        # direction are in that scan's frame: turn them back into the keyframe's.
+        a = np.eye(3)
+        a[:2, :2] = rot2(-float(previous[2]))
+        info = a.T @ found.information @ a
+        degenerate = None if found.degenerate_direction is None else a.T @ found.degenerate_direction
+        self._fuse(self.key_position + r_key @ self.icp.pose[:2], info, degenerate, r_key)
+        moved = float(np.hypot(*(self.kf.position[:2] - self.key_position)))
+        if moved > 1.0 or abs(d_yaw) > 0.3 or self.t - self.key_time > 0.5:
+            self._new_key(points)
+
+    def _fuse(
+        self, measured: FloatArray, information: FloatArray, degenerate: FloatArray | None, r_key: FloatArray
+    ) -> None:
+        """Fuse a measured horizontal position in the directions a match constrains.
+
+        Args:
+            measured: Position from the match, odometry frame [m], shape ``(2,)``.
+            information: Information of the match's ``(dx, dy, dtheta)``, keyframe axes, ``(3, 3)``.
+            degenerate: The match's degenerate direction ``(dx, dy, dtheta)`` (keyframe axes), or ``None``.
+            r_key: Rotation from the keyframe's axes to the odometry frame, ``(2, 2)``.
+        """
+        # The heading is estimated with the translation: its information marginalised out.
+        h_tt, h_tr, h_rr = information[:2, :2], information[:2, 2], float(information[2, 2])
+        marginal = h_tt - np.outer(h_tr, h_tr) / h_rr if h_rr > 1e-9 else h_tt
+        w, vecs = np.linalg.eigh(0.5 * (marginal + marginal.T))
+        rows: list[FloatArray] = []
+        variances: list[float] = []
+        along = None if degenerate is None else degenerate[:2]
+        if along is not None and float(np.hypot(*along)) > 0.5:
+            # Degenerate along ``along``: only the direction across it is measured.
+            along = along / float(np.hypot(*along))
+            self.degenerate_scans += 1
+            e = np.array([-along[1], along[0]])
+            w_e = float(e @ marginal @ e)
+            if w_e >= 1.0 / self.odometry_sigma**2:
+                rows.append(e)
+                variances.append(1.0 / w_e)
+        else:
+            for i in range(2):
+                if w[i] >= 1.0 / self.odometry_sigma**2:  # else too weakly constrained by the scene
+                    rows.append(vecs[:, i])
+                    variances.append(1.0 / float(w[i]))
+        if not rows:
+            return
+        d = np.zeros((len(rows), 3))
+        d[:, :2] = np.array(rows) @ r_key.T  # keyframe axes -> odometry frame
+        z = d[:, :2] @ measured
+        r = np.diag(self.odometry_sigma**2 + np.array(variances))
+        h = np.zeros((len(rows), self.kf.dim))
+        h[:, :3] = d
+        nu = z - h @ self.kf.x
+        s = h @ self.kf.P @ h.T + r
+        nis = float(nu @ np.linalg.solve(s, nu))
+        if nis > _GATE_THRESHOLD[len(rows)] and self.rejections < 3:  # a mismatch
+            self.rejections += 1
+            self.gated_scans += 1
+            return
+        if self.rejections >= 3:  # the filter has lost the scene: trust the match again
+            p = self.kf.P
+            p[[0, 1, 3, 4], [0, 1, 3, 4]] += [0.25, 0.25, 1.0, 1.0]
+            self.kf.P = p
+        self.rejections = 0
+        self.kf.update_projection(d, z, r)
+        self.fused_scans += 1
+
+
+def as_reference(agent: WallFollowAgent) -> ReferenceWallFollowAgent:
+    """The same agent (its settings and state) turned into the reference, with the reference ICP."""
+    agent.__class__ = ReferenceWallFollowAgent
+    agent.icp = reference_icp.Icp(agent.icp_config)
+    agent.reset()
+    return agent  # type: ignore[return-value]
