@@ -66,7 +66,7 @@ from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_accel
 from baselines.estimation.position_velocity import baro_height
 from baselines.estimation.samples import new_sample
 from baselines.estimation.tilt import TiltFilter
-from baselines.geometry import LaserGeometry, Line, scan_points, wrap_angle
+from baselines.geometry import LaserGeometry, Line, wrap_angle
 from baselines.odometry.icp import Icp, IcpConfig, relative
 from uav_envs.frames import GRAVITY, FloatArray
 
@@ -151,6 +151,43 @@ def _nearest_structure(p, sign, low, high, softness):  # pragma: no cover - comp
         if rs[i] > 0.0:
             sd += rs[i] * (xs[i] * nx + ys[i] * ny)
     return True, sd / sw, nx, sign * ny
+
+
+@numba.njit(cache=True, nogil=True)
+def _repulsion(ranges, cos_a, sin_a, angle_ok, min_range, max_range, sigma_2):  # pragma: no cover - compiled
+    """``F_rep`` of (7.3) over the valid returns, as ``repulsive_force(scan_points(...), sigma_2)``."""
+    fx = fy = 0.0
+    k = 0
+    for i in range(ranges.shape[0]):
+        r = ranges[i]
+        if not (angle_ok[i] and math.isfinite(r) and r > min_range and r < max_range):
+            continue
+        k += 1
+        x, y = r * cos_a[i], r * sin_a[i]
+        dist = math.hypot(x, y)
+        if dist > 0.0:
+            w = math.exp(-(dist**2) / (2.0 * sigma_2**2)) / dist
+            fx += w * x
+            fy += w * y
+    if k == 0:
+        return 0.0, 0.0
+    return fx / (sigma_2 * k), fy / (sigma_2 * k)
+
+
+@numba.njit(cache=True, nogil=True)
+def _eigh(m):  # pragma: no cover - compiled
+    """``numpy.linalg.eigh`` of a symmetric matrix, compiled (the same LAPACK routine as numpy's)."""
+    return np.linalg.eigh(m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_ahead(points):  # pragma: no cover - compiled
+    """Smallest ``x`` [m] of the returns ahead (``x > 0``, ``|y| < 0.5`` m); ``inf`` without any."""
+    best = math.inf
+    for i in range(points.shape[0]):
+        if points[i, 0] > 0.0 and abs(points[i, 1]) < 0.5:
+            best = min(best, points[i, 0])
+    return best
 
 
 class WallFollowAgent(Agent):
@@ -240,6 +277,10 @@ class WallFollowAgent(Agent):
         # Body-frame beam angles for the planner (the mount may mirror them, section 3.7).
         self.body_angles = laser.body_angles()
         self.leveller = ScanLeveller(laser)  # LaserGeometry.level_points, compiled
+        # The beams' directions for the planner's repulsion (as scan_points takes them).
+        self._beam_cos = np.ascontiguousarray(np.cos(self.body_angles))
+        self._beam_sin = np.ascontiguousarray(np.sin(self.body_angles))
+        self._beam_ok = np.ascontiguousarray(np.isfinite(self.body_angles))
         self.thrust_tilt = bool(tilt_filter if thrust_tilt is None else thrust_tilt)
         self.max_tilt_correction = float(max_tilt_correction)
         # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more,
@@ -327,9 +368,9 @@ class WallFollowAgent(Agent):
         turn = math.atan2(float(t[1]), float(t[0]))
         slow = 0.5 + 0.5 * max(0.0, math.cos(turn))
         # Slow down before a wall ahead, so that the turn at an inside corner starts in time.
-        ahead = points[(points[:, 0] > 0.0) & (np.abs(points[:, 1]) < 0.5)]
-        if len(ahead):
-            gap = float(np.min(ahead[:, 0])) - self.distance
+        nearest_ahead = _nearest_ahead(np.ascontiguousarray(points, dtype=np.float64))
+        if nearest_ahead < math.inf:
+            gap = nearest_ahead - self.distance
             slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
         # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
         # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
@@ -342,19 +383,32 @@ class WallFollowAgent(Agent):
     def _planner_velocity(self, ranges: FloatArray) -> FloatArray:
         """The velocity reference of the potential field, (7.1)-(7.3) (``WallFollowingPlanner.plan``).
 
-        The same steps as the planner's ``plan`` up to its velocity, without the heading's line
-        fit through the followed side, which the wall follower does not use.
+        The planner's steps up to its velocity, the repulsion (7.3) of the valid returns as one
+        compiled loop, without the heading's line fit through the followed side, which the wall
+        follower does not use.
         """
-        from baselines.planning.wall_following import attractive_force, repulsive_force
+        from baselines.planning.wall_following import attractive_force
 
         planner = self.planner
-        pts = scan_points(ranges, self.body_angles, planner.min_range, planner.max_range)
-        force = attractive_force(planner.target, planner.sigma_1) - repulsive_force(pts, planner.sigma_2)
-        vel = planner.speed_gain * force
-        speed = float(np.hypot(vel[0], vel[1]))
+        r = np.ascontiguousarray(ranges, dtype=np.float64).reshape(-1)
+        if r.shape != self._beam_cos.shape:
+            raise AgentError(f"scan has {r.size} beams, the laser geometry {self._beam_cos.size}")
+        rep_x, rep_y = _repulsion(
+            r,
+            self._beam_cos,
+            self._beam_sin,
+            self._beam_ok,
+            planner.min_range,
+            planner.max_range,
+            planner.sigma_2,
+        )
+        att = attractive_force(planner.target, planner.sigma_1)
+        vx = planner.speed_gain * (float(att[0]) - rep_x)
+        vy = planner.speed_gain * (float(att[1]) - rep_y)
+        speed = math.hypot(vx, vy)
         if speed > planner.max_speed:
-            vel = vel * (planner.max_speed / speed)
-        return np.asarray(vel, dtype=np.float64)
+            vx, vy = vx * (planner.max_speed / speed), vy * (planner.max_speed / speed)
+        return np.array([vx, vy])
 
     def _speed_now(self) -> float:
         """Speed reference: zero while holding, then ramping up to the set speed [m/s]."""
@@ -532,7 +586,7 @@ class WallFollowAgent(Agent):
                 rows.append((float(e[0]), float(e[1])))
                 variances.append(1.0 / w_e)
         else:
-            w, vecs = np.linalg.eigh(0.5 * (marginal + marginal.T))
+            w, vecs = _eigh(0.5 * (marginal + marginal.T))
             for i in range(2):
                 if w[i] >= 1.0 / self.odometry_sigma**2:  # else too weakly constrained by the scene
                     rows.append((float(vecs[0, i]), float(vecs[1, i])))

@@ -44,6 +44,10 @@ CELLS_PER_POINT = 16
 #: Smallest cell side [m].
 MIN_CELL = 0.02
 
+#: Margin of the proofs that a moved point's nearest neighbour has not changed [m] (far above the
+#: rounding of the distances, far below the spacing of scan points).
+_SLACK = 1e-9
+
 #: Outcomes of :func:`line_icp`.
 CONVERGED, EXHAUSTED, TOO_FEW_PAIRS, TIED = 0, 1, 2, 3
 
@@ -104,27 +108,28 @@ def build_grid(points):
 
 
 @inline
-def _scan(cell_points, order, k0, k1, qx, qy, best, best_j, tied):
-    """The nearest of ``cell_points[k0:k1]`` to ``(qx, qy)`` if nearer than ``best`` (squared) [m^2].
+def _scan(cell_points, order, k0, k1, qx, qy, b1, j1, b2):
+    """``cell_points[k0:k1]`` into the nearest and second-nearest squared distances to ``(qx, qy)``.
 
-    ``best_j`` is the point's index (through ``order``); ``tied`` tells whether another point lies
-    at exactly the best squared distance.
+    ``b1`` [m^2] is the smallest squared distance seen, ``j1`` its point's index (through
+    ``order``; the lowest index among points at exactly ``b1``), ``b2`` the second smallest
+    (``b1`` itself where two points share it).
     """
     for k in range(k0, k1):
         dx = qx - cell_points[k, 0]
         dy = qy - cell_points[k, 1]
         d2 = dx * dx + dy * dy
-        if d2 <= best:
-            j = order[k]
-            if d2 < best:
-                best = d2
-                best_j = j
-                tied = False
-            elif best_j >= 0:
-                tied = True
-                if j < best_j:
-                    best_j = j
-    return best, best_j, tied
+        if d2 <= b2:
+            if d2 < b1:
+                b2 = b1
+                b1 = d2
+                j1 = order[k]
+            elif d2 == b1:
+                b2 = d2
+                j1 = min(j1, order[k])
+            else:
+                b2 = d2
+    return b1, j1, b2
 
 
 @inline
@@ -132,7 +137,7 @@ def nearest(geometry, shape, start, order, cell_points, qx, qy, bound2):
     """Index of the grid's point nearest to ``(qx, qy)`` with squared distance below ``bound2``.
 
     The rings of cells around the query's cell are searched outwards until every point left is
-    farther than the nearest found.
+    farther than the nearest found (or than the bound).
 
     Args:
         geometry, shape, start, order, cell_points: The grid (:func:`build_grid`).
@@ -140,8 +145,10 @@ def nearest(geometry, shape, start, order, cell_points, qx, qy, bound2):
         bound2: The bound squared [m^2]; a point is taken only if ``dx * dx + dy * dy < bound2``.
 
     Returns:
-        ``(j, d2, tied)``: the index (-1 if none), its squared distance [m^2] (``bound2`` if none),
-        and whether another point lies at exactly that distance (``j`` is then the lowest index).
+        ``(j, d2, tied, lower)``: the index (-1 if none), its squared distance [m^2] (``bound2``
+        if none), whether another point lies at exactly that distance (``j`` is then the lowest
+        index), and a lower bound on the distance [m] of every other point (with ``j = -1``: of
+        every point).
     """
     x0, y0, cell, inv = geometry[0], geometry[1], geometry[2], geometry[3]
     nx, ny = shape[0], shape[1]
@@ -152,16 +159,17 @@ def nearest(geometry, shape, start, order, cell_points, qx, qy, bound2):
     cy = math.floor(min(max(fy, -2.0 - ny), 2.0 * ny + 2.0))
     # Distance from the query to its own cell's sides, in cells (0 outside the clamped range).
     edge = max(min(fx - cx, cx + 1.0 - fx, fy - cy, cy + 1.0 - fy), 0.0)
-    best = bound2
-    best_j = -1
-    tied = False
+    b1 = b2 = math.inf
+    j1 = -1
+    unseen = math.inf  # lower bound on the distance of the points not visited [m]
     reach = max(cx, nx - 1 - cx, cy, ny - 1 - cy, 0)
     k = 0
     while k <= reach:
         if k > 0:
             # Every point of ring k and beyond is at least this far from the query [m].
             low = (k - 1 + edge) * cell
-            if low * low > best * (1.0 + 1e-9):
+            if low * low > min(b1, bound2) * (1.0 + 1e-9):
+                unseen = low
                 break
         ylo, yhi = max(cy - k, 0), min(cy + k, ny - 1)
         xlo, xhi = max(cx - k, 0), min(cx + k, nx - 1)
@@ -170,24 +178,22 @@ def nearest(geometry, shape, start, order, cell_points, qx, qy, bound2):
             if iy == cy - k or iy == cy + k:
                 # The ring's top or bottom row: its cells are consecutive in the sorted points.
                 if xlo <= xhi:
-                    best, best_j, tied = _scan(
-                        cell_points, order, start[row + xlo], start[row + xhi + 1], qx, qy, best, best_j, tied
+                    b1, j1, b2 = _scan(
+                        cell_points, order, start[row + xlo], start[row + xhi + 1], qx, qy, b1, j1, b2
                     )
             else:
                 ix = cx - k
                 if 0 <= ix < nx:
                     c = row + ix
-                    best, best_j, tied = _scan(
-                        cell_points, order, start[c], start[c + 1], qx, qy, best, best_j, tied
-                    )
+                    b1, j1, b2 = _scan(cell_points, order, start[c], start[c + 1], qx, qy, b1, j1, b2)
                 ix = cx + k
                 if k > 0 and 0 <= ix < nx:
                     c = row + ix
-                    best, best_j, tied = _scan(
-                        cell_points, order, start[c], start[c + 1], qx, qy, best, best_j, tied
-                    )
+                    b1, j1, b2 = _scan(cell_points, order, start[c], start[c + 1], qx, qy, b1, j1, b2)
         k += 1
-    return best_j, best, tied
+    if b1 < bound2:
+        return j1, b1, b2 == b1, min(math.sqrt(b2), unseen)
+    return -1, bound2, False, min(math.sqrt(b1), unseen)
 
 
 @jit
@@ -206,7 +212,9 @@ def query(geometry, shape, start, order, cell_points, queries, bound):
     tied = np.zeros(n, np.bool_)
     bound2 = bound * bound
     for i in range(n):
-        j, d2, tie = nearest(geometry, shape, start, order, cell_points, queries[i, 0], queries[i, 1], bound2)
+        j, d2, tie, _ = nearest(
+            geometry, shape, start, order, cell_points, queries[i, 0], queries[i, 1], bound2
+        )
         if j < 0:
             dist[i] = np.inf
             idx[i] = order.shape[0]
@@ -230,7 +238,7 @@ def count_near(geometry, shape, start, order, cell_points, src, c, s, tx, ty, ne
         px, py = src[i, 0], src[i, 1]
         qx = px * c + py * -s + tx
         qy = px * s + py * c + ty
-        j, d2, _ = nearest(geometry, shape, start, order, cell_points, qx, qy, bound2)
+        j, d2, _, _ = nearest(geometry, shape, start, order, cell_points, qx, qy, bound2)
         if j >= 0 and math.sqrt(d2) < near:
             count += 1
     return count
@@ -400,6 +408,13 @@ def line_icp(
     m = np.zeros((5, 5))
     bound2 = gate * gate
     gate_spread = max_spread < 1.0
+    # Where each point's neighbour was last searched for, what was found (-2: not searched), its
+    # distance and a lower bound on the distance of every other reference point [m].
+    sx = np.empty(n)
+    sy = np.empty(n)
+    at = np.full(n, -2, np.int64)
+    near = np.empty(n)
+    other = np.empty(n)
     count = 0
     it = first
     status = EXHAUSTED
@@ -418,13 +433,27 @@ def line_icp(
                     dx = qx - ref_points[j, 0]
                     dy = qy - ref_points[j, 1]
                     d2 = dx * dx + dy * dy
+            elif at[i] >= 0 and near[i] + 2.0 * math.hypot(qx - sx[i], qy - sy[i]) + _SLACK < other[i]:
+                # Still the only nearest: moved by delta since its search, the point searched
+                # for is at most near + delta away and every other at least other - delta.
+                j = at[i]
+                dx = qx - ref_points[j, 0]
+                dy = qy - ref_points[j, 1]
+                d2 = dx * dx + dy * dy
+                if not d2 < bound2:
+                    j = -1
+            elif at[i] == -1 and other[i] - math.hypot(qx - sx[i], qy - sy[i]) > gate + _SLACK:
+                j = -1  # still none within the bound
             else:
-                j, d2, tie = nearest(geometry, shape, start, order, cell_points, qx, qy, bound2)
+                j, d2, tie, lower = nearest(geometry, shape, start, order, cell_points, qx, qy, bound2)
+                sx[i], sy[i], at[i], other[i] = qx, qy, j, lower
+                near[i] = math.sqrt(d2) if j >= 0 else 0.0
                 if tie:
                     ties = True
                     tied[i] = True
                     moved[i, 0] = qx
                     moved[i, 1] = qy
+                    at[i] = -2
             if j < 0:
                 continue
             if gate_spread and not spread[j] <= max_spread:
