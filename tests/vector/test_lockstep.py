@@ -74,10 +74,12 @@ def test_sample_imus_equals_each_imus_own_samples() -> None:
 
 def _barometers() -> list[Barometer]:
     """Barometers sampled together (default figures; half the noise; no quantisation) and some
-    that are sampled alone (indoor disturbances, a port off the CG), each with its own seed."""
-    baros = [Barometer() for _ in range(4)] + [Barometer(noise_scale=0.5), Barometer(noise_scale=0.5)]
-    baros += [Barometer(resolution=0.0), Barometer(resolution=0.0), Barometer(disturbance=True)]
+    that are sampled alone (indoor disturbances, a port off the CG, a group too small), each
+    with its own seed."""
+    baros = [Barometer() for _ in range(4)] + [Barometer(noise_scale=0.5) for _ in range(3)]
+    baros += [Barometer(resolution=0.0) for _ in range(3)] + [Barometer(disturbance=True)]
     baros += [Barometer(mount=Mount(np.array([0.0, 0.1, -0.05]), np.eye(3)))]
+    baros += [Barometer(noise_scale=2.0), Barometer(noise_scale=2.0)]
     for k, baro in enumerate(baros):
         baro.reset(np.random.default_rng(200 + k))
     return baros

@@ -370,6 +370,11 @@ class Barometer(Sensor):
 
 
 # -------------------------------------------------------------- several barometers at once
+#: The fewest barometers :func:`sample_barometers` computes together (fewer: one by one, where
+#: the array calls would cost more than the scalar code).
+MIN_GROUP = 3
+
+
 def _batch_key(barometer: Barometer) -> tuple[Any, ...] | None:
     """What barometers must share to be sampled together by :func:`sample_barometers` (the
     figures the arithmetic takes as constants); ``None``: sampled alone (a subclass, indoor
@@ -392,7 +397,8 @@ def sample_barometers(
     port at the CG are computed together: each draws its two normals from its own generator as
     the single path does, and the single path's scalar operations become the same element-wise
     operations in the same order (its ``round`` and ``min`` / ``max`` as ``numpy.round`` and
-    comparisons). The others are sampled one by one.
+    comparisons). The others, and groups of fewer than :data:`MIN_GROUP`, are sampled one by
+    one.
 
     Args:
         barometers: The barometers, each reset.
@@ -416,6 +422,10 @@ def sample_barometers(
         else:
             groups.setdefault(key, []).append(k)
     for members in groups.values():
+        if len(members) < MIN_GROUP:
+            for k in members:
+                out[k] = barometers[k].sample(contexts[k])
+            continue
         values = _sample_group([barometers[k] for k in members], [contexts[k] for k in members])
         for k, value in zip(members, values, strict=True):
             out[k] = value

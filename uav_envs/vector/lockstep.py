@@ -56,6 +56,11 @@ from uav_envs.world.world import PoseRecord, StepResult
 #: even at two, 877 against 1041 us at four; load 7.5).
 MIN_BATCHED_PHYSICS = 3
 
+#: The fewest vehicles whose steps' ends are built as columns (:func:`step_together_ends`): with
+#: one vehicle the array calls cost more than the single environment's end (in-process A/B, one
+#: vehicle: 1671 against 1533 us of CPU per step, load 8.8).
+MIN_BATCHED_ENDS = 3
+
 
 def can_step_together(env: UavEnv) -> bool:
     """Whether :func:`step_together` reproduces ``env.step``: the base class's step, the
@@ -102,10 +107,11 @@ def step_together_ends(
     cache: dict[str, Any] | None = None,
 ) -> StepEnds | list[StepOutput]:
     """:func:`step_together` with the steps' ends as columns (:func:`uav_envs.vector.ends.
-    end_steps`) where the environments allow it (:func:`~uav_envs.vector.ends.can_end_together`),
-    else each environment's own end, as :func:`step_together` returns them."""
+    end_steps`) where the environments allow it (:func:`~uav_envs.vector.ends.can_end_together`,
+    at least :data:`MIN_BATCHED_ENDS` of them), else each environment's own end, as
+    :func:`step_together` returns them."""
     begun = _physics_and_sensors(envs, actions, cache)
-    if can_end_together(envs):
+    if len(envs) >= MIN_BATCHED_ENDS and can_end_together(envs):
         return end_steps(envs, [s for s, _ in begun], [r for _, r in begun])
     return [env._end_step(sticks, result) for env, (sticks, result) in zip(envs, begun, strict=True)]
 
