@@ -35,6 +35,48 @@ variants:
       n_steps: 256
       plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
               runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+  # wrapped-map: the velocity reference and yaw rate of `wrapped`, in the heading frame (the frame
+  # of the goal entry: forward, right), flown on the sensor-only Navigate agents' estimate
+  # (known-map localization on the episode's plan, IMU, barometer), started at the plan's first
+  # start point. For the tasks whose start is perturbed by less than the localizer's gates (0.3 m):
+  # waypoints (0.2 m), wall following (0.2 m) and Navigate (none). The corner estimator of
+  # `wrapped` needs a corner task and refuses them.
+  wrapped-map:
+    command: {wrapper: EstimatedVelocityCommand, kwargs: {state: map, max_speed: 0.5, frame: heading}}
+  # wrapped-oracle: `wrapped` flown on the true state (OracleVelocityCommand), for CoaxialHover-v0,
+  # where neither sensor-only estimator holds the start: from the hover start (perturbed by up to
+  # 0.5 m and 0.3 rad) the corner estimate is more than 0.3 m off from the first step on seeds 2, 4,
+  # 5, 6 and 7 and a zero command crashes on seeds 0, 2, 4, 5 and 7 of 0-7 (the map estimate: 0, 2, 4).
+  wrapped-oracle:
+    command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5}}
+  # generated-wrapped: the generalisation experiment through the `wrapped` command (sensor-only
+  # corner estimate), four copies on four generated corners; the policy sees the goal, its change,
+  # the IMU and, instead of the 1081 beams the `generated` run could not learn from, the scan's
+  # nearest return in each of 36 sectors (LaserFeatures): what of the plan (furniture, walls) it
+  # sees is 36 numbers.
+  generated-wrapped:
+    command: {wrapper: EstimatedVelocityCommand, kwargs: {state: corner, max_speed: 0.5}}
+    set:
+      observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
+      obs_keys: [goal, imu, laser_sectors]
+      n_envs: 4
+      n_steps: 256
+      plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+              runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+  # generated-oracle: the same on the true state (OracleVelocityCommand). On the generated corners
+  # the corner estimate of `generated-wrapped` is off and drifts under a zero command: 0.27 m
+  # horizontally at the first step and 0.78 m after 6 s on furnished_corner_10, seed 0 (0.004 m on
+  # the packaged corner); median error over 6 s 0.17-0.45 m on seeds 0-2 of corners 0 and 10-12.
+  # This run separates what the policy generalises from what the estimator does.
+  generated-oracle:
+    command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5}}
+    set:
+      observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
+      obs_keys: [goal, imu, laser_sectors]
+      n_envs: 4
+      n_steps: 256
+      plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+              runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
 experiments:
   - env: uav_envs/QuadHover-v0
     algos: [ppo, sac]
@@ -64,6 +106,79 @@ experiments:
     seeds: [0]
     variants: [generated]
     timesteps: 30000
+    classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
+    eval_sets:
+      - {label: packaged-corner}
+      - label: training-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+                runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+      - label: unseen-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_0.yaml, runs/plans/furnished_corner_1.yaml,
+                runs/plans/furnished_corner_2.yaml, runs/plans/furnished_corner_3.yaml,
+                runs/plans/furnished_corner_4.yaml]
+  # The remaining tasks of both airframes, raw sticks and through the command wrappers (added
+  # after the three experiments above; budgets and expected times: docs/training.md).
+  - env: uav_envs/QuadWaypoints-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [wrapped-map]
+    timesteps: {ppo: 20000, sac: 15000}
+    classical: [quadrotor-waypoints-oracle]
+  - env: uav_envs/CoaxialHover-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [wrapped-oracle]
+    timesteps: {ppo: 20000, sac: 15000}
+    classical: [coaxial-hover-oracle, coaxial-hover-sensors]
+  - env: uav_envs/CoaxialWaypoints-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [raw, wrapped-map]
+    timesteps: {raw: {ppo: 30000, sac: 15000}, wrapped-map: {ppo: 20000, sac: 15000}}
+    classical: [coaxial-waypoints-oracle]
+  # Wall following: trained and scored on the first 60 s of the 240 s loop (max_episode_steps 3000
+  # control steps, 600 decisions), which a run of this size can fly; success (the whole loop) is
+  # out of reach in 60 s, so compare the error, collisions and return.
+  - env: uav_envs/QuadWallFollow-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [raw, wrapped-map]
+    timesteps: {raw: {ppo: 30000, sac: 15000}, wrapped-map: {ppo: 20000, sac: 15000}}
+    env_kwargs: {max_episode_steps: 3000}
+    classical: [quadrotor-wallfollow-sensors]
+    eval_sets:
+      - {label: first-60s, episodes: 5}
+  - env: uav_envs/CoaxialWallFollow-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [raw, wrapped-map]
+    timesteps: {raw: {ppo: 30000, sac: 15000}, wrapped-map: {ppo: 20000, sac: 15000}}
+    env_kwargs: {max_episode_steps: 3000}
+    classical: [coaxial-wallfollow-sensors]
+    eval_sets:
+      - {label: first-60s, episodes: 5}
+  - env: uav_envs/QuadNavigate-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [raw, wrapped-map]
+    timesteps: {raw: {ppo: 30000, sac: 15000}, wrapped-map: {ppo: 20000, sac: 15000}}
+    classical: [quadrotor-navigate-oracle, quadrotor-navigate-sensors]
+  - env: uav_envs/CoaxialNavigate-v0
+    algos: [ppo, sac]
+    seeds: [0, 1, 2]
+    variants: [raw, wrapped-map]
+    timesteps: {raw: {ppo: 30000, sac: 15000}, wrapped-map: {ppo: 20000, sac: 15000}}
+    classical: [coaxial-navigate-oracle, coaxial-navigate-sensors]
+  # Generalisation through the wrappers: one PPO per seed and variant on the generated corners
+  # 10-13 through the velocity command (on the sensor-only corner estimate, and on the true state),
+  # scored as the `generated` run is.
+  - env: uav_envs/QuadHover-v0
+    algos: [ppo]
+    seeds: [0, 1, 2]
+    variants: [generated-wrapped, generated-oracle]
+    timesteps: 20000
     classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
     eval_sets:
       - {label: packaged-corner}

@@ -218,3 +218,116 @@ uav_envs/CoaxialHover-v0:
     train_freq: 2
     gradient_steps: 1
     policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
+
+# Waypoint following with the coaxial helicopter: the QuadWaypoints-v0 settings (goal vector to the
+# current waypoint, its change per decision, IMU; 10 Hz decisions), as CoaxialHover-v0 copies
+# QuadHover-v0. Not tuned.
+uav_envs/CoaxialWaypoints-v0:
+  ppo:
+    n_timesteps: 100000
+    n_envs: 2
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  sac:
+    n_timesteps: 100000
+    n_envs: 1
+    obs_keys: [goal, imu]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    buffer_size: 100000
+    learning_starts: 1000
+    batch_size: 128
+    train_freq: 2
+    gradient_steps: 1
+    policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
+
+# Wall following (quadrotor and coaxial). There is no goal entry: the wall is only in the laser
+# scan. The policy sees the scan through LaserFeatures (baselines.wrappers.laser_features) instead
+# of its 1081 beams: the nearest return in each of 36 sectors of 7.5 degrees (the clearances) and
+# the two longest fitted lines (angle, distance, length: the wall beside it, as the thesis's wall
+# follower takes it, section 4.7), with their mask; beside them the IMU and the barometer (the
+# height), at 10 Hz. Otherwise the QuadHover-v0 settings. Not tuned. The registered episode is 240 s
+# (12000 control steps, 2400 decisions): the grid trains and scores on the first 60 s (env_kwargs
+# max_episode_steps in train/experiments.yaml).
+uav_envs/QuadWallFollow-v0:
+  ppo: &wallfollow_ppo
+    n_timesteps: 100000
+    n_envs: 2
+    observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36, k_lines: 2}}]
+    obs_keys: [imu, baro, laser_sectors, laser_lines, laser_lines_mask]
+    delta_keys: null
+    action_repeat: 5
+    eval_freq: 25000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  sac: &wallfollow_sac
+    n_timesteps: 100000
+    n_envs: 1
+    observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36, k_lines: 2}}]
+    obs_keys: [imu, baro, laser_sectors, laser_lines, laser_lines_mask]
+    delta_keys: null
+    action_repeat: 5
+    eval_freq: 25000
+    buffer_size: 100000
+    learning_starts: 1000
+    batch_size: 128
+    train_freq: 2
+    gradient_steps: 1
+    policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
+uav_envs/CoaxialWallFollow-v0:
+  ppo: *wallfollow_ppo
+  sac: *wallfollow_sac
+
+# Navigation to a goal in another room of a plan drawn at every reset (quadrotor and coaxial). The
+# goal vector alone flies into the first wall between, so the policy also sees the clearances of
+# LaserFeatures (the nearest return in each of 36 sectors of the scan: 1081 beams on the
+# quadrotor, 683 on the coaxial's URG-04LX) beside the goal, its change per decision and the IMU,
+# at 10 Hz. Otherwise the QuadHover-v0 settings. Not tuned.
+uav_envs/QuadNavigate-v0:
+  ppo: &navigate_ppo
+    n_timesteps: 100000
+    n_envs: 2
+    observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
+    obs_keys: [goal, imu, laser_sectors]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  sac: &navigate_sac
+    n_timesteps: 100000
+    n_envs: 1
+    observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
+    obs_keys: [goal, imu, laser_sectors]
+    delta_keys: [goal]
+    action_repeat: 5
+    eval_freq: 25000
+    buffer_size: 100000
+    learning_starts: 1000
+    batch_size: 128
+    train_freq: 2
+    gradient_steps: 1
+    policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
+uav_envs/CoaxialNavigate-v0:
+  ppo: *navigate_ppo
+  sac: *navigate_sac
