@@ -625,49 +625,41 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     non_grav = f_true + g * down
     a_ng = np.sqrt((non_grav[:, None, :] @ non_grav[:, :, None])[:, 0, 0])
     w_norm = np.sqrt((w_true[:, None, :] @ w_true[:, :, None])[:, 0, 0])
-    # Per IMU, in plain floats (the values of the single path's scalar expressions): the yaw
-    # bias, the true Euler angles (rotation_to_euler's math calls) and the error's decay and
-    # spread.
+    # The yaw bias per IMU (a function of the plan or of the IMU); the true Euler angles
+    # (rotation_to_euler's math calls) and the error's decay compiled with the C library's
+    # functions (_ahrs_kernels); the error's spread (AhrsAttitudeModel.dynamics and .sigma,
+    # their min / max as comparisons) element-wise.
+    from uav_envs.sensors import _ahrs_kernels
+
     pos_x, pos_y = pos[:, 0].tolist(), pos[:, 1].tolist()
-    a_ngs, w_norms = a_ng.tolist(), w_norm.tolist()
-    r00, r10, r20 = r_ns[:, 0, 0].tolist(), r_ns[:, 1, 0].tolist(), r_ns[:, 2, 0].tolist()
-    r21, r22 = r_ns[:, 2, 1].tolist(), r_ns[:, 2, 2].tolist()
-    asin, atan2, exp, sqrt = math.asin, math.atan2, math.exp, math.sqrt
-    angles: list[tuple[float, float, float]] = []
-    phi: list[float] = []
-    noise: list[float] = []
-    bound: list[float] = []
     yaw_bias: list[float] = []
-    errors: list[FloatArray] = []
     for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
         fn = imu.magnetic_yaw_error if imu.magnetic_yaw_error is not None else _world_yaw_error(ctx.world)
         yaw_bias.append(float(fn(pos_x[k], pos_y[k])) if fn is not None else 0.0)
-        angles.append((atan2(r21[k], r22[k]), -asin(max(-1.0, min(1.0, r20[k]))), atan2(r10[k], r00[k])))
-        model = imu.attitude
-        assert isinstance(model, AhrsAttitudeModel)
-        p = exp(-max(dts[k], 0.0) / model.spec.correlation_time)
-        sigma = model.noise_scale * model.sigma(model.dynamics(a_ngs[k], w_norms[k]))
-        phi.append(p)
-        noise.append(sigma * sqrt(1.0 - p * p))
-        bound.append(3.0 * sigma)
-        errors.append(model.error)
-    true_euler = np.array(angles, dtype=np.float64).reshape(b, 3)
-    bounds = np.array(bound)[:, None]
-    error = (
-        np.array(phi)[:, None] * np.array(errors, dtype=np.float64)
-        + np.array(noise)[:, None] * draws[:, 12:15]
+    models = [imu.attitude for imu in imus]
+    ahrs = [m for m in models if isinstance(m, AhrsAttitudeModel)]
+    assert len(ahrs) == b  # the batch key asks for it
+    model = ahrs[0]
+    spec = model.spec
+    true_euler, phi = _ahrs_kernels.euler_and_decay(
+        r_ns, np.array(dts, dtype=np.float64), spec.correlation_time
     )
+    level = a_ng / spec.reference_acceleration + w_norm / spec.reference_rate
+    level = np.where(level < 1.0, level, 1.0)  # min(1.0, .)
+    level = np.where(level > 0.0, level, 0.0)  # max(0.0, .)
+    level = np.where(level < 1.0, level, 1.0)
+    sigma = model.noise_scale * (
+        (spec.static_accuracy + (spec.dynamic_accuracy - spec.static_accuracy) * level) / spec.accuracy_sigmas
+    )
+    noise = sigma * np.sqrt(1.0 - phi * phi)
+    bounds = (3.0 * sigma)[:, None]
+    errors = np.array([m.error for m in ahrs], dtype=np.float64)
+    error = phi[:, None] * errors + noise[:, None] * draws[:, 12:15]
     euler = true_euler + np.clip(error, -bounds, bounds)
     euler[:, 2] += np.array(yaw_bias)
-    rows = euler.tolist()
-    half_pi = math.pi / 2
-    for k, imu in enumerate(imus):
-        model = imu.attitude
-        assert isinstance(model, AhrsAttitudeModel)
-        model.error = error[k].copy()
-        roll, pitch, yaw = rows[k]
-        rows[k] = [wrap_angle(roll), min(half_pi, max(-half_pi, pitch)), wrap_angle(yaw)]
-    euler = np.array(rows, dtype=np.float64)
+    for k, m in enumerate(ahrs):
+        m.error = error[k].copy()
+    euler = _ahrs_kernels.wrap_attitude(euler)
     return np.concatenate([f_meas, w_meas, euler], axis=1).astype(np.float32)
 
 

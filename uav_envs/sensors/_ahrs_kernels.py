@@ -1,0 +1,82 @@
+"""Compiled scalar parts of the batched IMU sample (:func:`uav_envs.sensors.imu.sample_imus`).
+
+The AHRS attitude of :class:`~uav_envs.sensors.attitude.AhrsAttitudeModel` needs, per IMU, the
+true Euler angles (``rotation_to_euler``'s ``atan2`` / ``asin``), the error's decay
+``exp(-dt / tau)`` and, after the error, the angle wrap of ``wrap_angle``; ``numpy``'s versions
+of these functions may differ from ``math``'s in the last bit. These loops compute them with
+the C library's functions, which ``math`` calls too, compiled by ``numba`` without fast-math,
+in the scalar code's operations and order, ``min`` / ``max`` as Python evaluates them and the
+float ``%`` as CPython computes it, so every float equals the single path's.
+
+Imported only by the batched sample, so that a single environment does not load ``numba``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from uav_envs.frames import FloatArray
+
+
+@numba.njit(cache=True, nogil=True)
+def euler_and_decay(
+    rotation: FloatArray, dts: FloatArray, correlation_time: float
+) -> tuple[FloatArray, FloatArray]:
+    """The true Euler angles of sensor-to-NED rotations and the attitude error's decay.
+
+    Args:
+        rotation: Rotations ``(B, 3, 3)``.
+        dts: Time since each IMU's previous sample ``(B,)`` [s].
+        correlation_time: The error's correlation time [s].
+
+    Returns:
+        ``(B, 3)``: ``rotation_to_euler`` of each (roll, pitch, yaw [rad]), and ``(B,)``:
+        ``exp(-max(dt, 0) / correlation_time)``.
+    """
+    b = rotation.shape[0]
+    angles = np.empty((b, 3))
+    decay = np.empty(b)
+    for k in range(b):
+        r20 = rotation[k, 2, 0]
+        x = r20 if r20 < 1.0 else 1.0  # min(1.0, r20)
+        x = x if x > -1.0 else -1.0  # max(-1.0, x)
+        angles[k, 0] = math.atan2(rotation[k, 2, 1], rotation[k, 2, 2])
+        angles[k, 1] = -math.asin(x)
+        angles[k, 2] = math.atan2(rotation[k, 1, 0], rotation[k, 0, 0])
+        dt = dts[k]
+        dt = 0.0 if dt < 0.0 else dt  # max(dt, 0.0)
+        decay[k] = math.exp(-dt / correlation_time)
+    return angles, decay
+
+
+@numba.njit(cache=True, nogil=True)
+def python_mod(a: float, b: float) -> float:
+    """``a % b`` of two floats as CPython computes it (``fmod``, then the sign of ``b``)."""
+    mod = np.fmod(a, b)  # exact: any correct fmod gives these bits
+    if mod != 0.0:
+        if (b < 0.0) != (mod < 0.0):
+            mod += b
+    else:
+        mod = math.copysign(0.0, b)
+    return mod
+
+
+@numba.njit(cache=True, nogil=True)
+def wrap_attitude(euler: FloatArray) -> FloatArray:
+    """Rows ``(roll, pitch, yaw)`` with the roll and yaw wrapped to ``[-pi, pi)``
+    (``wrap_angle``) and the pitch clipped to ``[-pi/2, pi/2]`` (``min(pi/2, max(-pi/2, .))``)."""
+    b = euler.shape[0]
+    out = np.empty((b, 3))
+    pi = math.pi
+    two_pi = 2.0 * math.pi
+    half_pi = math.pi / 2
+    for k in range(b):
+        out[k, 0] = python_mod(euler[k, 0] + pi, two_pi) - pi
+        p = euler[k, 1]
+        p = p if p > -half_pi else -half_pi
+        out[k, 1] = p if p < half_pi else half_pi
+        out[k, 2] = python_mod(euler[k, 2] + pi, two_pi) - pi
+    return out
