@@ -505,10 +505,16 @@ class WallFollowAgent(Agent):
         """
         if self.kf.dim != 9:
             return
-        t = np.eye(9)
-        t[6:8, 6:8] = rot2(d_yaw)  # the horizontal bias
-        self.kf.x = t @ self.kf.x
-        self.kf.P = t @ self.kf.P @ t.T
+        # T x and T P T^T with T the identity but for R(d_yaw) on the horizontal bias (6, 7):
+        # only those rows and columns change.
+        r = rot2(d_yaw)
+        x = self.kf.x
+        x[6:8] = r @ x[6:8]
+        self.kf.x = x
+        p = self.kf.P.copy()
+        p[6:8, :] = r @ p[6:8, :]
+        p[:, 6:8] = p[:, 6:8] @ r.T
+        self.kf.P = p
 
     def _tilt_correction(self, specific_force_z: float) -> FloatArray:
         """``(d phi, d theta)`` [rad] from the filter's acceleration bias (module docstring)."""

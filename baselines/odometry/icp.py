@@ -965,7 +965,8 @@ class Icp:
                 cfg.support_margin,
                 radius,
             )
-        if initial_guess is not None and found.ok:
+        if initial_guess is not None and found.ok and not all(g == math.inf for g in cfg.guess_gate):
+            # (An infinite gate rejects nothing, NaN offsets included: it is skipped.)
             off = relative(in_reference, found.increment)
             if math.hypot(off[0], off[1]) > cfg.guess_gate[0] or abs(off[2]) > cfg.guess_gate[1]:
                 found = _failed(in_reference, found.iterations, found.correspondences)
