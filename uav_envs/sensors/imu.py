@@ -557,8 +557,9 @@ def sample_imus(imus: list[Imu], contexts: list[SensorContext]) -> list[NDArray[
     figures, with an AHRS attitude model, a mount at the CG and no given specific force, are
     computed together: the stacked ``numpy.matmul`` calls reproduce the single ones per matrix,
     the element-wise operations are those of the single path in the same order, and what has no
-    element-wise equivalent in ``numpy`` (the Euler angles, the angle wrap) stays per IMU. The
-    others are sampled one by one.
+    element-wise equivalent in ``numpy`` (the Euler angles, the error's decay, the angle wrap)
+    is compiled with the C library's functions (:mod:`uav_envs.sensors._ahrs_kernels`). The
+    others, and an IMU alone in its group, are sampled one by one.
 
     Args:
         imus: The IMUs, each reset.
@@ -578,6 +579,9 @@ def sample_imus(imus: list[Imu], contexts: list[SensorContext]) -> list[NDArray[
         else:
             groups.setdefault(id(key), []).append(k)
     for members in groups.values():
+        if len(members) == 1:  # the single path costs less for one (about 50 against 90 us)
+            out[members[0]] = imus[members[0]].sample(contexts[members[0]])
+            continue
         values = _sample_group([imus[k] for k in members], [contexts[k] for k in members])
         for k, value in zip(members, values, strict=True):
             out[k] = value

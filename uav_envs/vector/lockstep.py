@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from uav_envs.envs.base import UavEnv
 from uav_envs.envs.suite import SensorSuite
-from uav_envs.sensors.barometer import Barometer, sample_barometers
+from uav_envs.sensors.barometer import MIN_GROUP, Barometer, sample_barometers
 from uav_envs.sensors.base import Sensor, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
 from uav_envs.sensors.laser import Laser, sample_lasers
@@ -70,10 +70,13 @@ def can_step_together(env: UavEnv) -> bool:
     )
 
 
-def batched_keys(env: UavEnv) -> frozenset[str]:
+def batched_keys(env: UavEnv, vehicles: int = MIN_GROUP) -> frozenset[str]:
     """The sensor keys of ``env`` whose samples :func:`step_together` takes for all vehicles at
-    once: the IMUs, the lasers and the barometers."""
-    return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) in _BATCHED)
+    once, with ``vehicles`` stepping together: the IMUs and the lasers, and the barometers for
+    :data:`~uav_envs.sensors.barometer.MIN_GROUP` vehicles or more (fewer sample in place, as a
+    single environment does)."""
+    kinds = _BATCHED if vehicles >= MIN_GROUP else _BATCHED_FEW
+    return frozenset(key for key, sensor in env.suite.sensors.items() if type(sensor) in kinds)
 
 
 def step_together(
@@ -133,7 +136,7 @@ def _physics_and_sensors(
     try:
         starts = _begin_steps(envs, actions, checked)
         for env in envs:
-            env.suite.defer = batched_keys(env)
+            env.suite.defer = batched_keys(env, len(envs))
         results = _advance(envs, [wind for _, wind in starts], {} if cache is None else cache)
         begun = [(sticks, result) for (sticks, _), result in zip(starts, results, strict=True)]
         _take_deferred(envs)
@@ -284,3 +287,6 @@ _BATCHED: dict[type[Sensor], Callable[[Any, list[SensorContext]], list[NDArray[n
     Laser: sample_lasers,
     Barometer: sample_barometers,
 }
+#: Those of :data:`_BATCHED` deferred when fewer vehicles step together than
+#: :data:`~uav_envs.sensors.barometer.MIN_GROUP`.
+_BATCHED_FEW = {kind: f for kind, f in _BATCHED.items() if kind is not Barometer}
