@@ -31,7 +31,10 @@ change of the machine's load falls on all of them alike:
   each vehicle's numbers to the bit (:func:`shared_world_bits`).
 
 ``python -m bench.vector_bench --profile`` also prints where a vector step of 16 vehicles spends
-its time (cProfile, the entries with the most own time).
+its time (cProfile, the entries with the most own time). ``python -m bench.vector_bench --against
+TREE`` compares this tree with another one (a worktree of an earlier commit) instead: the single
+environment and 1, 4, 16 and 64 vehicles, each in two processes taking turns block by block
+(:func:`against`), the CPU time per vehicle step and its ratio.
 """
 
 from __future__ import annotations
@@ -291,9 +294,7 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("uav_envs/vector/info.py", "batch_columns"),
         ("uav_envs/vector/ends.py", "end_steps"),
         ("uav_envs/vector/ends.py", "columns"),
-        ("-uav_envs/tasks/hover.py", "rewards"),
-        ("-uav_envs/tasks/base.py", "done"),
-        ("-uav_envs/tasks/crash.py", "crash_reason"),
+        ("-uav_envs/vector/ends.py", "_task_end"),
     ),
 }
 
@@ -543,6 +544,111 @@ def benchmarks(repeats: int = 3) -> dict[str, float]:
     return out
 
 
+#: The stepping loop of :func:`against`'s child processes, run with ``python -c`` so that it
+#: needs only the package's public API of the tree it is run on (any commit with the vector
+#: environments): ``n`` vehicles (0: one ``gymnasium.make`` environment) stepped with random
+#: sticks of :data:`AMPLITUDE`, one block of about :data:`BLOCK_STEPS` vehicle steps per ``go``
+#: line on stdin, its CPU time per vehicle step [us] printed.
+_TURN_CHILD = """
+import sys, time
+import gymnasium, numpy as np
+import uav_envs
+n, amplitude, block_steps = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+env_id = "uav_envs/QuadHover-v0"
+if n == 0:
+    env = gymnasium.make(env_id)
+else:
+    env = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+env.reset(seed=0)
+rng = np.random.default_rng(0)
+per = max(n, 1)
+steps = max(4, block_steps // per)
+def block():
+    shape = (4,) if n == 0 else (n, 4)
+    actions = (amplitude * rng.uniform(-1.0, 1.0, size=(steps, *shape))).astype(np.float32)
+    c = time.process_time()
+    for a in actions:
+        out = env.step(a)
+        if n == 0 and (out[2] or out[3]):
+            env.reset()
+    return (time.process_time() - c) / (steps * per) * 1e6
+block()
+block()
+print("ready", flush=True)
+for line in sys.stdin:
+    if line.strip() != "go":
+        break
+    print(f"{block():.3f}", flush=True)
+env.close()
+"""
+
+#: Vehicle steps of one block of :func:`against`.
+BLOCK_STEPS = 160
+
+
+def against(other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30) -> dict[str, float]:
+    """This tree against another tree of the package, two processes taking turns block by block.
+
+    For each size (0: one ``gymnasium.make`` environment; else ``n`` vehicles of the vector
+    environment) a process on this tree and one on ``other`` (its ``PYTHONPATH``) step the same
+    configuration in alternating blocks of about :data:`BLOCK_STEPS` vehicle steps (the order
+    swapped every block), so that the machine's load falls on both alike; each figure is the
+    median over ``blocks`` blocks of the CPU time per vehicle step.
+
+    Args:
+        other: Root of the other tree (a ``git worktree`` of an earlier commit, say).
+        sizes: The configurations.
+        blocks: Blocks per process and configuration.
+
+    Returns:
+        ``vector_against_{single,n1,...}_{this,other}_cpu_us`` and ``..._ratio`` (this over other).
+    """
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = str(Path(__file__).resolve().parents[1])
+    out: dict[str, float] = {}
+    for n in sizes:
+        procs = {}
+        for name, root in (("this", here), ("other", str(Path(other).resolve()))):
+            env = {**os.environ, "PYTHONPATH": root}
+            procs[name] = subprocess.Popen(
+                [sys.executable, "-c", _TURN_CHILD, str(n), str(AMPLITUDE), str(BLOCK_STEPS)],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+                env=env,
+                cwd=root,
+            )
+        try:
+            for proc in procs.values():
+                assert proc.stdout is not None
+                if proc.stdout.readline().strip() != "ready":
+                    raise RuntimeError(f"against: the child process for {n} vehicles did not start")
+            times: dict[str, list[float]] = {name: [] for name in procs}
+            order = ["this", "other"]
+            for b in range(blocks):
+                for name in order if b % 2 == 0 else order[::-1]:
+                    proc = procs[name]
+                    assert proc.stdin is not None and proc.stdout is not None
+                    proc.stdin.write("go\n")
+                    proc.stdin.flush()
+                    times[name].append(float(proc.stdout.readline()))
+        finally:
+            for proc in procs.values():
+                if proc.stdin is not None:
+                    proc.stdin.close()
+                proc.wait()
+        label = "single" if n == 0 else f"n{n}"
+        this, that = statistics.median(times["this"]), statistics.median(times["other"])
+        out[f"vector_against_{label}_this_cpu_us"] = this
+        out[f"vector_against_{label}_other_cpu_us"] = that
+        out[f"vector_against_{label}_ratio"] = this / that
+    return out
+
+
 def _main() -> None:
     parser = argparse.ArgumentParser(prog="python -m bench.vector_bench", description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per median (default 3)")
@@ -550,10 +656,24 @@ def _main() -> None:
     parser.add_argument(
         "--ceiling", action="store_true", help="only the per-vehicle floor and the speed-up ceiling (quick)"
     )
+    parser.add_argument(
+        "--against",
+        metavar="TREE",
+        help="only this tree's CPU time per vehicle step against another tree's (its root), "
+        "two processes taking turns block by block (single env and 1, 4, 16, 64 vehicles)",
+    )
+    parser.add_argument(
+        "--blocks", type=int, default=30, help="blocks per process for --against (default 30)"
+    )
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
-    figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats)
+    if args.blocks < 1:
+        parser.error(f"--blocks must be at least 1, got {args.blocks}")
+    if args.against:
+        figures = against(args.against, blocks=args.blocks)
+    else:
+        figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats)
     for key, value in figures.items():
         print(f"{key:<40} {value:12.3f}")
     if args.profile:

@@ -141,6 +141,19 @@ def can_end_together(envs: Sequence[UavEnv]) -> bool:
     )
 
 
+def _task_end(
+    env: UavEnv, result: StepResult, stick: Any, tilted: bool, out_of_bounds: bool
+) -> tuple[str | None, dict[str, float], float, bool]:
+    """One vehicle's crash rules, reward terms and end, as ``_end_step`` computes them:
+    ``(crash reason, terms, reward, terminated)``; the sticks become the previous ones."""
+    state, contacts = result.state, result.contacts
+    reason = crash_reason(contacts, state, env.crash_rules) if contacts or tilted else None
+    crashed = reason is not None
+    terms = env.task.rewards(StepContext(state, stick, env._prev_action, env.dt, crashed, out_of_bounds))
+    env._prev_action = stick
+    return reason, terms, float(sum(terms.values())), crashed or out_of_bounds or env.task.done(state)
+
+
 def end_steps(envs: Sequence[UavEnv], sticks: Sequence[Any], results: Sequence[StepResult]) -> StepEnds:
     """``[env._end_step(s, r) ...]`` of environments whose sensors have delivered, as columns.
 
@@ -178,17 +191,14 @@ def end_steps(envs: Sequence[UavEnv], sticks: Sequence[Any], results: Sequence[S
     goals: list[Any] = []
     parts = []
     for j, (env, stick, result) in enumerate(zip(envs, sticks, results, strict=True)):
-        state, contacts = result.state, result.contacts
+        state = result.state
         t = env._world().t
         env._state = state
-        reason = crash_reason(contacts, state, env.crash_rules) if contacts or tilted[j] else None
-        crashed = reason is not None
         out_of_bounds = not inside[j]
+        reason, terms, reward, done = _task_end(env, result, stick, tilted[j], out_of_bounds)
+        rewards.append(reward)
+        terminated.append(done)
         task = env.task
-        terms = task.rewards(StepContext(state, stick, env._prev_action, env.dt, crashed, out_of_bounds))
-        env._prev_action = stick
-        rewards.append(float(sum(terms.values())))
-        terminated.append(crashed or out_of_bounds or task.done(state))
         if env.render_mode == "rgb_array":
             env._trail.append((float(state.position[0]), float(state.position[1])))
         if success is not None:
