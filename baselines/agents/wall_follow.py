@@ -82,6 +82,11 @@ def rot2(angle: float) -> FloatArray:
     return np.array([[c, -s], [s, c]])
 
 
+def _clip(x: float, low: float, high: float) -> float:
+    """``float(numpy.clip(x, low, high))`` of a scalar, without the array call (NaN stays NaN)."""
+    return float(min(max(x, low), high))
+
+
 def nearest_structure(
     points: ArrayLike, side: str = "left", sector: tuple[float, float] = (-2.8, 0.35), softness: float = 0.15
 ) -> tuple[float, FloatArray] | None:
@@ -359,7 +364,7 @@ class WallFollowAgent(Agent):
             # Nothing on the wall's side: head for it, diagonally forward.
             direction = travel if travel is not None else np.array([1.0, sign]) / math.sqrt(2.0)
             heading = math.atan2(float(direction[1]), float(direction[0]))
-            return np.zeros(2), self._speed_now() * direction, float(np.clip(heading, -0.6, 0.6))
+            return np.zeros(2), self._speed_now() * direction, _clip(heading, -0.6, 0.6)
         d, n = found
         # Along the structure, keeping it on the followed side (left: n turned by +90 deg in (x, y)).
         t = np.array([-n[1], n[0]]) if self.side == "left" else np.array([n[1], -n[0]])
@@ -371,14 +376,14 @@ class WallFollowAgent(Agent):
         nearest_ahead = _nearest_ahead(np.ascontiguousarray(points, dtype=np.float64))
         if nearest_ahead < math.inf:
             gap = nearest_ahead - self.distance
-            slow = min(slow, float(np.clip(gap / self.slow_distance, 0.3, 1.0)))
+            slow = min(slow, _clip(gap / self.slow_distance, 0.3, 1.0))
         # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
         # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
         near = Line(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
         ref = wall_following_reference(near, self.distance, self._speed_now() * slow, 0.0)
-        offset = float(np.clip(d - self.distance, -0.6, 0.6)) - (d - self.distance)
+        offset = _clip(d - self.distance, -0.6, 0.6) - (d - self.distance)
         p_ref = np.asarray(ref.position[:2]) + offset * n  # the distance error limited to 0.6 m
-        return p_ref, np.asarray(ref.velocity[:2]), float(np.clip(turn, -0.6, 0.6))
+        return p_ref, np.asarray(ref.velocity[:2]), _clip(turn, -0.6, 0.6)
 
     def _planner_velocity(self, ranges: FloatArray) -> FloatArray:
         """The velocity reference of the potential field, (7.1)-(7.3) (``WallFollowingPlanner.plan``).

@@ -2,8 +2,9 @@
 
 The kernels follow section 6.2.2:
 
-- correspondences by the nearest-neighbour rule (6.32) through a k-d tree (``scipy.spatial.cKDTree``),
-  built once per reference scan;
+- correspondences by the nearest-neighbour rule (6.32), exact, on a uniform grid built once per
+  reference scan (:mod:`baselines.odometry.kernels`; the point-to-line iterations are one compiled
+  call; the point-to-point error queries a ``scipy.spatial.cKDTree``);
 - :func:`svd_alignment`, the weighted least-squares rigid alignment (6.33): the translation maps
   the weighted centroids (6.34)-(6.36), the rotation comes from the SVD of the cross-covariance
   (6.42)-(6.48) with the reflection fix (6.51).
@@ -27,7 +28,8 @@ lengths, is reported as :attr:`IcpResult.degenerate_direction` when its eigenval
 :attr:`IcpConfig.degeneracy_ratio`, and the solver leaves the initial guess unchanged along it.
 The information matrix lets a filter weight, or drop, that direction.
 
-Everything here is pure numpy/scipy: no I/O, no plotting.
+Everything here is numpy, scipy and the compiled loops of :mod:`baselines.odometry.kernels`: no
+I/O, no plotting.
 """
 
 from __future__ import annotations
@@ -507,7 +509,11 @@ class Reference:
         return cKDTree(self.points)
 
     @cached_property
-    def grid(self) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], FloatArray]:
+    def grid(
+        self,
+    ) -> tuple[
+        FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], FloatArray, NDArray[np.int64]
+    ]:
         """The uniform grid over :attr:`points` (:func:`baselines.odometry.kernels.build_grid`)."""
         return kernels.build_grid(self.points)
 
@@ -586,10 +592,11 @@ def align(
     (:func:`svd_alignment`) or the point-to-line Gauss-Newton step on the constrained subspace.
 
     Point-to-line, one Gauss-Newton step per look-up: the residuals are linear in
-    ``v = (cos theta, sin theta, tx, ty, 1)``, so with ``A`` the ``(n, 5)`` matrix of the pairs
-    (rebuilt only when the pairs change), ``r = A v``, and the Hessian and gradient are
-    ``Q^T M Q`` and ``Q^T M v`` of the ``5 x 5`` moment matrix ``M = A^T W A``; the 3 x 3 system is
-    solved in closed form unless it is degenerate. No per-point arrays are built for the Jacobian.
+    ``v = (cos theta, sin theta, tx, ty, 1)``, so with ``A`` the ``(n, 5)`` matrix of the pairs,
+    ``r = A v``, and the Hessian and gradient are ``Q^T M Q`` and ``Q^T M v`` of the ``5 x 5``
+    moment matrix ``M = A^T W A``; the 3 x 3 system is solved in closed form unless it is
+    degenerate. The iterations run in one compiled call (:func:`kernels.line_icp`), the
+    neighbours found on the reference's grid (the k-d tree's choice where two are exactly as near).
 
     Args:
         reference: The reference cloud (:func:`make_reference`).

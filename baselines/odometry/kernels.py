@@ -9,9 +9,13 @@ matrix). Here the whole loop of Fig. 6.31 is one compiled call:
   points by cell, :func:`build_grid`), searched ring by ring around the query's cell until no
   nearer point can remain; exact, as the k-d tree: the nearest reference point within the bound,
   the squared distance ``dx * dx + dy * dy`` accepted when strictly below the bound squared (the
-  tree's rule), and among points at exactly the same distance the lowest index (the tree takes
-  the first it visits; such ties do not occur on the scans the tests use, where both agree on
-  every pair);
+  tree's rule); among points at exactly the same distance (quantised ranges make such ties) the
+  search reports the tie, and :func:`line_icp` stops so that the caller takes the k-d tree's
+  choice;
+- a search also gives a lower bound on the distance of every other reference point, so that in
+  the next iterations a moved point keeps its neighbour without a new search wherever the
+  triangle inequality proves it (the neighbour's distance plus twice the motion since the search
+  below that bound; likewise no neighbour within the gate): the pairs are those of a full search;
 - the point-to-line Gauss-Newton step of :func:`baselines.odometry.icp.align` on the moment
   matrix ``M = A^T W A`` of the pairs, the 3 x 3 system solved by the same closed form and,
   where it is degenerate, on the constrained subspace through ``numpy.linalg.eigh``.
