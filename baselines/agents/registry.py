@@ -77,7 +77,25 @@ def _controller(env: Any, kind: str) -> StickController:
     return StickController(envinfo.airframe_name(env), envinfo.control_dt(env), kind)
 
 
-def _sensor_hover(env: Any, kind: str = "thesis") -> Agent:
+def sensor_hover_agent(env: Any, kind: str = "thesis", thrust_tilt: bool | None = None) -> CornerHoverAgent:
+    """The agent ``<airframe>-hover-sensors`` for a corner-hover environment (one construction).
+
+    The hover point and the corner's walls from the task's goal in the plan
+    (:func:`~baselines.agents.hover.corner_walls`), the plan's faces along them as landmarks
+    (:func:`~baselines.agents.hover.corner_landmarks`), the laser geometry, the barometer's floor
+    pressure (6.22), the tilt filter for a complementary-filter IMU (the ArduIMU) and the robust
+    wall fixes. The command wrappers' corner estimate is this agent's estimator
+    (:func:`baselines.wrappers.estimated_state.corner_estimator`).
+
+    Args:
+        env: A corner-hover environment (``QuadHover-v0``, ``CoaxialHover-v0``).
+        kind: Stick controller kind (``"thesis"`` or ``"simple"``).
+        thrust_tilt: ``thrust_tilt`` of :class:`~baselines.agents.hover.CornerHoverAgent`
+            (``None``: on for the coaxial helicopter).
+
+    Raises:
+        AgentError: If the task names no goal of its plan, or the plan has no corner there.
+    """
     target, walls = _hover_mission(env)
     lines = envinfo.plan(env).wall_lines(-float(target[2]))
     return CornerHoverAgent(
@@ -89,8 +107,13 @@ def _sensor_hover(env: Any, kind: str = "thesis") -> Agent:
         envinfo.baro_p0(env),
         controller=_controller(env, kind),
         tilt_filter=_uses_complementary_imu(env),
+        thrust_tilt=thrust_tilt,
         landmarks=corner_landmarks(lines, walls, target[:2]),
     )
+
+
+def _sensor_hover(env: Any, kind: str = "thesis") -> Agent:
+    return sensor_hover_agent(env, kind)
 
 
 def _oracle_hover(env: Any, kind: str = "thesis") -> Agent:

@@ -20,12 +20,16 @@ The ``Oracle`` wrappers read them from the ground truth ``info["state"]``: cheap
 separates what the policy learns from the estimation error; a policy trained on them is not a
 sensor-only policy. :class:`EstimatedVelocityCommand` and :class:`EstimatedPositionCommand`
 close the loop on a sensor-only estimate instead. With ``state="corner"`` it is the estimate of
-the corner-hover agents (:func:`baselines.wrappers.estimated_state.corner_estimator`: laser fixes
-on the corner's two known walls, IMU, barometer (6.22), Kalman-filtered velocities; sections
-4.6-4.7). Either sees only the sensor entries of the observation and the timing keys of ``info``
-(:class:`~baselines.agents.base.SensorInfoView`). That estimator needs the known walls of a corner
-task, so that source is for ``QuadHover-v0`` and ``CoaxialHover-v0``. With ``state="map"`` it is
-the estimate of the sensor-only Navigate agents
+the corner-hover agents (:func:`baselines.wrappers.estimated_state.corner_estimator`, the
+estimator of ``*-hover-sensors``: robust laser fixes on the corner's two known walls and the plan's
+faces along them, IMU, barometer (6.22), Kalman-filtered velocities; sections 4.6-4.7), and the
+episode starts with a turn to the agents' corner heading (one wall ahead, the other on the left,
+section 4.7; the commanded yaw rate moves that goal, the turn at most ``max_yaw_lead`` ahead of the
+heading), where the laser sees both walls: from the hover start the coaxial's 240 deg laser has
+the second wall behind it. Either sees only the sensor entries of the observation and the timing
+keys of ``info`` (:class:`~baselines.agents.base.SensorInfoView`). That estimator needs the known
+walls of a corner task, so that source is for ``QuadHover-v0`` and ``CoaxialHover-v0``. With
+``state="map"`` it is the estimate of the sensor-only Navigate agents
 (:class:`baselines.agents.navigate_sensors.MapStateEstimator`: the known-map localization of
 section 9.2.1 on the episode's plan, fused with the IMU in the Kalman filter of section 6.1.4, the
 barometer for the height), rebuilt on the plan at every reset and started at the plan's first
@@ -38,7 +42,8 @@ moves with the commanded velocity, ``p_r <- p_r + v_c dt``, with ``v_r = v_c`` a
 so that the integral action of (5.9) removes the steady velocity error. The carrot is kept within
 ``max_lead`` [m] of the vehicle (so that a blocked vehicle does not wind up a large position error),
 and the heading reference within ``max_yaw_lead`` [rad] of the heading. A zero command therefore
-holds the position where the command became zero.
+holds the position where the command became zero (and, after the start turn of
+``state="corner"``, the heading).
 """
 
 from __future__ import annotations
@@ -60,6 +65,8 @@ from uav_envs.frames import FloatArray
 #: Frames an action can be given in.
 CommandFrame = Literal["ned", "heading"]
 FRAMES: tuple[str, ...] = ("ned", "heading")
+#: Heading error at which the position command's start turn ends [rad].
+_TURN_REACHED = math.radians(3.0)
 #: Where the command wrappers take the state from: the ground truth, the corner estimator, or the
 #: known-map localization estimator.
 StateName = Literal["oracle", "corner", "map"]
@@ -91,6 +98,10 @@ class _TrueState:
     def __init__(self, who: str) -> None:
         self.who = who
 
+    def start_heading(self) -> float | None:
+        """No heading to turn to at the start: a zero command holds the start heading."""
+        return None
+
     def reset(self, obs: Any, info: Mapping[str, Any]) -> Mapping[str, Any]:
         return _state(info, self.who)
 
@@ -99,10 +110,17 @@ class _TrueState:
 
 
 class _CornerState:
-    """The sensor-only state source: the corner-hover estimator on the sensor entries alone."""
+    """The sensor-only state source: the corner-hover estimator on the sensor entries alone.
+
+    The estimator is the ``*-hover-sensors`` agents' (robust wall fixes on the corner's walls and
+    the plan's faces along them). The command starts with a turn to the corner heading
+    (:attr:`heading`, the agents' heading: one wall ahead, the other on the left), where the laser
+    sees both walls; from the start heading the coaxial's 240 deg laser has the second wall behind
+    it and the estimate drifts along that wall's normal.
+    """
 
     def __init__(self, env: gymnasium.Env[Any, Any], who: str) -> None:
-        from baselines.wrappers.estimated_state import corner_estimator
+        from baselines.wrappers.estimated_state import corner_estimator, corner_heading_of
 
         space = env.observation_space
         needed = {"laser", "imu", "baro"}
@@ -111,6 +129,12 @@ class _CornerState:
             raise ValueError(f"{who} needs Dict observations with {sorted(needed)}, got {got}")
         self.who = who
         self.estimator = corner_estimator(env, who=who)
+        #: Heading the command turns to at the start [rad] (``None``: none, hold the start heading).
+        self.heading: float | None = corner_heading_of(env, who=who)
+
+    def start_heading(self) -> float | None:
+        """The corner heading [rad], turned to at the start of an episode."""
+        return self.heading
 
     def reset(self, obs: Any, info: Mapping[str, Any]) -> Mapping[str, Any]:
         self.estimator.reset()
@@ -147,6 +171,10 @@ class _MapState:
         self.env = env
         self.build = map_estimator
         self.estimator: Any = None
+
+    def start_heading(self) -> float | None:
+        """No heading to turn to at the start: a zero command holds the start heading."""
+        return None
 
     def reset(self, obs: Any, info: Mapping[str, Any]) -> Mapping[str, Any]:
         self.estimator = self.build(self.env)
@@ -204,6 +232,9 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
         else:
             self._source = _MapState(env, who)
         self._state: Mapping[str, Any] | None = None
+        #: Heading the episode's start turn goes to [rad] (the corner heading with
+        #: ``state="corner"``), ``None`` once reached or without one.
+        self.heading_goal: float | None = None
         #: Sticks sent to the environment at the last step, shape ``(4,)``.
         self.last_sticks: FloatArray = np.zeros(4)
 
@@ -231,7 +262,22 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
         """
         self._state = self._source.reset(obs, info)
         self.controller.reset()
+        self.heading_goal = self._source.start_heading()
         self._on_reset(self._state)
+
+    def _start_turn(self, yaw: float, turn: float, lead: float, reached: float) -> float | None:
+        """The heading reference of the start turn [rad], or ``None`` when there is none (any more).
+
+        The goal moves by ``turn`` [rad] (the command's part); the reference is the goal, at most
+        ``lead`` from the heading ``yaw``; the turn ends once the goal is within ``reached``.
+        """
+        if self.heading_goal is None:
+            return None
+        self.heading_goal = wrap_angle(self.heading_goal + turn)
+        e = wrap_angle(self.heading_goal - yaw)
+        if abs(e) <= reached:
+            self.heading_goal = None
+        return wrap_angle(yaw + min(max(e, -lead), lead))
 
     def observe(self, obs: Any, info: Mapping[str, Any]) -> None:
         """Update the state source with one step's observation and ``info`` (after the step)."""
@@ -357,9 +403,13 @@ class OracleVelocityCommand(_OracleCommand):
         dist = math.sqrt(float(lead.dot(lead)))  # np.linalg.norm, the same operations
         if dist > self.max_lead:
             pr = p + lead * (self.max_lead / dist)
+        self.position_ref = pr
+        turning = self._start_turn(yaw, float(cmd[3]) * self.dt, self.max_yaw_lead, self.max_yaw_lead)
+        if turning is not None:
+            self.yaw_ref = turning
+            return pr, v, self.yaw_ref
         e = wrap_angle(self.yaw_ref + float(cmd[3]) * self.dt - yaw)
         e = min(max(e, -self.max_yaw_lead), self.max_yaw_lead)
-        self.position_ref = pr
         self.yaw_ref = wrap_angle(yaw + e)
         return pr, v, self.yaw_ref
 
@@ -449,6 +499,9 @@ class OraclePositionCommand(_OracleCommand):
         if dist > reach:
             move *= reach / dist
         self.position_ref = self.position_ref + move
+        turning = self._start_turn(yaw, 0.0, float(self.scale[3]), _TURN_REACHED)
+        if turning is not None:
+            return self.position_ref, move / self.dt, wrap_angle(turning + float(cmd[3]))
         return self.position_ref, move / self.dt, wrap_angle(yaw + float(cmd[3]))
 
 

@@ -143,11 +143,13 @@ def _fly_pair(
 
 
 def _reference_corner_estimator(env: EstimatedVelocityCommand, monkeypatch: pytest.MonkeyPatch) -> None:
-    import baselines.wrappers.estimated_state as es
+    # The wrapper's corner estimator is the hover agent's, built in baselines.agents.hover.
+    import baselines.agents.hover as hover
 
     with monkeypatch.context() as m:
-        m.setattr(es, "WallStateEstimator", ref.WallStateEstimator)
+        m.setattr(hover, "WallStateEstimator", ref.WallStateEstimator)
         env._source.estimator = corner_estimator(env.env)  # type: ignore[union-attr]
+    assert isinstance(env._source.estimator, ref.WallStateEstimator)  # type: ignore[union-attr]
 
 
 @pytest.mark.parametrize("env_id", ["uav_envs/QuadHover-v0", "uav_envs/CoaxialHover-v0"])
@@ -171,12 +173,13 @@ def test_corner_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyP
 
 def test_estimated_state_observation_as_before(monkeypatch: pytest.MonkeyPatch) -> None:
     """``CornerEstimatedState``: the ``estimate`` entry of every step (float32, so equal to its rounding)."""
-    import baselines.wrappers.estimated_state as es
+    import baselines.agents.hover as hover
 
     def reference(env: Any) -> None:
         with monkeypatch.context() as m:
-            m.setattr(es, "WallStateEstimator", ref.WallStateEstimator)
+            m.setattr(hover, "WallStateEstimator", ref.WallStateEstimator)
             env.estimator = corner_estimator(env.env, who="test")
+        assert isinstance(env.estimator, ref.WallStateEstimator)
 
     def compare(_new: Any, _old: Any, n: Any, o: Any) -> None:
         np.testing.assert_allclose(n[0]["estimate"], o[0]["estimate"], rtol=0, atol=1e-6)
