@@ -23,7 +23,10 @@ and the barometer:
   ArduIMU) re-filtered by :class:`~baselines.estimation.tilt.TiltFilter` and corrected through the
   thrust direction (:data:`AHRS_CONFIG`: the horizontal filter takes the thrust-only acceleration,
   and its acceleration bias over the thrust is the unit's tilt error, as in
-  :class:`~baselines.estimation.wall_state.WallStateEstimator`).
+  :class:`~baselines.estimation.wall_state.WallStateEstimator`). The coaxial Navigate agent uses
+  :data:`NAVIGATE_AHRS_CONFIG`: the tilt filter trusts the gyros over 8 s (the ArduIMU's own tilt
+  leans to the level by about 0.7 of the true tilt in flight) and each localizer position is
+  taken at the middle of its scan and moved to the step's time with the estimated velocity.
 
 **Where it fails.** The coaxial's URG-04LX sees 4 m: in the larger rooms and along corridors of
 the generated plans whole seconds pass without a corner or two crossing walls in range, the
@@ -31,12 +34,14 @@ estimate runs on the IMU, and once it is off by more than the localizer's gates 
 0.5 m for a corner) the scans no longer pair. After ``recover_after`` without a fused position each
 scan is also localized from a window of starts about the prediction and the pose whose points fit
 the known walls best, if unambiguous, is fused as a new start (:meth:`MapStateEstimator.recover`).
-On ``CoaxialNavigate-v0`` seeds 0-9 that search fired in 5 of 10 flights and left the successes at
-3 of 10: most collisions there come with the estimate's position within 0.1 m of the truth and the
-vehicle 0.4-0.9 m off the reference (true position, velocity and tilt fed to the loops fly seeds 3
-and 4 to the goal; the true position alone does not). Not handled either: a corner paired with
-its neighbour on a feature as wide as the error is a self-consistent wrong fix the ordinary scans
-keep taking, so no search starts.
+Not handled either: a corner paired with its neighbour on a feature as wide as the error is a
+self-consistent wrong fix the ordinary scans keep taking, so no search starts.
+
+With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
+seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
+vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
+With :data:`NAVIGATE_AHRS_CONFIG`: 8 of 10 and 10 of 10; on 20 m x 14 m plans (seeds 200-205) 3 of
+6 against 2 of 6, where the range limit above remains (see docs/evaluation.md, Navigate).
 
 The start is the mission's start point (the plan's first start, where the Navigate tasks put the
 vehicle at rest, 1 m up); the heading the IMU's, since the tasks draw it at random. Nothing reads
@@ -50,7 +55,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -115,6 +120,11 @@ class MapEstimatorConfig:
             thrust, so a bias the fixes reveal is a tilt error of the AHRS). Needs ``bias_sigma``.
         max_tilt_correction: Bound on each tilt correction [rad].
         tilt_bias_time_constant: ``bias_time_constant`` of the tilt filter [s].
+        fix_time_offset: ``None`` fuses each localizer position as the position at the step it
+            arrives. A number [s] takes it as the position at the scan's sample time (its first
+            beam, ``info["sample_time"]["laser"]``) plus this offset (half the sweep, where the
+            scan's middle beams leave: 0.033 s for the URG-04LX's 66.6 ms) and moves it to the
+            step's time ``info["t"]`` with the estimated velocity before it is fused.
         recover_after: Time without a fused position after which each scan that gives none is
             also searched for over a window of start positions about the prediction [s]
             (:meth:`MapStateEstimator.recover`); ``math.inf`` never searches.
@@ -151,6 +161,7 @@ class MapEstimatorConfig:
     thrust_tilt: bool = False
     max_tilt_correction: float = 0.1
     tilt_bias_time_constant: float = 2.0
+    fix_time_offset: float | None = None
     recover_after: float = 0.5
     recover_radius: float = 0.8
     recover_step: float = 0.4
@@ -201,6 +212,12 @@ class MapEstimatorConfig:
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise AgentError(f"MapEstimatorConfig.{name} must be a fraction in [0, 1], got {v!r}")
+        if self.fix_time_offset is not None and not (
+            math.isfinite(self.fix_time_offset) and self.fix_time_offset >= 0.0
+        ):
+            raise AgentError(
+                f"MapEstimatorConfig.fix_time_offset must be None or >= 0, got {self.fix_time_offset!r}"
+            )
         if not (math.isfinite(self.scan_interval) and self.scan_interval >= 0.0):
             raise AgentError(f"MapEstimatorConfig.scan_interval must be >= 0, got {self.scan_interval!r}")
 
@@ -216,6 +233,40 @@ AHRS_CONFIG = MapEstimatorConfig(
     bias_sigma=0.1,
     thrust_tilt=True,
     max_tilt_correction=0.06,
+)
+
+#: The coaxial Navigate agent's settings (:class:`SensorNavigateAgent` with the tilt filter):
+#: :data:`AHRS_CONFIG` with the tilt filter trusting the gyros over 8 s instead of 2 s, its bias
+#: integral at the damping ratio 0.707 of that pull (``ki = kp^2 / 2``, i.e. a 16 s bias time
+#: constant, the rule :class:`~baselines.estimation.tilt.TiltFilter` uses after a warm-up) and the
+#: filter's acceleration noise halved (0.5 m/s^2) now that its input tilt is better.
+#:
+#: Why (measured with the truth on ``CoaxialNavigate-v0`` seeds 3, 4 and 103): in flight the
+#: ArduIMU's own roll and pitch err by -0.63 to -0.76 times the true tilt (correlation -0.81 to
+#: -0.89): a helicopter's accelerometer sees its thrust, not gravity, so the unit's 0.5 s pull
+#: towards the specific force leans it to the level (section 3.6). Re-filtered with a 2 s pull the
+#: tilt still erred by 0.025-0.03 rad RMS (0.07 rad at worst), and through the coaxial's outer loop
+#: (:data:`~baselines.control.rpt.COAXIAL_DESIGN`, ``omega_n`` 0.76 rad/s: 0.58 (m/s^2)/m, no
+#: integral (4.63)) 0.03 rad is 0.29 m/s^2, a 0.5 m offset from the route. With the 8 s pull the
+#: error is 0.006-0.008 rad RMS over seeds 0-9 and 100-109. The tilt filter's warm-up (the mean
+#: gyro rate of the first 0.5 s as the bias) is not used: the vehicle tilts already while it holds
+#: the start, and on seed 103 the bias it took drifted the tilt by 0.19 rad. A gentler route does
+#: not help: with the 2 s pull, acceleration 0.2 instead of 0.4 m/s^2 reached the goal in 4 of seeds
+#: 0-9 (3 of 10 as registered); with the 8 s pull and its 0.5 s warm-up, 5 of 10 at 0.2 m/s^2 and 4
+#: of 10 at 0.5 m/s and 0.25 m/s^2, against 7 of 10 on the registered route.
+#:
+#: Each localizer position is also taken at the middle of its scan (``fix_time_offset``: the
+#: URG-04LX's 66.6 ms sweep from the first beam's sample time halved) and moved to the step it is
+#: fused at with the estimated velocity. Fused as the position of that step it lagged: over seeds
+#: 0-9 the estimate trailed the truth along the track by 0.034 m (median, at 0.7 m/s, i.e. 0.05 s)
+#: and with the shift by 0.0004 m, the velocity error 0.21 against 0.07 m/s RMS (pooled, the
+#: failed flights included). With the UTM-30LX (18.75 ms sweep) the offset is 24 ms too late.
+NAVIGATE_AHRS_CONFIG = replace(
+    AHRS_CONFIG,
+    accel_sigma=0.5,
+    tilt_time_constant=8.0,
+    tilt_bias_time_constant=16.0,
+    fix_time_offset=0.033,
 )
 
 
@@ -283,7 +334,8 @@ class MapStateEstimator:
 
     See the module docstring. Call :meth:`reset` with the start point, then :meth:`update` once
     per control step with the step's observation (``imu`` (9,), ``baro`` (1,), ``laser`` (n,)) and
-    ``info`` (only ``info["sample_time"]["laser"]`` is read, to localize each scan once).
+    ``info`` (only ``info["sample_time"]["laser"]`` is read, to localize each scan once, and with
+    ``fix_time_offset`` ``info["t"]``).
 
     Args:
         dt: Control period [s].
@@ -340,6 +392,8 @@ class MapStateEstimator:
         self.status = MapFixStatus()
         #: The localizer's result of the last scan localized (``None`` before the first).
         self.last_result: LocalizationResult | None = None
+        #: The velocity times the age of the scan being fused [m], shape ``(2,)``, or ``None``.
+        self._fix_shift: FloatArray | None = None
         self.reset(np.zeros(3))
 
     def reset(self, start: ArrayLike) -> None:
@@ -406,7 +460,12 @@ class MapStateEstimator:
             if is_new and self.laser_time >= self.last_scan_time + c.scan_interval - 1e-9:
                 self.last_scan_time = self.laser_time
                 ranges = np.asarray(obs["laser"], dtype=np.float64)
+                now = info.get("t") if c.fix_time_offset is not None else None
+                if now is not None and math.isfinite(self.laser_time):
+                    age = float(now) - (self.laser_time + float(c.fix_time_offset or 0.0))
+                    self._fix_shift = max(age, 0.0) * kf.x[3:5]
                 fix = self._localize(ranges, roll, pitch, yaw)
+                self._fix_shift = None
                 yaw = wrap_angle(float(att[2]) + self.yaw_offset)
                 if not fix and self.status.inertial_s >= c.recover_after - 1e-9:
                     fix = self.recover(ranges, roll, pitch, yaw)
@@ -533,7 +592,8 @@ class MapStateEstimator:
         m = len(var)
         r = np.diag(var) + c.fix_sigma**2 * np.eye(m)
         p00, p01, p10, p11 = kf.P[:2, :2].ravel().tolist()
-        ex, ey = float(res.pose[0]) - float(p[0]), float(res.pose[1]) - float(p[1])
+        pose_xy = res.pose[:2] if self._fix_shift is None else res.pose[:2] + self._fix_shift
+        ex, ey = float(pose_xy[0]) - float(p[0]), float(pose_xy[1]) - float(p[1])
         nu = [dx * ex + dy * ey for dx, dy in d]
         s = [
             [
@@ -563,7 +623,7 @@ class MapStateEstimator:
             st.partial += 1
         self.refused = 0
         rows = np.array(d)  # (m, 2) observed directions
-        kf.update_projection(np.column_stack([rows, np.zeros(m)]), rows @ res.pose[:2], r)
+        kf.update_projection(np.column_stack([rows, np.zeros(m)]), rows @ pose_xy, r)
         st.fixes += 1
         st.inertial_s = 0.0
         return True
@@ -671,8 +731,8 @@ class SensorNavigateAgent(NavigateAgent):
         p0: Barometer floor pressure [Pa].
         tilt_filter: Re-filter the IMU's roll and pitch (a complementary-filter IMU, the ArduIMU).
         config: Planner and reference settings.
-        estimator: Estimator settings (default :data:`AHRS_CONFIG` with ``tilt_filter``, else
-            :class:`MapEstimatorConfig`'s).
+        estimator: Estimator settings (default :data:`NAVIGATE_AHRS_CONFIG` with ``tilt_filter``,
+            else :class:`MapEstimatorConfig`'s).
         controller: Stick controller (default the thesis's of the airframe).
 
     Attributes:
@@ -700,7 +760,7 @@ class SensorNavigateAgent(NavigateAgent):
         self.p0 = float(p0)
         self.tilt_filter = bool(tilt_filter)
         if estimator is None:
-            estimator = AHRS_CONFIG if tilt_filter else MapEstimatorConfig()
+            estimator = NAVIGATE_AHRS_CONFIG if tilt_filter else MapEstimatorConfig()
         self.estimator_config = estimator
         self.estimator: MapStateEstimator | None = None
         self.last_estimate: MapEstimate | None = None
@@ -752,6 +812,7 @@ class SensorNavigateAgent(NavigateAgent):
 
 __all__ = [
     "AHRS_CONFIG",
+    "NAVIGATE_AHRS_CONFIG",
     "MapEstimate",
     "MapEstimatorConfig",
     "MapFixStatus",

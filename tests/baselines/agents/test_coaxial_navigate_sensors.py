@@ -1,0 +1,105 @@
+"""The coaxial Navigate agent's estimator settings (``NAVIGATE_AHRS_CONFIG``): which agents get them, the
+tilt filter's response to the ArduIMU's lean against the closed-form complementary filter, and a flight."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import uav_envs  # noqa: F401  (registers the ids)
+from baselines.agents import make_agent
+from baselines.agents.navigate_sensors import (
+    AHRS_CONFIG,
+    NAVIGATE_AHRS_CONFIG,
+    MapEstimatorConfig,
+    MapStateEstimator,
+    SensorNavigateAgent,
+    map_estimator,
+)
+from baselines.geometry import LaserGeometry
+from baselines.localization.planar import KnownMap
+from uav_envs.frames import GRAVITY
+
+
+def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
+    """The coaxial's sensor agent flies on ``NAVIGATE_AHRS_CONFIG``; the quadrotor's keeps the defaults
+    and the map estimator of the command wrappers keeps ``AHRS_CONFIG`` (so their flights are as before)."""
+    coaxial = gymnasium.make("uav_envs/CoaxialNavigate-v0", plan_size=(8.0, 6.0))
+    quad = gymnasium.make("uav_envs/QuadNavigate-v0", plan_size=(8.0, 6.0))
+    try:
+        pilot = make_agent("coaxial-navigate-sensors", coaxial)
+        assert isinstance(pilot, SensorNavigateAgent) and pilot.tilt_filter
+        assert pilot.estimator_config is NAVIGATE_AHRS_CONFIG
+        other = make_agent("quadrotor-navigate-sensors", quad)
+        assert isinstance(other, SensorNavigateAgent) and not other.tilt_filter
+        default = MapEstimatorConfig()
+        scalars = [k for k in default.__dataclass_fields__ if k != "localizer"]
+        assert [getattr(other.estimator_config, k) for k in scalars] == [getattr(default, k) for k in scalars]
+        coaxial.reset(seed=0)
+        assert map_estimator(coaxial).config is AHRS_CONFIG
+    finally:
+        coaxial.close()
+        quad.close()
+    # What changed, and nothing else.
+    assert NAVIGATE_AHRS_CONFIG.localizer is AHRS_CONFIG.localizer
+    changed = {
+        k
+        for k in AHRS_CONFIG.__dataclass_fields__
+        if k != "localizer" and getattr(AHRS_CONFIG, k) != getattr(NAVIGATE_AHRS_CONFIG, k)
+    }
+    assert changed == {"accel_sigma", "tilt_time_constant", "tilt_bias_time_constant", "fix_time_offset"}
+
+
+def _leaning_unit_errors(config: MapEstimatorConfig, step: float, lean: float) -> dict[float, float]:
+    """Pitch error [rad] of the estimator each second for 4 s after a true pitch step of ``step`` [rad]
+    that the gyro sees and the unit shows ``lean`` of, checked against the closed-form filter."""
+    dt = 0.02
+    laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
+    known = KnownMap(np.zeros((0, 2)), math.pi / 2)
+    est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=config)
+    est.reset([0.0, 0.0, -1.0])
+    level = np.array([0.0, 0.0, -GRAVITY, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    baro = np.array([101313.0])
+    est.update({"imu": level, "baro": baro}, {})  # aligns on the unit: level
+    kick = level.copy()
+    kick[4] = step / dt  # the gyro's pitch rate of the step, over one sample
+    kick[7] = lean * step
+    est.update({"imu": kick, "baro": baro}, {})
+    held = level.copy()
+    held[7] = lean * step
+    kp = 1.0 / config.tilt_time_constant
+    ki = kp / config.tilt_bias_time_constant
+    a = np.array([[-kp, -1.0], [ki, 0.0]])
+    forcing = np.array([kp * lean * step, -ki * lean * step])
+    x0 = np.array([step, 0.0])  # after the kick: on the truth, no gyro bias
+    x_eq = np.linalg.solve(a, -forcing)
+    errors = {}
+    for k in range(1, 201):
+        out = est.update({"imu": held, "baro": baro}, {})
+        if k % 50 == 0:
+            t = k * dt
+            expected = x_eq + expm(a * t) @ (x0 - x_eq)
+            assert out.euler[1] == pytest.approx(expected[0], abs=0.02 * step), t  # [rad]
+            assert abs(out.euler[0]) < 1e-9  # roll untouched
+            errors[round(t)] = float(out.euler[1]) - step
+    return errors
+
+
+def test_tilt_error_under_a_leaning_unit_follows_the_complementary_filter() -> None:
+    """The true pitch steps by 0.05 rad (the gyro sees it) while the unit, as the ArduIMU in flight,
+    shows 0.3 of it. Without fixes the estimator's pitch error is the solution of the tilt filter's
+    linear error dynamics ``(theta, b)' = [[-kp, -1], [ki, 0]] (theta, b) + (kp u, -ki u)``, with
+    ``kp = 1 / tilt_time_constant`` and ``ki = kp / tilt_bias_time_constant`` (by the matrix
+    exponential, to 2 % of the step), for both settings; the Navigate settings' 8 s pull keeps the
+    error within 40 % of the 2 s pull's over the 4 s (whose bias integral, at a damping ratio of 0.35,
+    overshoots the unit's lean)."""
+    step, lean = 0.05, 0.3
+    fast = _leaning_unit_errors(AHRS_CONFIG, step, lean)
+    slow = _leaning_unit_errors(NAVIGATE_AHRS_CONFIG, step, lean)
+    for t in (1, 2, 3, 4):
+        assert slow[t] < 0.0 and fast[t] < 0.0  # both lean with the unit
+        assert abs(slow[t]) < 0.4 * abs(fast[t]), (t, slow[t], fast[t])
