@@ -11,7 +11,7 @@ import pytest
 from scipy.linalg import expm
 
 import uav_envs  # noqa: F401  (registers the ids)
-from baselines.agents import make_agent
+from baselines.agents import AgentError, make_agent
 from baselines.agents.navigate_sensors import (
     AHRS_CONFIG,
     NAVIGATE_AHRS_CONFIG,
@@ -103,3 +103,65 @@ def test_tilt_error_under_a_leaning_unit_follows_the_complementary_filter() -> N
     for t in (1, 2, 3, 4):
         assert slow[t] < 0.0 and fast[t] < 0.0  # both lean with the unit
         assert abs(slow[t]) < 0.4 * abs(fast[t]), (t, slow[t], fast[t])
+
+
+class _FixedFix:
+    """A localizer stub returning one pose with a 1 cm covariance, whatever the scan."""
+
+    def __init__(self, pose: list[float]) -> None:
+        from baselines.localization.planar import LocalizationResult
+
+        cov = np.diag([0.01**2, 0.01**2, math.inf])
+        self.result = LocalizationResult(np.array(pose), cov, 0, 2, False, False, True)
+
+    def reset(self, pose: object) -> None:
+        pass
+
+    def update(self, *args: object) -> object:
+        return self.result
+
+
+def test_a_fix_is_moved_from_its_scan_middle_to_the_step_with_the_estimated_velocity() -> None:
+    """With ``fix_time_offset`` a fix from a scan whose first beam left at 1.00 s, fused at the step of
+    1.08 s, is the position at 1.033 s: the filter must end exactly where one without the offset ends
+    when given the fix moved by the estimated velocity times 0.047 s."""
+    laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
+    known = KnownMap(np.zeros((0, 2)), math.pi / 2)
+    imu = np.array([0.0, 0.0, -GRAVITY, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    obs = {"imu": imu, "baro": np.array([101313.0]), "laser": np.ones(5)}
+    pose, velocity, age = [2.0, 1.0, 0.0], np.array([0.6, -0.3]), 1.08 - (1.00 + 0.033)
+
+    def fused(config: MapEstimatorConfig, fix: list[float]) -> np.ndarray:
+        est = MapStateEstimator(0.02, laser, known, 101325.0, config=config)
+        est.reset([2.05, 0.95, -1.0])
+        x = est.filter.x.copy()
+        x[3:5] = velocity
+        est.filter.x = x
+        est.localizer = _FixedFix(fix)  # type: ignore[assignment]
+        est.update(obs, {"t": 1.08, "sample_time": {"laser": 1.00}})
+        assert est.status.fixes == 1
+        return est.filter.x.copy()
+
+    shifted = fused(MapEstimatorConfig(fix_time_offset=0.033), pose)
+    moved = [pose[0] + velocity[0] * age, pose[1] + velocity[1] * age, 0.0]
+    np.testing.assert_allclose(shifted, fused(MapEstimatorConfig(), moved), rtol=0, atol=1e-12)
+    # And the shift matters: without it the filter ends elsewhere by about the Kalman gain times it.
+    assert np.linalg.norm(shifted[:2] - fused(MapEstimatorConfig(), pose)[:2]) > 0.5 * age * 0.6
+    with pytest.raises(AgentError, match="fix_time_offset"):
+        MapEstimatorConfig(fix_time_offset=-0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [2, 3])
+def test_coaxial_reaches_the_goal_where_the_two_second_pull_crashed(seed: int) -> None:
+    """Seeds 2 and 3 on an 8 m x 6 m plan (about 5 s each): with ``AHRS_CONFIG`` the coaxial hit a wall
+    after 8.6 s and 10.9 s; on ``NAVIGATE_AHRS_CONFIG`` it reaches the goal (within the task's 0.5 m)
+    without a collision. (Seeds 1-8 there: 7 of 8 reach the goal, against 3 of 8 before.)"""
+    from baselines.evaluate import run_episode
+
+    env = gymnasium.make("uav_envs/CoaxialNavigate-v0", plan_size=(8.0, 6.0), max_episode_steps=900)
+    pilot = make_agent("coaxial-navigate-sensors", env)
+    log = run_episode(env, pilot, seed=seed)
+    env.close()
+    assert log.success and not log.collision
+    assert log.goal is not None and np.linalg.norm(np.array(log.position[-1]) - log.goal) <= 0.5
