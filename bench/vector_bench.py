@@ -243,7 +243,10 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("uav_envs/sensors/imu.py", "sample"),
         ("uav_envs/sensors/imu.py", "sample_imus"),
     ),
-    "barometer": (("uav_envs/sensors/barometer.py", "sample"),),
+    "barometer": (
+        ("uav_envs/sensors/barometer.py", "sample"),
+        ("uav_envs/sensors/barometer.py", "_sample_group"),
+    ),
     "laser: swept ray build": (("uav_envs/sensors/laser.py", "swept_rays"),),
     "laser: Embree cast": (("uav_envs/world/raycast.py", "cast"),),
     "laser: range noise, dropouts, quantisation": (
@@ -266,6 +269,7 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("-uav_envs/sensors/imu.py", "sample_imus"),
         ("-uav_envs/sensors/imu.py", "sample"),
         ("-uav_envs/sensors/barometer.py", "sample"),
+        ("-uav_envs/sensors/barometer.py", "_sample_group"),
         ("-uav_envs/sensors/laser.py", "swept_rays"),
         ("-uav_envs/world/raycast.py", "cast"),
         ("-uav_envs/sensors/laser.py", "measure"),
