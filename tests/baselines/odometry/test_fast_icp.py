@@ -23,7 +23,7 @@ import uav_envs  # noqa: F401  (registers the environments)
 from baselines.agents import make_agent, wall_follow
 from baselines.agents.base import run_agent_step
 from baselines.datasets import read_log
-from baselines.odometry import icp, laser_run
+from baselines.odometry import icp, kernels, laser_run
 from baselines.odometry.__main__ import GUESS_GATE, HEADING_SEARCH
 from tests.baselines.odometry import reference_icp as ref
 from tests.baselines.odometry.laser_scenes import CORRIDOR, ROOM, cast, step
@@ -82,15 +82,24 @@ def test_the_grid_finds_the_trees_nearest_neighbour(bound: float) -> None:
     assert found == len(queries) if bound > 50 else 0 < found < len(queries)
 
 
-def test_the_bound_is_strict_and_exact_ties_take_the_lowest_index() -> None:
+def test_the_bound_is_strict_and_exact_ties_are_the_trees_choice() -> None:
+    """The kernel flags exact ties (lowest index); ``Reference.query`` then takes the tree's pick.
+
+    (Registrations meet such ties on the quantised ACES ranges: scan 28 of the log test below.)
+    """
     points = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
     reference = icp.Reference(points, np.tile([1.0, 0.0], (4, 1)), np.zeros(4))
-    # 0.5 from both the first point and the duplicate pair; exactly 0.25 from the first (bound 0.25).
-    dist, idx = reference.query(np.array([[0.5, 0.0], [1.5, 0.0], [0.25, 0.0], [2.0, 0.0]]), 0.25)
-    np.testing.assert_array_equal(idx, [4, 4, 4, 4])
-    dist, idx = reference.query(np.array([[0.5, 0.0], [1.5, 0.0], [0.25, 0.0], [2.0, 0.0]]), 0.6)
-    np.testing.assert_array_equal(idx, [0, 1, 0, 4])
+    # 0.5 from the first point and from the duplicate pair; exactly 0.25 from the first point.
+    queries = np.array([[0.5, 0.0], [1.5, 0.0], [0.25, 0.0], [2.0, 0.0]])
+    np.testing.assert_array_equal(reference.query(queries, 0.25)[1], [4, 4, 4, 4])  # strict bound
+    dist, idx = reference.query(queries, 0.6)
+    want_dist, want_idx = cKDTree(points).query(queries, distance_upper_bound=0.6)
+    np.testing.assert_array_equal(idx, want_idx)
+    np.testing.assert_array_equal(dist, want_dist)
     np.testing.assert_array_equal(dist, [0.5, 0.5, 0.25, np.inf])
+    _, raw, tied = kernels.query(*reference.grid, queries, 0.6)
+    np.testing.assert_array_equal(raw, [0, 1, 0, 4])
+    np.testing.assert_array_equal(tied, [True, True, False, False])
 
 
 def test_an_empty_or_one_point_reference_is_searched_safely() -> None:
@@ -153,10 +162,25 @@ def _log_config(log: Any) -> tuple[icp.IcpConfig, bool]:
 
 
 @pytest.mark.parametrize("name", list(LOGS))
-def test_registrations_of_the_first_40_log_scans_match_the_reference(name: str) -> None:
-    """Consecutive scans from the odometry's guess (or none), with the default and the agent's settings."""
+def test_registrations_of_the_first_40_log_scans_match_the_reference(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Consecutive scans from the odometry's guess (or none), with the default and the agent's settings.
+
+    On ACES some moved points lie exactly as far from two reference points: the registration
+    stops there and takes the tree's neighbour (counted here, so that the path is exercised).
+    """
     if not LOGS[name].is_file():
         pytest.skip(f"{name} log not found at {LOGS[name].resolve()}")
+    statuses: list[int] = []
+    line_icp = kernels.line_icp
+
+    def spy(*args: Any) -> Any:
+        out = line_icp(*args)
+        statuses.append(int(out[0]))
+        return out
+
+    monkeypatch.setattr(kernels, "line_icp", spy)
     log = read_log(LOGS[name]).head(40)
     for cfg in (icp.IcpConfig(), AGENT):
         for i in range(1, len(log)):
@@ -167,6 +191,8 @@ def test_registrations_of_the_first_40_log_scans_match_the_reference(name: str) 
             got = icp.align(icp.make_reference(a, cfg), b, guess, cfg)
             want = ref.align(ref.make_reference(a, cfg), b, guess, cfg)
             _same_result(got, want, f"{name}, scan {i}")
+    if name == "aces":
+        assert statuses.count(kernels.TIED) >= 1
 
 
 @pytest.mark.parametrize(
