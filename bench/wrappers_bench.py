@@ -35,11 +35,12 @@ The cases:
   own work less those calls: the Kalman filter, heading, tilt, the outer loop; median over the
   steps); the two medians need not add up to the total's.
 
-Beside them, the two sensor-only agents the issue quotes, flown by their own guidance on their
-default environments (:func:`baselines.agents.base.run_agent_step` against the environment's
-``step``): ``wrappers_agent_quadrotor_hover_sensors_ms`` (on ``QuadHover-v0``) and
-``wrappers_agent_quadrotor_wallfollow_sensors_ms`` (``QuadWallFollow-v0``), each with its
-``_env_step_ms`` and ``_per_env_step``.
+Beside them, the sensor-only hover and wall-follow agents of both airframes, flown by their own
+guidance on their default environments (:func:`baselines.agents.base.run_agent_step` against the
+environment's ``step``): ``wrappers_agent_quadrotor_hover_sensors_ms`` (on ``QuadHover-v0``),
+``wrappers_agent_quadrotor_wallfollow_sensors_ms`` (``QuadWallFollow-v0``) and the coaxial's
+``wrappers_agent_coaxial_hover_sensors_ms`` and ``wrappers_agent_coaxial_wallfollow_sensors_ms``,
+each with its ``_env_step_ms`` and ``_per_env_step``.
 
 Run on its own with ``python -m bench.wrappers_bench`` (a table with the verdicts) or through
 ``uav-bench --suite wrappers``.
@@ -58,10 +59,12 @@ import numpy as np
 STEPS = 40
 #: Untimed steps after each reset (first-use costs: numba's compiled loops, caches).
 WARMUP = 3
-#: The two sensor-only agents the issue quotes, with their default environments.
+#: The sensor-only hover and wall-follow agents of both airframes, with their default environments.
 AGENTS = {
     "quadrotor_hover_sensors": ("quadrotor-hover-sensors", "uav_envs/QuadHover-v0"),
     "quadrotor_wallfollow_sensors": ("quadrotor-wallfollow-sensors", "uav_envs/QuadWallFollow-v0"),
+    "coaxial_hover_sensors": ("coaxial-hover-sensors", "uav_envs/CoaxialHover-v0"),
+    "coaxial_wallfollow_sensors": ("coaxial-wallfollow-sensors", "uav_envs/CoaxialWallFollow-v0"),
 }
 
 
