@@ -43,10 +43,11 @@ variants:
   # `wrapped` needs a corner task and refuses them.
   wrapped-map:
     command: {wrapper: EstimatedVelocityCommand, kwargs: {state: map, max_speed: 0.5, frame: heading}}
-  # wrapped-oracle: `wrapped` flown on the true state (OracleVelocityCommand), for CoaxialHover-v0,
-  # where neither sensor-only estimator holds the start: from the hover start (perturbed by up to
-  # 0.5 m and 0.3 rad) the corner estimate is more than 0.3 m off from the first step on seeds 2, 4,
-  # 5, 6 and 7 and a zero command crashes on seeds 0, 2, 4, 5 and 7 of 0-7 (the map estimate: 0, 2, 4).
+  # wrapped-oracle: `wrapped` flown on the true state (OracleVelocityCommand). Chosen for
+  # CoaxialHover-v0 while the corner wrapper built a weaker estimator than the hover agents' (before
+  # 076e5c5: from the perturbed start a zero command crashed on seeds 0, 2, 4, 5 and 7 of 0-7); the
+  # corner wrapper now flies the agents' estimator and turns to the corner first (0 of 20 crashes,
+  # docs/wrappers.md), so CoaxialHover-v0 has the sensor-only `wrapped` cell too.
   wrapped-oracle:
     command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5}}
   # generated-wrapped: the generalisation experiment through the `wrapped` command (sensor-only
@@ -63,11 +64,10 @@ variants:
       n_steps: 256
       plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
               runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
-  # generated-oracle: the same on the true state (OracleVelocityCommand). On the generated corners
-  # the corner estimate of `generated-wrapped` is off and drifts under a zero command: 0.27 m
-  # horizontally at the first step and 0.78 m after 6 s on furnished_corner_10, seed 0 (0.004 m on
-  # the packaged corner); median error over 6 s 0.17-0.45 m on seeds 0-2 of corners 0 and 10-12.
-  # This run separates what the policy generalises from what the estimator does.
+  # generated-oracle: the same on the true state (OracleVelocityCommand), which separates what the
+  # policy generalises from what the estimator does. (The corner estimate on the generated corners
+  # drifted before 076e5c5; now it is within 0.007 m median, except on furnished_corner_11, where a
+  # cabinet in front of the wall takes the wall's fix: 0.45 m on every seed, agents included.)
   generated-oracle:
     command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5}}
     set:
@@ -129,7 +129,7 @@ experiments:
   - env: uav_envs/CoaxialHover-v0
     algos: [ppo, sac]
     seeds: [0, 1, 2]
-    variants: [wrapped-oracle]
+    variants: [wrapped-oracle, wrapped]
     timesteps: {ppo: 20000, sac: 15000}
     classical: [coaxial-hover-oracle, coaxial-hover-sensors]
   - env: uav_envs/CoaxialWaypoints-v0
