@@ -40,6 +40,12 @@ distance is gated by its Kalman innovation: with ``nu = offset + d - n . p`` and
 sigma_d^2`` the fix is fused (a scalar update along the wall's normal) only if ``nu^2 / s`` is below
 the chi-square quantile ``chi2_1(gate_probability)``; otherwise the next candidate (farthest first:
 furniture stands in front of a wall) is tried, and if none passes the wall is not fixed this scan.
+A segment that matches faces on different lines of one wall (the wall and a cabinet front
+against it, at the same distance from the scanner) goes only to the faces it can be the first hit
+on, seen from where each face puts the vehicle (``visibility``,
+:class:`~baselines.estimation.face_visibility.VisibleSegmentLocator`): the wall is hidden behind
+the cabinet along the cabinet's span, and the cabinet front is not on the rays of a segment on
+the open wall beside it.
 Without a fix (an inconsistent scan, a laser blackout, a view without walls) the filter runs on the
 inertial prediction alone, its covariance ``P`` grows, and the gate widens with it;
 :attr:`WallStateEstimator.status` counts the fixes, the rejections and the time held on the inertial
@@ -57,6 +63,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2
 
+from baselines.estimation.face_visibility import VisibleSegmentLocator
 from baselines.estimation.fast_walls import CompiledWallLocator, ScanLeveller
 from baselines.estimation.position_velocity import PositionVelocityFilter, baro_height
 from baselines.estimation.samples import new_sample
@@ -181,6 +188,11 @@ class WallStateEstimator:
         relock_scans: Processed scans in a row in which a wall's fix came from a nearer line
             while its farthest candidate failed the gate, after which the position variance
             along the wall's normal is raised by ``initial_sigma^2`` (robust mode).
+        visibility: Give a segment that matches faces on different lines of one wall (a wall
+            and a cabinet front against it) only to the faces it can be the first hit on, seen
+            from where each face puts the vehicle
+            (:class:`~baselines.estimation.face_visibility.VisibleSegmentLocator`; robust mode).
+            ``False``: every matching face is a candidate and the farthest is tried first.
     """
 
     def __init__(
@@ -210,6 +222,7 @@ class WallStateEstimator:
         fix_interval: float = 0.0,
         relock_scans: int = 10,
         landmarks: Sequence[KnownWall] | None = None,
+        visibility: bool = True,
     ) -> None:
         if not 0.0 < gate_probability < 1.0:
             raise ValueError(f"gate_probability must be in (0, 1), got {gate_probability}")
@@ -231,7 +244,9 @@ class WallStateEstimator:
                 raise ValueError(f"landmark {f} is parallel to none of the walls")
             self.landmark_owner.append(owner[0])
         self.walls = list(walls)
-        self.segment_locator = SegmentWallLocator(lines, segments)
+        self.segment_locator = (
+            VisibleSegmentLocator(lines, segments) if visibility else SegmentWallLocator(lines, segments)
+        )
         self.gate_threshold = float(chi2.ppf(gate_probability, 1))
         self.initial_sigma = float(initial_sigma)
         self.wall_sigma = float(wall_sigma)
