@@ -148,6 +148,11 @@ class VisibleSegmentLocator(SegmentWallLocator):
         """As :meth:`SegmentWallLocator.candidates`, each segment only on its visible faces."""
         segs = self.segments(points_heading) if segments is None else segments
         p0 = np.asarray(position_guess, dtype=np.float64)[:2]
+        every = super().candidates(points_heading, p0, yaw_guess, gate, segs)
+        lines = {(self.direction[k], self.groups[k]) for k, cl in enumerate(every) if cl}
+        if len(lines) == len({d for d, _ in lines}):
+            # No direction has candidates on two lines: no segment has a choice to make.
+            return every
         c, s = math.cos(yaw_guess), math.sin(yaw_guess)
         rot = np.array([[c, -s], [s, c]])  # heading frame -> NED
         u = np.linspace(0.0, 1.0, self.rays)[:, None]
