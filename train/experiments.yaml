@@ -66,8 +66,8 @@ variants:
               runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
   # generated-oracle: the same on the true state (OracleVelocityCommand), which separates what the
   # policy generalises from what the estimator does. (The corner estimate on the generated corners
-  # drifted before 076e5c5; now it is within 0.007 m median, except on furnished_corner_11, where a
-  # cabinet in front of the wall takes the wall's fix: 0.45 m on every seed, agents included.)
+  # drifted before 076e5c5; now it is within 0.007 m median; on furnished_corner_11, where a cabinet
+  # in front of the wall took the wall's fix, since the visibility rule of 945bab5.)
   generated-oracle:
     command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5}}
     set:
