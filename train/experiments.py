@@ -715,6 +715,9 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
     """Evaluate every finished run and the classical agents; one :class:`Row` per agent and set."""
     rows: list[Row] = []
     specs = [s for s in grid.runs(only) if run_status(s.folder) == "done"]
+    # A classical agent listed by several experiments of one environment (one per variant group)
+    # is one row per evaluation set, not one per experiment.
+    scored: set[tuple[str, str, str, str, int]] = set()
     for ex in grid.experiments:
         if only and ex.env_id not in only and env_name(ex.env_id) not in only:
             continue
@@ -745,6 +748,10 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
                         say(f"{spec.folder}: scored on {es.label}")
                     rows.append(row)
             for agent in ex.classical:
+                key = (ex.env_id, es.label, agent, json.dumps(kwargs_list, sort_keys=True), es.episodes)
+                if key in scored:
+                    continue
+                scored.add(key)
                 row = Row(env_name(ex.env_id), es.label, agent, "classical", "-", [])
                 for k, kw in enumerate(kwargs_list):
                     argv = _eval_argv(grid, ex.env_id, agent, kw, es.episodes)

@@ -99,6 +99,15 @@ def test_table_pools_the_runs_uav_evaluate_scored(grid_file: Path) -> None:
     assert (grid.runs()[0].folder / "table_default.json").stat().st_mtime_ns == stamp
 
 
+def test_a_classical_agent_of_two_experiments_is_one_row(grid_file: Path, tmp_path: Path) -> None:
+    data = yaml.safe_load(grid_file.read_text())
+    data["experiments"].append({**data["experiments"][0], "seeds": [0]})
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(data))
+    rows = table_rows(load_grid(path), say=lambda s: None)
+    assert [r.agent for r in rows] == ["PPO", "quadrotor-hover-oracle", "PPO"]
+
+
 def test_curves_are_the_runs_evaluations(grid_file: Path, tmp_path: Path) -> None:
     grid = load_grid(grid_file)
     curves = grid_curves(grid)["QuadHover-v0"][("ppo", "raw")]
