@@ -717,7 +717,7 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
     specs = [s for s in grid.runs(only) if run_status(s.folder) == "done"]
     # A classical agent listed by several experiments of one environment (one per variant group)
     # is one row per evaluation set, not one per experiment.
-    scored: set[tuple[str, str, str, str, int]] = set()
+    scored: set[tuple[str, str, str, str, int | None]] = set()
     for ex in grid.experiments:
         if only and ex.env_id not in only and env_name(ex.env_id) not in only:
             continue
