@@ -105,7 +105,10 @@ def main(argv: list[str] | None = None) -> int:
             icp_s = r.get("icp", {})
             assert isinstance(est, dict) and isinstance(icp_s, dict)
             ran = r.get("scans_run", r["scans"])
-            cells = [name, method.upper() if method != "fastslam" else "FastSLAM (100 particles)"]
+            label = (
+                f"FastSLAM ({r.get('particles', '?')} particles)" if method == "fastslam" else method.upper()
+            )
+            cells = [name, label]
             cells.append(f"{ran} of {r['scans']}")
             cells.append(f"{est.get('rpe_short_mean', nan):.3f} +- {est.get('rpe_short_std', nan):.3f}")
             cells.append(f"{icp_s.get('rpe_short_mean', nan):.3f}")
