@@ -786,43 +786,6 @@ def _hessian_entries(
     return m[2][2], m[2][3], m[3][3], -s * m0[2] + c * m1[2], -s * m0[3] + c * m1[3], h22
 
 
-def _line_step(
-    m: list[list[float]], c: float, s: float, tx: float, ty: float, inv_l: float, ratio: float
-) -> tuple[float, float, float]:
-    """The Gauss-Newton step ``-H^-1 g`` on the constrained subspace, from the moment matrix ``m``.
-
-    The Hessian is scaled by ``D = diag(1, 1, 1 / L)`` (:func:`conditioning`). Where its smallest
-    eigenvalue (closed form for a symmetric 3 x 3 matrix) is at least ``ratio`` times the largest,
-    the step is the plain solution (Cramer's rule); otherwise the degenerate directions are left
-    out through the eigen-decomposition, as the solver always did.
-    """
-    mv = [row[0] * c + row[1] * s + row[2] * tx + row[3] * ty + row[4] for row in m]
-    # g = Q^T M v, scaled by D.
-    g0, g1, g2 = mv[2], mv[3], (-s * mv[0] + c * mv[1]) * inv_l
-    a00, a01, a11, h02, h12, h22 = _hessian_entries(m, c, s)
-    a02, a12, a22 = h02 * inv_l, h12 * inv_l, h22 * inv_l * inv_l
-    lo, hi = _symmetric_3x3_extremes(a00, a01, a02, a11, a12, a22)
-    if hi > 0 and lo > ratio * hi:
-        # Cofactors of the symmetric matrix; delta = -A^-1 g.
-        c00 = a11 * a22 - a12 * a12
-        c01 = a02 * a12 - a01 * a22
-        c02 = a01 * a12 - a02 * a11
-        c11 = a00 * a22 - a02 * a02
-        c12 = a01 * a02 - a00 * a12
-        c22 = a00 * a11 - a01 * a01
-        det = a00 * c00 + a01 * c01 + a02 * c02
-        d0 = -(c00 * g0 + c01 * g1 + c02 * g2) / det
-        d1 = -(c01 * g0 + c11 * g1 + c12 * g2) / det
-        d2 = -(c02 * g0 + c12 * g1 + c22 * g2) / det
-        return d0, d1, d2 * inv_l
-    hs = np.array([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
-    ev, vec = np.linalg.eigh(hs)
-    good = ev > ratio * ev[-1]
-    vg = vec[:, good]
-    delta = -(vg @ ((vg.T @ np.array([g0, g1, g2])) / ev[good]))
-    return float(delta[0]), float(delta[1]), float(delta[2]) * inv_l
-
-
 def _symmetric_3x3_extremes(
     a00: float, a01: float, a02: float, a11: float, a12: float, a22: float
 ) -> tuple[float, float]:

@@ -273,7 +273,7 @@ def _extremes(a00, a01, a02, a11, a12, a22):
 
 @jit
 def line_step(m, c, s, tx, ty, inv_l, ratio):
-    """The Gauss-Newton step ``-H^-1 g`` on the constrained subspace (as ``icp._line_step``)."""
+    """The Gauss-Newton step ``-H^-1 g`` on the constrained subspace (``reference_icp._line_step``)."""
     mv = np.empty(5)
     for r in range(5):
         mv[r] = m[r, 0] * c + m[r, 1] * s + m[r, 2] * tx + m[r, 3] * ty + m[r, 4]
