@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -22,6 +23,34 @@ def _package_dirs() -> set[str]:
     return found
 
 
+# What a wheel build reads from the source tree (pyproject.toml's packages, package-dir and readme).
+_SOURCES = ("pyproject.toml", "README.md", "LICENSE", "uav_envs", "baselines", "bench", "maps")
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A wheel built from a copy of the sources.
+
+    Building from a copy keeps setuptools' ``build/`` folder private to this worker: two xdist
+    workers building from the repository itself at the same time race on ``build/bdist.*``.
+    """
+    source = tmp_path_factory.mktemp("source")
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", "*.egg-info")
+    for name in _SOURCES:
+        path = ROOT / name
+        if path.is_dir():
+            shutil.copytree(path, source / name, ignore=ignore)
+        elif path.exists():
+            shutil.copy2(path, source / name)
+    out = tmp_path_factory.mktemp("wheel")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(source)],
+        check=True,
+    )
+    (built,) = out.glob("uav_envs-*.whl")
+    return built
+
+
 def test_every_package_folder_is_listed() -> None:
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     listed = set(config["packages"])
@@ -30,12 +59,7 @@ def test_every_package_folder_is_listed() -> None:
 
 
 @pytest.mark.slow
-def test_wheel_contains_plans_and_parameter_files(tmp_path: Path) -> None:
-    subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
-        check=True,
-    )
-    (wheel,) = tmp_path.glob("uav_envs-*.whl")
+def test_wheel_contains_plans_and_parameter_files(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
     plans = {p.name for p in (ROOT / "maps").glob("*.yaml")}
     assert plans, "no packaged floor plans"
@@ -46,13 +70,8 @@ def test_wheel_contains_plans_and_parameter_files(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_installed_wheel_works_from_any_directory(tmp_path: Path) -> None:
+def test_installed_wheel_works_from_any_directory(wheel: Path, tmp_path: Path) -> None:
     """A non-editable install finds its plans and parameter files through importlib.resources."""
-    subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
-        check=True,
-    )
-    (wheel,) = tmp_path.glob("uav_envs-*.whl")
     site = tmp_path / "site"
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
