@@ -39,7 +39,7 @@ import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any
 
@@ -505,6 +505,34 @@ def train_run(spec: RunSpec, in_process: bool = False, nice: int = 0) -> dict[st
     return record
 
 
+def stop_deadline(stop_at: str, now: datetime) -> datetime:
+    """The first time at or after ``now`` whose UTC clock reads ``stop_at``.
+
+    A chain started at 22:58 with ``--stop-at 00:55`` stops launching runs at 00:55 the next day,
+    not at once; a time already passed today means the same time tomorrow.
+
+    Args:
+        stop_at: ``HH:MM``, 00:00 to 23:59.
+        now: a timezone-aware time, the chain's start.
+
+    Returns:
+        The deadline, timezone-aware (UTC), within 24 hours after ``now``.
+
+    Raises:
+        GridError: for anything but ``HH:MM`` with hours 0-23 and minutes 0-59.
+    """
+    hours, sep, minutes = stop_at.partition(":")
+    if not (sep and len(hours) == 2 and len(minutes) == 2 and hours.isdigit() and minutes.isdigit()):
+        raise GridError(f"--stop-at: expected HH:MM, got {stop_at!r}")
+    if int(hours) > 23 or int(minutes) > 59:
+        raise GridError(f"--stop-at: {stop_at!r} is not a time of day (00:00 to 23:59)")
+    now = now.astimezone(UTC)
+    deadline = now.replace(hour=int(hours), minute=int(minutes), second=0, microsecond=0)
+    if deadline < now.replace(second=0, microsecond=0):
+        deadline += timedelta(days=1)
+    return deadline
+
+
 def run_grid(
     grid: Grid,
     only: Sequence[str] = (),
@@ -520,18 +548,20 @@ def run_grid(
         only: environment ids to keep (all when empty).
         in_process: see :func:`train_run`.
         nice: see :func:`train_run`.
-        stop_at: ``HH:MM`` (UTC): launch no run at or after this time.
+        stop_at: ``HH:MM`` (UTC): launch no run at or after this time's next occurrence from the
+            call (:func:`stop_deadline`; past midnight when the time is earlier than now).
         say: where the one line per run goes.
 
     Returns:
         The records of the runs trained now.
     """
     records = []
+    deadline = None if stop_at is None else stop_deadline(stop_at, datetime.now(UTC))
     for spec in grid.runs(only):
         if run_status(spec.folder) == "done":
             continue
-        if stop_at is not None and datetime.now(UTC).strftime("%H:%M") >= stop_at:
-            say(f"stop: it is {stop_at} UTC or later")
+        if deadline is not None and datetime.now(UTC) >= deadline:
+            say(f"stop: it is {deadline:%Y-%m-%d %H:%M} UTC or later")
             break
         record = train_run(spec, in_process=in_process, nice=nice)
         say(
@@ -926,8 +956,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise GridError(
                 f"--only {bad}: not in the grid; it has {sorted(e.env_id for e in grid.experiments)}"
             )
-        if args.stop_at is not None and (len(args.stop_at) != 5 or args.stop_at[2] != ":"):
-            raise GridError(f"--stop-at: expected HH:MM, got {args.stop_at!r}")
+        if args.stop_at is not None:
+            stop_deadline(args.stop_at, datetime.now(UTC))  # refuses a malformed time up front
         if args.action in ("plans", "run", "table"):
             for path in grid.write_plans():
                 print(f"wrote {path}", file=sys.stderr)

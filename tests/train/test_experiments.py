@@ -20,6 +20,7 @@ pytest.importorskip("stable_baselines3")
 
 from train.config import DEFAULT_HYPERPARAMS, load_hyperparams
 from train.experiments import (
+    GridError,
     combine_seeds,
     grid_curves,
     load_grid,
@@ -27,6 +28,7 @@ from train.experiments import (
     pooled_errors,
     run_grid,
     run_status,
+    stop_deadline,
     table_rows,
 )
 
@@ -149,6 +151,22 @@ def test_bad_grids_are_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
         assert message in capsys.readouterr().err
     assert main(["status", "--grid", str(tmp_path / "none.yaml")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_stop_at_is_the_next_occurrence_of_the_time() -> None:
+    from datetime import UTC, datetime, timedelta, timezone
+
+    evening = datetime(2026, 12, 20, 22, 58, 30, tzinfo=UTC)
+    assert stop_deadline("00:55", evening) == datetime(2026, 12, 21, 0, 55, tzinfo=UTC)
+    assert stop_deadline("23:10", evening) == datetime(2026, 12, 20, 23, 10, tzinfo=UTC)
+    assert stop_deadline("22:58", evening) == datetime(2026, 12, 20, 22, 58, tzinfo=UTC)  # now: stop
+    assert stop_deadline("22:57", evening) == datetime(2026, 12, 21, 22, 57, tzinfo=UTC)
+    # the clock is UTC whatever the caller's time zone
+    local = evening.astimezone(timezone(timedelta(hours=8)))
+    assert stop_deadline("00:55", local) == datetime(2026, 12, 21, 0, 55, tzinfo=UTC)
+    for bad in ("24:00", "12:60", "1:30", "12-30", "ab:cd", ""):
+        with pytest.raises(GridError, match="--stop-at"):
+            stop_deadline(bad, evening)
 
 
 def test_plans_writes_the_generated_corners(tmp_path: Path) -> None:
