@@ -765,44 +765,6 @@ def _line_moments(
     return res, w, m.tolist()
 
 
-def _line_hessian_from_moments(m: list[list[float]], c: float, s: float) -> FloatArray:
-    """``J^T W J`` of ``(dx, dy, dtheta)``: ``J = A Q``, ``Q`` the columns ``e_2, e_3, (-s, c, 0, 0, 0)``.
-
-    Args:
-        m: The moment matrix ``A^T W A``, ``5 x 5`` nested lists.
-        c: ``cos theta`` of the estimate.
-        s: ``sin theta``.
-    """
-    h00, h01, h11, h02, h12, h22 = _hessian_entries(m, c, s)
-    return np.array([[h00, h01, h02], [h01, h11, h12], [h02, h12, h22]])
-
-
-def _hessian_entries(
-    m: list[list[float]], c: float, s: float
-) -> tuple[float, float, float, float, float, float]:
-    """The six entries ``(h00, h01, h11, h02, h12, h22)`` of :func:`_line_hessian_from_moments`."""
-    m0, m1 = m[0], m[1]
-    h22 = s * s * m0[0] - 2.0 * s * c * m0[1] + c * c * m1[1]
-    return m[2][2], m[2][3], m[3][3], -s * m0[2] + c * m1[2], -s * m0[3] + c * m1[3], h22
-
-
-def _symmetric_3x3_extremes(
-    a00: float, a01: float, a02: float, a11: float, a12: float, a22: float
-) -> tuple[float, float]:
-    """Smallest and largest eigenvalue of a symmetric 3 x 3 matrix (the trigonometric closed form)."""
-    p1 = a01 * a01 + a02 * a02 + a12 * a12
-    q = (a00 + a11 + a22) / 3.0
-    b00, b11, b22 = a00 - q, a11 - q, a22 - q
-    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
-    if p2 <= 1e-300:
-        return q, q
-    p = math.sqrt(p2 / 6.0)
-    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
-    half = det / (2.0 * p**3)
-    phi = math.acos(min(max(half, -1.0), 1.0)) / 3.0
-    return q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0), q + 2.0 * p * math.cos(phi)
-
-
 def _cauchy(residual: FloatArray, scale: float) -> FloatArray:
     if scale <= 0:
         return np.ones_like(residual)

@@ -250,14 +250,14 @@ def count_near(geometry, shape, start, order, cell_points, src, c, s, tx, ty, ne
 
 @jit
 def _hessian_entries(m, c, s):
-    """``(h00, h01, h11, h02, h12, h22)`` of ``J^T W J`` from the moments (``icp._hessian_entries``)."""
+    """``(h00, h01, h11, h02, h12, h22)`` of ``J^T W J``, ``J = A Q``, ``Q = (e2, e3, (-s, c, 0, 0, 0))``."""
     h22 = s * s * m[0, 0] - 2.0 * s * c * m[0, 1] + c * c * m[1, 1]
     return m[2, 2], m[2, 3], m[3, 3], -s * m[0, 2] + c * m[1, 2], -s * m[0, 3] + c * m[1, 3], h22
 
 
 @jit
 def _extremes(a00, a01, a02, a11, a12, a22):
-    """Smallest and largest eigenvalue of a symmetric 3 x 3 matrix (as ``icp._symmetric_3x3_extremes``)."""
+    """Smallest and largest eigenvalue of a symmetric 3 x 3 matrix (the trigonometric closed form)."""
     p1 = a01 * a01 + a02 * a02 + a12 * a12
     q = (a00 + a11 + a22) / 3.0
     b00, b11, b22 = a00 - q, a11 - q, a22 - q
@@ -498,7 +498,7 @@ def line_icp(
 def conditioning(m, c, s, inv_l):
     """The point-to-line Hessian at ``(c, s) = (cos theta, sin theta)`` and its eigen-analysis.
 
-    As ``icp._line_hessian_from_moments`` and ``icp.conditioning``: ``H = J^T W J`` from the moment
+    As ``icp.line_hessian`` and ``icp.conditioning``: ``H = J^T W J``, here from the moment
     matrix ``m (5, 5)``, and the eigenvalues and unit eigenvectors of ``D H D`` with
     ``D = diag(1, 1, inv_l)`` (``numpy.linalg.eigh``, the same LAPACK routine as numpy's), the
     vectors taken back to unscaled units and normalised.

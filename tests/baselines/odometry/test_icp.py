@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from baselines.odometry import kernels
 from baselines.odometry.icp import Icp, IcpConfig, align, make_reference, rotation_2d, svd_alignment
 from tests.baselines.odometry.laser_scenes import CORRIDOR, ROOM, cast, step
 
@@ -176,9 +177,8 @@ def test_too_few_pairs_fail_and_keep_the_guess() -> None:
 
 
 def test_closed_form_eigenvalues_match_numpy() -> None:
-    """The degeneracy test's trigonometric eigenvalues against LAPACK, including near-degenerate matrices."""
-    from baselines.odometry.icp import _symmetric_3x3_extremes
-
+    """The compiled step's trigonometric eigenvalues (``kernels._extremes``, its degeneracy test)
+    against LAPACK, including near-degenerate matrices."""
     rng = np.random.default_rng(3)
     for k in range(200):
         v, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -186,18 +186,20 @@ def test_closed_form_eigenvalues_match_numpy() -> None:
         if k % 4 == 0:
             ev[0] = 1e-9 * ev[2]  # a corridor: one direction unconstrained
         h = (v * ev) @ v.T
-        lo, hi = _symmetric_3x3_extremes(h[0, 0], h[0, 1], h[0, 2], h[1, 1], h[1, 2], h[2, 2])
+        lo, hi = kernels._extremes(h[0, 0], h[0, 1], h[0, 2], h[1, 1], h[1, 2], h[2, 2])
         ref = np.linalg.eigvalsh(h)
         assert lo == pytest.approx(ref[0], abs=1e-9 * ref[2])
         assert hi == pytest.approx(ref[2], rel=1e-9)
 
 
 def test_moment_matrix_hessian_equals_the_jacobian_form() -> None:
-    """``Q^T (A^T W A) Q`` of the solver against ``J^T W J`` built per point by :func:`line_hessian`."""
-    from baselines.odometry.icp import _line_hessian_from_moments, _line_moments, _line_terms, line_hessian
+    """The compiled moments ``A^T W A`` and ``H = Q^T (A^T W A) Q`` (``kernels._moments``,
+    ``kernels.conditioning``) against numpy's moments and ``J^T W J`` built per point by
+    :func:`line_hessian`, and the conditioning's eigenvalues against ``numpy.linalg.eigvalsh``."""
+    from baselines.odometry.icp import _line_moments, _line_terms, line_hessian
 
     ref = make_reference(cast(ROOM, START))
-    src = cast(ROOM, step(START, (0.05, 0.02, 0.03)))[::4]
+    src = np.ascontiguousarray(cast(ROOM, step(START, (0.05, 0.02, 0.03)))[::4])
     idx = ref.tree.query(src)[1]
     theta, tx, ty = 0.03, 0.05, 0.02
     c, s = np.cos(theta), np.sin(theta)
@@ -207,5 +209,20 @@ def test_moment_matrix_hessian_equals_the_jacobian_form() -> None:
     moved = rp + np.array([tx, ty])
     np.testing.assert_allclose(res, np.einsum("ij,ij->i", nrm, moved - ref.points[idx]), atol=1e-12)
     np.testing.assert_allclose(w, 1.0 / (1.0 + (res / 0.1) ** 2), rtol=1e-12)
+    # The compiled moments of the same pairs (every source point, its nearest reference point).
+    compiled = np.full((5, 5), np.nan)
+    pairs = np.arange(len(src), dtype=np.int64)
+    sw, swr = kernels._moments(
+        src, ref.line_data, pairs, idx.astype(np.int64), len(src), c, s, tx, ty, 10.0, compiled
+    )
+    np.testing.assert_allclose(compiled, m, rtol=1e-12, atol=1e-12)
+    assert sw == pytest.approx(float(w.sum()), rel=1e-12)
+    assert swr == pytest.approx(float(w @ res**2), rel=1e-12)
+    inv_l = 0.5  # the rotation scaled by a 2 m radius
+    h, eigenvalues, _, ratio = kernels.conditioning(compiled, c, s, inv_l)
     expected = line_hessian(rp, nrm, w)
-    np.testing.assert_allclose(_line_hessian_from_moments(m, c, s), expected, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(h, expected, rtol=1e-9, atol=1e-9)
+    d = np.diag([1.0, 1.0, inv_l])
+    want = np.linalg.eigvalsh(d @ expected @ d)
+    np.testing.assert_allclose(eigenvalues, want, rtol=1e-9, atol=1e-9 * want[2])
+    assert ratio == pytest.approx(want[0] / want[2], rel=1e-6)
