@@ -1,13 +1,17 @@
 """What the frozen references import from the package is still the text of their commit.
 
-``tests/baselines/estimation/reference_estimation.py`` (the estimators at 904608e) and
-``tests/baselines/features/reference_extraction.py`` (the feature extraction at aef8045) keep
-the code that a speed-up replaced, as yardsticks. Where the package's code is still that
-commit's text they import it (the estimator reference also inherits five methods of
-``WallStateEstimator``) instead of copying it, and list each such object in ``UNCHANGED`` with a
-hash of its source at that commit (``git show <commit>:<file>``). When the package's text
-changes, a reference would silently follow it and stop being the old behaviour: these tests
-fail and name the object whose old text must be copied back into the reference.
+``tests/baselines/estimation/reference_estimation.py`` (the estimators at 904608e),
+``tests/baselines/features/reference_extraction.py`` (the feature extraction at aef8045),
+``tests/baselines/odometry/reference_icp.py`` (the ICP at f9e2387) and
+``tests/baselines/odometry/reference_wall_follow.py`` (the wall follower's per-scan steps at
+f9e2387) keep the code that a speed-up replaced, as yardsticks. Where the package's code is still
+that commit's text they import it (the estimator, ICP and wall-follower references also inherit
+methods of the package classes) instead of copying it, and list each such object in
+``UNCHANGED`` with a hash of its source at that commit (``git show <commit>:<file>``; the
+``repr`` of a constant). When the package's text changes, a reference would silently follow it
+and stop being the old behaviour: these tests fail and name the object whose old text must be
+copied back into the reference. A method a reference inherits although its text changed is
+listed, with the reason, in the reference's ``CURRENT``.
 """
 
 from __future__ import annotations
@@ -21,11 +25,20 @@ from typing import Any
 
 import pytest
 
+from baselines.agents import wall_follow
 from baselines.estimation import wall_state
+from baselines.odometry import icp
 from tests.baselines.estimation import reference_estimation
 from tests.baselines.features import reference_extraction
+from tests.baselines.odometry import reference_icp, reference_wall_follow
 
-REFERENCES = (reference_estimation, reference_extraction)
+REFERENCES = (reference_estimation, reference_extraction, reference_icp, reference_wall_follow)
+#: ``(reference class, the package class it subclasses, the reference module)``.
+SUBCLASSES = (
+    (reference_estimation.WallStateEstimator, wall_state.WallStateEstimator, reference_estimation),
+    (reference_icp.Icp, icp.Icp, reference_icp),
+    (reference_wall_follow.ReferenceWallFollowAgent, wall_follow.WallFollowAgent, reference_wall_follow),
+)
 
 
 def _resolve(name: str) -> Any:
@@ -36,39 +49,67 @@ def _resolve(name: str) -> Any:
     return obj
 
 
+def _source(obj: Any) -> str:
+    """The text hashed in ``UNCHANGED``: the dedented source, or the ``repr`` of a constant."""
+    if isinstance(obj, property):
+        obj = obj.fget
+    if isinstance(obj, (bool, int, float, str, tuple, list, dict, frozenset)):
+        return repr(obj)
+    return textwrap.dedent(inspect.getsource(obj))
+
+
 @pytest.mark.parametrize(
     ("reference", "name"),
     [(ref, name) for ref in REFERENCES for name in sorted(ref.UNCHANGED)],
     ids=lambda v: v if isinstance(v, str) else v.__name__.rpartition(".")[2],
 )
 def test_imported_package_code_is_the_reference_commits_text(reference: ModuleType, name: str) -> None:
-    text = textwrap.dedent(inspect.getsource(_resolve(name)))
-    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    digest = hashlib.sha256(_source(_resolve(name)).encode("utf-8")).hexdigest()[:16]
     assert digest == reference.UNCHANGED[name], (
         f"{name} is no longer its {reference.UNCHANGED_SINCE} text: copy that text (git show "
         f"{reference.UNCHANGED_SINCE}:<file>) into {reference.__file__} instead of importing it"
     )
 
 
-def test_the_reference_estimator_inherits_only_recorded_methods() -> None:
-    # Every method the reference WallStateEstimator does not define itself comes from the
-    # package class and is one of the hashed 904608e methods; __init__ and update are its own.
-    ref = reference_estimation
-    own = set(vars(ref.WallStateEstimator))
-    assert {"__init__", "update"} <= own
+def test_a_changed_text_fails_the_hash() -> None:
+    # The check can fail: the ICP reference's own align is f9e2387's, the package's is not.
+    def digest(obj: Any) -> str:
+        return hashlib.sha256(_source(obj).encode("utf-8")).hexdigest()[:16]
+
+    assert digest(icp.align) != digest(reference_icp.align)
+    assert digest(icp.Icp.reset) == reference_icp.UNCHANGED["baselines.odometry.icp:Icp.reset"]
+
+
+@pytest.mark.parametrize(
+    ("reference_class", "package_class", "reference"),
+    SUBCLASSES,
+    ids=lambda v: v.__name__.rpartition(".")[2] if isinstance(v, ModuleType) else v.__qualname__,
+)
+def test_a_reference_class_inherits_only_recorded_methods(
+    reference_class: type, package_class: type, reference: ModuleType
+) -> None:
+    # Every method (or property) the reference class does not define itself comes from the package
+    # class and is one of the hashed methods of the reference's commit, or one listed in CURRENT.
+    assert reference_class.__bases__ == (package_class,)
+    own = set(vars(reference_class))
     inherited = {
         name
-        for name, value in vars(wall_state.WallStateEstimator).items()
-        if callable(value) and name not in own and not name.startswith("__")
+        for name, value in vars(package_class).items()
+        if (callable(value) or isinstance(value, property)) and name not in own
     }
-    recorded = {
-        key.rpartition(".")[2]
-        for key in ref.UNCHANGED
-        if key.startswith("baselines.estimation.wall_state:WallStateEstimator.")
-    }
+    prefix = f"{package_class.__module__}:{package_class.__qualname__}."
+    listed = set(reference.UNCHANGED) | set(getattr(reference, "CURRENT", {}))
+    recorded = {key.removeprefix(prefix) for key in listed if key.startswith(prefix)}
     assert inherited == recorded
     for name in inherited:
-        assert getattr(ref.WallStateEstimator, name) is getattr(wall_state.WallStateEstimator, name)
+        assert getattr(reference_class, name) is getattr(package_class, name)
+
+
+def test_the_wall_follower_reference_keeps_its_own_steps() -> None:
+    # What changed since f9e2387 (and _odometry, which calls the changed relative) is its own.
+    own = set(vars(reference_wall_follow.ReferenceWallFollowAgent))
+    assert {"act", "guidance", "_odometry", "_fuse"} <= own
+    assert set(reference_wall_follow.CURRENT).isdisjoint(reference_wall_follow.UNCHANGED)
 
 
 @pytest.mark.parametrize("reference", REFERENCES, ids=lambda m: m.__name__.rpartition(".")[2])

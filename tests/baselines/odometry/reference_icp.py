@@ -3,9 +3,17 @@
 :func:`baselines.odometry.icp.align` now runs the point-to-line iterations in one compiled call
 (:mod:`baselines.odometry.kernels`: the nearest neighbours on a uniform grid instead of
 ``scipy.spatial.cKDTree``, the moments and the Gauss-Newton step as loops), and the heading search
-counts its fits on the same grid. This module is the earlier implementation, copied unchanged
-(the module's own docstring aside), so that ``tests/baselines/odometry/test_fast_icp.py`` can
-check that both register the same scans to the same poses, and that the wall follower flies the
+counts its fits on the same grid. This module is the earlier implementation of what changed,
+copied unchanged: the registration (``align``, its Gauss-Newton step and eigenvalue test), the
+reference cloud, ``compose`` and ``relative``, the run's ``register_frame`` and ``_add_key`` and
+the heading search's candidates and ranking. What is still the f9e2387 text, and binds to nothing
+that changed, is imported from the package: the configuration, result and conditioning classes,
+the normals, ``svd_alignment``, ``line_hessian``, the pair terms and moments, ``_failed``,
+``_reexpress`` and a few more, and ``Icp.__init__`` and ``Icp.reset``, which the reference
+:class:`Icp` inherits. :data:`UNCHANGED` holds a hash of each one's f9e2387 source;
+``tests/baselines/test_frozen_references.py`` fails when the package's text moves away from it
+(then copy the f9e2387 text here instead of importing it). ``tests/baselines/odometry/test_fast_icp.py``
+checks that both register the same scans to the same poses, and that the wall follower flies the
 same trajectory on either. Do not optimise this file: it is the yardstick.
 """
 
@@ -14,32 +22,68 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from baselines.geometry import wrap_angle
+from baselines.odometry import icp
+from baselines.odometry.icp import (  # unchanged since f9e2387
+    IcpConfig,
+    IcpResult,
+    _cauchy,
+    _check_bound,
+    _failed,
+    _line_moments,
+    _line_terms,
+    _reexpress,
+    _search_config,
+    _subsample,
+    conditioning,
+    estimate_normals,
+    line_hessian,
+    rotation_2d,
+    scan_normals,
+    svd_alignment,
+)
+
+#: The commit this module keeps.
+UNCHANGED_SINCE = "f9e2387"
+#: ``module:qualified name`` of each package object this module imports or inherits, or that those
+#: call -> the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
+#: (``textwrap.dedent(inspect.getsource(obj))``, UTF-8; ``repr`` for a constant); the module
+#: globals these bind to are the ones recorded here.
+UNCHANGED: dict[str, str] = {
+    "baselines.odometry.icp:rotation_2d": "d157646103d34010",
+    "baselines.odometry.icp:svd_alignment": "6f6a61bc8cae8aeb",
+    "baselines.odometry.icp:estimate_normals": "8f37eb4f8a105553",
+    "baselines.odometry.icp:scan_normals": "fc5640452e83d72f",
+    "baselines.odometry.icp:_windows": "2232872e2d656ff5",
+    "baselines.odometry.icp:line_hessian": "8f46e611e45c4119",
+    "baselines.odometry.icp:Conditioning": "ab26852d8bd5183b",
+    "baselines.odometry.icp:conditioning": "826785491d5ee237",
+    "baselines.odometry.icp:IcpConfig": "3559f0f69687fe5c",
+    "baselines.odometry.icp:IcpResult": "3f836e4e65f24e3d",
+    "baselines.odometry.icp:_check_bound": "d93fcf033cf16ba5",
+    "baselines.odometry.icp:_subsample": "9677a15d39dfbff4",
+    "baselines.odometry.icp:_line_terms": "154792590324b298",
+    "baselines.odometry.icp:_line_moments": "b0ad78adef0b14f6",
+    "baselines.odometry.icp:_cauchy": "8746eeb82d8814d8",
+    "baselines.odometry.icp:_failed": "be55cea1d1fa0416",
+    "baselines.odometry.icp:_search_config": "cc4e71710a105554",
+    "baselines.odometry.icp:_reexpress": "edf649125e242c26",
+    "baselines.odometry.icp:Icp.__init__": "1b01db9c35809f4f",
+    "baselines.odometry.icp:Icp.reset": "4f2bc13351276a50",
+    "baselines.odometry.icp:TRANSLATION_SEARCH": "f565a96cfa692c66",
+    "baselines.geometry:wrap_angle": "53bd8f91c06348ac",
+}
 
 FloatArray = NDArray[np.float64]
-
-#: Error metrics :class:`Icp` can minimise.
-ErrorMetric = Literal["point_to_point", "point_to_line"]
-#: Shifts of the position the heading search also starts from [m] (:attr:`IcpConfig.translation_search`):
-#: forward and back half a metre and a metre, sideways half a metre.
-TRANSLATION_SEARCH = ((0.5, 0.0), (1.0, 0.0), (-0.5, 0.0), (-1.0, 0.0), (0.0, 0.5), (0.0, -0.5))
 
 
 # --------------------------------------------------------------------------------------------------
 # SE(2) helpers
-
-
-def rotation_2d(theta: float) -> FloatArray:
-    """Rotation matrix of angle ``theta`` [rad], shape ``(2, 2)``."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 def compose(a: ArrayLike, b: ArrayLike) -> FloatArray:
@@ -60,386 +104,7 @@ def relative(a: ArrayLike, b: ArrayLike) -> FloatArray:
 
 
 # --------------------------------------------------------------------------------------------------
-# Kernels
-
-
-def svd_alignment(
-    source: ArrayLike, target: ArrayLike, weights: ArrayLike | None = None
-) -> tuple[FloatArray, FloatArray]:
-    """Rigid transform that best maps ``source`` onto ``target`` in the weighted least-squares sense.
-
-    Solves (6.33), ``argmin_{R,t} sum_i w_i |R p_i + t - q_i|^2``: the centroids (6.35), the
-    translation (6.36) ``t = q_bar - R p_bar``, ``S = X W Y^T = U Sigma V^T`` (6.44), and the
-    rotation (6.51) ``R = V diag(1, ..., det(V U^T)) U^T``, which is a proper rotation also where
-    ``V U^T`` alone would be a reflection (collinear or noisy, nearly degenerate point sets).
-
-    Args:
-        source: Points ``p_i``, shape ``(n, d)`` with ``d`` 2 or 3 [m].
-        target: Corresponding points ``q_i``, shape ``(n, d)`` [m].
-        weights: Weights ``w_i > 0``, shape ``(n,)`` (default: all ones).
-
-    Returns:
-        ``(R, t)``: rotation ``(d, d)`` with ``det R = +1`` and translation ``(d,)`` [m].
-
-    Raises:
-        ValueError: If the shapes differ, ``n < 2``, or a weight is negative or all are zero.
-    """
-    p = np.asarray(source, dtype=np.float64)
-    q = np.asarray(target, dtype=np.float64)
-    if p.ndim != 2 or p.shape != q.shape or p.shape[1] not in (2, 3):
-        raise ValueError(f"source and target must both be (n, 2) or (n, 3), got {p.shape} and {q.shape}")
-    if len(p) < 2:
-        raise ValueError(f"need at least 2 point pairs, got {len(p)}")
-    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=np.float64)
-    if w.shape != (len(p),) or np.any(w < 0) or not np.any(w > 0):
-        raise ValueError(f"weights must be ({len(p)},), non-negative and not all zero")
-    wsum = w.sum()
-    p_bar = w @ p / wsum  # (6.35)
-    q_bar = w @ q / wsum
-    x = p - p_bar  # (6.38)
-    y = q - q_bar
-    s = (x * w[:, None]).T @ y  # S = X W Y^T (6.44), rows of x are the columns of X
-    u, _, vt = np.linalg.svd(s)
-    v = vt.T
-    d = np.ones(p.shape[1])
-    d[-1] = np.sign(np.linalg.det(v @ u.T)) or 1.0
-    r = (v * d) @ u.T  # (6.51)
-    t = q_bar - r @ p_bar  # (6.36)
-    return r, t
-
-
-def estimate_normals(
-    points: ArrayLike, tree: cKDTree | None = None, neighbours: int = 5
-) -> tuple[FloatArray, FloatArray]:
-    """Unit normals of 2-D points from the scatter of their nearest neighbours.
-
-    The normal of each point is the minor principal axis of the covariance of its ``neighbours``
-    nearest points (itself included): the direction across a wall.
-
-    Args:
-        points: Points, shape ``(n, 2)`` [m].
-        tree: A k-d tree over ``points`` to reuse (built here if not given).
-        neighbours: Points per neighbourhood (at least 2; clipped to ``n``).
-
-    Returns:
-        ``(normals (n, 2), spread (n,))``: unit normals (sign arbitrary) and the ratio of the minor
-        to the major variance of each neighbourhood (as :func:`scan_normals`).
-    """
-    p = np.asarray(points, dtype=np.float64)
-    k = min(max(int(neighbours), 2), len(p))
-    tree = cKDTree(p) if tree is None else tree
-    _, idx = tree.query(p, k=k)
-    nb = p[idx]  # (n, k, 2)
-    d = nb - nb.mean(axis=1, keepdims=True)
-    sxx = np.einsum("ij,ij->i", d[:, :, 0], d[:, :, 0])
-    syy = np.einsum("ij,ij->i", d[:, :, 1], d[:, :, 1])
-    sxy = np.einsum("ij,ij->i", d[:, :, 0], d[:, :, 1])
-    # Major axis angle of the 2x2 scatter, closed form; the normal is perpendicular to it.
-    phi = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
-    disc = np.sqrt((0.5 * (sxx - syy)) ** 2 + sxy**2)
-    major, minor = 0.5 * (sxx + syy) + disc, 0.5 * (sxx + syy) - disc
-    spread = np.where(major > 0, minor / np.maximum(major, 1e-30), 1.0)
-    return np.stack([-np.sin(phi), np.cos(phi)], axis=1), spread
-
-
-def scan_normals(points: ArrayLike, window: int = 5, max_gap: float = 0.3) -> tuple[FloatArray, FloatArray]:
-    """Unit normals of the points of one scan, in beam order, from a sliding window of neighbours.
-
-    A scan's points come in beam order, so a point's neighbours on a wall are the points next to
-    it in the array: the normal is the minor axis of the scatter of ``window`` consecutive points
-    (no tree search; all windows at once as one ``(n, window)`` gather). Neighbours farther than
-    ``max_gap`` from the point (a jump to another surface) are left out of its window.
-
-    Args:
-        points: One scan's valid returns in beam order, shape ``(n, 2)`` [m].
-        window: Points per window (odd, >= 3).
-        max_gap: Largest distance of a window's point from the centre point [m].
-
-    Returns:
-        ``(normals (n, 2), spread (n,))``: unit normals (sign arbitrary) and the ratio of the
-        minor to the major variance of each window (0 on a straight wall, 1 for a round blob,
-        1 also where a point has no neighbour within ``max_gap``).
-    """
-    p = np.asarray(points, dtype=np.float64)
-    n = len(p)
-    half = max(int(window) // 2, 1)
-    if n < 2:
-        return np.tile([1.0, 0.0], (n, 1)), np.ones(n)
-    idx, inside = _windows(n, half)
-    q = p[idx] - p[:, None, :]  # (n, w, 2), relative to the centre point: better conditioned
-    qx, qy = q[..., 0], q[..., 1]
-    xx, yy = qx * qx, qy * qy
-    ok = xx + yy <= max_gap**2
-    ok &= inside
-    w = ok.astype(np.float64)
-    cnt = w.sum(axis=1)
-    inv = 1.0 / cnt
-    mx = np.einsum("ij,ij->i", w, qx) * inv
-    my = np.einsum("ij,ij->i", w, qy) * inv
-    cxx = np.einsum("ij,ij->i", w, xx) * inv - mx * mx
-    cyy = np.einsum("ij,ij->i", w, yy) * inv - my * my
-    b = 2.0 * (np.einsum("ij,ij->i", w, qx * qy) * inv - mx * my)
-    # The major axis is at angle phi with (cos 2 phi, sin 2 phi) = (cxx - cyy, 2 cxy) / r; the
-    # normal (-sin phi, cos phi) follows from the half-angle formulas (no trigonometric calls).
-    a = cxx - cyy
-    r = np.hypot(a, b)
-    cos2 = np.divide(a, r, out=np.ones(n), where=r > 0)
-    normals = np.empty((n, 2))
-    normals[:, 0] = np.copysign(np.sqrt(np.maximum(0.5 * (1.0 - cos2), 0.0)), -b)
-    normals[:, 1] = np.sqrt(0.5 * (1.0 + cos2))
-    tr = cxx + cyy
-    major = 0.5 * (tr + r)
-    spread = np.where((cnt >= 3) & (major > 0), 0.5 * (tr - r) / np.maximum(major, 1e-30), 1.0)
-    return normals, spread
-
-
-@lru_cache(maxsize=32)
-def _windows(n: int, half: int) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
-    """Indices ``(n, 2 half + 1)`` of each point's window (clipped to the scan) and which lie inside it."""
-    idx = np.arange(n)[:, None] + np.arange(-half, half + 1)[None, :]
-    inside = (idx >= 0) & (idx < n)
-    clipped = np.clip(idx, 0, n - 1)
-    clipped.setflags(write=False)
-    inside.setflags(write=False)
-    return clipped, inside
-
-
-def line_hessian(points: ArrayLike, normals: ArrayLike, weights: ArrayLike | None = None) -> FloatArray:
-    """Point-to-line Gauss-Newton Hessian ``sum_i w_i J_i^T J_i`` of an increment ``(dx, dy, dtheta)``.
-
-    With the residual ``r_i = n_i . (R p_i + t - q_i)`` and ``R p_i`` the rotated source point,
-    ``J_i = [n_x, n_y, n_i . perp(R p_i)]`` where ``perp(x, y) = (-y, x)``.
-
-    Args:
-        points: Rotated source points ``R p_i``, shape ``(n, 2)`` [m].
-        normals: Unit normals of their correspondences, shape ``(n, 2)``.
-        weights: Weights, shape ``(n,)`` (default ones).
-
-    Returns:
-        The Hessian, shape ``(3, 3)`` (units m^0, m, m^2 by block).
-    """
-    p = np.asarray(points, dtype=np.float64)
-    n = np.asarray(normals, dtype=np.float64)
-    jac = np.column_stack([n[:, 0], n[:, 1], n[:, 1] * p[:, 0] - n[:, 0] * p[:, 1]])
-    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=np.float64)
-    return (jac * w[:, None]).T @ jac
-
-
-@dataclass(frozen=True)
-class Conditioning:
-    """How well a registration constrains each direction of the increment ``(dx, dy, dtheta)``.
-
-    Attributes:
-        eigenvalues: Eigenvalues of the scaled Hessian ``D H D``, ascending, shape ``(3,)`` [m^0]
-            (``D = diag(1, 1, 1/L)``: the rotation measured as an arc of radius ``L``).
-        directions: Matching eigenvectors as columns in unscaled ``(dx, dy, dtheta)`` units,
-            each normalised, shape ``(3, 3)``.
-        ratio: Smallest over largest eigenvalue (1 for an isotropic problem, 0 for a degenerate one).
-        radius: The length ``L`` [m] (rms distance of the points from the scanner).
-    """
-
-    eigenvalues: FloatArray
-    directions: FloatArray
-    ratio: float
-    radius: float
-
-
-def conditioning(hessian: ArrayLike, radius: float) -> Conditioning:
-    """Eigen-analysis of a point-to-line Hessian with the rotation axis scaled by ``radius``.
-
-    Args:
-        hessian: ``J^T J`` of :func:`line_hessian`, shape ``(3, 3)``.
-        radius: Length that turns a rotation into a displacement [m] (> 0).
-
-    Returns:
-        The :class:`Conditioning`.
-    """
-    h = np.asarray(hessian, dtype=np.float64)
-    scale = np.array([1.0, 1.0, 1.0 / max(radius, 1e-9)])
-    w, v = np.linalg.eigh(h * np.outer(scale, scale))
-    dirs = v * scale[:, None]
-    dirs /= np.linalg.norm(dirs, axis=0, keepdims=True)
-    ratio = float(w[0] / w[-1]) if w[-1] > 0 else 0.0
-    return Conditioning(w, dirs, max(ratio, 0.0), float(radius))
-
-
-# --------------------------------------------------------------------------------------------------
-# Configuration and result
-
-
-@dataclass(frozen=True)
-class IcpConfig:
-    """Settings of :class:`Icp`.
-
-    Attributes:
-        error: ``"point_to_line"`` (default, Gauss-Newton) or ``"point_to_point"`` (the SVD
-            alignment of (6.33)-(6.51) at each iteration).
-        max_iterations: Iterations per scan (the loop of Fig. 6.31).
-        tolerance: Convergence: stop when an iteration moves the estimate by less than this
-            [m] in translation and [rad] in rotation.
-        max_correspondence_distance: Pairs farther apart than this are rejected [m].
-        trim_fraction: Of the pairs within the distance, keep this closest fraction (trimmed ICP;
-            1 keeps all).
-        robust_scale: Scale of the Cauchy weight ``1 / (1 + (r / s)^2)`` of each residual [m]
-            (0: unweighted least squares).
-        max_points: The current scan is subsampled by a uniform stride to at most this many points.
-        normals: How reference normals are fitted: ``"nearest"``, to the k nearest points (a
-            k-d tree query), or ``"scan_order"``, to consecutive points of the scan (no query;
-            needs points in beam order).
-        normal_neighbours: Nearest or consecutive points of a reference scan its normals are fitted to.
-        normal_max_gap: Neighbours farther than this from a point are left out of its normal [m].
-        max_line_spread: Point-to-line pairs whose reference neighbourhood spreads more than this
-            (minor over major variance; 0 on a line) are rejected: clutter, corners.
-        local_map_scans: The reference is this many last scans, in the frame of the last one
-            (1: plain scan-to-scan matching).
-        keyframe_distance: A scan joins the reference only after the sensor has moved this far
-            [m] (or turned :attr:`keyframe_angle`) since the last scan that joined (0: every scan).
-        keyframe_angle: See :attr:`keyframe_distance` [rad].
-        degeneracy_ratio: Directions whose eigenvalue ratio (see :func:`conditioning`) is under
-            this are reported degenerate and left at the initial guess.
-        min_correspondences: Fewer pairs than this fail the registration (the guess is returned).
-        heading_search: Offsets of the guess's heading to also start from [rad], for logs without
-            odometry whose scans are far apart: each start runs a few iterations and the one
-            with the most pairs within a tenth of the correspondence distance is refined (the
-            "zero guess, many iterations" approach of section 6.2.1, made robust). Empty: off.
-        translation_search: With the heading search, shifts ``(dx, dy)`` [m] of the position to
-            also start from, applied to the best of the guess and the heading search's starts, in
-            its frame and at its heading (ranked with those starts; default
-            :data:`TRANSLATION_SEARCH`). The constant-velocity guess of a vehicle that turned on
-            the spot is no translation; in a corridor, where the scan barely changes along the
-            walls, ICP started there stays at zero while the vehicle drives off (ACES: a metre a
-            scan). Only where the guess is that prediction (no explicit guess passed to
-            :meth:`Icp.register_frame`): with an explicit one (odometry) a shifted start can win
-            a look-alike fit far from it (the simulated flights of ``docs/make_slam_sim_table.py``,
-            a few centimetres a scan, whose IMU-heading guess has no translation: ICP ATE on
-            generated plan 3 0.41 -> 1.08 m with the shifts). Empty: no shifts.
-        guess_gate: A registration farther than this from an explicit initial guess (odometry),
-            ``(translation [m], rotation [rad])``, is taken for a false minimum: the guess is kept
-            and the result marked not ``ok``.
-        motion_bound: The largest plausible motion between consecutive scans, ``(translation [m],
-            rotation [rad])`` of the increment from the last scan (default unbounded: no guard).
-            A registration beyond it is taken for a false minimum (in a corridor, the
-            back-to-front match of a symmetric scan pair): the heading search's plausible
-            candidates are refined instead, else the prediction is kept, and the result is marked
-            :attr:`IcpResult.guarded`. :meth:`Icp.register_frame` can override it per scan (a
-            bound derived from the scan interval, see ``baselines.odometry.laser_run.MotionLimits``).
-        candidate_margin: Heading-search starts whose fit (pairs within a tenth of the
-            correspondence distance) is within this fraction of the best plausible fit count as
-            equally good; of those, the one nearest the prediction is refined.
-        refine_candidates: With the heading search and no explicit guess (the constant-velocity
-            prediction; with odometry always 1), refine this many starts (1: only the first
-            ranked; more: with it the distinct plausible starts of the most coarse support) and
-            keep the plausible registration of the most :attr:`IcpResult.support`, the one
-            nearest the prediction among those within :attr:`support_margin` of it. The coarse
-            fit counts points near reference points, which along a corridor favours no motion
-            (the beams hit the same spots again); the refined support counts points on the
-            reference's surfaces.
-        support_margin: Fraction of the most support within which refined candidates count as
-            equally good (see :attr:`refine_candidates`).
-    """
-
-    error: ErrorMetric = "point_to_line"
-    max_iterations: int = 30
-    tolerance: float = 1e-4
-    max_correspondence_distance: float = 1.0
-    trim_fraction: float = 1.0
-    robust_scale: float = 0.1
-    max_points: int = 400
-    normals: Literal["scan_order", "nearest"] = "scan_order"
-    normal_neighbours: int = 7
-    normal_max_gap: float = 0.3
-    max_line_spread: float = 1.0
-    local_map_scans: int = 1
-    keyframe_distance: float = 0.0
-    keyframe_angle: float = 0.0
-    degeneracy_ratio: float = 0.01
-    min_correspondences: int = 10
-    heading_search: tuple[float, ...] = ()
-    translation_search: tuple[tuple[float, float], ...] = TRANSLATION_SEARCH
-    guess_gate: tuple[float, float] = (math.inf, math.inf)
-    motion_bound: tuple[float, float] = (math.inf, math.inf)
-    candidate_margin: float = 0.05
-    refine_candidates: int = 5
-    support_margin: float = 0.03
-
-    def __post_init__(self) -> None:
-        _check_bound(self.motion_bound, "motion_bound")
-        if not all(len(v) == 2 and all(math.isfinite(x) for x in v) for v in self.translation_search):
-            raise ValueError(
-                f"translation_search must hold finite (dx, dy) shifts [m], got {self.translation_search}"
-            )
-        if self.refine_candidates < 1:
-            raise ValueError(f"refine_candidates must be >= 1, got {self.refine_candidates}")
-        if not 0 <= self.support_margin < 1:
-            raise ValueError(f"support_margin must be in [0, 1), got {self.support_margin}")
-        if not 0 <= self.candidate_margin < 1:
-            raise ValueError(f"candidate_margin must be in [0, 1), got {self.candidate_margin}")
-        if self.error not in ("point_to_point", "point_to_line"):
-            raise ValueError(f"error must be 'point_to_point' or 'point_to_line', got {self.error!r}")
-        if self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
-        if self.max_correspondence_distance <= 0:
-            raise ValueError(
-                f"max_correspondence_distance must be > 0 [m], got {self.max_correspondence_distance}"
-            )
-        if not 0 < self.trim_fraction <= 1:
-            raise ValueError(f"trim_fraction must be in (0, 1], got {self.trim_fraction}")
-        if self.max_points < 3 or self.local_map_scans < 1 or self.normal_neighbours < 2:
-            raise ValueError("max_points >= 3, local_map_scans >= 1 and normal_neighbours >= 2 are required")
-
-
-@dataclass(frozen=True)
-class IcpResult:
-    """Outcome of one registration: the motion of the sensor from the reference to the new scan.
-
-    Attributes:
-        rotation: Rotation of the increment, shape ``(2, 2)``.
-        translation: Translation of the increment, in the reference scan's frame, shape ``(2,)`` [m].
-        information: Information matrix of ``(dx, dy, dtheta)``, ``J^T J / sigma^2`` with ``sigma``
-            the rms point-to-line residual, shape ``(3, 3)``.
-        converged: Whether the iterations met the tolerance before :attr:`IcpConfig.max_iterations`.
-        iterations: Iterations run.
-        rms_residual: Root-mean-square residual of the minimised error over the kept pairs [m].
-        correspondences: Pairs kept at the last iteration.
-        conditioning: Eigen-analysis of the point-to-line Hessian at the solution.
-        degenerate_direction: Unit vector in ``(dx, dy, dtheta)`` the scans do not constrain, or
-            ``None`` when all are constrained.
-        ok: Whether enough pairs were found (otherwise the increment is the initial guess).
-        guarded: Whether :attr:`IcpConfig.motion_bound` changed the outcome: the heading-search
-            start chosen without it, or the registration first found, lay beyond it and was replaced
-            (by a plausible candidate, or by the prediction, in which case :attr:`ok` is false).
-        support: Sum of the Cauchy weights of the kept pairs' point-to-line residuals at the
-            solution: a soft count of the scan's points that lie on the reference's surfaces
-            (how the multi-start search compares refined candidates).
-    """
-
-    rotation: FloatArray
-    translation: FloatArray
-    information: FloatArray
-    converged: bool
-    iterations: int
-    rms_residual: float
-    correspondences: int
-    conditioning: Conditioning | None = None
-    degenerate_direction: FloatArray | None = None
-    ok: bool = True
-    guarded: bool = False
-    support: float = 0.0
-
-    @property
-    def increment(self) -> FloatArray:
-        """The increment as ``(dx, dy, dtheta)`` [m, m, rad]."""
-        theta = math.atan2(self.rotation[1, 0], self.rotation[0, 0])
-        return np.array([self.translation[0], self.translation[1], theta])
-
-    @property
-    def covariance(self) -> FloatArray:
-        """Covariance of ``(dx, dy, dtheta)``: the pseudo-inverse of :attr:`information`, ``(3, 3)``.
-
-        Along a degenerate direction the information is near zero and this is unbounded; use
-        :attr:`information` (or drop :attr:`degenerate_direction`) in a filter.
-        """
-        return np.asarray(np.linalg.pinv(self.information), dtype=np.float64)
+# The reference cloud and the registration
 
 
 @dataclass
@@ -469,23 +134,11 @@ class Reference:
         self.line_data = np.column_stack([self.normals, -self.offset])
 
 
-def _check_bound(bound: tuple[float, float], name: str) -> None:
-    if len(bound) != 2 or not all(b > 0 for b in bound):
-        raise ValueError(f"{name} must be (translation [m], rotation [rad]), both > 0, got {bound}")
-
-
 def _as_points(points: ArrayLike) -> FloatArray:
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"points must have shape (n, 2) [m], got {p.shape}")
     return p[np.all(np.isfinite(p), axis=1)]
-
-
-def _subsample(points: FloatArray, max_points: int) -> FloatArray:
-    if len(points) <= max_points:
-        return points
-    stride = math.ceil(len(points) / max_points)
-    return points[::stride]
 
 
 def make_reference(points: ArrayLike, config: IcpConfig | None = None) -> Reference:
@@ -637,31 +290,6 @@ def align(
     )
 
 
-def _line_terms(reference: Reference, src: FloatArray, idx: NDArray[np.intp]) -> FloatArray:
-    """``A (n, 5)``: ``(n . p, n x p, n_x, n_y, -n . q)`` of each pair, ``r = A (cos, sin, tx, ty, 1)``."""
-    a = np.empty((len(idx), 5))
-    a[:, 2:] = reference.line_data[idx]
-    nx, ny = a[:, 2], a[:, 3]
-    px, py = src[:, 0], src[:, 1]
-    a[:, 0] = nx * px + ny * py
-    a[:, 1] = ny * px - nx * py
-    return a
-
-
-def _line_moments(
-    a: FloatArray, pose: tuple[float, float, float, float], inv_scale: float
-) -> tuple[FloatArray, FloatArray, list[list[float]]]:
-    """Residuals ``r = A v``, Cauchy weights and the moment matrix ``A^T W A`` (as nested lists)."""
-    v = np.array([pose[0], pose[1], pose[2], pose[3], 1.0])
-    res = a @ v
-    u = res * inv_scale
-    u *= u
-    u += 1.0
-    w = 1.0 / u
-    m = (a.T * w) @ a
-    return res, w, m.tolist()
-
-
 def _line_hessian_from_moments(m: list[list[float]], c: float, s: float) -> FloatArray:
     """``J^T W J`` of ``(dx, dy, dtheta)``: ``J = A Q``, ``Q`` the columns ``e_2, e_3, (-s, c, 0, 0, 0)``.
 
@@ -737,63 +365,15 @@ def _symmetric_3x3_extremes(
     return q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0), q + 2.0 * p * math.cos(phi)
 
 
-def _cauchy(residual: FloatArray, scale: float) -> FloatArray:
-    if scale <= 0:
-        return np.ones_like(residual)
-    return 1.0 / (1.0 + (residual / scale) ** 2)
-
-
-def _failed(guess: FloatArray, iterations: int, pairs: int) -> IcpResult:
-    return IcpResult(
-        rotation=rotation_2d(float(guess[2])),
-        translation=guess[:2].copy(),
-        information=np.zeros((3, 3)),
-        converged=False,
-        iterations=iterations,
-        rms_residual=math.inf,
-        correspondences=pairs,
-        ok=False,
-    )
-
-
 # --------------------------------------------------------------------------------------------------
 # The odometry run
 
 
-class Icp:
-    """ICP laser odometry over a sequence of scans, one :meth:`register_frame` call per scan.
-
-    The state is the pose of the last scan in the frame of the first, the last increment (for the
-    constant-velocity guess) and the reference cloud (the last scan, or the last
-    :attr:`IcpConfig.local_map_scans` key scans, in the last scan's frame).
-
-    Args:
-        config: Settings (default :class:`IcpConfig`).
-
-    Example:
-        >>> import numpy as np
-        >>> angles = np.linspace(-np.pi, np.pi, 360, endpoint=False)
-        >>> scan = np.column_stack([np.cos(angles), 2 * np.sin(angles)])  # an ellipse [m]
-        >>> icp = Icp()
-        >>> _ = icp.register_frame(scan)
-        >>> moved = (scan - [0.05, 0.0]) @ rotation_2d(-0.02).T  # the sensor moved 5 cm, turned
-        >>> np.round(icp.register_frame(moved).increment, 3) + 0.0
-        array([0.05, 0.  , 0.02])
+class Icp(icp.Icp):
+    """f9e2387's odometry run: its ``register_frame`` and ``_add_key`` as they were (on this module's
+    ``align``, reference cloud and heading search); ``__init__`` and ``reset``, unchanged since, are
+    inherited (see :data:`UNCHANGED`). The arguments: :class:`baselines.odometry.icp.Icp`.
     """
-
-    def __init__(self, config: IcpConfig | None = None) -> None:
-        self.config = IcpConfig() if config is None else config
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget all scans: the next one starts a new run at the origin."""
-        self.pose = np.zeros(3)
-        self.last_increment = np.zeros(3)
-        self._reference: Reference | None = None
-        self._reference_pose = np.zeros(3)
-        # Key scans of the reference: pose in the run's frame, and their points, normals and
-        # spread in their own frame.
-        self._keys: list[tuple[FloatArray, Reference]] = []
 
     def register_frame(
         self,
@@ -909,20 +489,6 @@ class Icp:
                 parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
             self._reference = merge_references(parts)
         self._reference_pose = pose.copy()
-
-
-def _search_config(cfg: IcpConfig, predicted: bool) -> tuple[IcpConfig, bool]:
-    """The heading search's settings for one scan, and whether to start from no motion too.
-
-    The starts from no motion, the shifted starts (:attr:`IcpConfig.translation_search`) and the
-    refinement of several candidates (:attr:`IcpConfig.refine_candidates`) are for the
-    constant-velocity guess (``predicted``), which after a turn on the spot keeps turning and
-    has no translation. With an explicit guess (odometry) the search is the heading offsets
-    alone and the start nearest the guess among those of the best fit is refined.
-    """
-    if not predicted:
-        return replace(cfg, translation_search=(), refine_candidates=1), False
-    return cfg, True
 
 
 def _start_candidates(
@@ -1046,31 +612,3 @@ def _best_refined(
         return math.hypot(d[0], d[1]) + radius * abs(float(d[2]))
 
     return min((t for t in kept if t.support >= (1.0 - margin) * best), key=distance)
-
-
-def _reexpress(found: IcpResult, increment: FloatArray, dtheta: float) -> IcpResult:
-    """``found`` (a pose in the reference's frame) as the increment from the last scan.
-
-    The two differ by a fixed rotation ``dtheta`` of the translation axes and a shift, so the
-    information rotates as ``A H A^T`` with ``A = diag(R(dtheta), 1)``.
-    """
-    a = np.eye(3)
-    a[:2, :2] = rotation_2d(dtheta)
-    direction = None if found.degenerate_direction is None else a @ found.degenerate_direction
-    cond = found.conditioning
-    if cond is not None:
-        cond = Conditioning(cond.eigenvalues, a @ cond.directions, cond.ratio, cond.radius)
-    return IcpResult(
-        rotation=rotation_2d(float(increment[2])),
-        translation=increment[:2].copy(),
-        information=a @ found.information @ a.T,
-        converged=found.converged,
-        iterations=found.iterations,
-        rms_residual=found.rms_residual,
-        correspondences=found.correspondences,
-        conditioning=cond,
-        degenerate_direction=direction,
-        ok=found.ok,
-        guarded=found.guarded,
-        support=found.support,
-    )

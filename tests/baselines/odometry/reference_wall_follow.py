@@ -4,10 +4,20 @@
 :class:`~baselines.estimation.fast_walls.ScanLeveller`, finds the nearest structure in a compiled
 loop, takes the planner's velocity without its unused line fit, fuses a match with its small
 algebra written out, and registers the scans with the compiled ICP. :class:`ReferenceWallFollowAgent`
-is the agent with those methods as they were (``act``, ``guidance``, ``_odometry``, ``_fuse`` and
+is the agent with those methods as they were (``act``, ``guidance``, ``_fuse`` and
 :func:`nearest_structure` copied unchanged) on the earlier ICP of :mod:`.reference_icp`;
-``tests/baselines/odometry/test_fast_icp.py`` flies both and compares them step by step. Do not
-optimise this file: it is the yardstick.
+``_odometry`` is still the f9e2387 text in the package but calls ``relative``, which changed, so
+it is copied too (here it binds to the reference's ``relative``). The methods still the f9e2387
+text that bind to nothing that changed are inherited from the package class, and the package
+functions this module calls are imported; :data:`UNCHANGED` holds a hash of each one's f9e2387
+source and ``tests/baselines/test_frozen_references.py`` fails when the package's text moves away
+from it (then copy the f9e2387 text here instead). Inherited although changed, by design (see
+:data:`CURRENT`): ``__init__`` (:func:`as_reference` turns an agent the package built),
+``_turn_bias`` and the new ``_planner_velocity``, which no method here calls. What ``__init__``
+builds (the controller, planner, tilt filter and laser geometry) and the compiled kernels the
+Kalman filter calls are the package's current ones: this module freezes the agent's own steps and
+the ICP. ``tests/baselines/odometry/test_fast_icp.py``
+flies both and compares them step by step. Do not optimise this file: it is the yardstick.
 """
 
 from __future__ import annotations
@@ -18,9 +28,11 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.stats import chi2
 
+from baselines.agents import wall_follow
 from baselines.agents.base import AgentError
-from baselines.agents.wall_follow import _GATE_THRESHOLD, WallFollowAgent, rot2
+from baselines.agents.wall_follow import rot2  # unchanged since f9e2387
 from baselines.control.reference import wall_following_reference
 from baselines.estimation.kalman import ned_acceleration
 from baselines.estimation.position_velocity import baro_height
@@ -28,6 +40,53 @@ from baselines.geometry import Line, wrap_angle
 from tests.baselines.odometry import reference_icp
 from tests.baselines.odometry.reference_icp import relative
 from uav_envs.frames import FloatArray
+
+#: The commit this module keeps.
+UNCHANGED_SINCE = "f9e2387"
+#: ``module:qualified name`` of each package object this module imports or inherits, or that those
+#: call -> the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
+#: (``textwrap.dedent(inspect.getsource(obj))``, UTF-8).
+UNCHANGED: dict[str, str] = {
+    "baselines.agents.base:AgentError": "48be45ca91c148cd",
+    "baselines.agents.wall_follow:WallFollowAgent.reset": "d5f0adcd94a5c7fc",
+    "baselines.agents.wall_follow:WallFollowAgent._speed_now": "dc3637cb5bd84038",
+    "baselines.agents.wall_follow:WallFollowAgent._new_laser": "d0603b7847e46f0a",
+    "baselines.agents.wall_follow:WallFollowAgent.diagnostics": "5ba3a9fdff1eb3dd",
+    "baselines.agents.wall_follow:WallFollowAgent._tilt_correction": "02da82e5cf4b63b8",
+    "baselines.agents.wall_follow:WallFollowAgent._new_key": "5c62a3f2fcafdd40",
+    "baselines.agents.wall_follow:rot2": "9e989b2bf73ea18e",
+    "baselines.control.reference:OuterReference": "16a1be7ccd2d7268",
+    "baselines.control.reference:_height_term": "048028d23eb6f216",
+    "baselines.control.reference:wall_following_reference": "e45c79727b7a547e",
+    "baselines.estimation.kalman:KalmanConfig": "410d8eed217840fe",
+    "baselines.estimation.kalman:KalmanError": "303bd964fa4ac4ba",
+    "baselines.estimation.kalman:NedKalmanFilter": "5f2b3f2bef480919",
+    "baselines.estimation.kalman:_covariance": "b61a40356d737e3d",
+    "baselines.estimation.kalman:_sigma3": "bc3b4ef277c0ebd6",
+    "baselines.estimation.kalman:ned_acceleration": "457b00a4ccd214be",
+    "baselines.estimation.position_velocity:baro_height": "81a077887f8b8afb",
+    "baselines.estimation.samples:new_sample": "796872d4bd76a6f2",
+    "baselines.geometry:Line": "c705f0e7bf1e49e1",
+    "baselines.geometry:wrap_angle": "53bd8f91c06348ac",
+    "uav_envs.frames:euler_to_rotation": "6202c71b6df92439",
+}
+#: Methods the reference inherits although their text is not f9e2387's -> why that is so.
+CURRENT: dict[str, str] = {
+    "baselines.agents.wall_follow:WallFollowAgent.__init__": (
+        "as_reference turns an agent the package built; f9e2387's __init__ sets the same attributes "
+        "less the compiled leveller and the planner's beam directions, which nothing here reads"
+    ),
+    "baselines.agents.wall_follow:WallFollowAgent._turn_bias": (
+        "since e227938 the bias turn rotates only the bias rows and columns instead of two 9 x 9 "
+        "products (equal to about 1e-13); the reference has inherited it since"
+    ),
+    "baselines.agents.wall_follow:WallFollowAgent._planner_velocity": "new since f9e2387; not called here",
+}
+
+#: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
+_GATE_PROBABILITY = float(chi2.cdf(16.0, 1))
+#: Its chi-square quantile for a fix of one and of two directions (scipy's ppf costs ~0.1 ms a call).
+_GATE_THRESHOLD = {m: float(chi2.ppf(_GATE_PROBABILITY, m)) for m in (1, 2)}
 
 
 def nearest_structure(
@@ -72,8 +131,9 @@ def nearest_structure(
     return d, n
 
 
-class ReferenceWallFollowAgent(WallFollowAgent):
-    """:class:`WallFollowAgent` with its per-scan steps and ICP as at commit f9e2387."""
+class ReferenceWallFollowAgent(wall_follow.WallFollowAgent):
+    """The package's :class:`~baselines.agents.wall_follow.WallFollowAgent` with its per-scan steps and ICP
+    as at commit f9e2387 (see the module's docstring for what it inherits)."""
 
     def guidance(self, points: FloatArray, ranges: FloatArray) -> tuple[FloatArray, FloatArray, float]:
         """Position reference relative to the vehicle, velocity reference and heading change.
@@ -278,7 +338,7 @@ class ReferenceWallFollowAgent(WallFollowAgent):
         self.fused_scans += 1
 
 
-def as_reference(agent: WallFollowAgent) -> ReferenceWallFollowAgent:
+def as_reference(agent: wall_follow.WallFollowAgent) -> ReferenceWallFollowAgent:
     """The same agent (its settings and state) turned into the reference, with the reference ICP."""
     agent.__class__ = ReferenceWallFollowAgent
     agent.icp = reference_icp.Icp(agent.icp_config)
