@@ -5,22 +5,24 @@
 ``scipy.spatial.cKDTree``, the moments and the Gauss-Newton step as loops), and the heading search
 counts its fits on the same grid. This module is the earlier implementation of what changed,
 copied unchanged: the registration (``align``, its Gauss-Newton step and eigenvalue test), the
-reference cloud, ``compose`` and ``relative``, the run's ``register_frame`` and ``_add_key`` and
-the heading search's candidates and ranking. What is still the f9e2387 text, and binds to nothing
-that changed, is imported from the package: the configuration, result and conditioning classes,
-the normals, ``svd_alignment``, ``line_hessian``, the pair terms and moments, ``_failed``,
-``_reexpress`` and a few more, and ``Icp.__init__`` and ``Icp.reset``, which the reference
-:class:`Icp` inherits. :data:`UNCHANGED` holds a hash of each one's f9e2387 source;
-``tests/baselines/test_frozen_references.py`` fails when the package's text moves away from it
-(then copy the f9e2387 text here instead of importing it). ``tests/baselines/odometry/test_fast_icp.py``
-checks that both register the same scans to the same poses, and that the wall follower flies the
-same trajectory on either. Do not optimise this file: it is the yardstick.
+reference cloud, ``compose`` and ``relative``, the run's ``register_frame`` and the heading
+search's start candidates. What is still the f9e2387 text, and binds to nothing that changed, is
+imported from the package: the configuration, result and conditioning classes, the normals,
+``svd_alignment``, ``line_hessian``, the pair terms and moments, ``_failed``, ``_reexpress`` and a
+few more, and ``Icp.__init__`` and ``Icp.reset``, which the reference :class:`Icp` inherits. What
+is still the f9e2387 text but calls ``relative`` or the reference cloud (``Icp._add_key`` and the
+ranking of the heading search's candidates) is the package's code run on this module's globals
+(:func:`tests.baselines.frozen.rebound`). :data:`UNCHANGED` holds a hash of the f9e2387 source of
+each object imported, inherited or rebound; ``tests/baselines/test_frozen_references.py`` fails
+when the package's text moves away from it (then copy the f9e2387 text here instead).
+``tests/baselines/odometry/test_fast_icp.py`` checks that both register the same scans to the same
+poses, and that the wall follower flies the same trajectory on either. Do not optimise this file:
+it is the yardstick.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -47,11 +49,12 @@ from baselines.odometry.icp import (  # unchanged since f9e2387
     scan_normals,
     svd_alignment,
 )
+from tests.baselines.frozen import rebound
 
 #: The commit this module keeps.
 UNCHANGED_SINCE = "f9e2387"
-#: ``module:qualified name`` of each package object this module imports or inherits, or that those
-#: call -> the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
+#: ``module:qualified name`` of each package object this module imports, inherits or rebinds, or
+#: that those call -> the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
 #: (``textwrap.dedent(inspect.getsource(obj))``, UTF-8; ``repr`` for a constant); the module
 #: globals these bind to are the ones recorded here.
 UNCHANGED: dict[str, str] = {
@@ -75,6 +78,10 @@ UNCHANGED: dict[str, str] = {
     "baselines.odometry.icp:_reexpress": "edf649125e242c26",
     "baselines.odometry.icp:Icp.__init__": "1b01db9c35809f4f",
     "baselines.odometry.icp:Icp.reset": "4f2bc13351276a50",
+    "baselines.odometry.icp:Icp._add_key": "fb6f9ae22a2fbf2a",
+    "baselines.odometry.icp:_rank_candidates": "9dda2509b53a5d28",
+    "baselines.odometry.icp:_distinct": "2df2a54955d09278",
+    "baselines.odometry.icp:_best_refined": "5c073919739c23e9",
     "baselines.odometry.icp:TRANSLATION_SEARCH": "f565a96cfa692c66",
     "baselines.geometry:wrap_angle": "53bd8f91c06348ac",
 }
@@ -370,9 +377,10 @@ def _symmetric_3x3_extremes(
 
 
 class Icp(icp.Icp):
-    """f9e2387's odometry run: its ``register_frame`` and ``_add_key`` as they were (on this module's
-    ``align``, reference cloud and heading search); ``__init__`` and ``reset``, unchanged since, are
-    inherited (see :data:`UNCHANGED`). The arguments: :class:`baselines.odometry.icp.Icp`.
+    """f9e2387's odometry run: its ``register_frame`` as it was (on this module's ``align``, reference
+    cloud and heading search), ``_add_key`` the package's f9e2387 text rebound to this module;
+    ``__init__`` and ``reset``, unchanged since, are inherited (see :data:`UNCHANGED`). The
+    arguments: :class:`baselines.odometry.icp.Icp`.
     """
 
     def register_frame(
@@ -474,21 +482,8 @@ class Icp(icp.Icp):
             self._add_key(self.pose, pts)
         return result
 
-    def _add_key(self, pose: FloatArray, points: FloatArray) -> None:
-        """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
-        key = make_reference(points, self.config)
-        self._keys.append((pose.copy(), key))
-        del self._keys[: -self.config.local_map_scans]
-        if len(self._keys) == 1:
-            self._reference = key
-        else:
-            parts = []
-            for key_pose, ref in self._keys:
-                rel = relative(pose, key_pose)
-                rot = rotation_2d(rel[2])
-                parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
-            self._reference = merge_references(parts)
-        self._reference_pose = pose.copy()
+    # The package's f9e2387 text, on this module's make_reference, merge_references and relative.
+    _add_key = rebound(icp.Icp._add_key, globals())
 
 
 def _start_candidates(
@@ -553,62 +548,7 @@ def _start_candidates(
     return out
 
 
-def _rank_candidates(
-    candidates: list[tuple[FloatArray, int, float]],
-    prediction: FloatArray,
-    plausible: Callable[[FloatArray], bool],
-    margin: float,
-    radius: float,
-) -> list[FloatArray]:
-    """The plausible candidates in the order to try them: the nearly best, nearest the prediction first.
-
-    A candidate is nearly best when its fit is at least ``(1 - margin)`` times the best plausible
-    fit, less 2 points; those come first, ordered by their distance from ``prediction``
-    (translation plus the rotation as an arc of ``radius`` [m]); the other plausible ones follow
-    by fit. Implausible candidates are left out.
-    """
-    kept = [(c, f) for c, f, _ in candidates if plausible(c)]
-    if not kept:
-        return []
-    best = max(f for _, f in kept)
-
-    def distance(c: FloatArray) -> float:
-        d = relative(prediction, c)
-        return math.hypot(d[0], d[1]) + radius * abs(float(d[2]))
-
-    good = [(c, f) for c, f in kept if f >= (1.0 - margin) * best - 2]
-    rest = [(c, f) for c, f in kept if f < (1.0 - margin) * best - 2]
-    good.sort(key=lambda cf: distance(cf[0]))
-    rest.sort(key=lambda cf: -cf[1])
-    return [c for c, _ in good + rest]
-
-
-def _distinct(a: FloatArray, b: FloatArray) -> bool:
-    """Whether two starts differ by more than 2 cm or 0.01 rad (refining both would be repeated work)."""
-    d = relative(a, b)
-    return math.hypot(d[0], d[1]) > 0.02 or abs(float(d[2])) > 0.01
-
-
-def _best_refined(
-    trials: list[IcpResult],
-    prediction: FloatArray,
-    plausible: Callable[[FloatArray], bool],
-    margin: float,
-    radius: float,
-) -> IcpResult:
-    """Of refined registrations (the first the default), the plausible one of the most support.
-
-    Those within ``margin`` of the most support count as equally good; of those, the nearest the
-    prediction (translation plus the rotation as an arc of ``radius`` [m]) wins. Where none is
-    ``ok`` and plausible, the first is returned as it is.
-    """
-    kept = [t for t in trials if t.ok and plausible(t.increment)]
-    if not kept:
-        return trials[0]
-    best = max(t.support for t in kept)
-
-    def distance(t: IcpResult) -> float:
-        d = relative(prediction, t.increment)
-        return math.hypot(d[0], d[1]) + radius * abs(float(d[2]))
-
-    return min((t for t in kept if t.support >= (1.0 - margin) * best), key=distance)
+# The package's f9e2387 text of the candidates' ranking, on this module's relative.
+_rank_candidates = rebound(icp._rank_candidates, globals())
+_distinct = rebound(icp._distinct, globals())
+_best_refined = rebound(icp._best_refined, globals())

@@ -1,23 +1,24 @@
 """The wall follower's per-scan steps as they were before they were compiled (commit f9e2387), the reference.
 
-:class:`baselines.agents.wall_follow.WallFollowAgent` now levels the scan with the compiled
-:class:`~baselines.estimation.fast_walls.ScanLeveller`, finds the nearest structure in a compiled
-loop, takes the planner's velocity without its unused line fit, fuses a match with its small
-algebra written out, and registers the scans with the compiled ICP. :class:`ReferenceWallFollowAgent`
-is the agent with those methods as they were (``act``, ``guidance``, ``_fuse`` and
-:func:`nearest_structure` copied unchanged) on the earlier ICP of :mod:`.reference_icp`;
-``_odometry`` is still the f9e2387 text in the package but calls ``relative``, which changed, so
-it is copied too (here it binds to the reference's ``relative``). The methods still the f9e2387
-text that bind to nothing that changed are inherited from the package class, and the package
-functions this module calls are imported; :data:`UNCHANGED` holds a hash of each one's f9e2387
-source and ``tests/baselines/test_frozen_references.py`` fails when the package's text moves away
-from it (then copy the f9e2387 text here instead). Inherited although changed, by design (see
-:data:`CURRENT`): ``__init__`` (:func:`as_reference` turns an agent the package built),
-``_turn_bias`` and the new ``_planner_velocity``, which no method here calls. What ``__init__``
-builds (the controller, planner, tilt filter and laser geometry) and the compiled kernels the
-Kalman filter calls are the package's current ones: this module freezes the agent's own steps and
-the ICP. ``tests/baselines/odometry/test_fast_icp.py``
-flies both and compares them step by step. Do not optimise this file: it is the yardstick.
+The package's :class:`~baselines.agents.wall_follow.WallFollowAgent` now levels the scan with the
+compiled :class:`~baselines.estimation.fast_walls.ScanLeveller`, finds the nearest structure in a
+compiled loop, takes the planner's velocity without its unused line fit, fuses a match with its
+small algebra written out, and registers the scans with the compiled ICP.
+:class:`ReferenceWallFollowAgent` is the agent with those methods as they were (``act``,
+``guidance``, ``_fuse`` and :func:`nearest_structure` copied unchanged) on the earlier ICP of
+:mod:`.reference_icp`. ``_odometry`` is still the f9e2387 text in the package but calls
+``relative``, which changed: here it is the package's code run on this module's globals, with the
+reference ICP's ``relative`` (:func:`tests.baselines.frozen.rebound`). The methods still the
+f9e2387 text that bind to nothing that changed are inherited from the package class, and the
+package functions this module calls are imported. :data:`UNCHANGED` holds a hash of the f9e2387
+source of each one, and ``tests/baselines/test_frozen_references.py`` fails when the package's
+text moves away from it (then copy the f9e2387 text here instead). Inherited although changed, by
+design (see :data:`CURRENT`): ``__init__`` (:func:`as_reference` turns an agent the package
+built), ``_turn_bias`` and the new ``_planner_velocity``, which no method here calls. What
+``__init__`` builds (the controller, planner, tilt filter and laser geometry) and the compiled
+kernels the Kalman filter calls are the package's current ones: this module freezes the agent's
+own steps and the ICP. ``tests/baselines/odometry/test_fast_icp.py`` flies both and compares them
+step by step. Do not optimise this file: it is the yardstick.
 """
 
 from __future__ import annotations
@@ -37,14 +38,15 @@ from baselines.control.reference import wall_following_reference
 from baselines.estimation.kalman import ned_acceleration
 from baselines.estimation.position_velocity import baro_height
 from baselines.geometry import Line, wrap_angle
+from tests.baselines.frozen import rebound
 from tests.baselines.odometry import reference_icp
-from tests.baselines.odometry.reference_icp import relative
+from tests.baselines.odometry.reference_icp import relative  # noqa: F401  (read by _odometry)
 from uav_envs.frames import FloatArray
 
 #: The commit this module keeps.
 UNCHANGED_SINCE = "f9e2387"
-#: ``module:qualified name`` of each package object this module imports or inherits, or that those
-#: call -> the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
+#: ``module:qualified name`` of each package object this module imports, inherits or rebinds, or
+#: that those call -> the first 16 hex digits of the SHA-256 of its source text at :data:`UNCHANGED_SINCE`
 #: (``textwrap.dedent(inspect.getsource(obj))``, UTF-8).
 UNCHANGED: dict[str, str] = {
     "baselines.agents.base:AgentError": "48be45ca91c148cd",
@@ -54,6 +56,7 @@ UNCHANGED: dict[str, str] = {
     "baselines.agents.wall_follow:WallFollowAgent.diagnostics": "5ba3a9fdff1eb3dd",
     "baselines.agents.wall_follow:WallFollowAgent._tilt_correction": "02da82e5cf4b63b8",
     "baselines.agents.wall_follow:WallFollowAgent._new_key": "5c62a3f2fcafdd40",
+    "baselines.agents.wall_follow:WallFollowAgent._odometry": "4ea3cdbfc99c4fae",
     "baselines.agents.wall_follow:rot2": "9e989b2bf73ea18e",
     "baselines.control.reference:OuterReference": "16a1be7ccd2d7268",
     "baselines.control.reference:_height_term": "048028d23eb6f216",
@@ -245,42 +248,8 @@ class ReferenceWallFollowAgent(wall_follow.WallFollowAgent):
             dpsi,
         )
 
-    def _odometry(self, points: FloatArray) -> None:
-        """Fuse the position from a keyframe scan match into the Kalman filter.
-
-        Each scan is registered against a keyframe (an earlier scan with the filter's position
-        and the gyro heading at its time) by the chapter-6 ICP (:class:`~baselines.odometry.icp.Icp`,
-        point-to-line), from the filter's predicted motion since the keyframe. The match measures
-        the position in the directions that the scene constrains: those in which its information
-        is at least ``1 / odometry_sigma^2`` and, when ICP reports the problem degenerate along a
-        direction (a single wall, a corridor: section 6.2.1), only across it. They are fused as
-        one projected update (:meth:`~baselines.estimation.kalman.NedKalmanFilter.update_projection`),
-        gated at 4 sigma by their innovation. A keyframe is replaced after 1 m, 0.3 rad or 0.5 s
-        of motion, or when a match fails, so that the displacement measured is large against the
-        range noise.
-        """
-        if self.key_points is None:
-            self._new_key(points)
-            return
-        d_yaw = wrap_angle(self.yaw - self.key_yaw)
-        r_key = rot2(self.key_yaw)
-        predicted = np.array([*(r_key.T @ (self.kf.position[:2] - self.key_position)), d_yaw])
-        previous = self.icp.pose.copy()
-        found = self.icp.register_frame(points, initial_guess=relative(previous, predicted))
-        if not found.ok:
-            self.failed_matches += 1
-            self._new_key(points)
-            return
-        # Icp reports the increment from the previous scan; its information and degenerate
-        # direction are in that scan's frame: turn them back into the keyframe's.
-        a = np.eye(3)
-        a[:2, :2] = rot2(-float(previous[2]))
-        info = a.T @ found.information @ a
-        degenerate = None if found.degenerate_direction is None else a.T @ found.degenerate_direction
-        self._fuse(self.key_position + r_key @ self.icp.pose[:2], info, degenerate, r_key)
-        moved = float(np.hypot(*(self.kf.position[:2] - self.key_position)))
-        if moved > 1.0 or abs(d_yaw) > 0.3 or self.t - self.key_time > 0.5:
-            self._new_key(points)
+    # The package's f9e2387 text, on this module's relative (that of the reference ICP).
+    _odometry = rebound(wall_follow.WallFollowAgent._odometry, globals())
 
     def _fuse(
         self, measured: FloatArray, information: FloatArray, degenerate: FloatArray | None, r_key: FloatArray
