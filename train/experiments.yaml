@@ -55,8 +55,12 @@ variants:
   # the IMU and, instead of the 1081 beams the `generated` run could not learn from, the scan's
   # nearest return in each of 36 sectors (LaserFeatures): what of the plan (furniture, walls) it
   # sees is 36 numbers.
+  # The command is in the heading frame (forward, right), the frame of the goal entry: the generated
+  # rooms face any of four directions, so a north-east command would need a different map from the
+  # goal to the command on each plan (the first runs, in north-east, lost return while training on
+  # all of them; runs/grid_gen_ned, docs/training.md).
   generated-wrapped:
-    command: {wrapper: EstimatedVelocityCommand, kwargs: {state: corner, max_speed: 0.5}}
+    command: {wrapper: EstimatedVelocityCommand, kwargs: {state: corner, max_speed: 0.5, frame: heading}}
     set:
       observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
       obs_keys: [goal, imu, laser_sectors]
@@ -69,7 +73,7 @@ variants:
   # drifted before 076e5c5; now it is within 0.007 m median; on furnished_corner_11, where a cabinet
   # in front of the wall took the wall's fix, since the visibility rule of 945bab5.)
   generated-oracle:
-    command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5}}
+    command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5, frame: heading}}
     set:
       observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
       obs_keys: [goal, imu, laser_sectors]
