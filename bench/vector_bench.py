@@ -669,13 +669,25 @@ def _main() -> None:
     parser.add_argument(
         "--blocks", type=int, default=30, help="blocks per process for --against (default 30)"
     )
+    parser.add_argument(
+        "--sizes",
+        default=",".join(str(n) for n in (0, *SIZES)),
+        help="vehicle counts for --against, comma-separated, 0 for the single environment "
+        "(default 0,1,4,16,64)",
+    )
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
     if args.blocks < 1:
         parser.error(f"--blocks must be at least 1, got {args.blocks}")
+    try:
+        sizes = tuple(int(n) for n in args.sizes.split(","))
+    except ValueError:
+        parser.error(f"--sizes must be comma-separated integers, got {args.sizes!r}")
+    if not sizes or min(sizes) < 0:
+        parser.error(f"--sizes must be vehicle counts >= 0, got {args.sizes!r}")
     if args.against:
-        figures = against(args.against, blocks=args.blocks)
+        figures = against(args.against, sizes=sizes, blocks=args.blocks)
     else:
         figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats)
     for key, value in figures.items():

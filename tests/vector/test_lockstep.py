@@ -22,7 +22,7 @@ from uav_envs.frames import euler_to_rotation
 from uav_envs.sensors.barometer import Barometer, sample_barometers
 from uav_envs.sensors.base import Mount, PoseTrack, SensorContext
 from uav_envs.sensors.imu import Imu, sample_imus
-from uav_envs.sensors.laser import Laser, sample_lasers
+from uav_envs.sensors.laser import LASER_PRESETS, Laser, _measure_many, sample_lasers
 from uav_envs.state import VehicleState
 from uav_envs.vector.lockstep import can_step_together
 from uav_envs.world import World
@@ -211,6 +211,47 @@ def test_lasers_measured_together_equal_each_lasers_own_scan(settings: dict[str,
     finally:
         for world in worlds:
             world.close()
+
+
+@pytest.mark.parametrize("preset", sorted(LASER_PRESETS))
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {},
+        {"dropout": 0.3},
+        {"range_noise": "thesis", "noise_scale": 1.5},
+        {"noise_scale": 0.0, "dropout": 0.1},
+    ],
+)
+def test_compiled_measurement_equals_each_lasers_own(preset: str, settings: dict[str, object]) -> None:
+    # True ranges at the window's and bands' edges, on and halfway between quantisation steps,
+    # misses, and random ones, measured together against each laser's own measure().
+    spec = LASER_PRESETS[preset]
+    n, b = spec.n_beams, 5
+    rng = np.random.default_rng(len(preset))
+    edges = [
+        spec.min_range,
+        spec.max_range,
+        np.inf,
+        0.0,
+        -0.0,
+        1e-12,
+        *(band[0] for band in spec.range_bands),
+    ]
+    edges += [np.nextafter(e, np.inf) for e in edges[:2]] + [np.nextafter(e, -np.inf) for e in edges[:2]]
+    q = spec.range_resolution
+    rows = rng.uniform(0.0, 1.1 * spec.max_range, size=(b, n))
+    rows[:, : len(edges)] = edges
+    rows[:, 30:60] = (np.arange(30)[None, :] + 0.5) * q + spec.min_range
+    batched = [Laser(preset, **settings) for _ in range(b)]  # type: ignore[arg-type]
+    single = [Laser(preset, **settings) for _ in range(b)]  # type: ignore[arg-type]
+    for k, (x, y) in enumerate(zip(batched, single, strict=True)):
+        x.reset(np.random.default_rng(k))
+        y.reset(np.random.default_rng(k))
+    for _ in range(2):  # the generators advance alike
+        got = _measure_many(batched, rows)
+        for k, laser in enumerate(single):
+            assert got[k].tobytes() == laser.measure(rows[k]).tobytes(), k
 
 
 def test_imu_batch_keys_are_shared_and_follow_changes() -> None:

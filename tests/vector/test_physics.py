@@ -9,6 +9,7 @@ and whole vector episodes with wind and domain randomisation against single envi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -18,7 +19,7 @@ import pytest
 
 import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
-from uav_envs.state import read_state
+from uav_envs.state import VehicleState, read_state
 from uav_envs.vector.physics import _ieee_remainder, batch_for, batched_states
 from uav_envs.vehicles.base import RandomizationBounds
 from uav_envs.vehicles.coaxial.model import CoaxialHelicopter
@@ -73,7 +74,10 @@ def test_batched_states_equal_read_state(n: int) -> None:
     raws = [((p, q), (v, w)) for p, q, v, w in reads]
     for k, state in enumerate(batched_states(raws)):
         expected = read_state(client, k)
-        for field in ("position", "velocity", "euler", "body_rates", "rotation"):
+        # Built without VehicleState's __init__: the same class and fields, none missing or extra.
+        assert type(state) is VehicleState
+        assert list(vars(state)) == [f.name for f in dataclasses.fields(VehicleState)]
+        for field in vars(expected):
             assert_bit_equal(getattr(state, field), getattr(expected, field), f"vehicle {k} {field}")
 
 

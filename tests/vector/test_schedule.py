@@ -22,11 +22,19 @@ import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
 from uav_envs.envs.suite import SensorSuite
 from uav_envs.sensors.barometer import Barometer
+from uav_envs.sensors.base import SensorContext
 from uav_envs.sensors.camera import Camera
 from uav_envs.sensors.imu import Imu
 from uav_envs.sensors.laser import Laser
 from uav_envs.state import VehicleState
-from uav_envs.vector.schedule import can_schedule_after, schedule_step, substep_times
+from uav_envs.vector.schedule import (
+    can_schedule_after,
+    context,
+    plain_grid,
+    schedule_at,
+    schedule_step,
+    substep_times,
+)
 from uav_envs.world import World
 
 
@@ -121,6 +129,38 @@ def test_schedule_step_equals_a_substep_call_after_each_substep(timestep: float,
         assert all(s._count > 5 for s in reference.sensors.values())
     finally:
         world.close()
+
+
+def test_fast_context_and_grid_equal_the_classes_own() -> None:
+    world = World("corner")
+    try:
+        state = _state(np.random.default_rng(0))
+        for track in (
+            None,
+            world.pose_track([0.0, 0.004], [_pose(np.random.default_rng(k)) for k in range(2)]),
+        ):
+            fast, own = context(0.25, world, state, track), SensorContext(0.25, world, state, None, track)
+            assert type(fast) is SensorContext and list(vars(fast)) == list(vars(own))
+            assert all(getattr(fast, f) is getattr(own, f) for f in vars(own))
+    finally:
+        world.close()
+    # schedule_at against Sensor.schedule over grids that skip points, start late, rates off
+    # the sub-step grid and times far from zero.
+    rng = np.random.default_rng(3)
+    for rate in (100.0, 35.0, 7.0, 130.0, 1.0 / 0.0123):
+        fast, own = Barometer(rate_hz=rate), Barometer(rate_hz=rate)
+        fast.reset(np.random.default_rng(0))
+        own.reset(np.random.default_rng(0))
+        assert plain_grid(fast)
+        t = float(rng.uniform(0.0, 1e4))
+        for _ in range(300):
+            t += float(rng.choice([0.004, 1.0 / rate, 2.5 / rate, 1e-10]))
+            schedule_at(fast, t)
+            own.schedule(t)
+            assert_bit_equal(
+                np.array([fast._t0, fast._count, fast._due_from]),
+                np.array([own._t0, own._count, own._due_from]),
+            )
 
 
 def test_a_camera_keeps_the_per_substep_calls() -> None:

@@ -675,6 +675,7 @@ def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[ND
             rays.append(laser.swept_rays(ctx.track, ctx.t))
         first = lasers[members[0]]
         caster = contexts[members[0]].world.caster(first.backend)
+        ranges: Any
         if len(members) == 1:
             ranges = [caster.cast(rays[0][0], rays[0][1], first.spec.max_range)]
         else:
@@ -683,7 +684,11 @@ def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[ND
                 np.concatenate([d for _, d in rays]),
                 first.spec.max_range,
             )
-            ranges = np.split(cast, np.cumsum([len(d) for _, d in rays])[:-1])
+            sizes = [len(d) for _, d in rays]
+            if min(sizes) == max(sizes):
+                ranges = cast.reshape(len(rays), sizes[0])  # row j: scan j's ranges
+            else:
+                ranges = np.split(cast, np.cumsum(sizes)[:-1])
         by_model: dict[tuple[Any, ...], list[int]] = {}
         for j, k in enumerate(members):
             laser = lasers[k]
@@ -695,33 +700,60 @@ def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[ND
             if len(group) == 1:
                 out[members[rows[0]]] = group[0].measure(ranges[rows[0]])
                 continue
-            for j, scan in zip(rows, _measure_many(group, np.stack([ranges[j] for j in rows])), strict=True):
+            table = ranges if isinstance(ranges, np.ndarray) and len(rows) == len(ranges) else None
+            if table is None:
+                table = np.stack([ranges[j] for j in rows])
+            for j, scan in zip(rows, _measure_many(group, table), strict=True):
                 out[members[j]] = scan
     return [v for v in out if v is not None]
 
 
 def _measure_many(lasers: list[Laser], true_ranges: FloatArray) -> NDArray[np.float32]:
     """:meth:`Laser.measure` of lasers with the same spec and measurement settings, one scan
-    each (rows of ``true_ranges``, ``(B, n_beams)``): the same element-wise operations on all the
-    rows at once, each laser's draws from its own generator in the single path's order (normals,
-    then uniforms). Row ``k`` equals ``lasers[k].measure(true_ranges[k])`` to the bit."""
+    each (rows of ``true_ranges``, ``(B, n_beams)``): each laser's draws from its own generator
+    in the single path's order (normals, then uniforms), then the measurement model of all rows
+    in one compiled pass (:func:`uav_envs.sensors._laser_kernels.measure_rows`: the single
+    path's operations per beam). Row ``k`` equals ``lasers[k].measure(true_ranges[k])`` to the
+    bit."""
+    from uav_envs.sensors import _laser_kernels
+
     first = lasers[0]
     spec = first.spec
     n = spec.n_beams
-    r = np.asarray(true_ranges, dtype=np.float64)
-    valid = (r >= spec.min_range) & (r <= spec.max_range)
-    r = np.where(valid, r, 0.0)
+    r = np.ascontiguousarray(true_ranges, dtype=np.float64)
+    b = len(lasers)
+    normals, uniforms = _NO_DRAWS, _NO_DRAWS
     if first.noise_scale > 0.0:
-        if first.range_noise == "thesis":
-            sigma = (first.noise_scale * spec.range_accuracy) * r
-        else:
-            sigma = first.noise_scale * spec.noise_sigma(r, first.range_noise)
-        r = r + sigma * np.stack([laser.rng.standard_normal(n) for laser in lasers])
+        normals = np.empty((b, n))
+        for k, laser in enumerate(lasers):
+            laser.rng.standard_normal(n, out=normals[k])
     if first.dropout > 0.0:
-        valid &= np.stack([laser.rng.random(n) for laser in lasers]) >= first.dropout
-    q = spec.range_resolution
-    r = np.clip(np.round(r / q) * q, spec.min_range, spec.max_range)
-    return np.where(valid, r, NO_RETURN).astype(np.float32)
+        uniforms = np.empty((b, n))
+        for k, laser in enumerate(lasers):
+            laser.rng.random(n, out=uniforms[k])
+    bands = _BANDS.get(spec.range_bands)
+    if bands is None:
+        bands = _BANDS[spec.range_bands] = np.array(spec.range_bands, dtype=np.float64).reshape(-1, 3)
+    return _laser_kernels.measure_rows(
+        r,
+        normals,
+        uniforms,
+        float(spec.min_range),
+        float(spec.max_range),
+        float(first.noise_scale),
+        first.range_noise == "thesis",
+        float(spec.range_accuracy),
+        bands,
+        float(first.dropout),
+        float(spec.range_resolution),
+        float(NO_RETURN),
+    )
+
+
+#: No draws (a laser without noise or dropouts), shape ``(0, 0)``.
+_NO_DRAWS = np.zeros((0, 0))
+#: The data sheet's bands of each spec's ``range_bands``, as ``(k, 3)`` arrays.
+_BANDS: dict[tuple[tuple[float, float, float], ...], FloatArray] = {}
 
 
 def airframe_laser(airframe: str, offset: float | None = None, **kwargs: Any) -> Laser:

@@ -110,7 +110,14 @@ def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
         ],
         dtype=np.float64,
     ).reshape(n, 3)
-    return [VehicleState(position[i], velocity[i], euler[i], body_rates[i], rotation[i]) for i in range(n)]
+    new, states = object.__new__, []
+    for p, v, e, w, r in zip(position, velocity, euler, body_rates, rotation, strict=True):
+        # VehicleState(p, v, e, w, r): the same fields, without the frozen dataclass's
+        # __init__ (one object.__setattr__ a field; a state is built per vehicle and sub-step).
+        state = new(VehicleState)
+        state.__dict__.update(position=p, velocity=v, euler=e, body_rates=w, rotation=r)
+        states.append(state)
+    return states
 
 
 #: The per-vehicle constants of :func:`_quadrotor_substeps`, in its order (attribute readers).
@@ -531,7 +538,6 @@ def advance_together(
     Raises:
         ValueError: For worlds with different sub-step counts or time steps.
     """
-    n = len(worlds)
     if len(set(substeps)) > 1 or len({w.timestep for w in worlds}) > 1:
         raise ValueError("advance_together: the worlds must share the sub-step count and time step")
     count, dt = int(substeps[0]), float(worlds[0].timestep)
@@ -545,42 +551,73 @@ def advance_together(
         internal = np.array([a.internal for a in airframes], dtype=np.float64)  # type: ignore[union-attr]
         sticks = np.array([a.sticks for a in airframes], dtype=np.float64)  # type: ignore[union-attr]
         wind = np.array([(0.0, 0.0, 0.0) if w is None else w for w in winds], dtype=np.float64)
-    clients = [w.client for w in worlds]
-    raws = [read_raw(c, b) for c, b in zip(clients, bodies, strict=True)]
-    contacts: list[list[Contact]] = [[] for _ in range(n)]
+    # Each vehicle's PyBullet functions, bound once for the step (the client binds them once;
+    # this saves the attribute lookups of every sub-step), and its contact list.
+    calls: list[tuple[Any, ...]] = []
+    contacts: list[list[Contact]] = []
+    for w, b in zip(worlds, bodies, strict=True):
+        c = w.client
+        found: list[Contact] = []
+        contacts.append(found)
+        calls.append(
+            (
+                w,
+                b,
+                c.applyExternalForce,
+                c.applyExternalTorque,
+                c.stepSimulation,
+                c.getBasePositionAndOrientation,
+                c.getBaseVelocity,
+                c.getContactPoints,
+                c.WORLD_FRAME,
+                w._solid_of_body,
+                found,
+            )
+        )
+    raws = [(pose(b), velocity(b)) for _, b, _, _, _, pose, velocity, *_ in calls]
+    hooked = any(hook is not None for hook in hooks)
     shared: SubstepReads | None = None
     for _ in range(count):
         if compiled:
             assert batch is not None
             wrenches = batch.push(raws, internal, sticks, dt, wind).tolist()
-            for c, b, raw, w6 in zip(clients, bodies, raws, wrenches, strict=True):
-                frame = c.WORLD_FRAME
-                c.applyExternalForce(b, -1, w6[0:3], raw[0][0], frame)
-                c.applyExternalTorque(b, -1, w6[3:6], frame)
         else:
-            for c, b, raw, airframe, wind_i in zip(clients, bodies, raws, airframes, winds, strict=True):
+            wrenches = []
+            for raw, airframe, wind_i in zip(raws, airframes, winds, strict=True):
                 # uav_envs.world.body.push_wrench from the shared read.
                 (pos, quat), (lin, ang) = raw
                 k = bullet_to_ned_kinematics(pos, quat, lin, ang)
                 fx, fy, fz, mx, my, mz = airframe.substep(k, dt, wind_i)  # type: ignore[union-attr]
-                frame = c.WORLD_FRAME
-                c.applyExternalForce(b, -1, frd_to_bullet_world(k.rotation, fx, fy, fz), pos, frame)
-                c.applyExternalTorque(b, -1, frd_to_bullet_world(k.rotation, mx, my, mz), frame)
-        for w, c in zip(worlds, clients, strict=True):
-            # World.step's end.
-            c.stepSimulation()
+                wrenches.append(
+                    (frd_to_bullet_world(k.rotation, fx, fy, fz), frd_to_bullet_world(k.rotation, mx, my, mz))
+                )
+        new_raws = []
+        # Vehicle by vehicle (their worlds share nothing): the wrench, World.step's end, the
+        # reads after it, and World.touches_static's check (then World.contacts, as advance).
+        for entry, raw, w6 in zip(calls, raws, wrenches, strict=True):
+            w, b, force, torque, step, pose, velocity, points, frame, solids, found = entry
+            if compiled:
+                force(b, -1, w6[0:3], raw[0][0], frame)
+                torque(b, -1, w6[3:6], frame)
+            else:
+                force(b, -1, w6[0], raw[0][0], frame)
+                torque(b, -1, w6[1], frame)
+            step()
             w.step_count += 1
             w.t = w.step_count * w.timestep
-        raws = [read_raw(c, b) for c, b in zip(clients, bodies, strict=True)]
+            new_raws.append((pose(b), velocity(b)))
+            touching = points(bodyA=b)
+            if touching and any(int(c[2]) in solids for c in touching):
+                found.extend(w.contacts(b))
+        raws = new_raws
         shared = SubstepReads(raws)
         if record is not None:
             record.append(shared)
-        for i, (w, b, hook) in enumerate(zip(worlds, bodies, hooks, strict=True)):
-            if w.touches_static(b):
-                contacts[i].extend(w.contacts(b))
-            if hook is not None:
-                reader = _Reader(shared, i)
-                hook(w.t, reader.state, reader.pose)
+        if hooked:
+            for i, (w, hook) in enumerate(zip(worlds, hooks, strict=True)):
+                if hook is not None:
+                    reader = _Reader(shared, i)
+                    hook(w.t, reader.state, reader.pose)
     if compiled:
         for a, row in zip(airframes, internal, strict=True):
             a.internal = row.copy()  # type: ignore[union-attr]

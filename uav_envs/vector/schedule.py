@@ -25,21 +25,65 @@ calls.
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_left
 from collections.abc import Callable, Sequence
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
 
 from uav_envs.envs.suite import _EPS, SensorSuite
 from uav_envs.sensors.barometer import Barometer
-from uav_envs.sensors.base import SensorContext
+from uav_envs.sensors.base import _TIME_EPS, PoseTrack, Sensor, SensorContext
 from uav_envs.state import VehicleState
 from uav_envs.world.world import PoseRecord
 
 #: Sensor classes whose samples depend only on the context's time and state and on the sensor's
 #: own state and generator, so that they may be taken after the sub-steps (in their order).
 STATE_ONLY: tuple[type[Any], ...] = (Barometer,)
+
+
+def context(t: float, world: Any, state: VehicleState, track: PoseTrack | None = None) -> SensorContext:
+    """``SensorContext(t, world, state, None, track)``: the same fields, set without the frozen
+    dataclass's ``__init__`` (one ``object.__setattr__`` call per field, about half the cost of
+    a context on a vehicle's step)."""
+    ctx = _new(SensorContext)
+    ctx.__dict__.update(t=t, world=world, state=state, specific_force=None, track=track)
+    return ctx
+
+
+_new = object.__new__
+
+
+def plain_grid(sensor: Sensor) -> bool:
+    """Whether ``sensor`` keeps :class:`~uav_envs.sensors.base.Sensor`'s sampling grid
+    (:meth:`~uav_envs.sensors.base.Sensor.schedule` and what it calls, not overridden), which
+    :func:`schedule_at` writes out."""
+    kind = type(sensor)
+    plain = _PLAIN.get(kind)
+    if plain is None:
+        plain = _PLAIN[kind] = all(
+            getattr(kind, name) is getattr(Sensor, name)
+            for name in ("schedule", "_refresh_due", "next_time", "period", "rate_hz")
+        )
+    return plain
+
+
+_PLAIN: dict[type[Any], bool] = {}
+
+
+def schedule_at(sensor: Sensor, t: float) -> None:
+    """``sensor.schedule(t)`` for a sensor of :func:`plain_grid`, its arithmetic written out
+    without the property and method calls: the same operations on the same floats, so the same
+    grid (``_t0``, ``_count``, ``_due_from``) to the bit."""
+    t0 = sensor._t0
+    if math.isnan(t0):
+        t0 = sensor._t0 = float(t)
+    rate = sensor._rate_hz
+    count = sensor._count = math.floor((t - t0) * rate + _TIME_EPS) + 1
+    nt = t0 + count * (1.0 / rate)
+    sensor._due_from = nt - _TIME_EPS * max(1.0, abs(nt))
 
 
 def can_schedule_after(suite: SensorSuite, deferred: frozenset[str]) -> bool:
@@ -84,10 +128,13 @@ def schedule_step(
         k = bisect_left(times, sensor._due_from)
         while k < count:
             t = times[k]
-            ctx = SensorContext(t, world, state(k))
+            ctx = context(t, world, state(k))
             if key in defer:
                 entries.append((k, 0, 0.0, order, (key, ctx, t + sensor.latency)))
-                sensor.schedule(t)
+                if plain_grid(sensor):
+                    schedule_at(sensor, t)
+                else:
+                    sensor.schedule(t)
             else:
                 sensor.update(ctx)
                 queues[key].append((t + sensor.latency, sensor.last, sensor.last_time))
@@ -96,8 +143,13 @@ def schedule_step(
     if sweeps:
         _sweeps(suite, world, times, pose, sweeps, entries)
     if entries:
-        entries.sort(key=lambda e: e[:4])
-        suite.deferred.extend(e[4] for e in entries)
+        if len(entries) > 1:
+            entries.sort(key=_ORDER)
+        suite.deferred.extend([e[4] for e in entries])
+
+
+#: The sort key of :func:`schedule_step`'s entries: sub-step, kind, sweep start, place.
+_ORDER = itemgetter(0, 1, 2, 3)
 
 
 def _sweeps(
@@ -145,10 +197,13 @@ def _sweeps(
             poses = world.pose_track([r[0] for r in track], [r[1] for r in track])
             zero = np.zeros(3)
             end = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
-            ctx = SensorContext(t0, world, end, None, poses)
+            ctx = context(t0, world, end, poses)
             if key in defer and sensor.due(t0):
                 entries.append((j, 1, t0, order, (key, ctx, times[j] + sensor.latency)))
-                sensor.schedule(t0)
+                if plain_grid(sensor):
+                    schedule_at(sensor, t0)
+                else:
+                    sensor.schedule(t0)
             else:
                 sensor.update(ctx)
                 queues[key].append((times[j] + sensor.latency, sensor.last, sensor.last_time))
@@ -166,4 +221,12 @@ def _sweeps(
         suite._track = []
 
 
-__all__ = ["STATE_ONLY", "can_schedule_after", "schedule_step", "substep_times"]
+__all__ = [
+    "STATE_ONLY",
+    "can_schedule_after",
+    "context",
+    "plain_grid",
+    "schedule_at",
+    "schedule_step",
+    "substep_times",
+]
