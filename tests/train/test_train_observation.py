@@ -11,6 +11,11 @@ training stack (the wrappers built from ``config.yaml``) is stepped with the loa
 identical. A replay that moves the observation wrappers above the action repeat (so that the
 estimator sees the decision steps only) must fly otherwise, and one that omits or swaps a wrapper
 must be refused: the comparison would catch either.
+
+The off-policy algorithms (SAC, TD3) train through the same stack on ``QuadHover-v0`` (the
+command wrapper and both observation wrappers, given on the command line): a 64-decision run
+with 16 decisions before learning starts, so 48 gradient steps on batches drawn from the
+``Dict`` replay buffer with the ``VecNormalize`` statistics, then the same replay comparison.
 """
 
 from __future__ import annotations
@@ -47,15 +52,39 @@ COAX_OBSERVATION = [
 ]
 
 
-def _hyperparams(tmp: Path, env_id: str, **extra: Any) -> Path:
-    """The packaged file with a tiny PPO entry for ``env_id`` (64 decisions, 60-step episodes)."""
+#: Decisions of the off-policy runs before their first gradient step (SB3's ``learning_starts``).
+LEARNING_STARTS = 16
+#: The algorithm arguments of the tiny runs: one PPO update of 32 decisions; for SAC and TD3 a
+#: gradient step per decision after ``LEARNING_STARTS`` on batches of 16, small networks.
+TINY = {
+    "ppo": {"n_steps": 32, "batch_size": 16, "n_epochs": 1},
+    **{
+        algo: {
+            "learning_starts": LEARNING_STARTS,
+            "batch_size": 16,
+            "buffer_size": 256,
+            "train_freq": 1,
+            "gradient_steps": 1,
+            "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "relu"},
+        }
+        for algo in ("sac", "td3")
+    },
+}
+QUAD_OBS_KEYS = ["estimate", "laser_sectors", "laser_lines", "laser_lines_mask", "imu"]
+QUAD_OPTIONS = [
+    "--command", "EstimatedVelocityCommand", "--command-kwargs", '{"state": "corner", "max_speed": 0.5}',
+    "--observation", "CornerEstimatedState,LaserFeatures",
+    "--observation-kwargs", '{"LaserFeatures": {"n_sectors": 18, "k_lines": 2}}',
+]  # fmt: skip
+
+
+def _hyperparams(tmp: Path, env_id: str, algo: str = "ppo", **extra: Any) -> Path:
+    """The packaged file with a tiny ``algo`` entry for ``env_id`` (64 decisions, 60-step episodes)."""
     hp = load_hyperparams(DEFAULT_HYPERPARAMS)
     entry = {
         "n_timesteps": 64,
         "n_envs": 1,
-        "n_steps": 32,
-        "batch_size": 16,
-        "n_epochs": 1,
+        **TINY[algo],
         "obs_keys": ["estimate", "laser_sectors", "imu"],
         "delta_keys": ["estimate"],
         "action_repeat": REPEAT,
@@ -64,8 +93,8 @@ def _hyperparams(tmp: Path, env_id: str, **extra: Any) -> Path:
         "checkpoint_freq": 0,
         **extra,
     }
-    hp[env_id] = {"ppo": entry}
-    path = tmp / f"hp_{env_id.split('/')[-1]}.yaml"
+    hp[env_id] = {algo: entry}
+    path = tmp / f"hp_{env_id.split('/')[-1]}_{algo}.yaml"
     path.write_text(yaml.safe_dump(hp))
     return path
 
@@ -73,19 +102,27 @@ def _hyperparams(tmp: Path, env_id: str, **extra: Any) -> Path:
 @pytest.fixture(scope="module")
 def quad_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """QuadHover: the wrappers on the command line, through the corner-closed velocity command."""
-    tmp = tmp_path_factory.mktemp("observation_quad")
-    hp = _hyperparams(
-        tmp, QUAD, obs_keys=["estimate", "laser_sectors", "laser_lines", "laser_lines_mask", "imu"]
-    )
+    return _quad_main(tmp_path_factory, "ppo")
+
+
+def _quad_main(tmp_path_factory: pytest.TempPathFactory, algo: str) -> Path:
+    tmp = tmp_path_factory.mktemp(f"observation_quad_{algo}")
+    hp = _hyperparams(tmp, QUAD, algo, obs_keys=QUAD_OBS_KEYS)
     code = main(
-        ["--env", QUAD, "--algo", "ppo", "--hyperparams", str(hp), "--out", str(tmp / "run"),
-         "--command", "EstimatedVelocityCommand", "--command-kwargs", '{"state": "corner", "max_speed": 0.5}',
-         "--observation", "CornerEstimatedState,LaserFeatures",
-         "--observation-kwargs", '{"LaserFeatures": {"n_sectors": 18, "k_lines": 2}}',
-         "--no-progress", "-v", "0"]
+        ["--env", QUAD, "--algo", algo, "--hyperparams", str(hp), "--out", str(tmp / "run"),
+         *QUAD_OPTIONS, "--no-progress", "-v", "0"]
     )  # fmt: skip
     assert code == 0
     return tmp / "run"
+
+
+@pytest.fixture(scope="module", params=["sac", "td3"])
+def offpolicy_run(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[str, Path]:
+    """QuadHover through the same command and observation wrappers, trained by SAC or TD3."""
+    algo: str = request.param
+    return algo, _quad_main(tmp_path_factory, algo)
 
 
 @pytest.fixture(scope="module")
@@ -124,22 +161,24 @@ def test_config_records_the_observation_wrappers(quad_run: Path, coax_run: Path)
     assert resolve(COAX, "ppo", hp).env_settings() == EnvSettings.from_mapping(coax)
 
 
-def _fly_both(run: Path, env_id: str, agent: SB3Agent | None = None, seed: int = 11) -> list[bool]:
+def _fly_both(
+    run: Path, env_id: str, agent: SB3Agent | None = None, seed: int = 11, algo: str = "ppo"
+) -> list[bool]:
     """Fly the sb3: agent and the training stack side by side; per decision, whether they agree.
 
     Returns:
         One flag per decision: the agent's action equals ``model.predict`` on the stack's
         observation and the true positions are identical.
     """
-    from stable_baselines3 import PPO
+    from train.config import algorithm_classes
 
     settings = EnvSettings.from_mapping(_recorded(run))
     raw = gymnasium.make(env_id, **settings.env_kwargs)
     if agent is None:
-        agent = make_agent(f"sb3:{run / 'final_model.zip'}", raw, algo="ppo")  # type: ignore[assignment]
+        agent = make_agent(f"sb3:{run / 'final_model.zip'}", raw, algo=algo)  # type: ignore[assignment]
     assert agent is not None
     stack = settings.make()
-    model = PPO.load(run / "final_model.zip", device="cpu")
+    model = algorithm_classes()[algo].load(run / "final_model.zip", device="cpu")
     stats = load_vecnormalize(run / "final_model_vecnormalize.pkl", stack.observation_space)
     obs, info = raw.reset(seed=seed)
     agent.reset(seed=seed)
@@ -187,6 +226,60 @@ def test_sb3_agent_flies_as_the_training_stack(which: str, request: pytest.Fixtu
     assert agent.measures == "sensors"
     assert all(_fly_both(run, env_id))
     raw.close()
+
+
+def test_offpolicy_runs_learn_through_the_wrappers(offpolicy_run: tuple[str, Path]) -> None:
+    """SAC and TD3 through the command and observation wrappers: the run's record and its updates."""
+    from train.config import algorithm_classes
+
+    algo, run = offpolicy_run
+    recorded = _recorded(run)
+    assert recorded["algo"] == algo and recorded["observation"] == QUAD_OBSERVATION
+    assert recorded["command"]["wrapper"] == "EstimatedVelocityCommand"
+    assert recorded["algo_kwargs"]["learning_starts"] == LEARNING_STARTS
+    model = algorithm_classes()[algo].load(run / "final_model.zip", device="cpu")
+    # One gradient step per decision after learning_starts (train_freq 1, gradient_steps 1).
+    assert (model.num_timesteps, model._n_updates) == (64, 64 - LEARNING_STARTS)
+    # The policy acts in the command wrapper's space (velocity references and a yaw rate) and sees
+    # the filtered keys and the estimate's delta.
+    command = EstimatedVelocityCommand(gymnasium.make(QUAD), state="corner", max_speed=0.5)
+    assert model.action_space == command.action_space
+    assert sorted(model.observation_space.spaces) == sorted([*QUAD_OBS_KEYS, "estimate_delta"])
+    assert (run / "final_model_vecnormalize.pkl").is_file()
+
+
+def test_offpolicy_sb3_agent_flies_as_the_training_stack(offpolicy_run: tuple[str, Path]) -> None:
+    algo, run = offpolicy_run
+    settings = EnvSettings.from_mapping(_recorded(run))
+    raw = gymnasium.make(QUAD, **settings.env_kwargs)
+    agent = make_agent(f"sb3:{run / 'final_model.zip'}", raw, algo=algo)
+    assert isinstance(agent, SB3Agent) and isinstance(agent.command, EstimatedVelocityCommand)
+    assert isinstance(agent.step_pipeline, LaserFeatures)
+    assert isinstance(agent.step_pipeline.env, CornerEstimatedState)
+    assert agent.measures == "sensors" and agent.normalizer is not None
+    assert all(_fly_both(run, QUAD, algo=algo))
+    # The file's algorithm and --algo must agree: another one is refused, naming --algo.
+    other = "td3" if algo == "sac" else "sac"
+    with pytest.raises(AgentError, match=rf"cannot load .* as a {other} model .*check --algo"):
+        make_agent(f"sb3:{run / 'final_model.zip'}", raw, algo=other)
+    raw.close()
+
+
+def test_offpolicy_evaluate_policy_replays_the_run(offpolicy_run: tuple[str, Path]) -> None:
+    """train.evaluate_policy detects SAC or TD3 from the file and replays the run as its own loop."""
+    from train.evaluate_policy import detect_algo
+
+    algo, run = offpolicy_run
+    model = run / "final_model.zip"
+    assert detect_algo(model) == algo
+    settings = settings_for(QUAD, model)
+    wrapped = settings.make()
+    reference = run_episodes(wrapped, load_policy(model, wrapped), [4])
+    wrapped.close()
+    ours = run_model_episodes(settings, model, [4])
+    assert [r.length for r in ours] == [r.length for r in reference]
+    assert ours[0].episode_return == pytest.approx(reference[0].episode_return, rel=1e-12, abs=1e-12)
+    assert ours[0].terminated == reference[0].terminated
 
 
 def test_a_replay_above_the_action_repeat_flies_otherwise(coax_run: Path) -> None:
