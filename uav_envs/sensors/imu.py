@@ -593,39 +593,47 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     first = imus[0]
     b = len(imus)
     g = first.gravity
-    dts = [imu._dt(ctx.t) for imu, ctx in zip(imus, contexts, strict=True)]
+    # Imu._dt of each (the IMUs are of the class Imu itself, the batch key asks for it).
+    period = 1.0 / first._rate_hz
+    dts = []
+    for imu, ctx in zip(imus, contexts, strict=True):
+        t, last = ctx.t, imu._last_time
+        dts.append(period if math.isnan(last) or t <= last else t - last)
     states = [ctx.state for ctx in contexts]
     velocity = np.array([st.velocity for st in states], dtype=np.float64)
     rates = np.array([st.body_rates for st in states], dtype=np.float64)
     rotation = np.array([st.rotation for st in states], dtype=np.float64)
     # True values (Imu.true_values): acceleration by differencing, zero at the first sample.
     prev = np.zeros((b, 3))
-    fresh = np.zeros(b, dtype=np.bool_)
+    fresh = []
     for k, imu in enumerate(imus):
         if imu._prev_velocity is None:
-            fresh[k] = True
+            fresh.append(k)
         else:
             prev[k] = imu._prev_velocity
     acc = (velocity - prev) / np.array(dts)[:, None]
-    acc[fresh] = 0.0
+    if fresh:
+        acc[fresh] = 0.0
     f = (rotation.transpose(0, 2, 1) @ (acc - g * _E3)[:, :, None])[:, :, 0]
-    rb_t = np.broadcast_to(first.mount.rotation.T, (b, 3, 3))
+    rb_t = _broadcast(first.mount.rotation, (b, 3, 3), transpose=True)
     f_true = (rb_t @ f[:, :, None])[:, :, 0]
     w_true = (rb_t @ rates[:, :, None])[:, :, 0]
-    # Per IMU: the state to difference next, the random draws (the single path's order: the
-    # accelerometer's walk and white noise, the gyroscope's, the attitude error's).
+    # Per IMU: the state to difference next (rows of this call's fresh arrays, which nothing
+    # else holds), the random draws (the single path's order: the accelerometer's walk and
+    # white noise, the gyroscope's, the attitude error's), drawn into the IMU's row.
     draws = np.empty((b, 15))
     for k, imu in enumerate(imus):
-        imu._prev_rates = rates[k].copy()
-        imu._prev_velocity = velocity[k].copy()
-        draws[k] = imu.rng.standard_normal(size=15)
+        imu._prev_rates = rates[k]
+        imu._prev_velocity = velocity[k]
+        rng = imu._rng if imu._rng is not None else imu.rng  # the property raises before reset()
+        rng.standard_normal(15, out=draws[k])
     f_meas = _apply_errors([imu.accelerometer for imu in imus], f_true, dts, draws[:, 0:3], draws[:, 3:6])
     w_meas = _apply_errors([imu.gyroscope for imu in imus], w_true, dts, draws[:, 6:9], draws[:, 9:12])
     # Mount.world_pose, then the attitude (AhrsAttitudeModel.update).
     position = np.array([st.position for st in states], dtype=np.float64)
-    pos = position + (rotation @ np.broadcast_to(first.mount.position, (b, 3))[:, :, None])[:, :, 0]
-    r_ns = rotation @ np.broadcast_to(first.mount.rotation, (b, 3, 3))
-    down = (r_ns.transpose(0, 2, 1) @ np.broadcast_to(_E3, (b, 3))[:, :, None])[:, :, 0]
+    pos = position + (rotation @ _broadcast(first.mount.position, (b, 3))[:, :, None])[:, :, 0]
+    r_ns = rotation @ _broadcast(first.mount.rotation, (b, 3, 3))
+    down = (r_ns.transpose(0, 2, 1) @ _broadcast(_E3, (b, 3))[:, :, None])[:, :, 0]
     non_grav = f_true + g * down
     a_ng = np.sqrt((non_grav[:, None, :] @ non_grav[:, :, None])[:, 0, 0])
     w_norm = np.sqrt((w_true[:, None, :] @ w_true[:, :, None])[:, 0, 0])
@@ -662,9 +670,27 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     euler = true_euler + np.clip(error, -bounds, bounds)
     euler[:, 2] += np.array(yaw_bias)
     for k, m in enumerate(ahrs):
-        m.error = error[k].copy()
+        m.error = error[k]  # a row of this call's fresh array
     euler = _ahrs_kernels.wrap_attitude(euler)
     return np.concatenate([f_meas, w_meas, euler], axis=1).astype(np.float32)
+
+
+def _broadcast(array: FloatArray, shape: tuple[int, ...], transpose: bool = False) -> FloatArray:
+    """``np.broadcast_to(array.T if transpose else array, shape)``, kept for the array object,
+    shape and transposition (the same view: the same strides and data; building one costs
+    about as much as a small product)."""
+    key = (id(array), shape, transpose)
+    kept = _BROADCASTS.get(key)
+    if kept is None or kept[0] is not array:
+        if len(_BROADCASTS) >= 64:
+            _BROADCASTS.clear()
+        kept = _BROADCASTS[key] = (array, np.broadcast_to(array.T if transpose else array, shape))
+    return kept[1]
+
+
+#: The views of :func:`_broadcast`, with the array each was made from (so that a new array
+#: at a reused address is not taken for it).
+_BROADCASTS: dict[tuple[int, tuple[int, ...], bool], tuple[FloatArray, FloatArray]] = {}
 
 
 def _apply_errors(
@@ -676,7 +702,7 @@ def _apply_errors(
     step = np.array([s * m.spec.bias_walk * math.sqrt(max(dt, 0.0)) for dt in dts])
     bias = np.array([model.bias for model in models], dtype=np.float64) + step[:, None] * walk
     for k, model in enumerate(models):
-        model.bias = bias[k].copy()
+        model.bias = bias[k]  # a row of this call's fresh array
     sigma = s * m.spec.noise_density * math.sqrt(m.rate_hz)
     fs = m.spec.full_scale
     return np.clip(truth + bias + sigma * white, -fs, fs)
