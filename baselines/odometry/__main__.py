@@ -17,7 +17,7 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
-from baselines.datasets import LogFormatError, read_log, write_tum
+from baselines.datasets import LOG_ERROR_STATUS, read_log_or_report, write_tum
 from baselines.odometry.icp import IcpConfig
 
 #: Heading offsets tried when the log has no odometry prior [rad] (see IcpConfig.heading_search).
@@ -78,13 +78,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--motion-limits must both be > 0, got {args.motion_limits}")
     if args.local_map < 1:
         parser.error(f"--local-map must be at least 1, got {args.local_map}")
-    try:
-        log = read_log(args.log)
-    except (FileNotFoundError, IsADirectoryError, LogFormatError, OSError) as exc:
-        print(f"error: cannot read the log: {exc}", file=sys.stderr)
-        return 2
-    if args.max_scans is not None:
-        log = log.head(args.max_scans)
+    log = read_log_or_report(args.log, args.max_scans)
+    if log is None:
+        return LOG_ERROR_STATUS
 
     from tqdm import tqdm
 

@@ -333,7 +333,7 @@ def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> 
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
-    from baselines.datasets import LogFormatError, read_log, write_tum
+    from baselines.datasets import LOG_ERROR_STATUS, read_log_or_report, write_tum
 
     parser = argparse.ArgumentParser(prog="python -m baselines.slam", description=__doc__.splitlines()[0])
     parser.add_argument("--log", type=Path, required=True, help="laser log (CARMEN .log/.gz or Intel .json)")
@@ -379,13 +379,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--method {args.method} needs a motion prior: --prior icp or --prior odometry")
     if point and args.motion is not None:
         parser.error(f"--motion is FastSLAM's proposal mean; --method {args.method} does not take it")
-    try:
-        log = read_log(args.log)
-    except (FileNotFoundError, IsADirectoryError, LogFormatError, OSError) as exc:
-        print(f"error: cannot read the log: {exc}", file=sys.stderr)
-        return 2
-    if args.max_scans is not None:
-        log = log.head(args.max_scans)
+    log = read_log_or_report(args.log, args.max_scans)
+    if log is None:
+        return LOG_ERROR_STATUS
     if point and args.prior == "odometry" and log.odometry is None:
         print(f"error: the log {log.name!r} has no odometry: use --prior icp", file=sys.stderr)
         return 2

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines.datasets import LogFormatError, read_intel_json, read_log
+from baselines.datasets import LogFormatError, read_intel_json, read_log, read_log_or_report
 
 DATA = Path(__file__).resolve().parents[3] / ".." / "shared" / "datasets"
 INTEL = DATA / "intel"
@@ -68,6 +68,35 @@ def test_bad_logs_name_what_was_wrong(tmp_path: Path) -> None:
     binary.write_bytes(b"\x1f\x8b\x08garbage")
     with pytest.raises(LogFormatError):
         read_log(binary)
+
+
+def test_read_log_or_report_writes_one_error_line_per_unreadable_log(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The log commands' reader: ``None`` and ``error: cannot read the log: <why>``, the reader's why."""
+    junk = tmp_path / "junk.json"
+    junk.write_text("{ not json")
+    # A missing file, a folder and a file in none of the formats; max_scans changes nothing.
+    for path, max_scans in ((tmp_path / "missing.log", None), (tmp_path, 1), (junk, None)):
+        assert read_log_or_report(path, max_scans) is None
+    out, err = capsys.readouterr()
+    lines = err.splitlines()
+    assert out == "" and len(lines) == 3
+    assert lines[0] == f"error: cannot read the log: no such log: {tmp_path / 'missing.log'}"
+    assert lines[1] == f"error: cannot read the log: no such log: {tmp_path}"
+    with pytest.raises(LogFormatError) as raised:
+        read_log(junk)
+    assert lines[2] == f"error: cannot read the log: {raised.value}"
+
+
+def test_read_log_or_report_keeps_the_first_scans(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / "a.log"
+    log.write_text("".join(_flaser([1.0 + k, 2.0, 3.0], (0.1 * k, 0.0, 0.0), float(k)) for k in range(4)))
+    whole, head = read_log_or_report(log), read_log_or_report(log, max_scans=2)
+    assert whole is not None and head is not None and capsys.readouterr().err == ""
+    assert len(whole) == 4 and len(head) == 2
+    np.testing.assert_array_equal(head.ranges, read_log(log).ranges[:2])
+    np.testing.assert_array_equal(head.timestamps, [0.0, 1.0])
 
 
 def test_intel_json_pairs_odometry_with_corrected_poses(tmp_path: Path) -> None:
