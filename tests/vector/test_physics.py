@@ -19,8 +19,9 @@ import pytest
 
 import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
+from uav_envs.frames import rotation_to_euler
 from uav_envs.state import VehicleState, read_state
-from uav_envs.vector.physics import _ieee_remainder, batch_for, batched_states
+from uav_envs.vector.physics import _euler_rows, _ieee_remainder, batch_for, batched_states
 from uav_envs.vehicles.base import RandomizationBounds
 from uav_envs.vehicles.coaxial.model import CoaxialHelicopter
 from uav_envs.vehicles.quadrotor.model import Quadrotor
@@ -79,6 +80,23 @@ def test_batched_states_equal_read_state(n: int) -> None:
         assert list(vars(state)) == [f.name for f in dataclasses.fields(VehicleState)]
         for field in vars(expected):
             assert_bit_equal(getattr(state, field), getattr(expected, field), f"vehicle {k} {field}")
+
+
+def test_compiled_euler_angles_equal_rotation_to_euler() -> None:
+    # Random matrices (not only rotations: the clamp of asin's argument is reached), with
+    # r20 at, just inside and beyond +-1, and signed zeros in atan2's arguments.
+    rng = np.random.default_rng(11)
+    m = rng.uniform(-1.2, 1.2, size=(400, 3, 3))
+    m[:40, 2, 0] = [1.0, -1.0, np.nextafter(1.0, 2.0), np.nextafter(-1.0, -2.0), np.nextafter(1.0, 0.0)] * 8
+    for k, (a, b) in enumerate(
+        [(0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (-0.0, -1.0), (0.0, -1.0)]
+    ):
+        m[40 + k, 2, 1], m[40 + k, 2, 2] = a, b
+        m[50 + k, 1, 0], m[50 + k, 0, 0] = a, b
+    got = _euler_rows(m)
+    assert np.count_nonzero(np.abs(m[:, 2, 0]) > 1.0) > 40  # the clamp is reached
+    for k in range(len(m)):
+        assert_bit_equal(got[k], rotation_to_euler(m[k]), f"matrix {k}")
 
 
 class _Recorder(_Client):

@@ -14,8 +14,8 @@ engine:
   in between;
 * :func:`batched_states` is :func:`uav_envs.state.read_state` over ``N`` vehicles, to the bit:
   element-wise operations in the scalar code's order, stacked ``matmul`` where the single code
-  multiplies 3 x 3 matrices (the same kernel per matrix), and ``math``'s ``asin`` / ``atan2``
-  per vehicle (``numpy``'s differ from them in the last bit);
+  multiplies 3 x 3 matrices (the same kernel per matrix), and the C library's ``asin`` /
+  ``atan2`` that ``math`` calls, compiled (``numpy``'s differ from them in the last bit);
 * :class:`AirframeBatch` is :func:`uav_envs.world.body.push_wrench`'s arithmetic (the
   kinematics, the airframe's ``substep`` and the frame change of the wrench) for ``N``
   quadrotors or ``N`` coaxial helicopters in one compiled call, to the bit: the scalar code's
@@ -94,22 +94,9 @@ def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
     position = (C_FLIP @ pos[:, :, None])[:, :, 0]
     velocity = (C_FLIP @ lin[:, :, None])[:, :, 0]
     body_rates = (rotation.transpose(0, 2, 1) @ omega[:, :, None])[:, :, 0]
-    # uav_envs.frames.rotation_to_euler with math's functions (numpy's differ in the last bit).
-    asin, atan2 = math.asin, math.atan2
-    euler = np.array(
-        [
-            (atan2(r21, r22), -asin(max(-1.0, min(1.0, r20))), atan2(r10, r00))
-            for r00, r10, r20, r21, r22 in zip(
-                rotation[:, 0, 0].tolist(),
-                rotation[:, 1, 0].tolist(),
-                rotation[:, 2, 0].tolist(),
-                rotation[:, 2, 1].tolist(),
-                rotation[:, 2, 2].tolist(),
-                strict=True,
-            )
-        ],
-        dtype=np.float64,
-    ).reshape(n, 3)
+    # uav_envs.frames.rotation_to_euler with the C library's asin / atan2, which math calls
+    # (numpy's differ in the last bit), compiled.
+    euler = _euler_rows(rotation)
     new, states = object.__new__, []
     for p, v, e, w, r in zip(position, velocity, euler, body_rates, rotation, strict=True):
         # VehicleState(p, v, e, w, r): the same fields, without the frozen dataclass's
@@ -118,6 +105,23 @@ def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
         state.__dict__.update(position=p, velocity=v, euler=e, body_rates=w, rotation=r)
         states.append(state)
     return states
+
+
+@numba.njit(cache=True, nogil=True)
+def _euler_rows(rotation: FloatArray) -> FloatArray:
+    """:func:`uav_envs.frames.rotation_to_euler` of rotations ``(N, 3, 3)``, to the bit: the
+    same ``asin`` / ``atan2`` calls of the C library, ``max(-1.0, min(1.0, r20))`` as Python
+    evaluates it. Returns ``(N, 3)``: roll, pitch, yaw [rad]."""
+    n = rotation.shape[0]
+    out = np.empty((n, 3))
+    for k in range(n):
+        r20 = rotation[k, 2, 0]
+        x = r20 if r20 < 1.0 else 1.0  # min(1.0, r20)
+        x = x if x > -1.0 else -1.0  # max(-1.0, x)
+        out[k, 0] = math.atan2(rotation[k, 2, 1], rotation[k, 2, 2])
+        out[k, 1] = -math.asin(x)
+        out[k, 2] = math.atan2(rotation[k, 1, 0], rotation[k, 0, 0])
+    return out
 
 
 #: The per-vehicle constants of :func:`_quadrotor_substeps`, in its order (attribute readers).
