@@ -81,6 +81,19 @@ variants:
       n_steps: 256
       plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
               runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+  # generated-goal: the generalisation experiment on the true state without the laser: the policy
+  # sees the goal, its change and the IMU (the `wrapped` hover cell's observation), commands in the
+  # heading frame, four copies on the generated corners 10-13. The goal entry is plan-independent,
+  # so what differs between seen and unseen corners is the room: its walls and furniture, which
+  # the policy can only meet.
+  generated-goal:
+    command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5, frame: heading}}
+    set:
+      obs_keys: [goal, imu]
+      n_envs: 4
+      n_steps: 256
+      plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+              runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
 experiments:
   - env: uav_envs/QuadHover-v0
     algos: [ppo, sac]
@@ -181,7 +194,7 @@ experiments:
   - env: uav_envs/QuadHover-v0
     algos: [ppo]
     seeds: [0, 1, 2]
-    variants: [generated-wrapped, generated-oracle]
+    variants: [generated-wrapped, generated-oracle, generated-goal]
     timesteps: 20000
     classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
     eval_sets:
