@@ -590,22 +590,30 @@ env.close()
 BLOCK_STEPS = 160
 
 
-def against(other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30) -> dict[str, float]:
+def against(
+    other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30, pin: bool = True, pairs: int = 3
+) -> dict[str, float]:
     """This tree against another tree of the package, two processes taking turns block by block.
 
     For each size (0: one ``gymnasium.make`` environment; else ``n`` vehicles of the vector
     environment) a process on this tree and one on ``other`` (its ``PYTHONPATH``) step the same
     configuration in alternating blocks of about :data:`BLOCK_STEPS` vehicle steps (the order
     swapped every block), so that the machine's load falls on both alike; each figure is the
-    median over ``blocks`` blocks of the CPU time per vehicle step.
+    median over ``blocks`` blocks of the CPU time per vehicle step, and the ratio the median
+    over ``pairs`` such pairs of processes.
 
     Args:
         other: Root of the other tree (a ``git worktree`` of an earlier commit, say).
         sizes: The configurations.
         blocks: Blocks per process and configuration.
+        pin: Run both processes on one core (the lowest this process may use; Linux), so that
+            both see the same neighbours' load.
+        pairs: Pairs of processes per configuration, one after the other.
 
     Returns:
-        ``vector_against_{single,n1,...}_{this,other}_cpu_us`` and ``..._ratio`` (this over other).
+        ``vector_against_{single,n1,...}_{this,other}_cpu_us`` (medians over the pairs) and
+        ``..._ratio`` (this over other: the median over the pairs, with ``..._ratio_min`` and
+        ``..._ratio_max`` for more than one pair).
     """
     import os
     import subprocess
@@ -613,10 +621,13 @@ def against(other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30) 
     from pathlib import Path
 
     here = str(Path(__file__).resolve().parents[1])
-    out: dict[str, float] = {}
-    for n in sizes:
+    cpu = min(os.sched_getaffinity(0)) if pin and hasattr(os, "sched_setaffinity") else None
+    roots = (("this", here), ("other", str(Path(other).resolve())))
+
+    def one_pair(n: int) -> dict[str, float]:
+        """The median CPU time per vehicle step of each tree over ``blocks`` blocks of one pair."""
         procs = {}
-        for name, root in (("this", here), ("other", str(Path(other).resolve()))):
+        for name, root in roots:
             env = {**os.environ, "PYTHONPATH": root}
             procs[name] = subprocess.Popen(
                 [sys.executable, "-c", _TURN_CHILD, str(n), str(AMPLITUDE), str(BLOCK_STEPS)],
@@ -626,6 +637,10 @@ def against(other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30) 
                 env=env,
                 cwd=root,
             )
+            if cpu is not None:
+                # Both on one core: a process woken on a core of its own would see that core's
+                # neighbours, and the two trees' figures the load of different cores.
+                os.sched_setaffinity(procs[name].pid, {cpu})
         try:
             for proc in procs.values():
                 assert proc.stdout is not None
@@ -645,11 +660,21 @@ def against(other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30) 
                 if proc.stdin is not None:
                     proc.stdin.close()
                 proc.wait()
+        return {name: statistics.median(t) for name, t in times.items()}
+
+    out: dict[str, float] = {}
+    for n in sizes:
+        # Each pair of processes has a layout of its own (addresses, hash seeds), which moves
+        # a process's time by a few per cent for the whole run: several pairs, the median ratio.
+        results = [one_pair(n) for _ in range(pairs)]
+        ratios = sorted(r["this"] / r["other"] for r in results)
         label = "single" if n == 0 else f"n{n}"
-        this, that = statistics.median(times["this"]), statistics.median(times["other"])
-        out[f"vector_against_{label}_this_cpu_us"] = this
-        out[f"vector_against_{label}_other_cpu_us"] = that
-        out[f"vector_against_{label}_ratio"] = this / that
+        out[f"vector_against_{label}_this_cpu_us"] = statistics.median(r["this"] for r in results)
+        out[f"vector_against_{label}_other_cpu_us"] = statistics.median(r["other"] for r in results)
+        out[f"vector_against_{label}_ratio"] = statistics.median(ratios)
+        if pairs > 1:
+            out[f"vector_against_{label}_ratio_min"] = ratios[0]
+            out[f"vector_against_{label}_ratio_max"] = ratios[-1]
     return out
 
 
@@ -670,6 +695,14 @@ def _main() -> None:
         "--blocks", type=int, default=30, help="blocks per process for --against (default 30)"
     )
     parser.add_argument(
+        "--pairs", type=int, default=3, help="--against: process pairs per configuration (default 3)"
+    )
+    parser.add_argument(
+        "--no-pin",
+        action="store_true",
+        help="--against: leave the two processes to the scheduler instead of one core",
+    )
+    parser.add_argument(
         "--sizes",
         default=",".join(str(n) for n in (0, *SIZES)),
         help="vehicle counts for --against, comma-separated, 0 for the single environment "
@@ -680,6 +713,8 @@ def _main() -> None:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
     if args.blocks < 1:
         parser.error(f"--blocks must be at least 1, got {args.blocks}")
+    if args.pairs < 1:
+        parser.error(f"--pairs must be at least 1, got {args.pairs}")
     try:
         sizes = tuple(int(n) for n in args.sizes.split(","))
     except ValueError:
@@ -687,7 +722,9 @@ def _main() -> None:
     if not sizes or min(sizes) < 0:
         parser.error(f"--sizes must be vehicle counts >= 0, got {args.sizes!r}")
     if args.against:
-        figures = against(args.against, sizes=sizes, blocks=args.blocks)
+        figures = against(
+            args.against, sizes=sizes, blocks=args.blocks, pin=not args.no_pin, pairs=args.pairs
+        )
     else:
         figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats)
     for key, value in figures.items():
