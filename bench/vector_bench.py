@@ -358,6 +358,94 @@ def profile(n: int = 16, steps: int = 40, top: int = 18) -> str:
     return buf.getvalue()
 
 
+#: The phases of :func:`phases`: ``(label, depth, module, attribute)``; the attribute is a
+#: function of the module (``"Class.method"`` a method), or ``"_BATCHED[Kind]"`` an entry of
+#: :mod:`uav_envs.vector.lockstep`'s table of batched samplers. Each is timed where it is
+#: called from (its module's name for it), its callees included; the depth only indents.
+PHASES: tuple[tuple[str, int, str, str], ...] = (
+    ("physics and sensors", 0, "uav_envs.vector.lockstep", "_physics_and_sensors"),
+    ("sub-steps (PyBullet, wrench, contacts, end state)", 1, "uav_envs.vector.lockstep", "advance_together"),
+    ("scheduling (due samples, sweeps)", 1, "uav_envs.vector.lockstep", "schedule_step"),
+    ("sweep pose tracks", 2, "uav_envs.world.world", "World.pose_track"),
+    ("state conversion (in the two above)", 1, "uav_envs.vector.physics", "batched_states"),
+    ("deferred samples", 1, "uav_envs.vector.lockstep", "_take_deferred"),
+    ("IMUs", 2, "uav_envs.vector.lockstep", "_BATCHED[Imu]"),
+    ("lasers", 2, "uav_envs.vector.lockstep", "_BATCHED[Laser]"),
+    ("swept ray build", 3, "uav_envs.sensors.laser", "Laser.swept_rays"),
+    ("Embree cast", 3, "uav_envs.world.raycast", "EmbreeCaster.cast"),
+    ("measurement (draws, noise, quantisation)", 3, "uav_envs.sensors.laser", "_measure_many"),
+    ("barometers", 2, "uav_envs.vector.lockstep", "_BATCHED[Barometer]"),
+    ("delivery", 1, "uav_envs.envs.suite", "SensorSuite.deliver"),
+    ("steps' ends", 0, "uav_envs.vector.lockstep", "end_steps"),
+    ("task terms, crash and bounds", 1, "uav_envs.vector.ends", "_task_end"),
+    ("vector info and observation", 0, "uav_envs.vector.env", "UavVectorEnv._all_stepped"),
+)
+
+
+def phases(n: int = 16, vehicle_steps: int = 3200) -> dict[str, float]:
+    """Where a vector step of ``n`` vehicles spends its CPU time, without a profiler.
+
+    cProfile charges every Python call, so that the many small calls of the scheduling and the
+    tasks weigh several times more in its shares than in the time they take. Here each phase of
+    :data:`PHASES` is wrapped in a CPU-time accumulator for the run (one wrapper call per phase
+    call: a few per vehicle step) and the rest of the step is what none of the top phases takes.
+
+    Returns:
+        ``{label: us of CPU per vehicle step}``, ``"step"`` the whole, ``"rest"`` the remainder.
+    """
+    import importlib
+
+    from uav_envs.sensors.barometer import Barometer
+    from uav_envs.sensors.imu import Imu
+    from uav_envs.sensors.laser import Laser
+
+    kinds = {"Imu": Imu, "Laser": Laser, "Barometer": Barometer}
+    spent = dict.fromkeys([label for label, *_ in PHASES], 0.0)
+    undo: list[Callable[[], None]] = []
+
+    def timed(label: str, f: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.process_time()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                spent[label] += time.process_time() - t0
+
+        return wrapper
+
+    for label, _, module_name, attr in PHASES:
+        module = importlib.import_module(module_name)
+        if attr.startswith("_BATCHED["):
+            table, kind = module._BATCHED, kinds[attr[len("_BATCHED[") : -1]]
+            old = table[kind]
+            table[kind] = timed(label, old)
+            undo.append(lambda table=table, kind=kind, old=old: table.__setitem__(kind, old))
+            continue
+        holder: Any = module
+        name = attr
+        if "." in attr:
+            cls, name = attr.split(".")
+            holder = getattr(module, cls)
+        old = holder.__dict__[name] if isinstance(holder, type) else getattr(holder, name)
+        setattr(holder, name, timed(label, old))
+        undo.append(lambda holder=holder, name=name, old=old: setattr(holder, name, old))
+    runner = _Runner(n)
+    try:
+        runner.run(16 * n)
+        for label in spent:
+            spent[label] = 0.0
+        steps, _, cpu = runner.run(vehicle_steps)
+    finally:
+        runner.close()
+        for restore in reversed(undo):
+            restore()
+    out = {"step": 1e6 * cpu / steps}
+    out.update({label: 1e6 * t / steps for label, t in spent.items()})
+    top = sum(out[label] for label, depth, *_ in PHASES if depth == 0)
+    out["rest (vector and environment loops, stick check, goal, autoreset)"] = out["step"] - top
+    return out
+
+
 def engine_costs(repeats: int = 5, n: int = 16, loops: int = 200) -> dict[str, float]:
     """What PyBullet itself costs a vehicle's physics sub-step, the floor under any batching.
 
@@ -683,6 +771,11 @@ def _main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per median (default 3)")
     parser.add_argument("--profile", action="store_true", help="also print a profile of 16 vehicles' steps")
     parser.add_argument(
+        "--phases",
+        action="store_true",
+        help="only the CPU time per vehicle step of each phase of 16 vehicles' steps (no profiler)",
+    )
+    parser.add_argument(
         "--ceiling", action="store_true", help="only the per-vehicle floor and the speed-up ceiling (quick)"
     )
     parser.add_argument(
@@ -721,6 +814,11 @@ def _main() -> None:
         parser.error(f"--sizes must be comma-separated integers, got {args.sizes!r}")
     if not sizes or min(sizes) < 0:
         parser.error(f"--sizes must be vehicle counts >= 0, got {args.sizes!r}")
+    if args.phases:
+        depth = {label: d for label, d, *_ in PHASES}
+        for label, value in phases().items():
+            print(f"{value:8.1f} us  {'  ' * depth.get(label, 0)}{label}")
+        return
     if args.against:
         figures = against(
             args.against, sizes=sizes, blocks=args.blocks, pin=not args.no_pin, pairs=args.pairs
