@@ -680,38 +680,82 @@ def scan_height(height: float, laser: LaserGeometry) -> float:
     return float(height) - float(np.asarray(laser.mount_position)[2])  # FRD z is down
 
 
-def map_estimator(env: Any, config: MapEstimatorConfig | None = None) -> MapStateEstimator:
-    """A :class:`MapStateEstimator` on an environment's current plan, reset at its first start point.
+def navigate_estimator_config(tilt_filter: bool) -> MapEstimatorConfig:
+    """The sensor-only Navigate agent's estimator settings for its IMU.
 
-    Reads only the mission and the equipment (:mod:`baselines.agents.envinfo`): the plan (after
-    the environment's ``reset``, as the Navigate tasks draw a new one), its first start point, the
-    laser's geometry, the barometer's floor pressure and whether the IMU is a complementary filter
-    (the tilt filter then runs, with :data:`AHRS_CONFIG` unless ``config`` is given). The known map
-    is taken at the scan height of the start.
+    :data:`NAVIGATE_AHRS_CONFIG` where the tilt filter runs (a complementary-filter IMU, the
+    coaxial's ArduIMU), else :class:`MapEstimatorConfig`'s defaults.
+    """
+    return NAVIGATE_AHRS_CONFIG if tilt_filter else MapEstimatorConfig()
+
+
+@dataclass(frozen=True)
+class MapEstimatorSetup:
+    """What a :class:`MapStateEstimator` is built from besides the plan: the equipment and settings.
+
+    The sensor-only Navigate agent and the command wrappers' ``state="map"`` source take theirs from
+    :func:`baselines.agents.registry.navigate_estimator_setup` (one construction) and build each
+    episode's estimator with :meth:`build`, so that a wrapper flies the agent's estimator.
+
+    Attributes:
+        dt: Control period [s].
+        laser: The laser's beam angles, mount and range.
+        p0: Barometer floor pressure [Pa] ((6.22)).
+        tilt_filter: Re-filter the IMU's roll and pitch (a complementary-filter IMU).
+        config: Settings (:func:`navigate_estimator_config` for the agent's).
+    """
+
+    dt: float
+    laser: LaserGeometry
+    p0: float
+    tilt_filter: bool
+    config: MapEstimatorConfig
+
+    def build(self, plan: Any, start: ArrayLike, height: float) -> MapStateEstimator:
+        """The estimator on a plan's known map, reset at ``start``.
+
+        Args:
+            plan: The floor plan (:class:`uav_envs.maps.FloorPlan`).
+            start: Start point, NED ``(x, y, z)`` [m].
+            height: Flight height above the floor [m]; the known map is the plan's corners and
+                walls at the laser's scan plane for it (:func:`scan_height`, :func:`known_map_from_plan`).
+        """
+        est = MapStateEstimator(
+            self.dt,
+            self.laser,
+            known_map_from_plan(plan, scan_height(height, self.laser)),
+            self.p0,
+            self.tilt_filter,
+            self.config,
+        )
+        est.reset(start)
+        return est
+
+
+def map_estimator(env: Any, config: MapEstimatorConfig | None = None) -> MapStateEstimator:
+    """The sensor-only Navigate agent's estimator on an environment's current plan, at its first start.
+
+    Built from the setup the agent ``<airframe>-navigate-sensors`` is built from
+    (:func:`baselines.agents.registry.navigate_estimator_setup`, the one construction): the same
+    settings (:data:`NAVIGATE_AHRS_CONFIG` for a complementary-filter IMU, the coaxial's ArduIMU,
+    else :class:`MapEstimatorConfig`'s, unless ``config`` is given), the laser's geometry, the
+    barometer's floor pressure and the tilt filter. Reads only the mission and the equipment
+    (:mod:`baselines.agents.envinfo`): the plan (after the environment's ``reset``, as the Navigate
+    tasks draw a new one) and its first start point, where it is reset. The known map is the plan's
+    faces at the scan height of the start; the agent takes the goal's height, which on the
+    generated plans of the Navigate tasks is the start's (both at the plan's flight height).
 
     Raises:
         AgentError: If the environment lacks a plan with a start, a laser or a barometer.
     """
     from baselines.agents import envinfo
-    from uav_envs.sensors.imu import ComplementaryAttitudeSpec
+    from baselines.agents.registry import navigate_estimator_setup
 
     plan = envinfo.plan(env)
     if not getattr(plan, "starts", None):
         raise AgentError(f"the known-map estimator needs a plan with a start; {plan.name!r} has none")
     start = np.asarray(plan.start().ned, dtype=np.float64)
-    laser = envinfo.laser_geometry(env)
-    imu = envinfo.sensor(env, "imu")
-    tilt = isinstance(getattr(getattr(imu, "spec", None), "attitude", None), ComplementaryAttitudeSpec)
-    est = MapStateEstimator(
-        envinfo.control_dt(env),
-        laser,
-        known_map_from_plan(plan, scan_height(-float(start[2]), laser)),
-        envinfo.baro_p0(env),
-        tilt,
-        config if config is not None else (AHRS_CONFIG if tilt else MapEstimatorConfig()),
-    )
-    est.reset(start)
-    return est
+    return navigate_estimator_setup(env, config).build(plan, start, -float(start[2]))
 
 
 class SensorNavigateAgent(NavigateAgent):
@@ -731,8 +775,8 @@ class SensorNavigateAgent(NavigateAgent):
         p0: Barometer floor pressure [Pa].
         tilt_filter: Re-filter the IMU's roll and pitch (a complementary-filter IMU, the ArduIMU).
         config: Planner and reference settings.
-        estimator: Estimator settings (default :data:`NAVIGATE_AHRS_CONFIG` with ``tilt_filter``,
-            else :class:`MapEstimatorConfig`'s).
+        estimator: Estimator settings (default :func:`navigate_estimator_config`:
+            :data:`NAVIGATE_AHRS_CONFIG` with ``tilt_filter``, else :class:`MapEstimatorConfig`'s).
         controller: Stick controller (default the thesis's of the airframe).
 
     Attributes:
@@ -760,8 +804,10 @@ class SensorNavigateAgent(NavigateAgent):
         self.p0 = float(p0)
         self.tilt_filter = bool(tilt_filter)
         if estimator is None:
-            estimator = NAVIGATE_AHRS_CONFIG if tilt_filter else MapEstimatorConfig()
+            estimator = navigate_estimator_config(self.tilt_filter)
         self.estimator_config = estimator
+        #: What each episode's estimator is built from (:meth:`MapEstimatorSetup.build`).
+        self.estimator_setup = MapEstimatorSetup(self.dt, laser, self.p0, self.tilt_filter, estimator)
         self.estimator: MapStateEstimator | None = None
         self.last_estimate: MapEstimate | None = None
         self.diagnostics: dict[str, float] = MapFixStatus().as_dict()
@@ -775,15 +821,7 @@ class SensorNavigateAgent(NavigateAgent):
 
     def _begin(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> None:
         plan, goal, start = self.sensor_mission()
-        self.estimator = MapStateEstimator(
-            self.dt,
-            self.laser,
-            known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)),
-            self.p0,
-            self.tilt_filter,
-            self.estimator_config,
-        )
-        self.estimator.reset(start)
+        self.estimator = self.estimator_setup.build(plan, start, -float(goal[2]))
         est = self.estimator.update(obs, info)
         position = np.array([start[0], start[1], est.position[2]])
         self.route = plan_route(plan, position, goal, self.radius, self.config)
@@ -815,10 +853,12 @@ __all__ = [
     "NAVIGATE_AHRS_CONFIG",
     "MapEstimate",
     "MapEstimatorConfig",
+    "MapEstimatorSetup",
     "MapFixStatus",
     "MapStateEstimator",
     "SensorMission",
     "SensorNavigateAgent",
     "map_estimator",
+    "navigate_estimator_config",
     "scan_height",
 ]

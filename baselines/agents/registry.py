@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from baselines.agents.hover import (
 from baselines.agents.visual_hover import VisualHoverAgent
 from baselines.agents.waypoints import WaypointAgent
 from baselines.control.stick import StickController
+
+if TYPE_CHECKING:  # the factories import the agents' modules when they are called
+    from baselines.agents.navigate_sensors import MapEstimatorConfig, MapEstimatorSetup, SensorNavigateAgent
 
 
 @dataclass(frozen=True)
@@ -182,7 +185,52 @@ def _navigate(env: Any, kind: str = "thesis") -> Agent:
     )
 
 
-def _navigate_sensors(env: Any, kind: str = "thesis") -> Agent:
+def navigate_estimator_setup(env: Any, estimator: MapEstimatorConfig | None = None) -> MapEstimatorSetup:
+    """What the agent ``<airframe>-navigate-sensors`` builds its known-map estimator from (one construction).
+
+    The control period, the laser geometry, the barometer's floor pressure (6.22), the tilt filter
+    for a complementary-filter IMU (the ArduIMU) and the estimator settings that go with it
+    (:func:`~baselines.agents.navigate_sensors.navigate_estimator_config`:
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` with the tilt filter, else
+    :class:`~baselines.agents.navigate_sensors.MapEstimatorConfig`'s). The agent
+    (:func:`sensor_navigate_agent`) and the command wrappers' ``state="map"`` source
+    (:func:`baselines.agents.navigate_sensors.map_estimator`) both build their estimators from it.
+
+    Args:
+        env: An environment of the suite with a laser, an IMU and a barometer.
+        estimator: Settings instead of the agent's (``None``: the agent's).
+
+    Raises:
+        AgentError: If the environment lacks the laser or the barometer.
+    """
+    from baselines.agents.navigate_sensors import MapEstimatorSetup, navigate_estimator_config
+
+    tilt = _uses_complementary_imu(env)
+    return MapEstimatorSetup(
+        envinfo.control_dt(env),
+        envinfo.laser_geometry(env),
+        envinfo.baro_p0(env),
+        tilt,
+        navigate_estimator_config(tilt) if estimator is None else estimator,
+    )
+
+
+def sensor_navigate_agent(env: Any, kind: str = "thesis") -> SensorNavigateAgent:
+    """The agent ``<airframe>-navigate-sensors`` for an environment with a plan.
+
+    The collision radius of the airframe, the mission read after each reset (the plan, the task's
+    goal point and the plan's first start point) and the estimator's equipment and settings of
+    :func:`navigate_estimator_setup`, which the command wrappers' ``state="map"`` estimate is
+    built from as well.
+
+    Args:
+        env: An environment of the suite with a floor plan, a laser, an IMU and a barometer.
+        kind: Stick controller kind (``"thesis"`` or ``"simple"``).
+
+    Raises:
+        AgentError: If the airframe does not say its collision radius, or the environment lacks
+            the laser or the barometer.
+    """
     from baselines.agents.navigate_sensors import SensorNavigateAgent
 
     base = envinfo.unwrapped(env)
@@ -197,16 +245,22 @@ def _navigate_sensors(env: Any, kind: str = "thesis") -> Agent:
         plan = envinfo.plan(env)
         return plan, np.asarray(goal, dtype=np.float64), np.asarray(plan.start().ned, dtype=np.float64)
 
+    setup = navigate_estimator_setup(env)
     return SensorNavigateAgent(
         envinfo.airframe_name(env),  # type: ignore[arg-type]
-        envinfo.control_dt(env),
+        setup.dt,
         float(radius),
         mission,
-        envinfo.laser_geometry(env),
-        envinfo.baro_p0(env),
-        tilt_filter=_uses_complementary_imu(env),
+        setup.laser,
+        setup.p0,
+        tilt_filter=setup.tilt_filter,
+        estimator=setup.config,
         controller=_controller(env, kind),
     )
+
+
+def _navigate_sensors(env: Any, kind: str = "thesis") -> Agent:
+    return sensor_navigate_agent(env, kind)
 
 
 def _simple(factory: Callable[..., Agent]) -> Callable[[Any], Agent]:

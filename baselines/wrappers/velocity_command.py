@@ -32,9 +32,11 @@ walls of a corner task, so that source is for ``QuadHover-v0`` and ``CoaxialHove
 ``state="map"`` it is the estimate of the sensor-only Navigate agents
 (:class:`baselines.agents.navigate_sensors.MapStateEstimator`: the known-map localization of
 section 9.2.1 on the episode's plan, fused with the IMU in the Kalman filter of section 6.1.4, the
-barometer for the height), rebuilt on the plan at every reset and started at the plan's first
-start point; it is for tasks that start there (``QuadNavigate-v0``, ``CoaxialNavigate-v0``: exactly;
-tasks whose start is perturbed by more than the localizer's gates, 0.3 m, would start lost).
+barometer for the height), the estimator ``*-navigate-sensors`` flies, built from that agent's
+setup (:func:`baselines.agents.registry.navigate_estimator_setup`: its settings and equipment),
+rebuilt on the plan at every reset and started at the plan's first start point; it is for tasks
+that start there (``QuadNavigate-v0``, ``CoaxialNavigate-v0``: exactly; tasks whose start is
+perturbed by more than the localizer's gates, 0.3 m, would start lost).
 
 Velocity tracking. The RPT laws track a position, velocity and acceleration reference; a pure
 velocity command is given to them as a "carrot": the position reference starts at the vehicle and
@@ -154,9 +156,12 @@ class _CornerState:
 class _MapState:
     """The sensor-only state source on the known plan: known-map localization, IMU and barometer.
 
-    :class:`~baselines.agents.navigate_sensors.MapStateEstimator` (section 9.2.1 with the filter
-    of section 6.1.4), rebuilt on the environment's plan at every reset (the Navigate tasks draw a
-    new one) and started at the plan's first start point, with the IMU's heading.
+    The estimator of the sensor-only Navigate agent of the airframe
+    (:class:`~baselines.agents.navigate_sensors.MapStateEstimator`, section 9.2.1 with the filter
+    of section 6.1.4, built by :func:`~baselines.agents.navigate_sensors.map_estimator` from the
+    agent's own setup: its settings, :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG`
+    for the coaxial's ArduIMU), rebuilt on the environment's plan at every reset (the Navigate
+    tasks draw a new one) and started at the plan's first start point, with the IMU's heading.
     """
 
     def __init__(self, env: gymnasium.Env[Any, Any], who: str) -> None:

@@ -26,8 +26,9 @@ from uav_envs.frames import GRAVITY
 
 
 def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
-    """The coaxial's sensor agent flies on ``NAVIGATE_AHRS_CONFIG``; the quadrotor's keeps the defaults
-    and the map estimator of the command wrappers keeps ``AHRS_CONFIG`` (so their flights are as before)."""
+    """The coaxial's sensor agent flies on ``NAVIGATE_AHRS_CONFIG``; the quadrotor's keeps the defaults,
+    and the map estimator of the command wrappers is the agent's (``NAVIGATE_AHRS_CONFIG`` on the
+    coaxial; ``AHRS_CONFIG`` before the wrappers took the agent's construction)."""
     coaxial = gymnasium.make("uav_envs/CoaxialNavigate-v0", plan_size=(8.0, 6.0))
     quad = gymnasium.make("uav_envs/QuadNavigate-v0", plan_size=(8.0, 6.0))
     try:
@@ -40,7 +41,7 @@ def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
         scalars = [k for k in default.__dataclass_fields__ if k != "localizer"]
         assert [getattr(other.estimator_config, k) for k in scalars] == [getattr(default, k) for k in scalars]
         coaxial.reset(seed=0)
-        assert map_estimator(coaxial).config is AHRS_CONFIG
+        assert map_estimator(coaxial).config is NAVIGATE_AHRS_CONFIG
     finally:
         coaxial.close()
         quad.close()

@@ -10,6 +10,7 @@ commands and must give the same estimates, sticks and true positions at every st
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -20,6 +21,7 @@ import pytest
 import uav_envs  # noqa: F401  (registers the environments)
 from baselines.agents import make_agent
 from baselines.agents.base import run_agent_step
+from baselines.agents.registry import navigate_estimator_setup
 from baselines.estimation import PositionVelocityFilter
 from baselines.estimation.fast_walls import CompiledWallLocator, ScanLeveller
 from baselines.wrappers import CornerEstimatedState, EstimatedVelocityCommand
@@ -321,8 +323,16 @@ def test_map_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatc
         assert new._source.estimator.status == old._source.estimator.status
         fixes.append(new._source.estimator.status.fixes)
 
+    def make() -> EstimatedVelocityCommand:
+        # The wrapper flies the Navigate agent's settings; the coaxial's move each localizer position
+        # to the step's time (fix_time_offset), which the reference predates (it fuses the position
+        # at the step it arrives), so both fly those settings without the shift.
+        env = EstimatedVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), state="map")
+        config = dataclasses.replace(navigate_estimator_setup(env).config, fix_time_offset=None)
+        env._source.build = lambda e: ns.map_estimator(e, config)  # type: ignore[union-attr]
+        return env
+
     fixes: list[int] = []
-    make = lambda: EstimatedVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), state="map")  # noqa: E731
     assert _fly_pair(make, reference, 80, 1, compare) >= 60
     assert fixes[-1] > 10, f"only {fixes[-1]} localizer fixes fused: too thin a comparison"
 

@@ -128,7 +128,8 @@ def test_map_source_flies_like_the_oracle_without_the_state(env_id: str) -> None
     assert est.state_source == "map"
     moved = np.linalg.norm(ends[0][:2] - starts[0][:2])
     # Measured (seed 1): the quadrotor moved 0.294 m (the oracle loop 0.284 m), end points 0.012 m
-    # apart; the coaxial 0.234 m (0.232 m), 0.038 m apart.
+    # apart; the coaxial 0.220 m (0.232 m), 0.037 m apart (0.234 m and 0.038 m on the estimator
+    # settings the wrapper had before it took the Navigate agent's).
     assert moved == pytest.approx(0.3, abs=0.1)  # [m]
     assert np.linalg.norm(ends[0][:2] - ends[1][:2]) < 0.15  # [m]
     with pytest.raises(ValueError, match="'laser'"):
