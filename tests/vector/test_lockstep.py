@@ -254,6 +254,19 @@ def test_compiled_measurement_equals_each_lasers_own(preset: str, settings: dict
             assert got[k].tobytes() == laser.measure(rows[k]).tobytes(), k
 
 
+def test_barometer_batch_keys_follow_changes() -> None:
+    from uav_envs.sensors.barometer import _batch_key
+
+    a, b = Barometer(), Barometer()
+    assert _batch_key(a) == _batch_key(b) is not None
+    b.noise_scale = 0.5  # a figure changed after the key was kept: another key
+    assert _batch_key(b) != _batch_key(a)
+    b.noise_scale = a.noise_scale
+    assert _batch_key(b) == _batch_key(a)
+    b.mount = Mount(position=np.array([0.0, 0.0, 0.1]))  # a port away from the CG: alone
+    assert _batch_key(b) is None
+
+
 def test_imu_batch_keys_are_shared_and_follow_changes() -> None:
     from uav_envs.sensors.imu import _batch_key
 

@@ -378,7 +378,23 @@ MIN_GROUP = 3
 def _batch_key(barometer: Barometer) -> tuple[Any, ...] | None:
     """What barometers must share to be sampled together by :func:`sample_barometers` (the
     figures the arithmetic takes as constants); ``None``: sampled alone (a subclass, indoor
-    disturbances, a port away from the CG)."""
+    disturbances, a port away from the CG).
+
+    The key is kept on the barometer with the attributes it was built from and built again when
+    one of them is another object or value (the mount's check costs more than a sample)."""
+    b = barometer
+    attrs: tuple[Any, ...] = (type(b), b.disturbance, b.spec, b.noise_scale, b.p0, b.resolution)
+    mount = barometer.mount  # compared by identity (its arrays have no truth value)
+    cached = barometer.__dict__.get("_batch_key_cache")
+    if cached is not None and cached[1] is mount and cached[0] == attrs:
+        return cached[2]
+    key = _static_batch_key(barometer)
+    barometer.__dict__["_batch_key_cache"] = (attrs, mount, key)
+    return key
+
+
+def _static_batch_key(barometer: Barometer) -> tuple[Any, ...] | None:
+    """The key of :func:`_batch_key` from the barometer's figures."""
     if type(barometer) is not Barometer or barometer.disturbance is not None:
         return None
     if np.any(barometer.mount.position != 0.0):
@@ -440,7 +456,10 @@ def _sample_group(barometers: list[Barometer], contexts: list[SensorContext]) ->
     for barometer, ctx in zip(barometers, contexts, strict=True):
         last = barometer.last_time
         dts.append(barometer.period if math.isnan(last) or ctx.t <= last else ctx.t - last)
-    z = np.array([barometer.rng.standard_normal(size=2) for barometer in barometers], dtype=np.float64)
+    z = np.empty((len(barometers), 2))
+    for k, barometer in enumerate(barometers):
+        rng = barometer._rng if barometer._rng is not None else barometer.rng  # raises before reset()
+        rng.standard_normal(2, out=z[k])
     drift = np.array([barometer.drift for barometer in barometers], dtype=np.float64)
     drift = drift + s * spec.drift * np.sqrt(np.array(dts, dtype=np.float64)) * z[:, 0]
     # The port at the CG: Mount.world_pose's position is the state's (adding R @ 0 changes at
