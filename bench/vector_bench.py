@@ -31,10 +31,13 @@ change of the machine's load falls on all of them alike:
   each vehicle's numbers to the bit (:func:`shared_world_bits`).
 
 ``python -m bench.vector_bench --profile`` also prints where a vector step of 16 vehicles spends
-its time (cProfile, the entries with the most own time). ``python -m bench.vector_bench --against
-TREE`` compares this tree with another one (a worktree of an earlier commit) instead: the single
-environment and 1, 4, 16 and 64 vehicles, each in two processes taking turns block by block
-(:func:`against`), the CPU time per vehicle step and its ratio.
+its time (cProfile, the entries with the most own time); ``--phases`` prints instead the CPU time
+per vehicle step of each phase of the step, without a profiler (:func:`phases`: cProfile's
+per-call charge inflates the phases made of many small calls). ``python -m bench.vector_bench
+--against TREE`` compares this tree with another one (a worktree of an earlier commit) instead:
+the single environment and 1, 4, 16 and 64 vehicles (``--sizes``), each in pairs of processes
+pinned to one core and taking turns block by block (:func:`against`), the CPU time per vehicle
+step and its ratio, the median over ``--pairs`` pairs.
 """
 
 from __future__ import annotations
