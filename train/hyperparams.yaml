@@ -188,8 +188,38 @@ uav_envs/QuadWaypoints-v0:
     gradient_steps: 1
     policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
 
-# Corner hover with the coaxial helicopter: the quadrotor's hover settings (the coaxial's own
-# stabilisation also holds attitude and height at zero sticks). Not tuned.
+# Corner hover with the coaxial helicopter: the quadrotor's hover settings. Raw-stick PPO and SAC
+# do not learn this task at the grid's budgets, and no single change measured here fixes it; the
+# settings stay those the grid ran. Why (measured on the registered environment, seeds 0-4):
+# - The coaxial's sticks drive its servos and motors directly, the quadrotor's are its board's
+#   references (the spec sheet). Zero sticks are not hover: the throttle is 0.046 below trim,
+#   the helicopter sinks, lands within 3 s at about 0.85 m/s (under the 1 m/s crash limit) and
+#   sits 0.9 m below the hover point until the time limit, a return of 29-34: the untrained
+#   policy's evaluation return (28.6-31.1 in the grid). At trim the throttle holds height only
+#   open loop (0.1 of throttle is about 1 m/s^2, against the quadrotor's 0.5 m/s climb rate) and
+#   the start velocity drifts it into a wall or out of bounds (return -15 to -34 on 3 starts):
+#   sitting on the floor pays more than hovering without feedback, so a policy must learn height
+#   and position feedback together before leaving the floor pays.
+# - 0.1 of aileron or elevator held from trim tilts it 0.076 rad in roll and 0.073 rad in pitch
+#   together (the flapping couples the axes; the quadrotor 0.059 rad about one axis) and reaches
+#   a wall in 2.2-2.9 s (quadrotor 2.8-4.5 s). Gaussian sticks of std 0.37 (log_std_init -1)
+#   crash it in 1.1-3.2 s (quadrotor 1.7-7.1 s): every training episode crashes, and the first
+#   updates move the mean off the floor into a crash (grid evaluations: 28.6-31.1 at step 0,
+#   -46.9 to -48.6 at 7,500 decisions on the three seeds).
+# - PPO, 8,192 decisions, seed 0, one change each, evaluated on seeds 2000-2004 every 2,000
+#   decisions (runs/coax_diag): learning_rate 1e-4: -46.8 already at 2,000, -49.4 at the end.
+#   log_std_init -2.3 (std 0.1): 30.4-31.2 until 6,000, -2.2 at the end; over 30,720 decisions
+#   31.0, 28.8, -2.6, -26.0, 9.9 (every 7,500); seed 1: 28.6, 24.8, -2.7, -3.1, 7.9.
+#   log_std_init -3.0: 30.5-31.8, 15.6 at the end. Std 0.1 with gamma 0.95: 28.2-31.5 (landed
+#   throughout); with action_repeat 2 and gamma 0.996: 16.1 at step 0, -47.6 at the end. Sticks
+#   centred on the trim (a diagnostic action wrapper, std 0.1): -44.2 at step 0, -46.4 at the
+#   end. The exploration either crashes every episode or stays landed: no run rose above what
+#   landing pays (the best evaluations, 31.5-31.8, are within the landed 29-34). SAC with
+#   ent_coef auto_0.01: -50.1 at step 0, -47.0 at 8,000 decisions, every evaluation episode a
+#   crash, as in the grid.
+# Flying the coaxial needs the loops below the sticks that the quadrotor's board supplies: the
+# velocity-command cells (`wrapped-oracle`: 46.5 at step 0 through OracleVelocityCommand), or an
+# attitude and climb-rate command for the coaxial, which does not exist yet.
 uav_envs/CoaxialHover-v0:
   ppo:
     n_timesteps: 100000
