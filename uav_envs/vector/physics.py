@@ -33,6 +33,7 @@ those of its own :meth:`~uav_envs.world.World.advance`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -500,6 +501,17 @@ class SubstepReads:
         return self.raws[i][0]
 
 
+def _direct(bound: Any) -> tuple[Callable[..., Any], int]:
+    """A client's PyBullet function as ``(function, client id)``, to be called with the client
+    id as its last positional argument: for the client's own binding
+    (``functools.partial(pybullet.f, physicsClientId=id)``) the ``pybullet`` function itself,
+    which parses a positional id faster than the binding merges its keyword (about 0.4 us of a
+    2 us read); for any other callable, one that drops the id again."""
+    if isinstance(bound, functools.partial) and not bound.args and set(bound.keywords) == {"physicsClientId"}:
+        return bound.func, int(bound.keywords["physicsClientId"])
+    return (lambda *args: bound(*args[:-1])), -1
+
+
 def can_advance_together(world: World, body: int) -> bool:
     """Whether :func:`advance_together` reproduces ``world.advance(body, ...)``: ``body`` is the
     world's only tracked body with an airframe (:meth:`World.step` pushes every airframe's)."""
@@ -563,22 +575,24 @@ def advance_together(
         c = w.client
         found: list[Contact] = []
         contacts.append(found)
+        force, cid = _direct(c.applyExternalForce)
         calls.append(
             (
                 w,
                 b,
-                c.applyExternalForce,
-                c.applyExternalTorque,
-                c.stepSimulation,
-                c.getBasePositionAndOrientation,
-                c.getBaseVelocity,
-                c.getContactPoints,
+                force,
+                _direct(c.applyExternalTorque)[0],
+                _direct(c.stepSimulation)[0],
+                _direct(c.getBasePositionAndOrientation)[0],
+                _direct(c.getBaseVelocity)[0],
+                _direct(c.getContactPoints)[0],
                 c.WORLD_FRAME,
                 w._solid_of_body,
                 found,
+                cid,
             )
         )
-    raws = [(pose(b), velocity(b)) for _, b, _, _, _, pose, velocity, *_ in calls]
+    raws = [(pose(b, cid), velocity(b, cid)) for _, b, _, _, _, pose, velocity, *_, cid in calls]
     hooked = any(hook is not None for hook in hooks)
     shared: SubstepReads | None = None
     for _ in range(count):
@@ -599,18 +613,18 @@ def advance_together(
         # Vehicle by vehicle (their worlds share nothing): the wrench, World.step's end, the
         # reads after it, and World.touches_static's check (then World.contacts, as advance).
         for entry, raw, w6 in zip(calls, raws, wrenches, strict=True):
-            w, b, force, torque, step, pose, velocity, points, frame, solids, found = entry
+            w, b, force, torque, step, pose, velocity, points, frame, solids, found, cid = entry
             if compiled:
-                force(b, -1, w6[0:3], raw[0][0], frame)
-                torque(b, -1, w6[3:6], frame)
+                force(b, -1, w6[0:3], raw[0][0], frame, cid)
+                torque(b, -1, w6[3:6], frame, cid)
             else:
-                force(b, -1, w6[0], raw[0][0], frame)
-                torque(b, -1, w6[1], frame)
-            step()
+                force(b, -1, w6[0], raw[0][0], frame, cid)
+                torque(b, -1, w6[1], frame, cid)
+            step(cid)
             w.step_count += 1
             w.t = w.step_count * w.timestep
-            new_raws.append((pose(b), velocity(b)))
-            touching = points(bodyA=b)
+            new_raws.append((pose(b, cid), velocity(b, cid)))
+            touching = points(b, -1, -2, -2, cid)  # bodyA=b; bodyB and the links unfiltered
             if touching and any(int(c[2]) in solids for c in touching):
                 found.extend(w.contacts(b))
         raws = new_raws
