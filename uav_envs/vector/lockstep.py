@@ -270,29 +270,15 @@ def _take_deferred(envs: Sequence[UavEnv]) -> None:
         queue.clear()
     for kind, lists in by_kind.items():
         sample = _BATCHED[kind]
-        plain = _plain_hold(kind)
         j = 0
         while True:
             batch = [entries[j] for entries in lists if len(entries) > j]
             if not batch:
                 break
             values = sample([e[2] for e in batch], [e[3] for e in batch])
-            for (suite, key, sensor, ctx, observe_at), value in zip(batch, values, strict=True):
-                if plain and type(suite) is SensorSuite:
-                    # SensorSuite.complete: Sensor.hold, then the held copy queued.
-                    t = float(ctx.t)
-                    sensor._last = value
-                    sensor._last_time = t
-                    suite._queue[key].append((observe_at, value.copy(), t))
-                else:
-                    suite.complete(key, ctx, observe_at, value)
+            for (suite, key, _, ctx, observe_at), value in zip(batch, values, strict=True):
+                suite.complete(key, ctx, observe_at, value)
             j += 1
-
-
-def _plain_hold(kind: type[Sensor]) -> bool:
-    """Whether sensors of ``kind`` keep :class:`~uav_envs.sensors.base.Sensor`'s ``hold`` and
-    ``last`` (which :func:`_take_deferred` writes out for :meth:`SensorSuite.complete`)."""
-    return kind.hold is Sensor.hold and kind.last is Sensor.last and kind.last_time is Sensor.last_time
 
 
 #: The sensor classes whose samples are taken for several vehicles at once, and how.
