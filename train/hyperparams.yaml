@@ -217,9 +217,14 @@ uav_envs/QuadWaypoints-v0:
 #   landing pays (the best evaluations, 31.5-31.8, are within the landed 29-34). SAC with
 #   ent_coef auto_0.01: -50.1 at step 0, -47.0 at 8,000 decisions, every evaluation episode a
 #   crash, as in the grid.
-# Flying the coaxial needs the loops below the sticks that the quadrotor's board supplies: the
-# velocity-command cells (`wrapped-oracle`: 46.5 at step 0 through OracleVelocityCommand), or an
-# attitude and climb-rate command for the coaxial, which does not exist yet.
+# What the coaxial lacks against the quadrotor is the loop below the sticks that the quadrotor's
+# board closes. The velocity-command cells close it (`wrapped-oracle`: 46.5 at step 0 through
+# OracleVelocityCommand). An attitude and climb-rate command for the coaxial does not exist; a
+# quick one on the section 4.5 inner loop (diagnostic: references 0.3 rad, 5.5 m/s and 3.4 rad/s
+# per unit stick, the true climb rate; the settings above) scored -46.6, -46.3, -47.2, -45.5,
+# -41.9 over 30,720 decisions (every 7,500; episodes 5.3 s -> 8.7 s long): best at the end, but
+# every evaluation episode still crashes; its zero command reaches a wall or the bounds in
+# 5.2-6.1 s (a 0.015 rad pitch offset at 1 s on seed 0), where the quadrotor's hovers 30 s.
 uav_envs/CoaxialHover-v0:
   ppo:
     n_timesteps: 100000
