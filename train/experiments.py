@@ -647,6 +647,20 @@ class Row:
     runs: int = 0
     budget: int | None = None
     wall_s: list[float] = field(default_factory=list)
+    #: For each of ``reports``, the run it scores (its index among the cell's runs); a run scored
+    #: on several plans has one report per plan. Empty: one report per run.
+    report_runs: list[int] = field(default_factory=list)
+
+    def per_run_rms(self) -> list[float]:
+        """The pooled RMS position error of each run over all its reports (plans) [m]."""
+        if self.runs <= 1:
+            return []
+        owners = self.report_runs or list(range(len(self.reports)))
+        by_run: dict[int, list[dict[str, Any]]] = {}
+        for owner, report in zip(owners, self.reports, strict=True):
+            by_run.setdefault(owner, []).extend(report["episodes"])
+        found = (pooled_errors(episodes)[0] for episodes in by_run.values())
+        return [x for x in found if x is not None]
 
     def markdown(self) -> str:
         """The row in the table's column order."""
@@ -658,8 +672,7 @@ class Row:
         returns = [float(e["return"]) for e in eps if isinstance(e.get("return"), int | float)]
         seeds = sorted({int(e["seed"]) for e in eps})
         seed_text = f"{min(seeds)}-{max(seeds)}" if seeds else "-"
-        per_run = [pooled_errors(r["episodes"])[0] for r in self.reports] if self.runs > 1 else []
-        spread = [x for x in per_run if x is not None]
+        spread = self.per_run_rms()
         rms_text = _fmt(rms) + (f" ({_fmt(min(spread))}-{_fmt(max(spread))})" if len(spread) > 1 else "")
         wall = float(np.median(self.wall_s)) if self.wall_s else None
         return (
@@ -760,7 +773,7 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
                         continue
                     row = Row(env_name(ex.env_id), es.label, algo.upper(), variant, "-", [], runs=len(cell))
                     row.budget = cell[0].timesteps
-                    for spec in cell:
+                    for index, spec in enumerate(cell):
                         model = best_model(spec.folder)
                         record = read_record(spec.folder) or {}
                         if isinstance(record.get("wall_s"), int | float):
@@ -775,6 +788,7 @@ def table_rows(grid: Grid, only: Sequence[str] = (), say: Callable[[str], None] 
                             report = evaluate_cached(argv, spec.folder / name, model)
                             row.measures = str(report.get("measures", "-"))
                             row.reports.append(report)
+                            row.report_runs.append(index)
                         say(f"{spec.folder}: scored on {es.label}")
                     rows.append(row)
             for agent in ex.classical:

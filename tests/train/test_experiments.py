@@ -21,6 +21,7 @@ pytest.importorskip("stable_baselines3")
 from train.config import DEFAULT_HYPERPARAMS, load_hyperparams
 from train.experiments import (
     GridError,
+    Row,
     combine_seeds,
     grid_curves,
     load_grid,
@@ -151,6 +152,23 @@ def test_bad_grids_are_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
         assert message in capsys.readouterr().err
     assert main(["status", "--grid", str(tmp_path / "none.yaml")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_rms_range_is_over_runs_not_over_plans() -> None:
+    """A cell of 2 runs scored on 2 plans each: the range in brackets is over the 2 runs."""
+
+    def report(rms: float, n: int) -> dict[str, object]:
+        return {"episodes": [{"n_settled": n, "rms_position_error_m": rms, "seed": 1000}]}
+
+    # run 0: 0.1 m over 100 samples and 0.3 m over 300; run 1: 0.2 m on both plans
+    row = Row("E", "set", "PPO", "v", "oracle", [report(0.1, 100), report(0.3, 300), report(0.2, 50),
+              report(0.2, 50)], runs=2, report_runs=[0, 0, 1, 1])  # fmt: skip
+    run0 = np.sqrt((100 * 0.1**2 + 300 * 0.3**2) / 400)
+    np.testing.assert_allclose(sorted(row.per_run_rms()), sorted([run0, 0.2]))
+    assert f"({0.2:.3f}-{run0:.3f})" in row.markdown()
+    # one report per run (no plans): the reports are the runs
+    plain = Row("E", "set", "PPO", "v", "oracle", [report(0.1, 10), report(0.4, 10)], runs=2)
+    np.testing.assert_allclose(plain.per_run_rms(), [0.1, 0.4])
 
 
 def test_stop_at_is_the_next_occurrence_of_the_time() -> None:
