@@ -37,6 +37,23 @@ the known walls best, if unambiguous, is fused as a new start (:meth:`MapStateEs
 Not handled either: a corner paired with its neighbour on a feature as wide as the error is a
 self-consistent wrong fix the ordinary scans keep taking, so no search starts.
 
+**One wall in view.** With 240 degrees of a 4 m laser, a start near a room's corner often has one
+of its two walls in the blind sector behind the vehicle and the far walls out of range: the
+localizer pairs one wall, whose distance fixes the position across it but not along it
+(``position_valid`` false). Such a scan's position is fused along the wall's normal alone
+(``one_direction_fixes``, the rank-one information of
+:attr:`~baselines.localization.planar.LocalizationResult.information`). Along the wall the estimate
+still runs on the IMU, and for the ArduIMU that is the weak axis: its tilt at rest is the
+accelerometer's turn-on bias over g (0.01-0.03 rad on ``CoaxialWaypoints-v0`` seeds 0-24), which
+only a fix along that axis reveals (the thrust-tilt bias), and in accelerating flight it leans
+further to the level, so the outer loop, closing on the estimated velocity, tilts the vehicle more:
+on ``CoaxialWaypoints-v0`` seed 23 (random command) the position along the wall fell 2 m behind
+in 3.5 s at a pitch error of 0.022-0.045 rad while the vehicle sped up to 0.9 m/s. Such a
+one-direction fix does not count as a fused position for ``recover_after``, and the search window
+is stretched along the position covariance (``recover_sigmas``), so that once a second wall or
+corner comes within range the search can reach an estimate that drifted further than
+``recover_radius`` along the wall.
+
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
 vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
@@ -125,12 +142,21 @@ class MapEstimatorConfig:
             beam, ``info["sample_time"]["laser"]``) plus this offset (half the sweep, where the
             scan's middle beams leave: 0.033 s for the URG-04LX's 66.6 ms) and moves it to the
             step's time ``info["t"]`` with the estimated velocity before it is fused.
+        one_direction_fixes: Where the paired features fix one direction only (one wall, or
+            parallel walls, without two corners: the localizer's ``position_valid`` is false),
+            fuse the position along it (variance the inverse of the information's eigenvalue,
+            the same ``max_fix_sigma`` bound and innovation gate); ``False`` fuses nothing from
+            such a scan (the estimator before this setting).
         recover_after: Time without a fused position after which each scan that gives none is
             also searched for over a window of start positions about the prediction [s]
             (:meth:`MapStateEstimator.recover`); ``math.inf`` never searches.
         recover_radius: Half-width of the square window of start positions [m].
         recover_step: Spacing of the start positions in the window [m] (below the localizer's
             corner gate, so that one start lies within it of the true position).
+        recover_sigmas: The window is stretched along each eigen-direction of the position
+            covariance to this many standard deviations where that is wider than
+            ``recover_radius`` (``math.inf``: the fixed square window only).
+        recover_max_radius: Largest half-width of the stretched window [m].
         recover_tolerance: A scan point within this of a known wall fits the pose [m].
         recover_min_fit: Least fraction of the scan's points a recovered pose must fit [1].
         recover_margin: The best pose must fit more points than any other pose found by at
@@ -162,9 +188,12 @@ class MapEstimatorConfig:
     max_tilt_correction: float = 0.1
     tilt_bias_time_constant: float = 2.0
     fix_time_offset: float | None = None
+    one_direction_fixes: bool = True
     recover_after: float = 0.5
     recover_radius: float = 0.8
     recover_step: float = 0.4
+    recover_sigmas: float = 3.0
+    recover_max_radius: float = 3.0
     recover_tolerance: float = 0.05
     recover_min_fit: float = 0.5
     recover_margin: float = 0.05
@@ -207,6 +236,15 @@ class MapEstimatorConfig:
         if not (math.isfinite(self.recover_velocity_sigma) and self.recover_velocity_sigma >= 0.0):
             raise AgentError(
                 f"MapEstimatorConfig.recover_velocity_sigma must be >= 0, got {self.recover_velocity_sigma!r}"
+            )
+        if not self.recover_sigmas > 0.0:  # math.inf allowed (the fixed window), NaN refused
+            raise AgentError(
+                f"MapEstimatorConfig.recover_sigmas must be positive, got {self.recover_sigmas!r}"
+            )
+        if not (math.isfinite(self.recover_max_radius) and self.recover_max_radius >= self.recover_radius):
+            raise AgentError(
+                f"MapEstimatorConfig.recover_max_radius must be finite and >= recover_radius "
+                f"({self.recover_radius!r}), got {self.recover_max_radius!r}"
             )
         for name in ("recover_min_fit", "recover_margin"):
             v = getattr(self, name)
@@ -307,6 +345,8 @@ class MapFixStatus:
         searches: Scans searched over the window of start positions (:meth:`MapStateEstimator.recover`).
         recoveries: Searches whose pose was fused.
         ambiguous: Searches refused because two distinct poses paired as many features.
+        one_direction: Fused positions from scans whose features fixed one direction only
+            (``one_direction_fixes``; also counted in ``fixes`` and ``partial``).
         inertial_s: Time since the last fused position [s].
         longest_inertial_s: Longest such time [s].
     """
@@ -321,6 +361,7 @@ class MapFixStatus:
     searches: int = 0
     recoveries: int = 0
     ambiguous: int = 0
+    one_direction: int = 0
     inertial_s: float = 0.0
     longest_inertial_s: float = 0.0
 
@@ -487,6 +528,37 @@ class MapStateEstimator:
             fix=fix,
         )
 
+    def _search_offsets(self) -> list[tuple[float, float]]:
+        """The recovery's start offsets [m], nearest first: the fixed window, stretched along P.
+
+        Each eigen-direction of the position covariance gets a half-width of
+        ``recover_sigmas`` standard deviations where that exceeds ``recover_radius`` (an estimate
+        that drifted along a wall while one-direction fixes held it across), capped at
+        ``recover_max_radius``; the spacing stays ``recover_step``.
+        """
+        c = self.config
+        if not math.isfinite(c.recover_sigmas):
+            return self._offsets
+        pp = self.filter.P[:2, :2]
+        var, dirs = _observed_directions(pp, math.inf)
+        half = [
+            min(max(c.recover_radius, c.recover_sigmas * math.sqrt(max(v, 0.0))), c.recover_max_radius)
+            for v in var
+        ]
+        if max(half) <= c.recover_radius + 1e-9:
+            return self._offsets
+        k0, k1 = (math.floor(h / c.recover_step + 1e-9) for h in half)
+        (ax, ay), (bx, by) = dirs
+        grid = [
+            (
+                i * c.recover_step * ax + j * c.recover_step * bx,
+                i * c.recover_step * ay + j * c.recover_step * by,
+            )
+            for i in range(-k0, k0 + 1)
+            for j in range(-k1, k1 + 1)
+        ]
+        return sorted(grid, key=lambda o: (math.hypot(*o), o))
+
     def recover(self, ranges: FloatArray, roll: float, pitch: float, yaw: float) -> bool:
         """Relocalize one scan from a window of start positions about the prediction and fuse it.
 
@@ -527,7 +599,7 @@ class MapStateEstimator:
         pts = loc.level_points(ranges, self.laser.angles, roll, pitch)
         p = kf.x[:2]
         found: list[tuple[int, LocalizationResult]] = []
-        for dx, dy in self._offsets:
+        for dx, dy in self._search_offsets():
             loc.reset([float(p[0]) + dx, float(p[1]) + dy, yaw])
             res = loc.update_features(lines, corners)
             if not res.position_valid:
@@ -581,10 +653,14 @@ class MapStateEstimator:
         # Fuse the position only along the directions the features fix well: along a corridor
         # seen by its side walls alone the localizer's least-squares step is unconstrained.
         cov = res.covariance[:2, :2]
-        if not (res.position_valid and np.all(np.isfinite(cov))):
-            st.no_fix += 1
-            return False
-        var, d = _observed_directions(cov, c.max_fix_sigma**2)
+        one_direction = False
+        if res.position_valid and np.all(np.isfinite(cov)):
+            var, d = _observed_directions(cov, c.max_fix_sigma**2)
+        elif c.one_direction_fixes:
+            var, d = _informed_direction(res.information, c.max_fix_sigma**2)
+            one_direction = True
+        else:
+            var, d = [], []
         if not var:
             st.no_fix += 1
             return False
@@ -625,6 +701,11 @@ class MapStateEstimator:
         rows = np.array(d)  # (m, 2) observed directions
         kf.update_projection(np.column_stack([rows, np.zeros(m)]), rows @ pose_xy, r)
         st.fixes += 1
+        if one_direction:
+            # The position along the walls is still unobserved: the time without a fix of both
+            # directions (and the search after recover_after) goes on.
+            st.one_direction += 1
+            return False
         st.inertial_s = 0.0
         return True
 
@@ -648,6 +729,35 @@ def _wall_fit(points: FloatArray, pose: FloatArray, walls: FloatArray, tolerance
     u = np.clip((rx * e[None, :, 0] + ry * e[None, :, 1]) / length2, 0.0, 1.0)
     d2 = (rx - u * e[None, :, 0]) ** 2 + (ry - u * e[None, :, 1]) ** 2
     return int(np.count_nonzero(d2.min(axis=1) <= tolerance * tolerance))
+
+
+def _informed_direction(
+    information: FloatArray, max_variance: float
+) -> tuple[list[float], list[tuple[float, float]]]:
+    """The one direction a rank-one position information matrix fixes, if its variance is small enough.
+
+    Args:
+        information: ``N^T W N`` of the paired features [1/m^2], shape ``(2, 2)``
+            (:attr:`~baselines.localization.planar.LocalizationResult.information`).
+        max_variance: Largest variance kept [m^2].
+
+    Returns:
+        As :func:`_observed_directions`: ``([1 / lambda_max], [direction])`` or empty lists.
+    """
+    a, c = float(information[0, 0]), float(information[1, 1])
+    b = 0.5 * (float(information[0, 1]) + float(information[1, 0]))
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return [], []
+    lam = 0.5 * (a + c) + math.hypot(0.5 * (a - c), b)
+    if not lam > 0.0 or 1.0 / lam > max_variance:
+        return [], []
+    # Eigenvector of lam from the better conditioned row of (I - lam 1) v = 0.
+    v1, v2 = (b, lam - a), (lam - c, b)
+    vx, vy = v1 if v1[0] ** 2 + v1[1] ** 2 >= v2[0] ** 2 + v2[1] ** 2 else v2
+    norm = math.hypot(vx, vy)
+    if not norm > 0.0:
+        return [], []
+    return [1.0 / lam], [(vx / norm, vy / norm)]
 
 
 def _observed_directions(

@@ -222,6 +222,11 @@ class LocalizationResult:
         heading_ambiguous: The heading step exceeded ``max_heading_step``; see the module
             docstring.
         position_valid: The paired features fixed both position axes.
+        information: Information matrix of the position, ``N^T W N`` of the paired features'
+            rows (9.7) [1/m^2], shape ``(2, 2)``. Where the features fix one direction only (one
+            wall, or parallel walls, and fewer than two corners: ``position_valid`` false) it is
+            of rank one and ``pose`` has moved along that direction alone, the position along the
+            walls staying at the start; zeros when nothing paired.
     """
 
     pose: FloatArray
@@ -231,6 +236,7 @@ class LocalizationResult:
     heading_valid: bool
     heading_ambiguous: bool
     position_valid: bool
+    information: FloatArray = field(default_factory=lambda: np.zeros((2, 2)))
 
 
 @dataclass
@@ -240,6 +246,8 @@ class _Fix:
     n_corners: int
     n_walls: int
     cost: float
+    #: The normal equations' matrix where ``info`` is left zero as degenerate (rank one).
+    partial_info: FloatArray | None = None
 
 
 def mounted_config(base: PlanarLocalizerConfig, laser: LaserGeometry) -> PlanarLocalizerConfig:
@@ -476,6 +484,7 @@ class PlanarLocalizer:
         cov = np.full((3, 3), 0.0)
         cov[:2, :2] = np.array([[r, -q], [-q, p]]) / det if position_valid else np.diag([math.inf, math.inf])
         cov[2, 2] = heading_var
+        information = fix.info if position_valid or fix.partial_info is None else fix.partial_info
         self._pose = np.array([position[0], position[1], wrap_angle(psi)])
         return LocalizationResult(
             pose=self._pose.copy(),
@@ -485,6 +494,7 @@ class PlanarLocalizer:
             heading_valid=bool(long_lines.any()) and not ambiguous,
             heading_ambiguous=ambiguous,
             position_valid=position_valid,
+            information=np.array(information, dtype=np.float64),
         )
 
     def _increment(self, position: FloatArray, psi: float, obs: _Observed, refine: bool) -> _Fix:
@@ -505,8 +515,11 @@ class PlanarLocalizer:
         if not n_rows:
             return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
         if degenerate:
-            delta = np.linalg.pinv(np.array([[p, q], [q, r]])) @ np.array([g0, g1])
-            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, cost)
+            normal = np.array([[p, q], [q, r]])
+            # The kernel's degeneracy threshold as pinv's cut-off, so that rounding in the unobserved
+            # direction (a relative eigenvalue of ~1e-16) is not inverted into a move along the walls.
+            delta = np.linalg.pinv(normal, rcond=1e-9) @ np.array([g0, g1])
+            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, cost, normal)
         return _Fix(np.array([d0, d1]), np.array([[p, q], [q, r]]), n_corners, n_walls, cost)
 
 

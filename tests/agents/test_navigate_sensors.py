@@ -192,7 +192,8 @@ def test_estimator_recovers_a_displaced_estimate_from_a_window_of_starts(
             est.update(obs, {"sample_time": {"laser": 0.02 * k}})
         return est
 
-    off = fly(MapEstimatorConfig(recover_after=math.inf), 40)
+    # (Without one-direction fixes: a wall alone may pair and fix the direction across it.)
+    off = fly(MapEstimatorConfig(recover_after=math.inf, one_direction_fixes=False), 40)
     assert off.status.fixes == 0 and off.status.searches == 0
     assert np.linalg.norm(off.filter.x[:2] - truth[:2]) > 0.5
     est = fly(MapEstimatorConfig(), 40)
@@ -202,6 +203,80 @@ def test_estimator_recovers_a_displaced_estimate_from_a_window_of_starts(
     assert est.status.searches == 1 and est.status.fixes > 10
 
 
+def _one_wall_scene(pose: tuple[float, float, float]) -> tuple[Any, Any, np.ndarray, np.ndarray]:
+    """A 20 m x 12 m room seen by a 4 m, 240-degree laser from ``pose``: known map, laser, truth, scan."""
+    from baselines.geometry import LaserGeometry
+    from baselines.localization.planar import KnownMap
+
+    room = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 12.0], [0.0, 12.0]])
+    segments = np.stack([room, np.roll(room, -1, axis=0)], axis=1)
+    known = KnownMap(room, math.pi / 2, np.zeros(4, dtype=bool), segments)
+    angles = np.linspace(-2.0 / 3.0 * math.pi, 2.0 / 3.0 * math.pi, 682)
+    laser = LaserGeometry(angles, np.eye(3), np.zeros(3), 4.0)
+    truth = np.array(pose)
+    return known, laser, truth, _cast(segments, truth, angles, 4.0)
+
+
+def _fly_static(
+    known: Any,
+    laser: Any,
+    truth: np.ndarray,
+    ranges: np.ndarray,
+    start: list[float],
+    config: MapEstimatorConfig,
+    steps: int,
+    position_sigma: tuple[float, float] | None = None,
+) -> MapStateEstimator:
+    """The estimator at rest (exact IMU, the same scan each step) from ``start``."""
+    imu = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.0, 0.0, truth[2]])
+    est = MapStateEstimator(0.02, laser, known, 101325.0, config=config)
+    est.reset(start)
+    if position_sigma is not None:
+        pp = est.filter.P
+        pp[0, 0], pp[1, 1] = position_sigma[0] ** 2, position_sigma[1] ** 2
+        est.filter.P = pp
+    for k in range(steps):
+        est.update(
+            {"imu": imu, "baro": np.array([101313.0]), "laser": ranges}, {"sample_time": {"laser": 0.02 * k}}
+        )
+    return est
+
+
+def test_a_single_wall_fixes_the_position_across_it() -> None:
+    """1 m from one wall of a 20 m x 12 m room, every other wall beyond the 4 m range: the localizer
+    pairs one wall (no ``position_valid``). Started 0.2 m off across the wall and 0.4 m along it, the
+    estimator without one-direction fixes fuses nothing and stays off; with them the distance to the
+    wall is the scan's (within 0.02 m) and the position along the wall, which the scan cannot tell,
+    is left where it was (within 0.05 m of 0.4 m off)."""
+    known, laser, truth, ranges = _one_wall_scene((10.0, 1.0, 0.0))
+    start = [truth[0] + 0.4, truth[1] + 0.2, -1.0]
+    old = _fly_static(known, laser, truth, ranges, start, MapEstimatorConfig(one_direction_fixes=False), 30)
+    assert old.status.fixes == 0
+    assert old.last_result is not None and not old.last_result.position_valid
+    assert abs(old.filter.x[1] - truth[1] - 0.2) < 0.01
+    new = _fly_static(known, laser, truth, ranges, start, MapEstimatorConfig(), 30)
+    assert new.status.one_direction == 30 and new.status.recoveries == 0
+    assert abs(new.filter.x[1] - truth[1]) < 0.02  # [m]
+    assert abs(new.filter.x[0] - truth[0] - 0.4) < 0.05  # [m]
+
+
+def test_search_window_follows_the_covariance_along_a_wall() -> None:
+    """A corner 2 m ahead and 1 m to the side, the estimate 1.5 m off along the side wall (as after a
+    drift that the side wall's one-direction fixes held across) with a 0.6 m standard deviation
+    along it: the fixed 0.8 m window finds no start within the gates and the estimate stays off; the
+    window stretched to three standard deviations along the covariance recovers it (0.02 m)."""
+    known, laser, truth, ranges = _one_wall_scene((18.0, 1.0, 0.0))
+    start = [truth[0] + 1.5, truth[1], -1.0]
+    sigma = (0.6, 0.05)
+    fixed = MapEstimatorConfig(recover_sigmas=math.inf)
+    old = _fly_static(known, laser, truth, ranges, start, fixed, 40, sigma)
+    assert old.status.searches > 0 and old.status.recoveries == 0
+    assert abs(old.filter.x[0] - truth[0]) > 1.0
+    new = _fly_static(known, laser, truth, ranges, start, MapEstimatorConfig(), 40, sigma)
+    assert new.status.recoveries == 1 and new.status.ambiguous == 0
+    assert np.linalg.norm(new.filter.x[:2] - truth[:2]) < 0.02  # [m]
+
+
 def test_recovery_settings_are_checked() -> None:
     for bad in (
         {"recover_after": 0.0},
@@ -209,6 +284,8 @@ def test_recovery_settings_are_checked() -> None:
         {"recover_radius": math.nan},
         {"recover_min_fit": 1.5},
         {"recover_tolerance": 0.0},
+        {"recover_sigmas": math.nan},
+        {"recover_max_radius": 0.5},
     ):
         with pytest.raises(AgentError, match=next(iter(bad))):
             MapEstimatorConfig(**bad)
