@@ -415,6 +415,9 @@ class MapStateEstimator:
         grid = [(i * c.recover_step, j * c.recover_step) for i in range(-k, k + 1) for j in range(-k, k + 1)]
         self._offsets = sorted(grid, key=lambda o: (math.hypot(*o), o))
         self._walls = None if known.walls is None or not len(known.walls) else np.asarray(known.walls, float)
+        # A recovered pose outside the walls' bounding box is a wrong pairing (the vehicle is inside).
+        ends = np.zeros((1, 2)) if self._walls is None else self._walls.reshape(-1, 2)
+        self._wall_box = (ends.min(axis=0), ends.max(axis=0))
         self.tilt = (
             TiltFilter(
                 self.dt,
@@ -528,6 +531,13 @@ class MapStateEstimator:
             fix=fix,
         )
 
+    def _inside_walls(self, pose: FloatArray) -> bool:
+        """Whether ``(x, y)`` of ``pose`` lies within the bounding box of the known walls [m]."""
+        if self._walls is None:
+            return True
+        lo, hi = self._wall_box
+        return bool(lo[0] <= pose[0] <= hi[0] and lo[1] <= pose[1] <= hi[1])
+
     def _search_offsets(self) -> list[tuple[float, float]]:
         """The recovery's start offsets [m], nearest first: the fixed window, stretched along P.
 
@@ -606,6 +616,8 @@ class MapStateEstimator:
                 continue
             cov = res.covariance[:2, :2]
             if not np.all(np.isfinite(cov)) or len(_observed_directions(cov, c.max_fix_sigma**2)[0]) < 2:
+                continue
+            if not self._inside_walls(res.pose):
                 continue
             found.append((_wall_fit(pts, res.pose, self._walls, c.recover_tolerance), res))
         if not found:
