@@ -57,7 +57,8 @@ corner comes within range the search can reach an estimate that drifted further 
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
 vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
-With :data:`NAVIGATE_AHRS_CONFIG`: 8 of 10 and 10 of 10; on 20 m x 14 m plans (seeds 200-205) 3 of
+With :data:`NAVIGATE_AHRS_CONFIG`: 8 of 10 and 10 of 10 (seeds 0-9: 10 of 10 once one-wall scans
+were fused, ``one_direction_fixes``); on 20 m x 14 m plans (seeds 200-205) 3 of
 6 against 2 of 6, where the range limit above remains (see docs/evaluation.md, Navigate).
 
 The start is the mission's start point (the plan's first start, where the Navigate tasks put the
