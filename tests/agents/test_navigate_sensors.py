@@ -125,7 +125,7 @@ def test_estimator_fuses_a_position_only_along_the_observed_direction() -> None:
 def test_sensor_agent_reaches_the_goal() -> None:
     """Seed 0 on an 8 m x 6 m plan: the coaxial reaches the goal on its sensors in about 12 s.
 
-    One seed that it flies (8/10 on seeds 0-9 of the packaged plan; see docs/evaluation.md,
+    One seed that it flies (10/10 on seeds 0-9 of the packaged plan; see docs/evaluation.md,
     Navigate): the check is that the localization, the filter and the loops work together to the
     goal, with no collision.
     """
