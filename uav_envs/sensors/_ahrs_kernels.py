@@ -22,6 +22,23 @@ from uav_envs.frames import FloatArray
 
 
 @numba.njit(cache=True, nogil=True)
+def euler_rows(rotation: FloatArray) -> FloatArray:
+    """:func:`uav_envs.frames.rotation_to_euler` of rotations ``(N, 3, 3)``, to the bit: the
+    same ``asin`` / ``atan2`` calls of the C library, ``max(-1.0, min(1.0, r20))`` as Python
+    evaluates it. Returns ``(N, 3)``: roll, pitch, yaw [rad]."""
+    n = rotation.shape[0]
+    out = np.empty((n, 3))
+    for k in range(n):
+        r20 = rotation[k, 2, 0]
+        x = r20 if r20 < 1.0 else 1.0  # min(1.0, r20)
+        x = x if x > -1.0 else -1.0  # max(-1.0, x)
+        out[k, 0] = math.atan2(rotation[k, 2, 1], rotation[k, 2, 2])
+        out[k, 1] = -math.asin(x)
+        out[k, 2] = math.atan2(rotation[k, 1, 0], rotation[k, 0, 0])
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
 def euler_and_decay(
     rotation: FloatArray, dts: FloatArray, correlation_time: float
 ) -> tuple[FloatArray, FloatArray]:
@@ -37,15 +54,9 @@ def euler_and_decay(
         ``exp(-max(dt, 0) / correlation_time)``.
     """
     b = rotation.shape[0]
-    angles = np.empty((b, 3))
+    angles = euler_rows(rotation)
     decay = np.empty(b)
     for k in range(b):
-        r20 = rotation[k, 2, 0]
-        x = r20 if r20 < 1.0 else 1.0  # min(1.0, r20)
-        x = x if x > -1.0 else -1.0  # max(-1.0, x)
-        angles[k, 0] = math.atan2(rotation[k, 2, 1], rotation[k, 2, 2])
-        angles[k, 1] = -math.asin(x)
-        angles[k, 2] = math.atan2(rotation[k, 1, 0], rotation[k, 0, 0])
         dt = dts[k]
         dt = 0.0 if dt < 0.0 else dt  # max(dt, 0.0)
         decay[k] = math.exp(-dt / correlation_time)

@@ -42,6 +42,7 @@ import numba
 import numpy as np
 
 from uav_envs.frames import C_FLIP, GRAVITY, FloatArray, bullet_to_ned_kinematics, frd_to_bullet_world
+from uav_envs.sensors._ahrs_kernels import euler_rows as _euler_rows
 from uav_envs.state import VehicleState
 from uav_envs.vehicles.coaxial.model import CoaxialHelicopter
 from uav_envs.vehicles.quadrotor.model import MIN_TILT_COSINE, Quadrotor
@@ -106,23 +107,6 @@ def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
         state.__dict__.update(position=p, velocity=v, euler=e, body_rates=w, rotation=r)
         states.append(state)
     return states
-
-
-@numba.njit(cache=True, nogil=True)
-def _euler_rows(rotation: FloatArray) -> FloatArray:
-    """:func:`uav_envs.frames.rotation_to_euler` of rotations ``(N, 3, 3)``, to the bit: the
-    same ``asin`` / ``atan2`` calls of the C library, ``max(-1.0, min(1.0, r20))`` as Python
-    evaluates it. Returns ``(N, 3)``: roll, pitch, yaw [rad]."""
-    n = rotation.shape[0]
-    out = np.empty((n, 3))
-    for k in range(n):
-        r20 = rotation[k, 2, 0]
-        x = r20 if r20 < 1.0 else 1.0  # min(1.0, r20)
-        x = x if x > -1.0 else -1.0  # max(-1.0, x)
-        out[k, 0] = math.atan2(rotation[k, 2, 1], rotation[k, 2, 2])
-        out[k, 1] = -math.asin(x)
-        out[k, 2] = math.atan2(rotation[k, 1, 0], rotation[k, 0, 0])
-    return out
 
 
 #: The per-vehicle constants of :func:`_quadrotor_substeps`, in its order (attribute readers).
