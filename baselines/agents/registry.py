@@ -259,10 +259,6 @@ def sensor_navigate_agent(env: Any, kind: str = "thesis") -> SensorNavigateAgent
     )
 
 
-def _navigate_sensors(env: Any, kind: str = "thesis") -> Agent:
-    return sensor_navigate_agent(env, kind)
-
-
 def _simple(factory: Callable[..., Agent]) -> Callable[[Any], Agent]:
     def build(env: Any) -> Agent:
         return factory(env, "simple")
@@ -341,7 +337,7 @@ for _af, _prefix, _env, _ctl in _AIRFRAMES:
         "sensors",
         f"uav_envs/{_env}Navigate-v0",
         f"grid A* on the episode's plan, flown on known-map localization (9.1)-(9.7), IMU, barometer; {_ctl}",
-        _navigate_sensors,
+        sensor_navigate_agent,
     )
 _add(
     "quadrotor-hover-vo",
