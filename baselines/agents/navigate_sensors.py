@@ -744,6 +744,24 @@ def _wall_fit(points: FloatArray, pose: FloatArray, walls: FloatArray, tolerance
     return int(np.count_nonzero(d2.min(axis=1) <= tolerance * tolerance))
 
 
+def _symmetric_entries(m: FloatArray) -> tuple[float, float, float]:
+    """``(m00, off-diagonal of the symmetric part, m11)`` of a 2 x 2 matrix."""
+    return float(m[0, 0]), 0.5 * (float(m[0, 1]) + float(m[1, 0])), float(m[1, 1])
+
+
+def _symmetric_eigenvalues(a: float, b: float, c: float) -> tuple[float, float]:
+    """Eigenvalues of ``[[a, b], [b, c]]`` in closed form, ascending."""
+    half, h = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
+    return half - h, half + h
+
+
+def _eigenvector(a: float, b: float, c: float, lam: float) -> tuple[float, float]:
+    """An (unnormalised) eigenvector of ``[[a, b], [b, c]]`` for ``lam``: the better conditioned
+    row of ``(M - lam I) v = 0``; ``(0, 0)`` for a multiple of the identity."""
+    v1, v2 = (b, lam - a), (lam - c, b)
+    return v1 if v1[0] ** 2 + v1[1] ** 2 >= v2[0] ** 2 + v2[1] ** 2 else v2
+
+
 def _informed_direction(
     information: FloatArray, max_variance: float
 ) -> tuple[list[float], list[tuple[float, float]]]:
@@ -757,16 +775,13 @@ def _informed_direction(
     Returns:
         As :func:`_observed_directions`: ``([1 / lambda_max], [direction])`` or empty lists.
     """
-    a, c = float(information[0, 0]), float(information[1, 1])
-    b = 0.5 * (float(information[0, 1]) + float(information[1, 0]))
+    a, b, c = _symmetric_entries(information)
     if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
         return [], []
-    lam = 0.5 * (a + c) + math.hypot(0.5 * (a - c), b)
+    lam = _symmetric_eigenvalues(a, b, c)[1]
     if not lam > 0.0 or 1.0 / lam > max_variance:
         return [], []
-    # Eigenvector of lam from the better conditioned row of (I - lam 1) v = 0.
-    v1, v2 = (b, lam - a), (lam - c, b)
-    vx, vy = v1 if v1[0] ** 2 + v1[1] ** 2 >= v2[0] ** 2 + v2[1] ** 2 else v2
+    vx, vy = _eigenvector(a, b, c, lam)
     norm = math.hypot(vx, vy)
     if not norm > 0.0:
         return [], []
@@ -784,13 +799,9 @@ def _observed_directions(
     Returns:
         The kept variances [m^2] and their unit directions ``(x, y)``, in ascending variance.
     """
-    a, c = float(cov[0, 0]), float(cov[1, 1])
-    b = 0.5 * (float(cov[0, 1]) + float(cov[1, 0]))
-    half, h = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
-    lam0, lam1 = half - h, half + h
-    # Eigenvector of lam0 from the better conditioned row of (C - lam0 I) v = 0.
-    v1, v2 = (b, lam0 - a), (lam0 - c, b)
-    vx, vy = v1 if v1[0] ** 2 + v1[1] ** 2 >= v2[0] ** 2 + v2[1] ** 2 else v2
+    a, b, c = _symmetric_entries(cov)
+    lam0, lam1 = _symmetric_eigenvalues(a, b, c)
+    vx, vy = _eigenvector(a, b, c, lam0)
     norm = math.hypot(vx, vy)
     vx, vy = (vx / norm, vy / norm) if norm > 0.0 else (1.0, 0.0)  # a multiple of I: any basis
     pairs = ((lam0, (vx, vy)), (lam1, (-vy, vx)))
