@@ -1,9 +1,13 @@
 """Readers of real 2-D laser logs behind one interface, :func:`read_log` -> :class:`LaserLog`.
 
-- CARMEN text logs with ``FLASER`` lines, plain or gzip (:func:`read_carmen`): Intel
-  ``intel.gfs.log``, ACES, Freiburg 079;
+- CARMEN text logs, plain or gzip, with ``ROBOTLASER1/2``, ``RAWLASER1-4``, ``FLASER``/``RLASER``
+  or ``LASER`` lines (:func:`read_carmen`): Intel ``intel.gfs.log``, ACES, Freiburg 079 and the
+  other public logs of the field;
 - the Intel JSON logs (:func:`read_intel_json`), which carry raw odometry and GMapping poses;
-- TUM trajectory files (:func:`write_tum`), the format ``evo`` scores.
+- TUM trajectory files (:func:`write_tum`), the format ``evo`` scores;
+- reference poses in a separate file (:func:`read_reference`: TUM, ``t x y theta`` lines, or a
+  CARMEN log whose laser poses are the reference), attached by time (``read_log(path,
+  reference=...)``).
 
 The logs themselves live outside the project (``../shared/datasets/``, see its README).
 """
@@ -12,11 +16,14 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
+
+import numpy as np
+from numpy.typing import NDArray
 
 from baselines.datasets.carmen import read_carmen
 from baselines.datasets.intel_json import read_intel_json
-from baselines.datasets.log import LaserLog, LogFormatError, beam_angles
+from baselines.datasets.log import LaserLog, LogFormatError, beam_angles, interpolate_poses
 from baselines.datasets.tum import planar_to_tum, read_tum_planar, write_tum
 
 __all__ = [
@@ -24,27 +31,37 @@ __all__ = [
     "LaserLog",
     "LogFormatError",
     "beam_angles",
+    "interpolate_poses",
     "planar_to_tum",
     "read_carmen",
     "read_intel_json",
     "read_log",
     "read_log_or_report",
+    "read_reference",
     "read_tum_planar",
     "write_tum",
 ]
 
 
-def read_log(path: str | Path) -> LaserLog:
+def read_log(
+    path: str | Path, reference: str | Path | None = None, max_gap: float = 0.5, **options: Any
+) -> LaserLog:
     """Read a laser log of any supported format, chosen by its content.
 
     Args:
         path: A ``.json`` Intel log or a CARMEN log (``.log``, ``.clf``, ``.gz``, ...).
+        reference: A file of reference poses to attach by time (:func:`read_reference`),
+            replacing the log's own; ``None``: the log's own, if any.
+        max_gap: Largest time between a scan and the reference poses interpolated for it [s]
+            (:meth:`LaserLog.with_reference`).
+        **options: Passed to :func:`read_carmen` (``laser``, ``poses``, ``strict``,
+            ``field_of_view``, ``time_offset``) or :func:`read_intel_json` (``field_of_view``).
 
     Returns:
         The :class:`LaserLog`.
 
     Raises:
-        FileNotFoundError: If ``path`` is not a file.
+        FileNotFoundError: If ``path`` (or ``reference``) is not a file.
         LogFormatError: If it is in none of the formats.
     """
     path = Path(path)
@@ -53,8 +70,71 @@ def read_log(path: str | Path) -> LaserLog:
     with path.open("rb") as stream:
         start = stream.read(64).lstrip()
     if start.startswith(b"{"):
-        return read_intel_json(path)
-    return read_carmen(path)
+        unknown = set(options) - {"field_of_view"}
+        if unknown:
+            raise LogFormatError(
+                f"{path}: a JSON log; the options {sorted(unknown)} apply to CARMEN logs only"
+            )
+        log = read_intel_json(path, **options)
+    else:
+        log = read_carmen(path, **options)
+    if reference is not None:
+        times, poses = read_reference(reference)
+        log = log.with_reference(times, poses, max_gap, name=f"reference {reference}")
+    return log
+
+
+def read_reference(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Reference poses of the laser from a file: ``(times (m,) [s], poses (m, 3) [m, m, rad])``.
+
+    The format is chosen by content: lines of 8 numbers are a TUM trajectory (``t x y z qx qy
+    qz qw``, the heading from the quaternion); of 4 numbers ``t x y theta``; a CARMEN log
+    gives its laser poses as the reference (:func:`read_carmen` with ``poses="reference"``).
+    Blank lines and ``#`` comments are skipped.
+
+    Raises:
+        FileNotFoundError: If ``path`` is not a file.
+        LogFormatError: Naming the file and line, for a line of another length or not numbers.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such reference file: {path}")
+    with path.open("rb") as stream:
+        head = stream.read(2)
+    if head != b"\x1f\x8b":
+        rows: list[list[float]] = []
+        width = 0
+        with path.open("rb") as stream:
+            for number, raw in enumerate(stream, start=1):
+                text = raw.decode("ascii", errors="replace").strip()
+                if not text or text.startswith("#"):
+                    continue
+                fields = text.replace(",", " ").split()
+                try:
+                    values = [float(v) for v in fields]
+                except ValueError:
+                    if not rows:
+                        break  # not a table of numbers: a CARMEN log
+                    raise LogFormatError(f"{path}:{number}: not a line of numbers ({text[:60]!r})") from None
+                width = width or len(values)
+                if len(values) != width or width not in (4, 8):
+                    raise LogFormatError(
+                        f"{path}:{number}: {len(values)} numbers; a reference file has lines of "
+                        f"4 (t x y theta) or 8 (TUM: t x y z qx qy qz qw)"
+                        + (f", this one {width} from its first line" if width != len(values) else "")
+                    )
+                rows.append(values)
+        if rows:
+            table = np.asarray(rows, dtype=np.float64)
+            if width == 4:
+                return table[:, 0], table[:, 1:4]
+            qx, qy, qz, qw = table[:, 4:8].T
+            theta = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy**2 + qz**2))
+            return table[:, 0], np.column_stack([table[:, 1], table[:, 2], theta])
+    log = read_carmen(path, poses="reference")
+    if log.reference is None:
+        raise LogFormatError(f"{path}: its laser lines carry no poses to use as the reference")
+    return log.timestamps, log.reference
 
 
 #: The exit status of the log commands (``python -m baselines.odometry``, ``python -m
@@ -63,7 +143,11 @@ LOG_ERROR_STATUS = 2
 
 
 def read_log_or_report(
-    path: str | Path, max_scans: int | None = None, stream: TextIO | None = None
+    path: str | Path,
+    max_scans: int | None = None,
+    stream: TextIO | None = None,
+    reference: str | Path | None = None,
+    **options: Any,
 ) -> LaserLog | None:
     """Read a log for a command line: the log, or ``None`` after one error line.
 
@@ -74,13 +158,15 @@ def read_log_or_report(
         max_scans: Keep only the first ``max_scans`` scans (:meth:`LaserLog.head`); ``None``
             for all of them.
         stream: Where the error line goes; ``None`` for ``sys.stderr``.
+        reference: A reference file (:func:`read_log`).
+        **options: The reader's options (:func:`read_log`).
 
     Returns:
         The log, or ``None`` if it is missing, unreadable or in none of the formats; then
         ``error: cannot read the log: <why>`` has been written to ``stream``.
     """
     try:
-        log = read_log(path)
+        log = read_log(path, reference, **options)
     except (LogFormatError, OSError) as exc:  # OSError: missing, a folder, unreadable
         print(f"error: cannot read the log: {exc}", file=sys.stderr if stream is None else stream)
         return None

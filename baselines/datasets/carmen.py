@@ -1,10 +1,36 @@
-"""Reader of CARMEN text logs (``FLASER`` messages), plain or gzip-compressed.
+"""Reader of CARMEN text logs (``.log``, ``.clf``; plain or gzip): every laser message the field's logs use.
 
-A ``FLASER`` line reads ``FLASER n r_1 ... r_n x y theta odom_x odom_y odom_theta ipc_timestamp
-ipc_hostname logger_timestamp``. In the corrected public logs (Intel ``intel.gfs.log``, ACES,
-FR079) both poses are GMapping's corrected laser pose: it becomes :attr:`LaserLog.reference`, and
-the log has no raw odometry (their ``ODOM`` lines have timestamps that run backwards or are
-garbled, so they are not used). ``PARAM``, ``SYNC``, ``NEFF``, ``ODOM`` and ``#`` lines are skipped.
+One message a line, ``NAME fields... ipc_timestamp ipc_hostname logger_timestamp`` (older logs
+stop after the timestamp, or after the host). The laser messages, as the CARMEN logger's header
+defines them:
+
+- ``ROBOTLASER1`` / ``ROBOTLASER2``: ``laser_type start_angle field_of_view angular_resolution
+  maximum_range accuracy remission_mode num_readings [ranges] num_remissions [remissions]
+  laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv forward_safety_dist
+  side_safety_dist turn_axis`` (angles in radians);
+- ``RAWLASER1`` ... ``RAWLASER4``: the same configuration, ranges and remissions, no pose;
+- the old ``FLASER`` / ``RLASER`` (front / rear): ``num_readings [ranges] x y theta odom_x odom_y
+  odom_theta``, and the old pose-less ``LASER`` / ``LASER3`` / ``LASER4``: ``num_readings
+  [ranges]``. These carry no beam geometry: the first beam is at -90 deg and the spacing is
+  CARMEN's guess from the beam count (180 or 181 beams: 1 deg; 360 or 361: 0.5 deg; 400 or 401:
+  0.25 deg, centred; any other count ``n``: 180 deg / (n - 1)), unless the log's ``PARAM
+  laser_front_laser_resolution`` (the spacing) or ``laser_front_laser_fov`` (the first beam at
+  minus half of it; degrees, ``rear`` for ``RLASER``) say otherwise, or ``field_of_view`` is
+  given (then ``n`` beams span it from ``-fov / 2``, the spacing ``fov / n``).
+
+Other lines: ``ODOM x y theta tv rv accel`` (wheel odometry of the robot), ``TRUEPOS true_x true_y
+true_theta odom_x odom_y odom_theta`` (a simulator's true pose), ``PARAM name value`` (the laser's
+mounting ``robot_frontlaser_offset`` / ``_side_offset`` / ``_angular_offset`` is read),
+``SYNC``, ``NEFF``, ``#`` comments and any other message are counted in
+:attr:`LaserLog.skipped`, never dropped silently.
+
+Which poses mean what (``poses``): in a raw log the laser message's pose is the odometry of the
+laser; in a corrected log (GMapping's ``*.gfs.log``, ``*-corrected.log``) it is the corrected pose,
+the reference, and the robot pose is the raw odometry only where it is not rigidly tied to the
+laser pose (in the Intel, ACES and FR079 corrected logs both are GMapping's, so they have no
+odometry). Pose-less lasers (``RAWLASER``, ``LASER``) take the odometry from the ``ODOM`` lines,
+interpolated at the scan times, and a reference from ``TRUEPOS`` lines where there are any. A
+reference in a separate file: :func:`baselines.datasets.read_reference`.
 
 ``intel.gfs.log`` has its timestamps re-based: the raw time is the logged time plus
 976052857.337 s (:data:`TIME_OFFSETS`), which makes them match the Intel JSON logs' keys. It also
@@ -15,70 +41,343 @@ from __future__ import annotations
 
 import gzip
 import math
+import re
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
-from baselines.datasets.log import LaserLog, LogFormatError, beam_angles, no_return_threshold
+from baselines.datasets.log import (
+    LaserLog,
+    LogFormatError,
+    beam_angles,
+    interpolate_poses,
+    no_return_threshold,
+)
 
 #: Time added to a log's timestamps, by file name, to restore the raw times [s].
 TIME_OFFSETS = {"intel.gfs.log": 976052857.337}
+#: The laser messages by layout: ``robot`` (configuration and two poses), ``raw`` (configuration,
+#: no pose), ``old_pose`` (count, ranges, two poses), ``old_raw`` (count and ranges).
+LASER_LAYOUTS: dict[str, str] = {
+    "ROBOTLASER1": "robot",
+    "ROBOTLASER2": "robot",
+    "RAWLASER1": "raw",
+    "RAWLASER2": "raw",
+    "RAWLASER3": "raw",
+    "RAWLASER4": "raw",
+    "FLASER": "old_pose",
+    "RLASER": "old_pose",
+    "LASER": "old_raw",
+    "LASER3": "old_raw",
+    "LASER4": "old_raw",
+}
+#: With ``laser="auto"``, the first of these the log has is read (the front laser, the richest
+#: message first: a log often holds the same scans as ``ROBOTLASER1`` and ``FLASER``).
+LASER_PRIORITY = ("ROBOTLASER1", "FLASER", "RAWLASER1", "LASER", "ROBOTLASER2", "RLASER", "RAWLASER2")
+#: The laser whose mounting ``PARAM robot_<which>laser_offset`` describes, by message.
+_MOUNT = {"FLASER": "front", "ROBOTLASER1": "front", "RAWLASER1": "front", "LASER": "front", "RLASER": "rear"}
+#: File names of corrected logs (their laser poses are a SLAM estimate: the reference).
+CORRECTED_NAME = re.compile(r"correct|\.gfs\b|gfs\.", re.IGNORECASE)
+#: Largest spread of ``robot_pose^-1 laser_pose`` over a log for the two to count as rigidly
+#: tied (the same trajectory, one with the mounting offset) [m, rad].
+RIGID_TOLERANCE = 1e-3
+
+PoseRole = Literal["auto", "reference", "odometry", "none"]
+
+
+@dataclass
+class _Scan:
+    line: int
+    ranges: list[float]
+    start: float | None  # first beam angle [rad], None: guess from the count
+    increment: float | None  # beam spacing [rad]
+    max_range: float | None  # [m]
+    laser_pose: tuple[float, float, float] | None
+    robot_pose: tuple[float, float, float] | None
+    time: float
+
+
+def guess_geometry(beams: int) -> tuple[float, float]:
+    """CARMEN's guess ``(first angle, spacing)`` [rad] for an old laser message of ``beams`` readings.
+
+    180 or 181 beams are 1 deg apart, 360 or 361 0.5 deg, from -90 deg; 400 or 401 are 0.25 deg
+    apart, centred on the axis (100 deg); any other count spans 180 deg from -90 deg with
+    ``beams - 1`` gaps.
+    """
+    if beams in (180, 181):
+        return -math.pi / 2, math.radians(1.0)
+    if beams in (360, 361):
+        return -math.pi / 2, math.radians(0.5)
+    if beams in (400, 401):
+        inc = math.radians(0.25)
+        return -0.5 * inc * (beams - 1), inc
+    return -math.pi / 2, math.pi / max(beams - 1, 1)
+
+
+def _open_lines(path: Path) -> Iterator[tuple[int, bytes]]:
+    with path.open("rb") as probe:
+        packed = probe.read(2) == b"\x1f\x8b"
+    opener = gzip.open if packed else open
+    try:
+        with opener(path, "rb") as stream:
+            yield from enumerate(stream, start=1)
+    except (gzip.BadGzipFile, EOFError, OSError) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise LogFormatError(f"{path}: not a readable CARMEN log ({type(exc).__name__}: {exc})") from None
+
+
+def _numbers(fields: list[str], start: int, count: int, what: str) -> list[float]:
+    if len(fields) < start + count:
+        raise ValueError(f"{len(fields)} fields, {what} needs {start + count}")
+    return [float(v) for v in fields[start : start + count]]
+
+
+def _count(fields: list[str], index: int, what: str) -> int:
+    if len(fields) <= index:
+        raise ValueError(f"no {what} (field {index})")
+    n = int(fields[index])
+    if n < 0:
+        raise ValueError(f"negative {what} {n}")
+    return n
+
+
+def _parse_laser(layout: str, fields: list[str], number: int) -> _Scan:
+    """One laser line's fields (the name first) as a :class:`_Scan`; ``ValueError`` if malformed."""
+    start = increment = max_range = None
+    laser_pose = robot_pose = None
+    if layout in ("robot", "raw"):
+        config = _numbers(fields, 1, 7, "the laser configuration")
+        _, start, fov, increment, max_range, _, _ = config
+        if not increment > 0:  # some drivers leave the resolution out: spread the beams over the view
+            increment = None
+        n = _count(fields, 8, "num_readings")
+        ranges = _numbers(fields, 9, n, f"{n} readings")
+        k = _count(fields, 9 + n, "num_remissions")
+        at = 10 + n + k
+        _numbers(fields, 10 + n, k, f"{k} remissions")
+        if increment is None:
+            increment = fov / max(n - 1, 1)
+        if layout == "robot":
+            poses = _numbers(fields, at, 11, "the poses and velocities")
+            laser_pose, robot_pose = (poses[0], poses[1], poses[2]), (poses[3], poses[4], poses[5])
+            at += 11
+    else:
+        n = _count(fields, 1, "num_readings")
+        ranges = _numbers(fields, 2, n, f"{n} readings")
+        at = 2 + n
+        if layout == "old_pose":
+            poses = _numbers(fields, at, 6, "the laser and odometry poses")
+            laser_pose, robot_pose = (poses[0], poses[1], poses[2]), (poses[3], poses[4], poses[5])
+            at += 6
+    if n == 0:
+        raise ValueError("no readings")
+    (time,) = _numbers(fields, at, 1, "the timestamp")
+    if len(fields) > at + 3:
+        raise ValueError(f"{len(fields) - at - 3} fields more than the message has")
+    if not math.isfinite(time):
+        raise ValueError(f"timestamp {fields[at]}")
+    return _Scan(number, ranges, start, increment, max_range, laser_pose, robot_pose, time)
 
 
 def read_carmen(
-    path: str | Path, field_of_view: float = math.pi, time_offset: float | None = None
+    path: str | Path,
+    field_of_view: float | None = None,
+    time_offset: float | None = None,
+    laser: str = "auto",
+    poses: PoseRole = "auto",
+    strict: bool = True,
 ) -> LaserLog:
-    """Read the ``FLASER`` scans of a CARMEN log.
+    """Read the scans of one laser of a CARMEN log, with its odometry and reference where it has them.
 
     Args:
-        path: The log, ``.gz`` or plain text.
-        field_of_view: Angle the beams span [rad] (the first beam at ``-field_of_view / 2``).
+        path: The log, plain text or gzip (recognised by content, whatever the suffix).
+        field_of_view: Angle the beams of an old laser message span [rad] (the first beam at
+            ``-field_of_view / 2``, the spacing ``field_of_view / n``); ``None``: the log's
+            ``PARAM`` lines, else CARMEN's guess (:func:`guess_geometry`). Messages that carry
+            their geometry (``ROBOTLASER``, ``RAWLASER``) ignore it.
         time_offset: Added to every timestamp [s]; default from :data:`TIME_OFFSETS` by file name.
+        laser: The laser message to read (a key of :data:`LASER_LAYOUTS`), or ``"auto"``: the
+            first of :data:`LASER_PRIORITY` the log has. The other lasers' lines are counted in
+            :attr:`LaserLog.skipped`.
+        poses: What the laser messages' poses are: ``"reference"`` (a corrected log: the laser
+            pose is the reference, the robot pose the odometry unless rigidly tied to it),
+            ``"odometry"`` (a raw log: the laser pose is the laser's odometry), ``"none"``, or
+            ``"auto"``: ``"reference"`` where the file name says corrected (:data:`CORRECTED_NAME`),
+            else ``"odometry"``.
+        strict: Raise on a malformed line (default); ``False``: skip it and count it in
+            :attr:`LaserLog.skipped` as ``"malformed <NAME>"`` (a log cut off mid-line).
 
     Returns:
-        The :class:`LaserLog`, its reference the ``FLASER`` laser poses and no odometry.
+        The :class:`LaserLog`, sorted by time.
 
     Raises:
         FileNotFoundError: If ``path`` does not exist.
-        LogFormatError: If a ``FLASER`` line is malformed or the log has none.
+        LogFormatError: Naming the file and line, if a line is malformed (with ``strict``),
+            not text, or of another beam count than the first scan; or if the log has no
+            line of the laser.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no such log: {path}")
-    opener = gzip.open if path.suffix == ".gz" else open
+    if laser != "auto" and laser not in LASER_LAYOUTS:
+        raise ValueError(f"laser must be 'auto' or one of {sorted(LASER_LAYOUTS)}, got {laser!r}")
+    if poses not in ("auto", "reference", "odometry", "none"):
+        raise ValueError(f"poses must be 'auto', 'reference', 'odometry' or 'none', got {poses!r}")
     offset = TIME_OFFSETS.get(path.name, 0.0) if time_offset is None else time_offset
-    ranges: list[list[float]] = []
-    poses: list[list[float]] = []
-    times: list[float] = []
-    try:
-        with opener(path, "rt", encoding="ascii", errors="strict") as stream:
-            for number, line in enumerate(stream, start=1):
-                if not line.startswith("FLASER"):
-                    continue
-                fields = line.split()
-                try:
-                    n = int(fields[1])
-                    if len(fields) < n + 11:
-                        raise ValueError(f"{len(fields)} fields for {n} beams")
-                    ranges.append([float(v) for v in fields[2 : 2 + n]])
-                    poses.append([float(v) for v in fields[2 + n : 5 + n]])
-                    times.append(float(fields[8 + n]))
-                except (ValueError, IndexError) as exc:
-                    raise LogFormatError(f"{path}:{number}: malformed FLASER line ({exc})") from None
-    except (UnicodeDecodeError, gzip.BadGzipFile, EOFError) as exc:
-        raise LogFormatError(f"{path}: not a CARMEN text log ({exc})") from None
-    if not ranges:
-        raise LogFormatError(f"{path}: no FLASER lines")
-    if len({len(r) for r in ranges}) != 1:
-        raise LogFormatError(f"{path}: scans with different beam counts")
-    order = np.argsort(np.asarray(times), kind="stable")
-    r = np.asarray(ranges, dtype=np.float64)[order]
+    scans: dict[str, list[_Scan]] = {}
+    odom: list[tuple[float, float, float, float]] = []
+    truepos: list[tuple[float, float, float, float]] = []
+    params: dict[str, str] = {}
+    skipped: Counter[str] = Counter()
+
+    def malformed(name: str, number: int, why: object) -> None:
+        if strict:
+            raise LogFormatError(f"{path}:{number}: malformed {name} line ({why})")
+        skipped[f"malformed {name}"] += 1
+
+    for number, raw in _open_lines(path):
+        try:
+            text = raw.decode("ascii")
+        except UnicodeDecodeError as exc:
+            raise LogFormatError(f"{path}:{number}: not a CARMEN text log (not ASCII: {exc})") from None
+        fields = text.split()
+        if not fields:
+            skipped["blank"] += 1
+            continue
+        name = fields[0]
+        if name.startswith("#"):
+            skipped["comment"] += 1
+            continue
+        layout = LASER_LAYOUTS.get(name)
+        try:
+            if layout is not None:
+                scans.setdefault(name, []).append(_parse_laser(layout, fields, number))
+                continue
+            if name == "ODOM":
+                x, y, th, _, _, _, t = _numbers(fields, 1, 7, "ODOM")
+                odom.append((t, x, y, th))
+            elif name == "TRUEPOS":
+                x, y, th, _, _, _, t = _numbers(fields, 1, 7, "TRUEPOS")
+                truepos.append((t, x, y, th))
+            elif name == "PARAM" and len(fields) >= 3:
+                params[fields[1]] = fields[2]
+            skipped[name] += 1  # counted as read but not a scan; ODOM/TRUEPOS un-counted below if used
+        except (ValueError, IndexError) as exc:
+            malformed(name, number, exc)
+    chosen = laser if laser != "auto" else next((m for m in LASER_PRIORITY if m in scans), None)
+    if chosen is None:
+        chosen = next(iter(scans), None)
+    if chosen is None or chosen not in scans:
+        what = "no laser lines" if laser == "auto" else f"no {laser} lines"
+        raise LogFormatError(f"{path}: {what} ({', '.join(sorted(LASER_LAYOUTS))} are read)")
+    for other, lines in scans.items():
+        if other != chosen:
+            skipped[other] += len(lines)
+    rows = scans[chosen]
+    beams = len(rows[0].ranges)
+    for s in rows:
+        if len(s.ranges) != beams:
+            raise LogFormatError(
+                f"{path}:{s.line}: {len(s.ranges)} readings, the first {chosen} line (line {rows[0].line}) "
+                f"has {beams}: scans with different beam counts"
+            )
+    angles = _angles(rows, beams, chosen, params, field_of_view)
+    order = np.argsort(np.asarray([s.time for s in rows]), kind="stable")
+    rows = [rows[i] for i in order]
+    times = np.asarray([s.time for s in rows], dtype=np.float64) + offset
+    ranges = np.asarray([s.ranges for s in rows], dtype=np.float64)
+    limits = [s.max_range for s in rows if s.max_range is not None and s.max_range > 0]
+    max_range = float(max(limits)) if limits else no_return_threshold(ranges)
+    mount = _mounting(params, _MOUNT.get(chosen, "front"))
+    role = poses
+    if role == "auto":
+        role = "reference" if CORRECTED_NAME.search(path.name) else "odometry"
+    odometry = reference = None
+    laser_poses = np.asarray([s.laser_pose for s in rows], dtype=np.float64) if rows[0].laser_pose else None
+    if laser_poses is not None and role == "reference":
+        reference = laser_poses
+        robot = np.asarray([s.robot_pose for s in rows], dtype=np.float64)
+        if not _rigidly_tied(robot, laser_poses):
+            odometry = _compose(robot, mount)
+    elif laser_poses is not None and role == "odometry":
+        odometry = laser_poses
+    elif laser_poses is None and role != "none" and odom:
+        o = np.asarray(odom, dtype=np.float64)
+        odometry = _compose(interpolate_poses(o[:, 0] + offset, o[:, 1:], times, what=f"{path}: ODOM"), mount)
+        skipped["ODOM"] -= len(odom)
+    if reference is None and role != "none" and truepos:
+        tp = np.asarray(truepos, dtype=np.float64)
+        reference = _compose(
+            interpolate_poses(tp[:, 0] + offset, tp[:, 1:], times, what=f"{path}: TRUEPOS"), mount
+        )
+        skipped["TRUEPOS"] -= len(truepos)
     return LaserLog(
         name=path.name,
-        timestamps=np.asarray(times, dtype=np.float64)[order] + offset,
-        ranges=r,
-        angles=beam_angles(r.shape[1], field_of_view),
-        max_range=no_return_threshold(r),
-        odometry=None,
-        reference=np.asarray(poses, dtype=np.float64)[order],
+        timestamps=times,
+        ranges=ranges,
+        angles=angles,
+        max_range=max_range,
+        odometry=odometry,
+        reference=reference,
+        skipped={k: v for k, v in sorted(skipped.items()) if v > 0},
     )
+
+
+def _angles(
+    rows: list[_Scan], beams: int, name: str, params: dict[str, str], field_of_view: float | None
+) -> np.ndarray:
+    """The beam angles of the chosen laser [rad] (see :func:`read_carmen`)."""
+    first = rows[0]
+    if first.start is not None and first.increment is not None:
+        return np.asarray(first.start + np.arange(beams) * first.increment, dtype=np.float64)
+    if field_of_view is not None:
+        return beam_angles(beams, field_of_view, -0.5 * field_of_view)
+    side = "rear" if name == "RLASER" else "front"
+    fov_param = params.get(f"laser_{side}_laser_fov")
+    res_param = params.get(f"laser_{side}_laser_resolution")
+    start, inc = guess_geometry(beams)
+    try:
+        if res_param is not None and float(res_param) > 0:
+            inc = math.radians(float(res_param))
+        if fov_param is not None and float(fov_param) > 0:
+            start = -0.5 * math.radians(float(fov_param))
+    except ValueError:
+        pass  # a PARAM that is not a number: CARMEN's guess, as without it
+    return np.asarray(start + np.arange(beams) * inc, dtype=np.float64)
+
+
+def _mounting(params: dict[str, str], which: str) -> tuple[float, float, float]:
+    """The laser's pose on the robot from ``PARAM robot_<which>laser_offset`` etc. [m, m, rad]."""
+    out = []
+    for key in ("offset", "side_offset", "angular_offset"):
+        try:
+            out.append(float(params.get(f"robot_{which}laser_{key}", 0.0)))
+        except ValueError:
+            out.append(0.0)
+    return out[0], out[1], out[2]
+
+
+def _compose(poses: np.ndarray, mount: tuple[float, float, float]) -> np.ndarray:
+    """Robot poses ``(n, 3)`` moved to the laser: each composed with the mounting pose."""
+    if mount == (0.0, 0.0, 0.0):
+        return poses
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    x = poses[:, 0] + c * mount[0] - s * mount[1]
+    y = poses[:, 1] + s * mount[0] + c * mount[1]
+    th = (poses[:, 2] + mount[2] + np.pi) % (2 * np.pi) - np.pi
+    return np.column_stack([x, y, th])
+
+
+def _rigidly_tied(robot: np.ndarray, laser: np.ndarray) -> bool:
+    """Whether ``robot^-1 laser`` is one fixed pose over the log (then both are the same trajectory)."""
+    c, s = np.cos(robot[:, 2]), np.sin(robot[:, 2])
+    dx, dy = laser[:, 0] - robot[:, 0], laser[:, 1] - robot[:, 1]
+    rel = np.column_stack(
+        [c * dx + s * dy, -s * dx + c * dy, np.angle(np.exp(1j * (laser[:, 2] - robot[:, 2])))]
+    )
+    return bool(np.all(np.ptp(rel, axis=0) <= RIGID_TOLERANCE))

@@ -9,10 +9,11 @@ return it, so the same odometry pipeline runs on every log.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
@@ -38,7 +39,11 @@ class LaserLog:
         odometry: Raw wheel odometry at each scan, ``(x, y, theta)``, shape ``(n, 3)`` [m, m, rad],
             or ``None``.
         reference: Reference poses of the laser at each scan, ``(x, y, theta)``, shape ``(n, 3)``
-            [m, m, rad], or ``None``.
+            [m, m, rad], or ``None``; a row of NaN where the reference has no pose near that
+            scan (a reference file that covers only part of the run, :meth:`with_reference`).
+        skipped: Lines of the file that were read but not used, counted by what they were
+            (``"ODOM"``, ``"PARAM"``, ``"comment"``, ``"malformed FLASER"``, ...): nothing of the
+            file is dropped without a count here.
     """
 
     name: str
@@ -48,6 +53,7 @@ class LaserLog:
     max_range: float
     odometry: FloatArray | None = None
     reference: FloatArray | None = None
+    skipped: Mapping[str, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(self.timestamps)
@@ -93,7 +99,34 @@ class LaserLog:
             self.max_range,
             None if self.odometry is None else self.odometry[:k],
             None if self.reference is None else self.reference[:k],
+            self.skipped,
         )
+
+    def with_reference(
+        self, times: ArrayLike, poses: ArrayLike, max_gap: float = 0.5, name: str = "reference"
+    ) -> LaserLog:
+        """This log with its reference taken from a separate pose stream (a TUM file, a corrected log).
+
+        Each scan gets the pose interpolated at its time (linear in ``x``, ``y`` and the
+        unwrapped heading) between the two nearest stream poses, where both are within
+        ``max_gap`` of it; other scans get a row of NaN (left out of the scores).
+
+        Args:
+            times: Times of the stream's poses, shape ``(m,)`` [s] (any order).
+            poses: ``(x, y, theta)`` of the laser, shape ``(m, 3)`` [m, m, rad].
+            max_gap: Largest time from a scan to the stream poses it is interpolated between [s].
+            name: What the stream is, for the error message.
+
+        Raises:
+            LogFormatError: If the shapes disagree or no scan has a reference pose.
+        """
+        ref = interpolate_poses(times, poses, self.timestamps, max_gap, f"{self.name}: {name}")
+        if not np.isfinite(ref[:, 0]).any():
+            raise LogFormatError(
+                f"{self.name}: {name} has no pose within {max_gap} s of any scan "
+                f"(scans {self.timestamps[0]:.3f}-{self.timestamps[-1]:.3f} s)"
+            )
+        return replace(self, reference=ref)
 
 
 def beam_angles(beams: int, field_of_view: float = math.pi, first: float = -math.pi / 2) -> FloatArray:
@@ -117,3 +150,43 @@ def no_return_threshold(ranges: FloatArray) -> float:
         return NO_RETURN_RANGE
     top = float(finite.max())
     return top if np.count_nonzero(finite == top) > max(2, finite.size // 10000) else math.inf
+
+
+def interpolate_poses(
+    times: ArrayLike, poses: ArrayLike, at: ArrayLike, max_gap: float = math.inf, what: str = "poses"
+) -> FloatArray:
+    """Planar poses interpolated at the times ``at``: linear in ``x``, ``y`` and the unwrapped heading.
+
+    Args:
+        times: Times of the poses, shape ``(m,)`` [s] (sorted here, stably).
+        poses: ``(x, y, theta)``, shape ``(m, 3)`` [m, m, rad].
+        at: Query times, shape ``(n,)`` [s].
+        max_gap: A query farther than this from either of the two poses it lies between (or
+            from the nearest end, outside the span) gets NaN [s]; ``inf``: the ends are held.
+        what: Name of the poses for the error message.
+
+    Returns:
+        ``(n, 3)`` poses, the heading wrapped to ``[-pi, pi)``.
+
+    Raises:
+        LogFormatError: If the shapes disagree or there are no poses.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    p = np.asarray(poses, dtype=np.float64)
+    q = np.asarray(at, dtype=np.float64)
+    if t.ndim != 1 or p.shape != (len(t), 3) or len(t) == 0:
+        raise LogFormatError(f"{what}: need (m,) times and (m, 3) poses, m > 0; got {t.shape} and {p.shape}")
+    order = np.argsort(t, kind="stable")
+    t, p = t[order], p[order]
+    heading = np.unwrap(p[:, 2])
+    out = np.column_stack([np.interp(q, t, p[:, 0]), np.interp(q, t, p[:, 1]), np.interp(q, t, heading)])
+    out[:, 2] = (out[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
+    if math.isfinite(max_gap):
+        right = np.clip(np.searchsorted(t, q, side="left"), 0, len(t) - 1)
+        left = np.clip(right - 1, 0, len(t) - 1)
+        exact = t[right] == q
+        far = np.maximum(np.abs(q - t[left]), np.abs(t[right] - q)) > max_gap
+        far |= (q < t[0] - max_gap) | (q > t[-1] + max_gap)
+        far &= ~exact
+        out[far] = np.nan
+    return out

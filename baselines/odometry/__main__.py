@@ -16,6 +16,7 @@ import math
 import sys
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from baselines.datasets import LOG_ERROR_STATUS, read_log_or_report, write_tum
 from baselines.odometry.icp import IcpConfig
@@ -29,6 +30,30 @@ GUESS_GATE = (0.25, 0.2)
 LOCAL_MAP_KEYFRAME = (0.1, 0.05)
 
 
+def command_config(
+    prior: bool, search: bool, error: str = "point_to_line", local_map: int = 1
+) -> IcpConfig:
+    """The command's ICP settings.
+
+    Args:
+        prior: Whether the log's odometry is the initial guess (then :data:`GUESS_GATE` applies).
+        search: Whether to run the heading search (:data:`HEADING_SEARCH`; the command's default
+            is to run it exactly where there is no odometry prior).
+        error: ``"point_to_line"`` or ``"point_to_point"``.
+        local_map: Key scans of the local map (1: scan to scan; more: keys after
+            :data:`LOCAL_MAP_KEYFRAME`).
+    """
+    # Without odometry the far-apart scans of the public logs need starts at other headings too.
+    return IcpConfig(
+        error=error,  # type: ignore[arg-type]
+        heading_search=HEADING_SEARCH if search else (),
+        guess_gate=GUESS_GATE if prior else (math.inf, math.inf),
+        local_map_scans=local_map,
+        keyframe_distance=LOCAL_MAP_KEYFRAME[0] if local_map > 1 else 0.0,
+        keyframe_angle=LOCAL_MAP_KEYFRAME[1] if local_map > 1 else 0.0,
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
     parser = argparse.ArgumentParser(prog="python -m baselines.odometry", description=__doc__.splitlines()[0])
@@ -37,6 +62,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
+    parser.add_argument(
+        "--reference",
+        type=Path,
+        help="reference poses to score against, replacing the log's own (TUM file, 't x y theta' "
+        "lines, or a corrected CARMEN log), matched to the scans by time",
+    )
+    parser.add_argument(
+        "--laser",
+        default="auto",
+        help="CARMEN logs: the laser message to read (ROBOTLASER1, FLASER, RAWLASER1, ...; default: "
+        "the front laser's richest message)",
+    )
+    parser.add_argument(
+        "--skip-malformed",
+        action="store_true",
+        help="CARMEN logs: skip malformed lines (counted in the report) instead of stopping at the first",
+    )
     parser.add_argument(
         "--error",
         choices=("point_to_line", "point_to_point"),
@@ -78,7 +120,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--motion-limits must both be > 0, got {args.motion_limits}")
     if args.local_map < 1:
         parser.error(f"--local-map must be at least 1, got {args.local_map}")
-    log = read_log_or_report(args.log, args.max_scans)
+    options: dict[str, Any] = {}
+    if args.laser != "auto":
+        options["laser"] = args.laser
+    if args.skip_malformed:
+        options["strict"] = False
+    log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **options)
     if log is None:
         return LOG_ERROR_STATUS
 
@@ -91,20 +138,13 @@ def main(argv: list[str] | None = None) -> int:
 
     prior = log.odometry is not None and not args.no_odometry
     search = args.heading_search == "on" or (args.heading_search == "auto" and not prior)
-    # Without odometry the far-apart scans of the public logs need starts at other headings too.
-    config = IcpConfig(
-        error=args.error,
-        heading_search=HEADING_SEARCH if search else (),
-        guess_gate=GUESS_GATE if prior else (math.inf, math.inf),
-        local_map_scans=args.local_map,
-        keyframe_distance=LOCAL_MAP_KEYFRAME[0] if args.local_map > 1 else 0.0,
-        keyframe_angle=LOCAL_MAP_KEYFRAME[1] if args.local_map > 1 else 0.0,
-    )
+    config = command_config(prior, search, args.error, args.local_map)
     limits = None if args.no_motion_guard else MotionLimits(*args.motion_limits)
     run = run_icp(log, config, use_odometry=prior, progress=bar, limits=limits)
     summary: dict[str, object] = {
         "log": str(args.log),
         "scans": len(log),
+        "skipped_lines": dict(log.skipped),
         "error": args.error,
         "odometry_prior": prior,
         "heading_search": search,

@@ -75,7 +75,7 @@ class IcpRun:
 
     Attributes:
         poses: Estimated laser poses ``(x, y, theta)``, shape ``(n, 3)`` [m, m, rad], starting at
-            the log's first reference pose (or the origin).
+            the log's first reference pose (or the origin, where the reference has none there).
         results: The registration of each scan (the first is the identity).
         seconds_per_scan: Mean processor time of one registration [s].
         guarded_scans: Registrations beyond the motion bound, replaced (``IcpResult.guarded``).
@@ -114,7 +114,9 @@ def run_icp(
         The :class:`IcpRun`.
     """
     icp = Icp(config)
-    start = log.reference[0] if log.reference is not None else np.zeros(3)
+    start = np.zeros(3)
+    if log.reference is not None and np.all(np.isfinite(log.reference[0])):
+        start = log.reference[0]
     odometry = log.odometry if use_odometry else None
     poses = np.zeros((len(log), 3))
     results: list[IcpResult] = []

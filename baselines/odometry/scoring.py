@@ -72,7 +72,8 @@ def score(
     Args:
         timestamps: Times of both trajectories, shape ``(n,)`` [s].
         estimate: Estimated poses ``(x, y, theta)``, shape ``(n, 3)``, in any frame [m, m, rad].
-        reference: Reference poses, shape ``(n, 3)`` [m, m, rad].
+        reference: Reference poses, shape ``(n, 3)`` [m, m, rad]; rows with a non-finite value
+            (scans the reference does not cover) are left out, with the estimate's poses there.
         short_span: Travel between the poses of a short-span relation [m].
         max_span_time: Short-span relations spanning this long or longer are left out [s].
         drift_span: Travel of the drift relations [m].
@@ -83,6 +84,13 @@ def score(
     from evo.core import metrics, sync
 
     t = np.asarray(timestamps, dtype=np.float64)
+    reference = np.asarray(reference, dtype=np.float64)
+    estimate = np.asarray(estimate, dtype=np.float64)
+    covered = np.all(np.isfinite(reference), axis=1)
+    if not covered.all():
+        if np.count_nonzero(covered) < 2:
+            raise ValueError("the reference covers fewer than 2 poses: nothing to score")
+        t, reference, estimate = t[covered], reference[covered], estimate[covered]
     ref, est = sync.associate_trajectories(to_evo(t, reference), to_evo(t, estimate), max_diff=1e-3)
     est.align_origin(ref)
     length = float(ref.path_length)

@@ -24,7 +24,7 @@ import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -232,6 +232,7 @@ def run_report(
     report: dict[str, object] = {
         "log": log.name,
         "scans": len(log),
+        "skipped_lines": dict(log.skipped),
         "particles": particles,
         "prior": prior,
         "motion": run.slam.config.motion,
@@ -327,7 +328,8 @@ def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> 
     from baselines.slam.fastslam import corner_motion
     from baselines.slam.geometry import compose
 
-    fit = corner_motion(estimate[:, :2], reference[:, :2])
+    covered = np.all(np.isfinite(reference), axis=1)  # a reference file may cover part of the run
+    fit = corner_motion(estimate[covered, :2], reference[covered, :2])
     return np.asarray(compose(fit, reference), dtype=float)
 
 
@@ -362,6 +364,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
+    parser.add_argument(
+        "--reference",
+        type=Path,
+        help="reference poses to score against, replacing the log's own (TUM file, 't x y theta' "
+        "lines, or a corrected CARMEN log), matched to the scans by time",
+    )
+    parser.add_argument(
+        "--laser",
+        default="auto",
+        help="CARMEN logs: the laser message to read (ROBOTLASER1, FLASER, RAWLASER1, ...; default: "
+        "the front laser's richest message)",
+    )
+    parser.add_argument(
+        "--skip-malformed",
+        action="store_true",
+        help="CARMEN logs: skip malformed lines (counted in the report) instead of stopping at the first",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the particle filter")
     parser.add_argument(
         "--pose-correction",
@@ -379,7 +398,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--method {args.method} needs a motion prior: --prior icp or --prior odometry")
     if point and args.motion is not None:
         parser.error(f"--motion is FastSLAM's proposal mean; --method {args.method} does not take it")
-    log = read_log_or_report(args.log, args.max_scans)
+    options: dict[str, Any] = {}
+    if args.laser != "auto":
+        options["laser"] = args.laser
+    if args.skip_malformed:
+        options["strict"] = False
+    log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **options)
     if log is None:
         return LOG_ERROR_STATUS
     if point and args.prior == "odometry" and log.odometry is None:

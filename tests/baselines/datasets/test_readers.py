@@ -32,9 +32,9 @@ def test_a_carmen_log_reads_the_same_plain_and_gzipped(tmp_path: Path) -> None:
         _flaser([1.0, 2.0, 81.83, 3.0], (0.0, 0.0, 0.0), 2.0),
         _flaser([1.5, 0.0, 2.5, 3.5], (0.5, 0.1, 0.2), 1.0),  # out of time order, as in intel.gfs.log
     ]
-    plain = tmp_path / "a.log"
+    plain = tmp_path / "a-corrected.log"  # a corrected log: the FLASER poses are the reference
     plain.write_text("".join(lines))
-    packed = tmp_path / "a.log.gz"
+    packed = tmp_path / "a-corrected.log.gz"
     with gzip.open(packed, "wt") as stream:
         stream.write("".join(lines))
     a, b = read_log(plain), read_log(packed)
@@ -42,7 +42,9 @@ def test_a_carmen_log_reads_the_same_plain_and_gzipped(tmp_path: Path) -> None:
     np.testing.assert_array_equal(a.timestamps, [1.0, 2.0])  # sorted by time
     np.testing.assert_allclose(a.reference, [[0.5, 0.1, 0.2], [0.0, 0.0, 0.0]])
     assert a.odometry is None and a.max_range == 80.0
-    np.testing.assert_allclose(a.angles, np.radians([-90, -45, 0, 45]))
+    # CARMEN's guess for an old message of 4 beams: 180 deg from -90 deg, 3 gaps.
+    np.testing.assert_allclose(a.angles, np.radians([-90, -30, 30, 90]))
+    assert a.skipped == {"ODOM": 1, "PARAM": 1, "comment": 1}
     # No return (81.83 m) and zero readings are dropped; beam 0 of the second scan lies 1 m to the right.
     assert len(a.points(1)) == 3
     np.testing.assert_allclose(a.points(1)[0], [0.0, -1.0], atol=1e-12)
@@ -58,7 +60,7 @@ def test_bad_logs_name_what_was_wrong(tmp_path: Path) -> None:
         read_log(broken)
     empty = tmp_path / "empty.log"
     empty.write_text("ODOM 0 0 0 0 0 0 0 h 0\n")
-    with pytest.raises(LogFormatError, match="no FLASER"):
+    with pytest.raises(LogFormatError, match="no laser lines"):
         read_log(empty)
     bad_json = tmp_path / "x.json"
     bad_json.write_text('{"scans": []}')
