@@ -8,11 +8,13 @@
   (:class:`LaserFeatures`);
 - :mod:`~baselines.wrappers.observation_delta`: per-step changes of Dict entries
   (:class:`ObservationDelta`), as the policies of ``train/`` see them;
-- :mod:`~baselines.wrappers.estimated_state`: the sensor-only state estimate of the corner-hover
-  agent as an observation (:class:`CornerEstimatedState`).
+- :mod:`~baselines.wrappers.estimated_state`: the sensor-only state estimates as observations: the
+  corner-hover agent's (:class:`CornerEstimatedState`) and, with its standard deviations, the
+  known-map estimate the sensor-only Navigate agents fly on (:class:`MapEstimatedState`, for the
+  Waypoints, WallFollow and Navigate tasks).
 """
 
-from baselines.wrappers.estimated_state import CornerEstimatedState
+from baselines.wrappers.estimated_state import CornerEstimatedState, MapEstimatedState
 from baselines.wrappers.laser_features import LaserFeatures, sector_bounds, sector_minima
 from baselines.wrappers.observation_delta import ObservationDelta
 from baselines.wrappers.velocity_command import (
@@ -27,6 +29,7 @@ __all__ = [
     "EstimatedPositionCommand",
     "EstimatedVelocityCommand",
     "LaserFeatures",
+    "MapEstimatedState",
     "ObservationDelta",
     "OraclePositionCommand",
     "OracleVelocityCommand",

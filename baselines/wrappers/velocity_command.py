@@ -34,9 +34,13 @@ walls of a corner task, so that source is for ``QuadHover-v0`` and ``CoaxialHove
 section 9.2.1 on the episode's plan, fused with the IMU in the Kalman filter of section 6.1.4, the
 barometer for the height), the estimator ``*-navigate-sensors`` flies, built from that agent's
 setup (:func:`baselines.agents.registry.navigate_estimator_setup`: its settings and equipment),
-rebuilt on the plan at every reset and started at the plan's first start point; it is for tasks
-that start there (``QuadNavigate-v0``, ``CoaxialNavigate-v0``: exactly; tasks whose start is
-perturbed by more than the localizer's gates, 0.3 m, would start lost).
+rebuilt on the plan at every reset and started at the task's nominal start
+(:func:`baselines.wrappers.estimated_state.map_start`: the plan's first start on Navigate, the
+first waypoint on Waypoints, the named start on WallFollow); it is for tasks that start within
+the localizer's gates of it (Navigate: exactly; Waypoints and WallFollow: within 0.28 m) and fly at
+its height. Tasks whose start is perturbed further (Hover, 0.71 m) or that fly off it (SAFMC, from
+the floor to 1.5 m) would start lost and are refused
+(:func:`baselines.wrappers.estimated_state.check_map_task`).
 
 Velocity tracking. The RPT laws track a position, velocity and acceleration reference; a pure
 velocity command is given to them as a "carrot": the position reference starts at the vehicle and
@@ -158,24 +162,33 @@ class _MapState:
 
     The estimator of the sensor-only Navigate agent of the airframe
     (:class:`~baselines.agents.navigate_sensors.MapStateEstimator`, section 9.2.1 with the filter
-    of section 6.1.4, built by :func:`~baselines.agents.navigate_sensors.map_estimator` from the
-    agent's own setup: its settings, :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG`
-    for the coaxial's ArduIMU), rebuilt on the environment's plan at every reset (the Navigate
-    tasks draw a new one) and started at the plan's first start point, with the IMU's heading.
+    of section 6.1.4, built by :func:`~baselines.wrappers.estimated_state.map_state_estimator`
+    from the agent's own setup: its settings,
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` for the coaxial's ArduIMU),
+    rebuilt on the environment's plan at every reset (the Navigate tasks draw a new one) and started
+    at the task's nominal start (:func:`~baselines.wrappers.estimated_state.map_start`: the plan's
+    first start on Navigate), with the IMU's heading. A task that starts farther from it than the
+    localizer's gates, or flies off its height, is refused
+    (:func:`~baselines.wrappers.estimated_state.check_map_task`).
+    :class:`~baselines.wrappers.estimated_state.MapEstimatedState` observes the same source.
     """
 
     def __init__(self, env: gymnasium.Env[Any, Any], who: str) -> None:
-        from baselines.agents.navigate_sensors import map_estimator
+        from baselines.wrappers.estimated_state import check_map_task, map_state_estimator
 
         space = env.observation_space
         needed = {"laser", "imu", "baro"}
         if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
             got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
             raise ValueError(f"{who} needs Dict observations with {sorted(needed)}, got {got}")
+        check_map_task(env, who)
         self.who = who
         self.env = env
-        self.build = map_estimator
+        #: Builds the episode's estimator from the environment (after its reset).
+        self.build = map_state_estimator
         self.estimator: Any = None
+        #: The last estimate (:class:`~baselines.agents.navigate_sensors.MapEstimate`), with its covariance.
+        self.last: Any = None
 
     def start_heading(self) -> float | None:
         """No heading to turn to at the start: a zero command holds the start heading."""
@@ -188,6 +201,7 @@ class _MapState:
     def update(self, obs: Any, info: Mapping[str, Any]) -> Mapping[str, Any]:
         sensors = {k: v for k, v in obs.items() if k in SENSOR_OBS_KEYS}
         est = self.estimator.update(sensors, SensorInfoView(info, self.who))
+        self.last = est
         return {
             "position": est.position,
             "velocity": est.velocity,

@@ -22,6 +22,7 @@ from baselines.wrappers import (
     EstimatedPositionCommand,
     EstimatedVelocityCommand,
     LaserFeatures,
+    MapEstimatedState,
     OraclePositionCommand,
     OracleVelocityCommand,
 )
@@ -62,6 +63,16 @@ def _composed_sensors() -> gymnasium.Env:
     return LaserFeatures(inner)
 
 
+def _map_estimated() -> gymnasium.Env:
+    return MapEstimatedState(gymnasium.make("uav_envs/CoaxialWallFollow-v0"))
+
+
+def _composed_map() -> gymnasium.Env:
+    """The known-map stack: the estimate observed, the command closed on the same estimator, sectors."""
+    env = gymnasium.make("uav_envs/QuadNavigate-v0", plan_size=(8.0, 6.0))
+    return LaserFeatures(MapEstimatedState(EstimatedVelocityCommand(env, state="map", frame="heading")))
+
+
 FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
     "velocity": _velocity,
     "position": _position,
@@ -71,6 +82,8 @@ FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
     "estimated_velocity": _estimated_velocity,
     "map_position": _map_position,
     "composed_sensors": _composed_sensors,
+    "map_estimated": _map_estimated,
+    "composed_map": _composed_map,
 }
 
 
@@ -131,11 +144,13 @@ def test_pickled_wrapper_repeats_the_rollout(make: Callable[[], gymnasium.Env]) 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("factory", [_composed, _composed_sensors, _map_position])
+@pytest.mark.parametrize("factory", [_composed, _composed_sensors, _map_position, _composed_map])
 def test_async_vector_env_with_two_workers(factory: Callable[[], gymnasium.Env]) -> None:
     envs = gymnasium.vector.AsyncVectorEnv([factory] * 2)
     try:
         obs, _ = envs.reset(seed=[1, 2])
+        if factory is _composed_map:
+            assert obs["estimate"].shape == (2, 9) and obs["estimate_std"].shape == (2, 6)
         if factory is not _map_position:
             assert obs["laser_sectors"].shape == (2, 36)
         else:
