@@ -33,7 +33,14 @@ The cases:
   :class:`~baselines.localization.planar.PlanarLocalizer`: line and corner extraction, pairing,
   the pose; median over the steps) and ``wrappers_velocity_command_map_rest_ms`` (the wrapper's
   own work less those calls: the Kalman filter, heading, tilt, the outer loop; median over the
-  steps); the two medians need not add up to the total's.
+  steps); the two medians need not add up to the total's. The split cases also give the means
+  over the steps (``wrappers_<case>_mean_ms`` and ``_mean_env_step_ms``): a localization on some
+  steps only (a slower scanner) moves the mean more than the median;
+- ``map_estimated_state``: :class:`~baselines.wrappers.MapEstimatedState` (the same known-map
+  estimator observed, with its standard deviations, under zero sticks) on ``QuadNavigate-v0``,
+  split the same way (``wrappers_map_estimated_state_localization_ms``, ``_rest_ms``);
+  ``map_estimated_state_coaxial``: the same on ``CoaxialWaypoints-v0`` (the URG-04LX's scans and
+  the tilt filter for its ArduIMU).
 
 Beside them, the sensor-only hover and wall-follow agents of both airframes, flown by their own
 guidance on their default environments (:func:`baselines.agents.base.run_agent_step` against the
@@ -116,6 +123,11 @@ def _localizer_split(env: Any, timer: _CallTimer) -> None:
     timer.wrap(estimator.localizer, "reset", "update")
 
 
+def _observed_localizer_split(env: Any, timer: _CallTimer) -> None:
+    """:func:`_localizer_split` for :class:`~baselines.wrappers.MapEstimatedState`."""
+    timer.wrap(env.source.estimator.localizer, "reset", "update")
+
+
 def _measure(
     make: Callable[[Any], Any],
     env_id: str,
@@ -157,6 +169,8 @@ def _measure(
     if split is not None:
         out["part"] = 1e3 * statistics.median(part)
         out["rest"] = 1e3 * statistics.median(o - p for o, p in zip(own, part, strict=True))
+        out["mean"] = 1e3 * statistics.fmean(own)
+        out["mean_env"] = 1e3 * statistics.fmean(inner)
     return out
 
 
@@ -198,6 +212,7 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         CornerEstimatedState,
         EstimatedVelocityCommand,
         LaserFeatures,
+        MapEstimatedState,
         OraclePositionCommand,
         OracleVelocityCommand,
     )
@@ -216,6 +231,8 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
             "uav_envs/QuadNavigate-v0",
             _localizer_split,
         ),
+        "map_estimated_state": (MapEstimatedState, "uav_envs/QuadNavigate-v0", _observed_localizer_split),
+        "map_estimated_state_coaxial": (MapEstimatedState, coax, _observed_localizer_split),
     }
     out: dict[str, float] = {}
     steps: list[float] = []
@@ -230,6 +247,8 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
             out[f"wrappers_{name}_localization_ms"] = m["part"]
             out[f"wrappers_{name}_rest_ms"] = m["rest"]
             out[f"wrappers_{name}_rest_per_env_step"] = m["rest"] / m["env"]
+            out[f"wrappers_{name}_mean_ms"] = m["mean"]
+            out[f"wrappers_{name}_mean_env_step_ms"] = m["mean_env"]
     for key, (agent, env_id) in AGENTS.items():
         m = _measure_agent(agent, env_id, repeats)
         out[f"wrappers_agent_{key}_ms"] = m["own"]
@@ -256,6 +275,10 @@ def table(results: dict[str, float]) -> str:
             loc = results[base + "_localization_ms"]
             label = "  of which localization (median)"
             rows.append(f"{label:<36} {loc:>9.3f} {env:>14.3f} {loc / env:>6.2f}")
+        if base + "_mean_ms" in results:
+            mean, mean_env = results[base + "_mean_ms"], results[base + "_mean_env_step_ms"]
+            label = "  mean over the steps"
+            rows.append(f"{label:<36} {mean:>9.3f} {mean_env:>14.3f} {mean / mean_env:>6.2f}")
     return "\n".join(rows)
 
 

@@ -19,9 +19,12 @@ def test_wrappers_suite_reports_every_figure(monkeypatch: pytest.MonkeyPatch) ->
     cases = {"velocity_command", "velocity_command_coaxial", "position_command"}
     cases |= {"laser_sectors", "laser_lines_corners", "estimated_state"}
     cases |= {"velocity_command_corner", "velocity_command_map"}
+    split = ("velocity_command_map", "map_estimated_state", "map_estimated_state_coaxial")
+    cases |= set(split)
     cases |= {f"agent_{a}" for a in wb.AGENTS}
-    names = {"env_step_ms", "velocity_command_map_localization_ms", "velocity_command_map_rest_ms"}
-    names |= {"velocity_command_map_rest_per_env_step"}
+    names = {"env_step_ms"}
+    names |= {f"{c}_{s}" for c in split for s in ("localization_ms", "rest_ms", "rest_per_env_step")}
+    names |= {f"{c}_{s}" for c in split for s in ("mean_ms", "mean_env_step_ms")}
     names |= {f"{c}_{s}" for c in cases for s in ("ms", "env_step_ms", "per_env_step")}
     assert set(out) == {f"wrappers_{n}" for n in names}
     assert all(math.isfinite(v) and v >= 0.0 for v in out.values())
@@ -29,11 +32,17 @@ def test_wrappers_suite_reports_every_figure(monkeypatch: pytest.MonkeyPatch) ->
         assert out[f"wrappers_{c}_per_env_step"] == pytest.approx(
             out[f"wrappers_{c}_ms"] / out[f"wrappers_{c}_env_step_ms"]
         )
-    localization = out["wrappers_velocity_command_map_localization_ms"]
-    assert 0.0 < localization <= out["wrappers_velocity_command_map_ms"]
+    for c in split:
+        localization = out[f"wrappers_{c}_localization_ms"]
+        if c.endswith("coaxial"):  # its scans come on about one step in five: the median may be 0
+            assert localization >= 0.0
+        else:
+            assert 0.0 < localization <= out[f"wrappers_{c}_ms"]
+        assert out[f"wrappers_{c}_mean_ms"] > 0.0
     text = wb.table(out)
-    assert "of which localization" in text
-    assert text.count("\n") == len(cases) + 2  # header, a row per case, localization and the rest
+    assert text.count("of which localization") == len(split)
+    # header, a row per case, per split case its localization, rest and mean
+    assert text.count("\n") == len(cases) + 3 * len(split)
 
 
 def test_table_gives_the_verdict_against_one_environment_step() -> None:
