@@ -40,7 +40,10 @@ The cases:
   estimator observed, with its standard deviations, under zero sticks) on ``QuadNavigate-v0``,
   split the same way (``wrappers_map_estimated_state_localization_ms``, ``_rest_ms``);
   ``map_estimated_state_coaxial``: the same on ``CoaxialWaypoints-v0`` (the URG-04LX's scans and
-  the tilt filter for its ArduIMU).
+  the tilt filter for its ArduIMU);
+- ``odometry_estimated_state`` and ``odometry_estimated_state_coaxial``:
+  :class:`~baselines.wrappers.OdometryEstimatedState` (the wall followers' laser odometry and
+  Kalman filter, run as the agent's whole step) on ``QuadWallFollow-v0`` and ``CoaxialWallFollow-v0``.
 
 Beside them, the sensor-only hover and wall-follow agents of both airframes, flown by their own
 guidance on their default environments (:func:`baselines.agents.base.run_agent_step` against the
@@ -213,6 +216,7 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         EstimatedVelocityCommand,
         LaserFeatures,
         MapEstimatedState,
+        OdometryEstimatedState,
         OraclePositionCommand,
         OracleVelocityCommand,
     )
@@ -233,6 +237,8 @@ def benchmarks(repeats: int = 7) -> dict[str, float]:
         ),
         "map_estimated_state": (MapEstimatedState, "uav_envs/QuadNavigate-v0", _observed_localizer_split),
         "map_estimated_state_coaxial": (MapEstimatedState, coax, _observed_localizer_split),
+        "odometry_estimated_state": (OdometryEstimatedState, "uav_envs/QuadWallFollow-v0", None),
+        "odometry_estimated_state_coaxial": (OdometryEstimatedState, "uav_envs/CoaxialWallFollow-v0", None),
     }
     out: dict[str, float] = {}
     steps: list[float] = []

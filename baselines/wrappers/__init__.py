@@ -11,10 +11,11 @@
 - :mod:`~baselines.wrappers.estimated_state`: the sensor-only state estimates as observations: the
   corner-hover agent's (:class:`CornerEstimatedState`) and, with its standard deviations, the
   known-map estimate the sensor-only Navigate agents fly on (:class:`MapEstimatedState`, for the
-  Waypoints, WallFollow and Navigate tasks).
+  Waypoints, WallFollow and Navigate tasks) and the laser-odometry estimate of the sensor-only
+  wall followers, in the episode's odometry frame (:class:`OdometryEstimatedState`, any task).
 """
 
-from baselines.wrappers.estimated_state import CornerEstimatedState, MapEstimatedState
+from baselines.wrappers.estimated_state import CornerEstimatedState, MapEstimatedState, OdometryEstimatedState
 from baselines.wrappers.laser_features import LaserFeatures, sector_bounds, sector_minima
 from baselines.wrappers.observation_delta import ObservationDelta
 from baselines.wrappers.velocity_command import (
@@ -31,6 +32,7 @@ __all__ = [
     "LaserFeatures",
     "MapEstimatedState",
     "ObservationDelta",
+    "OdometryEstimatedState",
     "OraclePositionCommand",
     "OracleVelocityCommand",
     "sector_bounds",

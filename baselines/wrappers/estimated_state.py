@@ -30,6 +30,10 @@ estimator is the command wrappers' ``state="map"`` source
 at the task's nominal start point (:func:`map_start`), so a task must start within the
 localizer's gates of it and fly at its height (:func:`check_map_task`).
 
+:class:`OdometryEstimatedState` (any task, no map) adds the laser-odometry estimate the
+sensor-only wall followers fly on (ICP scan matching fused into the chapter-6 Kalman filter), in
+the episode's odometry frame, with the same two entries.
+
 The estimators need the raw ``"laser"``, ``"imu"`` and ``"baro"`` entries, so these wrappers go
 *inside* :class:`~baselines.wrappers.LaserFeatures` (which may drop the scan).
 """
@@ -344,3 +348,100 @@ class MapEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.R
         obs, reward, terminated, truncated, info = self.env.step(action)
         self.source.update(obs, info)
         return self._add(obs), reward, terminated, truncated, info
+
+
+class OdometryEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
+    """Observation: the sensor-only wall followers' laser-odometry estimate, for tasks without a map.
+
+    The estimate the agents ``quadrotor-wallfollow-sensors`` and ``coaxial-wallfollow-sensors``
+    fly on (:class:`baselines.agents.wall_follow.WallFollowAgent`, built by
+    :func:`~baselines.agents.wall_follow.make_wall_follower` for the environment): each scan
+    levelled and registered by the point-to-line ICP of chapter 6 against a keyframe, the match
+    fused along the directions the scene constrains into the IMU-driven Kalman filter of
+    (6.23)-(6.31), the barometer's height (6.22), the heading integrated from the gyros (4.2), the
+    tilt filter and thrust-tilt correction for the coaxial's ArduIMU. No map is used, so the
+    frame is the *odometry frame* of the episode: origin at the start's horizontal position, ``x``
+    along the start heading, ``y`` to its right, ``z`` down from the floor (the barometer's
+    height). The agent's own step runs each control step (its guidance and stick law included, its
+    sticks discarded: the estimator is not separable from it), fed the sensor entries and a
+    :class:`~baselines.agents.base.SensorInfoView` of ``info`` (never ``info["state"]``):
+
+    - ``"estimate"``, float32 ``(9,)``: position [m] and velocity [m/s] in the odometry frame, roll,
+      pitch [rad] as the agent flies them (tilt-filtered and corrected on the coaxial) and the
+      heading from the start heading [rad], wrapped to +-pi; clipped as :class:`CornerEstimatedState`'s;
+    - ``"estimate_std"``, float32 ``(6,)``: the filter's standard deviations of that position [m]
+      and velocity [m/s] (the square roots of its covariance's diagonal). The horizontal position's
+      grows without bound along what the scans do not constrain (dead reckoning).
+
+    Args:
+        env: An environment of the suite with ``laser``, ``imu`` and ``baro``.
+
+    Raises:
+        ValueError: If the observation lacks those entries.
+
+    >>> import gymnasium, numpy as np, uav_envs
+    >>> env = OdometryEstimatedState(gymnasium.make("uav_envs/QuadWallFollow-v0"))
+    >>> obs, info = env.reset(seed=0)
+    >>> obs["estimate"][:2].tolist()  # the start is the odometry frame's origin
+    [0.0, 0.0]
+    >>> bool(abs(obs["estimate"][8]) < 0.01)  # and its heading the frame's x axis [rad]
+    True
+    """
+
+    def __init__(self, env: gymnasium.Env[Any, Any]) -> None:
+        from baselines.agents.wall_follow import make_wall_follower
+
+        gymnasium.utils.RecordConstructorArgs.__init__(self)
+        gymnasium.Wrapper.__init__(self, env)
+        space = env.observation_space
+        needed = {"laser", "imu", "baro"}
+        if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
+            got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
+            raise ValueError(
+                f"OdometryEstimatedState needs Dict observations with {sorted(needed)}, got {got}"
+            )
+        #: The wall follower whose estimator runs (:class:`~baselines.agents.wall_follow.WallFollowAgent`).
+        # The held height only sets the agent's reference (a Waypoints path gives it none).
+        self.agent = make_wall_follower(env, height=1.0)
+        entries = dict(space.spaces)
+        high = np.repeat(np.array([*ESTIMATE_BOUNDS, np.pi], np.float32), 3)  # position, velocity, angles
+        entries["estimate"] = spaces.Box(-high, high, dtype=np.float32)
+        entries["estimate_std"] = spaces.Box(0.0, high[:6], dtype=np.float32)
+        self.observation_space = spaces.Dict(entries)
+        self._high = high
+
+    def _add(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+        from baselines.agents.base import SENSOR_OBS_KEYS, SensorInfoView
+
+        agent = self.agent
+        agent.act(
+            {k: v for k, v in obs.items() if k in SENSOR_OBS_KEYS},
+            SensorInfoView(info, "OdometryEstimatedState"),
+        )
+        kf = agent.kf
+        if agent.tilt is not None and agent.tilt.tilt is not None:
+            roll, pitch = float(agent.tilt.tilt[0]), float(agent.tilt.tilt[1])
+        else:
+            roll, pitch = (float(a) for a in np.asarray(obs["imu"], dtype=np.float64)[6:8])
+        corr = agent.last["tilt_correction"]
+        angles = [roll + float(corr[0]), pitch + float(corr[1]), float(agent.yaw)]
+        high = self._high
+        values = np.concatenate([kf.position, kf.velocity, angles])
+        out = dict(obs)
+        out["estimate"] = np.minimum(np.maximum(values, -high), high).astype(np.float32)
+        std = np.sqrt(np.maximum(np.diagonal(kf.P)[:6], 0.0))
+        out["estimate_std"] = np.minimum(std, high[:6]).astype(np.float32)
+        return out
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment and the estimator; the odometry frame starts here."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.agent.reset(seed)
+        return self._add(obs, info), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the environment and fuse its observation."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._add(obs, info), reward, terminated, truncated, info

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import copy
 import pickle
-from collections.abc import Mapping
-from typing import Any
 
 import gymnasium
 import numpy as np
@@ -28,73 +26,18 @@ from baselines.wrappers import (
     ObservationDelta,
     OracleVelocityCommand,
 )
+from tests.baselines.wrappers.state_views import FalseState, HideState, estimates, true_state_sticks
 
 NAV = {"plan_size": (8.0, 6.0)}
-
-
-class _HideState(gymnasium.Wrapper[Any, Any, Any, Any]):
-    """``info`` behind a :class:`SensorInfoView`: reading ``info["state"]`` raises."""
-
-    def reset(self, **kwargs: Any) -> Any:
-        obs, info = self.env.reset(**kwargs)
-        return obs, SensorInfoView(info, "test")
-
-    def step(self, action: Any) -> Any:
-        obs, r, term, trunc, info = self.env.step(action)
-        return obs, r, term, trunc, SensorInfoView(info, "test")
-
-
-class _FalseState(gymnasium.Wrapper[Any, Any, Any, Any]):
-    """``info["state"]`` replaced by a state 5 m and 1 m/s off, turned by 1 rad."""
-
-    @staticmethod
-    def _falsify(info: Mapping[str, Any]) -> dict[str, Any]:
-        st = info["state"]
-        false = {k: np.asarray(v, dtype=np.float64).copy() for k, v in st.items() if k != "euler"}
-        false["position"] = np.asarray(st["position"]) + 5.0
-        false["velocity"] = np.asarray(st["velocity"]) + 1.0
-        false["euler"] = np.asarray(st["euler"]) + 1.0
-        return {**info, "state": false}
-
-    def reset(self, **kwargs: Any) -> Any:
-        obs, info = self.env.reset(**kwargs)
-        return obs, self._falsify(info)
-
-    def step(self, action: Any) -> Any:
-        obs, r, term, trunc, info = self.env.step(action)
-        return obs, r, term, trunc, self._falsify(info)
-
-
-def _sticks(env_id: str, seed: int, steps: int, kwargs: Mapping[str, Any]) -> list[np.ndarray]:
-    """The sticks of a true-state flight: 0.3 m/s forward for 1 s, then hold."""
-    env = OracleVelocityCommand(gymnasium.make(env_id, **kwargs), frame="heading")
-    env.reset(seed=seed)
-    out = []
-    for k in range(steps):
-        env.step(np.array([0.3 if k < 50 else 0.0, 0.0, 0.0, 0.0], np.float32))
-        out.append(env.last_sticks.astype(np.float32))
-    env.close()
-    return out
-
-
-def _estimates(env: gymnasium.Env[Any, Any], seed: int, sticks: list[np.ndarray]) -> np.ndarray:
-    obs, _ = env.reset(seed=seed)
-    rows = [np.concatenate([obs["estimate"], obs["estimate_std"]])]
-    for a in sticks:
-        obs, _, terminated, _, _ = env.step(a)
-        assert not terminated
-        rows.append(np.concatenate([obs["estimate"], obs["estimate_std"]]))
-    env.close()
-    return np.array(rows)
 
 
 def test_the_estimate_never_reads_the_state() -> None:
     """The same sticks with ``info["state"]`` hidden (reading it raises) and falsified: identical
     estimates at every step."""
     env_id = "uav_envs/QuadWaypoints-v0"
-    sticks = _sticks(env_id, 2, 40, {})
-    hidden = _estimates(MapEstimatedState(_HideState(gymnasium.make(env_id))), 2, sticks)
-    false = _estimates(MapEstimatedState(_FalseState(gymnasium.make(env_id))), 2, sticks)
+    sticks = true_state_sticks(env_id, 2, 40, {})
+    hidden = estimates(MapEstimatedState(HideState(gymnasium.make(env_id))), 2, sticks)
+    false = estimates(MapEstimatedState(FalseState(gymnasium.make(env_id))), 2, sticks)
     assert np.array_equal(hidden, false)
     assert np.ptp(hidden[:, 0:2], axis=0).max() > 0.05  # [m]: it moved and the estimate followed
 

@@ -23,6 +23,7 @@ from baselines.wrappers import (
     EstimatedVelocityCommand,
     LaserFeatures,
     MapEstimatedState,
+    OdometryEstimatedState,
     OraclePositionCommand,
     OracleVelocityCommand,
 )
@@ -73,6 +74,13 @@ def _composed_map() -> gymnasium.Env:
     return LaserFeatures(MapEstimatedState(EstimatedVelocityCommand(env, state="map", frame="heading")))
 
 
+def _composed_odometry() -> gymnasium.Env:
+    """The laser-odometry estimate observed over the corner-closed command, under the sectors."""
+    return LaserFeatures(
+        OdometryEstimatedState(EstimatedVelocityCommand(gymnasium.make("uav_envs/CoaxialHover-v0")))
+    )
+
+
 FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
     "velocity": _velocity,
     "position": _position,
@@ -84,6 +92,7 @@ FACTORIES: dict[str, Callable[[], gymnasium.Env]] = {
     "composed_sensors": _composed_sensors,
     "map_estimated": _map_estimated,
     "composed_map": _composed_map,
+    "composed_odometry": _composed_odometry,
 }
 
 
@@ -144,17 +153,14 @@ def test_pickled_wrapper_repeats_the_rollout(make: Callable[[], gymnasium.Env]) 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("factory", [_composed, _composed_sensors, _map_position, _composed_map])
+@pytest.mark.parametrize("factory", [_composed, _composed_sensors, _composed_map, _composed_odometry])
 def test_async_vector_env_with_two_workers(factory: Callable[[], gymnasium.Env]) -> None:
     envs = gymnasium.vector.AsyncVectorEnv([factory] * 2)
     try:
         obs, _ = envs.reset(seed=[1, 2])
-        if factory is _composed_map:
+        if factory in (_composed_map, _composed_odometry):
             assert obs["estimate"].shape == (2, 9) and obs["estimate_std"].shape == (2, 6)
-        if factory is not _map_position:
-            assert obs["laser_sectors"].shape == (2, 36)
-        else:
-            assert obs["laser"].shape[0] == 2
+        assert obs["laser_sectors"].shape == (2, 36)
         for _ in range(5):
             obs, reward, _, _, _ = envs.step(envs.action_space.sample())
         assert reward.shape == (2,)

@@ -20,7 +20,7 @@ def test_wrappers_suite_reports_every_figure(monkeypatch: pytest.MonkeyPatch) ->
     cases |= {"laser_sectors", "laser_lines_corners", "estimated_state"}
     cases |= {"velocity_command_corner", "velocity_command_map"}
     split = ("velocity_command_map", "map_estimated_state", "map_estimated_state_coaxial")
-    cases |= set(split)
+    cases |= set(split) | {"odometry_estimated_state", "odometry_estimated_state_coaxial"}
     cases |= {f"agent_{a}" for a in wb.AGENTS}
     names = {"env_step_ms"}
     names |= {f"{c}_{s}" for c in split for s in ("localization_ms", "rest_ms", "rest_per_env_step")}
