@@ -542,7 +542,8 @@ class EstimatedVelocityCommand(OracleVelocityCommand):
     (:func:`baselines.wrappers.estimated_state.corner_estimator`, ``state="corner"``, for the
     corner-hover tasks ``QuadHover-v0`` and ``CoaxialHover-v0``) or of the sensor-only Navigate
     agents (:class:`~baselines.agents.navigate_sensors.MapStateEstimator`, ``state="map"``, for
-    ``QuadNavigate-v0`` and ``CoaxialNavigate-v0``); either gets only the sensor entries of the
+    the Navigate, Waypoints and WallFollow tasks; Hover and SAFMC are refused,
+    :func:`~baselines.wrappers.estimated_state.check_map_task`); either gets only the sensor entries of the
     observation and a :class:`~baselines.agents.base.SensorInfoView` of ``info``.
 
     Args:
