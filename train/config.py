@@ -78,9 +78,10 @@ class RunConfig:
         observation: the observation wrappers of :mod:`baselines.wrappers` the policy sees through,
             ``[{"wrapper": NAME, "kwargs": {...}}, ...]`` with ``NAME`` in
             :data:`baselines.agents.sb3.OBSERVATION_WRAPPERS` (``CornerEstimatedState``,
-            ``LaserFeatures``), applied in this order on the command wrapper (or the registered
-            environment), under the action repeat (:class:`train.envs.EnvSettings`); ``None`` for
-            none. Written to ``config.yaml`` under ``observation`` for the ``sb3:`` agent.
+            ``MapEstimatedState``, ``OdometryEstimatedState``, ``LaserFeatures``), applied in this
+            order on the command wrapper (or the registered environment), under the action repeat
+            (:class:`train.envs.EnvSettings`); ``None`` for none. Written to ``config.yaml`` under
+            ``observation`` for the ``sb3:`` agent.
         plans: floor plans of the training copies (``floor_plan`` values: a plan file or a packaged
             name): copy ``k`` flies ``plans[k % len(plans)]`` and the seeded evaluations fly
             ``plans[0]``; ``None`` for the environment's ``env_kwargs`` alone. The environment's own

@@ -44,10 +44,11 @@ class EnvSettings:
             the observation is the environment's own. This is the order in which the ``sb3:``
             agent (:mod:`baselines.agents.sb3`) replays a run. ``None`` for raw sticks.
         observation: observation wrappers of :mod:`baselines.wrappers`
-            (``CornerEstimatedState``, ``LaserFeatures``), ``({"wrapper": NAME, "kwargs": {...}},
-            ...)`` (:func:`train.config.check_observation`), built in this order on the command
-            wrapper (or the registered environment) and under the action repeat, so that they see
-            every control step (the estimator fuses every step's sensors) and ``obs_keys`` and
+            (``CornerEstimatedState``, ``MapEstimatedState``, ``OdometryEstimatedState``,
+            ``LaserFeatures``), ``({"wrapper": NAME, "kwargs": {...}}, ...)``
+            (:func:`train.config.check_observation`), built in this order on the command wrapper
+            (or the registered environment) and under the action repeat, so that they see every
+            control step (the estimator fuses every step's sensors) and ``obs_keys`` and
             ``delta_keys`` may name their entries (``estimate``, ``laser_sectors``, ...).
             ``None`` for none.
 

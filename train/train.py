@@ -298,8 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--observation",
         help="observation wrappers of baselines.wrappers the policy sees through, in this order "
-        "(on the command wrapper, under the action repeat): CornerEstimatedState and/or "
-        "LaserFeatures, comma-separated, or 'none' (default: from the file, else none)",
+        "(on the command wrapper, under the action repeat): CornerEstimatedState, "
+        "MapEstimatedState, OdometryEstimatedState and/or LaserFeatures, comma-separated, "
+        "or 'none' (default: from the file, else none)",
     )
     parser.add_argument(
         "--observation-kwargs",

@@ -9,6 +9,7 @@ repeat, the key filter, the deltas, the frame stack, then ``VecNormalize``):
 
 0. ``observation``: the observation wrappers of :mod:`baselines.wrappers` the run names
    (:data:`OBSERVATION_WRAPPERS`: :class:`~baselines.wrappers.CornerEstimatedState`,
+   :class:`~baselines.wrappers.MapEstimatedState`, :class:`~baselines.wrappers.OdometryEstimatedState`,
    :class:`~baselines.wrappers.LaserFeatures`), in the run's order, with its arguments
    (:func:`observation_wrappers`). In training they sit under the action repeat, so they see every
    control step (the estimator must fuse every step's sensors); the agent builds them around a
@@ -93,7 +94,12 @@ COMMAND_WRAPPERS: tuple[str, ...] = (
 #: The observation wrappers (:mod:`baselines.wrappers`) a run's ``observation`` setting may name.
 #: Each computes its entries from the sensor entries alone (never from ``info["state"]``).
 #: ``ObservationDelta`` is the ``delta_keys`` setting, not one of these.
-OBSERVATION_WRAPPERS: tuple[str, ...] = ("CornerEstimatedState", "LaserFeatures")
+OBSERVATION_WRAPPERS: tuple[str, ...] = (
+    "CornerEstimatedState",
+    "MapEstimatedState",
+    "OdometryEstimatedState",
+    "LaserFeatures",
+)
 
 #: Wraps an environment in a run's observation wrappers.
 ObservationWrap = Callable[[gymnasium.Env[Any, Any]], gymnasium.Env[Any, Any]]

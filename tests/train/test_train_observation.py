@@ -349,9 +349,8 @@ def _run_main(
 
 def test_bad_observation_inputs_are_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     err = _run_main(tmp_path, capsys, "--observation", "CornerEstimatedState,LaserFeature")
-    assert (
-        "unknown observation wrapper 'LaserFeature'" in err and "CornerEstimatedState, LaserFeatures" in err
-    )
+    choices = "CornerEstimatedState, MapEstimatedState, OdometryEstimatedState, LaserFeatures"
+    assert "unknown observation wrapper 'LaserFeature'" in err and choices in err
     err = _run_main(tmp_path, capsys, "--observation", "OracleVelocityCommand")
     assert "is a command wrapper" in err and "--command" in err
     err = _run_main(tmp_path, capsys, "--observation", "LaserFeatures,LaserFeatures")
