@@ -26,6 +26,14 @@ the coaxial comes within 1.14 m of the cabinet's corner and swings 0.26 m wide p
 measured against the cabinet front. ``lookahead`` meets the steps earlier but costs more in the
 packaged hall, so it is off.
 
+In a passage narrower than twice the set distance (a door, a pillar nearer than 2.8 m to the
+wall, a narrow corridor) the distance cannot be held from both sides, and the vehicle holds the
+middle: with the nearest structure on the other side (20-160 deg off the heading, the same soft
+minimum) at ``d_o``, the held distance is ``min(r, (d + d_o) / 2)`` (``squeeze``; continuous,
+and the thesis's ``r`` wherever the passage is wide enough). Holding ``r`` from the followed side
+alone, it passed a generated plan's 1.95 m door 0.49 m from the far jamb and a pillar 1.2 m from
+the wall 0.77 m off (``docs/wallfollow_variety.py``).
+
 Velocity, needed by the controllers, comes from the chapter-6 Kalman filter
 (:class:`~baselines.estimation.kalman.NedKalmanFilter`, (6.23)-(6.31)) driven by the IMU acceleration
 and updated by laser odometry: each scan registered against a keyframe by the chapter-6 ICP
@@ -70,6 +78,9 @@ from baselines.geometry import LaserGeometry, Line, wrap_angle
 from baselines.odometry.icp import Icp, IcpConfig, relative
 from uav_envs.frames import GRAVITY, FloatArray
 
+#: Bearings of the other side's returns for :meth:`WallFollowAgent._held_distance`, as
+#: ``nearest_structure`` takes them for that side: 20-160 deg off the heading [rad].
+_OTHER_SECTOR = (-2.8, -0.35)
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
 _GATE_PROBABILITY = float(chi2.cdf(16.0, 1))
 #: Its chi-square quantile for a fix of one and of two directions (scipy's ppf costs ~0.1 ms a call).
@@ -226,6 +237,8 @@ class WallFollowAgent(Agent):
         thrust_tilt: Estimate the AHRS's roll and pitch error as an acceleration bias and
             correct the angles by it (see the module docstring); ``None``: with ``tilt_filter``.
         max_tilt_correction: Bound on that correction [rad].
+        squeeze: In a passage narrower than twice ``distance`` hold its middle
+            (:meth:`_held_distance`); ``False`` holds ``distance`` from the followed side only.
     """
 
     measures: ClassVar[Measures] = "sensors"
@@ -249,6 +262,7 @@ class WallFollowAgent(Agent):
         lookahead: float = 0.0,
         thrust_tilt: bool | None = None,
         max_tilt_correction: float = 0.06,
+        squeeze: bool = True,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -288,6 +302,7 @@ class WallFollowAgent(Agent):
         self._beam_ok = np.ascontiguousarray(np.isfinite(self.body_angles))
         self.thrust_tilt = bool(tilt_filter if thrust_tilt is None else thrust_tilt)
         self.max_tilt_correction = float(max_tilt_correction)
+        self.squeeze = bool(squeeze)
         # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more,
         # or (thrust_tilt) estimate its error as a horizontal bias (the height has none).
         accel = 3.0 if tilt_filter and not self.thrust_tilt else 1.0
@@ -366,6 +381,9 @@ class WallFollowAgent(Agent):
             heading = math.atan2(float(direction[1]), float(direction[0]))
             return np.zeros(2), self._speed_now() * direction, _clip(heading, -0.6, 0.6)
         d, n = found
+        # In a passage narrower than twice the set distance (a door, a pillar near the wall, a
+        # narrow corridor) the distance cannot be held from both sides: hold the middle.
+        held = self._held_distance(points, d)
         # Along the structure, keeping it on the followed side (left: n turned by +90 deg in (x, y)).
         t = np.array([-n[1], n[0]]) if self.side == "left" else np.array([n[1], -n[0]])
         if d > self.distance + 1.0 and travel is not None:
@@ -380,10 +398,32 @@ class WallFollowAgent(Agent):
         # The local-wall reference of (4.65)-(4.67) on the nearest structure, as a wall line with
         # normal n at distance d and direction t (no look-ahead: the speed enters as v_r).
         near = Line(n, d, t, math.atan2(float(t[1]), float(t[0])), 0.0, len(points))
-        ref = wall_following_reference(near, self.distance, self._speed_now() * slow, 0.0)
-        offset = _clip(d - self.distance, -0.6, 0.6) - (d - self.distance)
+        ref = wall_following_reference(near, held, self._speed_now() * slow, 0.0)
+        offset = _clip(d - held, -0.6, 0.6) - (d - held)
         p_ref = np.asarray(ref.position[:2]) + offset * n  # the distance error limited to 0.6 m
         return p_ref, np.asarray(ref.velocity[:2]), _clip(turn, -0.6, 0.6)
+
+    def _held_distance(self, points: FloatArray, d: float) -> float:
+        """Distance to hold from the followed structure [m]: the set one, or the passage's middle.
+
+        The nearest structure on the other side (bearings 20-160 deg off the heading towards
+        it, the same soft minimum as :func:`nearest_structure`) at ``d_o``: where
+        ``d + d_o < 2 r`` the vehicle holds ``(d + d_o) / 2`` from both, else ``r``
+        (``r`` = :attr:`distance`; continuous at ``d + d_o = 2 r``). Only the followed side
+        counted before: through a door narrower than ``2 r`` in the wall ahead, or past a
+        pillar standing nearer than ``2 r`` to the wall at a corner, the vehicle held 1.4 m from
+        one side and came within 0.5 m of the other.
+
+        Args:
+            points: Levelled returns, heading frame [m], shape ``(k, 2)``.
+            d: Distance to the followed structure [m].
+        """
+        if not self.squeeze:
+            return self.distance
+        other = nearest_structure(points, "right" if self.side == "left" else "left", sector=_OTHER_SECTOR)
+        if other is None:
+            return self.distance
+        return min(self.distance, 0.5 * (d + other[0]))
 
     def _planner_velocity(self, ranges: FloatArray) -> FloatArray:
         """The velocity reference of the potential field, (7.1)-(7.3) (``WallFollowingPlanner.plan``).

@@ -77,13 +77,17 @@ UNCHANGED: dict[str, str] = {
 CURRENT: dict[str, str] = {
     "baselines.agents.wall_follow:WallFollowAgent.__init__": (
         "as_reference turns an agent the package built; f9e2387's __init__ sets the same attributes "
-        "less the compiled leveller and the planner's beam directions, which nothing here reads"
+        "less the compiled leveller, the planner's beam directions and ``squeeze``, which nothing here reads"
     ),
     "baselines.agents.wall_follow:WallFollowAgent._turn_bias": (
         "since e227938 the bias turn rotates only the bias rows and columns instead of two 9 x 9 "
         "products (equal to about 1e-13); the reference has inherited it since"
     ),
     "baselines.agents.wall_follow:WallFollowAgent._planner_velocity": "new since f9e2387; not called here",
+    "baselines.agents.wall_follow:WallFollowAgent._held_distance": (
+        "new since f9e2387 (the middle of a passage narrower than twice the set distance); not "
+        "called here: the reference's guidance holds the set distance, as f9e2387's did"
+    ),
 }
 
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
