@@ -27,6 +27,7 @@ is pure; :func:`fly` is the only part that runs the simulator.
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import math
 import sys
@@ -304,12 +305,15 @@ def _clearance(plan: Any, height: float) -> Any:
 
 
 # ------------------------------------------------------------------------------------ flying
-def fly_or_error(job: tuple[str, str, int, float, float]) -> dict[str, Any]:
+Job = tuple[str, str, int, float, float, tuple[tuple[str, Any], ...]]
+
+
+def fly_or_error(job: Job) -> dict[str, Any]:
     """:func:`fly`, or a row naming the error where the run could not be made (the rest go on)."""
     try:
         return fly(job)
     except Exception as exc:  # reported in the table, never silently
-        plan, airframe, seed, wind, _ = job
+        plan, airframe, seed, wind, *_ = job
         nan = math.nan
         keys = ("wall_rms_m", "clear_rms_m", "clear_max_m", "min_clearance_m", "flown_s", "drift_final_m")
         return {
@@ -324,8 +328,12 @@ def fly_or_error(job: tuple[str, str, int, float, float]) -> dict[str, Any]:
         }
 
 
-def fly(job: tuple[str, str, int, float, float]) -> dict[str, Any]:
-    """One episode ``(plan, airframe, seed, wind, duration)`` -> its row."""
+def fly(job: Job) -> dict[str, Any]:
+    """One episode ``(plan, airframe, seed, wind, duration, agent settings)`` -> its row.
+
+    The agent settings are ``(attribute, value)`` pairs set on the agent after it is built (an
+    A/B switch such as ``squeeze``); an attribute it lacks is an error.
+    """
     import gymnasium
 
     import uav_envs  # noqa: F401
@@ -333,12 +341,16 @@ def fly(job: tuple[str, str, int, float, float]) -> dict[str, Any]:
     from baselines.agents.base import run_agent_step
     from baselines.evaluate import agent_env_kwargs
 
-    plan_name, airframe, seed, wind, duration = job
+    plan_name, airframe, seed, wind, duration, settings = job
     env_id, agent_name = AGENTS[airframe]
     plan = plan_with_route(plan_name)
     kwargs = agent_env_kwargs(agent_name, {"floor_plan": plan, "wind": wind})
     env = gymnasium.make(env_id, max_episode_steps=max(1, round(duration * 50)), **kwargs)
     agent = make_agent(agent_name, env)
+    for key, value in settings:
+        if not hasattr(agent, key):
+            raise AttributeError(f"{agent_name} has no setting {key!r}")
+        setattr(agent, key, value)
     obs, info = env.reset(seed=seed)
     agent.reset(seed=seed)
     height = -float(env.unwrapped.task.path()[0, 2])  # type: ignore[attr-defined]
@@ -422,6 +434,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=30.0, help="episode length [s] (default 30)")
     ap.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
     ap.add_argument("--json", default="", help="also write the rows to this JSON file")
+    ap.add_argument(
+        "--agent-set",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="set an agent attribute (a Python literal) before each episode, e.g. squeeze=False",
+    )
     args = ap.parse_args(argv)
     plans = [*args.plans, *(f"generated_{i}" for i in range(args.generated))]
     plans += [f"furnished_corner_{i}" for i in range(args.corners)]
@@ -437,8 +456,15 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         usable.append(p)
     plans = usable
+    settings = []
+    for item in args.agent_set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            print(f"--agent-set: expected KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        settings.append((key, ast.literal_eval(value)))
     jobs = [
-        (p, a, s, w, args.duration)
+        (p, a, s, w, args.duration, tuple(settings))
         for p in plans
         for a in args.airframes
         for s in args.seeds
