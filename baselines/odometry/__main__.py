@@ -1,11 +1,13 @@
 """Run ICP laser odometry over a real laser log and score it against the log's reference poses.
 
 ``python -m baselines.odometry --log PATH [--plot out.png] [--trajectory out.txt] [--max-scans N]
-[--json out.json] [--local-map K] [--motion-limits SPEED YAW_RATE] [--no-motion-guard]``
+[--json out.json] [--local-map K] [--motion-limits SPEED YAW_RATE] [--no-motion-guard]
+[--fixed-normals] [--reference FILE] [--laser NAME] [--skip-malformed]``
 reads the log (:func:`baselines.datasets.read_log`), registers every scan
 (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as the prior where it has
-one), writes the trajectory as a TUM file, plots it over the reference and prints the ``evo``
-scores (:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
+one, the normals of sparse returns fitted over the scan's beam spacing), writes the trajectory
+as a TUM file, plots it over the reference and prints the ``evo`` scores
+(:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
 """
 
 from __future__ import annotations
@@ -30,9 +32,7 @@ GUESS_GATE = (0.25, 0.2)
 LOCAL_MAP_KEYFRAME = (0.1, 0.05)
 
 
-def command_config(
-    prior: bool, search: bool, error: str = "point_to_line", local_map: int = 1
-) -> IcpConfig:
+def command_config(prior: bool, search: bool, error: str = "point_to_line", local_map: int = 1) -> IcpConfig:
     """The command's ICP settings.
 
     Args:
@@ -112,6 +112,12 @@ def main(argv: list[str] | None = None) -> int:
         "heading-search candidate or the prediction (default 1 1)",
     )
     parser.add_argument("--no-motion-guard", action="store_true", help="do not bound the registrations")
+    parser.add_argument(
+        "--fixed-normals",
+        action="store_true",
+        help="fit every reference normal within the fixed 0.3 m gap (default: the sparse returns, "
+        "which have fewer than 3 window points within it, over a gap from the scan's beam spacing)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.max_scans is not None and args.max_scans < 2:
@@ -140,7 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     search = args.heading_search == "on" or (args.heading_search == "auto" and not prior)
     config = command_config(prior, search, args.error, args.local_map)
     limits = None if args.no_motion_guard else MotionLimits(*args.motion_limits)
-    run = run_icp(log, config, use_odometry=prior, progress=bar, limits=limits)
+    run = run_icp(
+        log, config, use_odometry=prior, progress=bar, limits=limits, sparse_normals=not args.fixed_normals
+    )
     summary: dict[str, object] = {
         "log": str(args.log),
         "scans": len(log),
@@ -149,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         "odometry_prior": prior,
         "heading_search": search,
         "local_map_scans": args.local_map,
+        "sparse_normals": not args.fixed_normals,
         "motion_limits": None if limits is None else [limits.max_speed, limits.max_yaw_rate],
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),

@@ -5,7 +5,9 @@ odometry's increment as the initial guess where the log has odometry (the consta
 otherwise), and returns the poses in the frame of the log's first reference pose. With
 :class:`MotionLimits` each registration is bounded by what the vehicle can do in the scan interval
 (:attr:`baselines.odometry.icp.IcpConfig.motion_bound`): the guard against back-to-front corridor
-matches.
+matches. With ``sparse_normals`` the reference normals of the points that the fixed neighbour gap
+leaves alone (far returns of a scanner with coarse beams) are fitted over a gap derived from the
+scan's own beam spacing (:func:`sparse_scan_normals`, :class:`SparseNormalsIcp`).
 """
 
 from __future__ import annotations
@@ -19,7 +21,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.datasets.log import LaserLog
-from baselines.odometry.icp import Icp, IcpConfig, IcpResult, compose, relative
+from baselines.odometry.icp import (
+    Icp,
+    IcpConfig,
+    IcpResult,
+    Reference,
+    _as_points,
+    _windows,
+    compose,
+    merge_references,
+    relative,
+    rotation_2d,
+    scan_normals,
+)
+
+#: Steepest incidence (angle between a beam and the surface's normal) at which consecutive
+#: returns still count as one surface in :func:`sparse_scan_normals` [rad]: returns ``d`` radians
+#: of bearing apart at range ``r`` on such a surface lie about ``r d / cos(incidence)`` apart.
+SPARSE_INCIDENCE = math.radians(60.0)
 
 
 @dataclass(frozen=True)
@@ -69,6 +88,100 @@ class MotionLimits:
         return trans, min(rot, max(0.5 * field_of_view, self.floor[1]))
 
 
+def sparse_scan_normals(
+    points: NDArray[np.float64],
+    window: int = 7,
+    max_gap: float = 0.3,
+    incidence: float = SPARSE_INCIDENCE,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Scan normals (:func:`~baselines.odometry.icp.scan_normals`), widened where the gap is too tight.
+
+    A point whose window holds fewer than 3 points within ``max_gap`` (itself included) has no
+    line fit there (:func:`scan_normals` gives it spread 1, and alone an arbitrary normal): with
+    coarse beams or at long range consecutive returns on one wall lie farther apart than the gap
+    (``r * spacing``: 0.35 m at 10 m for 2 deg beams). Such a point's window takes instead the
+    points within ``|bearing difference| * r / cos(incidence)`` of it, the spacing of returns on a
+    surface seen at up to ``incidence`` from its normal, ``r`` the point's range: derived from
+    the scan's own bearings, so it follows the scanner's beam spacing; window points more beams
+    away than the window's half-width (the median bearing step of consecutive returns is the
+    beam spacing) lie across no-return beams and are left out (with two points in the window the
+    normal is that of the line through them, spread 1; alone, as before). The other points keep
+    their :func:`scan_normals` values exactly.
+
+    Args:
+        points: One scan's valid returns in beam order, shape ``(n, 2)`` [m].
+        window: Points per window (odd, >= 3).
+        max_gap: The fixed gap [m] (:attr:`IcpConfig.normal_max_gap`).
+        incidence: Steepest incidence of a surface [rad] (< pi / 2).
+
+    Returns:
+        ``(normals (n, 2), spread (n,))`` as :func:`scan_normals`.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    normals, spread = scan_normals(p, window, max_gap)
+    n = len(p)
+    if n < 3:
+        return normals, spread
+    idx, inside = _windows(n, max(int(window) // 2, 1))
+    q = p[idx] - p[:, None, :]
+    d2 = q[..., 0] ** 2 + q[..., 1] ** 2
+    sparse = np.flatnonzero(np.count_nonzero((d2 <= max_gap**2) & inside, axis=1) < 3)
+    if sparse.size == 0:
+        return normals, spread
+    bearing = np.arctan2(p[:, 1], p[:, 0])
+    rng = np.hypot(p[sparse, 0], p[sparse, 1])
+    apart = np.abs(np.angle(np.exp(1j * (bearing[idx[sparse]] - bearing[sparse, None]))))
+    gap = np.maximum(max_gap, apart * rng[:, None] / math.cos(incidence))
+    # The scanner's beam spacing: most consecutive returns are neighbouring beams. A window point
+    # more beams away than the window is wide lies across no-return beams (a gap in the view, the
+    # far end of a capped range), not on the same surface.
+    spacing = float(np.median(np.abs(np.angle(np.exp(1j * np.diff(bearing))))))
+    reach = (max(int(window) // 2, 1) + 0.5) * spacing
+    ok = (d2[sparse] <= gap**2) & inside[sparse] & (apart <= reach)
+    w = ok.astype(np.float64)
+    cnt = w.sum(axis=1)
+    qx, qy = q[sparse, :, 0], q[sparse, :, 1]
+    mx, my = (w * qx).sum(axis=1) / cnt, (w * qy).sum(axis=1) / cnt
+    cxx = (w * qx * qx).sum(axis=1) / cnt - mx * mx
+    cyy = (w * qy * qy).sum(axis=1) / cnt - my * my
+    b = 2.0 * ((w * qx * qy).sum(axis=1) / cnt - mx * my)
+    a = cxx - cyy
+    r = np.hypot(a, b)
+    cos2 = np.divide(a, r, out=np.ones(len(sparse)), where=r > 0)
+    normals[sparse, 0] = np.copysign(np.sqrt(np.maximum(0.5 * (1.0 - cos2), 0.0)), -b)
+    normals[sparse, 1] = np.sqrt(0.5 * (1.0 + cos2))
+    major = 0.5 * (cxx + cyy + r)
+    line = 0.5 * (cxx + cyy - r) / np.maximum(major, 1e-30)
+    spread[sparse] = np.where((cnt >= 3) & (major > 0), line, 1.0)
+    return normals, spread
+
+
+class SparseNormalsIcp(Icp):
+    """:class:`~baselines.odometry.icp.Icp` whose key scans' normals are :func:`sparse_scan_normals`'s.
+
+    (Point-to-line with scan-order normals; everything else as :class:`Icp`.)
+    """
+
+    def _add_key(self, pose: NDArray[np.float64], points: NDArray[np.float64]) -> None:
+        """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
+        cfg = self.config
+        p = _as_points(points)
+        normals, spread = sparse_scan_normals(p, cfg.normal_neighbours, cfg.normal_max_gap)
+        key = Reference(p, normals, spread)
+        self._keys.append((pose.copy(), key))
+        del self._keys[: -cfg.local_map_scans]
+        if len(self._keys) == 1:
+            self._reference = key
+        else:
+            parts = []
+            for key_pose, ref in self._keys:
+                rel = relative(pose, key_pose)
+                rot = rotation_2d(rel[2])
+                parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
+            self._reference = merge_references(parts)
+        self._reference_pose = pose.copy()
+
+
 @dataclass(frozen=True)
 class IcpRun:
     """Outcome of :func:`run_icp`.
@@ -97,6 +210,7 @@ def run_icp(
     use_odometry: bool = True,
     progress: Callable[[Iterable[int]], Iterable[int]] | None = None,
     limits: MotionLimits | None = None,
+    sparse_normals: bool = False,
 ) -> IcpRun:
     """Run ICP odometry over every scan of ``log``.
 
@@ -109,11 +223,15 @@ def run_icp(
             (:meth:`MotionLimits.bound`, with the log's field of view) where the guess is the
             constant-velocity prediction (with odometry, ``config.guess_gate`` bounds it around
             the measured increment); ``None``: only ``config.motion_bound``.
+        sparse_normals: Fit the normals of sparse returns over the scan's beam-spacing gap
+            (:class:`SparseNormalsIcp`; with ``config.normals == "scan_order"``, the default).
 
     Returns:
         The :class:`IcpRun`.
     """
-    icp = Icp(config)
+    if sparse_normals and config is not None and config.normals != "scan_order":
+        raise ValueError("sparse_normals needs scan-order normals (IcpConfig.normals='scan_order')")
+    icp = SparseNormalsIcp(config) if sparse_normals else Icp(config)
     start = np.zeros(3)
     if log.reference is not None and np.all(np.isfinite(log.reference[0])):
         start = log.reference[0]
