@@ -58,6 +58,12 @@ class NavigateConfig:
         wall_weight: Extra step cost at zero clearance (see :func:`baselines.planning.grid.astar`).
         resolution: Grid cell [m].
         start_delay: Time at the start before moving [s].
+        blind_weight: Extra step cost factor of the cells where the laser reaches no two crossing
+            walls (:func:`baselines.planning.coverage.blind_cost`); only the sensor-only agent
+            (:class:`~baselines.agents.navigate_sensors.SensorNavigateAgent`) plans with it.
+            ``0`` (the registered agents) plans on the clearance alone: with 2.0 the coaxial
+            reached the goal on 7 of the seeds 0-9 instead of 10 (docs/evaluation.md, Navigate).
+        sight_fraction: The reach of that test as a fraction of the laser's range [1].
     """
 
     speed: float = 0.7
@@ -68,13 +74,15 @@ class NavigateConfig:
     wall_weight: float = 2.0
     resolution: float = 0.1
     start_delay: float = 0.5
+    blind_weight: float = 0.0
+    sight_fraction: float = 0.75
 
     def __post_init__(self) -> None:
-        for name in ("speed", "acceleration", "preferred", "resolution"):
+        for name in ("speed", "acceleration", "preferred", "resolution", "sight_fraction"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be positive, got {v!r}")
-        for name in ("margin", "sight_margin", "wall_weight", "start_delay"):
+        for name in ("margin", "sight_margin", "wall_weight", "start_delay", "blind_weight"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be >= 0, got {v!r}")
@@ -98,7 +106,12 @@ def clearance_grid(plan: Any, height: float, clearance: float, resolution: float
 
 
 def plan_route(
-    plan: Any, start: FloatArray, goal: FloatArray, radius: float, config: NavigateConfig
+    plan: Any,
+    start: FloatArray,
+    goal: FloatArray,
+    radius: float,
+    config: NavigateConfig,
+    cost: Callable[[ClearanceGrid], FloatArray] | None = None,
 ) -> FloatArray:
     """Corners of a collision-free route from ``start`` to ``goal``, rows ``(x, y, height)`` [m].
 
@@ -108,6 +121,9 @@ def plan_route(
         goal: NED goal [m], shape ``(3,)``.
         radius: The vehicle's collision radius [m].
         config: The planner's settings.
+        cost: Gives an extra per-cell cost factor (``>= 1``) on the clearance grid, for A* and
+            the pruning (:func:`baselines.planning.grid.astar`, :func:`~baselines.planning.grid.prune`);
+            ``None``: none.
 
     Returns:
         Shape ``(k, 3)``, ``k >= 2``: the start at its height, then the corners and the goal at
@@ -119,8 +135,9 @@ def plan_route(
     height = float(-goal[2])
     hard = radius + config.margin
     grid = clearance_grid(plan, height, hard, config.resolution)
-    cells = astar(grid, start[:2], goal[:2], hard, config.preferred, config.wall_weight)
-    corners = prune(grid, cells, radius + config.sight_margin)
+    extra = None if cost is None else cost(grid)
+    cells = astar(grid, start[:2], goal[:2], hard, config.preferred, config.wall_weight, extra)
+    corners = prune(grid, cells, radius + config.sight_margin, extra)
     heights = np.full(len(corners), height)
     heights[0] = float(-start[2])
     return np.column_stack([corners, heights])

@@ -97,6 +97,8 @@ from baselines.localization.planar import (
     known_map_from_plan,
     mounted_config,
 )
+from baselines.planning.coverage import blind_cost
+from baselines.planning.grid import ClearanceGrid
 from uav_envs.frames import GRAVITY, FloatArray
 
 #: The mission of a sensor-only episode: the floor plan, the goal point and the start point, NED [m].
@@ -958,12 +960,40 @@ class SensorNavigateAgent(NavigateAgent):
         self.estimator = self.estimator_setup.build(plan, start, -float(goal[2]))
         est = self.estimator.update(obs, info)
         position = np.array([start[0], start[1], est.position[2]])
-        self.route = plan_route(plan, position, goal, self.radius, self.config)
+        blind = self._blind_cost(plan, goal, float(est.euler[2]))
+        self.route = plan_route(plan, position, goal, self.radius, self.config, blind)
         c = self.config
         self.trajectory = WaypointTrajectory(self.route, c.speed, c.acceleration, c.start_delay)
         self.yaw_ref = float(est.euler[2])
         self.t0 = float(info.get("t", 0.0))
         self.last_estimate = est
+
+    def _blind_cost(
+        self, plan: Any, goal: FloatArray, heading: float
+    ) -> Callable[[ClearanceGrid], FloatArray] | None:
+        """The route's extra cost where the laser fixes no position (``None`` with ``blind_weight`` 0).
+
+        The plan's faces at the scan height (those the estimator pairs) within
+        ``sight_fraction`` of the laser's range must include two crossing ones
+        (:func:`baselines.planning.coverage.blind_cost`), seen over the laser's beams about
+        ``heading`` [rad], the heading the agent holds; elsewhere a step costs
+        ``1 + blind_weight`` times more. The beams are taken as mounted level and forward (their
+        scanner-frame angles).
+        """
+        c = self.config
+        if c.blind_weight <= 0.0 or not math.isfinite(self.laser.max_range):
+            return None
+        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
+        if walls is None or not len(walls):
+            return None
+        reach = c.sight_fraction * float(self.laser.max_range)
+        # The beams' span in the heading frame (positive to the right, as the map's angles).
+        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+
+        def cost(grid: ClearanceGrid) -> FloatArray:
+            return blind_cost(grid, walls, reach, c.blind_weight, heading, fov)
+
+        return cost
 
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
         """Sticks from the sensor estimate and the route's reference at ``info["t"]``."""

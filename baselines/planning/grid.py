@@ -87,6 +87,7 @@ def astar(
     clearance: float,
     preferred: float = 1.0,
     wall_weight: float = 2.0,
+    cell_cost: FloatArray | None = None,
 ) -> FloatArray:
     """The cheapest 8-connected path of cells with at least ``clearance`` from ``start`` to ``goal``.
 
@@ -97,6 +98,8 @@ def astar(
         clearance: Least distance of a cell centre to an obstacle [m] (the inflation radius).
         preferred: Clearance from which a step costs only its length [m].
         wall_weight: Extra cost factor of a step at zero clearance (linear in between).
+        cell_cost: A further cost factor per cell, ``>= 1``, shape of ``grid.distance`` (``None``:
+            none), multiplying the clearance factor (e.g. :func:`baselines.planning.coverage.blind_cost`).
 
     Returns:
         Points ``(x, y)`` [m], shape ``(k, 2)``: ``start``, the cell centres, ``goal``.
@@ -119,6 +122,13 @@ def astar(
             )
     free = d >= clearance
     factor = 1.0 + wall_weight * np.clip(1.0 - d / preferred, 0.0, 1.0)
+    if cell_cost is not None:
+        extra = np.asarray(cell_cost, dtype=np.float64)
+        if extra.shape != d.shape or not np.all(extra >= 1.0):
+            raise PlanningError(
+                f"cell_cost must be >= 1 with the grid's shape {d.shape}, got shape {extra.shape}"
+            )
+        factor = factor * extra
     nx, ny = d.shape
     best = np.full((nx, ny), np.inf)
     parent = -np.ones((nx, ny), dtype=np.int64)
@@ -156,16 +166,35 @@ def astar(
     )
 
 
-def prune(grid: ClearanceGrid, path: ArrayLike, clearance: float) -> FloatArray:
+def cost_along(grid: ClearanceGrid, cost: FloatArray, a: ArrayLike, b: ArrayLike) -> float:
+    """Integral of a per-cell cost along the segment from ``a`` to ``b`` [m times cost], sampled
+    at half a cell (points off the grid take the cost of the nearest cell)."""
+    pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    length = float(np.linalg.norm(pb - pa))
+    n = max(1, math.ceil(length / (0.5 * grid.resolution)))
+    pts = pa + ((np.arange(n) + 0.5) / n)[:, None] * (pb - pa)
+    idx = np.floor((pts - np.asarray(grid.origin)) / grid.resolution).astype(int)
+    nx, ny = grid.distance.shape
+    i, j = np.clip(idx[:, 0], 0, nx - 1), np.clip(idx[:, 1], 0, ny - 1)
+    return float(np.mean(np.asarray(cost)[i, j])) * length
+
+
+def prune(
+    grid: ClearanceGrid, path: ArrayLike, clearance: float, cost: FloatArray | None = None
+) -> FloatArray:
     """Drop the corners of a path that a straight line with ``clearance`` can skip (string pulling).
 
     From each kept point, the next kept point is the furthest later one that a straight segment
-    with at least ``clearance`` along it reaches (the next point always qualifies).
+    with at least ``clearance`` along it reaches (the next point always qualifies). With ``cost``
+    a shortcut must also cost no more than the stretch of the path it replaces (the integral of
+    the per-cell cost along it, :func:`cost_along`), so that it does not cut through the cells
+    the path went round.
 
     Args:
         grid: The clearance grid.
         path: Points ``(x, y)`` [m], shape ``(k, 2)``, ``k >= 2``.
         clearance: Least clearance along a shortcut [m].
+        cost: Per-cell cost, shape of ``grid.distance`` (``None``, or all ones: clearance only).
 
     Returns:
         A sub-sequence of ``path`` with its first and last points, shape ``(m, 2)``.
@@ -176,16 +205,29 @@ def prune(grid: ClearanceGrid, path: ArrayLike, clearance: float) -> FloatArray:
     p = np.asarray(path, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
         raise PlanningError(f"path must have shape (k, 2) with k >= 2, got {p.shape}")
+    if cost is not None and np.all(np.asarray(cost) == 1.0):
+        cost = None
+    along = None
+    if cost is not None:
+        steps = [cost_along(grid, cost, p[m], p[m + 1]) for m in range(len(p) - 1)]
+        along = np.concatenate([[0.0], np.cumsum(steps)])
     keep = [0]
     while keep[-1] < len(p) - 1:
         i = keep[-1]
         nxt = i + 1
         for k in range(len(p) - 1, i + 1, -1):
-            if grid.clearance_along(p[i], p[k]) >= clearance:
-                nxt = k
-                break
+            if grid.clearance_along(p[i], p[k]) < clearance:
+                continue
+            if (
+                along is not None
+                and cost is not None
+                and cost_along(grid, cost, p[i], p[k]) > along[k] - along[i] + 1e-9
+            ):
+                continue
+            nxt = k
+            break
         keep.append(nxt)
     return p[keep]
 
 
-__all__ = ["ClearanceGrid", "PlanningError", "astar", "prune"]
+__all__ = ["ClearanceGrid", "PlanningError", "astar", "cost_along", "prune"]

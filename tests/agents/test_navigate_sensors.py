@@ -289,3 +289,40 @@ def test_recovery_settings_are_checked() -> None:
     ):
         with pytest.raises(AgentError, match=next(iter(bad))):
             MapEstimatorConfig(**bad)
+
+
+def test_recovery_refuses_a_pose_outside_the_walls_bounding_box(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A scan that the outside of a 10 m square room's corner explains exactly (cast from
+    (-1.5, -1.5), facing the corner (0, 0); the known walls are lines, paired from either side),
+    the estimate started 0.8 m from that pose (beyond the localizer's gates, so that only the
+    wall y = 0 pairs and the search starts after 0.5 s). The search finds the outside pose, which
+    fits every point; it lies outside the bounding box of the known walls, where the vehicle
+    cannot be, so it is refused and the estimate keeps its x. Without the guard it is fused."""
+    from baselines.geometry import LaserGeometry
+    from baselines.localization.planar import KnownMap
+
+    room = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    segments = np.stack([room, np.roll(room, -1, axis=0)], axis=1)
+    known = KnownMap(room, math.pi / 2, np.array([False, False, False, False]), segments)
+    angles = np.linspace(-2.0 / 3.0 * math.pi, 2.0 / 3.0 * math.pi, 682)
+    laser = LaserGeometry(angles, np.eye(3), np.zeros(3), 4.0)
+    outside = np.array([-1.5, -1.5, math.pi / 4])
+    ranges = _cast(segments, outside, angles, 4.0)
+    imu = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.0, 0.0, outside[2]])
+    start = [outside[0] - 0.8, outside[1], -1.0]
+
+    def fly() -> MapStateEstimator:
+        est = MapStateEstimator(0.02, laser, known, 101325.0, config=MapEstimatorConfig())
+        est.reset(start)
+        for k in range(40):
+            obs = {"imu": imu, "baro": np.array([101313.0]), "laser": ranges}
+            est.update(obs, {"sample_time": {"laser": 0.02 * k}})
+        return est
+
+    guarded = fly()
+    assert guarded.status.searches > 0 and guarded.status.recoveries == 0
+    assert abs(guarded.filter.x[0] - start[0]) < 0.05  # [m] x not moved to the outside pose
+    monkeypatch.setattr(MapStateEstimator, "_inside_walls", lambda self, pose: True)
+    unguarded = fly()
+    assert unguarded.status.recoveries >= 1
+    assert np.linalg.norm(unguarded.filter.x[:2] - outside[:2]) < 0.05  # [m]

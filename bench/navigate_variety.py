@@ -1,0 +1,407 @@
+"""The classical Navigate agents over floor plans nobody tuned them on.
+
+Flies ``<airframe>-navigate-sensors`` (and, as the reference, ``<airframe>-navigate-oracle``) on a
+variety of plans and prints one Markdown table row per agent and case group:
+
+- generated plans (:func:`uav_envs.maps.generator.generate_floor_plan`) of other sizes than the
+  Navigate tasks' 16 m x 12 m (``plan_size``), without the corridor (``corridor=False``), with more
+  pillars and furniture, on seeds 500-519 (never the documented evaluation seeds 0-9 and 100-109);
+- packaged plans of other geometry, each flown from a given start to a given goal: ``lab_room``,
+  ``hall_pillars``, ``corridor``, ``safmc2013`` (its arena's corners and a baffle at 45 degrees,
+  the only passage a window at 1.5 m), and the hand-written test plans ``warehouse_l`` and
+  ``office_corner``.
+
+Per episode: success (the goal reached), collision (or out of bounds), the time to the goal, and
+for the sensor agents the horizontal error of the estimate the agent flies on against the truth
+(``info["state"]``, read here only to score: the agent never sees it), its median and largest
+value over the flight, and the estimator's longest time without a fix.
+
+Usage::
+
+    python -m bench.navigate_variety --agents sensors --groups generated --seeds 500-503
+    python -m bench.navigate_variety --agents all --groups all --json variety.json
+
+``--trace DIR`` writes, per episode, an ``.npz`` of the truth, the estimate, the route, the
+estimator's fix flags and the true and estimated velocity and attitude (for a failure's root
+cause). Two diagnostics change what the sensor agents fly on: ``--blind-weight W`` plans the
+route with the extra cost ``W`` where the laser fixes no position
+(:mod:`baselines.planning.coverage`; the registered agents use 0), and ``--true-tilt`` is a
+counterfactual that hands the tilt filter the true roll, pitch and gyro bias (it reads the truth:
+never a result of an agent). The scoring (:func:`episode_score`, :func:`summarise`,
+:func:`markdown_table`) is pure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Airframe -> (environment id, agent name prefix).
+AIRFRAMES: dict[str, tuple[str, str]] = {
+    "quadrotor": ("uav_envs/QuadNavigate-v0", "quadrotor"),
+    "coaxial": ("uav_envs/CoaxialNavigate-v0", "coaxial"),
+}
+REPO = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class Case:
+    """One plan to fly.
+
+    Attributes:
+        group: Row label of the table (cases of a group are pooled).
+        name: The case's own label.
+        seed: Reset seed (with ``plan_size`` it also draws the plan).
+        env_kwargs: Keywords of ``gymnasium.make`` (``plan_size``, or ``floor_plan`` built by
+            ``plan``).
+        plan: Builds the fixed plan (``None``: the environment draws one from ``seed``).
+        duration: Episode limit [s].
+    """
+
+    group: str
+    name: str
+    seed: int
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    plan: Callable[[], Any] | None = None
+    duration: float = 60.0
+
+
+def _generated(seed: int, size: tuple[float, float], **kw: Any) -> Callable[[], Any]:
+    def build() -> Any:
+        from uav_envs.maps.generator import generate_floor_plan
+
+        return generate_floor_plan(seed, size, **kw)
+
+    return build
+
+
+def _packaged(
+    path: str, start: tuple[float, float, float], goal: tuple[float, float, float]
+) -> Callable[[], Any]:
+    """A packaged plan with its first start and first goal replaced by ``start`` and ``goal``
+    (``(x, y, height)`` [m]; the start's heading is drawn by the task)."""
+
+    def build() -> Any:
+        from uav_envs.maps import load_floor_plan
+        from uav_envs.maps.model import Pose
+
+        plan = load_floor_plan(REPO / path)
+        pose = Pose((start[0], start[1]), start[2], 0.0)
+        return replace(plan, starts={"variety": pose, **plan.starts}, goals={"variety": goal, **plan.goals})
+
+    return build
+
+
+#: Packaged plans: (label, file, start, goal), starts and goals as (x, y, height) [m].
+PACKAGED: tuple[tuple[str, str, tuple[float, float, float], tuple[float, float, float]], ...] = (
+    ("lab_room", "maps/lab_room.yaml", (1.5, 1.2, 1.0), (7.0, 5.8, 1.0)),
+    ("hall_pillars", "maps/hall_pillars.yaml", (10.0, 10.0, 1.0), (19.0, 17.5, 1.0)),
+    ("corridor", "maps/corridor.yaml", (2.0, 1.25, 1.0), (20.0, 1.25, 1.0)),
+    ("safmc2013", "maps/safmc2013.yaml", (0.0, 0.0, 1.5), (10.0, -2.0, 1.5)),
+    ("warehouse_l", "tests/baselines/plans/warehouse_l.yaml", (2.0, 9.4, 1.0), (20.0, 4.0, 1.0)),
+    ("office_corner", "tests/agents/fixtures/office_corner.yaml", (2.0, 2.0, 1.0), (6.0, 5.0, 1.0)),
+)
+
+
+def build_cases(groups: Sequence[str], seeds: Sequence[int]) -> list[Case]:
+    """The cases of the named groups (``generated``, ``sizes``, ``open``, ``cluttered``,
+    ``packaged``), the generated ones on ``seeds``."""
+    out: list[Case] = []
+    for g in groups:
+        if g == "sizes":
+            for size in ((12.0, 10.0), (20.0, 18.0), (24.0, 20.0)):
+                label = f"{size[0]:g}x{size[1]:g}"
+                out += [Case(f"generated {label}", f"{label}/{s}", s, {"plan_size": size}) for s in seeds]
+        elif g == "generated":
+            out += [Case("generated 16x12", f"16x12/{s}", s, {"plan_size": (16.0, 12.0)}) for s in seeds]
+        elif g == "open":
+            out += [
+                Case("16x12 corridor=False", f"open/{s}", s, plan=_generated(s, (16.0, 12.0), corridor=False))
+                for s in seeds
+            ]
+        elif g == "cluttered":
+            out += [
+                Case(
+                    "16x12 6 pillars, 8 objects",
+                    f"clutter/{s}",
+                    s,
+                    plan=_generated(s, (16.0, 12.0), n_pillars=6, n_furniture=8),
+                )
+                for s in seeds
+            ]
+        elif g == "packaged":
+            out += [Case(name, name, 0, plan=_packaged(path, a, b)) for name, path, a, b in PACKAGED]
+        else:
+            raise SystemExit(f"unknown group {g!r}; use generated, sizes, open, cluttered, packaged")
+    return out
+
+
+# ---------------------------------------------------------------------------------- scoring (pure)
+
+
+def episode_score(
+    success: bool,
+    collision: bool,
+    t_end: float,
+    truth_xy: np.ndarray | None = None,
+    estimate_xy: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """One episode's scores.
+
+    Args:
+        success: The goal was reached.
+        collision: A collision or leaving the bounds ended the episode.
+        t_end: Time at the episode's end [s].
+        truth_xy: True horizontal positions per step [m], shape ``(n, 2)`` (``None``: oracle).
+        estimate_xy: The agent's estimate at the same steps [m], shape ``(n, 2)``.
+
+    Returns:
+        ``success``, ``collision``, ``time`` [s] (``None`` unless successful), ``err_median``,
+        ``err_max`` [m] (``None`` without an estimate).
+    """
+    out: dict[str, Any] = {
+        "success": bool(success),
+        "collision": bool(collision),
+        "time": float(t_end) if success else None,
+        "err_median": None,
+        "err_max": None,
+    }
+    if truth_xy is not None and estimate_xy is not None and len(truth_xy):
+        e = np.linalg.norm(np.asarray(estimate_xy, float) - np.asarray(truth_xy, float), axis=1)
+        out["err_median"], out["err_max"] = float(np.median(e)), float(np.max(e))
+    return out
+
+
+def summarise(episodes: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """Pool episode scores: counts, the mean and range of the successful times, the median of the
+    episodes' median errors and the largest error."""
+    eps = list(episodes)
+    times = [e["time"] for e in eps if e["time"] is not None]
+    meds = [e["err_median"] for e in eps if e.get("err_median") is not None]
+    maxs = [e["err_max"] for e in eps if e.get("err_max") is not None]
+    return {
+        "episodes": len(eps),
+        "success": sum(e["success"] for e in eps),
+        "collisions": sum(e["collision"] for e in eps),
+        "time_mean": statistics.fmean(times) if times else None,
+        "time_range": (min(times), max(times)) if times else None,
+        "err_median": statistics.median(meds) if meds else None,
+        "err_max": max(maxs) if maxs else None,
+        "failed": [e["name"] for e in eps if not e["success"] and "name" in e],
+    }
+
+
+def markdown_table(rows: Sequence[tuple[str, str, dict[str, Any]]]) -> str:
+    """A Markdown table of ``(agent, group, summary)`` rows."""
+    lines = [
+        "| agent | plans | success | collisions | time, mean (range) | est. error median / max | failed |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for agent, group, s in rows:
+        t = (
+            "-"
+            if s["time_mean"] is None
+            else f"{s['time_mean']:.1f} s ({s['time_range'][0]:.1f}-{s['time_range'][1]:.1f})"
+        )
+        err = "-" if s["err_median"] is None else f"{s['err_median']:.3f} / {s['err_max']:.2f} m"
+        failed = ", ".join(s["failed"]) or "-"
+        count = f"{s['success']}/{s['episodes']}"
+        lines.append(f"| `{agent}` | {group} | {count} | {s['collisions']} | {t} | {err} | {failed} |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------- running
+
+
+def fly(
+    airframe: str,
+    agent_kind: str,
+    case: Case,
+    trace: Path | None = None,
+    blind_weight: float | None = None,
+    true_tilt: bool = False,
+) -> dict[str, Any]:
+    """Fly one case; its score (:func:`episode_score`) with the case's name and diagnostics.
+
+    ``blind_weight`` replaces the sensor agent's ``NavigateConfig.blind_weight`` (the route's
+    extra cost where the laser fixes no position; ``None``: the registered agent's).
+    ``true_tilt`` is a counterfactual, not an agent: the sensor agent's tilt filter (where it
+    runs) is handed the previous step's true roll and pitch and the IMU's true gyro bias, so that
+    what is left of a failure is not the roll and pitch estimate.
+    """
+    import gymnasium
+
+    import uav_envs  # noqa: F401  (registers the ids)
+    from baselines.agents import make_agent
+    from baselines.agents.base import run_agent_step
+
+    env_id, prefix = AIRFRAMES[airframe]
+    kwargs = dict(case.env_kwargs)
+    if case.plan is not None:
+        kwargs["floor_plan"] = case.plan()
+    kwargs["max_episode_steps"] = round(case.duration * 50.0)
+    env = gymnasium.make(env_id, **kwargs)
+    try:
+        agent = make_agent(f"{prefix}-navigate-{agent_kind}", env)
+        if blind_weight is not None and agent_kind == "sensors":
+            agent.config = replace(agent.config, blind_weight=blind_weight)  # type: ignore[attr-defined]
+        obs, info = env.reset(seed=case.seed)
+        agent.reset(seed=case.seed)
+        truth: list[np.ndarray] = []
+        est: list[np.ndarray] = []
+        extra: list[np.ndarray] = []  # true velocity, euler; estimated velocity, euler
+        fixes: list[bool] = []
+        collision = False
+        reason = ""
+        while True:
+            tilt = getattr(getattr(agent, "estimator", None), "tilt", None)
+            if true_tilt and tilt is not None:
+                roll, pitch = (float(v) for v in info["state"]["euler"][:2])
+                tilt.update = lambda rates, r, p, roll=roll, pitch=pitch: (roll, pitch)
+                tilt.bias = np.asarray(env.unwrapped.suite.sensors["imu"].gyroscope.bias[:2], float).copy()
+            action = run_agent_step(agent, obs, info)
+            obs, _, terminated, truncated, info = env.step(action)
+            last = getattr(agent, "last_estimate", None)
+            truth.append(np.asarray(info["state"]["position"], float).copy())
+            if last is not None:
+                est.append(np.asarray(last.position, float).copy())
+                fixes.append(bool(last.fix))
+                if trace is not None:
+                    st = info["state"]
+                    extra.append(np.concatenate([st["velocity"], st["euler"], last.velocity, last.euler]))
+            if info.get("collision") or info.get("out_of_bounds") or info.get("crash_reason"):
+                collision = True
+                reason = str(
+                    info.get("crash_reason") or ("collision" if info.get("collision") else "out of bounds")
+                )
+            if terminated or truncated:
+                break
+        t_end = float(info.get("t", 0.0))
+        tr = np.array(truth)
+        es = np.array(est) if est else None
+        n = 0 if es is None else len(es)
+        score = episode_score(
+            bool(info.get("is_success", False)),
+            collision,
+            t_end,
+            tr[-n:, :2] if n else None,
+            es[:, :2] if es is not None else None,
+        )
+        score.update(name=case.name, group=case.group, reason=reason, t_end=t_end)
+        diag = getattr(agent, "diagnostics", None) or {}
+        for key in (
+            "map_longest_inertial_s",
+            "map_recoveries",
+            "map_searches",
+            "map_ambiguous",
+            "map_relocks",
+        ):
+            if key in diag:
+                score[key] = float(diag[key])
+        if trace is not None:
+            trace.mkdir(parents=True, exist_ok=True)
+            route = getattr(agent, "route", None)
+            np.savez(
+                trace / f"{airframe}-{agent_kind}-{case.name.replace('/', '_')}.npz",
+                truth=tr,
+                estimate=np.zeros((0, 3)) if es is None else es,
+                fix=np.array(fixes, bool),
+                extra=np.array(extra),
+                route=np.zeros((0, 3)) if route is None else np.asarray(route),
+            )
+        return score
+    finally:
+        env.close()
+
+
+def _seeds(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.strip().partition("-")
+        out += list(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--airframes", default="coaxial,quadrotor", help="comma-separated: coaxial, quadrotor")
+    p.add_argument("--agents", default="sensors", choices=("sensors", "oracle", "all"))
+    p.add_argument(
+        "--groups",
+        default="generated",
+        help="comma-separated: generated, sizes, open, cluttered, packaged, all",
+    )
+    p.add_argument("--seeds", default="500-503", help="seeds of the generated plans, e.g. 500-519")
+    p.add_argument("--only", default=None, help="fly only the cases whose name contains this")
+    p.add_argument("--duration", type=float, default=60.0, help="episode limit [s]")
+    p.add_argument("--json", type=Path, default=None, help="write every episode's scores here")
+    p.add_argument("--trace", type=Path, default=None, help="write per-episode traces (.npz) here")
+    p.add_argument(
+        "--blind-weight",
+        type=float,
+        default=None,
+        help="the sensor agents' route cost where the laser fixes no position (default: registered, 0)",
+    )
+    p.add_argument(
+        "--true-tilt",
+        action="store_true",
+        help="counterfactual: the sensor agents' tilt filter given the true roll, pitch and gyro bias",
+    )
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    groups = (
+        ["generated", "sizes", "open", "cluttered", "packaged"]
+        if args.groups == "all"
+        else args.groups.split(",")
+    )
+    cases = [replace(c, duration=args.duration) for c in build_cases(groups, _seeds(args.seeds))]
+    if args.only:
+        cases = [c for c in cases if args.only in c.name]
+    kinds = ["sensors", "oracle"] if args.agents == "all" else [args.agents]
+    jobs = [(a, k, c) for k in kinds for a in args.airframes.split(",") for c in cases]
+    for a in {a for a, _, _ in jobs}:
+        if a not in AIRFRAMES:
+            raise SystemExit(f"unknown airframe {a!r}; use {', '.join(AIRFRAMES)}")
+    bar: Any = None
+    if not args.no_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), unit="episode", file=sys.stderr)
+    results: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    for airframe, kind, case in jobs:
+        if bar is not None:
+            bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
+        s = fly(airframe, kind, case, args.trace, args.blind_weight, args.true_tilt)
+        s.update(airframe=airframe, agent=f"{AIRFRAMES[airframe][1]}-navigate-{kind}")
+        results.append(s)
+        if bar is not None:
+            bar.update()
+        else:
+            print(json.dumps(s), file=sys.stderr)
+    if bar is not None:
+        bar.close()
+    rows = []
+    for agent in dict.fromkeys(r["agent"] for r in results):
+        for group in dict.fromkeys(r["group"] for r in results):
+            eps = [r for r in results if r["agent"] == agent and r["group"] == group]
+            if eps:
+                rows.append((agent, group, summarise(eps)))
+    print(markdown_table(rows))
+    print(f"\n{len(results)} episodes in {time.perf_counter() - t0:.0f} s")
+    if args.json is not None:
+        args.json.write_text(json.dumps({"episodes": results}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,54 @@
+"""The Navigate variety sweep's scoring (bench/navigate_variety.py): pure functions, no flight."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bench.navigate_variety import PACKAGED, build_cases, episode_score, markdown_table, summarise
+
+
+def test_episode_score_measures_the_estimate_against_the_truth() -> None:
+    truth = np.column_stack([np.linspace(0.0, 4.0, 5), np.zeros(5)])
+    estimate = truth + np.array([[0.0, 0.0], [0.3, 0.4], [0.0, 0.1], [0.0, 0.2], [0.0, 0.0]])
+    s = episode_score(True, False, 12.5, truth, estimate)
+    assert s["success"] and not s["collision"] and s["time"] == 12.5
+    assert s["err_max"] == pytest.approx(0.5)  # the 3-4-5 step
+    assert s["err_median"] == pytest.approx(0.1)
+    failed = episode_score(False, True, 7.0)
+    assert failed["time"] is None and failed["err_median"] is None
+
+
+def test_summarise_pools_successes_times_and_errors() -> None:
+    eps = [
+        dict(episode_score(True, False, 10.0, np.zeros((2, 2)), np.full((2, 2), 0.1)), name="a"),
+        dict(episode_score(True, False, 20.0, np.zeros((2, 2)), np.full((2, 2), 0.3)), name="b"),
+        dict(episode_score(False, True, 5.0, np.zeros((2, 2)), np.full((2, 2), 3.0)), name="c"),
+    ]
+    s = summarise(eps)
+    assert (s["episodes"], s["success"], s["collisions"]) == (3, 2, 1)
+    assert s["time_mean"] == pytest.approx(15.0) and s["time_range"] == (10.0, 20.0)
+    assert s["err_median"] == pytest.approx(0.3 * math.sqrt(2.0))
+    assert s["err_max"] == pytest.approx(3.0 * math.sqrt(2.0))
+    assert s["failed"] == ["c"]
+    table = markdown_table([("x-navigate-sensors", "plans", s)])
+    assert "| `x-navigate-sensors` | plans | 2/3 | 1 | 15.0 s (10.0-20.0) |" in table
+    assert table.endswith("| c |")
+
+
+def test_the_packaged_cases_start_and_end_in_free_space() -> None:
+    """Each packaged case's start and goal lie inside its plan's flight bounds, at least 0.5 m
+    from every solid at flight height (the planner would refuse them otherwise)."""
+    from baselines.agents.navigate import clearance_grid
+
+    cases = {c.name: c for c in build_cases(["packaged"], [0])}
+    assert set(cases) == {name for name, *_ in PACKAGED}
+    for name, _, start, goal in PACKAGED:
+        plan = cases[name].plan()  # type: ignore[misc]
+        assert tuple(plan.start().position) == start[:2]
+        assert tuple(next(iter(plan.goals.values()))) == goal
+        for x, y, h in (start, goal):
+            grid = clearance_grid(plan, h, 0.5)
+            assert grid.distance[grid.cell((x, y))] >= 0.5, (name, x, y)
