@@ -2,8 +2,10 @@
 
 Each public log of ``../shared/datasets`` (Intel, ACES, FR079; all 180 deg, 1 or 0.5 deg beams)
 is transformed on the fly, nothing written to disk, into what a different scanner or robot would
-have logged, and ICP odometry (``python -m baselines.odometry``'s settings) runs over it, scored
-by ``evo`` against the log's reference poses (:func:`baselines.odometry.scoring.score`):
+have logged, and ICP odometry (``python -m baselines.odometry``'s settings: the odometry prior
+where the log has one, else the heading search, except on FR079, whose published command runs
+``--heading-search off`` (:data:`HEADING_SEARCH`); the motion bound) runs over it, scored by
+``evo`` against the log's reference poses (:func:`baselines.odometry.scoring.score`):
 
 - ``beams/2``, ``beams/4``: every 2nd or 4th beam (1 -> 2 or 4 deg; FR079 0.5 -> 1 or 2 deg);
 - ``fov120``: the middle 120 deg of the view only;
@@ -13,11 +15,12 @@ by ``evo`` against the log's reference poses (:func:`baselines.odometry.scoring.
 - ``small``: ``beams/2``, ``fov120`` and ``range5.6`` together.
 
 ``python -m bench.laser_sensor_sweep [--logs intel aces fr079] [--variants ...] [--max-scans N]
-[--slam] [--particles 10] [--json out.json]`` prints a Markdown table (RPE over 1 m, drift per
-metre, APE, failed and guarded registrations, ICP time) with a progress bar over the runs;
-``--slam`` adds FastSLAM (``python -m baselines.slam``'s settings, ``--particles`` particles) on
-each variant. Variants that change nothing on a log (``no-odom`` on a log without odometry) are
-left out.
+[--fixed-normals] [--slam] [--particles 10] [--slam-logs ...] [--json out.json]`` prints a
+Markdown table (RPE over 1 m, drift per metre, APE, failed and guarded registrations, ICP time)
+with a progress bar over the runs; ``--slam`` adds FastSLAM (``python -m baselines.slam``'s
+settings, ``--particles`` particles) on each variant; ``--fixed-normals`` runs the odometry with
+the command's ``--fixed-normals``. Variants that change nothing on a log (``no-odom`` on a log
+without odometry) are left out.
 """
 
 from __future__ import annotations
