@@ -15,11 +15,12 @@ where the log has one, else the heading search, except on FR079, whose published
 - ``small``: ``beams/2``, ``fov120`` and ``range5.6`` together.
 
 ``python -m bench.laser_sensor_sweep [--logs intel aces fr079] [--variants ...] [--max-scans N]
-[--fixed-normals] [--slam] [--particles 10] [--slam-logs ...] [--json out.json]`` prints a
-Markdown table (RPE over 1 m, drift per metre, APE, failed and guarded registrations, ICP time)
-with a progress bar over the runs; ``--slam`` adds FastSLAM (``python -m baselines.slam``'s
-settings, ``--particles`` particles) on each variant; ``--fixed-normals`` runs the odometry with
-the command's ``--fixed-normals``. Variants that change nothing on a log (``no-odom`` on a log
+[--fixed-normals] [--fixed-gate] [--slam] [--particles 10] [--slam-logs ...] [--json out.json]``
+prints a Markdown table (RPE over 1 m, drift per metre, APE, failed and guarded registrations,
+ICP time) with a progress bar over the runs; ``--slam`` adds FastSLAM (``python -m
+baselines.slam``'s settings, ``--particles`` particles) on each variant; ``--fixed-normals`` and
+``--fixed-gate`` run the odometry with the command's flags of those names. Variants that change
+nothing on a log (``no-odom`` on a log
 without odometry) are left out.
 """
 
@@ -98,13 +99,16 @@ VARIANTS: dict[str, Callable[[LaserLog], LaserLog]] = {
 }
 
 
-def run_odometry(log: LaserLog, search: bool = True, sparse_normals: bool = True) -> dict[str, float | int]:
+def run_odometry(
+    log: LaserLog, search: bool = True, sparse_normals: bool = True, gate_per_metre: bool = True
+) -> dict[str, float | int]:
     """ICP odometry with the command's settings (odometry prior where there is one), scored.
 
     Args:
         log: The log.
         search: Run the heading search where there is no odometry prior.
         sparse_normals: The command's default normals (``False``: ``--fixed-normals``).
+        gate_per_metre: The command's default guess gate (``False``: ``--fixed-gate``).
     """
     from baselines.odometry.__main__ import command_config
     from baselines.odometry.laser_run import MotionLimits, run_icp
@@ -113,7 +117,14 @@ def run_odometry(log: LaserLog, search: bool = True, sparse_normals: bool = True
     prior = log.odometry is not None
     t0 = time.perf_counter()
     config = command_config(prior, search and not prior)
-    run = run_icp(log, config, use_odometry=prior, limits=MotionLimits(), sparse_normals=sparse_normals)
+    run = run_icp(
+        log,
+        config,
+        use_odometry=prior,
+        limits=MotionLimits(),
+        sparse_normals=sparse_normals,
+        gate_per_metre=gate_per_metre,
+    )
     wall = time.perf_counter() - t0
     assert log.reference is not None
     s = score(log.timestamps, run.poses, log.reference)
@@ -201,6 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slam-logs", nargs="+", choices=sorted(LOGS), help="FastSLAM only on these logs")
     parser.add_argument("--particles", type=int, default=10, help="FastSLAM particles (default 10)")
     parser.add_argument("--fixed-normals", action="store_true", help="the odometry's --fixed-normals")
+    parser.add_argument("--fixed-gate", action="store_true", help="the odometry's --fixed-gate")
     parser.add_argument("--json", type=Path, help="write the rows as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -227,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
             "variant": variant,
             "sensor": describe(log),
             "scans": len(log),
-            "odometry": run_odometry(log, HEADING_SEARCH[name], not args.fixed_normals),
+            "odometry": run_odometry(log, HEADING_SEARCH[name], not args.fixed_normals, not args.fixed_gate),
         }
         if args.slam and (args.slam_logs is None or name in args.slam_logs):
             row["fastslam"] = run_slam(log, args.particles)

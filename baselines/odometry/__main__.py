@@ -2,7 +2,7 @@
 
 ``python -m baselines.odometry --log PATH [--plot out.png] [--trajectory out.txt] [--max-scans N]
 [--json out.json] [--local-map K] [--motion-limits SPEED YAW_RATE] [--no-motion-guard]
-[--fixed-normals] [--reference FILE] [--laser NAME] [--skip-malformed]``
+[--fixed-normals] [--fixed-gate] [--reference FILE] [--laser NAME] [--skip-malformed]``
 reads the log (:func:`baselines.datasets.read_log`), registers every scan
 (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as the prior where it has
 one, the normals of sparse returns fitted over the scan's beam spacing), writes the trajectory
@@ -27,6 +27,8 @@ from baselines.odometry.icp import IcpConfig
 HEADING_SEARCH = (-1.0, -0.6, -0.3, 0.3, 0.6, 1.0)
 #: With an odometry prior, registrations farther than this from it are rejected ([m], [rad]; see
 #: IcpConfig.guess_gate): wheel odometry between two scans errs by centimetres, false minima by more.
+#: The command widens it in proportion to odometry increments longer than 1 m (``run_icp``'s
+#: ``gate_per_metre``): odometry errs in proportion to the distance driven.
 GUESS_GATE = (0.25, 0.2)
 #: With ``--local-map K``: a scan joins the local map after the sensor moved this far ([m], [rad]).
 LOCAL_MAP_KEYFRAME = (0.1, 0.05)
@@ -113,6 +115,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-motion-guard", action="store_true", help="do not bound the registrations")
     parser.add_argument(
+        "--fixed-gate",
+        action="store_true",
+        help="keep the odometry guess gate at 0.25 m / 0.2 rad for every increment (default: widened "
+        "in proportion to increments longer than 1 m)",
+    )
+    parser.add_argument(
         "--fixed-normals",
         action="store_true",
         help="fit every reference normal within the fixed 0.3 m gap (default: the sparse returns, "
@@ -147,7 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     config = command_config(prior, search, args.error, args.local_map)
     limits = None if args.no_motion_guard else MotionLimits(*args.motion_limits)
     run = run_icp(
-        log, config, use_odometry=prior, progress=bar, limits=limits, sparse_normals=not args.fixed_normals
+        log,
+        config,
+        use_odometry=prior,
+        progress=bar,
+        limits=limits,
+        sparse_normals=not args.fixed_normals,
+        gate_per_metre=not args.fixed_gate,
     )
     summary: dict[str, object] = {
         "log": str(args.log),
@@ -158,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         "heading_search": search,
         "local_map_scans": args.local_map,
         "sparse_normals": not args.fixed_normals,
+        "gate_per_metre": not args.fixed_gate,
         "motion_limits": None if limits is None else [limits.max_speed, limits.max_yaw_rate],
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -211,6 +211,7 @@ def run_icp(
     progress: Callable[[Iterable[int]], Iterable[int]] | None = None,
     limits: MotionLimits | None = None,
     sparse_normals: bool = False,
+    gate_per_metre: bool = False,
 ) -> IcpRun:
     """Run ICP odometry over every scan of ``log``.
 
@@ -225,6 +226,10 @@ def run_icp(
             the measured increment); ``None``: only ``config.motion_bound``.
         sparse_normals: Fit the normals of sparse returns over the scan's beam-spacing gap
             (:class:`SparseNormalsIcp`; with ``config.normals == "scan_order"``, the default).
+        gate_per_metre: Read ``config.guess_gate`` as the gate of an odometry increment of up to
+            1 m, and widen it in proportion beyond (``guess_gate * max(1, d / 1 m)``, ``d`` the
+            increment's translation): odometry errs in proportion to the motion, so a log with
+            scans farther apart (or a robot that drives faster) needs a wider gate.
 
     Returns:
         The :class:`IcpRun`.
@@ -243,8 +248,13 @@ def run_icp(
         indices = progress(indices)
     spent = 0.0
     fov = float(np.ptp(log.angles)) + (float(np.mean(np.diff(log.angles))) if len(log.angles) > 1 else 0.0)
+    base = icp.config
     for i in indices:
         guess = None if odometry is None or i == 0 else relative(odometry[i - 1], odometry[i])
+        if gate_per_metre and guess is not None:
+            scale = max(1.0, math.hypot(float(guess[0]), float(guess[1])))
+            gate = (base.guess_gate[0] * scale, base.guess_gate[1] * scale)
+            icp.config = base if scale == 1.0 else replace(base, guess_gate=gate)
         points = log.points(i)
         t0 = time.process_time()
         # Where the odometry measured the motion, the guess gate bounds the registration around it;

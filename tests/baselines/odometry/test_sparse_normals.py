@@ -109,3 +109,33 @@ def test_window_points_across_no_return_beams_are_left_out() -> None:
     assert np.all(fixed_spread[ends] == 1.0)  # sparse: no line fit within the fixed gap
     normals, _ = sparse_scan_normals(p)
     np.testing.assert_allclose(np.abs(normals @ wall_normal), 1.0, atol=1e-9)  # each across its wall
+
+
+def test_the_guess_gate_per_metre_admits_the_odometry_error_of_a_long_step() -> None:
+    """Two scans 2 m apart in the room, the odometry 0.3 m off sideways (15 cm a metre).
+
+    The constant gate (0.25 m) takes the correct registration for a false minimum and keeps the
+    odometry; read per metre (0.5 m for a 2 m step) it keeps the registration. Steps under 1 m
+    are gated as before.
+    """
+    from baselines.odometry.icp import IcpConfig
+    from tests.baselines.odometry.laser_scenes import ROOM
+
+    angles = np.radians(-90.0 + np.arange(181))
+    poses = np.array([(-2.0, 0.0, 0.0), (0.0, 0.2, 0.05)])
+    ranges = np.array([np.hypot(*cast(ROOM, tuple(p), angles=angles, max_range=80.0).T) for p in poses])
+    odometry = poses + np.array([[0.0, 0.0, 0.0], [0.0, 0.3, 0.0]])
+    log = LaserLog("room", np.arange(2.0), ranges, angles, 80.0, odometry=odometry, reference=poses)
+    cfg = IcpConfig(guess_gate=(0.25, 0.2))
+    fixed = run_icp(log, cfg)
+    assert not fixed.results[1].ok
+    np.testing.assert_allclose(fixed.poses[1], odometry[1], atol=1e-9)
+    scaled = run_icp(log, cfg, gate_per_metre=True)
+    assert scaled.results[1].ok
+    np.testing.assert_allclose(scaled.poses[1], poses[1], atol=0.01)
+    short = LaserLog(
+        "room", np.arange(2.0), ranges, angles, 80.0, odometry=odometry * [0.4, 1, 1], reference=poses
+    )
+    assert [r.ok for r in run_icp(short, cfg, gate_per_metre=True).results] == [
+        r.ok for r in run_icp(short, cfg).results
+    ]
