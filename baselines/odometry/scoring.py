@@ -25,7 +25,8 @@ class OdometryScore:
     """Scores of one trajectory (see the module docstring).
 
     Attributes:
-        rpe_short_mean: Mean translational RPE over ~1 m spans shorter than 30 s [m].
+        rpe_short_mean: Mean translational RPE over ~1 m spans shorter than 30 s [m] (NaN where
+            the run has no such span).
         rpe_short_std: Its standard deviation [m].
         rpe_short_relations: Relations averaged.
         drift_per_metre: Mean translational RPE over 10 m spans, divided by 10 [m/m].
@@ -102,15 +103,22 @@ def score(
         all_pairs=True,
         pairs_from_reference=True,
     )
-    rpe.process_data((ref, est))
-    # The same pose pairs evo used, in the same order, to keep those spanning under max_span_time.
-    pairs = np.asarray(
-        metrics.id_pairs_from_delta(
-            ref.poses_se3, short_span, metrics.Unit.meters, rpe.rel_delta_tol, all_pairs=True
-        )
-    ).reshape(-1, 2)
+    from evo.core.filters import FilterException
+
+    try:
+        rpe.process_data((ref, est))
+    except FilterException:  # no pose pair that far apart (a run shorter than the span)
+        errors = np.zeros(0)
+        pairs = np.zeros((0, 2), dtype=int)
+    else:
+        # The same pose pairs evo used, in the same order, to keep those spanning under max_span_time.
+        pairs = np.asarray(
+            metrics.id_pairs_from_delta(
+                ref.poses_se3, short_span, metrics.Unit.meters, rpe.rel_delta_tol, all_pairs=True
+            )
+        ).reshape(-1, 2)
+        errors = np.asarray(rpe.error)
     ts = np.asarray(ref.timestamps)
-    errors = np.asarray(rpe.error)
     if len(pairs) == len(errors) and len(pairs):
         errors = errors[(ts[pairs[:, 1]] - ts[pairs[:, 0]]) < max_span_time]
 

@@ -1,0 +1,45 @@
+"""``python -m baselines.odometry`` on a hand-written ROBOTLASER1 log with a separate reference file."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from baselines.datasets import write_tum
+from baselines.odometry.__main__ import main
+from tests.baselines.odometry.laser_scenes import ROOM, cast
+
+
+def _robotlaser(ranges: np.ndarray, pose: tuple[float, float, float], t: float) -> str:
+    config = f"0 {-math.pi / 2:.9f} {math.pi:.9f} {math.radians(1.0):.9f} 30.0 0.01 0"
+    body = f"{len(ranges)} " + " ".join(f"{r:.4f}" for r in ranges) + " 0"
+    poses = " ".join(f"{v:.6f}" for v in (*pose, *pose))
+    return f"ROBOTLASER1 {config} {body} {poses} 0.2 0.0 0.5 0.2 0.0 {t:.3f} host {t:.3f}\n"
+
+
+def test_the_command_reads_a_robotlaser_log_and_scores_against_a_reference_file(tmp_path: Path) -> None:
+    angles = np.radians(-90.0 + np.arange(181))
+    truth = np.array([(-2.0 + 0.1 * k, 0.3, 0.01 * k) for k in range(12)])
+    lines = ["# a raw log: the laser poses are odometry, drifting 2 cm a scan sideways\n"]
+    for k, pose in enumerate(truth):
+        pts = cast(ROOM, tuple(pose), angles=angles, max_range=30.0)
+        drift = (pose[0], pose[1] + 0.02 * k, pose[2])
+        lines.append(_robotlaser(np.hypot(pts[:, 0], pts[:, 1]), drift, 0.5 * k))
+    lines.append("ROBOTLASER1 0 -1.57 3.14\n")  # cut off: skipped with --skip-malformed, and counted
+    log = tmp_path / "room.clf"
+    log.write_text("".join(lines))
+    # The reference covers the first 10 scans only.
+    write_tum(tmp_path / "truth.txt", 0.5 * np.arange(10), truth[:10])
+    out = tmp_path / "out.json"
+    argv = ["--log", str(log), "--reference", str(tmp_path / "truth.txt"), "--json", str(out), "--quiet"]
+    assert main([*argv, "--skip-malformed"]) == 0
+    report = json.loads(out.read_text())
+    assert report["scans"] == 12 and report["odometry_prior"] is True
+    assert report["skipped_lines"] == {"comment": 1, "malformed ROBOTLASER1": 1}
+    assert report["poses"] == 10  # the scans the reference covers
+    assert math.isnan(report["rpe_short_mean"])  # 0.9 m of travel: no 1 m relation, and no crash
+    assert report["ape_max"] < 0.02  # ICP corrects the odometry's 2 cm a scan
+    assert main(argv) == 2  # strict: the malformed line is an error
