@@ -41,7 +41,7 @@ def _synthetic_log(path: Path, n: int = 12) -> np.ndarray:
 
 @pytest.mark.slow  # about 5 s, most of it importing evo and matplotlib
 def test_the_command_writes_a_trajectory_plot_and_scores(tmp_path: Path) -> None:
-    log_path = tmp_path / "room.log"
+    log_path = tmp_path / "room-corrected.log"  # a corrected log: its FLASER poses are the reference
     truth = _synthetic_log(log_path)
     out = tmp_path / "out"
     rc = main(
