@@ -377,6 +377,13 @@ def main(argv: list[str] | None = None) -> int:
         "the front laser's richest message)",
     )
     parser.add_argument(
+        "--poses",
+        choices=("auto", "reference", "odometry", "none"),
+        default="auto",
+        help="CARMEN logs: what the laser messages' poses are (default auto: the reference in a log "
+        "whose name says corrected or gfs, else the odometry)",
+    )
+    parser.add_argument(
         "--skip-malformed",
         action="store_true",
         help="CARMEN logs: skip malformed lines (counted in the report) instead of stopping at the first",
@@ -403,6 +410,8 @@ def main(argv: list[str] | None = None) -> int:
         options["laser"] = args.laser
     if args.skip_malformed:
         options["strict"] = False
+    if args.poses != "auto":
+        options["poses"] = args.poses
     log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **options)
     if log is None:
         return LOG_ERROR_STATUS

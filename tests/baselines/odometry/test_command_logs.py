@@ -43,3 +43,7 @@ def test_the_command_reads_a_robotlaser_log_and_scores_against_a_reference_file(
     assert math.isnan(report["rpe_short_mean"])  # 0.9 m of travel: no 1 m relation, and no crash
     assert report["ape_max"] < 0.02  # ICP corrects the odometry's 2 cm a scan
     assert main(argv) == 2  # strict: the malformed line is an error
+    # Read as a corrected log, the drifting laser poses are the reference and there is no prior.
+    assert main([*argv[:2], "--poses", "reference", "--skip-malformed", "--json", str(out), "--quiet"]) == 0
+    report = json.loads(out.read_text())
+    assert report["odometry_prior"] is False and report["poses"] == 12
