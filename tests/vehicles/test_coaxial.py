@@ -9,7 +9,7 @@ import dataclasses
 import math
 import pickle
 from collections.abc import Callable
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -565,17 +565,27 @@ def test_flight_data_rate_flapping_linearisation_against_4_21() -> None:
     assert -7.0 < low < -5.0
 
 
+@cache
+def _step_response_421(step: float) -> tuple[Array, Array]:
+    """Times ``t`` (0 to 1 s, 2001) and the (4.21) response ``(p, q, a_up, b_up, ail, ele)`` to
+    an aileron step held from 0, one matrix exponential per time (the same for every parameter
+    set, so computed once)."""
+    t = np.linspace(0.0, 1.0, 2001)
+    # State (p, q, a_up, b_up) augmented with the held input.
+    m = np.zeros((6, 6))
+    m[:4, :4], m[:4, 4:] = F_421, G_421
+    lin = expm(m[None] * t[:, None, None]) @ [0.0, 0.0, 0.0, 0.0, step, 0.0]
+    return t, lin
+
+
 @pytest.mark.parametrize("name", sorted(PARAMETER_SETS))
 def test_aileron_step_couples_into_pitch_rate_as_4_21(name: str) -> None:
     heli = CoaxialHelicopter(name)
     step = 0.1
-    t = np.linspace(0.0, 1.0, 2001)
+    # (4.21) response to the same step.
+    t, lin = _step_response_421(step)
     sol = simulate_model(heli, np.array([step, 0.0, 0.0, 0.0]), 3.0, np.concatenate([t, [3.0]]))
     p_rate, q_rate = sol.y[P, :-1], sol.y[Q, :-1]
-    # (4.21) response to the same step, state (p, q, a_up, b_up) augmented with the held input.
-    m = np.zeros((6, 6))
-    m[:4, :4], m[:4, 4:] = F_421, G_421
-    lin = np.array([expm(m * tk) @ [0.0, 0.0, 0.0, 0.0, step, 0.0] for tk in t])
     # Positive aileron rolls left and, through B_q,ail < 0 and the upper rotor's off-axis
     # flapping (A_b,up < 0), pitches down as well: q < 0 throughout, as in (4.21).
     assert np.all(p_rate[1:50] < 0.0) and np.all(q_rate[1:] < 0.0) and np.all(lin[1:, 1] < 0.0)
