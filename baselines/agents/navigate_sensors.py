@@ -54,6 +54,14 @@ is stretched along the position covariance (``recover_sigmas``), so that once a 
 corner comes within range the search can reach an estimate that drifted further than
 ``recover_radius`` along the wall.
 
+**Between fixes** the thrust-tilt bias (the AHRS's tilt error times the thrust) is carried on at
+the rate learnt while fixes held (``bias_rate_time_constant``): a gyro bias the tilt filter has
+not learnt yet (the ArduIMU's is 0.5 deg/s per axis at turn-on) makes that error a ramp, which a
+held bias lets run through every stretch without fixes. On the plans of
+``bench/navigate_variety.py`` (docs/evaluation.md, Navigate) the coaxial's lost flights all follow
+such stretches in large rooms and halls; the carried bias gained 3 of the 12 lost (one by luck),
+and handing the tilt filter the true roll and pitch saved 4 of the 8 tried.
+
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
 vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
@@ -103,6 +111,11 @@ from uav_envs.frames import GRAVITY, FloatArray
 
 #: The mission of a sensor-only episode: the floor plan, the goal point and the start point, NED [m].
 SensorMission = Callable[[], tuple[Any, FloatArray, FloatArray]]
+
+
+#: Largest rate at which :class:`MapStateEstimator` carries the acceleration bias on between fixes
+#: [m/s^3]: 0.02 rad/s of tilt error at g, 2.3 times the ArduIMU's 0.5 deg/s turn-on gyro bias.
+MAX_BIAS_RATE = 0.2
 
 
 @dataclass(frozen=True)
@@ -170,6 +183,12 @@ class MapEstimatorConfig:
             fused (its correlations with the rest of the state dropped) [m].
         recover_velocity_sigma: Added to the velocity's standard deviation on recovery [m/s]
             (the drift that lost the fixes was a velocity error too).
+        bias_rate_time_constant: With ``thrust_tilt``: time constant [s] of the estimate of the
+            acceleration bias's rate of change, learnt while fixes of both directions hold (within
+            ``recover_after`` of the last; not across a recovery), by which the bias is carried on
+            between them (at most :data:`MAX_BIAS_RATE`). The bias is the AHRS's tilt error times
+            the thrust, and a gyro bias the tilt filter has not learnt makes it a ramp: held
+            constant, the error grows through every stretch without fixes. ``0`` holds it.
         localizer: Settings of the localizer; its mount and range are replaced by the laser's.
     """
 
@@ -203,6 +222,7 @@ class MapEstimatorConfig:
     recover_separation: float = 0.1
     recover_sigma: float = 1.0
     recover_velocity_sigma: float = 0.3
+    bias_rate_time_constant: float = 3.0
     localizer: PlanarLocalizerConfig = field(default_factory=PlanarLocalizerConfig)
 
     def __post_init__(self) -> None:
@@ -259,6 +279,9 @@ class MapEstimatorConfig:
             raise AgentError(
                 f"MapEstimatorConfig.fix_time_offset must be None or >= 0, got {self.fix_time_offset!r}"
             )
+        rate_tc = self.bias_rate_time_constant
+        if not (math.isfinite(rate_tc) and rate_tc >= 0.0):
+            raise AgentError(f"MapEstimatorConfig.bias_rate_time_constant must be >= 0, got {rate_tc!r}")
         if not (math.isfinite(self.scan_interval) and self.scan_interval >= 0.0):
             raise AgentError(f"MapEstimatorConfig.scan_interval must be >= 0, got {self.scan_interval!r}")
 
@@ -467,6 +490,10 @@ class MapStateEstimator:
         self.refused = 0
         self.status = MapFixStatus()
         self.last_result = None
+        #: The learnt rate of the horizontal acceleration bias, NED [m/s^3] (``bias_rate_time_constant``).
+        self._bias_rate = np.zeros(2)
+        self._prev_bias: FloatArray | None = None
+        self._prev_recoveries = 0
         if self.tilt is not None:
             self.tilt.reset()
 
@@ -517,6 +544,8 @@ class MapStateEstimator:
                 if not fix and self.status.inertial_s >= c.recover_after - 1e-9:
                     fix = self.recover(ranges, roll, pitch, yaw)
         self.status.longest_inertial_s = max(self.status.longest_inertial_s, self.status.inertial_s)
+        if c.thrust_tilt and c.bias_rate_time_constant > 0.0 and kf.dim == 9:
+            self._carry_bias(kf)
         x = kf.x
         if c.thrust_tilt and kf.dim == 9:
             # NED bias b (true acceleration = input - b) into the heading frame, over the thrust.
@@ -533,6 +562,23 @@ class MapStateEstimator:
             covariance=kf.P[:6, :6].copy(),
             fix=fix,
         )
+
+    def _carry_bias(self, kf: NedKalmanFilter) -> None:
+        """Learn the horizontal acceleration bias's rate while fixes hold; carry the bias on with it
+        between fixes (``bias_rate_time_constant``)."""
+        c, st = self.config, self.status
+        b = kf.x[6:8].copy()
+        if st.inertial_s < c.recover_after - 1e-9:
+            if self._prev_bias is not None and st.recoveries == self._prev_recoveries:
+                a = min(self.dt / c.bias_rate_time_constant, 1.0)
+                self._bias_rate = (1.0 - a) * self._bias_rate + a * (b - self._prev_bias) / self.dt
+            self._prev_bias = b
+        else:
+            x = kf.x.copy()
+            x[6:8] += np.clip(self._bias_rate, -MAX_BIAS_RATE, MAX_BIAS_RATE) * self.dt
+            kf.x = x
+            self._prev_bias = None
+        self._prev_recoveries = st.recoveries
 
     def _inside_walls(self, pose: FloatArray) -> bool:
         """Whether ``(x, y)`` of ``pose`` lies within the bounding box of the known walls [m]."""
@@ -1014,6 +1060,7 @@ class SensorNavigateAgent(NavigateAgent):
 
 __all__ = [
     "AHRS_CONFIG",
+    "MAX_BIAS_RATE",
     "NAVIGATE_AHRS_CONFIG",
     "MapEstimate",
     "MapEstimatorConfig",

@@ -286,6 +286,8 @@ def test_recovery_settings_are_checked() -> None:
         {"recover_tolerance": 0.0},
         {"recover_sigmas": math.nan},
         {"recover_max_radius": 0.5},
+        {"bias_rate_time_constant": -1.0},
+        {"bias_rate_time_constant": math.inf},
     ):
         with pytest.raises(AgentError, match=next(iter(bad))):
             MapEstimatorConfig(**bad)
@@ -326,3 +328,47 @@ def test_recovery_refuses_a_pose_outside_the_walls_bounding_box(monkeypatch: pyt
     unguarded = fly()
     assert unguarded.status.recoveries >= 1
     assert np.linalg.norm(unguarded.filter.x[:2] - outside[:2]) < 0.05  # [m]
+
+
+def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
+    """At rest 1.5 m from two walls of a 10 m room (4 m, 240-degree laser), level, with a gyro
+    pitch-rate bias of 0.01 rad/s (0.57 deg/s; the ArduIMU's turn-on bias is 0.5 deg/s per axis)
+    that the tilt filter has not learnt: its pitch, and with it the thrust-tilt acceleration, runs
+    off, and the fixes of the first 6 s hold the position by an acceleration bias that grows by
+    about 0.04 m/s^2 a second. Then 3 s without a scan. Held constant (``bias_rate_time_constant``
+    0, the estimator before) the bias falls behind and the estimate ends 0.40 m off the pose;
+    carried on at the rate learnt under the fixes (3 s time constant), 0.28 m (measured; the
+    rate, learnt over a growth that slows as the tilt filter's integral takes up the gyro bias, is
+    about 0.03 m/s^3)."""
+    from dataclasses import replace
+
+    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
+    from baselines.geometry import LaserGeometry
+    from baselines.localization.planar import KnownMap
+
+    room = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    segments = np.stack([room, np.roll(room, -1, axis=0)], axis=1)
+    known = KnownMap(room, math.pi / 2, np.zeros(4, dtype=bool), segments)
+    angles = np.linspace(-2.0 / 3.0 * math.pi, 2.0 / 3.0 * math.pi, 682)
+    laser = LaserGeometry(angles, np.eye(3), np.zeros(3), 4.0)
+    truth = np.array([1.5, 1.5, -3.0 * math.pi / 4.0])  # facing the corner
+    ranges = _cast(segments, truth, angles, 4.0)
+    imu = np.array([0.0, 0.0, -9.81, 0.0, 0.01, 0.0, 0.0, 0.0, truth[2]])
+
+    def drift(rate_time_constant: float) -> float:
+        config = replace(
+            NAVIGATE_AHRS_CONFIG, bias_rate_time_constant=rate_time_constant, fix_time_offset=None
+        )
+        est = MapStateEstimator(0.02, laser, known, 101325.0, tilt_filter=True, config=config)
+        est.reset([truth[0], truth[1], -1.0])
+        for k in range(450):
+            obs: dict[str, Any] = {"imu": imu, "baro": np.array([101313.0])}
+            if k < 300:
+                obs["laser"] = ranges
+            est.update(obs, {"sample_time": {"laser": 0.02 * min(k, 299)}})
+        assert est.status.fixes > 250 and est.status.recoveries == 0
+        return float(np.linalg.norm(est.filter.x[:2] - truth[:2]))
+
+    held, carried = drift(0.0), drift(3.0)
+    assert held > 0.35  # [m]
+    assert carried < 0.8 * held
