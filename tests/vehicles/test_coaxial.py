@@ -575,6 +575,9 @@ def _step_response_421(step: float) -> tuple[Array, Array]:
     m = np.zeros((6, 6))
     m[:4, :4], m[:4, 4:] = F_421, G_421
     lin = expm(m[None] * t[:, None, None]) @ [0.0, 0.0, 0.0, 0.0, step, 0.0]
+    # Shared by the parametrised tests through the cache: read-only, so that none can change it.
+    t.setflags(write=False)
+    lin.setflags(write=False)
     return t, lin
 
 

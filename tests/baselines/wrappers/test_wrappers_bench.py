@@ -35,7 +35,7 @@ def test_wrappers_suite_reports_every_figure(monkeypatch: pytest.MonkeyPatch) ->
     for c in split:
         localization = out[f"wrappers_{c}_localization_ms"]
         if c.endswith("coaxial"):  # its scans come on about one step in five: the median may be 0
-            assert localization >= 0.0
+            assert 0.0 <= localization <= out[f"wrappers_{c}_ms"]
         else:
             assert 0.0 < localization <= out[f"wrappers_{c}_ms"]
         assert out[f"wrappers_{c}_mean_ms"] > 0.0
