@@ -28,18 +28,25 @@ Which poses mean what (``poses``): in a raw log the laser message's pose is the 
 laser; in a corrected log (GMapping's ``*.gfs.log``, ``*-corrected.log``) it is the corrected pose,
 the reference, and the robot pose is the raw odometry only where it is not rigidly tied to the
 laser pose (in the Intel, ACES and FR079 corrected logs both are GMapping's, so they have no
-odometry). Pose-less lasers (``RAWLASER``, ``LASER``) take the odometry from the ``ODOM`` lines,
-interpolated at the scan times, and a reference from ``TRUEPOS`` lines where there are any. A
-reference in a separate file: :func:`baselines.datasets.read_reference`.
+odometry). ``poses="auto"`` decides from the content where it can (:func:`pose_role`): a robot
+pose not rigidly tied to the laser pose, or GMapping's ``NEFF`` lines, make a corrected log;
+``TRUEPOS`` lines a raw one (the simulator's poses are the reference). Only where the content
+cannot tell does the file name decide (:data:`CORRECTED_NAME`), and the log says so
+(:attr:`LaserLog.pose_role_source`). Pose-less lasers (``RAWLASER``, ``LASER``) take the
+odometry from the ``ODOM`` lines, interpolated at the scan times, and a reference from
+``TRUEPOS`` lines where there are any. A reference in a separate file:
+:func:`baselines.datasets.read_reference`.
 
 ``intel.gfs.log`` has its timestamps re-based: the raw time is the logged time plus
-976052857.337 s (:data:`TIME_OFFSETS`), which makes them match the Intel JSON logs' keys. It also
+976052857.337 s (:data:`TIME_OFFSETS`, recognised by its first laser line, whatever the file's
+name), which makes them match the Intel JSON logs' keys. It also
 has four adjacent pairs of scans out of time order; the reader sorts the scans by time.
 """
 
 from __future__ import annotations
 
 import gzip
+import hashlib
 import math
 import re
 from collections import Counter
@@ -58,8 +65,11 @@ from baselines.datasets.log import (
     no_return_threshold,
 )
 
-#: Time added to a log's timestamps, by file name, to restore the raw times [s].
-TIME_OFFSETS = {"intel.gfs.log": 976052857.337}
+#: Time added to a log's timestamps to restore the raw times [s], by the SHA-1 of the log's first
+#: line of the laser read (stripped of the line end): the content, so a renamed copy keeps it.
+TIME_OFFSETS = {
+    "ca0866f5c709f438a62861924bab4a681969b47a": 976052857.337,  # intel.gfs.log, its first FLASER line
+}
 #: The laser messages by layout: ``robot`` (configuration and two poses), ``raw`` (configuration,
 #: no pose), ``old_pose`` (count, ranges, two poses), ``old_raw`` (count and ranges).
 LASER_LAYOUTS: dict[str, str] = {
@@ -80,8 +90,9 @@ LASER_LAYOUTS: dict[str, str] = {
 LASER_PRIORITY = ("ROBOTLASER1", "FLASER", "RAWLASER1", "LASER", "ROBOTLASER2", "RLASER", "RAWLASER2")
 #: The laser whose mounting ``PARAM robot_<which>laser_offset`` describes, by message.
 _MOUNT = {"FLASER": "front", "ROBOTLASER1": "front", "RAWLASER1": "front", "LASER": "front", "RLASER": "rear"}
-#: File names of corrected logs (their laser poses are a SLAM estimate: the reference).
-CORRECTED_NAME = re.compile(r"correct|\.gfs\b|gfs\.", re.IGNORECASE)
+#: File names of corrected logs (their laser poses are a SLAM estimate: the reference), where the
+#: content cannot tell (:func:`pose_role`); ``uncorrected`` and ``incorrect`` do not match.
+CORRECTED_NAME = re.compile(r"(?<!un)(?<!in)correct|\.gfs\b|gfs\.", re.IGNORECASE)
 #: Largest spread of ``robot_pose^-1 laser_pose`` over a log for the two to count as rigidly
 #: tied (the same trajectory, one with the mounting offset) [m, rad].
 RIGID_TOLERANCE = 1e-3
@@ -200,15 +211,17 @@ def read_carmen(
             ``-field_of_view / 2``, the spacing ``field_of_view / n``); ``None``: the log's
             ``PARAM`` lines, else CARMEN's guess (:func:`guess_geometry`). Messages that carry
             their geometry (``ROBOTLASER``, ``RAWLASER``) ignore it.
-        time_offset: Added to every timestamp [s]; default from :data:`TIME_OFFSETS` by file name.
+        time_offset: Added to every timestamp [s]; default from :data:`TIME_OFFSETS` by the
+            first laser line's content.
         laser: The laser message to read (a key of :data:`LASER_LAYOUTS`), or ``"auto"``: the
             first of :data:`LASER_PRIORITY` the log has. The other lasers' lines are counted in
             :attr:`LaserLog.skipped`.
         poses: What the laser messages' poses are: ``"reference"`` (a corrected log: the laser
             pose is the reference, the robot pose the odometry unless rigidly tied to it),
             ``"odometry"`` (a raw log: the laser pose is the laser's odometry), ``"none"``, or
-            ``"auto"``: ``"reference"`` where the file name says corrected (:data:`CORRECTED_NAME`),
-            else ``"odometry"``.
+            ``"auto"``: decided from the content where it can be, else by the file name
+            (:func:`pose_role`). The role taken and how it was decided are
+            :attr:`LaserLog.pose_role` and :attr:`LaserLog.pose_role_source`.
         strict: Raise on a malformed line (default); ``False``: skip it and count it in
             :attr:`LaserLog.skipped` as ``"malformed <NAME>"`` (a log cut off mid-line).
 
@@ -228,8 +241,8 @@ def read_carmen(
         raise ValueError(f"laser must be 'auto' or one of {sorted(LASER_LAYOUTS)}, got {laser!r}")
     if poses not in ("auto", "reference", "odometry", "none"):
         raise ValueError(f"poses must be 'auto', 'reference', 'odometry' or 'none', got {poses!r}")
-    offset = TIME_OFFSETS.get(path.name, 0.0) if time_offset is None else time_offset
     scans: dict[str, list[_Scan]] = {}
+    first_line: dict[str, str] = {}  # SHA-1 of each laser's first line (TIME_OFFSETS)
     odom: list[tuple[float, float, float, float]] = []
     truepos: list[tuple[float, float, float, float]] = []
     params: dict[str, str] = {}
@@ -257,6 +270,8 @@ def read_carmen(
         try:
             if layout is not None:
                 scans.setdefault(name, []).append(_parse_laser(layout, fields, number))
+                if name not in first_line:
+                    first_line[name] = hashlib.sha1(raw.strip()).hexdigest()
                 continue
             if name == "ODOM":
                 x, y, th, _, _, _, t = _numbers(fields, 1, 7, "ODOM")
@@ -287,6 +302,7 @@ def read_carmen(
                 f"has {beams}: scans with different beam counts"
             )
     angles = _angles(rows, beams, chosen, params, field_of_view)
+    offset = TIME_OFFSETS.get(first_line[chosen], 0.0) if time_offset is None else time_offset
     order = np.argsort(np.asarray([s.time for s in rows]), kind="stable")
     rows = [rows[i] for i in order]
     times = np.asarray([s.time for s in rows], dtype=np.float64) + offset
@@ -294,23 +310,28 @@ def read_carmen(
     limits = [s.max_range for s in rows if s.max_range is not None and s.max_range > 0]
     max_range = float(max(limits)) if limits else no_return_threshold(ranges)
     mount = _mounting(params, _MOUNT.get(chosen, "front"))
-    role = poses
-    if role == "auto":
-        role = "reference" if CORRECTED_NAME.search(path.name) else "odometry"
     odometry = reference = None
     laser_poses = np.asarray([s.laser_pose for s in rows], dtype=np.float64) if rows[0].laser_pose else None
-    if laser_poses is not None and role == "reference":
+    robot = None if laser_poses is None else np.asarray([s.robot_pose for s in rows], dtype=np.float64)
+    tied = robot is None or laser_poses is None or _rigidly_tied(robot, laser_poses)
+    role: str
+    if poses != "auto":
+        role, source = poses, "given"
+    elif laser_poses is None:
+        role, source = "none", f"{chosen} lines carry no pose"
+    else:
+        role, source = pose_role(path.name, tied, skipped["NEFF"] > 0, bool(truepos))
+    if laser_poses is not None and robot is not None and role == "reference":
         reference = laser_poses
-        robot = np.asarray([s.robot_pose for s in rows], dtype=np.float64)
-        if not _rigidly_tied(robot, laser_poses):
+        if not tied:
             odometry = _compose(robot, mount)
     elif laser_poses is not None and role == "odometry":
         odometry = laser_poses
-    elif laser_poses is None and role != "none" and odom:
+    elif laser_poses is None and poses != "none" and odom:
         o = np.asarray(odom, dtype=np.float64)
         odometry = _compose(interpolate_poses(o[:, 0] + offset, o[:, 1:], times, what=f"{path}: ODOM"), mount)
         skipped["ODOM"] -= len(odom)
-    if reference is None and role != "none" and truepos:
+    if reference is None and poses != "none" and truepos:
         tp = np.asarray(truepos, dtype=np.float64)
         reference = _compose(
             interpolate_poses(tp[:, 0] + offset, tp[:, 1:], times, what=f"{path}: TRUEPOS"), mount
@@ -325,7 +346,39 @@ def read_carmen(
         odometry=odometry,
         reference=reference,
         skipped={k: v for k, v in sorted(skipped.items()) if v > 0},
+        pose_role=role,
+        pose_role_source=source,
     )
+
+
+def pose_role(name: str, tied: bool, neff: bool, truepos: bool) -> tuple[str, str]:
+    """What a CARMEN log's laser poses are, ``(role, how it was decided)``, for ``poses="auto"``.
+
+    From the content first: a robot pose not rigidly tied to the laser pose (a raw log's two are
+    the same odometry, one moved by the mounting) means the laser pose was corrected, and so do
+    GMapping's ``NEFF`` lines (its effective particle count; the Intel, ACES and FR079 corrected
+    logs have them): ``"reference"``. ``TRUEPOS`` lines (a simulator's true poses, the reference)
+    mean a raw log: ``"odometry"``. Otherwise the file name decides: ``"reference"`` where it
+    matches :data:`CORRECTED_NAME` (``*-corrected.log``, ``*.gfs.log``), else ``"odometry"``.
+
+    Args:
+        name: The file name.
+        tied: Whether the robot and laser poses are rigidly tied (:data:`RIGID_TOLERANCE`).
+        neff: Whether the log has ``NEFF`` lines.
+        truepos: Whether the log has ``TRUEPOS`` lines.
+
+    Returns:
+        ``("reference" | "odometry", source)``, ``source`` a short phrase saying what decided.
+    """
+    if not tied:
+        return "reference", "content: the robot poses are not rigidly tied to the laser poses"
+    if neff:
+        return "reference", "content: NEFF lines (GMapping's output)"
+    if truepos:
+        return "odometry", "content: TRUEPOS lines hold the reference"
+    if CORRECTED_NAME.search(name):
+        return "reference", f"file name {name!r} (the content cannot tell)"
+    return "odometry", f"file name {name!r} (the content cannot tell)"
 
 
 def _angles(

@@ -82,4 +82,6 @@ def read_intel_json(path: str | Path, field_of_view: float = math.pi) -> LaserLo
         max_range=no_return_threshold(ranges),
         odometry=odometry,
         reference=reference,
+        pose_role="reference" if is_reference else "odometry",
+        pose_role_source=f"file name {path.name!r}",
     )

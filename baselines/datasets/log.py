@@ -44,6 +44,10 @@ class LaserLog:
         skipped: Lines of the file that were read but not used, counted by what they were
             (``"ODOM"``, ``"PARAM"``, ``"comment"``, ``"malformed FLASER"``, ...): nothing of the
             file is dropped without a count here.
+        pose_role: What the file's own poses were read as: ``"reference"``, ``"odometry"`` or
+            ``"none"`` (not used, or none in the file); ``None`` where the reader does not say.
+        pose_role_source: How :attr:`pose_role` was decided (``"given"``, ``"content: ..."``,
+            ``"file name ..."``); empty where the reader does not say.
     """
 
     name: str
@@ -54,6 +58,8 @@ class LaserLog:
     odometry: FloatArray | None = None
     reference: FloatArray | None = None
     skipped: Mapping[str, int] = field(default_factory=dict)
+    pose_role: str | None = None
+    pose_role_source: str = ""
 
     def __post_init__(self) -> None:
         n = len(self.timestamps)
@@ -91,15 +97,12 @@ class LaserLog:
     def head(self, count: int) -> LaserLog:
         """The first ``count`` scans as a log of their own."""
         k = max(0, int(count))
-        return LaserLog(
-            self.name,
-            self.timestamps[:k],
-            self.ranges[:k],
-            self.angles,
-            self.max_range,
-            None if self.odometry is None else self.odometry[:k],
-            None if self.reference is None else self.reference[:k],
-            self.skipped,
+        return replace(
+            self,
+            timestamps=self.timestamps[:k],
+            ranges=self.ranges[:k],
+            odometry=None if self.odometry is None else self.odometry[:k],
+            reference=None if self.reference is None else self.reference[:k],
         )
 
     def with_reference(

@@ -80,8 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         "--poses",
         choices=("auto", "reference", "odometry", "none"),
         default="auto",
-        help="CARMEN logs: what the laser messages' poses are (default auto: the reference in a log "
-        "whose name says corrected or gfs, else the odometry)",
+        help="CARMEN logs: what the laser messages' poses are (default auto: from the content where it "
+        "can tell, e.g. NEFF lines or robot poses not tied to the laser poses, else the reference in a "
+        "log whose name says corrected or gfs, else the odometry; the report's pose_role says which)",
     )
     parser.add_argument(
         "--skip-malformed",
@@ -176,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         "log": str(args.log),
         "scans": len(log),
         "skipped_lines": dict(log.skipped),
+        "pose_role": log.pose_role,
+        "pose_role_source": log.pose_role_source,
         "error": args.error,
         "odometry_prior": prior,
         "heading_search": search,

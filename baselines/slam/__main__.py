@@ -233,6 +233,8 @@ def run_report(
         "log": log.name,
         "scans": len(log),
         "skipped_lines": dict(log.skipped),
+        "pose_role": log.pose_role,
+        "pose_role_source": log.pose_role_source,
         "particles": particles,
         "prior": prior,
         "motion": run.slam.config.motion,
@@ -268,6 +270,8 @@ def point_run_report(
     report: dict[str, object] = {
         "log": log.name,
         "scans": len(log),
+        "pose_role": log.pose_role,
+        "pose_role_source": log.pose_role_source,
         "method": method,
         "prior": prior,
         "odometry_std": list(POINT_ODOMETRY_STD[prior]),
@@ -380,8 +384,9 @@ def main(argv: list[str] | None = None) -> int:
         "--poses",
         choices=("auto", "reference", "odometry", "none"),
         default="auto",
-        help="CARMEN logs: what the laser messages' poses are (default auto: the reference in a log "
-        "whose name says corrected or gfs, else the odometry)",
+        help="CARMEN logs: what the laser messages' poses are (default auto: from the content where it "
+        "can tell, e.g. NEFF lines or robot poses not tied to the laser poses, else the reference in a "
+        "log whose name says corrected or gfs, else the odometry; the report's pose_role says which)",
     )
     parser.add_argument(
         "--skip-malformed",

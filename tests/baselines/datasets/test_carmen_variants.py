@@ -4,6 +4,7 @@ hand-written log whose beam angles, ranges, odometry and reference are worked ou
 from __future__ import annotations
 
 import gzip
+import hashlib
 import math
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from baselines.datasets import LogFormatError, read_carmen, read_log, read_reference, write_tum
-from baselines.datasets.carmen import guess_geometry
+from baselines.datasets.carmen import TIME_OFFSETS, guess_geometry
 from baselines.odometry.scoring import score
 
 
@@ -31,12 +32,17 @@ def _flaser(
     return f"{name} {len(ranges)} {body} {poses} {t:.6f} {trailer}\n".replace("  ", " ")
 
 
+#: The laser pose of a robot at (0.5, 0.2, 0.3) with the laser 0.1 m ahead.
+LASER_AT_03 = (0.5 + 0.1 * math.cos(0.3), 0.2 + 0.1 * math.sin(0.3), 0.3)
+
+
 def test_robotlaser1_takes_its_geometry_and_max_range_from_the_message(tmp_path: Path) -> None:
     log_file = tmp_path / "run.clf"  # a raw log: the laser pose is its odometry
     log_file.write_text(
         "PARAM robot_frontlaser_offset 0.1 nohost 0\n"
         + _robotlaser([1.0, 2.0, 5.6, 3.0, 0.0], (0.1, 0.0, 0.0), (0.0, 0.0, 0.0), 10.0)
-        + _robotlaser([1.5, 2.5, 3.5, 4.5, 5.5], (0.6, 0.2, 0.3), (0.5, 0.2, 0.3), 10.5)
+        # The laser 0.1 m ahead of the robot along its heading (0.3 rad): rigidly tied, a raw log.
+        + _robotlaser([1.5, 2.5, 3.5, 4.5, 5.5], LASER_AT_03, (0.5, 0.2, 0.3), 10.5)
     )
     log = read_log(log_file)
     assert len(log) == 2 and log.beams == 5
@@ -48,7 +54,8 @@ def test_robotlaser1_takes_its_geometry_and_max_range_from_the_message(tmp_path:
         log.points(0)[1], [2 * math.cos(math.radians(-60)), 2 * math.sin(math.radians(-60))]
     )
     assert log.reference is None
-    np.testing.assert_allclose(log.odometry, [[0.1, 0.0, 0.0], [0.6, 0.2, 0.3]])
+    np.testing.assert_allclose(log.odometry, [[0.1, 0.0, 0.0], LASER_AT_03], atol=1e-6)
+    assert log.pose_role == "odometry"
     np.testing.assert_allclose(log.timestamps, [10.0, 10.5])  # the ipc timestamp, not the logger's
     assert log.skipped == {"PARAM": 1}
 
@@ -77,6 +84,75 @@ def test_a_corrected_log_gives_the_reference_and_an_untied_robot_pose_as_odometr
     (tmp_path / "tied.gfs.log").write_text("".join(tied))
     log = read_carmen(tmp_path / "tied.gfs.log")
     assert log.odometry is None and log.reference is not None
+
+
+def test_auto_poses_are_decided_by_the_content_and_the_name_only_where_it_cannot_tell(tmp_path: Path) -> None:
+    tied = "".join(
+        _flaser([1.0, 2.0, 3.0], (0.1 * k, 0.0, 0.0), (0.1 * k, 0.0, 0.0), float(k)) for k in range(3)
+    )
+    poses = [[0.1 * k, 0.0, 0.0] for k in range(3)]
+    # GMapping's NEFF lines: a corrected log under any name, e.g. intel.gfs.log copied to intel.log.
+    for name in ("intel.log", "run-uncorrected.log"):
+        (tmp_path / name).write_text(tied + "NEFF 15\n")
+        log = read_carmen(tmp_path / name)
+        assert log.pose_role == "reference" and "NEFF" in log.pose_role_source
+        np.testing.assert_allclose(log.reference, poses)
+        assert log.odometry is None
+    # A robot pose not tied to the laser pose: corrected, whatever the name says.
+    drift = "".join(
+        _flaser([1.0, 2.0, 3.0], (0.1 * k, 0.0, 0.0), (0.1 * k, 0.02 * k, 0.0), float(k)) for k in range(3)
+    )
+    (tmp_path / "raw.log").write_text(drift)
+    log = read_carmen(tmp_path / "raw.log")
+    assert log.pose_role == "reference" and "not rigidly tied" in log.pose_role_source
+    np.testing.assert_allclose(log.odometry, [[0.1 * k, 0.02 * k, 0.0] for k in range(3)])
+    # TRUEPOS lines hold the reference: the laser poses are the odometry, even under a corrected name.
+    (tmp_path / "sim-corrected.log").write_text(
+        tied + "TRUEPOS 5 5 0 0 0 0 0.0 host 0\nTRUEPOS 5 6 0 0 0 0 2.0 host 0\n"
+    )
+    log = read_carmen(tmp_path / "sim-corrected.log")
+    assert log.pose_role == "odometry" and "TRUEPOS" in log.pose_role_source
+    np.testing.assert_allclose(log.odometry, poses)
+    np.testing.assert_allclose(log.reference, [[5.0, 5.0, 0.0], [5.0, 5.5, 0.0], [5.0, 6.0, 0.0]])
+    # Tied poses and nothing else: the name decides, and the log says so; "uncorrected" and
+    # "incorrect" are raw logs, not corrected ones.
+    for name, role in (
+        ("a-corrected.log", "reference"),
+        ("a.gfs.log", "reference"),
+        ("a-uncorrected.log", "odometry"),
+        ("incorrect.clf", "odometry"),
+        ("a.log", "odometry"),
+    ):
+        (tmp_path / name).write_text(tied)
+        log = read_carmen(tmp_path / name)
+        assert (log.pose_role, log.pose_role_source) == (
+            role,
+            f"file name {name!r} (the content cannot tell)",
+        )
+        assert (log.reference is None) == (role == "odometry") and (log.odometry is None) == (
+            role == "reference"
+        )
+    given = read_carmen(tmp_path / "a.log", poses="reference")
+    assert (given.pose_role, given.pose_role_source) == ("reference", "given")
+    np.testing.assert_allclose(given.reference, poses)
+    pose_less = tmp_path / "old.log"
+    pose_less.write_text("LASER 3 1.0 1.0 1.0 1.5 host 1.5\n")
+    assert read_carmen(pose_less).pose_role == "none"
+
+
+def test_the_time_rebase_follows_the_content_not_the_file_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    first = _flaser([1.0, 2.0, 3.0], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0)
+    text = first + _flaser([1.0, 2.0, 3.0], (0.1, 0.0, 0.0), (0.1, 0.0, 0.0), 2.0)
+    monkeypatch.setitem(TIME_OFFSETS, hashlib.sha1(first.strip().encode()).hexdigest(), 100.0)
+    for name in ("intel.gfs.log", "copy.log"):
+        (tmp_path / name).write_text(text)
+        np.testing.assert_allclose(read_carmen(tmp_path / name).timestamps, [101.0, 102.0])
+    (tmp_path / "other.log").write_text(
+        text.replace(" 0.000000 0.000000 0.000000 1.0", " 0.000001 0.000000 0.000000 1.0")
+    )
+    np.testing.assert_allclose(read_carmen(tmp_path / "other.log").timestamps, [1.0, 2.0])
 
 
 def test_old_laser_messages_use_carmens_beam_guess_or_the_logs_params(tmp_path: Path) -> None:

@@ -29,12 +29,13 @@ def test_a_carmen_log_reads_the_same_plain_and_gzipped(tmp_path: Path) -> None:
         "# message formats\n",
         "PARAM robot_use_laser on nohost 0\n",
         "ODOM 0 0 0 0 0 0 0.5 host 0.5\n",
+        "NEFF 15\n",  # GMapping's output: the FLASER poses are the reference, whatever the name
         _flaser([1.0, 2.0, 81.83, 3.0], (0.0, 0.0, 0.0), 2.0),
         _flaser([1.5, 0.0, 2.5, 3.5], (0.5, 0.1, 0.2), 1.0),  # out of time order, as in intel.gfs.log
     ]
-    plain = tmp_path / "a-corrected.log"  # a corrected log: the FLASER poses are the reference
+    plain = tmp_path / "a.log"
     plain.write_text("".join(lines))
-    packed = tmp_path / "a-corrected.log.gz"
+    packed = tmp_path / "a.log.gz"
     with gzip.open(packed, "wt") as stream:
         stream.write("".join(lines))
     a, b = read_log(plain), read_log(packed)
@@ -44,7 +45,7 @@ def test_a_carmen_log_reads_the_same_plain_and_gzipped(tmp_path: Path) -> None:
     assert a.odometry is None and a.max_range == 80.0
     # CARMEN's guess for an old message of 4 beams: 180 deg from -90 deg, 3 gaps.
     np.testing.assert_allclose(a.angles, np.radians([-90, -30, 30, 90]))
-    assert a.skipped == {"ODOM": 1, "PARAM": 1, "comment": 1}
+    assert a.skipped == {"NEFF": 1, "ODOM": 1, "PARAM": 1, "comment": 1} and a.pose_role == "reference"
     # No return (81.83 m) and zero readings are dropped; beam 0 of the second scan lies 1 m to the right.
     assert len(a.points(1)) == 3
     np.testing.assert_allclose(a.points(1)[0], [0.0, -1.0], atol=1e-12)
@@ -133,6 +134,18 @@ def test_the_intel_logs_agree_with_each_other() -> None:
     assert np.hypot(*(js.odometry[-1, :2] - js.reference[-1, :2])) > 1.0
     assert js.max_range == 80.0
     assert all(np.all(np.hypot(*js.points(i).T) < 80.0) for i in range(0, 910, 50))
+
+
+@needs_data
+def test_a_renamed_copy_of_intel_gfs_log_reads_the_same(tmp_path: Path) -> None:
+    """The poses' role (NEFF lines) and the time re-base (the first FLASER line) follow the content."""
+    copy = tmp_path / "intel.log"
+    copy.write_bytes((INTEL / "intel.gfs.log").read_bytes())
+    original, renamed = read_log(INTEL / "intel.gfs.log"), read_log(copy)
+    assert original.pose_role == renamed.pose_role == "reference" and renamed.odometry is None
+    assert renamed.timestamps[0] == original.timestamps[0] > 976052857.337
+    np.testing.assert_array_equal(renamed.reference, original.reference)
+    np.testing.assert_array_equal(renamed.timestamps, original.timestamps)
 
 
 @needs_data

@@ -39,6 +39,8 @@ def test_the_command_reads_a_robotlaser_log_and_scores_against_a_reference_file(
     report = json.loads(out.read_text())
     assert report["scans"] == 12 and report["odometry_prior"] is True
     assert report["skipped_lines"] == {"comment": 1, "malformed ROBOTLASER1": 1}
+    # Tied poses, no NEFF or TRUEPOS lines: the name decides (a raw log), and the report says so.
+    assert report["pose_role"] == "odometry" and report["pose_role_source"].startswith("file name 'room.clf'")
     assert report["poses"] == 10  # the scans the reference covers
     assert math.isnan(report["rpe_short_mean"])  # 0.9 m of travel: no 1 m relation, and no crash
     assert report["ape_max"] < 0.02  # ICP corrects the odometry's 2 cm a scan

@@ -41,13 +41,13 @@ def _synthetic_log(path: Path, n: int = 12) -> np.ndarray:
 
 @pytest.mark.slow  # about 5 s, most of it importing evo and matplotlib
 def test_the_command_writes_a_trajectory_plot_and_scores(tmp_path: Path) -> None:
-    log_path = tmp_path / "room-corrected.log"  # a corrected log: its FLASER poses are the reference
+    log_path = tmp_path / "room.log"  # told a corrected log: its FLASER poses are the reference
     truth = _synthetic_log(log_path)
     out = tmp_path / "out"
     rc = main(
         [
             "--log", str(log_path), "--plot", str(out / "p.png"), "--trajectory", str(out / "t.txt"),
-            "--json", str(out / "s.json"), "--quiet",
+            "--json", str(out / "s.json"), "--poses", "reference", "--quiet",
         ]
     )  # fmt: skip
     assert rc == 0
@@ -57,6 +57,7 @@ def test_the_command_writes_a_trajectory_plot_and_scores(tmp_path: Path) -> None
     np.testing.assert_allclose(poses[:, :2], truth[:, :2], atol=3e-3)
     summary = json.loads((out / "s.json").read_text())
     assert summary["scans"] == len(truth) and summary["ape_max"] < 3e-3
+    assert (summary["pose_role"], summary["pose_role_source"]) == ("reference", "given")
 
 
 def test_the_command_rejects_bad_input_with_status_2(
