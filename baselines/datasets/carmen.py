@@ -427,10 +427,13 @@ def _compose(poses: np.ndarray, mount: tuple[float, float, float]) -> np.ndarray
 
 
 def _rigidly_tied(robot: np.ndarray, laser: np.ndarray) -> bool:
-    """Whether ``robot^-1 laser`` is one fixed pose over the log (then both are the same trajectory)."""
+    """Whether ``robot^-1 laser`` is one fixed pose over the log (then both are the same trajectory).
+
+    The relative heading is compared on the circle (to the first scan's, wrapped), so a laser
+    turned by about pi (a rear laser), whose relative heading flips between -pi and pi, is tied.
+    """
     c, s = np.cos(robot[:, 2]), np.sin(robot[:, 2])
     dx, dy = laser[:, 0] - robot[:, 0], laser[:, 1] - robot[:, 1]
-    rel = np.column_stack(
-        [c * dx + s * dy, -s * dx + c * dy, np.angle(np.exp(1j * (laser[:, 2] - robot[:, 2])))]
-    )
+    turn = laser[:, 2] - robot[:, 2]
+    rel = np.column_stack([c * dx + s * dy, -s * dx + c * dy, np.angle(np.exp(1j * (turn - turn[0])))])
     return bool(np.all(np.ptp(rel, axis=0) <= RIGID_TOLERANCE))

@@ -140,6 +140,27 @@ def test_auto_poses_are_decided_by_the_content_and_the_name_only_where_it_cannot
     assert read_carmen(pose_less).pose_role == "none"
 
 
+def test_a_rear_laser_turned_by_pi_is_rigidly_tied_to_the_robot(tmp_path: Path) -> None:
+    # RLASER 0.2 m behind the robot, facing back: laser = robot (+) (-0.2, 0, pi). Its heading
+    # relative to the robot's is pi, written as 3.141593 or -3.141593 as the robot turns.
+    robot = [(0.3 * k, 0.1 * k, 0.4 * k - 0.6) for k in range(4)]
+    laser = [
+        (x - 0.2 * math.cos(th), y - 0.2 * math.sin(th), math.remainder(th + math.pi, 2 * math.pi))
+        for x, y, th in robot
+    ]
+    turn = [math.remainder(lz[2] - rb[2], 4 * math.pi) for lz, rb in zip(laser, robot, strict=True)]
+    assert min(turn) < -3.0 and max(turn) > 3.0  # the wrapped relative heading flips sign
+    lines = "".join(
+        _flaser([1.0, 2.0], lz, rb, float(k), name="RLASER")
+        for k, (lz, rb) in enumerate(zip(laser, robot, strict=True))
+    )
+    (tmp_path / "rear.log").write_text(lines + "NEFF 10\n")
+    log = read_carmen(tmp_path / "rear.log")
+    assert log.pose_role == "reference" and "NEFF" in log.pose_role_source
+    np.testing.assert_allclose(log.reference, laser, atol=1e-6)
+    assert log.odometry is None  # the robot poses are the same trajectory, not odometry
+
+
 def test_the_time_rebase_follows_the_content_not_the_file_name(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
