@@ -188,8 +188,10 @@ def interpolate_poses(
         right = np.clip(np.searchsorted(t, q, side="left"), 0, len(t) - 1)
         left = np.clip(right - 1, 0, len(t) - 1)
         exact = t[right] == q
-        far = np.maximum(np.abs(q - t[left]), np.abs(t[right] - q)) > max_gap
-        far |= (q < t[0] - max_gap) | (q > t[-1] + max_gap)
-        far &= ~exact
+        # Inside the span: the farther of the two poses around the query; outside: the nearest end.
+        gap = np.where(
+            q < t[0], t[0] - q, np.where(q > t[-1], q - t[-1], np.maximum(q - t[left], t[right] - q))
+        )
+        far = (gap > max_gap) & ~exact
         out[far] = np.nan
     return out

@@ -291,7 +291,7 @@ def test_a_reference_file_replaces_the_logs_own_and_may_cover_part_of_the_run(tm
     log_file.write_text(
         "".join(_flaser([1.0, 2.0, 3.0], (0.1 * k, 0, 0), (0.1 * k, 0, 0), float(k)) for k in range(5))
     )
-    times = np.array([0.0, 1.0, 2.0, 3.5])  # no pose within 0.5 s of the scan at 4 s... and 3.5 for 3 s
+    times = np.array([0.0, 1.0, 2.0, 3.5])  # the scan at 3 s lies 1 s from the pose at 2 s
     poses = np.array(
         [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, math.pi - 0.1], [3.0, 1.0, -math.pi + 0.1]]
     )
@@ -299,8 +299,10 @@ def test_a_reference_file_replaces_the_logs_own_and_may_cover_part_of_the_run(tm
     log = read_log(log_file, reference=tmp_path / "ref.txt")
     assert log.odometry is not None  # the log's own poses stay its odometry
     np.testing.assert_allclose(log.reference[:3], poses[:3], atol=1e-7)
-    # 3 s lies 1 s from the pose at 2 s: beyond the 0.5 s gap; 4 s lies beyond the last pose.
-    assert np.isnan(log.reference[3:]).all()
+    # 3 s lies 1 s from the pose at 2 s: beyond the 0.5 s gap; 4 s lies 0.5 s past the last
+    # pose, the nearest end: within it, so the last pose is held.
+    assert np.isnan(log.reference[3]).all()
+    np.testing.assert_allclose(log.reference[4], poses[3], atol=1e-7)
     # With a wider gap, 3 s is interpolated across the +-pi seam: the heading turns on through pi.
     wide = read_log(log_file, reference=tmp_path / "ref.txt", max_gap=1.5)
     np.testing.assert_allclose(
@@ -324,7 +326,7 @@ def test_a_reference_file_replaces_the_logs_own_and_may_cover_part_of_the_run(tm
     # Scores leave out the uncovered scans: an estimate equal to the reference where covered errs by 0.
     estimate = np.nan_to_num(log.reference, nan=50.0)
     result = score(log.timestamps, estimate, log.reference, short_span=1.0)
-    assert result.poses == 3 and result.ape_rmse == pytest.approx(0.0, abs=1e-9)
+    assert result.poses == 4 and result.ape_rmse == pytest.approx(0.0, abs=1e-9)
     bad = tmp_path / "bad.txt"
     bad.write_text("0 0 0 0\n1 1 1\n")
     with pytest.raises(LogFormatError, match=r"bad\.txt:2: 3 numbers"):

@@ -9,7 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines.datasets import LogFormatError, read_intel_json, read_log, read_log_or_report
+from baselines.datasets import (
+    LogFormatError,
+    interpolate_poses,
+    read_intel_json,
+    read_log,
+    read_log_or_report,
+)
 
 DATA = Path(__file__).resolve().parents[3] / ".." / "shared" / "datasets"
 INTEL = DATA / "intel"
@@ -50,6 +56,23 @@ def test_a_carmen_log_reads_the_same_plain_and_gzipped(tmp_path: Path) -> None:
     assert len(a.points(1)) == 3
     np.testing.assert_allclose(a.points(1)[0], [0.0, -1.0], atol=1e-12)
     assert len(a.points(0)) == 3
+
+
+def test_interpolate_poses_measures_the_gap_from_the_nearest_end_at_both_ends() -> None:
+    times = [0.0, 1.0, 2.0]
+    poses = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.2], [1.0, 2.0, 0.4]]
+    at = [-0.5, -0.3, 0.0, 0.3, 0.5, 0.8, 1.0, 2.0, 2.3, 2.5]
+    out = interpolate_poses(times, poses, at, max_gap=0.4)
+    # 0.3 s outside either end is held (0.3 <= 0.4), 0.5 s is not; inside the span, a query
+    # more than 0.4 s from either pose it lies between is NaN (0.3, 0.5 and 0.8 s).
+    far = [True, False, False, True, True, True, False, False, False, True]
+    np.testing.assert_array_equal(np.isnan(out[:, 0]), far)
+    np.testing.assert_allclose(out[1], poses[0])
+    np.testing.assert_allclose(out[8], poses[2])
+    np.testing.assert_allclose(out[6], poses[1])
+    wide = interpolate_poses(times, poses, at, max_gap=0.8)
+    np.testing.assert_allclose(wide[5], [0.8, 0.0, 0.16])  # 0.8 s: 0.8 of the way from the first pose
+    assert not np.isnan(wide[:, 0]).any()
 
 
 def test_bad_logs_name_what_was_wrong(tmp_path: Path) -> None:

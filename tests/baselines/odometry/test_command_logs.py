@@ -27,7 +27,8 @@ def test_the_command_reads_a_robotlaser_log_and_scores_against_a_reference_file(
     for k, pose in enumerate(truth):
         pts = cast(ROOM, tuple(pose), angles=angles, max_range=30.0)
         drift = (pose[0], pose[1] + 0.02 * k, pose[2])
-        lines.append(_robotlaser(np.hypot(pts[:, 0], pts[:, 1]), drift, 0.5 * k))
+        # The last two scans 1.5 and 2 s after the reference's last pose: beyond the 0.5 s gap.
+        lines.append(_robotlaser(np.hypot(pts[:, 0], pts[:, 1]), drift, 0.5 * k + (1.0 if k >= 10 else 0.0)))
     lines.append("ROBOTLASER1 0 -1.57 3.14\n")  # cut off: skipped with --skip-malformed, and counted
     log = tmp_path / "room.clf"
     log.write_text("".join(lines))
