@@ -97,6 +97,10 @@ CORRECTED_NAME = re.compile(r"(?<!un)(?<!in)correct|\.gfs\b|gfs\.", re.IGNORECAS
 #: tied (the same trajectory, one with the mounting offset) [m, rad].
 RIGID_TOLERANCE = 1e-3
 
+#: Largest difference of the first beam angle, field of view or spacing between a log's laser
+#: lines for them to count as one geometry [rad] (the logs write 6-9 decimals).
+GEOMETRY_TOLERANCE = 1e-6
+
 PoseRole = Literal["auto", "reference", "odometry", "none"]
 
 
@@ -106,6 +110,7 @@ class _Scan:
     ranges: list[float]
     start: float | None  # first beam angle [rad], None: guess from the count
     increment: float | None  # beam spacing [rad]
+    fov: float | None  # field of view the message gives [rad]
     max_range: float | None  # [m]
     laser_pose: tuple[float, float, float] | None
     robot_pose: tuple[float, float, float] | None
@@ -159,7 +164,7 @@ def _count(fields: list[str], index: int, what: str) -> int:
 
 def _parse_laser(layout: str, fields: list[str], number: int) -> _Scan:
     """One laser line's fields (the name first) as a :class:`_Scan`; ``ValueError`` if malformed."""
-    start = increment = max_range = None
+    start = increment = max_range = fov = None
     laser_pose = robot_pose = None
     if layout in ("robot", "raw"):
         config = _numbers(fields, 1, 7, "the laser configuration")
@@ -192,7 +197,7 @@ def _parse_laser(layout: str, fields: list[str], number: int) -> _Scan:
         raise ValueError(f"{len(fields) - at - 3} fields more than the message has")
     if not math.isfinite(time):
         raise ValueError(f"timestamp {fields[at]}")
-    return _Scan(number, ranges, start, increment, max_range, laser_pose, robot_pose, time)
+    return _Scan(number, ranges, start, increment, fov, max_range, laser_pose, robot_pose, time)
 
 
 def read_carmen(
@@ -295,11 +300,18 @@ def read_carmen(
             skipped[other] += len(lines)
     rows = scans[chosen]
     beams = len(rows[0].ranges)
+    geometry = _geometry(rows[0])
     for s in rows:
         if len(s.ranges) != beams:
             raise LogFormatError(
                 f"{path}:{s.line}: {len(s.ranges)} readings, the first {chosen} line (line {rows[0].line}) "
                 f"has {beams}: scans with different beam counts"
+            )
+        if not np.allclose(_geometry(s), geometry, rtol=0.0, atol=GEOMETRY_TOLERANCE, equal_nan=True):
+            raise LogFormatError(
+                f"{path}:{s.line}: beam geometry (start, field of view, spacing) {_geometry(s)} rad, "
+                f"the first {chosen} line (line {rows[0].line}) has {geometry}: scans with different "
+                "beam angles (read them as separate logs)"
             )
     angles = _angles(rows, beams, chosen, params, field_of_view)
     offset = TIME_OFFSETS.get(first_line[chosen], 0.0) if time_offset is None else time_offset
@@ -402,6 +414,16 @@ def _angles(
     except ValueError:
         pass  # a PARAM that is not a number: CARMEN's guess, as without it
     return np.asarray(start + np.arange(beams) * inc, dtype=np.float64)
+
+
+def _geometry(scan: _Scan) -> tuple[float, float, float]:
+    """A laser line's ``(first angle, field of view, spacing)`` [rad]; NaN where it gives none."""
+    nan = math.nan
+    return (
+        nan if scan.start is None else round(scan.start, 9),
+        nan if scan.fov is None else round(scan.fov, 9),
+        nan if scan.increment is None else round(scan.increment, 9),
+    )
 
 
 def _mounting(params: dict[str, str], which: str) -> tuple[float, float, float]:

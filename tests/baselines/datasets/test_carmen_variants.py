@@ -202,6 +202,26 @@ def test_old_laser_messages_use_carmens_beam_guess_or_the_logs_params(tmp_path: 
     )
 
 
+def test_laser_lines_of_another_beam_geometry_are_an_error_naming_the_line(tmp_path: Path) -> None:
+    first = _robotlaser([1.0, 2.0, 3.0, 4.0, 5.0], (0, 0, 0), (0, 0, 0), 1.0)
+    path = tmp_path / "mixed.clf"
+    # The same 5 beams, 240 deg, but 50 deg apart from -100 deg on line 2 ...
+    other = first.replace(f"{-math.radians(120):.9f}", f"{-math.radians(100):.9f}").replace(
+        f"{math.radians(60):.9f}", f"{math.radians(50):.9f}"
+    )
+    for changed in (other, first.replace(f"{math.radians(240):.9f}", f"{math.radians(200):.9f}")):
+        path.write_text(first + changed.replace("1.000000", "2.000000"))
+        with pytest.raises(
+            LogFormatError, match=r"mixed\.clf:2: beam geometry .* the first ROBOTLASER1 line \(line 1\)"
+        ):
+            read_carmen(path)
+    # ... while the same geometry on every line reads, and old messages (no geometry) are not checked.
+    path.write_text(first + first.replace("1.000000", "2.000000"))
+    assert len(read_carmen(path)) == 2
+    path.write_text("".join(_flaser([1.0, 2.0], (0, 0, 0), (0, 0, 0), float(k)) for k in range(2)))
+    assert len(read_carmen(path)) == 2
+
+
 def test_rawlaser_takes_odometry_from_odom_lines_and_the_reference_from_truepos(tmp_path: Path) -> None:
     def raw(ranges: list[float], t: float) -> str:
         return (
