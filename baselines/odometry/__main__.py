@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.datasets import LOG_ERROR_STATUS, read_log_or_report, write_tum
+from baselines.datasets.carmen import LASER_LAYOUTS
 from baselines.odometry.icp import IcpConfig
 
 #: Heading offsets tried when the log has no odometry prior [rad] (see IcpConfig.heading_search).
@@ -73,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--laser",
         default="auto",
+        choices=("auto", *LASER_LAYOUTS),
+        metavar="NAME",
         help="CARMEN logs: the laser message to read (ROBOTLASER1, FLASER, RAWLASER1, ...; default: "
         "the front laser's richest message)",
     )

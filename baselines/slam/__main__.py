@@ -340,6 +340,7 @@ def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> 
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
     from baselines.datasets import LOG_ERROR_STATUS, read_log_or_report, write_tum
+    from baselines.datasets.carmen import LASER_LAYOUTS
 
     parser = argparse.ArgumentParser(prog="python -m baselines.slam", description=__doc__.splitlines()[0])
     parser.add_argument("--log", type=Path, required=True, help="laser log (CARMEN .log/.gz or Intel .json)")
@@ -377,6 +378,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--laser",
         default="auto",
+        choices=("auto", *LASER_LAYOUTS),
+        metavar="NAME",
         help="CARMEN logs: the laser message to read (ROBOTLASER1, FLASER, RAWLASER1, ...; default: "
         "the front laser's richest message)",
     )

@@ -7,9 +7,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from baselines.datasets import write_tum
 from baselines.odometry.__main__ import main
+from baselines.slam.__main__ import main as slam_main
 from tests.baselines.odometry.laser_scenes import ROOM, cast
 
 
@@ -50,3 +52,17 @@ def test_the_command_reads_a_robotlaser_log_and_scores_against_a_reference_file(
     assert main([*argv[:2], "--poses", "reference", "--skip-malformed", "--json", str(out), "--quiet"]) == 0
     report = json.loads(out.read_text())
     assert report["odometry_prior"] is False and report["poses"] == 12
+
+
+def test_an_unknown_laser_exits_2_naming_the_choices(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / "run.log"
+    log.write_text("FLASER 2 1.0 2.0 0 0 0 0 0 0 1.0 host 1.0\n")
+    for command in (main, slam_main):
+        with pytest.raises(SystemExit) as exit_info:
+            command(["--log", str(log), "--laser", "FOO", "--quiet"])
+        assert exit_info.value.code == 2
+        error = [line for line in capsys.readouterr().err.splitlines() if "error:" in line]
+        assert len(error) == 1 and "invalid choice: 'FOO'" in error[0]
+        assert all(name in error[0] for name in ("'auto'", "'ROBOTLASER1'", "'FLASER'", "'RAWLASER1'"))
