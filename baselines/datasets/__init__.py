@@ -23,7 +23,13 @@ from numpy.typing import NDArray
 
 from baselines.datasets.carmen import read_carmen
 from baselines.datasets.intel_json import read_intel_json
-from baselines.datasets.log import LaserLog, LogFormatError, beam_angles, interpolate_poses
+from baselines.datasets.log import (
+    MIN_COVERED_SCANS,
+    LaserLog,
+    LogFormatError,
+    beam_angles,
+    interpolate_poses,
+)
 from baselines.datasets.tum import planar_to_tum, read_tum_planar, write_tum
 
 __all__ = [
@@ -162,12 +168,24 @@ def read_log_or_report(
         **options: The reader's options (:func:`read_log`).
 
     Returns:
-        The log, or ``None`` if it is missing, unreadable or in none of the formats; then
-        ``error: cannot read the log: <why>`` has been written to ``stream``.
+        The log, or ``None`` if it is missing, unreadable or in none of the formats (then
+        ``error: cannot read the log: <why>`` has been written to ``stream``), or if its
+        reference covers fewer than :data:`~baselines.datasets.log.MIN_COVERED_SCANS` of the
+        first ``max_scans`` scans (an error line saying so).
     """
     try:
         log = read_log(path, reference, **options)
     except (LogFormatError, OSError) as exc:  # OSError: missing, a folder, unreadable
         print(f"error: cannot read the log: {exc}", file=sys.stderr if stream is None else stream)
         return None
-    return log if max_scans is None else log.head(max_scans)
+    if max_scans is not None:
+        log = log.head(max_scans)
+        covered = log.covered_scans()
+        if log.reference is not None and covered < MIN_COVERED_SCANS:
+            print(
+                f"error: the reference covers {covered} of the first {len(log)} scans of {log.name} "
+                f"(--max-scans); scoring needs at least {MIN_COVERED_SCANS}",
+                file=sys.stderr if stream is None else stream,
+            )
+            return None
+    return log

@@ -17,6 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: Fewest scans a reference must cover to be scored (a trajectory error needs two poses).
+MIN_COVERED_SCANS = 2
 #: Readings at or beyond this mean "no return" in the public logs (81.83 / 81.91 m) [m].
 NO_RETURN_RANGE = 80.0
 
@@ -121,15 +123,30 @@ class LaserLog:
             name: What the stream is, for the error message.
 
         Raises:
-            LogFormatError: If the shapes disagree or no scan has a reference pose.
+            LogFormatError: If the shapes disagree or the reference covers fewer than
+                :data:`MIN_COVERED_SCANS` scans (nothing to score).
         """
         ref = interpolate_poses(times, poses, self.timestamps, max_gap, f"{self.name}: {name}")
-        if not np.isfinite(ref[:, 0]).any():
+        covered = int(np.count_nonzero(np.isfinite(ref[:, 0])))
+        if covered == 0:
             raise LogFormatError(
                 f"{self.name}: {name} has no pose within {max_gap} s of any scan "
                 f"(scans {self.timestamps[0]:.3f}-{self.timestamps[-1]:.3f} s)"
             )
+        if covered < MIN_COVERED_SCANS:
+            raise LogFormatError(
+                f"{self.name}: {name} covers {covered} scan (within {max_gap} s); scoring needs at "
+                f"least {MIN_COVERED_SCANS}"
+            )
         return replace(self, reference=ref)
+
+    def covered_scans(self) -> int:
+        """Scans with a reference pose (rows of :attr:`reference` that are not NaN); 0 without one."""
+        return (
+            0
+            if self.reference is None
+            else int(np.count_nonzero(np.all(np.isfinite(self.reference), axis=1)))
+        )
 
 
 def beam_angles(beams: int, field_of_view: float = math.pi, first: float = -math.pi / 2) -> FloatArray:

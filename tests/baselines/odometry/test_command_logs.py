@@ -66,3 +66,23 @@ def test_an_unknown_laser_exits_2_naming_the_choices(
         error = [line for line in capsys.readouterr().err.splitlines() if "error:" in line]
         assert len(error) == 1 and "invalid choice: 'FOO'" in error[0]
         assert all(name in error[0] for name in ("'auto'", "'ROBOTLASER1'", "'FLASER'", "'RAWLASER1'"))
+
+
+def test_a_reference_covering_fewer_than_two_scans_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / "run.log"
+    log.write_text("".join(f"FLASER 2 1.0 2.0 {0.1 * k} 0 0 {0.1 * k} 0 0 {k}.0 host 0\n" for k in range(5)))
+    one = tmp_path / "one.txt"
+    write_tum(one, np.array([2.0]), np.zeros((1, 3)))  # covers the scan at 2 s only
+    late = tmp_path / "late.txt"
+    write_tum(late, np.array([3.0, 4.0]), np.zeros((2, 3)))  # the scans at 3 and 4 s
+    for command in (main, slam_main):
+        for argv, why in (
+            (["--reference", str(one)], "covers 1 scan (within 0.5 s); scoring needs at least 2"),
+            (["--reference", str(late), "--max-scans", "3"], "covers 0 of the first 3 scans of run.log"),
+        ):
+            assert command(["--log", str(log), *argv, "--quiet"]) == 2
+            out = capsys.readouterr()
+            assert out.out == "" and len(out.err.splitlines()) == 1
+            assert out.err.startswith("error: ") and why in out.err
