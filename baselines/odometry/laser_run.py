@@ -229,7 +229,11 @@ def run_icp(
         gate_per_metre: Read ``config.guess_gate`` as the gate of an odometry increment of up to
             1 m, and widen it in proportion beyond (``guess_gate * max(1, d / 1 m)``, ``d`` the
             increment's translation): odometry errs in proportion to the motion, so a log with
-            scans farther apart (or a robot that drives faster) needs a wider gate.
+            scans farther apart (or a robot that drives faster) needs a wider gate. Both parts of
+            the gate, the rotation's too, scale with the translation alone: a turn on the spot
+            keeps the base gate (0.2 rad in the odometry command, 18 % of the largest turn
+            between two Intel scans, 1.11 rad), which admits a heading error of that much and
+            no more, however far it turned.
 
     Returns:
         The :class:`IcpRun`.

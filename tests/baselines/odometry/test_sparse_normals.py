@@ -139,3 +139,37 @@ def test_the_guess_gate_per_metre_admits_the_odometry_error_of_a_long_step() -> 
     assert [r.ok for r in run_icp(short, cfg, gate_per_metre=True).results] == [
         r.ok for r in run_icp(short, cfg).results
     ]
+
+
+@pytest.mark.parametrize(
+    ("truth", "odometry_error", "fixed_ok", "per_metre_ok"),
+    [
+        # A 2 m step whose odometry heading is 0.3 rad off: the rotation gate widens with the
+        # translation too (0.2 -> 0.4 rad), so the registration is kept.
+        ((0.0, 0.2, 0.05), (0.0, 0.0, 0.3), False, True),
+        # A turn on the spot (1.2 rad, no translation): no widening, in either mode. Odometry 0.15 rad
+        # off (12 % of the turn) is within the 0.2 rad gate; 0.3 rad off (25 %) is rejected.
+        ((-2.0, 0.0, 1.2), (0.0, 0.0, 0.15), True, True),
+        ((-2.0, 0.0, 1.2), (0.0, 0.0, 0.3), False, False),
+    ],
+)
+def test_the_guess_gate_per_metre_widens_the_rotation_gate_with_the_translation_only(
+    truth: tuple[float, float, float],
+    odometry_error: tuple[float, float, float],
+    fixed_ok: bool,
+    per_metre_ok: bool,
+) -> None:
+    from baselines.odometry.icp import IcpConfig
+    from tests.baselines.odometry.laser_scenes import ROOM
+
+    angles = np.radians(-90.0 + np.arange(181))
+    poses = np.array([(-2.0, 0.0, 0.0), truth])
+    ranges = np.array([np.hypot(*cast(ROOM, tuple(p), angles=angles, max_range=80.0).T) for p in poses])
+    odometry = poses + np.array([(0.0, 0.0, 0.0), odometry_error])
+    log = LaserLog("room", np.arange(2.0), ranges, angles, 80.0, odometry=odometry, reference=poses)
+    cfg = IcpConfig(guess_gate=(0.25, 0.2))
+    for per_metre, ok in ((False, fixed_ok), (True, per_metre_ok)):
+        run = run_icp(log, cfg, gate_per_metre=per_metre)
+        assert run.results[1].ok == ok
+        # Kept: the true motion; rejected: the odometry's.
+        np.testing.assert_allclose(run.poses[1], poses[1] if ok else odometry[1], atol=0.01)
