@@ -14,6 +14,7 @@ The logs themselves live outside the project (``../shared/datasets/``, see its R
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 from typing import Any, TextIO
@@ -21,7 +22,7 @@ from typing import Any, TextIO
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.datasets.carmen import read_carmen
+from baselines.datasets.carmen import LASER_LAYOUTS, read_carmen
 from baselines.datasets.intel_json import read_intel_json
 from baselines.datasets.log import (
     MIN_COVERED_SCANS,
@@ -36,8 +37,10 @@ __all__ = [
     "LOG_ERROR_STATUS",
     "LaserLog",
     "LogFormatError",
+    "add_log_arguments",
     "beam_angles",
     "interpolate_poses",
+    "log_options",
     "planar_to_tum",
     "read_carmen",
     "read_intel_json",
@@ -189,3 +192,53 @@ def read_log_or_report(
             )
             return None
     return log
+
+
+def add_log_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the log commands' reader options: ``--reference``, ``--laser``, ``--poses``, ``--skip-malformed``.
+
+    Read them back as :func:`read_log` keywords with :func:`log_options`.
+    """
+    parser.add_argument(
+        "--reference",
+        type=Path,
+        help="reference poses to score against, replacing the log's own (TUM file, 't x y theta' "
+        "lines, or a corrected CARMEN log), matched to the scans by time",
+    )
+    parser.add_argument(
+        "--laser",
+        default="auto",
+        choices=("auto", *LASER_LAYOUTS),
+        metavar="NAME",
+        help="CARMEN logs: the laser message to read (ROBOTLASER1, FLASER, RAWLASER1, ...; default: "
+        "the front laser's richest message)",
+    )
+    parser.add_argument(
+        "--poses",
+        choices=("auto", "reference", "odometry", "none"),
+        default="auto",
+        help="CARMEN logs: what the laser messages' poses are (default auto: from the content where it "
+        "can tell, e.g. NEFF lines or robot poses not tied to the laser poses, else the reference in a "
+        "log whose name says corrected or gfs, else the odometry; the report's pose_role says which)",
+    )
+    parser.add_argument(
+        "--skip-malformed",
+        action="store_true",
+        help="CARMEN logs: skip malformed lines (counted in the report) instead of stopping at the first",
+    )
+
+
+def log_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The reader keywords (:func:`read_log`) of the options :func:`add_log_arguments` added.
+
+    Only those that differ from the reader's defaults, so that a JSON log (which takes none of
+    them) reads with the defaults. The reference file is ``args.reference``.
+    """
+    options: dict[str, Any] = {}
+    if args.laser != "auto":
+        options["laser"] = args.laser
+    if args.skip_malformed:
+        options["strict"] = False
+    if args.poses != "auto":
+        options["poses"] = args.poses
+    return options

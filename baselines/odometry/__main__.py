@@ -18,10 +18,14 @@ import math
 import sys
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
 
-from baselines.datasets import LOG_ERROR_STATUS, read_log_or_report, write_tum
-from baselines.datasets.carmen import LASER_LAYOUTS
+from baselines.datasets import (
+    LOG_ERROR_STATUS,
+    add_log_arguments,
+    log_options,
+    read_log_or_report,
+    write_tum,
+)
 from baselines.odometry.icp import IcpConfig
 
 #: Heading offsets tried when the log has no odometry prior [rad] (see IcpConfig.heading_search).
@@ -65,33 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
-    parser.add_argument(
-        "--reference",
-        type=Path,
-        help="reference poses to score against, replacing the log's own (TUM file, 't x y theta' "
-        "lines, or a corrected CARMEN log), matched to the scans by time",
-    )
-    parser.add_argument(
-        "--laser",
-        default="auto",
-        choices=("auto", *LASER_LAYOUTS),
-        metavar="NAME",
-        help="CARMEN logs: the laser message to read (ROBOTLASER1, FLASER, RAWLASER1, ...; default: "
-        "the front laser's richest message)",
-    )
-    parser.add_argument(
-        "--poses",
-        choices=("auto", "reference", "odometry", "none"),
-        default="auto",
-        help="CARMEN logs: what the laser messages' poses are (default auto: from the content where it "
-        "can tell, e.g. NEFF lines or robot poses not tied to the laser poses, else the reference in a "
-        "log whose name says corrected or gfs, else the odometry; the report's pose_role says which)",
-    )
-    parser.add_argument(
-        "--skip-malformed",
-        action="store_true",
-        help="CARMEN logs: skip malformed lines (counted in the report) instead of stopping at the first",
-    )
+    add_log_arguments(parser)
     parser.add_argument(
         "--error",
         choices=("point_to_line", "point_to_point"),
@@ -145,14 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--motion-limits must both be > 0, got {args.motion_limits}")
     if args.local_map < 1:
         parser.error(f"--local-map must be at least 1, got {args.local_map}")
-    options: dict[str, Any] = {}
-    if args.laser != "auto":
-        options["laser"] = args.laser
-    if args.skip_malformed:
-        options["strict"] = False
-    if args.poses != "auto":
-        options["poses"] = args.poses
-    log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **options)
+    log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **log_options(args))
     if log is None:
         return LOG_ERROR_STATUS
 
