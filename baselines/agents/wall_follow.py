@@ -32,7 +32,7 @@ middle: with the nearest structure on the other side (20-160 deg off the heading
 minimum) at ``d_o``, the held distance is ``min(r, (d + d_o) / 2)`` (``squeeze``; continuous,
 and the thesis's ``r`` wherever the passage is wide enough). Holding ``r`` from the followed side
 alone, it passed a generated plan's 1.95 m door 0.49 m from the far jamb and a pillar 1.2 m from
-the wall 0.77 m off (``docs/wallfollow_variety.py``).
+the wall 0.77 m off (``bench/wallfollow_variety.py``).
 
 Velocity, needed by the controllers, comes from the chapter-6 Kalman filter
 (:class:`~baselines.estimation.kalman.NedKalmanFilter`, (6.23)-(6.31)) driven by the IMU acceleration

@@ -3,7 +3,7 @@
 Before, only the followed side's structure set the reference, (4.65): ``p_r = (d - r) n`` with
 ``r`` = 1.4 m, so in a passage narrower than 2.8 m the vehicle held 1.4 m from the followed side
 and passed the other as near as the passage made it (0.49 m from a door's far jamb in a
-generated plan, 0.77 m from a pillar 1.2 m from the wall, ``docs/wallfollow_variety.py``). Now it
+generated plan, 0.77 m from a pillar 1.2 m from the wall, ``bench/wallfollow_variety.py``). Now it
 holds the middle there. The truth here is the geometry of the synthetic scans and plans.
 """
 

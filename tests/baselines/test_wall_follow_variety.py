@@ -1,23 +1,15 @@
-"""The scoring of the wall-following sweep (``docs/wallfollow_variety.py``) against geometry."""
+"""The scoring of the wall-following sweep (``bench/wallfollow_variety.py``) against geometry."""
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+import bench.wallfollow_variety as variety
 from uav_envs.maps import FloorPlan
-
-_SPEC = importlib.util.spec_from_file_location(
-    "wallfollow_variety", Path(__file__).resolve().parents[2] / "docs" / "wallfollow_variety.py"
-)
-assert _SPEC is not None and _SPEC.loader is not None
-variety = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(variety)
 
 
 def room(width: float = 10.0, depth: float = 6.0, extra: dict | None = None) -> FloorPlan:

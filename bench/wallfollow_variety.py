@@ -16,9 +16,9 @@ flight height minus 1.4 m, outside the corner margins, :func:`baselines.metrics.
 the nearest approach to any solid (cylinders included), and the laser odometry's drift (the
 agent's Kalman position, turned into the plan frame by the true start pose, against the truth)::
 
-    python docs/wallfollow_variety.py                        # 30 s episodes, seed 0, wind 0 and 0.5
-    python docs/wallfollow_variety.py --duration 60 --seeds 0 1 --json /tmp/wf.json
-    python docs/wallfollow_variety.py --plans lab_room safmc2013 --generated 3 --corners 2
+    python -m bench.wallfollow_variety                        # 30 s episodes, seed 0, wind 0 and 0.5
+    python -m bench.wallfollow_variety --duration 60 --seeds 0 1 --json /tmp/wf.json
+    python -m bench.wallfollow_variety --plans lab_room safmc2013 --generated 3 --corners 2
 
 The scoring (:func:`wall_loop`, :func:`odometry_drift`, :func:`score_run`, :func:`summary_rows`)
 is pure; :func:`fly` is the only part that runs the simulator.
