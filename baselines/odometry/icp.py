@@ -234,6 +234,15 @@ def _windows(n: int, half: int) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
     return clipped, inside
 
 
+def scan_windows(n: int, half: int) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
+    """Indices ``(n, 2 half + 1)`` of each of ``n`` scan points' window of neighbours in beam order.
+
+    The indices are clipped to the scan; the second array says which lie inside it. Both are
+    read-only and cached (the windows of :func:`scan_normals`).
+    """
+    return _windows(n, half)
+
+
 def line_hessian(points: ArrayLike, normals: ArrayLike, weights: ArrayLike | None = None) -> FloatArray:
     """Point-to-line Gauss-Newton Hessian ``sum_i w_i J_i^T J_i`` of an increment ``(dx, dy, dtheta)``.
 
@@ -544,6 +553,15 @@ def _as_points(points: ArrayLike) -> FloatArray:
     if finite.all():  # the common case, without the slow row-wise reduction and boolean gather
         return p.copy()
     return p[np.all(finite, axis=1)]
+
+
+def as_points(points: ArrayLike) -> FloatArray:
+    """A scan's points as a new ``(k, 2)`` float array [m], rows with a non-finite value dropped.
+
+    Raises:
+        ValueError: If ``points`` is not of shape ``(n, 2)``.
+    """
+    return _as_points(points)
 
 
 def _subsample(points: FloatArray, max_points: int) -> FloatArray:

@@ -26,13 +26,13 @@ from baselines.odometry.icp import (
     IcpConfig,
     IcpResult,
     Reference,
-    _as_points,
-    _windows,
+    as_points,
     compose,
     merge_references,
     relative,
     rotation_2d,
     scan_normals,
+    scan_windows,
 )
 
 #: Steepest incidence (angle between a beam and the surface's normal) at which consecutive
@@ -122,7 +122,7 @@ def sparse_scan_normals(
     n = len(p)
     if n < 3:
         return normals, spread
-    idx, inside = _windows(n, max(int(window) // 2, 1))
+    idx, inside = scan_windows(n, max(int(window) // 2, 1))
     q = p[idx] - p[:, None, :]
     d2 = q[..., 0] ** 2 + q[..., 1] ** 2
     sparse = np.flatnonzero(np.count_nonzero((d2 <= max_gap**2) & inside, axis=1) < 3)
@@ -165,7 +165,7 @@ class SparseNormalsIcp(Icp):
     def _add_key(self, pose: NDArray[np.float64], points: NDArray[np.float64]) -> None:
         """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
         cfg = self.config
-        p = _as_points(points)
+        p = as_points(points)
         normals, spread = sparse_scan_normals(p, cfg.normal_neighbours, cfg.normal_max_gap)
         key = Reference(p, normals, spread)
         self._keys.append((pose.copy(), key))
