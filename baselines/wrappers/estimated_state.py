@@ -110,7 +110,71 @@ def _corner_agent(env: gymnasium.Env[Any, Any], thrust_tilt: bool | None, who: s
     return sensor_hover_agent(env, thrust_tilt=thrust_tilt)
 
 
-class CornerEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
+def _sensor_entries(space: spaces.Space[Any], who: str) -> dict[str, spaces.Space[Any]]:
+    """The entries of a ``Dict`` observation space that has the estimators' sensors, else ``ValueError``."""
+    needed = {"laser", "imu", "baro"}
+    if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
+        got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
+        raise ValueError(f"{who} needs Dict observations with {sorted(needed)}, got {got}")
+    return dict(space.spaces)
+
+
+class _EstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
+    """Shared part of the estimate wrappers: the ``"estimate"`` (and ``"estimate_std"``) entries.
+
+    A subclass records its constructor arguments, calls :meth:`_add_spaces` and provides
+    :meth:`_update` (each step: fuse the sample) and :meth:`_reset_estimator` (at reset, before the
+    first sample is fused; or overrides :meth:`_restart`). Both return the estimate's 9 values
+    (position [m], velocity [m/s], roll, pitch, yaw [rad]) and the variances of the position and
+    velocity, ``(6,)`` (``None`` for no ``"estimate_std"``).
+    """
+
+    _high: np.ndarray[Any, np.dtype[np.float32]]
+
+    def _add_spaces(self, entries: dict[str, spaces.Space[Any]], with_std: bool) -> None:
+        high = np.repeat(np.array([*ESTIMATE_BOUNDS, np.pi], np.float32), 3)  # position, velocity, angles
+        entries["estimate"] = spaces.Box(-high, high, dtype=np.float32)
+        if with_std:
+            entries["estimate_std"] = spaces.Box(0.0, high[:6], dtype=np.float32)
+        self.observation_space = spaces.Dict(entries)
+        self._high = high
+
+    def _restart(
+        self, obs: dict[str, Any], info: dict[str, Any], seed: int | None
+    ) -> tuple[FloatArray, FloatArray | None]:
+        self._reset_estimator(seed)
+        return self._update(obs, info)
+
+    def _reset_estimator(self, seed: int | None) -> None:
+        raise NotImplementedError
+
+    def _update(self, obs: dict[str, Any], info: dict[str, Any]) -> tuple[FloatArray, FloatArray | None]:
+        raise NotImplementedError
+
+    def _add(self, obs: dict[str, Any], estimate: tuple[FloatArray, FloatArray | None]) -> dict[str, Any]:
+        values, variances = estimate
+        high = self._high
+        out = dict(obs)
+        out["estimate"] = np.minimum(np.maximum(values, -high), high).astype(np.float32)
+        if variances is not None:
+            std = np.sqrt(np.maximum(variances, 0.0))
+            out["estimate_std"] = np.minimum(std, high[:6]).astype(np.float32)
+        return out
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment and the estimator; fuse the first sample."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        return self._add(obs, self._restart(obs, info, seed)), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the environment and fuse its observation."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._add(obs, self._update(obs, info)), reward, terminated, truncated, info
+
+
+class CornerEstimatedState(_EstimatedState):
     """Observation: adds the sensor-only estimate ``"estimate"`` ``(9,)`` of the corner-hover estimator.
 
     Args:
@@ -134,37 +198,22 @@ class CornerEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.util
     def __init__(self, env: gymnasium.Env[Any, Any], thrust_tilt: bool | None = None) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(self, thrust_tilt=thrust_tilt)
         gymnasium.Wrapper.__init__(self, env)
-        space = env.observation_space
-        needed = {"laser", "imu", "baro"}
-        if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
-            got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
-            raise ValueError(f"CornerEstimatedState needs Dict observations with {sorted(needed)}, got {got}")
+        entries = _sensor_entries(env.observation_space, "CornerEstimatedState")
         self.estimator = corner_estimator(env, thrust_tilt, who="CornerEstimatedState")
-        entries = dict(space.spaces)
-        high = np.repeat(np.array([*ESTIMATE_BOUNDS, np.pi], np.float32), 3)  # position, velocity, angles
-        entries["estimate"] = spaces.Box(-high, high, dtype=np.float32)
-        self.observation_space = spaces.Dict(entries)
+        self._add_spaces(entries, with_std=False)
 
-    def _add(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+    def _reset_estimator(self, seed: int | None) -> None:
+        self.estimator.reset()
+
+    def _update(self, obs: dict[str, Any], info: dict[str, Any]) -> tuple[FloatArray, FloatArray | None]:
         est = self.estimator.update(obs, info)
-        out = dict(obs)
-        space = self.observation_space["estimate"]  # type: ignore[index]
-        values = np.concatenate([est.position, est.velocity, est.euler])
-        out["estimate"] = np.clip(values, space.low, space.high).astype(np.float32)
-        return out
+        return np.concatenate([est.position, est.velocity, est.euler]), None
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """Reset the environment and the estimator; the first estimate is from the first sample."""
-        obs, info = self.env.reset(seed=seed, options=options)
-        self.estimator.reset()
-        return self._add(obs, info), info
-
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Step the environment and fuse its observation."""
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return self._add(obs, info), reward, terminated, truncated, info
+        return super().reset(seed=seed, options=options)
 
 
 def map_start(env: gymnasium.Env[Any, Any], who: str = "the known-map estimator") -> tuple[Any, FloatArray]:
@@ -271,7 +320,7 @@ def map_state_estimator(
     return setup.build(plan, start, -float(start[2]))
 
 
-class MapEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
+class MapEstimatedState(_EstimatedState):
     """Observation: adds the known-map estimate ``"estimate"`` ``(9,)`` and its ``"estimate_std"`` ``(6,)``.
 
     The estimator of the sensor-only Navigate agents
@@ -312,45 +361,36 @@ class MapEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.R
         gymnasium.Wrapper.__init__(self, env)
         #: The state source (:class:`~baselines.wrappers.velocity_command._MapState`).
         self.source = _MapState(env, "MapEstimatedState")
-        entries = dict(env.observation_space.spaces)  # type: ignore[attr-defined]
-        high = np.repeat(np.array([*ESTIMATE_BOUNDS, np.pi], np.float32), 3)  # position, velocity, angles
-        entries["estimate"] = spaces.Box(-high, high, dtype=np.float32)
-        entries["estimate_std"] = spaces.Box(0.0, high[:6], dtype=np.float32)
-        self.observation_space = spaces.Dict(entries)
-        self._high = high
+        self._add_spaces(dict(env.observation_space.spaces), with_std=True)  # type: ignore[attr-defined]
 
     @property
     def estimator(self) -> MapStateEstimator | None:
         """The episode's estimator (``None`` before the first reset)."""
         return self.source.estimator
 
-    def _add(self, obs: dict[str, Any]) -> dict[str, Any]:
-        est = self.source.last
-        assert est is not None
-        high = self._high
-        out = dict(obs)
-        values = np.concatenate([est.position, est.velocity, est.euler])
-        out["estimate"] = np.minimum(np.maximum(values, -high), high).astype(np.float32)
-        std = np.sqrt(np.maximum(np.diagonal(est.covariance), 0.0))
-        out["estimate_std"] = np.minimum(std, high[:6]).astype(np.float32)
-        return out
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """Reset the environment and build the estimator on its plan; fuse the first sample."""
-        obs, info = self.env.reset(seed=seed, options=options)
+        return super().reset(seed=seed, options=options)
+
+    def _restart(
+        self, obs: dict[str, Any], info: dict[str, Any], seed: int | None
+    ) -> tuple[FloatArray, FloatArray | None]:
         self.source.reset(obs, info)
-        return self._add(obs), info
+        return self._last()
 
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Step the environment and fuse its observation."""
-        obs, reward, terminated, truncated, info = self.env.step(action)
+    def _update(self, obs: dict[str, Any], info: dict[str, Any]) -> tuple[FloatArray, FloatArray | None]:
         self.source.update(obs, info)
-        return self._add(obs), reward, terminated, truncated, info
+        return self._last()
+
+    def _last(self) -> tuple[FloatArray, FloatArray]:
+        est = self.source.last
+        assert est is not None
+        return np.concatenate([est.position, est.velocity, est.euler]), np.diagonal(est.covariance)
 
 
-class OdometryEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.RecordConstructorArgs):
+class OdometryEstimatedState(_EstimatedState):
     """Observation: the sensor-only wall followers' laser-odometry estimate, for tasks without a map.
 
     The estimate the agents ``quadrotor-wallfollow-sensors`` and ``coaxial-wallfollow-sensors``
@@ -393,24 +433,22 @@ class OdometryEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.ut
 
         gymnasium.utils.RecordConstructorArgs.__init__(self)
         gymnasium.Wrapper.__init__(self, env)
-        space = env.observation_space
-        needed = {"laser", "imu", "baro"}
-        if not (isinstance(space, spaces.Dict) and needed <= set(space.spaces)):
-            got = sorted(space.spaces) if isinstance(space, spaces.Dict) else space
-            raise ValueError(
-                f"OdometryEstimatedState needs Dict observations with {sorted(needed)}, got {got}"
-            )
+        entries = _sensor_entries(env.observation_space, "OdometryEstimatedState")
         #: The wall follower whose estimator runs (:class:`~baselines.agents.wall_follow.WallFollowAgent`).
         # The held height only sets the agent's reference (a Waypoints path gives it none).
         self.agent = make_wall_follower(env, height=1.0)
-        entries = dict(space.spaces)
-        high = np.repeat(np.array([*ESTIMATE_BOUNDS, np.pi], np.float32), 3)  # position, velocity, angles
-        entries["estimate"] = spaces.Box(-high, high, dtype=np.float32)
-        entries["estimate_std"] = spaces.Box(0.0, high[:6], dtype=np.float32)
-        self.observation_space = spaces.Dict(entries)
-        self._high = high
+        self._add_spaces(entries, with_std=True)
 
-    def _add(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment and the estimator; the odometry frame starts here."""
+        return super().reset(seed=seed, options=options)
+
+    def _reset_estimator(self, seed: int | None) -> None:
+        self.agent.reset(seed)
+
+    def _update(self, obs: dict[str, Any], info: dict[str, Any]) -> tuple[FloatArray, FloatArray | None]:
         from baselines.agents.base import SENSOR_OBS_KEYS, SensorInfoView
 
         agent = self.agent
@@ -425,23 +463,4 @@ class OdometryEstimatedState(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.ut
             roll, pitch = (float(a) for a in np.asarray(obs["imu"], dtype=np.float64)[6:8])
         corr = agent.last["tilt_correction"]
         angles = [roll + float(corr[0]), pitch + float(corr[1]), float(agent.yaw)]
-        high = self._high
-        values = np.concatenate([kf.position, kf.velocity, angles])
-        out = dict(obs)
-        out["estimate"] = np.minimum(np.maximum(values, -high), high).astype(np.float32)
-        std = np.sqrt(np.maximum(np.diagonal(kf.P)[:6], 0.0))
-        out["estimate_std"] = np.minimum(std, high[:6]).astype(np.float32)
-        return out
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[Any, dict[str, Any]]:
-        """Reset the environment and the estimator; the odometry frame starts here."""
-        obs, info = self.env.reset(seed=seed, options=options)
-        self.agent.reset(seed)
-        return self._add(obs, info), info
-
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Step the environment and fuse its observation."""
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return self._add(obs, info), reward, terminated, truncated, info
+        return np.concatenate([kf.position, kf.velocity, angles]), np.diagonal(kf.P)[:6]
