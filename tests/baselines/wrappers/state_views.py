@@ -68,3 +68,29 @@ def estimates(env: gymnasium.Env[Any, Any], seed: int, sticks: list[np.ndarray])
         rows.append(np.concatenate([obs["estimate"], obs["estimate_std"]]))
     env.close()
     return np.array(rows)
+
+
+def clone_rollouts(env: gymnasium.Env[Any, Any], seed: int = 5, steps: int = 10) -> list[np.ndarray]:
+    """The estimate rows of ``env``, its pickled and its deep-copied clone, each reset with ``seed``.
+
+    Every copy flies ``steps`` steps of the same sticks (0.1 on each stick) from its own reset;
+    each rollout is an array ``(steps, 15)`` of ``estimate`` and ``estimate_std`` per step. The
+    copies are closed.
+    """
+    import copy
+    import pickle
+
+    env.reset(seed=seed)
+    clones = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+    a = np.full(4, 0.1, np.float32)
+    outs = []
+    for c in (env, *clones):
+        c.reset(seed=seed)
+        rows = []
+        for _ in range(steps):
+            obs = c.step(a)[0]
+            rows.append(np.concatenate([obs["estimate"], obs["estimate_std"]]))
+        outs.append(np.array(rows))
+    for c in (env, *clones):
+        c.close()
+    return outs

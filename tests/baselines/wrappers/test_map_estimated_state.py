@@ -8,9 +8,6 @@ and the filter's standard deviations), and itself with the truth hidden or falsi
 
 from __future__ import annotations
 
-import copy
-import pickle
-
 import gymnasium
 import numpy as np
 import pytest
@@ -26,7 +23,13 @@ from baselines.wrappers import (
     ObservationDelta,
     OracleVelocityCommand,
 )
-from tests.baselines.wrappers.state_views import FalseState, HideState, estimates, true_state_sticks
+from tests.baselines.wrappers.state_views import (
+    FalseState,
+    HideState,
+    clone_rollouts,
+    estimates,
+    true_state_sticks,
+)
 
 NAV = {"plan_size": (8.0, 6.0)}
 
@@ -143,21 +146,8 @@ def test_composes_with_the_command_and_feature_wrappers() -> None:
 
 def test_pickles_and_deep_copies() -> None:
     """A pickled and a deep-copied wrapper repeat the original's rollout after ``reset``."""
-    env = MapEstimatedState(gymnasium.make("uav_envs/CoaxialWallFollow-v0"))
-    env.reset(seed=5)
-    clones = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
-    a = np.full(4, 0.1, np.float32)
-    outs = []
-    for c in (env, *clones):
-        c.reset(seed=5)
-        rows = []
-        for _ in range(10):
-            obs = c.step(a)[0]
-            rows.append(np.concatenate([obs["estimate"], obs["estimate_std"]]))
-        outs.append(np.array(rows))
+    outs = clone_rollouts(MapEstimatedState(gymnasium.make("uav_envs/CoaxialWallFollow-v0")))
     assert all(np.array_equal(outs[0], o) for o in outs[1:])
-    for c in (env, *clones):
-        c.close()
 
 
 def test_refuses_tasks_it_would_start_lost_on() -> None:

@@ -7,10 +7,7 @@ itself with the truth hidden or falsified below it (identical estimates).
 
 from __future__ import annotations
 
-import copy
 import math
-import pickle
-from typing import Any
 
 import gymnasium
 import numpy as np
@@ -21,7 +18,13 @@ from baselines.agents import make_agent
 from baselines.agents.base import run_agent_step
 from baselines.agents.wall_follow import WallFollowAgent
 from baselines.wrappers import OdometryEstimatedState, OracleVelocityCommand
-from tests.baselines.wrappers.state_views import FalseState, HideState, estimates, true_state_sticks
+from tests.baselines.wrappers.state_views import (
+    FalseState,
+    HideState,
+    clone_rollouts,
+    estimates,
+    true_state_sticks,
+)
 
 
 def test_the_estimate_never_reads_the_state() -> None:
@@ -98,21 +101,8 @@ def test_estimate_tracks_the_truth_in_the_odometry_frame(env_id: str, seed: int)
 
 def test_pickles_and_deep_copies() -> None:
     """A pickled and a deep-copied wrapper repeat the original's rollout after ``reset``."""
-    env = OdometryEstimatedState(gymnasium.make("uav_envs/CoaxialHover-v0"))
-    env.reset(seed=5)
-    clones = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
-    a = np.full(4, 0.1, np.float32)
-    outs: list[Any] = []
-    for c in (env, *clones):
-        c.reset(seed=5)
-        rows = []
-        for _ in range(10):
-            obs = c.step(a)[0]
-            rows.append(np.concatenate([obs["estimate"], obs["estimate_std"]]))
-        outs.append(np.array(rows))
+    outs = clone_rollouts(OdometryEstimatedState(gymnasium.make("uav_envs/CoaxialHover-v0")))
     assert all(np.array_equal(outs[0], o) for o in outs[1:])
-    for c in (env, *clones):
-        c.close()
 
 
 def test_refuses_an_observation_without_the_sensors() -> None:
