@@ -944,7 +944,7 @@ class Icp:
 
     def _add_key(self, pose: FloatArray, points: FloatArray) -> None:
         """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
-        key = make_reference(points, self.config)
+        key = self._key_reference(points)
         self._keys.append((pose.copy(), key))
         del self._keys[: -self.config.local_map_scans]
         if len(self._keys) == 1:
@@ -957,6 +957,17 @@ class Icp:
                 parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
             self._reference = merge_references(parts)
         self._reference_pose = pose.copy()
+
+    def _key_reference(self, points: FloatArray) -> Reference:
+        """The :class:`Reference` of one key scan in its own frame (:func:`make_reference`).
+
+        The hook of :meth:`_add_key`: a subclass that fits a key's normals otherwise overrides
+        this alone (:class:`baselines.odometry.laser_run.SparseNormalsIcp`).
+
+        Args:
+            points: The key scan's valid returns in beam order, shape ``(m, 2)`` [m].
+        """
+        return make_reference(points, self.config)
 
 
 def _search_config(cfg: IcpConfig, predicted: bool) -> tuple[IcpConfig, bool]:

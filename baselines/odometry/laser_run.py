@@ -28,9 +28,7 @@ from baselines.odometry.icp import (
     Reference,
     as_points,
     compose,
-    merge_references,
     relative,
-    rotation_2d,
     scan_normals,
     scan_windows,
 )
@@ -162,24 +160,12 @@ class SparseNormalsIcp(Icp):
     (Point-to-line with scan-order normals; everything else as :class:`Icp`.)
     """
 
-    def _add_key(self, pose: NDArray[np.float64], points: NDArray[np.float64]) -> None:
-        """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
+    def _key_reference(self, points: NDArray[np.float64]) -> Reference:
+        """The key scan's :class:`Reference` with :func:`sparse_scan_normals`' normals and spread."""
         cfg = self.config
         p = as_points(points)
         normals, spread = sparse_scan_normals(p, cfg.normal_neighbours, cfg.normal_max_gap)
-        key = Reference(p, normals, spread)
-        self._keys.append((pose.copy(), key))
-        del self._keys[: -cfg.local_map_scans]
-        if len(self._keys) == 1:
-            self._reference = key
-        else:
-            parts = []
-            for key_pose, ref in self._keys:
-                rel = relative(pose, key_pose)
-                rot = rotation_2d(rel[2])
-                parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
-            self._reference = merge_references(parts)
-        self._reference_pose = pose.copy()
+        return Reference(p, normals, spread)
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ REFERENCES = (reference_estimation, reference_extraction, reference_icp, referen
 REBOUND = {
     "reference_estimation": 0,
     "reference_extraction": 0,
-    "reference_icp": 4,
+    "reference_icp": 3,
     "reference_wall_follow": 1,
 }
 #: ``(reference class, the package class it subclasses, the reference module)``.

@@ -10,10 +10,12 @@ search's start candidates. What is still the f9e2387 text, and binds to nothing 
 imported from the package: the configuration, result and conditioning classes, the normals,
 ``svd_alignment``, ``line_hessian``, the pair terms and moments, ``_failed``, ``_reexpress`` and a
 few more, and ``Icp.__init__`` and ``Icp.reset``, which the reference :class:`Icp` inherits. What
-is still the f9e2387 text but calls ``relative`` or the reference cloud (``Icp._add_key`` and the
-ranking of the heading search's candidates) is the package's code run on this module's globals
-(:func:`tests.baselines.frozen.rebound`). :data:`UNCHANGED` holds a hash of the f9e2387 source of
-each object imported, inherited or rebound; ``tests/baselines/test_frozen_references.py`` fails
+is still the f9e2387 text but calls ``relative`` or the reference cloud (the ranking of the
+heading search's candidates) is the package's code run on this module's globals
+(:func:`tests.baselines.frozen.rebound`). ``Icp._add_key`` is copied: the package's now builds
+each key's cloud through a hook (``Icp._key_reference``), so its text is no longer f9e2387's.
+:data:`UNCHANGED` holds a hash of the f9e2387 source of each object imported, inherited or
+rebound; ``tests/baselines/test_frozen_references.py`` fails
 when the package's text moves away from it (then copy the f9e2387 text here instead).
 ``tests/baselines/odometry/test_fast_icp.py`` checks that both register the same scans to the same
 poses, and that the wall follower flies the same trajectory on either. Do not optimise this file:
@@ -78,12 +80,20 @@ UNCHANGED: dict[str, str] = {
     "baselines.odometry.icp:_reexpress": "edf649125e242c26",
     "baselines.odometry.icp:Icp.__init__": "1b01db9c35809f4f",
     "baselines.odometry.icp:Icp.reset": "4f2bc13351276a50",
-    "baselines.odometry.icp:Icp._add_key": "fb6f9ae22a2fbf2a",
     "baselines.odometry.icp:_rank_candidates": "9dda2509b53a5d28",
     "baselines.odometry.icp:_distinct": "2df2a54955d09278",
     "baselines.odometry.icp:_best_refined": "5c073919739c23e9",
     "baselines.odometry.icp:TRANSLATION_SEARCH": "f565a96cfa692c66",
     "baselines.geometry:wrap_angle": "53bd8f91c06348ac",
+}
+
+#: ``module:qualified name`` of each package method the reference :class:`Icp` inherits although
+#: it is not f9e2387's text -> why that leaves the reference the f9e2387 behaviour.
+CURRENT: dict[str, str] = {
+    "baselines.odometry.icp:Icp._key_reference": (
+        "the package's _add_key hook (added after f9e2387); the reference's own _add_key, the "
+        "f9e2387 text, does not call it"
+    ),
 }
 
 FloatArray = NDArray[np.float64]
@@ -377,10 +387,10 @@ def _symmetric_3x3_extremes(
 
 
 class Icp(icp.Icp):
-    """f9e2387's odometry run: its ``register_frame`` as it was (on this module's ``align``, reference
-    cloud and heading search), ``_add_key`` the package's f9e2387 text rebound to this module;
-    ``__init__`` and ``reset``, unchanged since, are inherited (see :data:`UNCHANGED`). The
-    arguments: :class:`baselines.odometry.icp.Icp`.
+    """f9e2387's odometry run: its ``register_frame`` and ``_add_key`` as they were (on this module's
+    ``align``, reference cloud and heading search); ``__init__`` and ``reset``, unchanged since, are
+    inherited (see :data:`UNCHANGED`), and so is the package's ``_key_reference``, which nothing
+    here calls (see :data:`CURRENT`). The arguments: :class:`baselines.odometry.icp.Icp`.
     """
 
     def register_frame(
@@ -482,8 +492,21 @@ class Icp(icp.Icp):
             self._add_key(self.pose, pts)
         return result
 
-    # The package's f9e2387 text, on this module's make_reference, merge_references and relative.
-    _add_key = rebound(icp.Icp._add_key, globals())
+    def _add_key(self, pose: FloatArray, points: FloatArray) -> None:
+        """Make ``points`` (taken at ``pose``) a key scan and rebuild the reference in its frame."""
+        key = make_reference(points, self.config)
+        self._keys.append((pose.copy(), key))
+        del self._keys[: -self.config.local_map_scans]
+        if len(self._keys) == 1:
+            self._reference = key
+        else:
+            parts = []
+            for key_pose, ref in self._keys:
+                rel = relative(pose, key_pose)
+                rot = rotation_2d(rel[2])
+                parts.append((ref.points @ rot.T + rel[:2], ref.normals @ rot.T, ref.spread))
+            self._reference = merge_references(parts)
+        self._reference_pose = pose.copy()
 
 
 def _start_candidates(

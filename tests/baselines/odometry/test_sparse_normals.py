@@ -70,6 +70,43 @@ def test_sparse_normals_register_a_coarse_scan_pair_that_fixed_normals_get_wrong
     assert errors["sparse"] < errors["fixed"]
 
 
+@pytest.mark.parametrize(("cls", "fit"), [(Icp, scan_normals), (SparseNormalsIcp, sparse_scan_normals)])
+def test_every_key_of_a_local_map_carries_its_classes_normals(cls: type[Icp], fit: object) -> None:
+    """Four coarse scans in the hall, a local map of three keys: the key hook fits each key's normals.
+
+    Each key's cloud is its scan with the normals and spread of the class's fit
+    (:func:`scan_normals` for :class:`Icp`, :func:`sparse_scan_normals` for
+    :class:`SparseNormalsIcp`), bit for bit; the merged reference holds the last three keys, each
+    moved into the last key's frame by the estimated poses (normals rotated, spread kept).
+    """
+    from baselines.odometry.icp import IcpConfig, rotation_2d
+
+    hall = [*box(-10.0, -6.0, 10.0, 6.0), *box(2.0, 1.0, 3.0, 2.0)]
+    angles = np.radians(-90.0 + 4.0 * np.arange(45))
+    scans = [
+        cast(hall, (-4.0 + 0.4 * k, 0.5, 0.1 + 0.05 * k), angles=angles, max_range=80.0) for k in range(4)
+    ]
+    icp = cls(IcpConfig(local_map_scans=3))
+    for scan in scans:
+        icp.register_frame(scan)
+    assert len(icp._keys) == 3
+    assert callable(fit)
+    for (_, key), scan in zip(icp._keys, scans[1:], strict=True):
+        normals, spread = fit(scan, 7, 0.3)
+        np.testing.assert_array_equal(key.points, scan)
+        np.testing.assert_array_equal(key.normals, normals)
+        np.testing.assert_array_equal(key.spread, spread)
+    ref = icp._reference
+    assert ref is not None
+    sizes = np.cumsum([0] + [len(s) for s in scans[1:]])
+    for (pose, key), a, b in zip(icp._keys, sizes[:-1], sizes[1:], strict=True):
+        rel = relative(icp._reference_pose, pose)
+        rot = rotation_2d(rel[2])
+        np.testing.assert_allclose(ref.points[a:b], key.points @ rot.T + rel[:2], atol=1e-12)
+        np.testing.assert_allclose(ref.normals[a:b], key.normals @ rot.T, atol=1e-12)
+        np.testing.assert_array_equal(ref.spread[a:b], key.spread)
+
+
 def test_run_icp_uses_the_sparse_normals_only_when_asked() -> None:
     """Six scans 0.4 m apart in the hall with 4 deg beams, from the constant-velocity guess.
 
