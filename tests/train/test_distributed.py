@@ -26,6 +26,11 @@ from train import distributed as dist
 from train.config import build_algo_kwargs, resolve
 from train.train import train
 
+# One local Ray instance for the module: under ``pytest -n`` every test here runs on the same
+# worker (``--dist loadgroup`` in pyproject.toml), so the instance and its warm worker processes
+# are started once, not once per pytest worker.
+pytestmark = pytest.mark.xdist_group("ray")
+
 HOVER = "uav_envs/QuadHover-v0"
 AGENT = "quadrotor-hover-oracle"
 # One PPO update of 64 decisions (5 control steps each), episodes cut to 2 s, one evaluation at the end.
@@ -46,7 +51,11 @@ TINY = {
 def local_ray() -> Iterator[dict[str, object]]:
     if ray.is_initialized():  # another module's instance: start ours with 2 CPUs
         ray.shutdown()
-    where = dist.connect(num_cpus=2)
+    # Ray starts its workers at niceness 15; beside the other pytest worker and its subprocesses
+    # they would wait for a free core, so this module's instance runs them at the suite's priority.
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("RAY_worker_niceness", "0")
+        where = dist.connect(num_cpus=2)
     yield where
     ray.shutdown()
 
