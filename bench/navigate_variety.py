@@ -229,6 +229,7 @@ def fly(
     trace: Path | None = None,
     blind_weight: float | None = None,
     true_tilt: bool = False,
+    navigate: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Fly one case; its score (:func:`episode_score`) with the case's name and diagnostics.
 
@@ -236,7 +237,8 @@ def fly(
     extra cost where the laser fixes no position; ``None``: the registered agent's).
     ``true_tilt`` is a counterfactual, not an agent: the sensor agent's tilt filter (where it
     runs) is handed the previous step's true roll and pitch and the IMU's true gyro bias, so that
-    what is left of a failure is not the roll and pitch estimate.
+    what is left of a failure is not the roll and pitch estimate. ``navigate`` replaces fields of
+    the sensor agent's :class:`~baselines.agents.navigate.NavigateConfig` (e.g. ``face_walls``).
     """
     import gymnasium
 
@@ -254,6 +256,8 @@ def fly(
         agent = make_agent(f"{prefix}-navigate-{agent_kind}", env)
         if blind_weight is not None and agent_kind == "sensors":
             agent.config = replace(agent.config, blind_weight=blind_weight)  # type: ignore[attr-defined]
+        if navigate and agent_kind == "sensors":
+            agent.config = replace(agent.config, **navigate)  # type: ignore[attr-defined]
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         truth: list[np.ndarray] = []
@@ -331,6 +335,25 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+def _config_fields(items: Sequence[str]) -> dict[str, Any]:
+    """``FIELD=VALUE`` items as NavigateConfig keywords (VALUE as JSON, ``true``/``false`` for flags)."""
+    from dataclasses import fields
+
+    from baselines.agents.navigate import NavigateConfig
+
+    known = {f.name for f in fields(NavigateConfig)}
+    out: dict[str, Any] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in known:
+            raise SystemExit(f"--navigate takes FIELD=VALUE with FIELD one of {sorted(known)}, got {item!r}")
+        try:
+            out[name] = json.loads(value)
+        except json.JSONDecodeError as exc:
+            raise SystemExit(f"--navigate {item!r}: VALUE must be JSON (a number, true or false)") from exc
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--airframes", default="coaxial,quadrotor", help="comma-separated: coaxial, quadrotor")
@@ -356,8 +379,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="counterfactual: the sensor agents' tilt filter given the true roll, pitch and gyro bias",
     )
+    p.add_argument(
+        "--navigate",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="replace a field of the sensor agents' NavigateConfig (repeatable), e.g. face_walls=false",
+    )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
+    navigate = _config_fields(args.navigate)
     groups = (
         ["generated", "sizes", "open", "cluttered", "packaged"]
         if args.groups == "all"
@@ -381,7 +412,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for airframe, kind, case in jobs:
         if bar is not None:
             bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
-        s = fly(airframe, kind, case, args.trace, args.blind_weight, args.true_tilt)
+        s = fly(airframe, kind, case, args.trace, args.blind_weight, args.true_tilt, navigate)
         s.update(airframe=airframe, agent=f"{AIRFRAMES[airframe][1]}-navigate-{kind}")
         results.append(s)
         if bar is not None:

@@ -64,6 +64,20 @@ class NavigateConfig:
             ``0`` (the registered agents) plans on the clearance alone: with 2.0 the coaxial
             reached the goal on 7 of the seeds 0-9 instead of 10 (docs/evaluation.md, Navigate).
         sight_fraction: The reach of that test as a fraction of the laser's range [1].
+        face_walls: Only the sensor-only agent: hold the heading from which the laser's field of
+            view sees two crossing walls along most of the route (the fewest and shortest
+            stretches without, :meth:`~baselines.agents.navigate_sensors.SensorNavigateAgent.choose_heading`)
+            instead of the start heading, turning to it before the route starts. ``False`` (the
+            quadrotor's registered agent) keeps the start heading.
+        blind_budget: With ``face_walls``: the longest stretch of the route without two crossing
+            walls in view [m] that is flown as planned; a longer one has the route planned again
+            with ``blind_weight`` (a blind cost for all routes moves the ordinary routes towards
+            the walls, see ``blind_weight``).
+        heading_candidates: Headings tried for ``face_walls``, evenly spaced over the circle.
+        heading_margin: Least gain in the blind score [m^2] for which ``face_walls`` turns away
+            from the start heading.
+        turn_rate: Rate of the heading reference's turn [rad/s].
+        turn_settle: Time after the turn before the route starts [s].
     """
 
     speed: float = 0.7
@@ -76,16 +90,36 @@ class NavigateConfig:
     start_delay: float = 0.5
     blind_weight: float = 0.0
     sight_fraction: float = 0.75
+    face_walls: bool = False
+    blind_budget: float = math.inf
+    heading_candidates: int = 24
+    heading_margin: float = 1.0
+    turn_rate: float = 0.5
+    turn_settle: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("speed", "acceleration", "preferred", "resolution", "sight_fraction"):
+        if self.heading_candidates < 1:
+            raise AgentError(
+                f"NavigateConfig.heading_candidates must be >= 1, got {self.heading_candidates!r}"
+            )
+        for name in ("speed", "acceleration", "preferred", "resolution", "sight_fraction", "turn_rate"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be positive, got {v!r}")
-        for name in ("margin", "sight_margin", "wall_weight", "start_delay", "blind_weight"):
+        for name in (
+            "margin",
+            "sight_margin",
+            "wall_weight",
+            "start_delay",
+            "blind_weight",
+            "heading_margin",
+            "turn_settle",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be >= 0, got {v!r}")
+        if not self.blind_budget >= 0.0:  # math.inf allowed (never planned again), NaN refused
+            raise AgentError(f"NavigateConfig.blind_budget must be >= 0, got {self.blind_budget!r}")
 
 
 def clearance_grid(plan: Any, height: float, clearance: float, resolution: float = 0.1) -> ClearanceGrid:

@@ -105,7 +105,7 @@ from baselines.localization.planar import (
     known_map_from_plan,
     mounted_config,
 )
-from baselines.planning.coverage import blind_cost
+from baselines.planning.coverage import blind_cost, points_coverage
 from baselines.planning.grid import ClearanceGrid
 from uav_envs.frames import GRAVITY, FloatArray
 
@@ -857,6 +857,67 @@ def _observed_directions(
     return [lam for lam, _ in kept], [v for _, v in kept]
 
 
+#: The coaxial's sensor-only Navigate settings: the route flown at the heading that sees two
+#: crossing walls along most of it (``face_walls``, turning at 1 rad/s before the start), planned
+#: again with the blind cost (``blind_weight`` 1) where a stretch longer than 1.5 m is still blind
+#: at that heading. 1.5 m is the stretch at 0.7 m/s (2.1 s) over which the drift of a start whose
+#: tilt no fix has revealed (0.13 m/s^2 on ``bench/navigate_variety.py``'s blind starts) reaches
+#: the localizer's 0.3 m wall gate; the ordinary routes of seeds 0-9 and 100-109 have at most
+#: 1.1 m and are flown as planned (a blind cost for every route moved them to the walls: 7 of
+#: seeds 0-9 with weight 2, 17 of the 20 with weight 1). See docs/evaluation.md, Navigate.
+COAXIAL_NAVIGATE_CONFIG = NavigateConfig(
+    face_walls=True, blind_weight=1.0, blind_budget=1.5, turn_rate=1.0, turn_settle=0.5
+)
+
+
+def sensor_navigate_config(airframe: str) -> NavigateConfig:
+    """The registered ``<airframe>-navigate-sensors`` planner settings: :data:`COAXIAL_NAVIGATE_CONFIG`
+    for the coaxial (its 4 m URG-04LX), :class:`~baselines.agents.navigate.NavigateConfig`'s
+    defaults for the quadrotor (its 30 m UTM-30LX fixes everywhere on the plans tried: the start
+    heading, the clearance route)."""
+    return COAXIAL_NAVIGATE_CONFIG if airframe == "coaxial" else NavigateConfig()
+
+
+#: Spacing of the route samples scored by :meth:`SensorNavigateAgent.choose_heading` [m].
+ROUTE_SPACING = 0.1
+
+
+def route_points(corners: ArrayLike, spacing: float) -> FloatArray:
+    """Points every ``spacing`` [m] along a polyline from its first corner, its last corner included.
+
+    Args:
+        corners: ``(x, y)`` [m], shape ``(k, 2)``, ``k >= 1``.
+        spacing: Distance between points along the line [m], positive.
+
+    Returns:
+        Shape ``(n, 2)``.
+    """
+    c = np.asarray(corners, dtype=np.float64)
+    if c.ndim != 2 or c.shape[1] != 2 or len(c) < 1:
+        raise AgentError(f"corners must have shape (k, 2) with k >= 1, got {c.shape}")
+    if not spacing > 0.0:
+        raise AgentError(f"spacing must be positive, got {spacing!r}")
+    seg = np.linalg.norm(np.diff(c, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.append(np.arange(0.0, arc[-1], spacing), arc[-1])
+    return np.column_stack([np.interp(s, arc, c[:, 0]), np.interp(s, arc, c[:, 1])])
+
+
+def blind_stretches(blind: ArrayLike, spacing: float) -> list[float]:
+    """Lengths [m] of the runs of ``True`` in a boolean sequence of samples ``spacing`` [m] apart
+    (a run of ``n`` samples is ``n * spacing`` long)."""
+    b = np.concatenate([[False], np.asarray(blind, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(b.astype(np.int8)))
+    return [float(n) * spacing for n in (edges[1::2] - edges[0::2])]
+
+
+def blind_score(lengths: ArrayLike) -> float:
+    """Sum of the squared blind-stretch lengths [m^2]: the position error on the IMU grows with the
+    square of the time since the last fix, so one long stretch counts more than several short ones."""
+    x = np.asarray(lengths, dtype=np.float64)
+    return float(np.sum(x * x))
+
+
 def scan_height(height: float, laser: LaserGeometry) -> float:
     """Height of the laser's scan plane above the floor for the vehicle at ``height`` [m] (level)."""
     return float(height) - float(np.asarray(laser.mount_position)[2])  # FRD z is down
@@ -993,6 +1054,13 @@ class SensorNavigateAgent(NavigateAgent):
         self.estimator: MapStateEstimator | None = None
         self.last_estimate: MapEstimate | None = None
         self.diagnostics: dict[str, float] = MapFixStatus().as_dict()
+        #: The heading at the first step and the turn to the held heading (``face_walls``) [rad].
+        self.yaw_start = 0.0
+        self.turn = 0.0
+        self.turn_t0 = 0.0
+        #: The route's longest stretch without two crossing walls in view at the held heading [m]
+        #: (``face_walls``; NaN without).
+        self.route_blind_stretch = math.nan
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the route, the estimator and the controller (the next step builds them on the new plan)."""
@@ -1006,13 +1074,81 @@ class SensorNavigateAgent(NavigateAgent):
         self.estimator = self.estimator_setup.build(plan, start, -float(goal[2]))
         est = self.estimator.update(obs, info)
         position = np.array([start[0], start[1], est.position[2]])
-        blind = self._blind_cost(plan, goal, float(est.euler[2]))
-        self.route = plan_route(plan, position, goal, self.radius, self.config, blind)
         c = self.config
+        self.yaw_start = float(est.euler[2])
+        if c.face_walls:
+            # The heading is chosen on the clearance-only route; a route that still has a blind
+            # stretch longer than blind_budget at it is planned again with the blind cost.
+            route = plan_route(plan, position, goal, self.radius, c, None)
+            heading, longest = self.choose_heading(plan, goal, route, self.yaw_start)
+            blind = self._blind_cost(plan, goal, heading) if longest > c.blind_budget else None
+            if blind is not None:
+                route = plan_route(plan, position, goal, self.radius, c, blind)
+                heading, longest = self.choose_heading(plan, goal, route, heading)
+        else:
+            blind = self._blind_cost(plan, goal, self.yaw_start)
+            route = plan_route(plan, position, goal, self.radius, c, blind)
+            heading, longest = self.yaw_start, math.nan
+        self.route = route
+        self.route_blind_stretch = longest
         self.trajectory = WaypointTrajectory(self.route, c.speed, c.acceleration, c.start_delay)
-        self.yaw_ref = float(est.euler[2])
-        self.t0 = float(info.get("t", 0.0))
+        self.yaw_ref = self.yaw_start
+        self.turn = wrap_angle(heading - self.yaw_start)
+        self.turn_t0 = float(info.get("t", 0.0))
+        self.t0 = self.turn_t0
+        if self.turn != 0.0:
+            self.t0 += abs(self.turn) / c.turn_rate + c.turn_settle
         self.last_estimate = est
+
+    def choose_heading(
+        self, plan: Any, goal: FloatArray, route: FloatArray, heading: float
+    ) -> tuple[float, float]:
+        """The heading to hold along ``route`` for the most laser fixes (``face_walls``) [rad], and
+        the longest blind stretch left at it [m].
+
+        The route (rows ``(x, y, height)`` [m]) is sampled every :data:`ROUTE_SPACING` from its
+        start and each of ``heading_candidates`` headings (the given ``heading`` [rad] first) is
+        scored by :func:`blind_score` of the stretches where the laser's field of view about it
+        sees no two crossing faces of the plan at the scan height within ``sight_fraction`` of
+        its range (:func:`baselines.planning.coverage.points_coverage`). Between fixes the
+        position error grows with the square of the time on the IMU (a tilt error is a constant
+        acceleration error in (6.23)-(6.31)), so a stretch counts with the square of its length.
+        ``heading`` is kept unless another scores ``heading_margin`` less; else, of the headings
+        within half the margin of the best whose two neighbours are too (a candidate's step of
+        spare view either side), the one the shortest turn away.
+        """
+        c = self.config
+        if not math.isfinite(self.laser.max_range):
+            return heading, 0.0
+        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
+        if walls is None or not len(walls):
+            return heading, math.inf
+        points = route_points(np.asarray(route, dtype=np.float64)[:, :2], ROUTE_SPACING)
+        reach = c.sight_fraction * float(self.laser.max_range)
+        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+        n = c.heading_candidates
+        candidates = [wrap_angle(heading + 2.0 * math.pi * k / n) for k in range(n)]
+        stretches = [
+            blind_stretches(~points_coverage(walls, points, reach, h, fov), ROUTE_SPACING) for h in candidates
+        ]
+        scores = [blind_score(st) for st in stretches]
+        best = min(scores)
+        pick = 0
+        if scores[0] > best + c.heading_margin:
+            ok = [sc <= best + 0.5 * c.heading_margin for sc in scores]
+            near = [k for k in range(n) if ok[k] and ok[k - 1] and ok[(k + 1) % n]] or [
+                k for k in range(n) if ok[k]
+            ]
+            pick = min(near, key=lambda k: abs(wrap_angle(candidates[k] - heading)))
+        return candidates[pick], max(stretches[pick], default=0.0)
+
+    def heading_reference(self, t: float) -> float:
+        """The heading reference at ``t`` [s]: the start heading turned towards the chosen one at
+        ``turn_rate`` from the first step [rad]."""
+        if self.turn == 0.0:
+            return self.yaw_start
+        done = min(self.config.turn_rate * max(t - self.turn_t0, 0.0), abs(self.turn))
+        return wrap_angle(self.yaw_start + math.copysign(done, self.turn))
 
     def _blind_cost(
         self, plan: Any, goal: FloatArray, heading: float
@@ -1053,6 +1189,7 @@ class SensorNavigateAgent(NavigateAgent):
         assert est is not None and self.trajectory is not None and self.estimator is not None
         self.diagnostics = self.estimator.status.as_dict()
         pr, vr, ar = self.trajectory.at(t - self.t0)
+        self.yaw_ref = self.heading_reference(t)
         return self.controller.command(
             est.position, est.velocity, est.euler, est.body_rates, pr, vr, ar[:2], self.yaw_ref
         )
@@ -1060,8 +1197,10 @@ class SensorNavigateAgent(NavigateAgent):
 
 __all__ = [
     "AHRS_CONFIG",
+    "COAXIAL_NAVIGATE_CONFIG",
     "MAX_BIAS_RATE",
     "NAVIGATE_AHRS_CONFIG",
+    "ROUTE_SPACING",
     "MapEstimate",
     "MapEstimatorConfig",
     "MapEstimatorSetup",
@@ -1069,7 +1208,11 @@ __all__ = [
     "MapStateEstimator",
     "SensorMission",
     "SensorNavigateAgent",
+    "blind_score",
+    "blind_stretches",
     "map_estimator",
     "navigate_estimator_config",
+    "route_points",
     "scan_height",
+    "sensor_navigate_config",
 ]

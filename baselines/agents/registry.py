@@ -231,7 +231,7 @@ def sensor_navigate_agent(env: Any, kind: str = "thesis") -> SensorNavigateAgent
         AgentError: If the airframe does not say its collision radius, or the environment lacks
             the laser or the barometer.
     """
-    from baselines.agents.navigate_sensors import SensorNavigateAgent
+    from baselines.agents.navigate_sensors import SensorNavigateAgent, sensor_navigate_config
 
     base = envinfo.unwrapped(env)
     radius = getattr(getattr(getattr(base, "airframe", None), "collision", None), "radius", None)
@@ -246,13 +246,15 @@ def sensor_navigate_agent(env: Any, kind: str = "thesis") -> SensorNavigateAgent
         return plan, np.asarray(goal, dtype=np.float64), np.asarray(plan.start().ned, dtype=np.float64)
 
     setup = navigate_estimator_setup(env)
+    airframe = envinfo.airframe_name(env)
     return SensorNavigateAgent(
-        envinfo.airframe_name(env),  # type: ignore[arg-type]
+        airframe,  # type: ignore[arg-type]
         setup.dt,
         float(radius),
         mission,
         setup.laser,
         setup.p0,
+        config=sensor_navigate_config(airframe),
         tilt_filter=setup.tilt_filter,
         estimator=setup.config,
         controller=_controller(env, kind),

@@ -84,13 +84,47 @@ def fix_coverage(
         )
     if stride < 1:
         raise PlanningError(f"stride must be >= 1, got {stride}")
+    ci = np.arange(0, nx, stride)
+    cj = np.arange(0, ny, stride)
+    gi, gj = np.meshgrid(ci, cj, indexing="ij")
+    # The centres as the padded grid of _two_directions_seen places them (bit for bit).
+    pad = math.ceil(reach / resolution) + 1
+    x0, y0 = float(origin[0]) - pad * resolution, float(origin[1]) - pad * resolution
+    px = np.asarray(x0 + (gi.ravel() + pad + 0.5) * resolution, dtype=np.float64)
+    py = np.asarray(y0 + (gj.ravel() + pad + 0.5) * resolution, dtype=np.float64)
+    box = (float(origin[0]), float(origin[1]), nx, ny)
+    covered = _two_directions_seen(
+        w, box, resolution, px, py, reach, heading, field_of_view, min_angle, ray_step
+    )
+    coarse = covered.reshape(ci.size, cj.size)
+    return np.repeat(np.repeat(coarse, stride, axis=0), stride, axis=1)[:nx, :ny]
+
+
+def _two_directions_seen(
+    w: FloatArray,
+    box: tuple[float, float, int, int],
+    resolution: float,
+    px: FloatArray,
+    py: FloatArray,
+    reach: float,
+    heading: float | None,
+    field_of_view: tuple[float, float],
+    min_angle: float,
+    ray_step: float,
+) -> NDArray[np.bool_]:
+    """Whether faces of two directions are seen from each point ``(px, py)`` [m], shape ``(n,)``.
+
+    The faces are rasterised at half a cell, labelled with their direction bin, on the grid
+    ``box = (x0, y0, nx, ny)`` (cell size ``resolution``) grown by the reach; rays over the field
+    of view about ``heading`` are marched at half a cell and the first face within ``reach``
+    counts. The points must lie inside ``box``.
+    """
+    x0b, y0b, nx, ny = box
     nbins = round(math.pi / DIRECTION_BIN)
-    # The faces rasterised at half a cell, labelled with their direction bin (-1: free), on the
-    # grid grown by the reach (a plan's outer faces lie outside its flight bounds).
     pad = math.ceil(reach / resolution) + 1
     mx, my = nx + 2 * pad, ny + 2 * pad
     label = np.full((mx, my), -1, dtype=np.int64)
-    x0, y0 = float(origin[0]) - pad * resolution, float(origin[1]) - pad * resolution
+    x0, y0 = x0b - pad * resolution, y0b - pad * resolution
     for (ax, ay), (bx, by) in w:
         length = math.hypot(bx - ax, by - ay)
         if length < 1e-9:
@@ -101,11 +135,6 @@ def fix_coverage(
         j = np.floor((ay + t * (by - ay) - y0) / resolution).astype(int)
         ok = (i >= 0) & (i < mx) & (j >= 0) & (j < my)
         label[i[ok], j[ok]] = b
-    ci = np.arange(0, nx, stride)
-    cj = np.arange(0, ny, stride)
-    gi, gj = np.meshgrid(ci, cj, indexing="ij")
-    px = x0 + (gi.ravel() + pad + 0.5) * resolution
-    py = y0 + (gj.ravel() + pad + 0.5) * resolution
     lo, hi = field_of_view
     angles = np.arange(lo, hi + 1e-9, ray_step) + (0.0 if heading is None else float(heading))
     dx, dy = np.cos(angles), np.sin(angles)
@@ -127,8 +156,57 @@ def fix_coverage(
         for b1 in range(b0 + 1, nbins):
             if min(b1 - b0, nbins - (b1 - b0)) >= apart:
                 covered |= near[:, b0] & near[:, b1]
-    coarse = covered.reshape(ci.size, cj.size)
-    return np.repeat(np.repeat(coarse, stride, axis=0), stride, axis=1)[:nx, :ny]
+    return covered
+
+
+def points_coverage(
+    walls: ArrayLike,
+    points: ArrayLike,
+    reach: float,
+    heading: float | None = None,
+    field_of_view: tuple[float, float] = (-math.pi, math.pi),
+    resolution: float = 0.1,
+    min_angle: float = math.pi / 4.0,
+    ray_step: float = math.radians(5.0),
+) -> NDArray[np.bool_]:
+    """:func:`fix_coverage`'s test at given points (e.g. along a route) instead of a grid's cells.
+
+    Args:
+        walls: Wall segments' end points ``(x, y)`` [m], shape ``(k, 2, 2)``.
+        points: ``(x, y)`` [m], shape ``(n, 2)``.
+        reach: Longest ray [m].
+        heading: Direction the field of view is centred on [rad] (``None``: all round).
+        field_of_view: ``(lo, hi)`` beam angles about the heading [rad].
+        resolution: Cell of the faces' raster the rays march through [m].
+        min_angle: Least angle between the two faces' directions [rad].
+        ray_step: Angle between rays [rad].
+
+    Returns:
+        Shape ``(n,)``, ``True`` where faces of two directions are seen.
+
+    Raises:
+        PlanningError: For points or walls of another shape, or arguments out of range as
+            :func:`fix_coverage`.
+    """
+    w = np.asarray(walls, dtype=np.float64)
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2 or not np.all(np.isfinite(p)):
+        raise PlanningError(f"points must be a finite (n, 2) array, got shape {p.shape}")
+    if w.size == 0 or len(p) == 0:
+        return np.zeros(len(p), dtype=bool)
+    if w.ndim != 3 or w.shape[1:] != (2, 2):
+        raise PlanningError(f"walls must have shape (k, 2, 2), got {w.shape}")
+    if not (resolution > 0.0 and reach > 0.0 and ray_step > 0.0 and 0.0 < min_angle <= math.pi / 2.0):
+        raise PlanningError(
+            "resolution, reach and ray_step must be positive and min_angle in (0, pi/2], got "
+            f"{resolution}, {reach}, {ray_step}, {min_angle}"
+        )
+    lo = np.floor(p.min(axis=0) / resolution) * resolution - resolution
+    n = np.ceil((p.max(axis=0) - lo) / resolution).astype(int) + 2
+    box = (float(lo[0]), float(lo[1]), int(n[0]), int(n[1]))
+    return _two_directions_seen(
+        w, box, resolution, p[:, 0], p[:, 1], reach, heading, field_of_view, min_angle, ray_step
+    )
 
 
 def blind_cost(
@@ -154,4 +232,4 @@ def blind_cost(
     return np.where(covered, 1.0, 1.0 + weight)
 
 
-__all__ = ["DIRECTION_BIN", "blind_cost", "fix_coverage"]
+__all__ = ["DIRECTION_BIN", "blind_cost", "fix_coverage", "points_coverage"]
