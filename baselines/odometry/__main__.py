@@ -2,10 +2,12 @@
 
 ``python -m baselines.odometry --log PATH [--plot out.png] [--trajectory out.txt] [--max-scans N]
 [--json out.json] [--local-map K] [--motion-limits SPEED YAW_RATE] [--no-motion-guard]
-[--fixed-normals] [--fixed-gate] [--reference FILE] [--laser NAME] [--skip-malformed]``
+[--fixed-normals] [--fixed-gate] [--no-far-search] [--reference FILE] [--laser NAME]
+[--skip-malformed]``
 reads the log (:func:`baselines.datasets.read_log`), registers every scan
 (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as the prior where it has
-one, the normals of sparse returns fitted over the scan's beam spacing), writes the trajectory
+one, the normals of sparse returns fitted over the scan's beam spacing, the heading search's
+starts widened to the run's measured steps where they outgrow its fixed shifts), writes the trajectory
 as a TUM file, plots it over the reference and prints the ``evo`` scores
 (:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
 """
@@ -115,6 +117,13 @@ def main(argv: list[str] | None = None) -> int:
         help="fit every reference normal within the fixed 0.3 m gap (default: the sparse returns, "
         "which have fewer than 3 window points within it, over a gap from the scan's beam spacing)",
     )
+    parser.add_argument(
+        "--no-far-search",
+        action="store_true",
+        help="keep the heading search's fixed starts (shifts up to 1 m, turns up to 1 rad) however "
+        "long the run's steps (default: once the median registered step passes 1.25 m, forward "
+        "shifts out to the 90th percentile step and turns scaled with the median step)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.max_scans is not None and args.max_scans < 2:
@@ -146,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
         limits=limits,
         sparse_normals=not args.fixed_normals,
         gate_per_metre=not args.fixed_gate,
+        far_search=not args.no_far_search,
     )
     summary: dict[str, object] = {
         "log": str(args.log),
@@ -159,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
         "local_map_scans": args.local_map,
         "sparse_normals": not args.fixed_normals,
         "gate_per_metre": not args.fixed_gate,
+        "far_search": not args.no_far_search,
         "motion_limits": None if limits is None else [limits.max_speed, limits.max_yaw_rate],
         "ms_per_scan": 1e3 * run.seconds_per_scan,
         "degenerate_scans": sum(r.degenerate_direction is not None for r in run.results),

@@ -7,7 +7,9 @@ otherwise), and returns the poses in the frame of the log's first reference pose
 (:attr:`baselines.odometry.icp.IcpConfig.motion_bound`): the guard against back-to-front corridor
 matches. With ``sparse_normals`` the reference normals of the points that the fixed neighbour gap
 leaves alone (far returns of a scanner with coarse beams) are fitted over a gap derived from the
-scan's own beam spacing (:func:`sparse_scan_normals`, :class:`SparseNormalsIcp`).
+scan's own beam spacing (:func:`sparse_scan_normals`, :class:`SparseNormalsIcp`). With
+``far_search`` the heading search's starts reach as far as the run's measured steps
+(:func:`far_starts`), for scans farther apart than its fixed shifts cover.
 """
 
 from __future__ import annotations
@@ -168,6 +170,50 @@ class SparseNormalsIcp(Icp):
         return Reference(p, normals, spread)
 
 
+def far_starts(
+    steps: list[float],
+    shifts: tuple[tuple[float, float], ...],
+    offsets: tuple[float, ...],
+    beyond: float = 1.25,
+    spacing: float = 0.5,
+    most: int = 4,
+) -> tuple[tuple[tuple[float, float], ...], tuple[float, ...]] | None:
+    """Starts of the heading search for scans far apart, out to the steps the run has measured.
+
+    The fixed shifts (:attr:`IcpConfig.translation_search`, 1 m at most) and heading offsets
+    (1 rad) cover a scanner that moves about a metre between scans. Where the run's median step
+    is longer than ``beyond`` times the shifts' forward reach (a lower scan rate, a faster
+    vehicle), the search adds forward shifts evenly from the reach out to the 90th percentile of
+    the steps (at most ``most``, at least ``spacing`` apart) and the offsets ``+-`` the fixed
+    largest offset times the ratio of the median step to the reach (the turns grow with the
+    interval as the steps do).
+
+    Args:
+        steps: Translations of the run's registrations so far [m].
+        shifts: The fixed shifts ``(dx, dy)`` [m].
+        offsets: The fixed heading offsets [rad].
+        beyond: Factor on the reach the median step must exceed.
+        spacing: Smallest distance between the added shifts [m].
+        most: Most shifts added.
+
+    Returns:
+        ``(added shifts, added offsets)``, or ``None`` where the fixed search reaches the steps.
+    """
+    reach = max(max((dx for dx, _ in shifts), default=0.0), 0.0)
+    turn = max((abs(o) for o in offsets), default=0.0)
+    if reach <= 0 or not steps:
+        return None
+    median = float(np.median(steps))
+    if not median > beyond * reach:
+        return None
+    far = max(float(np.percentile(steps, 90)), median)
+    count = min(max(math.floor((far - reach) / spacing + 0.5), 1), most)
+    gap = (far - reach) / count
+    added = tuple((reach + gap * (k + 1), 0.0) for k in range(count))
+    wide = turn * median / reach
+    return added, ((-wide, wide) if wide > turn else ())
+
+
 @dataclass(frozen=True)
 class IcpRun:
     """Outcome of :func:`run_icp`.
@@ -198,6 +244,7 @@ def run_icp(
     limits: MotionLimits | None = None,
     sparse_normals: bool = False,
     gate_per_metre: bool = False,
+    far_search: bool = False,
 ) -> IcpRun:
     """Run ICP odometry over every scan of ``log``.
 
@@ -220,6 +267,14 @@ def run_icp(
             keeps the base gate (0.2 rad in the odometry command, 18 % of the largest turn
             between two Intel scans, 1.11 rad), which admits a heading error of that much and
             no more, however far it turned.
+        far_search: Where the guess is the constant-velocity prediction and the heading search
+            runs, widen its starts to the steps the run has measured (:func:`far_starts`: forward
+            shifts out to the 90th percentile of the registered translations, heading offsets
+            scaled by the median one over the fixed shifts' reach, at most the motion bound's
+            turn), once the median of at least 5 registered steps exceeds 1.25 times the fixed
+            shifts' reach: scans far apart (a lower scan rate) whose prediction went wrong
+            (a turn on the spot, a corridor registered short). A run whose steps stay within the
+            fixed reach registers exactly as without it.
 
     Returns:
         The :class:`IcpRun`.
@@ -239,12 +294,28 @@ def run_icp(
     spent = 0.0
     fov = float(np.ptp(log.angles)) + (float(np.mean(np.diff(log.angles))) if len(log.angles) > 1 else 0.0)
     base = icp.config
+    steps: list[float] = []
     for i in indices:
         guess = None if odometry is None or i == 0 else relative(odometry[i - 1], odometry[i])
+        dt = float(log.timestamps[i] - log.timestamps[i - 1]) if i > 0 else 0.0
+        cfg = base
         if gate_per_metre and guess is not None:
             scale = max(1.0, math.hypot(float(guess[0]), float(guess[1])))
-            gate = (base.guess_gate[0] * scale, base.guess_gate[1] * scale)
-            icp.config = base if scale == 1.0 else replace(base, guess_gate=gate)
+            if scale > 1.0:
+                cfg = replace(cfg, guess_gate=(base.guess_gate[0] * scale, base.guess_gate[1] * scale))
+        if far_search and guess is None and base.heading_search and len(steps) >= 5:
+            far = far_starts(steps, base.translation_search, base.heading_search)
+            if far is not None:
+                shifts, offsets = far
+                cap = limits.bound(dt, fov)[1] if limits is not None else math.pi
+                # The widened turns at most the motion bound's (half the field of view).
+                offsets = tuple(math.copysign(min(abs(o), cap), o) for o in offsets)
+                cfg = replace(
+                    cfg,
+                    translation_search=base.translation_search + shifts,
+                    heading_search=base.heading_search + offsets,
+                )
+        icp.config = cfg
         points = log.points(i)
         t0 = time.process_time()
         # Where the odometry measured the motion, the guess gate bounds the registration around it;
@@ -254,5 +325,7 @@ def run_icp(
             bound = limits.bound(log.timestamps[i] - log.timestamps[i - 1], fov)
         results.append(icp.register_frame(points, guess, motion_bound=bound))
         spent += time.process_time() - t0
+        if i > 0 and results[-1].ok:
+            steps.append(math.hypot(*icp.last_increment[:2]))
         poses[i] = compose(start, icp.pose)
     return IcpRun(poses, results, spent / max(len(log) - 1, 1))
