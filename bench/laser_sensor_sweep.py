@@ -15,13 +15,14 @@ where the log has one, else the heading search, except on FR079, whose published
 - ``small``: ``beams/2``, ``fov120`` and ``range5.6`` together.
 
 ``python -m bench.laser_sensor_sweep [--logs intel aces fr079] [--variants ...] [--max-scans N]
-[--fixed-normals] [--fixed-gate] [--slam] [--particles 10] [--slam-logs ...] [--json out.json]``
+[--fixed-normals] [--fixed-gate] [--no-far-search] [--slam] [--earlier-slam-prior] [--particles 10]
+[--slam-logs ...] [--json out.json]``
 prints a Markdown table (RPE over 1 m, drift per metre, APE, failed and guarded registrations,
 ICP time) with a progress bar over the runs; ``--slam`` adds FastSLAM (``python -m
-baselines.slam``'s settings, ``--particles`` particles) on each variant; ``--fixed-normals`` and
-``--fixed-gate`` run the odometry with the command's flags of those names. Variants that change
-nothing on a log (``no-odom`` on a log
-without odometry) are left out.
+baselines.slam``'s settings, ``--particles`` particles) on each variant (``--earlier-slam-prior``:
+with its ICP prior as before it took the odometry command's settings); ``--fixed-normals``,
+``--fixed-gate`` and ``--no-far-search`` run the odometry with the command's flags of those
+names. Variants that change nothing on a log (``no-odom`` on a log without odometry) are left out.
 """
 
 from __future__ import annotations
@@ -100,7 +101,11 @@ VARIANTS: dict[str, Callable[[LaserLog], LaserLog]] = {
 
 
 def run_odometry(
-    log: LaserLog, search: bool = True, sparse_normals: bool = True, gate_per_metre: bool = True
+    log: LaserLog,
+    search: bool = True,
+    sparse_normals: bool = True,
+    gate_per_metre: bool = True,
+    far_search: bool = True,
 ) -> dict[str, float | int]:
     """ICP odometry with the command's settings (odometry prior where there is one), scored.
 
@@ -109,6 +114,7 @@ def run_odometry(
         search: Run the heading search where there is no odometry prior.
         sparse_normals: The command's default normals (``False``: ``--fixed-normals``).
         gate_per_metre: The command's default guess gate (``False``: ``--fixed-gate``).
+        far_search: The command's default far starts (``False``: ``--no-far-search``).
     """
     from baselines.odometry.__main__ import command_config
     from baselines.odometry.laser_run import MotionLimits, run_icp
@@ -124,6 +130,7 @@ def run_odometry(
         limits=MotionLimits(),
         sparse_normals=sparse_normals,
         gate_per_metre=gate_per_metre,
+        far_search=far_search,
     )
     wall = time.perf_counter() - t0
     assert log.reference is not None
@@ -140,13 +147,21 @@ def run_odometry(
     }
 
 
-def run_slam(log: LaserLog, particles: int) -> dict[str, float | int]:
-    """FastSLAM with the command's settings (the ICP prior), scored."""
-    from baselines.odometry.scoring import score
-    from baselines.slam.__main__ import run_on_log
+def run_slam(log: LaserLog, particles: int, earlier_prior: bool = False) -> dict[str, float | int]:
+    """FastSLAM with the command's settings (the ICP prior), scored.
 
+    Args:
+        log: The log.
+        particles: Number of particles.
+        earlier_prior: The SLAM command's ICP prior before the odometry command's settings
+            (``--fixed-normals --no-guess-gate --no-far-search``).
+    """
+    from baselines.odometry.scoring import score
+    from baselines.slam.__main__ import IcpPriorSettings, run_on_log
+
+    settings = IcpPriorSettings(False, False, False) if earlier_prior else IcpPriorSettings()
     t0 = time.perf_counter()
-    run, _ = run_on_log(log, particles=particles)
+    run, _ = run_on_log(log, particles=particles, icp_settings=settings)
     wall = time.perf_counter() - t0
     assert log.reference is not None
     times, poses = run.trajectory[:, 0], run.trajectory[:, 1:]
@@ -213,6 +228,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--particles", type=int, default=10, help="FastSLAM particles (default 10)")
     parser.add_argument("--fixed-normals", action="store_true", help="the odometry's --fixed-normals")
     parser.add_argument("--fixed-gate", action="store_true", help="the odometry's --fixed-gate")
+    parser.add_argument("--no-far-search", action="store_true", help="the odometry's --no-far-search")
+    parser.add_argument(
+        "--earlier-slam-prior",
+        action="store_true",
+        help="FastSLAM's ICP prior as before it took the odometry command's settings "
+        "(python -m baselines.slam --fixed-normals --no-guess-gate --no-far-search)",
+    )
     parser.add_argument("--json", type=Path, help="write the rows as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -239,10 +261,12 @@ def main(argv: list[str] | None = None) -> int:
             "variant": variant,
             "sensor": describe(log),
             "scans": len(log),
-            "odometry": run_odometry(log, HEADING_SEARCH[name], not args.fixed_normals, not args.fixed_gate),
+            "odometry": run_odometry(
+                log, HEADING_SEARCH[name], not args.fixed_normals, not args.fixed_gate, not args.no_far_search
+            ),
         }
         if args.slam and (args.slam_logs is None or name in args.slam_logs):
-            row["fastslam"] = run_slam(log, args.particles)
+            row["fastslam"] = run_slam(log, args.particles, args.earlier_slam_prior)
         rows.append(row)
         if args.json is not None:  # each row as it comes: a long sweep can be read while it runs
             args.json.parent.mkdir(parents=True, exist_ok=True)

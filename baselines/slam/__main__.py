@@ -1,28 +1,32 @@
 """Run a SLAM method over a real laser log and score it against the log's reference poses.
 
-``python -m baselines.slam --log PATH [--method fastslam|kf|ekf|ukf] [--particles 100]
-[--plot map.png] [--trajectory out.txt] [--max-scans N] [--prior icp|odometry|none] [--motion ...]
-[--json out.json]`` reads the log (:func:`baselines.datasets.read_log`), runs
-:func:`baselines.slam.pipeline.run_fastslam` (``fastslam``, the default) or
-:func:`baselines.slam.pipeline.run_point_slam` (``kf``, ``ekf``, ``ukf``: section 8.2's filters
-with the scans' corners as point landmarks, driven by the same motion prior as FastSLAM's
-proposal, the KF taking the prior's heading as exact; they need a prior, ``icp`` or
-``odometry``), writes the estimated trajectory (FastSLAM's best particle) as a TUM file,
-renders the occupancy grid of the scans at the estimated poses with the feature map and the
-reference, and prints the ``evo`` scores (:func:`baselines.odometry.scoring.score`, the same as
-the odometry command's) of the estimate and of its motion priors. The default prior is ICP laser
-odometry (:func:`baselines.odometry.laser_run.run_icp`, with the log's odometry as its guesses
-where there is any) as the proposal mean: the "improved proposal" of scan-matching particle
-filters, which on Intel halves the error of the raw-odometry proposal. A missing or unreadable
-log, an unknown method or a point filter without a prior exits with status 2.
+``python -m baselines.slam --log PATH [--method fastslam|kf|ekf|ukf] [--particles 100] [--plot
+map.png] [--trajectory out.txt] [--max-scans N] [--prior icp|odometry|none] [--motion ...]
+[--fixed-normals] [--no-guess-gate] [--no-far-search] [--json out.json]`` reads the log
+(:func:`baselines.datasets.read_log`), runs :func:`baselines.slam.pipeline.run_fastslam`
+(``fastslam``, the default) or :func:`baselines.slam.pipeline.run_point_slam` (``kf``, ``ekf``,
+``ukf``: section 8.2's filters with the scans' corners as point landmarks, driven by the same motion
+prior as FastSLAM's proposal, the KF taking the prior's heading as exact; they need a prior, ``icp``
+or ``odometry``), writes the estimated trajectory (FastSLAM's best particle) as a TUM file, renders
+the occupancy grid of the scans at the estimated poses with the feature map and the reference, and
+prints the ``evo`` scores (:func:`baselines.odometry.scoring.score`, the same as the odometry
+command's) of the estimate and of its motion priors. The default prior is ICP laser odometry
+(:func:`icp_prior`: :func:`baselines.odometry.laser_run.run_icp` with the odometry command's
+settings and the heading search, the log's odometry as its guesses where there is any; the three
+flags turn off its sparse normals, guess gate and far starts) as the proposal mean: the "improved
+proposal" of scan-matching particle filters, which on Intel halves the error of the raw-odometry
+proposal. A missing or unreadable log, an unknown method or a point filter without a prior exits
+with status 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
@@ -78,22 +82,59 @@ POINT_CORNER_SIGMA = 0.05
 METHODS = ("fastslam", "kf", "ekf", "ukf")
 
 
-def icp_prior(log: LaserLog) -> FloatArray:
+@dataclass(frozen=True)
+class IcpPriorSettings:
+    """How :func:`icp_prior` runs the ICP laser odometry (each default: the odometry command's).
+
+    With all three off it is the prior of the SLAM command before they were added (the
+    odometry command's ``--fixed-normals``, no guess gate, no far starts).
+
+    Attributes:
+        sparse_normals: Fit the normals of sparse returns (coarse beams, long range) over the
+            scan's own beam spacing (:class:`~baselines.odometry.laser_run.SparseNormalsIcp`);
+            ``False``: every normal within the fixed 0.3 m gap.
+        guess_gate: Where the log has odometry, reject registrations farther from its increment
+            than :data:`baselines.odometry.__main__.GUESS_GATE`, widened in proportion to
+            increments longer than 1 m (``run_icp``'s ``gate_per_metre``); ``False``: no gate.
+        far_search: Widen the heading search's starts to the run's measured steps where they
+            outgrow its fixed shifts (``run_icp``'s ``far_search``: scans far apart, no odometry).
+    """
+
+    sparse_normals: bool = True
+    guess_gate: bool = True
+    far_search: bool = True
+
+
+def icp_prior(log: LaserLog, settings: IcpPriorSettings | None = None) -> FloatArray:
     """ICP laser odometry poses ``(T, 3)`` over a log, seeded with its odometry where it has any.
 
-    (Chapter 6.2's scan matching with the odometry command's heading search and motion guard:
+    (Chapter 6.2's scan matching with the odometry command's heading search, run from the
+    odometry too where there is any, and motion guard:
     :func:`baselines.odometry.laser_run.run_icp` with :class:`MotionLimits`; the guard matters
     where the log has no odometry, in corridors matched back to front.)
+
+    Args:
+        log: The log.
+        settings: Normals, guess gate and far starts (default :class:`IcpPriorSettings`).
     """
-    from baselines.odometry.__main__ import HEADING_SEARCH
-    from baselines.odometry.icp import IcpConfig
+    import math
+
+    from baselines.odometry.__main__ import command_config
     from baselines.odometry.laser_run import MotionLimits, run_icp
 
+    s = IcpPriorSettings() if settings is None else settings
+    odometry = log.odometry is not None
+    config = command_config(odometry, search=True)
+    if not s.guess_gate:
+        config = dataclasses.replace(config, guess_gate=(math.inf, math.inf))
     icp = run_icp(
         log,
-        IcpConfig(heading_search=HEADING_SEARCH),
-        use_odometry=log.odometry is not None,
+        config,
+        use_odometry=odometry,
         limits=MotionLimits(),
+        sparse_normals=s.sparse_normals,
+        gate_per_metre=s.guess_gate,
+        far_search=s.far_search,
     )
     return np.asarray(icp.poses, dtype=np.float64)
 
@@ -105,6 +146,7 @@ def run_point_on_log(
     progress: Callable[[int, int], object] | None = None,
     prior_poses: FloatArray | None = None,
     max_seconds: float | None = None,
+    icp_settings: IcpPriorSettings | None = None,
 ) -> tuple[PointSlamRun, dict[str, FloatArray]]:
     """KF, EKF or UKF SLAM with corner landmarks over a log, the prior's increments as odometry.
 
@@ -116,6 +158,7 @@ def run_point_on_log(
         prior_poses: ``(T, 3)`` ICP poses computed before (with ``prior="icp"``), to run several
             filters on one ICP run; default: computed here.
         max_seconds: The filter's time budget (:func:`run_point_slam`); default none.
+        icp_settings: The ICP prior's settings (:func:`icp_prior`).
 
     Returns:
         ``(run, priors)`` as :func:`run_on_log`'s; the run's ``feature_seconds_per_scan`` is the
@@ -124,8 +167,6 @@ def run_point_on_log(
     Raises:
         ValueError: For an unknown method or prior, or ``"odometry"`` on a log without odometry.
     """
-    import dataclasses
-
     from baselines.slam.ekf import SlamNoise
     from baselines.slam.geometry import relative
     from baselines.slam.pipeline import corner_frames, run_point_slam
@@ -138,7 +179,9 @@ def run_point_on_log(
     if log.odometry is not None:
         priors["odometry"] = log.odometry
     if prior == "icp":
-        poses = icp_prior(log) if prior_poses is None else np.asarray(prior_poses, dtype=np.float64)
+        poses = (
+            icp_prior(log, icp_settings) if prior_poses is None else np.asarray(prior_poses, dtype=np.float64)
+        )
         priors["icp"] = poses
     elif log.odometry is None:
         raise ValueError(f"the log {log.name!r} has no odometry: use --prior icp")
@@ -162,6 +205,8 @@ def run_on_log(
     seed: int | None = 0,
     progress: Callable[[int, int], object] | None = None,
     pose_correction: bool = False,
+    icp_settings: IcpPriorSettings | None = None,
+    prior_poses: FloatArray | None = None,
 ) -> tuple[SlamRun, dict[str, FloatArray]]:
     """FastSLAM over a log with the command line's settings (:data:`PROPOSAL`, :data:`PROPOSAL_ICP`).
 
@@ -177,13 +222,15 @@ def run_on_log(
         progress: Called as ``progress(done, total)`` after each scan.
         pose_correction: Correct each particle's proposal by its map
             (:attr:`FastSlamConfig.pose_correction`).
+        icp_settings: The ICP prior's settings (:func:`icp_prior`; default the odometry
+            command's).
+        prior_poses: ``(T, 3)`` ICP poses computed before (with ``prior="icp"``), to run several
+            filters on one ICP run; default: computed here.
 
     Returns:
         ``(run, priors)``: the run and the prior trajectories to score next to it (``"odometry"``:
         the log's odometry where it has any; ``"icp"``: the ICP poses where they were used).
     """
-    import dataclasses
-
     from baselines.slam.fastslam import FastSlamConfig
     from baselines.slam.pipeline import run_fastslam
 
@@ -198,7 +245,11 @@ def run_on_log(
     alpha, std = PROPOSAL[chosen], FastSlamConfig.odometry_std
     if prior == "icp":
         # ICP scan matching (chapter 6.2) as the proposal mean, in place of the wheel odometry.
-        icp = icp_prior(log)
+        icp = (
+            icp_prior(log, icp_settings) if prior_poses is None else np.asarray(prior_poses, dtype=np.float64)
+        )
+        if icp.shape != (len(log), 3):
+            raise ValueError(f"prior_poses must be ({len(log)}, 3), got {icp.shape}")
         log = dataclasses.replace(log, odometry=icp)
         priors["icp"] = icp
         alpha, std = PROPOSAL_ICP[chosen], ICP_STD
@@ -381,6 +432,24 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="FastSLAM: draw each particle's pose from the proposal corrected by its own map",
     )
+    parser.add_argument(
+        "--fixed-normals",
+        action="store_true",
+        help="the ICP prior fits every reference normal within the fixed 0.3 m gap (default: the "
+        "sparse returns' over a gap from the scan's beam spacing, as python -m baselines.odometry)",
+    )
+    parser.add_argument(
+        "--no-guess-gate",
+        action="store_true",
+        help="the ICP prior keeps registrations however far from the log's odometry (default: the "
+        "odometry command's gate, 0.25 m / 0.2 rad per metre of increment beyond 1 m)",
+    )
+    parser.add_argument(
+        "--no-far-search",
+        action="store_true",
+        help="the ICP prior's heading search keeps its fixed starts when the run's steps outgrow "
+        "them (default: widened to the measured steps, as python -m baselines.odometry)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.particles < 1:
@@ -401,11 +470,16 @@ def main(argv: list[str] | None = None) -> int:
 
     from tqdm import tqdm
 
+    settings = IcpPriorSettings(not args.fixed_normals, not args.no_guess_gate, not args.no_far_search)
     lines: FloatArray | None
     with tqdm(total=len(log), desc=f"{log.name} {args.method}", unit="scan", disable=args.quiet) as bar:
         if point:
             prun, priors = run_point_on_log(
-                log, args.method, args.prior, progress=lambda done, total: bar.update(1)
+                log,
+                args.method,
+                args.prior,
+                progress=lambda done, total: bar.update(1),
+                icp_settings=settings,
             )
             report = point_run_report(prun, log, priors, args.method, args.prior)
             trajectory, lines, corners = prun.trajectory, None, prun.landmarks
@@ -419,11 +493,14 @@ def main(argv: list[str] | None = None) -> int:
                 seed=args.seed,
                 progress=lambda done, total: bar.update(1),
                 pose_correction=args.pose_correction,
+                icp_settings=settings,
             )
             report = run_report(run, log, priors, args.prior, args.particles)
             fmap = run.slam.feature_map()
             trajectory, lines, corners = run.trajectory, fmap["lines"][0], fmap["corners"][0]
             title = f"{log.name}: FastSLAM, {args.particles} particles, prior {args.prior}"
+    if args.prior == "icp":
+        report["icp_prior"] = dataclasses.asdict(settings)
     times, poses = trajectory[:, 0], trajectory[:, 1:]
     reference_local = None if log.reference is None else reference_in_estimate_frame(poses, log.reference)
     if args.trajectory is not None:
