@@ -61,8 +61,10 @@ class NavigateConfig:
         blind_weight: Extra step cost factor of the cells where the laser reaches no two crossing
             walls (:func:`baselines.planning.coverage.blind_cost`); only the sensor-only agent
             (:class:`~baselines.agents.navigate_sensors.SensorNavigateAgent`) plans with it.
-            ``0`` (the registered agents) plans on the clearance alone: with 2.0 the coaxial
-            reached the goal on 7 of the seeds 0-9 instead of 10 (docs/evaluation.md, Navigate).
+            ``0`` plans on the clearance alone: with 2.0 for every route the coaxial reached the
+            goal on 7 of the seeds 0-9 instead of 10 (docs/evaluation.md, Navigate). With
+            ``face_walls`` it is taken only for a route with a blind stretch longer than
+            ``blind_budget`` (the coaxial's registered agent: 1.0 beyond 1.5 m).
         sight_fraction: The reach of that test as a fraction of the laser's range [1].
         face_walls: Only the sensor-only agent: hold the heading from which the laser's field of
             view sees two crossing walls along most of the route (the fewest and shortest

@@ -62,6 +62,15 @@ held bias lets run through every stretch without fixes. On the plans of
 such stretches in large rooms and halls; the carried bias gained 3 of the 12 lost (one by luck),
 and handing the tilt filter the true roll and pitch saved 4 of the 8 tried.
 
+**The held heading.** The agent holds one heading along the route, and the URG-04LX's blind
+sector is the 120 degrees behind it. The coaxial's registered agent (:data:`COAXIAL_NAVIGATE_CONFIG`)
+does not keep the random start heading: it scores the headings by the squared lengths of the
+route's stretches from which the field of view sees no two crossing walls
+(:meth:`SensorNavigateAgent.choose_heading`), turns to the best before the route starts, and plans
+the route again with the blind cost (``blind_weight``) where a stretch longer than
+``blind_budget`` stays blind at that heading. On ``bench/navigate_variety.py`` this took the
+coaxial from 21 to 25 of 30 plans, seeds 0-9 and 100-109 as before (docs/evaluation.md, Navigate).
+
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
 vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
