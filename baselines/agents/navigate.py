@@ -75,6 +75,9 @@ class NavigateConfig:
             walls in view [m] that is flown as planned; a longer one has the route planned again
             with ``blind_weight`` (a blind cost for all routes moves the ordinary routes towards
             the walls, see ``blind_weight``).
+        coverage_min_hits: Rays (5 degrees apart) that must meet a direction's faces for the
+            heading's score to count it (``min_hits`` of
+            :func:`baselines.planning.coverage.points_coverage`).
         heading_candidates: Headings tried for ``face_walls``, evenly spaced over the circle.
         heading_margin: Least gain in the blind score [m^2] for which ``face_walls`` turns away
             from the start heading.
@@ -95,11 +98,14 @@ class NavigateConfig:
     face_walls: bool = False
     blind_budget: float = math.inf
     heading_candidates: int = 24
+    coverage_min_hits: int = 1
     heading_margin: float = 1.0
     turn_rate: float = 0.5
     turn_settle: float = 1.0
 
     def __post_init__(self) -> None:
+        if self.coverage_min_hits < 1:
+            raise AgentError(f"NavigateConfig.coverage_min_hits must be >= 1, got {self.coverage_min_hits!r}")
         if self.heading_candidates < 1:
             raise AgentError(
                 f"NavigateConfig.heading_candidates must be >= 1, got {self.heading_candidates!r}"

@@ -1138,7 +1138,10 @@ class SensorNavigateAgent(NavigateAgent):
         n = c.heading_candidates
         candidates = [wrap_angle(heading + 2.0 * math.pi * k / n) for k in range(n)]
         stretches = [
-            blind_stretches(~points_coverage(walls, points, reach, h, fov), ROUTE_SPACING) for h in candidates
+            blind_stretches(
+                ~points_coverage(walls, points, reach, h, fov, min_hits=c.coverage_min_hits), ROUTE_SPACING
+            )
+            for h in candidates
         ]
         scores = [blind_score(st) for st in stretches]
         best = min(scores)

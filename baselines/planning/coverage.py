@@ -111,13 +111,15 @@ def _two_directions_seen(
     field_of_view: tuple[float, float],
     min_angle: float,
     ray_step: float,
+    min_hits: int = 1,
 ) -> NDArray[np.bool_]:
     """Whether faces of two directions are seen from each point ``(px, py)`` [m], shape ``(n,)``.
 
     The faces are rasterised at half a cell, labelled with their direction bin, on the grid
     ``box = (x0, y0, nx, ny)`` (cell size ``resolution``) grown by the reach; rays over the field
     of view about ``heading`` are marched at half a cell and the first face within ``reach``
-    counts. The points must lie inside ``box``.
+    counts. A direction counts where at least ``min_hits`` rays meet its faces first. The points
+    must lie inside ``box``.
     """
     x0b, y0b, nx, ny = box
     nbins = round(math.pi / DIRECTION_BIN)
@@ -145,11 +147,12 @@ def _two_directions_seen(
         inside = (qi >= 0) & (qi < mx) & (qj >= 0) & (qj < my)
         seen = np.where(inside, label[np.clip(qi, 0, mx - 1), np.clip(qj, 0, my - 1)], -1)
         hit = np.where(hit < 0, seen, hit)
-    near = np.zeros((px.size, nbins), dtype=bool)
+    counts = np.zeros((px.size, nbins), dtype=np.int64)
     rows = np.repeat(np.arange(px.size), angles.size)
     flat = hit.ravel()
     ok = flat >= 0
-    near[rows[ok], flat[ok]] = True
+    np.add.at(counts, (rows[ok], flat[ok]), 1)
+    near = counts >= min_hits
     apart = max(1, round(min_angle / DIRECTION_BIN))
     covered = np.zeros(px.size, dtype=bool)
     for b0 in range(nbins):
@@ -168,6 +171,7 @@ def points_coverage(
     resolution: float = 0.1,
     min_angle: float = math.pi / 4.0,
     ray_step: float = math.radians(5.0),
+    min_hits: int = 1,
 ) -> NDArray[np.bool_]:
     """:func:`fix_coverage`'s test at given points (e.g. along a route) instead of a grid's cells.
 
@@ -180,6 +184,9 @@ def points_coverage(
         resolution: Cell of the faces' raster the rays march through [m].
         min_angle: Least angle between the two faces' directions [rad].
         ray_step: Angle between rays [rad].
+        min_hits: Least number of rays that must meet a direction's faces first for it to count
+            (``1``: any; more leaves out faces too short for the localizer to extract a line
+            from, such as a wall's end seen edge on).
 
     Returns:
         Shape ``(n,)``, ``True`` where faces of two directions are seen.
@@ -204,8 +211,10 @@ def points_coverage(
     lo = np.floor(p.min(axis=0) / resolution) * resolution - resolution
     n = np.ceil((p.max(axis=0) - lo) / resolution).astype(int) + 2
     box = (float(lo[0]), float(lo[1]), int(n[0]), int(n[1]))
+    if min_hits < 1:
+        raise PlanningError(f"min_hits must be >= 1, got {min_hits!r}")
     return _two_directions_seen(
-        w, box, resolution, p[:, 0], p[:, 1], reach, heading, field_of_view, min_angle, ray_step
+        w, box, resolution, p[:, 0], p[:, 1], reach, heading, field_of_view, min_angle, ray_step, min_hits
     )
 
 

@@ -150,3 +150,22 @@ def test_without_a_cost_the_route_is_unchanged() -> None:
     ones = np.ones(shape)
     b = prune(grid, astar(grid, [1.0, 1.25], [28.0, 1.25], 0.4, cell_cost=ones), 0.5, ones)
     np.testing.assert_array_equal(a, b)
+
+
+def test_a_face_too_short_for_two_rays_counts_only_with_one_hit() -> None:
+    """2 m south of a long wall along x, with a 0.1 m stub along y 2 m east (its end on the point's
+    row): the stub subtends atan(0.1 / 2) = 2.9 degrees, less than the 5-degree ray step, so at
+    most one ray meets it. With ``min_hits=1`` the wall and the stub are two crossing directions;
+    asking for three rays per direction leaves the stub out and nothing is covered."""
+    from baselines.planning.coverage import points_coverage
+
+    wall = [[[-5.0, 2.0], [5.0, 2.0]]]  # y = 2, along x
+    stub = [[[2.0, -0.05], [2.0, 0.05]]]  # x = 2, along y, 0.1 m
+    walls = np.array(wall + stub)
+    point = np.array([[0.0, 0.0]])
+    assert math.degrees(math.atan2(0.1, 2.0)) < 5.0
+    assert points_coverage(walls, point, 3.0)[0]
+    assert not points_coverage(walls, point, 3.0, min_hits=3)[0]
+    assert not points_coverage(np.array(wall), point, 3.0)[0]
+    with pytest.raises(PlanningError, match="min_hits"):
+        points_coverage(walls, point, 3.0, min_hits=0)
