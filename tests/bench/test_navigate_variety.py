@@ -52,3 +52,19 @@ def test_the_packaged_cases_start_and_end_in_free_space() -> None:
         for x, y, h in (start, goal):
             grid = clearance_grid(plan, h, 0.5)
             assert grid.distance[grid.cell((x, y))] >= 0.5, (name, x, y)
+
+
+def test_navigate_overrides_are_parsed_as_json_fields_of_the_config() -> None:
+    """``--navigate FIELD=VALUE``: JSON values for NavigateConfig fields; an unknown field or a
+    value that is not JSON is refused with the field named."""
+    from bench.navigate_variety import _config_fields
+
+    assert _config_fields(["face_walls=false", "blind_budget=2.5", "heading_candidates=12"]) == {
+        "face_walls": False,
+        "blind_budget": 2.5,
+        "heading_candidates": 12,
+    }
+    with pytest.raises(SystemExit, match="no_such_field"):
+        _config_fields(["no_such_field=1"])
+    with pytest.raises(SystemExit, match="face_walls=yes"):
+        _config_fields(["face_walls=yes"])
