@@ -69,3 +69,39 @@ def test_on_intel_with_4_degree_beams_the_prior_errs_a_third_of_the_earlier_one(
     }
     assert rpe["default"] < 0.07 < 0.12 < rpe["normals"] < rpe["earlier"]
     assert rpe["default"] < rpe["earlier"] / 3
+
+
+def test_the_slam_command_records_its_prior_settings_and_the_flags_turn_them_off(tmp_path: Path) -> None:
+    # A short FLASER log of the room, its poses read as odometry (no reference: nothing scored).
+    import json
+
+    from baselines.datasets import beam_angles
+    from baselines.odometry.__main__ import main as odometry_main
+    from baselines.slam.__main__ import main
+
+    angles = beam_angles(180)
+    lines = []
+    for k in range(8):
+        pose = (-1.5 + 0.15 * k, -1.0, 0.3 + 0.03 * k)
+        body = " ".join(f"{r:.4f}" for r in np.hypot(*cast(ROOM, pose, angles=angles, max_range=80.0).T))
+        p = " ".join(f"{v:.6f}" for v in pose)
+        lines.append(f"FLASER 180 {body} {p} {p} {0.2 * k:.3f} host {0.2 * k:.3f}\n")
+    log = tmp_path / "room.log"
+    log.write_text("".join(lines))
+    out = tmp_path / "out.json"
+    argv = ["--log", str(log), "--poses", "odometry", "--particles", "5", "--json", str(out), "--quiet"]
+    assert main(argv) == 0
+    assert json.loads(out.read_text())["icp_prior"] == {
+        "sparse_normals": True, "guess_gate": True, "far_search": True
+    }  # fmt: skip
+    assert main([*argv, "--fixed-normals", "--no-guess-gate", "--no-far-search"]) == 0
+    assert json.loads(out.read_text())["icp_prior"] == {
+        "sparse_normals": False, "guess_gate": False, "far_search": False
+    }  # fmt: skip
+    assert main([*argv[:4], "--json", str(out), "--quiet", "--prior", "odometry"]) == 0
+    assert "icp_prior" not in json.loads(out.read_text())  # no ICP prior to describe
+    odo = ["--log", str(log), "--poses", "odometry", "--json", str(out), "--quiet"]
+    assert odometry_main(odo) == 0 and json.loads(out.read_text())["far_search"] is True
+    assert (
+        odometry_main([*odo, "--no-far-search"]) == 0 and json.loads(out.read_text())["far_search"] is False
+    )
