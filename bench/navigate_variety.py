@@ -27,8 +27,11 @@ cause). Two diagnostics change what the sensor agents fly on: ``--blind-weight W
 route with the extra cost ``W`` where the laser fixes no position
 (:mod:`baselines.planning.coverage`; the registered agents use 0), and ``--true-tilt`` is a
 counterfactual that hands the tilt filter the true roll, pitch and gyro bias (it reads the truth:
-never a result of an agent). The scoring (:func:`episode_score`, :func:`summarise`,
-:func:`markdown_table`) is pure.
+never a result of an agent). ``--navigate FIELD=VALUE`` (repeatable) replaces a field of the sensor
+agents' :class:`~baselines.agents.navigate.NavigateConfig`: ``--navigate face_walls=false
+--navigate blind_weight=0`` flies the coaxial at its start heading on the clearance route, as
+before the heading choice (docs/evaluation.md, Navigate). The scoring (:func:`episode_score`,
+:func:`summarise`, :func:`markdown_table`) is pure.
 """
 
 from __future__ import annotations
