@@ -38,7 +38,7 @@ import numpy as np
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.agents.waypoints import WaypointTrajectory
 from baselines.control.stick import StickController
-from baselines.planning.grid import ClearanceGrid, astar, prune
+from baselines.planning.grid import ClearanceGrid, PlanningError, astar, prune
 from uav_envs.frames import FloatArray
 
 #: The mission of an episode: the floor plan and the goal point, NED [m] ``(3,)``.
@@ -178,11 +178,43 @@ def plan_route(
     hard = radius + config.margin
     grid = clearance_grid(plan, height, hard, config.resolution)
     extra = None if cost is None else cost(grid)
-    cells = astar(grid, start[:2], goal[:2], hard, config.preferred, config.wall_weight, extra)
-    corners = prune(grid, cells, radius + config.sight_margin, extra)
+    ends = [_search_end(grid, np.asarray(p, dtype=np.float64)[:2], name, radius, hard)
+            for name, p in (("start", start), ("goal", goal))]  # fmt: skip
+    cells = astar(grid, ends[0], ends[1], hard, config.preferred, config.wall_weight, extra)
+    # A start or goal inside the margin is joined to the search's end by a straight leg.
+    cells = np.vstack([start[:2], cells, goal[:2]])
+    keep = np.ones(len(cells), dtype=bool)
+    keep[1] = not np.array_equal(cells[1], cells[0])
+    keep[-2] = not np.array_equal(cells[-2], cells[-1])
+    corners = prune(grid, cells[keep], radius + config.sight_margin, extra)
     heights = np.full(len(corners), height)
     heights[0] = float(-start[2])
     return np.column_stack([corners, heights])
+
+
+def _search_end(grid: ClearanceGrid, xy: FloatArray, name: str, radius: float, hard: float) -> FloatArray:
+    """Where A* starts or ends for a route end ``xy`` [m]: the point itself where its cell has the
+    planning clearance ``hard``, else the nearest cell centre that has it within ``hard``.
+
+    Generated plans place starts and goals a cell beyond their own clearance
+    (:func:`uav_envs.maps.generator.generate_floor_plan`), which can be less than a vehicle's radius
+    plus the planner's margin; such an end is reached by a straight leg of at most ``hard`` from
+    the inflated free space, if the vehicle itself (``radius``) fits at it.
+
+    Raises:
+        PlanningError: If the end's cell has less than ``radius`` clearance, or no cell with
+            ``hard`` lies within ``hard`` of it.
+    """
+    d = float(grid.distance[grid.cell(xy)])
+    if d >= hard:
+        return xy
+    near = grid.nearest_clear(xy, hard, hard) if d >= radius else None
+    if near is None or grid.clearance_along(xy, near) < radius:
+        raise PlanningError(
+            f"the {name} {xy.round(3).tolist()} has {d:.2f} m clearance and no cell with the "
+            f"{hard:.2f} m asked (radius {radius:.2f} m plus the margin) within {hard:.2f} m"
+        )
+    return near
 
 
 class NavigateAgent(Agent):

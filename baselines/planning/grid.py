@@ -76,6 +76,33 @@ class ClearanceGrid:
             return 0.0
         return float(np.min(self.distance[idx[:, 0], idx[:, 1]]))
 
+    def nearest_clear(self, xy: ArrayLike, clearance: float, reach: float) -> FloatArray | None:
+        """Centre ``(x, y)`` [m] of the cell nearest to a point among those with at least ``clearance``.
+
+        Args:
+            xy: The point ``(x, y)`` [m].
+            clearance: Least clearance of the cell [m].
+            reach: Largest distance from the point to the cell's centre [m].
+
+        Returns:
+            Shape ``(2,)``, the nearest such centre (the lowest index among equals), or ``None``
+            when no cell within ``reach`` has the clearance.
+        """
+        p = np.asarray(xy, dtype=np.float64)[:2]
+        ci, cj = self.cell(p)
+        k = math.ceil(reach / self.resolution) + 1
+        nx, ny = self.distance.shape
+        i0, i1, j0, j1 = max(ci - k, 0), min(ci + k + 1, nx), max(cj - k, 0), min(cj + k + 1, ny)
+        ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
+        cx = self.origin[0] + (ii + 0.5) * self.resolution
+        cy = self.origin[1] + (jj + 0.5) * self.resolution
+        gap = np.hypot(cx - p[0], cy - p[1])
+        ok = (self.distance[i0:i1, j0:j1] >= clearance) & (gap <= reach)
+        if not np.any(ok):
+            return None
+        flat = int(np.argmin(np.where(ok, gap, np.inf)))
+        return np.array([cx.flat[flat], cy.flat[flat]])
+
 
 _STEPS = [(di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
 

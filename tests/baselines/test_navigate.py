@@ -110,6 +110,64 @@ def test_routes_on_generated_plans_are_free(seed: int) -> None:
     assert clearance_grid(plan, 1.0, 0.55).distance.shape == (round((x1 - x0) / 0.1), round((y1 - y0) / 0.1))
 
 
+def _route_is_free(plan, route: np.ndarray, radius: float) -> bool:
+    return all(
+        plan.is_free([p[0], p[1], -p[2]], clearance=radius)
+        for a, b in itertools.pairwise(route)
+        for p in (a + u * (b - a) for u in np.linspace(0.0, 1.0, 40))
+    )
+
+
+def test_an_end_inside_the_planning_margin_is_joined_by_a_short_free_leg() -> None:
+    """Generated ends have their own clearance plus a cell, which can be below a vehicle's radius
+    plus the margin (QuadNavigate-v0 seed 102: 0.50 m against 0.55 m): the route still reaches
+    such an end, by a leg from the inflated free space that keeps the radius (the plan's own
+    ``is_free``); an end where the vehicle does not fit is refused by name."""
+    plan, radius, config = generate_floor_plan(1), 0.43, NavigateConfig()
+    hard = radius + config.margin
+    start = plan.start("start").ned
+    grid = clearance_grid(plan, -start[2], hard)
+    goal_xy = plan.goals["goal"][:2]
+    # Unchanged where both ends have the clearance: A* and the pruning as they are.
+    goal = np.array([*goal_xy, start[2]])
+    expected = prune(grid, astar(grid, start[:2], goal[:2], hard, config.preferred, config.wall_weight),
+                     radius + config.sight_margin)  # fmt: skip
+    assert np.array_equal(plan_route(plan, start, goal, radius, config)[:, :2], expected)
+    # Goals between the radius and the planning clearance, at increasing distances from the start.
+    d = grid.distance
+    inside = np.argwhere((d >= radius + 0.02) & (d < hard - 0.01))
+    far = np.linalg.norm([grid.centre(tuple(c)) - start[:2] for c in inside], axis=1)
+    for k in np.argsort(far)[:: max(1, len(inside) // 6)][:6]:
+        goal = np.array([*grid.centre(tuple(inside[k])), start[2]])
+        route = plan_route(plan, start, goal, radius, config)
+        assert np.array_equal(route[-1, :2], goal[:2]) and np.array_equal(route[0, :2], start[:2])
+        assert (
+            np.linalg.norm(route[-1, :2] - route[-2, :2]) <= hard + 1e-9
+            or grid.clearance_along(route[-2, :2], route[-1, :2]) >= radius + config.sight_margin
+        )
+        assert _route_is_free(plan, route, radius), goal
+    # A goal where the vehicle does not fit.
+    tight = np.argwhere((d > 0.1) & (d < radius - 0.05))[0]
+    with pytest.raises(PlanningError, match=r"goal .* clearance and no cell"):
+        plan_route(plan, start, np.array([*grid.centre(tuple(tight)), start[2]]), radius, config)
+
+
+def test_quadnavigate_seed_102_is_planned() -> None:
+    """The episode whose goal cell has 0.50 m clearance (0.55 m asked) gets a free route to it."""
+    env = gymnasium.make("uav_envs/QuadNavigate-v0")
+    env.reset(seed=102)
+    task_env = env.unwrapped
+    plan = task_env.plan
+    start = plan.start("start").ned
+    gx, gy, gz = plan.goals["goal"]
+    goal = np.array([gx, gy, -gz])
+    grid = clearance_grid(plan, gz, 0.55)
+    assert grid.distance[grid.cell(goal[:2])] < 0.55  # the case this covers
+    route = plan_route(plan, start, goal, 0.43, NavigateConfig())
+    assert np.array_equal(route[-1, :2], goal[:2]) and _route_is_free(plan, route, 0.43)
+    env.close()
+
+
 def test_agents_are_registered_for_navigate() -> None:
     from baselines.agents import AGENTS, default_agent
 
