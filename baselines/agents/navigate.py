@@ -172,15 +172,26 @@ def plan_route(
         the goal's height.
 
     Raises:
-        PlanningError: If no route with the clearance exists.
+        PlanningError: If no route exists with the radius plus the margin, half the margin or the
+            radius alone (the first that has one is flown).
     """
     height = float(-goal[2])
     hard = radius + config.margin
     grid = clearance_grid(plan, height, hard, config.resolution)
     extra = None if cost is None else cost(grid)
-    ends = [_search_end(grid, np.asarray(p, dtype=np.float64)[:2], name, radius, hard)
-            for name, p in (("start", start), ("goal", goal))]  # fmt: skip
-    cells = astar(grid, ends[0], ends[1], hard, config.preferred, config.wall_weight, extra)
+    # A plan narrower than the margin allows (a door under 2 (radius + margin) wide) is planned
+    # again with half the margin, then none: closer to the jambs rather than no route at all.
+    errors: list[PlanningError] = []
+    for slack in (config.margin, 0.5 * config.margin, 0.0):
+        try:
+            ends = [_search_end(grid, np.asarray(p, dtype=np.float64)[:2], name, radius, radius + slack)
+                    for name, p in (("start", start), ("goal", goal))]  # fmt: skip
+            cells = astar(grid, ends[0], ends[1], radius + slack, config.preferred, config.wall_weight, extra)
+            break
+        except PlanningError as exc:
+            errors.append(exc)
+    else:
+        raise PlanningError(f"{errors[0]}; also with the margin halved and with none") from errors[-1]
     # A start or goal inside the margin is joined to the search's end by a straight leg.
     cells = np.vstack([start[:2], cells, goal[:2]])
     keep = np.ones(len(cells), dtype=bool)
