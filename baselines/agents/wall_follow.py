@@ -34,14 +34,47 @@ and the thesis's ``r`` wherever the passage is wide enough). Holding ``r`` from 
 alone, it passed a generated plan's 1.95 m door 0.49 m from the far jamb and a pillar 1.2 m from
 the wall 0.77 m off (``bench/wallfollow_variety.py``).
 
+Openings. Section 7.2 gives the planner for rooms enclosed by vertical walls and treats every
+return as an obstacle; it has no rule for a door or a window (section 2.1 only sizes the
+vehicle to fit one, 1-1.5 m). Left so, a 1.95 m door in the wall ahead of ``generated_1`` drew
+the follower through it, 0.7 m from both jambs, where the structure on its left turned. The
+rule here is the set distance's (section 4.7): an opening in a straight wall narrower than
+``2 r`` (``min_opening``), through which ``r`` cannot be held from both jambs, is taken for wall
+by the guidance (:func:`close_openings`) wherever the wall is, ahead or the followed one; a
+wider one is open, and the follower goes through an opening in the followed wall round its
+jamb, as round any protruding corner. The scan match keeps the raw returns, and so does the
+potential field (it steers only far from every structure).
+
+Normals. The scan match is point-to-line: each reference return's normal is fitted to
+``normal_neighbours`` consecutive returns. The UTM-30LX's beams are 0.25 deg apart, so at
+``d`` metres ``m`` of them span ``0.0044 (m - 1) d``: 7 span 4-8 cm at 1.5-3 m against the
+range noise's 30 mm, so the normals were noise, and in a small room, where every return is
+that near, the matches were biased with a confident information: in ``generated_4``'s
+3.1 x 6.2 m room (coaxial, reset seed 1) the first match after the start, the vehicle turning
+on the spot, measured 0.086 m of translation, and while it sped up they measured none of the
+0.15-0.46 m it flew, so the filter's velocity lagged (-0.20 against a true 0.09 m/s at 4 s,
+0.30 against 0.97 at 6 s). Against ``info["state"]`` (a diagnostic, not the agent) the
+matches' error was 0.11 m RMS along the heading with 7 neighbours, 0.006 m with 31 (and
+``max_line_spread`` 0.1: over 31 noisy returns a wall spreads more); in the packaged hall
+0.008 and 0.007 m. 31 span 20-40 cm at 1.5-3 m.
+
 Velocity, needed by the controllers, comes from the chapter-6 Kalman filter
 (:class:`~baselines.estimation.kalman.NedKalmanFilter`, (6.23)-(6.31)) driven by the IMU acceleration
 and updated by laser odometry: each scan registered against a keyframe by the chapter-6 ICP
 (:class:`~baselines.odometry.icp.Icp`, point-to-line, section 6.2), fused only in the directions the
 scene constrains. Where ICP reports the problem degenerate (section 6.2.1: beside a single wall,
 along a corridor) the direction along it is dropped, a projected update across it instead of a
-full position fix. Heading changes come from the gyros; height from the barometer (6.22) in the
-same filter.
+full position fix. Heading changes come from the gyros (4.2), corrected by the scan matches'
+turns (below); height from the barometer (6.22) in the same filter.
+
+Heading. Integrated, a yaw-rate bias turns the whole odometry frame: the ArduIMU's, drawn per
+seed (about -0.010 rad/s on reset seed 0 of ``CoaxialWallFollow-v0``), took the coaxial's
+laser odometry 0.075-0.154 m off per metre flown in ``bench/wallfollow_variety.py`` (seed 0),
+its heading 0.26 rad off after 25 s in the hall. Each keyframe's last match measures the turn
+over its 0.5 s, which the gyros should have integrated; the difference is the bias times the
+interval plus the match's error. A scalar Kalman filter on the bias takes it, and the heading
+takes the share of it the gyros' uncertainty has (:meth:`_correct_heading`, ``scan_heading``).
+Where the match is degenerate (one wall) it is left out.
 
 With a hobby AHRS (the coaxial helicopter's ArduIMU, ``thrust_tilt``) the reported roll and pitch
 lean by 0.01-0.03 rad; the inner loop holds the *reported* angle at its command, so a lean is a
@@ -206,6 +239,206 @@ def _nearest_ahead(points):  # pragma: no cover - compiled
     return best
 
 
+def close_openings(
+    points: ArrayLike,
+    max_width: float,
+    min_width: float = 0.3,
+    fit_length: float = 0.5,
+    tolerance: float = 0.12,
+    step: float = 0.05,
+    skip: float = 0.3,
+) -> FloatArray:
+    """The returns with every opening in a straight wall narrower than ``max_width`` closed.
+
+    An opening (a door, a window at the scan height) is a gap in a wall line: the return ``P_i``
+    at one jamb, where the scan leaves the wall (the next return is more than ``min_width`` away,
+    through the opening or nowhere), and a later return ``P_j`` at the other jamb, with the wall
+    on both sides straight and on one line (a least-squares line through the returns within
+    ``fit_length`` before ``P_i`` and after ``P_j``, each within ``tolerance`` of it, ``P_j``
+    within ``tolerance`` of the first line and further along it) and every return between
+    them beyond that line (seen through the opening). Where ``min_width <= |P_j - P_i| <
+    max_width`` the returns between are moved onto the segment ``P_i P_j`` along their rays and
+    points ``step`` apart are added on it, so the opening reads as wall.
+
+    Gaps that are not in one wall line (a pillar standing off a wall, the shadow behind a box,
+    the mouth of a corridor seen from the side) are left as they are.
+
+    Args:
+        points: Levelled returns in beam order, heading frame ``(x, y)`` [m], shape ``(k, 2)``.
+        max_width: Openings narrower than this are closed [m].
+        min_width: Gaps narrower than this are not openings [m].
+        fit_length: Length of wall on each side the lines are fitted to [m] (or half of it,
+            where the full length is not straight: a short piece between a door and a corner).
+        tolerance: Straightness and collinearity tolerance [m] (a few range-noise sigmas).
+        step: Spacing of the added points [m].
+        skip: The wall line before ``P_i`` is fitted from this far back [m]: seen from within
+            the opening's width, ``P_i`` is the far edge of the jamb's reveal, up to a wall's
+            thickness off the face, and the opening is closed from the reveal's corner on the
+            face.
+
+    Returns:
+        The returns (shape ``(k + a, 2)``): the ``k`` given ones, those seen through a closed
+        opening moved onto it, then the ``a`` points added on the closed openings.
+    """
+    p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    if not (0.0 < min_width <= max_width and fit_length > 0.0 and tolerance > 0.0 and step > 0.0):
+        raise AgentError(
+            f"close_openings: need 0 < min_width <= max_width and positive fit_length, tolerance, step; "
+            f"got {min_width}, {max_width}, {fit_length}, {tolerance}, {step}"
+        )
+    out, extra = _close_openings(
+        p, float(max_width), float(min_width), float(fit_length), float(tolerance), float(step), float(skip)
+    )
+    return np.asarray(out) if extra.shape[0] == 0 else np.vstack([out, extra])
+
+
+@numba.njit(cache=True, nogil=True)
+def _line_fit(p, first, last):  # pragma: no cover - compiled
+    """Least-squares line through ``p[first..last]``: ``(cx, cy, ux, uy, largest distance)``."""
+    n = last - first + 1
+    cx = cy = 0.0
+    for m in range(first, last + 1):
+        cx += p[m, 0]
+        cy += p[m, 1]
+    cx /= n
+    cy /= n
+    sxx = sxy = syy = 0.0
+    for m in range(first, last + 1):
+        dx, dy = p[m, 0] - cx, p[m, 1] - cy
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    ux, uy = math.cos(angle), math.sin(angle)
+    worst = 0.0
+    for m in range(first, last + 1):
+        worst = max(worst, abs((p[m, 0] - cx) * uy - (p[m, 1] - cy) * ux))
+    return cx, cy, ux, uy, worst
+
+
+@numba.njit(cache=True, nogil=True)
+def _dist(p, m, n):  # pragma: no cover - compiled
+    """Distance between returns ``m`` and ``n`` of ``p`` [m]."""
+    return math.hypot(p[m, 0] - p[n, 0], p[m, 1] - p[n, 1])
+
+
+@numba.njit(cache=True, nogil=True)
+def _close_openings(
+    p, max_width, min_width, fit_length, tolerance, step, skip
+):  # pragma: no cover - compiled
+    """:func:`close_openings` as loops: ``(points, added points)``."""
+    k = p.shape[0]
+    out = p.copy()
+    extra = np.empty((0, 2))
+    added = []
+    i = 1
+    while i < k - 1:
+        gx, gy = p[i + 1, 0] - p[i, 0], p[i + 1, 1] - p[i, 1]
+        if math.hypot(gx, gy) < min_width:
+            i += 1
+            continue
+        # The wall before the jamb: the returns from ``skip`` to ``skip + fit_length`` back from
+        # P_i along the scan (P_i may be the far edge of the jamb's reveal, a wall's thickness
+        # off the wall's face, which the first ``skip`` leaves out).
+        end = i
+        while end > 0 and _dist(p, end - 1, i) < skip and _dist(p, end - 1, end) < min_width:
+            end -= 1
+        # The full fit_length of wall, or half of it (a short piece between a door and a corner).
+        ok = False
+        cx = cy = ux = uy = 0.0
+        for length in (fit_length, 0.5 * fit_length):
+            first = end
+            while (
+                first > 0
+                and _dist(p, first - 1, i) < skip + length
+                and _dist(p, first - 1, first) < min_width
+            ):
+                first -= 1
+            if end - first >= 5:
+                cx, cy, ux, uy, worst = _line_fit(p, first, end)
+                if worst <= tolerance:
+                    ok = True
+                    break
+        if not ok:
+            i += 1
+            continue
+        # u along the wall towards the opening; the sensor's side of the line; the jamb's corner
+        # A, the last return on the line.
+        if (p[i, 0] - cx) * ux + (p[i, 1] - cy) * uy < 0.0:
+            ux, uy = -ux, -uy
+        side0 = (0.0 - cx) * uy - (0.0 - cy) * ux
+        a = i
+        while a > end and abs((p[a, 0] - cx) * uy - (p[a, 1] - cy) * ux) > tolerance:
+            a -= 1
+        found = -1
+        for j in range(i + 1, k):
+            sj = (p[j, 0] - cx) * uy - (p[j, 1] - cy) * ux
+            if sj * side0 > 0.0 and abs(sj) > tolerance:
+                break  # a return in front of the wall line: not an opening
+            along = (p[j, 0] - p[a, 0]) * ux + (p[j, 1] - p[a, 1]) * uy
+            width = math.hypot(p[j, 0] - p[a, 0], p[j, 1] - p[a, 1])
+            if abs(sj) <= tolerance and along >= min_width:
+                if width < max_width:
+                    found = j
+                break  # the first return back on the line is the other jamb
+        if found < 0:
+            i += 1
+            continue
+        j = found
+        # The wall after the other jamb, as before the first: from ``skip`` on (P_j may be its
+        # reveal's far edge), its corner B the first return on that wall's line.
+        start = j
+        while start < k - 1 and _dist(p, start + 1, j) < skip and _dist(p, start + 1, start) < min_width:
+            start += 1
+        ok = False
+        dx2 = dy2 = vx = vy = 0.0
+        for length in (fit_length, 0.5 * fit_length):
+            last = start
+            while (
+                last < k - 1
+                and _dist(p, last + 1, j) < skip + length
+                and _dist(p, last + 1, last) < min_width
+            ):
+                last += 1
+            if last - start >= 5:
+                dx2, dy2, vx, vy, worst_j = _line_fit(p, start, last)
+                if worst_j <= tolerance and abs(ux * vy - uy * vx) <= 0.2:  # straight and parallel
+                    ok = True
+                    break
+        if not ok:
+            i += 1
+            continue
+        b = j
+        while b < start and abs((p[b, 0] - dx2) * vy - (p[b, 1] - dy2) * vx) > tolerance:
+            b += 1
+        if abs((p[b, 0] - cx) * uy - (p[b, 1] - cy) * ux) > 2.0 * tolerance or _dist(p, a, b) >= max_width:
+            i += 1
+            continue  # not on one line, or wider than the limit between the corners
+        j = b
+        # Close it: the returns between onto the segment along their rays, and points on it.
+        ax, ay = p[a, 0], p[a, 1]
+        dx, dy = p[j, 0] - ax, p[j, 1] - ay
+        for m in range(a + 1, j):
+            rx, ry = p[m, 0], p[m, 1]
+            den = rx * dy - ry * dx
+            if abs(den) > 1e-12:
+                t = (ax * dy - ay * dx) / den  # the ray's parameter at the segment's line
+                if 0.0 < t < 1.0:
+                    out[m, 0], out[m, 1] = t * rx, t * ry
+        width = math.hypot(dx, dy)
+        n = int(width / step)
+        for q in range(1, n + 1):
+            f = q * step / width
+            if f < 1.0:
+                added.append((ax + f * dx, ay + f * dy))
+        i = j
+    if len(added) > 0:
+        extra = np.empty((len(added), 2))
+        for q in range(len(added)):
+            extra[q, 0], extra[q, 1] = added[q]
+    return out, extra
+
+
 class WallFollowAgent(Agent):
     """Follow the wall on one side at a set distance and speed, on laser, IMU and barometer only.
 
@@ -239,6 +472,16 @@ class WallFollowAgent(Agent):
         max_tilt_correction: Bound on that correction [rad].
         squeeze: In a passage narrower than twice ``distance`` hold its middle
             (:meth:`_held_distance`); ``False`` holds ``distance`` from the followed side only.
+        normal_neighbours: Consecutive returns each reference normal of the scan match is
+            fitted to (:attr:`~baselines.odometry.icp.IcpConfig.normal_neighbours`; module
+            docstring, "Normals"). 7 before: biased matches in small rooms.
+        max_line_spread: Point-to-line pairs whose neighbourhood spreads more than this (minor
+            over major variance) are left out (:attr:`~baselines.odometry.icp.IcpConfig.max_line_spread`).
+        min_opening: Openings in a straight wall (doors, windows at the scan height) narrower
+            than this are taken for wall by the guidance (:func:`close_openings`; module
+            docstring, "Openings") [m]; default ``2 * distance``, 0 takes every opening as open.
+        scan_heading: Correct the gyro heading by the scan matches' turns and learn the
+            yaw-rate bias from them (:meth:`_correct_heading`).
     """
 
     measures: ClassVar[Measures] = "sensors"
@@ -263,6 +506,10 @@ class WallFollowAgent(Agent):
         thrust_tilt: bool | None = None,
         max_tilt_correction: float = 0.06,
         squeeze: bool = True,
+        normal_neighbours: int = 31,
+        max_line_spread: float = 0.1,
+        min_opening: float | None = None,
+        scan_heading: bool = True,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -272,6 +519,12 @@ class WallFollowAgent(Agent):
             )
         if side not in ("left", "right"):
             raise AgentError(f"side must be 'left' or 'right', got {side!r}")
+        if isinstance(normal_neighbours, bool) or not (
+            isinstance(normal_neighbours, int) and normal_neighbours >= 3
+        ):
+            raise AgentError(f"normal_neighbours must be an integer >= 3, got {normal_neighbours!r}")
+        if not (0.0 < max_line_spread <= 1.0):
+            raise AgentError(f"max_line_spread must be in (0, 1], got {max_line_spread!r}")
         self.airframe = airframe
         self.dt = float(dt)
         self.laser = laser
@@ -303,6 +556,11 @@ class WallFollowAgent(Agent):
         self.thrust_tilt = bool(tilt_filter if thrust_tilt is None else thrust_tilt)
         self.max_tilt_correction = float(max_tilt_correction)
         self.squeeze = bool(squeeze)
+        self.min_opening = 2.0 * self.distance if min_opening is None else float(min_opening)
+        self.scan_heading = bool(scan_heading)
+        self._reset_heading()
+        if not (self.min_opening >= 0.0):
+            raise AgentError(f"min_opening must be >= 0 [m], got {min_opening!r}")
         # With a hobby AHRS the tilt, hence the acceleration, is poorer: trust the scans more,
         # or (thrust_tilt) estimate its error as a horizontal bias (the height has none).
         accel = 3.0 if tilt_filter and not self.thrust_tilt else 1.0
@@ -317,10 +575,12 @@ class WallFollowAgent(Agent):
         self.odometry_sigma = 0.02
         # Each scan is registered against a keyframe (the reference never advances inside Icp:
         # the agent starts a new run at each keyframe), within 0.3 m of the filter's prediction,
-        # on locally straight structure only.
+        # on locally straight structure only. The normals are fitted to ``normal_neighbours``
+        # consecutive returns (module docstring, "Normals").
         self.icp_config = IcpConfig(
             max_correspondence_distance=0.3,
-            max_line_spread=0.05,
+            normal_neighbours=int(normal_neighbours),
+            max_line_spread=float(max_line_spread),
             keyframe_distance=math.inf,
             keyframe_angle=math.inf,
         )
@@ -367,6 +627,8 @@ class WallFollowAgent(Agent):
             ``(p_r (2,), v_r (2,), dpsi)`` in the heading frame [m, m/s, rad].
         """
         sign = -1.0 if self.side == "left" else 1.0
+        if self.min_opening > 0.0:  # an opening the set distance cannot be held through is wall
+            points = close_openings(points, self.min_opening)
         # The structure as seen from the look-ahead point (the vehicle once the speed is up).
         lead = self.lookahead * (self._speed_now() / self.speed if self.speed > 0.0 else 0.0)
         found = nearest_structure(points - np.array([lead, 0.0]), self.side)
@@ -475,10 +737,12 @@ class WallFollowAgent(Agent):
             att[0], att[1] = self.tilt.update(rates, float(att[0]), float(att[1]))
         roll, pitch = float(att[0]), float(att[1])
         self.t = float(info.get("t", self.t + self.dt))
-        if self.t0 is None:
+        if self.t0 is None:  # the first step after a reset
             self.t0 = self.t
+            self._reset_heading()
         # Heading of the odometry frame from the gyros, (4.2).
-        d_yaw = self.dt * (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / max(math.cos(pitch), 0.1)
+        yaw_rate = float(rates[2]) - self.yaw_rate_bias
+        d_yaw = self.dt * (math.sin(roll) * rates[1] + math.cos(roll) * yaw_rate) / max(math.cos(pitch), 0.1)
         self.yaw = wrap_angle(self.yaw + d_yaw)
         if self.thrust_tilt:
             self._turn_bias(d_yaw)
@@ -607,6 +871,47 @@ class WallFollowAgent(Agent):
         if moved > 1.0 or abs(d_yaw) > 0.3 or self.t - self.key_time > 0.5:
             self._new_key(points)
 
+    def _reset_heading(self) -> None:
+        """Forget the yaw-rate bias learnt from the scan matches (``scan_heading``)."""
+        #: Yaw-rate bias learnt from the scan matches [rad/s] and its variance [rad^2/s^2].
+        self.yaw_rate_bias = 0.0
+        self.yaw_bias_var = 0.02**2
+
+    def _correct_heading(self, scan_turn: float, gyro_turn: float, information: FloatArray) -> None:
+        """Correct the gyro heading and learn the yaw-rate bias from a keyframe's scan match.
+
+        Over the keyframe's interval ``dt`` the match measures the turn ``scan_turn`` and the
+        gyros integrated ``gyro_turn``; a yaw-rate bias ``b`` left in the gyros makes
+        ``e = scan_turn - gyro_turn = -b dt`` plus the match's error, of variance the inverse of
+        its marginal rotation information (floored at (2 mrad)^2). A scalar Kalman filter on
+        ``b`` (initial sigma 0.02 rad/s, random walk 1e-4 rad/s per root second) takes ``e``; the
+        heading takes the share of ``e`` the gyros' uncertainty has, and the filter's
+        acceleration-bias state turns with it (:meth:`_turn_bias`).
+        """
+        dt = self.t - self.key_time
+        if dt <= 0.0:
+            return
+        i = information
+        h_tt = float(i[2, 2])
+        block = i[:2, :2]
+        if abs(float(np.linalg.det(block))) > 1e-12:
+            h_tt -= float(i[2, :2] @ np.linalg.solve(block, i[:2, 2]))
+        if h_tt <= 0.0:
+            return
+        var_scan = max(1.0 / h_tt, 0.002**2)
+        e = wrap_angle(scan_turn - gyro_turn)
+        p = self.yaw_bias_var + (1e-4) ** 2 * dt
+        var_gyro = p * dt * dt
+        if e * e > 16.0 * (var_gyro + var_scan):  # a mismatch
+            return
+        k = -dt * p / (var_gyro + var_scan)
+        self.yaw_rate_bias += k * e
+        self.yaw_bias_var = (1.0 + k * dt) * p
+        step = e * var_gyro / (var_gyro + var_scan)
+        self.yaw = wrap_angle(self.yaw + step)
+        if self.thrust_tilt:
+            self._turn_bias(step)
+
     def _fuse(
         self, measured: FloatArray, information: FloatArray, degenerate: FloatArray | None, r_key: FloatArray
     ) -> None:
@@ -618,6 +923,9 @@ class WallFollowAgent(Agent):
             degenerate: The match's degenerate direction ``(dx, dy, dtheta)`` (keyframe axes), or ``None``.
             r_key: Rotation from the keyframe's axes to the odometry frame, ``(2, 2)``.
         """
+        if self.scan_heading and degenerate is None and self.t - self.key_time > 0.5:
+            # The keyframe's last match (``_odometry`` replaces it after 0.5 s): its turn.
+            self._correct_heading(float(self.icp.pose[2]), wrap_angle(self.yaw - self.key_yaw), information)
         # The heading is estimated with the translation: its information marginalised out.
         (i00, i01, i02), (i10, i11, i12), (_, _, h_rr) = information.tolist()
         if h_rr > 1e-9:

@@ -88,6 +88,14 @@ CURRENT: dict[str, str] = {
         "new since f9e2387 (the middle of a passage narrower than twice the set distance); not "
         "called here: the reference's guidance holds the set distance, as f9e2387's did"
     ),
+    "baselines.agents.wall_follow:WallFollowAgent._correct_heading": (
+        "new since f9e2387 (the heading corrected by the scan matches' turns); called from the "
+        "package's _fuse only, not from the reference's"
+    ),
+    "baselines.agents.wall_follow:WallFollowAgent._reset_heading": (
+        "new since f9e2387; the inherited __init__ calls it to set the learnt yaw-rate bias, "
+        "which nothing here reads"
+    ),
 }
 
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.

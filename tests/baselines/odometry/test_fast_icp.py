@@ -38,7 +38,11 @@ LOGS = {
 }
 #: The wall follower's ICP settings (``WallFollowAgent.icp_config``).
 AGENT = icp.IcpConfig(
-    max_correspondence_distance=0.3, max_line_spread=0.05, keyframe_distance=math.inf, keyframe_angle=math.inf
+    max_correspondence_distance=0.3,
+    normal_neighbours=31,
+    max_line_spread=0.1,
+    keyframe_distance=math.inf,
+    keyframe_angle=math.inf,
 )
 
 
@@ -223,6 +227,8 @@ def _fly(agent_name: str, env_id: str, seed: int, steps: int, reference: bool) -
     agent = make_agent(agent_name, env)
     if reference:
         agent = as_reference(agent)
+    else:  # the reference's steps predate the heading correction by the scans' turns
+        agent.scan_heading = False
     rows = []
     try:
         obs, info = env.reset(seed=seed)
