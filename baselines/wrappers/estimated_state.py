@@ -398,8 +398,9 @@ class OdometryEstimatedState(_EstimatedState):
     :func:`~baselines.agents.wall_follow.make_wall_follower` for the environment): each scan
     levelled and registered by the point-to-line ICP of chapter 6 against a keyframe, the match
     fused along the directions the scene constrains into the IMU-driven Kalman filter of
-    (6.23)-(6.31), the barometer's height (6.22), the heading integrated from the gyros (4.2), the
-    tilt filter and thrust-tilt correction for the coaxial's ArduIMU. No map is used, so the
+    (6.23)-(6.31), the barometer's height (6.22), the heading integrated from the gyros (4.2) and
+    corrected by the scan matches' turns, the tilt filter and thrust-tilt correction for the
+    coaxial's ArduIMU. No map is used, so the
     frame is the *odometry frame* of the episode: origin at the start's horizontal position, ``x``
     along the start heading, ``y`` to its right, ``z`` down from the floor (the barometer's
     height). The agent's own step runs each control step (its guidance and stick law included, its
