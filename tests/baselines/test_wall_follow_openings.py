@@ -188,3 +188,26 @@ def test_the_scan_match_of_a_turn_in_a_small_room_measures_no_translation() -> N
             errors[name].append(math.hypot(*icp.pose[:2]))
     assert max(errors["agent"]) < 0.015
     assert np.median(errors["old"]) > 2.0 * np.median(errors["agent"])
+
+
+def test_the_heading_correction_learns_a_yaw_rate_bias_from_the_matched_turns() -> None:
+    # A gyro reading 0.01 rad/s high: over each 0.5 s keyframe it turns 0.005 rad more than the
+    # scans (information 1e8 on the turn: sigma 0.1 mrad, floored at 2 mrad). The learnt bias
+    # tends to 0.01 rad/s and the heading takes most of each difference at first.
+    agent = _agent()
+    info = np.diag([1e6, 1e6, 1e8])
+    bias, dt = 0.01, 0.5
+    yaw0 = agent.yaw
+    for k in range(40):
+        agent.key_time, agent.t = k * dt, (k + 1) * dt
+        residual = bias - agent.yaw_rate_bias  # what the corrected gyros still add
+        agent._correct_heading(0.0, residual * dt, info)
+        if k == 0:  # the gyros' variance over the interval (0.02 rad/s * 0.5 s)^2 against (2 mrad)^2
+            var_gyro = (0.02**2 + 1e-8 * dt) * dt * dt
+            assert agent.yaw - yaw0 == pytest.approx(-bias * dt * var_gyro / (var_gyro + 0.002**2), rel=1e-9)
+    assert agent.yaw_rate_bias == pytest.approx(bias, rel=0.05)
+    # A difference beyond 4 sigma of the two is a mismatch: nothing changes.
+    before = (agent.yaw, agent.yaw_rate_bias)
+    agent.key_time, agent.t = 100.0, 100.5
+    agent._correct_heading(0.5, 0.0, info)
+    assert (agent.yaw, agent.yaw_rate_bias) == before
