@@ -349,6 +349,7 @@ _add(
     "uav_envs/QuadHover-v0",
     f"position hold at the start on downward-camera visual odometry, IMU and barometer (6.1); {_THESIS_QUAD}",
     _visual_hover,
+    env_kwargs={"camera": "down"},  # QuadHover-v0 has no camera unless asked for one
 )
 _add(
     "coaxial-hover-sensors-lqr",

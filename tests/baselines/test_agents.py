@@ -87,8 +87,7 @@ def test_bad_actions_are_refused() -> None:
 def test_registered_sensor_agents_never_touch_the_state(name: str) -> None:
     # run_agent_step hands them a SensorInfoView, which raises on any access to "state".
     spec = AGENTS[name]
-    extra = {"camera": "down"} if name == "quadrotor-hover-vo" else {}
-    env = gymnasium.make(spec.env_id, **spec.env_kwargs, **extra)  # the agent's own keywords too
+    env = gymnasium.make(spec.env_id, **spec.env_kwargs)  # the agent's own keywords too
     try:
         agent = make_agent(name, env)
         obs, info = env.reset(seed=3)

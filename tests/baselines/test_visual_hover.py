@@ -25,6 +25,18 @@ def test_needs_the_downward_camera() -> None:
         env.close()
 
 
+def test_flies_its_registered_environment_as_uav_evaluate_builds_it() -> None:
+    # uav-evaluate --agent quadrotor-hover-vo builds QuadHover-v0 with the agent's env_kwargs only;
+    # without camera="down" there the agent raised AgentError before the first step.
+    from baselines.evaluate import evaluate
+
+    name = "quadrotor-hover-vo"
+    report, logs, *_ = evaluate(AGENTS[name].env_id, name, episodes=1, duration=0.3)
+    assert len(logs) == 1 and len(report["episodes"]) == 1
+    # The episode ran to its 0.3 s limit (no crash before it).
+    assert logs[0].t[-1] == pytest.approx(0.3)
+
+
 def test_bad_arguments_are_named() -> None:
     with pytest.raises(AgentError, match="height"):
         VisualHoverAgent(0.02, 101325.0, 0.0)
