@@ -6,10 +6,14 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium
+import numpy as np
 import pytest
+from shapely.geometry import Point, box
 
 import uav_envs  # noqa: F401  (registers the environments)
+from uav_envs.envs.config import EnvConfigError
 from uav_envs.maps import FloorPlan, load_floor_plan
+from uav_envs.maps.geometry import cross_section
 from uav_envs.maps.loader import save_floor_plan
 from uav_envs.tasks import PlanUse, TaskError
 
@@ -46,10 +50,57 @@ def test_make_names_the_file_and_the_missing_part(
     assert missing in message
 
 
-def test_a_packaged_plan_of_another_task_fails_at_make() -> None:
-    # corner has the hover start and goal but no waypoint path.
-    with pytest.raises(TaskError, match=r"corner\.yaml \(packaged\).*no waypoint path 'wall_loop'"):
-        gymnasium.make("uav_envs/QuadWallFollow-v0", floor_plan="corner")
+@pytest.mark.parametrize("env_id", ["uav_envs/QuadWallFollow-v0", "uav_envs/CoaxialWallFollow-v0"])
+def test_a_plan_without_a_route_gets_one_1_4_m_from_the_walls(env_id: str) -> None:
+    """``lab_room`` has no ``wall_loop`` nor ``wall_follow``: the environment lays a loop whose
+    pieces lie 1.4 m (section 4.7) from the nearest solid at flight height or bound of the flight
+    volume (the distance to their outline, sampled along each piece), the start on it, and flies it; the
+    packaged hall keeps its own route."""
+    env = gymnasium.make(env_id, floor_plan="lab_room")
+    plan = env.unwrapped.plan
+    assert "wall_loop" not in load_floor_plan("lab_room").waypoints
+    loop = np.asarray(plan.waypoints["wall_loop"])
+    # The structure, and the flight volume's bounds widened to the wall faces (0.2 m).
+    (x0, x1), (y0, y1), _ = plan.bounds
+    outline = cross_section(list(plan.solids), 1.0).boundary.union(
+        box(x0 - 0.2, y0 - 0.2, x1 + 0.2, y1 + 0.2).boundary
+    )
+    gaps = [
+        outline.distance(Point(*(a + u * (b - a))))
+        for a, b in zip(loop[:-1, :2], loop[1:, :2], strict=True)
+        for u in np.linspace(0.0, 1.0, 9)
+    ]
+    assert len(loop) >= 5 and np.allclose(gaps, 1.4, atol=0.06), (min(gaps), max(gaps))
+    assert np.allclose(loop[:, 2], 1.0) and np.array_equal(loop[0], loop[-1])
+    start = plan.start("wall_follow")
+    assert np.allclose(start.ned[:2], loop[0, :2]) and start.height == 1.0
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.zeros(4, dtype=np.float32))
+    env.close()
+    hall = gymnasium.make(env_id)
+    assert np.array_equal(
+        hall.unwrapped.plan.waypoints["wall_loop"], load_floor_plan("hall_pillars").waypoints["wall_loop"]
+    )
+    hall.close()
+
+
+def test_a_plan_with_no_room_for_a_route_is_refused_by_name(tmp_path: Path) -> None:
+    """A 2 m x 2 m room leaves no free space 1.4 m from its walls."""
+    doc = {
+        "name": "closet",
+        "description": "a 2 m square room",
+        "bounds": {"x": [0.2, 1.8], "y": [0.2, 1.8], "height": [0.0, 2.8]},
+        "walls": [{"points": [[-0.1, -0.1], [2.1, -0.1], [2.1, 2.1], [-0.1, 2.1], [-0.1, -0.1]],
+                   "thickness": 0.2, "height": 3.0}],
+        "starts": {"hover": {"position": [1.0, 1.0], "height": 1.0}},
+    }  # fmt: skip
+    path = tmp_path / "closet.yaml"
+    save_floor_plan(FloorPlan.from_dict(doc), path)
+    with pytest.raises(
+        EnvConfigError, match=r"closet\.yaml.*no wall_loop path and wall_follow start.*1\.4 m"
+    ):
+        gymnasium.make("uav_envs/QuadWallFollow-v0", floor_plan=str(path))
 
 
 def test_navigate_refuses_a_first_goal_at_the_first_start() -> None:

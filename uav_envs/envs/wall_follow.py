@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
-from uav_envs.envs import spec
+from pathlib import Path
+
+from uav_envs.envs import config, spec
 from uav_envs.envs.base import UavEnv
+from uav_envs.maps import FloorPlan, load_floor_plan
+from uav_envs.maps.routes import RouteError, with_wall_loop
 from uav_envs.tasks.wall_follow import WallFollowTask, WallFollowWeights
 
 #: Time limit of the registered ids [steps at 50 Hz].
@@ -44,7 +48,11 @@ class WallFollowEnv(UavEnv):
     ## Starting State
 
     The plan's ``wall_follow`` pose (1.4 m from the west wall, facing north along it), perturbed
-    uniformly by up to 0.2 m and 0.2 rad; level, at rest, at the airframe's hover trim.
+    uniformly by up to 0.2 m and 0.2 rad; level, at rest, at the airframe's hover trim. A
+    ``floor_plan`` with neither a ``wall_loop`` path nor a ``wall_follow`` start (a generated plan,
+    a plan of your own) gets both from :func:`uav_envs.maps.routes.with_wall_loop`: the boundary of
+    its free space at 1 m eroded by 1.4 m, the structure on the left, the start on its longest
+    straight piece.
 
     ## Episode End
 
@@ -76,6 +84,27 @@ class WallFollowEnv(UavEnv):
 
     weights_type = WallFollowWeights
     default_floor_plan = "hall_pillars"
+
+    def initial_plan(self, floor_plan: str | Path | FloorPlan | None) -> str | Path | FloorPlan:
+        """The ``floor_plan`` keyword's plan, with a route laid where it has none (class docstring).
+
+        A plan with only one of the ``wall_loop`` path and the ``wall_follow`` start is kept as it
+        is (the task refuses it, naming the part it lacks).
+
+        Raises:
+            EnvConfigError: For ``None``, or a plan in which no route can be laid.
+        """
+        given = super().initial_plan(floor_plan)
+        plan = given if isinstance(given, FloorPlan) else load_floor_plan(given)
+        if "wall_loop" in plan.waypoints or "wall_follow" in plan.starts:
+            return plan
+        try:
+            return with_wall_loop(plan, height=1.0)
+        except RouteError as exc:
+            raise config.EnvConfigError(
+                f"floor plan {plan.source}: no wall_loop path and wall_follow start, "
+                f"and none can be laid ({exc})"
+            ) from None
 
     def make_task(self, weights: WallFollowWeights, *, target_speed: float = 0.5) -> WallFollowTask:
         """The wall-following task (:class:`~uav_envs.tasks.wall_follow.WallFollowTask`)."""
