@@ -30,6 +30,19 @@ from uav_envs.frames import FloatArray
 DIRECTION_BIN = math.pi / 8.0
 
 
+def _check_arguments(
+    walls: FloatArray, resolution: float, reach: float, ray_step: float, min_angle: float
+) -> None:
+    """The checks :func:`fix_coverage` and :func:`points_coverage` share (their ``Raises``)."""
+    if walls.ndim != 3 or walls.shape[1:] != (2, 2):
+        raise PlanningError(f"walls must have shape (k, 2, 2), got {walls.shape}")
+    if not (resolution > 0.0 and reach > 0.0 and ray_step > 0.0 and 0.0 < min_angle <= math.pi / 2.0):
+        raise PlanningError(
+            "resolution, reach and ray_step must be positive and min_angle in (0, pi/2], got "
+            f"{resolution}, {reach}, {ray_step}, {min_angle}"
+        )
+
+
 def fix_coverage(
     walls: ArrayLike,
     origin: tuple[float, float],
@@ -75,13 +88,7 @@ def fix_coverage(
     nx, ny = shape
     if w.size == 0:
         return np.zeros(shape, dtype=bool)
-    if w.ndim != 3 or w.shape[1:] != (2, 2):
-        raise PlanningError(f"walls must have shape (k, 2, 2), got {w.shape}")
-    if not (resolution > 0.0 and reach > 0.0 and ray_step > 0.0 and 0.0 < min_angle <= math.pi / 2.0):
-        raise PlanningError(
-            "resolution, reach and ray_step must be positive and min_angle in (0, pi/2], got "
-            f"{resolution}, {reach}, {ray_step}, {min_angle}"
-        )
+    _check_arguments(w, resolution, reach, ray_step, min_angle)
     if stride < 1:
         raise PlanningError(f"stride must be >= 1, got {stride}")
     ci = np.arange(0, nx, stride)
@@ -201,13 +208,7 @@ def points_coverage(
         raise PlanningError(f"points must be a finite (n, 2) array, got shape {p.shape}")
     if w.size == 0 or len(p) == 0:
         return np.zeros(len(p), dtype=bool)
-    if w.ndim != 3 or w.shape[1:] != (2, 2):
-        raise PlanningError(f"walls must have shape (k, 2, 2), got {w.shape}")
-    if not (resolution > 0.0 and reach > 0.0 and ray_step > 0.0 and 0.0 < min_angle <= math.pi / 2.0):
-        raise PlanningError(
-            "resolution, reach and ray_step must be positive and min_angle in (0, pi/2], got "
-            f"{resolution}, {reach}, {ray_step}, {min_angle}"
-        )
+    _check_arguments(w, resolution, reach, ray_step, min_angle)
     lo = np.floor(p.min(axis=0) / resolution) * resolution - resolution
     n = np.ceil((p.max(axis=0) - lo) / resolution).astype(int) + 2
     box = (float(lo[0]), float(lo[1]), int(n[0]), int(n[1]))
