@@ -731,6 +731,55 @@ class WallFollowAgent(Agent):
 
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
         """Sticks from laser, IMU and barometer (never reads ``info["state"]``)."""
+        f, rates, roll, pitch, scan = self._estimate(obs, info)
+        if scan is not None:
+            self.reference = self.guidance(*scan)
+        p_ref, v_ref, dpsi = self.reference
+        v_h = rot2(-self.yaw) @ self.kf.velocity[:2]  # odometry frame -> heading frame
+        h = -float(self.kf.position[2])
+        vh = -float(self.kf.velocity[2])
+        corr = self._tilt_correction(float(f[2])) if self.thrust_tilt else np.zeros(2)
+        if self.tilt is not None:  # a gyro bias in p, q makes the inner loop hold the angle off
+            rates = rates.copy()
+            rates[:2] -= self.tilt.bias
+        self.last = {
+            "p_ref": p_ref,
+            "v_ref": v_ref,
+            "dpsi": dpsi,
+            "velocity": v_h,
+            "height": h,
+            "tilt_correction": corr,
+        }
+        return self.controller.command(
+            np.array([0.0, 0.0, -h]),
+            np.array([v_h[0], v_h[1], -vh]),
+            np.array([roll + corr[0], pitch + corr[1], 0.0]),
+            rates,
+            np.array([p_ref[0], p_ref[1], -self.height]),
+            np.array([v_ref[0], v_ref[1], 0.0]),
+            (0.0, 0.0),
+            dpsi,
+        )
+
+    def update_estimate(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
+        """The estimator's part of :meth:`act` alone: no guidance, no stick law.
+
+        The filter, heading, tilt and odometry state move exactly as under :meth:`act` (neither
+        reads the guidance or the sticks), so an observer that does not fly the agent
+        (:class:`~baselines.wrappers.OdometryEstimatedState`) gets the same estimate for less.
+
+        Returns:
+            The thrust-tilt correction ``(d phi, d theta)`` [rad] of this step, shape ``(2,)``
+            (zeros where the airframe uses none), as :meth:`act` applies it.
+        """
+        f = self._estimate(obs, info)[0]
+        return self._tilt_correction(float(f[2])) if self.thrust_tilt else np.zeros(2)
+
+    def _estimate(
+        self, obs: Mapping[str, Any], info: Mapping[str, Any]
+    ) -> tuple[FloatArray, FloatArray, float, float, tuple[FloatArray, FloatArray] | None]:
+        """One control step of the estimator: ``(f, rates, roll, pitch, scan)``, ``scan`` the levelled
+        points and raw ranges of a new laser scan (else ``None``)."""
         imu = np.asarray(obs["imu"], dtype=np.float64)
         f, rates, att = imu[0:3], imu[3:6], imu[6:9].copy()
         if self.tilt is not None:
@@ -764,37 +813,13 @@ class WallFollowAgent(Agent):
         self.kf.update_height(height, self.baro_sigma)
         if "laser" not in obs:
             raise AgentError("the wall follower needs a laser observation")
+        scan = None
         if self._new_laser(info):
             ranges = np.asarray(obs["laser"], dtype=np.float64)
             points = self.leveller.level_points(ranges, roll, pitch)
             self._odometry(points)
-            self.reference = self.guidance(points, ranges)
-        p_ref, v_ref, dpsi = self.reference
-        v_h = rot2(-self.yaw) @ self.kf.velocity[:2]  # odometry frame -> heading frame
-        h = -float(self.kf.position[2])
-        vh = -float(self.kf.velocity[2])
-        corr = self._tilt_correction(float(f[2])) if self.thrust_tilt else np.zeros(2)
-        if self.tilt is not None:  # a gyro bias in p, q makes the inner loop hold the angle off
-            rates = rates.copy()
-            rates[:2] -= self.tilt.bias
-        self.last = {
-            "p_ref": p_ref,
-            "v_ref": v_ref,
-            "dpsi": dpsi,
-            "velocity": v_h,
-            "height": h,
-            "tilt_correction": corr,
-        }
-        return self.controller.command(
-            np.array([0.0, 0.0, -h]),
-            np.array([v_h[0], v_h[1], -vh]),
-            np.array([roll + corr[0], pitch + corr[1], 0.0]),
-            rates,
-            np.array([p_ref[0], p_ref[1], -self.height]),
-            np.array([v_ref[0], v_ref[1], 0.0]),
-            (0.0, 0.0),
-            dpsi,
-        )
+            scan = (points, ranges)
+        return f, rates, roll, pitch, scan
 
     @property
     def diagnostics(self) -> dict[str, Any]:

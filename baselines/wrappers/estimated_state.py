@@ -403,8 +403,9 @@ class OdometryEstimatedState(_EstimatedState):
     coaxial's ArduIMU. No map is used, so the
     frame is the *odometry frame* of the episode: origin at the start's horizontal position, ``x``
     along the start heading, ``y`` to its right, ``z`` down from the floor (the barometer's
-    height). The agent's own step runs each control step (its guidance and stick law included, its
-    sticks discarded: the estimator is not separable from it), fed the sensor entries and a
+    height). The estimator's part of the agent's step runs each control step
+    (:meth:`~baselines.agents.wall_follow.WallFollowAgent.update_estimate`: the guidance and the
+    stick law, which the estimate does not depend on, are left out), fed the sensor entries and a
     :class:`~baselines.agents.base.SensorInfoView` of ``info`` (never ``info["state"]``):
 
     - ``"estimate"``, float32 ``(9,)``: position [m] and velocity [m/s] in the odometry frame, roll,
@@ -453,7 +454,7 @@ class OdometryEstimatedState(_EstimatedState):
         from baselines.agents.base import SENSOR_OBS_KEYS, SensorInfoView
 
         agent = self.agent
-        agent.act(
+        corr = agent.update_estimate(
             {k: v for k, v in obs.items() if k in SENSOR_OBS_KEYS},
             SensorInfoView(info, "OdometryEstimatedState"),
         )
@@ -462,6 +463,5 @@ class OdometryEstimatedState(_EstimatedState):
             roll, pitch = float(agent.tilt.tilt[0]), float(agent.tilt.tilt[1])
         else:
             roll, pitch = (float(a) for a in np.asarray(obs["imu"], dtype=np.float64)[6:8])
-        corr = agent.last["tilt_correction"]
         angles = [roll + float(corr[0]), pitch + float(corr[1]), float(agent.yaw)]
         return np.concatenate([kf.position, kf.velocity, angles]), np.diagonal(kf.P)[:6]

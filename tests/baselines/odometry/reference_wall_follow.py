@@ -96,6 +96,13 @@ CURRENT: dict[str, str] = {
         "new since f9e2387; the inherited __init__ calls it to set the learnt yaw-rate bias, "
         "which nothing here reads"
     ),
+    "baselines.agents.wall_follow:WallFollowAgent._estimate": (
+        "new since f9e2387 (the estimator's part of the package's act, split out); the reference "
+        "keeps its own act, which does not call it"
+    ),
+    "baselines.agents.wall_follow:WallFollowAgent.update_estimate": (
+        "new since f9e2387 (the estimator alone, for OdometryEstimatedState); not called here"
+    ),
 }
 
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
