@@ -72,7 +72,7 @@ variants:
   # policy generalises from what the estimator does. (The corner estimate on the generated corners
   # drifted before 076e5c5; now it is within 0.007 m median; on furnished_corner_11, where a cabinet
   # in front of the wall took the wall's fix, since the visibility rule of 945bab5.)
-  generated-oracle:
+  generated-oracle: &generated-oracle
     command: {wrapper: OracleVelocityCommand, kwargs: {max_speed: 0.5, frame: heading}}
     set:
       observation: [{wrapper: LaserFeatures, kwargs: {n_sectors: 36}}]
@@ -81,6 +81,10 @@ variants:
       n_steps: 256
       plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
               runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+  # generated-oracle-100k: `generated-oracle` as it is, the run of the experiment below with five
+  # times the budget: the 36 sectors give the policy a view of the plan, and at 20000 decisions
+  # none of the `generated-oracle` runs learnt the seen corners, so their drop could not be read.
+  generated-oracle-100k: *generated-oracle
   # generated-goal: the generalisation experiment on the true state without the laser: the policy
   # sees the goal, its change and the IMU (the `wrapped` hover cell's observation), commands in the
   # heading frame, four copies on the generated corners 10-13. The goal entry is plan-independent,
@@ -194,8 +198,47 @@ experiments:
   - env: uav_envs/QuadHover-v0
     algos: [ppo]
     seeds: [0, 1, 2]
-    variants: [generated-wrapped, generated-oracle, generated-goal]
+    variants: [generated-goal]
     timesteps: 20000
+    classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
+    eval_sets:
+      - {label: packaged-corner}
+      - label: training-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+                runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+      - label: unseen-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_0.yaml, runs/plans/furnished_corner_1.yaml,
+                runs/plans/furnished_corner_2.yaml, runs/plans/furnished_corner_3.yaml,
+                runs/plans/furnished_corner_4.yaml]
+  # The two plan-aware variants at 20000 decisions: seed 0 each. Neither learnt its training
+  # corners (docs/training.md, Generalisation), so their further seeds went to one run of five
+  # times the budget instead (generated-oracle-100k, the last experiment).
+  - env: uav_envs/QuadHover-v0
+    algos: [ppo]
+    seeds: [0]
+    variants: [generated-wrapped, generated-oracle]
+    timesteps: 20000
+    classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
+    eval_sets:
+      - {label: packaged-corner}
+      - label: training-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_10.yaml, runs/plans/furnished_corner_11.yaml,
+                runs/plans/furnished_corner_12.yaml, runs/plans/furnished_corner_13.yaml]
+      - label: unseen-generated
+        episodes: 2
+        plans: [runs/plans/furnished_corner_0.yaml, runs/plans/furnished_corner_1.yaml,
+                runs/plans/furnished_corner_2.yaml, runs/plans/furnished_corner_3.yaml,
+                runs/plans/furnished_corner_4.yaml]
+  # The drop of a policy that sees the plan: `generated-oracle` (the goal, its change, the IMU and
+  # the scan's 36 sector minima) at 100000 decisions, one seed, scored as the runs above.
+  - env: uav_envs/QuadHover-v0
+    algos: [ppo]
+    seeds: [0]
+    variants: [generated-oracle-100k]
+    timesteps: 100000
     classical: [quadrotor-hover-oracle, quadrotor-hover-sensors]
     eval_sets:
       - {label: packaged-corner}
