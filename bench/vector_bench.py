@@ -221,15 +221,22 @@ def scan_costs(repeats: int = 7, n: int = 16) -> dict[str, float]:
 #: Where a vector step's time goes: ``component -> ((path suffix, function), ...)`` whose
 #: cumulative times are added (none of them calls another of the same component). Entries marked
 #: by a leading ``-`` are subtracted (their time belongs to another component); a leading ``=``
-#: takes the function's own time only (the PyBullet calls, which cProfile does not list apart,
-#: are the own time of the functions that make them). The IMU's entry assumes what QuadHover
-#: has: IMUs that are all sampled together (``sample_imus`` then calls no ``Imu.sample``).
+#: takes the function's own time only. PyBullet's functions called directly (as the batched
+#: sub-steps call them) are listed by cProfile as built-ins (path ``~``); called through a
+#: client's ``functools.partial`` (the single path) they are not listed apart and are the own
+#: time of the functions that make them. The IMU's entry assumes what QuadHover has: IMUs that
+#: are all sampled together (``sample_imus`` then calls no ``Imu.sample``).
 COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
-    "PyBullet: stepSimulation, state reads, force application": (
+    "PyBullet: stepSimulation, state reads, force application (and the sub-step loop)": (
         ("=uav_envs/world/world.py", "step"),
         ("=uav_envs/world/body.py", "push_wrench"),
         ("=uav_envs/vector/physics.py", "advance_together"),
         ("=uav_envs/vector/physics.py", "read_raw"),
+        ("~", "<built-in method pybullet.stepSimulation>"),
+        ("~", "<built-in method pybullet.applyExternalForce>"),
+        ("~", "<built-in method pybullet.applyExternalTorque>"),
+        ("~", "<built-in method pybullet.getBasePositionAndOrientation>"),
+        ("~", "<built-in method pybullet.getBaseVelocity>"),
     ),
     "airframe model and its frame conversions (quadrotors: compiled across the vehicles)": (
         ("uav_envs/vehicles/quadrotor/model.py", "substep"),
@@ -241,6 +248,8 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
     "contact checks": (
         ("uav_envs/world/world.py", "touches_static"),
         ("uav_envs/world/world.py", "contacts"),
+        # The batched sub-steps' own check (World.contacts calls it through the partial).
+        ("~", "<built-in method pybullet.getContactPoints>"),
     ),
     "IMU (true values, noise, attitude; batched across vehicles)": (
         ("uav_envs/sensors/imu.py", "sample"),
@@ -250,16 +259,22 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("uav_envs/sensors/barometer.py", "sample"),
         ("uav_envs/sensors/barometer.py", "_sample_group"),
     ),
-    "laser: swept ray build": (("uav_envs/sensors/laser.py", "swept_rays"),),
+    "laser: swept ray build": (
+        ("uav_envs/sensors/laser.py", "_swept_beams"),
+        ("uav_envs/sensors/laser.py", "_unit_rows"),
+    ),
     "laser: Embree cast": (("uav_envs/world/raycast.py", "cast"),),
     "laser: range noise, dropouts, quantisation": (
         ("uav_envs/sensors/laser.py", "measure"),
         ("uav_envs/sensors/laser.py", "_measure_many"),
     ),
-    "laser: pose track of the sweep": (("uav_envs/world/world.py", "pose_track"),),
+    "laser: pose track of the sweep": (
+        ("uav_envs/world/world.py", "pose_track"),
+        ("uav_envs/vector/schedule.py", "build"),
+    ),
     "state conversion for the sensors and the step's end": (
         ("uav_envs/state.py", "read_state"),
-        ("uav_envs/vector/physics.py", "batched_states"),
+        ("uav_envs/vector/physics.py", "_states_of"),
     ),
     "sensor scheduling (due, queues, delivery)": (
         ("uav_envs/envs/suite.py", "substep"),
@@ -273,7 +288,8 @@ COMPONENTS: dict[str, tuple[tuple[str, str], ...]] = {
         ("-uav_envs/sensors/imu.py", "sample"),
         ("-uav_envs/sensors/barometer.py", "sample"),
         ("-uav_envs/sensors/barometer.py", "_sample_group"),
-        ("-uav_envs/sensors/laser.py", "swept_rays"),
+        ("-uav_envs/sensors/laser.py", "_swept_beams"),
+        ("-uav_envs/sensors/laser.py", "_unit_rows"),
         ("-uav_envs/world/raycast.py", "cast"),
         ("-uav_envs/sensors/laser.py", "measure"),
         ("-uav_envs/sensors/laser.py", "_measure_many"),
@@ -369,12 +385,13 @@ PHASES: tuple[tuple[str, int, str, str], ...] = (
     ("physics and sensors", 0, "uav_envs.vector.lockstep", "_physics_and_sensors"),
     ("sub-steps (PyBullet, wrench, contacts, end state)", 1, "uav_envs.vector.lockstep", "advance_together"),
     ("scheduling (due samples, sweeps)", 1, "uav_envs.vector.lockstep", "schedule_step"),
-    ("sweep pose tracks", 2, "uav_envs.world.world", "World.pose_track"),
-    ("state conversion (in the two above)", 1, "uav_envs.vector.physics", "batched_states"),
+    ("sweep pose tracks (all vehicles)", 1, "uav_envs.vector.schedule", "TrackRequests.build"),
+    ("state conversion (in the sub-steps and the scheduling)", 1, "uav_envs.vector.physics", "_states_of"),
     ("deferred samples", 1, "uav_envs.vector.lockstep", "_take_deferred"),
     ("IMUs", 2, "uav_envs.vector.lockstep", "_BATCHED[Imu]"),
     ("lasers", 2, "uav_envs.vector.lockstep", "_BATCHED[Laser]"),
-    ("swept ray build", 3, "uav_envs.sensors.laser", "Laser.swept_rays"),
+    ("swept ray build", 3, "uav_envs.sensors.laser", "Laser._swept_beams"),
+    ("direction normalisation (all scans)", 3, "uav_envs.sensors.laser", "_unit_rows"),
     ("Embree cast", 3, "uav_envs.world.raycast", "EmbreeCaster.cast"),
     ("measurement (draws, noise, quantisation)", 3, "uav_envs.sensors.laser", "_measure_many"),
     ("barometers", 2, "uav_envs.vector.lockstep", "_BATCHED[Barometer]"),

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pybullet
+
 from bench.vector_bench import COMPONENTS, profile
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -14,6 +16,10 @@ def test_components_name_existing_functions() -> None:
     # A renamed function would silently drop out of the breakdown: each entry must exist.
     for component, entries in COMPONENTS.items():
         for suffix, name in entries:
+            if suffix == "~":  # a built-in: one of PyBullet's functions
+                assert name.startswith("<built-in method pybullet.") and name.endswith(">"), name
+                assert callable(getattr(pybullet, name[len("<built-in method pybullet.") : -1])), name
+                continue
             source = (ROOT / suffix.lstrip("-=")).read_text()
             assert re.search(rf"^\s*def {name}\(", source, re.MULTILINE), (component, suffix, name)
 

@@ -7,7 +7,7 @@ import importlib
 
 import uav_envs.vector.lockstep as lockstep
 from bench.vector_bench import PHASES, phases
-from uav_envs.world.world import World
+from uav_envs.vector.schedule import TrackRequests
 
 
 def _target(module_name: str, attr: str) -> object:
@@ -32,4 +32,4 @@ def test_phases_see_every_phase_and_restore_the_functions() -> None:
     assert 0.0 < top <= out["step"] * 1.05
     assert {(m, a): _target(m, a) for _, _, m, a in PHASES} == before
     assert lockstep.advance_together is before[("uav_envs.vector.lockstep", "advance_together")]
-    assert World.pose_track is before[("uav_envs.world.world", "World.pose_track")]
+    assert TrackRequests.build is before[("uav_envs.vector.schedule", "TrackRequests.build")]

@@ -28,9 +28,11 @@ from uav_envs.sensors.imu import Imu
 from uav_envs.sensors.laser import Laser
 from uav_envs.state import VehicleState
 from uav_envs.vector.schedule import (
+    TrackRequests,
     can_schedule_after,
     context,
     plain_grid,
+    pose_rows,
     schedule_at,
     schedule_step,
     substep_times,
@@ -99,8 +101,15 @@ def _take(suite: SensorSuite, t: float) -> None:
     suite.deliver(t)
 
 
-@pytest.mark.parametrize(("timestep", "start"), [(1.0 / 250.0, 0), (1.0 / 400.0, 13), (0.01875 / 3, 2)])
-def test_schedule_step_equals_a_substep_call_after_each_substep(timestep: float, start: int) -> None:
+@pytest.mark.parametrize(
+    ("timestep", "start", "batched_tracks"),
+    [(1.0 / 250.0, 0, False), (1.0 / 250.0, 0, True), (1.0 / 400.0, 13, True), (0.01875 / 3, 2, False)],
+)
+def test_schedule_step_equals_a_substep_call_after_each_substep(
+    timestep: float, start: int, batched_tracks: bool
+) -> None:
+    # batched_tracks: the deferred sweeps' tracks asked of a TrackRequests and built after the
+    # step (as the vector step does for all its vehicles), not by world.pose_track at once.
     world = World("corner")
     try:
         reference, batched = _suite(), _suite()
@@ -119,6 +128,10 @@ def test_schedule_step_equals_a_substep_call_after_each_substep(timestep: float,
                 # The per-sub-step calls on both: a plain step between vector steps.
                 for k, t in enumerate(times):
                     batched.substep(t, world, partial(state, k), partial(pose, k))
+            elif batched_tracks:
+                tracks = TrackRequests()
+                schedule_step(batched, world, times, state, pose, tracks)
+                tracks.build()
             else:
                 schedule_step(batched, world, times, state, pose)
             assert_bit_equal(_summary(batched), _summary(reference), f"step {step}")
@@ -127,6 +140,44 @@ def test_schedule_step_equals_a_substep_call_after_each_substep(timestep: float,
             _take(batched, times[-1])
         # The run saw every kind of event: samples, sweeps that ended, a sweep left in progress.
         assert all(s._count > 5 for s in reference.sensors.values())
+    finally:
+        world.close()
+
+
+def test_pose_rows_equal_pybullets_matrix_and_the_worlds_track() -> None:
+    # Against PyBullet's own getMatrixFromQuaternion (through World.pose_track): unit and
+    # non-unit quaternions, exact and signed zeros, and one track built for several requests.
+    world = World("corner")
+    try:
+        rng = np.random.default_rng(11)
+        q = rng.normal(size=(20000, 4))
+        q[:15000] /= np.linalg.norm(q[:15000], axis=1)[:, None]
+        q[15000:15500, 0] = 0.0
+        q[15500:16000, 1:3] = -0.0
+        q[16000:16100] = (0.0, 0.0, 0.0, 1.0)
+        q[16100:16200] = (-0.0, 0.0, -0.0, -1.0)
+        p = rng.uniform(-5.0, 5.0, (len(q), 3))
+        p[::7] = -0.0
+        records = [(tuple(a), tuple(b)) for a, b in zip(p.tolist(), q.tolist(), strict=True)]
+        times = np.arange(len(q)) * 0.004
+        reference = world.pose_track(times, records)
+        position, rotation = pose_rows(np.hstack([p, q]))
+        assert_bit_equal((position, rotation), (reference.position, reference.rotation))
+        tracks = TrackRequests()
+        contexts = [context(0.0, world, None, None) for _ in range(3)]  # type: ignore[arg-type]
+        spans = ((0, 8), (8, 9), (9, 30))
+        pieces = [list(zip(times[a:b].tolist(), records[a:b], strict=True)) for a, b in spans]
+        for ctx, rows in zip(contexts, pieces, strict=True):
+            tracks.add(ctx, rows)
+        tracks.build()
+        assert len(tracks) == 0
+        for ctx, rows in zip(contexts, pieces, strict=True):
+            alone = world.pose_track([r[0] for r in rows], [r[1] for r in rows])
+            assert_bit_equal(
+                (ctx.track.t, ctx.track.position, ctx.track.rotation, ctx.state.position, ctx.state.rotation),
+                (alone.t, alone.position, alone.rotation, alone.position[-1], alone.rotation[-1]),
+            )
+            assert not ctx.state.velocity.any() and not ctx.state.body_rates.any()
     finally:
         world.close()
 

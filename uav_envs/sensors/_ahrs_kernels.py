@@ -91,3 +91,114 @@ def wrap_attitude(euler: FloatArray) -> FloatArray:
         out[k, 1] = p if p < half_pi else half_pi
         out[k, 2] = python_mod(euler[k, 2] + pi, two_pi) - pi
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``numpy.clip`` of one float: its ``min(max(x, lo), hi)``, each keeping a NaN ``x``."""
+    if not math.isnan(x):
+        x = x if x > lo else lo
+    if not math.isnan(x):
+        x = x if x < hi else hi
+    return x
+
+
+@numba.njit(cache=True, nogil=True)
+def inertial_errors(
+    truth: FloatArray,
+    bias: FloatArray,
+    dts: FloatArray,
+    walk: FloatArray,
+    white: FloatArray,
+    walk_scale: float,
+    sigma: float,
+    full_scale: float,
+) -> tuple[FloatArray, FloatArray]:
+    """``InertialErrorModel.apply`` of ``B`` models with the same figures, element-wise in its
+    order: the bias ``bias + (walk_scale * sqrt(max(dt, 0))) * walk``, then
+    ``clip(truth + bias + sigma * white, -full_scale, full_scale)``.
+
+    Args:
+        truth: True values ``(B, 3)``.
+        bias: The models' biases ``(B, 3)``.
+        dts: Each model's time since its previous sample ``(B,)`` [s].
+        walk: The bias walk's draws ``(B, 3)``.
+        white: The white noise's draws ``(B, 3)``.
+        walk_scale: ``noise_scale * bias_walk``.
+        sigma: ``noise_scale * noise_density * sqrt(rate_hz)``.
+        full_scale: The saturation.
+
+    Returns:
+        The new biases ``(B, 3)`` and the measured values ``(B, 3)``.
+    """
+    b = truth.shape[0]
+    new_bias = np.empty((b, 3))
+    out = np.empty((b, 3))
+    for k in range(b):
+        dt = dts[k]
+        dt = 0.0 if dt < 0.0 else dt  # max(dt, 0.0): NaN kept
+        step = walk_scale * math.sqrt(dt)
+        for i in range(3):
+            nb = bias[k, i] + step * walk[k, i]
+            new_bias[k, i] = nb
+            out[k, i] = _clip(truth[k, i] + nb + sigma * white[k, i], -full_scale, full_scale)
+    return new_bias, out
+
+
+@numba.njit(cache=True, nogil=True)
+def ahrs_errors(
+    a_ng: FloatArray,
+    w_norm: FloatArray,
+    phi: FloatArray,
+    errors: FloatArray,
+    draws: FloatArray,
+    true_euler: FloatArray,
+    yaw_bias: FloatArray,
+    constants: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """``AhrsAttitudeModel.update`` of ``B`` models with the same figures after the decay, then
+    the reading's wrap, element-wise in its order: the spread's level ``min(1, max(0, min(1,
+    a / a_ref + w / w_ref)))``, ``sigma = noise_scale * ((static + (dynamic - static) * level) /
+    sigmas)``, the error ``phi * error + sigma * sqrt(1 - phi^2) * draw`` clipped to
+    ``+-3 sigma`` and added to the true angles, the yaw bias added, then :func:`wrap_attitude`.
+
+    Args:
+        a_ng: Non-gravitational accelerations ``(B,)`` [m/s^2].
+        w_norm: Angular rate magnitudes ``(B,)`` [rad/s].
+        phi: The error's decays ``(B,)``.
+        errors: The models' errors ``(B, 3)`` [rad].
+        draws: Their draws ``(B, 3)``.
+        true_euler: True angles ``(B, 3)`` [rad].
+        yaw_bias: Yaw biases ``(B,)`` [rad].
+        constants: ``(reference_acceleration, reference_rate, noise_scale, static_accuracy,
+            dynamic_accuracy - static_accuracy, accuracy_sigmas)``.
+
+    Returns:
+        The new errors ``(B, 3)`` and the attitude readings ``(B, 3)``.
+    """
+    ref_acc, ref_rate, noise_scale, static, spread, sigmas = (
+        constants[0],
+        constants[1],
+        constants[2],
+        constants[3],
+        constants[4],
+        constants[5],
+    )
+    b = a_ng.shape[0]
+    error = np.empty((b, 3))
+    euler = np.empty((b, 3))
+    for k in range(b):
+        level = a_ng[k] / ref_acc + w_norm[k] / ref_rate
+        level = level if level < 1.0 else 1.0
+        level = level if level > 0.0 else 0.0
+        level = level if level < 1.0 else 1.0
+        sigma = noise_scale * ((static + spread * level) / sigmas)
+        p = phi[k]
+        noise = sigma * math.sqrt(1.0 - p * p)
+        bound = 3.0 * sigma
+        for i in range(3):
+            e = p * errors[k, i] + noise * draws[k, i]
+            error[k, i] = e
+            euler[k, i] = true_euler[k, i] + _clip(e, -bound, bound)
+        euler[k, 2] += yaw_bias[k]
+    return error, wrap_attitude(euler)

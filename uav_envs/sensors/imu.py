@@ -590,28 +590,38 @@ def sample_imus(imus: list[Imu], contexts: list[SensorContext]) -> list[NDArray[
 
 def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.float32]:
     """The readings ``(B, 9)`` of IMUs of one :func:`_batch_key` (see :func:`sample_imus`)."""
+    from uav_envs.sensors import _ahrs_kernels
+
     first = imus[0]
     b = len(imus)
     g = first.gravity
-    # Imu._dt of each (the IMUs are of the class Imu itself, the batch key asks for it).
+    # Imu._dt of each (the IMUs are of the class Imu itself, the batch key asks for it), and
+    # the rows to stack: the states' arrays and the previous velocities (zeros at the first
+    # sample, whose acceleration is zero).
     period = 1.0 / first._rate_hz
     dts = []
-    for imu, ctx in zip(imus, contexts, strict=True):
+    velocity_rows, rate_rows, rotation_rows, position_rows, prev_rows = [], [], [], [], []
+    fresh = []
+    for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
         t, last = ctx.t, imu._last_time
         dts.append(period if math.isnan(last) or t <= last else t - last)
-    states = [ctx.state for ctx in contexts]
-    velocity = np.array([st.velocity for st in states], dtype=np.float64)
-    rates = np.array([st.body_rates for st in states], dtype=np.float64)
-    rotation = np.array([st.rotation for st in states], dtype=np.float64)
-    # True values (Imu.true_values): acceleration by differencing, zero at the first sample.
-    prev = np.zeros((b, 3))
-    fresh = []
-    for k, imu in enumerate(imus):
-        if imu._prev_velocity is None:
+        st = ctx.state
+        velocity_rows.append(st.velocity)
+        rate_rows.append(st.body_rates)
+        rotation_rows.append(st.rotation)
+        position_rows.append(st.position)
+        previous = imu._prev_velocity
+        if previous is None:
             fresh.append(k)
+            prev_rows.append(_ZERO3)
         else:
-            prev[k] = imu._prev_velocity
-    acc = (velocity - prev) / np.array(dts)[:, None]
+            prev_rows.append(previous)
+    velocity = np.array(velocity_rows, dtype=np.float64)
+    rates = np.array(rate_rows, dtype=np.float64)
+    rotation = np.array(rotation_rows, dtype=np.float64)
+    dt_array = np.array(dts, dtype=np.float64)
+    # True values (Imu.true_values): acceleration by differencing, zero at the first sample.
+    acc = (velocity - np.array(prev_rows, dtype=np.float64)) / dt_array[:, None]
     if fresh:
         acc[fresh] = 0.0
     f = (rotation.transpose(0, 2, 1) @ (acc - g * _E3)[:, :, None])[:, :, 0]
@@ -620,17 +630,22 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     w_true = (rb_t @ rates[:, :, None])[:, :, 0]
     # Per IMU: the state to difference next (rows of this call's fresh arrays, which nothing
     # else holds), the random draws (the single path's order: the accelerometer's walk and
-    # white noise, the gyroscope's, the attitude error's), drawn into the IMU's row.
+    # white noise, the gyroscope's, the attitude error's), drawn into the IMU's row; the
+    # inertial sensors' and the attitude's current errors.
     draws = np.empty((b, 15))
+    acc_bias, gyro_bias, att_error = [], [], []
     for k, imu in enumerate(imus):
         imu._prev_rates = rates[k]
         imu._prev_velocity = velocity[k]
         rng = imu._rng if imu._rng is not None else imu.rng  # the property raises before reset()
         rng.standard_normal(15, out=draws[k])
-    f_meas = _apply_errors([imu.accelerometer for imu in imus], f_true, dts, draws[:, 0:3], draws[:, 3:6])
-    w_meas = _apply_errors([imu.gyroscope for imu in imus], w_true, dts, draws[:, 6:9], draws[:, 9:12])
+        acc_bias.append(imu.accelerometer.bias)
+        gyro_bias.append(imu.gyroscope.bias)
+        att_error.append(imu.attitude.error)  # type: ignore[union-attr]  # AHRS (the batch key)
+    f_meas = _apply_errors([imu.accelerometer for imu in imus], acc_bias, f_true, dt_array, draws[:, 0:6])
+    w_meas = _apply_errors([imu.gyroscope for imu in imus], gyro_bias, w_true, dt_array, draws[:, 6:12])
     # Mount.world_pose, then the attitude (AhrsAttitudeModel.update).
-    position = np.array([st.position for st in states], dtype=np.float64)
+    position = np.array(position_rows, dtype=np.float64)
     pos = position + (rotation @ _broadcast(first.mount.position, (b, 3))[:, :, None])[:, :, 0]
     r_ns = rotation @ _broadcast(first.mount.rotation, (b, 3, 3))
     down = (r_ns.transpose(0, 2, 1) @ _broadcast(_E3, (b, 3))[:, :, None])[:, :, 0]
@@ -639,40 +654,59 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     w_norm = np.sqrt((w_true[:, None, :] @ w_true[:, :, None])[:, 0, 0])
     # The yaw bias per IMU (a function of the plan or of the IMU); the true Euler angles
     # (rotation_to_euler's math calls) and the error's decay compiled with the C library's
-    # functions (_ahrs_kernels); the error's spread (AhrsAttitudeModel.dynamics and .sigma,
-    # their min / max as comparisons) element-wise.
-    from uav_envs.sensors import _ahrs_kernels
-
+    # functions, then the error's spread (AhrsAttitudeModel.dynamics and .sigma), the error,
+    # its clip and the angle wrap in one compiled pass in the single path's order
+    # (_ahrs_kernels.ahrs_errors).
     pos_x, pos_y = pos[:, 0].tolist(), pos[:, 1].tolist()
     yaw_bias: list[float] = []
     for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
         fn = imu.magnetic_yaw_error if imu.magnetic_yaw_error is not None else _world_yaw_error(ctx.world)
         yaw_bias.append(float(fn(pos_x[k], pos_y[k])) if fn is not None else 0.0)
-    models = [imu.attitude for imu in imus]
-    ahrs = [m for m in models if isinstance(m, AhrsAttitudeModel)]
-    assert len(ahrs) == b  # the batch key asks for it
-    model = ahrs[0]
-    spec = model.spec
-    true_euler, phi = _ahrs_kernels.euler_and_decay(
-        r_ns, np.array(dts, dtype=np.float64), spec.correlation_time
+    model = first.attitude
+    assert isinstance(model, AhrsAttitudeModel)  # the batch key asks for it
+    true_euler, phi = _ahrs_kernels.euler_and_decay(r_ns, dt_array, model.spec.correlation_time)
+    error, euler = _ahrs_kernels.ahrs_errors(
+        a_ng,
+        w_norm,
+        phi,
+        np.array(att_error, dtype=np.float64),
+        draws[:, 12:15],
+        true_euler,
+        np.array(yaw_bias, dtype=np.float64),
+        _ahrs_constants(model),
     )
-    level = a_ng / spec.reference_acceleration + w_norm / spec.reference_rate
-    level = np.where(level < 1.0, level, 1.0)  # min(1.0, .)
-    level = np.where(level > 0.0, level, 0.0)  # max(0.0, .)
-    level = np.where(level < 1.0, level, 1.0)
-    sigma = model.noise_scale * (
-        (spec.static_accuracy + (spec.dynamic_accuracy - spec.static_accuracy) * level) / spec.accuracy_sigmas
-    )
-    noise = sigma * np.sqrt(1.0 - phi * phi)
-    bounds = (3.0 * sigma)[:, None]
-    errors = np.array([m.error for m in ahrs], dtype=np.float64)
-    error = phi[:, None] * errors + noise[:, None] * draws[:, 12:15]
-    euler = true_euler + np.clip(error, -bounds, bounds)
-    euler[:, 2] += np.array(yaw_bias)
-    for k, m in enumerate(ahrs):
-        m.error = error[k]  # a row of this call's fresh array
-    euler = _ahrs_kernels.wrap_attitude(euler)
+    for k, imu in enumerate(imus):
+        imu.attitude.error = error[k]  # type: ignore[union-attr]  # a row of this call's fresh array
     return np.concatenate([f_meas, w_meas, euler], axis=1).astype(np.float32)
+
+
+def _ahrs_constants(model: AhrsAttitudeModel) -> FloatArray:
+    """The figures of :func:`uav_envs.sensors._ahrs_kernels.ahrs_errors` of ``model``: the
+    spread's references, its noise scale, static accuracy and dynamic-minus-static accuracy,
+    and the accuracies' sigmas (kept for the spec and noise scale)."""
+    spec = model.spec
+    key = (spec, model.noise_scale)
+    kept = _AHRS_CONSTANTS.get(id(spec))
+    if kept is None or kept[0] != key:
+        if len(_AHRS_CONSTANTS) >= 64:
+            _AHRS_CONSTANTS.clear()
+        row = (
+            spec.reference_acceleration,
+            spec.reference_rate,
+            model.noise_scale,
+            spec.static_accuracy,
+            spec.dynamic_accuracy - spec.static_accuracy,
+            spec.accuracy_sigmas,
+        )
+        kept = _AHRS_CONSTANTS[id(spec)] = (key, np.array(row, dtype=np.float64))
+    return kept[1]
+
+
+#: The arrays of :func:`_ahrs_constants`, by the spec's identity, with the spec and noise scale.
+_AHRS_CONSTANTS: dict[int, tuple[tuple[Any, float], FloatArray]] = {}
+
+#: The previous velocity of an IMU's first sample (its acceleration is set to zero after).
+_ZERO3 = np.zeros(3)
 
 
 def _broadcast(array: FloatArray, shape: tuple[int, ...], transpose: bool = False) -> FloatArray:
@@ -694,15 +728,30 @@ _BROADCASTS: dict[tuple[int, tuple[int, ...], bool], tuple[FloatArray, FloatArra
 
 
 def _apply_errors(
-    models: list[InertialErrorModel], truth: FloatArray, dts: list[float], walk: FloatArray, white: FloatArray
+    models: list[InertialErrorModel],
+    biases: list[FloatArray],
+    truth: FloatArray,
+    dts: FloatArray,
+    draws: FloatArray,
 ) -> FloatArray:
-    """:meth:`InertialErrorModel.apply` of models with the same figures, rows of ``(B, 3)``."""
+    """:meth:`InertialErrorModel.apply` of models with the same figures, rows of ``(B, 3)``:
+    ``biases`` their current biases, ``draws`` ``(B, 6)`` their walk and white-noise draws;
+    compiled, element-wise in the single path's order
+    (:func:`uav_envs.sensors._ahrs_kernels.inertial_errors`)."""
+    from uav_envs.sensors import _ahrs_kernels
+
     m = models[0]
     s = m.noise_scale
-    step = np.array([s * m.spec.bias_walk * math.sqrt(max(dt, 0.0)) for dt in dts])
-    bias = np.array([model.bias for model in models], dtype=np.float64) + step[:, None] * walk
+    bias, measured = _ahrs_kernels.inertial_errors(
+        truth,
+        np.array(biases, dtype=np.float64),
+        dts,
+        draws[:, 0:3],
+        draws[:, 3:6],
+        s * m.spec.bias_walk,
+        s * m.spec.noise_density * math.sqrt(m.rate_hz),
+        m.spec.full_scale,
+    )
     for k, model in enumerate(models):
         model.bias = bias[k]  # a row of this call's fresh array
-    sigma = s * m.spec.noise_density * math.sqrt(m.rate_hz)
-    fs = m.spec.full_scale
-    return np.clip(truth + bias + sigma * white, -fs, fs)
+    return measured

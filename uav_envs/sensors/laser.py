@@ -571,6 +571,12 @@ class Laser(Sensor):
             ``origins`` NED [m], shape ``(n_beams, 3)``, and unit ``directions`` NED, shape
             ``(n_beams, 3)``.
         """
+        origins, dirs = self._swept_beams(track, t)
+        return origins, _unit_rows(dirs)
+
+    def _swept_beams(self, track: PoseTrack, t: float) -> tuple[FloatArray, FloatArray]:
+        """:meth:`swept_rays` before the directions are normalised: the origins and the
+        interpolated directions, ``(n_beams, 3)`` each (C-ordered rows, fresh arrays)."""
         m = len(track.t)
         w, a_cs = self._weights(track, t)
         if self.servo is None:
@@ -581,10 +587,7 @@ class Laser(Sensor):
         # Beam k: sum_j w[j, k] R_j (cos a_k, sin a_k, 0), one product (n, 2m) @ (2m, 3) with
         # the rows of the first (w[j, k] cos a_k, w[j, k] sin a_k) kept from scan to scan.
         dirs = a_cs @ r_ns[:, :, :2].transpose(0, 2, 1).reshape(2 * m, 3)
-        norms = np.sqrt(np.einsum("ij,ij->i", dirs, dirs))
-        # The same divisions as dirs / norms[:, None], along the contiguous axis (about twice as
-        # fast as the broadcast); the directions come out column-major, which the casters take.
-        return w.T @ origins, (dirs.T / norms).T
+        return w.T @ origins, dirs
 
     def _weights(self, track: PoseTrack, t: float) -> tuple[FloatArray, FloatArray]:
         """Linear-interpolation weights of the track's sub-steps for each beam, shape ``(m, n)``
@@ -623,6 +626,16 @@ class Laser(Sensor):
             ranges = ctx.world.caster(self.backend).cast(origins, dirs, self.spec.max_range)
             return self.measure(ranges)
         return self.measure(self.true_ranges(ctx.world, ctx.state, ctx.t))
+
+
+def _unit_rows(dirs: FloatArray) -> FloatArray:
+    """The rows of C-ordered directions ``(n, 3)`` divided by their norms (``sqrt`` of the
+    ``einsum`` of each row with itself): the directions of :meth:`Laser.swept_rays`. The rows of
+    several scans stacked give each scan's rows (a row's norm and division depend on it alone)."""
+    norms = np.sqrt(np.einsum("ij,ij->i", dirs, dirs))
+    # The same divisions as dirs / norms[:, None], along the contiguous axis (about twice as
+    # fast as the broadcast); the directions come out column-major, which the casters take.
+    return (dirs.T / norms).T
 
 
 def _cast_key(laser: Laser, ctx: SensorContext) -> tuple[Any, ...] | None:
@@ -667,26 +680,33 @@ def sample_lasers(lasers: list[Laser], contexts: list[SensorContext]) -> list[ND
         else:
             groups.setdefault(key, []).append(k)
     for members in groups.values():
-        rays = []
-        for k in members:
-            laser, ctx = lasers[k], contexts[k]
-            assert ctx.track is not None
-            laser._last_servo_angle = laser.servo_angle(ctx.t)
-            rays.append(laser.swept_rays(ctx.track, ctx.t))
         first = lasers[members[0]]
         caster = contexts[members[0]].world.caster(first.backend)
         ranges: Any
         if len(members) == 1:
-            ranges = [caster.cast(rays[0][0], rays[0][1], first.spec.max_range)]
+            laser, ctx = first, contexts[members[0]]
+            assert ctx.track is not None
+            laser._last_servo_angle = laser.servo_angle(ctx.t)
+            origins, dirs = laser.swept_rays(ctx.track, ctx.t)
+            ranges = [caster.cast(origins, dirs, first.spec.max_range)]
         else:
-            cast = caster.cast(
-                np.concatenate([o for o, _ in rays]),
-                np.concatenate([d for _, d in rays]),
-                first.spec.max_range,
-            )
-            sizes = [len(d) for _, d in rays]
+            # Each scan's beams into the rows of one array (what np.concatenate of the scans
+            # gives), then every direction normalised in one pass (_unit_rows, row by row as
+            # swept_rays does) and every ray cast in one call.
+            sizes = [lasers[k].spec.n_beams for k in members]
+            origins = np.empty((sum(sizes), 3))
+            dirs = np.empty((sum(sizes), 3))
+            start = 0
+            for k, size in zip(members, sizes, strict=True):
+                laser, ctx = lasers[k], contexts[k]
+                assert ctx.track is not None
+                laser._last_servo_angle = laser.servo_angle(ctx.t)
+                span = slice(start, start + size)
+                origins[span], dirs[span] = laser._swept_beams(ctx.track, ctx.t)
+                start += size
+            cast = caster.cast(origins, _unit_rows(dirs), first.spec.max_range)
             if min(sizes) == max(sizes):
-                ranges = cast.reshape(len(rays), sizes[0])  # row j: scan j's ranges
+                ranges = cast.reshape(len(members), sizes[0])  # row j: scan j's ranges
             else:
                 ranges = np.split(cast, np.cumsum(sizes)[:-1])
         by_model: dict[tuple[Any, ...], list[int]] = {}

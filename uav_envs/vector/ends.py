@@ -208,7 +208,9 @@ def end_steps(envs: Sequence[UavEnv], sticks: Sequence[Any], results: Sequence[S
         parts.append(
             (t, state, list(env.suite.sample_time.values()), reason, out_of_bounds, env._wind_velocity, terms)
         )
-    obs: Obs = {key: np.stack([env.suite.values[key] for env in envs]) for key in first.suite.values}
+    # np.stack's rows, copied by one np.array call (np.stack's own checks cost about three times
+    # the copy of 16 rows).
+    obs: Obs = {key: np.array([env.suite.values[key] for env in envs]) for key in first.suite.values}
     if has_goal:
         # UavEnv._observation's min(b, max(-b, g)) per entry, then float32.
         g = np.array([[float(v) for v in goal[:3]] for goal in goals], dtype=np.float64).reshape(-1, 3)

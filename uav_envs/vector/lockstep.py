@@ -46,7 +46,7 @@ from uav_envs.sensors.laser import Laser, sample_lasers
 from uav_envs.state import VehicleState
 from uav_envs.vector.ends import StepEnds, StepOutput, can_end_together, end_steps
 from uav_envs.vector.physics import SubstepReads, advance_together, can_advance_together
-from uav_envs.vector.schedule import can_schedule_after, schedule_step, substep_times
+from uav_envs.vector.schedule import TrackRequests, can_schedule_after, schedule_step, substep_times
 from uav_envs.vehicles.base import validate_sticks
 from uav_envs.world.world import PoseRecord, StepResult
 
@@ -200,6 +200,8 @@ def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]
         )
         # The group's airframe batch, kept for the next step (rebuilt when the airframes change).
         cache["airframes"] = batch
+        # The deferred sweeps' pose tracks of all the vehicles, built together after them.
+        tracks = TrackRequests()
         for j, (i, world) in enumerate(zip(group, worlds, strict=True)):
             results[i] = outs[j]
             if after[j]:
@@ -209,7 +211,9 @@ def _advance(envs: Sequence[UavEnv], winds: Sequence[Any], cache: dict[str, Any]
                     substep_times(world.step_count, world.timestep, len(record)),
                     partial(_recorded_state, record, j),
                     partial(_recorded_pose, record, j),
+                    tracks,
                 )
+        tracks.build()
     out: list[StepResult] = []
     for env, wind, result in zip(envs, winds, results, strict=True):
         out.append(

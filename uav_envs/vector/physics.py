@@ -62,12 +62,6 @@ def _flat(raws: Sequence[RawRead]) -> FloatArray:
     return np.array([(*p, *q, *v, *w) for (p, q), (v, w) in raws], dtype=np.float64).reshape(-1, 13)
 
 
-def _columns(raws: Sequence[RawRead]) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """``(position (N, 3), quaternion (N, 4), linear (N, 3), angular (N, 3))`` of raw reads."""
-    flat = _flat(raws)
-    return flat[:, 0:3], flat[:, 3:7], flat[:, 7:10], flat[:, 10:13]
-
-
 def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
     """:func:`uav_envs.state.read_state` of ``N`` raw reads, to the bit.
 
@@ -77,20 +71,37 @@ def batched_states(raws: Sequence[RawRead]) -> list[VehicleState]:
     Returns:
         The ``N`` states (their arrays are rows of batch arrays built for this call).
     """
-    pos, quat, lin, ang = _columns(raws)
-    n = len(raws)
-    x, y, z, w = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
-    # uav_envs.frames.quaternion_to_matrix, entry by entry (1 - 2 * (...) in the same order).
+    return _states_of(_flat(raws))
+
+
+@numba.njit(cache=True, nogil=True)
+def _quaternion_matrices(flat: FloatArray) -> FloatArray:
+    """:func:`uav_envs.frames.quaternion_to_matrix` of the quaternions of raw-read rows
+    ``(N, 13)`` (columns 3-6, ``x, y, z, w``), entry by entry: ``1 - 2 * (...)`` and
+    ``2 * (...)`` in the scalar code's order, compiled without fast-math (the same floats as
+    the element-wise ``numpy`` operations). Returns ``(N, 3, 3)``."""
+    n = flat.shape[0]
     q = np.empty((n, 3, 3))
-    q[:, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    q[:, 0, 1] = 2.0 * (x * y - z * w)
-    q[:, 0, 2] = 2.0 * (x * z + y * w)
-    q[:, 1, 0] = 2.0 * (x * y + z * w)
-    q[:, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    q[:, 1, 2] = 2.0 * (y * z - x * w)
-    q[:, 2, 0] = 2.0 * (x * z - y * w)
-    q[:, 2, 1] = 2.0 * (y * z + x * w)
-    q[:, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    for k in range(n):
+        x, y, z, w = flat[k, 3], flat[k, 4], flat[k, 5], flat[k, 6]
+        q[k, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+        q[k, 0, 1] = 2.0 * (x * y - z * w)
+        q[k, 0, 2] = 2.0 * (x * z + y * w)
+        q[k, 1, 0] = 2.0 * (x * y + z * w)
+        q[k, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+        q[k, 1, 2] = 2.0 * (y * z - x * w)
+        q[k, 2, 0] = 2.0 * (x * z - y * w)
+        q[k, 2, 1] = 2.0 * (y * z + x * w)
+        q[k, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return q
+
+
+def _states_of(flat: FloatArray) -> list[VehicleState]:
+    """:func:`batched_states` of raw reads as rows ``(N, 13)`` (:func:`_flat`)."""
+    pos, ang, lin = flat[:, 0:3], flat[:, 10:13], flat[:, 7:10]
+    # uav_envs.frames.quaternion_to_matrix of each (compiled, element-wise), then the frames'
+    # products as stacked matmul (the same kernel per matrix as the scalar code's).
+    q = _quaternion_matrices(flat)
     rotation = C_FLIP @ q @ C_FLIP
     omega = (C_FLIP @ ang[:, :, None])[:, :, 0]
     position = (C_FLIP @ pos[:, :, None])[:, :, 0]
@@ -288,12 +299,18 @@ class AirframeBatch:
         )
 
     def push(
-        self, raws: Sequence[RawRead], internal: FloatArray, sticks: FloatArray, dt: float, wind: FloatArray
+        self,
+        raws: Sequence[RawRead] | FloatArray,
+        internal: FloatArray,
+        sticks: FloatArray,
+        dt: float,
+        wind: FloatArray,
     ) -> FloatArray:
         """One sub-step of every airframe.
 
         Args:
-            raws: The bodies' reads at the sub-step's start (:func:`read_raw`).
+            raws: The bodies' reads at the sub-step's start (:func:`read_raw`), or those reads
+                as rows ``(N, 13)`` (:meth:`SubstepReads.flat`).
             internal: Internal states ``(N, n_internal)``, stepped in place.
             sticks: Held sticks ``(N, 4)``.
             dt: Physics sub-step [s].
@@ -303,7 +320,8 @@ class AirframeBatch:
             ``(N, 6)``: each body's force [N] and torque [N m] in PyBullet's world frame, what
             ``push_wrench`` applies.
         """
-        return self._kernel(_flat(raws), internal, sticks, wind, self.constants, dt)
+        flat = raws if isinstance(raws, np.ndarray) else _flat(raws)
+        return self._kernel(flat, internal, sticks, wind, self.constants, dt)
 
 
 def batch_for(airframes: Sequence[Any], previous: AirframeBatch | None = None) -> AirframeBatch | None:
@@ -468,16 +486,24 @@ class SubstepReads:
     """The raw reads of all vehicles after one sub-step, and their states, converted for all
     vehicles at once on the first request."""
 
-    __slots__ = ("_states", "raws")
+    __slots__ = ("_flat", "_states", "raws")
 
     def __init__(self, raws: list[RawRead]) -> None:
         self.raws = raws
+        self._flat: FloatArray | None = None
         self._states: list[VehicleState] | None = None
+
+    def flat(self) -> FloatArray:
+        """The reads as rows ``(N, 13)`` (position, quaternion, linear and angular velocity),
+        built once for the wrench of the next sub-step and the states."""
+        if self._flat is None:
+            self._flat = _flat(self.raws)
+        return self._flat
 
     def converted(self, i: int) -> VehicleState:
         """Vehicle ``i``'s state (:func:`uav_envs.state.read_state` of its read, to the bit)."""
         if self._states is None:
-            self._states = batched_states(self.raws)
+            self._states = _states_of(self.flat())
         return self._states[i]
 
     def pose(self, i: int) -> PoseRecord:
@@ -582,7 +608,9 @@ def advance_together(
     for _ in range(count):
         if compiled:
             assert batch is not None
-            wrenches = batch.push(raws, internal, sticks, dt, wind).tolist()
+            # The reads as rows: the previous sub-step's, shared with its states when asked.
+            flat = _flat(raws) if shared is None else shared.flat()
+            wrenches = batch.push(flat, internal, sticks, dt, wind).tolist()
         else:
             wrenches = []
             for raw, airframe, wind_i in zip(raws, airframes, winds, strict=True):

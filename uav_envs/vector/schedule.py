@@ -31,13 +31,15 @@ from collections.abc import Callable, Sequence
 from operator import itemgetter
 from typing import Any
 
+import numba
 import numpy as np
 
 from uav_envs.envs.suite import _EPS, SensorSuite
+from uav_envs.frames import FloatArray
 from uav_envs.sensors.barometer import Barometer
 from uav_envs.sensors.base import _TIME_EPS, PoseTrack, Sensor, SensorContext
 from uav_envs.state import VehicleState
-from uav_envs.world.world import PoseRecord
+from uav_envs.world.world import PoseRecord, World
 
 #: Sensor classes whose samples depend only on the context's time and state and on the sensor's
 #: own state and generator, so that they may be taken after the sub-steps (in their order).
@@ -106,6 +108,7 @@ def schedule_step(
     times: Sequence[float],
     state: Callable[[int], VehicleState],
     pose: Callable[[int], PoseRecord],
+    tracks: TrackRequests | None = None,
 ) -> None:
     """``suite.substep(times[k], world, ...)`` for every sub-step ``k`` of a control step, to the bit.
 
@@ -115,6 +118,10 @@ def schedule_step(
         times: The step's sub-step times [s], increasing (:func:`substep_times`).
         state: ``state(k)``: the vehicle's state after sub-step ``k``.
         pose: ``pose(k)``: its raw pose record after sub-step ``k``.
+        tracks: Where the pose tracks of the deferred sweeps are asked for, to be built for
+            several vehicles at once by :meth:`TrackRequests.build` before their samples are
+            taken (their contexts hold no track and state until then); ``None``: each built
+            at once by ``world.pose_track``.
     """
     count = len(times)
     defer = suite.defer
@@ -141,7 +148,7 @@ def schedule_step(
             k = bisect_left(times, sensor._due_from, k + 1)
     sweeps = [(order, key, s) for order, (key, s) in enumerate(suite._items) if s.acquisition_time > 0.0]
     if sweeps:
-        _sweeps(suite, world, times, pose, sweeps, entries)
+        _sweeps(suite, world, times, pose, sweeps, entries, tracks)
     if entries:
         if len(entries) > 1:
             entries.sort(key=_ORDER)
@@ -159,19 +166,23 @@ def _sweeps(
     pose: Callable[[int], PoseRecord],
     sweeps: list[tuple[int, str, Any]],
     entries: list[tuple[int, int, float, int, tuple[str, SensorContext, float]]],
+    tracks: TrackRequests | None = None,
 ) -> None:
     """The sweeping sensors of :func:`schedule_step`: a sweep starts at its sensor's first due
     sub-step (not in a sweep), ends at the first sub-step at or after its start plus the
     acquisition time, and is measured from the poses of the sub-steps between, those of earlier
     steps included (the suite's track). The sweeps in progress are kept in the order of
     ``substep``'s dict, that of their starts (then of the suite), and those that end at the
-    same sub-step are deferred in it."""
+    same sub-step are deferred in it. A deferred sweep's track is asked of ``tracks`` (when
+    given and the world builds its tracks as :class:`~uav_envs.world.World` does)."""
     count = len(times)
     pending = suite._pending
     defer = suite.defer
     queues = suite._queue
     old = suite._track
     rows: list[tuple[float, PoseRecord] | None] = [None] * count
+    if tracks is not None and type(world).pose_track is not World.pose_track:
+        tracks = None
 
     def row(m: int) -> tuple[float, PoseRecord]:
         r = rows[m]
@@ -194,11 +205,17 @@ def _sweeps(
                 break
             lo = t0 - _EPS
             track = [r for r in old if r[0] >= lo] + [row(m) for m in range(j + 1) if times[m] >= lo]
-            poses = world.pose_track([r[0] for r in track], [r[1] for r in track])
-            zero = np.zeros(3)
-            end = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
-            ctx = context(t0, world, end, poses)
-            if key in defer and sensor.due(t0):
+            deferred = key in defer and sensor.due(t0)
+            if deferred and tracks is not None:
+                # The state and track are set by TrackRequests.build, before the sample.
+                ctx = context(t0, world, None, None)  # type: ignore[arg-type]
+                tracks.add(ctx, track)
+            else:
+                poses = world.pose_track([r[0] for r in track], [r[1] for r in track])
+                zero = np.zeros(3)
+                end = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
+                ctx = context(t0, world, end, poses)
+            if deferred:
                 entries.append((j, 1, t0, order, (key, ctx, times[j] + sensor.latency)))
                 if plain_grid(sensor):
                     schedule_at(sensor, t0)
@@ -221,11 +238,97 @@ def _sweeps(
         suite._track = []
 
 
+class TrackRequests:
+    """The pose tracks of several vehicles' deferred sweeps (:func:`schedule_step`), built in
+    one pass: :meth:`uav_envs.world.World.pose_track` of each, to the bit.
+
+    ``World.pose_track`` turns each raw record into a NED pose with PyBullet's
+    ``getMatrixFromQuaternion``, a call per record (some 8 a sweep). :func:`pose_rows` does
+    that arithmetic for the records of all the sweeps at once, compiled: the operations of
+    Bullet's ``btMatrix3x3::setRotation``, which that function evaluates in double precision,
+    in its order (equal to its floats, signed zeros included, on every quaternion tried; tested
+    against it), and the same sign flips to NED.
+    """
+
+    __slots__ = ("_contexts", "_tracks")
+
+    def __init__(self) -> None:
+        self._contexts: list[SensorContext] = []
+        self._tracks: list[list[tuple[float, PoseRecord]]] = []
+
+    def __len__(self) -> int:
+        return len(self._contexts)
+
+    def add(self, ctx: SensorContext, track: list[tuple[float, PoseRecord]]) -> None:
+        """Ask for the track of the rows ``(t, record)`` of ``track`` for the context ``ctx``."""
+        self._contexts.append(ctx)
+        self._tracks.append(track)
+
+    def build(self) -> None:
+        """Set each context's ``track`` (``world.pose_track`` of its rows) and ``state`` (the
+        track's last pose, zero velocities, as the single code's sweep context), then forget
+        the requests."""
+        if not self._contexts:
+            return
+        flat = np.array(
+            [(*p, *q) for track in self._tracks for _, (p, q) in track], dtype=np.float64
+        ).reshape(-1, 7)
+        position, rotation = pose_rows(flat)
+        start = 0
+        for ctx, track in zip(self._contexts, self._tracks, strict=True):
+            end = start + len(track)
+            poses = PoseTrack(
+                np.asarray([r[0] for r in track], dtype=np.float64),
+                position[start:end].copy(),
+                rotation[start:end].copy(),
+            )
+            zero = np.zeros(3)
+            state = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
+            ctx.__dict__.update(state=state, track=poses)
+            start = end
+        self._contexts.clear()
+        self._tracks.clear()
+
+
+@numba.njit(cache=True, nogil=True)
+def pose_rows(flat: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """NED positions ``(M, 3)`` and body-to-NED rotations ``(M, 3, 3)`` of raw pose records as
+    rows ``(M, 7)`` (z-up position, quaternion ``x, y, z, w``): ``World.pose_track``'s, to the
+    bit (``getMatrixFromQuaternion``'s arithmetic, then the flips of the y and z axes)."""
+    m = flat.shape[0]
+    position = np.empty((m, 3))
+    rotation = np.empty((m, 3, 3))
+    for k in range(m):
+        position[k, 0] = flat[k, 0] * 1.0
+        position[k, 1] = flat[k, 1] * -1.0
+        position[k, 2] = flat[k, 2] * -1.0
+        x, y, z, w = flat[k, 3], flat[k, 4], flat[k, 5], flat[k, 6]
+        d = x * x + y * y + z * z + w * w
+        s = 2.0 / d
+        xs, ys, zs = x * s, y * s, z * s
+        wx, wy, wz = w * xs, w * ys, w * zs
+        xx, xy, xz = x * xs, x * ys, x * zs
+        yy, yz, zz = y * ys, y * zs, z * zs
+        # The matrix times the signs of C_FLIP on both sides (World.pose_track's _FLIP_SIGNS).
+        rotation[k, 0, 0] = (1.0 - (yy + zz)) * 1.0
+        rotation[k, 0, 1] = (xy - wz) * -1.0
+        rotation[k, 0, 2] = (xz + wy) * -1.0
+        rotation[k, 1, 0] = (xy + wz) * -1.0
+        rotation[k, 1, 1] = (1.0 - (xx + zz)) * 1.0
+        rotation[k, 1, 2] = (yz - wx) * 1.0
+        rotation[k, 2, 0] = (xz - wy) * -1.0
+        rotation[k, 2, 1] = (yz + wx) * 1.0
+        rotation[k, 2, 2] = (1.0 - (xx + yy)) * 1.0
+    return position, rotation
+
+
 __all__ = [
     "STATE_ONLY",
+    "TrackRequests",
     "can_schedule_after",
     "context",
     "plain_grid",
+    "pose_rows",
     "schedule_at",
     "schedule_step",
     "substep_times",
