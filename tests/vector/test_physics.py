@@ -21,10 +21,11 @@ import uav_envs  # noqa: F401
 from tests.vector.bits import assert_bit_equal
 from uav_envs.frames import rotation_to_euler
 from uav_envs.state import VehicleState, read_state
-from uav_envs.vector.physics import _euler_rows, _ieee_remainder, batch_for, batched_states
+from uav_envs.vector.physics import _euler_rows, _ieee_remainder, advance_together, batch_for, batched_states
 from uav_envs.vehicles.base import RandomizationBounds
 from uav_envs.vehicles.coaxial.model import CoaxialHelicopter
 from uav_envs.vehicles.quadrotor.model import Quadrotor
+from uav_envs.world import World
 from uav_envs.world.body import push_wrench
 
 
@@ -194,3 +195,58 @@ def test_vector_with_wind_and_randomisation_equals_single_envs(env_id: str) -> N
         vec.close()
         for env in singles:
             env.close()
+
+
+@pytest.mark.parametrize("airframe", [Quadrotor, CoaxialHelicopter])
+def test_advance_together_equals_each_worlds_advance_with_contacts(airframe: type) -> None:
+    # Vehicles started on the floor and against the corner's walls, flown by strong random
+    # sticks: every StepResult (state, contacts with their names, kinds, NED points, normals,
+    # distances and forces, specific force) of the batched sub-steps against World.advance.
+    edge = 0.45 if airframe is Quadrotor else 0.3  # the walls' faces are at x = 0 and y = 0
+    starts = [
+        ((1.0, 1.0, -0.12), 0.0),
+        ((edge, 2.0, -1.0), 0.3),
+        ((2.0, edge, -0.5), -0.2),
+        ((3.0, 3.0, -1.5), 1.0),
+    ]
+    dt, substeps, rate = 1.0 / 250.0, 5, 50.0
+
+    def build() -> tuple[list[World], list[int], list[Any]]:
+        worlds, bodies, frames = [], [], []
+        for position, yaw in starts:
+            world = World("corner", timestep=dt, floor_texture=False)
+            frame = airframe()
+            bodies.append(world.add_vehicle(frame, position, (0.0, 0.0, yaw)))
+            worlds.append(world)
+            frames.append(frame)
+        return worlds, bodies, frames
+
+    batched, single = build(), build()
+    rng = np.random.default_rng(8)
+    kinds: set[str] = set()
+    batch = None
+    try:
+        for step in range(40):
+            sticks = np.clip(rng.normal(0.0, 0.8, (len(starts), 4)), -1.0, 1.0)
+            for frames in (batched[2], single[2]):
+                for frame, row in zip(frames, sticks, strict=True):
+                    frame.set_sticks(row)
+            winds = [None, rng.normal(size=3), None, rng.normal(size=3)]
+            got, batch = advance_together(
+                batched[0], batched[1], [substeps] * 4, winds, [rate] * 4, [None] * 4, batch
+            )
+            for k, (world, body) in enumerate(zip(single[0], single[1], strict=True)):
+                want = world.advance(body, substeps, winds[k], rate)
+                where = f"step {step} vehicle {k}"
+                assert_bit_equal(
+                    dataclasses.asdict(got[k].state), dataclasses.asdict(want.state), where + " state"
+                )
+                assert_bit_equal(got[k].specific_force, want.specific_force, where + " specific force")
+                assert len(got[k].contacts) == len(want.contacts), where
+                for a, b in zip(got[k].contacts, want.contacts, strict=True):
+                    assert_bit_equal(dataclasses.asdict(a), dataclasses.asdict(b), where + " contact")
+                    kinds.add(b.kind)
+        assert {"floor", "wall"} <= kinds  # both kinds of contact were compared
+    finally:
+        for world in (*batched[0], *single[0]):
+            world.close()

@@ -524,9 +524,15 @@ def _direct(bound: Any) -> tuple[Callable[..., Any], int]:
 
 def can_advance_together(world: World, body: int) -> bool:
     """Whether :func:`advance_together` reproduces ``world.advance(body, ...)``: ``body`` is the
-    world's only tracked body with an airframe (:meth:`World.step` pushes every airframe's)."""
+    world's only tracked body with an airframe (:meth:`World.step` pushes every airframe's), and
+    the world's class builds its contacts as :class:`~uav_envs.world.World` does."""
     vehicles = world._vehicles
-    return len(vehicles) == 1 and body in vehicles and vehicles[body].airframe is not None
+    return (
+        len(vehicles) == 1
+        and body in vehicles
+        and vehicles[body].airframe is not None
+        and type(world).contacts is World.contacts
+    )
 
 
 def advance_together(
@@ -580,10 +586,10 @@ def advance_together(
     # Each vehicle's PyBullet functions, bound once for the step (the client binds them once;
     # this saves the attribute lookups of every sub-step), and its contact list.
     calls: list[tuple[Any, ...]] = []
-    contacts: list[list[Contact]] = []
+    contacts: list[list[Any]] = []
     for w, b in zip(worlds, bodies, strict=True):
         c = w.client
-        found: list[Contact] = []
+        found: list[Any] = []  # raw points, then Contact objects (_contacts_of)
         contacts.append(found)
         force, cid = _direct(c.applyExternalForce)
         calls.append(
@@ -638,7 +644,9 @@ def advance_together(
             new_raws.append((pose(b, cid), velocity(b, cid)))
             touching = points(b, -1, -2, -2, cid)  # bodyA=b; bodyB and the links unfiltered
             if touching and any(int(c[2]) in solids for c in touching):
-                found.extend(w.contacts(b))
+                # World.contacts(b) would read these points again (nothing has moved since);
+                # they are converted for all vehicles and sub-steps at once (_contacts_of).
+                found.extend(touching)
         raws = new_raws
         shared = SubstepReads(raws)
         if record is not None:
@@ -653,10 +661,49 @@ def advance_together(
             a.internal = row.copy()  # type: ignore[union-attr]
     if shared is None:
         shared = SubstepReads(raws)
+    _contacts_of(worlds, contacts)
     return [
         w.finish_advance(b, shared.converted(i), contacts[i], rate)
         for i, (w, b, rate) in enumerate(zip(worlds, bodies, rates, strict=True))
     ], batch
+
+
+def _contacts_of(worlds: Sequence[World], points: list[list[Any]]) -> None:
+    """Turn each world's raw contact points (``getContactPoints`` rows, in the order found) into
+    :class:`~uav_envs.world.world.Contact` objects in place: what ``World.contacts`` builds
+    from them, to the bit. The positions and normals of all the points are turned to NED by one
+    stacked ``matmul`` each (``C_FLIP @ v`` per row, the same matrix-vector product as the
+    single code's); a world whose class has its own ``contacts`` builds them itself."""
+    rows = [c for found in points for c in found]
+    if not rows:
+        return
+    position = (C_FLIP @ np.array([c[6] for c in rows], dtype=np.float64)[:, :, None])[:, :, 0]
+    normal = (C_FLIP @ np.array([c[7] for c in rows], dtype=np.float64)[:, :, None])[:, :, 0]
+    k = 0
+    new = object.__new__
+    for w, found in zip(worlds, points, strict=True):
+        if not found:
+            continue
+        if type(w).contacts is not World.contacts:
+            raise TypeError(f"advance_together: {type(w).__name__} has its own contacts()")
+        names: dict[int, tuple[str, str]] = {}
+        for j, c in enumerate(found):
+            other = int(c[2])
+            named = names.get(other)
+            if named is None:
+                named = names[other] = (w.name_of(other), w._kind_of(other))
+            # Contact(...): the same fields, without the frozen dataclass's __init__.
+            contact = new(Contact)
+            contact.__dict__.update(
+                other=named[0],
+                kind=named[1],
+                position=position[k],
+                normal=normal[k],
+                distance=float(c[8]),
+                normal_force=float(c[9]),
+            )
+            found[j] = contact
+            k += 1
 
 
 __all__ = [
