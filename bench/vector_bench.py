@@ -69,13 +69,13 @@ AMPLITUDE = 0.2
 class _Runner:
     """One configuration: a single environment (``n=0``) or a vector of ``n`` vehicles."""
 
-    def __init__(self, n: int, seed: int = 0, together: bool = True) -> None:
+    def __init__(self, n: int, seed: int = 0, together: bool = True, env_id: str = ENV_ID) -> None:
         self.n = n
         self.rng = np.random.default_rng(seed)
         if n == 0:
-            self.env: Any = gymnasium.make(ENV_ID)
+            self.env: Any = gymnasium.make(env_id)
         else:
-            self.env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+            self.env = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
             # The reference without shared work: each vehicle's own step, one after the other.
             self.env.unwrapped._together = self.env.unwrapped._together and together
         self.env.reset(seed=seed)
@@ -102,8 +102,8 @@ class _Runner:
         self.env.close()
 
 
-def _worker(n: int, seconds: float, start: Any, out: Any) -> None:
-    runner = _Runner(n, seed=n)
+def _worker(n: int, seconds: float, start: Any, out: Any, env_id: str = ENV_ID) -> None:
+    runner = _Runner(n, seed=n, env_id=env_id)
     start.wait()
     steps, wall, cpu = 0, 0.0, 0.0
     while wall < seconds:
@@ -113,7 +113,7 @@ def _worker(n: int, seconds: float, start: Any, out: Any) -> None:
     out.put((steps, wall, cpu))
 
 
-def two_process_rate(n: int = 16, seconds: float = 6.0) -> tuple[float, float]:
+def two_process_rate(n: int = 16, seconds: float = 6.0, env_id: str = ENV_ID) -> tuple[float, float]:
     """Vehicle steps per second of two processes of ``n`` vehicles running at once.
 
     Returns:
@@ -122,7 +122,7 @@ def two_process_rate(n: int = 16, seconds: float = 6.0) -> tuple[float, float]:
     """
     ctx = mp.get_context("spawn")
     start, out = ctx.Barrier(3), ctx.Queue()
-    procs = [ctx.Process(target=_worker, args=(n, seconds, start, out)) for _ in range(2)]
+    procs = [ctx.Process(target=_worker, args=(n, seconds, start, out, env_id)) for _ in range(2)]
     for p in procs:
         p.start()
     start.wait()
@@ -134,10 +134,15 @@ def two_process_rate(n: int = 16, seconds: float = 6.0) -> tuple[float, float]:
     return wall, cpu
 
 
-def throughput(repeats: int = 3, sizes: tuple[int, ...] = SIZES) -> dict[str, float]:
+def throughput(repeats: int = 3, sizes: tuple[int, ...] = SIZES, env_id: str = ENV_ID) -> dict[str, float]:
     """Median vehicle steps per second of the single environment and of each vector size, and of
-    16 vehicles stepped one after the other (``n16_loop``: no shared physics or sensor work)."""
-    runners = {0: _Runner(0), **{n: _Runner(n) for n in sizes}, -16: _Runner(16, together=False)}
+    16 vehicles stepped one after the other (``n16_loop``: no shared physics or sensor work), of
+    ``env_id``."""
+    runners = {
+        0: _Runner(0, env_id=env_id),
+        **{n: _Runner(n, env_id=env_id) for n in sizes},
+        -16: _Runner(16, together=False, env_id=env_id),
+    }
     wall: dict[int, list[float]] = {n: [] for n in runners}
     cpu: dict[int, list[float]] = {n: [] for n in runners}
     try:
@@ -354,10 +359,10 @@ def component_shares(stats: pstats.Stats) -> tuple[float, dict[str, float]]:
     return total, shares
 
 
-def profile(n: int = 16, steps: int = 40, top: int = 18) -> str:
-    """cProfile of ``steps`` vector steps of ``n`` vehicles: the share of each component of the
-    step (:data:`COMPONENTS`), then the entries with the most own time."""
-    runner = _Runner(n)
+def profile(n: int = 16, steps: int = 40, top: int = 18, env_id: str = ENV_ID) -> str:
+    """cProfile of ``steps`` vector steps of ``n`` vehicles of ``env_id``: the share of each
+    component of the step (:data:`COMPONENTS`), then the entries with the most own time."""
+    runner = _Runner(n, env_id=env_id)
     try:
         prof = cProfile.Profile()
         prof.enable()
@@ -402,7 +407,7 @@ PHASES: tuple[tuple[str, int, str, str], ...] = (
 )
 
 
-def phases(n: int = 16, vehicle_steps: int = 3200) -> dict[str, float]:
+def phases(n: int = 16, vehicle_steps: int = 3200, env_id: str = ENV_ID) -> dict[str, float]:
     """Where a vector step of ``n`` vehicles spends its CPU time, without a profiler.
 
     cProfile charges every Python call, so that the many small calls of the scheduling and the
@@ -449,7 +454,7 @@ def phases(n: int = 16, vehicle_steps: int = 3200) -> dict[str, float]:
         old = holder.__dict__[name] if isinstance(holder, type) else getattr(holder, name)
         setattr(holder, name, timed(label, old))
         undo.append(lambda holder=holder, name=name, old=old: setattr(holder, name, old))
-    runner = _Runner(n)
+    runner = _Runner(n, env_id=env_id)
     try:
         runner.run(16 * n)
         for label in spent:
@@ -636,14 +641,16 @@ def _ceiling_of(
     return out
 
 
-def benchmarks(repeats: int = 3) -> dict[str, float]:
+def benchmarks(repeats: int = 3, env_id: str = ENV_ID) -> dict[str, float]:
     """Every figure of the module docstring (steps per second, ratios, milliseconds).
 
     Args:
         repeats: Timed runs each median is taken over.
+        env_id: The id of the throughput figures (the scans, the engine's costs and the
+            ceiling are QuadHover-v0's).
     """
-    out = throughput(repeats)
-    wall, cpu = two_process_rate(16)
+    out = throughput(repeats, env_id=env_id)
+    wall, cpu = two_process_rate(16, env_id=env_id)
     out["vector_2x16_steps_per_s"] = wall
     out["vector_2x16_speedup"] = wall / out["vector_single_steps_per_s"]
     out["vector_2x16_cpu_steps_per_s"] = cpu
@@ -666,7 +673,7 @@ import sys, time
 import gymnasium, numpy as np
 import uav_envs
 n, amplitude, block_steps = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
-env_id = "uav_envs/QuadHover-v0"
+env_id = sys.argv[4]
 if n == 0:
     env = gymnasium.make(env_id)
 else:
@@ -699,7 +706,12 @@ BLOCK_STEPS = 160
 
 
 def against(
-    other: str, sizes: tuple[int, ...] = (0, *SIZES), blocks: int = 30, pin: bool = True, pairs: int = 3
+    other: str,
+    sizes: tuple[int, ...] = (0, *SIZES),
+    blocks: int = 30,
+    pin: bool = True,
+    pairs: int = 3,
+    env_id: str = ENV_ID,
 ) -> dict[str, float]:
     """This tree against another tree of the package, two processes taking turns block by block.
 
@@ -717,6 +729,7 @@ def against(
         pin: Run both processes on one core (the lowest this process may use; Linux), so that
             both see the same neighbours' load.
         pairs: Pairs of processes per configuration, one after the other.
+        env_id: The environment id stepped.
 
     Returns:
         ``vector_against_{single,n1,...}_{this,other}_cpu_us`` (medians over the pairs) and
@@ -738,7 +751,7 @@ def against(
         for name, root in roots:
             env = {**os.environ, "PYTHONPATH": root}
             procs[name] = subprocess.Popen(
-                [sys.executable, "-c", _TURN_CHILD, str(n), str(AMPLITUDE), str(BLOCK_STEPS)],
+                [sys.executable, "-c", _TURN_CHILD, str(n), str(AMPLITUDE), str(BLOCK_STEPS), env_id],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 text=True,
@@ -789,6 +802,11 @@ def against(
 def _main() -> None:
     parser = argparse.ArgumentParser(prog="python -m bench.vector_bench", description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per median (default 3)")
+    parser.add_argument(
+        "--env",
+        default=ENV_ID,
+        help=f"environment id of the throughput, --against, --profile and --phases runs (default {ENV_ID})",
+    )
     parser.add_argument("--profile", action="store_true", help="also print a profile of 16 vehicles' steps")
     parser.add_argument(
         "--phases",
@@ -836,19 +854,24 @@ def _main() -> None:
         parser.error(f"--sizes must be vehicle counts >= 0, got {args.sizes!r}")
     if args.phases:
         depth = {label: d for label, d, *_ in PHASES}
-        for label, value in phases().items():
+        for label, value in phases(env_id=args.env).items():
             print(f"{value:8.1f} us  {'  ' * depth.get(label, 0)}{label}")
         return
     if args.against:
         figures = against(
-            args.against, sizes=sizes, blocks=args.blocks, pin=not args.no_pin, pairs=args.pairs
+            args.against,
+            sizes=sizes,
+            blocks=args.blocks,
+            pin=not args.no_pin,
+            pairs=args.pairs,
+            env_id=args.env,
         )
     else:
-        figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats)
+        figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats, env_id=args.env)
     for key, value in figures.items():
         print(f"{key:<40} {value:12.3f}")
     if args.profile:
-        print(profile())
+        print(profile(env_id=args.env))
 
 
 if __name__ == "__main__":
