@@ -19,6 +19,14 @@ agent's Kalman position, turned into the plan frame by the true start pose, agai
     python -m bench.wallfollow_variety                        # 30 s episodes, seed 0, wind 0 and 0.5
     python -m bench.wallfollow_variety --duration 60 --seeds 0 1 --json /tmp/wf.json
     python -m bench.wallfollow_variety --plans lab_room safmc2013 --generated 3 --corners 2
+    python -m bench.wallfollow_variety --plans --generated-seeds 4 5 7 --furnished 0 1 2 --duration 60
+    python -m bench.wallfollow_variety --held-out --winds 0.5 --duration 60   # judged on, never tuned on
+
+``furnished_<seed>`` plans are :func:`~uav_envs.maps.generator.generate_floor_plan` with
+:data:`FURNISHED` pieces asked for (crates 0.5-1.2 m, tables, shelves). ``--held-out`` flies the
+generated, furnished and corner plans of :data:`HELD_OUT_PLAN_SEEDS` on reset seed
+:data:`HELD_OUT_RESET_SEED`: a set kept out of all tuning, flown once a change is chosen. A crash
+names the solid nearest to the vehicle, at any height (a crate under the scan plane included).
 
 The scoring (:func:`wall_loop`, :func:`odometry_drift`, :func:`score_run`, :func:`summary_rows`)
 is pure; :func:`fly` is the only part that runs the simulator.
@@ -56,6 +64,13 @@ from uav_envs.maps.routes import (  # noqa: F401  (the sweep's route parts, re-e
 ROOT = Path(__file__).resolve().parent.parent
 WAREHOUSE = ROOT / "tests" / "baselines" / "plans" / "warehouse_l.yaml"
 OFFICE = ROOT / "tests" / "agents" / "fixtures" / "office_corner.yaml"
+#: Pieces of furniture (tables, shelves, crates) asked of the generator for ``furnished_<seed>``;
+#: those that find no room are left out (typically 3-6 are placed).
+FURNISHED = 8
+#: Reset and plan seeds kept out of all tuning (``--held-out``): the figures a change is judged
+#: by at the end, never looked at while choosing it.
+HELD_OUT_PLAN_SEEDS = tuple(range(200, 206))
+HELD_OUT_RESET_SEED = 3
 AGENTS = {
     "quadrotor": ("uav_envs/QuadWallFollow-v0", "quadrotor-wallfollow-sensors"),
     "coaxial": ("uav_envs/CoaxialWallFollow-v0", "coaxial-wallfollow-sensors"),
@@ -172,7 +187,9 @@ def plan_with_route(name: str, height: float = 1.0) -> Any:
 
     ``name``: a packaged plan, ``warehouse_l``, ``office_corner``, ``generated_<seed>``
     (:func:`~uav_envs.maps.generator.generate_floor_plan`, alternately with and without a
-    corridor) or ``furnished_corner_<seed>``. A plan that has both keeps its own.
+    corridor), ``furnished_<seed>`` (the same generator with :data:`FURNISHED` pieces of
+    furniture, a corridor on odd seeds) or ``furnished_corner_<seed>``. A plan that has both
+    keeps its own.
     """
     from uav_envs.maps import load_floor_plan
     from uav_envs.maps.generator import generate_floor_plan, generate_furnished_corner
@@ -184,6 +201,9 @@ def plan_with_route(name: str, height: float = 1.0) -> Any:
     elif name.startswith("generated_"):
         seed = int(name.split("_")[1])
         plan = generate_floor_plan(seed, corridor=seed % 2 == 0)
+    elif name.startswith("furnished_") and not name.startswith("furnished_corner_"):
+        seed = int(name.split("_")[1])
+        plan = generate_floor_plan(seed, corridor=seed % 2 == 1, n_furniture=FURNISHED)
     elif name.startswith("furnished_corner_"):
         plan = generate_furnished_corner(int(name.rsplit("_", 1)[1]))
     else:
@@ -199,6 +219,21 @@ def _clearance(plan: Any, height: float) -> Any:
     boundary = section.boundary
     shapely.prepare(boundary)
     return lambda x, y: float(boundary.distance(Point(x, y)))
+
+
+def nearest_solid(plan: Any, x: float, y: float) -> str:
+    """The solid whose footprint is nearest to ``(x, y)`` [m], at any height: ``"name (top z m)"``.
+
+    Says what a crash hit, a piece of furniture under the flight height included.
+    """
+    best, name = math.inf, ""
+    for s in plan.solids:
+        if s.kind not in ("wall", "pillar", "obstacle"):
+            continue
+        d = float(s.polygon().distance(Point(x, y)))
+        if d < best:
+            best, name = d, f"{s.name or s.kind} (top {s.z_max:g} m)"
+    return name
 
 
 # ------------------------------------------------------------------------------------ flying
@@ -270,6 +305,7 @@ def fly(job: Job) -> dict[str, Any]:
         record(info)
         if info.get("collision") or info.get("out_of_bounds") or info.get("crash_reason"):
             collided, reason = True, str(info.get("crash_reason") or "out of bounds")
+            reason += f" at {ts[-1]:.1f} s: {nearest_solid(plan, *xy[-1])}"
         if terminated or truncated:
             success = bool(info.get("is_success", False))
             break
@@ -325,6 +361,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plans", nargs="*", default=list(DEFAULT_PLANS), help="named plans (default: six)")
     ap.add_argument("--generated", type=int, default=4, help="generate_floor_plan seeds 0..N-1 (default 4)")
     ap.add_argument("--corners", type=int, default=4, help="furnished corners, seeds 0..N-1 (default 4)")
+    ap.add_argument("--generated-seeds", nargs="*", type=int, default=None, help="generated seeds instead")
+    ap.add_argument("--furnished", nargs="*", type=int, default=[], help="furnished_<seed> plans")
+    ap.add_argument("--corner-seeds", nargs="*", type=int, default=None, help="these corner seeds instead")
+    ap.add_argument(
+        "--held-out",
+        action="store_true",
+        help="the held-out set only: generated, furnished and corner plans of seeds "
+        f"{HELD_OUT_PLAN_SEEDS[0]}-{HELD_OUT_PLAN_SEEDS[-1]}, reset seed {HELD_OUT_RESET_SEED}",
+    )
     ap.add_argument("--airframes", nargs="*", default=list(AGENTS), choices=list(AGENTS))
     ap.add_argument("--seeds", nargs="*", type=int, default=[0], help="reset seeds (default 0)")
     ap.add_argument("--winds", nargs="*", type=float, default=[0.0, 0.5], help="gust levels [m/s]")
@@ -339,8 +384,14 @@ def main(argv: list[str] | None = None) -> int:
         help="set an agent attribute (a Python literal) before each episode, e.g. squeeze=False",
     )
     args = ap.parse_args(argv)
-    plans = [*args.plans, *(f"generated_{i}" for i in range(args.generated))]
-    plans += [f"furnished_corner_{i}" for i in range(args.corners)]
+    gen = range(args.generated) if args.generated_seeds is None else args.generated_seeds
+    cor = range(args.corners) if args.corner_seeds is None else args.corner_seeds
+    furnished = args.furnished
+    if args.held_out:
+        args.plans, gen, cor, furnished = [], HELD_OUT_PLAN_SEEDS, HELD_OUT_PLAN_SEEDS, HELD_OUT_PLAN_SEEDS
+        args.seeds = [HELD_OUT_RESET_SEED]
+    plans = [*args.plans, *(f"generated_{i}" for i in gen), *(f"furnished_{i}" for i in furnished)]
+    plans += [f"furnished_corner_{i}" for i in cor]
     usable = []
     for p in plans:  # every plan is checked before the first flight
         try:

@@ -310,6 +310,9 @@ for _af, _prefix, _env, _ctl in _AIRFRAMES:
         f"uav_envs/{_env}WallFollow-v0",
         f"left wall at 1.4 m, potential field (7.1)-(7.4) and local-wall reference, laser odometry; {_ctl}",
         _wall_follow,
+        # The quadrotor's scan plane is 0.1 m above its CG and its body reaches 0.175 m below:
+        # the vertical laser of section 9.2.2 sees what lies between (baselines/agents/low_obstacles.py).
+        env_kwargs={"height_laser": True} if _af == "quadrotor" else {},
     )
 for _af, _prefix, _env, _ctl in _AIRFRAMES:
     _add(

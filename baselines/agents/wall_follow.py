@@ -74,7 +74,32 @@ its heading 0.26 rad off after 25 s in the hall. Each keyframe's last match meas
 over its 0.5 s, which the gyros should have integrated; the difference is the bias times the
 interval plus the match's error. A scalar Kalman filter on the bias takes it, and the heading
 takes the share of it the gyros' uncertainty has (:meth:`_correct_heading`, ``scan_heading``).
-Where the match is degenerate (one wall) it is left out.
+Where the match is degenerate (one wall) it is left out. The scan is compared with the gyro
+heading at the middle of its sweep: the step that reads a scan has the IMU's sample 7-23 ms
+after that middle (the UTM-30LX sweeps for 18.75 ms, scans come every 24-28 ms and the agent
+steps at 50 Hz), a lag that changes from scan to scan, so a heading read at the step is off by
+the turn rate times the lag's change. Turning at
+0.5 rad/s that was 0.008-0.012 rad a keyframe, taken for a yaw-rate bias of 0.02 rad/s (the
+quadrotor holding ``look_angle`` from the start of the packaged hall: heading 0.19 rad off after
+8 s, 0.195 m of odometry drift per metre). The gyro turn is now taken between the sweeps' middles
+(``scan_time``): 0.003 rad, the heading within 0.012 rad. Three keyframe turns in a row gated out
+as mismatches reset the bias's uncertainty to its initial one, so that a wrong bias cannot lock
+itself in (every later match gated against it).
+
+Under the scan plane. The quadrotor's laser scans 0.1 m above its CG; its body reaches 0.175 m
+below it, so a crate whose top is between (0.825-1.1 m at the 1 m flight height) is invisible to
+the planar laser and in its way: in ``bench/wallfollow_variety.py`` ``generated_5``'s 1.0 m crate
+stands 1.6 m out of the wall, and the quadrotor hit it, passing 0.2 m inside the crate's edge.
+With the vertical laser of section 9.2.2 (``height_laser``; ``quadrotor-wallfollow-sensors`` asks
+the environment for it) its returns in the body's height band ahead of the wall the main laser
+sees are taken for structure (:mod:`baselines.agents.low_obstacles`) and kept in the odometry
+frame, since the vertical plane sees only along the heading. A crate beside the path would never
+cross it, so the heading is held ``look_angle`` (20 deg) to the open side of the travel: the
+plane then sweeps the strip the body crosses and meets a 0.5 m box on the path 1.4 m before it,
+and one whose near side is 0.43 m (the body's radius) to the side 2.6 m before it. Generated
+furniture stands at least 1.6 m from the walls (``generate_floor_plan``), so on the open side.
+The guidance is the same in the travel frame; its references are turned into the heading frame.
+The coaxial's laser is 0.1 m below its CG, under its body's bottom: it sees all it can hit.
 
 With a hobby AHRS (the coaxial helicopter's ArduIMU, ``thrust_tilt``) the reported roll and pitch
 lean by 0.01-0.03 rad; the inner loop holds the *reported* angle at its command, so a lean is a
@@ -100,6 +125,7 @@ from scipy.stats import chi2
 
 from baselines.agents import envinfo
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
+from baselines.agents.low_obstacles import LowObstacleMemory, level_body_points, low_returns
 from baselines.control.reference import wall_following_reference
 from baselines.control.stick import StickController
 from baselines.estimation.fast_walls import ScanLeveller
@@ -111,6 +137,14 @@ from baselines.geometry import LaserGeometry, Line, wrap_angle
 from baselines.odometry.icp import Icp, IcpConfig, relative
 from uav_envs.frames import GRAVITY, FloatArray
 
+#: Margin below the body's bottom of the height band in which the vertical laser's returns are
+#: obstacles [m] (module docstring, "Under the scan plane"): a table top 0.25 m below the
+#: quadrotor's CG (0.075 m below its body) is left out, a crate top 0.2 m below it is taken.
+LOW_MARGIN = 0.05
+#: The heading's turn to the open side with the vertical laser (``look_angle``) [rad]: its plane then
+#: meets a box 0.5 m deep whose near side is on the path 1.4 m before it, and one whose near side
+#: is 0.43 m (the quadrotor's radius) beside the path 2.6 m before it.
+LOOK_ANGLE = math.radians(20.0)
 #: Bearings of the other side's returns for :meth:`WallFollowAgent._held_distance`, as
 #: ``nearest_structure`` takes them for that side: 20-160 deg off the heading [rad].
 _OTHER_SECTOR = (-2.8, -0.35)
@@ -230,11 +264,11 @@ def _eigh(m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _nearest_ahead(points):  # pragma: no cover - compiled
-    """Smallest ``x`` [m] of the returns ahead (``x > 0``, ``|y| < 0.5`` m); ``inf`` without any."""
+def _nearest_ahead(points, half_width=0.5):  # pragma: no cover - compiled
+    """Smallest ``x`` [m] of the returns ahead (``x > 0``, ``|y| < half_width`` m); ``inf`` without any."""
     best = math.inf
     for i in range(points.shape[0]):
-        if points[i, 0] > 0.0 and abs(points[i, 1]) < 0.5:
+        if points[i, 0] > 0.0 and abs(points[i, 1]) < half_width:
             best = min(best, points[i, 0])
     return best
 
@@ -482,6 +516,20 @@ class WallFollowAgent(Agent):
             docstring, "Openings") [m]; default ``2 * distance``, 0 takes every opening as open.
         scan_heading: Correct the gyro heading by the scan matches' turns and learn the
             yaw-rate bias from them (:meth:`_correct_heading`).
+        height_laser: Geometry of the vertical laser (section 9.2.2, ``obs["height_laser"]``),
+            or ``None``: without it, obstacles under the scan plane are not seen (module
+            docstring, "Under the scan plane").
+        low_band: The body's height band the vertical laser's returns are taken from, as
+            ``(top, bottom)`` heights below the CG (``z`` down) [m]: the main scan plane and the
+            body's bottom plus a margin (:func:`~baselines.agents.low_obstacles.low_returns`);
+            ``None`` or an empty band: the vertical laser is not used for obstacles.
+        look_angle: Hold the heading this far to the open side of the direction of travel, so
+            that the vertical laser's plane sweeps the strip the body will cross [rad] (module
+            docstring, "Under the scan plane"); 0: the heading is the direction of travel.
+        scan_time: The laser's sweep, first beam to last [s]
+            (:attr:`~uav_envs.sensors.laser.LaserSpec.sweep_time`): a scan is taken at the
+            middle of its sweep, after its sample time, when its turn is compared with the
+            gyros' (module docstring, "Heading").
     """
 
     measures: ClassVar[Measures] = "sensors"
@@ -510,6 +558,10 @@ class WallFollowAgent(Agent):
         max_line_spread: float = 0.1,
         min_opening: float | None = None,
         scan_heading: bool = True,
+        height_laser: LaserGeometry | None = None,
+        low_band: tuple[float, float] | None = None,
+        look_angle: float = 0.0,
+        scan_time: float = 0.0,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -558,6 +610,19 @@ class WallFollowAgent(Agent):
         self.squeeze = bool(squeeze)
         self.min_opening = 2.0 * self.distance if min_opening is None else float(min_opening)
         self.scan_heading = bool(scan_heading)
+        if not (math.isfinite(scan_time) and scan_time >= 0.0):
+            raise AgentError(f"scan_time must be >= 0 [s], got {scan_time!r}")
+        self.scan_time = float(scan_time)
+        self.height_laser = height_laser
+        if low_band is not None and not (len(low_band) == 2 and all(map(math.isfinite, low_band))):
+            raise AgentError(f"low_band must be two finite heights (top, bottom) [m], got {low_band!r}")
+        empty = low_band is None or low_band[0] >= low_band[1]
+        self.low_band = None if empty or low_band is None else (float(low_band[0]), float(low_band[1]))
+        self.low_memory = LowObstacleMemory()
+        if not (math.isfinite(look_angle) and abs(look_angle) < 0.8):
+            raise AgentError(f"look_angle must be within +-0.8 rad, got {look_angle!r}")
+        self.look_angle = float(look_angle)
+        self._reset_low()
         self._reset_heading()
         if not (self.min_opening >= 0.0):
             raise AgentError(f"min_opening must be >= 0 [m], got {min_opening!r}")
@@ -626,15 +691,36 @@ class WallFollowAgent(Agent):
         Returns:
             ``(p_r (2,), v_r (2,), dpsi)`` in the heading frame [m, m/s, rad].
         """
-        sign = -1.0 if self.side == "left" else 1.0
         if self.min_opening > 0.0:  # an opening the set distance cannot be held through is wall
             points = close_openings(points, self.min_opening)
+        if self.low_band is not None and self.height_laser is not None:
+            self.wall_ahead = _nearest_ahead(np.ascontiguousarray(points, dtype=np.float64), 0.15)
+            if len(self.low_memory):  # obstacles under the scan plane, as the vertical laser saw them
+                low = self.low_memory.points(self.kf.position[:2], self.yaw)
+                points = np.vstack([points, low])
+        if self.look_angle == 0.0:
+            return self._guide(points, ranges, 0.0)
+        # Heading turned by look_angle to the open side of the direction of travel: the guidance in
+        # the travel frame (the heading frame turned back by it), its references turned into the
+        # heading frame; the heading change turns the travel frame, hence the heading, alike.
+        look = self.look_angle if self.side == "left" else -self.look_angle
+        to_travel = rot2(look)
+        p_t, v_t, dpsi = self._guide(points @ to_travel.T, ranges, look)
+        return to_travel.T @ p_t, to_travel.T @ v_t, dpsi
+
+    def _guide(
+        self, points: FloatArray, ranges: FloatArray, look: float
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """:meth:`guidance` in the travel frame (the heading frame turned by ``look`` [rad])."""
+        sign = -1.0 if self.side == "left" else 1.0
         # The structure as seen from the look-ahead point (the vehicle once the speed is up).
         lead = self.lookahead * (self._speed_now() / self.speed if self.speed > 0.0 else 0.0)
         found = nearest_structure(points - np.array([lead, 0.0]), self.side)
         travel: FloatArray | None = None
         if self.planner is not None:
             v = self._planner_velocity(ranges)
+            if look != 0.0:
+                v = rot2(look) @ v
             if float(np.hypot(*v)) > 1e-6:
                 travel = v / float(np.hypot(*v))
         if found is None:
@@ -717,6 +803,23 @@ class WallFollowAgent(Agent):
             vx, vy = vx * (planner.max_speed / speed), vy * (planner.max_speed / speed)
         return np.array([vx, vy])
 
+    def _reset_low(self) -> None:
+        """Forget the obstacles under the scan plane (at the first step after a reset)."""
+        self.height_laser_time = -math.inf
+        self.wall_ahead = math.inf  # the main laser's nearest return straight ahead [m]
+        self.low_memory.reset()
+
+    def _see_low(self, obs: Mapping[str, Any], info: Mapping[str, Any], roll: float, pitch: float) -> None:
+        """Remember the vertical laser's returns in the body's height band (module docstring,
+        "Under the scan plane"), on each new vertical scan."""
+        is_new, self.height_laser_time = new_sample(info, "height_laser", self.height_laser_time)
+        if not is_new or self.height_laser is None or self.low_band is None:
+            return
+        body = self.height_laser.body_points(np.asarray(obs["height_laser"], dtype=np.float64))
+        top, bottom = self.low_band
+        low = low_returns(level_body_points(body, roll, pitch), top, bottom, self.wall_ahead)
+        self.low_memory.add(low, self.kf.position[:2], self.yaw, self.t)
+
     def _speed_now(self) -> float:
         """Speed reference: zero while holding, then ramping up to the set speed [m/s]."""
         tau = self.t - (self.t0 if self.t0 is not None else self.t) - self.hold_time
@@ -732,6 +835,8 @@ class WallFollowAgent(Agent):
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> FloatArray:
         """Sticks from laser, IMU and barometer (never reads ``info["state"]``)."""
         f, rates, roll, pitch, scan = self._estimate(obs, info)
+        if self.low_band is not None and self.height_laser is not None and "height_laser" in obs:
+            self._see_low(obs, info, roll, pitch)
         if scan is not None:
             self.reference = self.guidance(*scan)
         p_ref, v_ref, dpsi = self.reference
@@ -789,6 +894,7 @@ class WallFollowAgent(Agent):
         if self.t0 is None:  # the first step after a reset
             self.t0 = self.t
             self._reset_heading()
+            self._reset_low()
         # Heading of the odometry frame from the gyros, (4.2).
         yaw_rate = float(rates[2]) - self.yaw_rate_bias
         d_yaw = self.dt * (math.sin(roll) * rates[1] + math.cos(roll) * yaw_rate) / max(math.cos(pitch), 0.1)
@@ -817,7 +923,15 @@ class WallFollowAgent(Agent):
         if self._new_laser(info):
             ranges = np.asarray(obs["laser"], dtype=np.float64)
             points = self.leveller.level_points(ranges, roll, pitch)
+            # The gyro heading's turn since the middle of the sweep (module docstring, "Heading"):
+            # the scan is that much behind the heading it is matched with.
+            times = info.get("sample_time", {})
+            now = float(times.get("imu", self.t)) if isinstance(times, Mapping) else self.t
+            lag = now - (self.laser_time + 0.5 * self.scan_time) if math.isfinite(self.laser_time) else 0.0
+            self._scan_lag_turn = (d_yaw / self.dt) * _clip(lag, 0.0, 0.1)
             self._odometry(points)
+            if self.key_points is points:  # a new keyframe: its scan's lag
+                self._key_lag_turn = self._scan_lag_turn
             scan = (points, ranges)
         return f, rates, roll, pitch, scan
 
@@ -901,6 +1015,11 @@ class WallFollowAgent(Agent):
         #: Yaw-rate bias learnt from the scan matches [rad/s] and its variance [rad^2/s^2].
         self.yaw_rate_bias = 0.0
         self.yaw_bias_var = 0.02**2
+        self.heading_mismatches = 0  # consecutive keyframe turns gated out
+        #: The gyro heading's turn between the middle of the latest sweep, and of the keyframe's,
+        #: and the step they were read at [rad].
+        self._scan_lag_turn = 0.0
+        self._key_lag_turn = 0.0
 
     def _correct_heading(self, scan_turn: float, gyro_turn: float, information: FloatArray) -> None:
         """Correct the gyro heading and learn the yaw-rate bias from a keyframe's scan match.
@@ -928,7 +1047,14 @@ class WallFollowAgent(Agent):
         p = self.yaw_bias_var + (1e-4) ** 2 * dt
         var_gyro = p * dt * dt
         if e * e > 16.0 * (var_gyro + var_scan):  # a mismatch
-            return
+            self.heading_mismatches += 1
+            if self.heading_mismatches < 3:
+                return
+            # Three in a row: the bias learnt is what is wrong (else it would lock itself in, each
+            # match gated against it); take this one with the bias as uncertain as at the start.
+            p = max(p, 0.02**2)
+            var_gyro = p * dt * dt
+        self.heading_mismatches = 0
         k = -dt * p / (var_gyro + var_scan)
         self.yaw_rate_bias += k * e
         self.yaw_bias_var = (1.0 + k * dt) * p
@@ -950,7 +1076,8 @@ class WallFollowAgent(Agent):
         """
         if self.scan_heading and degenerate is None and self.t - self.key_time > 0.5:
             # The keyframe's last match (``_odometry`` replaces it after 0.5 s): its turn.
-            self._correct_heading(float(self.icp.pose[2]), wrap_angle(self.yaw - self.key_yaw), information)
+            gyro_turn = wrap_angle(self.yaw - self.key_yaw) - (self._scan_lag_turn - self._key_lag_turn)
+            self._correct_heading(float(self.icp.pose[2]), gyro_turn, information)
         # The heading is estimated with the translation: its information marginalised out.
         (i00, i01, i02), (i10, i11, i12), (_, _, h_rr) = information.tolist()
         if h_rr > 1e-9:
@@ -1049,6 +1176,23 @@ def make_wall_follower(env: Any, **kwargs: Any) -> WallFollowAgent:
     kwargs.setdefault("speed", float(getattr(task, "target_speed", 0.5)))
     kwargs.setdefault("height", height)
     kwargs.setdefault("tilt_filter", complementary)
+    kwargs.setdefault("scan_time", float(envinfo.sensor(env, "laser").spec.sweep_time))
+    sensors = getattr(getattr(envinfo.unwrapped(env), "suite", None), "sensors", {})
+    if "height_laser" in sensors and "height_laser" not in kwargs:
+        vertical = sensors["height_laser"]
+        kwargs["height_laser"] = LaserGeometry(
+            angles=np.asarray(vertical.angles, dtype=np.float64),
+            mount_rotation=np.asarray(vertical.mount.rotation, dtype=np.float64),
+            mount_position=np.asarray(vertical.mount.position, dtype=np.float64),
+            max_range=float(vertical.max_range),
+        )
+        body = getattr(getattr(envinfo.unwrapped(env), "airframe", None), "collision", None)
+        if body is not None and "low_band" not in kwargs:
+            # From the main scan plane down to the body's bottom plus LOW_MARGIN (z down from the CG).
+            main = envinfo.sensor(env, "laser")
+            bottom = 0.5 * float(body.height) - float(body.centre_above_cg) + LOW_MARGIN
+            kwargs["low_band"] = (float(main.mount.position[2]), bottom)
+            kwargs.setdefault("look_angle", LOOK_ANGLE)
     if complementary:
         kwargs.setdefault("hold_time", 2.0)
         kwargs.setdefault("ramp_time", 6.0)

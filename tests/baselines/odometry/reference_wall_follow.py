@@ -103,6 +103,18 @@ CURRENT: dict[str, str] = {
     "baselines.agents.wall_follow:WallFollowAgent.update_estimate": (
         "new since f9e2387 (the estimator alone, for OdometryEstimatedState); not called here"
     ),
+    "baselines.agents.wall_follow:WallFollowAgent._guide": (
+        "new since f9e2387 (the package's guidance in the travel frame, for look_angle); not "
+        "called here: the reference keeps its own guidance"
+    ),
+    "baselines.agents.wall_follow:WallFollowAgent._reset_low": (
+        "new since f9e2387; the inherited __init__ calls it to clear the memory of obstacles "
+        "under the scan plane, which nothing here reads"
+    ),
+    "baselines.agents.wall_follow:WallFollowAgent._see_low": (
+        "new since f9e2387 (the vertical laser's obstacles under the scan plane); called from "
+        "the package's act only, not from the reference's"
+    ),
 }
 
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
