@@ -115,12 +115,99 @@ PACKAGED: tuple[tuple[str, str, tuple[float, float, float], tuple[float, float, 
 )
 
 
+def door_plan(width: float, seed: int, diagonal: bool = False) -> Any:
+    """Two rooms joined by one door of ``width`` [m], the door's place drawn from ``seed``.
+
+    ``diagonal=False``: two 4 m x 4 m rooms (inner faces x = 0..8, y = 0..4), the 0.2 m wall
+    between them at x = 4, the door's middle at y = 1.2-2.8; start (2, 2), goal (6, 2).
+    ``diagonal=True``: an 8 m x 6 m room split by a 0.2 m wall at 45 degrees from (1, 0) to
+    (7, 6), the door's middle 3.2-5.3 m along it; start (1.5, 4), goal (6.5, 2). Flight height 1 m.
+    """
+    from uav_envs.maps import FloorPlan
+
+    rng = np.random.default_rng(seed)
+    if diagonal:
+        outer, inner = (
+            [[-0.1, -0.1], [8.1, -0.1], [8.1, 6.1], [-0.1, 6.1], [-0.1, -0.1]],
+            [[1.0, 0.0], [7.0, 6.0]],
+        )
+        middle, bounds = float(rng.uniform(3.2, 5.3)), {"x": [0.2, 7.8], "y": [0.2, 5.8]}
+        start, goal = [1.5, 4.0], [6.5, 2.0]
+    else:
+        outer, inner = (
+            [[-0.1, -0.1], [8.1, -0.1], [8.1, 4.1], [-0.1, 4.1], [-0.1, -0.1]],
+            [[4.0, 0.0], [4.0, 4.0]],
+        )
+        middle, bounds = float(rng.uniform(1.2, 2.8)), {"x": [0.2, 7.8], "y": [0.2, 3.8]}
+        start, goal = [2.0, 2.0], [6.0, 2.0]
+    door = {
+        "segment": 0,
+        "offset": middle - width / 2,
+        "width": width,
+        "bottom": 0.0,
+        "top": 2.0,
+        "kind": "door",
+    }
+    return FloorPlan.from_dict(
+        {
+            "name": f"door_{width:g}_{seed}",
+            "description": "two rooms and one door",
+            "wall_angle_deg": 45 if diagonal else 90,
+            "bounds": {**bounds, "height": [0.0, 2.8]},
+            "walls": [
+                {"points": outer, "thickness": 0.2, "height": 3.0},
+                {"points": inner, "thickness": 0.2, "height": 3.0, "openings": [door]},
+            ],
+            "starts": {"start": {"position": start, "height": 1.0, "yaw_deg": 0}},
+            "goals": {"goal": {"position": goal, "height": 1.0}},
+        }
+    )
+
+
+def corner_trip(seed: int) -> Any:
+    """A furnished room corner (:func:`uav_envs.maps.generator.generate_furnished_corner`: doors,
+    windows below the flight height, cabinets, a pillar, a table, 45-degree walls) flown from its
+    hover start to the point of the room farthest from it that keeps 0.9 m from every solid."""
+    from baselines.agents.navigate import clearance_grid
+    from uav_envs.maps.generator import generate_furnished_corner
+    from uav_envs.maps.model import Pose
+
+    plan = generate_furnished_corner(seed)
+    start = plan.start()
+    grid = clearance_grid(plan, start.height, 0.9)
+    cells = np.argwhere(grid.distance >= 0.9)
+    centres = np.array([grid.centre((int(i), int(j))) for i, j in cells])
+    far = centres[int(np.argmax(np.hypot(*(centres - np.asarray(start.position)).T)))]
+    goal = (float(far[0]), float(far[1]), float(start.height))
+    pose = Pose(tuple(start.position), start.height, start.yaw)
+    return replace(plan, starts={"variety": pose, **plan.starts}, goals={"variety": goal, **plan.goals})
+
+
 def build_cases(groups: Sequence[str], seeds: Sequence[int]) -> list[Case]:
     """The cases of the named groups (``generated``, ``sizes``, ``open``, ``cluttered``,
-    ``packaged``), the generated ones on ``seeds``."""
+    ``packaged``, ``doors``, ``corners``), the generated ones on ``seeds``."""
     out: list[Case] = []
     for g in groups:
-        if g == "sizes":
+        if g == "doors":
+            for width, diagonal, label in (
+                (1.0, False, "door1.0"),
+                (1.1, False, "door1.1"),
+                (1.1, True, "diag1.1"),
+            ):
+                out += [
+                    Case(
+                        "narrow doors",
+                        f"{label}/{s}",
+                        s,
+                        plan=lambda s=s, w=width, d=diagonal: door_plan(w, s, d),
+                    )
+                    for s in seeds
+                ]
+        elif g == "corners":
+            out += [
+                Case("furnished corners", f"corner/{s}", s, plan=lambda s=s: corner_trip(s)) for s in seeds
+            ]
+        elif g == "sizes":
             for size in ((12.0, 10.0), (20.0, 18.0), (24.0, 20.0)):
                 label = f"{size[0]:g}x{size[1]:g}"
                 out += [Case(f"generated {label}", f"{label}/{s}", s, {"plan_size": size}) for s in seeds]
@@ -144,7 +231,9 @@ def build_cases(groups: Sequence[str], seeds: Sequence[int]) -> list[Case]:
         elif g == "packaged":
             out += [Case(name, name, 0, plan=_packaged(path, a, b)) for name, path, a, b in PACKAGED]
         else:
-            raise SystemExit(f"unknown group {g!r}; use generated, sizes, open, cluttered, packaged")
+            raise SystemExit(
+                f"unknown group {g!r}; use generated, sizes, open, cluttered, packaged, doors, corners"
+            )
     return out
 
 

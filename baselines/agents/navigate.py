@@ -28,17 +28,25 @@ on 0.1 m cells) took 0.8-1.7 s per episode on the shared 2-core machine, once at
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.agents.waypoints import WaypointTrajectory
 from baselines.control.stick import StickController
-from baselines.planning.grid import ClearanceGrid, PlanningError, astar, prune
+from baselines.planning.grid import (
+    ClearanceGrid,
+    PlanningError,
+    astar,
+    centre_passages,
+    prune,
+)
 from uav_envs.frames import FloatArray
 
 #: The mission of an episode: the floor plan and the goal point, NED [m] ``(3,)``.
@@ -83,6 +91,19 @@ class NavigateConfig:
             from the start heading.
         turn_rate: Rate of the heading reference's turn [rad/s].
         turn_settle: Time after the turn before the route starts [s].
+        centre_passages: Where the route passes with less than ``margin`` beyond the radius (a
+            door narrower than ``2 (radius + margin)``, planned with less margin), move the corners
+            of the passage onto its middle on the plan's exact geometry and fly it as one straight
+            leg (:func:`baselines.planning.grid.centre_passages`). ``False``: the pruned cell
+            centres, up to half a cell off the middle (the route before this setting).
+        narrow_speed: Cruise speed on such a passage's leg [m/s] (at most ``speed``).
+        settle_tolerance: Before such a leg the reference holds at its first corner until the
+            position the agent flies on is within this of it [m] and its speed below
+            ``settle_speed`` (the RPT loops overshoot a corner by about 0.14 m after a 0.7 m/s
+            leg, across the next leg where the route turns into the door; the quadrotor's sensor
+            hover wanders by about 0.05 m, so a tighter tolerance is seldom met); ``0`` never holds.
+        settle_speed: See ``settle_tolerance`` [m/s].
+        settle_time: Longest hold before a tight leg [s].
     """
 
     speed: float = 0.7
@@ -102,6 +123,11 @@ class NavigateConfig:
     heading_margin: float = 1.0
     turn_rate: float = 0.5
     turn_settle: float = 1.0
+    centre_passages: bool = True
+    narrow_speed: float = 0.3
+    settle_tolerance: float = 0.05
+    settle_speed: float = 0.1
+    settle_time: float = 5.0
 
     def __post_init__(self) -> None:
         if self.coverage_min_hits < 1:
@@ -110,7 +136,15 @@ class NavigateConfig:
             raise AgentError(
                 f"NavigateConfig.heading_candidates must be >= 1, got {self.heading_candidates!r}"
             )
-        for name in ("speed", "acceleration", "preferred", "resolution", "sight_fraction", "turn_rate"):
+        for name in (
+            "speed",
+            "acceleration",
+            "preferred",
+            "resolution",
+            "sight_fraction",
+            "turn_rate",
+            "narrow_speed",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be positive, got {v!r}")
@@ -122,6 +156,9 @@ class NavigateConfig:
             "blind_weight",
             "heading_margin",
             "turn_settle",
+            "settle_tolerance",
+            "settle_speed",
+            "settle_time",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
@@ -155,7 +192,26 @@ def plan_route(
     config: NavigateConfig,
     cost: Callable[[ClearanceGrid], FloatArray] | None = None,
 ) -> FloatArray:
-    """Corners of a collision-free route from ``start`` to ``goal``, rows ``(x, y, height)`` [m].
+    """Corners of a collision-free route from ``start`` to ``goal``, rows ``(x, y, height)`` [m]:
+    the route of :func:`plan_route_legs` without its legs' clearances."""
+    return plan_route_legs(plan, start, goal, radius, config, cost)[0]
+
+
+def plan_route_legs(
+    plan: Any,
+    start: FloatArray,
+    goal: FloatArray,
+    radius: float,
+    config: NavigateConfig,
+    cost: Callable[[ClearanceGrid], FloatArray] | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Corners of a collision-free route from ``start`` to ``goal`` and the clearance of each leg.
+
+    A* on the clearance grid, the straight ends, line-of-sight pruning; where an inner leg keeps
+    less than the inflation (``radius + margin``: a door planned with less margin) and
+    ``centre_passages`` is on, the corners of its passage are moved onto the passage's middle on the
+    exact distance to the plan's solids and the passage flown as one straight leg
+    (:func:`baselines.planning.grid.centre_passages`).
 
     Args:
         plan: The floor plan.
@@ -168,8 +224,9 @@ def plan_route(
             ``None``: none.
 
     Returns:
-        Shape ``(k, 3)``, ``k >= 2``: the start at its height, then the corners and the goal at
-        the goal's height.
+        The route, shape ``(k, 3)``, ``k >= 2``: the start at its height, then the corners and
+        the goal at the goal's height; and the grid clearance along each leg [m], shape
+        ``(k - 1,)`` (:meth:`~baselines.planning.grid.ClearanceGrid.clearance_along`).
 
     Raises:
         PlanningError: If no route exists with the radius plus the margin, half the margin or the
@@ -197,10 +254,53 @@ def plan_route(
     keep = np.ones(len(cells), dtype=bool)
     keep[1] = not np.array_equal(cells[1], cells[0])
     keep[-2] = not np.array_equal(cells[-2], cells[-1])
-    corners = prune(grid, cells[keep], radius + config.sight_margin, extra)
+    tight = radius + config.sight_margin
+    corners = prune(grid, cells[keep], tight, extra)
+    legs = [grid.clearance_along(a, b) for a, b in itertools.pairwise(corners)]
+    narrow = narrow_clearance(radius, config)
+    if config.centre_passages and min(legs[1:-1], default=math.inf) < narrow:
+        corners = centre_passages(grid, SolidDistance(plan, height, hard, grid), corners, tight, narrow)
+        legs = [grid.clearance_along(a, b) for a, b in itertools.pairwise(corners)]
     heights = np.full(len(corners), height)
     heights[0] = float(-start[2])
-    return np.column_stack([corners, heights])
+    return np.column_stack([corners, heights]), np.array(legs)
+
+
+class SolidDistance:
+    """Exact horizontal distance of points to a plan's solids at one height, and to a grid's edge.
+
+    The solids are those :func:`uav_envs.maps.generator.free_grid` counts at ``height`` for a
+    sphere of radius ``clearance`` (the same vertical test); the rectangle of ``grid`` bounds the
+    free space as the grid's ring of occupied cells does. A point inside a solid has distance 0.
+
+    Args:
+        plan: The floor plan.
+        height: Flight height above the floor [m].
+        clearance: Radius of the vertical test [m].
+        grid: The clearance grid whose extent bounds the free space.
+    """
+
+    def __init__(self, plan: Any, height: float, clearance: float, grid: ClearanceGrid) -> None:
+        import shapely
+
+        polys = [
+            s.polygon()
+            for s in plan.solids
+            if s.kind not in ("floor", "ceiling") and s.z_min - clearance <= height <= s.z_max + clearance
+        ]
+        x0, y0 = grid.origin
+        nx, ny = grid.distance.shape
+        x1, y1 = x0 + nx * grid.resolution, y0 + ny * grid.resolution
+        inner = shapely.box(x0, y0, x1, y1)
+        frame = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0).difference(inner)
+        self._solids = shapely.union_all([*polys, frame])
+
+    def __call__(self, points: FloatArray) -> FloatArray:
+        """Distances [m], shape ``(n,)``, of points ``(x, y)`` [m], shape ``(n, 2)``."""
+        import shapely
+
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        return np.asarray(shapely.distance(self._solids, shapely.points(p)), dtype=np.float64)
 
 
 def _search_end(grid: ClearanceGrid, xy: FloatArray, name: str, radius: float, hard: float) -> FloatArray:
@@ -226,6 +326,85 @@ def _search_end(grid: ClearanceGrid, xy: FloatArray, name: str, radius: float, h
             f"{hard:.2f} m asked (radius {radius:.2f} m plus the margin) within {hard:.2f} m"
         )
     return near
+
+
+def route_trajectory(
+    route: FloatArray, legs: FloatArray, radius: float, config: NavigateConfig
+) -> WaypointTrajectory:
+    """The waypoint reference along a route: ``speed``, and ``narrow_speed`` on its narrow passages
+    (:func:`tight_legs` of the legs' clearances ``legs`` [m])."""
+    speeds = np.where(tight_legs(legs, radius, config), min(config.narrow_speed, config.speed), config.speed)
+    return WaypointTrajectory(route, config.speed, config.acceleration, config.start_delay, speeds=speeds)
+
+
+def narrow_clearance(radius: float, config: NavigateConfig) -> float:
+    """Grid clearance [m] below which a leg is a narrow passage: the inflation ``radius + margin``
+    plus one cell, since the grid's distances run between cell centres and so exceed the true
+    clearance by up to a cell (a leg with less may keep less than the inflation)."""
+    return radius + config.margin + config.resolution
+
+
+def tight_legs(legs: FloatArray, radius: float, config: NavigateConfig) -> NDArray[np.bool_]:
+    """Which legs of clearance ``legs`` [m] are narrow passages (bool, shape of ``legs``): the inner
+    legs (not the first or the last, which join a route end that may lie inside the inflation)
+    with less grid clearance than :func:`narrow_clearance`: the inflation the route may not keep
+    (a door under about ``2 (radius + margin)``)."""
+    d = np.asarray(legs, dtype=np.float64)
+    out = d < narrow_clearance(radius, config)
+    out[[0, -1]] = False
+    return out
+
+
+class SettleHold:
+    """Holds a route's reference at the first corner of each tight leg until the vehicle has settled.
+
+    The waypoint reference rests at every corner for an instant only, and the RPT loops lag it:
+    after a 0.7 m/s leg the vehicle overshoots a corner by about 0.1 m and starts the next leg
+    from there. Before a leg through a narrow door that is the whole room the door leaves. So the
+    reference's clock stops at such a corner (the reference there at rest, no feed-forward) until
+    the position flown on is within ``settle_tolerance`` of it and the speed below
+    ``settle_speed``, or ``settle_time`` has passed.
+
+    Args:
+        trajectory: The route's reference.
+        tight: Per leg, whether to settle before it, shape ``(k - 1,)`` (the first leg never: the
+            start is at rest).
+        config: ``settle_tolerance``, ``settle_speed``, ``settle_time``.
+    """
+
+    def __init__(
+        self, trajectory: WaypointTrajectory, tight: NDArray[np.bool_], config: NavigateConfig
+    ) -> None:
+        self.trajectory = trajectory
+        self.pending = {int(i) for i in np.flatnonzero(np.asarray(tight, dtype=bool)) if i > 0}
+        self.config = config
+        #: Time the clock has been held so far [s].
+        self.delay = 0.0
+        self._held = 0.0
+
+    def reference(
+        self, tau: float, dt: float, position: FloatArray, velocity: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The reference at route time ``tau`` [s] (less the time held) for the vehicle at
+        ``position`` with ``velocity`` (NED [m], [m/s]), advancing the hold by ``dt`` [s]."""
+        c, traj = self.config, self.trajectory
+        tau = tau - self.delay
+        if c.settle_tolerance > 0.0 and self.pending:
+            i = int(np.searchsorted(traj.starts, tau, side="right") - 1)
+            if i in self.pending:
+                corner = traj.points[i]
+                off = float(np.hypot(*(np.asarray(position, dtype=np.float64)[:2] - corner[:2])))
+                speed = float(np.hypot(*np.asarray(velocity, dtype=np.float64)[:2]))
+                settled = off <= c.settle_tolerance and speed <= c.settle_speed
+                if settled or self._held >= c.settle_time:
+                    self.pending.discard(i)
+                else:
+                    self._held += dt
+                    self.delay += tau - float(traj.starts[i])
+                    return corner.copy(), np.zeros(3), np.zeros(3)
+            else:
+                self._held = 0.0
+        return traj.at(tau)
 
 
 class NavigateAgent(Agent):
@@ -264,6 +443,7 @@ class NavigateAgent(Agent):
         #: The route of the episode, rows ``(x, y, height)`` [m] (``None`` before the first step).
         self.route: FloatArray | None = None
         self.trajectory: WaypointTrajectory | None = None
+        self.hold: SettleHold | None = None
         self.yaw_ref = 0.0
         self.t0 = 0.0
 
@@ -272,13 +452,15 @@ class NavigateAgent(Agent):
         self.controller.reset()
         self.route = None
         self.trajectory = None
+        self.hold = None
 
     def start(self, position: FloatArray, yaw: float, t: float) -> None:
         """Plan the route from ``position`` (NED [m]) and hold heading ``yaw`` [rad] along it."""
         plan, goal = self.mission()
-        self.route = plan_route(plan, np.asarray(position, dtype=np.float64), goal, self.radius, self.config)
         c = self.config
-        self.trajectory = WaypointTrajectory(self.route, c.speed, c.acceleration, c.start_delay)
+        self.route, legs = plan_route_legs(plan, np.asarray(position, dtype=np.float64), goal, self.radius, c)
+        self.trajectory = route_trajectory(self.route, legs, self.radius, c)
+        self.hold = SettleHold(self.trajectory, tight_legs(legs, self.radius, c), c)
         self.yaw_ref = float(yaw)
         self.t0 = float(t)
 
@@ -288,11 +470,22 @@ class NavigateAgent(Agent):
         t = float(info.get("t", 0.0))
         if self.trajectory is None:
             self.start(np.asarray(st["position"], dtype=np.float64), float(st["euler"][2]), t)
-        assert self.trajectory is not None
-        pr, vr, ar = self.trajectory.at(t - self.t0)
+        assert self.trajectory is not None and self.hold is not None
+        pr, vr, ar = self.hold.reference(t - self.t0, self.dt, st["position"], st["velocity"])
         return self.controller.command(
             st["position"], st["velocity"], st["euler"], st["body_rates"], pr, vr, ar[:2], self.yaw_ref
         )
 
 
-__all__ = ["NavigateAgent", "NavigateConfig", "clearance_grid", "plan_route"]
+__all__ = [
+    "NavigateAgent",
+    "NavigateConfig",
+    "SettleHold",
+    "SolidDistance",
+    "clearance_grid",
+    "narrow_clearance",
+    "plan_route",
+    "plan_route_legs",
+    "route_trajectory",
+    "tight_legs",
+]

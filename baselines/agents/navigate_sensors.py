@@ -98,8 +98,14 @@ from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
 from baselines.agents.base import AgentError, AirframeName, Measures
-from baselines.agents.navigate import NavigateAgent, NavigateConfig, plan_route
-from baselines.agents.waypoints import WaypointTrajectory
+from baselines.agents.navigate import (
+    NavigateAgent,
+    NavigateConfig,
+    SettleHold,
+    plan_route_legs,
+    route_trajectory,
+    tight_legs,
+)
 from baselines.control.stick import StickController
 from baselines.estimation.kalman import KalmanConfig, NedKalmanFilter, ned_acceleration
 from baselines.estimation.position_velocity import baro_height
@@ -1088,19 +1094,20 @@ class SensorNavigateAgent(NavigateAgent):
         if c.face_walls:
             # The heading is chosen on the clearance-only route; a route that still has a blind
             # stretch longer than blind_budget at it is planned again with the blind cost.
-            route = plan_route(plan, position, goal, self.radius, c, None)
+            route, legs = plan_route_legs(plan, position, goal, self.radius, c, None)
             heading, longest = self.choose_heading(plan, goal, route, self.yaw_start)
             blind = self._blind_cost(plan, goal, heading) if longest > c.blind_budget else None
             if blind is not None:
-                route = plan_route(plan, position, goal, self.radius, c, blind)
+                route, legs = plan_route_legs(plan, position, goal, self.radius, c, blind)
                 heading, longest = self.choose_heading(plan, goal, route, heading)
         else:
             blind = self._blind_cost(plan, goal, self.yaw_start)
-            route = plan_route(plan, position, goal, self.radius, c, blind)
+            route, legs = plan_route_legs(plan, position, goal, self.radius, c, blind)
             heading, longest = self.yaw_start, math.nan
         self.route = route
         self.route_blind_stretch = longest
-        self.trajectory = WaypointTrajectory(self.route, c.speed, c.acceleration, c.start_delay)
+        self.trajectory = route_trajectory(self.route, legs, self.radius, c)
+        self.hold = SettleHold(self.trajectory, tight_legs(legs, self.radius, c), c)
         self.yaw_ref = self.yaw_start
         self.turn = wrap_angle(heading - self.yaw_start)
         self.turn_t0 = float(info.get("t", 0.0))
@@ -1200,7 +1207,8 @@ class SensorNavigateAgent(NavigateAgent):
             self.last_estimate = est
         assert est is not None and self.trajectory is not None and self.estimator is not None
         self.diagnostics = self.estimator.status.as_dict()
-        pr, vr, ar = self.trajectory.at(t - self.t0)
+        assert self.hold is not None
+        pr, vr, ar = self.hold.reference(t - self.t0, self.dt, est.position, est.velocity)
         self.yaw_ref = self.heading_reference(t)
         return self.controller.command(
             est.position, est.velocity, est.euler, est.body_rates, pr, vr, ar[:2], self.yaw_ref

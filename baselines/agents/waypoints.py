@@ -33,13 +33,20 @@ class WaypointTrajectory:
         speed: Cruise speed [m/s].
         acceleration: Acceleration and deceleration [m/s^2].
         start_delay: Time at the first waypoint before moving [s].
+        speeds: Cruise speed of each segment [m/s], shape ``(k - 1,)`` (``None``: ``speed`` on
+            every one).
 
     Raises:
         AgentError: For fewer than 2 waypoints, a wrong shape, or a non-positive speed or acceleration.
     """
 
     def __init__(
-        self, waypoints: ArrayLike, speed: float = 0.6, acceleration: float = 0.3, start_delay: float = 1.0
+        self,
+        waypoints: ArrayLike,
+        speed: float = 0.6,
+        acceleration: float = 0.3,
+        start_delay: float = 1.0,
+        speeds: ArrayLike | None = None,
     ) -> None:
         w = np.asarray(waypoints, dtype=np.float64)
         if w.ndim != 2 or w.shape[1] != 3 or len(w) < 2 or not np.all(np.isfinite(w)):
@@ -50,25 +57,36 @@ class WaypointTrajectory:
         self.speed = float(speed)
         self.acceleration = float(acceleration)
         self.start_delay = float(start_delay)
+        #: Cruise speed of each segment [m/s], shape ``(k - 1,)``.
+        self.speeds = np.full(len(w) - 1, self.speed)
+        if speeds is not None:
+            sp = np.asarray(speeds, dtype=np.float64).reshape(-1)
+            if sp.shape != (len(w) - 1,) or not np.all(np.isfinite(sp) & (sp > 0.0)):
+                raise AgentError(
+                    f"speeds must be {len(w) - 1} positive speeds (one per segment), got {speeds!r}"
+                )
+            self.speeds = sp
         d = np.diff(self.points, axis=0)
         self.lengths = np.linalg.norm(d, axis=1)
         self.units = np.where(self.lengths[:, None] > 0.0, d / np.maximum(self.lengths, 1e-12)[:, None], 0.0)
-        self.durations = np.array([self._duration(length) for length in self.lengths])
+        self.durations = np.array(
+            [self._duration(length, v) for length, v in zip(self.lengths, self.speeds, strict=True)]
+        )
         self.starts = self.start_delay + np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
         self.total = float(self.start_delay + self.durations.sum())
 
-    def _duration(self, length: float) -> float:
-        v, a = self.speed, self.acceleration
+    def _duration(self, length: float, v: float) -> float:
+        a = self.acceleration
         if length <= v * v / a:  # triangular profile
             return 2.0 * math.sqrt(length / a)
         return length / v + v / a
 
-    def _profile(self, length: float, tau: float) -> tuple[float, float, float]:
+    def _profile(self, length: float, tau: float, speed: float) -> tuple[float, float, float]:
         """Distance, speed and acceleration along a segment ``tau`` seconds after its start."""
         a = self.acceleration
-        v = min(self.speed, math.sqrt(length * a))
+        v = min(speed, math.sqrt(length * a))
         t_acc = v / a
-        total = self._duration(length)
+        total = self._duration(length, speed)
         tau = min(max(tau, 0.0), total)
         if tau < t_acc:
             return 0.5 * a * tau * tau, a * tau, a
@@ -83,7 +101,7 @@ class WaypointTrajectory:
         if i < 0:
             return self.points[0].copy(), np.zeros(3), np.zeros(3)
         i = min(i, len(self.lengths) - 1)
-        s, v, a = self._profile(float(self.lengths[i]), t - float(self.starts[i]))
+        s, v, a = self._profile(float(self.lengths[i]), t - float(self.starts[i]), float(self.speeds[i]))
         u = self.units[i]
         return self.points[i] + s * u, v * u, a * u
 

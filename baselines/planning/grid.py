@@ -12,15 +12,22 @@ this module plans globally on the plan's geometry instead:
    and corridors where it can; the Euclidean heuristic is admissible for that cost (the factor
    is at least 1);
 3. :func:`prune`: the fewest corners whose straight connections stay on cells with at least the
-   line-of-sight clearance (string pulling).
+   line-of-sight clearance (string pulling);
+4. in a passage narrower than that clearance (a door the vehicle fits with centimetres to spare),
+   :func:`centre_passages`: the corners on either side of each leg through it moved onto the
+   passage's middle line on the exact distance to the solids (the grid's distance is between cell
+   centres, so its ridge can be half a cell off the true one), and the corners between them dropped
+   where one straight leg is no tighter than the legs it replaces.
 
-Pure numpy: no plan object is needed beyond the grid.
+Pure numpy: no plan object is needed beyond the grid (and, for step 4, a function giving the
+exact distance of points to the solids).
 """
 
 from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -257,4 +264,123 @@ def prune(
     return p[keep]
 
 
-__all__ = ["ClearanceGrid", "PlanningError", "astar", "cost_along", "prune"]
+#: Exact distance of points ``(n, 2)`` [m] to the nearest solid [m], shape ``(n,)``.
+DistanceFunction = Callable[[FloatArray], FloatArray]
+
+
+def min_distance_along(
+    distance: DistanceFunction, a: ArrayLike, b: ArrayLike, spacing: float = 0.01
+) -> float:
+    """Least of ``distance`` over the segment from ``a`` to ``b``, sampled every ``spacing`` [m].
+
+    A distance function changes by at most the distance moved, so the sampled least exceeds the
+    true one by at most ``spacing / 2``.
+    """
+    pa, pb = np.asarray(a, dtype=np.float64)[:2], np.asarray(b, dtype=np.float64)[:2]
+    n = max(2, math.ceil(float(np.linalg.norm(pb - pa)) / spacing) + 1)
+    return float(np.min(distance(pa + np.linspace(0.0, 1.0, n)[:, None] * (pb - pa))))
+
+
+def centre_passages(
+    grid: ClearanceGrid,
+    distance: DistanceFunction,
+    corners: ArrayLike,
+    clearance: float,
+    narrow: float,
+    reach: float | None = None,
+    samples: int = 41,
+) -> FloatArray:
+    """Move a pruned route's corners at its narrow passages onto their middle, then straighten.
+
+    A leg is tight where the grid's clearance along it is below ``clearance`` (the pruning's
+    line-of-sight clearance): :func:`prune` keeps every cell of such a stretch as a corner, at
+    cell centres. A passage is a run of tight legs of which one has less than ``narrow`` (the
+    planner's inflation: a door it could not plan with its margin), not counting the first and
+    the last leg (a route's ends may lie inside the inflation by design). On a door the vehicle
+    passes with a few centimetres either side the grid's ridge (distances between cell centres)
+    can be half a cell off the true middle.
+
+    1. Every interior corner at a passage's leg is moved across the route (along the normal of the
+       line from its predecessor to its successor) by at most ``reach`` to where the exact
+       ``distance`` to the solids is largest (``samples`` offsets; of equal ones the smallest
+       move). In a straight passage between two faces that is the middle line.
+    2. An interior corner both of whose legs are in a passage is dropped where the straight leg that
+       replaces it has an exact least distance no smaller than the smaller of the two legs'
+       (minus 1 mm, sampled every 1 cm by :func:`min_distance_along`): a passage's chain of
+       corners becomes one leg through its middle, kept between the corners before and after it.
+
+    Legs outside a passage and their corners are left as they are.
+
+    Args:
+        grid: The clearance grid the route was planned on.
+        distance: Exact distance of points to the solids [m] (``(n, 2) -> (n,)``).
+        corners: The pruned route ``(x, y)`` [m], shape ``(k, 2)``, ``k >= 2``; the ends stay.
+        clearance: The line-of-sight clearance of the pruning [m].
+        narrow: Clearance below which a tight leg makes its run a passage [m].
+        reach: Largest move of a corner [m] (default one grid cell).
+        samples: Offsets tried across ``[-reach, reach]`` (odd, so that no move is one).
+
+    Returns:
+        The route, shape ``(m, 2)``, ``m <= k``.
+
+    Raises:
+        PlanningError: For fewer than two corners or fewer than three samples.
+    """
+    p = np.array(corners, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
+        raise PlanningError(f"corners must have shape (k, 2) with k >= 2, got {p.shape}")
+    if samples < 3:
+        raise PlanningError(f"samples must be >= 3, got {samples!r}")
+    h = grid.resolution if reach is None else float(reach)
+    along = [grid.clearance_along(p[i], p[i + 1]) for i in range(len(p) - 1)]
+    legs = [False] * len(along)
+    k = 0
+    while k < len(along):  # each run of tight legs, kept where an inner leg of it is narrow
+        if along[k] >= clearance:
+            k += 1
+            continue
+        end = k
+        while end < len(along) and along[end] < clearance:
+            end += 1
+        if any(along[m] < narrow for m in range(max(k, 1), min(end, len(along) - 1))):
+            legs[k:end] = [True] * (end - k)
+        k = end
+    offsets = np.linspace(-h, h, samples)
+    order = np.argsort(np.abs(offsets), kind="stable")
+    moved = p.copy()
+    for i in range(1, len(p) - 1):
+        if not (legs[i - 1] or legs[i]):
+            continue
+        t = p[i + 1] - p[i - 1]
+        norm = float(np.hypot(t[0], t[1]))
+        if norm <= 0.0:
+            continue
+        n = np.array([-t[1], t[0]]) / norm
+        d = distance(p[i] + offsets[order, None] * n)
+        moved[i] = p[i] + offsets[order[int(np.argmax(d))]] * n  # the first (smallest move) of equals
+    out = [moved[0]]
+    into = [False]  # whether the leg into each kept corner is (or was merged from) a tight one
+    for i in range(1, len(moved)):
+        q, leg = moved[i], legs[i - 1]
+        while len(out) >= 2 and into[-1] and leg:
+            a, b = out[-2], out[-1]
+            worst = min(min_distance_along(distance, a, b), min_distance_along(distance, b, q))
+            if min_distance_along(distance, a, q) < worst - 1e-3:
+                break
+            out.pop()
+            into.pop()
+        out.append(q)
+        into.append(leg)
+    return np.array(out)
+
+
+__all__ = [
+    "ClearanceGrid",
+    "DistanceFunction",
+    "PlanningError",
+    "astar",
+    "centre_passages",
+    "cost_along",
+    "min_distance_along",
+    "prune",
+]

@@ -68,3 +68,31 @@ def test_navigate_overrides_are_parsed_as_json_fields_of_the_config() -> None:
         _config_fields(["no_such_field=1"])
     with pytest.raises(SystemExit, match="face_walls=yes"):
         _config_fields(["face_walls=yes"])
+
+
+def test_the_door_and_corner_cases_have_the_door_and_free_ends_they_claim() -> None:
+    """Each door plan's opening is as wide as named (the laser-height section through the door's
+    middle is free for half the width less 1 mm either side and blocked 1 cm beyond), and every
+    door and furnished-corner case starts and ends 0.5 m or more from every solid."""
+    from baselines.agents.navigate import clearance_grid
+
+    cases = build_cases(["doors", "corners"], [500, 501])
+    assert {c.name.split("/")[0] for c in cases} == {"door1.0", "door1.1", "diag1.1", "corner"}
+    for case in cases:
+        plan = case.plan()  # type: ignore[misc]
+        start, goal = plan.start(), next(iter(plan.goals.values()))
+        grid = clearance_grid(plan, 1.0, 0.5)
+        for x, y in (start.position, goal[:2]):
+            assert grid.distance[grid.cell((x, y))] >= 0.5, (case.name, x, y)
+        if case.name.startswith("corner"):
+            continue
+        width = float(case.name[4:7])
+        wall = plan.walls[1]
+        (ax, ay), (bx, by) = wall.points[0], wall.points[1]
+        opening = wall.openings[0]
+        u = np.array([bx - ax, by - ay]) / math.hypot(bx - ax, by - ay)
+        mid = np.array([ax, ay]) + (opening.offset + 0.5 * width) * u
+        for s, free in ((0.5 * width - 0.001, True), (0.5 * width + 0.01, False)):
+            for side in (-1.0, 1.0):
+                x, y = mid + side * s * u
+                assert plan.is_free((x, y, -1.0)) is free, (case.name, s, side)
