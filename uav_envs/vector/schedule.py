@@ -270,20 +270,33 @@ class TrackRequests:
         the requests."""
         if not self._contexts:
             return
-        flat = np.array(
-            [(*p, *q) for track in self._tracks for _, (p, q) in track], dtype=np.float64
-        ).reshape(-1, 7)
+        rows = [row for track in self._tracks for row in track]
+        times = np.array([r[0] for r in rows], dtype=np.float64)
+        flat = np.empty((len(rows), 7))
+        flat[:, 0:3] = [r[1][0] for r in rows]
+        flat[:, 3:7] = [r[1][1] for r in rows]
         position, rotation = pose_rows(flat)
         start = 0
+        new = object.__new__
         for ctx, track in zip(self._contexts, self._tracks, strict=True):
             end = start + len(track)
-            poses = PoseTrack(
-                np.asarray([r[0] for r in track], dtype=np.float64),
-                position[start:end].copy(),
-                rotation[start:end].copy(),
+            # PoseTrack(...) and VehicleState(...) of World.pose_track and the single code's sweep
+            # context: the same fields, without the frozen dataclasses' __init__.
+            poses = new(PoseTrack)
+            poses.__dict__.update(
+                t=times[start:end].copy(),
+                position=position[start:end].copy(),
+                rotation=rotation[start:end].copy(),
             )
             zero = np.zeros(3)
-            state = VehicleState(poses.position[-1], zero, zero, zero, poses.rotation[-1])
+            state = new(VehicleState)
+            state.__dict__.update(
+                position=poses.position[-1],
+                velocity=zero,
+                euler=zero,
+                body_rates=zero,
+                rotation=poses.rotation[-1],
+            )
             ctx.__dict__.update(state=state, track=poses)
             start = end
         self._contexts.clear()
