@@ -530,7 +530,7 @@ _INTERNED_KEYS: dict[tuple[Any, ...], tuple[Any, ...]] = {}
 
 def _static_batch_key(imu: Imu) -> tuple[Any, ...] | None:
     """The key of :func:`_batch_key` from the IMU's figures (``None``: sample alone)."""
-    if not isinstance(imu.attitude, AhrsAttitudeModel):
+    if type(imu.attitude) not in (AhrsAttitudeModel, ComplementaryAttitudeModel):
         return None
     if np.any(imu.mount.position != 0.0):
         return None
@@ -543,6 +543,7 @@ def _static_batch_key(imu: Imu) -> tuple[Any, ...] | None:
         imu.mount.rotation.tobytes(),
         imu.accelerometer.noise_scale,
         imu.gyroscope.noise_scale,
+        type(a),
         a.spec,
         a.noise_scale,
     )
@@ -558,8 +559,10 @@ def sample_imus(imus: list[Imu], contexts: list[SensorContext]) -> list[NDArray[
     computed together: the stacked ``numpy.matmul`` calls reproduce the single ones per matrix,
     the element-wise operations are those of the single path in the same order, and what has no
     element-wise equivalent in ``numpy`` (the Euler angles, the error's decay, the angle wrap)
-    is compiled with the C library's functions (:mod:`uav_envs.sensors._ahrs_kernels`). The
-    others, and an IMU alone in its group, are sampled one by one.
+    is compiled with the C library's functions (:mod:`uav_envs.sensors._ahrs_kernels`). IMUs
+    with the complementary filter share all but the filter itself, which each IMU updates from
+    its measured rows as its own ``sample`` does. The others, and an IMU alone in its group, are
+    sampled one by one.
 
     Args:
         imus: The IMUs, each reset.
@@ -632,16 +635,19 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     # else holds), the random draws (the single path's order: the accelerometer's walk and
     # white noise, the gyroscope's, the attitude error's), drawn into the IMU's row; the
     # inertial sensors' and the attitude's current errors.
-    draws = np.empty((b, 15))
+    # (The complementary filter draws its heading noise itself, after these.)
+    ahrs = type(first.attitude) is AhrsAttitudeModel
+    draws = np.empty((b, 15 if ahrs else 12))
     acc_bias, gyro_bias, att_error = [], [], []
     for k, imu in enumerate(imus):
         imu._prev_rates = rates[k]
         imu._prev_velocity = velocity[k]
         rng = imu._rng if imu._rng is not None else imu.rng  # the property raises before reset()
-        rng.standard_normal(15, out=draws[k])
+        rng.standard_normal(draws.shape[1], out=draws[k])
         acc_bias.append(imu.accelerometer.bias)
         gyro_bias.append(imu.gyroscope.bias)
-        att_error.append(imu.attitude.error)  # type: ignore[union-attr]  # AHRS (the batch key)
+        if ahrs:
+            att_error.append(imu.attitude.error)  # type: ignore[union-attr]  # AHRS (the batch key)
     f_meas = _apply_errors([imu.accelerometer for imu in imus], acc_bias, f_true, dt_array, draws[:, 0:6])
     w_meas = _apply_errors([imu.gyroscope for imu in imus], gyro_bias, w_true, dt_array, draws[:, 6:12])
     # Mount.world_pose, then the attitude (AhrsAttitudeModel.update).
@@ -662,6 +668,8 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     for k, (imu, ctx) in enumerate(zip(imus, contexts, strict=True)):
         fn = imu.magnetic_yaw_error if imu.magnetic_yaw_error is not None else _world_yaw_error(ctx.world)
         yaw_bias.append(float(fn(pos_x[k], pos_y[k])) if fn is not None else 0.0)
+    if not ahrs:
+        return _complementary_rows(imus, f_meas, w_meas, r_ns, dt_array, yaw_bias)
     model = first.attitude
     assert isinstance(model, AhrsAttitudeModel)  # the batch key asks for it
     true_euler, phi = _ahrs_kernels.euler_and_decay(r_ns, dt_array, model.spec.correlation_time)
@@ -678,6 +686,37 @@ def _sample_group(imus: list[Imu], contexts: list[SensorContext]) -> NDArray[np.
     for k, imu in enumerate(imus):
         imu.attitude.error = error[k]  # type: ignore[union-attr]  # a row of this call's fresh array
     return np.concatenate([f_meas, w_meas, euler], axis=1).astype(np.float32)
+
+
+def _complementary_rows(
+    imus: list[Imu],
+    f_meas: FloatArray,
+    w_meas: FloatArray,
+    r_ns: FloatArray,
+    dts: FloatArray,
+    yaw_bias: list[float],
+) -> NDArray[np.float32]:
+    """The readings ``(B, 9)`` of a group of IMUs with the complementary filter, from their
+    measured rows: each filter updated by :meth:`ComplementaryAttitudeModel.update` (its own
+    heading draw, branches and products), then the reading's wrap, as :meth:`Imu.sample` does.
+    The true yaw is that of ``rotation_to_euler`` of each sensor-to-NED rotation (compiled with
+    the C library's ``atan2`` / ``asin``, :func:`uav_envs.sensors._ahrs_kernels.euler_rows`)."""
+    from uav_envs.sensors import _ahrs_kernels
+
+    true_yaw = _ahrs_kernels.euler_rows(r_ns)[:, 2].tolist()
+    dt_list = dts.tolist()
+    half_pi = math.pi / 2
+    rows = np.empty((len(imus), 9), dtype=np.float32)
+    for k, imu in enumerate(imus):
+        rng = imu._rng if imu._rng is not None else imu.rng
+        model = imu.attitude
+        assert isinstance(model, ComplementaryAttitudeModel)  # the batch key asks for it
+        euler = model.update(f_meas[k], w_meas[k], true_yaw[k], yaw_bias[k], dt_list[k], rng)
+        euler[0] = wrap_angle(float(euler[0]))
+        euler[1] = min(half_pi, max(-half_pi, float(euler[1])))
+        euler[2] = wrap_angle(float(euler[2]))
+        rows[k] = np.concatenate([f_meas[k], w_meas[k], euler]).astype(np.float32)
+    return rows
 
 
 def _ahrs_constants(model: AhrsAttitudeModel) -> FloatArray:
