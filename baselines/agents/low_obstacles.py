@@ -6,15 +6,16 @@ and its body (0.35 m tall) reaches 0.175 m below it, so a crate whose top lies b
 carry a second laser with its scan plane in the body ``x``-``z`` plane for the height (section
 9.2.2, ``height_laser=True``); looking ahead and down it also sees such a crate ahead.
 
-:func:`low_returns` takes the vertical scan's returns that lie in the height band of the body
-(above its bottom, with a margin, and below the main scan plane, which sees everything higher)
-and in front of the wall the main laser sees ahead (beyond it they are that wall, or behind it).
-The vertical plane sees only along the heading, so what it has seen is kept:
-:class:`LowObstacleMemory` holds those returns in the odometry frame, on a grid of ``cell`` metres,
-and gives them back in the current heading frame, for the guidance to take as structure like any
-return of the main laser (a wall ahead, a wall to follow round). The returns are forgotten after
-``memory_time`` or beyond ``max_distance``; the odometry's drift over that time is a few
-centimetres (``bench/wallfollow_variety.py``: 0.002-0.018 m per metre flown).
+:func:`low_returns` takes the vertical scan's returns ahead that lie in the height band of the
+body (above its bottom, with a margin, and below the main scan plane, which sees everything
+higher) and in front of the wall the main laser sees ahead (beyond it they are that wall, or
+behind it). The vertical plane sees only along the heading, so what it has seen is kept:
+:class:`LowObstacleMemory` holds those returns in the odometry frame, on a grid of ``cell``
+metres, with the highest top seen in each cell, counted once seen in ``min_hits`` scans. The
+wall follower climbs over the highest within reach (:meth:`LowObstacleMemory.highest`); the
+returns can also be had back in the current heading frame (:meth:`LowObstacleMemory.points`).
+They are forgotten after ``memory_time`` or beyond ``max_distance``; the odometry's drift over
+that time is a few centimetres (``bench/wallfollow_variety.py``: 0.002-0.026 m per metre flown).
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def low_returns(
         max_distance: Returns further than this are left out [m].
 
     Returns:
-        Their ``(x, y)`` in the heading frame, shape ``(m, 2)`` [m].
+        Those returns ``(x, y, z)``, shape ``(m, 3)`` [m].
     """
     p = np.asarray(levelled, dtype=np.float64).reshape(-1, 3)
     if not top < bottom:
@@ -86,7 +87,7 @@ def low_returns(
         & (p[:, 0] > 0.0)
         & (p[:, 0] < wall_ahead - wall_margin)
     )
-    return np.ascontiguousarray(p[keep, :2])
+    return np.ascontiguousarray(p[keep])
 
 
 class LowObstacleMemory:
@@ -122,29 +123,37 @@ class LowObstacleMemory:
 
     def reset(self) -> None:
         """Forget everything."""
-        self._cells: dict[tuple[int, int], tuple[float, float, float]] = {}
+        #: cell -> (x, y, top, time seen): odometry-frame position [m], height above the floor [m], [s].
+        self._cells: dict[tuple[int, int], tuple[float, float, float, float]] = {}
         self._hits: dict[tuple[int, int], int] = {}
 
     def __len__(self) -> int:
         return len(self._cells)
 
-    def add(self, points: ArrayLike, position: ArrayLike, yaw: float, t: float) -> None:
+    def add(self, points: ArrayLike, position: ArrayLike, yaw: float, t: float, height: float = 0.0) -> None:
         """Remember returns seen now.
 
         Args:
-            points: Heading-frame ``(x, y)`` [m], shape ``(k, 2)``.
+            points: Heading-frame ``(x, y, z down from the CG)`` [m], shape ``(k, 3)``.
             position: The vehicle's horizontal position, odometry frame [m], shape ``(2,)``.
             yaw: Its heading in the odometry frame [rad].
             t: Time [s].
+            height: The vehicle's height above the floor [m]: a return's height is ``height - z``.
         """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         if p.size:
             c, s = math.cos(yaw), math.sin(yaw)
             pos = np.asarray(position, dtype=np.float64).reshape(2)
-            world = p @ np.array([[c, s], [-s, c]]) + pos
-            for x, y in world.tolist():
+            world = p[:, :2] @ np.array([[c, s], [-s, c]]) + pos
+            seen = set()
+            for (x, y), z in zip(world.tolist(), p[:, 2].tolist(), strict=True):
                 key = (round(x / self.cell), round(y / self.cell))
-                self._cells[key] = (x, y, float(t))
+                top = height - z
+                if key in self._cells:  # the highest return seen in the cell
+                    top = max(top, self._cells[key][2])
+                self._cells[key] = (x, y, top, float(t))
+                seen.add(key)
+            for key in seen:  # scans, not returns: a face's returns share a cell
                 self._hits[key] = self._hits.get(key, 0) + 1
         self._forget(np.asarray(position, dtype=np.float64).reshape(2), float(t))
 
@@ -152,11 +161,11 @@ class LowObstacleMemory:
         px, py = float(position[0]), float(position[1])
         old = [
             k
-            for k, (x, y, seen) in self._cells.items()
+            for k, (x, y, _, seen) in self._cells.items()
             if t - seen > self.memory_time or math.hypot(x - px, y - py) > self.max_distance
         ]
         if len(self._cells) - len(old) > self.max_cells:
-            by_age = sorted(self._cells, key=lambda k: self._cells[k][2])
+            by_age = sorted(self._cells, key=lambda k: self._cells[k][3])
             old = by_age[: len(self._cells) - self.max_cells]
         for k in old:
             del self._cells[k]
@@ -168,13 +177,23 @@ class LowObstacleMemory:
         Returns:
             ``(x, y)`` [m], shape ``(m, 2)``.
         """
-        seen = [(x, y) for k, (x, y, _) in self._cells.items() if self._hits[k] >= self.min_hits]
+        seen = [(x, y) for k, (x, y, _, _) in self._cells.items() if self._hits[k] >= self.min_hits]
         if not seen:
             return np.zeros((0, 2))
         w = np.array(seen)
         c, s = math.cos(yaw), math.sin(yaw)
         offset = w - np.asarray(position, dtype=np.float64).reshape(2)
         return np.asarray(offset @ np.array([[c, -s], [s, c]]))
+
+    def highest(self, position: ArrayLike, radius: float) -> float:
+        """The highest top [m above the floor] of the counted cells within ``radius`` [m] of
+        ``position`` (odometry frame, shape ``(2,)``); ``-inf`` where there is none."""
+        px, py = (float(v) for v in np.asarray(position, dtype=np.float64).reshape(2))
+        best = -math.inf
+        for k, (x, y, top, _) in self._cells.items():
+            if top > best and self._hits[k] >= self.min_hits and math.hypot(x - px, y - py) <= radius:
+                best = top
+        return best
 
 
 __all__ = ["LowObstacleMemory", "level_body_points", "low_returns"]

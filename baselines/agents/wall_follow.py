@@ -91,15 +91,22 @@ below it, so a crate whose top is between (0.825-1.1 m at the 1 m flight height)
 the planar laser and in its way: in ``bench/wallfollow_variety.py`` ``generated_5``'s 1.0 m crate
 stands 1.6 m out of the wall, and the quadrotor hit it, passing 0.2 m inside the crate's edge.
 With the vertical laser of section 9.2.2 (``height_laser``; ``quadrotor-wallfollow-sensors`` asks
-the environment for it) its returns in the body's height band ahead of the wall the main laser
-sees are taken for structure (:mod:`baselines.agents.low_obstacles`) and kept in the odometry
-frame, since the vertical plane sees only along the heading. A crate beside the path would never
-cross it, so the heading is held ``look_angle`` (20 deg) to the open side of the travel: the
-plane then sweeps the strip the body crosses and meets a 0.5 m box on the path 1.4 m before it,
-and one whose near side is 0.43 m (the body's radius) to the side 2.6 m before it. Generated
-furniture stands at least 1.6 m from the walls (``generate_floor_plan``), so on the open side.
-The guidance is the same in the travel frame; its references are turned into the heading frame.
-The coaxial's laser is 0.1 m below its CG, under its body's bottom: it sees all it can hit.
+the environment for it) its returns in the body's height band (from the main scan plane down to
+the body's bottom plus 0.05 m), ahead of the wall the main laser sees, are kept in the odometry
+frame with their height above the floor (:mod:`baselines.agents.low_obstacles`), since the
+vertical plane sees only along the heading. Whatever of them lies within ``CLIMB_RADIUS``
+(1.5 m) is climbed over: the height held is its top plus ``climb_clearance`` (the body's
+0.175 m and 0.15 m), at most 0.5 m above the set height, and the set height again once it is
+out of reach. Everything in the band is at most 0.1 m above the CG, so a climb of 0.43 m at most
+clears it, where a detour round it (tried first, the returns given to the guidance as
+structure) took the follower round tables the body would have cleared by 2-5 cm, as far as
+0.6 m off the route. A crate beside the path would never cross the plane, so the heading is
+held ``look_angle`` (20 deg) to the open side of the travel: the plane then sweeps the strip the
+body crosses and meets a 0.5 m box on the path 1.4 m before it, and one whose near side is
+0.43 m (the body's radius) to the side 2.6 m before it. Generated furniture stands at least
+1.6 m from the walls (``generate_floor_plan``), so on the open side. The guidance is the same in
+the travel frame; its references are turned into the heading frame. The coaxial's laser is
+0.1 m below its CG, under its body's bottom: it sees all it can hit.
 
 With a hobby AHRS (the coaxial helicopter's ArduIMU, ``thrust_tilt``) the reported roll and pitch
 lean by 0.01-0.03 rad; the inner loop holds the *reported* angle at its command, so a lean is a
@@ -141,6 +148,14 @@ from uav_envs.frames import GRAVITY, FloatArray
 #: obstacles [m] (module docstring, "Under the scan plane"): a table top 0.25 m below the
 #: quadrotor's CG (0.075 m below its body) is left out, a crate top 0.2 m below it is taken.
 LOW_MARGIN = 0.05
+#: Margin between the body's bottom and the top of an obstacle under it when climbing over it [m].
+CLIMB_MARGIN = 0.15
+#: Obstacles under the scan plane within this horizontal distance are climbed over [m]: the
+#: quadrotor's radius (0.43 m) and about a metre flown while the height loop climbs.
+CLIMB_RADIUS = 1.5
+#: The highest climb above the set height [m] (the band reaches 0.1 m above the quadrotor's CG:
+#: 0.43 m at most is asked for).
+MAX_CLIMB = 0.5
 #: The heading's turn to the open side with the vertical laser (``look_angle``) [rad]: its plane then
 #: meets a box 0.5 m deep whose near side is on the path 1.4 m before it, and one whose near side
 #: is 0.43 m (the quadrotor's radius) beside the path 2.6 m before it.
@@ -526,6 +541,10 @@ class WallFollowAgent(Agent):
         look_angle: Hold the heading this far to the open side of the direction of travel, so
             that the vertical laser's plane sweeps the strip the body will cross [rad] (module
             docstring, "Under the scan plane"); 0: the heading is the direction of travel.
+        climb_clearance: Over an obstacle the vertical laser saw in the band, within
+            :data:`CLIMB_RADIUS`, the height held is its top plus this [m] (at most
+            :data:`MAX_CLIMB` above ``height``): the body's reach below the CG plus a margin
+            (module docstring, "Under the scan plane").
         scan_time: The laser's sweep, first beam to last [s]
             (:attr:`~uav_envs.sensors.laser.LaserSpec.sweep_time`): a scan is taken at the
             middle of its sweep, after its sample time, when its turn is compared with the
@@ -562,6 +581,7 @@ class WallFollowAgent(Agent):
         low_band: tuple[float, float] | None = None,
         look_angle: float = 0.0,
         scan_time: float = 0.0,
+        climb_clearance: float = 0.325,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -622,6 +642,9 @@ class WallFollowAgent(Agent):
         if not (math.isfinite(look_angle) and abs(look_angle) < 0.8):
             raise AgentError(f"look_angle must be within +-0.8 rad, got {look_angle!r}")
         self.look_angle = float(look_angle)
+        if not (math.isfinite(climb_clearance) and climb_clearance >= 0.0):
+            raise AgentError(f"climb_clearance must be >= 0 [m], got {climb_clearance!r}")
+        self.climb_clearance = float(climb_clearance)
         self._reset_low()
         self._reset_heading()
         if not (self.min_opening >= 0.0):
@@ -693,11 +716,8 @@ class WallFollowAgent(Agent):
         """
         if self.min_opening > 0.0:  # an opening the set distance cannot be held through is wall
             points = close_openings(points, self.min_opening)
-        if self.low_band is not None and self.height_laser is not None:
+        if self.low_band is not None and self.height_laser is not None:  # for the vertical laser's returns
             self.wall_ahead = _nearest_ahead(np.ascontiguousarray(points, dtype=np.float64), 0.15)
-            if len(self.low_memory):  # obstacles under the scan plane, as the vertical laser saw them
-                low = self.low_memory.points(self.kf.position[:2], self.yaw)
-                points = np.vstack([points, low])
         if self.look_angle == 0.0:
             return self._guide(points, ranges, 0.0)
         # Heading turned by look_angle to the open side of the direction of travel: the guidance in
@@ -808,6 +828,7 @@ class WallFollowAgent(Agent):
         self.height_laser_time = -math.inf
         self.wall_ahead = math.inf  # the main laser's nearest return straight ahead [m]
         self.low_memory.reset()
+        self.height_ref = self.height  # the height held: the set one, or over a low obstacle [m]
 
     def _see_low(self, obs: Mapping[str, Any], info: Mapping[str, Any], roll: float, pitch: float) -> None:
         """Remember the vertical laser's returns in the body's height band (module docstring,
@@ -818,7 +839,11 @@ class WallFollowAgent(Agent):
         body = self.height_laser.body_points(np.asarray(obs["height_laser"], dtype=np.float64))
         top, bottom = self.low_band
         low = low_returns(level_body_points(body, roll, pitch), top, bottom, self.wall_ahead)
-        self.low_memory.add(low, self.kf.position[:2], self.yaw, self.t)
+        self.low_memory.add(low, self.kf.position[:2], self.yaw, self.t, -float(self.kf.position[2]))
+        # Over what is within reach, with the body's bottom climb_clearance above its top.
+        highest = self.low_memory.highest(self.kf.position[:2], CLIMB_RADIUS)
+        climb = highest + self.climb_clearance - self.height
+        self.height_ref = self.height + _clip(climb, 0.0, MAX_CLIMB) if math.isfinite(climb) else self.height
 
     def _speed_now(self) -> float:
         """Speed reference: zero while holding, then ramping up to the set speed [m/s]."""
@@ -860,7 +885,7 @@ class WallFollowAgent(Agent):
             np.array([v_h[0], v_h[1], -vh]),
             np.array([roll + corr[0], pitch + corr[1], 0.0]),
             rates,
-            np.array([p_ref[0], p_ref[1], -self.height]),
+            np.array([p_ref[0], p_ref[1], -self.height_ref]),
             np.array([v_ref[0], v_ref[1], 0.0]),
             (0.0, 0.0),
             dpsi,
@@ -1193,6 +1218,7 @@ def make_wall_follower(env: Any, **kwargs: Any) -> WallFollowAgent:
             bottom = 0.5 * float(body.height) - float(body.centre_above_cg) + LOW_MARGIN
             kwargs["low_band"] = (float(main.mount.position[2]), bottom)
             kwargs.setdefault("look_angle", LOOK_ANGLE)
+            kwargs.setdefault("climb_clearance", bottom - LOW_MARGIN + CLIMB_MARGIN)
     if complementary:
         kwargs.setdefault("hold_time", 2.0)
         kwargs.setdefault("ramp_time", 6.0)

@@ -7,8 +7,9 @@
   below the body and the wall the main laser sees are not;
 - :class:`~baselines.agents.low_obstacles.LowObstacleMemory` gives a return back where it is
   after the vehicle moved and turned, and forgets it by age and distance;
-- the wall follower with a remembered crate ahead slows and turns as before a wall there, and
-  its guidance with ``look_angle`` is the guidance of the turned scan, turned back.
+- the wall follower climbs over a crate it saw in two scans (its top plus the clearance), not
+  over a table under its body, and comes down beyond reach; its guidance with ``look_angle`` is
+  the guidance of the turned scan, turned back.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import math
 import numpy as np
 import pytest
 
+from baselines.agents import wall_follow
 from baselines.agents.base import AgentError
 from baselines.agents.low_obstacles import LowObstacleMemory, level_body_points, low_returns
 from baselines.agents.wall_follow import WallFollowAgent
@@ -81,6 +83,7 @@ def test_the_crate_ahead_is_taken_the_floor_table_and_wall_are_not() -> None:
     assert len(low) > 5
     np.testing.assert_allclose(low[:, 0], 1.5, atol=1e-6)  # the crate's face, nothing else
     np.testing.assert_allclose(low[:, 1], 0.0, atol=1e-9)
+    assert np.all((low[:, 2] >= 0.1 - 1e-9) & (low[:, 2] < 0.225))  # from the crate's top down the band
     # The wall, had the main laser not seen it ahead, is in the band too; with it, it is left out.
     assert np.any(np.isclose(low_returns(levelled, -0.1, 0.225)[:, 0], 3.5))
     # Tilted by 0.1 rad nose down, the levelled crate is still at 1.5 m (the cast is level, so
@@ -96,25 +99,27 @@ def test_the_crate_ahead_is_taken_the_floor_table_and_wall_are_not() -> None:
 def test_the_memory_gives_a_return_back_where_it_is_and_forgets_it() -> None:
     memory = LowObstacleMemory(memory_time=5.0, max_distance=4.0, min_hits=1)
     # Seen 2 m ahead from (1, 1) heading 90 deg (y): the return is at (1, 3) in the odometry frame.
-    memory.add(np.array([[2.0, 0.0]]), np.array([1.0, 1.0]), math.pi / 2, 0.0)
-    memory.add(np.array([[2.0, 0.01]]), np.array([1.0, 1.0]), math.pi / 2, 0.1)  # the same cell
+    memory.add(np.array([[2.0, 0.0, 0.1]]), np.array([1.0, 1.0]), math.pi / 2, 0.0, 1.0)
+    memory.add(np.array([[2.0, 0.01, 0.2]]), np.array([1.0, 1.0]), math.pi / 2, 0.1, 1.0)  # the same cell
     assert len(memory) == 1
     # The latest: 0.01 m right of (1, 3) looking along y, that is (0.99, 3); from (2, 3)
     # heading 180 deg (-x) it is 1.01 m straight ahead.
     np.testing.assert_allclose(memory.points(np.array([2.0, 3.0]), math.pi), [[1.01, 0.0]], atol=1e-9)
+    assert memory.highest(np.array([2.0, 3.0]), 1.1) == pytest.approx(0.9)  # 1 m - 0.1, the higher
+    assert memory.highest(np.array([2.0, 3.0]), 0.9) == -math.inf
     memory.add(np.zeros((0, 2)), np.array([2.0, 3.0]), math.pi, 4.0)
     assert len(memory) == 1
     memory.add(np.zeros((0, 2)), np.array([2.0, 3.0]), math.pi, 5.2)  # 5.1 s unseen
     assert len(memory) == 0
-    memory.add(np.array([[1.0, 0.0]]), np.zeros(2), 0.0, 0.0)
+    memory.add(np.array([[1.0, 0.0, 0.0]]), np.zeros(2), 0.0, 0.0)
     memory.add(np.zeros((0, 2)), np.array([5.5, 0.0]), 0.0, 0.1)  # 4.5 m away
     assert len(memory) == 0
     with pytest.raises(AgentError, match="positive"):
         LowObstacleMemory(cell=0.0)
     # By default a cell counts once seen in two scans: a stray return does not.
     twice = LowObstacleMemory()
-    twice.add(np.array([[1.0, 0.0], [2.0, 0.0]]), np.zeros(2), 0.0, 0.0)
-    twice.add(np.array([[1.0, 0.0]]), np.zeros(2), 0.0, 0.025)
+    twice.add(np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]), np.zeros(2), 0.0, 0.0)
+    twice.add(np.array([[1.0, 0.0, 0.0]]), np.zeros(2), 0.0, 0.025)
     np.testing.assert_allclose(twice.points(np.zeros(2), 0.0), [[1.0, 0.0]])
 
 
@@ -134,26 +139,27 @@ def _wall(x0: float, x1: float, y: float, step: float = 0.02) -> np.ndarray:
     return np.column_stack([xs, np.full_like(xs, y)])
 
 
-def test_a_remembered_crate_ahead_is_met_as_a_wall_there() -> None:
-    ranges = np.zeros(N_BEAMS)
-    followed = _wall(-3.0, 6.0, -1.4)  # the followed wall, 1.4 m on the left
-    crate = np.column_stack([np.full(30, 1.5), np.linspace(-0.3, 0.3, 30)])  # its face 1.5 m ahead
-    # (Openings left open in both: the remembered returns join the scan after that rule.)
-    blind = _agent(min_opening=0.0)  # no vertical laser: the crate is not there for it
-    free = blind.guidance(followed, ranges)
-    seeing = _agent(height_laser=_vertical_laser(), low_band=(-0.1, 0.225), min_opening=0.0)
-    for _ in range(2):  # seen in two scans
-        seeing.low_memory.add(crate, seeing.kf.position[:2], seeing.yaw, seeing.t)
-    met = seeing.guidance(followed, ranges)
-    kept = seeing.low_memory.points(seeing.kf.position[:2], seeing.yaw)  # one return per 5 cm cell
-    assert 10 <= len(kept) < len(crate)
-    np.testing.assert_allclose(kept[:, 0], 1.5, atol=1e-12)
-    as_wall = blind.guidance(np.vstack([followed, kept]), ranges)
-    for g, w in zip(met[:2], as_wall[:2], strict=True):
-        np.testing.assert_allclose(g, w, atol=1e-12)
-    assert met[2] == pytest.approx(as_wall[2], abs=1e-12)
-    # Slower, and turning away from the wall (to the right) or holding off, unlike the free run.
-    assert float(np.hypot(*met[1])) < float(np.hypot(*free[1])) - 0.05
+def test_the_follower_climbs_over_a_crate_it_saw_and_not_over_a_table() -> None:
+    agent = _agent(height_laser=_vertical_laser(), low_band=(-0.1, 0.225), climb_clearance=0.325)
+    x = agent.kf.x
+    x[2] = -1.0  # at 1 m
+    agent.kf.x = x
+    agent.wall_ahead = 3.5  # as the guidance finds it in the main scan
+    table = _cast_vertical([(0.5, 1.2, 0.74)], 1.0, 3.5)  # a table top 0.26 m below the CG
+    for k in range(3):
+        agent._see_low({"height_laser": table}, {"sample_time": {"height_laser": 0.025 * k}}, 0.0, 0.0)
+    assert agent.height_ref == 1.0 and len(agent.low_memory) == 0
+    crate = _cast_vertical([(1.2, 1.8, 0.9)], 1.0, 3.5)  # a crate top 0.1 m below it, 1.2 m ahead
+    agent._see_low({"height_laser": crate}, {"sample_time": {"height_laser": 0.1}}, 0.0, 0.0)
+    assert agent.height_ref == 1.0  # one scan is not enough
+    agent._see_low({"height_laser": crate}, {"sample_time": {"height_laser": 0.125}}, 0.0, 0.0)
+    assert agent.height_ref == pytest.approx(0.9 + 0.325, abs=1e-9)  # its top plus the clearance
+    # Further than CLIMB_RADIUS from it, back to the set height.
+    x[0] = -wall_follow.CLIMB_RADIUS - 0.1
+    agent.kf.x = x
+    agent._see_low({"height_laser": table}, {"sample_time": {"height_laser": 0.15}}, 0.0, 0.0)
+    assert agent.height_ref == 1.0
+    assert agent.low_memory.highest(x[:2], 10.0) == pytest.approx(0.9, abs=1e-9)  # still kept
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
