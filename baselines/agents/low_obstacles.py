@@ -9,7 +9,9 @@ carry a second laser with its scan plane in the body ``x``-``z`` plane for the h
 :func:`low_returns` takes the vertical scan's returns ahead that lie in the height band of the
 body (above its bottom, with a margin, and below the main scan plane, which sees everything
 higher) and in front of the wall the main laser sees ahead (beyond it they are that wall, or
-behind it). The vertical plane sees only along the heading, so what it has seen is kept:
+behind it), less the faces that go on above the band (a shelf, a pillar, a crate taller than
+the scan plane: the main laser sees those). The vertical plane sees only along the heading, so
+what it has seen is kept:
 :class:`LowObstacleMemory` holds those returns in the odometry frame, on a grid of ``cell``
 metres, with the highest top seen in each cell, counted once seen in ``min_hits`` scans. The
 wall follower climbs over the highest within reach (:meth:`LowObstacleMemory.highest`); the
@@ -55,6 +57,7 @@ def low_returns(
     wall_margin: float = 0.15,
     min_distance: float = 0.3,
     max_distance: float = 4.0,
+    tall_gap: float = 0.1,
 ) -> FloatArray:
     """The horizontal positions of the returns ahead in the body's height band, before the wall ahead.
 
@@ -70,6 +73,9 @@ def low_returns(
         min_distance: Returns nearer than this (horizontally) are left out (the vehicle's own
             legs, a return straight down) [m].
         max_distance: Returns further than this are left out [m].
+        tall_gap: Returns of a face that goes on above the band are left out: those within
+            this horizontal distance of a return at most this far above the band's top [m]
+            (0: none left out).
 
     Returns:
         Those returns ``(x, y, z)``, shape ``(m, 3)`` [m].
@@ -87,6 +93,17 @@ def low_returns(
         & (p[:, 0] > 0.0)
         & (p[:, 0] < wall_ahead - wall_margin)
     )
+    if tall_gap > 0.0 and np.any(keep):
+        # A face that goes on above the band (a shelf, a crate taller than the scan plane, a
+        # pillar) is the main laser's: left out, where a return within tall_gap above the band
+        # stands within tall_gap of it.
+        above = np.sort(horizontal[(z <= top) & (z > top - tall_gap) & (p[:, 0] > 0.0)])
+        if above.size:
+            h = horizontal[keep]
+            j = np.clip(np.searchsorted(above, h), 1, above.size) - 1
+            near = np.minimum(np.abs(above[j] - h), np.abs(above[np.minimum(j + 1, above.size - 1)] - h))
+            idx = np.flatnonzero(keep)
+            keep[idx[near < tall_gap]] = False
     return np.ascontiguousarray(p[keep])
 
 
@@ -185,13 +202,13 @@ class LowObstacleMemory:
         offset = w - np.asarray(position, dtype=np.float64).reshape(2)
         return np.asarray(offset @ np.array([[c, -s], [s, c]]))
 
-    def highest(self, position: ArrayLike, radius: float) -> float:
-        """The highest top [m above the floor] of the counted cells within ``radius`` [m] of
-        ``position`` (odometry frame, shape ``(2,)``); ``-inf`` where there is none."""
+    def highest(self, position: ArrayLike, radius: float, below: float = math.inf) -> float:
+        """The highest top [m above the floor] under ``below`` [m] of the counted cells within
+        ``radius`` [m] of ``position`` (odometry frame, shape ``(2,)``); ``-inf`` where there is none."""
         px, py = (float(v) for v in np.asarray(position, dtype=np.float64).reshape(2))
         best = -math.inf
         for k, (x, y, top, _) in self._cells.items():
-            if top > best and self._hits[k] >= self.min_hits and math.hypot(x - px, y - py) <= radius:
+            if best < top < below and self._hits[k] >= self.min_hits and math.hypot(x - px, y - py) <= radius:
                 best = top
         return best
 

@@ -840,8 +840,11 @@ class WallFollowAgent(Agent):
         top, bottom = self.low_band
         low = low_returns(level_body_points(body, roll, pitch), top, bottom, self.wall_ahead)
         self.low_memory.add(low, self.kf.position[:2], self.yaw, self.t, -float(self.kf.position[2]))
-        # Over what is within reach, with the body's bottom climb_clearance above its top.
-        highest = self.low_memory.highest(self.kf.position[:2], CLIMB_RADIUS)
+        # Over what is within reach, with the body's bottom climb_clearance above its top; only
+        # over what the main laser would not see at the set height (else, flying high over a low
+        # crate, the follower would take a taller one it then sees in the band for one to climb).
+        plane = self.height - top - 0.02
+        highest = self.low_memory.highest(self.kf.position[:2], CLIMB_RADIUS, below=plane)
         climb = highest + self.climb_clearance - self.height
         self.height_ref = self.height + _clip(climb, 0.0, MAX_CLIMB) if math.isfinite(climb) else self.height
 

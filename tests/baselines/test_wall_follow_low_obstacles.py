@@ -84,8 +84,9 @@ def test_the_crate_ahead_is_taken_the_floor_table_and_wall_are_not() -> None:
     np.testing.assert_allclose(low[:, 0], 1.5, atol=1e-6)  # the crate's face, nothing else
     np.testing.assert_allclose(low[:, 1], 0.0, atol=1e-9)
     assert np.all((low[:, 2] >= 0.1 - 1e-9) & (low[:, 2] < 0.225))  # from the crate's top down the band
-    # The wall, had the main laser not seen it ahead, is in the band too; with it, it is left out.
-    assert np.any(np.isclose(low_returns(levelled, -0.1, 0.225)[:, 0], 3.5))
+    # The wall is in the band too; it goes on above it (and the main laser sees it ahead).
+    assert np.any(np.isclose(low_returns(levelled, -0.1, 0.225, tall_gap=0.0)[:, 0], 3.5))
+    np.testing.assert_allclose(low_returns(levelled, -0.1, 0.225)[:, 0], 1.5, atol=1e-6)
     # Tilted by 0.1 rad nose down, the levelled crate is still at 1.5 m (the cast is level, so
     # tilt the scan's points back by the attitude the agent reads).
     r = euler_to_rotation(0.0, 0.1, 0.0)
@@ -94,6 +95,12 @@ def test_the_crate_ahead_is_taken_the_floor_table_and_wall_are_not() -> None:
     np.testing.assert_allclose(again[:, 0], 1.5, atol=1e-6)
     with pytest.raises(AgentError, match="top"):
         low_returns(levelled, 0.3, 0.2)
+    # A crate 0.15 m above the CG, taller than the scan plane: the main laser's, left out.
+    tall = _cast_vertical([(1.5, 2.0, 1.15)], 1.0, 3.5)
+    shelf = low_returns(level_body_points(laser.body_points(tall), 0.0, 0.0), -0.1, 0.225, wall_ahead=3.5)
+    assert len(shelf) == 0
+    kept = low_returns(level_body_points(laser.body_points(tall), 0.0, 0.0), -0.1, 0.225, 3.5, tall_gap=0.0)
+    assert len(kept) > 5
 
 
 def test_the_memory_gives_a_return_back_where_it_is_and_forgets_it() -> None:
