@@ -68,9 +68,10 @@ OFFICE = ROOT / "tests" / "agents" / "fixtures" / "office_corner.yaml"
 #: those that find no room are left out (typically 3-6 are placed).
 FURNISHED = 8
 #: Reset and plan seeds kept out of all tuning (``--held-out``): the figures a change is judged
-#: by at the end, never looked at while choosing it.
-HELD_OUT_PLAN_SEEDS = tuple(range(200, 206))
-HELD_OUT_RESET_SEED = 3
+#: by at the end, never looked at while choosing it. (Plan seeds 200-205 on reset seed 3 were
+#: the set first and are spent: a check on them led to the climb's limits of 89e0c56.)
+HELD_OUT_PLAN_SEEDS = tuple(range(300, 306))
+HELD_OUT_RESET_SEED = 4
 AGENTS = {
     "quadrotor": ("uav_envs/QuadWallFollow-v0", "quadrotor-wallfollow-sensors"),
     "coaxial": ("uav_envs/CoaxialWallFollow-v0", "coaxial-wallfollow-sensors"),
