@@ -15,7 +15,7 @@ import uav_envs  # noqa: F401
 from baselines.agents import AgentError, make_agent
 from baselines.agents.navigate import NavigateConfig, clearance_grid, plan_route
 from baselines.planning.grid import ClearanceGrid, PlanningError, astar, prune
-from uav_envs.maps import FloorPlan
+from tests.baselines.door_plans import two_rooms
 from uav_envs.maps.generator import generate_floor_plan
 
 
@@ -153,42 +153,6 @@ def test_an_end_inside_the_planning_margin_is_joined_by_a_short_free_leg() -> No
         plan_route(plan, start, np.array([*grid.centre(tuple(tight)), start[2]]), radius, config)
 
 
-def _two_rooms(door: float) -> FloorPlan:
-    """Two 4 m x 4 m rooms side by side (inner faces x = 0..8, y = 0..4), a door of ``door`` m in
-    the middle of the wall between them at x = 4."""
-    return FloorPlan.from_dict(
-        {
-            "name": "two_rooms",
-            "description": "two rooms and one door",
-            "bounds": {"x": [0.2, 7.8], "y": [0.2, 3.8], "height": [0.0, 2.8]},
-            "walls": [
-                {
-                    "points": [[-0.1, -0.1], [8.1, -0.1], [8.1, 4.1], [-0.1, 4.1], [-0.1, -0.1]],
-                    "thickness": 0.2,
-                    "height": 3.0,
-                },
-                {
-                    "points": [[4.0, 0.0], [4.0, 4.0]],
-                    "thickness": 0.2,
-                    "height": 3.0,
-                    "openings": [
-                        {
-                            "segment": 0,
-                            "offset": 2.0 - door / 2,
-                            "width": door,
-                            "bottom": 0.0,
-                            "top": 2.0,
-                            "kind": "door",
-                        }
-                    ],
-                },
-            ],
-            "starts": {"start": {"position": [2.0, 2.0], "height": 1.0, "yaw_deg": 0}},
-            "goals": {"goal": {"position": [6.0, 2.0], "height": 1.0}},
-        }
-    )
-
-
 def test_a_door_narrower_than_the_margin_allows_is_planned_with_less_margin() -> None:
     """The quadrotor asks 0.55 m (0.43 m radius + 0.12 m) from every wall, so a 1.0 m door has no
     route with the margin; the route through it keeps the radius (``is_free``) and passes the
@@ -199,7 +163,7 @@ def test_a_door_narrower_than_the_margin_allows_is_planned_with_less_margin() ->
         np.array([2.0, 2.0, -1.0]),
         np.array([6.0, 2.0, -1.0]),
     )
-    plan = _two_rooms(1.0)
+    plan = two_rooms(1.0)
     grid = clearance_grid(plan, 1.0, radius + config.margin)
     with pytest.raises(PlanningError, match="no path"):
         astar(grid, start[:2], goal[:2], radius + config.margin)
@@ -209,13 +173,13 @@ def test_a_door_narrower_than_the_margin_allows_is_planned_with_less_margin() ->
     at_door = min(through, key=lambda p: abs(p[0] - 4.0))
     assert abs(at_door[0] - 4.0) < 0.05 and abs(at_door[1] - 2.0) <= 0.07
     # A wide door: the margin as before (A* on the full margin, pruned).
-    wide = _two_rooms(1.4)
+    wide = two_rooms(1.4)
     grid = clearance_grid(wide, 1.0, radius + config.margin)
     expected = prune(grid, astar(grid, start[:2], goal[:2], radius + config.margin, config.preferred,
                                  config.wall_weight), radius + config.sight_margin)  # fmt: skip
     assert np.array_equal(plan_route(wide, start, goal, radius, config)[:, :2], expected)
     with pytest.raises(PlanningError, match="also with the margin halved and with none"):
-        plan_route(_two_rooms(0.8), start, goal, radius, config)
+        plan_route(two_rooms(0.8), start, goal, radius, config)
 
 
 def test_quadnavigate_seed_102_is_planned() -> None:

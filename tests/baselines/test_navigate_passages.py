@@ -19,42 +19,7 @@ from baselines.agents.navigate import (
 )
 from baselines.agents.waypoints import WaypointTrajectory
 from baselines.planning.grid import ClearanceGrid, PlanningError, centre_passages, min_distance_along
-from uav_envs.maps import FloorPlan
-
-
-def _two_rooms(door: float, centre: float = 2.0) -> FloorPlan:
-    """Two 4 m x 4 m rooms (inner faces x = 0..8, y = 0..4), a door of ``door`` m centred at
-    ``y = centre`` in the 0.2 m wall between them (faces x = 3.9 and 4.1)."""
-    return FloorPlan.from_dict(
-        {
-            "name": "two_rooms",
-            "bounds": {"x": [0.2, 7.8], "y": [0.2, 3.8], "height": [0.0, 2.8]},
-            "walls": [
-                {
-                    "points": [[-0.1, -0.1], [8.1, -0.1], [8.1, 4.1], [-0.1, 4.1], [-0.1, -0.1]],
-                    "thickness": 0.2,
-                    "height": 3.0,
-                },
-                {
-                    "points": [[4.0, 0.0], [4.0, 4.0]],
-                    "thickness": 0.2,
-                    "height": 3.0,
-                    "openings": [
-                        {
-                            "segment": 0,
-                            "offset": centre - door / 2,
-                            "width": door,
-                            "bottom": 0.0,
-                            "top": 2.0,
-                            "kind": "door",
-                        }
-                    ],
-                },
-            ],
-            "starts": {"start": {"position": [2.0, 2.0], "height": 1.0, "yaw_deg": 0}},
-            "goals": {"goal": {"position": [6.0, 2.0], "height": 1.0}},
-        }
-    )
+from tests.baselines.door_plans import two_rooms
 
 
 def _through_door(route: np.ndarray) -> np.ndarray:
@@ -73,7 +38,7 @@ def test_the_route_passes_a_narrow_door_at_its_exact_middle(door: float, centre:
     door is one straight leg, flown at ``narrow_speed``."""
     radius, config = 0.43, NavigateConfig()
     start, goal = np.array([2.0, 2.0, -1.0]), np.array([6.0, 2.0, -1.0])
-    plan = _two_rooms(door, centre)
+    plan = two_rooms(door, centre)
     route, legs = plan_route_legs(plan, start, goal, radius, config)
     inside = _through_door(route)
     assert len(inside) and np.max(np.abs(inside[:, 1] - centre)) <= 0.005
@@ -98,7 +63,7 @@ def test_the_route_passes_a_narrow_door_at_its_exact_middle(door: float, centre:
 def test_a_route_without_tight_legs_is_the_pruned_route() -> None:
     """A 1.6 m door leaves more than the pruning's clearance: nothing is moved or slowed."""
     radius = 0.43
-    plan = _two_rooms(1.6, 2.2)
+    plan = two_rooms(1.6, 2.2)
     start, goal = np.array([2.0, 2.0, -1.0]), np.array([6.0, 2.0, -1.0])
     on = plan_route_legs(plan, start, goal, radius, NavigateConfig())
     off = plan_route_legs(plan, start, goal, radius, NavigateConfig(centre_passages=False))
