@@ -162,13 +162,31 @@ def score_run(
     }
 
 
+def route_rms(t: ArrayLike, xy: ArrayLike, route: Any, settle_time: float = 5.0) -> float:
+    """RMS distance [m] of the positions ``xy`` ``(n, 2)`` [m] from the route (a shapely line, the
+    task's path), from ``settle_time`` [s] after the first of the times ``t`` ``(n,)`` [s] on; NaN
+    where no sample counts. Where a plan's walls are not all the structure the route keeps its
+    distance from (a pillar, furniture), it says whether the follower kept to the route, which the
+    wall-distance error cannot."""
+    tt = np.asarray(t, dtype=np.float64).reshape(-1)
+    p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)[tt >= tt[0] + settle_time]
+    if len(p) == 0:
+        return math.nan
+    d = shapely.distance(route, shapely.points(p))
+    return float(np.sqrt(np.mean(np.asarray(d) ** 2)))
+
+
 def summary_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per airframe: runs, collisions, the median and worst clearance RMS, the worst drift per metre."""
+    """Per airframe: runs, collisions, the median and worst clearance and route RMS, the nearest
+    approach, the worst drift per metre."""
     out = []
     for airframe in sorted({r["airframe"] for r in rows}):
         rs = [r for r in rows if r["airframe"] == airframe]
         rms = np.array([r["clear_rms_m"] for r in rs if math.isfinite(r["clear_rms_m"])])
         drift = np.array([r["drift_per_metre"] for r in rs if math.isfinite(r["drift_per_metre"])])
+        route = np.array([r.get("route_rms_m", math.nan) for r in rs])
+        route = route[np.isfinite(route)]
+        nearest = np.array([r["min_clearance_m"] for r in rs if math.isfinite(r["min_clearance_m"])])
         out.append(
             {
                 "airframe": airframe,
@@ -176,6 +194,9 @@ def summary_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "collisions": int(sum(r["collision"] for r in rs)),
                 "median_clear_rms_m": float(np.median(rms)) if rms.size else math.nan,
                 "worst_clear_rms_m": float(np.max(rms)) if rms.size else math.nan,
+                "median_route_rms_m": float(np.median(route)) if route.size else math.nan,
+                "worst_route_rms_m": float(np.max(route)) if route.size else math.nan,
+                "nearest_m": float(np.min(nearest)) if nearest.size else math.nan,
                 "worst_drift_per_metre": float(np.max(drift)) if drift.size else math.nan,
             }
         )
@@ -248,7 +269,15 @@ def fly_or_error(job: Job) -> dict[str, Any]:
     except Exception as exc:  # reported in the table, never silently
         plan, airframe, seed, wind, *_ = job
         nan = math.nan
-        keys = ("wall_rms_m", "clear_rms_m", "clear_max_m", "min_clearance_m", "flown_s", "drift_final_m")
+        keys = (
+            "wall_rms_m",
+            "route_rms_m",
+            "clear_rms_m",
+            "clear_max_m",
+            "min_clearance_m",
+            "flown_s",
+            "drift_final_m",
+        )
         return {
             "plan": plan,
             "airframe": airframe,
@@ -286,8 +315,10 @@ def fly(job: Job) -> dict[str, Any]:
         setattr(agent, key, value)
     obs, info = env.reset(seed=seed)
     agent.reset(seed=seed)
-    height = -float(env.unwrapped.task.path()[0, 2])  # type: ignore[attr-defined]
+    path = np.asarray(env.unwrapped.task.path())  # type: ignore[attr-defined]
+    height = -float(path[0, 2])
     near = _clearance(plan, height)
+    route = shapely.LineString(path[:, :2])
     ts, xy, odo, clear = [], [], [], []
     yaw0 = float(info["state"]["euler"][2])
     collided, reason, success = False, "", False
@@ -314,6 +345,7 @@ def fly(job: Job) -> dict[str, Any]:
     env.close()
     row: dict[str, Any] = {"plan": plan_name, "airframe": airframe, "seed": seed, "wind": wind}
     row.update(score_run(ts, xy, walls, corners, clear, collided))
+    row["route_rms_m"] = route_rms(ts, xy, route)
     drift = odometry_drift(xy, yaw0, odo)
     row.update({"drift_final_m": drift["final_m"], "drift_per_metre": drift["per_metre"]})
     row.update({"flown_m": drift["flown_m"], "crash_reason": reason, "loop_done": success})
@@ -329,26 +361,28 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The runs and the per-airframe summary as Markdown tables."""
     lines = [
         "| plan | airframe | seed | wind [m/s] | wall RMS [m] | clearance RMS [m] | clearance max [m] "
-        "| nearest [m] | flown [s] | drift [m] | drift / m | crash |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| nearest [m] | route RMS [m] | flown [s] | drift [m] | drift / m | crash |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['plan']} | {r['airframe']} | {r['seed']} | {r['wind']:g} | {_fmt(r['wall_rms_m'])} | "
             f"{_fmt(r['clear_rms_m'])} | {_fmt(r['clear_max_m'])} | {_fmt(r['min_clearance_m'], 2)} | "
-            f"{_fmt(r['flown_s'], 1)} | "
+            f"{_fmt(r.get('route_rms_m', math.nan))} | {_fmt(r['flown_s'], 1)} | "
             f"{_fmt(r['drift_final_m'], 2)} | {_fmt(r['drift_per_metre'], 3)} | {r['crash_reason'] or 'no'} |"
         )
     lines += [
         "",
         "| airframe | runs | collisions | median clearance RMS [m] | worst clearance RMS [m] "
-        "| worst drift / m |",
+        "| median / worst route RMS [m] | nearest [m] | worst drift / m |",
     ]
-    lines.append("|---|---|---|---|---|---|")
+    lines.append("|---|---|---|---|---|---|---|---|")
     for s in summary_rows(rows):
         lines.append(
             f"| {s['airframe']} | {s['runs']} | {s['collisions']} | {_fmt(s['median_clear_rms_m'])} | "
-            f"{_fmt(s['worst_clear_rms_m'])} | {_fmt(s['worst_drift_per_metre'])} |"
+            f"{_fmt(s['worst_clear_rms_m'])} | "
+            f"{_fmt(s['median_route_rms_m'])} / {_fmt(s['worst_route_rms_m'])} | "
+            f"{_fmt(s['nearest_m'], 2)} | {_fmt(s['worst_drift_per_metre'])} |"
         )
     return "\n".join(lines)
 
