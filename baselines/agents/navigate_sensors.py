@@ -62,6 +62,18 @@ held bias lets run through every stretch without fixes. On the plans of
 such stretches in large rooms and halls; the carried bias gained 3 of the 12 lost (one by luck),
 and handing the tilt filter the true roll and pitch saved 4 of the 8 tried.
 
+**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_AHRS_CONFIG`, ``tilt_rate_sigma``).
+That ramp is the ArduIMU's turn-on gyro bias, which the tilt filter's own integral, pulled to a
+unit that leans to the level in accelerating flight (section 3.6), learns over tens of seconds
+if at all; meanwhile the thrust-tilt bias follows the ramp with a lag (16-19 mrad on a 1.0 m door
+of ``bench/navigate_variety.py``) and, once the tilt filter's error passes ``max_tilt_correction``,
+not at all. The filter carries a rate state for the bias; the tilt filter's pull to the unit and
+the changes of its own bias estimate, known each step, enter as inputs, so that the rate state is
+the gyro bias still unlearnt (times the thrust) and not the lean. Each step it is moved into the
+tilt filter's gyro bias (an error-state reset). Over the bench's development cases (seeds 500-503)
+the gyro bias is known within 1.0 mrad/s after 10 s (median; 4.9 before) and the roll and pitch
+the loops fly on err by 6.9 mrad RMS (mean over the flights; 9.7 before).
+
 **The held heading.** The agent holds one heading along the route, and the URG-04LX's blind
 sector is the 120 degrees behind it. The coaxial's registered agent (:data:`COAXIAL_NAVIGATE_CONFIG`)
 does not keep the random start heading: it scores the headings by the squared lengths of the
@@ -131,6 +143,10 @@ SensorMission = Callable[[], tuple[Any, FloatArray, FloatArray]]
 #: Largest rate at which :class:`MapStateEstimator` carries the acceleration bias on between fixes
 #: [m/s^3]: 0.02 rad/s of tilt error at g, 2.3 times the ArduIMU's 0.5 deg/s turn-on gyro bias.
 MAX_BIAS_RATE = 0.2
+
+#: Bound on the tilt filter's gyro-bias estimate where :class:`MapStateEstimator`'s rate state moves
+#: the bias into it [rad/s]: four times the ArduIMU's 0.5 deg/s turn-on bias.
+MAX_GYRO_BIAS = 0.035
 
 
 @dataclass(frozen=True)
@@ -204,6 +220,18 @@ class MapEstimatorConfig:
             between them (at most :data:`MAX_BIAS_RATE`). The bias is the AHRS's tilt error times
             the thrust, and a gyro bias the tilt filter has not learnt makes it a ramp: held
             constant, the error grows through every stretch without fixes. ``0`` holds it.
+            Not used with ``tilt_rate_sigma`` (the filter's rate state carries the bias instead).
+        tilt_rate_sigma: With ``thrust_tilt`` and the tilt filter: random-walk density [m/s^3/sqrt(s)]
+            of a bias-rate state in the filter (:class:`~baselines.estimation.kalman.KalmanConfig`'s
+            ``bias_rate_sigma`` on the two horizontal axes; ``None``: no such state). The tilt
+            filter's error then follows ``e' = b_g - b_hat + k_p (u - f)`` per axis: the unlearnt
+            gyro bias, and the pull ``k_p (u - f)`` to the unit (which leans to the level in
+            accelerating flight, section 3.6). The pull and the changes of ``b_hat`` are known each
+            step and enter the bias and its rate as inputs, so that the rate state is the gyro bias
+            the tilt filter has not learnt, times the thrust, and the lean is not taken for a bias.
+            The rate turns with the estimated heading (a body-frame gyro bias); the bias does not.
+        tilt_rate_initial_sigma: Initial standard deviation of that rate [m/s^3] (0.086: the
+            ArduIMU's 0.5 deg/s turn-on gyro bias times g).
         localizer: Settings of the localizer; its mount and range are replaced by the laser's.
     """
 
@@ -238,6 +266,8 @@ class MapEstimatorConfig:
     recover_sigma: float = 1.0
     recover_velocity_sigma: float = 0.3
     bias_rate_time_constant: float = 3.0
+    tilt_rate_sigma: float | None = None
+    tilt_rate_initial_sigma: float = 0.086
     localizer: PlanarLocalizerConfig = field(default_factory=PlanarLocalizerConfig)
 
     def __post_init__(self) -> None:
@@ -299,6 +329,15 @@ class MapEstimatorConfig:
             raise AgentError(f"MapEstimatorConfig.bias_rate_time_constant must be >= 0, got {rate_tc!r}")
         if not (math.isfinite(self.scan_interval) and self.scan_interval >= 0.0):
             raise AgentError(f"MapEstimatorConfig.scan_interval must be >= 0, got {self.scan_interval!r}")
+        rs = self.tilt_rate_sigma
+        if rs is not None:
+            if not (math.isfinite(rs) and rs > 0.0):
+                raise AgentError(f"MapEstimatorConfig.tilt_rate_sigma must be positive or None, got {rs!r}")
+            if not self.thrust_tilt or self.bias_sigma is None:
+                raise AgentError("MapEstimatorConfig.tilt_rate_sigma needs thrust_tilt and bias_sigma")
+            r0 = self.tilt_rate_initial_sigma
+            if not (math.isfinite(r0) and r0 > 0.0):
+                raise AgentError(f"MapEstimatorConfig.tilt_rate_initial_sigma must be positive, got {r0!r}")
 
 
 #: The settings for a hobby AHRS (the coaxial's ArduIMU, a complementary filter that leans its tilt
@@ -340,12 +379,23 @@ AHRS_CONFIG = MapEstimatorConfig(
 #: 0-9 the estimate trailed the truth along the track by 0.034 m (median, at 0.7 m/s, i.e. 0.05 s)
 #: and with the shift by 0.0004 m, the velocity error 0.21 against 0.07 m/s RMS (pooled, the
 #: failed flights included). With the UTM-30LX (18.75 ms sweep) the offset is 24 ms too late.
+#:
+#: The gyro bias is learnt in the filter (``tilt_rate_sigma`` 0.0034 m/s^3/sqrt(s): the ArduIMU's
+#: 0.02 deg/s/sqrt(s) bias walk times g), with the pull to the unit an input, and the filter's noise
+#: figures lowered with the model: the thrust-only acceleration (6.22) at the true attitude explains
+#: the coaxial's horizontal acceleration within 0.008-0.013 m/s^2 RMS on ``bench/navigate_variety.py``
+#: 16x12/500 and 12x10/502 (measured with the truth), so the input noise is now 0.2 m/s^2 (0.5 before)
+#: and the bias walk 0.03 m/s^2/sqrt(s) (0.1; the gyros' 0.1 deg/s/sqrt(Hz) noise integrated is
+#: 0.017 m/s^2/sqrt(s) at g). With the rate state and the old figures the bench's development cases
+#: gave 37 of 46, with these 40 (39 before); see docs/evaluation.md, Navigate.
 NAVIGATE_AHRS_CONFIG = replace(
     AHRS_CONFIG,
-    accel_sigma=0.5,
+    accel_sigma=0.2,
+    bias_sigma=0.03,
     tilt_time_constant=8.0,
     tilt_bias_time_constant=16.0,
     fix_time_offset=0.033,
+    tilt_rate_sigma=0.0034,
 )
 
 
@@ -470,7 +520,15 @@ class MapStateEstimator:
             if tilt_filter
             else None
         )
-        self.filter = NedKalmanFilter(KalmanConfig(accel_sigma=c.accel_sigma, bias_sigma=c.bias_sigma))
+        rs = c.tilt_rate_sigma if tilt_filter else None
+        self.filter = NedKalmanFilter(
+            KalmanConfig(
+                accel_sigma=c.accel_sigma,
+                bias_sigma=c.bias_sigma,
+                bias_rate_sigma=None if rs is None else (rs, rs, 0.0),
+                bias_rate_initial_sigma=(c.tilt_rate_initial_sigma, c.tilt_rate_initial_sigma, 0.0),
+            )
+        )
         # The gate's chi-square quantile for a fix of one and of two directions (scipy's ppf
         # costs ~0.1 ms a call).
         self._gate = {m: float(chi2.ppf(c.gate, m)) for m in (1, 2)}
@@ -495,8 +553,10 @@ class MapStateEstimator:
         x0[:3] = s
         self.filter.x = x0
         p = [c.start_sigma**2] * 2 + [1.0] + [0.05**2] * 3
-        if self.filter.dim == 9:
+        if self.filter.dim >= 9:
             p += [0.2**2] * 3
+        if self.filter.dim == 12:
+            p += [c.tilt_rate_initial_sigma**2] * 2 + [0.0]
         self.filter.P = np.diag(p)
         self.yaw_offset = 0.0
         self.laser_time = -math.inf
@@ -509,6 +569,9 @@ class MapStateEstimator:
         self._bias_rate = np.zeros(2)
         self._prev_bias: FloatArray | None = None
         self._prev_recoveries = 0
+        #: The heading the bias and its rate were last expressed at [rad] (the rate state).
+        self._bias_yaw: float | None = None
+        self._bias_thrust = GRAVITY
         if self.tilt is not None:
             self.tilt.reset()
 
@@ -540,6 +603,8 @@ class MapStateEstimator:
             if not c.imu_acceleration:
                 acc[:2] = 0.0
             kf.predict(acc, self.dt)
+            if kf.dim == 12:
+                self._tilt_error_inputs(kf, max(-float(f[2]), 0.5 * GRAVITY), yaw)
         self.started = True
         kf.update_height(baro_height(float(np.asarray(obs["baro"]).reshape(-1)[0]), self.p0), c.baro_sigma)
         self.status.inertial_s += self.dt
@@ -561,8 +626,10 @@ class MapStateEstimator:
         self.status.longest_inertial_s = max(self.status.longest_inertial_s, self.status.inertial_s)
         if c.thrust_tilt and c.bias_rate_time_constant > 0.0 and kf.dim == 9:
             self._carry_bias(kf)
+        if kf.dim == 12:
+            self._transfer_gyro_bias(kf)
         x = kf.x
-        if c.thrust_tilt and kf.dim == 9:
+        if c.thrust_tilt and kf.dim >= 9:
             # NED bias b (true acceleration = input - b) into the heading frame, over the thrust.
             cy, sy = math.cos(yaw), math.sin(yaw)
             b_x, b_y = cy * x[6] + sy * x[7], -sy * x[6] + cy * x[7]
@@ -577,6 +644,76 @@ class MapStateEstimator:
             covariance=kf.P[:6, :6].copy(),
             fix=fix,
         )
+
+    def _tilt_error_inputs(self, kf: NedKalmanFilter, thrust: float, yaw: float) -> None:
+        """The known part of the step's change of the tilt filter's error, into the bias and its rate.
+
+        The horizontal bias is ``b = T R(psi) (-e_theta, e_phi)`` (NED; ``e`` the tilt filter's roll and
+        pitch error, ``T`` the thrust per mass, ``R(psi)`` the heading rotation; the thrust-only
+        acceleration (6.22) rotated by a tilt ``e`` off), and its rate ``r`` the same map of the
+        unlearnt gyro bias ``b_g - b_hat``. Per step: ``r`` turns with the estimated heading (the
+        gyro bias is the body's), ``b`` does not (through the Euler kinematics (4.2) a yaw rate
+        ``r_z`` turns the roll and pitch error as ``(e_phi, e_theta)' = r_z (e_theta, -e_phi)``, which
+        keeps its NED image), ``b`` takes the map of the tilt filter's pull to the unit
+        (:attr:`~baselines.estimation.tilt.TiltFilter.last_pull`) and ``r`` minus the map of the
+        change of its gyro-bias estimate (``last_bias_change``).
+        """
+        assert self.tilt is not None
+        x = kf.x
+        if self._bias_yaw is not None:
+            d = wrap_angle(yaw - self._bias_yaw)
+            if abs(d) > 1e-9:
+                cd, sd = math.cos(d), math.sin(d)
+                m = np.eye(kf.dim)
+                m[9:11, 9:11] = [[cd, -sd], [sd, cd]]
+                x = m @ x
+                kf.P = m @ kf.P @ m.T
+        self._bias_yaw, self._bias_thrust = yaw, thrust
+        cy, sy = math.cos(yaw), math.sin(yaw)
+
+        def ned(e: FloatArray) -> FloatArray:
+            hx, hy = -thrust * float(e[1]), thrust * float(e[0])
+            return np.array([cy * hx - sy * hy, sy * hx + cy * hy])
+
+        x[6:8] += ned(self.tilt.last_pull)
+        x[9:11] -= ned(self.tilt.last_bias_change)
+        kf.x = x
+
+    def _transfer_gyro_bias(self, kf: NedKalmanFilter) -> None:
+        """Move the gyro bias the rate state holds into the tilt filter's own estimate (the reset of
+        an error-state filter: the rate state goes to zero, its covariance stays), so that the tilt
+        filter's error stops ramping and the correction stays within ``max_tilt_correction``.
+        Each bias is kept within :data:`MAX_GYRO_BIAS`; what is left stays in the rate state."""
+        assert self.tilt is not None
+        x = kf.x
+        cy, sy = math.cos(self._bias_yaw or 0.0), math.sin(self._bias_yaw or 0.0)
+        thrust = self._bias_thrust
+        hx, hy = cy * x[9] + sy * x[10], -sy * x[9] + cy * x[10]
+        old = np.asarray(self.tilt.bias, dtype=np.float64)
+        new = np.clip(old + np.array([hy, -hx]) / thrust, -MAX_GYRO_BIAS, MAX_GYRO_BIAS)
+        d = new - old
+        self.tilt.bias = new
+        # The part moved, out of the rate state (the map of _tilt_error_inputs).
+        dhx, dhy = -thrust * float(d[1]), thrust * float(d[0])
+        x[9] -= cy * dhx - sy * dhy
+        x[10] -= sy * dhx + cy * dhy
+        kf.x = x
+
+    def gyro_bias_estimate(self) -> FloatArray:
+        """The roll and pitch gyro bias as the estimator holds it [rad/s], shape ``(2,)``: the tilt
+        filter's own estimate plus, with the rate state (``tilt_rate_sigma``), the part the
+        filter's rate state holds (the inverse of the map in :meth:`_tilt_error_inputs`). Zeros
+        without the tilt filter."""
+        if self.tilt is None:
+            return np.zeros(2)
+        out = np.asarray(self.tilt.bias, dtype=np.float64).copy()
+        kf = self.filter
+        if kf.dim == 12 and self._bias_yaw is not None:
+            cy, sy = math.cos(self._bias_yaw), math.sin(self._bias_yaw)
+            r = kf.x[9:11]
+            hx, hy = cy * r[0] + sy * r[1], -sy * r[0] + cy * r[1]
+            out += np.array([hy, -hx]) / self._bias_thrust
+        return out
 
     def _carry_bias(self, kf: NedKalmanFilter) -> None:
         """Learn the horizontal acceleration bias's rate while fixes hold; carry the bias on with it

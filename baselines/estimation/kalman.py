@@ -26,6 +26,12 @@ With ``bias_sigma`` set, the state has three more components, a NED acceleration
 that is subtracted from the input (``v(k+1) = v(k) + (u(k) - b(k)) dt``) and walks randomly with
 density ``bias_sigma`` [m/s^2/sqrt(s)].
 
+With ``bias_rate_sigma`` set as well, three more: the bias's rate of change ``r`` [m/s^3]
+(``b(k+1) = b(k) + r(k) dt``, and ``r`` walks randomly with density ``bias_rate_sigma``): an
+integrated random walk, the model of a bias that ramps. A tilt estimate whose gyro bias has not
+been learnt gives a thrust-tilt acceleration bias that grows at the gyro bias times the thrust;
+held as a plain random walk it lags such a ramp by its rate times the bias's response time.
+
 :func:`nees` and :func:`nees_bounds` give the normalised estimation error squared and its
 chi-square interval, the standard consistency test of a filter (Bar-Shalom, Li and Kirubarajan,
 *Estimation with Applications to Tracking and Navigation*, section 5.4).
@@ -92,6 +98,11 @@ class KalmanConfig:
             without bias (its bias stays at zero).
         gate: Probability of the chi-square gate on each update's normalised innovation; an
             update whose innovation lies outside is rejected (an outlier). ``None`` for no gate.
+        bias_rate_sigma: Random-walk density of the bias-rate state [m/s^3/sqrt(s)], one for all
+            axes or one per NED axis; ``None`` (the default) for no rate state. Needs ``bias_sigma``.
+        bias_rate_initial_sigma: Initial standard deviation of the bias rate [m/s^3], one for
+            all axes or one per NED axis (``0`` on an axis whose ``bias_rate_sigma`` is ``0`` too
+            keeps that axis's rate at zero).
     """
 
     accel_sigma: float | tuple[float, float, float] = 0.2
@@ -100,6 +111,8 @@ class KalmanConfig:
     velocity_sigma: float = 1.0
     bias_initial_sigma: float | tuple[float, float, float] = 0.2
     gate: float | None = None
+    bias_rate_sigma: float | tuple[float, float, float] | None = None
+    bias_rate_initial_sigma: float | tuple[float, float, float] = 0.1
 
     def __post_init__(self) -> None:
         _sigma3(self.accel_sigma, "accel_sigma")
@@ -122,6 +135,16 @@ class KalmanConfig:
                 )
         if self.gate is not None and not 0.0 < self.gate < 1.0:
             raise KalmanError(f"KalmanConfig: gate must be a probability in (0, 1), got {self.gate}")
+        if self.bias_rate_sigma is not None:
+            if self.bias_sigma is None:
+                raise KalmanError("KalmanConfig: bias_rate_sigma needs the bias state (bias_sigma)")
+            rate_walk = _sigma3(self.bias_rate_sigma, "bias_rate_sigma")
+            rate_initial = _sigma3(self.bias_rate_initial_sigma, "bias_rate_initial_sigma")
+            if np.any((rate_initial <= 0.0) & (rate_walk > 0.0)):
+                raise KalmanError(
+                    "KalmanConfig: bias_rate_initial_sigma must be > 0 on every axis whose bias rate "
+                    f"walks, got {self.bias_rate_initial_sigma} with bias_rate_sigma {self.bias_rate_sigma}"
+                )
 
 
 def _covariance(sigma: float | ArrayLike, m: int, what: str) -> FloatArray:
@@ -178,13 +201,14 @@ class NedKalmanFilter:
 
     Args:
         config: Noise figures.
-        x0: Initial state, shape ``(6,)`` (``(9,)`` with the bias state); zeros by default.
+        x0: Initial state, shape ``(6,)`` (``(9,)`` with the bias state, ``(12,)`` with its rate
+            too); zeros by default.
     """
 
     def __init__(self, config: KalmanConfig | None = None, x0: ArrayLike | None = None) -> None:
         self.config = config if config is not None else KalmanConfig()
         c = self.config
-        self.dim = 6 if c.bias_sigma is None else 9
+        self.dim = 6 if c.bias_sigma is None else (9 if c.bias_rate_sigma is None else 12)
         self._x = np.zeros((self.dim, 1))
         if x0 is not None:
             x = np.asarray(x0, dtype=np.float64).reshape(-1)
@@ -194,8 +218,10 @@ class NedKalmanFilter:
                 )
             self._x = x.reshape(-1, 1).copy()
         p = [c.position_sigma**2] * 3 + [c.velocity_sigma**2] * 3
-        if self.dim == 9:
+        if self.dim >= 9:
             p += list(_sigma3(c.bias_initial_sigma, "bias_initial_sigma") ** 2)
+        if self.dim == 12:
+            p += list(_sigma3(c.bias_rate_initial_sigma, "bias_rate_initial_sigma") ** 2)
         self._P: FloatArray = np.diag(p)
         #: The thesis's input-noise covariance ``Q = E{w w^T}`` (6.31), 3 x 3 [m^2/s^4].
         self.Q: FloatArray = np.diag(_sigma3(c.accel_sigma, "accel_sigma") ** 2)
@@ -258,7 +284,12 @@ class NedKalmanFilter:
     @property
     def bias(self) -> FloatArray:
         """NED acceleration bias [m/s^2], shape ``(3,)`` (zeros without the bias state)."""
-        return self.x[6:9] if self.dim == 9 else np.zeros(3)
+        return self.x[6:9] if self.dim >= 9 else np.zeros(3)
+
+    @property
+    def bias_rate(self) -> FloatArray:
+        """NED rate of the acceleration bias [m/s^3], shape ``(3,)`` (zeros without the rate state)."""
+        return self.x[9:12] if self.dim == 12 else np.zeros(3)
 
     # ------------------------------------------------------------------------ time update
     def predict(self, acceleration_ned: ArrayLike | None, dt: float) -> None:
@@ -292,11 +323,18 @@ class NedKalmanFilter:
             b[0:3] = 0.5 * dt * dt * i3  # B of (6.23)
             b[3:6] = dt * i3
             q = b @ self.Q @ b.T  # B Q B^T of (6.25)
-            if self.dim == 9:
+            if self.dim >= 9:
                 f[0:3, 6:9] = -0.5 * dt * dt * i3  # the bias enters like the input, with a minus sign
                 f[3:6, 6:9] = -dt * i3
                 sb = _sigma3(self.config.bias_sigma or 0.0, "bias_sigma")
                 q[6:9, 6:9] = np.diag(sb * sb * dt)  # bias random walk
+            if self.dim == 12:
+                # b(t) = b + r t over the step, integrated into v and p like the bias itself.
+                f[0:3, 9:12] = -(dt**3) / 6.0 * i3
+                f[3:6, 9:12] = -0.5 * dt * dt * i3
+                f[6:9, 9:12] = dt * i3
+                sr = _sigma3(self.config.bias_rate_sigma or 0.0, "bias_rate_sigma")
+                q[9:12, 9:12] = np.diag(sr * sr * dt)  # rate random walk
             self.F, self.B, self._q, self._ft = f, b, q, np.ascontiguousarray(f.T)
             self._model_dt = dt
         # (6.24), (6.25): x <- F x + B u, P <- F P F^T + B Q B^T.

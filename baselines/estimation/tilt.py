@@ -65,6 +65,11 @@ class TiltFilter:
         self._rate_sum = np.zeros(2)
         self._warm_start = np.zeros(2)
         self._n = 0
+        #: The last step's change of the tilt beyond the gyros' integration with the bias then
+        #: estimated (the pull to the unit, or the jump to it during the warm-up) [rad], shape ``(2,)``.
+        self.last_pull = np.zeros(2)
+        #: The last step's change of the gyro-bias estimate [rad/s], shape ``(2,)``.
+        self.last_bias_change = np.zeros(2)
 
     def update(self, body_rates: ArrayLike, unit_roll: float, unit_pitch: float) -> tuple[float, float]:
         """One step: returns the filtered ``(roll, pitch)`` [rad].
@@ -76,6 +81,8 @@ class TiltFilter:
         """
         w = np.asarray(body_rates, dtype=np.float64)
         self.elapsed += self.dt
+        self.last_pull = np.zeros(2)
+        self.last_bias_change = np.zeros(2)
         if self.tilt is None:
             self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
             return float(self.tilt[0]), float(self.tilt[1])
@@ -91,16 +98,23 @@ class TiltFilter:
                     self._warm_start = np.array([unit_roll, unit_pitch], dtype=np.float64)
                 self._rate_sum += np.array([dphi, dtheta])
                 self._n += 1
-                self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
+                new = np.array([unit_roll, unit_pitch], dtype=np.float64)
+                self.last_pull = new - self.tilt - self.dt * (np.array([dphi, dtheta]) - self.bias)
+                self.tilt = new
                 return unit_roll, unit_pitch
             if self._n:
                 # Mean gyro Euler rate minus the mean true one (the unit's tilt change, right on
                 # average when the vehicle holds still).
                 change = (np.asarray(self.tilt) - self._warm_start) / (self._n * self.dt)
+                before = self.bias.copy()
                 self.bias = self._rate_sum / self._n - change
+                self.last_bias_change = self.bias - before
                 self._n = 0
             kp = self.kp_slow
         ki = self.ki_slow if self.warmup > 0.0 else self.ki
-        self.bias -= ki * err * self.dt
+        step = ki * err * self.dt
+        self.bias = self.bias - step
+        self.last_bias_change = self.last_bias_change - step
+        self.last_pull = self.dt * kp * err
         self.tilt = self.tilt + self.dt * (np.array([dphi, dtheta]) - self.bias + kp * err)
         return float(self.tilt[0]), float(self.tilt[1])

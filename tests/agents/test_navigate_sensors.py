@@ -357,7 +357,13 @@ def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
 
     def drift(rate_time_constant: float) -> float:
         config = replace(
-            NAVIGATE_AHRS_CONFIG, bias_rate_time_constant=rate_time_constant, fix_time_offset=None
+            NAVIGATE_AHRS_CONFIG,
+            bias_rate_time_constant=rate_time_constant,
+            fix_time_offset=None,
+            # The carried bias is the estimator before the rate state, with its noise figures.
+            tilt_rate_sigma=None,
+            accel_sigma=0.5,
+            bias_sigma=0.1,
         )
         est = MapStateEstimator(0.02, laser, known, 101325.0, tilt_filter=True, config=config)
         est.reset([truth[0], truth[1], -1.0])
@@ -372,3 +378,72 @@ def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
     held, carried = drift(0.0), drift(3.0)
     assert held > 0.35  # [m]
     assert carried < 0.8 * held
+
+
+def _swaying_flight(gyro_bias: tuple[float, float], tilt_rate_sigma: float | None) -> tuple[Any, float]:
+    """10 s of a synthetic flight, 1.5 m from two walls of a 10 m room (4 m, 240-degree laser), facing
+    the corner: pitch ``0.03 sin(t)`` rad, the thrust holding the height, so that the vehicle sways
+    along its heading by its thrust-only acceleration (6.22) (about 0.3 m). The IMU reads that
+    thrust, the true body rates plus ``gyro_bias`` (roll, pitch) [rad/s], and the attitude of a
+    DCM unit (section 3.6; :class:`~uav_envs.sensors.attitude.ComplementaryAttitudeModel` with its
+    0.5 s pull): integrated rates pulled to the tilt of the specific force, which for the
+    thrust-only force is level, so the unit leans to the level whatever the pitch. A scan every
+    step from the true pose. Returns the estimator and the RMS of its roll and pitch error over
+    the last 3 s [rad] (the larger axis)."""
+    from dataclasses import replace
+
+    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
+    from baselines.estimation.kalman import ned_acceleration
+    from baselines.geometry import LaserGeometry
+    from baselines.localization.planar import KnownMap
+
+    room = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    segments = np.stack([room, np.roll(room, -1, axis=0)], axis=1)
+    known = KnownMap(room, math.pi / 2, np.zeros(4, dtype=bool), segments)
+    angles = np.linspace(-2.0 / 3.0 * math.pi, 2.0 / 3.0 * math.pi, 682)
+    laser = LaserGeometry(angles, np.eye(3), np.zeros(3), 4.0)
+    yaw, dt, g = -3.0 * math.pi / 4.0, 0.02, 9.81
+    config = replace(NAVIGATE_AHRS_CONFIG, tilt_rate_sigma=tilt_rate_sigma, fix_time_offset=None)
+    est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=config)
+    p, v = np.array([1.5, 1.5]), np.zeros(2)
+    est.reset([p[0], p[1], -1.0])
+    unit = np.zeros(2)
+    errors = []
+    for k in range(500):
+        t = k * dt
+        pitch, pitch_rate = 0.03 * math.sin(t), 0.03 * math.cos(t)
+        f = np.array([0.0, 0.0, -g / math.cos(pitch)])
+        rates = np.array([gyro_bias[0], pitch_rate + gyro_bias[1], 0.0])
+        unit += dt * (rates[:2] - 2.0 * unit)  # the unit's pull to the (level) specific-force tilt
+        imu = np.array([*f, *rates, unit[0], unit[1], yaw])
+        ranges = _cast(segments, np.array([p[0], p[1], yaw]), angles, 4.0)
+        e = est.update(
+            {"imu": imu, "baro": np.array([101313.0]), "laser": ranges}, {"sample_time": {"laser": t}}
+        )
+        if t >= 7.0:
+            errors.append(np.asarray(e.euler[:2]) - np.array([0.0, pitch]))
+        a = ned_acceleration(f, [0.0, pitch, yaw])[:2]
+        p, v = p + dt * v + 0.5 * dt * dt * a, v + dt * a
+    assert est.status.fixes > 450 and est.status.recoveries == 0
+    return est, float(np.sqrt(np.mean(np.square(errors), axis=0)).max())
+
+
+@pytest.mark.parametrize("gyro_bias", [(0.0, 0.0), (-0.013, 0.01)])
+def test_the_rate_state_learns_the_gyro_bias_and_not_the_units_lean(gyro_bias: tuple[float, float]) -> None:
+    """The tilt filter's error ramps at the gyro bias it has not learnt and moves by its pull to the
+    leaning unit; with the pull entered as a known input the filter's rate state
+    (``tilt_rate_sigma``, :data:`NAVIGATE_AHRS_CONFIG`) is the unlearnt bias, which it moves into the
+    tilt filter. On the swaying flight of :func:`_swaying_flight` (the unit's pitch errs by up to
+    0.03 rad, the lean) the gyro bias is learnt within 1.5 mrad/s in 10 s (the ArduIMU's turn-on
+    bias is 8.7 mrad/s per axis), a zero bias stays zero, and the roll and pitch the loops fly on
+    err by less than 1.5 mrad RMS over the last 3 s. Without the rate state (``None``, the estimator
+    before) the tilt filter's own integral, pulled to the unit over 16 s, has learnt under half of
+    a 0.01 rad/s bias."""
+    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
+
+    est, tilt_rms = _swaying_flight(gyro_bias, NAVIGATE_AHRS_CONFIG.tilt_rate_sigma)
+    np.testing.assert_allclose(est.gyro_bias_estimate(), gyro_bias, atol=1.5e-3)  # [rad/s]
+    assert tilt_rms < 1.5e-3  # [rad]
+    if gyro_bias[1] != 0.0:
+        before, _ = _swaying_flight(gyro_bias, None)
+        assert abs(before.gyro_bias_estimate()[1]) < 0.5 * gyro_bias[1]
