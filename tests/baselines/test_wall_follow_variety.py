@@ -101,3 +101,17 @@ def test_score_counts_the_crash_time_and_the_clearance_error() -> None:
     r = variety.score_run(t, xy, walls, np.empty((0, 3)), np.full(t.shape, 1.5), collided=True)
     assert r["wall_rms_m"] == pytest.approx(0.1) and r["clear_rms_m"] == pytest.approx(0.1)
     assert r["flown_s"] == pytest.approx(9.5) and r["collision"] == 1.0
+
+
+def test_route_rms_is_the_distance_from_the_path_after_the_settling() -> None:
+    import shapely
+
+    route = shapely.LineString([(0.0, 0.0), (10.0, 0.0), (10.0, 5.0)])
+    t = np.arange(0.0, 10.0, 0.5)
+    # 0.3 m beside the first leg after 5 s, 2 m off before (left out), then 0.4 m off the second.
+    xy = np.column_stack([t, np.where(t < 5.0, 2.0, 0.3)])
+    xy[t >= 8.0] = [10.4, 2.0]
+    late = t >= 5.0
+    want = math.sqrt(np.mean(np.where(t[late] >= 8.0, 0.4, 0.3) ** 2))
+    assert variety.route_rms(t, xy, route) == pytest.approx(want, abs=1e-12)
+    assert math.isnan(variety.route_rms(t[:3], xy[:3], route))
