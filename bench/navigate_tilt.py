@@ -13,7 +13,10 @@ Usage::
 
     python -m bench.navigate_tilt --seeds 500-503 \
         --groups generated,sizes,open,cluttered,packaged,doors,corners
-    python -m bench.navigate_tilt --groups doors --seeds 503 --only door1.0
+    python -m bench.navigate_tilt --groups doors --seeds 503 --only door1.0 --rate-state
+
+``--rate-state`` flies :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the
+gyro bias learnt in the filter; not registered) instead of the registered settings.
 
 The scoring (:func:`tilt_score`, :func:`tilt_summary`) is pure.
 """
@@ -84,8 +87,10 @@ def tilt_summary(episodes: Sequence[dict[str, Any]]) -> str:
     )
 
 
-def fly(case: Case) -> dict[str, Any]:
-    """Fly one case with ``coaxial-navigate-sensors``; its :func:`tilt_score` with name and outcome."""
+def fly(case: Case, rate_state: bool = False) -> dict[str, Any]:
+    """Fly one case with ``coaxial-navigate-sensors``; its :func:`tilt_score` with name and outcome.
+    ``rate_state`` flies it on :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG`
+    (not registered)."""
     import gymnasium
 
     import uav_envs  # noqa: F401  (registers the ids)
@@ -99,6 +104,10 @@ def fly(case: Case) -> dict[str, Any]:
     env = gymnasium.make("uav_envs/CoaxialNavigate-v0", **kwargs)
     try:
         agent: Any = make_agent("coaxial-navigate-sensors", env)
+        if rate_state:
+            from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
+
+            agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_RATE_STATE_CONFIG)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         true_bias = np.asarray(env.unwrapped.suite.sensors["imu"].gyroscope.bias[:2], float)  # type: ignore[attr-defined]
@@ -109,7 +118,10 @@ def fly(case: Case) -> dict[str, Any]:
             state, last = info["state"], agent.last_estimate
             tilt.append(np.asarray(last.euler[:2]) - np.asarray(state["euler"][:2]))
             pos.append(float(np.hypot(*(np.asarray(state["position"][:2]) - last.position[:2]))))
-            bias.append(agent.estimator.gyro_bias_estimate())
+            est = agent.estimator
+            # An estimator without the rate state (before it) holds the bias in the tilt filter only.
+            learnt = getattr(est, "gyro_bias_estimate", None)
+            bias.append(learnt() if learnt is not None else np.asarray(est.tilt.bias, float).copy())
             collision = collision or bool(
                 info.get("collision") or info.get("out_of_bounds") or info.get("crash_reason")
             )
@@ -141,6 +153,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--only", default=None, help="fly only the cases whose name contains this")
     p.add_argument("--duration", type=float, default=60.0, help="episode limit [s]")
     p.add_argument("--json", type=Path, default=None, help="write every episode's scores here")
+    p.add_argument(
+        "--rate-state", action="store_true", help="fly NAVIGATE_RATE_STATE_CONFIG (not registered)"
+    )
     args = p.parse_args(argv)
     cases = [
         replace(c, duration=args.duration) for c in build_cases(args.groups.split(","), _seeds(args.seeds))
@@ -150,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     results = []
     for case in cases:
-        s = fly(case)
+        s = fly(case, args.rate_state)
         results.append(s)
         print(
             f"{s['name']:14s} {'reached' if s['success'] else 'lost   '} {s['t_end']:5.1f} s  roll/pitch "

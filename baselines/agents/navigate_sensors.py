@@ -62,17 +62,18 @@ held bias lets run through every stretch without fixes. On the plans of
 such stretches in large rooms and halls; the carried bias gained 3 of the 12 lost (one by luck),
 and handing the tilt filter the true roll and pitch saved 4 of the 8 tried.
 
-**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_AHRS_CONFIG`, ``tilt_rate_sigma``).
+**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_RATE_STATE_CONFIG`, not registered).
 That ramp is the ArduIMU's turn-on gyro bias, which the tilt filter's own integral, pulled to a
 unit that leans to the level in accelerating flight (section 3.6), learns over tens of seconds
 if at all; meanwhile the thrust-tilt bias follows the ramp with a lag (16-19 mrad on a 1.0 m door
 of ``bench/navigate_variety.py``) and, once the tilt filter's error passes ``max_tilt_correction``,
-not at all. The filter carries a rate state for the bias; the tilt filter's pull to the unit and
-the changes of its own bias estimate, known each step, enter as inputs, so that the rate state is
-the gyro bias still unlearnt (times the thrust) and not the lean. Each step it is moved into the
-tilt filter's gyro bias (an error-state reset). Over the bench's development cases (seeds 500-503)
-the gyro bias is known within 1.0 mrad/s after 10 s (median; 4.9 before) and the roll and pitch
-the loops fly on err by 6.9 mrad RMS (mean over the flights; 9.7 before).
+not at all. With ``tilt_rate_sigma`` the filter carries a rate state for the bias; the tilt
+filter's pull to the unit and the changes of its own bias estimate, known each step, enter as
+inputs, so that the rate state is the gyro bias still unlearnt (times the thrust) and not the
+lean, and each step it is moved into the tilt filter's gyro bias (an error-state reset). Over the
+bench's development cases (seeds 500-503) the gyro bias is known within 1.0 mrad/s after 10 s
+(median; 4.9 as registered) and the roll and pitch the loops fly on err by 6.9 mrad RMS (mean over
+the flights; 9.7).
 
 **The held heading.** The agent holds one heading along the route, and the URG-04LX's blind
 sector is the 120 degrees behind it. The coaxial's registered agent (:data:`COAXIAL_NAVIGATE_CONFIG`)
@@ -379,22 +380,30 @@ AHRS_CONFIG = MapEstimatorConfig(
 #: 0-9 the estimate trailed the truth along the track by 0.034 m (median, at 0.7 m/s, i.e. 0.05 s)
 #: and with the shift by 0.0004 m, the velocity error 0.21 against 0.07 m/s RMS (pooled, the
 #: failed flights included). With the UTM-30LX (18.75 ms sweep) the offset is 24 ms too late.
-#:
-#: The gyro bias is learnt in the filter (``tilt_rate_sigma`` 0.0034 m/s^3/sqrt(s): the ArduIMU's
-#: 0.02 deg/s/sqrt(s) bias walk times g), with the pull to the unit an input, and the filter's noise
-#: figures lowered with the model: the thrust-only acceleration (6.22) at the true attitude explains
-#: the coaxial's horizontal acceleration within 0.008-0.013 m/s^2 RMS on ``bench/navigate_variety.py``
-#: 16x12/500 and 12x10/502 (measured with the truth), so the input noise is now 0.2 m/s^2 (0.5 before)
-#: and the bias walk 0.03 m/s^2/sqrt(s) (0.1; the gyros' 0.1 deg/s/sqrt(Hz) noise integrated is
-#: 0.017 m/s^2/sqrt(s) at g). With the rate state and the old figures the bench's development cases
-#: gave 37 of 46, with these 40 (39 before); see docs/evaluation.md, Navigate.
 NAVIGATE_AHRS_CONFIG = replace(
     AHRS_CONFIG,
-    accel_sigma=0.2,
-    bias_sigma=0.03,
+    accel_sigma=0.5,
     tilt_time_constant=8.0,
     tilt_bias_time_constant=16.0,
     fix_time_offset=0.033,
+)
+
+#: :data:`NAVIGATE_AHRS_CONFIG` with the gyro bias learnt in the filter (``tilt_rate_sigma``
+#: 0.0034 m/s^3/sqrt(s): the ArduIMU's 0.02 deg/s/sqrt(s) bias walk times g), the pull to the unit
+#: an input, and the filter's noise figures lowered with that model: the thrust-only acceleration
+#: (6.22) at the true attitude explains the coaxial's horizontal acceleration within
+#: 0.008-0.013 m/s^2 RMS on ``bench/navigate_variety.py`` 16x12/500 and 12x10/502 (measured with
+#: the truth), so the input noise is 0.2 m/s^2 (0.5) and the bias walk 0.03 m/s^2/sqrt(s) (0.1; the
+#: gyros' 0.1 deg/s/sqrt(Hz) noise integrated is 0.017 m/s^2/sqrt(s) at g). Not registered: on the
+#: bench it gave 40 of 46 development cases against 39 and 72 of 80 held-out cases against 63, but
+#: ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent coaxial-navigate-sensors --episodes 10
+#: --seed 0`` 9 of 10 (seed 6 lost in an 11 s stretch of one-direction fixes along a corridor,
+#: which the registered agent's estimate drifts through the other way and is recovered from);
+#: docs/evaluation.md, Navigate.
+NAVIGATE_RATE_STATE_CONFIG = replace(
+    NAVIGATE_AHRS_CONFIG,
+    accel_sigma=0.2,
+    bias_sigma=0.03,
     tilt_rate_sigma=0.0034,
 )
 
@@ -1357,6 +1366,7 @@ __all__ = [
     "COAXIAL_NAVIGATE_CONFIG",
     "MAX_BIAS_RATE",
     "NAVIGATE_AHRS_CONFIG",
+    "NAVIGATE_RATE_STATE_CONFIG",
     "ROUTE_SPACING",
     "MapEstimate",
     "MapEstimatorConfig",

@@ -357,13 +357,7 @@ def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
 
     def drift(rate_time_constant: float) -> float:
         config = replace(
-            NAVIGATE_AHRS_CONFIG,
-            bias_rate_time_constant=rate_time_constant,
-            fix_time_offset=None,
-            # The carried bias is the estimator before the rate state, with its noise figures.
-            tilt_rate_sigma=None,
-            accel_sigma=0.5,
-            bias_sigma=0.1,
+            NAVIGATE_AHRS_CONFIG, bias_rate_time_constant=rate_time_constant, fix_time_offset=None
         )
         est = MapStateEstimator(0.02, laser, known, 101325.0, tilt_filter=True, config=config)
         est.reset([truth[0], truth[1], -1.0])
@@ -380,7 +374,7 @@ def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
     assert carried < 0.8 * held
 
 
-def _swaying_flight(gyro_bias: tuple[float, float], tilt_rate_sigma: float | None) -> tuple[Any, float]:
+def _swaying_flight(gyro_bias: tuple[float, float], config: MapEstimatorConfig) -> tuple[Any, float]:
     """10 s of a synthetic flight, 1.5 m from two walls of a 10 m room (4 m, 240-degree laser), facing
     the corner: pitch ``0.03 sin(t)`` rad, the thrust holding the height, so that the vehicle sways
     along its heading by its thrust-only acceleration (6.22) (about 0.3 m). The IMU reads that
@@ -392,7 +386,6 @@ def _swaying_flight(gyro_bias: tuple[float, float], tilt_rate_sigma: float | Non
     the last 3 s [rad] (the larger axis)."""
     from dataclasses import replace
 
-    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
     from baselines.estimation.kalman import ned_acceleration
     from baselines.geometry import LaserGeometry
     from baselines.localization.planar import KnownMap
@@ -403,7 +396,7 @@ def _swaying_flight(gyro_bias: tuple[float, float], tilt_rate_sigma: float | Non
     angles = np.linspace(-2.0 / 3.0 * math.pi, 2.0 / 3.0 * math.pi, 682)
     laser = LaserGeometry(angles, np.eye(3), np.zeros(3), 4.0)
     yaw, dt, g = -3.0 * math.pi / 4.0, 0.02, 9.81
-    config = replace(NAVIGATE_AHRS_CONFIG, tilt_rate_sigma=tilt_rate_sigma, fix_time_offset=None)
+    config = replace(config, fix_time_offset=None)
     est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=config)
     p, v = np.array([1.5, 1.5]), np.zeros(2)
     est.reset([p[0], p[1], -1.0])
@@ -432,18 +425,21 @@ def _swaying_flight(gyro_bias: tuple[float, float], tilt_rate_sigma: float | Non
 def test_the_rate_state_learns_the_gyro_bias_and_not_the_units_lean(gyro_bias: tuple[float, float]) -> None:
     """The tilt filter's error ramps at the gyro bias it has not learnt and moves by its pull to the
     leaning unit; with the pull entered as a known input the filter's rate state
-    (``tilt_rate_sigma``, :data:`NAVIGATE_AHRS_CONFIG`) is the unlearnt bias, which it moves into the
-    tilt filter. On the swaying flight of :func:`_swaying_flight` (the unit's pitch errs by up to
-    0.03 rad, the lean) the gyro bias is learnt within 1.5 mrad/s in 10 s (the ArduIMU's turn-on
-    bias is 8.7 mrad/s per axis), a zero bias stays zero, and the roll and pitch the loops fly on
-    err by less than 1.5 mrad RMS over the last 3 s. Without the rate state (``None``, the estimator
-    before) the tilt filter's own integral, pulled to the unit over 16 s, has learnt under half of
-    a 0.01 rad/s bias."""
-    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
+    (``tilt_rate_sigma``, :data:`NAVIGATE_RATE_STATE_CONFIG`) is the unlearnt bias, which it moves
+    into the tilt filter. On the swaying flight of :func:`_swaying_flight` (the unit's pitch errs by
+    up to 0.03 rad, the lean) the gyro bias is learnt within 1.5 mrad/s in 10 s (the ArduIMU's
+    turn-on bias is 8.7 mrad/s per axis), a zero bias stays zero, and the roll and pitch the loops
+    fly on err by less than 1.5 mrad RMS over the last 3 s (with the pull left out of the model,
+    3.2-3.4 mrad and 1.7 mrad/s). Without the rate state (:data:`NAVIGATE_AHRS_CONFIG`, registered)
+    the tilt filter's own integral, pulled to the unit over 16 s, has learnt under half of a
+    0.01 rad/s bias."""
+    from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
 
-    est, tilt_rms = _swaying_flight(gyro_bias, NAVIGATE_AHRS_CONFIG.tilt_rate_sigma)
+    est, tilt_rms = _swaying_flight(gyro_bias, NAVIGATE_RATE_STATE_CONFIG)
     np.testing.assert_allclose(est.gyro_bias_estimate(), gyro_bias, atol=1.5e-3)  # [rad/s]
     assert tilt_rms < 1.5e-3  # [rad]
     if gyro_bias[1] != 0.0:
-        before, _ = _swaying_flight(gyro_bias, None)
+        from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
+
+        before, _ = _swaying_flight(gyro_bias, NAVIGATE_AHRS_CONFIG)
         assert abs(before.gyro_bias_estimate()[1]) < 0.5 * gyro_bias[1]

@@ -52,22 +52,12 @@ def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
         for k in AHRS_CONFIG.__dataclass_fields__
         if k != "localizer" and getattr(AHRS_CONFIG, k) != getattr(NAVIGATE_AHRS_CONFIG, k)
     }
-    assert changed == {
-        "accel_sigma",
-        "bias_sigma",
-        "tilt_time_constant",
-        "tilt_bias_time_constant",
-        "fix_time_offset",
-        "tilt_rate_sigma",
-    }
+    assert changed == {"accel_sigma", "tilt_time_constant", "tilt_bias_time_constant", "fix_time_offset"}
 
 
-def _leaning_unit_errors(
-    config: MapEstimatorConfig, step: float, lean: float
-) -> tuple[dict[float, float], dict[float, float]]:
-    """Pitch error [rad] of the tilt filter and of the estimator's output each second for 4 s after a
-    true pitch step of ``step`` [rad] that the gyro sees and the unit shows ``lean`` of, the tilt
-    filter's checked against the closed-form filter."""
+def _leaning_unit_errors(config: MapEstimatorConfig, step: float, lean: float) -> dict[float, float]:
+    """Pitch error [rad] of the estimator each second for 4 s after a true pitch step of ``step`` [rad]
+    that the gyro sees and the unit shows ``lean`` of, checked against the closed-form filter."""
     dt = 0.02
     laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
     known = KnownMap(np.zeros((0, 2)), math.pi / 2)
@@ -83,45 +73,37 @@ def _leaning_unit_errors(
     held = level.copy()
     held[7] = lean * step
     kp = 1.0 / config.tilt_time_constant
-    # With the rate state the tilt filter's own bias steps go back out through it (the bias is
-    # learnt from the fixes only): no integral.
-    ki = 0.0 if config.tilt_rate_sigma is not None else kp / config.tilt_bias_time_constant
+    ki = kp / config.tilt_bias_time_constant
     a = np.array([[-kp, -1.0], [ki, 0.0]])
+    forcing = np.array([kp * lean * step, -ki * lean * step])
     x0 = np.array([step, 0.0])  # after the kick: on the truth, no gyro bias
-    x_eq = np.array([lean * step, 0.0])  # on the unit, no bias (a x_eq + forcing = 0)
-    errors, outputs = {}, {}
+    x_eq = np.linalg.solve(a, -forcing)
+    errors = {}
     for k in range(1, 201):
         out = est.update({"imu": held, "baro": baro}, {})
         if k % 50 == 0:
             t = k * dt
             expected = x_eq + expm(a * t) @ (x0 - x_eq)
-            assert est.tilt is not None
-            assert est.tilt.tilt[1] == pytest.approx(expected[0], abs=0.02 * step), t  # [rad]
+            assert out.euler[1] == pytest.approx(expected[0], abs=0.02 * step), t  # [rad]
             assert abs(out.euler[0]) < 1e-9  # roll untouched
-            errors[round(t)] = float(est.tilt.tilt[1]) - step
-            outputs[round(t)] = float(out.euler[1]) - step
-    return errors, outputs
+            errors[round(t)] = float(out.euler[1]) - step
+    return errors
 
 
 def test_tilt_error_under_a_leaning_unit_follows_the_complementary_filter() -> None:
     """The true pitch steps by 0.05 rad (the gyro sees it) while the unit, as the ArduIMU in flight,
     shows 0.3 of it. Without fixes the estimator's pitch error is the solution of the tilt filter's
     linear error dynamics ``(theta, b)' = [[-kp, -1], [ki, 0]] (theta, b) + (kp u, -ki u)``, with
-    ``kp = 1 / tilt_time_constant`` and ``ki = kp / tilt_bias_time_constant`` (0 with the rate
-    state ``tilt_rate_sigma``, which takes the integral's steps back out; by the matrix
+    ``kp = 1 / tilt_time_constant`` and ``ki = kp / tilt_bias_time_constant`` (by the matrix
     exponential, to 2 % of the step), for both settings; the Navigate settings' 8 s pull keeps the
     error within 40 % of the 2 s pull's over the 4 s (whose bias integral, at a damping ratio of 0.35,
-    overshoots the unit's lean). Without fixes the estimator flies on that tilt where it has no
-    rate state (``AHRS_CONFIG``); with it (``NAVIGATE_AHRS_CONFIG``) the pull is a known input of the
-    thrust-tilt bias, so the output stays on the gyros' integral, here the true step (within 0.1 %)."""
+    overshoots the unit's lean)."""
     step, lean = 0.05, 0.3
-    fast, fast_out = _leaning_unit_errors(AHRS_CONFIG, step, lean)
-    slow, slow_out = _leaning_unit_errors(NAVIGATE_AHRS_CONFIG, step, lean)
+    fast = _leaning_unit_errors(AHRS_CONFIG, step, lean)
+    slow = _leaning_unit_errors(NAVIGATE_AHRS_CONFIG, step, lean)
     for t in (1, 2, 3, 4):
         assert slow[t] < 0.0 and fast[t] < 0.0  # both lean with the unit
         assert abs(slow[t]) < 0.4 * abs(fast[t]), (t, slow[t], fast[t])
-        assert fast_out[t] == fast[t]
-        assert abs(slow_out[t]) < 1e-3 * step, (t, slow_out[t])
 
 
 class _FixedFix:
@@ -184,3 +166,36 @@ def test_coaxial_reaches_the_goal_where_the_two_second_pull_crashed(seed: int) -
     env.close()
     assert log.success and not log.collision
     assert log.goal is not None and np.linalg.norm(np.array(log.position[-1]) - log.goal) <= 0.5
+
+
+def test_the_rate_state_takes_the_leaning_unit_out_of_the_output_without_fixes() -> None:
+    """The same pitch step with ``NAVIGATE_RATE_STATE_CONFIG``: the tilt filter still leans with the
+    unit, with no integral (its bias steps go back out through the rate state:
+    ``(theta)' = -kp (theta - u)``, 2 % of the step), but the pull is a known input of the
+    thrust-tilt bias, so without fixes the roll and pitch flown on stay on the gyros' integral,
+    here the true step, within 0.1 % of it (``NAVIGATE_AHRS_CONFIG`` flies the leaning tilt)."""
+    from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
+
+    step, lean, dt = 0.05, 0.3, 0.02
+    laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
+    known = KnownMap(np.zeros((0, 2)), math.pi / 2)
+    est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=NAVIGATE_RATE_STATE_CONFIG)
+    est.reset([0.0, 0.0, -1.0])
+    level = np.array([0.0, 0.0, -GRAVITY, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    baro = np.array([101313.0])
+    est.update({"imu": level, "baro": baro}, {})
+    kick = level.copy()
+    kick[4] = step / dt
+    kick[7] = lean * step
+    est.update({"imu": kick, "baro": baro}, {})
+    held = level.copy()
+    held[7] = lean * step
+    kp = 1.0 / NAVIGATE_RATE_STATE_CONFIG.tilt_time_constant
+    for k in range(1, 201):
+        out = est.update({"imu": held, "baro": baro}, {})
+        if k % 50 == 0:
+            t = k * dt
+            assert est.tilt is not None
+            expected = lean * step + (1.0 - lean) * step * math.exp(-kp * t)
+            assert est.tilt.tilt[1] == pytest.approx(expected, abs=0.02 * step), t  # [rad]
+            assert abs(float(out.euler[1]) - step) < 1e-3 * step, (t, out.euler[1])
