@@ -45,6 +45,26 @@ wider one is open, and the follower goes through an opening in the followed wall
 jamb, as round any protruding corner. The scan match keeps the raw returns, and so does the
 potential field (it steers only far from every structure).
 
+Passages. A piece of furniture or a pillar standing 1.6-2 m from the wall (generated furniture
+keeps 1.6 m) leaves a passage narrower than ``2 r`` that is no opening of one wall line, so the
+openings rule leaves it open, and the follower held its middle (``squeeze``), 0.8-1.0 m from
+both, where the route of ``bench/wallfollow_variety.py`` (the free space eroded by ``r``) goes
+round the piece's far side at ``r``. The same reading as the openings': a passage through which
+``r`` cannot be held from both sides is structure (:func:`bridge_passages`, ``min_passage``).
+Its narrowest cross-sections are the pairs of returns on two structures (split where consecutive
+returns jump) that are each other's nearest, less than ``2 r`` apart; each is bridged by the arc
+of radius ``r`` through both ends that bulges away from the vehicle, the boundary of the
+structure closed by a disc of radius ``r`` (the one the route's erosion rolls) seen from the
+vehicle's side. Followed at ``r``, the bridges give the route round the piece. Where the vehicle
+is in such a passage already (the nearest structure abeam on both sides, 45-135 deg off the
+heading, nearer together than ``2 r``: a narrow corridor it started in) nothing is bridged, and
+it holds the middle as before. Abeam only: with ``squeeze``'s 20-160 deg a pillar ahead at the
+mouth of a 2.2 m passage (``furnished_corner_6``) put the vehicle turning there "in" it, the
+bridge went and the quadrotor flew into the passage and stayed in the pocket behind it. A door
+narrower than ``2 r`` is closed by the openings rule first and is not bridged again; a wider
+one, and a piece 2.8 m or more from the wall (the packaged hall's pillars stand 3 m and more
+from every wall and 5.4 m from each other), are left as they are.
+
 Normals. The scan match is point-to-line: each reference return's normal is fitted to
 ``normal_neighbours`` consecutive returns. The UTM-30LX's beams are 0.25 deg apart, so at
 ``d`` metres ``m`` of them span ``0.0044 (m - 1) d``: 7 span 4-8 cm at 1.5-3 m against the
@@ -163,6 +183,9 @@ LOOK_ANGLE = math.radians(20.0)
 #: Bearings of the other side's returns for :meth:`WallFollowAgent._held_distance`, as
 #: ``nearest_structure`` takes them for that side: 20-160 deg off the heading [rad].
 _OTHER_SECTOR = (-2.8, -0.35)
+#: Bearings of a side's returns for :meth:`WallFollowAgent._in_passage`, as ``nearest_structure``
+#: takes them for the left: 45-135 deg off the heading [rad].
+_ABEAM_SECTOR = (-0.75 * math.pi, -0.25 * math.pi)
 #: Chi-square gate of an odometry fix with ``m`` directions: the probability of 4 sigma in one.
 _GATE_PROBABILITY = float(chi2.cdf(16.0, 1))
 #: Its chi-square quantile for a fix of one and of two directions (scipy's ppf costs ~0.1 ms a call).
@@ -488,6 +511,156 @@ def _close_openings(
     return out, extra
 
 
+#: Returns farther than this from the vehicle are not bridged from (:func:`bridge_passages`) [m]:
+#: the guidance reacts to structure within the set distance plus the slow-down distance (2.9 m).
+BRIDGE_REACH = 4.0
+
+
+def bridge_passages(
+    points: ArrayLike,
+    max_width: float,
+    reach: float = BRIDGE_REACH,
+    min_jump: float = 0.3,
+    tolerance: float = 0.02,
+    step: float = 0.1,
+    stride: int = 3,
+) -> FloatArray:
+    """Points that bridge every passage between two structures narrower than ``max_width``.
+
+    The returns, in beam order, split into structures where two consecutive ones are more than
+    ``min_jump`` apart (a piece of furniture, a pillar and the wall behind it are seen apart:
+    the scan looks past the piece's edge into the gap). A passage's narrowest cross-sections
+    are the pairs ``(P_b, P_q)`` of returns on two structures that are each other's nearest:
+    ``P_q`` the return nearest to ``P_b`` on any other structure, and ``P_b`` within
+    ``tolerance`` of the return nearest to ``P_q`` on ``P_b``'s structure. Where
+    ``|P_b - P_q| < max_width``, and the segment between them crosses the scan's field of view
+    (not the sector behind the vehicle, which it does not see), the pair is bridged by points
+    ``step`` apart on the arc of radius ``max_width / 2`` through both that bulges away from
+    the vehicle: the boundary, seen from the vehicle, of the structure closed by that disc (the
+    disc the route's erosion rolls cannot enter the passage). A box 1.8 m from a wall is bridged
+    along the face it turns to the wall, and not by the fan of longer segments from the wall
+    to its corner, which the disc reaches.
+
+    Args:
+        points: Levelled returns in beam order, heading frame ``(x, y)`` [m], shape ``(k, 2)``.
+        max_width: Passages narrower than this are bridged [m].
+        reach: Only returns nearer than this to the vehicle are bridged from [m] (their partners
+            may be up to ``max_width`` farther).
+        min_jump: Consecutive returns farther apart than this belong to two structures [m];
+            passages narrower are not bridged.
+        tolerance: The slack of "each other's nearest" [m]. A wall return ``s`` along the wall
+            from the foot of a box corner ``g`` away is ``s^2 / 2 g`` farther from the corner
+            than the foot: within 0.02 m where ``s < 0.27`` m at 1.8 m, so the bridges fan
+            little round the passage's mouth, and of the pairs across a passage under 30 mm
+            of range noise enough are taken.
+        step: Spacing of the points laid on a bridge [m].
+        stride: Every ``stride``-th return is bridged from and searched, the nearest one then
+            refined among its neighbours (0.25 deg beams: 5 cm apart at 4 m with 3).
+
+    Returns:
+        The bridges' points ``(a, 2)`` [m], heading frame (``a = 0`` where nothing is bridged).
+    """
+    p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    if not (
+        0.0 < min_jump <= max_width and reach > 0.0 and tolerance >= 0.0 and step > 0.0 and int(stride) >= 1
+    ):
+        raise AgentError(
+            "bridge_passages: need 0 < min_jump <= max_width, reach > 0, tolerance >= 0, step > 0 and "
+            f"stride >= 1; got {min_jump}, {max_width}, {reach}, {tolerance}, {step}, {stride}"
+        )
+    out = _bridge_passages(
+        p, float(max_width), float(reach), float(min_jump), float(tolerance), float(step), int(stride)
+    )
+    return np.asarray(out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _bridge_passages(p, max_width, reach, min_jump, tolerance, step, stride):  # pragma: no cover - compiled
+    """:func:`bridge_passages` as loops: every ``stride``-th return searched, the best refined."""
+    k = p.shape[0]
+    out = np.empty((0, 2))
+    if k == 0:
+        return out
+    label = np.zeros(k, dtype=np.int64)
+    for i in range(1, k):
+        label[i] = label[i - 1] + (1 if _dist(p, i, i - 1) > min_jump else 0)
+    first = np.zeros(label[k - 1] + 1, dtype=np.int64)
+    last = np.zeros_like(first)
+    for i in range(k - 1, -1, -1):
+        first[label[i]] = i
+    for i in range(k):
+        last[label[i]] = i
+    rng = np.empty(k)
+    for i in range(k):
+        rng[i] = math.hypot(p[i, 0], p[i, 1])
+    cand = np.empty(k, dtype=np.int64)  # the returns a bridge may end on
+    nc = 0
+    for i in range(0, k, stride):
+        if rng[i] < reach + max_width:
+            cand[nc] = i
+            nc += 1
+    w2 = max_width * max_width
+    added = []
+    for b in range(0, k, stride):
+        if rng[b] >= reach:
+            continue
+        bx, by, lb = p[b, 0], p[b, 1], label[b]
+        # The nearest return on another structure: every stride-th, then its neighbours.
+        best, q = w2, -1
+        for c in range(nc):
+            j = cand[c]
+            if label[j] != lb and abs(rng[j] - rng[b]) < max_width:
+                d2 = (p[j, 0] - bx) ** 2 + (p[j, 1] - by) ** 2
+                if d2 < best:
+                    best, q = d2, j
+        if q < 0:
+            continue
+        q0 = q
+        for j in range(max(first[label[q0]], q0 - stride), min(last[label[q0]], q0 + stride) + 1):
+            d2 = (p[j, 0] - bx) ** 2 + (p[j, 1] - by) ** 2
+            if d2 < best:
+                best, q = d2, j
+        width = math.sqrt(best)
+        if width < min_jump:
+            continue
+        # Only a passage the scan looks into: a bridge behind the vehicle, between the two ends
+        # of the scan, would close the sector it does not see.
+        if abs(math.atan2(p[q, 1], p[q, 0]) - math.atan2(by, bx)) >= math.pi:
+            continue
+        # P_b must be (within the tolerance) the nearest return to P_q on its own structure.
+        qx, qy = p[q, 0], p[q, 1]
+        own, m_best = best, b
+        for m in range(first[lb], last[lb] + 1, stride):
+            d2 = (p[m, 0] - qx) ** 2 + (p[m, 1] - qy) ** 2
+            if d2 < own:
+                own, m_best = d2, m
+        for m in range(max(first[lb], m_best - stride), min(last[lb], m_best + stride) + 1):
+            own = min(own, (p[m, 0] - qx) ** 2 + (p[m, 1] - qy) ** 2)
+        if math.sqrt(own) < width - tolerance:
+            continue
+        # The arc of the disc of radius max_width / 2 through both ends whose centre is on the
+        # vehicle's side: the boundary of the structure closed by that disc, seen from there.
+        half = 0.5 * max_width
+        ux, uy = (qx - bx) / width, (qy - by) / width
+        nx, ny = -uy, ux
+        if (0.0 - bx) * nx + (0.0 - by) * ny < 0.0:
+            nx, ny = -nx, -ny
+        h = math.sqrt(max(half * half - 0.25 * width * width, 0.0))
+        cx, cy = 0.5 * (bx + qx) + h * nx, 0.5 * (by + qy) + h * ny
+        a0 = math.atan2(by - cy, bx - cx)
+        span = math.atan2(qy - cy, qx - cx) - a0
+        span = (span + math.pi) % (2.0 * math.pi) - math.pi  # the arc shorter than a half circle
+        n = int(abs(span) * half / step)
+        for s in range(1, n + 1):
+            a = a0 + span * s / (n + 1)
+            added.append((cx + half * math.cos(a), cy + half * math.sin(a)))
+    if len(added) > 0:
+        out = np.empty((len(added), 2))
+        for s in range(len(added)):
+            out[s, 0], out[s, 1] = added[s]
+    return out
+
+
 class WallFollowAgent(Agent):
     """Follow the wall on one side at a set distance and speed, on laser, IMU and barometer only.
 
@@ -529,6 +702,10 @@ class WallFollowAgent(Agent):
         min_opening: Openings in a straight wall (doors, windows at the scan height) narrower
             than this are taken for wall by the guidance (:func:`close_openings`; module
             docstring, "Openings") [m]; default ``2 * distance``, 0 takes every opening as open.
+        min_passage: Passages between two structures (a piece of furniture or a pillar and the
+            wall, two pieces) narrower than this are bridged and taken for structure by the
+            guidance (:func:`bridge_passages`; module docstring, "Passages") [m], unless the
+            vehicle is in one already; default ``2 * distance``, 0 bridges none.
         scan_heading: Correct the gyro heading by the scan matches' turns and learn the
             yaw-rate bias from them (:meth:`_correct_heading`).
         height_laser: Geometry of the vertical laser (section 9.2.2, ``obs["height_laser"]``),
@@ -576,6 +753,7 @@ class WallFollowAgent(Agent):
         normal_neighbours: int = 31,
         max_line_spread: float = 0.1,
         min_opening: float | None = None,
+        min_passage: float | None = None,
         scan_heading: bool = True,
         height_laser: LaserGeometry | None = None,
         low_band: tuple[float, float] | None = None,
@@ -629,6 +807,9 @@ class WallFollowAgent(Agent):
         self.max_tilt_correction = float(max_tilt_correction)
         self.squeeze = bool(squeeze)
         self.min_opening = 2.0 * self.distance if min_opening is None else float(min_opening)
+        self.min_passage = 2.0 * self.distance if min_passage is None else float(min_passage)
+        if not (self.min_passage == 0.0 or self.min_passage >= 0.3):
+            raise AgentError(f"min_passage must be 0 or >= 0.3 [m], got {min_passage!r}")
         self.scan_heading = bool(scan_heading)
         if not (math.isfinite(scan_time) and scan_time >= 0.0):
             raise AgentError(f"scan_time must be >= 0 [s], got {scan_time!r}")
@@ -673,6 +854,7 @@ class WallFollowAgent(Agent):
             keyframe_angle=math.inf,
         )
         self.icp = Icp(self.icp_config)
+        self.bridged = 0  # points laid on bridged passages at the last scan (guidance)
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
@@ -714,19 +896,49 @@ class WallFollowAgent(Agent):
         Returns:
             ``(p_r (2,), v_r (2,), dpsi)`` in the heading frame [m, m/s, rad].
         """
+        beams = len(points)
         if self.min_opening > 0.0:  # an opening the set distance cannot be held through is wall
             points = close_openings(points, self.min_opening)
         if self.low_band is not None and self.height_laser is not None:  # for the vertical laser's returns
             self.wall_ahead = _nearest_ahead(np.ascontiguousarray(points, dtype=np.float64), 0.15)
-        if self.look_angle == 0.0:
-            return self._guide(points, ranges, 0.0)
         # Heading turned by look_angle to the open side of the direction of travel: the guidance in
         # the travel frame (the heading frame turned back by it), its references turned into the
         # heading frame; the heading change turns the travel frame, hence the heading, alike.
         look = self.look_angle if self.side == "left" else -self.look_angle
         to_travel = rot2(look)
-        p_t, v_t, dpsi = self._guide(points @ to_travel.T, ranges, look)
+        travel_points = points if look == 0.0 else points @ to_travel.T
+        # A passage the set distance cannot be held through, ahead or beside, is structure, unless
+        # the vehicle is in one (module docstring, "Passages"). The returns in beam order: the
+        # given ones, those of closed openings moved onto them.
+        self.bridged = 0
+        if self.min_passage > 0.0 and not self._in_passage(travel_points):
+            bridges = bridge_passages(points[:beams], self.min_passage)
+            self.bridged = len(bridges)
+            if len(bridges):
+                travel_points = np.vstack([travel_points, bridges if look == 0.0 else bridges @ to_travel.T])
+        if look == 0.0:
+            return self._guide(travel_points, ranges, 0.0)
+        p_t, v_t, dpsi = self._guide(travel_points, ranges, look)
         return to_travel.T @ p_t, to_travel.T @ v_t, dpsi
+
+    def _in_passage(self, points: FloatArray) -> bool:
+        """Whether the vehicle is in a passage narrower than ``min_passage``: the nearest structure
+        abeam on the followed side and abeam on the other (bearings 45-135 deg off the heading
+        each, the soft minimum of :func:`nearest_structure`) are nearer together than that.
+
+        Abeam only: at a passage's mouth the structure across it is ahead of the vehicle, and
+        the bridge across the mouth must stay (measured as :meth:`_held_distance` measures the
+        other side, 20-160 deg, the vehicle turning at the mouth took a pillar ahead for the
+        passage's other side, stopped bridging and flew in).
+
+        Args:
+            points: Levelled returns, travel frame [m], shape ``(k, 2)``.
+        """
+        found = nearest_structure(points, self.side, sector=_ABEAM_SECTOR)
+        if found is None:
+            return False
+        other = nearest_structure(points, "right" if self.side == "left" else "left", sector=_ABEAM_SECTOR)
+        return other is not None and found[0] + other[0] < self.min_passage
 
     def _guide(
         self, points: FloatArray, ranges: FloatArray, look: float

@@ -148,9 +148,12 @@ def test_the_guidance_before_a_closed_door_is_the_guidance_before_the_wall() -> 
     for g, w in zip(got[:2], want[:2], strict=True):
         np.testing.assert_allclose(g, w, atol=0.03)
     assert got[2] == pytest.approx(want[2], abs=0.03)
-    agent.min_opening = 0.0  # every opening open: the vehicle heads for the door
+    agent.min_opening = 0.0  # the passage bridges alone: the door reads as structure as well
+    bridged = agent.guidance(door, ranges)
+    assert float(np.hypot(*bridged[1])) < float(np.hypot(*want[1])) + 0.05
+    agent.min_passage = 0.0  # every opening and passage open: the vehicle heads for the door
     open_door = agent.guidance(door, ranges)
-    assert float(np.hypot(*open_door[1])) > float(np.hypot(*want[1])) + 0.05
+    assert float(np.hypot(*open_door[1])) > float(np.hypot(*want[1])) + 0.2
 
 
 def test_bad_settings_are_errors() -> None:

@@ -107,6 +107,10 @@ CURRENT: dict[str, str] = {
         "new since f9e2387 (the package's guidance in the travel frame, for look_angle); not "
         "called here: the reference keeps its own guidance"
     ),
+    "baselines.agents.wall_follow:WallFollowAgent._in_passage": (
+        "new since f9e2387 (whether the vehicle is in a passage narrower than min_passage, for "
+        "the package's bridges); not called here: the reference keeps its own guidance"
+    ),
     "baselines.agents.wall_follow:WallFollowAgent._reset_low": (
         "new since f9e2387; the inherited __init__ calls it to clear the memory of obstacles "
         "under the scan plane, which nothing here reads"
