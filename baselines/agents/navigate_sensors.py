@@ -409,11 +409,10 @@ NAVIGATE_AHRS_NO_RATE_CONFIG = replace(
 #: 63 -> 72 of 80, collisions 17 -> 8; but ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent
 #: coaxial-navigate-sensors --episodes 10 --seed 0`` 10 -> 9 of 10 (seed 6 lost in an 11 s stretch
 #: of one-direction fixes along a corridor, which the estimate without the rate state drifts
-#: through the other way and is recovered from), ``--seed 100`` 10 -> 9 of 10 (seed 108
-#: collided at 30.3 s) and, with gusts of 0.3 m/s, ``python docs/make_baseline_table.py --only
-#: CoaxialNavigate`` 10 -> 8 of 10 (seeds 6 and 8), all after stretches of one-direction fixes. The
-#: held-out gain outweighs the packaged plan's seeds; docs/evaluation.md, Navigate. The bench
-#: scripts fly the previous settings with ``--no-rate-state``.
+#: through the other way and is recovered from), and ``--seed 100`` 10 -> 9 of 10 (seed 108
+#: collided at 30.3 s). The held-out gain outweighs the packaged plan's seeds; docs/evaluation.md,
+#: Navigate. The bench scripts fly the previous settings with
+#: ``--no-rate-state``.
 NAVIGATE_AHRS_CONFIG = replace(
     NAVIGATE_AHRS_NO_RATE_CONFIG,
     accel_sigma=0.2,
