@@ -13,11 +13,10 @@ Usage::
 
     python -m bench.navigate_tilt --seeds 500-503 \
         --groups generated,sizes,open,cluttered,packaged,doors,corners
-    python -m bench.navigate_tilt --groups doors --seeds 503 --only door1.0 --no-rate-state
+    python -m bench.navigate_tilt --groups doors --seeds 503 --only door1.0 --rate-state
 
-``--no-rate-state`` flies :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_NO_RATE_CONFIG`
-(the registered settings before the gyro bias was learnt in the filter) instead of the registered
-ones.
+``--rate-state`` flies :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the
+gyro bias learnt in the filter; not registered) instead of the registered settings.
 
 The scoring (:func:`tilt_score`, :func:`tilt_summary`) is pure.
 """
@@ -88,11 +87,10 @@ def tilt_summary(episodes: Sequence[dict[str, Any]]) -> str:
     )
 
 
-def fly(case: Case, no_rate_state: bool = False) -> dict[str, Any]:
+def fly(case: Case, rate_state: bool = False) -> dict[str, Any]:
     """Fly one case with ``coaxial-navigate-sensors``; its :func:`tilt_score` with name and outcome.
-    ``no_rate_state`` flies it on
-    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_NO_RATE_CONFIG` (no gyro-bias rate
-    state; registered before it)."""
+    ``rate_state`` flies it on :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG`
+    (not registered)."""
     import gymnasium
 
     import uav_envs  # noqa: F401  (registers the ids)
@@ -106,10 +104,10 @@ def fly(case: Case, no_rate_state: bool = False) -> dict[str, Any]:
     env = gymnasium.make("uav_envs/CoaxialNavigate-v0", **kwargs)
     try:
         agent: Any = make_agent("coaxial-navigate-sensors", env)
-        if no_rate_state:
-            from baselines.agents.navigate_sensors import NAVIGATE_AHRS_NO_RATE_CONFIG
+        if rate_state:
+            from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
 
-            agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_AHRS_NO_RATE_CONFIG)
+            agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_RATE_STATE_CONFIG)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         true_bias = np.asarray(env.unwrapped.suite.sensors["imu"].gyroscope.bias[:2], float)  # type: ignore[attr-defined]
@@ -156,9 +154,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=60.0, help="episode limit [s]")
     p.add_argument("--json", type=Path, default=None, help="write every episode's scores here")
     p.add_argument(
-        "--no-rate-state",
-        action="store_true",
-        help="fly NAVIGATE_AHRS_NO_RATE_CONFIG (no gyro-bias rate state)",
+        "--rate-state", action="store_true", help="fly NAVIGATE_RATE_STATE_CONFIG (not registered)"
     )
     args = p.parse_args(argv)
     cases = [
@@ -169,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     results = []
     for case in cases:
-        s = fly(case, args.no_rate_state)
+        s = fly(case, args.rate_state)
         results.append(s)
         print(
             f"{s['name']:14s} {'reached' if s['success'] else 'lost   '} {s['t_end']:5.1f} s  roll/pitch "

@@ -322,7 +322,7 @@ def fly(
     blind_weight: float | None = None,
     true_tilt: bool = False,
     navigate: dict[str, Any] | None = None,
-    no_rate_state: bool = False,
+    rate_state: bool = False,
 ) -> dict[str, Any]:
     """Fly one case; its score (:func:`episode_score`) with the case's name and diagnostics.
 
@@ -332,9 +332,9 @@ def fly(
     runs) is handed the previous step's true roll and pitch and the IMU's true gyro bias, so that
     what is left of a failure is not the roll and pitch estimate. ``navigate`` replaces fields of
     the sensor agent's :class:`~baselines.agents.navigate.NavigateConfig` (e.g. ``face_walls``).
-    ``no_rate_state`` flies the coaxial's sensor agent on
-    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_NO_RATE_CONFIG` (no gyro-bias rate state
-    in its filter; the registered settings before it).
+    ``rate_state`` flies the coaxial's sensor agent on
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the gyro bias learnt in
+    its filter; not registered).
     """
     import gymnasium
 
@@ -354,11 +354,11 @@ def fly(
             agent.config = replace(agent.config, blind_weight=blind_weight)  # type: ignore[attr-defined]
         if navigate and agent_kind == "sensors":
             agent.config = replace(agent.config, **navigate)  # type: ignore[attr-defined]
-        if no_rate_state and agent_kind == "sensors" and getattr(agent, "tilt_filter", False):
-            from baselines.agents.navigate_sensors import NAVIGATE_AHRS_NO_RATE_CONFIG
+        if rate_state and agent_kind == "sensors" and getattr(agent, "tilt_filter", False):
+            from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
 
             setup = agent.estimator_setup  # type: ignore[attr-defined]
-            agent.estimator_setup = replace(setup, config=NAVIGATE_AHRS_NO_RATE_CONFIG)  # type: ignore[attr-defined]
+            agent.estimator_setup = replace(setup, config=NAVIGATE_RATE_STATE_CONFIG)  # type: ignore[attr-defined]
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         truth: list[np.ndarray] = []
@@ -488,9 +488,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="replace a field of the sensor agents' NavigateConfig (repeatable), e.g. face_walls=false",
     )
     p.add_argument(
-        "--no-rate-state",
+        "--rate-state",
         action="store_true",
-        help="the coaxial sensor agent on NAVIGATE_AHRS_NO_RATE_CONFIG (no gyro-bias rate state)",
+        help="the coaxial sensor agent on NAVIGATE_RATE_STATE_CONFIG (not registered)",
     )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
@@ -519,7 +519,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if bar is not None:
             bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
         s = fly(
-            airframe, kind, case, args.trace, args.blind_weight, args.true_tilt, navigate, args.no_rate_state
+            airframe, kind, case, args.trace, args.blind_weight, args.true_tilt, navigate, args.rate_state
         )
         s.update(airframe=airframe, agent=f"{AIRFRAMES[airframe][1]}-navigate-{kind}")
         results.append(s)

@@ -25,9 +25,8 @@ and the barometer:
   and its acceleration bias over the thrust is the unit's tilt error, as in
   :class:`~baselines.estimation.wall_state.WallStateEstimator`). The coaxial Navigate agent uses
   :data:`NAVIGATE_AHRS_CONFIG`: the tilt filter trusts the gyros over 8 s (the ArduIMU's own tilt
-  leans to the level by about 0.7 of the true tilt in flight), each localizer position is
-  taken at the middle of its scan and moved to the step's time with the estimated velocity, and
-  the gyro bias is learnt in the filter (a rate state, below).
+  leans to the level by about 0.7 of the true tilt in flight) and each localizer position is
+  taken at the middle of its scan and moved to the step's time with the estimated velocity.
 
 **Where it fails.** The coaxial's URG-04LX sees 4 m: in the larger rooms and along corridors of
 the generated plans whole seconds pass without a corner or two crossing walls in range, the
@@ -63,8 +62,7 @@ held bias lets run through every stretch without fixes. On the plans of
 such stretches in large rooms and halls; the carried bias gained 3 of the 12 lost (one by luck),
 and handing the tilt filter the true roll and pitch saved 4 of the 8 tried.
 
-**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_AHRS_CONFIG`, registered; before it
-:data:`NAVIGATE_AHRS_NO_RATE_CONFIG`).
+**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_RATE_STATE_CONFIG`, not registered).
 That ramp is the ArduIMU's turn-on gyro bias, which the tilt filter's own integral, pulled to a
 unit that leans to the level in accelerating flight (section 3.6), learns over tens of seconds
 if at all; meanwhile the thrust-tilt bias follows the ramp with a lag (16-19 mrad on a 1.0 m door
@@ -74,9 +72,8 @@ filter's pull to the unit and the changes of its own bias estimate, known each s
 inputs, so that the rate state is the gyro bias still unlearnt (times the thrust) and not the
 lean, and each step it is moved into the tilt filter's gyro bias (an error-state reset). Over the
 bench's development cases (seeds 500-503) the gyro bias is known within 1.0 mrad/s after 10 s
-(median; 4.9 without the rate state) and the roll and pitch the loops fly on err by 6.9 mrad RMS
-(mean over the flights; 9.7). The bench's held-out cases (seeds 504-511) went from 63 to 72 of 80,
-``uav-evaluate`` seeds 0-9 and 100-109 each from 10 to 9 of 10 (:data:`NAVIGATE_AHRS_CONFIG`).
+(median; 4.9 as registered) and the roll and pitch the loops fly on err by 6.9 mrad RMS (mean over
+the flights; 9.7).
 
 **The held heading.** The agent holds one heading along the route, and the URG-04LX's blind
 sector is the 120 degrees behind it. The coaxial's registered agent (:data:`COAXIAL_NAVIGATE_CONFIG`)
@@ -90,10 +87,9 @@ coaxial from 21 to 25 of 30 plans, seeds 0-9 and 100-109 as before (docs/evaluat
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
 vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
-With the 8 s pull (:data:`NAVIGATE_AHRS_NO_RATE_CONFIG`): 8 of 10 and 10 of 10 (seeds 0-9: 10 of
-10 once one-wall scans were fused, ``one_direction_fixes``); on 20 m x 14 m plans (seeds 200-205) 3
-of 6 against 2 of 6, where the range limit above remains (see docs/evaluation.md, Navigate). With
-the rate state (:data:`NAVIGATE_AHRS_CONFIG`) seeds 0-9 and 100-109 gave 9 of 10 each.
+With :data:`NAVIGATE_AHRS_CONFIG`: 8 of 10 and 10 of 10 (seeds 0-9: 10 of 10 once one-wall scans
+were fused, ``one_direction_fixes``); on 20 m x 14 m plans (seeds 200-205) 3 of
+6 against 2 of 6, where the range limit above remains (see docs/evaluation.md, Navigate).
 
 The start is the mission's start point (the plan's first start, where the Navigate tasks put the
 vehicle at rest, 1 m up); the heading the IMU's, since the tasks draw it at random. Nothing reads
@@ -358,12 +354,11 @@ AHRS_CONFIG = MapEstimatorConfig(
     max_tilt_correction=0.06,
 )
 
-#: The coaxial Navigate agent's settings before the gyro-bias rate state (registered until it was,
-#: kept for comparisons; :class:`SensorNavigateAgent` with the tilt filter): :data:`AHRS_CONFIG`
-#: with the tilt filter trusting the gyros over 8 s instead of 2 s, its bias integral at the damping
-#: ratio 0.707 of that pull (``ki = kp^2 / 2``, i.e. a 16 s bias time constant, the rule
-#: :class:`~baselines.estimation.tilt.TiltFilter` uses after a warm-up) and the filter's
-#: acceleration noise halved (0.5 m/s^2) now that its input tilt is better.
+#: The coaxial Navigate agent's settings (:class:`SensorNavigateAgent` with the tilt filter):
+#: :data:`AHRS_CONFIG` with the tilt filter trusting the gyros over 8 s instead of 2 s, its bias
+#: integral at the damping ratio 0.707 of that pull (``ki = kp^2 / 2``, i.e. a 16 s bias time
+#: constant, the rule :class:`~baselines.estimation.tilt.TiltFilter` uses after a warm-up) and the
+#: filter's acceleration noise halved (0.5 m/s^2) now that its input tilt is better.
 #:
 #: Why (measured with the truth on ``CoaxialNavigate-v0`` seeds 3, 4 and 103): in flight the
 #: ArduIMU's own roll and pitch err by -0.63 to -0.76 times the true tilt (correlation -0.81 to
@@ -385,7 +380,7 @@ AHRS_CONFIG = MapEstimatorConfig(
 #: 0-9 the estimate trailed the truth along the track by 0.034 m (median, at 0.7 m/s, i.e. 0.05 s)
 #: and with the shift by 0.0004 m, the velocity error 0.21 against 0.07 m/s RMS (pooled, the
 #: failed flights included). With the UTM-30LX (18.75 ms sweep) the offset is 24 ms too late.
-NAVIGATE_AHRS_NO_RATE_CONFIG = replace(
+NAVIGATE_AHRS_CONFIG = replace(
     AHRS_CONFIG,
     accel_sigma=0.5,
     tilt_time_constant=8.0,
@@ -393,28 +388,20 @@ NAVIGATE_AHRS_NO_RATE_CONFIG = replace(
     fix_time_offset=0.033,
 )
 
-#: The coaxial Navigate agent's registered settings: :data:`NAVIGATE_AHRS_NO_RATE_CONFIG` with the
-#: gyro bias learnt in the filter (``tilt_rate_sigma`` 0.0034 m/s^3/sqrt(s): the ArduIMU's
-#: 0.02 deg/s/sqrt(s) bias walk times g), the pull to the unit an input, and the filter's noise
-#: figures lowered with that model: the thrust-only acceleration (6.22) at the true attitude
-#: explains the coaxial's horizontal acceleration within 0.008-0.013 m/s^2 RMS on
-#: ``bench/navigate_variety.py`` 16x12/500 and 12x10/502 (measured with the truth), so the input
-#: noise is 0.2 m/s^2 (0.5) and the bias walk 0.03 m/s^2/sqrt(s) (0.1; the gyros'
-#: 0.1 deg/s/sqrt(Hz) noise integrated is 0.017 m/s^2/sqrt(s) at g).
-#:
-#: Registered for the plans nobody tuned it on, against :data:`NAVIGATE_AHRS_NO_RATE_CONFIG`:
-#: ``python -m bench.navigate_variety --airframes coaxial --groups
-#: generated,sizes,open,cluttered,packaged,doors,corners --seeds 500-503`` (development) 39 -> 40 of
-#: 46, ``--groups generated,sizes,open,cluttered,doors,corners --seeds 504-511`` (held out)
-#: 63 -> 72 of 80, collisions 17 -> 8; but ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent
-#: coaxial-navigate-sensors --episodes 10 --seed 0`` 10 -> 9 of 10 (seed 6 lost in an 11 s stretch
-#: of one-direction fixes along a corridor, which the estimate without the rate state drifts
-#: through the other way and is recovered from), and ``--seed 100`` 10 -> 9 of 10 (seed 108
-#: collided at 30.3 s). The held-out gain outweighs the packaged plan's seeds; docs/evaluation.md,
-#: Navigate. The bench scripts fly the previous settings with
-#: ``--no-rate-state``.
-NAVIGATE_AHRS_CONFIG = replace(
-    NAVIGATE_AHRS_NO_RATE_CONFIG,
+#: :data:`NAVIGATE_AHRS_CONFIG` with the gyro bias learnt in the filter (``tilt_rate_sigma``
+#: 0.0034 m/s^3/sqrt(s): the ArduIMU's 0.02 deg/s/sqrt(s) bias walk times g), the pull to the unit
+#: an input, and the filter's noise figures lowered with that model: the thrust-only acceleration
+#: (6.22) at the true attitude explains the coaxial's horizontal acceleration within
+#: 0.008-0.013 m/s^2 RMS on ``bench/navigate_variety.py`` 16x12/500 and 12x10/502 (measured with
+#: the truth), so the input noise is 0.2 m/s^2 (0.5) and the bias walk 0.03 m/s^2/sqrt(s) (0.1; the
+#: gyros' 0.1 deg/s/sqrt(Hz) noise integrated is 0.017 m/s^2/sqrt(s) at g). Not registered: on the
+#: bench it gave 40 of 46 development cases against 39 and 72 of 80 held-out cases against 63, but
+#: ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent coaxial-navigate-sensors --episodes 10
+#: --seed 0`` 9 of 10 (seed 6 lost in an 11 s stretch of one-direction fixes along a corridor,
+#: which the registered agent's estimate drifts through the other way and is recovered from);
+#: docs/evaluation.md, Navigate.
+NAVIGATE_RATE_STATE_CONFIG = replace(
+    NAVIGATE_AHRS_CONFIG,
     accel_sigma=0.2,
     bias_sigma=0.03,
     tilt_rate_sigma=0.0034,
@@ -1379,7 +1366,7 @@ __all__ = [
     "COAXIAL_NAVIGATE_CONFIG",
     "MAX_BIAS_RATE",
     "NAVIGATE_AHRS_CONFIG",
-    "NAVIGATE_AHRS_NO_RATE_CONFIG",
+    "NAVIGATE_RATE_STATE_CONFIG",
     "ROUTE_SPACING",
     "MapEstimate",
     "MapEstimatorConfig",

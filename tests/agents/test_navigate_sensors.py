@@ -125,9 +125,9 @@ def test_estimator_fuses_a_position_only_along_the_observed_direction() -> None:
 def test_sensor_agent_reaches_the_goal() -> None:
     """Seed 0 on an 8 m x 6 m plan: the coaxial reaches the goal on its sensors in about 12 s.
 
-    One seed that it flies (9/10 on seeds 0-9 of the packaged plan with the gyro-bias rate state,
-    10/10 before it; see docs/evaluation.md, Navigate): the check is that the localization, the
-    filter and the loops work together to the goal, with no collision.
+    One seed that it flies (10/10 on seeds 0-9 of the packaged plan; see docs/evaluation.md,
+    Navigate): the check is that the localization, the filter and the loops work together to the
+    goal, with no collision.
     """
     from baselines.evaluate import run_episode
 
@@ -339,11 +339,10 @@ def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
     0, the estimator before) the bias falls behind and the estimate ends 0.40 m off the pose;
     carried on at the rate learnt under the fixes (3 s time constant), 0.28 m (measured; the
     rate, learnt over a growth that slows as the tilt filter's integral takes up the gyro bias, is
-    about 0.03 m/s^3). The carried bias is the estimator without the gyro-bias rate state
-    (:data:`NAVIGATE_AHRS_NO_RATE_CONFIG`; the registered rate state carries the bias instead)."""
+    about 0.03 m/s^3)."""
     from dataclasses import replace
 
-    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_NO_RATE_CONFIG
+    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
     from baselines.geometry import LaserGeometry
     from baselines.localization.planar import KnownMap
 
@@ -358,7 +357,7 @@ def test_the_tilt_bias_is_carried_on_at_its_learnt_rate_between_fixes() -> None:
 
     def drift(rate_time_constant: float) -> float:
         config = replace(
-            NAVIGATE_AHRS_NO_RATE_CONFIG, bias_rate_time_constant=rate_time_constant, fix_time_offset=None
+            NAVIGATE_AHRS_CONFIG, bias_rate_time_constant=rate_time_constant, fix_time_offset=None
         )
         est = MapStateEstimator(0.02, laser, known, 101325.0, tilt_filter=True, config=config)
         est.reset([truth[0], truth[1], -1.0])
@@ -426,22 +425,21 @@ def _swaying_flight(gyro_bias: tuple[float, float], config: MapEstimatorConfig) 
 def test_the_rate_state_learns_the_gyro_bias_and_not_the_units_lean(gyro_bias: tuple[float, float]) -> None:
     """The tilt filter's error ramps at the gyro bias it has not learnt and moves by its pull to the
     leaning unit; with the pull entered as a known input the filter's rate state
-    (``tilt_rate_sigma``, :data:`NAVIGATE_AHRS_CONFIG`, registered) is the unlearnt bias, which it moves
+    (``tilt_rate_sigma``, :data:`NAVIGATE_RATE_STATE_CONFIG`) is the unlearnt bias, which it moves
     into the tilt filter. On the swaying flight of :func:`_swaying_flight` (the unit's pitch errs by
     up to 0.03 rad, the lean) the gyro bias is learnt within 1.5 mrad/s in 10 s (the ArduIMU's
     turn-on bias is 8.7 mrad/s per axis), a zero bias stays zero, and the roll and pitch the loops
     fly on err by less than 1.5 mrad RMS over the last 3 s (with the pull left out of the model,
-    3.2-3.4 mrad and 1.7 mrad/s). Without the rate state (:data:`NAVIGATE_AHRS_NO_RATE_CONFIG`, registered
-    before it) the tilt filter's own integral, pulled to the unit over 16 s, has learnt under half of a
+    3.2-3.4 mrad and 1.7 mrad/s). Without the rate state (:data:`NAVIGATE_AHRS_CONFIG`, registered)
+    the tilt filter's own integral, pulled to the unit over 16 s, has learnt under half of a
     0.01 rad/s bias."""
-    from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
+    from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
 
-    assert NAVIGATE_AHRS_CONFIG.tilt_rate_sigma is not None
-    est, tilt_rms = _swaying_flight(gyro_bias, NAVIGATE_AHRS_CONFIG)
+    est, tilt_rms = _swaying_flight(gyro_bias, NAVIGATE_RATE_STATE_CONFIG)
     np.testing.assert_allclose(est.gyro_bias_estimate(), gyro_bias, atol=1.5e-3)  # [rad/s]
     assert tilt_rms < 1.5e-3  # [rad]
     if gyro_bias[1] != 0.0:
-        from baselines.agents.navigate_sensors import NAVIGATE_AHRS_NO_RATE_CONFIG
+        from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
 
-        before, _ = _swaying_flight(gyro_bias, NAVIGATE_AHRS_NO_RATE_CONFIG)
+        before, _ = _swaying_flight(gyro_bias, NAVIGATE_AHRS_CONFIG)
         assert abs(before.gyro_bias_estimate()[1]) < 0.5 * gyro_bias[1]

@@ -1,6 +1,5 @@
-"""The coaxial Navigate agent's estimator settings (``NAVIGATE_AHRS_CONFIG``, with the gyro-bias rate
-state; ``NAVIGATE_AHRS_NO_RATE_CONFIG`` before it): which agents get them, the tilt filter's response
-to the ArduIMU's lean against the closed-form complementary filter, and a flight."""
+"""The coaxial Navigate agent's estimator settings (``NAVIGATE_AHRS_CONFIG``): which agents get them, the
+tilt filter's response to the ArduIMU's lean against the closed-form complementary filter, and a flight."""
 
 from __future__ import annotations
 
@@ -16,7 +15,6 @@ from baselines.agents import AgentError, make_agent
 from baselines.agents.navigate_sensors import (
     AHRS_CONFIG,
     NAVIGATE_AHRS_CONFIG,
-    NAVIGATE_AHRS_NO_RATE_CONFIG,
     MapEstimatorConfig,
     MapStateEstimator,
     SensorNavigateAgent,
@@ -47,25 +45,14 @@ def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
     finally:
         coaxial.close()
         quad.close()
-
-    # What changed, and nothing else: the 8 s pull and the scan-time shift, then the rate state.
-    def changed(a: MapEstimatorConfig, b: MapEstimatorConfig) -> dict[str, object]:
-        assert b.localizer is a.localizer
-        fields = [k for k in a.__dataclass_fields__ if k != "localizer"]
-        return {k: getattr(b, k) for k in fields if getattr(a, k) != getattr(b, k)}
-
-    assert set(changed(AHRS_CONFIG, NAVIGATE_AHRS_NO_RATE_CONFIG)) == {
-        "accel_sigma",
-        "tilt_time_constant",
-        "tilt_bias_time_constant",
-        "fix_time_offset",
+    # What changed, and nothing else.
+    assert NAVIGATE_AHRS_CONFIG.localizer is AHRS_CONFIG.localizer
+    changed = {
+        k
+        for k in AHRS_CONFIG.__dataclass_fields__
+        if k != "localizer" and getattr(AHRS_CONFIG, k) != getattr(NAVIGATE_AHRS_CONFIG, k)
     }
-    assert AHRS_CONFIG.tilt_rate_sigma is None and NAVIGATE_AHRS_NO_RATE_CONFIG.tilt_rate_sigma is None
-    assert changed(NAVIGATE_AHRS_NO_RATE_CONFIG, NAVIGATE_AHRS_CONFIG) == {
-        "accel_sigma": 0.2,
-        "bias_sigma": 0.03,
-        "tilt_rate_sigma": 0.0034,
-    }
+    assert changed == {"accel_sigma", "tilt_time_constant", "tilt_bias_time_constant", "fix_time_offset"}
 
 
 def _leaning_unit_errors(config: MapEstimatorConfig, step: float, lean: float) -> dict[float, float]:
@@ -108,14 +95,12 @@ def test_tilt_error_under_a_leaning_unit_follows_the_complementary_filter() -> N
     shows 0.3 of it. Without fixes the estimator's pitch error is the solution of the tilt filter's
     linear error dynamics ``(theta, b)' = [[-kp, -1], [ki, 0]] (theta, b) + (kp u, -ki u)``, with
     ``kp = 1 / tilt_time_constant`` and ``ki = kp / tilt_bias_time_constant`` (by the matrix
-    exponential, to 2 % of the step), for both settings without the rate state; the Navigate
-    settings' 8 s pull (``NAVIGATE_AHRS_NO_RATE_CONFIG``, which the registered ones keep) keeps the
+    exponential, to 2 % of the step), for both settings; the Navigate settings' 8 s pull keeps the
     error within 40 % of the 2 s pull's over the 4 s (whose bias integral, at a damping ratio of 0.35,
     overshoots the unit's lean)."""
     step, lean = 0.05, 0.3
     fast = _leaning_unit_errors(AHRS_CONFIG, step, lean)
-    slow = _leaning_unit_errors(NAVIGATE_AHRS_NO_RATE_CONFIG, step, lean)
-    assert NAVIGATE_AHRS_CONFIG.tilt_time_constant == NAVIGATE_AHRS_NO_RATE_CONFIG.tilt_time_constant
+    slow = _leaning_unit_errors(NAVIGATE_AHRS_CONFIG, step, lean)
     for t in (1, 2, 3, 4):
         assert slow[t] < 0.0 and fast[t] < 0.0  # both lean with the unit
         assert abs(slow[t]) < 0.4 * abs(fast[t]), (t, slow[t], fast[t])
@@ -172,8 +157,7 @@ def test_a_fix_is_moved_from_its_scan_middle_to_the_step_with_the_estimated_velo
 def test_coaxial_reaches_the_goal_where_the_two_second_pull_crashed(seed: int) -> None:
     """Seeds 2 and 3 on an 8 m x 6 m plan (about 5 s each): with ``AHRS_CONFIG`` the coaxial hit a wall
     after 8.6 s and 10.9 s; on ``NAVIGATE_AHRS_CONFIG`` it reaches the goal (within the task's 0.5 m)
-    without a collision. (Seeds 1-8 there: 7 of 8 reach the goal with the 8 s pull,
-    ``NAVIGATE_AHRS_NO_RATE_CONFIG``, against 3 of 8 before.)"""
+    without a collision. (Seeds 1-8 there: 7 of 8 reach the goal, against 3 of 8 before.)"""
     from baselines.evaluate import run_episode
 
     env = gymnasium.make("uav_envs/CoaxialNavigate-v0", plan_size=(8.0, 6.0), max_episode_steps=900)
@@ -185,16 +169,17 @@ def test_coaxial_reaches_the_goal_where_the_two_second_pull_crashed(seed: int) -
 
 
 def test_the_rate_state_takes_the_leaning_unit_out_of_the_output_without_fixes() -> None:
-    """The same pitch step with the registered ``NAVIGATE_AHRS_CONFIG``: the tilt filter still leans
-    with the unit, with no integral (its bias steps go back out through the rate state:
+    """The same pitch step with ``NAVIGATE_RATE_STATE_CONFIG``: the tilt filter still leans with the
+    unit, with no integral (its bias steps go back out through the rate state:
     ``(theta)' = -kp (theta - u)``, 2 % of the step), but the pull is a known input of the
     thrust-tilt bias, so without fixes the roll and pitch flown on stay on the gyros' integral,
-    here the true step, within 0.1 % of it (``NAVIGATE_AHRS_NO_RATE_CONFIG`` flies the leaning tilt,
-    as the test above checks)."""
+    here the true step, within 0.1 % of it (``NAVIGATE_AHRS_CONFIG`` flies the leaning tilt)."""
+    from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
+
     step, lean, dt = 0.05, 0.3, 0.02
     laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
     known = KnownMap(np.zeros((0, 2)), math.pi / 2)
-    est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=NAVIGATE_AHRS_CONFIG)
+    est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=NAVIGATE_RATE_STATE_CONFIG)
     est.reset([0.0, 0.0, -1.0])
     level = np.array([0.0, 0.0, -GRAVITY, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     baro = np.array([101313.0])
@@ -205,7 +190,7 @@ def test_the_rate_state_takes_the_leaning_unit_out_of_the_output_without_fixes()
     est.update({"imu": kick, "baro": baro}, {})
     held = level.copy()
     held[7] = lean * step
-    kp = 1.0 / NAVIGATE_AHRS_CONFIG.tilt_time_constant
+    kp = 1.0 / NAVIGATE_RATE_STATE_CONFIG.tilt_time_constant
     for k in range(1, 201):
         out = est.update({"imu": held, "baro": baro}, {})
         if k % 50 == 0:

@@ -325,13 +325,10 @@ def test_map_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatc
 
     def make() -> EstimatedVelocityCommand:
         # The wrapper flies the Navigate agent's settings; the coaxial's move each localizer position
-        # to the step's time (fix_time_offset) and learn the gyro bias in a rate state
-        # (tilt_rate_sigma), both of which the reference predates (it fuses the position at the step
-        # it arrives, with the nine-state filter), so both fly those settings without them.
+        # to the step's time (fix_time_offset), which the reference predates (it fuses the position
+        # at the step it arrives), so both fly those settings without the shift.
         env = EstimatedVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), state="map")
-        config = dataclasses.replace(
-            navigate_estimator_setup(env).config, fix_time_offset=None, tilt_rate_sigma=None
-        )
+        config = dataclasses.replace(navigate_estimator_setup(env).config, fix_time_offset=None)
         env._source.build = lambda e: ns.map_estimator(e, config)  # type: ignore[union-attr]
         return env
 

@@ -2,8 +2,8 @@
 
 The agent is built by the registry (``make_agent``) and builds its estimator itself when it first
 acts; the wrapper builds its own at reset. Fed the same observations, the two must give the same
-estimates, bit for bit: the same settings (``NAVIGATE_AHRS_CONFIG`` for the coaxial's ArduIMU, with
-its gyro-bias rate state), the same known map, laser, barometer floor pressure and tilt filter.
+estimates, bit for bit: the same settings (``NAVIGATE_AHRS_CONFIG`` for the coaxial's ArduIMU), the
+same known map, laser, barometer floor pressure and tilt filter.
 """
 
 from __future__ import annotations
@@ -51,7 +51,6 @@ def test_wrapper_estimate_is_the_navigate_agents_estimate(env_id: str, agent_nam
     assert _same(source.config, agent.estimator_config)
     if agent_name.startswith("coaxial"):
         assert source.config is NAVIGATE_AHRS_CONFIG and source.tilt is not None
-        assert source.config.tilt_rate_sigma is not None  # the rate state's inputs take part
     else:
         assert _same(source.config, MapEstimatorConfig()) and source.tilt is None
     fixes = 0
