@@ -8,12 +8,14 @@ here; the known-map estimator's fusion of a localizer pose (``MapStateEstimator.
 :mod:`baselines.agents.navigate_sensors`: numpy's ``eigh`` and ``solve``, scipy's ``chi2.ppf``
 per scan) is a subclass of the current estimator. What is still the 904608e text, and binds to
 nothing that changed, is imported from the package: :class:`baselines.localization.walls.WallLocator`
-(with :func:`baselines.geometry.fit_line`), :class:`baselines.estimation.tilt.TiltFilter`,
+(with :func:`baselines.geometry.fit_line`),
 ``LaserGeometry.level_points``, ``_sigma3`` of :mod:`baselines.estimation.kalman` and five methods
 of :class:`baselines.estimation.wall_state.WallStateEstimator`, which the reference estimator
 inherits (it keeps its own ``__init__`` and ``update``). :data:`UNCHANGED` holds a hash of each
 one's 904608e source; ``tests/baselines/test_frozen_references.py`` fails when the package's text
-moves away from it (then copy the 904608e text here instead of importing it).
+moves away from it (then copy the 904608e text here instead of importing it): so
+:class:`~baselines.estimation.tilt.TiltFilter` and :class:`~baselines.estimation.kalman.KalmanConfig`
+are copied, since the package's gained the map estimator's bias-rate state and its inputs.
 ``tests/baselines/estimation/test_fast_estimators.py`` checks that both give the same estimates,
 sticks and flights. Do not optimise this file: it is the yardstick.
 """
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -31,9 +34,8 @@ from scipy.stats import chi2
 
 from baselines.agents.navigate_sensors import MapStateEstimator
 from baselines.estimation import wall_state
-from baselines.estimation.kalman import KalmanConfig, KalmanError, _sigma3  # _sigma3 unchanged
+from baselines.estimation.kalman import KalmanError, _sigma3  # unchanged
 from baselines.estimation.position_velocity import baro_height
-from baselines.estimation.tilt import TiltFilter  # unchanged since 904608e
 from baselines.estimation.wall_state import Estimate, WallFixStatus
 from baselines.geometry import LaserGeometry, wrap_angle
 from baselines.localization.wall_segments import SegmentLocatorConfig, SegmentWallLocator
@@ -51,7 +53,6 @@ UNCHANGED_SINCE = "904608e"
 UNCHANGED: dict[str, str] = {
     "baselines.localization.walls:WallLocator": "892129eb38668cc0",
     "baselines.geometry:fit_line": "f1ff22f7de4a85b2",
-    "baselines.estimation.tilt:TiltFilter": "68eec9146e0a9e96",
     "baselines.geometry:LaserGeometry": "050fb3da677eb345",
     "baselines.estimation.kalman:_sigma3": "bc3b4ef277c0ebd6",
     "baselines.estimation.wall_state:WallStateEstimator.reset": "294fa2a9bce8546c",
@@ -60,7 +61,6 @@ UNCHANGED: dict[str, str] = {
     "baselines.estimation.wall_state:WallStateEstimator._tilt_correction": "0c4c6d04a8d3a1e7",
     "baselines.estimation.wall_state:WallStateEstimator._partial_update": "37169d0fc7c50c34",
     "baselines.estimation.position_velocity:baro_height": "81a077887f8b8afb",
-    "baselines.estimation.kalman:KalmanConfig": "410d8eed217840fe",
     "baselines.estimation.kalman:KalmanError": "303bd964fa4ac4ba",
     "baselines.localization.walls:KnownWall": "d2caa983961114c7",
     "baselines.localization.wall_segments:SegmentWallLocator": "b493b9d0fa5a7b21",
@@ -71,6 +71,145 @@ UNCHANGED: dict[str, str] = {
     "baselines.estimation.samples:new_sample": "796872d4bd76a6f2",
     "uav_envs.frames:euler_to_rotation": "6202c71b6df92439",
 }
+
+
+# ======================================== estimation/tilt.py (TiltFilter)
+class TiltFilter:
+    """Roll and pitch from the gyros, pulled slowly to the IMU's own attitude, with gyro-bias estimation.
+
+    A hobby AHRS such as the ArduIMU pulls its tilt towards the direction of the measured specific
+    force within about half a second (section 3.6: "inherently flawed in non-zero acceleration
+    flight conditions"), so in accelerating flight its roll and pitch lean towards making the
+    acceleration look like gravity. This filter integrates the body rates through the Euler
+    kinematics (4.2) and corrects towards the unit's attitude (a complementary filter), with the
+    gyro biases estimated. During an optional warm-up (the vehicle holding still) it follows the
+    unit closely and takes the mean gyro reading as the bias; afterwards it trusts the gyros over
+    ``slow_time_constant``.
+
+    Args:
+        dt: Step [s].
+        time_constant: Time constant of the pull to the unit's attitude [s] (after the warm-up
+            when ``slow_time_constant`` is given).
+        bias_time_constant: Time constant of the bias integral [s].
+        warmup: Duration of the warm-up [s] (0: none).
+        slow_time_constant: Time constant after the warm-up [s] (``None``: ``time_constant``).
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        time_constant: float = 2.0,
+        bias_time_constant: float = 10.0,
+        warmup: float = 0.0,
+        slow_time_constant: float | None = None,
+    ) -> None:
+        self.dt = float(dt)
+        self.kp = 1.0 / float(time_constant)
+        self.ki = self.kp / float(bias_time_constant)
+        self.warmup = float(warmup)
+        self.kp_slow = self.kp if slow_time_constant is None else 1.0 / float(slow_time_constant)
+        # After the warm-up the bias integral is slowed with the pull so that the error dynamics
+        # s^2 + kp s + ki keep a damping ratio of 0.707 (ki = kp^2 / 2).
+        self.ki_slow = min(self.ki, 0.5 * self.kp_slow**2)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state (the next :meth:`update` starts from the unit's attitude)."""
+        self.tilt: FloatArray | None = None
+        self.bias = np.zeros(2)
+        self.elapsed = 0.0
+        self._rate_sum = np.zeros(2)
+        self._warm_start = np.zeros(2)
+        self._n = 0
+
+    def update(self, body_rates: ArrayLike, unit_roll: float, unit_pitch: float) -> tuple[float, float]:
+        """One step: returns the filtered ``(roll, pitch)`` [rad].
+
+        Args:
+            body_rates: ``(p, q, r)`` [rad/s].
+            unit_roll: The IMU's roll [rad].
+            unit_pitch: The IMU's pitch [rad].
+        """
+        w = np.asarray(body_rates, dtype=np.float64)
+        self.elapsed += self.dt
+        if self.tilt is None:
+            self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
+            return float(self.tilt[0]), float(self.tilt[1])
+        phi, theta = float(self.tilt[0]), float(self.tilt[1])
+        # Roll and pitch rows of the Euler kinematics (4.2).
+        dphi = w[0] + math.tan(theta) * (math.sin(phi) * w[1] + math.cos(phi) * w[2])
+        dtheta = math.cos(phi) * w[1] - math.sin(phi) * w[2]
+        err = np.array([wrap_angle(unit_roll - phi), wrap_angle(unit_pitch - theta)])
+        kp = self.kp
+        if self.warmup > 0.0:
+            if self.elapsed <= self.warmup:
+                if self._n == 0:
+                    self._warm_start = np.array([unit_roll, unit_pitch], dtype=np.float64)
+                self._rate_sum += np.array([dphi, dtheta])
+                self._n += 1
+                self.tilt = np.array([unit_roll, unit_pitch], dtype=np.float64)
+                return unit_roll, unit_pitch
+            if self._n:
+                # Mean gyro Euler rate minus the mean true one (the unit's tilt change, right on
+                # average when the vehicle holds still).
+                change = (np.asarray(self.tilt) - self._warm_start) / (self._n * self.dt)
+                self.bias = self._rate_sum / self._n - change
+                self._n = 0
+            kp = self.kp_slow
+        ki = self.ki_slow if self.warmup > 0.0 else self.ki
+        self.bias -= ki * err * self.dt
+        self.tilt = self.tilt + self.dt * (np.array([dphi, dtheta]) - self.bias + kp * err)
+        return float(self.tilt[0]), float(self.tilt[1])
+
+
+# ======================================== estimation/kalman.py (KalmanConfig)
+@dataclass(frozen=True)
+class KalmanConfig:
+    """Noise figures and initial uncertainty of :class:`NedKalmanFilter`.
+
+    Attributes:
+        accel_sigma: Standard deviation of the acceleration input noise ``w`` per axis, NED
+            [m/s^2]; ``Q = diag(accel_sigma^2)`` (6.31). A scalar applies to all three axes.
+        bias_sigma: Random-walk density of the accelerometer-bias state [m/s^2/sqrt(s)], one for all
+            axes or one per NED axis (``0`` on an axis holds its bias constant); ``None`` for the
+            thesis's six-state filter without bias.
+        position_sigma: Initial standard deviation of the position [m].
+        velocity_sigma: Initial standard deviation of the velocity [m/s].
+        bias_initial_sigma: Initial standard deviation of the bias [m/s^2], one for all axes or
+            one per NED axis; ``0`` on an axis whose ``bias_sigma`` is ``0`` too keeps that axis
+            without bias (its bias stays at zero).
+        gate: Probability of the chi-square gate on each update's normalised innovation; an
+            update whose innovation lies outside is rejected (an outlier). ``None`` for no gate.
+    """
+
+    accel_sigma: float | tuple[float, float, float] = 0.2
+    bias_sigma: float | tuple[float, float, float] | None = None
+    position_sigma: float = 1.0
+    velocity_sigma: float = 1.0
+    bias_initial_sigma: float | tuple[float, float, float] = 0.2
+    gate: float | None = None
+
+    def __post_init__(self) -> None:
+        _sigma3(self.accel_sigma, "accel_sigma")
+        for name in ("position_sigma", "velocity_sigma"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise KalmanError(f"KalmanConfig: {name} must be finite and > 0, got {v}")
+        initial = _sigma3(self.bias_initial_sigma, "bias_initial_sigma")
+        if self.bias_sigma is None:
+            if np.any(initial <= 0.0):
+                raise KalmanError(
+                    f"KalmanConfig: bias_initial_sigma must be > 0, got {self.bias_initial_sigma}"
+                )
+        else:
+            walk = _sigma3(self.bias_sigma, "bias_sigma")
+            if np.any((initial <= 0.0) & (walk > 0.0)):
+                raise KalmanError(
+                    "KalmanConfig: bias_initial_sigma must be > 0 on every axis whose bias walks "
+                    f"(bias_sigma > 0), got {self.bias_initial_sigma} with bias_sigma {self.bias_sigma}"
+                )
+        if self.gate is not None and not 0.0 < self.gate < 1.0:
+            raise KalmanError(f"KalmanConfig: gate must be a probability in (0, 1), got {self.gate}")
 
 
 # ======================================== estimation/position_velocity.py

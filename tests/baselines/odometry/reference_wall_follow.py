@@ -61,9 +61,7 @@ UNCHANGED: dict[str, str] = {
     "baselines.control.reference:OuterReference": "16a1be7ccd2d7268",
     "baselines.control.reference:_height_term": "048028d23eb6f216",
     "baselines.control.reference:wall_following_reference": "e45c79727b7a547e",
-    "baselines.estimation.kalman:KalmanConfig": "410d8eed217840fe",
     "baselines.estimation.kalman:KalmanError": "303bd964fa4ac4ba",
-    "baselines.estimation.kalman:NedKalmanFilter": "5f2b3f2bef480919",
     "baselines.estimation.kalman:_covariance": "b61a40356d737e3d",
     "baselines.estimation.kalman:_sigma3": "bc3b4ef277c0ebd6",
     "baselines.estimation.kalman:ned_acceleration": "457b00a4ccd214be",
@@ -75,6 +73,15 @@ UNCHANGED: dict[str, str] = {
 }
 #: Methods the reference inherits although their text is not f9e2387's -> why that is so.
 CURRENT: dict[str, str] = {
+    "baselines.estimation.kalman:KalmanConfig": (
+        "the filter the inherited __init__ builds is the package's; since 202d4d0 it takes an "
+        "optional bias-rate state (bias_rate_sigma, None for the wall follower), without which "
+        "its state and numbers are f9e2387's"
+    ),
+    "baselines.estimation.kalman:NedKalmanFilter": (
+        "the same: the package's filter, whose 6- and 9-state steps are f9e2387's; only the "
+        "12-state rate model was added"
+    ),
     "baselines.agents.wall_follow:WallFollowAgent.__init__": (
         "as_reference turns an agent the package built; f9e2387's __init__ sets the same attributes "
         "less the compiled leveller, the planner's beam directions and ``squeeze``, which nothing here reads"
