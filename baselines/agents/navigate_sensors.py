@@ -398,8 +398,9 @@ NAVIGATE_AHRS_CONFIG = replace(
 #: bench it gave 40 of 46 development cases against 39 and 72 of 80 held-out cases against 63, but
 #: ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent coaxial-navigate-sensors --episodes 10
 #: --seed 0`` 9 of 10 (seed 6 lost in an 11 s stretch of one-direction fixes along a corridor,
-#: which the registered agent's estimate drifts through the other way and is recovered from);
-#: docs/evaluation.md, Navigate.
+#: which the registered agent's estimate drifts through the other way and is recovered from),
+#: ``--seed 100`` 9 of 10 (10 before) and the README's row with gusts 8 of 10 (10 before): on the
+#: task's generated plans 4 of 30 lost, none gained; docs/evaluation.md, Navigate.
 NAVIGATE_RATE_STATE_CONFIG = replace(
     NAVIGATE_AHRS_CONFIG,
     accel_sigma=0.2,
