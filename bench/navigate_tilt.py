@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from bench.navigate_variety import Case, _seeds, build_cases
+from bench.navigate_variety import Case, _seeds, build_cases, case_env, use_rate_state
 
 #: Steps per second of the Navigate tasks (50 Hz control).
 RATE_HZ = 50.0
@@ -91,23 +91,14 @@ def fly(case: Case, rate_state: bool = False) -> dict[str, Any]:
     """Fly one case with ``coaxial-navigate-sensors``; its :func:`tilt_score` with name and outcome.
     ``rate_state`` flies it on :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG`
     (not registered)."""
-    import gymnasium
-
-    import uav_envs  # noqa: F401  (registers the ids)
     from baselines.agents import make_agent
     from baselines.agents.base import run_agent_step
 
-    kwargs = dict(case.env_kwargs)
-    if case.plan is not None:
-        kwargs["floor_plan"] = case.plan()
-    kwargs["max_episode_steps"] = round(case.duration * RATE_HZ)
-    env = gymnasium.make("uav_envs/CoaxialNavigate-v0", **kwargs)
+    env = case_env(case, "uav_envs/CoaxialNavigate-v0")
     try:
         agent: Any = make_agent("coaxial-navigate-sensors", env)
         if rate_state:
-            from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
-
-            agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_RATE_STATE_CONFIG)
+            use_rate_state(agent)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         true_bias = np.asarray(env.unwrapped.suite.sensors["imu"].gyroscope.bias[:2], float)  # type: ignore[attr-defined]

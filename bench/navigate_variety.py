@@ -314,6 +314,30 @@ def markdown_table(rows: Sequence[tuple[str, str, dict[str, Any]]]) -> str:
 # ---------------------------------------------------------------------------------------- running
 
 
+def case_env(case: Case, env_id: str) -> Any:
+    """The environment ``env_id`` for one case: its plan (when it names one), its keyword
+    arguments and its episode limit at the tasks' 50 Hz control."""
+    import gymnasium
+
+    import uav_envs  # noqa: F401  (registers the ids)
+
+    kwargs = dict(case.env_kwargs)
+    if case.plan is not None:
+        kwargs["floor_plan"] = case.plan()
+    kwargs["max_episode_steps"] = round(case.duration * 50.0)
+    return gymnasium.make(env_id, **kwargs)
+
+
+def use_rate_state(agent: Any) -> None:
+    """Fly a sensor Navigate agent with a tilt filter (the coaxial's) on
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the gyro bias learnt in
+    its filter; not registered) from its next reset; an agent without a tilt filter is left as it is."""
+    if getattr(agent, "tilt_filter", False):
+        from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
+
+        agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_RATE_STATE_CONFIG)
+
+
 def fly(
     airframe: str,
     agent_kind: str,
@@ -336,29 +360,19 @@ def fly(
     :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the gyro bias learnt in
     its filter; not registered).
     """
-    import gymnasium
-
-    import uav_envs  # noqa: F401  (registers the ids)
     from baselines.agents import make_agent
     from baselines.agents.base import run_agent_step
 
     env_id, prefix = AIRFRAMES[airframe]
-    kwargs = dict(case.env_kwargs)
-    if case.plan is not None:
-        kwargs["floor_plan"] = case.plan()
-    kwargs["max_episode_steps"] = round(case.duration * 50.0)
-    env = gymnasium.make(env_id, **kwargs)
+    env = case_env(case, env_id)
     try:
         agent = make_agent(f"{prefix}-navigate-{agent_kind}", env)
         if blind_weight is not None and agent_kind == "sensors":
             agent.config = replace(agent.config, blind_weight=blind_weight)  # type: ignore[attr-defined]
         if navigate and agent_kind == "sensors":
             agent.config = replace(agent.config, **navigate)  # type: ignore[attr-defined]
-        if rate_state and agent_kind == "sensors" and getattr(agent, "tilt_filter", False):
-            from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
-
-            setup = agent.estimator_setup  # type: ignore[attr-defined]
-            agent.estimator_setup = replace(setup, config=NAVIGATE_RATE_STATE_CONFIG)  # type: ignore[attr-defined]
+        if rate_state and agent_kind == "sensors":
+            use_rate_state(agent)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         truth: list[np.ndarray] = []
