@@ -679,14 +679,8 @@ class MapStateEstimator:
                 x = m @ x
                 kf.P = m @ kf.P @ m.T
         self._bias_yaw, self._bias_thrust = yaw, thrust
-        cy, sy = math.cos(yaw), math.sin(yaw)
-
-        def ned(e: FloatArray) -> FloatArray:
-            hx, hy = -thrust * float(e[1]), thrust * float(e[0])
-            return np.array([cy * hx - sy * hy, sy * hx + cy * hy])
-
-        x[6:8] += ned(self.tilt.last_pull)
-        x[9:11] -= ned(self.tilt.last_bias_change)
+        x[6:8] += _tilt_to_ned(self.tilt.last_pull, thrust, yaw)
+        x[9:11] -= _tilt_to_ned(self.tilt.last_bias_change, thrust, yaw)
         kf.x = x
 
     def _transfer_gyro_bias(self, kf: NedKalmanFilter) -> None:
@@ -696,17 +690,12 @@ class MapStateEstimator:
         Each bias is kept within :data:`MAX_GYRO_BIAS`; what is left stays in the rate state."""
         assert self.tilt is not None
         x = kf.x
-        cy, sy = math.cos(self._bias_yaw or 0.0), math.sin(self._bias_yaw or 0.0)
-        thrust = self._bias_thrust
-        hx, hy = cy * x[9] + sy * x[10], -sy * x[9] + cy * x[10]
+        yaw, thrust = self._bias_yaw or 0.0, self._bias_thrust
         old = np.asarray(self.tilt.bias, dtype=np.float64)
-        new = np.clip(old + np.array([hy, -hx]) / thrust, -MAX_GYRO_BIAS, MAX_GYRO_BIAS)
-        d = new - old
+        new = np.clip(old + _ned_to_tilt(x[9:11], thrust, yaw), -MAX_GYRO_BIAS, MAX_GYRO_BIAS)
         self.tilt.bias = new
         # The part moved, out of the rate state (the map of _tilt_error_inputs).
-        dhx, dhy = -thrust * float(d[1]), thrust * float(d[0])
-        x[9] -= cy * dhx - sy * dhy
-        x[10] -= sy * dhx + cy * dhy
+        x[9:11] -= _tilt_to_ned(new - old, thrust, yaw)
         kf.x = x
 
     def gyro_bias_estimate(self) -> FloatArray:
@@ -719,10 +708,7 @@ class MapStateEstimator:
         out = np.asarray(self.tilt.bias, dtype=np.float64).copy()
         kf = self.filter
         if kf.dim == 12 and self._bias_yaw is not None:
-            cy, sy = math.cos(self._bias_yaw), math.sin(self._bias_yaw)
-            r = kf.x[9:11]
-            hx, hy = cy * r[0] + sy * r[1], -sy * r[0] + cy * r[1]
-            out += np.array([hy, -hx]) / self._bias_thrust
+            out += _ned_to_tilt(kf.x[9:11], self._bias_thrust, self._bias_yaw)
         return out
 
     def _carry_bias(self, kf: NedKalmanFilter) -> None:
@@ -931,6 +917,23 @@ class MapStateEstimator:
             return False
         st.inertial_s = 0.0
         return True
+
+
+def _tilt_to_ned(e: FloatArray, thrust: float, yaw: float) -> FloatArray:
+    """The NED horizontal acceleration bias of a roll and pitch error ``e`` [rad] (or of their
+    rates): ``T R(psi) (-e_theta, e_phi)``, the thrust-only acceleration (6.22) rotated by ``e``,
+    ``thrust`` ``T`` [m/s^2] and heading ``yaw`` [rad]. Shape ``(2,)``."""
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    hx, hy = -thrust * float(e[1]), thrust * float(e[0])
+    return np.array([cy * hx - sy * hy, sy * hx + cy * hy])
+
+
+def _ned_to_tilt(b: FloatArray, thrust: float, yaw: float) -> FloatArray:
+    """The inverse of :func:`_tilt_to_ned`: the roll and pitch error [rad] of a NED horizontal
+    bias ``b`` [m/s^2]. Shape ``(2,)``."""
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    hx, hy = cy * b[0] + sy * b[1], -sy * b[0] + cy * b[1]
+    return np.array([hy, -hx]) / thrust
 
 
 def _wall_fit(points: FloatArray, pose: FloatArray, walls: FloatArray, tolerance: float) -> int:
