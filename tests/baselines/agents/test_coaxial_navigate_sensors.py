@@ -55,10 +55,12 @@ def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
     assert changed == {"accel_sigma", "tilt_time_constant", "tilt_bias_time_constant", "fix_time_offset"}
 
 
-def _leaning_unit_errors(config: MapEstimatorConfig, step: float, lean: float) -> dict[float, float]:
-    """Pitch error [rad] of the estimator each second for 4 s after a true pitch step of ``step`` [rad]
-    that the gyro sees and the unit shows ``lean`` of, checked against the closed-form filter."""
-    dt = 0.02
+def _after_a_pitch_step(
+    config: MapEstimatorConfig, step: float, lean: float, dt: float
+) -> tuple[MapStateEstimator, np.ndarray, np.ndarray]:
+    """An estimator with a tilt filter, aligned level without fixes, after one IMU sample in which
+    the gyro sees a pitch step of ``step`` [rad] and the unit shows ``lean`` of it; returns it with
+    the IMU sample that holds the step (the unit still leaning) and the barometer sample."""
     laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
     known = KnownMap(np.zeros((0, 2)), math.pi / 2)
     est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=config)
@@ -72,6 +74,14 @@ def _leaning_unit_errors(config: MapEstimatorConfig, step: float, lean: float) -
     est.update({"imu": kick, "baro": baro}, {})
     held = level.copy()
     held[7] = lean * step
+    return est, held, baro
+
+
+def _leaning_unit_errors(config: MapEstimatorConfig, step: float, lean: float) -> dict[float, float]:
+    """Pitch error [rad] of the estimator each second for 4 s after a true pitch step of ``step`` [rad]
+    that the gyro sees and the unit shows ``lean`` of, checked against the closed-form filter."""
+    dt = 0.02
+    est, held, baro = _after_a_pitch_step(config, step, lean, dt)
     kp = 1.0 / config.tilt_time_constant
     ki = kp / config.tilt_bias_time_constant
     a = np.array([[-kp, -1.0], [ki, 0.0]])
@@ -177,19 +187,7 @@ def test_the_rate_state_takes_the_leaning_unit_out_of_the_output_without_fixes()
     from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
 
     step, lean, dt = 0.05, 0.3, 0.02
-    laser = LaserGeometry(np.linspace(-1.0, 1.0, 5), np.eye(3), np.zeros(3), 4.0)
-    known = KnownMap(np.zeros((0, 2)), math.pi / 2)
-    est = MapStateEstimator(dt, laser, known, 101325.0, tilt_filter=True, config=NAVIGATE_RATE_STATE_CONFIG)
-    est.reset([0.0, 0.0, -1.0])
-    level = np.array([0.0, 0.0, -GRAVITY, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    baro = np.array([101313.0])
-    est.update({"imu": level, "baro": baro}, {})
-    kick = level.copy()
-    kick[4] = step / dt
-    kick[7] = lean * step
-    est.update({"imu": kick, "baro": baro}, {})
-    held = level.copy()
-    held[7] = lean * step
+    est, held, baro = _after_a_pitch_step(NAVIGATE_RATE_STATE_CONFIG, step, lean, dt)
     kp = 1.0 / NAVIGATE_RATE_STATE_CONFIG.tilt_time_constant
     for k in range(1, 201):
         out = est.update({"imu": held, "baro": baro}, {})
