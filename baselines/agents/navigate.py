@@ -35,11 +35,12 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from baselines.agents.base import Agent, AgentError, AirframeName, Measures
 from baselines.agents.waypoints import WaypointTrajectory
 from baselines.control.stick import StickController
+from baselines.geometry import wrap_angle
 from baselines.planning.grid import (
     ClearanceGrid,
     PlanningError,
@@ -89,6 +90,15 @@ class NavigateConfig:
         heading_candidates: Headings tried for ``face_walls``, evenly spaced over the circle.
         heading_margin: Least gain in the blind score [m^2] for which ``face_walls`` turns away
             from the start heading.
+        leg_headings: Only the sensor-only agent, with ``face_walls``: one heading per leg of the
+            route (between the pruned corners) instead of one for the whole route. Each leg keeps
+            the heading it is entered with unless another scores ``leg_margin`` less on that leg
+            alone (:meth:`~baselines.agents.navigate_sensors.SensorNavigateAgent.choose_leg_headings`);
+            where the heading changes the reference waits at the corner while the heading turns at
+            ``turn_rate`` and ``turn_settle`` after (:class:`CornerTurns`). ``False`` (every
+            registered agent) holds one heading.
+        leg_margin: Least gain in a leg's blind score [m^2] for which ``leg_headings`` turns at
+            the leg's first corner.
         turn_rate: Rate of the heading reference's turn [rad/s].
         turn_settle: Time after the turn before the route starts [s].
         centre_passages: Where the route passes with less than ``margin`` beyond the radius (a
@@ -121,6 +131,8 @@ class NavigateConfig:
     heading_candidates: int = 24
     coverage_min_hits: int = 1
     heading_margin: float = 1.0
+    leg_headings: bool = False
+    leg_margin: float = 1.0
     turn_rate: float = 0.5
     turn_settle: float = 1.0
     centre_passages: bool = True
@@ -155,6 +167,7 @@ class NavigateConfig:
             "start_delay",
             "blind_weight",
             "heading_margin",
+            "leg_margin",
             "turn_settle",
             "settle_tolerance",
             "settle_speed",
@@ -163,6 +176,10 @@ class NavigateConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be >= 0, got {v!r}")
+        if self.leg_headings and not self.face_walls:
+            raise AgentError(
+                "NavigateConfig.leg_headings needs face_walls (the headings are its blind score's)"
+            )
         if not self.blind_budget >= 0.0:  # math.inf allowed (never planned again), NaN refused
             raise AgentError(f"NavigateConfig.blind_budget must be >= 0, got {self.blind_budget!r}")
 
@@ -407,6 +424,88 @@ class SettleHold:
         return traj.at(tau)
 
 
+class CornerTurns:
+    """Turns the held heading at the route's corners: one heading per leg, the reference at rest
+    at a corner while the heading turns.
+
+    When the route's clock (less the holds of ``hold``) reaches the start of a leg whose heading
+    differs from the leg before, the position reference stays at that corner, at rest and without
+    feed-forward, while the heading reference turns from the one heading to the other by the
+    shorter way at ``turn_rate`` and then holds it for ``settle``; then the route's clock runs on
+    from that corner's instant. The heading reference is so continuous and turns at ``turn_rate``
+    at most; the position, velocity and acceleration references stay those of the route in the
+    map frame (NED), whatever the heading. A tight leg's settling (``hold``) comes after the turn.
+
+    Args:
+        hold: The route's reference with its settling holds (:class:`SettleHold`).
+        headings: Heading of each leg [rad], shape ``(k - 1,)`` for ``k`` corners.
+        turn_rate: Rate of the turns [rad/s], positive.
+        settle: Time at the corner after a turn [s], ``>= 0``.
+
+    Raises:
+        AgentError: For headings of another shape or not finite, or a rate or settle out of range.
+    """
+
+    def __init__(self, hold: SettleHold, headings: ArrayLike, turn_rate: float, settle: float) -> None:
+        h = np.asarray(headings, dtype=np.float64)
+        legs = len(hold.trajectory.points) - 1
+        if h.shape != (legs,) or not np.all(np.isfinite(h)):
+            raise AgentError(f"headings must be {legs} finite headings (one per leg), got shape {h.shape}")
+        if not (math.isfinite(turn_rate) and turn_rate > 0.0):
+            raise AgentError(f"turn_rate must be positive, got {turn_rate!r}")
+        if not (math.isfinite(settle) and settle >= 0.0):
+            raise AgentError(f"settle must be >= 0, got {settle!r}")
+        self.hold = hold
+        self.headings = h
+        self.turn_rate = float(turn_rate)
+        self.settle = float(settle)
+        #: Leg index -> the turn into it [rad] (shorter way), for each leg whose heading changes.
+        self.turns = {
+            i: wrap_angle(float(h[i] - h[i - 1]))
+            for i in range(1, legs)
+            if wrap_angle(float(h[i] - h[i - 1]))
+        }
+        self.pending = sorted(self.turns)
+        #: Time the route's clock has been held for the turns so far [s].
+        self.delay = 0.0
+        #: The heading reference [rad].
+        self.yaw = float(h[0])
+        self._began: float | None = None
+
+    def duration(self, turn: float) -> float:
+        """Time at a corner for a turn of ``turn`` [rad]: the turn at ``turn_rate`` and the settling [s]."""
+        return abs(turn) / self.turn_rate + self.settle
+
+    def reference(
+        self, tau: float, dt: float, position: FloatArray, velocity: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+        """Position, velocity, acceleration references (NED [m], [m/s], [m/s^2]) and the heading
+        reference [rad] at route time ``tau`` [s] (less the time held) for the vehicle at
+        ``position`` with ``velocity``; ``dt`` [s] is passed on to ``hold``."""
+        traj = self.hold.trajectory
+        while self.pending:
+            i = self.pending[0]
+            if self._began is None:
+                route_t = tau - self.delay - self.hold.delay
+                if route_t < float(traj.starts[i]):
+                    break
+                # Back to the corner's instant, where the reference is at rest.
+                self.delay += route_t - float(traj.starts[i])
+                self._began = tau
+            turn = self.turns[i]
+            elapsed = tau - self._began
+            if elapsed < self.duration(turn):
+                done = min(self.turn_rate * elapsed, abs(turn))
+                self.yaw = wrap_angle(float(self.headings[i - 1]) + math.copysign(done, turn))
+                return traj.points[i].copy(), np.zeros(3), np.zeros(3), self.yaw
+            self.delay += self.duration(turn)
+            self._began = None
+            self.pending.pop(0)
+            self.yaw = float(self.headings[i])
+        pr, vr, ar = self.hold.reference(tau - self.delay, dt, position, velocity)
+        return pr, vr, ar, self.yaw
+
+
 class NavigateAgent(Agent):
     """Plan on the known plan, fly the route with the waypoint reference and RPT, on the true state.
 
@@ -478,6 +577,7 @@ class NavigateAgent(Agent):
 
 
 __all__ = [
+    "CornerTurns",
     "NavigateAgent",
     "NavigateConfig",
     "SettleHold",

@@ -102,16 +102,17 @@ Pure numpy and filterpy; no I/O.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
 from baselines.agents.base import AgentError, AirframeName, Measures
 from baselines.agents.navigate import (
+    CornerTurns,
     NavigateAgent,
     NavigateConfig,
     SettleHold,
@@ -1083,6 +1084,80 @@ def blind_score(lengths: ArrayLike) -> float:
     return float(np.sum(x * x))
 
 
+def pick_heading(scores: Sequence[float], candidates: Sequence[float], margin: float) -> int:
+    """The index of the heading to hold among ``candidates`` [rad] of blind scores ``scores``
+    [m^2] (:func:`blind_score`), the held heading first (index 0), evenly spaced over the circle.
+
+    The held heading is kept unless another scores ``margin`` [m^2] less; else, of the headings
+    within half the margin of the best whose two neighbours are too (a candidate's step of spare
+    view either side), the one the shortest turn away (of those, the first); if none has both
+    neighbours so, of all within half the margin.
+    """
+    n = len(scores)
+    if n == 0 or len(candidates) != n:
+        raise AgentError(f"scores and candidates must be as many and not none, got {n} and {len(candidates)}")
+    best = min(scores)
+    if not scores[0] > best + margin:
+        return 0
+    ok = [sc <= best + 0.5 * margin for sc in scores]
+    near = [k for k in range(n) if ok[k] and ok[k - 1] and ok[(k + 1) % n]] or [k for k in range(n) if ok[k]]
+    return min(near, key=lambda k: abs(wrap_angle(candidates[k] - candidates[0])))
+
+
+def sample_legs(corners: ArrayLike, spacing: float) -> NDArray[np.int64]:
+    """The leg of each point of :func:`route_points` ``(corners, spacing)``: the index ``i`` of the
+    leg from corner ``i`` to ``i + 1`` whose arc holds it, a point on a corner counting to the leg
+    that leaves it (the last corner to the last leg), shape ``(n,)``.
+
+    Raises:
+        AgentError: For fewer than 2 corners or a spacing that is not positive.
+    """
+    c = np.asarray(corners, dtype=np.float64)
+    if c.ndim != 2 or c.shape[1] != 2 or len(c) < 2:
+        raise AgentError(f"corners must have shape (k, 2) with k >= 2, got {c.shape}")
+    if not spacing > 0.0:
+        raise AgentError(f"spacing must be positive, got {spacing!r}")
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c, axis=0), axis=1))])
+    s = np.append(np.arange(0.0, arc[-1], spacing), arc[-1])
+    return np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(c) - 2).astype(np.int64)
+
+
+def leg_heading_choice(
+    seen: ArrayLike, legs: ArrayLike, candidates: Sequence[float], margin: float, spacing: float
+) -> list[int]:
+    """One heading per leg: the index into ``candidates`` [rad] (evenly spaced over the circle)
+    held on each leg of a route.
+
+    The route's first leg is entered with ``candidates[0]``; each leg keeps the heading it is
+    entered with unless another scores ``margin`` [m^2] less by :func:`blind_score` of that leg's
+    own blind stretches (:func:`pick_heading`, the candidates taken from the held one round), and
+    the next leg is entered with the heading held on this one.
+
+    Args:
+        seen: Per candidate and route point, whether two crossing faces are in view, shape ``(n, m)``.
+        legs: The leg of each point, ``0 ... L - 1`` in order (:func:`sample_legs`), shape ``(m,)``.
+        candidates: The headings of the rows of ``seen`` [rad], ``n`` of them.
+        margin: Least gain in a leg's blind score for a turn [m^2].
+        spacing: Distance between the route points [m].
+
+    Returns:
+        The candidate index of each leg, ``L = max(legs) + 1`` of them.
+    """
+    ok = np.asarray(seen, dtype=bool)
+    leg = np.asarray(legs, dtype=np.int64)
+    n = len(candidates)
+    if ok.ndim != 2 or ok.shape != (n, len(leg)) or len(leg) == 0:
+        raise AgentError(f"seen must have shape ({n}, {len(leg)}) with points, got {ok.shape}")
+    held, out = 0, []
+    for i in range(int(leg.max()) + 1):
+        mask = leg == i
+        scores = [blind_score(blind_stretches(~ok[k, mask], spacing)) for k in range(n)]
+        order = [(held + j) % n for j in range(n)]
+        held = order[pick_heading([scores[k] for k in order], [candidates[k] for k in order], margin)]
+        out.append(held)
+    return out
+
+
 def scan_height(height: float, laser: LaserGeometry) -> float:
     """Height of the laser's scan plane above the floor for the vehicle at ``height`` [m] (level)."""
     return float(height) - float(np.asarray(laser.mount_position)[2])  # FRD z is down
@@ -1226,12 +1301,15 @@ class SensorNavigateAgent(NavigateAgent):
         #: The route's longest stretch without two crossing walls in view at the held heading [m]
         #: (``face_walls``; NaN without).
         self.route_blind_stretch = math.nan
+        #: The turns at the route's corners (``leg_headings``; ``None`` without, or none to turn).
+        self.corner_turns: CornerTurns | None = None
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the route, the estimator and the controller (the next step builds them on the new plan)."""
         super().reset(seed)
         self.estimator = None
         self.last_estimate = None
+        self.corner_turns = None
         self.diagnostics = MapFixStatus().as_dict()
 
     def _begin(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> None:
@@ -1255,9 +1333,16 @@ class SensorNavigateAgent(NavigateAgent):
             route, legs = plan_route_legs(plan, position, goal, self.radius, c, blind)
             heading, longest = self.yaw_start, math.nan
         self.route = route
-        self.route_blind_stretch = longest
         self.trajectory = route_trajectory(self.route, legs, self.radius, c)
         self.hold = SettleHold(self.trajectory, tight_legs(legs, self.radius, c), c)
+        self.corner_turns = None
+        if c.leg_headings:
+            # On the route as planned, one heading per leg: the first is the start's turn.
+            headings, longest = self.choose_leg_headings(plan, goal, route, heading)
+            heading = float(headings[0])
+            turns = CornerTurns(self.hold, headings, c.turn_rate, c.turn_settle)
+            self.corner_turns = turns if turns.turns else None
+        self.route_blind_stretch = longest
         self.yaw_ref = self.yaw_start
         self.turn = wrap_angle(heading - self.yaw_start)
         self.turn_t0 = float(info.get("t", 0.0))
@@ -1266,50 +1351,77 @@ class SensorNavigateAgent(NavigateAgent):
             self.t0 += abs(self.turn) / c.turn_rate + c.turn_settle
         self.last_estimate = est
 
+    def heading_coverage(
+        self, plan: Any, goal: FloatArray, route: FloatArray, heading: float
+    ) -> tuple[list[float], NDArray[np.bool_]] | None:
+        """Where along ``route`` the laser's view about each candidate heading sees two crossing
+        faces: the ``heading_candidates`` headings from ``heading`` [rad] round (``heading`` first)
+        and, per heading and point of the route sampled every :data:`ROUTE_SPACING` from its start
+        (:func:`route_points`; rows ``(x, y, height)`` [m]), whether faces of two directions of the
+        plan at the scan height are within ``sight_fraction`` of the range in the field of view
+        (:func:`baselines.planning.coverage.points_coverage`), shape ``(n, m)``. ``None`` for a
+        laser without a range limit (seen everywhere) or a plan without faces (nowhere)."""
+        c = self.config
+        if not math.isfinite(self.laser.max_range):
+            return None
+        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
+        if walls is None or not len(walls):
+            return None
+        points = route_points(np.asarray(route, dtype=np.float64)[:, :2], ROUTE_SPACING)
+        reach = c.sight_fraction * float(self.laser.max_range)
+        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+        n = c.heading_candidates
+        candidates = [wrap_angle(heading + 2.0 * math.pi * k / n) for k in range(n)]
+        seen = np.array(
+            [points_coverage(walls, points, reach, h, fov, min_hits=c.coverage_min_hits) for h in candidates]
+        )
+        return candidates, seen.reshape(n, len(points))
+
     def choose_heading(
         self, plan: Any, goal: FloatArray, route: FloatArray, heading: float
     ) -> tuple[float, float]:
         """The heading to hold along ``route`` for the most laser fixes (``face_walls``) [rad], and
         the longest blind stretch left at it [m].
 
-        The route (rows ``(x, y, height)`` [m]) is sampled every :data:`ROUTE_SPACING` from its
-        start and each of ``heading_candidates`` headings (the given ``heading`` [rad] first) is
-        scored by :func:`blind_score` of the stretches where the laser's field of view about it
-        sees no two crossing faces of the plan at the scan height within ``sight_fraction`` of
-        its range (:func:`baselines.planning.coverage.points_coverage`). Between fixes the
-        position error grows with the square of the time on the IMU (a tilt error is a constant
-        acceleration error in (6.23)-(6.31)), so a stretch counts with the square of its length.
-        ``heading`` is kept unless another scores ``heading_margin`` less; else, of the headings
-        within half the margin of the best whose two neighbours are too (a candidate's step of
-        spare view either side), the one the shortest turn away.
+        Each of the headings of :meth:`heading_coverage` (the given ``heading`` [rad] first) is
+        scored by :func:`blind_score` of the stretches of the route where its view sees no two
+        crossing faces. Between fixes the position error grows with the square of the time on the
+        IMU (a tilt error is a constant acceleration error in (6.23)-(6.31)), so a stretch counts
+        with the square of its length. The pick is :func:`pick_heading`'s with ``heading_margin``:
+        ``heading`` is kept unless another scores the margin less.
         """
-        c = self.config
-        if not math.isfinite(self.laser.max_range):
-            return heading, 0.0
-        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
-        if walls is None or not len(walls):
-            return heading, math.inf
-        points = route_points(np.asarray(route, dtype=np.float64)[:, :2], ROUTE_SPACING)
-        reach = c.sight_fraction * float(self.laser.max_range)
-        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
-        n = c.heading_candidates
-        candidates = [wrap_angle(heading + 2.0 * math.pi * k / n) for k in range(n)]
-        stretches = [
-            blind_stretches(
-                ~points_coverage(walls, points, reach, h, fov, min_hits=c.coverage_min_hits), ROUTE_SPACING
-            )
-            for h in candidates
-        ]
-        scores = [blind_score(st) for st in stretches]
-        best = min(scores)
-        pick = 0
-        if scores[0] > best + c.heading_margin:
-            ok = [sc <= best + 0.5 * c.heading_margin for sc in scores]
-            near = [k for k in range(n) if ok[k] and ok[k - 1] and ok[(k + 1) % n]] or [
-                k for k in range(n) if ok[k]
-            ]
-            pick = min(near, key=lambda k: abs(wrap_angle(candidates[k] - heading)))
+        cov = self.heading_coverage(plan, goal, route, heading)
+        if cov is None:
+            return heading, (0.0 if not math.isfinite(self.laser.max_range) else math.inf)
+        candidates, seen = cov
+        stretches = [blind_stretches(~row, ROUTE_SPACING) for row in seen]
+        pick = pick_heading([blind_score(st) for st in stretches], candidates, self.config.heading_margin)
         return candidates[pick], max(stretches[pick], default=0.0)
+
+    def choose_leg_headings(
+        self, plan: Any, goal: FloatArray, route: FloatArray, heading: float
+    ) -> tuple[FloatArray, float]:
+        """One heading per leg of ``route`` (``leg_headings``) [rad], shape ``(k - 1,)`` for ``k``
+        corners, and the longest blind stretch of the route flown at them [m].
+
+        The first leg is entered with ``heading`` (the route's, :meth:`choose_heading`) and each
+        leg keeps the heading it is entered with unless another of the headings of
+        :meth:`heading_coverage` scores ``leg_margin`` less on that leg alone
+        (:func:`leg_heading_choice`): a turn costs a stop at the corner, so only a blind stretch
+        of about ``sqrt(leg_margin)`` or more seen away pays for it. The longest stretch counts
+        the points of each leg at its own heading, runs across a corner joined.
+        """
+        route = np.asarray(route, dtype=np.float64)
+        cov = self.heading_coverage(plan, goal, route, heading)
+        if cov is None:
+            longest = 0.0 if not math.isfinite(self.laser.max_range) else math.inf
+            return np.full(len(route) - 1, float(heading)), longest
+        candidates, seen = cov
+        legs = sample_legs(route[:, :2], ROUTE_SPACING)
+        pick = leg_heading_choice(seen, legs, candidates, self.config.leg_margin, ROUTE_SPACING)
+        flown = seen[np.asarray(pick)[legs], np.arange(len(legs))]
+        longest = max(blind_stretches(~flown, ROUTE_SPACING), default=0.0)
+        return np.array([candidates[k] for k in pick]), longest
 
     def heading_reference(self, t: float) -> float:
         """The heading reference at ``t`` [s]: the start heading turned towards the chosen one at
@@ -1358,8 +1470,12 @@ class SensorNavigateAgent(NavigateAgent):
         assert est is not None and self.trajectory is not None and self.estimator is not None
         self.diagnostics = self.estimator.status.as_dict()
         assert self.hold is not None
-        pr, vr, ar = self.hold.reference(t - self.t0, self.dt, est.position, est.velocity)
-        self.yaw_ref = self.heading_reference(t)
+        if self.corner_turns is None:
+            pr, vr, ar = self.hold.reference(t - self.t0, self.dt, est.position, est.velocity)
+            self.yaw_ref = self.heading_reference(t)
+        else:
+            pr, vr, ar, yaw = self.corner_turns.reference(t - self.t0, self.dt, est.position, est.velocity)
+            self.yaw_ref = self.heading_reference(t) if t < self.t0 else yaw
         return self.controller.command(
             est.position, est.velocity, est.euler, est.body_rates, pr, vr, ar[:2], self.yaw_ref
         )
@@ -1381,9 +1497,12 @@ __all__ = [
     "SensorNavigateAgent",
     "blind_score",
     "blind_stretches",
+    "leg_heading_choice",
     "map_estimator",
     "navigate_estimator_config",
+    "pick_heading",
     "route_points",
+    "sample_legs",
     "scan_height",
     "sensor_navigate_config",
 ]

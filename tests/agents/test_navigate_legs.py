@@ -1,0 +1,221 @@
+"""One heading per leg of the sensor-only Navigate agent's route (``NavigateConfig.leg_headings``):
+the route's split into legs, the per-leg pick of the blind score and the turns at the corners."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import gymnasium
+import numpy as np
+import pytest
+
+import uav_envs  # noqa: F401  (registers the ids)
+from baselines.agents import AgentError, make_agent
+from baselines.agents.navigate import CornerTurns, NavigateConfig, SettleHold
+from baselines.agents.navigate_sensors import (
+    ROUTE_SPACING,
+    SensorNavigateAgent,
+    blind_score,
+    blind_stretches,
+    leg_heading_choice,
+    pick_heading,
+    route_points,
+    sample_legs,
+)
+from baselines.agents.waypoints import WaypointTrajectory
+from uav_envs.maps import FloorPlan
+
+
+def test_sample_legs_on_an_l() -> None:
+    """An L of 1 m then 0.55 m sampled every 0.1 m: the 17 points of :func:`route_points` at arcs
+    0, 0.1, ..., 1.5 and 1.55 m; those before 1.0 m on the first leg (10), the one on the corner
+    and the 6 after it on the second. A zero-length leg holds no point; the end counts to the last."""
+    corners = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.55]]
+    legs = sample_legs(corners, 0.1)
+    assert len(legs) == len(route_points(corners, 0.1)) == 17
+    assert legs.tolist() == [0] * 10 + [1] * 7
+    legs = sample_legs([[0.0, 0.0], [0.3, 0.0], [0.3, 0.0], [0.3, 0.2]], 0.1)
+    assert legs.tolist() == [0, 0, 0, 2, 2, 2]
+    with pytest.raises(AgentError, match="corners"):
+        sample_legs([[0.0, 0.0]], 0.1)
+    with pytest.raises(AgentError, match="spacing"):
+        sample_legs(corners, -0.1)
+
+
+def test_pick_heading_keeps_the_held_heading_unless_the_margin_is_gained() -> None:
+    """Eight headings 45 degrees apart, the held one first. Scores 1.0 against a best of 0.5: a gain
+    of 0.5 m^2, under the margin of 1, keeps it. Scores 4 against 0 at headings 3, 4, 5: a gain of
+    4 turns to heading 4, the one whose two neighbours are within half the margin too; with only
+    headings 2 and 6 at 0 (no such neighbours) the shorter turn of the two (90 degrees either way:
+    the first) is taken."""
+    cands = [math.radians(45.0 * k) for k in range(8)]
+    assert pick_heading([1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0], cands, 1.0) == 0
+    assert pick_heading([4.0, 4.0, 4.0, 0.0, 0.0, 0.0, 4.0, 4.0], cands, 1.0) == 4
+    assert pick_heading([4.0, 4.0, 0.0, 4.0, 4.0, 4.0, 0.0, 4.0], cands, 1.0) == 2
+    with pytest.raises(AgentError, match="scores"):
+        pick_heading([], [], 1.0)
+
+
+def test_leg_heading_choice_by_hand() -> None:
+    """Eight headings, a route of three legs of 1.0, 2.0 and 0.9 m (10, 20, 9 points 0.1 m apart).
+    Leg 0 is seen everywhere at the held heading 0; leg 1 is blind for 1.5 m at headings 0-2 and
+    6-7 (2.25 m^2 > the margin 1) and seen at 3-5: it turns to 4. Leg 2 is blind for the whole
+    0.9 m at 4 (0.81 m^2 < 1) and seen at 0: it keeps 4. With the margin 3 m^2 nothing turns."""
+    n, legs = 8, np.array([0] * 10 + [1] * 20 + [2] * 9)
+    seen = np.ones((n, len(legs)), dtype=bool)
+    for k in (0, 1, 2, 6, 7):
+        seen[k, 10:25] = False  # 1.5 m of leg 1
+    seen[4, 30:] = False  # all of leg 2
+    cands = [math.radians(45.0 * k) for k in range(n)]
+    assert leg_heading_choice(seen, legs, cands, 1.0, 0.1) == [0, 4, 4]
+    assert leg_heading_choice(seen, legs, cands, 3.0, 0.1) == [0, 0, 0]
+    # The same with the candidates taken from heading 4 round: the picks name the same headings.
+    rolled = [(4 + j) % n for j in range(n)]
+    picks = leg_heading_choice(seen[rolled], legs, [cands[k] for k in rolled], 1.0, 0.1)
+    assert [rolled[k] for k in picks] == [4, 4, 4]
+    with pytest.raises(AgentError, match="seen"):
+        leg_heading_choice(seen[:, :5], legs, cands, 1.0, 0.1)
+
+
+def _l_corridors() -> FloorPlan:
+    """Two 2 m corridors in an L (inner faces: x 0-2 for y 0-6, then y 4-6 for x 0-8)."""
+    return FloorPlan.from_dict(
+        {
+            "name": "l_corridors",
+            "description": "two 2 m corridors in an L",
+            "bounds": {"x": [0.1, 7.9], "y": [0.1, 5.9], "height": [0.0, 2.8]},
+            "walls": [
+                {
+                    "points": [[0, 0], [0, 6], [8, 6], [8, 4], [2, 4], [2, 0], [0, 0]],
+                    "thickness": 0.1,
+                    "height": 3.0,
+                }
+            ],
+            "starts": {"start": {"position": [1.0, 0.6], "height": 1.0, "yaw_deg": 0}},
+            "goals": {"goal": {"position": [7.4, 5.0], "height": 1.0}},
+        }
+    )
+
+
+@pytest.fixture(scope="module")
+def l_agent() -> tuple[SensorNavigateAgent, FloorPlan]:
+    """The coaxial's sensor agent (URG-04LX: 4 m, 240 degrees) with ``leg_headings`` on the L."""
+    env = gymnasium.make("uav_envs/CoaxialNavigate-v0", floor_plan=_l_corridors())
+    env.reset(seed=0)
+    agent = make_agent("coaxial-navigate-sensors", env)
+    assert isinstance(agent, SensorNavigateAgent)
+    agent.config = replace(agent.config, leg_headings=True)
+    plan = env.unwrapped.plan  # type: ignore[attr-defined]
+    env.close()
+    return agent, plan
+
+
+L_ROUTE = np.array([[1.0, 0.6, 1.0], [1.0, 5.0, 1.0], [7.4, 5.0, 1.0]])
+L_GOAL = np.array([7.4, 5.0, -1.0])
+
+
+def test_leg_headings_on_an_l_of_corridors(l_agent: tuple[SensorNavigateAgent, FloorPlan]) -> None:
+    """Along the first corridor (east, from 0.6 m off its end wall) and up the second (north, to
+    0.6 m off its end wall), the first leg entered at heading 0 (north). The picks are checked
+    against the per-leg scores recomputed here from the coverage rows: each leg keeps the heading
+    it is entered with unless one scores more than the margin less on that leg alone, and then
+    turns to one within half the margin of that leg's best. Entered at north, the first leg is
+    seen all along and keeps it, the second turns (2.4 m blind at north, against 0.5 m at best).
+    With a margin past every gain both legs keep the route's heading (:meth:`choose_heading`'s),
+    with its longest blind stretch."""
+    agent, plan = l_agent
+    cands, seen = agent.heading_coverage(plan, L_GOAL, L_ROUTE, 0.0)  # type: ignore[misc]
+    legs = sample_legs(L_ROUTE[:, :2], ROUTE_SPACING)
+    assert seen.shape == (24, len(route_points(L_ROUTE[:, :2], ROUTE_SPACING)))
+    scores = [
+        [blind_score(blind_stretches(~seen[k, legs == i], ROUTE_SPACING)) for k in range(24)] for i in (0, 1)
+    ]
+    headings, longest = agent.choose_leg_headings(plan, L_GOAL, L_ROUTE, 0.0)
+    assert headings.shape == (2,) and headings[0] == 0.0 and headings[1] != 0.0
+    assert longest < max(blind_stretches(~seen[0], ROUTE_SPACING))
+    held = 0
+    for i, h in enumerate(headings):
+        k = cands.index(float(h))
+        gain = scores[i][held] - min(scores[i])
+        if gain <= agent.config.leg_margin:
+            assert k == held
+        else:
+            assert scores[i][k] <= min(scores[i]) + 0.5 * agent.config.leg_margin
+        held = k
+    whole, whole_longest = agent.choose_heading(plan, L_GOAL, L_ROUTE, 0.0)
+    keep = replace(agent.config, leg_margin=1e6)
+    agent.config, saved = keep, agent.config
+    try:
+        same, same_longest = agent.choose_leg_headings(plan, L_GOAL, L_ROUTE, whole)
+    finally:
+        agent.config = saved
+    assert same.tolist() == [whole, whole] and same_longest == whole_longest
+
+
+def _right_angle() -> tuple[SettleHold, WaypointTrajectory]:
+    traj = WaypointTrajectory([[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 3.0, 1.0]], 0.7, 0.4, 0.5)
+    return SettleHold(traj, np.zeros(2, dtype=bool), NavigateConfig()), traj
+
+
+def test_corner_turns_hold_the_reference_while_the_heading_turns_at_the_rate() -> None:
+    """A right-angle route, the heading 3.0 rad on the first leg and -2.5 rad on the second: the
+    shorter turn is +0.783 rad (through pi). At 1 rad/s and 0.5 s settling the reference rests at
+    the corner (2, 0) for 1.283 s from the second leg's start, the heading moving by at most
+    1 rad/s times the step and ending at -2.5; then the position, velocity and acceleration
+    references are the trajectory's 1.283 s late, in the map frame (the second leg's velocity
+    points east whatever the heading). Without a change of heading the trajectory is passed on."""
+    hold, traj = _right_angle()
+    turns = CornerTurns(hold, [3.0, -2.5], 1.0, 0.5)
+    turn = math.remainder(-2.5 - 3.0, math.tau)
+    assert turns.turns == {1: pytest.approx(turn)} and turn == pytest.approx(0.7832, abs=1e-4)
+    dur = turn + 0.5
+    dt = 0.02
+    corner = float(traj.starts[1])
+    yaws, held_at = [], []
+    for step in range(int((corner + dur + 4.0) / dt)):
+        tau = step * dt
+        p, v, a, yaw = turns.reference(tau, dt, np.zeros(3), np.zeros(3))
+        yaws.append(yaw)
+        if corner + dt <= tau < corner + dur - dt:
+            np.testing.assert_allclose(p, [2.0, 0.0, -1.0])
+            assert not np.any(v) and not np.any(a)
+            held_at.append(tau)
+        elif tau < corner:
+            assert yaw == 3.0
+            for x, y in zip((p, v, a), traj.at(tau), strict=True):
+                np.testing.assert_allclose(x, y)
+        elif tau > corner + dur + dt:
+            assert yaw == -2.5
+            late = traj.at(tau - dur)
+            for x, y in zip((p, v, a), late, strict=True):
+                np.testing.assert_allclose(x, y, atol=0.7 * dt)
+            assert abs(v[0]) < 1e-9
+    steps = np.abs(np.remainder(np.diff(yaws) + math.pi, math.tau) - math.pi)
+    assert steps.max() <= 1.0 * dt + 1e-9
+    assert held_at and dur <= turns.delay < dur + dt  # the hold, and the step it overran the corner by
+    # No turn: the reference is the trajectory's, untouched.
+    hold, traj = _right_angle()
+    flat = CornerTurns(hold, [1.0, 1.0], 1.0, 0.5)
+    assert flat.turns == {}
+    for tau in (0.0, 3.0, float(traj.starts[1]), 9.0):
+        p, v, a, yaw = flat.reference(tau, dt, np.zeros(3), np.zeros(3))
+        assert yaw == 1.0
+        for x, y in zip((p, v, a), traj.at(tau), strict=True):
+            np.testing.assert_array_equal(x, y)
+    with pytest.raises(AgentError, match="headings"):
+        CornerTurns(hold, [1.0], 1.0, 0.5)
+    with pytest.raises(AgentError, match="turn_rate"):
+        CornerTurns(hold, [1.0, 2.0], 0.0, 0.5)
+
+
+def test_leg_headings_need_face_walls_and_are_off_by_default() -> None:
+    """The option is off in the defaults and in the registered agents' settings, and asks for
+    ``face_walls`` (its headings are that score's)."""
+    from baselines.agents.navigate_sensors import COAXIAL_NAVIGATE_CONFIG
+
+    assert not NavigateConfig().leg_headings and not COAXIAL_NAVIGATE_CONFIG.leg_headings
+    with pytest.raises(AgentError, match="leg_headings"):
+        NavigateConfig(leg_headings=True)
+    with pytest.raises(AgentError, match="leg_margin"):
+        NavigateConfig(leg_margin=-1.0)
