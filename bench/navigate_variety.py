@@ -426,6 +426,12 @@ def fly(
         ):
             if key in diag:
                 score[key] = float(diag[key])
+        turns = getattr(agent, "corner_turns", None)
+        if turns is not None:  # leg_headings / blind_hold: the turns at corners and the holds [s]
+            score["corner_turns"] = len(turns.turns)
+        hold = getattr(agent, "ready_hold", None)
+        if hold is not None:
+            score["blind_holds"] = [round(h, 2) for h in hold.held]
         if trace is not None:
             trace.mkdir(parents=True, exist_ok=True)
             route = getattr(agent, "route", None)

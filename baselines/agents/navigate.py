@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -99,6 +99,13 @@ class NavigateConfig:
             registered agent) holds one heading.
         leg_margin: Least gain in a leg's blind score [m^2] for which ``leg_headings`` turns at
             the leg's first corner.
+        blind_hold: Only the sensor-only agent, with ``face_walls``: the longest hold [s] of the
+            reference at rest at the route's point before each stretch longer than
+            ``blind_budget`` without two crossing walls in view at the heading held there (not a
+            stretch from the route's start), until the estimator's horizontal acceleration bias is
+            known within ``blind_hold_sigma`` (:class:`ReadyHold`); ``0`` never holds.
+        blind_hold_sigma: See ``blind_hold`` [m/s^2]: the larger standard deviation of the
+            filter's horizontal acceleration-bias estimate below which the hold ends.
         turn_rate: Rate of the heading reference's turn [rad/s].
         turn_settle: Time after the turn before the route starts [s].
         centre_passages: Where the route passes with less than ``margin`` beyond the radius (a
@@ -133,6 +140,8 @@ class NavigateConfig:
     heading_margin: float = 1.0
     leg_headings: bool = False
     leg_margin: float = 1.0
+    blind_hold: float = 0.0
+    blind_hold_sigma: float = 0.05
     turn_rate: float = 0.5
     turn_settle: float = 1.0
     centre_passages: bool = True
@@ -168,6 +177,8 @@ class NavigateConfig:
             "blind_weight",
             "heading_margin",
             "leg_margin",
+            "blind_hold",
+            "blind_hold_sigma",
             "turn_settle",
             "settle_tolerance",
             "settle_speed",
@@ -176,6 +187,10 @@ class NavigateConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise AgentError(f"NavigateConfig.{name} must be >= 0, got {v!r}")
+        if self.blind_hold > 0.0 and not self.face_walls:
+            raise AgentError(
+                "NavigateConfig.blind_hold needs face_walls (its stretches are face_walls' score's)"
+            )
         if self.leg_headings and not self.face_walls:
             raise AgentError(
                 "NavigateConfig.leg_headings needs face_walls (the headings are its blind score's)"
@@ -424,6 +439,87 @@ class SettleHold:
         return traj.at(tau)
 
 
+class RouteReference(Protocol):
+    """A route's reference with holds: its trajectory, the time its clock has been held [s] and
+    the reference at a route time (:class:`SettleHold`, :class:`ReadyHold`)."""
+
+    @property
+    def trajectory(self) -> WaypointTrajectory: ...
+
+    @property
+    def delay(self) -> float: ...
+
+    def reference(
+        self, tau: float, dt: float, position: FloatArray, velocity: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+
+
+class ReadyHold:
+    """Holds a route's reference at rest at given corners until the vehicle is ready, at most a time.
+
+    When the route's clock (less the holds of ``hold``) reaches one of ``corners``, the reference
+    stays at that corner, at rest and without feed-forward, until :attr:`ready` is set (by the
+    caller, each step) or ``longest`` has passed; then the clock runs on from the corner's
+    instant. Each corner is held once.
+
+    Args:
+        hold: The route's reference with its settling holds (:class:`SettleHold`).
+        corners: Indices of the corners to hold at (``0`` the route's start).
+        longest: Longest hold at one corner [s], ``>= 0``.
+
+    Attributes:
+        ready: Whether the vehicle may go on (set by the caller before :meth:`reference`).
+        held: The time held at each corner passed so far [s], in order.
+    """
+
+    def __init__(self, hold: RouteReference, corners: Sequence[int], longest: float) -> None:
+        if not (math.isfinite(longest) and longest >= 0.0):
+            raise AgentError(f"longest must be >= 0, got {longest!r}")
+        n = len(hold.trajectory.points)
+        if any(not 0 <= int(i) < n - 1 for i in corners):
+            raise AgentError(
+                f"corners must be indices of the route's corners before its end (< {n - 1}), got {corners!r}"
+            )
+        self.hold = hold
+        self.pending = {int(i) for i in corners}
+        self.longest = float(longest)
+        self.ready = False
+        self.held: list[float] = []
+        self._own = 0.0
+        self._held = 0.0
+        self._at: int | None = None
+
+    @property
+    def trajectory(self) -> WaypointTrajectory:
+        """The route's trajectory (``hold``'s)."""
+        return self.hold.trajectory
+
+    @property
+    def delay(self) -> float:
+        """Time the route's clock has been held, here and by ``hold`` [s]."""
+        return self._own + self.hold.delay
+
+    def reference(
+        self, tau: float, dt: float, position: FloatArray, velocity: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The reference at route time ``tau`` [s] (less the time held), advancing a hold by ``dt`` [s]."""
+        traj = self.trajectory
+        tau = tau - self._own
+        if self.pending:
+            route_t = tau - self.hold.delay
+            i = int(np.searchsorted(traj.starts, route_t, side="right") - 1)
+            if i in self.pending:
+                if self.ready or self._held >= self.longest:
+                    self.pending.discard(i)
+                    self.held.append(self._held)
+                    self._held = 0.0
+                else:
+                    self._held += dt
+                    self._own += route_t - float(traj.starts[i])
+                    return traj.points[i].copy(), np.zeros(3), np.zeros(3)
+        return self.hold.reference(tau, dt, position, velocity)
+
+
 class CornerTurns:
     """Turns the held heading at the route's corners: one heading per leg, the reference at rest
     at a corner while the heading turns.
@@ -437,7 +533,7 @@ class CornerTurns:
     map frame (NED), whatever the heading. A tight leg's settling (``hold``) comes after the turn.
 
     Args:
-        hold: The route's reference with its settling holds (:class:`SettleHold`).
+        hold: The route's reference with its holds (:class:`SettleHold`, :class:`ReadyHold`).
         headings: Heading of each leg [rad], shape ``(k - 1,)`` for ``k`` corners.
         turn_rate: Rate of the turns [rad/s], positive.
         settle: Time at the corner after a turn [s], ``>= 0``.
@@ -446,7 +542,7 @@ class CornerTurns:
         AgentError: For headings of another shape or not finite, or a rate or settle out of range.
     """
 
-    def __init__(self, hold: SettleHold, headings: ArrayLike, turn_rate: float, settle: float) -> None:
+    def __init__(self, hold: RouteReference, headings: ArrayLike, turn_rate: float, settle: float) -> None:
         h = np.asarray(headings, dtype=np.float64)
         legs = len(hold.trajectory.points) - 1
         if h.shape != (legs,) or not np.all(np.isfinite(h)):
@@ -580,6 +676,8 @@ __all__ = [
     "CornerTurns",
     "NavigateAgent",
     "NavigateConfig",
+    "ReadyHold",
+    "RouteReference",
     "SettleHold",
     "SolidDistance",
     "clearance_grid",

@@ -115,6 +115,8 @@ from baselines.agents.navigate import (
     CornerTurns,
     NavigateAgent,
     NavigateConfig,
+    ReadyHold,
+    RouteReference,
     SettleHold,
     plan_route_legs,
     route_trajectory,
@@ -1047,6 +1049,10 @@ def sensor_navigate_config(airframe: str) -> NavigateConfig:
 #: Spacing of the route samples scored by :meth:`SensorNavigateAgent.choose_heading` [m].
 ROUTE_SPACING = 0.1
 
+#: A hold before a blind stretch (``blind_hold``) within this after a route corner [m] is at the
+#: corner, not at a corner of its own (the RPT loops overshoot a corner by about 0.14 m).
+HOLD_TOLERANCE = 0.3
+
 
 def route_points(corners: ArrayLike, spacing: float) -> FloatArray:
     """Points every ``spacing`` [m] along a polyline from its first corner, its last corner included.
@@ -1156,6 +1162,66 @@ def leg_heading_choice(
         held = order[pick_heading([scores[k] for k in order], [candidates[k] for k in order], margin)]
         out.append(held)
     return out
+
+
+def hold_arcs(blind: ArrayLike, spacing: float, min_length: float) -> list[float]:
+    """Where to wait before each long blind stretch: the arc [m] along the route of the last point
+    seen before each run of blind points longer than ``min_length`` [m] (a run of ``n`` points
+    ``spacing`` [m] apart is ``n * spacing`` long, as :func:`blind_stretches`), the points at
+    arcs ``0, spacing, 2 spacing, ...``; a run from the first point (nothing seen before it) has
+    none."""
+    b = np.concatenate([[False], np.asarray(blind, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(b.astype(np.int8)))
+    starts, ends = edges[0::2], edges[1::2]
+    return [
+        float(i - 1) * spacing
+        for i, j in zip(starts, ends, strict=True)
+        if i > 0 and (j - i) * spacing > min_length
+    ]
+
+
+def insert_corners(
+    route: ArrayLike, arcs: Sequence[float], tolerance: float
+) -> tuple[FloatArray, NDArray[np.int64], list[int]]:
+    """A route with corners added at arcs along it, for holds there.
+
+    An arc within ``tolerance`` [m] after a corner (or at it) is that corner; elsewhere a corner is
+    put on the leg at the arc (its height interpolated), splitting the leg in two.
+
+    Args:
+        route: Rows ``(x, y, height)`` [m], shape ``(k, 3)``, ``k >= 2``.
+        arcs: Distances along the route's horizontal path from its start [m].
+        tolerance: See above [m], ``>= 0``.
+
+    Returns:
+        The new route, shape ``(k', 3)``; for each of its legs the leg of ``route`` it lies on,
+        shape ``(k' - 1,)``; and the indices of the new route's corners at the arcs, sorted.
+    """
+    r = np.asarray(route, dtype=np.float64)
+    if r.ndim != 2 or r.shape[1] != 3 or len(r) < 2:
+        raise AgentError(f"route must have shape (k, 3) with k >= 2, got {r.shape}")
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(r[:, :2], axis=0), axis=1))])
+    split: dict[int, list[float]] = {}
+    at_corner: set[int] = set()
+    for a in sorted(float(x) for x in arcs):
+        a = min(max(a, 0.0), float(arc[-1]))
+        i = min(int(np.searchsorted(arc, a, side="right") - 1), len(r) - 2)
+        if a - arc[i] <= tolerance:
+            at_corner.add(i)
+        else:
+            split.setdefault(i, []).append(a)
+    rows, parent, holds = [r[0]], [], [0] if 0 in at_corner else []
+    for i in range(len(r) - 1):
+        for a in split.get(i, []):
+            f = (a - arc[i]) / (arc[i + 1] - arc[i])
+            rows.append(r[i] + f * (r[i + 1] - r[i]))
+            parent.append(i)
+            holds.append(len(rows) - 1)
+        rows.append(r[i + 1])
+        parent.append(i)
+        if i + 1 in at_corner:
+            holds.append(len(rows) - 1)
+    return np.array(rows), np.array(parent, dtype=np.int64), sorted(set(holds))
 
 
 def scan_height(height: float, laser: LaserGeometry) -> float:
@@ -1303,6 +1369,8 @@ class SensorNavigateAgent(NavigateAgent):
         self.route_blind_stretch = math.nan
         #: The turns at the route's corners (``leg_headings``; ``None`` without, or none to turn).
         self.corner_turns: CornerTurns | None = None
+        #: The holds before the long blind stretches (``blind_hold``; ``None`` without, or none).
+        self.ready_hold: ReadyHold | None = None
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the route, the estimator and the controller (the next step builds them on the new plan)."""
@@ -1310,6 +1378,7 @@ class SensorNavigateAgent(NavigateAgent):
         self.estimator = None
         self.last_estimate = None
         self.corner_turns = None
+        self.ready_hold = None
         self.diagnostics = MapFixStatus().as_dict()
 
     def _begin(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> None:
@@ -1332,17 +1401,31 @@ class SensorNavigateAgent(NavigateAgent):
             blind = self._blind_cost(plan, goal, self.yaw_start)
             route, legs = plan_route_legs(plan, position, goal, self.radius, c, blind)
             heading, longest = self.yaw_start, math.nan
-        self.route = route
-        self.trajectory = route_trajectory(self.route, legs, self.radius, c)
-        self.hold = SettleHold(self.trajectory, tight_legs(legs, self.radius, c), c)
-        self.corner_turns = None
+        headings = np.full(len(route) - 1, float(heading))
         if c.leg_headings:
             # On the route as planned, one heading per leg: the first is the start's turn.
             headings, longest = self.choose_leg_headings(plan, goal, route, heading)
             heading = float(headings[0])
-            turns = CornerTurns(self.hold, headings, c.turn_rate, c.turn_settle)
-            self.corner_turns = turns if turns.turns else None
+        holds: list[int] = []
+        if c.face_walls and c.blind_hold > 0.0:
+            # A corner before each stretch still blind past blind_budget, to wait at for the bias.
+            arcs = hold_arcs(self.blind_along(plan, goal, route, headings), ROUTE_SPACING, c.blind_budget)
+            if arcs:
+                route, parent, holds = insert_corners(route, arcs, HOLD_TOLERANCE)
+                legs, headings = np.asarray(legs)[parent], headings[parent]
+        self.route = route
         self.route_blind_stretch = longest
+        self.trajectory = route_trajectory(self.route, legs, self.radius, c)
+        self.hold = SettleHold(self.trajectory, tight_legs(legs, self.radius, c), c)
+        reference: RouteReference = self.hold
+        self.ready_hold = None
+        if holds:
+            self.ready_hold = ReadyHold(self.hold, holds, c.blind_hold)
+            reference = self.ready_hold
+        self.corner_turns = None
+        turns = CornerTurns(reference, headings, c.turn_rate, c.turn_settle)
+        if turns.turns or self.ready_hold is not None:
+            self.corner_turns = turns
         self.yaw_ref = self.yaw_start
         self.turn = wrap_angle(heading - self.yaw_start)
         self.turn_t0 = float(info.get("t", 0.0))
@@ -1423,6 +1506,48 @@ class SensorNavigateAgent(NavigateAgent):
         longest = max(blind_stretches(~flown, ROUTE_SPACING), default=0.0)
         return np.array([candidates[k] for k in pick]), longest
 
+    def blind_along(
+        self, plan: Any, goal: FloatArray, route: FloatArray, headings: ArrayLike
+    ) -> NDArray[np.bool_]:
+        """Where along ``route`` (its :func:`route_points`, every :data:`ROUTE_SPACING`) the laser's
+        view at each leg's heading ``headings`` [rad] (shape ``(k - 1,)``) sees no two crossing faces
+        (:func:`baselines.planning.coverage.points_coverage`, as :meth:`heading_coverage`), shape ``(m,)``;
+        nowhere for a laser without a range limit, everywhere on a plan without faces."""
+        c = self.config
+        route = np.asarray(route, dtype=np.float64)
+        points = route_points(route[:, :2], ROUTE_SPACING)
+        if not math.isfinite(self.laser.max_range):
+            return np.zeros(len(points), dtype=bool)
+        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
+        if walls is None or not len(walls):
+            return np.ones(len(points), dtype=bool)
+        reach = c.sight_fraction * float(self.laser.max_range)
+        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+        h = np.asarray(headings, dtype=np.float64)[sample_legs(route[:, :2], ROUTE_SPACING)]
+        seen = np.zeros(len(points), dtype=bool)
+        for heading in np.unique(h):
+            at = h == heading
+            seen[at] = points_coverage(
+                walls, points[at], reach, float(heading), fov, min_hits=c.coverage_min_hits
+            )
+        return ~seen
+
+    def bias_known(self) -> bool:
+        """Whether the estimator's horizontal acceleration bias is known (``blind_hold``): the larger
+        standard deviation of its estimate (the filter's covariance) within ``blind_hold_sigma``
+        and the last scan fixed a position; ``True`` for a filter without a bias state."""
+        est = self.estimator
+        if est is None:
+            return False
+        kf = est.filter
+        if kf.dim < 9:
+            return True
+        p = np.asarray(kf.P, dtype=np.float64)[6:8, 6:8]
+        worst = float(np.max(np.linalg.eigvalsh(0.5 * (p + p.T))))
+        return est.status.inertial_s <= est.config.scan_interval + self.dt and math.sqrt(max(worst, 0.0)) <= (
+            self.config.blind_hold_sigma
+        )
+
     def heading_reference(self, t: float) -> float:
         """The heading reference at ``t`` [s]: the start heading turned towards the chosen one at
         ``turn_rate`` from the first step [rad]."""
@@ -1474,6 +1599,8 @@ class SensorNavigateAgent(NavigateAgent):
             pr, vr, ar = self.hold.reference(t - self.t0, self.dt, est.position, est.velocity)
             self.yaw_ref = self.heading_reference(t)
         else:
+            if self.ready_hold is not None:
+                self.ready_hold.ready = self.bias_known()
             pr, vr, ar, yaw = self.corner_turns.reference(t - self.t0, self.dt, est.position, est.velocity)
             self.yaw_ref = self.heading_reference(t) if t < self.t0 else yaw
         return self.controller.command(
@@ -1484,6 +1611,7 @@ class SensorNavigateAgent(NavigateAgent):
 __all__ = [
     "AHRS_CONFIG",
     "COAXIAL_NAVIGATE_CONFIG",
+    "HOLD_TOLERANCE",
     "MAX_BIAS_RATE",
     "NAVIGATE_AHRS_CONFIG",
     "NAVIGATE_RATE_STATE_CONFIG",
@@ -1497,6 +1625,8 @@ __all__ = [
     "SensorNavigateAgent",
     "blind_score",
     "blind_stretches",
+    "hold_arcs",
+    "insert_corners",
     "leg_heading_choice",
     "map_estimator",
     "navigate_estimator_config",

@@ -12,12 +12,14 @@ import pytest
 
 import uav_envs  # noqa: F401  (registers the ids)
 from baselines.agents import AgentError, make_agent
-from baselines.agents.navigate import CornerTurns, NavigateConfig, SettleHold
+from baselines.agents.navigate import CornerTurns, NavigateConfig, ReadyHold, SettleHold
 from baselines.agents.navigate_sensors import (
     ROUTE_SPACING,
     SensorNavigateAgent,
     blind_score,
     blind_stretches,
+    hold_arcs,
+    insert_corners,
     leg_heading_choice,
     pick_heading,
     route_points,
@@ -219,3 +221,96 @@ def test_leg_headings_need_face_walls_and_are_off_by_default() -> None:
         NavigateConfig(leg_headings=True)
     with pytest.raises(AgentError, match="leg_margin"):
         NavigateConfig(leg_margin=-1.0)
+
+
+def test_hold_arcs_before_long_blind_stretches() -> None:
+    """Points 0.1 m apart: runs of 3 (0.3 m, from point 2) and 6 (0.6 m, from point 8) blind
+    points. Past 0.4 m only the second counts, and the wait is at its last seen point, 7 (0.7 m);
+    past 0.2 m both (0.1 m and 0.7 m). A run from the first point has no point seen before it."""
+    blind = [False, False, True, True, True, False, False, False] + [True] * 6 + [False]
+    assert hold_arcs(blind, 0.1, 0.4) == pytest.approx([0.7])
+    assert hold_arcs(blind, 0.1, 0.2) == pytest.approx([0.1, 0.7])
+    assert hold_arcs([True] * 10 + [False], 0.1, 0.2) == []
+    assert hold_arcs([False] * 5, 0.1, 0.0) == []
+
+
+def test_insert_corners_splits_the_legs_at_the_arcs() -> None:
+    """An L of 2 m (north) then 3 m (east), the height 1.0 m then rising to 1.5 m along the second
+    leg: an arc of 1.0 m splits the first leg at its middle, one of 2.1 m is within the 0.3 m
+    tolerance after the corner and holds there, one of 3.5 m splits the second leg halfway
+    (1.5 m along it, height 1.25 m). No arcs: the route as it was; an arc at the start holds there."""
+    route = np.array([[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 3.0, 1.5]])
+    new, parent, holds = insert_corners(route, [3.5, 1.0, 2.1], 0.3)
+    np.testing.assert_allclose(new, [[0, 0, 1], [1, 0, 1], [2, 0, 1], [2, 1.5, 1.25], [2, 3, 1.5]])
+    assert parent.tolist() == [0, 0, 1, 1]
+    assert holds == [1, 2, 3]
+    same, parent, holds = insert_corners(route, [], 0.3)
+    np.testing.assert_array_equal(same, route)
+    assert parent.tolist() == [0, 1] and holds == []
+    assert insert_corners(route, [0.1], 0.3)[2] == [0]
+    with pytest.raises(AgentError, match="route"):
+        insert_corners(route[:1], [1.0], 0.3)
+
+
+def test_ready_hold_waits_until_ready_or_the_longest_hold() -> None:
+    """On the right-angle route a hold at the corner (index 1): the reference rests there while
+    not ready; told ready after 1.0 s it goes on, the trajectory 1.0 s late; a second hold at the
+    start that is never ready ends after its longest 0.6 s."""
+    dt = 0.02
+    hold, traj = _right_angle()
+    ready = ReadyHold(hold, [1], 5.0)
+    corner = float(traj.starts[1])
+    for step in range(int((corner + 3.0) / dt)):
+        tau = step * dt
+        ready.ready = tau >= corner + 1.0
+        p, v, a = ready.reference(tau, dt, np.zeros(3), np.zeros(3))
+        if corner + dt <= tau < corner + 1.0 - dt:
+            np.testing.assert_allclose(p, [2.0, 0.0, -1.0])
+            assert not np.any(v)
+        elif tau > corner + 1.0 + dt:
+            for x, y in zip((p, v, a), traj.at(tau - ready.delay), strict=True):
+                np.testing.assert_allclose(x, y)
+            assert 1.0 - dt <= ready.delay <= 1.0 + dt
+    assert len(ready.held) == 1 and ready.held[0] == pytest.approx(1.0, abs=2 * dt)
+    hold, traj = _right_angle()
+    never = ReadyHold(hold, [0], 0.6)
+    for step in range(int(3.0 / dt)):
+        never.reference(step * dt, dt, np.zeros(3), np.zeros(3))
+    assert never.held == [pytest.approx(0.6, abs=dt)]
+    with pytest.raises(AgentError, match="corners"):
+        ReadyHold(hold, [2], 1.0)
+
+
+@pytest.mark.slow
+def test_the_flown_heading_reference_is_continuous_through_a_corner_turn() -> None:
+    """The coaxial's sensor agent with ``leg_headings`` on the packaged ``safmc2013`` case of
+    ``bench.navigate_variety`` (its one development case with a turn at a corner, 30 degrees at
+    the third corner): over the flight (20 s at most) the heading reference never steps by more than
+    ``turn_rate`` times the control period (the start's turn and the corner's), and it reaches
+    each leg's heading."""
+    from baselines.agents.base import run_agent_step
+    from bench.navigate_variety import AIRFRAMES, build_cases, case_env
+
+    case = next(c for c in build_cases(["packaged"], [0]) if c.name == "safmc2013")
+    env = case_env(case, AIRFRAMES["coaxial"][0])
+    try:
+        agent = make_agent("coaxial-navigate-sensors", env)
+        assert isinstance(agent, SensorNavigateAgent)
+        agent.config = replace(agent.config, leg_headings=True)
+        obs, info = env.reset(seed=case.seed)
+        agent.reset(seed=case.seed)
+        yaws = []
+        for _ in range(1000):
+            obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
+            yaws.append(agent.yaw_ref)
+            if terminated or truncated:
+                break
+    finally:
+        env.close()
+    turns = agent.corner_turns
+    assert turns is not None and len(turns.turns) == 1
+    steps = np.abs(np.remainder(np.diff(yaws) + math.pi, math.tau) - math.pi)
+    assert steps.max() <= agent.config.turn_rate * agent.dt + 1e-9
+    assert not turns.pending  # the corner's turn was flown
+    for h in turns.headings:
+        assert np.min(np.abs(np.remainder(np.asarray(yaws) - h + math.pi, math.tau) - math.pi)) < 1e-9
