@@ -30,8 +30,11 @@ counterfactual that hands the tilt filter the true roll, pitch and gyro bias (it
 never a result of an agent). ``--navigate FIELD=VALUE`` (repeatable) replaces a field of the sensor
 agents' :class:`~baselines.agents.navigate.NavigateConfig`: ``--navigate face_walls=false
 --navigate blind_weight=0`` flies the coaxial at its start heading on the clearance route, as
-before the heading choice (docs/evaluation.md, Navigate). The scoring (:func:`episode_score`,
-:func:`summarise`, :func:`markdown_table`) is pure.
+before the heading choice (docs/evaluation.md, Navigate). ``--plan-only`` flies nothing and prints,
+per case, what the coaxial's sensor agent plans: the route's longest stretch without two crossing
+walls in view at the heading(s) it would hold and at every heading (the bound no choice of heading
+goes below), and its turns at corners (``leg_headings``) and holds (``blind_hold``). The scoring
+(:func:`episode_score`, :func:`summarise`, :func:`markdown_table`) is pure.
 """
 
 from __future__ import annotations
@@ -448,6 +451,44 @@ def fly(
         env.close()
 
 
+def plan_only(airframe: str, case: Case, navigate: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What the sensor agent plans for one case, without flying it: the route's legs, its longest
+    stretch without two crossing walls in view at the heading(s) it would hold
+    (``route_blind_stretch``) and at every heading of the candidates (the bound no choice of
+    heading goes below: blind whichever way the laser looks), the turn at the start and at the
+    corners (``leg_headings``) and the holds (``blind_hold``). ``navigate`` as :func:`fly`."""
+    from baselines.agents import make_agent
+    from baselines.agents.base import run_agent_step
+    from baselines.agents.navigate_sensors import ROUTE_SPACING, blind_stretches
+
+    env = case_env(case, AIRFRAMES[airframe][0])
+    try:
+        agent: Any = make_agent(f"{AIRFRAMES[airframe][1]}-navigate-sensors", env)
+        if navigate:
+            agent.config = replace(agent.config, **navigate)
+        obs, info = env.reset(seed=case.seed)
+        agent.reset(seed=case.seed)
+        run_agent_step(agent, obs, info)  # the first step plans
+        plan, goal, _ = agent.sensor_mission()
+        cov = agent.heading_coverage(plan, goal, agent.route, agent.yaw_start)
+        bound = 0.0 if cov is None else max(blind_stretches(~cov[1].any(axis=0), ROUTE_SPACING), default=0.0)
+        turns = agent.corner_turns
+        hold = agent.ready_hold
+        return {
+            "name": case.name,
+            "legs": len(agent.route) - 1,
+            "blind_flown": float(agent.route_blind_stretch),
+            "blind_any_heading": float(bound),
+            "start_turn_deg": round(float(np.degrees(agent.turn))),
+            "corner_turns_deg": {}
+            if turns is None
+            else {i: round(float(np.degrees(v))) for i, v in turns.turns.items()},
+            "holds": [] if hold is None else sorted(hold.pending),
+        }
+    finally:
+        env.close()
+
+
 def _seeds(text: str) -> list[int]:
     out: list[int] = []
     for part in text.split(","):
@@ -512,6 +553,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="the coaxial sensor agent on NAVIGATE_RATE_STATE_CONFIG (not registered)",
     )
+    p.add_argument(
+        "--plan-only",
+        action="store_true",
+        help="fly nothing: print each case's route, its longest blind stretch at the held heading(s) "
+        "and at every heading, and its corner turns and holds (the coaxial's sensor agent)",
+    )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     navigate = _config_fields(args.navigate)
@@ -528,6 +575,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     for a in {a for a, _, _ in jobs}:
         if a not in AIRFRAMES:
             raise SystemExit(f"unknown airframe {a!r}; use {', '.join(AIRFRAMES)}")
+    if args.plan_only:
+        head = "| case | legs | longest blind stretch, held heading(s) / any heading | start turn |"
+        print(head + " corner turns | holds |")
+        print("|---|---|---|---|---|---|")
+        for airframe in dict.fromkeys(a for a, _, _ in jobs):
+            for case in cases:
+                r = plan_only(airframe, case, navigate)
+                print(
+                    f"| {r['name']} | {r['legs']} | {r['blind_flown']:.1f} / "
+                    f"{r['blind_any_heading']:.1f} m | {r['start_turn_deg']} deg | "
+                    f"{r['corner_turns_deg'] or '-'} | {r['holds'] or '-'} |",
+                    flush=True,
+                )
+        return 0
     bar: Any = None
     if not args.no_progress:
         from tqdm import tqdm

@@ -96,3 +96,18 @@ def test_the_door_and_corner_cases_have_the_door_and_free_ends_they_claim() -> N
             for side in (-1.0, 1.0):
                 x, y = mid + side * s * u
                 assert plan.is_free((x, y, -1.0)) is free, (case.name, s, side)
+
+
+def test_plan_only_bounds_the_held_heading_by_every_heading() -> None:
+    """``--plan-only`` on the packaged corridor (30 m x 2.5 m, the goal 20 m down it): the flown
+    heading is one of the candidates, so the stretch blind at every heading is no longer than the
+    one blind at it; on the corridor's centre line the side walls alone fix one direction, so
+    most of the route is blind whichever way the laser looks (at least the 20 m less twice the
+    3 m reach); one straight leg, so nothing to turn at a corner even with ``leg_headings``."""
+    from bench.navigate_variety import plan_only
+
+    case = next(c for c in build_cases(["packaged"], [0]) if c.name == "corridor")
+    r = plan_only("coaxial", case, {"leg_headings": True})
+    assert r["blind_any_heading"] <= r["blind_flown"]
+    assert r["blind_any_heading"] >= 20.0 - 2 * 3.0 - 1.0
+    assert r["legs"] == 1 and r["corner_turns_deg"] == {} and r["holds"] == []
