@@ -84,6 +84,15 @@ the route again with the blind cost (``blind_weight``) where a stretch longer th
 ``blind_budget`` stays blind at that heading. On ``bench/navigate_variety.py`` this took the
 coaxial from 21 to 25 of 30 plans, seeds 0-9 and 100-109 as before (docs/evaluation.md, Navigate).
 
+Two further options are built and measured but not registered: one heading per leg
+(``leg_headings``: :meth:`SensorNavigateAgent.choose_leg_headings`, the turns at the corners
+:class:`~baselines.agents.navigate.CornerTurns`) and a hold before a long blind stretch until the
+filter's acceleration bias is known (``blind_hold``, :class:`~baselines.agents.navigate.ReadyHold`).
+On every lost plan of the bench the longest stretch at the held heading already is the one blind
+at every heading (the 4 m range, not the blind sector, is what is left), and the filter's bias
+covariance reaches its floor within seconds of fixes, so neither gained a flight that worked
+(docs/evaluation.md, Navigate).
+
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
 vehicle 0.4-0.9 m off the route: a tilt error of 0.03 rad is 0.29 m/s^2 through the outer loop.
