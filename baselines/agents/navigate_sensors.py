@@ -1543,8 +1543,11 @@ class SensorNavigateAgent(NavigateAgent):
 
     def bias_known(self) -> bool:
         """Whether the estimator's horizontal acceleration bias is known (``blind_hold``): the larger
-        standard deviation of its estimate (the filter's covariance) within ``blind_hold_sigma``
-        and the last scan fixed a position; ``True`` for a filter without a bias state."""
+        standard deviation of its estimate (the covariance of the bias states that extend the
+        position and velocity filter of (6.23)-(6.31)) within ``blind_hold_sigma`` [m/s^2], and a
+        position fixed within the last step; ``True`` for a filter without a bias state. With
+        fixes of both directions that deviation settles within seconds at the floor its random
+        walk (``bias_sigma``) leaves: 0.110 m/s^2 for :data:`NAVIGATE_AHRS_CONFIG`."""
         est = self.estimator
         if est is None:
             return False
