@@ -505,18 +505,21 @@ class ReadyHold:
         """The reference at route time ``tau`` [s] (less the time held), advancing a hold by ``dt`` [s]."""
         traj = self.trajectory
         tau = tau - self._own
-        if self.pending:
+        while self.pending:
+            # The first corner still to hold at, once the clock has reached it (a leg shorter
+            # than a step, even one of no length, is not stepped over).
+            i = min(self.pending)
             route_t = tau - self.hold.delay
-            i = int(np.searchsorted(traj.starts, route_t, side="right") - 1)
-            if i in self.pending:
-                if self.ready or self._held >= self.longest:
-                    self.pending.discard(i)
-                    self.held.append(self._held)
-                    self._held = 0.0
-                else:
-                    self._held += dt
-                    self._own += route_t - float(traj.starts[i])
-                    return traj.points[i].copy(), np.zeros(3), np.zeros(3)
+            if route_t < float(traj.starts[i]):
+                break
+            if self.ready or self._held >= self.longest:
+                self.pending.discard(i)
+                self.held.append(self._held)
+                self._held = 0.0
+                continue
+            self._held += dt
+            self._own += route_t - float(traj.starts[i])
+            return traj.points[i].copy(), np.zeros(3), np.zeros(3)
         return self.hold.reference(tau, dt, position, velocity)
 
 

@@ -1062,6 +1062,10 @@ ROUTE_SPACING = 0.1
 #: corner, not at a corner of its own (the RPT loops overshoot a corner by about 0.14 m).
 HOLD_TOLERANCE = 0.3
 
+#: Distance [m] within which an arc along a route is at a corner (:func:`insert_corners`): above
+#: the rounding of a sum of leg lengths, far below a route point's spacing.
+ARC_ROUNDING = 1e-9
+
 
 def route_points(corners: ArrayLike, spacing: float) -> FloatArray:
     """Points every ``spacing`` [m] along a polyline from its first corner, its last corner included.
@@ -1107,10 +1111,18 @@ def pick_heading(scores: Sequence[float], candidates: Sequence[float], margin: f
     within half the margin of the best whose two neighbours are too (a candidate's step of spare
     view either side), the one the shortest turn away (of those, the first); if none has both
     neighbours so, of all within half the margin.
+
+    Raises:
+        AgentError: For no scores, as many candidates as scores not, a score that is not finite or
+            a ``margin`` that is negative or not finite.
     """
     n = len(scores)
     if n == 0 or len(candidates) != n:
         raise AgentError(f"scores and candidates must be as many and not none, got {n} and {len(candidates)}")
+    if not all(math.isfinite(sc) for sc in scores):
+        raise AgentError(f"scores must be finite, got {list(scores)!r}")
+    if not (math.isfinite(margin) and margin >= 0.0):
+        raise AgentError(f"margin must be >= 0, got {margin!r}")
     best = min(scores)
     if not scores[0] > best + margin:
         return 0
@@ -1178,7 +1190,13 @@ def hold_arcs(blind: ArrayLike, spacing: float, min_length: float) -> list[float
     seen before each run of blind points longer than ``min_length`` [m] (a run of ``n`` points
     ``spacing`` [m] apart is ``n * spacing`` long, as :func:`blind_stretches`), the points at
     arcs ``0, spacing, 2 spacing, ...``; a run from the first point (nothing seen before it) has
-    none."""
+    none.
+
+    Raises:
+        AgentError: For a ``spacing`` that is not positive and finite.
+    """
+    if not (math.isfinite(spacing) and spacing > 0.0):
+        raise AgentError(f"spacing must be positive, got {spacing!r}")
     b = np.concatenate([[False], np.asarray(blind, dtype=bool), [False]])
     edges = np.flatnonzero(np.diff(b.astype(np.int8)))
     starts, ends = edges[0::2], edges[1::2]
@@ -1194,8 +1212,9 @@ def insert_corners(
 ) -> tuple[FloatArray, NDArray[np.int64], list[int]]:
     """A route with corners added at arcs along it, for holds there.
 
-    An arc within ``tolerance`` [m] after a corner (or at it) is that corner; elsewhere a corner is
-    put on the leg at the arc (its height interpolated), splitting the leg in two.
+    An arc within ``tolerance`` [m] after a corner (or at it, to :data:`ARC_ROUNDING`) is that
+    corner; elsewhere a corner is put on the leg at the arc (its height interpolated), splitting the
+    leg in two. An arc before the start is at the start; one at or past the end holds nowhere.
 
     Args:
         route: Rows ``(x, y, height)`` [m], shape ``(k, 3)``, ``k >= 2``.
@@ -1205,16 +1224,27 @@ def insert_corners(
     Returns:
         The new route, shape ``(k', 3)``; for each of its legs the leg of ``route`` it lies on,
         shape ``(k' - 1,)``; and the indices of the new route's corners at the arcs, sorted.
+
+    Raises:
+        AgentError: For a route of another shape, an arc that is not finite or a negative tolerance.
     """
     r = np.asarray(route, dtype=np.float64)
     if r.ndim != 2 or r.shape[1] != 3 or len(r) < 2:
         raise AgentError(f"route must have shape (k, 3) with k >= 2, got {r.shape}")
+    if not (math.isfinite(tolerance) and tolerance >= 0.0):
+        raise AgentError(f"tolerance must be >= 0, got {tolerance!r}")
+    if not all(math.isfinite(float(x)) for x in arcs):
+        raise AgentError(f"arcs must be finite, got {list(arcs)!r}")
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(r[:, :2], axis=0), axis=1))])
     split: dict[int, list[float]] = {}
     at_corner: set[int] = set()
     for a in sorted(float(x) for x in arcs):
-        a = min(max(a, 0.0), float(arc[-1]))
-        i = min(int(np.searchsorted(arc, a, side="right") - 1), len(r) - 2)
+        a = max(a, 0.0)
+        if a >= float(arc[-1]) - ARC_ROUNDING:
+            continue  # at or past the end: nothing left to fly after a hold
+        # An arc a rounding short of a corner (a route point's k * spacing against the corners'
+        # sum of lengths) is at it, not on a leg of no length before it.
+        i = min(int(np.searchsorted(arc, a + ARC_ROUNDING, side="right") - 1), len(r) - 2)
         if a - arc[i] <= tolerance:
             at_corner.add(i)
         else:
@@ -1545,7 +1575,8 @@ class SensorNavigateAgent(NavigateAgent):
         """Whether the estimator's horizontal acceleration bias is known (``blind_hold``): the larger
         standard deviation of its estimate (the covariance of the bias states that extend the
         position and velocity filter of (6.23)-(6.31)) within ``blind_hold_sigma`` [m/s^2], and a
-        position fixed within the last step; ``True`` for a filter without a bias state. With
+        position fixed within the last ``scan_interval`` and step; ``True`` for a filter without a
+        bias state; ``False`` before the estimator is built. With
         fixes of both directions that deviation settles within seconds at the floor its random
         walk (``bias_sigma``) leaves: 0.110 m/s^2 for :data:`NAVIGATE_AHRS_CONFIG`."""
         est = self.estimator
@@ -1622,6 +1653,7 @@ class SensorNavigateAgent(NavigateAgent):
 
 __all__ = [
     "AHRS_CONFIG",
+    "ARC_ROUNDING",
     "COAXIAL_NAVIGATE_CONFIG",
     "HOLD_TOLERANCE",
     "MAX_BIAS_RATE",

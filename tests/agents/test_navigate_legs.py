@@ -314,3 +314,175 @@ def test_the_flown_heading_reference_is_continuous_through_a_corner_turn() -> No
     assert not turns.pending  # the corner's turn was flown
     for h in turns.headings:
         assert np.min(np.abs(np.remainder(np.asarray(yaws) - h + math.pi, math.tau) - math.pi)) < 1e-9
+
+
+def test_ready_hold_on_a_leg_of_no_length() -> None:
+    """A route whose corner 1 is doubled (a leg of no length, no time): the hold at the doubled
+    corner still happens, the reference at rest at (2, 0) until the longest 0.4 s has passed, and
+    then the route runs on 0.4 s late. A hold whose longest is 0 ends at once, without delay."""
+    dt = 0.02
+    traj = WaypointTrajectory(
+        [[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 3.0, 1.0]], 0.7, 0.4, 0.5
+    )
+    assert traj.durations[1] == 0.0 and traj.starts[1] == traj.starts[2]
+    ready = ReadyHold(SettleHold(traj, np.zeros(3, dtype=bool), NavigateConfig()), [1], 0.4)
+    corner = float(traj.starts[1])
+    last_held = math.nan
+    for step in range(int((corner + 2.0) / dt)):
+        tau = step * dt
+        p, v, _ = ready.reference(tau, dt, np.zeros(3), np.zeros(3))
+        if corner + dt <= tau < corner + 0.4 - dt:
+            np.testing.assert_allclose(p, [2.0, 0.0, -1.0])
+            assert not np.any(v)
+        if ready.pending:
+            last_held = tau
+    assert ready.held == [pytest.approx(0.4, abs=dt)] and 0.4 - dt <= ready.delay <= 0.4 + dt
+    # The route goes on from the corner's instant: held from that instant to the last held step.
+    assert ready.delay == pytest.approx(last_held - corner, abs=1e-12)
+    hold, traj = _right_angle()
+    at_once = ReadyHold(hold, [1], 0.0)
+    for tau in np.arange(0.0, 8.0, dt):
+        for x, y in zip(
+            at_once.reference(float(tau), dt, np.zeros(3), np.zeros(3)), traj.at(float(tau)), strict=True
+        ):
+            np.testing.assert_array_equal(x, y)
+    assert at_once.held == [0.0] and at_once.delay == 0.0
+    with pytest.raises(AgentError, match="longest"):
+        ReadyHold(hold, [1], math.nan)
+
+
+def test_insert_corners_at_a_corner_to_rounding_and_at_the_ends() -> None:
+    """The arc of the 12th route point, 11 * 0.1 m, against a corner 1.1 m along whose summed
+    length rounds 2 ulp above it: the hold is at the corner (the route unchanged), not on a leg of
+    no length split off before it. An arc past the end holds nowhere; one before the start holds at
+    the start. A negative tolerance or an arc that is not finite is refused."""
+    x = 0.5 + 0.6  # 1.1000000000000001
+    corner = np.nextafter(np.nextafter(x, 2.0), 2.0)
+    route = np.array([[0.0, 0.0, 1.0], [corner, 0.0, 1.0], [corner, 2.0, 1.0]])
+    arc = float(np.arange(0.0, 3.0, 0.1)[11])
+    assert arc < corner
+    new, parent, holds = insert_corners(route, [arc], 0.3)
+    np.testing.assert_array_equal(new, route)
+    assert parent.tolist() == [0, 1] and holds == [1]
+    new, _, holds = insert_corners(route, [corner + 2.0, corner + 5.0], 0.3)
+    np.testing.assert_array_equal(new, route)
+    assert holds == []
+    assert insert_corners(route, [-1.0], 0.3)[2] == [0]
+    with pytest.raises(AgentError, match="tolerance"):
+        insert_corners(route, [1.0], -0.1)
+    with pytest.raises(AgentError, match="arcs"):
+        insert_corners(route, [math.nan], 0.3)
+
+
+def test_corner_turns_of_half_a_turn_and_a_route_of_one_leg() -> None:
+    """Turns by the shorter way, by hand: 0 to pi and pi to 0 are half a turn (either sign), 1.0 to
+    -0.5 is -1.5 rad and -3.0 to 3.0 is -(2 pi - 6) = -0.283 rad (through -pi). Each takes its
+    size / rate plus the settling, the heading moving by at most the rate times the step, the
+    first step's way the turn's sign, and ending on the new heading. A route of one leg has nothing
+    to turn and passes the trajectory on."""
+    dt = 0.02
+    for before, after, turn in (
+        (0.0, math.pi, math.pi),
+        (math.pi, 0.0, -math.pi),
+        (1.0, -0.5, -1.5),
+        (-3.0, 3.0, 6.0 - math.tau),
+    ):
+        hold, _ = _right_angle()
+        turns = CornerTurns(hold, [before, after], 2.0, 0.25)
+        assert abs(turns.turns[1]) == pytest.approx(abs(turn))
+        if abs(turn) < math.pi:
+            assert turns.turns[1] == pytest.approx(turn)
+        assert turns.duration(turns.turns[1]) == pytest.approx(abs(turn) / 2.0 + 0.25)
+        yaws = [turns.reference(s * dt, dt, np.zeros(3), np.zeros(3))[3] for s in range(int(12.0 / dt))]
+        moves = np.remainder(np.diff(yaws) + math.pi, math.tau) - math.pi
+        assert np.abs(moves).max() <= 2.0 * dt + 1e-9
+        assert math.copysign(1.0, moves[np.flatnonzero(moves)[0]]) == math.copysign(1.0, turns.turns[1])
+        assert yaws[0] == before and yaws[-1] == after
+        assert abs(turn) / 2.0 + 0.25 <= turns.delay < abs(turn) / 2.0 + 0.25 + dt
+    one = WaypointTrajectory([[0.0, 0.0, 1.0], [2.0, 0.0, 1.0]], 0.7, 0.4, 0.5)
+    single = CornerTurns(SettleHold(one, np.zeros(1, dtype=bool), NavigateConfig()), [0.3], 1.0, 0.5)
+    assert single.turns == {}
+    for tau in (0.0, 2.0, 9.0):
+        p, _, _, yaw = single.reference(tau, dt, np.zeros(3), np.zeros(3))
+        np.testing.assert_array_equal(p, one.at(tau)[0])
+        assert yaw == 0.3
+    assert sample_legs([[0.0, 0.0], [0.25, 0.0]], 0.1).tolist() == [0, 0, 0, 0]
+    assert leg_heading_choice(np.ones((4, 4), dtype=bool), np.zeros(4), [0.0, 1.0, 2.0, 3.0], 1.0, 0.1) == [0]
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("leg_margin", math.nan),
+        ("blind_hold", -1.0),
+        ("blind_hold", math.nan),
+        ("blind_hold", math.inf),
+        ("blind_hold_sigma", -0.1),
+        ("blind_hold_sigma", math.nan),
+    ],
+)
+def test_leg_and_hold_fields_out_of_range_are_named(field: str, value: float) -> None:
+    """Each new field refuses a negative or not finite value with an error naming it."""
+    with pytest.raises(AgentError, match=f"NavigateConfig.{field} must be >= 0"):
+        NavigateConfig(face_walls=True, **{field: value})
+
+
+def test_blind_hold_needs_face_walls_and_pick_heading_a_margin() -> None:
+    """``blind_hold`` asks for ``face_walls`` (its stretches are that score's); the heading pick
+    refuses a negative margin (no heading would be within half of it of the best) and NaN scores."""
+    with pytest.raises(AgentError, match="blind_hold needs face_walls"):
+        NavigateConfig(blind_hold=2.0)
+    assert NavigateConfig(face_walls=True, blind_hold=2.0).blind_hold == 2.0
+    with pytest.raises(AgentError, match="margin"):
+        pick_heading([3.0, 1.0, 2.0], [0.0, 2.0, 4.0], -0.5)
+    with pytest.raises(AgentError, match="scores"):
+        pick_heading([math.nan, 1.0, 2.0], [0.0, 2.0, 4.0], 1.0)
+    with pytest.raises(AgentError, match="spacing"):
+        hold_arcs([True, False], 0.0, 0.1)
+
+
+def test_blind_along_takes_each_legs_heading(l_agent: tuple[SensorNavigateAgent, FloorPlan]) -> None:
+    """On the L, blind at two headings (one per leg) is, point by point, :meth:`heading_coverage`'s
+    row of the first heading on the first leg's points and of the second on the second's (computed
+    there for the whole route at each heading); one heading for both legs is that heading's row."""
+    agent, plan = l_agent
+    cands, seen = agent.heading_coverage(plan, L_GOAL, L_ROUTE, 0.0)  # type: ignore[misc]
+    legs = sample_legs(L_ROUTE[:, :2], ROUTE_SPACING)
+    a, b = 0, 6
+    blind = agent.blind_along(plan, L_GOAL, L_ROUTE, [cands[a], cands[b]])
+    np.testing.assert_array_equal(blind, np.where(legs == 0, ~seen[a], ~seen[b]))
+    assert blind.any() and not np.array_equal(blind, ~seen[a]) and not np.array_equal(blind, ~seen[b])
+    np.testing.assert_array_equal(agent.blind_along(plan, L_GOAL, L_ROUTE, [cands[b]] * 2), ~seen[b])
+
+
+def test_bias_known_on_the_filters_horizontal_bias() -> None:
+    """The coaxial's sensor agent after its first step (the estimator built): the bias starts at a
+    0.2 m/s^2 deviation per axis, so not known within 0.05 m/s^2. With the horizontal bias block
+    set to [[2.5, 1.5], [1.5, 2.5]] 1e-3 (m/s^2)^2, eigenvalues 4e-3 and 1e-3 by hand, the larger
+    deviation is 0.0632 m/s^2 (not the diagonal's 0.05): known within 0.065, not within 0.06, and
+    not without a fix for a second. No estimator yet: not known."""
+    from baselines.agents.base import run_agent_step
+
+    env = gymnasium.make("uav_envs/CoaxialNavigate-v0")
+    try:
+        agent = make_agent("coaxial-navigate-sensors", env)
+        assert isinstance(agent, SensorNavigateAgent)
+        agent.config = replace(agent.config, blind_hold=3.0, blind_hold_sigma=0.05)
+        obs, info = env.reset(seed=0)
+        agent.reset(seed=0)
+        assert not agent.bias_known()
+        run_agent_step(agent, obs, info)
+    finally:
+        env.close()
+    est = agent.estimator
+    assert est is not None and est.filter.dim >= 9
+    assert not agent.bias_known()
+    est.status.inertial_s = 0.0
+    p = np.array(est.filter.P, dtype=np.float64)
+    p[6:8, 6:8] = [[2.5e-3, 1.5e-3], [1.5e-3, 2.5e-3]]
+    est.filter.P = p
+    for sigma, known in ((0.06, False), (0.065, True)):
+        agent.config = replace(agent.config, blind_hold_sigma=sigma)
+        assert agent.bias_known() is known
+    est.status.inertial_s = 1.0
+    assert not agent.bias_known()
