@@ -1486,12 +1486,11 @@ class SensorNavigateAgent(NavigateAgent):
         c = self.config
         if not math.isfinite(self.laser.max_range):
             return None
-        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
-        if walls is None or not len(walls):
+        sight = self._sight(plan, goal)
+        if sight is None:
             return None
+        walls, reach, fov = sight
         points = route_points(np.asarray(route, dtype=np.float64)[:, :2], ROUTE_SPACING)
-        reach = c.sight_fraction * float(self.laser.max_range)
-        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
         n = c.heading_candidates
         candidates = [wrap_angle(heading + 2.0 * math.pi * k / n) for k in range(n)]
         seen = np.array(
@@ -1557,11 +1556,10 @@ class SensorNavigateAgent(NavigateAgent):
         points = route_points(route[:, :2], ROUTE_SPACING)
         if not math.isfinite(self.laser.max_range):
             return np.zeros(len(points), dtype=bool)
-        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
-        if walls is None or not len(walls):
+        sight = self._sight(plan, goal)
+        if sight is None:
             return np.ones(len(points), dtype=bool)
-        reach = c.sight_fraction * float(self.laser.max_range)
-        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+        walls, reach, fov = sight
         h = np.asarray(headings, dtype=np.float64)[sample_legs(route[:, :2], ROUTE_SPACING)]
         seen = np.zeros(len(points), dtype=bool)
         for heading in np.unique(h):
@@ -1599,6 +1597,19 @@ class SensorNavigateAgent(NavigateAgent):
         done = min(self.config.turn_rate * max(t - self.turn_t0, 0.0), abs(self.turn))
         return wrap_angle(self.yaw_start + math.copysign(done, self.turn))
 
+    def _sight(self, plan: Any, goal: FloatArray) -> tuple[FloatArray, float, tuple[float, float]] | None:
+        """What the laser's view is scored on for a route at ``goal``'s height: the plan's faces at
+        the scan height (those the estimator pairs; end points ``(x, y)`` [m], shape ``(k, 2, 2)``),
+        the reach within which they count (``sight_fraction`` of the range) [m] and the beams' span
+        in the heading frame (positive to the right, as the map's angles) [rad]; ``None`` for a plan
+        without faces. The laser's range must be finite."""
+        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
+        if walls is None or not len(walls):
+            return None
+        reach = self.config.sight_fraction * float(self.laser.max_range)
+        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+        return walls, reach, fov
+
     def _blind_cost(
         self, plan: Any, goal: FloatArray, heading: float
     ) -> Callable[[ClearanceGrid], FloatArray] | None:
@@ -1614,12 +1625,10 @@ class SensorNavigateAgent(NavigateAgent):
         c = self.config
         if c.blind_weight <= 0.0 or not math.isfinite(self.laser.max_range):
             return None
-        walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
-        if walls is None or not len(walls):
+        sight = self._sight(plan, goal)
+        if sight is None:
             return None
-        reach = c.sight_fraction * float(self.laser.max_range)
-        # The beams' span in the heading frame (positive to the right, as the map's angles).
-        fov = (float(np.min(self.laser.angles)), float(np.max(self.laser.angles)))
+        walls, reach, fov = sight
 
         def cost(grid: ClearanceGrid) -> FloatArray:
             return blind_cost(grid, walls, reach, c.blind_weight, heading, fov)
