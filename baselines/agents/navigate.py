@@ -361,11 +361,18 @@ def _search_end(grid: ClearanceGrid, xy: FloatArray, name: str, radius: float, h
 
 
 def route_trajectory(
-    route: FloatArray, legs: FloatArray, radius: float, config: NavigateConfig
+    route: FloatArray,
+    legs: FloatArray,
+    radius: float,
+    config: NavigateConfig,
+    tight: NDArray[np.bool_] | None = None,
 ) -> WaypointTrajectory:
     """The waypoint reference along a route: ``speed``, and ``narrow_speed`` on its narrow passages
-    (:func:`tight_legs` of the legs' clearances ``legs`` [m])."""
-    speeds = np.where(tight_legs(legs, radius, config), min(config.narrow_speed, config.speed), config.speed)
+    (:func:`tight_legs` of the legs' clearances ``legs`` [m], or ``tight``, per leg, shape
+    ``(k - 1,)``, where given: a route whose legs were split keeps the flags of the legs it was
+    split from, its first and last leg's included)."""
+    narrow = tight_legs(legs, radius, config) if tight is None else np.asarray(tight, dtype=bool)
+    speeds = np.where(narrow, min(config.narrow_speed, config.speed), config.speed)
     return WaypointTrajectory(route, config.speed, config.acceleration, config.start_delay, speeds=speeds)
 
 

@@ -1446,16 +1446,19 @@ class SensorNavigateAgent(NavigateAgent):
             headings, longest = self.choose_leg_headings(plan, goal, route, heading)
             heading = float(headings[0])
         holds: list[int] = []
+        tight = tight_legs(legs, self.radius, c)
         if c.face_walls and c.blind_hold > 0.0:
             # A corner before each stretch still blind past blind_budget, to wait at for the bias.
             arcs = hold_arcs(self.blind_along(plan, goal, route, headings), ROUTE_SPACING, c.blind_budget)
             if arcs:
                 route, parent, holds = insert_corners(route, arcs, HOLD_TOLERANCE)
-                legs, headings = np.asarray(legs)[parent], headings[parent]
+                # Each part of a split leg keeps the leg's clearance and narrowness (a split first
+                # or last leg is no inner leg of the route flown).
+                legs, headings, tight = np.asarray(legs)[parent], headings[parent], tight[parent]
         self.route = route
         self.route_blind_stretch = longest
-        self.trajectory = route_trajectory(self.route, legs, self.radius, c)
-        self.hold = SettleHold(self.trajectory, tight_legs(legs, self.radius, c), c)
+        self.trajectory = route_trajectory(self.route, legs, self.radius, c, tight)
+        self.hold = SettleHold(self.trajectory, tight, c)
         reference: RouteReference = self.hold
         self.ready_hold = None
         if holds:

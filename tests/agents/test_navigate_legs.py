@@ -486,3 +486,23 @@ def test_bias_known_on_the_filters_horizontal_bias() -> None:
         assert agent.bias_known() is known
     est.status.inertial_s = 1.0
     assert not agent.bias_known()
+
+
+def test_a_split_first_leg_keeps_its_speed() -> None:
+    """Three legs all narrower than the inflation: only the inner one is a narrow passage (the first
+    and last join a route end). Split the first in two for a hold: by the legs' own flags (what the
+    agent passes) the speeds stay ``speed``, ``speed``, ``narrow_speed``, ``speed``; taken afresh
+    from the split route's clearances the first leg's second half would be an inner narrow leg."""
+    from baselines.agents.navigate import route_trajectory, tight_legs
+
+    c = NavigateConfig(speed=0.7, narrow_speed=0.3)
+    legs = np.array([0.1, 0.1, 0.1])
+    route = np.array([[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 2.0, 1.0], [4.0, 2.0, 1.0]])
+    split, parent, holds = insert_corners(route, [1.0], 0.3)
+    assert parent.tolist() == [0, 0, 1, 2] and holds == [1]
+    tight = tight_legs(legs, 0.2, c)[parent]
+    assert tight.tolist() == [False, False, True, False]
+    assert tight_legs(legs[parent], 0.2, c).tolist() == [False, True, True, False]
+    traj = route_trajectory(split, legs[parent], 0.2, c, tight)
+    np.testing.assert_array_equal(traj.speeds, [0.7, 0.7, 0.3, 0.7])
+    np.testing.assert_array_equal(route_trajectory(route, legs, 0.2, c).speeds, [0.7, 0.3, 0.7])
