@@ -33,14 +33,18 @@ agents' :class:`~baselines.agents.navigate.NavigateConfig`: ``--navigate face_wa
 before the heading choice (docs/evaluation.md, Navigate). ``--plan-only`` flies nothing and prints,
 per case, what the coaxial's sensor agent plans: the route's longest stretch without two crossing
 walls in view at the heading(s) it would hold and at every heading (the bound no choice of heading
-goes below), and its turns at corners (``leg_headings``) and holds (``blind_hold``). The scoring
-(:func:`episode_score`, :func:`summarise`, :func:`markdown_table`) is pure.
+goes below), and its turns at corners (``leg_headings``) and holds (``blind_hold``).
+``--bias-trace`` flies each case with the sensor agent and prints how the filter's horizontal
+acceleration-bias deviation settles (:func:`bias_trace`, :func:`bias_summary`: what ``blind_hold``
+waits on). The scoring (:func:`episode_score`, :func:`summarise`, :func:`markdown_table`) and
+:func:`bias_summary` are pure.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
 import time
@@ -489,6 +493,73 @@ def plan_only(airframe: str, case: Case, navigate: dict[str, Any] | None = None)
         env.close()
 
 
+def bias_summary(t: Any, sigma: Any, inertial: Any, dt: float) -> dict[str, float]:
+    """Summary of a flight's trace of the filter's horizontal acceleration-bias deviation.
+
+    Args:
+        t: Time of each step [s], shape ``(n,)``, increasing.
+        sigma: The larger standard deviation of the horizontal bias estimate at each step
+            [m/s^2], shape ``(n,)``.
+        inertial: Time since the last position fix at each step [s], shape ``(n,)``.
+        dt: The step [s]: a step with ``inertial <= dt`` had a fix within it.
+
+    Returns:
+        ``start`` (the first step's deviation), ``floor`` (the least), ``floor_t`` (the first
+        time within 0.001 m/s^2 of the floor [s]), over the steps with a fix from then on
+        ``fixed_median`` and ``fixed_max``, and ``max_after`` (the largest from then on, fixed or
+        not).
+    """
+    ts, sd, ins = (np.asarray(x, dtype=np.float64).reshape(-1) for x in (t, sigma, inertial))
+    if not (len(ts) == len(sd) == len(ins) > 0):
+        raise ValueError(
+            f"t, sigma and inertial must be as long and not empty, got {len(ts)}, {len(sd)}, {len(ins)}"
+        )
+    floor = float(sd.min())
+    i = int(np.argmax(sd <= floor + 1e-3))
+    after = np.arange(len(ts)) >= i
+    fixed = sd[after & (ins <= dt + 1e-9)]
+    return {
+        "start": float(sd[0]),
+        "floor": floor,
+        "floor_t": float(ts[i]),
+        "fixed_median": float(np.median(fixed)),
+        "fixed_max": float(fixed.max()),
+        "max_after": float(sd[after].max()),
+    }
+
+
+def bias_trace(airframe: str, case: Case, navigate: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Fly one case with the sensor agent, tracing the filter's horizontal acceleration-bias
+    deviation each step (the largest eigenvalue's root of its bias states' 2 x 2 covariance block
+    [m/s^2]): :func:`bias_summary` of it, with the case's name and the flight's end [s]
+    (``navigate`` as :func:`fly`)."""
+    from baselines.agents import make_agent
+    from baselines.agents.base import run_agent_step
+
+    env = case_env(case, AIRFRAMES[airframe][0])
+    try:
+        agent: Any = make_agent(f"{AIRFRAMES[airframe][1]}-navigate-sensors", env)
+        if navigate:
+            agent.config = replace(agent.config, **navigate)
+        obs, info = env.reset(seed=case.seed)
+        agent.reset(seed=case.seed)
+        ts, sd, ins = [], [], []
+        while True:
+            obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
+            kf = agent.estimator.filter
+            if kf.dim < 9:
+                raise SystemExit(f"{airframe}'s sensor agent's filter has no bias state")
+            p = np.asarray(kf.P, dtype=np.float64)[6:8, 6:8]
+            ts.append(float(info.get("t", 0.0)))
+            sd.append(math.sqrt(max(float(np.max(np.linalg.eigvalsh(0.5 * (p + p.T)))), 0.0)))
+            ins.append(float(agent.estimator.status.inertial_s))
+            if terminated or truncated:
+                break
+        return {"name": case.name, "end_s": ts[-1], **bias_summary(ts, sd, ins, float(agent.dt))}
+    finally:
+        env.close()
+
+
 def _seeds(text: str) -> list[int]:
     out: list[int] = []
     for part in text.split(","):
@@ -559,6 +630,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="fly nothing: print each case's route, its longest blind stretch at the held heading(s) "
         "and at every heading, and its corner turns and holds (the coaxial's sensor agent)",
     )
+    p.add_argument(
+        "--bias-trace",
+        action="store_true",
+        help="fly each case with the sensor agent and print the filter's horizontal bias deviation: "
+        "its start, floor, time to the floor and, from then on, with a fix and at most",
+    )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     navigate = _config_fields(args.navigate)
@@ -575,17 +652,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     for a in {a for a, _, _ in jobs}:
         if a not in AIRFRAMES:
             raise SystemExit(f"unknown airframe {a!r}; use {', '.join(AIRFRAMES)}")
+    airframes = list(dict.fromkeys(a for a, _, _ in jobs))
+
+    def label(airframe: str, name: str) -> str:
+        return name if len(airframes) == 1 else f"{airframe} {name}"
+
     if args.plan_only:
         head = "| case | legs | longest blind stretch, held heading(s) / any heading | start turn |"
         print(head + " corner turns | holds |")
         print("|---|---|---|---|---|---|")
-        for airframe in dict.fromkeys(a for a, _, _ in jobs):
+        for airframe in airframes:
             for case in cases:
                 r = plan_only(airframe, case, navigate)
                 print(
-                    f"| {r['name']} | {r['legs']} | {r['blind_flown']:.1f} / "
+                    f"| {label(airframe, r['name'])} | {r['legs']} | {r['blind_flown']:.1f} / "
                     f"{r['blind_any_heading']:.1f} m | {r['start_turn_deg']} deg | "
                     f"{r['corner_turns_deg'] or '-'} | {r['holds'] or '-'} |",
+                    flush=True,
+                )
+        return 0
+    if args.bias_trace:
+        print("| case | end | start | floor | at | with a fix, median / max | max from then on |")
+        print("|---|---|---|---|---|---|---|")
+        for airframe in airframes:
+            for case in cases:
+                b = bias_trace(airframe, case, navigate)
+                print(
+                    f"| {label(airframe, b['name'])} | {b['end_s']:.1f} s | {b['start']:.3f} | "
+                    f"{b['floor']:.4f} | {b['floor_t']:.1f} s | {b['fixed_median']:.4f} / "
+                    f"{b['fixed_max']:.3f} | {b['max_after']:.3f} m/s^2 |",
                     flush=True,
                 )
         return 0

@@ -89,9 +89,9 @@ Two further options are built and measured but not registered: one heading per l
 :class:`~baselines.agents.navigate.CornerTurns`) and a hold before a long blind stretch until the
 filter's acceleration bias is known (``blind_hold``, :class:`~baselines.agents.navigate.ReadyHold`).
 On every lost plan of the bench the longest stretch at the held heading already is the one blind
-at every heading (the 4 m range, not the blind sector, is what is left), and the filter's bias
-covariance reaches its floor within seconds of fixes, so neither gained a flight that worked
-(docs/evaluation.md, Navigate).
+at every heading, or within 0.1 m of it (the 4 m range, not the blind sector, is what is left),
+and the filter's bias covariance reaches its floor within seconds of fixes, so neither gained a
+flight that worked (docs/evaluation.md, Navigate).
 
 With :data:`AHRS_CONFIG` (2 s tilt pull) the coaxial reached the goal on 3 of seeds 0-9 and 2 of
 seeds 100-109, most collisions with the position estimate within 0.1 m of the truth and the
@@ -1577,9 +1577,11 @@ class SensorNavigateAgent(NavigateAgent):
         standard deviation of its estimate (the covariance of the bias states that extend the
         position and velocity filter of (6.23)-(6.31)) within ``blind_hold_sigma`` [m/s^2], and a
         position fixed within the last ``scan_interval`` and step; ``True`` for a filter without a
-        bias state; ``False`` before the estimator is built. With
-        fixes of both directions that deviation settles within seconds at the floor its random
-        walk (``bias_sigma``) leaves: 0.110 m/s^2 for :data:`NAVIGATE_AHRS_CONFIG`."""
+        bias state; ``False`` before the estimator is built. With fixes of both directions that
+        deviation settles within seconds at the floor its random walk (``bias_sigma``) leaves:
+        0.109 m/s^2 by 2.3 s for :data:`NAVIGATE_AHRS_CONFIG` (the coaxial on open/503:
+        ``python -m bench.navigate_variety --airframes coaxial --groups open --seeds 503
+        --bias-trace``)."""
         est = self.estimator
         if est is None:
             return False

@@ -111,3 +111,26 @@ def test_plan_only_bounds_the_held_heading_by_every_heading() -> None:
     assert r["blind_any_heading"] <= r["blind_flown"]
     assert r["blind_any_heading"] >= 20.0 - 2 * 3.0 - 1.0
     assert r["legs"] == 1 and r["corner_turns_deg"] == {} and r["holds"] == []
+
+
+def test_bias_summary_by_hand() -> None:
+    """Steps 0.02 s apart: the deviation 0.2 falling to 0.11 at step 3, then a blind stretch
+    (no fix for steps 5-6) where it grows to 0.15, and fixed again at 0.12 and 0.11. The floor is
+    0.11 from 0.06 s; with a fix from then on 0.11, 0.11, 0.12, 0.11 (median 0.11, max 0.12); at
+    most 0.15 from then on."""
+    from bench.navigate_variety import bias_summary
+
+    t = [0.0, 0.02, 0.04, 0.06, 0.08, 0.10, 0.12, 0.14, 0.16]
+    sigma = [0.2, 0.16, 0.13, 0.11, 0.11, 0.13, 0.15, 0.12, 0.11]
+    inertial = [0.0, 0.0, 0.0, 0.0, 0.0, 0.04, 0.06, 0.0, 0.0]
+    b = bias_summary(t, sigma, inertial, 0.02)
+    assert b == {
+        "start": 0.2,
+        "floor": 0.11,
+        "floor_t": 0.06,
+        "fixed_median": 0.11,
+        "fixed_max": 0.12,
+        "max_after": 0.15,
+    }
+    with pytest.raises(ValueError, match="as long"):
+        bias_summary([0.0], [0.1, 0.2], [0.0], 0.02)
