@@ -455,15 +455,11 @@ def fly(
         env.close()
 
 
-def plan_only(airframe: str, case: Case, navigate: dict[str, Any] | None = None) -> dict[str, Any]:
-    """What the sensor agent plans for one case, without flying it: the route's legs, its longest
-    stretch without two crossing walls in view at the heading(s) it would hold
-    (``route_blind_stretch``) and at every heading of the candidates (the bound no choice of
-    heading goes below: blind whichever way the laser looks), the turn at the start and at the
-    corners (``leg_headings``) and the holds (``blind_hold``). ``navigate`` as :func:`fly`."""
+def _sensor_start(airframe: str, case: Case, navigate: dict[str, Any] | None) -> tuple[Any, Any, Any, Any]:
+    """The case's environment and the airframe's sensor Navigate agent (``navigate`` as
+    :func:`fly`), both reset to the case's seed: the environment, the agent, the first observation
+    and info. The caller closes the environment."""
     from baselines.agents import make_agent
-    from baselines.agents.base import run_agent_step
-    from baselines.agents.navigate_sensors import ROUTE_SPACING, blind_stretches
 
     env = case_env(case, AIRFRAMES[airframe][0])
     try:
@@ -472,10 +468,30 @@ def plan_only(airframe: str, case: Case, navigate: dict[str, Any] | None = None)
             agent.config = replace(agent.config, **navigate)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
+    except BaseException:
+        env.close()
+        raise
+    return env, agent, obs, info
+
+
+def plan_only(airframe: str, case: Case, navigate: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What the sensor agent plans for one case, without flying it: the route's legs, its longest
+    stretch without two crossing walls in view at the heading(s) it would hold
+    (``route_blind_stretch``) and at every heading of the candidates (the bound no choice of
+    heading goes below: blind whichever way the laser looks), the turn at the start and at the
+    corners (``leg_headings``) and the holds (``blind_hold``). ``navigate`` as :func:`fly`."""
+    from baselines.agents.base import run_agent_step
+    from baselines.agents.navigate_sensors import ROUTE_SPACING, blind_stretches
+
+    env, agent, obs, info = _sensor_start(airframe, case, navigate)
+    try:
         run_agent_step(agent, obs, info)  # the first step plans
         plan, goal, _ = agent.sensor_mission()
         cov = agent.heading_coverage(plan, goal, agent.route, agent.yaw_start)
-        bound = 0.0 if cov is None else max(blind_stretches(~cov[1].any(axis=0), ROUTE_SPACING), default=0.0)
+        if cov is None:  # seen everywhere without a range limit, nowhere on a plan without faces
+            bound = 0.0 if not math.isfinite(agent.laser.max_range) else math.inf
+        else:
+            bound = max(blind_stretches(~cov[1].any(axis=0), ROUTE_SPACING), default=0.0)
         turns = agent.corner_turns
         hold = agent.ready_hold
         return {
@@ -533,16 +549,10 @@ def bias_trace(airframe: str, case: Case, navigate: dict[str, Any] | None = None
     deviation each step (the largest eigenvalue's root of its bias states' 2 x 2 covariance block
     [m/s^2]): :func:`bias_summary` of it, with the case's name and the flight's end [s]
     (``navigate`` as :func:`fly`)."""
-    from baselines.agents import make_agent
     from baselines.agents.base import run_agent_step
 
-    env = case_env(case, AIRFRAMES[airframe][0])
+    env, agent, obs, info = _sensor_start(airframe, case, navigate)
     try:
-        agent: Any = make_agent(f"{AIRFRAMES[airframe][1]}-navigate-sensors", env)
-        if navigate:
-            agent.config = replace(agent.config, **navigate)
-        obs, info = env.reset(seed=case.seed)
-        agent.reset(seed=case.seed)
         ts, sd, ins = [], [], []
         while True:
             obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
@@ -654,36 +664,43 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise SystemExit(f"unknown airframe {a!r}; use {', '.join(AIRFRAMES)}")
     airframes = list(dict.fromkeys(a for a, _, _ in jobs))
 
-    def label(airframe: str, name: str) -> str:
-        return name if len(airframes) == 1 else f"{airframe} {name}"
+    def table(head: list[str], row: Callable[[str, Case], list[str]]) -> int:
+        """Print one markdown row per airframe and case (the case named by airframe where several)."""
+        print("| case | " + " | ".join(head) + " |")
+        print("|---" * (len(head) + 1) + "|")
+        for airframe in airframes:
+            for case in cases:
+                name = case.name if len(airframes) == 1 else f"{airframe} {case.name}"
+                print("| " + " | ".join([name, *row(airframe, case)]) + " |", flush=True)
+        return 0
+
+    def plan_row(airframe: str, case: Case) -> list[str]:
+        r = plan_only(airframe, case, navigate)
+        return [
+            str(r["legs"]),
+            f"{r['blind_flown']:.1f} / {r['blind_any_heading']:.1f} m",
+            f"{r['start_turn_deg']} deg",
+            str(r["corner_turns_deg"] or "-"),
+            str(r["holds"] or "-"),
+        ]
+
+    def bias_row(airframe: str, case: Case) -> list[str]:
+        b = bias_trace(airframe, case, navigate)
+        return [
+            f"{b['end_s']:.1f} s",
+            f"{b['start']:.3f}",
+            f"{b['floor']:.4f}",
+            f"{b['floor_t']:.1f} s",
+            f"{b['fixed_median']:.4f} / {b['fixed_max']:.3f}",
+            f"{b['max_after']:.3f} m/s^2",
+        ]
 
     if args.plan_only:
-        head = "| case | legs | longest blind stretch, held heading(s) / any heading | start turn |"
-        print(head + " corner turns | holds |")
-        print("|---|---|---|---|---|---|")
-        for airframe in airframes:
-            for case in cases:
-                r = plan_only(airframe, case, navigate)
-                print(
-                    f"| {label(airframe, r['name'])} | {r['legs']} | {r['blind_flown']:.1f} / "
-                    f"{r['blind_any_heading']:.1f} m | {r['start_turn_deg']} deg | "
-                    f"{r['corner_turns_deg'] or '-'} | {r['holds'] or '-'} |",
-                    flush=True,
-                )
-        return 0
+        head = ["legs", "longest blind stretch, held heading(s) / any heading", "start turn", "corner turns"]
+        return table([*head, "holds"], plan_row)
     if args.bias_trace:
-        print("| case | end | start | floor | at | with a fix, median / max | max from then on |")
-        print("|---|---|---|---|---|---|---|")
-        for airframe in airframes:
-            for case in cases:
-                b = bias_trace(airframe, case, navigate)
-                print(
-                    f"| {label(airframe, b['name'])} | {b['end_s']:.1f} s | {b['start']:.3f} | "
-                    f"{b['floor']:.4f} | {b['floor_t']:.1f} s | {b['fixed_median']:.4f} / "
-                    f"{b['fixed_max']:.3f} | {b['max_after']:.3f} m/s^2 |",
-                    flush=True,
-                )
-        return 0
+        head = ["end", "start", "floor", "at", "with a fix, median / max", "max from then on"]
+        return table(head, bias_row)
     bar: Any = None
     if not args.no_progress:
         from tqdm import tqdm
