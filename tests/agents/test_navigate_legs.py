@@ -1,5 +1,6 @@
-"""One heading per leg of the sensor-only Navigate agent's route (``NavigateConfig.leg_headings``):
-the route's split into legs, the per-leg pick of the blind score and the turns at the corners."""
+"""One heading per leg of the sensor-only Navigate agent's route (``NavigateConfig.leg_headings``)
+and the holds before its blind stretches (``blind_hold``): the route's split into legs, the
+per-leg pick of the blind score, the turns at the corners, the holds' places and their timing."""
 
 from __future__ import annotations
 
