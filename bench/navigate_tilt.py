@@ -28,13 +28,12 @@ import json
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from bench.navigate_variety import Case, _seeds, build_cases, case_env, use_rate_state
+from bench.navigate_variety import Case, add_case_arguments, case_env, selected_cases, use_rate_state
 
 #: Steps per second of the Navigate tasks (50 Hz control).
 RATE_HZ = 50.0
@@ -134,25 +133,13 @@ def fly(case: Case, rate_state: bool = False) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument(
-        "--groups",
-        default="generated",
-        help="comma-separated groups of bench.navigate_variety (generated, sizes, open, cluttered, "
-        "packaged, doors, corners)",
-    )
-    p.add_argument("--seeds", default="500-503", help="seeds of the generated plans, e.g. 500-503")
-    p.add_argument("--only", default=None, help="fly only the cases whose name contains this")
-    p.add_argument("--duration", type=float, default=60.0, help="episode limit [s]")
+    add_case_arguments(p)
     p.add_argument("--json", type=Path, default=None, help="write every episode's scores here")
     p.add_argument(
         "--rate-state", action="store_true", help="fly NAVIGATE_RATE_STATE_CONFIG (not registered)"
     )
     args = p.parse_args(argv)
-    cases = [
-        replace(c, duration=args.duration) for c in build_cases(args.groups.split(","), _seeds(args.seeds))
-    ]
-    if args.only:
-        cases = [c for c in cases if args.only in c.name]
+    cases = selected_cases(args)
     t0 = time.perf_counter()
     results = []
     for case in cases:

@@ -578,6 +578,31 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+#: The groups ``--groups all`` stands for (``doors`` and ``corners`` are named on their own).
+ALL_GROUPS = ("generated", "sizes", "open", "cluttered", "packaged")
+
+
+def add_case_arguments(p: argparse.ArgumentParser, groups: str = "generated") -> None:
+    """The options that choose the cases: ``--groups``, ``--seeds``, ``--only``, ``--duration``
+    (read back by :func:`selected_cases`)."""
+    p.add_argument(
+        "--groups",
+        default=groups,
+        help="comma-separated: generated, sizes, open, cluttered, packaged, doors, corners; all for "
+        "the first five",
+    )
+    p.add_argument("--seeds", default="500-503", help="seeds of the generated plans, e.g. 500-519")
+    p.add_argument("--only", default=None, help="fly only the cases whose name contains this")
+    p.add_argument("--duration", type=float, default=60.0, help="episode limit [s]")
+
+
+def selected_cases(args: argparse.Namespace) -> list[Case]:
+    """The cases the options of :func:`add_case_arguments` choose, with their episode limit."""
+    groups = list(ALL_GROUPS) if args.groups == "all" else args.groups.split(",")
+    cases = [replace(c, duration=args.duration) for c in build_cases(groups, _seeds(args.seeds))]
+    return [c for c in cases if args.only in c.name] if args.only else cases
+
+
 def _config_fields(items: Sequence[str]) -> dict[str, Any]:
     """``FIELD=VALUE`` items as NavigateConfig keywords (VALUE as JSON, ``true``/``false`` for flags)."""
     from dataclasses import fields
@@ -601,14 +626,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--airframes", default="coaxial,quadrotor", help="comma-separated: coaxial, quadrotor")
     p.add_argument("--agents", default="sensors", choices=("sensors", "oracle", "all"))
-    p.add_argument(
-        "--groups",
-        default="generated",
-        help="comma-separated: generated, sizes, open, cluttered, packaged, all",
-    )
-    p.add_argument("--seeds", default="500-503", help="seeds of the generated plans, e.g. 500-519")
-    p.add_argument("--only", default=None, help="fly only the cases whose name contains this")
-    p.add_argument("--duration", type=float, default=60.0, help="episode limit [s]")
+    add_case_arguments(p)
     p.add_argument("--json", type=Path, default=None, help="write every episode's scores here")
     p.add_argument("--trace", type=Path, default=None, help="write per-episode traces (.npz) here")
     p.add_argument(
@@ -649,14 +667,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     navigate = _config_fields(args.navigate)
-    groups = (
-        ["generated", "sizes", "open", "cluttered", "packaged"]
-        if args.groups == "all"
-        else args.groups.split(",")
-    )
-    cases = [replace(c, duration=args.duration) for c in build_cases(groups, _seeds(args.seeds))]
-    if args.only:
-        cases = [c for c in cases if args.only in c.name]
+    cases = selected_cases(args)
     kinds = ["sensors", "oracle"] if args.agents == "all" else [args.agents]
     jobs = [(a, k, c) for k in kinds for a in args.airframes.split(",") for c in cases]
     for a in {a for a, _, _ in jobs}:

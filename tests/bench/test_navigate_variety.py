@@ -134,3 +134,17 @@ def test_bias_summary_by_hand() -> None:
     }
     with pytest.raises(ValueError, match="as long"):
         bias_summary([0.0], [0.1, 0.2], [0.0], 0.02)
+
+
+def test_the_case_options_choose_the_named_groups_seeds_and_limit() -> None:
+    import argparse
+
+    from bench.navigate_variety import add_case_arguments, build_cases, selected_cases
+
+    p = argparse.ArgumentParser()
+    add_case_arguments(p)
+    every = selected_cases(p.parse_args(["--groups", "all", "--seeds", "500-501", "--duration", "30"]))
+    five = build_cases(["generated", "sizes", "open", "cluttered", "packaged"], [500, 501])
+    assert [c.name for c in every] == [c.name for c in five] and {c.duration for c in every} == {30.0}
+    doors = selected_cases(p.parse_args(["--groups", "doors", "--seeds", "502,504", "--only", "1.1"]))
+    assert [c.name for c in doors] == ["door1.1/502", "door1.1/504", "diag1.1/502", "diag1.1/504"]
