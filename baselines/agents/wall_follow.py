@@ -65,6 +65,17 @@ narrower than ``2 r`` is closed by the openings rule first and is not bridged ag
 one, and a piece 2.8 m or more from the wall (the packaged hall's pillars stand 3 m and more
 from every wall and 5.4 m from each other), are left as they are.
 
+A passage as wide as ``2 r``. Each scan decided the in-passage question alone, and where the
+structure abeam is ``2 r`` apart within the range noise, the answer flipped from scan to scan:
+``generated_5``'s 0.5 m crate stands 2.8 m from the wall the coaxial follows, and there (reset
+seed 0, gusts 0.5 m/s) the decision changed 121 times in 60 s, bridges came and went 264 times
+(a bridge laid from inside the gap is nearly a half circle round the vehicle), and the follower
+turned on the spot by the crate for the rest of the episode. ``passage_leave_margin``
+(hysteresis, the decision kept until the width exceeds ``min_passage`` plus it) and
+``passage_enter_margin`` (taken only below ``min_passage`` less it) make it a Schmitt trigger;
+with a leave margin of 0.2 m the decision changed 8 times there, and the follower went on round
+the crate and closed its loop at 54.8 s (``bench/wallfollow_variety.py``).
+
 Normals. The scan match is point-to-line: each reference return's normal is fitted to
 ``normal_neighbours`` consecutive returns. The UTM-30LX's beams are 0.25 deg apart, so at
 ``d`` metres ``m`` of them span ``0.0044 (m - 1) d``: 7 span 4-8 cm at 1.5-3 m against the
@@ -706,6 +717,13 @@ class WallFollowAgent(Agent):
             wall, two pieces) narrower than this are bridged and taken for structure by the
             guidance (:func:`bridge_passages`; module docstring, "Passages") [m], unless the
             vehicle is in one already; default ``2 * distance``, 0 bridges none.
+        passage_enter_margin: Hysteresis of the in-passage decision (:meth:`_in_passage`) [m]:
+            out of a passage, the vehicle takes itself to be in one where the structure abeam
+            on both sides is nearer together than ``min_passage`` less this.
+        passage_leave_margin: In a passage, it takes itself to be out of it once that width
+            exceeds ``min_passage`` plus this [m] (or a side has nothing abeam). Both 0: each
+            scan decides alone, and a passage as wide as ``min_passage`` flips the decision
+            from scan to scan on the range noise (module docstring, "Passages").
         scan_heading: Correct the gyro heading by the scan matches' turns and learn the
             yaw-rate bias from them (:meth:`_correct_heading`).
         height_laser: Geometry of the vertical laser (section 9.2.2, ``obs["height_laser"]``),
@@ -760,6 +778,8 @@ class WallFollowAgent(Agent):
         look_angle: float = 0.0,
         scan_time: float = 0.0,
         climb_clearance: float = 0.325,
+        passage_enter_margin: float = 0.0,
+        passage_leave_margin: float = 0.0,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -810,6 +830,12 @@ class WallFollowAgent(Agent):
         self.min_passage = 2.0 * self.distance if min_passage is None else float(min_passage)
         if not (self.min_passage == 0.0 or self.min_passage >= 0.3):
             raise AgentError(f"min_passage must be 0 or >= 0.3 [m], got {min_passage!r}")
+        margins = {"passage_enter_margin": passage_enter_margin, "passage_leave_margin": passage_leave_margin}
+        for name, margin in margins.items():
+            if not (math.isfinite(margin) and 0.0 <= margin < self.distance):
+                raise AgentError(f"{name} must be in [0, distance) [m], got {margin!r}")
+        self.passage_enter_margin = float(passage_enter_margin)
+        self.passage_leave_margin = float(passage_leave_margin)
         self.scan_heading = bool(scan_heading)
         if not (math.isfinite(scan_time) and scan_time >= 0.0):
             raise AgentError(f"scan_time must be >= 0 [s], got {scan_time!r}")
@@ -884,6 +910,7 @@ class WallFollowAgent(Agent):
         self.t0: float | None = None
         self.reference = (np.zeros(2), np.zeros(2), 0.0)
         self.last: dict[str, Any] = {}
+        self.passage = False  # the in-passage decision of the last scan (its hysteresis's state)
 
     # ------------------------------------------------------------------------------ guidance
     def guidance(self, points: FloatArray, ranges: FloatArray) -> tuple[FloatArray, FloatArray, float]:
@@ -935,10 +962,19 @@ class WallFollowAgent(Agent):
             points: Levelled returns, travel frame [m], shape ``(k, 2)``.
         """
         found = nearest_structure(points, self.side, sector=_ABEAM_SECTOR)
-        if found is None:
+        other = None
+        if found is not None:
+            other_side = "right" if self.side == "left" else "left"
+            other = nearest_structure(points, other_side, sector=_ABEAM_SECTOR)
+        if found is None or other is None:
+            self.passage = False
             return False
-        other = nearest_structure(points, "right" if self.side == "left" else "left", sector=_ABEAM_SECTOR)
-        return other is not None and found[0] + other[0] < self.min_passage
+        width = found[0] + other[0]
+        if self.passage:
+            self.passage = width < self.min_passage + self.passage_leave_margin
+        else:
+            self.passage = width < self.min_passage - self.passage_enter_margin
+        return self.passage
 
     def _guide(
         self, points: FloatArray, ranges: FloatArray, look: float
