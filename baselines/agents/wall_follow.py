@@ -724,6 +724,10 @@ class WallFollowAgent(Agent):
             exceeds ``min_passage`` plus this [m] (or a side has nothing abeam). Both 0: each
             scan decides alone, and a passage as wide as ``min_passage`` flips the decision
             from scan to scan on the range noise (module docstring, "Passages").
+        bridges_hold_passage: Out of a passage, the vehicle does not take itself to be in one
+            on a scan after one that laid bridges: held ``distance`` off a bridge, it is at
+            most at the centre of the closing disc, not between the passage's two sides, though
+            the piece's near corner is abeam from there (module docstring, "Passages").
         scan_heading: Correct the gyro heading by the scan matches' turns and learn the
             yaw-rate bias from them (:meth:`_correct_heading`).
         height_laser: Geometry of the vertical laser (section 9.2.2, ``obs["height_laser"]``),
@@ -780,6 +784,7 @@ class WallFollowAgent(Agent):
         climb_clearance: float = 0.325,
         passage_enter_margin: float = 0.0,
         passage_leave_margin: float = 0.0,
+        bridges_hold_passage: bool = False,
     ) -> None:
         if airframe not in ("quadrotor", "coaxial"):
             raise AgentError(f"unknown airframe {airframe!r}")
@@ -836,6 +841,7 @@ class WallFollowAgent(Agent):
                 raise AgentError(f"{name} must be in [0, distance) [m], got {margin!r}")
         self.passage_enter_margin = float(passage_enter_margin)
         self.passage_leave_margin = float(passage_leave_margin)
+        self.bridges_hold_passage = bool(bridges_hold_passage)
         self.scan_heading = bool(scan_heading)
         if not (math.isfinite(scan_time) and scan_time >= 0.0):
             raise AgentError(f"scan_time must be >= 0 [s], got {scan_time!r}")
@@ -911,6 +917,8 @@ class WallFollowAgent(Agent):
         self.reference = (np.zeros(2), np.zeros(2), 0.0)
         self.last: dict[str, Any] = {}
         self.passage = False  # the in-passage decision of the last scan (its hysteresis's state)
+        self.bridged = 0
+        self._bridged_before = 0
 
     # ------------------------------------------------------------------------------ guidance
     def guidance(self, points: FloatArray, ranges: FloatArray) -> tuple[FloatArray, FloatArray, float]:
@@ -937,7 +945,7 @@ class WallFollowAgent(Agent):
         # A passage the set distance cannot be held through, ahead or beside, is structure, unless
         # the vehicle is in one (module docstring, "Passages"). The returns in beam order: the
         # given ones, those of closed openings moved onto them.
-        self.bridged = 0
+        self._bridged_before, self.bridged = self.bridged, 0
         if self.min_passage > 0.0 and not self._in_passage(travel_points):
             bridges = bridge_passages(points[:beams], self.min_passage)
             self.bridged = len(bridges)
@@ -970,6 +978,8 @@ class WallFollowAgent(Agent):
             self.passage = False
             return False
         width = found[0] + other[0]
+        if not self.passage and self.bridges_hold_passage and self._bridged_before > 0:
+            return False  # bridged at the last scan: held off them, the vehicle is not in between
         if self.passage:
             self.passage = width < self.min_passage + self.passage_leave_margin
         else:

@@ -85,19 +85,46 @@ def test_a_side_lost_leaves_the_passage_and_reset_forgets_it() -> None:
 
 
 def test_guidance_keeps_bridges_off_while_in_the_passage() -> None:
-    # A corridor 2.6 m wide, then an obstacle-free 2.9 m one with a box across the far side at
-    # the right: the latched decision lays no bridge; the plain one bridges the box's 1.2 m gap.
+    # A corridor 2.6 m wide, then a 2.9 m one with returns of a box 1.3 m from its right wall:
+    # the latched decision (in, 2.9 < 2.8 + 0.2) lays no bridge; the plain one bridges that gap.
     latched, plain = _agent(passage_leave_margin=0.2), _agent()
     for agent in (latched, plain):
         agent.guidance(_corridor(2.6), np.full(ANGLES.size, 30.0))
-    wide = _corridor(2.9)
-    # A 0.4 m box 0.3 m to the right of the vehicle's track, 1.5 m ahead, seen as a blob of returns.
-    blob = np.array([[1.5 + 0.02 * k, 0.3] for k in range(20)])
-    scan = np.vstack([wide[wide[:, 1] < 0.0], blob, wide[wide[:, 1] >= 0.0]])
+    scan = _bridged_scan()
     latched.guidance(scan, np.full(ANGLES.size, 30.0))
     plain.guidance(scan, np.full(ANGLES.size, 30.0))
     assert latched.bridged == 0
     assert plain.bridged > 0
+
+
+def _bridged_scan() -> np.ndarray:
+    """A 2.9 m corridor (not a passage) with a 0.4 m blob of returns 0.3 m right of the track,
+    1.5-1.9 m ahead: the blob and the right wall, 1.3 m apart, are a passage to bridge."""
+    wide = _corridor(2.9)
+    blob = np.array([[1.5 + 0.02 * k, 0.3] for k in range(20)])
+    return np.vstack([wide[wide[:, 1] < 0.0], blob, wide[wide[:, 1] >= 0.0]])
+
+
+def test_bridges_hold_the_vehicle_out_of_a_passage() -> None:
+    # After a scan that laid bridges, a 2.6 m corridor (under 2.8 m) is not taken for a passage
+    # the vehicle is in (and is bridged across); after one that laid none it is, as it is by the
+    # plain rule throughout.
+    ranges = np.full(ANGLES.size, 30.0)
+    held, plain = _agent(bridges_hold_passage=True), _agent()
+    for agent in (held, plain):
+        agent.guidance(_bridged_scan(), ranges)
+        assert agent.bridged > 0 and not agent.passage
+        agent.guidance(_corridor(2.6), ranges)
+    assert not held.passage and held.bridged > 0
+    assert plain.passage and plain.bridged == 0
+    single = _corridor(2.6)
+    held.guidance(single[single[:, 1] < 0.0], ranges)  # one wall only: nothing to bridge
+    assert held.bridged == 0
+    held.guidance(_corridor(2.6), ranges)
+    assert held.passage and held.bridged == 0
+    # In the passage already, the leave rule alone takes it out.
+    held.guidance(_bridged_scan(), ranges)  # 2.9 m: over 2.8 m, out
+    assert not held.passage
 
 
 @pytest.mark.parametrize("key", ["passage_enter_margin", "passage_leave_margin"])
