@@ -65,16 +65,22 @@ narrower than ``2 r`` is closed by the openings rule first and is not bridged ag
 one, and a piece 2.8 m or more from the wall (the packaged hall's pillars stand 3 m and more
 from every wall and 5.4 m from each other), are left as they are.
 
-A passage as wide as ``2 r``. Each scan decided the in-passage question alone, and where the
-structure abeam is ``2 r`` apart within the range noise, the answer flipped from scan to scan:
+A passage as wide as ``2 r``. Each scan decides the in-passage question alone, and where the
+structure abeam is ``2 r`` apart within the range noise, the answer flips from scan to scan:
 ``generated_5``'s 0.5 m crate stands 2.8 m from the wall the coaxial follows, and there (reset
 seed 0, gusts 0.5 m/s) the decision changed 121 times in 60 s, bridges came and went 264 times
 (a bridge laid from inside the gap is nearly a half circle round the vehicle), and the follower
 turned on the spot by the crate for the rest of the episode. ``passage_leave_margin``
-(hysteresis, the decision kept until the width exceeds ``min_passage`` plus it) and
+(hysteresis: the decision kept until the width exceeds ``min_passage`` plus it) and
 ``passage_enter_margin`` (taken only below ``min_passage`` less it) make it a Schmitt trigger;
 with a leave margin of 0.2 m the decision changed 8 times there, and the follower went on round
-the crate and closed its loop at 54.8 s (``bench/wallfollow_variety.py``).
+the crate and closed its loop at 54.8 s (``bench/wallfollow_variety.py``). Held ``r`` off a
+bridge, the vehicle is at most at the closing disc's centre, and from there a piece's near
+corner is 45-70 deg off the heading for a passage 2.0-2.6 m wide, inside the abeam sector: in
+``generated_600`` the in-passage rule dropped the bridges there and the follower went into the
+passage. ``bridges_hold_passage`` does not enter the in-passage state on a scan after one that
+laid bridges. Both are off by default: across the variety sets they lost on other plans
+(``docs/evaluation.md``, "A passage as wide as twice the set distance").
 
 Normals. The scan match is point-to-line: each reference return's normal is fitted to
 ``normal_neighbours`` consecutive returns. The UTM-30LX's beams are 0.25 deg apart, so at
