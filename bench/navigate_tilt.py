@@ -13,10 +13,10 @@ Usage::
 
     python -m bench.navigate_tilt --seeds 500-503 \
         --groups generated,sizes,open,cluttered,packaged,doors,corners
-    python -m bench.navigate_tilt --groups doors --seeds 503 --only door1.0 --rate-state
+    python -m bench.navigate_tilt --groups doors --seeds 503 --only door1.0 --no-rate-state
 
-``--rate-state`` flies :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the
-gyro bias learnt in the filter; not registered) instead of the registered settings.
+``--no-rate-state`` flies :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` (the
+registered settings without the gyro-bias rate state) instead of the registered settings.
 
 The scoring (:func:`tilt_score`, :func:`tilt_summary`) is pure.
 """
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from bench.navigate_variety import Case, add_case_arguments, case_env, selected_cases, use_rate_state
+from bench.navigate_variety import Case, add_case_arguments, case_env, selected_cases, use_no_rate_state
 
 #: Steps per second of the Navigate tasks (50 Hz control).
 RATE_HZ = 50.0
@@ -86,18 +86,18 @@ def tilt_summary(episodes: Sequence[dict[str, Any]]) -> str:
     )
 
 
-def fly(case: Case, rate_state: bool = False) -> dict[str, Any]:
+def fly(case: Case, no_rate_state: bool = False) -> dict[str, Any]:
     """Fly one case with ``coaxial-navigate-sensors``; its :func:`tilt_score` with name and outcome.
-    ``rate_state`` flies it on :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG`
-    (not registered)."""
+    ``no_rate_state`` flies it on :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG`
+    (without the registered gyro-bias rate state)."""
     from baselines.agents import make_agent
     from baselines.agents.base import run_agent_step
 
     env = case_env(case, "uav_envs/CoaxialNavigate-v0")
     try:
         agent: Any = make_agent("coaxial-navigate-sensors", env)
-        if rate_state:
-            use_rate_state(agent)
+        if no_rate_state:
+            use_no_rate_state(agent)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         true_bias = np.asarray(env.unwrapped.suite.sensors["imu"].gyroscope.bias[:2], float)  # type: ignore[attr-defined]
@@ -136,14 +136,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_case_arguments(p)
     p.add_argument("--json", type=Path, default=None, help="write every episode's scores here")
     p.add_argument(
-        "--rate-state", action="store_true", help="fly NAVIGATE_RATE_STATE_CONFIG (not registered)"
+        "--no-rate-state",
+        action="store_true",
+        help="fly NAVIGATE_AHRS_CONFIG (without the registered gyro-bias rate state)",
     )
     args = p.parse_args(argv)
     cases = selected_cases(args)
     t0 = time.perf_counter()
     results = []
     for case in cases:
-        s = fly(case, args.rate_state)
+        s = fly(case, args.no_rate_state)
         results.append(s)
         print(
             f"{s['name']:14s} {'reached' if s['success'] else 'lost   '} {s['t_end']:5.1f} s  roll/pitch "

@@ -335,14 +335,15 @@ def case_env(case: Case, env_id: str) -> Any:
     return gymnasium.make(env_id, **kwargs)
 
 
-def use_rate_state(agent: Any) -> None:
+def use_no_rate_state(agent: Any) -> None:
     """Fly a sensor Navigate agent with a tilt filter (the coaxial's) on
-    :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the gyro bias learnt in
-    its filter; not registered) from its next reset; an agent without a tilt filter is left as it is."""
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` (its settings without the
+    gyro-bias rate state, registered before it) from its next reset; an agent without a tilt
+    filter is left as it is."""
     if getattr(agent, "tilt_filter", False):
-        from baselines.agents.navigate_sensors import NAVIGATE_RATE_STATE_CONFIG
+        from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG
 
-        agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_RATE_STATE_CONFIG)
+        agent.estimator_setup = replace(agent.estimator_setup, config=NAVIGATE_AHRS_CONFIG)
 
 
 def fly(
@@ -353,7 +354,7 @@ def fly(
     blind_weight: float | None = None,
     true_tilt: bool = False,
     navigate: dict[str, Any] | None = None,
-    rate_state: bool = False,
+    no_rate_state: bool = False,
 ) -> dict[str, Any]:
     """Fly one case; its score (:func:`episode_score`) with the case's name and diagnostics.
 
@@ -363,9 +364,9 @@ def fly(
     runs) is handed the previous step's true roll and pitch and the IMU's true gyro bias, so that
     what is left of a failure is not the roll and pitch estimate. ``navigate`` replaces fields of
     the sensor agent's :class:`~baselines.agents.navigate.NavigateConfig` (e.g. ``face_walls``).
-    ``rate_state`` flies the coaxial's sensor agent on
-    :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` (the gyro bias learnt in
-    its filter; not registered).
+    ``no_rate_state`` flies the coaxial's sensor agent on
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` (without the gyro-bias rate
+    state of its registered settings).
     """
     from baselines.agents import make_agent
     from baselines.agents.base import run_agent_step
@@ -378,8 +379,8 @@ def fly(
             agent.config = replace(agent.config, blind_weight=blind_weight)  # type: ignore[attr-defined]
         if navigate and agent_kind == "sensors":
             agent.config = replace(agent.config, **navigate)  # type: ignore[attr-defined]
-        if rate_state and agent_kind == "sensors":
-            use_rate_state(agent)
+        if no_rate_state and agent_kind == "sensors":
+            use_no_rate_state(agent)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         truth: list[np.ndarray] = []
@@ -648,9 +649,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="replace a field of the sensor agents' NavigateConfig (repeatable), e.g. face_walls=false",
     )
     p.add_argument(
-        "--rate-state",
+        "--no-rate-state",
         action="store_true",
-        help="the coaxial sensor agent on NAVIGATE_RATE_STATE_CONFIG (not registered)",
+        help="the coaxial sensor agent on NAVIGATE_AHRS_CONFIG (without the registered gyro-bias rate state)",
     )
     p.add_argument(
         "--plan-only",
@@ -723,7 +724,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if bar is not None:
             bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
         s = fly(
-            airframe, kind, case, args.trace, args.blind_weight, args.true_tilt, navigate, args.rate_state
+            airframe, kind, case, args.trace, args.blind_weight, args.true_tilt, navigate, args.no_rate_state
         )
         s.update(airframe=airframe, agent=f"{AIRFRAMES[airframe][1]}-navigate-{kind}")
         results.append(s)

@@ -24,9 +24,10 @@ and the barometer:
   thrust direction (:data:`AHRS_CONFIG`: the horizontal filter takes the thrust-only acceleration,
   and its acceleration bias over the thrust is the unit's tilt error, as in
   :class:`~baselines.estimation.wall_state.WallStateEstimator`). The coaxial Navigate agent uses
-  :data:`NAVIGATE_AHRS_CONFIG`: the tilt filter trusts the gyros over 8 s (the ArduIMU's own tilt
-  leans to the level by about 0.7 of the true tilt in flight) and each localizer position is
-  taken at the middle of its scan and moved to the step's time with the estimated velocity.
+  :data:`NAVIGATE_RATE_STATE_CONFIG`: :data:`NAVIGATE_AHRS_CONFIG` (the tilt filter trusts the
+  gyros over 8 s, the ArduIMU's own tilt leaning to the level by about 0.7 of the true tilt in
+  flight; each localizer position taken at the middle of its scan and moved to the step's time
+  with the estimated velocity) with the gyro bias learnt from the fixes (below).
 
 **Where it fails.** The coaxial's URG-04LX sees 4 m: in the larger rooms and along corridors of
 the generated plans whole seconds pass without a corner or two crossing walls in range, the
@@ -62,7 +63,7 @@ held bias lets run through every stretch without fixes. On the plans of
 such stretches in large rooms and halls; the carried bias gained 3 of the 12 lost (one by luck),
 and handing the tilt filter the true roll and pitch saved 4 of the 8 tried.
 
-**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_RATE_STATE_CONFIG`, not registered).
+**The gyro bias, learnt from the fixes** (:data:`NAVIGATE_RATE_STATE_CONFIG`, registered).
 That ramp is the ArduIMU's turn-on gyro bias, which the tilt filter's own integral, pulled to a
 unit that leans to the level in accelerating flight (section 3.6), learns over tens of seconds
 if at all; meanwhile the thrust-tilt bias follows the ramp with a lag (16-19 mrad on a 1.0 m door
@@ -72,8 +73,12 @@ filter's pull to the unit and the changes of its own bias estimate, known each s
 inputs, so that the rate state is the gyro bias still unlearnt (times the thrust) and not the
 lean, and each step it is moved into the tilt filter's gyro bias (an error-state reset). Over the
 bench's development cases (seeds 500-503) the gyro bias is known within 1.0 mrad/s after 10 s
-(median; 4.9 as registered) and the roll and pitch the loops fly on err by 6.9 mrad RMS (mean over
-the flights; 9.7).
+(median; 4.9 without the rate state) and the roll and pitch the loops fly on err by 6.9 mrad RMS
+(mean over the flights; 9.7). The registered agent's losses without it followed the turn-on
+bias: at 15 mrad/s or more it reached the goal in 12 of 26 of the bench's cases, with it in 24 of
+26; on 80 of the task's own episodes on seeds it was never flown on (``uav-evaluate --env
+uav_envs/CoaxialNavigate-v0 --episodes 20 --seed S``, S = 200, 300, 400, 600) 76 against 64
+(docs/evaluation.md, Navigate).
 
 **The held heading.** The agent holds one heading along the route, and the URG-04LX's blind
 sector is the 120 degrees behind it. The coaxial's registered agent (:data:`COAXIAL_NAVIGATE_CONFIG`)
@@ -406,13 +411,16 @@ NAVIGATE_AHRS_CONFIG = replace(
 #: (6.22) at the true attitude explains the coaxial's horizontal acceleration within
 #: 0.008-0.013 m/s^2 RMS on ``bench/navigate_variety.py`` 16x12/500 and 12x10/502 (measured with
 #: the truth), so the input noise is 0.2 m/s^2 (0.5) and the bias walk 0.03 m/s^2/sqrt(s) (0.1; the
-#: gyros' 0.1 deg/s/sqrt(Hz) noise integrated is 0.017 m/s^2/sqrt(s) at g). Not registered: on the
-#: bench it gave 40 of 46 development cases against 39 and 72 of 80 held-out cases against 63, but
-#: ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent coaxial-navigate-sensors --episodes 10
-#: --seed 0`` 9 of 10 (seed 6 lost in an 11 s stretch of one-direction fixes along a corridor,
-#: which the registered agent's estimate drifts through the other way and is recovered from),
-#: ``--seed 100`` 9 of 10 (10 before) and the README's row with gusts 8 of 10 (10 before): on the
-#: task's generated plans 4 of 30 lost, none gained; docs/evaluation.md, Navigate.
+#: gyros' 0.1 deg/s/sqrt(Hz) noise integrated is 0.017 m/s^2/sqrt(s) at g). The coaxial's registered
+#: settings. Against :data:`NAVIGATE_AHRS_CONFIG` on the bench: 40 of 46 development cases against
+#: 39, 72 of 80 held-out cases against 63, and 35 of 40 on seeds 700-703 against 29; on the task's
+#: own plans, ``uav-evaluate --env uav_envs/CoaxialNavigate-v0 --agent coaxial-navigate-sensors
+#: --episodes 20 --seed S`` for S = 200, 300, 400, 600 (seeds neither was developed on): 76 of 80
+#: against 64. On the seeds the agent was developed on it loses some: ``--seed 0`` and ``--seed
+#: 100`` 9 of 10 each (seeds 6 and 108: along a corridor with one-direction fixes, its estimate
+#: drifts ahead of the vehicle, which turns short of the corner; the other settings' drift the
+#: other way and are recovered) and the README's row with gusts 8 of 10 (10); docs/evaluation.md,
+#: Navigate.
 NAVIGATE_RATE_STATE_CONFIG = replace(
     NAVIGATE_AHRS_CONFIG,
     accel_sigma=0.2,
@@ -1271,10 +1279,11 @@ def scan_height(height: float, laser: LaserGeometry) -> float:
 def navigate_estimator_config(tilt_filter: bool) -> MapEstimatorConfig:
     """The sensor-only Navigate agent's estimator settings for its IMU.
 
-    :data:`NAVIGATE_AHRS_CONFIG` where the tilt filter runs (a complementary-filter IMU, the
-    coaxial's ArduIMU), else :class:`MapEstimatorConfig`'s defaults.
+    :data:`NAVIGATE_RATE_STATE_CONFIG` where the tilt filter runs (a complementary-filter IMU, the
+    coaxial's ArduIMU: the gyro bias learnt from the fixes), else :class:`MapEstimatorConfig`'s
+    defaults.
     """
-    return NAVIGATE_AHRS_CONFIG if tilt_filter else MapEstimatorConfig()
+    return NAVIGATE_RATE_STATE_CONFIG if tilt_filter else MapEstimatorConfig()
 
 
 @dataclass(frozen=True)
@@ -1325,7 +1334,7 @@ def map_estimator(env: Any, config: MapEstimatorConfig | None = None) -> MapStat
 
     Built from the setup the agent ``<airframe>-navigate-sensors`` is built from
     (:func:`baselines.agents.registry.navigate_estimator_setup`, the one construction): the same
-    settings (:data:`NAVIGATE_AHRS_CONFIG` for a complementary-filter IMU, the coaxial's ArduIMU,
+    settings (:data:`NAVIGATE_RATE_STATE_CONFIG` for a complementary-filter IMU, the coaxial's ArduIMU,
     else :class:`MapEstimatorConfig`'s, unless ``config`` is given), the laser's geometry, the
     barometer's floor pressure and the tilt filter. Reads only the mission and the equipment
     (:mod:`baselines.agents.envinfo`): the plan (after the environment's ``reset``, as the Navigate
@@ -1364,7 +1373,7 @@ class SensorNavigateAgent(NavigateAgent):
         tilt_filter: Re-filter the IMU's roll and pitch (a complementary-filter IMU, the ArduIMU).
         config: Planner and reference settings.
         estimator: Estimator settings (default :func:`navigate_estimator_config`:
-            :data:`NAVIGATE_AHRS_CONFIG` with ``tilt_filter``, else :class:`MapEstimatorConfig`'s).
+            :data:`NAVIGATE_RATE_STATE_CONFIG` with ``tilt_filter``, else :class:`MapEstimatorConfig`'s).
         controller: Stick controller (default the thesis's of the airframe).
 
     Attributes:

@@ -191,7 +191,7 @@ def navigate_estimator_setup(env: Any, estimator: MapEstimatorConfig | None = No
     The control period, the laser geometry, the barometer's floor pressure (6.22), the tilt filter
     for a complementary-filter IMU (the ArduIMU) and the estimator settings that go with it
     (:func:`~baselines.agents.navigate_sensors.navigate_estimator_config`:
-    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` with the tilt filter, else
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` with the tilt filter, else
     :class:`~baselines.agents.navigate_sensors.MapEstimatorConfig`'s). The agent
     (:func:`sensor_navigate_agent`) and the command wrappers' ``state="map"`` source
     (:func:`baselines.agents.navigate_sensors.map_estimator`) both build their estimators from it.

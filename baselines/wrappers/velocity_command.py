@@ -164,7 +164,7 @@ class _MapState:
     (:class:`~baselines.agents.navigate_sensors.MapStateEstimator`, section 9.2.1 with the filter
     of section 6.1.4, built by :func:`~baselines.wrappers.estimated_state.map_state_estimator`
     from the agent's own setup: its settings,
-    :data:`~baselines.agents.navigate_sensors.NAVIGATE_AHRS_CONFIG` for the coaxial's ArduIMU),
+    :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` for the coaxial's ArduIMU),
     rebuilt on the environment's plan at every reset (the Navigate tasks draw a new one) and started
     at the task's nominal start (:func:`~baselines.wrappers.estimated_state.map_start`: the plan's
     first start on Navigate), with the IMU's heading. A task that starts farther from it than the

@@ -1,5 +1,6 @@
-"""The coaxial Navigate agent's estimator settings (``NAVIGATE_AHRS_CONFIG``): which agents get them, the
-tilt filter's response to the ArduIMU's lean against the closed-form complementary filter, and a flight."""
+"""The coaxial Navigate agent's estimator settings (``NAVIGATE_RATE_STATE_CONFIG``, built on
+``NAVIGATE_AHRS_CONFIG``): which agents get them, the tilt filter's response to the ArduIMU's lean
+against the closed-form complementary filter, and a flight."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from baselines.agents import AgentError, make_agent
 from baselines.agents.navigate_sensors import (
     AHRS_CONFIG,
     NAVIGATE_AHRS_CONFIG,
+    NAVIGATE_RATE_STATE_CONFIG,
     MapEstimatorConfig,
     MapStateEstimator,
     SensorNavigateAgent,
@@ -26,22 +28,23 @@ from uav_envs.frames import GRAVITY
 
 
 def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
-    """The coaxial's sensor agent flies on ``NAVIGATE_AHRS_CONFIG``; the quadrotor's keeps the defaults,
-    and the map estimator of the command wrappers is the agent's (``NAVIGATE_AHRS_CONFIG`` on the
-    coaxial; ``AHRS_CONFIG`` before the wrappers took the agent's construction)."""
+    """The coaxial's sensor agent flies on ``NAVIGATE_RATE_STATE_CONFIG`` (``NAVIGATE_AHRS_CONFIG``
+    with the gyro-bias rate state); the quadrotor's keeps the defaults, and the map estimator of the
+    command wrappers is the agent's (``AHRS_CONFIG`` before the wrappers took the agent's
+    construction)."""
     coaxial = gymnasium.make("uav_envs/CoaxialNavigate-v0", plan_size=(8.0, 6.0))
     quad = gymnasium.make("uav_envs/QuadNavigate-v0", plan_size=(8.0, 6.0))
     try:
         pilot = make_agent("coaxial-navigate-sensors", coaxial)
         assert isinstance(pilot, SensorNavigateAgent) and pilot.tilt_filter
-        assert pilot.estimator_config is NAVIGATE_AHRS_CONFIG
+        assert pilot.estimator_config is NAVIGATE_RATE_STATE_CONFIG
         other = make_agent("quadrotor-navigate-sensors", quad)
         assert isinstance(other, SensorNavigateAgent) and not other.tilt_filter
         default = MapEstimatorConfig()
         scalars = [k for k in default.__dataclass_fields__ if k != "localizer"]
         assert [getattr(other.estimator_config, k) for k in scalars] == [getattr(default, k) for k in scalars]
         coaxial.reset(seed=0)
-        assert map_estimator(coaxial).config is NAVIGATE_AHRS_CONFIG
+        assert map_estimator(coaxial).config is NAVIGATE_RATE_STATE_CONFIG
     finally:
         coaxial.close()
         quad.close()
@@ -53,6 +56,16 @@ def test_only_the_coaxial_navigate_agent_takes_the_new_settings() -> None:
         if k != "localizer" and getattr(AHRS_CONFIG, k) != getattr(NAVIGATE_AHRS_CONFIG, k)
     }
     assert changed == {"accel_sigma", "tilt_time_constant", "tilt_bias_time_constant", "fix_time_offset"}
+    assert NAVIGATE_RATE_STATE_CONFIG.localizer is AHRS_CONFIG.localizer
+    rate = {
+        k
+        for k in AHRS_CONFIG.__dataclass_fields__
+        if k != "localizer" and getattr(NAVIGATE_AHRS_CONFIG, k) != getattr(NAVIGATE_RATE_STATE_CONFIG, k)
+    }
+    assert rate == {"accel_sigma", "bias_sigma", "tilt_rate_sigma"}
+    # The model's figures (navigate_sensors, NAVIGATE_RATE_STATE_CONFIG): the ArduIMU's gyro bias
+    # walk, 0.02 deg/s/sqrt(s), times g.
+    assert NAVIGATE_RATE_STATE_CONFIG.tilt_rate_sigma == pytest.approx(math.radians(0.02) * 9.81, rel=0.01)
 
 
 def _after_a_pitch_step(

@@ -325,10 +325,14 @@ def test_map_command_flies_as_before(env_id: str, monkeypatch: pytest.MonkeyPatc
 
     def make() -> EstimatedVelocityCommand:
         # The wrapper flies the Navigate agent's settings; the coaxial's move each localizer position
-        # to the step's time (fix_time_offset), which the reference predates (it fuses the position
-        # at the step it arrives), so both fly those settings without the shift.
+        # to the step's time (fix_time_offset) and learn the gyro bias in a rate state
+        # (tilt_rate_sigma), both of which the reference predates (it fuses the position at the
+        # step it arrives and has no rate state), so both fly the settings without either.
         env = EstimatedVelocityCommand(gymnasium.make(env_id, plan_size=(8.0, 6.0)), state="map")
-        config = dataclasses.replace(navigate_estimator_setup(env).config, fix_time_offset=None)
+        config = navigate_estimator_setup(env).config
+        if config.tilt_rate_sigma is not None:
+            config = ns.NAVIGATE_AHRS_CONFIG
+        config = dataclasses.replace(config, fix_time_offset=None)
         env._source.build = lambda e: ns.map_estimator(e, config)  # type: ignore[union-attr]
         return env
 

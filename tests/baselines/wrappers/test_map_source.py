@@ -2,7 +2,7 @@
 
 The agent is built by the registry (``make_agent``) and builds its estimator itself when it first
 acts; the wrapper builds its own at reset. Fed the same observations, the two must give the same
-estimates, bit for bit: the same settings (``NAVIGATE_AHRS_CONFIG`` for the coaxial's ArduIMU), the
+estimates, bit for bit: the same settings (``NAVIGATE_RATE_STATE_CONFIG`` for the coaxial's ArduIMU), the
 same known map, laser, barometer floor pressure and tilt filter.
 """
 
@@ -17,7 +17,11 @@ import pytest
 
 import uav_envs  # noqa: F401  (registers the ids)
 from baselines.agents import SensorInfoView, make_agent
-from baselines.agents.navigate_sensors import NAVIGATE_AHRS_CONFIG, MapEstimatorConfig, SensorNavigateAgent
+from baselines.agents.navigate_sensors import (
+    NAVIGATE_RATE_STATE_CONFIG,
+    MapEstimatorConfig,
+    SensorNavigateAgent,
+)
 from baselines.wrappers import EstimatedPositionCommand, EstimatedVelocityCommand
 
 KEYS = ("position", "velocity", "euler", "body_rates")
@@ -50,7 +54,7 @@ def test_wrapper_estimate_is_the_navigate_agents_estimate(env_id: str, agent_nam
     source = env._source.estimator  # type: ignore[union-attr]
     assert _same(source.config, agent.estimator_config)
     if agent_name.startswith("coaxial"):
-        assert source.config is NAVIGATE_AHRS_CONFIG and source.tilt is not None
+        assert source.config is NAVIGATE_RATE_STATE_CONFIG and source.tilt is not None
     else:
         assert _same(source.config, MapEstimatorConfig()) and source.tilt is None
     fixes = 0
@@ -77,7 +81,7 @@ def test_position_command_builds_the_same_estimator() -> None:
     plan, goal, start = agent.sensor_mission()
     theirs = agent.estimator_setup.build(plan, start, -float(goal[2]))
     mine = env._source.estimator  # type: ignore[union-attr]
-    assert mine.config is NAVIGATE_AHRS_CONFIG
+    assert mine.config is NAVIGATE_RATE_STATE_CONFIG
     assert np.array_equal(mine.localizer.known.corners, theirs.localizer.known.corners)
     assert np.array_equal(mine.localizer.known.walls, theirs.localizer.known.walls)
     assert (mine.dt, mine.p0, mine.tilt is None) == (theirs.dt, theirs.p0, theirs.tilt is None)
