@@ -5,7 +5,7 @@ compiled :class:`~baselines.estimation.fast_walls.ScanLeveller`, finds the neare
 compiled loop, takes the planner's velocity without its unused line fit, fuses a match with its
 small algebra written out, and registers the scans with the compiled ICP.
 :class:`ReferenceWallFollowAgent` is the agent with those methods as they were (``act``,
-``guidance``, ``_fuse`` and :func:`nearest_structure` copied unchanged) on the earlier ICP of
+``guidance``, ``_fuse``, ``reset`` and :func:`nearest_structure` copied unchanged) on the earlier ICP of
 :mod:`.reference_icp`. ``_odometry`` is still the f9e2387 text in the package but calls
 ``relative``, which changed: here it is the package's code run on this module's globals, with the
 reference ICP's ``relative`` (:func:`tests.baselines.frozen.rebound`). The methods still the
@@ -50,7 +50,6 @@ UNCHANGED_SINCE = "f9e2387"
 #: (``textwrap.dedent(inspect.getsource(obj))``, UTF-8).
 UNCHANGED: dict[str, str] = {
     "baselines.agents.base:AgentError": "48be45ca91c148cd",
-    "baselines.agents.wall_follow:WallFollowAgent.reset": "d5f0adcd94a5c7fc",
     "baselines.agents.wall_follow:WallFollowAgent._speed_now": "dc3637cb5bd84038",
     "baselines.agents.wall_follow:WallFollowAgent._new_laser": "d0603b7847e46f0a",
     "baselines.agents.wall_follow:WallFollowAgent.diagnostics": "5ba3a9fdff1eb3dd",
@@ -179,6 +178,36 @@ def nearest_structure(
 class ReferenceWallFollowAgent(wall_follow.WallFollowAgent):
     """The package's :class:`~baselines.agents.wall_follow.WallFollowAgent` with its per-scan steps and ICP
     as at commit f9e2387 (see the module's docstring for what it inherits)."""
+
+    def reset(self, seed: int | None = None) -> None:
+        """Forget the filters and the last scan."""
+        self.controller.reset()
+        if self.tilt is not None:
+            self.tilt.reset()
+        #: The chapter-6 Kalman filter (6.23)-(6.31): NED position and velocity in the odometry
+        #: frame (its x axis the heading at the start), plus the acceleration bias with thrust_tilt.
+        # (f9e2387's text reads the class from its module's globals; here from the package module,
+        # the filter CURRENT records as the package's.)
+        self.kf = wall_follow.NedKalmanFilter(self.filter_config)
+        self.height_initialised = False
+        self.icp.reset()
+        self.yaw = 0.0  # gyro-integrated heading of the odometry frame [rad]
+        self.laser_time = -math.inf
+        self.key_points: FloatArray | None = None
+        self.key_yaw = 0.0
+        self.key_position = np.zeros(2)
+        self.key_time = 0.0
+        self.rejections = 0
+        #: Laser-odometry counters of the episode: scans fused (all or some directions), of
+        #: which degenerate (only the direction across fused), gated out, and failed matches.
+        self.degenerate_scans = 0
+        self.fused_scans = 0
+        self.gated_scans = 0
+        self.failed_matches = 0
+        self.t = 0.0
+        self.t0: float | None = None
+        self.reference = (np.zeros(2), np.zeros(2), 0.0)
+        self.last: dict[str, Any] = {}
 
     def guidance(self, points: FloatArray, ranges: FloatArray) -> tuple[FloatArray, FloatArray, float]:
         """Position reference relative to the vehicle, velocity reference and heading change.
