@@ -1055,12 +1055,21 @@ COAXIAL_NAVIGATE_CONFIG = NavigateConfig(
 )
 
 
+#: The quadrotor's sensor-only Navigate settings: :class:`~baselines.agents.navigate.NavigateConfig`'s
+#: defaults (its 30 m UTM-30LX fixes everywhere on the plans tried: the start heading, the
+#: clearance route) with a narrow passage's leg flown at 0.15 m/s instead of 0.3. A 1.0 m door
+#: leaves the quadrotor (radius 0.43 m) 0.07 m either side, and on its sensors it wanders about
+#: 0.06 m across its estimate (the IG-500N's attitude error through the loops); the slower leg gives
+#: the loops longer in the door to take the wander back: on ``bench/navigate_variety.py``'s door
+#: cases (``--groups doors --seeds 500-511,700-703``) 48 of 48 against 45 (0.2 m/s: 46). See
+#: docs/evaluation.md, Navigate.
+QUADROTOR_NAVIGATE_CONFIG = NavigateConfig(narrow_speed=0.15)
+
+
 def sensor_navigate_config(airframe: str) -> NavigateConfig:
     """The registered ``<airframe>-navigate-sensors`` planner settings: :data:`COAXIAL_NAVIGATE_CONFIG`
-    for the coaxial (its 4 m URG-04LX), :class:`~baselines.agents.navigate.NavigateConfig`'s
-    defaults for the quadrotor (its 30 m UTM-30LX fixes everywhere on the plans tried: the start
-    heading, the clearance route)."""
-    return COAXIAL_NAVIGATE_CONFIG if airframe == "coaxial" else NavigateConfig()
+    for the coaxial (its 4 m URG-04LX), :data:`QUADROTOR_NAVIGATE_CONFIG` for the quadrotor."""
+    return COAXIAL_NAVIGATE_CONFIG if airframe == "coaxial" else QUADROTOR_NAVIGATE_CONFIG
 
 
 #: Spacing of the route samples scored by :meth:`SensorNavigateAgent.choose_heading` [m].
@@ -1682,6 +1691,7 @@ __all__ = [
     "MAX_BIAS_RATE",
     "NAVIGATE_AHRS_CONFIG",
     "NAVIGATE_RATE_STATE_CONFIG",
+    "QUADROTOR_NAVIGATE_CONFIG",
     "ROUTE_SPACING",
     "MapEstimate",
     "MapEstimatorConfig",

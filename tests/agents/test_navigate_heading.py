@@ -129,12 +129,22 @@ def test_the_heading_reference_turns_at_the_turn_rate() -> None:
 
 def test_only_the_coaxial_sensor_agent_faces_the_walls() -> None:
     """The coaxial's registered sensor agent (4 m laser) takes COAXIAL_NAVIGATE_CONFIG; the
-    quadrotor's (30 m laser) the defaults: its start heading and clearance route, as before."""
-    from baselines.agents.navigate_sensors import COAXIAL_NAVIGATE_CONFIG
+    quadrotor's (30 m laser) QUADROTOR_NAVIGATE_CONFIG, the defaults (its start heading and
+    clearance route, as before) but for the slower leg through a narrow passage."""
+    import dataclasses
 
+    from baselines.agents.navigate_sensors import COAXIAL_NAVIGATE_CONFIG, QUADROTOR_NAVIGATE_CONFIG
+
+    default = NavigateConfig()
+    changed = {
+        f.name
+        for f in dataclasses.fields(NavigateConfig)
+        if getattr(QUADROTOR_NAVIGATE_CONFIG, f.name) != getattr(default, f.name)
+    }
+    assert changed == {"narrow_speed"} and QUADROTOR_NAVIGATE_CONFIG.narrow_speed < default.narrow_speed
     for env_id, name, config in (
         ("uav_envs/CoaxialNavigate-v0", "coaxial-navigate-sensors", COAXIAL_NAVIGATE_CONFIG),
-        ("uav_envs/QuadNavigate-v0", "quadrotor-navigate-sensors", NavigateConfig()),
+        ("uav_envs/QuadNavigate-v0", "quadrotor-navigate-sensors", QUADROTOR_NAVIGATE_CONFIG),
     ):
         env = gymnasium.make(env_id, plan_size=(8.0, 6.0))
         agent = make_agent(name, env)
