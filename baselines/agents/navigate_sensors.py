@@ -1059,8 +1059,8 @@ COAXIAL_NAVIGATE_CONFIG = NavigateConfig(
 #: defaults (its 30 m UTM-30LX fixes everywhere on the plans tried: the start heading, the
 #: clearance route) with a narrow passage's leg flown at 0.15 m/s instead of 0.3. A 1.0 m door
 #: leaves the quadrotor (radius 0.43 m) 0.07 m either side, and on its sensors it wanders about
-#: 0.06 m across its estimate (the IG-500N's attitude error through the loops); the slower leg gives
-#: the loops longer in the door to take the wander back: on ``bench/navigate_variety.py``'s door
+#: 0.06 m across its estimate (the IG-500N's attitude error through the loops). Flown slower, it
+#: passes more often (measured, not traced): on ``bench/navigate_variety.py``'s door
 #: cases (``--groups doors --seeds 500-511,700-703``) 48 of 48 against 45 (0.2 m/s: 46). See
 #: docs/evaluation.md, Navigate.
 QUADROTOR_NAVIGATE_CONFIG = NavigateConfig(narrow_speed=0.15)
