@@ -557,12 +557,11 @@ def bias_trace(airframe: str, case: Case, navigate: dict[str, Any] | None = None
         ts, sd, ins = [], [], []
         while True:
             obs, _, terminated, truncated, info = env.step(run_agent_step(agent, obs, info))
-            kf = agent.estimator.filter
-            if kf.dim < 9:
+            sigma = agent.bias_deviation()
+            if sigma is None:
                 raise SystemExit(f"{airframe}'s sensor agent's filter has no bias state")
-            p = np.asarray(kf.P, dtype=np.float64)[6:8, 6:8]
             ts.append(float(info.get("t", 0.0)))
-            sd.append(math.sqrt(max(float(np.max(np.linalg.eigvalsh(0.5 * (p + p.T)))), 0.0)))
+            sd.append(sigma)
             ins.append(float(agent.estimator.status.inertial_s))
             if terminated or truncated:
                 break

@@ -494,7 +494,6 @@ class ReadyHold:
         self.held: list[float] = []
         self._own = 0.0
         self._held = 0.0
-        self._at: int | None = None
 
     @property
     def trajectory(self) -> WaypointTrajectory:
@@ -566,11 +565,8 @@ class CornerTurns:
         self.turn_rate = float(turn_rate)
         self.settle = float(settle)
         #: Leg index -> the turn into it [rad] (shorter way), for each leg whose heading changes.
-        self.turns = {
-            i: wrap_angle(float(h[i] - h[i - 1]))
-            for i in range(1, legs)
-            if wrap_angle(float(h[i] - h[i - 1]))
-        }
+        turns = {i: wrap_angle(float(h[i] - h[i - 1])) for i in range(1, legs)}
+        self.turns = {i: turn for i, turn in turns.items() if turn}
         self.pending = sorted(self.turns)
         #: Time the route's clock has been held for the turns so far [s].
         self.delay = 0.0

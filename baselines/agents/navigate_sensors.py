@@ -1603,14 +1603,20 @@ class SensorNavigateAgent(NavigateAgent):
         est = self.estimator
         if est is None:
             return False
-        kf = est.filter
-        if kf.dim < 9:
+        sigma = self.bias_deviation()
+        if sigma is None:
             return True
-        p = np.asarray(kf.P, dtype=np.float64)[6:8, 6:8]
-        worst = float(np.max(np.linalg.eigvalsh(0.5 * (p + p.T))))
-        return est.status.inertial_s <= est.config.scan_interval + self.dt and math.sqrt(max(worst, 0.0)) <= (
-            self.config.blind_hold_sigma
-        )
+        fixed = est.status.inertial_s <= est.config.scan_interval + self.dt
+        return fixed and sigma <= self.config.blind_hold_sigma
+
+    def bias_deviation(self) -> float | None:
+        """The larger standard deviation of the estimator's horizontal acceleration-bias estimate
+        [m/s^2] (the root of the largest eigenvalue of its bias states' 2 x 2 covariance block);
+        ``None`` before the estimator is built or for a filter without a bias state."""
+        if self.estimator is None or self.estimator.filter.dim < 9:
+            return None
+        p = np.asarray(self.estimator.filter.P, dtype=np.float64)[6:8, 6:8]
+        return math.sqrt(max(float(np.max(np.linalg.eigvalsh(0.5 * (p + p.T)))), 0.0))
 
     def heading_reference(self, t: float) -> float:
         """The heading reference at ``t`` [s]: the start heading turned towards the chosen one at

@@ -975,11 +975,9 @@ class WallFollowAgent(Agent):
         Args:
             points: Levelled returns, travel frame [m], shape ``(k, 2)``.
         """
+        other_side = "right" if self.side == "left" else "left"
         found = nearest_structure(points, self.side, sector=_ABEAM_SECTOR)
-        other = None
-        if found is not None:
-            other_side = "right" if self.side == "left" else "left"
-            other = nearest_structure(points, other_side, sector=_ABEAM_SECTOR)
+        other = None if found is None else nearest_structure(points, other_side, sector=_ABEAM_SECTOR)
         if found is None or other is None:
             self.passage = False
             return False
