@@ -1045,13 +1045,18 @@ def _observed_directions(
 #: The coaxial's sensor-only Navigate settings: the route flown at the heading that sees two
 #: crossing walls along most of it (``face_walls``, turning at 1 rad/s before the start), planned
 #: again with the blind cost (``blind_weight`` 1) where a stretch longer than 1.5 m is still blind
-#: at that heading. 1.5 m is the stretch at 0.7 m/s (2.1 s) over which the drift of a start whose
+#: at that heading. 1.5 m was sized as the stretch at 0.7 m/s (2.1 s; 1.5 s at the registered
+#: 1.0 m/s, and kept, so the same routes are planned again) over which the drift of a start whose
 #: tilt no fix has revealed (0.13 m/s^2 on ``bench/navigate_variety.py``'s blind starts) reaches
 #: the localizer's 0.3 m wall gate; the ordinary routes of seeds 0-9 and 100-109 have at most
 #: 1.1 m and are flown as planned (a blind cost for every route moved them to the walls: 7 of
-#: seeds 0-9 with weight 2, 17 of the 20 with weight 1). See docs/evaluation.md, Navigate.
+#: seeds 0-9 with weight 2, 17 of the 20 with weight 1). The route is flown at 1.0 m/s instead of
+#: the default 0.7: the estimate drifts with the square of the time without a fix, and a blind
+#: stretch crossed faster drifts less (over 390 episodes of ``bench/navigate_variety.py`` and
+#: ``CoaxialNavigate-v0``'s own seeds, 341 reached the goal against 334 at 0.7 m/s; 1.2 m/s gave 341
+#: too). See docs/evaluation.md, Navigate.
 COAXIAL_NAVIGATE_CONFIG = NavigateConfig(
-    face_walls=True, blind_weight=1.0, blind_budget=1.5, turn_rate=1.0, turn_settle=0.5
+    speed=1.0, face_walls=True, blind_weight=1.0, blind_budget=1.5, turn_rate=1.0, turn_settle=0.5
 )
 
 
