@@ -30,6 +30,10 @@ change of the machine's load falls on all of them alike:
 * ``vector_shared_world_*``: whether one world shared by the vehicles of a plan would keep
   each vehicle's numbers to the bit (:func:`shared_world_bits`).
 
+After the figures the command prints one line per target of :data:`TARGETS` that the run
+measured (the ratio, the target and whether it is met) and the floor's ceiling
+(:func:`summary`).
+
 ``python -m bench.vector_bench --profile`` also prints where a vector step of 16 vehicles spends
 its time (cProfile, the entries with the most own time); ``--phases`` prints instead the CPU time
 per vehicle step of each phase of the step, without a profiler (:func:`phases`: cProfile's
@@ -45,6 +49,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
+import math
 import multiprocessing as mp
 import pstats
 import statistics
@@ -64,6 +69,12 @@ VEHICLE_STEPS = 384
 SIZES = (1, 4, 16, 64)
 #: Stick amplitude of the random actions (small: most episodes last).
 AMPLITUDE = 0.2
+#: The targets the figures are read against (:func:`summary`): ``(figure, what, at least)``.
+TARGETS = (
+    ("vector_n16_speedup", "16 vehicles in one process, times one environment", 6.0),
+    ("vector_2x16_speedup", "2 processes of 16 vehicles, times one environment", 10.0),
+    ("vector_scan_embree_speedup", "a 1081-beam Embree scan, times rayTestBatch", 10.0),
+)
 
 
 class _Runner:
@@ -641,6 +652,25 @@ def _ceiling_of(
     return out
 
 
+def summary(figures: dict[str, float]) -> list[str]:
+    """One line per target of :data:`TARGETS` found in ``figures`` (its ratio, the target and
+    whether it is met), and one for the floor's ceiling where ``figures`` has it: the most that
+    16 vehicles could gain on one environment with every Python cost of a step at zero."""
+    lines = []
+    for key, what, target in TARGETS:
+        if key in figures:
+            value = figures[key]
+            verdict = "met" if value >= target else "not met"
+            lines.append(f"{what}: {value:.2f} (target at least {target:g}: {verdict})")
+    if "vector_ceiling_speedup" in figures:
+        lines.append(
+            f"ceiling of the engine-and-cast floor: {figures['vector_ceiling_speedup']:.2f} times one "
+            f"environment ({figures.get('vector_floor_us', math.nan):.0f} us a vehicle step against "
+            f"{figures.get('vector_single_cpu_step_us', math.nan):.0f} us)"
+        )
+    return lines
+
+
 def benchmarks(repeats: int = 3, env_id: str = ENV_ID) -> dict[str, float]:
     """Every figure of the module docstring (steps per second, ratios, milliseconds).
 
@@ -870,6 +900,8 @@ def _main() -> None:
         figures = ceiling(args.repeats) if args.ceiling else benchmarks(args.repeats, env_id=args.env)
     for key, value in figures.items():
         print(f"{key:<40} {value:12.3f}")
+    if not args.against:
+        print("\n".join(summary(figures)))
     if args.profile:
         print(profile(env_id=args.env))
 

@@ -33,3 +33,31 @@ def test_profile_sees_every_component() -> None:
     for component in COMPONENTS:
         assert shares[component] > 0.0, (component, text)
     assert abs(sum(shares.values()) - 100.0) < 0.5
+
+
+def test_summary_reads_each_figure_against_its_target() -> None:
+    from bench.vector_bench import TARGETS, summary
+
+    # The figures of the idle run in docs/environments.md: the scan's target met, the others not.
+    figures = {
+        "vector_n16_speedup": 1.597,
+        "vector_2x16_speedup": 3.95,
+        "vector_scan_embree_speedup": 21.257,
+        "vector_ceiling_speedup": 5.157,
+        "vector_floor_us": 143.102,
+        "vector_single_cpu_step_us": 737.954,
+    }
+    lines = summary(figures)
+    assert len(lines) == len(TARGETS) + 1
+    assert lines[0] == "16 vehicles in one process, times one environment: 1.60 (target at least 6: not met)"
+    assert lines[1].endswith("3.95 (target at least 10: not met)")
+    assert lines[2].endswith("21.26 (target at least 10: met)")
+    assert lines[3] == (
+        "ceiling of the engine-and-cast floor: 5.16 times one environment "
+        "(143 us a vehicle step against 738 us)"
+    )
+    # A target exactly reached is met; figures a run did not measure give no line.
+    assert summary({"vector_n16_speedup": 6.0}) == [
+        "16 vehicles in one process, times one environment: 6.00 (target at least 6: met)"
+    ]
+    assert summary({}) == []
