@@ -486,6 +486,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, metavar="FILE", help="write the metrics as JSON to this file")
     p.add_argument("--algo", default="ppo", help="algorithm of an sb3:PATH.zip agent (ppo, sac, a2c, td3)")
     p.add_argument("--list-agents", action="store_true", help="list the agents and what they measure")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="processes the episodes are shared over, at least 1; the report is the same as with 1 "
+        "(default 1; not with --video)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -561,6 +568,7 @@ def evaluate(
     progress: bool = False,
     algo: str = "ppo",
     video_path: str | Path | None = None,
+    jobs: int = 1,
 ) -> tuple[dict[str, Any], list[EpisodeLog], list[np.ndarray], Any, float]:
     """Run the episodes and compute the metrics.
 
@@ -578,6 +586,11 @@ def evaluate(
         algo: Algorithm of an ``sb3:`` agent.
         video_path: Stream the first episode's frames to this video file as they are rendered
             (:class:`VideoStream`); nothing is kept in memory.
+        jobs: Processes to share the episodes over (``>= 1``; more than one only without a
+            video). Each process builds the environment and the agent once and flies the
+            episodes it is given, each reset with its own seed, so the report equals that of one
+            process (an episode does not depend on those flown before it on the same
+            environment; tested).
 
     Returns:
         ``(report, logs, frames, plan, control_hz)`` with ``report`` the JSON document, ``frames``
@@ -606,6 +619,22 @@ def evaluate(
         env = gymnasium.make(env_id, **kwargs)
     except (TypeError, ValueError) as exc:  # an unknown keyword or a bad value of one
         raise EvaluationError(f"{env_id} rejected the keyword arguments {env_kwargs}: {exc}") from exc
+    if jobs < 1:
+        env.close()
+        raise EvaluationError(f"--jobs must be at least 1, got {jobs}")
+    if jobs > 1 and (video or video_path is not None):
+        env.close()
+        raise EvaluationError("--jobs: a video is rendered in one process; leave --jobs at 1 with --video")
+    if jobs > 1 and episodes > 1:
+        try:
+            kind = task_kind(env)
+            agent = make_agent(agent_name, env, algo=algo)  # checks the agent before any process
+            control_hz = float(env.unwrapped.control_hz)  # type: ignore[attr-defined]
+        finally:
+            env.close()
+        flown, plan = _episodes_in_processes(env_id, agent_name, kwargs, algo, seed, episodes, jobs, progress)
+        report = _report(env_id, agent_name, agent.measures, kind, settle_time, kwargs, flown)
+        return report, flown, [], plan, control_hz / max(1, round(control_hz / 25.0))
     try:
         kind = task_kind(env)
         agent = make_agent(agent_name, env, algo=algo)
@@ -653,19 +682,92 @@ def evaluate(
         plan = env.unwrapped.plan  # type: ignore[attr-defined]
     finally:
         env.close()
+    report = _report(env_id, agent_name, agent.measures, kind, settle_time, kwargs, logs)
+    return report, logs, frames, plan, control_hz / every
+
+
+def _report(
+    env_id: str,
+    agent_name: str,
+    measures: str,
+    kind: str,
+    settle_time: float,
+    kwargs: dict[str, Any],
+    logs: list[EpisodeLog],
+) -> dict[str, Any]:
+    """The JSON document of :func:`evaluate` from its episodes' logs."""
     per_episode = [log_metrics(kind, log, settle_time) for log in logs]
-    summary = metrics.summarize(per_episode)
-    report = {
+    return {
         "env_id": env_id,
         "agent": agent_name,
-        "measures": agent.measures,
+        "measures": measures,
         "task": kind,
         "settle_time_s": settle_time,
         "env_kwargs": {k: v for k, v in kwargs.items() if k != "render_mode"},
         "episodes": per_episode,
-        "summary": summary,
+        "summary": metrics.summarize(per_episode),
     }
-    return report, logs, frames, plan, control_hz / every
+
+
+#: A worker process's environment and agent (:func:`_worker_start`), built once per process.
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_start(env_id: str, agent_name: str, kwargs: dict[str, Any], algo: str) -> None:
+    """Build the environment and the agent of one worker process of :func:`_episodes_in_processes`."""
+    env = gymnasium.make(env_id, **kwargs)  # the module's import of uav_envs registered the ids
+    _WORKER["env"] = env
+    _WORKER["agent"] = make_agent(agent_name, env, algo=algo)
+
+
+def _worker_episode(index: int, seed: int, last: bool) -> tuple[int, EpisodeLog, Any]:
+    """Fly one episode in a worker process: its index, its log and, for the last one, the plan."""
+    env = _WORKER["env"]
+    log = run_episode(env, _WORKER["agent"], seed)
+    return index, log, (env.unwrapped.plan if last else None)
+
+
+def _episodes_in_processes(
+    env_id: str,
+    agent_name: str,
+    kwargs: dict[str, Any],
+    algo: str,
+    seed: int,
+    episodes: int,
+    jobs: int,
+    progress: bool,
+) -> tuple[list[EpisodeLog], Any]:
+    """The episodes ``seed .. seed + episodes - 1`` flown by ``jobs`` spawned processes, their logs
+    in episode order and the plan of the last one (a progress bar counts the episodes)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    logs: list[EpisodeLog | None] = [None] * episodes
+    plan: Any = None
+    bar: Any = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=episodes, desc=f"{agent_name} on {env_id}", unit="episode", file=sys.stderr)
+    try:
+        with ProcessPoolExecutor(
+            max_workers=min(jobs, episodes),
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_worker_start,
+            initargs=(env_id, agent_name, kwargs, algo),
+        ) as pool:
+            futures = [pool.submit(_worker_episode, i, seed + i, i == episodes - 1) for i in range(episodes)]
+            for future in as_completed(futures):
+                index, log, last_plan = future.result()
+                logs[index] = log
+                if last_plan is not None:
+                    plan = last_plan
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return [log for log in logs if log is not None], plan
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -709,6 +811,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             progress=not args.no_progress,
             algo=args.algo,
             video_path=args.video or None,
+            jobs=args.jobs,
         )
     except (EvaluationError, AgentError, OutputPathError) as exc:
         print(f"uav-evaluate: error: {exc}", file=sys.stderr)
