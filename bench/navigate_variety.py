@@ -50,6 +50,7 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -622,6 +623,43 @@ def _config_fields(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
+def _fly_scored(airframe: str, kind: str, case: Case, options: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`fly` with ``options`` (``trace, blind_weight, true_tilt, navigate, no_rate_state``),
+    the score named by airframe and agent."""
+    s = fly(airframe, kind, case, *options)
+    s.update(airframe=airframe, agent=f"{AIRFRAMES[airframe][1]}-navigate-{kind}")
+    return s
+
+
+def _given(plan: Any) -> Any:
+    """``plan`` itself: a case's plan builder once the plan is built (``functools.partial`` of it)."""
+    return plan
+
+
+def _fly_in_processes(
+    runs: list[tuple[str, str, Case]],
+    options: tuple[Any, ...],
+    processes: int,
+    done: Callable[[dict[str, Any]], None],
+) -> list[dict[str, Any]]:
+    """:func:`_fly_scored` of every run in ``processes`` spawned processes, the scores in the
+    order of ``runs`` (``done`` called with each as it ends)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # A case's plan builder is a closure, which does not pickle: the plan is built here and sent.
+    runs = [(a, k, c if c.plan is None else replace(c, plan=partial(_given, c.plan()))) for a, k, c in runs]
+    scores: list[dict[str, Any] | None] = [None] * len(runs)
+    with ProcessPoolExecutor(
+        max_workers=min(processes, len(runs)), mp_context=multiprocessing.get_context("spawn")
+    ) as pool:
+        futures = {pool.submit(_fly_scored, a, k, c, options): i for i, (a, k, c) in enumerate(runs)}
+        for future in as_completed(futures):
+            scores[futures[future]] = future.result()
+            done(future.result())
+    return [s for s in scores if s is not None]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--airframes", default="coaxial,quadrotor", help="comma-separated: coaxial, quadrotor")
@@ -664,8 +702,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="fly each case with the sensor agent and print the filter's horizontal bias deviation: "
         "its start, floor, time to the floor and, from then on, with a fix and at most",
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="processes the episodes are flown in (default 1; each case builds its own environment, "
+        "so the scores are those of one process)",
+    )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
+    if args.jobs < 1:
+        p.error(f"--jobs must be at least 1, got {args.jobs}")
     navigate = _config_fields(args.navigate)
     cases = selected_cases(args)
     kinds = ["sensors", "oracle"] if args.agents == "all" else [args.agents]
@@ -717,20 +764,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), unit="episode", file=sys.stderr)
-    results: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    for airframe, kind, case in jobs:
-        if bar is not None:
-            bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
-        s = fly(
-            airframe, kind, case, args.trace, args.blind_weight, args.true_tilt, navigate, args.no_rate_state
-        )
-        s.update(airframe=airframe, agent=f"{AIRFRAMES[airframe][1]}-navigate-{kind}")
-        results.append(s)
+    options = (args.trace, args.blind_weight, args.true_tilt, navigate, args.no_rate_state)
+
+    def done(s: dict[str, Any]) -> None:
         if bar is not None:
             bar.update()
         else:
             print(json.dumps(s), file=sys.stderr)
+
+    if args.jobs == 1:
+        results: list[dict[str, Any]] = []
+        for airframe, kind, case in jobs:
+            if bar is not None:
+                bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
+            results.append(_fly_scored(airframe, kind, case, options))
+            done(results[-1])
+    else:
+        results = _fly_in_processes(jobs, options, args.jobs, done)
     if bar is not None:
         bar.close()
     rows = []
