@@ -510,6 +510,8 @@ def check_options(
     duration: float | None,
     settle_time: float,
     env_kwargs: dict[str, Any] | None,
+    jobs: int = 1,
+    video: bool = False,
 ) -> None:
     """Check the numeric options and the keyword arguments before anything is built.
 
@@ -517,7 +519,8 @@ def check_options(
         EvaluationError: Naming the option: ``--episodes`` below 1, a negative ``--seed`` (reset
             seeds are >= 0), a ``--duration`` that is not finite and > 0, a ``--settle-time``
             that is not finite and >= 0, or ``--env-kwargs`` that set ``render_mode`` (the tool
-            renders off screen for ``--video`` only).
+            renders off screen for ``--video`` only), ``--jobs`` below 1, or more than one job
+            with a video (``video``: one is asked for).
     """
     if episodes < 1:
         raise EvaluationError(f"--episodes must be at least 1, got {episodes}")
@@ -532,6 +535,10 @@ def check_options(
             f"--env-kwargs: render_mode ({env_kwargs['render_mode']!r}) is set by the tool "
             "(off-screen frames for --video); leave it out"
         )
+    if jobs < 1:
+        raise EvaluationError(f"--jobs must be at least 1, got {jobs}")
+    if jobs > 1 and video:
+        raise EvaluationError("--jobs: a video is rendered in one process; leave --jobs at 1 with --video")
 
 
 def parse_env_kwargs(text: str) -> dict[str, Any]:
@@ -601,7 +608,7 @@ def evaluate(
         AgentError: For an unknown agent or an airframe mismatch.
     """
     check_env_id(env_id)
-    check_options(episodes, seed, duration, settle_time, env_kwargs)
+    check_options(episodes, seed, duration, settle_time, env_kwargs, jobs, video or video_path is not None)
     kwargs = agent_env_kwargs(agent_name, env_kwargs)
     if video or video_path is not None:
         kwargs["render_mode"] = "rgb_array"
@@ -619,94 +626,93 @@ def evaluate(
         env = gymnasium.make(env_id, **kwargs)
     except (TypeError, ValueError) as exc:  # an unknown keyword or a bad value of one
         raise EvaluationError(f"{env_id} rejected the keyword arguments {env_kwargs}: {exc}") from exc
-    if jobs < 1:
-        env.close()
-        raise EvaluationError(f"--jobs must be at least 1, got {jobs}")
-    if jobs > 1 and (video or video_path is not None):
-        env.close()
-        raise EvaluationError("--jobs: a video is rendered in one process; leave --jobs at 1 with --video")
-    if jobs > 1 and episodes > 1:
-        try:
-            kind = task_kind(env)
-            agent = make_agent(agent_name, env, algo=algo)  # checks the agent before any process
-            control_hz = float(env.unwrapped.control_hz)  # type: ignore[attr-defined]
-        finally:
-            env.close()
-        flown, plan = _episodes_in_processes(env_id, agent_name, kwargs, algo, seed, episodes, jobs, progress)
-        report = _report(env_id, agent_name, agent.measures, kind, settle_time, kwargs, flown)
-        return report, flown, [], plan, control_hz / max(1, round(control_hz / 25.0))
     try:
         kind = task_kind(env)
-        agent = make_agent(agent_name, env, algo=algo)
-        logs: list[EpisodeLog] = []
-        frames: list[np.ndarray] = []
+        agent = make_agent(agent_name, env, algo=algo)  # checked here before any worker starts
         control_hz = float(env.unwrapped.control_hz)  # type: ignore[attr-defined]
         every = max(1, round(control_hz / 25.0))
-        bar: Any = None
-        if progress:
-            from tqdm import tqdm
-
-            steps = getattr(env.spec, "max_episode_steps", None) if env.spec is not None else None
-            bar = tqdm(
-                total=None if steps is None else episodes * int(steps),
-                desc=f"{agent_name} on {env_id}",
-                unit="step",
-                file=sys.stderr,
+        frames: list[np.ndarray] = []
+        if jobs > 1 and episodes > 1:
+            logs, plan = _episodes_in_processes(
+                env_id, agent_name, kwargs, algo, seed, episodes, jobs, progress
             )
-        stream = None if video_path is None else VideoStream(video_path, control_hz / every)
-        sink: FrameSink | None = stream if stream is not None else (frames if video else None)
-        try:
-            for i in range(episodes):
-                if bar is not None:
-                    bar.set_postfix_str(f"episode {i + 1}/{episodes}")
-                logs.append(
-                    run_episode(
-                        env,
-                        agent,
-                        seed + i,
-                        sink if i == 0 else None,
-                        every,
-                        None if bar is None else bar.update,
-                    )
-                )
-                if stream is not None:
-                    stream.close()
-                    if stream.n_frames == 0:
-                        raise EvaluationError("no frames to write: the environment rendered nothing")
-                    stream = None
-        finally:
-            if bar is not None:
-                bar.close()
-            if stream is not None:
-                stream.close()
-        plan = env.unwrapped.plan  # type: ignore[attr-defined]
+        else:
+            sink: FrameSink | None = frames if video else None
+            logs = _episodes_here(
+                env,
+                agent,
+                f"{agent_name} on {env_id}",
+                seed,
+                episodes,
+                every,
+                control_hz / every,
+                progress,
+                sink,
+                video_path,
+            )
+            plan = env.unwrapped.plan  # type: ignore[attr-defined]
     finally:
         env.close()
-    report = _report(env_id, agent_name, agent.measures, kind, settle_time, kwargs, logs)
-    return report, logs, frames, plan, control_hz / every
-
-
-def _report(
-    env_id: str,
-    agent_name: str,
-    measures: str,
-    kind: str,
-    settle_time: float,
-    kwargs: dict[str, Any],
-    logs: list[EpisodeLog],
-) -> dict[str, Any]:
-    """The JSON document of :func:`evaluate` from its episodes' logs."""
     per_episode = [log_metrics(kind, log, settle_time) for log in logs]
-    return {
+    report = {
         "env_id": env_id,
         "agent": agent_name,
-        "measures": measures,
+        "measures": agent.measures,
         "task": kind,
         "settle_time_s": settle_time,
         "env_kwargs": {k: v for k, v in kwargs.items() if k != "render_mode"},
         "episodes": per_episode,
         "summary": metrics.summarize(per_episode),
     }
+    return report, logs, frames, plan, control_hz / every
+
+
+def _episodes_here(
+    env: gymnasium.Env[Any, Any],
+    agent: Agent,
+    label: str,
+    seed: int,
+    episodes: int,
+    every: int,
+    frame_rate: float,
+    progress: bool,
+    frames: FrameSink | None,
+    video_path: str | Path | None,
+) -> list[EpisodeLog]:
+    """The episodes ``seed .. seed + episodes - 1`` flown in turn on ``env``; the first one's
+    frames (every ``every`` steps) appended to ``frames`` or streamed to ``video_path`` at
+    ``frame_rate`` [1/s], and a progress bar (``label``) counting the steps."""
+    logs: list[EpisodeLog] = []
+    bar: Any = None
+    if progress:
+        from tqdm import tqdm
+
+        steps = getattr(env.spec, "max_episode_steps", None) if env.spec is not None else None
+        bar = tqdm(
+            total=None if steps is None else episodes * int(steps), desc=label, unit="step", file=sys.stderr
+        )
+    stream = None if video_path is None else VideoStream(video_path, frame_rate)
+    sink: FrameSink | None = stream if stream is not None else frames
+    try:
+        for i in range(episodes):
+            if bar is not None:
+                bar.set_postfix_str(f"episode {i + 1}/{episodes}")
+            logs.append(
+                run_episode(
+                    env, agent, seed + i, sink if i == 0 else None, every, None if bar is None else bar.update
+                )
+            )
+            if stream is not None:
+                stream.close()
+                if stream.n_frames == 0:
+                    raise EvaluationError("no frames to write: the environment rendered nothing")
+                stream = None
+    finally:
+        if bar is not None:
+            bar.close()
+        if stream is not None:
+            stream.close()
+    return logs
 
 
 #: A worker process's environment and agent (:func:`_worker_start`), built once per process.
@@ -785,7 +791,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # Everything is checked, and every output file tried, before the first episode.
         env_kwargs = parse_env_kwargs(args.env_kwargs)
-        check_options(args.episodes, args.seed, args.duration, args.settle_time, env_kwargs)
+        check_options(
+            args.episodes, args.seed, args.duration, args.settle_time, env_kwargs, args.jobs, bool(args.video)
+        )
         check_env_id(env_id)
         if args.json:
             check_output_path("--json", args.json)

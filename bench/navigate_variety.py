@@ -655,8 +655,9 @@ def _fly_in_processes(
     ) as pool:
         futures = {pool.submit(_fly_scored, a, k, c, options): i for i, (a, k, c) in enumerate(runs)}
         for future in as_completed(futures):
-            scores[futures[future]] = future.result()
-            done(future.result())
+            score = future.result()
+            scores[futures[future]] = score
+            done(score)
     return [s for s in scores if s is not None]
 
 
@@ -716,11 +717,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     navigate = _config_fields(args.navigate)
     cases = selected_cases(args)
     kinds = ["sensors", "oracle"] if args.agents == "all" else [args.agents]
-    jobs = [(a, k, c) for k in kinds for a in args.airframes.split(",") for c in cases]
-    for a in {a for a, _, _ in jobs}:
+    runs = [(a, k, c) for k in kinds for a in args.airframes.split(",") for c in cases]
+    for a in {a for a, _, _ in runs}:
         if a not in AIRFRAMES:
             raise SystemExit(f"unknown airframe {a!r}; use {', '.join(AIRFRAMES)}")
-    airframes = list(dict.fromkeys(a for a, _, _ in jobs))
+    airframes = list(dict.fromkeys(a for a, _, _ in runs))
 
     def table(head: list[str], row: Callable[[str, Case], list[str]]) -> int:
         """Print one markdown row per airframe and case (the case named by airframe where several)."""
@@ -763,7 +764,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.no_progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), unit="episode", file=sys.stderr)
+        bar = tqdm(total=len(runs), unit="episode", file=sys.stderr)
     t0 = time.perf_counter()
     options = (args.trace, args.blind_weight, args.true_tilt, navigate, args.no_rate_state)
 
@@ -775,13 +776,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if args.jobs == 1:
         results: list[dict[str, Any]] = []
-        for airframe, kind, case in jobs:
+        for airframe, kind, case in runs:
             if bar is not None:
                 bar.set_postfix_str(f"{airframe}-{kind} {case.name}")
             results.append(_fly_scored(airframe, kind, case, options))
             done(results[-1])
     else:
-        results = _fly_in_processes(jobs, options, args.jobs, done)
+        results = _fly_in_processes(runs, options, args.jobs, done)
     if bar is not None:
         bar.close()
     rows = []

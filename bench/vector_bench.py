@@ -49,7 +49,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import math
 import multiprocessing as mp
 import pstats
 import statistics
@@ -654,7 +653,8 @@ def _ceiling_of(
 
 def summary(figures: dict[str, float]) -> list[str]:
     """One line per target of :data:`TARGETS` found in ``figures`` (its ratio, the target and
-    whether it is met), and one for the floor's ceiling where ``figures`` has it: the most that
+    whether it is met), and one for the floor's ceiling where ``figures`` has it (with the floor
+    and the single step's cost, as :func:`ceiling` gives them): the most that
     16 vehicles could gain on one environment with every Python cost of a step at zero."""
     lines = []
     for key, what, target in TARGETS:
@@ -665,8 +665,8 @@ def summary(figures: dict[str, float]) -> list[str]:
     if "vector_ceiling_speedup" in figures:
         lines.append(
             f"ceiling of the engine-and-cast floor: {figures['vector_ceiling_speedup']:.2f} times one "
-            f"environment ({figures.get('vector_floor_us', math.nan):.0f} us a vehicle step against "
-            f"{figures.get('vector_single_cpu_step_us', math.nan):.0f} us)"
+            f"environment ({figures['vector_floor_us']:.0f} us a vehicle step against "
+            f"{figures['vector_single_cpu_step_us']:.0f} us)"
         )
     return lines
 
