@@ -484,20 +484,36 @@ def phases(n: int = 16, vehicle_steps: int = 3200, env_id: str = ENV_ID) -> dict
 def engine_costs(repeats: int = 5, n: int = 16, loops: int = 200) -> dict[str, float]:
     """What PyBullet itself costs a vehicle's physics sub-step, the floor under any batching.
 
-    ``vector_engine_step_1_us``: ``stepSimulation`` of QuadHover's world with its one vehicle;
-    ``vector_engine_step_shared{n}_per_vehicle_us``: the same world with ``n`` vehicles (the
-    others spawned beside it, not colliding with each other), per vehicle: what one world shared
-    by the vehicles of a plan would cost; ``vector_engine_reads_us``: the reads and writes a
-    sub-step makes per vehicle (pose, velocity, force, torque, contact points).
+    The vehicles are timed as the benchmark flies them: in the air, clear of the floor and the
+    walls (QuadHover-v0's vehicle touches nothing under the benchmark's sticks), held at the
+    start with gravity off and at rest, so that no timed sub-step has a contact. A vehicle on
+    the floor costs several times more (the contact's solver iterations):
+    ``vector_engine_step_contact_us`` gives that case apart, for vehicles that land.
+
+    Returns:
+        ``vector_engine_step_1_us``: ``stepSimulation`` of QuadHover's world with its one
+        vehicle in flight; ``vector_engine_step_shared{n}_per_vehicle_us``: the same world with
+        ``n`` vehicles (the others spawned at the same point, not colliding with each other),
+        per vehicle: what one world shared by the vehicles of a plan would cost;
+        ``vector_engine_reads_us``: the reads and writes a sub-step makes per vehicle in flight
+        (pose, velocity, force, torque, contact points); ``vector_engine_step_contact_us``:
+        ``stepSimulation`` with the one vehicle resting on the floor [us of CPU];
+        ``vector_engine_flight_contacts`` and ``vector_engine_resting_contacts``: the contact
+        points after the flight's and the rest's timing (0 and at least 1 when the timed cases
+        are what they say).
     """
     env = gymnasium.make(ENV_ID).unwrapped
     try:
         env.reset(seed=0)
         world, client, body = env.world, env.world.client, env.body
+        assert env._state is not None
+        start, attitude = client.getBasePositionAndOrientation(body)
+        gravity = client.getPhysicsEngineParameters()["gravityAccelerationZ"]
 
-        def timed(f: Callable[[], object]) -> float:
+        def timed(f: Callable[[], object], before: Callable[[], object] = lambda: None) -> float:
             times = []
             for _ in range(repeats):
+                before()
                 t0 = time.process_time()
                 for _ in range(loops):
                     f()
@@ -511,21 +527,41 @@ def engine_costs(repeats: int = 5, n: int = 16, loops: int = 200) -> dict[str, f
             client.applyExternalTorque(body, -1, (0.0, 0.0, 0.0), client.WORLD_FRAME)
             client.getContactPoints(bodyA=body)
 
-        one = timed(client.stepSimulation)
-        io_cost = timed(reads)
+        def hold(bodies: tuple[int, ...]) -> Callable[[], None]:
+            def put() -> None:
+                for b in bodies:
+                    client.resetBasePositionAndOrientation(b, start, attitude)
+                    client.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+            return put
+
+        client.setGravity(0.0, 0.0, 0.0)
+        one = timed(client.stepSimulation, hold((body,)))
+        io_cost = timed(reads, hold((body,)))
+        client.stepSimulation()
+        touching = len(client.getContactPoints(bodyA=body))
+        client.setGravity(0.0, 0.0, gravity)
+        for _ in range(500):  # down onto the floor, where it comes to rest
+            client.stepSimulation()
+        resting = len(client.getContactPoints(bodyA=body))
+        contact = timed(client.stepSimulation)
         from uav_envs.world.scene import VEHICLE_GROUP
 
-        assert env._state is not None
         # The others at the same start, in the vehicle group with a mask without it: they touch
         # the map but not each other.
         others = [world.add_vehicle(env.airframe, env._state.position) for _ in range(n - 1)]
-        for b in (body, *others):
+        bodies = (body, *others)
+        for b in bodies:
             client.setCollisionFilterGroupMask(b, -1, VEHICLE_GROUP, ~VEHICLE_GROUP & 0xFFFF)
-        shared = timed(client.stepSimulation) / n
+        client.setGravity(0.0, 0.0, 0.0)
+        shared = timed(client.stepSimulation, hold(bodies)) / n
         return {
             "vector_engine_step_1_us": 1e6 * one,
             f"vector_engine_step_shared{n}_per_vehicle_us": 1e6 * shared,
             "vector_engine_reads_us": 1e6 * io_cost,
+            "vector_engine_step_contact_us": 1e6 * contact,
+            "vector_engine_flight_contacts": float(touching),
+            "vector_engine_resting_contacts": float(resting),
         }
     finally:
         env.close()

@@ -61,3 +61,19 @@ def test_summary_reads_each_figure_against_its_target() -> None:
         "16 vehicles in one process, times one environment: 6.00 (target at least 6: met)"
     ]
     assert summary({}) == []
+
+
+def test_engine_costs_time_a_flying_vehicle_and_a_resting_one() -> None:
+    from bench.vector_bench import engine_costs
+
+    # The floor's engine figure is the benchmark's case, a vehicle in the air; the resting case
+    # touches the floor. Each is checked by the contacts PyBullet reports after its timing.
+    figures = engine_costs(repeats=1, n=3, loops=20)
+    assert figures["vector_engine_flight_contacts"] == 0.0
+    assert figures["vector_engine_resting_contacts"] >= 1.0
+    for key in (
+        "vector_engine_step_1_us",
+        "vector_engine_step_shared3_per_vehicle_us",
+        "vector_engine_reads_us",
+    ):
+        assert figures[key] > 0.0, key
