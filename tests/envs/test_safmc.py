@@ -190,11 +190,43 @@ def test_wrapper_adds_a_release_entry_and_passes_the_env_checker() -> None:
     assert not info["payload_released"]
     _, _, _, _, info = env.step(np.array([0, 0, 0, 0, 0.6], np.float32))
     assert info["payload_released"]
-    with pytest.raises(ValueError, match="5 numbers"):
+    with pytest.raises(ValueError, match=r"shape \(5,\)"):
         env.step(np.zeros(4, np.float32))
     env.close()
     with pytest.raises(TypeError, match="SAFMCEnv"):
         PayloadReleaseAction(gymnasium.make("uav_envs/QuadHover-v0"))
+
+
+def test_release_wrapper_checks_the_whole_action_before_releasing() -> None:
+    from uav_envs.vehicles.base import StickInputError
+
+    env = PayloadReleaseAction(_hover_env(9.8, -2.1, payload_release="action"))
+    env.reset(seed=1)
+    base = env.unwrapped
+    assert isinstance(base, SAFMCEnv)
+    bad = {
+        "a NaN stick": [np.nan, 0, 0, 0, 1],
+        "a stick past float32": [0, 1e300, 0, 0, 1],
+        "a NaN release entry": [0, 0, 0, 0, np.nan],
+        "shape (1, 5)": [[0, 0, 0, 0, 1]],
+        "text": "00001",
+    }
+    for what, action in bad.items():
+        with pytest.raises(StickInputError):
+            env.step(action)  # type: ignore[arg-type]
+        # Refused before anything happened: the payload is still carried.
+        assert not base.safmc.released and base.payload == -1, what
+    _, _, _, _, info = env.step(np.array([0, 0, 0, 0, 1], np.float32))
+    assert info["payload_released"] and base.payload != -1
+    env.close()
+    for threshold in (math.nan, 1.0, 5.0, -1.5):
+        with pytest.raises(ValueError, match="threshold"):
+            PayloadReleaseAction(_hover_env(9.8, -2.1, payload_release="action"), threshold=threshold)
+    with pytest.raises(TypeError, match="threshold"):
+        PayloadReleaseAction(_hover_env(9.8, -2.1, payload_release="action"), threshold="0.5")  # type: ignore[arg-type]
+    # With the automatic release the task decides: a release entry is refused at construction.
+    with pytest.raises(ValueError, match="payload_release='action'"):
+        PayloadReleaseAction(_hover_env(9.8, -2.1))
 
 
 def test_start_is_on_the_floor_at_the_takeoff_point_and_the_height_laser_is_on() -> None:

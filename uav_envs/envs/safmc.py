@@ -14,6 +14,7 @@ from uav_envs.envs import spec
 from uav_envs.envs.base import Obs, UavEnv
 from uav_envs.frames import C_FLIP, FloatArray
 from uav_envs.tasks.safmc import PHASES, SAFMCTask, SAFMCWeights
+from uav_envs.vehicles.base import StickInputError, validate_sticks
 from uav_envs.world import World
 from uav_envs.world.world import _ShapeCache
 
@@ -276,23 +277,39 @@ class PayloadReleaseAction(
     """The four sticks plus a release entry: ``Box(-1, 1, (5,), float32)``.
 
     The fifth entry above ``threshold`` releases the payload before the step
-    (:meth:`SAFMCEnv.release_payload`); the first four are the sticks. Wrap an environment made
-    with ``payload_release="action"`` (with the automatic release, the payload may already be
-    gone).
+    (:meth:`SAFMCEnv.release_payload`); the first four are the sticks. The whole action is
+    checked before anything happens: a bad stick leaves the payload where it was. Wrap an
+    environment made with ``payload_release="action"``: with the automatic release the task
+    decides, and a release entry would fight it.
 
     Args:
-        env: A :class:`SAFMCEnv`, wrapped or not.
-        threshold: Release level of the fifth entry.
+        env: A :class:`SAFMCEnv` made with ``payload_release="action"``, wrapped or not.
+        threshold: Release level of the fifth entry, finite and in ``[-1, 1)`` (the entry's
+            range; at 1 or above nothing could release).
 
     Raises:
-        TypeError: If ``env.unwrapped`` is not a :class:`SAFMCEnv`.
+        TypeError: If ``env.unwrapped`` is not a :class:`SAFMCEnv`, or ``threshold`` is not a
+            real number.
+        ValueError: If ``threshold`` is out of range or the environment releases on its own.
     """
 
     def __init__(self, env: gymnasium.Env[Obs, NDArray[np.float32]], threshold: float = 0.5) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(self, threshold=threshold)
         super().__init__(env)
-        if not isinstance(env.unwrapped, SAFMCEnv):
-            raise TypeError(f"PayloadReleaseAction wraps a SAFMCEnv, got {type(env.unwrapped).__name__}")
+        base = env.unwrapped
+        if not isinstance(base, SAFMCEnv):
+            raise TypeError(f"PayloadReleaseAction wraps a SAFMCEnv, got {type(base).__name__}")
+        if base.safmc.payload_release != "action":
+            raise ValueError(
+                "PayloadReleaseAction needs an environment made with payload_release='action', "
+                f"got payload_release={base.safmc.payload_release!r}"
+            )
+        if isinstance(threshold, bool) or not isinstance(threshold, int | float):
+            raise TypeError(f"PayloadReleaseAction: threshold must be a number, got {threshold!r}")
+        if not (math.isfinite(threshold) and -1.0 <= threshold < 1.0):
+            raise ValueError(
+                f"PayloadReleaseAction: threshold must be finite and in [-1, 1), got {threshold!r}"
+            )
         self.threshold = float(threshold)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(5,), dtype=np.float32)
 
@@ -300,13 +317,30 @@ class PayloadReleaseAction(
         """Release on the fifth entry, pass the four sticks on.
 
         Raises:
-            ValueError: For an action that is not 5 numbers.
+            StickInputError: For an action that is not 5 finite real numbers of shape ``(5,)``,
+                before the payload is touched.
         """
-        a = np.asarray(action, dtype=np.float32).reshape(-1)
-        if a.shape != (5,):
-            raise ValueError(f"PayloadReleaseAction: the action must be 5 numbers, got shape {a.shape}")
+        if isinstance(action, str | bytes):
+            raise StickInputError(f"PayloadReleaseAction: the action must be 5 numbers, got {action!r}")
+        raw = np.asarray(action)
+        if raw.shape != (5,):
+            raise StickInputError(
+                f"PayloadReleaseAction: the action must have shape (5,), got shape {raw.shape}"
+            )
+        validate_sticks(raw[:4])  # raises for a bad stick, before any release
+        with np.errstate(over="ignore"):  # an overflow gives inf, which the check refuses
+            sticks = np.asarray(raw[:4], dtype=np.float32)
+        validate_sticks(sticks)  # and for one that overflows float32
+        try:
+            release = float(raw[4])
+        except (TypeError, ValueError) as exc:
+            raise StickInputError(
+                f"PayloadReleaseAction: the release entry must be a number, got {raw[4]!r}"
+            ) from exc
+        if not math.isfinite(release):
+            raise StickInputError(f"PayloadReleaseAction: the release entry is not finite ({release})")
         base = self.env.unwrapped
         assert isinstance(base, SAFMCEnv)
-        if float(a[4]) > self.threshold:
+        if release > self.threshold:
             base.release_payload()
-        return a[:4]
+        return sticks
