@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -115,7 +116,7 @@ def test_a_plan_just_under_the_size_limit_loads_quickly(tmp_path: Path) -> None:
 
 def test_the_c_loader_is_used_and_agrees_with_the_python_one() -> None:
     if yaml.__with_libyaml__:
-        assert loader._YamlLoader is yaml.CSafeLoader
+        assert issubclass(loader._YamlLoader, yaml.CSafeLoader)
     for name in packaged_floor_plans():
         text = (Path(__file__).parents[2] / "maps" / f"{name}.yaml").read_text()
         assert loader.parse_yaml(text) == yaml.load(text, Loader=yaml.SafeLoader)
@@ -258,3 +259,34 @@ def test_all_packaged_and_50_generated_plans_still_load() -> None:
     for seed in range(50):
         plan = generate_floor_plan(seed=seed)
         assert FloorPlan.from_dict(plan.to_dict(), source=f"<seed {seed}>").to_dict() == plan.to_dict()
+
+
+def test_a_key_given_twice_is_refused_with_both_lines(tmp_path: Path) -> None:
+    # YAML keeps the last of two equal keys without a word: the plan would silently lose one.
+    text = yaml.safe_dump(BASE, sort_keys=False)
+    path = _write(tmp_path, text + f"name: {BASE['name']}_again\n")
+    with pytest.raises(MapError, match=r"the key 'name' is given twice in one mapping \(first on line 1\)"):
+        load_floor_plan(path)
+    flow = _write(
+        tmp_path, text.replace("starts:\n", "starts:\n  twice: {position: [1, 1], position: [2, 2]}\n")
+    )
+    with pytest.raises(MapError, match=r"the key 'position' is given twice"):
+        load_floor_plan(flow)
+
+
+def test_solids_of_the_same_name_are_refused(tmp_path: Path) -> None:
+    pillar = {"name": "p", "shape": "box", "center": [4.0, 4.0], "size": [0.4, 0.4], "height": 1.0}
+    other = {**copy.deepcopy(pillar), "center": [5.0, 5.0]}
+    for changes, where in (
+        ({"pillars": [pillar, other]}, "pillars[1].name"),
+        ({"pillars": [pillar], "obstacles": [other]}, "obstacles[0].name"),
+    ):
+        path = _write(tmp_path, yaml.safe_dump({**BASE, **changes}))
+        with pytest.raises(MapError, match=re.escape(where) + r".*'p' is already the name of pillars\[0\]"):
+            load_floor_plan(path)
+
+
+def test_numbers_in_exponent_form_are_numbers() -> None:
+    # YAML 1.1 reads 2e-1 and 1.5e3 as strings; YAML 1.2 and most writers mean numbers.
+    doc = loader.parse_yaml("a: 2e-1\nb: 1.5e3\nc: -3E+2\nd: .5e1\ne: '2e-1'\nf: e5\ng: 10\n")
+    assert doc == {"a": 0.2, "b": 1500.0, "c": -300.0, "d": 5.0, "e": "2e-1", "f": "e5", "g": 10}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -25,8 +26,18 @@ MAX_PLAN_BYTES = 1_000_000
 #: Deepest nesting of lists and mappings accepted; a plan needs 4 (walls[i].points[j][k]).
 MAX_PLAN_NESTING = 32
 
-#: libyaml's parser where PyYAML was built with it (about 100 times faster), else pure Python.
-_YamlLoader: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+class _YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """libyaml's parser where PyYAML was built with it (about 100 times faster), else pure
+    Python; numbers in exponent form (``2e-1``, ``1e9``, ``1.5e3``: floats in YAML 1.2
+    and in most writers) are read as numbers, not as the strings YAML 1.1 makes of them."""
+
+
+_YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)[eE][-+]?[0-9]+$"),
+    list("-+.0123456789"),
+)
 
 
 def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
@@ -137,6 +148,22 @@ def _yaml_problem(exc: yaml.MarkedYAMLError) -> str:
     return where + (text if len(text) <= 160 else text[:157] + "...")
 
 
+def _check_distinct_keys(node: yaml.MappingNode, source: str) -> None:
+    """Refuse a mapping that gives a key twice (YAML would keep the last value silently)."""
+    lines: dict[str, int] = {}
+    for key, _ in node.value:
+        if not isinstance(key, yaml.ScalarNode):
+            continue
+        line = key.start_mark.line + 1
+        if key.value in lines:
+            raise MapError(
+                f"{source}: line {line}, column {key.start_mark.column + 1}: the key "
+                f"{short_repr(key.value)} is given twice in one mapping (first on line {lines[key.value]}); "
+                "keep one"
+            )
+        lines[key.value] = line
+
+
 def _check_nodes(root: yaml.Node, source: str) -> None:
     """Refuse aliases and deep nesting in a composed document (iteratively, so no recursion)."""
     seen: set[int] = set()
@@ -151,6 +178,8 @@ def _check_nodes(root: yaml.Node, source: str) -> None:
                 "write the value out"
             )
         seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            _check_distinct_keys(node, source)
         if isinstance(node, yaml.SequenceNode | yaml.MappingNode):
             if depth > MAX_PLAN_NESTING:
                 mark = node.start_mark

@@ -212,6 +212,22 @@ def _parse_solid(ctx: _Ctx, item: Any, where: str, kind: str, default_height: fl
     raise ctx.fail(f"{where}.shape", f"unknown shape {short_repr(shape)}; expected 'box' or 'cylinder'")
 
 
+def _check_distinct_names(ctx: _Ctx, groups: dict[str, tuple[Solid, ...]]) -> None:
+    """Refuse two solids of the plan with the same name: a collision reports the solid it hit
+    by name, and the name must say which one."""
+    first: dict[str, str] = {}
+    for group, solids in groups.items():
+        for i, solid in enumerate(solids):
+            where = f"{group}[{i}]"
+            if solid.name in first:
+                raise ctx.fail(
+                    f"{where}.name",
+                    f"{short_repr(solid.name)} is already the name of {first[solid.name]}; solids need "
+                    "distinct names (a collision names the solid it hit)",
+                )
+            first[solid.name] = where
+
+
 def _parse_wall(ctx: _Ctx, item: Any, where: str) -> Wall:
     m = ctx.mapping(item, where, {"points", "thickness", "height", "openings"}, {"points", "height"})
     raw = ctx.seq(m["points"], f"{where}.points")
@@ -326,6 +342,7 @@ def parse_floor_plan(data: Any, source: str = "<dict>") -> FloorPlan:
         _parse_solid(ctx, o, f"obstacles[{i}]", "obstacle", None)
         for i, o in enumerate(ctx.seq(top.get("obstacles"), "obstacles"))
     )
+    _check_distinct_names(ctx, {"pillars": pillars, "obstacles": obstacles})
     ft = ctx.mapping(top.get("floor_texture", {}), "floor_texture", {"seed", "cell"}, set())
     seed = ft.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_TEXTURE_SEED:
