@@ -22,7 +22,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -270,8 +272,11 @@ def log_metrics(kind: str, log: EpisodeLog, settle_time: float = metrics.SETTLE_
 class VideoStream:
     """An ``mp4v`` video written frame by frame as the frames come (nothing kept in memory).
 
-    The writer opens on the first frame, whose size fixes the video's. Use as a context manager,
-    or call :meth:`close`.
+    The writer opens on the first frame, whose size fixes the video's. The frames go to a
+    temporary file beside ``path``, which :meth:`close` moves onto ``path`` when the video is
+    done, so that a run that fails or is interrupted leaves any earlier file at ``path`` as it
+    was (:meth:`abort` removes the partial file). Use as a context manager (an exception
+    aborts), or call :meth:`close`.
 
     Args:
         path: Output file, one of :data:`VIDEO_SUFFIXES` (its folder is created).
@@ -286,6 +291,7 @@ class VideoStream:
         self.fps = float(fps)
         self.n_frames = 0
         self._writer: Any = None
+        self._partial: Path | None = None
 
     def append(self, frame: np.ndarray) -> None:
         """Write one RGB frame ``(H, W, 3)`` (or RGBA) ``uint8``."""
@@ -294,25 +300,46 @@ class VideoStream:
         image = np.asarray(frame)
         if self._writer is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
+            handle, name = tempfile.mkstemp(
+                prefix=f".{self.path.stem}.", suffix=f".partial{self.path.suffix}", dir=self.path.parent
+            )
+            os.close(handle)
+            self._partial = Path(name)
             h, w = image.shape[:2]
-            writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
+            writer = cv2.VideoWriter(name, cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
             if not writer.isOpened():
+                self.abort()
                 raise EvaluationError(f"OpenCV cannot write a video to {self.path}")
             self._writer = writer
         self._writer.write(cv2.cvtColor(np.ascontiguousarray(image[:, :, :3]), cv2.COLOR_RGB2BGR))
         self.n_frames += 1
 
     def close(self) -> None:
-        """Finish the file (idempotent)."""
+        """Finish the video and put it at :attr:`path` (idempotent; nothing without a frame)."""
         if self._writer is not None:
             self._writer.release()
             self._writer = None
+        if self._partial is not None:
+            os.replace(self._partial, self.path)
+            self._partial = None
+
+    def abort(self) -> None:
+        """Stop and remove the partial file; :attr:`path` keeps what it held (idempotent)."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+        if self._partial is not None:
+            self._partial.unlink(missing_ok=True)
+            self._partial = None
 
     def __enter__(self) -> VideoStream:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
 
 
 def write_video(frames: Sequence[np.ndarray], path: str | Path, fps: float) -> Path:
@@ -416,7 +443,14 @@ def no_agent_message(env_id: str, env_kwargs: dict[str, Any] | None = None) -> s
     except (TypeError, ValueError) as exc:  # an unknown keyword or a bad value of one
         raise EvaluationError(f"{env_id} rejected the keyword arguments {env_kwargs}: {exc}") from exc
     try:
-        task = str(getattr(env.unwrapped.task, "name", "?"))  # type: ignore[attr-defined]
+        own_task = getattr(env.unwrapped, "task", None)
+        if own_task is None:
+            known = sorted(k for k in gymnasium.registry if k.startswith("uav_envs/"))
+            raise EvaluationError(
+                f"{env_id} is not an environment of this suite (it has no task); the agents fly "
+                f"{', '.join(known)}"
+            )
+        task = str(getattr(own_task, "name", "?"))
         airframe = envinfo.airframe_name(env)
     finally:
         env.close()
@@ -710,8 +744,8 @@ def _episodes_here(
     finally:
         if bar is not None:
             bar.close()
-        if stream is not None:
-            stream.close()
+        if stream is not None:  # the first episode did not end: keep what the path held
+            stream.abort()
     return logs
 
 
@@ -780,7 +814,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``uav-evaluate`` (and ``python -m baselines.evaluate``).
 
     Returns:
-        0 on success, 2 on bad input (the message goes to stderr).
+        0 on success, 2 on bad input (the message goes to stderr), 130 when interrupted (Ctrl-C)
+        before the report.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -824,6 +859,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (EvaluationError, AgentError, OutputPathError) as exc:
         print(f"uav-evaluate: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("uav-evaluate: interrupted; no output file was written or replaced", file=sys.stderr)
+        return 130
     print(f"{agent_name} ({report['measures']}) on {env_id}, {len(logs)} episode(s)")
     print(format_table(report["episodes"], report["summary"]))
     if args.json:

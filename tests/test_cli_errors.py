@@ -148,6 +148,40 @@ def test_video_frames_are_streamed_not_kept(tmp_path: Path) -> None:
     assert len(logs) == 2 and json.dumps(evaluate._jsonable(report))
 
 
+def test_a_run_that_fails_mid_video_keeps_the_earlier_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mp4 = tmp_path / "keep.mp4"
+    mp4.write_bytes(b"an earlier video")
+    calls = {"n": 0}
+    real = evaluate.run_agent_step
+
+    def interrupted(*args: object, **kwargs: object) -> object:
+        calls["n"] += 1
+        if calls["n"] == 20:  # Ctrl-C in the middle of the first episode
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(evaluate, "run_agent_step", interrupted)
+    rc = evaluate.main(
+        ["--env", "uav_envs/QuadHover-v0", "--agent", "quadrotor-hover-oracle", "--episodes", "1",
+         "--duration", "2", "--video", str(mp4), "--no-progress"]
+    )  # fmt: skip
+    assert rc == 130 and calls["n"] == 20
+    assert (
+        capsys.readouterr()
+        .err.strip()
+        .endswith("uav-evaluate: interrupted; no output file was written or replaced")
+    )
+    assert mp4.read_bytes() == b"an earlier video"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.mp4"]  # no partial file left
+
+
+def test_evaluate_refuses_an_environment_of_another_suite(capsys: pytest.CaptureFixture[str]) -> None:
+    assert evaluate.main(["--env", "CartPole-v1", "--no-progress"]) == 2
+    assert "CartPole-v1 is not an environment of this suite" in _one_line_error(capsys, "uav-evaluate")
+
+
 # --------------------------------------------------------------------------------------- uav-bench
 def test_bench_tries_the_json_path_before_the_suites(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
