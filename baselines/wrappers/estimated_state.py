@@ -101,6 +101,8 @@ def corner_heading_of(env: gymnasium.Env[Any, Any], who: str = "the corner estim
 
 
 def _corner_agent(env: gymnasium.Env[Any, Any], thrust_tilt: bool | None, who: str) -> CornerHoverAgent:
+    if thrust_tilt is not None and not isinstance(thrust_tilt, bool | np.bool_):
+        raise ValueError(f"{who}: thrust_tilt must be True, False or None, got {thrust_tilt!r}")
     plan, task = envinfo.plan(env), envinfo.task(env)
     name = getattr(task, "goal_name", None)
     if name not in getattr(plan, "goals", {}):

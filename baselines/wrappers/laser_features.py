@@ -81,8 +81,9 @@ class LaserFeatures(
         keep_laser: Keep the full scan ``obs["laser"]`` beside the summary.
 
     Raises:
-        ValueError: For ``n_sectors`` outside ``[1, n_beams]``, negative ``k_lines`` or
-            ``k_corners``, corners without lines, or an environment without a laser.
+        ValueError: For ``n_sectors`` outside ``[1, n_beams]``, ``k_lines`` or ``k_corners``
+            negative or above half the beams, corners without lines, a ``keep_laser`` that is not
+            a bool, or an environment without a laser.
 
     >>> import gymnasium, uav_envs
     >>> env = LaserFeatures(gymnasium.make("uav_envs/QuadHover-v0"), n_sectors=36, k_lines=4)
@@ -118,6 +119,12 @@ class LaserFeatures(
         for name, k in (("k_lines", k_lines), ("k_corners", k_corners)):
             if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {k!r}")
+            if k > n_beams // 2:  # a line or a corner takes at least two beams
+                raise ValueError(
+                    f"{name}={k} is more than a scan of {n_beams} beams can hold (at most {n_beams // 2})"
+                )
+        if not isinstance(keep_laser, bool | np.bool_):
+            raise ValueError(f"keep_laser must be True or False, got {keep_laser!r}")
         if k_corners > 0 and k_lines == 0:
             raise ValueError(f"k_corners={k_corners} needs k_lines > 0 (corners come from the lines)")
         self.starts = sector_bounds(n_beams, int(n_sectors))

@@ -26,8 +26,10 @@ class ObservationDelta(gym.ObservationWrapper):
         keys: entries to difference; each must be a ``Box``.
 
     Raises:
-        ValueError: if the space is not a ``Dict``, a key is missing or not a ``Box``, or a
-            ``<key>_delta`` entry exists already.
+        TypeError: if ``keys`` is not a list or tuple of names (a bare string is refused: its
+            letters are not keys).
+        ValueError: if the space is not a ``Dict``, a key is missing, given twice or not a
+            ``Box``, or a ``<key>_delta`` entry exists already.
 
     Example:
         >>> import gymnasium as gym, numpy as np
@@ -49,8 +51,15 @@ class ObservationDelta(gym.ObservationWrapper):
         space = env.observation_space
         if not isinstance(space, gym.spaces.Dict):
             raise ValueError(f"ObservationDelta needs a Dict observation space, got {space}")
+        if isinstance(keys, str) or not isinstance(keys, Sequence):
+            raise TypeError(
+                f"ObservationDelta: keys must be a list of entry names, e.g. ['imu'], got {keys!r}"
+            )
+        keys = list(keys)
         if len(keys) == 0:
             raise ValueError("ObservationDelta needs at least one key")
+        if len(set(keys)) != len(keys):
+            raise ValueError(f"ObservationDelta: a key is given twice in {keys}")
         spaces = dict(space.spaces)
         delta_spaces: dict[str, gym.spaces.Box] = {}
         for key in keys:

@@ -80,6 +80,8 @@ STATES: tuple[str, ...] = ("oracle", "corner", "map")
 
 
 def _positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{name} must be a positive finite number, got {type(value).__name__} {value!r}")
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
@@ -258,7 +260,14 @@ class _OracleCommand(gymnasium.Wrapper[Any, Any, Any, Any], gymnasium.utils.Reco
         self.last_sticks: FloatArray = np.zeros(4)
 
     def _command(self, action: Any) -> FloatArray:
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        try:
+            if isinstance(action, str | bytes):
+                raise TypeError("text")
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError, OverflowError):
+            raise ValueError(
+                f"{type(self).__name__}: action must be 4 finite numbers, got {action!r}"
+            ) from None
         if a.shape != (4,) or not np.isfinite(a).all():
             raise ValueError(f"{type(self).__name__}: action must be 4 finite numbers, got {action!r}")
         return np.minimum(np.maximum(a, -1.0), 1.0) * self.scale  # np.clip, without its overhead

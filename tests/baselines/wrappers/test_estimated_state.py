@@ -52,3 +52,7 @@ def test_arguments_are_validated() -> None:
     with pytest.raises(ValueError, match="corner task"):
         CornerEstimatedState(wall)
     wall.close()
+    hover = gymnasium.make("uav_envs/CoaxialHover-v0")
+    with pytest.raises(ValueError, match="thrust_tilt must be True, False or None, got 'no'"):
+        CornerEstimatedState(hover, thrust_tilt="no")  # type: ignore[arg-type]
+    hover.close()

@@ -80,6 +80,13 @@ def test_arguments_are_validated() -> None:
         LaserFeatures(base, k_lines=-1)
     with pytest.raises(ValueError, match="k_corners=2 needs k_lines"):
         LaserFeatures(base, k_corners=2)
+    # The UTM-30LX's 1081 beams hold at most 540 lines of two beams each.
+    with pytest.raises(
+        ValueError, match=r"k_lines=541 is more than a scan of 1081 beams can hold \(at most 540\)"
+    ):
+        LaserFeatures(base, k_lines=541)
+    with pytest.raises(ValueError, match="keep_laser must be True or False, got 'no'"):
+        LaserFeatures(base, keep_laser="no")  # type: ignore[arg-type]
     base.close()
     no_laser = gymnasium.make("uav_envs/QuadHover-v0", laser=None)
     with pytest.raises(ValueError, match="'laser' entry"):

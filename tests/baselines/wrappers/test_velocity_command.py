@@ -102,4 +102,9 @@ def test_arguments_are_validated() -> None:
     env.reset(seed=0)
     with pytest.raises(ValueError, match="4 finite numbers"):
         env.step(np.zeros(3, np.float32))
+    with pytest.raises(ValueError, match="4 finite numbers, got 'x'"):
+        env.step("x")  # type: ignore[arg-type]
+    for speed in ("1", True):
+        with pytest.raises(TypeError, match="max_speed must be a positive finite number"):
+            OracleVelocityCommand(base, max_speed=speed)  # type: ignore[arg-type]
     base.close()

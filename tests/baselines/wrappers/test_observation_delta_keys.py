@@ -1,0 +1,36 @@
+"""ObservationDelta refuses keys given as one string, not a list, or twice."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from baselines.wrappers import ObservationDelta
+
+
+class _Fixed(gym.Env[Any, Any]):
+    observation_space = gym.spaces.Dict(
+        {
+            "imu": gym.spaces.Box(-1.0, 1.0, (2,), np.float32),
+            "goal": gym.spaces.Box(-1.0, 1.0, (3,), np.float32),
+        }
+    )
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+
+def test_a_bare_string_is_not_taken_letter_by_letter() -> None:
+    with pytest.raises(TypeError, match=r"keys must be a list of entry names, e.g. \['imu'\], got 'imu'"):
+        ObservationDelta(_Fixed(), "imu")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="got None"):
+        ObservationDelta(_Fixed(), None)  # type: ignore[arg-type]
+
+
+def test_a_key_given_twice_is_refused_and_a_tuple_is_taken() -> None:
+    with pytest.raises(ValueError, match=r"a key is given twice in \['imu', 'imu'\]"):
+        ObservationDelta(_Fixed(), ["imu", "imu"])
+    wrapped = ObservationDelta(_Fixed(), ("imu", "goal"))
+    assert wrapped.keys == ("imu", "goal")
+    assert set(wrapped.observation_space.spaces) == {"imu", "goal", "imu_delta", "goal_delta"}  # type: ignore[attr-defined]
