@@ -99,7 +99,14 @@ class NavigateEnv(UavEnv):
         Raises:
             EnvConfigError: For a ``plan_size`` that is not two sides in ``[3, MAX_SIZE]`` m.
         """
-        size = np.asarray(plan_size, dtype=np.float64)
+        try:
+            if isinstance(plan_size, str | bytes):
+                raise TypeError("text")
+            size = np.asarray(plan_size, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):
+            raise EnvConfigError(
+                f"plan_size must be two sides in [3, {MAX_SIZE}] m, got {plan_size!r}"
+            ) from None
         if (
             size.shape != (2,)
             or not np.all(np.isfinite(size))

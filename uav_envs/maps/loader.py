@@ -56,12 +56,19 @@ def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
         The validated plan.
 
     Raises:
-        MapError: If the name is unknown, the file is missing, unreadable, too large or not
+        MapError: If ``name_or_path`` is neither a string nor a path, the name is unknown, the
+            file is missing, unreadable, too large or not
             UTF-8, the YAML is invalid (the message gives the line and column) or uses
             aliases, or the plan is malformed (the message names the file, the entry and the
             fault).
     """
     text_source: str
+    if not isinstance(name_or_path, str | Path):
+        hint = " (a plan as a dict: FloorPlan.from_dict)" if isinstance(name_or_path, dict) else ""
+        raise MapError(
+            f"a floor plan is a packaged plan's name or a path to a YAML file, got "
+            f"{type(name_or_path).__name__} {short_repr(name_or_path)}{hint}"
+        )
     if (
         isinstance(name_or_path, Path)
         or any(c in str(name_or_path) for c in "/\\")

@@ -42,7 +42,12 @@ def check_weight(value: float, name: str, owner: str) -> float:
     """
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
         raise TaskError(f"{owner}: {name} must be a number, got {value!r}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer past the float range
+        raise TaskError(
+            f"{owner}: {name} must be finite and >= 0, got an integer of {len(str(abs(value)))} digits"
+        ) from None
     if not math.isfinite(v) or v < 0.0:
         raise TaskError(f"{owner}: {name} must be finite and >= 0, got {v}")
     return v

@@ -130,7 +130,23 @@ class RandomizationBounds:
 
     def __post_init__(self) -> None:
         for name in ("mass", "inertia", "gains"):
-            lo, hi = getattr(self, name)
+            pair = getattr(self, name)
+            numbers = (
+                isinstance(pair, tuple | list | np.ndarray)
+                and len(pair) == 2
+                and all(
+                    isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+                    for v in pair
+                )
+            )
+            if not numbers:
+                raise ValueError(
+                    f"RandomizationBounds.{name} must be a pair of numbers (low, high), got {_short(pair)}"
+                )
+            try:
+                lo, hi = float(pair[0]), float(pair[1])
+            except OverflowError:  # an integer past the float range
+                raise ValueError(f"RandomizationBounds.{name} must be finite, got {_short(pair)}") from None
             if not (0.0 < lo <= hi) or not math.isfinite(hi):
                 raise ValueError(f"RandomizationBounds.{name} must satisfy 0 < low <= high, got {(lo, hi)}")
 
