@@ -1,8 +1,13 @@
-"""Checks shared by the command-line tools (``uav-evaluate``, ``uav-bench``, ``train``)."""
+"""Checks shared by the command-line tools (``uav-evaluate``, ``uav-bench``, ``train``, ``python -m
+baselines.odometry``, ``python -m baselines.slam``), and their outputs written all or nothing
+(:func:`staged_outputs`)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import os
+import secrets
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -46,3 +51,69 @@ def check_output_path(option: str, path: str | Path, suffixes: Sequence[str] | N
     except OSError as exc:
         raise OutputPathError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
     return out
+
+
+def plot_suffixes() -> tuple[str, ...]:
+    """The file endings matplotlib writes a figure as (``.pdf``, ``.png``, ``.svg``, ...), sorted."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(sorted(f".{ext}" for ext in FigureCanvasBase.get_supported_filetypes()))
+
+
+def check_output_paths(
+    outputs: Mapping[str, tuple[str | Path | None, Sequence[str] | None]],
+) -> dict[str, Path]:
+    """:func:`check_output_path` on each output given, and that no two of them are one file.
+
+    Args:
+        outputs: ``(path, suffixes)`` by option (``{"--plot": (args.plot, plot_suffixes())}``);
+            a ``None`` path (the option not given) is left out.
+
+    Returns:
+        The paths given, by option.
+
+    Raises:
+        OutputPathError: Naming the option and the path, as :func:`check_output_path`, or the
+            two options that name the same file.
+    """
+    checked: dict[str, Path] = {}
+    for option, (path, suffixes) in outputs.items():
+        if path is None:
+            continue
+        out = check_output_path(option, path, suffixes)
+        for other, seen in checked.items():
+            if seen.resolve() == out.resolve():
+                raise OutputPathError(f"{option} {path}: the same file as {other}")
+        checked[option] = out
+    return checked
+
+
+@contextmanager
+def staged_outputs(outputs: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
+    """Temporary files to write the outputs to, moved over the outputs only when the block completes.
+
+    Each temporary file lies in its output's folder, as ``.<name>.<random>.partial<suffix>``
+    (the same ending, so a plotting library picks the same format), and is moved with
+    :func:`os.replace`, a rename within one file system: an output holds either its old
+    content or the complete new one. If the block raises, the temporary files are removed and
+    every output is left as it was, so a run that fails never replaces an existing file.
+
+    Args:
+        outputs: The output files by option (:func:`check_output_paths`).
+
+    Yields:
+        The temporary file of each output, by the same keys; one the block did not write is
+        not moved.
+    """
+    staged = {
+        key: out.with_name(f".{out.name}.{secrets.token_hex(4)}.partial{out.suffix}")
+        for key, out in outputs.items()
+    }
+    try:
+        yield dict(staged)
+        for key, partial in staged.items():
+            if partial.exists():
+                os.replace(partial, outputs[key])
+    finally:
+        for partial in staged.values():
+            partial.unlink(missing_ok=True)

@@ -29,6 +29,7 @@ from baselines.datasets.log import (
     LaserLog,
     LogFormatError,
     beam_angles,
+    check_log_file,
     interpolate_poses,
 )
 from baselines.datasets.tum import planar_to_tum, read_tum_planar, write_tum
@@ -70,12 +71,11 @@ def read_log(
         The :class:`LaserLog`.
 
     Raises:
-        FileNotFoundError: If ``path`` (or ``reference``) is not a file.
+        FileNotFoundError: If ``path`` (or ``reference``) does not exist.
+        IsADirectoryError: If it is a folder.
         LogFormatError: If it is in none of the formats.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no such log: {path}")
+    path = check_log_file(path)
     with path.open("rb") as stream:
         start = stream.read(64).lstrip()
     if start.startswith(b"{"):
@@ -102,12 +102,11 @@ def read_reference(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.fl
     Blank lines and ``#`` comments are skipped.
 
     Raises:
-        FileNotFoundError: If ``path`` is not a file.
+        FileNotFoundError: If ``path`` does not exist.
+        IsADirectoryError: If it is a folder.
         LogFormatError: Naming the file and line, for a line of another length or not numbers.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no such reference file: {path}")
+    path = check_log_file(path, "reference file")
     with path.open("rb") as stream:
         head = stream.read(2)
     if head != b"\x1f\x8b":

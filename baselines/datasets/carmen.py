@@ -24,6 +24,14 @@ mounting ``robot_frontlaser_offset`` / ``_side_offset`` / ``_angular_offset`` is
 ``SYNC``, ``NEFF``, ``#`` comments and any other message are counted in
 :attr:`LaserLog.skipped`, never dropped silently.
 
+Readings: a range at or beyond the maximum range, or 0, is "no return" (:class:`LaserLog`); a
+range written as ``nan``, ``inf`` or a negative number (some drivers' way of saying the same:
+no echo, out of range, too close) is read as 0, a no return, and counted in
+:attr:`LaserLog.invalid_ranges`. Everything else must be a finite number: a pose, timestamp,
+start angle, field of view, resolution or maximum range that is NaN or infinite makes the line
+malformed (``file:line: malformed NAME line (...)``), and so does a ``PARAM`` of the beam
+geometry or the laser's mounting that the read uses (``file:line: PARAM ...``).
+
 Which poses mean what (``poses``): in a raw log the laser message's pose is the odometry of the
 laser; in a corrected log (GMapping's ``*.gfs.log``, ``*-corrected.log``) it is the corrected pose,
 the reference, and the robot pose is the raw odometry only where it is not rigidly tied to the
@@ -61,6 +69,8 @@ from baselines.datasets.log import (
     LaserLog,
     LogFormatError,
     beam_angles,
+    check_field_of_view,
+    check_log_file,
     interpolate_poses,
     no_return_threshold,
 )
@@ -100,6 +110,10 @@ RIGID_TOLERANCE = 1e-3
 #: Largest difference of the first beam angle, field of view or spacing between a log's laser
 #: lines for them to count as one geometry [rad] (the logs write 6-9 decimals).
 GEOMETRY_TOLERANCE = 1e-6
+
+#: The numbers of a ``ROBOTLASER`` / ``RAWLASER`` configuration that must be finite, as the logger's
+#: header names them [rad, rad, rad, m].
+GEOMETRY_FIELDS = ("start_angle", "field_of_view", "angular_resolution", "maximum_range")
 
 PoseRole = Literal["auto", "reference", "odometry", "none"]
 
@@ -153,6 +167,13 @@ def _numbers(fields: list[str], start: int, count: int, what: str) -> list[float
     return [float(v) for v in fields[start : start + count]]
 
 
+def _finite(values: list[float], what: str) -> list[float]:
+    """``values`` if they are all finite numbers; ``ValueError`` naming ``what`` if not."""
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{what} {' '.join(f'{v:g}' for v in values)} is not finite")
+    return values
+
+
 def _count(fields: list[str], index: int, what: str) -> int:
     if len(fields) <= index:
         raise ValueError(f"no {what} (field {index})")
@@ -169,7 +190,13 @@ def _parse_laser(layout: str, fields: list[str], number: int) -> _Scan:
     if layout in ("robot", "raw"):
         config = _numbers(fields, 1, 7, "the laser configuration")
         _, start, fov, increment, max_range, _, _ = config
+        for what, value in zip(GEOMETRY_FIELDS, (start, fov, increment, max_range), strict=True):
+            _finite([value], what)
         if not increment > 0:  # some drivers leave the resolution out: spread the beams over the view
+            if not fov > 0:
+                raise ValueError(
+                    f"angular_resolution {increment:g} and field_of_view {fov:g}: no beam spacing"
+                )
             increment = None
         n = _count(fields, 8, "num_readings")
         ranges = _numbers(fields, 9, n, f"{n} readings")
@@ -180,7 +207,10 @@ def _parse_laser(layout: str, fields: list[str], number: int) -> _Scan:
             increment = fov / max(n - 1, 1)
         if layout == "robot":
             poses = _numbers(fields, at, 11, "the poses and velocities")
-            laser_pose, robot_pose = (poses[0], poses[1], poses[2]), (poses[3], poses[4], poses[5])
+            laser_pose = (poses[0], poses[1], poses[2])
+            robot_pose = (poses[3], poses[4], poses[5])
+            _finite(list(laser_pose), "laser pose")
+            _finite(list(robot_pose), "robot pose")
             at += 11
     else:
         n = _count(fields, 1, "num_readings")
@@ -188,15 +218,17 @@ def _parse_laser(layout: str, fields: list[str], number: int) -> _Scan:
         at = 2 + n
         if layout == "old_pose":
             poses = _numbers(fields, at, 6, "the laser and odometry poses")
-            laser_pose, robot_pose = (poses[0], poses[1], poses[2]), (poses[3], poses[4], poses[5])
+            laser_pose = (poses[0], poses[1], poses[2])
+            robot_pose = (poses[3], poses[4], poses[5])
+            _finite(list(laser_pose), "laser pose")
+            _finite(list(robot_pose), "odometry pose")
             at += 6
     if n == 0:
         raise ValueError("no readings")
     (time,) = _numbers(fields, at, 1, "the timestamp")
     if len(fields) > at + 3:
         raise ValueError(f"{len(fields) - at - 3} fields more than the message has")
-    if not math.isfinite(time):
-        raise ValueError(f"timestamp {fields[at]}")
+    _finite([time], "timestamp")
     return _Scan(number, ranges, start, increment, fov, max_range, laser_pose, robot_pose, time)
 
 
@@ -231,26 +263,34 @@ def read_carmen(
             :attr:`LaserLog.skipped` as ``"malformed <NAME>"`` (a log cut off mid-line).
 
     Returns:
-        The :class:`LaserLog`, sorted by time.
+        The :class:`LaserLog`, sorted by time; ranges written as NaN, infinite or negative read
+        as 0 (no return) and counted in :attr:`LaserLog.invalid_ranges`.
 
     Raises:
         FileNotFoundError: If ``path`` does not exist.
-        LogFormatError: Naming the file and line, if a line is malformed (with ``strict``),
-            not text, or of another beam count than the first scan; or if the log has no
-            line of the laser.
+        IsADirectoryError: If ``path`` is a folder.
+        ValueError: Naming the argument, for a ``field_of_view`` that is not a finite angle in
+            ``(0, 2 pi]``, a ``time_offset`` that is not finite, or an unknown ``laser`` or
+            ``poses``.
+        LogFormatError: Naming the file and line, if a line is malformed (with ``strict``; a
+            pose, time or beam geometry that is not finite is malformed too), not text, or of
+            another beam count than the first scan; if a ``PARAM`` the read uses is not finite;
+            or if the log has no line of the laser.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no such log: {path}")
+    path = check_log_file(path)
     if laser != "auto" and laser not in LASER_LAYOUTS:
         raise ValueError(f"laser must be 'auto' or one of {sorted(LASER_LAYOUTS)}, got {laser!r}")
     if poses not in ("auto", "reference", "odometry", "none"):
         raise ValueError(f"poses must be 'auto', 'reference', 'odometry' or 'none', got {poses!r}")
+    if field_of_view is not None:
+        field_of_view = check_field_of_view(field_of_view)
+    if time_offset is not None and not math.isfinite(time_offset):
+        raise ValueError(f"time_offset must be a finite number of seconds, got {time_offset!r}")
     scans: dict[str, list[_Scan]] = {}
     first_line: dict[str, str] = {}  # SHA-1 of each laser's first line (TIME_OFFSETS)
     odom: list[tuple[float, float, float, float]] = []
     truepos: list[tuple[float, float, float, float]] = []
-    params: dict[str, str] = {}
+    params: dict[str, tuple[str, int]] = {}  # name: (value, line number), the last line of each
     skipped: Counter[str] = Counter()
 
     def malformed(name: str, number: int, why: object) -> None:
@@ -280,12 +320,16 @@ def read_carmen(
                 continue
             if name == "ODOM":
                 x, y, th, _, _, _, t = _numbers(fields, 1, 7, "ODOM")
+                _finite([x, y, th], "pose")
+                _finite([t], "timestamp")
                 odom.append((t, x, y, th))
             elif name == "TRUEPOS":
                 x, y, th, _, _, _, t = _numbers(fields, 1, 7, "TRUEPOS")
+                _finite([x, y, th], "true pose")
+                _finite([t], "timestamp")
                 truepos.append((t, x, y, th))
             elif name == "PARAM" and len(fields) >= 3:
-                params[fields[1]] = fields[2]
+                params[fields[1]] = (fields[2], number)
             skipped[name] += 1  # counted as read but not a scan; ODOM/TRUEPOS un-counted below if used
         except (ValueError, IndexError) as exc:
             malformed(name, number, exc)
@@ -313,15 +357,18 @@ def read_carmen(
                 f"the first {chosen} line (line {rows[0].line}) has {geometry}: scans with different "
                 "beam angles (read them as separate logs)"
             )
-    angles = _angles(rows, beams, chosen, params, field_of_view)
+    angles = _angles(rows, beams, chosen, params, field_of_view, path)
     offset = TIME_OFFSETS.get(first_line[chosen], 0.0) if time_offset is None else time_offset
     order = np.argsort(np.asarray([s.time for s in rows]), kind="stable")
     rows = [rows[i] for i in order]
     times = np.asarray([s.time for s in rows], dtype=np.float64) + offset
     ranges = np.asarray([s.ranges for s in rows], dtype=np.float64)
+    # NaN, inf and negative readings: no return, as 0 (counted; compared so that NaN is caught).
+    invalid = ~((ranges >= 0.0) & (ranges < math.inf))
+    ranges[invalid] = 0.0
     limits = [s.max_range for s in rows if s.max_range is not None and s.max_range > 0]
     max_range = float(max(limits)) if limits else no_return_threshold(ranges)
-    mount = _mounting(params, _MOUNT.get(chosen, "front"))
+    mount = _mounting(params, _MOUNT.get(chosen, "front"), path)
     odometry = reference = None
     laser_poses = np.asarray([s.laser_pose for s in rows], dtype=np.float64) if rows[0].laser_pose else None
     robot = None if laser_poses is None else np.asarray([s.robot_pose for s in rows], dtype=np.float64)
@@ -360,6 +407,7 @@ def read_carmen(
         skipped={k: v for k, v in sorted(skipped.items()) if v > 0},
         pose_role=role,
         pose_role_source=source,
+        invalid_ranges=int(np.count_nonzero(invalid)),
     )
 
 
@@ -394,26 +442,55 @@ def pose_role(name: str, tied: bool, neff: bool, truepos: bool) -> tuple[str, st
 
 
 def _angles(
-    rows: list[_Scan], beams: int, name: str, params: dict[str, str], field_of_view: float | None
+    rows: list[_Scan],
+    beams: int,
+    name: str,
+    params: dict[str, tuple[str, int]],
+    field_of_view: float | None,
+    path: Path,
 ) -> np.ndarray:
-    """The beam angles of the chosen laser [rad] (see :func:`read_carmen`)."""
+    """The beam angles of the chosen laser [rad] (see :func:`read_carmen`).
+
+    Raises:
+        LogFormatError: Naming the file and line, if the ``PARAM`` of the resolution or field of
+            view is not finite, or the field of view is over 360 deg.
+    """
     first = rows[0]
     if first.start is not None and first.increment is not None:
         return np.asarray(first.start + np.arange(beams) * first.increment, dtype=np.float64)
     if field_of_view is not None:
         return beam_angles(beams, field_of_view, -0.5 * field_of_view)
     side = "rear" if name == "RLASER" else "front"
-    fov_param = params.get(f"laser_{side}_laser_fov")
-    res_param = params.get(f"laser_{side}_laser_resolution")
     start, inc = guess_geometry(beams)
-    try:
-        if res_param is not None and float(res_param) > 0:
-            inc = math.radians(float(res_param))
-        if fov_param is not None and float(fov_param) > 0:
-            start = -0.5 * math.radians(float(fov_param))
-    except ValueError:
-        pass  # a PARAM that is not a number: CARMEN's guess, as without it
+    resolution = _param_number(params, f"laser_{side}_laser_resolution", path)
+    fov = _param_number(params, f"laser_{side}_laser_fov", path, limit=360.0)
+    if resolution is not None and resolution > 0:  # 0 or less (or not a number): CARMEN's guess
+        inc = math.radians(resolution)
+    if fov is not None and fov > 0:
+        start = -0.5 * math.radians(fov)
     return np.asarray(start + np.arange(beams) * inc, dtype=np.float64)
+
+
+def _param_number(
+    params: dict[str, tuple[str, int]], name: str, path: Path, limit: float = math.inf
+) -> float | None:
+    """The number of ``PARAM name``; ``None`` where the log has none or it is not a number.
+
+    Raises:
+        LogFormatError: Naming the file and the ``PARAM`` line, if it is not finite or beyond
+            ``limit`` (an impossible value, where one that is not a number is just ignored).
+    """
+    if name not in params:
+        return None
+    text, number = params[name]
+    try:
+        value = float(text)
+    except ValueError:
+        return None  # a PARAM that is not a number: as without it
+    if not math.isfinite(value) or value > limit:
+        what = "a finite number" + ("" if math.isinf(limit) else f" of at most {limit:g}")
+        raise LogFormatError(f"{path}:{number}: PARAM {name} {text} is not {what}")
+    return value
 
 
 def _geometry(scan: _Scan) -> tuple[float, float, float]:
@@ -426,15 +503,19 @@ def _geometry(scan: _Scan) -> tuple[float, float, float]:
     )
 
 
-def _mounting(params: dict[str, str], which: str) -> tuple[float, float, float]:
-    """The laser's pose on the robot from ``PARAM robot_<which>laser_offset`` etc. [m, m, rad]."""
-    out = []
-    for key in ("offset", "side_offset", "angular_offset"):
-        try:
-            out.append(float(params.get(f"robot_{which}laser_{key}", 0.0)))
-        except ValueError:
-            out.append(0.0)
-    return out[0], out[1], out[2]
+def _mounting(params: dict[str, tuple[str, int]], which: str, path: Path) -> tuple[float, float, float]:
+    """The laser's pose on the robot from ``PARAM robot_<which>laser_offset`` etc. [m, m, rad].
+
+    A missing ``PARAM``, or one that is not a number, is 0.
+
+    Raises:
+        LogFormatError: Naming the file and line, if one is not finite.
+    """
+    out = [
+        _param_number(params, f"robot_{which}laser_{key}", path)
+        for key in ("offset", "side_offset", "angular_offset")
+    ]
+    return out[0] or 0.0, out[1] or 0.0, out[2] or 0.0
 
 
 def _compose(poses: np.ndarray, mount: tuple[float, float, float]) -> np.ndarray:

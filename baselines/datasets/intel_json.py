@@ -15,7 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from baselines.datasets.log import LaserLog, LogFormatError, beam_angles, no_return_threshold
+from baselines.datasets.log import (
+    LaserLog,
+    LogFormatError,
+    beam_angles,
+    check_field_of_view,
+    check_log_file,
+    no_return_threshold,
+)
 
 #: File of the raw-odometry poses.
 ODOMETRY_FILE = "intel_gfs.json"
@@ -56,11 +63,12 @@ def read_intel_json(path: str | Path, field_of_view: float = math.pi) -> LaserLo
 
     Raises:
         FileNotFoundError: If ``path`` does not exist.
+        IsADirectoryError: If ``path`` is a folder.
+        ValueError: If ``field_of_view`` is not a finite angle in ``(0, 2 pi]``.
         LogFormatError: If the file is not such a log.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no such log: {path}")
+    path = check_log_file(path)
+    field_of_view = check_field_of_view(field_of_view)
     scans = _load(path)
     try:
         keys = sorted(scans, key=float)

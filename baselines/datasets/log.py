@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,6 +51,9 @@ class LaserLog:
             ``"none"`` (not used, or none in the file); ``None`` where the reader does not say.
         pose_role_source: How :attr:`pose_role` was decided (``"given"``, ``"content: ..."``,
             ``"file name ..."``); empty where the reader does not say.
+        invalid_ranges: Readings the file gave as NaN, infinite or negative (some drivers' way
+            of writing "no return"), stored in :attr:`ranges` as 0, a no return: counted here,
+            not dropped silently.
     """
 
     name: str
@@ -62,6 +66,7 @@ class LaserLog:
     skipped: Mapping[str, int] = field(default_factory=dict)
     pose_role: str | None = None
     pose_role_source: str = ""
+    invalid_ranges: int = 0
 
     def __post_init__(self) -> None:
         n = len(self.timestamps)
@@ -147,6 +152,42 @@ class LaserLog:
             if self.reference is None
             else int(np.count_nonzero(np.all(np.isfinite(self.reference), axis=1)))
         )
+
+
+def check_log_file(path: str | Path, what: str = "log") -> Path:
+    """``path`` as a :class:`~pathlib.Path`, if it is a file a reader can open.
+
+    Args:
+        path: The file.
+        what: What the file is, for the message (``"log"``, ``"reference file"``).
+
+    Raises:
+        IsADirectoryError: If ``path`` is a folder.
+        FileNotFoundError: If nothing is there, or something that is not a file (a device, a pipe).
+    """
+    out = Path(path)
+    if out.is_dir():
+        raise IsADirectoryError(f"{out}: is a folder, not a {what}")
+    if not out.is_file():
+        raise FileNotFoundError(f"no such {what}: {out}" if not out.exists() else f"{out}: not a {what} file")
+    return out
+
+
+def check_field_of_view(field_of_view: float, what: str = "field_of_view") -> float:
+    """A reader's ``field_of_view`` argument, if it is an angle a planar laser can span: ``(0, 2 pi]`` [rad].
+
+    Args:
+        field_of_view: The angle [rad].
+        what: The argument's name, for the message.
+
+    Raises:
+        ValueError: Naming the argument, if it is not a finite angle in ``(0, 2 pi]`` (a
+            negative one would reverse the beams, NaN make every angle NaN).
+    """
+    fov = float(field_of_view)
+    if not (math.isfinite(fov) and 0.0 < fov <= 2.0 * math.pi):
+        raise ValueError(f"{what} must be a finite angle in (0, 2 pi] rad, got {field_of_view!r}")
+    return fov
 
 
 def beam_angles(beams: int, field_of_view: float = math.pi, first: float = -math.pi / 2) -> FloatArray:

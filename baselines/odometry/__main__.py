@@ -9,7 +9,10 @@ reads the log (:func:`baselines.datasets.read_log`), registers every scan
 one, the normals of sparse returns fitted over the scan's beam spacing, the heading search's
 starts widened to the run's measured steps where they outgrow its fixed shifts), writes the trajectory
 as a TUM file, plots it over the reference and prints the ``evo`` scores
-(:mod:`baselines.odometry.scoring`). A missing or unreadable log exits with status 2.
+(:mod:`baselines.odometry.scoring`). A missing or unreadable log, or an output file that cannot be
+written (checked before the log is read: its folder, and a figure ending for ``--plot``), exits
+with status 2. The outputs are written together at the end (:func:`baselines.cli.staged_outputs`):
+a run that fails leaves every existing output file as it was.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
+from baselines.cli import OutputPathError, check_output_paths, plot_suffixes, staged_outputs
 from baselines.datasets import (
     LOG_ERROR_STATUS,
     add_log_arguments,
@@ -67,7 +71,11 @@ def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
     parser = argparse.ArgumentParser(prog="python -m baselines.odometry", description=__doc__.splitlines()[0])
     parser.add_argument("--log", type=Path, required=True, help="laser log (CARMEN .log/.gz or Intel .json)")
-    parser.add_argument("--plot", type=Path, help="write a PNG of the trajectory over the reference")
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        help="write a figure of the trajectory over the reference (.png, .pdf, .svg, ...)",
+    )
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
@@ -132,6 +140,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--motion-limits must both be > 0, got {args.motion_limits}")
     if args.local_map < 1:
         parser.error(f"--local-map must be at least 1, got {args.local_map}")
+    try:  # before the log is read: a bad output path must not cost a run
+        outputs = check_output_paths(
+            {
+                "--trajectory": (args.trajectory, None),
+                "--plot": (args.plot, plot_suffixes() if args.plot is not None else None),
+                "--json": (args.json, None),
+            }
+        )
+    except OutputPathError as exc:
+        parser.error(str(exc))
     log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **log_options(args))
     if log is None:
         return LOG_ERROR_STATUS
@@ -161,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         "log": str(args.log),
         "scans": len(log),
         "skipped_lines": dict(log.skipped),
+        "invalid_ranges": log.invalid_ranges,
         "pose_role": log.pose_role,
         "pose_role_source": log.pose_role_source,
         "error": args.error,
@@ -176,21 +195,22 @@ def main(argv: list[str] | None = None) -> int:
         "failed_scans": sum(not r.ok for r in run.results),
         "guarded_scans": run.guarded_scans,
     }
-    if args.trajectory is not None:
-        write_tum(args.trajectory, log.timestamps, run.poses)
     if log.reference is not None:
         from baselines.odometry.scoring import score
 
         summary.update(score(log.timestamps, run.poses, log.reference).as_dict())
-    if args.plot is not None:
-        from baselines.odometry.plotting import plot_odometry
-
-        plot_odometry(args.plot, run.poses, log.reference, title=f"{log.name}: ICP ({args.error})")
     for key, value in summary.items():
         print(f"{key:<22} {value:.4f}" if isinstance(value, float) else f"{key:<22} {value}")
-    if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+    # All outputs or none: each to a temporary file beside it, renamed over it once all are written.
+    with staged_outputs(outputs) as staged:
+        if "--trajectory" in staged:
+            write_tum(staged["--trajectory"], log.timestamps, run.poses)
+        if "--plot" in staged:
+            from baselines.odometry.plotting import plot_odometry
+
+            plot_odometry(staged["--plot"], run.poses, log.reference, title=f"{log.name}: ICP ({args.error})")
+        if "--json" in staged:
+            staged["--json"].write_text(json.dumps(summary, indent=2) + "\n")
     return 0
 
 

@@ -15,8 +15,11 @@ command's) of the estimate and of its motion priors. The default prior is ICP la
 settings and the heading search, the log's odometry as its guesses where there is any; the three
 flags turn off its sparse normals, guess gate and far starts) as the proposal mean: the "improved
 proposal" of scan-matching particle filters, which on Intel halves the error of the raw-odometry
-proposal. A missing or unreadable log, an unknown method or a point filter without a prior exits
-with status 2.
+proposal. A missing or unreadable log, an unknown method, a point filter without a prior or an
+output file that cannot be written (checked before the log is read: its folder, and a figure
+ending for ``--plot``) exits with status 2. The outputs are written together at the end
+(:func:`baselines.cli.staged_outputs`): a run that fails leaves every existing output file as it
+was.
 """
 
 from __future__ import annotations
@@ -284,6 +287,7 @@ def run_report(
         "log": log.name,
         "scans": len(log),
         "skipped_lines": dict(log.skipped),
+        "invalid_ranges": log.invalid_ranges,
         "pose_role": log.pose_role,
         "pose_role_source": log.pose_role_source,
         "particles": particles,
@@ -321,6 +325,7 @@ def point_run_report(
     report: dict[str, object] = {
         "log": log.name,
         "scans": len(log),
+        "invalid_ranges": log.invalid_ranges,
         "pose_role": log.pose_role,
         "pose_role_source": log.pose_role_source,
         "method": method,
@@ -390,6 +395,7 @@ def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> 
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
+    from baselines.cli import OutputPathError, check_output_paths, plot_suffixes, staged_outputs
     from baselines.datasets import (
         LOG_ERROR_STATUS,
         add_log_arguments,
@@ -421,7 +427,9 @@ def main(argv: list[str] | None = None) -> int:
         help="FastSLAM's proposal mean: the feature-based motion (thesis), the prior, or both fused "
         "(default: the prior for icp, fused for odometry, features for none)",
     )
-    parser.add_argument("--plot", type=Path, help="write a PNG of the map and trajectories")
+    parser.add_argument(
+        "--plot", type=Path, help="write a figure of the map and trajectories (.png, .pdf, .svg, ...)"
+    )
     parser.add_argument("--trajectory", type=Path, help="write the trajectory as a TUM file")
     parser.add_argument("--json", type=Path, help="write the scores and timing as JSON")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans")
@@ -461,6 +469,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--method {args.method} needs a motion prior: --prior icp or --prior odometry")
     if point and args.motion is not None:
         parser.error(f"--motion is FastSLAM's proposal mean; --method {args.method} does not take it")
+    try:  # before the log is read: a bad output path must not cost a run
+        outputs = check_output_paths(
+            {
+                "--trajectory": (args.trajectory, None),
+                "--plot": (args.plot, plot_suffixes() if args.plot is not None else None),
+                "--json": (args.json, None),
+            }
+        )
+    except OutputPathError as exc:
+        parser.error(str(exc))
     log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **log_options(args))
     if log is None:
         return LOG_ERROR_STATUS
@@ -503,28 +521,29 @@ def main(argv: list[str] | None = None) -> int:
         report["icp_prior"] = dataclasses.asdict(settings)
     times, poses = trajectory[:, 0], trajectory[:, 1:]
     reference_local = None if log.reference is None else reference_in_estimate_frame(poses, log.reference)
-    if args.trajectory is not None:
-        write_tum(args.trajectory, times, poses)
-    if args.plot is not None:
-        from baselines.slam.occupancy import render_occupancy
-        from baselines.slam.plotting import plot_slam
-
-        grid = render_occupancy(poses, log.ranges, log.angles, log.max_range, resolution=0.05)
-        plot_slam(
-            args.plot,
-            grid,
-            poses,
-            reference_local,
-            lines,
-            corners,
-            title=title,
-            reference_label="reference (rigid fit)",
-        )
     text = json.dumps(report, indent=2, default=float)
     print(text)
-    if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
+    # All outputs or none: each to a temporary file beside it, renamed over it once all are written.
+    with staged_outputs(outputs) as staged:
+        if "--trajectory" in staged:
+            write_tum(staged["--trajectory"], times, poses)
+        if "--plot" in staged:
+            from baselines.slam.occupancy import render_occupancy
+            from baselines.slam.plotting import plot_slam
+
+            grid = render_occupancy(poses, log.ranges, log.angles, log.max_range, resolution=0.05)
+            plot_slam(
+                staged["--plot"],
+                grid,
+                poses,
+                reference_local,
+                lines,
+                corners,
+                title=title,
+                reference_label="reference (rigid fit)",
+            )
+        if "--json" in staged:
+            staged["--json"].write_text(text + "\n")
     return 0
 
 

@@ -109,7 +109,7 @@ def test_read_log_or_report_writes_one_error_line_per_unreadable_log(
     lines = err.splitlines()
     assert out == "" and len(lines) == 3
     assert lines[0] == f"error: cannot read the log: no such log: {tmp_path / 'missing.log'}"
-    assert lines[1] == f"error: cannot read the log: no such log: {tmp_path}"
+    assert lines[1] == f"error: cannot read the log: {tmp_path}: is a folder, not a log"
     with pytest.raises(LogFormatError) as raised:
         read_log(junk)
     assert lines[2] == f"error: cannot read the log: {raised.value}"
