@@ -36,7 +36,7 @@ import numpy as np
 import uav_envs  # noqa: F401  (registers the environments)
 from baselines import metrics
 from baselines.agents import AGENTS, Agent, AgentError, agent_spec, default_agent, make_agent, run_agent_step
-from baselines.cli import OutputPathError, check_output_path
+from baselines.cli import OutputPathError, check_output_path, plot_suffixes
 
 #: What a bare ``uav-evaluate`` flies: the thesis's coaxial corner hover (section 4.7).
 DEFAULT_ENV = "uav_envs/CoaxialHover-v0"
@@ -590,12 +590,6 @@ def parse_env_kwargs(text: str) -> dict[str, Any]:
     return value
 
 
-def _plot_suffixes() -> tuple[str, ...]:
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    return tuple(sorted(f".{ext}" for ext in FigureCanvasBase.get_supported_filetypes()))
-
-
 def evaluate(
     env_id: str,
     agent_name: str,
@@ -833,7 +827,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.json:
             check_output_path("--json", args.json)
         if args.plot:
-            check_output_path("--plot", args.plot, _plot_suffixes())
+            check_output_path("--plot", args.plot, plot_suffixes())
         if args.video:
             check_output_path("--video", args.video, VIDEO_SUFFIXES)
         if args.agent:
