@@ -9,6 +9,7 @@ are checked against the algorithm's constructor and passed to it.
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +46,11 @@ RUN_KEYS = (
 RESERVED_KEYS = ("env", "seed", "tensorboard_log", "verbose", "device", "_init_setup_model")
 
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
+
+#: Algorithm arguments that must be positive: a number, or ``"lin_<value>"`` with a positive value.
+POSITIVE_KEYS = ("learning_rate", "clip_range")
+#: Algorithm arguments that must lie in ``[0, 1]`` (discount, GAE weight, soft-update rate).
+UNIT_KEYS = ("gamma", "gae_lambda", "tau")
 
 
 def algorithm_classes() -> dict[str, type[Any]]:
@@ -246,8 +252,9 @@ def resolve(
         The resolved configuration.
 
     Raises:
-        ValueError: for an unregistered environment id, an unknown algorithm, or a setting that is
-            neither a run setting nor an argument of the algorithm.
+        ValueError: for an unregistered environment id, an unknown algorithm, a setting that is
+            neither a run setting nor an argument of the algorithm, or an argument of the
+            algorithm out of its range (:func:`check_algo_kwargs`).
     """
     import gymnasium
 
@@ -281,6 +288,7 @@ def resolve(
     elif not isinstance(normalize, dict):
         raise ValueError(f"{env_id}/{algo}: normalize must be true, false or a mapping, got {normalize!r}")
     run = {k: merged.pop(k) for k in RUN_KEYS if k in merged}
+    check_algo_kwargs(merged, f"{env_id}/{algo}")
     for key in ("n_timesteps", "n_envs"):
         if key not in run or int(run[key]) < 1:
             raise ValueError(f"{env_id}/{algo}: {key} must be a positive integer, got {run.get(key)!r}")
@@ -313,6 +321,72 @@ def _check_plans(value: Any, where: str) -> list[str] | None:
     if not isinstance(value, list) or not value or not all(isinstance(p, str) and p for p in value):
         raise ValueError(f"{where} must be a non-empty list of plan files or names, got {value!r}")
     return [str(p) for p in value]
+
+
+def _numbers(value: Any, key: str) -> list[tuple[str, float]]:
+    """The numbers (not booleans) in ``value`` and its nested mappings and lists, by dotted key."""
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, int | float):
+        return [(key, float(value))]
+    if isinstance(value, Mapping):
+        return [n for k, v in value.items() for n in _numbers(v, f"{key}.{k}")]
+    if isinstance(value, list | tuple):
+        return [n for i, v in enumerate(value) for n in _numbers(v, f"{key}[{i}]")]
+    return []
+
+
+def schedule_value(key: str, value: str) -> float:
+    """The initial value of a ``"lin_<value>"`` schedule.
+
+    Raises:
+        ValueError: naming ``key`` when ``value`` is not ``lin_`` and a number.
+    """
+    try:
+        if not value.startswith("lin_"):
+            raise ValueError
+        return float(value[4:])
+    except ValueError:
+        raise ValueError(f"{key}: expected a number or 'lin_<value>', got {value!r}") from None
+
+
+def check_algo_kwargs(algo_kwargs: Mapping[str, Any], where: str = "settings") -> None:
+    """Check the algorithm's arguments that the algorithm (or torch) would refuse late or not at all.
+
+    Every number, also inside ``policy_kwargs``, must be finite (a NaN learning rate or discount
+    trains nothing); :data:`POSITIVE_KEYS` must be positive and :data:`UNIT_KEYS` in ``[0, 1]``.
+    The algorithm's constructor checks the rest when the model is built.
+
+    Args:
+        algo_kwargs: :attr:`RunConfig.algo_kwargs`, as written in the file.
+        where: what to call the settings in the error message (e.g. ``ENV_ID/ALGO``).
+
+    Raises:
+        ValueError: naming the argument and the value it got.
+    """
+    for key, value in algo_kwargs.items():
+        for name, number in _numbers(value, key):
+            if not math.isfinite(number):
+                raise ValueError(f"{where}: {name} must be a finite number, got {number!r}")
+    for key in POSITIVE_KEYS:
+        value = algo_kwargs.get(key)
+        if value is None:
+            continue
+        try:
+            number = schedule_value(key, value) if isinstance(value, str) else value
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+        if isinstance(number, bool) or not isinstance(number, int | float) or not 0 < number < math.inf:
+            raise ValueError(
+                f"{where}: {key} must be a positive number or 'lin_<value>' with a positive value, "
+                f"got {value!r}"
+            )
+    for key in UNIT_KEYS:
+        value = algo_kwargs.get(key)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
+            raise ValueError(f"{where}: {key} must be a number in [0, 1], got {value!r}")
 
 
 def linear_schedule(initial: float) -> Callable[[float], float]:
@@ -349,9 +423,7 @@ def build_algo_kwargs(algo_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     for key in ("learning_rate", "clip_range"):
         value = out.get(key)
         if isinstance(value, str):
-            if not value.startswith("lin_"):
-                raise ValueError(f"{key}: expected a number or 'lin_<value>', got {value!r}")
-            out[key] = linear_schedule(float(value[4:]))
+            out[key] = linear_schedule(schedule_value(key, value))
     policy_kwargs = dict(out.get("policy_kwargs") or {})
     activation = policy_kwargs.get("activation_fn")
     if isinstance(activation, str):

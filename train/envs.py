@@ -11,7 +11,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.wrappers import FilterObservation, FrameStackObservation
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import (
+    DummyVecEnv,
+    SubprocVecEnv,
+    VecEnv,
+    VecEnvWrapper,
+    VecMonitor,
+    VecNormalize,
+)
 
 import uav_envs  # noqa: F401  (registers the uav_envs ids, also in SubprocVecEnv workers)
 from baselines.agents.sb3 import load_normalizer
@@ -166,6 +173,27 @@ def find_run_config(model_path: str | Path) -> Path | None:
         if candidate.exists():
             return candidate
     return None
+
+
+#: What ``gymnasium.make`` raises for keywords the environment refuses: ``EnvConfigError`` (a
+#: ``ValueError`` naming the keyword), ``TypeError`` for an unknown keyword, ``OSError`` for a file.
+ENV_KWARGS_ERRORS = (ValueError, TypeError, OSError)
+
+
+def env_kwargs_message(env_id: str, env_kwargs: Mapping[str, Any], exc: Exception) -> str:
+    """One line for an environment that refused its keywords.
+
+    Args:
+        env_id: Gymnasium id.
+        env_kwargs: the keywords of ``gymnasium.make``.
+        exc: what ``gymnasium.make`` raised (one of :data:`ENV_KWARGS_ERRORS`).
+
+    Returns:
+        ``"ENV_ID: env_kwargs {...}: REASON"``, without the keywords Gymnasium appends to a
+        ``TypeError``.
+    """
+    reason = str(exc).split(" was raised from the environment creator")[0]
+    return f"{env_id}: env_kwargs {dict(env_kwargs)}: {reason}"
 
 
 def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:
@@ -338,6 +366,40 @@ def make_vec_env(
             kwargs["norm_obs"] = False
         venv = VecNormalize(venv, **kwargs)
     return venv
+
+
+def open_monitor_log(venv: VecEnv, monitor_path: str | Path) -> None:
+    """Start the episode log of the ``VecMonitor`` in ``venv`` that was built without one.
+
+    :func:`make_vec_env` with ``monitor_path=None`` and then this function write the same file
+    as :func:`make_vec_env` with the path (the header carries the monitor's start time), but
+    only once the caller has built what may still fail: the file is opened for writing, which
+    empties a previous run's log of that name.
+
+    Args:
+        venv: a vectorised environment of :func:`make_vec_env` (a ``VecMonitor``, possibly under
+            ``VecNormalize``).
+        monitor_path: where to write the log (``.monitor.csv`` is appended).
+
+    Raises:
+        ValueError: if ``venv`` holds no ``VecMonitor``, or one that already writes a log.
+    """
+    from stable_baselines3.common.monitor import ResultsWriter
+
+    monitor: Any = venv
+    while not isinstance(monitor, VecMonitor):
+        if not isinstance(monitor, VecEnvWrapper):
+            raise ValueError(f"{type(venv).__name__} holds no VecMonitor")
+        monitor = monitor.venv
+    if monitor.results_writer is not None:
+        raise ValueError("the VecMonitor already writes an episode log")
+    spec = getattr(monitor.venv, "spec", None)  # as VecMonitor names the environment
+    env_id = None if spec is None else spec.id
+    monitor.results_writer = ResultsWriter(
+        str(monitor_path),
+        header={"t_start": monitor.t_start, "env_id": str(env_id)},
+        extra_keys=monitor.info_keywords,
+    )
 
 
 def vecnormalize_path(model_path: str | Path) -> Path:

@@ -22,6 +22,7 @@ import argparse
 import json
 import math
 import sys
+import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -43,6 +44,41 @@ SETTLE_TIME = 5.0
 Policy = Callable[[Any], np.ndarray]
 # Builds the policy for one episode from its seed (so that random baselines are reproducible).
 PolicyFactory = Callable[[int], Policy]
+
+
+class EvaluationInputError(ValueError):
+    """Input the evaluation cannot use, found before any episode runs: an environment keyword
+    the environment refuses, a model file that does not load; the message names it."""
+
+
+def make_checked_env(settings: EnvSettings, wrapped: bool = True) -> gym.Env:
+    """Build the environment to evaluate in, its refusals as :class:`EvaluationInputError`.
+
+    Args:
+        settings: the environment and its observation wrappers.
+        wrapped: build the wrappers too (:meth:`train.envs.EnvSettings.make`); ``False`` builds
+            ``gymnasium.make(env_id, **env_kwargs)`` alone.
+
+    Returns:
+        The environment.
+
+    Raises:
+        EvaluationInputError: naming the environment keywords and what the environment refused
+            (an ``EnvConfigError`` names the keyword), or the wrapper that refused.
+    """
+    from train.envs import ENV_KWARGS_ERRORS, env_kwargs_message
+
+    try:
+        env = gym.make(settings.env_id, **settings.env_kwargs)
+    except ENV_KWARGS_ERRORS as exc:
+        raise EvaluationInputError(env_kwargs_message(settings.env_id, settings.env_kwargs, exc)) from None
+    if not wrapped:
+        return env
+    env.close()
+    try:
+        return settings.make()
+    except ValueError as exc:
+        raise EvaluationInputError(str(exc)) from None
 
 
 @dataclass(frozen=True)
@@ -400,10 +436,12 @@ def run_model_episodes(
         The results, in the order of ``seeds`` (``length`` in environment steps).
 
     Raises:
-        ValueError: if ``seeds`` is empty, or the model does not fit the environment.
+        ValueError: if ``seeds`` is empty.
+        EvaluationInputError: if the environment refuses its keywords, or the model does not
+            load (not a saved model, another algorithm than ``algo``) or does not fit the
+            environment; before the first episode.
         FileNotFoundError: if the model is missing.
     """
-    from baselines.agents.base import AgentError
     from baselines.agents.sb3 import load_sb3_agent
     from baselines.evaluate import run_episode as fly_episode
 
@@ -412,7 +450,7 @@ def run_model_episodes(
     path = Path(model)
     if not path.exists() and not path.with_suffix(".zip").exists():
         raise FileNotFoundError(f"no model at {path}")
-    env = gym.make(settings.env_id, **settings.env_kwargs)
+    env = make_checked_env(settings, wrapped=False)
     try:
         config = {
             "env_id": settings.env_id,
@@ -426,8 +464,8 @@ def run_model_episodes(
         try:
             name = detect_algo(path if path.exists() else path.with_suffix(".zip")) if algo is None else algo
             agent = load_sb3_agent(path, env, name, run_config=config, vecnormalize=vecnormalize)
-        except AgentError as exc:
-            raise ValueError(str(exc)) from exc
+        except ValueError as exc:  # an AgentError, or SB3's for a file that is no saved model
+            raise EvaluationInputError(str(exc)) from exc
         has_success = bool(getattr(env.unwrapped.task, "has_success", False))  # type: ignore[attr-defined]
         results = []
         for s in seeds:
@@ -476,6 +514,8 @@ def evaluate(
 
     Raises:
         ValueError: for an unknown policy name, a missing model path or ``episodes < 1``.
+        EvaluationInputError: if the environment or the model cannot be built (before the first
+            episode).
     """
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
@@ -487,7 +527,7 @@ def evaluate(
     if policy_name == "model":
         assert model is not None
         return summarize(run_model_episodes(settings, model, seeds, algo=algo))
-    env = settings.make()
+    env = make_checked_env(settings)
     try:
         if policy_name == "random":
             results = run_episodes(env, random_policy(env.action_space), seeds, per_episode=True)
@@ -510,7 +550,8 @@ def settings_for(env_id: str, model: str | Path | None, run_config: str | Path |
         The settings.
 
     Raises:
-        ValueError: if the run was trained on another environment id.
+        ValueError: if the run was trained on another environment id, or its ``config.yaml``
+            cannot be read or is not a run's settings (the message names the file).
     """
     from train.envs import EnvSettings, find_run_config
 
@@ -519,7 +560,23 @@ def settings_for(env_id: str, model: str | Path | None, run_config: str | Path |
         return EnvSettings(env_id)
     import yaml
 
-    settings = EnvSettings.from_mapping(yaml.safe_load(path.read_text()))
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        mark = exc.problem_mark if isinstance(exc, yaml.MarkedYAMLError) else None
+        if isinstance(exc, yaml.MarkedYAMLError) and exc.problem and mark is not None:
+            reason = (
+                f"{exc.problem} at line {mark.line + 1}, column {mark.column + 1}"  # where PyYAML stopped
+            )
+        else:
+            reason = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise ValueError(f"{path}: cannot read the run's settings ({reason})") from None
+    if not isinstance(data, dict) or "env_id" not in data:
+        raise ValueError(f"{path}: not the config.yaml of a training run (no env_id mapping)")
+    try:
+        settings = EnvSettings.from_mapping(data)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: {exc}") from None
     if settings.env_id != env_id:
         raise ValueError(f"{path}: the model was trained on {settings.env_id!r}, not {env_id!r}")
     return settings
@@ -589,6 +646,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     import uav_envs  # noqa: F401  (registers the ids)
+    from baselines.agents.sb3 import ALGORITHMS
 
     try:
         policy_name = args.policy or ("model" if args.model else None)
@@ -603,10 +661,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.env not in gym.registry:
             ours = sorted(k for k in gym.registry if k.startswith("uav_envs/"))
             raise ValueError(f"unknown environment id {args.env!r}; registered uav_envs ids: {ours}")
+        if policy_name == "model" and not args.model:
+            raise ValueError("--policy model needs --model PATH")
+        if args.algo is not None and policy_name != "model":
+            raise ValueError(f"--algo goes with --policy model only (--policy {policy_name} has no model)")
+        if args.algo is not None and args.algo not in ALGORITHMS:
+            raise ValueError(
+                f"--algo {args.algo!r}: unknown algorithm; choose one of {', '.join(ALGORITHMS)}"
+            )
         if args.model:
             model = Path(args.model)
             if not (model.is_file() or model.with_suffix(".zip").is_file()):
                 raise ValueError(f"--model {args.model}: no such file")
+            model = model if model.is_file() else model.with_suffix(".zip")
+            if not zipfile.is_zipfile(model):
+                raise ValueError(
+                    f"--model {args.model}: not a zip file (give the .zip that model.save wrote)"
+                )
         if args.run_config and not Path(args.run_config).is_file():
             raise ValueError(f"--run-config {args.run_config}: no such file")
         extra: Any = None
@@ -625,7 +696,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
-    summary = evaluate(settings, policy_name, args.episodes, args.seed, model=args.model, algo=args.algo)
+    try:
+        summary = evaluate(settings, policy_name, args.episodes, args.seed, model=args.model, algo=args.algo)
+    except EvaluationInputError as exc:  # the environment or the model, before the first episode
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
     print(format_summary(policy_name if policy_name != "model" else str(args.model), summary))
     if args.json:
         record = {

@@ -17,9 +17,15 @@ environment id); the command-line options override the file. The output folder r
 * ``config.yaml``, the resolved settings and the command line.
 
 Bad input (a missing hyperparameter file, an output folder that cannot be written, a negative
-seed or frequency, no ``train`` extra installed) is one line on stderr and exit status 2, before
-anything is built. Steps are SB3 timesteps, policy decisions (``action_repeat`` control steps
-each), in the options, the progress bar and the printed evaluations alike.
+seed or frequency, no ``train`` extra installed, environment keywords or wrapper arguments the
+environment refuses, a NaN or negative learning rate) is one line on stderr and exit status 2,
+before anything is built: the environment is built once in this process before the worker
+processes start. Arguments the algorithm itself refuses are reported the same way once the
+model has failed to build; nothing is written into the output folder before the environments
+and the model are built, so a failed run leaves a previous run's files there as they were.
+
+Steps are SB3 timesteps, policy decisions (``action_repeat`` control steps each), in the
+options, the progress bar and the printed evaluations alike.
 
 The policy can act through a command wrapper of :mod:`baselines.wrappers` (``--command``, the
 file's ``command``) and see through its observation wrappers (``--observation
@@ -147,50 +153,65 @@ def train(
 
     Returns:
         The trained model.
+
+    Raises:
+        TrainInputError: if the algorithm refuses its settings (naming them and what it said);
+            nothing has been written into ``out`` then.
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from train.callbacks import SeededEvalCallback, TqdmCallback
-    from train.envs import RUN_CONFIG_NAME, VECNORMALIZE_SUFFIX, make_vec_env
+    from train.envs import RUN_CONFIG_NAME, VECNORMALIZE_SUFFIX, make_vec_env, open_monitor_log
 
     if torch_threads is not None:
         torch.set_num_threads(torch_threads)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     record: dict[str, Any] = {
         "command_line": command,
         "seed": seed,
         "vectorization": vectorization,
         **asdict(config),
     }
-    (out / RUN_CONFIG_NAME).write_text(yaml.safe_dump(record, sort_keys=False))
     algo_class = algorithm_classes()[config.algo]
     algo_kwargs = build_algo_kwargs(config.algo_kwargs)
     gamma = float(algo_kwargs.get("gamma", 0.99))
 
+    # Nothing is written into ``out`` until the environments and the model are built: a run that
+    # fails there leaves the files of a previous run in that folder (its config.yaml, which the
+    # sb3: agent reads to rebuild the saved model's wrappers, and its episode log) as they were.
     settings = config.env_settings()
     venv = make_vec_env(
         settings,
         config.n_envs,
         seed,
-        monitor_path=out / "train",
+        monitor_path=None,
         normalize=config.normalize,
         gamma=gamma,
         vectorization=vectorization,
         copies=config.copy_settings() if config.plans else None,
     )
-    eval_env = config.eval_settings().make() if config.eval_freq > 0 else None
+    eval_env = None
     try:
-        model = algo_class(
-            choose_policy(config, venv.observation_space),
-            venv,
-            seed=seed,
-            verbose=verbose,
-            tensorboard_log=str(out / "tb"),
-            device="cpu",
-            **algo_kwargs,
-        )
+        eval_env = config.eval_settings().make() if config.eval_freq > 0 else None
+        try:
+            model = algo_class(
+                choose_policy(config, venv.observation_space),
+                venv,
+                seed=seed,
+                verbose=verbose,
+                tensorboard_log=str(out / "tb"),
+                device="cpu",
+                **algo_kwargs,
+            )
+        except (ValueError, TypeError, AssertionError) as exc:  # SB3 asserts some of its arguments
+            raise TrainInputError(
+                f"{config.env_id}/{config.algo}: {algo_class.__name__} refused its settings "
+                f"({type(exc).__name__}: {exc})"
+            ) from exc
+        out.mkdir(parents=True, exist_ok=True)
+        (out / RUN_CONFIG_NAME).write_text(yaml.safe_dump(record, sort_keys=False))
+        open_monitor_log(venv, out / "train")
         callbacks: list[Any] = []
         if config.checkpoint_freq > 0:
             callbacks.append(
@@ -450,32 +471,41 @@ def apply_observation_options(config: RunConfig, names: str | None, kwargs_json:
         raise TrainInputError(str(exc)) from None
 
 
-def check_observation_builds(config: RunConfig) -> None:
-    """Build the training environment once, so that a wrapper it refuses is an error before training.
+def check_env_builds(config: RunConfig) -> None:
+    """Build the training environments once in this process, before any worker process starts.
 
-    The command wrapper, the observation wrappers and the key filter are built as in training.
+    A setting an environment refuses would otherwise end in the workers of the subprocess vector
+    environment, the parent seeing only a lost connection. Each copy's registered environment
+    is built with its keywords (once per distinct ``env_kwargs``: one per plan), then the whole
+    stack of the first copy (the command wrapper, the observation wrappers and the key filter,
+    as in training).
+
+    Args:
+        config: the run's configuration.
 
     Raises:
-        TrainInputError: naming the wrapper (command or observation), its arguments and what it
-            refused, or the ``obs_keys`` the stack does not give.
+        TrainInputError: naming the environment keywords and what the environment refused (an
+            ``EnvConfigError`` names the keyword), or the wrapper (command or observation), its
+            arguments and what it refused, or the ``obs_keys`` the stack does not give.
     """
+    from train.envs import ENV_KWARGS_ERRORS, env_kwargs_message
+
+    tried: list[dict[str, Any]] = []
+    for settings in config.copy_settings():
+        if settings.env_kwargs in tried:
+            continue
+        tried.append(settings.env_kwargs)
+        try:
+            env = gym.make(settings.env_id, **settings.env_kwargs)
+        except ENV_KWARGS_ERRORS as exc:
+            raise TrainInputError(env_kwargs_message(settings.env_id, settings.env_kwargs, exc)) from None
+        env.close()
     try:
-        env = config.env_settings().make()
+        env = config.eval_settings().make()
     except ValueError as exc:
+        if config.command is not None and config.observation is None:
+            raise TrainInputError(f"--command {config.command}: {exc}") from None
         raise TrainInputError(str(exc)) from None
-    env.close()
-
-
-def check_command_builds(config: RunConfig) -> None:
-    """Build the command wrapper once, so that arguments it refuses are an error before training.
-
-    Raises:
-        TrainInputError: naming the wrapper and what it refused.
-    """
-    try:
-        env = config.env_settings().make()
-    except ValueError as exc:
-        raise TrainInputError(f"--command {config.command}: {exc}") from None
     env.close()
 
 
@@ -483,7 +513,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point.
 
     Returns:
-        0 on success, 2 on bad input (one line on stderr, before anything is built).
+        0 on success, 2 on bad input (one line on stderr, before anything is built; for
+        arguments only the algorithm refuses, once its model failed to build, with nothing
+        written into the output folder).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -536,26 +568,28 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"{args.env} frame_stack {config.frame_stack}, command {config.command} and plans "
                     f"{config.plans}: use --vec subproc or a file without them"
                 )
-        if config.command is not None and config.observation is None:
-            check_command_builds(config)
-        if config.observation is not None:
-            check_observation_builds(config)
+        build_algo_kwargs(config.algo_kwargs)  # schedules and activation names
+        check_env_builds(config)
         out = Path(args.out or Path("runs") / f"{args.env.replace('/', '_')}_{args.algo}_s{args.seed}")
         check_output_folder(out)
     except ValueError as exc:  # TrainInputError, and resolve's errors for the file's settings
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 2
     command = " ".join(["python -m train.train", *(sys.argv[1:] if argv is None else argv)])
-    train(
-        config,
-        out,
-        seed=args.seed,
-        progress=not args.no_progress,
-        verbose=args.verbose,
-        torch_threads=args.threads,
-        command=command,
-        vectorization=args.vec,
-    )
+    try:
+        train(
+            config,
+            out,
+            seed=args.seed,
+            progress=not args.no_progress,
+            verbose=args.verbose,
+            torch_threads=args.threads,
+            command=command,
+            vectorization=args.vec,
+        )
+    except TrainInputError as exc:  # the algorithm refused its settings, before anything was written
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
