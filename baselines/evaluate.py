@@ -518,7 +518,9 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"video of the first episode ({', '.join(VIDEO_SUFFIXES)})",
     )
     p.add_argument("--json", default=None, metavar="FILE", help="write the metrics as JSON to this file")
-    p.add_argument("--algo", default="ppo", help="algorithm of an sb3:PATH.zip agent (ppo, sac, a2c, td3)")
+    p.add_argument(
+        "--algo", default=None, help="algorithm of an sb3:PATH.zip agent (ppo, sac, a2c, td3; default ppo)"
+    )
     p.add_argument("--list-agents", action="store_true", help="list the agents and what they measure")
     p.add_argument(
         "--jobs",
@@ -830,6 +832,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_output_path("--plot", args.plot, plot_suffixes())
         if args.video:
             check_output_path("--video", args.video, VIDEO_SUFFIXES)
+        if args.algo is not None and not (args.agent or "").startswith("sb3:"):
+            raise EvaluationError(f"--algo {args.algo}: only an sb3:PATH.zip agent takes an algorithm")
         if args.agent:
             agent_name = args.agent
         else:
@@ -846,7 +850,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             env_kwargs=env_kwargs,
             settle_time=args.settle_time,
             progress=not args.no_progress,
-            algo=args.algo,
+            algo=args.algo or "ppo",
             video_path=args.video or None,
             jobs=args.jobs,
         )

@@ -177,6 +177,14 @@ def test_a_run_that_fails_mid_video_keeps_the_earlier_file(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.mp4"]  # no partial file left
 
 
+def test_evaluate_refuses_an_algorithm_for_a_classical_agent(capsys: pytest.CaptureFixture[str]) -> None:
+    # --algo names the algorithm of a saved SB3 model; with a classical agent it would be ignored.
+    assert evaluate.main(["--env", "uav_envs/QuadHover-v0", "--algo", "dqn", "--no-progress"]) == 2
+    assert "--algo dqn: only an sb3:PATH.zip agent takes an algorithm" in _one_line_error(
+        capsys, "uav-evaluate"
+    )
+
+
 def test_evaluate_refuses_an_environment_of_another_suite(capsys: pytest.CaptureFixture[str]) -> None:
     assert evaluate.main(["--env", "CartPole-v1", "--no-progress"]) == 2
     assert "CartPole-v1 is not an environment of this suite" in _one_line_error(capsys, "uav-evaluate")

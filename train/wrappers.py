@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from baselines.wrappers.observation_delta import ObservationDelta
 
@@ -25,7 +26,7 @@ class ActionRepeat(gym.Wrapper):
         repeat: underlying steps per action, at least 1.
 
     Raises:
-        ValueError: if ``repeat < 1``.
+        ValueError: if ``repeat`` is not an integer of at least 1 (``1.5`` is refused, not cut to 1).
 
     Example:
         >>> import gymnasium as gym, numpy as np
@@ -37,8 +38,8 @@ class ActionRepeat(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, repeat: int) -> None:
-        if repeat < 1:
-            raise ValueError(f"ActionRepeat: repeat must be at least 1, got {repeat}")
+        if isinstance(repeat, bool) or not isinstance(repeat, int | np.integer) or repeat < 1:
+            raise ValueError(f"ActionRepeat: repeat must be an integer of at least 1, got {repeat!r}")
         super().__init__(env)
         self.repeat = int(repeat)
 

@@ -42,9 +42,10 @@ def test_action_repeat_sums_the_rewards_of_the_held_action() -> None:
     assert steps == 200 and info["env_steps"] == 2
 
 
-def test_action_repeat_rejects_zero() -> None:
-    with pytest.raises(ValueError, match="repeat must be at least 1"):
-        ActionRepeat(gym.make("Pendulum-v1"), 0)
+def test_action_repeat_rejects_zero_and_fractions() -> None:
+    for repeat in (0, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="repeat must be an integer of at least 1"):
+            ActionRepeat(gym.make("Pendulum-v1"), repeat)  # type: ignore[arg-type]
 
 
 @needs_hover
