@@ -155,6 +155,40 @@ def test_hover_success_near_the_point() -> None:
         env.close()
 
 
+def test_a_crash_within_the_success_radius_is_no_success() -> None:
+    from uav_envs.maps import FloorPlan, load_floor_plan
+
+    # A post 0.6 m from the hover point: the vehicle (radius 0.43 m) touches it while well
+    # inside the 0.5 m success cylinder.
+    doc = load_floor_plan("corner").to_dict()
+    doc["pillars"] = [
+        {"name": "post", "shape": "cylinder", "center": [2.6, 2.0], "radius": 0.1, "height": 3.0}
+    ]
+    plan = FloorPlan.from_dict(doc, source="post near the hover point")
+    env = _make("uav_envs/QuadHover-v0", floor_plan=plan, noise=False)
+    vec = gymnasium.make_vec(
+        "uav_envs/QuadHover-v0",
+        num_envs=3,
+        vectorization_mode="vector_entry_point",
+        floor_plan=plan,
+        noise=False,
+    )
+    try:
+        env.reset(seed=0)
+        _, _, terminated, _, info = env.step(np.array([0.0, -0.1, 0.0, 0.0], np.float32))
+        base = env.unwrapped
+        assert terminated and info["crash_reason"] == "collision post"
+        assert base.task.success(base._state)  # type: ignore[attr-defined]  # the task's own test passes
+        assert info["is_success"] is False
+        # The vector environment's ends say the same (vehicle 0 has the single one's seed).
+        vec.reset(seed=0)
+        _, _, terms, _, vinfo = vec.step(np.tile(np.array([0.0, -0.1, 0.0, 0.0], np.float32), (3, 1)))
+        assert terms[0] and not vinfo["is_success"][0]
+    finally:
+        env.close()
+        vec.close()
+
+
 def test_wall_follow_rewards_progress_along_the_wall() -> None:
     env = _make("uav_envs/QuadWallFollow-v0", noise=False)
     try:

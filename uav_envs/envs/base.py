@@ -482,7 +482,9 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         for term, key in self._term_keys:
             info[key] = float(terms.get(term, 0.0))
         if self.task.has_success:
-            info["is_success"] = bool(self.task.success(state))
+            # The task's call always runs (a task may keep state); a crash or leaving the
+            # bounds is never a success.
+            info["is_success"] = bool(self.task.success(state)) and reason is None and not out_of_bounds
         return info
 
     def _laser_points(self, state: VehicleState) -> FloatArray | None:

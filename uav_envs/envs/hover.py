@@ -50,7 +50,7 @@ class HoverEnv(UavEnv):
     ``info["is_success"]``: within ``success_radius`` (0.5 m) of the point horizontally and
     half of it in height.
 
-{spec.INFO.format(success=", ``is_success``")}
+{spec.INFO.format(success=", ``is_success`` (False on a step that crashed or left the bounds)")}
 
     ## Arguments
 

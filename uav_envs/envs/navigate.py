@@ -59,7 +59,7 @@ class NavigateEnv(UavEnv):
 
     ``info["is_success"]``: the goal has been reached.
 
-{spec.INFO.format(success=", ``is_success``")}
+{spec.INFO.format(success=", ``is_success`` (False on a step that crashed or left the bounds)")}
 
     A reset builds a new PyBullet world for the new plan (about a quarter of a second).
 

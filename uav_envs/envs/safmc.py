@@ -140,7 +140,7 @@ class SAFMCEnv(UavEnv):
     ``info["is_success"]``: the payload at rest within ``success_radius`` (0.5 m, the mat's
     radius) of the target's centre, and the vehicle landed after the release without a crash.
 
-{spec.INFO.format(success=", ``is_success``")}
+{spec.INFO.format(success=", ``is_success`` (False on a step that crashed or left the bounds)")}
     Also ``phase`` (str), ``window_passed``, ``payload_released``, ``payload_landed`` (bools),
     ``payload_position`` (NED [m]; while carried, right below the vehicle) and ``drop_error_m``
     (the horizontal distance of the payload at rest from the target's centre [m]; ``inf`` until

@@ -60,7 +60,7 @@ class WallFollowEnv(UavEnv):
 
     ``info["is_success"]``: the loop has been completed.
 
-{spec.INFO.format(success=", ``is_success``")}
+{spec.INFO.format(success=", ``is_success`` (False on a step that crashed or left the bounds)")}
 
     ## Arguments
 

@@ -49,7 +49,7 @@ class WaypointsEnv(UavEnv):
 
     ``info["is_success"]``: every waypoint reached, in order.
 
-{spec.INFO.format(success=", ``is_success``")}
+{spec.INFO.format(success=", ``is_success`` (False on a step that crashed or left the bounds)")}
 
     ## Arguments
 

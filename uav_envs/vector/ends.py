@@ -202,7 +202,9 @@ def end_steps(envs: Sequence[UavEnv], sticks: Sequence[Any], results: Sequence[S
         if env.render_mode == "rgb_array":
             env._trail.append((float(state.position[0]), float(state.position[1])))
         if success is not None:
-            success.append(bool(task.success(state)))
+            # The task's call always runs (a task may keep state); a crash or leaving the
+            # bounds is never a success.
+            success.append(bool(task.success(state)) and reason is None and not out_of_bounds)
         if has_goal:
             goals.append(task.goal(state))
         parts.append(
