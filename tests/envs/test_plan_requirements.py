@@ -103,6 +103,48 @@ def test_a_plan_with_no_room_for_a_route_is_refused_by_name(tmp_path: Path) -> N
         gymnasium.make("uav_envs/QuadWallFollow-v0", floor_plan=str(path))
 
 
+def _t_building(stem_width: float) -> FloorPlan:
+    """A T of corridors in its bounding box: a stem 12 m long running east into a crossbar 2.2 m
+    wide and 20 m long; outside the T, the box is free space no route may follow."""
+    lo, hi = 10.0 - stem_width / 2.0, 10.0 + stem_width / 2.0
+    outline = [
+        [-0.1, lo - 0.1],
+        [11.9, lo - 0.1],
+        [11.9, -0.1],
+        [14.1, -0.1],
+        [14.1, 20.1],
+        [11.9, 20.1],
+        [11.9, hi + 0.1],
+        [-0.1, hi + 0.1],
+        [-0.1, lo - 0.1],
+    ]
+    doc = {
+        "name": f"t_{stem_width:g}",
+        "description": "a T of corridors",
+        "bounds": {"x": [0.2, 13.8], "y": [0.2, 19.8], "height": [0.0, 2.6]},
+        "walls": [{"points": outline, "thickness": 0.2, "height": 3.0}],
+        "starts": {"nav": {"position": [1.5, 10.0], "height": 1.0}},
+    }  # fmt: skip
+    return FloorPlan.from_dict(doc)
+
+
+def test_a_route_is_laid_inside_the_building_not_in_its_bounding_box() -> None:
+    from shapely.geometry import Polygon
+
+    from uav_envs.maps.routes import with_wall_loop
+
+    # Corridors 2 m wide leave nothing 1.4 m from both walls: refused, as a closet is; the free
+    # space of the bounding box outside the T (where the route used to go) does not count.
+    with pytest.raises(EnvConfigError, match=r"none can be laid .*no free space 1.4 m from the walls"):
+        gymnasium.make("uav_envs/QuadWallFollow-v0", floor_plan=_t_building(2.0))
+    # With a stem 6 m wide there is room: the route lies inside the T's walls.
+    plan = with_wall_loop(_t_building(6.0))
+    inside = Polygon(np.asarray(plan.walls[0].points)).buffer(-0.1)
+    loop = np.asarray(plan.waypoints["wall_loop"])[:, :2]
+    assert all(inside.contains(Point(*p)) for p in loop)
+    assert inside.exterior.distance(Point(*loop[0])) == pytest.approx(1.4, abs=0.06)
+
+
 def test_navigate_refuses_a_first_goal_at_the_first_start() -> None:
     # In the hover plan the first (only) goal, hover_point, is the start pose itself: 0 m apart.
     with pytest.raises(TaskError, match=r"first goal 'hover_point'.* 0\.00 m from its first start 'hover'"):

@@ -58,6 +58,31 @@ def free_space(plan: Any, height: float) -> Any:
     return shapely_box(x0 - m, y0 - m, x1 + m, y1 + m).difference(cross_section(list(plan.solids), height))
 
 
+def inside_free_space(plan: Any, height: float) -> Any:
+    """The part of :func:`free_space` that holds the plan's starts: the building's inside.
+
+    The bounds are a box; where the outer walls are not (an L- or T-shaped building), the box
+    also holds free space outside them, which a route must not follow. The piece taken is the
+    one that holds the plan's first start (or lies nearest it), with every other piece that
+    holds a start of the plan.
+
+    Args:
+        plan: A :class:`uav_envs.maps.FloorPlan`.
+        height: Height of the cut [m].
+
+    Returns:
+        A shapely (multi)polygon in the plan frame ``(x, y)`` [m].
+    """
+    free = free_space(plan, height)
+    pieces = [g for g in getattr(free, "geoms", [free]) if not g.is_empty]
+    starts = [Point(*pose.position) for pose in plan.starts.values()]
+    if len(pieces) <= 1 or not starts:
+        return free
+    first = min(pieces, key=lambda g: g.distance(starts[0]))
+    kept = [g for g in pieces if g is first or any(g.contains(p) for p in starts)]
+    return shapely.union_all(kept)
+
+
 def solids_near(plan: Any, height: float, band: float) -> Any:
     """Union of the footprints of the walls, pillars and obstacles that reach within ``band`` [m]
     of ``height`` [m] (shapely geometry, possibly empty)."""
@@ -78,10 +103,10 @@ def wall_loop(
 ) -> tuple[np.ndarray, tuple[float, float, float]]:
     """A left-wall-following loop and a start on it.
 
-    The loop is the outer boundary of the free space eroded by ``distance`` (its part nearest
-    ``seed_point``, or the largest part): the curve at ``distance`` from the nearest structure
-    (square in an inside corner, an arc round a protruding one), run with the structure on the
-    left (the erosion's exterior counter-clockwise in ``(x, y)``, whose left in NED is the
+    The loop is the outer boundary of the building's free space (:func:`inside_free_space`)
+    eroded by ``distance`` (its part nearest ``seed_point``, or the largest part): the curve at
+    ``distance`` from the nearest structure (square in an inside corner, an arc round a
+    protruding one), run with the structure on the left (the erosion's exterior counter-clockwise in ``(x, y)``, whose left in NED is the
     outside). It is cut open at the start, the middle of its longest straight piece.
 
     Args:
@@ -99,7 +124,7 @@ def wall_loop(
     Raises:
         RouteError: If the eroded region is empty or has no straight piece of 2 m.
     """
-    region = free_space(plan, height).buffer(-distance, quad_segs=16)
+    region = inside_free_space(plan, height).buffer(-distance, quad_segs=16)
     parts = [g for g in getattr(region, "geoms", [region]) if not g.is_empty]
     if not parts:
         raise RouteError(f"{plan.name}: no free space {distance} m from the walls")
