@@ -106,8 +106,9 @@ def wall_loop(
     The loop is the outer boundary of the building's free space (:func:`inside_free_space`)
     eroded by ``distance`` (its part nearest ``seed_point``, or the largest part): the curve at
     ``distance`` from the nearest structure (square in an inside corner, an arc round a
-    protruding one), run with the structure on the left (the erosion's exterior counter-clockwise in ``(x, y)``, whose left in NED is the
-    outside). It is cut open at the start, the middle of its longest straight piece.
+    protruding one), run with the structure on the left (the erosion's exterior
+    counter-clockwise in ``(x, y)``, whose left in NED is the outside). It is cut open at the
+    start, the middle of its longest straight piece.
 
     Args:
         plan: A :class:`uav_envs.maps.FloorPlan`.
