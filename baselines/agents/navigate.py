@@ -262,7 +262,9 @@ def plan_route_legs(
 
     Raises:
         PlanningError: If no route exists with the radius plus the margin, half the margin or the
-            radius alone (the first that has one is flown).
+            radius alone, nor with the radius alone among the solids that reach within the
+            radius (not the radius plus the margin) of the flight height (the first that has one
+            is flown).
     """
     height = float(-goal[2])
     hard = radius + config.margin
@@ -270,8 +272,24 @@ def plan_route_legs(
     extra = None if cost is None else cost(grid)
     # A plan narrower than the margin allows (a door under 2 (radius + margin) wide) is planned
     # again with half the margin, then none: closer to the jambs rather than no route at all.
+    # Last, a low solid (a shelf, a crate) that the planning sphere's margin reaches below the
+    # flight height but the vehicle's own radius does not is taken as clear: with it, an end
+    # beside it had no room at all.
     errors: list[PlanningError] = []
-    for slack in (config.margin, 0.5 * config.margin, 0.0):
+    attempts: list[tuple[ClearanceGrid | None, float]] = [
+        (grid, config.margin),
+        (grid, 0.5 * config.margin),
+        (grid, 0.0),
+    ]
+    if config.margin > 0.0:
+        attempts.append((None, 0.0))
+    for attempt_grid, slack in attempts:
+        if attempt_grid is None:
+            grid = clearance_grid(plan, height, radius, config.resolution)
+            extra = None if cost is None else cost(grid)
+            hard = radius
+        else:
+            grid = attempt_grid
         try:
             ends = [_search_end(grid, np.asarray(p, dtype=np.float64)[:2], name, radius, radius + slack)
                     for name, p in (("start", start), ("goal", goal))]  # fmt: skip
@@ -280,7 +298,10 @@ def plan_route_legs(
         except PlanningError as exc:
             errors.append(exc)
     else:
-        raise PlanningError(f"{errors[0]}; also with the margin halved and with none") from errors[-1]
+        raise PlanningError(
+            f"{errors[0]}; also with the margin halved, with none, and with solids within the "
+            "vehicle's radius of the flight height alone"
+        ) from errors[-1]
     # A start or goal inside the margin is joined to the search's end by a straight leg.
     cells = np.vstack([start[:2], cells, goal[:2]])
     keep = np.ones(len(cells), dtype=bool)

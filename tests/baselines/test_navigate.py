@@ -178,7 +178,7 @@ def test_a_door_narrower_than_the_margin_allows_is_planned_with_less_margin() ->
     expected = prune(grid, astar(grid, start[:2], goal[:2], radius + config.margin, config.preferred,
                                  config.wall_weight), radius + config.sight_margin)  # fmt: skip
     assert np.array_equal(plan_route(wide, start, goal, radius, config)[:, :2], expected)
-    with pytest.raises(PlanningError, match="also with the margin halved and with none"):
+    with pytest.raises(PlanningError, match="also with the margin halved, with none, and with solids within"):
         plan_route(two_rooms(0.8), start, goal, radius, config)
 
 
