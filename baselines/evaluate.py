@@ -37,6 +37,7 @@ import uav_envs  # noqa: F401  (registers the environments)
 from baselines import metrics
 from baselines.agents import AGENTS, Agent, AgentError, agent_spec, default_agent, make_agent, run_agent_step
 from baselines.cli import OutputPathError, check_output_path, plot_suffixes
+from baselines.planning.grid import PlanningError
 
 #: What a bare ``uav-evaluate`` flies: the thesis's coaxial corner hover (section 4.7).
 DEFAULT_ENV = "uav_envs/CoaxialHover-v0"
@@ -856,6 +857,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     except (EvaluationError, AgentError, OutputPathError) as exc:
         print(f"uav-evaluate: error: {exc}", file=sys.stderr)
+        return 2
+    except PlanningError as exc:  # the agent found no route on this plan
+        print(f"uav-evaluate: error: {agent_name} found no route on this plan: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("uav-evaluate: interrupted; no output file was written or replaced", file=sys.stderr)

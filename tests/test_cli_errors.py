@@ -185,6 +185,22 @@ def test_evaluate_refuses_an_algorithm_for_a_classical_agent(capsys: pytest.Capt
     )
 
 
+def test_a_plan_without_a_route_ends_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.baselines.test_navigate_low_solids import _store_room
+    from uav_envs.maps.loader import save_floor_plan
+
+    plan = save_floor_plan(_store_room(0.75), tmp_path / "store.yaml")  # a cabinet beside the goal
+    kwargs = json.dumps({"floor_plan": str(plan)})
+    rc = evaluate.main(
+        ["--env", "uav_envs/QuadNavigate-v0", "--agent", "quadrotor-navigate-oracle", "--episodes", "1",
+         "--env-kwargs", kwargs, "--no-progress"]
+    )  # fmt: skip
+    assert rc == 2
+    assert "quadrotor-navigate-oracle found no route on this plan: the goal" in _one_line_error(
+        capsys, "uav-evaluate"
+    )
+
+
 def test_evaluate_refuses_an_environment_of_another_suite(capsys: pytest.CaptureFixture[str]) -> None:
     assert evaluate.main(["--env", "CartPole-v1", "--no-progress"]) == 2
     assert "CartPole-v1 is not an environment of this suite" in _one_line_error(capsys, "uav-evaluate")
