@@ -55,6 +55,18 @@ def _group_wall(group: list[KnownWall]) -> KnownWall:
     return KnownWall.from_segment(base + lo * t, base + hi * t)
 
 
+#: Two walls make a hover corner where their normals are less than this cosine apart (about
+#: 41 deg): corners from about 41 to 139 deg. The two wall distances then fix the position with
+#: at most 1 / sin(41 deg) = 1.5 times a single distance's error; a 120 or 135 deg corner hovers
+#: as a square one does (docs/evaluation.md).
+CORNER_COS = 0.75
+#: Walls crossing at 60 deg or more (the normals' cosine under this) are preferred: of the others
+#: only the nearest at 41-60 deg is taken, where none crosses at 60 deg or more.
+SQUARE_COS = 0.5
+#: The corner angles :data:`CORNER_COS` admits [deg].
+CORNER_ANGLES = (math.degrees(math.acos(CORNER_COS)), 180.0 - math.degrees(math.acos(CORNER_COS)))
+
+
 def corner_walls(
     wall_lines: ArrayLike,
     point: ArrayLike,
@@ -70,7 +82,8 @@ def corner_walls(
     a wall into pieces), merged lines shorter than ``min_length`` within ``radius`` of the point
     are dropped (pillar faces, jambs, table sides), and of parallel lines less than
     ``furniture_depth`` apart only the longest is kept (a cabinet's front against its wall).
-    The two nearest non-parallel lines that remain are the corner.
+    The nearest line that remains and the nearest one crossing it at 60 deg or more (or, where
+    none does, at 41 deg or more: :data:`CORNER_COS`) are the corner.
 
     Args:
         wall_lines: Lines of :meth:`uav_envs.maps.FloorPlan.wall_lines`, shape ``(n, 2, 2)`` [m].
@@ -80,7 +93,8 @@ def corner_walls(
         radius: Only the stretch of a line within this distance of the point counts [m].
 
     Raises:
-        AgentError: If no two non-parallel walls are on the point's free side.
+        AgentError: If no two walls at 41-139 deg to each other are on the point's free side
+            (the message gives the angles it found).
     """
     p = np.asarray(point, dtype=np.float64)[:2]
     faces = [KnownWall.from_segment(a, b) for a, b in np.asarray(wall_lines, dtype=np.float64)]
@@ -114,10 +128,18 @@ def corner_walls(
         raise AgentError(f"no wall of at least {min_length} m faces the hover point")
     walls = sorted((w for w, _ in kept), key=lambda w: w.distance(p))
     first = walls[0]
-    for w in walls[1:]:
-        if abs(float(first.normal @ w.normal)) < 0.5:
-            return first, w
-    raise AgentError("the hover point sees no two non-parallel walls")
+    # A wall crossing the first at 60 deg or more is taken before a nearer one at 41-60 deg.
+    for limit in (SQUARE_COS, CORNER_COS):
+        for w in walls[1:]:
+            if abs(float(first.normal @ w.normal)) < limit:
+                return first, w
+    angles = [math.degrees(math.acos(min(1.0, abs(float(first.normal @ w.normal))))) for w in walls[1:]]
+    low = CORNER_ANGLES[0]
+    found = ", ".join(f"{a:.0f}" for a in angles) or "none"
+    raise AgentError(
+        f"the hover point sees no corner: no two walls whose lines cross at {low:.0f} deg or more (a "
+        f"corner of {low:.0f}-{180.0 - low:.0f} deg); the nearest wall's lines with the others: {found} deg"
+    )
 
 
 def corner_landmarks(
