@@ -58,3 +58,16 @@ def test_vector_max_episode_steps_must_be_an_integer(steps: object) -> None:
             vectorization_mode="vector_entry_point",
             max_episode_steps=steps,
         )
+
+
+def test_reset_options_must_be_a_dict() -> None:
+    env = gymnasium.make("uav_envs/QuadHover-v0")
+    with pytest.raises(TypeError, match="reset: options must be a dict or None, got str 'x'"):
+        env.reset(options="x")  # type: ignore[arg-type]
+    env.reset(seed=0, options={})  # a dict, even with nothing in it, is taken
+    env.close()
+
+
+def test_a_wall_follow_target_speed_beyond_flight_is_refused() -> None:
+    with pytest.raises(TaskError, match="target_speed must be at most 10 m/s"):
+        gymnasium.make("uav_envs/QuadWallFollow-v0", target_speed=1e6)

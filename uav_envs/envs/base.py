@@ -27,7 +27,7 @@ import inspect
 import math
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, ClassVar, SupportsFloat
 
@@ -294,6 +294,10 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         Returns:
             The first observation and ``info`` (see the task environment's spec sheet).
         """
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(
+                f"reset: options must be a dict or None, got {type(options).__name__} {options!r:.80}"
+            )
         super().reset(seed=seed)
         rng = self.np_random
         world = self._world()

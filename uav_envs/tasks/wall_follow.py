@@ -47,6 +47,8 @@ from uav_envs.tasks.base import (
 )
 from uav_envs.tasks.path import Polyline
 
+#: Largest ``target_speed`` accepted [m/s], far above any indoor flight speed of the airframes.
+MAX_TARGET_SPEED = 10.0
 #: How far behind / ahead of the last arc length the projection looks [m].
 WINDOW_BACK = 1.0
 WINDOW_AHEAD = 3.0
@@ -92,7 +94,7 @@ class WallFollowTask(Task):
         start_yaw_noise: Half-width of the uniform start heading offset [rad].
 
     Raises:
-        TaskError: For invalid weights.
+        TaskError: For invalid weights, or a ``target_speed`` above :data:`MAX_TARGET_SPEED`.
     """
 
     name = "wall_follow"
@@ -116,6 +118,11 @@ class WallFollowTask(Task):
         self.path_name = path
         self.start_name = start
         self.target_speed = check_weight(target_speed, "target_speed", own)
+        if self.target_speed > MAX_TARGET_SPEED:
+            raise TaskError(
+                f"{own}: target_speed must be at most {MAX_TARGET_SPEED:g} m/s (faster than either "
+                f"airframe flies indoors), got {self.target_speed:g}"
+            )
         self.finish_margin = check_weight(finish_margin, "finish_margin", own)
         self.start_position_noise = check_weight(start_position_noise, "start_position_noise", own)
         self.start_yaw_noise = check_weight(start_yaw_noise, "start_yaw_noise", own)
