@@ -290,8 +290,18 @@ def resolve(
     run = {k: merged.pop(k) for k in RUN_KEYS if k in merged}
     check_algo_kwargs(merged, f"{env_id}/{algo}")
     for key in ("n_timesteps", "n_envs"):
-        if key not in run or int(run[key]) < 1:
+        if key not in run or whole_number(run[key], key, f"{env_id}/{algo}") < 1:
             raise ValueError(f"{env_id}/{algo}: {key} must be a positive integer, got {run.get(key)!r}")
+    for key in (
+        "frame_stack",
+        "action_repeat",
+        "eval_freq",
+        "n_eval_episodes",
+        "eval_seed",
+        "checkpoint_freq",
+    ):
+        if key in run:
+            run[key] = whole_number(run[key], key, f"{env_id}/{algo}")
     return RunConfig(
         env_id=env_id,
         algo=algo,
@@ -313,6 +323,18 @@ def resolve(
         plans=_check_plans(run.get("plans"), f"{env_id}/{algo}: plans"),
         observation=check_observation(run.get("observation"), f"{env_id}/{algo}: observation"),
     )
+
+
+def whole_number(value: Any, key: str, where: str) -> int:
+    """``value`` as an ``int`` where it is a whole number (an ``int``, or a float such as ``2.0``).
+
+    Raises:
+        ValueError: Naming ``where`` and ``key``, for a bool, text, or a number with a fraction
+            (``1.5`` would otherwise be cut to 1 without a word).
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or value != value or value % 1 != 0:
+        raise ValueError(f"{where}: {key} must be a whole number, got {value!r}")
+    return int(value)
 
 
 def _check_plans(value: Any, where: str) -> list[str] | None:

@@ -139,7 +139,12 @@ class EnvSettings:
 
         Returns:
             The settings.
+
+        Raises:
+            ValueError: For a ``frame_stack`` or ``action_repeat`` that is not a whole number.
         """
+        from train.config import whole_number
+
         keys, deltas = data.get("obs_keys"), data.get("delta_keys")
         command = data.get("command")
         if isinstance(command, str):  # run folders written before 2026-12-20 kept the command line here
@@ -149,8 +154,8 @@ class EnvSettings:
             env_kwargs=dict(data.get("env_kwargs") or {}),
             obs_keys=None if keys is None else tuple(str(k) for k in keys),
             delta_keys=None if deltas is None else tuple(str(k) for k in deltas),
-            frame_stack=int(data.get("frame_stack", 1)),
-            action_repeat=int(data.get("action_repeat", 1)),
+            frame_stack=whole_number(data.get("frame_stack", 1), "frame_stack", "run settings"),
+            action_repeat=whole_number(data.get("action_repeat", 1), "action_repeat", "run settings"),
             command=command,
             observation=data.get("observation"),
         )

@@ -22,7 +22,9 @@ environment refuses, a NaN or negative learning rate) is one line on stderr and 
 before anything is built: the environment is built once in this process before the worker
 processes start. Arguments the algorithm itself refuses are reported the same way once the
 model has failed to build; nothing is written into the output folder before the environments
-and the model are built, so a failed run leaves a previous run's files there as they were.
+and the model are built, so a run that fails on its settings leaves a previous run's files there
+as they were. Once training starts, the folder is the new run's (its ``config.yaml`` and episode
+log at once, its models as they are saved): an interrupted run leaves its own partial files.
 
 Steps are SB3 timesteps, policy decisions (``action_repeat`` control steps each), in the
 options, the progress bar and the printed evaluations alike.
@@ -476,8 +478,8 @@ def check_env_builds(config: RunConfig) -> None:
 
     A setting an environment refuses would otherwise end in the workers of the subprocess vector
     environment, the parent seeing only a lost connection. Each copy's registered environment
-    is built with its keywords (once per distinct ``env_kwargs``: one per plan), then the whole
-    stack of the first copy (the command wrapper, the observation wrappers and the key filter,
+    is built with its keywords (once per distinct ``env_kwargs``: one per plan the copies fly,
+    the first ``n_envs`` plans of the list), then the whole stack of the first copy (the command wrapper, the observation wrappers and the key filter,
     as in training).
 
     Args:

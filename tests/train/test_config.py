@@ -113,3 +113,17 @@ def test_packaged_file_resolves_for_every_entry() -> None:
             config = resolve(env_id, algo, hp)
             assert config.n_timesteps > 0 and config.n_envs > 0
             build_algo_kwargs(config.algo_kwargs)
+
+
+@pytest.mark.parametrize("key", ["action_repeat", "frame_stack", "eval_freq", "n_timesteps"])
+def test_an_integer_setting_with_a_fraction_is_refused_not_cut(key: str) -> None:
+    with pytest.raises(ValueError, match=rf"Pendulum-v1/ppo: {key} must be a whole number, got 1\.5"):
+        resolve("Pendulum-v1", "ppo", HP, {key: 1.5})
+    assert getattr(resolve("Pendulum-v1", "ppo", HP, {key: 2.0}), key) == 2  # 2.0 is a whole number
+
+
+def test_run_settings_from_a_file_refuse_a_fractional_repeat() -> None:
+    from train.envs import EnvSettings
+
+    with pytest.raises(ValueError, match=r"action_repeat must be a whole number, got 1\.5"):
+        EnvSettings.from_mapping({"env_id": "uav_envs/QuadHover-v0", "action_repeat": 1.5})
