@@ -479,8 +479,8 @@ def check_env_builds(config: RunConfig) -> None:
     A setting an environment refuses would otherwise end in the workers of the subprocess vector
     environment, the parent seeing only a lost connection. Each copy's registered environment
     is built with its keywords (once per distinct ``env_kwargs``: one per plan the copies fly,
-    the first ``n_envs`` plans of the list), then the whole stack of the first copy (the command wrapper, the observation wrappers and the key filter,
-    as in training).
+    the first ``n_envs`` plans of the list), then the whole stack of the first copy (the command
+    wrapper, the observation wrappers and the key filter, as in training).
 
     Args:
         config: the run's configuration.
