@@ -88,6 +88,13 @@ def check_output_paths(
     return checked
 
 
+def partial_path(out: Path) -> Path:
+    """A temporary file beside ``out`` to write it to before it is moved onto ``out``:
+    ``.<name>.<random>.partial<suffix>``, in the same folder (one file system, so the move is a
+    rename) and with the same ending (a writer that picks its format by it picks the same)."""
+    return out.with_name(f".{out.name}.{secrets.token_hex(4)}.partial{out.suffix}")
+
+
 @contextmanager
 def staged_outputs(outputs: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
     """Temporary files to write the outputs to, moved over the outputs only when the block completes.
@@ -105,10 +112,7 @@ def staged_outputs(outputs: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
         The temporary file of each output, by the same keys; one the block did not write is
         not moved.
     """
-    staged = {
-        key: out.with_name(f".{out.name}.{secrets.token_hex(4)}.partial{out.suffix}")
-        for key, out in outputs.items()
-    }
+    staged = {key: partial_path(out) for key, out in outputs.items()}
     try:
         yield dict(staged)
         for key, partial in staged.items():

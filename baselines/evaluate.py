@@ -24,7 +24,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +35,7 @@ import numpy as np
 import uav_envs  # noqa: F401  (registers the environments)
 from baselines import metrics
 from baselines.agents import AGENTS, Agent, AgentError, agent_spec, default_agent, make_agent, run_agent_step
-from baselines.cli import OutputPathError, check_output_path, plot_suffixes
+from baselines.cli import OutputPathError, check_output_path, partial_path, plot_suffixes
 from baselines.planning.grid import PlanningError
 
 #: What a bare ``uav-evaluate`` flies: the thesis's coaxial corner hover (section 4.7).
@@ -274,10 +273,11 @@ class VideoStream:
     """An ``mp4v`` video written frame by frame as the frames come (nothing kept in memory).
 
     The writer opens on the first frame, whose size fixes the video's. The frames go to a
-    temporary file beside ``path``, which :meth:`close` moves onto ``path`` when the video is
-    done, so that a run that fails or is interrupted leaves any earlier file at ``path`` as it
-    was (:meth:`abort` removes the partial file). Use as a context manager (an exception
-    aborts), or call :meth:`close`.
+    temporary file beside ``path`` (:func:`baselines.cli.partial_path`); :meth:`finish` ends
+    the video there and :meth:`commit` moves it onto ``path``, so that a run that fails or is
+    interrupted before it commits leaves any earlier file at ``path`` as it was (:meth:`abort`
+    removes the partial file). Use as a context manager (an exception aborts, else it
+    commits), or call :meth:`close` (finish and commit).
 
     Args:
         path: Output file, one of :data:`VIDEO_SUFFIXES` (its folder is created).
@@ -301,13 +301,9 @@ class VideoStream:
         image = np.asarray(frame)
         if self._writer is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            handle, name = tempfile.mkstemp(
-                prefix=f".{self.path.stem}.", suffix=f".partial{self.path.suffix}", dir=self.path.parent
-            )
-            os.close(handle)
-            self._partial = Path(name)
+            self._partial = partial_path(self.path)
             h, w = image.shape[:2]
-            writer = cv2.VideoWriter(name, cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
+            writer = cv2.VideoWriter(str(self._partial), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
             if not writer.isOpened():
                 self.abort()
                 raise EvaluationError(f"OpenCV cannot write a video to {self.path}")
@@ -315,20 +311,26 @@ class VideoStream:
         self._writer.write(cv2.cvtColor(np.ascontiguousarray(image[:, :, :3]), cv2.COLOR_RGB2BGR))
         self.n_frames += 1
 
-    def close(self) -> None:
-        """Finish the video and put it at :attr:`path` (idempotent; nothing without a frame)."""
+    def finish(self) -> None:
+        """End the video in its temporary file (idempotent)."""
         if self._writer is not None:
             self._writer.release()
             self._writer = None
+
+    def commit(self) -> None:
+        """Finish and move the video onto :attr:`path` (idempotent; nothing without a frame)."""
+        self.finish()
         if self._partial is not None:
             os.replace(self._partial, self.path)
             self._partial = None
 
+    def close(self) -> None:
+        """:meth:`commit`."""
+        self.commit()
+
     def abort(self) -> None:
         """Stop and remove the partial file; :attr:`path` keeps what it held (idempotent)."""
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
+        self.finish()
         if self._partial is not None:
             self._partial.unlink(missing_ok=True)
             self._partial = None
@@ -338,7 +340,7 @@ class VideoStream:
 
     def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
         if exc_type is None:
-            self.close()
+            self.commit()
         else:
             self.abort()
 
@@ -733,15 +735,16 @@ def _episodes_here(
                     env, agent, seed + i, sink if i == 0 else None, every, None if bar is None else bar.update
                 )
             )
-            if stream is not None:
-                stream.close()
+            if stream is not None and i == 0:
+                stream.finish()  # the first episode's video, moved onto the path after the last
                 if stream.n_frames == 0:
                     raise EvaluationError("no frames to write: the environment rendered nothing")
-                stream = None
+        if stream is not None:
+            stream.commit()
     finally:
         if bar is not None:
             bar.close()
-        if stream is not None:  # the first episode did not end: keep what the path held
+        if stream is not None:  # after a commit, nothing; else the path keeps what it held
             stream.abort()
     return logs
 

@@ -148,8 +148,9 @@ def test_video_frames_are_streamed_not_kept(tmp_path: Path) -> None:
     assert len(logs) == 2 and json.dumps(evaluate._jsonable(report))
 
 
+@pytest.mark.parametrize("stop_at", [20, 120])  # in the first episode, in the second (after the video's)
 def test_a_run_that_fails_mid_video_keeps_the_earlier_file(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], stop_at: int
 ) -> None:
     mp4 = tmp_path / "keep.mp4"
     mp4.write_bytes(b"an earlier video")
@@ -158,16 +159,16 @@ def test_a_run_that_fails_mid_video_keeps_the_earlier_file(
 
     def interrupted(*args: object, **kwargs: object) -> object:
         calls["n"] += 1
-        if calls["n"] == 20:  # Ctrl-C in the middle of the first episode
+        if calls["n"] == stop_at:  # Ctrl-C
             raise KeyboardInterrupt
         return real(*args, **kwargs)  # type: ignore[arg-type]
 
     monkeypatch.setattr(evaluate, "run_agent_step", interrupted)
     rc = evaluate.main(
-        ["--env", "uav_envs/QuadHover-v0", "--agent", "quadrotor-hover-oracle", "--episodes", "1",
+        ["--env", "uav_envs/QuadHover-v0", "--agent", "quadrotor-hover-oracle", "--episodes", "2",
          "--duration", "2", "--video", str(mp4), "--no-progress"]
     )  # fmt: skip
-    assert rc == 130 and calls["n"] == 20
+    assert rc == 130 and calls["n"] == stop_at
     assert (
         capsys.readouterr()
         .err.strip()
