@@ -265,7 +265,9 @@ def test_a_key_given_twice_is_refused_with_both_lines(tmp_path: Path) -> None:
     # YAML keeps the last of two equal keys without a word: the plan would silently lose one.
     text = yaml.safe_dump(BASE, sort_keys=False)
     path = _write(tmp_path, text + f"name: {BASE['name']}_again\n")
-    with pytest.raises(MapError, match=r"the key 'name' is given twice in one mapping \(first on line 1\)"):
+    with pytest.raises(
+        MapError, match=r"the key 'name' is given twice in one mapping \(first at line 1, column 1\)"
+    ):
         load_floor_plan(path)
     flow = _write(
         tmp_path, text.replace("starts:\n", "starts:\n  twice: {position: [1, 1], position: [2, 2]}\n")
@@ -290,3 +292,19 @@ def test_numbers_in_exponent_form_are_numbers() -> None:
     # YAML 1.1 reads 2e-1 and 1.5e3 as strings; YAML 1.2 and most writers mean numbers.
     doc = loader.parse_yaml("a: 2e-1\nb: 1.5e3\nc: -3E+2\nd: .5e1\ne: '2e-1'\nf: e5\ng: 10\n")
     assert doc == {"a": 0.2, "b": 1500.0, "c": -300.0, "d": 5.0, "e": "2e-1", "f": "e5", "g": 10}
+
+
+def test_text_that_reads_as_a_number_is_quoted_when_saved(tmp_path: Path) -> None:
+    from uav_envs.maps.loader import save_floor_plan
+
+    # A plan named 1e3 keeps its name through a save and a load: the writer quotes it.
+    plan = load_floor_plan(
+        _write(tmp_path, yaml.safe_dump(BASE).replace(f"name: {BASE['name']}", "name: '1e3'"))
+    )
+    saved = save_floor_plan(plan, tmp_path / "saved.yaml")
+    assert "name: '1e3'" in saved.read_text()
+    assert load_floor_plan(saved).name == "1e3"
+
+
+def test_equal_keys_of_different_types_are_two_keys() -> None:
+    assert loader.parse_yaml("1: a\n'1': b\n") == {1: "a", "1": "b"}

@@ -33,11 +33,10 @@ class _YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignor
     and in most writers) are read as numbers, not as the strings YAML 1.1 makes of them."""
 
 
-_YamlLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)[eE][-+]?[0-9]+$"),
-    list("-+.0123456789"),
-)
+#: Numbers in exponent form, which YAML 1.1 leaves as strings (its floats need a point and a sign).
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)[eE][-+]?[0-9]+$")
+
+_YamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+.0123456789"))
 
 
 def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
@@ -157,18 +156,18 @@ def _yaml_problem(exc: yaml.MarkedYAMLError) -> str:
 
 def _check_distinct_keys(node: yaml.MappingNode, source: str) -> None:
     """Refuse a mapping that gives a key twice (YAML would keep the last value silently)."""
-    lines: dict[str, int] = {}
+    first: dict[tuple[str, str], str] = {}
     for key, _ in node.value:
         if not isinstance(key, yaml.ScalarNode):
             continue
-        line = key.start_mark.line + 1
-        if key.value in lines:
+        mark = key.start_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}"
+        seen = first.setdefault((key.tag, key.value), where)  # the resolved tag: 1 and '1' differ
+        if seen is not where:
             raise MapError(
-                f"{source}: line {line}, column {key.start_mark.column + 1}: the key "
-                f"{short_repr(key.value)} is given twice in one mapping (first on line {lines[key.value]}); "
-                "keep one"
+                f"{source}: {where}: the key {short_repr(key.value)} is given twice in one mapping "
+                f"(first at {seen}); keep one"
             )
-        lines[key.value] = line
 
 
 def _check_nodes(root: yaml.Node, source: str) -> None:
@@ -201,7 +200,11 @@ def _check_nodes(root: yaml.Node, source: str) -> None:
 
 
 class _PlanDumper(yaml.SafeDumper):
-    """Writes lists of numbers (and lists of such lists, as wall points) on one line."""
+    """Writes lists of numbers (and lists of such lists, as wall points) on one line, and quotes
+    text that the loader would read as a number (a name ``1e3``)."""
+
+
+_PlanDumper.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+.0123456789"))
 
 
 def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
