@@ -78,6 +78,7 @@ def skip_scans(log: LaserLog, step: int) -> LaserLog:
         ranges=log.ranges[pick].copy(),
         odometry=None if log.odometry is None else log.odometry[pick].copy(),
         reference=None if log.reference is None else log.reference[pick].copy(),
+        invalid_counts=None if log.invalid_counts is None else log.invalid_counts[pick].copy(),
     )
 
 

@@ -298,10 +298,12 @@ def plan_route_legs(
         except PlanningError as exc:
             errors.append(exc)
     else:
-        raise PlanningError(
-            f"{errors[0]}; also with the margin halved, with none, and with solids within the "
-            "vehicle's radius of the flight height alone"
-        ) from errors[-1]
+        tried = "with the margin halved, with none" + (
+            ", and with solids within the vehicle's radius of the flight height alone"
+            if len(attempts) > 3
+            else ""
+        )
+        raise PlanningError(f"{errors[0]}; also {tried}") from errors[-1]
     # A start or goal inside the margin is joined to the search's end by a straight leg.
     cells = np.vstack([start[:2], cells, goal[:2]])
     keep = np.ones(len(cells), dtype=bool)

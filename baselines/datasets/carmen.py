@@ -407,7 +407,7 @@ def read_carmen(
         skipped={k: v for k, v in sorted(skipped.items()) if v > 0},
         pose_role=role,
         pose_role_source=source,
-        invalid_ranges=int(np.count_nonzero(invalid)),
+        invalid_counts=np.count_nonzero(invalid, axis=1).astype(np.int64),
     )
 
 

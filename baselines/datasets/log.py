@@ -51,9 +51,10 @@ class LaserLog:
             ``"none"`` (not used, or none in the file); ``None`` where the reader does not say.
         pose_role_source: How :attr:`pose_role` was decided (``"given"``, ``"content: ..."``,
             ``"file name ..."``); empty where the reader does not say.
-        invalid_ranges: Readings the file gave as NaN, infinite or negative (some drivers' way
-            of writing "no return"), stored in :attr:`ranges` as 0, a no return: counted here,
-            not dropped silently.
+        invalid_counts: Per scan, the readings the file gave as NaN, infinite or negative
+            (some drivers' way of writing "no return"), stored in :attr:`ranges` as 0, a no
+            return: counted here, not dropped silently; shape ``(n,)``, ``None`` for none
+            (:attr:`invalid_ranges` is their sum).
     """
 
     name: str
@@ -66,10 +67,12 @@ class LaserLog:
     skipped: Mapping[str, int] = field(default_factory=dict)
     pose_role: str | None = None
     pose_role_source: str = ""
-    invalid_ranges: int = 0
+    invalid_counts: NDArray[np.int64] | None = None
 
     def __post_init__(self) -> None:
         n = len(self.timestamps)
+        if self.invalid_counts is not None and self.invalid_counts.shape != (n,):
+            raise LogFormatError(f"{self.name}: {self.invalid_counts.shape} invalid counts for {n} scans")
         if self.timestamps.shape != (n,) or self.ranges.ndim != 2 or len(self.ranges) != n:
             raise LogFormatError(
                 f"{self.name}: timestamps {self.timestamps.shape} and ranges {self.ranges.shape} disagree"
@@ -84,6 +87,11 @@ class LaserLog:
 
     def __len__(self) -> int:
         return len(self.timestamps)
+
+    @property
+    def invalid_ranges(self) -> int:
+        """Readings of these scans the file gave as NaN, infinite or negative (read as 0)."""
+        return 0 if self.invalid_counts is None else int(self.invalid_counts.sum())
 
     @property
     def beams(self) -> int:
@@ -110,6 +118,7 @@ class LaserLog:
             ranges=self.ranges[:k],
             odometry=None if self.odometry is None else self.odometry[:k],
             reference=None if self.reference is None else self.reference[:k],
+            invalid_counts=None if self.invalid_counts is None else self.invalid_counts[:k],
         )
 
     def with_reference(

@@ -81,7 +81,7 @@ STATES: tuple[str, ...] = ("oracle", "corner", "map")
 
 def _positive(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"{name} must be a positive finite number, got {type(value).__name__} {value!r}")
+        raise ValueError(f"{name} must be a positive finite number, got {type(value).__name__} {value!r}")
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")

@@ -20,10 +20,11 @@ def test_navigate_plan_size_of_the_wrong_kind(size: object) -> None:
 
 
 def test_a_weight_past_the_float_range_is_named() -> None:
-    with pytest.raises(
-        TaskError, match="position_weight must be finite and >= 0, got an integer of 401 digits"
-    ):
+    message = "position_weight must be finite and >= 0, got an integer of about 401 digits"
+    with pytest.raises(TaskError, match=message):
         gymnasium.make("uav_envs/QuadHover-v0", position_weight=10**400)
+    with pytest.raises(TaskError, match="about 5001 digits"):  # past Python's int-to-text limit
+        gymnasium.make("uav_envs/QuadHover-v0", position_weight=10**5000)
 
 
 @pytest.mark.parametrize(

@@ -45,8 +45,9 @@ def check_weight(value: float, name: str, owner: str) -> float:
     try:
         v = float(value)
     except OverflowError:  # an integer past the float range
+        digits = int(abs(int(value)).bit_length() * math.log10(2)) + 1  # str() refuses 4300 and more
         raise TaskError(
-            f"{owner}: {name} must be finite and >= 0, got an integer of {len(str(abs(value)))} digits"
+            f"{owner}: {name} must be finite and >= 0, got an integer of about {digits} digits"
         ) from None
     if not math.isfinite(v) or v < 0.0:
         raise TaskError(f"{owner}: {name} must be finite and >= 0, got {v}")

@@ -214,3 +214,14 @@ def test_the_real_logs_have_no_invalid_readings() -> None:
         assert (
             log.reference is not None and np.isfinite(log.reference).all() and np.isfinite(log.angles).all()
         )
+
+
+def test_the_first_scans_count_their_own_invalid_readings(tmp_path: Path) -> None:
+    # Two scans, the second with two NaN readings: the first scan alone has none.
+    text = "FLASER 3 1.0 2.0 3.0 0 0 0 0 0 0 1.0 h 1.0\nFLASER 3 nan 2.0 nan 0 0 0 0 0 0 2.0 h 2.0\n"
+    path = tmp_path / "two.log"
+    path.write_text(text)
+    log = read_carmen(path)
+    assert log.invalid_ranges == 2 and log.invalid_counts is not None
+    assert log.invalid_counts.tolist() == [0, 2]
+    assert log.head(1).invalid_ranges == 0 and log.head(2).invalid_ranges == 2

@@ -105,6 +105,6 @@ def test_arguments_are_validated() -> None:
     with pytest.raises(ValueError, match="4 finite numbers, got 'x'"):
         env.step("x")  # type: ignore[arg-type]
     for speed in ("1", True):
-        with pytest.raises(TypeError, match="max_speed must be a positive finite number"):
+        with pytest.raises(ValueError, match="max_speed must be a positive finite number"):
             OracleVelocityCommand(base, max_speed=speed)  # type: ignore[arg-type]
     base.close()
