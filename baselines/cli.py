@@ -4,6 +4,7 @@ baselines.odometry``, ``python -m baselines.slam``), and their outputs written a
 
 from __future__ import annotations
 
+import argparse
 import os
 import secrets
 from collections.abc import Iterator, Mapping, Sequence
@@ -86,6 +87,24 @@ def check_output_paths(
                 raise OutputPathError(f"{option} {path}: the same file as {other}")
         checked[option] = out
     return checked
+
+
+def trajectory_outputs(
+    parser: argparse.ArgumentParser, trajectory: Path | None, plot: Path | None, json: Path | None
+) -> dict[str, Path]:
+    """The log commands' ``--trajectory``, ``--plot`` and ``--json`` checked before the log is
+    read (:func:`check_output_paths`; a figure ending for the plot), by option; a bad one ends
+    the command through ``parser.error`` (status 2)."""
+    try:
+        return check_output_paths(
+            {
+                "--trajectory": (trajectory, None),
+                "--plot": (plot, plot_suffixes() if plot is not None else None),
+                "--json": (json, None),
+            }
+        )
+    except OutputPathError as exc:
+        parser.error(str(exc))
 
 
 def partial_path(out: Path) -> Path:

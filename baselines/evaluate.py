@@ -448,10 +448,9 @@ def no_agent_message(env_id: str, env_kwargs: dict[str, Any] | None = None) -> s
     try:
         own_task = getattr(env.unwrapped, "task", None)
         if own_task is None:
-            known = sorted(k for k in gymnasium.registry if k.startswith("uav_envs/"))
             raise EvaluationError(
                 f"{env_id} is not an environment of this suite (it has no task); the agents fly "
-                f"{', '.join(known)}"
+                f"{', '.join(suite_ids())}"
             )
         task = str(getattr(own_task, "name", "?"))
         airframe = envinfo.airframe_name(env)
@@ -536,11 +535,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def suite_ids() -> list[str]:
+    """The registered ``uav_envs/...`` ids, sorted."""
+    return sorted(k for k in gymnasium.registry if k.startswith("uav_envs/"))
+
+
 def check_env_id(env_id: str) -> None:
     """Raise :class:`EvaluationError` listing the registered ids if ``env_id`` is not one."""
     if env_id not in gymnasium.registry:
-        known = sorted(k for k in gymnasium.registry if k.startswith("uav_envs/"))
-        raise EvaluationError(f"unknown environment {env_id!r}; registered: {', '.join(known)}")
+        raise EvaluationError(f"unknown environment {env_id!r}; registered: {', '.join(suite_ids())}")
 
 
 def check_options(

@@ -24,7 +24,7 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
-from baselines.cli import OutputPathError, check_output_paths, plot_suffixes, staged_outputs
+from baselines.cli import staged_outputs, trajectory_outputs
 from baselines.datasets import (
     LOG_ERROR_STATUS,
     add_log_arguments,
@@ -140,16 +140,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--motion-limits must both be > 0, got {args.motion_limits}")
     if args.local_map < 1:
         parser.error(f"--local-map must be at least 1, got {args.local_map}")
-    try:  # before the log is read: a bad output path must not cost a run
-        outputs = check_output_paths(
-            {
-                "--trajectory": (args.trajectory, None),
-                "--plot": (args.plot, plot_suffixes() if args.plot is not None else None),
-                "--json": (args.json, None),
-            }
-        )
-    except OutputPathError as exc:
-        parser.error(str(exc))
+    # Before the log is read: a bad output path must not cost a run.
+    outputs = trajectory_outputs(parser, args.trajectory, args.plot, args.json)
     log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **log_options(args))
     if log is None:
         return LOG_ERROR_STATUS

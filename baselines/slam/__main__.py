@@ -395,7 +395,7 @@ def reference_in_estimate_frame(estimate: np.ndarray, reference: np.ndarray) -> 
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the arguments, run, write the outputs; return the exit status."""
-    from baselines.cli import OutputPathError, check_output_paths, plot_suffixes, staged_outputs
+    from baselines.cli import staged_outputs, trajectory_outputs
     from baselines.datasets import (
         LOG_ERROR_STATUS,
         add_log_arguments,
@@ -469,16 +469,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--method {args.method} needs a motion prior: --prior icp or --prior odometry")
     if point and args.motion is not None:
         parser.error(f"--motion is FastSLAM's proposal mean; --method {args.method} does not take it")
-    try:  # before the log is read: a bad output path must not cost a run
-        outputs = check_output_paths(
-            {
-                "--trajectory": (args.trajectory, None),
-                "--plot": (args.plot, plot_suffixes() if args.plot is not None else None),
-                "--json": (args.json, None),
-            }
-        )
-    except OutputPathError as exc:
-        parser.error(str(exc))
+    # Before the log is read: a bad output path must not cost a run.
+    outputs = trajectory_outputs(parser, args.trajectory, args.plot, args.json)
     log = read_log_or_report(args.log, args.max_scans, reference=args.reference, **log_options(args))
     if log is None:
         return LOG_ERROR_STATUS
