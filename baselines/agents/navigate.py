@@ -62,6 +62,9 @@ class NavigateConfig:
         speed: Cruise speed of the reference [m/s].
         acceleration: Acceleration of its speed profile [m/s^2].
         margin: Inflation beyond the collision radius: least clearance of a path cell [m].
+        min_spare: Least clearance beyond the radius that the planner's last attempts keep
+            (after the margin and half of it) [m]: a passage leaving less either side (a 0.9 m
+            door for the quadrotor's 0.86 m) is no route, not one to graze the jambs on.
         sight_margin: Least clearance beyond the radius along a pruned straight leg [m].
         preferred: Clearance from which a grid step costs only its length [m].
         wall_weight: Extra step cost at zero clearance (see :func:`baselines.planning.grid.astar`).
@@ -126,6 +129,7 @@ class NavigateConfig:
     speed: float = 0.7
     acceleration: float = 0.4
     margin: float = 0.12
+    min_spare: float = 0.04
     sight_margin: float = 0.3
     preferred: float = 1.0
     wall_weight: float = 2.0
@@ -171,6 +175,7 @@ class NavigateConfig:
                 raise AgentError(f"NavigateConfig.{name} must be positive, got {v!r}")
         for name in (
             "margin",
+            "min_spare",
             "sight_margin",
             "wall_weight",
             "start_delay",
@@ -261,8 +266,8 @@ def plan_route_legs(
         ``(k - 1,)`` (:meth:`~baselines.planning.grid.ClearanceGrid.clearance_along`).
 
     Raises:
-        PlanningError: If no route exists with the radius plus the margin, half the margin or the
-            radius alone, nor with the radius alone among the solids that reach within the
+        PlanningError: If no route exists with the radius plus the margin, half the margin or
+            ``min_spare``, nor with the radius plus ``min_spare`` among the solids that reach within the
             radius (not the radius plus the margin) of the flight height (the first that has one
             is flown).
     """
@@ -276,13 +281,14 @@ def plan_route_legs(
     # flight height but the vehicle's own radius does not is taken as clear: with it, an end
     # beside it had no room at all.
     errors: list[PlanningError] = []
+    least = min(config.min_spare, config.margin)
     attempts: list[tuple[ClearanceGrid | None, float]] = [
         (grid, config.margin),
         (grid, 0.5 * config.margin),
-        (grid, 0.0),
+        (grid, least),
     ]
     if config.margin > 0.0:
-        attempts.append((None, 0.0))
+        attempts.append((None, least))
     for attempt_grid, slack in attempts:
         if attempt_grid is None:
             grid = clearance_grid(plan, height, radius, config.resolution)
@@ -298,7 +304,7 @@ def plan_route_legs(
         except PlanningError as exc:
             errors.append(exc)
     else:
-        tried = "with the margin halved, with none" + (
+        tried = f"with the margin halved, with {least:g} m to spare" + (
             ", and with solids within the vehicle's radius of the flight height alone"
             if len(attempts) > 3
             else ""
@@ -313,12 +319,35 @@ def plan_route_legs(
     corners = prune(grid, cells[keep], tight, extra)
     legs = [grid.clearance_along(a, b) for a, b in itertools.pairwise(corners)]
     narrow = narrow_clearance(radius, config)
-    if config.centre_passages and min(legs[1:-1], default=math.inf) < narrow:
-        corners = centre_passages(grid, SolidDistance(plan, height, hard, grid), corners, tight, narrow)
-        legs = [grid.clearance_along(a, b) for a, b in itertools.pairwise(corners)]
+    if min(legs[1:-1], default=math.inf) < narrow:
+        exact = SolidDistance(plan, height, hard, grid)
+        if config.centre_passages:
+            corners = centre_passages(grid, exact, corners, tight, narrow)
+            legs = [grid.clearance_along(a, b) for a, b in itertools.pairwise(corners)]
+        # The grid's distances run between cell centres and can exceed the true clearance by up
+        # to a cell: the inner legs' exact clearance decides whether the vehicle fits.
+        spare = _least_spare(exact, corners, radius)
+        if spare < least:
+            raise PlanningError(
+                f"the route found passes {max(spare, 0.0):.2f} m beside the vehicle (radius {radius:.2f} m) "
+                f"at its narrowest, under the {least:g} m to spare asked (min_spare): a passage "
+                f"about {2.0 * (radius + max(spare, 0.0)):.2f} m wide"
+            )
     heights = np.full(len(corners), height)
     heights[0] = float(-start[2])
     return np.column_stack([corners, heights]), np.array(legs)
+
+
+def _least_spare(exact: SolidDistance, corners: FloatArray, radius: float, step: float = 0.02) -> float:
+    """Least exact clearance beyond ``radius`` along the inner legs of ``corners`` (every leg but
+    the first and the last, which join a start or a goal inside the margin), sampled every
+    ``step`` [m]; ``inf`` without inner legs."""
+    least = math.inf
+    for a, b in itertools.pairwise(np.asarray(corners, dtype=np.float64)[1:-1, :2]):
+        n = max(2, math.ceil(float(np.hypot(*(b - a))) / step) + 1)
+        points = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        least = min(least, float(exact(points).min()) - radius)
+    return least
 
 
 class SolidDistance:

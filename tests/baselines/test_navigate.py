@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import gymnasium
 import numpy as np
@@ -178,8 +179,18 @@ def test_a_door_narrower_than_the_margin_allows_is_planned_with_less_margin() ->
     expected = prune(grid, astar(grid, start[:2], goal[:2], radius + config.margin, config.preferred,
                                  config.wall_weight), radius + config.sight_margin)  # fmt: skip
     assert np.array_equal(plan_route(wide, start, goal, radius, config)[:, :2], expected)
-    with pytest.raises(PlanningError, match="also with the margin halved, with none, and with solids within"):
+    refused = "also with the margin halved, with 0.04 m to spare, and with solids within"
+    with pytest.raises(PlanningError, match=refused):
         plan_route(two_rooms(0.8), start, goal, radius, config)
+    # A 0.92 m door leaves the quadrotor's 0.86 m 0.03 m either side, under min_spare: no route,
+    # not a graze (the grid, whose distances run between cell centres, has 0.5 m there).
+    with pytest.raises(
+        PlanningError, match=r"passes 0.03 m beside the vehicle .* a passage about 0.92 m wide"
+    ):
+        plan_route(two_rooms(0.92), start, goal, radius, config)
+    door = two_rooms(0.92)
+    assert _route_is_free(door, plan_route(door, start, goal, radius, replace(config, min_spare=0.0)), radius)
+    assert _route_is_free(two_rooms(0.95), plan_route(two_rooms(0.95), start, goal, radius, config), radius)
 
 
 def test_quadnavigate_seed_102_is_planned() -> None:

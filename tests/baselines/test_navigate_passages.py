@@ -42,7 +42,7 @@ def test_the_route_passes_a_narrow_door_at_its_exact_middle(door: float, centre:
     route, legs = plan_route_legs(plan, start, goal, radius, config)
     inside = _through_door(route)
     assert len(inside) and np.max(np.abs(inside[:, 1] - centre)) <= 0.005
-    old = plan_route_legs(plan, start, goal, radius, NavigateConfig(centre_passages=False))[0]
+    old = plan_route_legs(plan, start, goal, radius, NavigateConfig(centre_passages=False, min_spare=0.0))[0]
     assert np.max(np.abs(_through_door(old)[:, 1] - centre)) >= 0.02  # the case this covers
     # The door is one leg (the corners before and after it), tight; the others are not.
     through = [k for k, (a, b) in enumerate(itertools.pairwise(route[:, :2])) if a[0] < 3.9 and b[0] > 4.1]
@@ -66,7 +66,7 @@ def test_a_route_without_tight_legs_is_the_pruned_route() -> None:
     plan = two_rooms(1.6, 2.2)
     start, goal = np.array([2.0, 2.0, -1.0]), np.array([6.0, 2.0, -1.0])
     on = plan_route_legs(plan, start, goal, radius, NavigateConfig())
-    off = plan_route_legs(plan, start, goal, radius, NavigateConfig(centre_passages=False))
+    off = plan_route_legs(plan, start, goal, radius, NavigateConfig(centre_passages=False, min_spare=0.0))
     assert np.array_equal(on[0], off[0]) and np.array_equal(on[1], off[1])
     assert not np.any(tight_legs(on[1], radius, NavigateConfig()))
 
