@@ -67,6 +67,26 @@ SQUARE_COS = 0.5
 CORNER_ANGLES = (math.degrees(math.acos(CORNER_COS)), 180.0 - math.degrees(math.acos(CORNER_COS)))
 
 
+def _meet(a: KnownWall, b: KnownWall, tolerance: float = 0.5) -> bool:
+    """Whether the lines of two non-parallel walls cross within ``tolerance`` [m] of both walls'
+    segments (a corner of the two, not two walls of a room that meet only far outside it)."""
+    da, db = a.end - a.start, b.end - b.start
+    den = float(da[0] * db[1] - da[1] * db[0])
+    if abs(den) < 1e-12:
+        return False
+    w = b.start - a.start
+    t = float(w[0] * db[1] - w[1] * db[0]) / den
+    x = a.start + t * da
+    return _segment_distance(a, x) <= tolerance and _segment_distance(b, x) <= tolerance
+
+
+def _segment_distance(w: KnownWall, x: FloatArray) -> float:
+    """Distance of point ``x`` from the segment of wall ``w`` [m]."""
+    d = w.end - w.start
+    u = min(1.0, max(0.0, float((x - w.start) @ d) / float(d @ d)))
+    return float(np.hypot(*(x - (w.start + u * d))))
+
+
 def corner_walls(
     wall_lines: ArrayLike,
     point: ArrayLike,
@@ -128,17 +148,19 @@ def corner_walls(
         raise AgentError(f"no wall of at least {min_length} m faces the hover point")
     walls = sorted((w for w, _ in kept), key=lambda w: w.distance(p))
     first = walls[0]
-    # A wall crossing the first at 60 deg or more is taken before a nearer one at 41-60 deg.
+    # A wall crossing the first at 60 deg or more is taken before a nearer one at 41-60 deg; one
+    # of those must meet the first (a room of many sides has walls 60 deg apart that do not).
     for limit in (SQUARE_COS, CORNER_COS):
         for w in walls[1:]:
-            if abs(float(first.normal @ w.normal)) < limit:
+            if abs(float(first.normal @ w.normal)) < limit and (limit == SQUARE_COS or _meet(first, w)):
                 return first, w
     angles = [math.degrees(math.acos(min(1.0, abs(float(first.normal @ w.normal))))) for w in walls[1:]]
     low = CORNER_ANGLES[0]
     found = ", ".join(f"{a:.0f}" for a in angles) or "none"
     raise AgentError(
-        f"the hover point sees no corner: no two walls whose lines cross at {low:.0f} deg or more (a "
-        f"corner of {low:.0f}-{180.0 - low:.0f} deg); the nearest wall's lines with the others: {found} deg"
+        f"the hover point sees no corner: no two walls whose lines cross at 60 deg or more, nor two that "
+        f"meet at {low:.0f} deg or more (a corner of {low:.0f}-{180.0 - low:.0f} deg); the nearest wall's "
+        f"lines with the others: {found} deg"
     )
 
 

@@ -41,6 +41,16 @@ def test_a_flat_corner_is_refused_with_the_angle_found() -> None:
         corner_walls(lines, point)
 
 
+def test_walls_of_a_many_sided_room_that_do_not_meet_are_no_corner() -> None:
+    # A regular 12-sided room: neighbours meet at 150 deg (30 deg between the lines), every
+    # second wall's line crosses at 60 deg far outside both walls. No corner: refused.
+    k = np.arange(13)
+    ring = 5.0 * np.column_stack([np.cos(k * math.pi / 6.0), np.sin(k * math.pi / 6.0)])
+    lines = np.stack([ring[1:], ring[:-1]], axis=1)  # faces towards the inside
+    with pytest.raises(AgentError, match="no corner"):
+        corner_walls(lines, np.array([3.0, 0.3]))
+
+
 def test_a_square_wall_is_preferred_to_a_nearer_slanted_one() -> None:
     # A floor wall along x, a 45 deg wall 3.6 m away, a square wall 3.9 m away: the square one.
     lines = np.array(
