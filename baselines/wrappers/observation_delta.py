@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 
-class ObservationDelta(gym.ObservationWrapper):
+class ObservationDelta(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Add the per-step change of chosen Dict entries as new entries ``<key>_delta``.
 
     ``obs[key + "_delta"] = obs[key] - previous obs[key]`` (zero after ``reset``). A feed-forward
@@ -47,7 +47,8 @@ class ObservationDelta(gym.ObservationWrapper):
     """
 
     def __init__(self, env: gym.Env, keys: Sequence[str]) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, keys=keys)
+        gym.ObservationWrapper.__init__(self, env)
         space = env.observation_space
         if not isinstance(space, gym.spaces.Dict):
             raise ValueError(f"ObservationDelta needs a Dict observation space, got {space}")

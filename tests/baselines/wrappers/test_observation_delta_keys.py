@@ -34,3 +34,15 @@ def test_a_key_given_twice_is_refused_and_a_tuple_is_taken() -> None:
     wrapped = ObservationDelta(_Fixed(), ("imu", "goal"))
     assert wrapped.keys == ("imu", "goal")
     assert set(wrapped.observation_space.spaces) == {"imu", "goal", "imu_delta", "goal_delta"}  # type: ignore[attr-defined]
+
+
+def test_the_wrapped_environment_passes_gymnasiums_checker() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    import uav_envs  # noqa: F401
+
+    # The checker re-creates the environment from its spec: the wrapper records its arguments.
+    env = ObservationDelta(gym.make("uav_envs/QuadHover-v0"), ["imu"])
+    check_env(env, skip_render_check=True)
+    assert env.spec is not None and env.spec.additional_wrappers[-1].kwargs == {"keys": ["imu"]}
+    env.close()
