@@ -175,11 +175,24 @@ def read_log_or_report(
         reference covers fewer than :data:`~baselines.datasets.log.MIN_COVERED_SCANS` of the
         first ``max_scans`` scans (an error line saying so).
     """
+    out = sys.stderr if stream is None else stream
     try:
-        log = read_log(path, reference, **options)
+        log = read_log(path, None, **options)
     except (LogFormatError, OSError) as exc:  # OSError: missing, a folder, unreadable
-        print(f"error: cannot read the log: {exc}", file=sys.stderr if stream is None else stream)
+        print(f"error: cannot read the log: {exc}", file=out)
         return None
+    if reference is not None:
+        # The reference apart, so that its faults are named as the reference's, not the log's.
+        try:
+            times, poses = read_reference(reference)
+            log = log.with_reference(times, poses, options.get("max_gap", 0.5), name=f"reference {reference}")
+        except (LogFormatError, OSError) as exc:
+            print(
+                f"error: cannot use the reference {reference} (a TUM file, 't x y theta' lines or a "
+                f"corrected CARMEN log; its times those of the log's scans): {exc}",
+                file=out,
+            )
+            return None
     if max_scans is not None:
         log = log.head(max_scans)
         covered = log.covered_scans()

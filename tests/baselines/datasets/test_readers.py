@@ -186,3 +186,16 @@ def test_fr079_log_has_360_half_degree_beams() -> None:
     log = read_log(DATA / "fr079" / "freiburg-079-corrected.log.gz")
     assert len(log) == 4791 and log.beams == 360
     assert np.degrees(log.angles[1] - log.angles[0]) == pytest.approx(0.5)
+
+
+def test_read_log_or_report_names_a_bad_reference_as_the_reference(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / "a.log"
+    log.write_text("".join(_flaser([1.0 + k, 2.0, 3.0], (0.1 * k, 0.0, 0.0), float(k)) for k in range(4)))
+    junk = tmp_path / "reference.json"
+    junk.write_text("{ not a reference")
+    assert read_log_or_report(log, reference=junk) is None
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: cannot use the reference {junk} (a TUM file, ")
+    assert "cannot read the log" not in err
