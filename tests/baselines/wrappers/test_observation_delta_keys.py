@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import gymnasium as gym
@@ -43,6 +44,9 @@ def test_the_wrapped_environment_passes_gymnasiums_checker() -> None:
 
     # The checker re-creates the environment from its spec: the wrapper records its arguments.
     env = ObservationDelta(gym.make("uav_envs/QuadHover-v0"), ["imu"])
-    check_env(env, skip_render_check=True)
+    with warnings.catch_warnings():
+        # The checker's note that it is given a wrapped environment: here that is the point.
+        warnings.filterwarnings("ignore", message=".*different from the unwrapped version")
+        check_env(env, skip_render_check=True)
     assert env.spec is not None and env.spec.additional_wrappers[-1].kwargs == {"keys": ["imu"]}
     env.close()
