@@ -28,6 +28,7 @@ from baselines.control.stick import StickController, heading_rotation
 from baselines.estimation.wall_state import WallStateEstimator
 from baselines.geometry import LaserGeometry, Line, line_direction
 from baselines.localization.walls import KnownWall
+from baselines.metrics import distance_to_segments
 from uav_envs.frames import FloatArray
 
 
@@ -77,14 +78,7 @@ def _meet(a: KnownWall, b: KnownWall, tolerance: float = 0.5) -> bool:
     w = b.start - a.start
     t = float(w[0] * db[1] - w[1] * db[0]) / den
     x = a.start + t * da
-    return _segment_distance(a, x) <= tolerance and _segment_distance(b, x) <= tolerance
-
-
-def _segment_distance(w: KnownWall, x: FloatArray) -> float:
-    """Distance of point ``x`` from the segment of wall ``w`` [m]."""
-    d = w.end - w.start
-    u = min(1.0, max(0.0, float((x - w.start) @ d) / float(d @ d)))
-    return float(np.hypot(*(x - (w.start + u * d))))
+    return all(float(distance_to_segments(x[None, :], [[s.start, s.end]])[0]) <= tolerance for s in (a, b))
 
 
 def corner_walls(

@@ -282,20 +282,15 @@ def plan_route_legs(
     # beside it had no room at all.
     errors: list[PlanningError] = []
     least = min(config.min_spare, config.margin)
-    attempts: list[tuple[ClearanceGrid | None, float]] = [
-        (grid, config.margin),
-        (grid, 0.5 * config.margin),
-        (grid, least),
-    ]
+    # (the vertical test's radius, the slack): the grid is built again only for the last.
+    attempts = [(hard, config.margin), (hard, 0.5 * config.margin), (hard, least)]
     if config.margin > 0.0:
-        attempts.append((None, least))
-    for attempt_grid, slack in attempts:
-        if attempt_grid is None:
-            grid = clearance_grid(plan, height, radius, config.resolution)
+        attempts.append((radius, least))
+    for band, slack in attempts:
+        if band != hard:
+            hard = band
+            grid = clearance_grid(plan, height, hard, config.resolution)
             extra = None if cost is None else cost(grid)
-            hard = radius
-        else:
-            grid = attempt_grid
         try:
             ends = [_search_end(grid, np.asarray(p, dtype=np.float64)[:2], name, radius, radius + slack)
                     for name, p in (("start", start), ("goal", goal))]  # fmt: skip

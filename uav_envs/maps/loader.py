@@ -36,7 +36,10 @@ class _YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignor
 #: Numbers in exponent form, which YAML 1.1 leaves as strings (its floats need a point and a sign).
 _EXPONENT_FLOAT = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)[eE][-+]?[0-9]+$")
 
-_YamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+.0123456789"))
+#: The characters such a number can start with (the resolver's first-character index).
+_EXPONENT_FIRST = list("-+.0123456789")
+
+_YamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, _EXPONENT_FIRST)
 
 
 def load_floor_plan(name_or_path: str | Path) -> FloorPlan:
@@ -162,12 +165,13 @@ def _check_distinct_keys(node: yaml.MappingNode, source: str) -> None:
             continue
         mark = key.start_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}"
-        seen = first.setdefault((key.tag, key.value), where)  # the resolved tag: 1 and '1' differ
-        if seen is not where:
+        tagged = (key.tag, key.value)  # the resolved tag: 1 and '1' are two keys
+        if tagged in first:
             raise MapError(
                 f"{source}: {where}: the key {short_repr(key.value)} is given twice in one mapping "
-                f"(first at {seen}); keep one"
+                f"(first at {first[tagged]}); keep one"
             )
+        first[tagged] = where
 
 
 def _check_nodes(root: yaml.Node, source: str) -> None:
@@ -204,7 +208,7 @@ class _PlanDumper(yaml.SafeDumper):
     text that the loader would read as a number (a name ``1e3``)."""
 
 
-_PlanDumper.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+.0123456789"))
+_PlanDumper.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, _EXPONENT_FIRST)
 
 
 def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
