@@ -225,6 +225,20 @@ class CoaxialOuterController:
         design: RPT design of every axis (default :data:`~baselines.control.rpt.COAXIAL_DESIGN`).
         max_tilt: Limit of the roll and pitch commands [rad].
         max_accel: Limit of each commanded acceleration component [m/s^2].
+        height_k_i: Integral root of the body ``z`` (height) axis [1/s], the error integral of
+            (5.9)-(5.11) on that axis alone; ``0`` flies (4.63) as the thesis gives it. (4.63) has
+            no integral, so the throttle is the nominal trim plus the loop's command and a vehicle
+            heavier or weaker than the model (``domain_randomization``'s mass, a battery sag)
+            would hold a standing height error of its weight deficit over ``omega_n^2`` (0.58
+            (m/s^2)/m: 10 % of the weight is 1.7 m). Default 0.5 1/s, twice the quadrotor's
+            ``k_i`` (section 5.5): a vehicle off the model by up to a fifth of its weight is back
+            within a few centimetres in about 10 s; the price is the integral's zero, about a
+            third of overshoot on a height step (4.61 gives 4 %). The horizontal axes keep
+            (4.63): an integral in body axes would swing with the heading, and the estimator
+            removes the tilt bias they would integrate.
+        height_integral_limit: Bound on the height axis' error integral [m s] (anti-windup; at
+            the default gains 6 m s is 1.7 m/s^2, about 18 % of the weight). The integral also
+            stops while the axis' command is at ``max_accel``.
     """
 
     def __init__(
@@ -234,12 +248,14 @@ class CoaxialOuterController:
         design: RptDesign = COAXIAL_DESIGN,
         max_tilt: float = 0.2,
         max_accel: float = 2.0,
+        height_k_i: float = 0.5,
+        height_integral_limit: float = 6.0,
     ) -> None:
         self.inner = CoaxialAttitudeController(model, dt)
         self.command = CoaxialCommandGenerator(steady_acceleration_gain(self.inner.model, self.inner.design))
-        self.axes = tuple(
-            RptAxis(RptDesign(design.omega_n, design.zeta, 0.0, design.epsilon)) for _ in range(3)
-        )
+        horizontal = RptDesign(design.omega_n, design.zeta, 0.0, design.epsilon)
+        height = RptDesign(design.omega_n, design.zeta, height_k_i, design.epsilon)
+        self.axes = (RptAxis(horizontal), RptAxis(horizontal), RptAxis(height, height_integral_limit))
         self.dt = float(dt)
         self.max_tilt = float(max_tilt)
         self.max_accel = float(max_accel)
@@ -248,8 +264,11 @@ class CoaxialOuterController:
         self.last_command: FloatArray = np.zeros(3)
 
     def reset(self, euler: ArrayLike | None = None) -> None:
-        """Reset the inner-loop observer (see :meth:`CoaxialAttitudeController.reset`)."""
+        """Reset the inner-loop observer (see :meth:`CoaxialAttitudeController.reset`) and the
+        height integral."""
         self.inner.reset(euler)
+        for axis in self.axes:
+            axis.reset()
 
     def step(
         self,
@@ -280,7 +299,10 @@ class CoaxialOuterController:
         pr = _vec(position_ref, 3, "position_ref")
         vr = _vec(velocity_ref, 3, "velocity_ref")
         ar = _vec(accel_ref, 3, "accel_ref")
+        held = self.axes[2].integral
         acc = np.array([self.axes[i].step(pr[i], vr[i], ar[i], 0.0, v[i], self.dt) for i in range(3)])
+        if abs(acc[2]) > self.max_accel:  # conditional integration: no wind-up at the limit
+            self.axes[2].integral = held
         acc = np.clip(acc, -self.max_accel, self.max_accel)
         cmd = self.command(acc)  # (4.64)
         phi_c, theta_c = (float(np.clip(x, -self.max_tilt, self.max_tilt)) for x in cmd[1:])

@@ -134,3 +134,32 @@ def test_thesis_coaxial_dual_loop_meets_the_hover_target_on_sensors(wind: float)
         assert ep["rms_position_error_m"] <= 0.15
         assert ep["max_position_error_m"] <= 0.35
         assert ep["success"]
+
+
+@pytest.mark.parametrize("height_k_i", [0.0, 0.5])
+def test_coaxial_hover_holds_height_on_a_lighter_airframe(height_k_i: float) -> None:
+    # A take-off mass 5 % under the model's: the throttle trim lifts 0.05 g too much. The thesis's
+    # outer loop (4.63) answers with a standing error of that push over omega_n^2 (0.58 1/s^2):
+    # 0.85 m high; the height axis' integral (the default) brings the vehicle back.
+    from baselines.control import COAXIAL_DESIGN, CoaxialOuterController
+    from uav_envs.vehicles.base import RandomizationBounds
+
+    lighter = RandomizationBounds(mass=(0.95, 0.95))
+    env = gymnasium.make("uav_envs/CoaxialHover-v0", domain_randomization=lighter, max_episode_steps=1500)
+    agent = make_agent("coaxial-hover-oracle", env.unwrapped)
+    agent.controller.impl = CoaxialOuterController(dt=DT, height_k_i=height_k_i)  # type: ignore[attr-defined]
+    obs, info = env.reset(seed=0)
+    agent.reset(seed=0)
+    height_ref = -float(agent.target[2])  # type: ignore[attr-defined]
+    heights = []
+    for _ in range(1500):  # 30 s
+        obs, _, terminated, _, info = env.step(run_agent_step(agent, obs, info))
+        heights.append(-float(info["state"]["position"][2]))
+        assert not terminated
+    env.close()
+    error = np.mean(heights[-250:]) - height_ref  # the last 5 s
+    push = 0.05 * 9.81  # the trim's thrust less the weight, over the model's mass [m/s^2]
+    if height_k_i == 0.0:
+        assert error == pytest.approx(push / COAXIAL_DESIGN.omega_n**2, rel=0.03)
+    else:
+        assert abs(error) < 0.02

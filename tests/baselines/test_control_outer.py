@@ -220,9 +220,70 @@ def coaxial_linear():
     return ad, bd, u0
 
 
+def _coaxial_linear_run(coaxial_linear, ctrl, target, seconds, heave_push=0.0):
+    """Positions ``(steps, 3)`` of the linearised helicopter under ``ctrl`` stepped to ``target``
+    (NED, from hover at the origin), with a constant downward acceleration ``heave_push`` [m/s^2]
+    added to ``w``."""
+    ad, bd, u0 = coaxial_linear
+    x = np.zeros(17)
+    pos = []
+    for _ in range(round(seconds / DT)):
+        psi = x[8]
+        rot = np.array(
+            [[math.cos(psi), math.sin(psi), 0.0], [-math.sin(psi), math.cos(psi), 0.0], [0.0, 0.0, 1.0]]
+        )
+        s = ctrl.step(x[6:9], x[9:12], x[3:6], rot @ (target - x[0:3]), 0.0)
+        x = ad @ x + bd @ (s - u0)
+        x[5] += heave_push * DT
+        pos.append(x[0:3].copy())
+    return np.array(pos)
+
+
+def test_coaxial_height_step_with_its_integral(coaxial_linear):
+    # The height axis' RPT with integral (5.9)-(5.11), fed the error as the reference (p = 0):
+    # z / z_ref = (k1 s + k0) / (s^3 + k2 s^2 + k1 s + k0) with (k0, k1, k2) of (5.10).
+    ctrl = CoaxialOuterController()
+    target = np.array([0.0, 0.0, -0.3])
+    p = _coaxial_linear_run(coaxial_linear, ctrl, target, 30.0)[:, 2] / target[2]
+    t = DT * np.arange(1, p.shape[0] + 1)
+    k0, k1, k2 = rpt_integral_gains(COAXIAL_DESIGN.omega_n, COAXIAL_DESIGN.zeta, ctrl.axes[2].design.k_i)[:3]
+    ideal = _step(([k1, k0], [1.0, k2, k1, k0]), t)
+    assert ctrl.axes[2].design.k_i == 0.5  # the default root [1/s]
+    assert abs(p[-1] - 1.0) < 1e-3
+    assert np.max(np.abs(p - ideal)) < 0.1
+    assert abs(p.max() - ideal.max()) < 0.05  # the integral's zero: about a third over
+
+
+def test_coaxial_height_integral_removes_a_steady_push(coaxial_linear):
+    # A constant 0.5 m/s^2 downward push (a vehicle 5 % heavier than the model): (4.63) without
+    # the integral holds the height low by push / omega_n^2 (the loop's stiffness, 0.58 1/s^2),
+    # the default integral removes it.
+    push = 0.5
+    hold = np.zeros(3)
+    thesis = _coaxial_linear_run(coaxial_linear, CoaxialOuterController(height_k_i=0.0), hold, 40.0, push)
+    assert thesis[-1, 2] == pytest.approx(push / COAXIAL_DESIGN.omega_n**2, rel=0.03)
+    with_integral = _coaxial_linear_run(coaxial_linear, CoaxialOuterController(), hold, 40.0, push)
+    assert abs(with_integral[-1, 2]) < 1e-3
+    # The horizontal axes keep (4.63): the model's coupling of the throttle into them leaves 1 mm.
+    assert np.abs(with_integral[:, :2]).max() < 0.005
+
+
+def test_coaxial_height_integral_is_reset_and_bounded():
+    ctrl = CoaxialOuterController(height_integral_limit=0.5)
+    for _ in range(200):  # 0.2 m too high, at rest, for 4 s: the integral runs to its bound
+        ctrl.step(np.zeros(3), np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 0.2]), 0.0)
+    assert ctrl.axes[2].integral == pytest.approx(0.5)
+    ctrl.reset()
+    assert ctrl.axes[2].integral == 0.0
+    for _ in range(50):  # far off: the command sits at max_accel and the integral stays
+        ctrl.step(np.zeros(3), np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 10.0]), 0.0)
+    assert ctrl.axes[2].integral == 0.0
+    assert ctrl.last_accel[2] == ctrl.max_accel
+
+
 def test_coaxial_position_step_on_the_linearised_model(coaxial_linear):
     ad, bd, u0 = coaxial_linear
-    ctrl = CoaxialOuterController()
+    ctrl = CoaxialOuterController(height_k_i=0.0)  # (4.61) on every axis
     target = np.array([1.0, 0.5, -0.3])
     x = np.zeros(17)
     pos = []
