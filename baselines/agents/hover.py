@@ -61,8 +61,8 @@ def _group_wall(group: list[KnownWall]) -> KnownWall:
 #: at most 1 / sin(41 deg) = 1.5 times a single distance's error; a 120 or 135 deg corner hovers
 #: as a square one does (docs/evaluation.md).
 CORNER_COS = 0.75
-#: Walls crossing at 60 deg or more (the normals' cosine under this) are preferred: of the others
-#: only the nearest at 41-60 deg is taken, where none crosses at 60 deg or more.
+#: Walls crossing at 60 deg or more (the normals' cosine under this) are a corner wherever their
+#: lines cross (an opening may cut the corner); walls at 41-60 deg only where they meet.
 SQUARE_COS = 0.5
 #: The corner angles :data:`CORNER_COS` admits [deg].
 CORNER_ANGLES = (math.degrees(math.acos(CORNER_COS)), 180.0 - math.degrees(math.acos(CORNER_COS)))
@@ -96,8 +96,8 @@ def corner_walls(
     a wall into pieces), merged lines shorter than ``min_length`` within ``radius`` of the point
     are dropped (pillar faces, jambs, table sides), and of parallel lines less than
     ``furniture_depth`` apart only the longest is kept (a cabinet's front against its wall).
-    The nearest line that remains and the nearest one crossing it at 60 deg or more (or, where
-    none does, at 41 deg or more: :data:`CORNER_COS`) are the corner.
+    The nearest line that remains and the nearest one that either crosses it at 60 deg or more
+    (:data:`SQUARE_COS`) or meets it at 41 deg or more (:data:`CORNER_COS`) are the corner.
 
     Args:
         wall_lines: Lines of :meth:`uav_envs.maps.FloorPlan.wall_lines`, shape ``(n, 2, 2)`` [m].
@@ -142,12 +142,15 @@ def corner_walls(
         raise AgentError(f"no wall of at least {min_length} m faces the hover point")
     walls = sorted((w for w, _ in kept), key=lambda w: w.distance(p))
     first = walls[0]
-    # A wall crossing the first at 60 deg or more is taken before a nearer one at 41-60 deg; one
-    # of those must meet the first (a room of many sides has walls 60 deg apart that do not).
-    for limit in (SQUARE_COS, CORNER_COS):
-        for w in walls[1:]:
-            if abs(float(first.normal @ w.normal)) < limit and (limit == SQUARE_COS or _meet(first, w)):
-                return first, w
+    # The nearest of the walls crossing the first at 60 deg or more (an opening may cut such a
+    # corner, so their lines may cross away from both) and those meeting it at 41-60 deg. In an
+    # octagon the adjacent wall at 45 deg is the corner, not the wall across the room at 90 deg,
+    # beyond a short laser's reach; in a twelve-sided room the walls at 60 deg meet far outside
+    # both and none is a corner.
+    for w in walls[1:]:
+        c = abs(float(first.normal @ w.normal))
+        if c < SQUARE_COS or (c < CORNER_COS and _meet(first, w)):
+            return first, w
     angles = [math.degrees(math.acos(min(1.0, abs(float(first.normal @ w.normal))))) for w in walls[1:]]
     low = CORNER_ANGLES[0]
     found = ", ".join(f"{a:.0f}" for a in angles) or "none"

@@ -59,3 +59,22 @@ def test_a_square_wall_is_preferred_to_a_nearer_slanted_one() -> None:
     point = np.array([1.9, 2.0])
     _, second = corner_walls(lines, point)
     assert np.allclose(np.abs(second.normal), [1.0, 0.0])
+
+
+def test_an_octagon_corner_is_its_two_adjacent_walls() -> None:
+    # A regular octagon, faces 5 m from the centre; the point 2.1 m from two adjacent faces (a
+    # 135 deg corner). The face across the room crosses the first at 90 deg but 3.8 m away, where
+    # the coaxial's 4 m laser barely reaches: the adjacent face, which meets the first, is taken.
+    k = np.arange(9) + 0.5
+    ring = (5.0 / math.cos(math.pi / 8.0)) * np.column_stack(
+        [np.cos(k * math.pi / 4.0), np.sin(k * math.pi / 4.0)]
+    )
+    lines = np.stack([ring[1:], ring[:-1]], axis=1)  # faces towards the inside
+    bisector = np.array(
+        [math.cos(math.pi / 8.0), math.sin(math.pi / 8.0)]
+    )  # towards the corner of faces 0 and 1
+    point = (5.0 - 2.1) / math.cos(math.pi / 8.0) * bisector
+    first, second = corner_walls(lines, point)
+    assert first.distance(point) == pytest.approx(2.1) and second.distance(point) == pytest.approx(2.1)
+    crossing = math.degrees(math.acos(abs(float(first.normal @ second.normal))))
+    assert crossing == pytest.approx(45.0)
