@@ -51,8 +51,9 @@ def test_walls_of_a_many_sided_room_that_do_not_meet_are_no_corner() -> None:
         corner_walls(lines, np.array([3.0, 0.3]))
 
 
-def test_a_square_wall_is_preferred_to_a_nearer_slanted_one() -> None:
-    # A floor wall along x, a 45 deg wall 3.6 m away, a square wall 3.9 m away: the square one.
+def test_a_nearer_slanted_wall_that_does_not_meet_the_first_is_no_corner() -> None:
+    # A floor wall along x, a 45 deg wall 3.6 m away whose line crosses the floor wall's 1 m past
+    # its end, a square wall 3.9 m away: the square one.
     lines = np.array(
         [[[8.0, 0.0], [-2.0, 0.0]], [[3.0, 6.0], [8.0, 1.0]], [[-2.0, 0.0], [-2.0, 6.0]]], dtype=np.float64
     )
