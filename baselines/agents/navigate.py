@@ -78,6 +78,11 @@ class NavigateConfig:
             ``face_walls`` it is taken only for a route with a blind stretch longer than
             ``blind_budget`` (the coaxial's registered agent: 1.0 beyond 1.5 m).
         sight_fraction: The reach of that test as a fraction of the laser's range [1].
+        sight_min_face: Shortest plan face that test counts [m]: the line extractor's shortest
+            segment (:class:`~baselines.features.LineExtractionConfig`, ``min_length``), since a
+            shorter face (a door's jamb, a post's facet) never gives the localizer a line. With
+            ``0`` the jambs of a door in the only wall in reach counted as the crossing direction
+            and the coaxial flew into the door on one-direction fixes.
         face_walls: Only the sensor-only agent: hold the heading from which the laser's field of
             view sees two crossing walls along most of the route (the fewest and shortest
             stretches without, :meth:`~baselines.agents.navigate_sensors.SensorNavigateAgent.choose_heading`)
@@ -137,6 +142,7 @@ class NavigateConfig:
     start_delay: float = 0.5
     blind_weight: float = 0.0
     sight_fraction: float = 0.75
+    sight_min_face: float = 0.3
     face_walls: bool = False
     blind_budget: float = math.inf
     heading_candidates: int = 24
@@ -177,6 +183,7 @@ class NavigateConfig:
             "margin",
             "min_spare",
             "sight_margin",
+            "sight_min_face",
             "wall_weight",
             "start_delay",
             "blind_weight",

@@ -6,7 +6,9 @@ estimate then drifts with the square of the time spent there. On seed 108 the ro
 stretch: at 0.7 m/s the vehicle reaches a wall with its estimate off, at the registered speed it
 spends less time blind and reaches the goal. Only the speed differs between the two flights (the
 route, the heading and the estimator are the same); the simulator's contacts and the task's goal
-are the judge.
+are the judge. Both fly the heading choice that counted a door's jambs as walls
+(``sight_min_face=0``): the registered one turns to a heading that avoids the stretch, and then
+either speed reaches the goal.
 """
 
 from __future__ import annotations
@@ -25,9 +27,10 @@ def test_the_registered_speed_takes_the_coaxial_across_a_blind_stretch(
     from baselines.evaluate import evaluate
 
     assert navigate_sensors.COAXIAL_NAVIGATE_CONFIG.speed > 0.7
+    config = dataclasses.replace(navigate_sensors.COAXIAL_NAVIGATE_CONFIG, sight_min_face=0.0)
     if speed is not None:
-        slower = dataclasses.replace(navigate_sensors.COAXIAL_NAVIGATE_CONFIG, speed=speed)
-        monkeypatch.setattr(navigate_sensors, "COAXIAL_NAVIGATE_CONFIG", slower)
+        config = dataclasses.replace(config, speed=speed)
+    monkeypatch.setattr(navigate_sensors, "COAXIAL_NAVIGATE_CONFIG", config)
     report, *_ = evaluate("uav_envs/CoaxialNavigate-v0", "coaxial-navigate-sensors", 1, seed=108)
     (episode,) = report["episodes"]
     assert bool(episode["success"]) is reaches

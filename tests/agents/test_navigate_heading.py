@@ -154,3 +154,30 @@ def test_only_the_coaxial_sensor_agent_faces_the_walls() -> None:
     assert NavigateConfig().blind_weight == 0.0
     with pytest.raises(AgentError, match="blind_budget"):
         NavigateConfig(blind_budget=math.nan)
+
+
+def test_a_door_jamb_is_no_crossing_wall() -> None:
+    """Approaching a door in a partition, the partition is the only wall within the 3 m reach
+    (0.75 of the URG-04LX's 4 m): the door's jambs, faces of 0.13 m, are shorter than any line
+    the extractor gives (``LineExtractionConfig.min_length``, 0.3 m), so the localizer fixes the
+    position across the partition alone and the approach is blind along it. Counting the jambs
+    (``sight_min_face=0``) called it seen."""
+    from baselines.features import LineExtractionConfig
+
+    plan = load_floor_plan(REPO / "tests/agents/fixtures/door_partition.yaml")
+    env = gymnasium.make("uav_envs/CoaxialNavigate-v0", floor_plan=plan)
+    env.reset(seed=0)
+    agent = make_agent("coaxial-navigate-sensors", env)
+    assert isinstance(agent, SensorNavigateAgent)
+    env.close()
+    assert agent.config.sight_min_face == LineExtractionConfig().min_length
+    goal = np.array([9.771, 2.337, -1.0])
+    # The last 1.5 m before the door's middle (x = 6.137, y = 3.80), heading north-west-ish.
+    route = np.array([[4.8, 4.3, 1.0], [6.0, 3.85, 1.0]])
+    heading = math.atan2(3.85 - 4.3, 6.0 - 4.8)
+    seen_now = agent.heading_coverage(plan, goal, route, heading)
+    agent.config = replace(agent.config, sight_min_face=0.0)
+    seen_jambs = agent.heading_coverage(plan, goal, route, heading)
+    assert seen_now is not None and seen_jambs is not None
+    assert not seen_now[1][0].any()  # blind all along
+    assert seen_jambs[1][0, -3:].all()  # the jambs in view near the door

@@ -288,7 +288,8 @@ def test_the_flown_heading_reference_is_continuous_through_a_corner_turn() -> No
     ``bench.navigate_variety`` (its one development case with a turn at a corner, 30 degrees at
     the third corner): over the flight (20 s at most) the heading reference never steps by more than
     ``turn_rate`` times the control period (the start's turn and the corner's), and it reaches
-    each leg's heading."""
+    each leg's heading. The heading choice counts every face (``sight_min_face=0``), as when the
+    case was found: with the jambs left out it holds one heading there."""
     from baselines.agents.base import run_agent_step
     from bench.navigate_variety import AIRFRAMES, build_cases, case_env
 
@@ -297,7 +298,7 @@ def test_the_flown_heading_reference_is_continuous_through_a_corner_turn() -> No
     try:
         agent = make_agent("coaxial-navigate-sensors", env)
         assert isinstance(agent, SensorNavigateAgent)
-        agent.config = replace(agent.config, leg_headings=True)
+        agent.config = replace(agent.config, leg_headings=True, sight_min_face=0.0)
         obs, info = env.reset(seed=case.seed)
         agent.reset(seed=case.seed)
         yaws = []
