@@ -16,6 +16,7 @@ Nothing here reads the vehicle's state.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -81,6 +82,13 @@ def laser_geometry(env: Any) -> LaserGeometry:
 def baro_p0(env: Any) -> float:
     """The barometer's floor pressure ``P0`` of (6.22) [Pa]."""
     return float(sensor(env, "baro").p0)
+
+
+def noise_scale(env: Any) -> float:
+    """The factor on every sensor's data-sheet noise the environment was made with (its ``noise``
+    keyword: 1 nominal, 0 none); 1 for an environment that does not say."""
+    scale = getattr(unwrapped(env), "noise_scale", 1.0)
+    return float(scale) if isinstance(scale, int | float) and math.isfinite(scale) else 1.0
 
 
 def task(env: Any) -> Any:

@@ -9,7 +9,7 @@ mission from ``env.unwrapped`` (see :mod:`baselines.agents.envinfo`), never the 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -192,7 +192,11 @@ def navigate_estimator_setup(env: Any, estimator: MapEstimatorConfig | None = No
     for a complementary-filter IMU (the ArduIMU) and the estimator settings that go with it
     (:func:`~baselines.agents.navigate_sensors.navigate_estimator_config`:
     :data:`~baselines.agents.navigate_sensors.NAVIGATE_RATE_STATE_CONFIG` with the tilt filter, else
-    :class:`~baselines.agents.navigate_sensors.MapEstimatorConfig`'s). The agent
+    :class:`~baselines.agents.navigate_sensors.MapEstimatorConfig`'s). An environment made with
+    sensor noise above the data sheet's (``noise`` over 1) has the localizer's range accuracy
+    (Table 3.2's 1 %) scaled by it, as a scanner's calibration would give it: with the features'
+    covariances at the nominal noise, the coaxial at ``noise=2`` took a wrong fix near a door for
+    a precise one and refused the right ones after it (2 of 6 episodes reached, 6 of 6 scaled). The agent
     (:func:`sensor_navigate_agent`) and the command wrappers' ``state="map"`` source
     (:func:`baselines.agents.navigate_sensors.map_estimator`) both build their estimators from it.
 
@@ -206,13 +210,13 @@ def navigate_estimator_setup(env: Any, estimator: MapEstimatorConfig | None = No
     from baselines.agents.navigate_sensors import MapEstimatorSetup, navigate_estimator_config
 
     tilt = _uses_complementary_imu(env)
-    return MapEstimatorSetup(
-        envinfo.control_dt(env),
-        envinfo.laser_geometry(env),
-        envinfo.baro_p0(env),
-        tilt,
-        navigate_estimator_config(tilt) if estimator is None else estimator,
-    )
+    config = navigate_estimator_config(tilt) if estimator is None else estimator
+    noise = envinfo.noise_scale(env)
+    if noise > 1.0:  # a laser noisier than its data sheet: its features weighted as they are
+        localizer = replace(config.localizer, range_accuracy=config.localizer.range_accuracy * noise)
+        config = replace(config, localizer=localizer)
+    dt, p0 = envinfo.control_dt(env), envinfo.baro_p0(env)
+    return MapEstimatorSetup(dt, envinfo.laser_geometry(env), p0, tilt, config)
 
 
 def sensor_navigate_agent(env: Any, kind: str = "thesis") -> SensorNavigateAgent:

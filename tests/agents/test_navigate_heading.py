@@ -181,3 +181,31 @@ def test_a_door_jamb_is_no_crossing_wall() -> None:
     assert seen_now is not None and seen_jambs is not None
     assert not seen_now[1][0].any()  # blind all along
     assert seen_jambs[1][0, -3:].all()  # the jambs in view near the door
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scaled", [True, False])
+def test_a_noisier_laser_is_weighted_as_noisy(scaled: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``noise=2`` doubles every sensor's data-sheet noise. The known-map localizer weights its
+    features with the range accuracy, which the estimator setup scales by the noise factor (never
+    below the data sheet's). At the nominal weights the coaxial on CoaxialNavigate-v0 seed 0 took
+    a fix 0.2 m off near a door for a precise one, refused the right ones after it and hit the wall
+    at 2.7 s; scaled, it reaches the goal. The simulator's contacts and the task are the judge."""
+    from baselines.agents import envinfo
+    from baselines.agents.registry import navigate_estimator_setup
+    from baselines.evaluate import evaluate
+
+    env = gymnasium.make("uav_envs/CoaxialNavigate-v0", noise=2.0)
+    nominal = gymnasium.make("uav_envs/CoaxialNavigate-v0")
+    accuracy = navigate_estimator_setup(env).config.localizer.range_accuracy
+    assert accuracy == pytest.approx(2.0 * navigate_estimator_setup(nominal).config.localizer.range_accuracy)
+    env.close()
+    nominal.close()
+    if not scaled:
+        monkeypatch.setattr(envinfo, "noise_scale", lambda env: 1.0)
+    report, *_ = evaluate(
+        "uav_envs/CoaxialNavigate-v0", "coaxial-navigate-sensors", 1, seed=0, env_kwargs={"noise": 2.0}
+    )
+    (episode,) = report["episodes"]
+    assert bool(episode["success"]) is scaled
+    assert bool(episode["collision"]) is not scaled
