@@ -1638,10 +1638,8 @@ class SensorNavigateAgent(NavigateAgent):
         in the heading frame (positive to the right, as the map's angles) [rad]; ``None`` for a plan
         without faces. The laser's range must be finite."""
         walls = known_map_from_plan(plan, scan_height(-float(goal[2]), self.laser)).walls
-        if walls is not None and len(walls):
-            walls = np.asarray(walls, dtype=np.float64)
-            keep = np.hypot(*(walls[:, 1] - walls[:, 0]).T) >= self.config.sight_min_face
-            walls = walls[keep]
+        if walls is not None:  # (k, 2, 2) float64; the faces a line can be fitted to
+            walls = walls[np.hypot(*(walls[:, 1] - walls[:, 0]).T) >= self.config.sight_min_face]
         if walls is None or not len(walls):
             return None
         reach = self.config.sight_fraction * float(self.laser.max_range)

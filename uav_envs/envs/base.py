@@ -71,6 +71,12 @@ def has_display() -> bool:
     )
 
 
+def step_success(task: Any, state: VehicleState, reason: str | None, out_of_bounds: bool) -> bool:
+    """``info["is_success"]`` of a step: the task's success, never on a step that crashed
+    (``reason``) or left the bounds. The task's call always runs (a task may keep state)."""
+    return bool(task.success(state)) and reason is None and not out_of_bounds
+
+
 class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
     """A UAV in a floor plan, observed through its sensors and flown by four sticks.
 
@@ -486,9 +492,7 @@ class UavEnv(gymnasium.Env[Obs, NDArray[np.float32]]):
         for term, key in self._term_keys:
             info[key] = float(terms.get(term, 0.0))
         if self.task.has_success:
-            # The task's call always runs (a task may keep state); a crash or leaving the
-            # bounds is never a success.
-            info["is_success"] = bool(self.task.success(state)) and reason is None and not out_of_bounds
+            info["is_success"] = step_success(self.task, state, reason, out_of_bounds)
         return info
 
     def _laser_points(self, state: VehicleState) -> FloatArray | None:

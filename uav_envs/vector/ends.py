@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_envs.envs.base import Obs, UavEnv
+from uav_envs.envs.base import Obs, UavEnv, step_success
 from uav_envs.state import VehicleState
 from uav_envs.tasks.base import StepContext
 from uav_envs.tasks.crash import crash_reason
@@ -202,9 +202,7 @@ def end_steps(envs: Sequence[UavEnv], sticks: Sequence[Any], results: Sequence[S
         if env.render_mode == "rgb_array":
             env._trail.append((float(state.position[0]), float(state.position[1])))
         if success is not None:
-            # The task's call always runs (a task may keep state); a crash or leaving the
-            # bounds is never a success.
-            success.append(bool(task.success(state)) and reason is None and not out_of_bounds)
+            success.append(step_success(task, state, reason, out_of_bounds))
         if has_goal:
             goals.append(task.goal(state))
         parts.append(
