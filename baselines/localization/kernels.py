@@ -23,6 +23,7 @@ def increment(
     px, py, c, s, corners, convex, corner_cov, corner_var, known, known_convex, use_convex, refine,
     model_var, refine_gate, corner_gate, min_corners, normals, line_ends, line_var,
     wall_normal, wall_u, wall_t0, wall_length, wall_offsets, cos_angle_gate, wall_gate,
+    end_points, end_var, end_gate,
 ):  # fmt: skip
     """Pair the features at position ``(px, py)`` and heading ``(cos, sin) = (c, s)``.
 
@@ -34,9 +35,13 @@ def increment(
     (normals ``(L, 2)``, distances, end points ``(L, 2, 2)``) is paired with the known wall
     (``(K, ...)``) of the same direction that overlaps it and whose line passes nearest the
     middle of its end points, within ``wall_gate``; its row is ``N . delta = d - N . M`` with the
-    wall's normal ``N``, offset ``d`` and that middle ``M``.
+    wall's normal ``N``, offset ``d`` and that middle ``M``. Each open end of a paired line
+    (``end_points`` ``(L, 2, 2)``, heading frame; ``end_var`` ``(L, 2)``, ``inf`` where closed)
+    that lies within ``end_gate`` along the wall of the wall's end on the same side (the end
+    beyond the line's middle) adds the row ``U . delta = t_end - U . E``, ``U`` the wall's
+    direction, ``t_end`` its end and ``E`` the observed end in the map.
 
-    Returns ``(n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, cost)``: the
+    Returns ``(n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, n_ends, cost)``: the
     normal equations ``[[p, q], [q, r]] delta = (g0, g1)`` of the weighted least squares (9.7),
     their solution ``(d0, d1)`` by Cramer's rule unless ``degenerate`` (one direction observed;
     then ``cost`` is the residual at zero increment), and the weighted squared residual.
@@ -95,6 +100,8 @@ def increment(
     wall_nx = np.zeros(n_lines)
     wall_ny = np.zeros(n_lines)
     wall_b = np.zeros(n_lines)
+    wall_line = np.zeros(n_lines, np.int64)
+    wall_of = np.zeros(n_lines, np.int64)
     n_walls = 0
     if n_corners < min_corners and n_known > 0:
         for ln in range(n_lines):
@@ -109,6 +116,7 @@ def increment(
             best_b = 0.0
             best_nx = 0.0
             best_ny = 0.0
+            best_k = 0
             for w_k in range(n_known):
                 cs = nx * wall_normal[w_k, 0] + ny * wall_normal[w_k, 1]
                 sign = 1.0 if cs > 0.0 else (-1.0 if cs < 0.0 else 0.0)
@@ -131,12 +139,45 @@ def increment(
                     best = e
                     best_b = res
                     best_nx, best_ny = wnx, wny
+                    best_k = w_k
             if best < math.inf:
                 wall_w[n_walls] = 1.0 / line_var[ln]
                 wall_nx[n_walls] = best_nx
                 wall_ny[n_walls] = best_ny
                 wall_b[n_walls] = best_b
+                wall_line[n_walls] = ln
+                wall_of[n_walls] = best_k
                 n_walls += 1
+
+    # The open ends of the paired lines, against their walls' ends.
+    end_w = np.zeros(2 * n_walls)
+    end_ux = np.zeros(2 * n_walls)
+    end_uy = np.zeros(2 * n_walls)
+    end_b = np.zeros(2 * n_walls)
+    n_ends = 0
+    if end_gate > 0.0:
+        for i in range(n_walls):
+            ln = wall_line[i]
+            w_k = wall_of[i]
+            ux, uy = wall_u[w_k, 0], wall_u[w_k, 1]
+            mid = 0.0
+            for e in range(2):
+                ex_ = px + (line_ends[ln, e, 0] * c - line_ends[ln, e, 1] * s)
+                ey_ = py + (line_ends[ln, e, 0] * s + line_ends[ln, e, 1] * c)
+                mid += 0.5 * (ex_ * ux + ey_ * uy)
+            for e in range(2):
+                if not end_var[ln, e] < math.inf:
+                    continue
+                ex_ = px + (end_points[ln, e, 0] * c - end_points[ln, e, 1] * s)
+                ey_ = py + (end_points[ln, e, 0] * s + end_points[ln, e, 1] * c)
+                t = ex_ * ux + ey_ * uy
+                t_end = wall_t0[w_k] + wall_length[w_k] if t > mid else wall_t0[w_k]
+                if abs(t_end - t) <= end_gate:
+                    end_w[n_ends] = 1.0 / end_var[ln, e]
+                    end_ux[n_ends] = ux
+                    end_uy[n_ends] = uy
+                    end_b[n_ends] = t_end - t
+                    n_ends += 1
 
     # Normal equations [[p, q], [q, r]] delta = (g0, g1).
     p = sw
@@ -149,6 +190,13 @@ def increment(
         r += w * wall_ny[ln] * wall_ny[ln]
         g0 += w * wall_nx[ln] * wall_b[ln]
         g1 += w * wall_ny[ln] * wall_b[ln]
+    for i in range(n_ends):
+        w = end_w[i]
+        p += w * end_ux[i] * end_ux[i]
+        q += w * end_ux[i] * end_uy[i]
+        r += w * end_uy[i] * end_uy[i]
+        g0 += w * end_ux[i] * end_b[i]
+        g1 += w * end_uy[i] * end_b[i]
     least = 0.5 * (p + r) - math.hypot(0.5 * (p - r), q)
     degenerate = least <= 1e-9 * max(1.0, p + r)
     d0 = 0.0
@@ -164,4 +212,7 @@ def increment(
             cost += (1.0 / corner_var[i]) * ((ex[i] - d0) ** 2 + (ey[i] - d1) ** 2)
     for ln in range(n_walls):
         cost += wall_w[ln] * (wall_b[ln] - wall_nx[ln] * d0 - wall_ny[ln] * d1) ** 2
-    return n_corners + n_walls, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, cost
+    for i in range(n_ends):
+        cost += end_w[i] * (end_b[i] - end_ux[i] * d0 - end_uy[i] * d1) ** 2
+    n_rows = n_corners + n_walls + n_ends
+    return n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, n_ends, cost

@@ -29,6 +29,21 @@ multiples of a constant angle ``alpha`` (90 deg, 45 deg, ...), and the corners a
    the increment is the weighted least-squares solution of all of them; with corners alone that
    solution is exactly (9.7).
 
+**Wall ends** (an extension; the thesis pairs corners and, here, walls only). Between parallel
+walls (a corridor, a room seen across) the lines fix only the position across them; along them
+the estimate runs on the IMU. A wall that ends in view (a door jamb, a wall's free end, the edge
+of a window's reveal) gives that direction back: where the two beams beyond a line's last return
+read nothing, or farther than the line's continuation by more than ``wall_end_jump``, the wall
+visibly stops there (:meth:`PlanarLocalizer.open_ends`; a nearer return is an occlusion, and a
+continuation beyond 0.95 of the range or outside the field of view proves nothing, so those ends
+stay closed). The end lies between the last return and the next beam's crossing of the line: its
+midpoint is taken, with one twelfth of the gap's square as variance along the line. With
+``wall_end_gate`` positive (0.4 m by default), each open end of a line paired with a known wall adds the row
+``U . delta = t_end - U . E`` when the wall's end on the same side lies within the gate along it
+(``U`` the wall's direction, ``E`` the observed end moved into the map, ``t_end`` the end's
+position along ``U``), in the same least squares as the walls. The jamb of a 0.2 m wall, too short
+for a line, is no corner; its long face's end is.
+
 **Heading ambiguity.** (9.1) returns the deviation from the *nearest* multiple of ``alpha``, so
 a turn of more than ``alpha / 2`` between two scans is read as a turn of ``alpha`` less in the
 other direction, and nothing in the lines tells the two apart. The thesis relies on a 10 Hz
@@ -161,6 +176,10 @@ class PlanarLocalizerConfig:
         iterations: Most rounds of association and increment per scan (the thesis does one,
             with the distance gate; the later rounds use the chi-square gate too).
         converged: A refined round that moves the position by less ends the rounds [m].
+        wall_end_gate: Largest distance along a known wall between an observed open line end
+            and the wall's end [m] (see *Wall ends* in the module docstring); 0 uses no ends.
+        wall_end_jump: A beam beyond a line's last return opens the end when it reads farther
+            than the line's continuation by more than this, or nothing [m].
         line_config: Line extraction settings.
         corner_config: Corner extraction settings.
     """
@@ -181,6 +200,8 @@ class PlanarLocalizerConfig:
     refine_gate: float = 13.8
     iterations: int = 3
     converged: float = 1e-4
+    wall_end_gate: float = 0.4
+    wall_end_jump: float = 0.3
     line_config: LineExtractionConfig = field(default_factory=LineExtractionConfig)
     corner_config: CornerConfig = field(default_factory=CornerConfig)
 
@@ -202,6 +223,8 @@ class PlanarLocalizerConfig:
             "refine_gate": self.refine_gate > 0.0,
             "iterations": self.iterations >= 1,
             "converged": self.converged >= 0.0,
+            "wall_end_gate": self.wall_end_gate >= 0.0,
+            "wall_end_jump": self.wall_end_jump > 0.0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -218,6 +241,7 @@ class LocalizationResult:
             from the lines; infinite where not observed).
         n_corners_matched: Corners paired with known corners.
         n_walls_matched: Lines paired with known walls (0 unless corners were few).
+        n_ends_matched: Open line ends paired with the ends of those walls (``wall_end_gate``).
         heading_valid: A long line corrected the heading and the step was not ambiguous.
         heading_ambiguous: The heading step exceeded ``max_heading_step``; see the module
             docstring.
@@ -237,6 +261,7 @@ class LocalizationResult:
     heading_ambiguous: bool
     position_valid: bool
     information: FloatArray = field(default_factory=lambda: np.zeros((2, 2)))
+    n_ends_matched: int = 0
 
 
 @dataclass
@@ -248,6 +273,7 @@ class _Fix:
     cost: float
     #: The normal equations' matrix where ``info`` is left zero as degenerate (rank one).
     partial_info: FloatArray | None = None
+    n_ends: int = 0
 
 
 def mounted_config(base: PlanarLocalizerConfig, laser: LaserGeometry) -> PlanarLocalizerConfig:
@@ -331,6 +357,12 @@ class PlanarLocalizer:
         self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
     ) -> FloatArray:
         """Valid returns in the heading frame (x forward, y right, level) [m], ``(k, 2)``, scan order."""
+        return self._levelled(ranges, beam_angles, roll, pitch)[0]
+
+    def _levelled(
+        self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
+    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray, FloatArray]:
+        """:meth:`level_points`, the valid beams' mask ``(n,)``, the ranges ``(n,)`` and the angles."""
         r = np.asarray(ranges, dtype=np.float64).reshape(-1)
         a = np.asarray(beam_angles, dtype=np.float64).reshape(-1)
         if r.shape != a.shape:
@@ -342,7 +374,71 @@ class PlanarLocalizer:
         cos_a, sin_a = self._beam_trig(a)
         s = np.column_stack([r[ok] * cos_a[ok], r[ok] * sin_a[ok], np.zeros(int(ok.sum()))])
         body = s @ np.asarray(self.config.mount_rotation).T + np.asarray(self.config.mount_position)
-        return np.asarray((body @ euler_to_rotation(roll, pitch, 0.0).T)[:, :2])
+        return np.asarray((body @ euler_to_rotation(roll, pitch, 0.0).T)[:, :2]), ok, r, a
+
+    def open_ends(
+        self, lines: list[LineSegment], ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """The ends of ``lines`` where the wall visibly ends (*Wall ends*, module docstring).
+
+        An end is open when the two beams beyond the line's last return both pass where the
+        line would go on: each reads nothing or farther than the line's continuation by more
+        than ``wall_end_jump``, and the continuation lies inside the field of view and within
+        0.95 of the range (a line that runs out of range, or a nearer return in front of it, an
+        occlusion, leaves the end closed).
+
+        Args:
+            lines: Lines of the levelled scan (:meth:`features` of the same scan).
+            ranges: The scan [m], shape ``(n,)``.
+            beam_angles: Its beam angles [rad], shape ``(n,)``.
+            roll: Roll the scan was levelled with [rad].
+            pitch: Pitch [rad].
+
+        Returns:
+            ``(points, variance)``: per line and end (first and last return in scan order) the
+            end's position in the heading frame [m], shape ``(L, 2, 2)``, the midpoint between the
+            last return and the next beam's crossing of the line, and its variance along the
+            line [m^2], shape ``(L, 2)``, one twelfth of the square of that gap (``inf`` where the
+            end is closed).
+        """
+        n_lines = len(lines)
+        points = np.zeros((n_lines, 2, 2))
+        var = np.full((n_lines, 2), math.inf)
+        if not n_lines:
+            return points, var
+        _, ok, r, a = self._levelled(ranges, beam_angles, roll, pitch)
+        level = euler_to_rotation(roll, pitch, 0.0)
+        cos_a, sin_a = self._beam_trig(a)
+        mount = np.asarray(self.config.mount_rotation)
+        d = (np.column_stack([cos_a, sin_a, np.zeros_like(a)]) @ mount.T @ level.T)[:, :2]
+        o = (level @ np.asarray(self.config.mount_position))[:2]
+        valid_beam = np.flatnonzero(ok)
+        n_beams = a.size
+        far = 0.95 * self.config.max_range
+        jump = self.config.wall_end_jump
+        for k, ln in enumerate(lines):
+            normal = np.array([math.cos(ln.alpha), math.sin(ln.alpha)])
+            offset = ln.r - float(normal @ o)
+            dn = d @ normal  # (n,)
+            beams = valid_beam[np.asarray(ln.indices)]
+            for side, (b, step) in enumerate(((int(beams.min()), -1), (int(beams.max()), 1))):
+                crossing: list[float] = []
+                for m in (0, 1, 2):
+                    bb = b + step * m
+                    if not 0 <= bb < n_beams or dn[bb] <= 1e-3:
+                        break
+                    rho = offset / dn[bb]
+                    if m and not (0.0 < rho < far and (not ok[bb] or r[bb] > rho + jump)):
+                        break
+                    crossing.append(rho)
+                if len(crossing) < 3:
+                    continue
+                last = o + crossing[0] * d[b]
+                beyond = o + crossing[1] * d[b + step]
+                points[k, side] = 0.5 * (last + beyond)
+                gap = beyond - last
+                var[k, side] = float(gap @ gap) / 12.0
+        return points, var
 
     def _beam_trig(self, angles: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``cos`` and ``sin`` of the beam angles, kept while the same angles come (every scan)."""
@@ -405,10 +501,17 @@ class PlanarLocalizer:
         if not self._started:
             raise RuntimeError("PlanarLocalizer.update: call reset(pose) with the initial pose first")
         lines, corners = self.features(ranges, beam_angles, roll, pitch)
-        return self.update_features(lines, corners, yaw_imu)
+        ends = None
+        if self.config.wall_end_gate > 0.0 and self.known.walls is not None:
+            ends = self.open_ends(lines, ranges, beam_angles, roll, pitch)
+        return self.update_features(lines, corners, yaw_imu, ends)
 
     def update_features(
-        self, lines: list[LineSegment], corners: list[Corner], yaw_imu: float | None = None
+        self,
+        lines: list[LineSegment],
+        corners: list[Corner],
+        yaw_imu: float | None = None,
+        ends: tuple[FloatArray, FloatArray] | None = None,
     ) -> LocalizationResult:
         """Steps 2-4 of :meth:`update` on features already extracted in the heading frame.
 
@@ -416,6 +519,8 @@ class PlanarLocalizer:
             lines: Lines of the levelled scan (:meth:`features`).
             corners: Their corners.
             yaw_imu: As in :meth:`update`.
+            ends: The lines' open ends (:meth:`open_ends`), paired with the known walls' ends
+                when ``wall_end_gate`` is positive; ``None`` for none.
 
         Returns:
             The new estimate.
@@ -436,7 +541,7 @@ class PlanarLocalizer:
             if self._yaw_imu is not None:
                 psi_pred += wrap_angle(yaw_imu - self._yaw_imu)
             self._yaw_imu = float(yaw_imu)
-        obs = _Observed.build(lines, corners, cfg.model_sigma)
+        obs = _Observed.build(lines, corners, cfg.model_sigma, ends)
         long_lines = obs.length >= cfg.heading_min_length
         heading_var = math.inf
         psi = psi_pred
@@ -491,6 +596,7 @@ class PlanarLocalizer:
             covariance=cov,
             n_corners_matched=fix.n_corners,
             n_walls_matched=fix.n_walls,
+            n_ends_matched=fix.n_ends,
             heading_valid=bool(long_lines.any()) and not ambiguous,
             heading_ambiguous=ambiguous,
             position_valid=position_valid,
@@ -505,12 +611,13 @@ class PlanarLocalizer:
         direction observed: move along it, least-norm, and report it unobserved).
         """
         cfg, known = self.config, self.known
-        n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, cost = kernels.increment(
+        n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, n_ends, cost = kernels.increment(
             float(position[0]), float(position[1]), math.cos(psi), math.sin(psi),
             obs.corners, obs.convex, obs.corner_cov, obs.corner_var, known.corners, self._known_convex,
             known.convex is not None, refine, cfg.model_sigma**2, float(cfg.refine_gate),
             float(cfg.corner_gate), int(cfg.min_corners), obs.normals, obs.ends, obs.line_var,
             *self._wall_arrays, math.cos(cfg.wall_angle_gate), float(cfg.wall_gate),
+            obs.end_points, obs.end_var, float(cfg.wall_end_gate),
         )  # fmt: skip
         if not n_rows:
             return _Fix(np.zeros(2), np.zeros((2, 2)), 0, 0, 0.0)
@@ -519,8 +626,8 @@ class PlanarLocalizer:
             # The kernel's degeneracy threshold as pinv's cut-off, so that rounding in the unobserved
             # direction (a relative eigenvalue of ~1e-16) is not inverted into a move along the walls.
             delta = np.linalg.pinv(normal, rcond=1e-9) @ np.array([g0, g1])
-            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, cost, normal)
-        return _Fix(np.array([d0, d1]), np.array([[p, q], [q, r]]), n_corners, n_walls, cost)
+            return _Fix(delta, np.zeros((2, 2)), n_corners, n_walls, cost, normal, n_ends)
+        return _Fix(np.array([d0, d1]), np.array([[p, q], [q, r]]), n_corners, n_walls, cost, None, n_ends)
 
 
 def _least_eigenvalue(p: float, q: float, r: float) -> float:
@@ -543,10 +650,22 @@ class _Observed:
     length: FloatArray  # (L,) [m]
     var_alpha: FloatArray  # (L,) [rad^2]
     line_var: FloatArray  # (L,) [m^2]
+    end_points: FloatArray  # (L, 2, 2) open ends [m]
+    end_var: FloatArray  # (L, 2) their variance along the line [m^2], inf where closed
 
     @staticmethod
-    def build(lines: list[LineSegment], corners: list[Corner], model_sigma: float) -> _Observed:
+    def build(
+        lines: list[LineSegment],
+        corners: list[Corner],
+        model_sigma: float,
+        open_ends: tuple[FloatArray, FloatArray] | None = None,
+    ) -> _Observed:
         k, n = len(corners), len(lines)
+        if open_ends is None:
+            end_points, end_var = np.zeros((n, 2, 2)), np.full((n, 2), math.inf)
+        else:
+            end_points = np.ascontiguousarray(open_ends[0], dtype=np.float64).reshape(n, 2, 2)
+            end_var = np.ascontiguousarray(open_ends[1], dtype=np.float64).reshape(n, 2) + model_sigma**2
         corner_cov = np.array([c.covariance for c in corners]).reshape(k, 2, 2)
         alpha = np.array([ln.alpha for ln in lines], dtype=np.float64)
         line_cov = np.array([ln.covariance for ln in lines]).reshape(n, 2, 2)
@@ -564,4 +683,6 @@ class _Observed:
             length=np.hypot(span[:, 0], span[:, 1]),
             var_alpha=line_cov[:, 0, 0],
             line_var=line_cov[:, 1, 1] + model_sigma**2,
+            end_points=end_points,
+            end_var=end_var,
         )

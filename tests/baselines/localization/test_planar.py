@@ -241,3 +241,77 @@ def test_a_short_tilted_piece_far_from_the_map_origin_does_not_pull_the_wall_fix
     res = loc.update_features(lines, [])
     assert res.n_corners_matched == 0 and res.n_walls_matched == 2 and res.position_valid
     np.testing.assert_allclose(res.pose[:2], truth[:2], atol=1e-9)
+
+
+# A corridor 2 m wide along x: the wall at y = 0 ends at x = 22 in a 0.2 m end cap (a doorway
+# beyond it), the wall at y = 2 runs on. The known walls are the faces the scan plane cuts.
+DOOR_WALLS = np.array([[[0.0, 0.0], [22.0, 0.0]], [[22.0, 0.0], [22.0, -0.2]], [[40.0, 2.0], [0.0, 2.0]]])
+#: The URG-04LX's beams: 683 over 240 deg, 4 m (Table 3.2).
+URG = np.linspace(-2.0 * math.pi / 3.0, 2.0 * math.pi / 3.0, 683)
+
+
+def corridor_localizer(gate: float) -> PlanarLocalizer:
+    known = KnownMap(np.array([[22.0, 0.0], [22.0, -0.2]]), math.pi / 2, np.array([True, True]), DOOR_WALLS)
+    return PlanarLocalizer(known, PlanarLocalizerConfig(max_range=4.0, wall_end_gate=gate))
+
+
+@pytest.mark.parametrize("x", [20.5, 21.0, 21.3])
+def test_an_open_wall_end_fixes_the_position_along_a_corridor(x: float) -> None:
+    # Without the end only the cross-track position is observed (the along-track error stays);
+    # with it the fix is within the beams' spacing at the end (under 2 cm at 1-2 m), both ways.
+    truth = np.array([x, 1.0, 0.3])
+    ranges = cast(DOOR_WALLS, truth, URG, max_range=4.0)
+    for gate, valid in ((0.0, False), (0.4, True)):
+        loc = corridor_localizer(gate)
+        loc.reset(np.add(truth, [0.3, 0.05, 0.0]))
+        res = loc.update(ranges, URG)
+        assert res.n_corners_matched == 0 and res.n_walls_matched == 2
+        assert res.position_valid is valid and res.n_ends_matched == (1 if valid else 0)
+        assert abs(res.pose[1] - truth[1]) < 2e-3
+        along = abs(res.pose[0] - truth[0])
+        assert (along < 0.02) if valid else (abs(along - 0.3) < 1e-6)
+
+
+def test_the_end_is_half_a_beam_gap_beyond_the_last_return() -> None:
+    # The wall's end lies between the last return and the next beam's crossing of the wall line:
+    # the midpoint, with the uniform distribution's variance gap^2 / 12 along the line.
+    truth = np.array([21.0, 1.0, 0.0])
+    ranges = cast(DOOR_WALLS, truth, URG, max_range=4.0)
+    loc = corridor_localizer(0.4)
+    lines, _ = loc.features(ranges, URG)
+    points, var = loc.open_ends(lines, ranges, URG, 0.0, 0.0)
+    (k, side), *rest = np.argwhere(np.isfinite(var))
+    assert not rest  # the one wall end in view; the other lines run out of range or the view
+    hits = np.flatnonzero(ranges > 0)
+    b = hits[np.abs(URG[hits] - np.arctan2(-1.0, 1.0)).argmin()]  # about the end, 45 deg left
+    # The exact last beam on the wall y = 0 (heading frame y = -1) before x = 22 (1 m ahead).
+    near = range(b - 40, b + 40)
+    on_wall = [i for i in near if ranges[i] > 0 and abs(ranges[i] * math.sin(URG[i]) + 1) < 1e-9]
+    last = max(on_wall, key=lambda i: ranges[i] * math.cos(URG[i]))
+    x_last = ranges[last] * math.cos(URG[last])
+    step = 1 if math.cos(URG[last + 1]) * -1.0 / math.sin(URG[last + 1]) > x_last else -1
+    x_next = -math.cos(URG[last + step]) / math.sin(URG[last + step])
+    assert x_last <= 1.0 <= x_next
+    np.testing.assert_allclose(points[k, side], [0.5 * (x_last + x_next), -1.0], atol=1e-9)
+    np.testing.assert_allclose(var[k, side], (x_next - x_last) ** 2 / 12.0, rtol=1e-9)
+
+
+def test_an_occluded_or_out_of_range_end_stays_closed() -> None:
+    # A 0.4 m box between the vehicle and the wall's end hides the end (its shadow on the wall
+    # runs from x = 21.36 m past 22 m): the beams beyond the wall line's last return read the
+    # box, nearer, so that end is closed; the box's own free ends are open. From 18 m the wall's
+    # continuation leaves the 4 m range before its end: closed too. Then the along-track error
+    # stays (nothing else fixes it).
+    box = polygon([[21.1, 0.3], [21.5, 0.3], [21.5, 0.7], [21.1, 0.7]])
+    cases = ((np.concatenate([DOOR_WALLS, box]), (20.5, 1.0, 0.0)), (DOOR_WALLS, (18.0, 1.0, 0.0)))
+    for scene, truth in cases:
+        ranges = cast(scene, truth, URG, max_range=4.0)
+        loc = corridor_localizer(0.4)
+        lines, _ = loc.features(ranges, URG)
+        _, var = loc.open_ends(lines, ranges, URG, 0.0, 0.0)
+        facing = [abs(ln.alpha + math.pi / 2) < 0.01 and abs(ln.r - 1) < 0.01 for ln in lines]
+        wall = np.flatnonzero(facing)
+        assert len(wall) == 1 and np.all(np.isinf(var[wall])), truth
+        loc.reset(np.add(truth, [0.3, 0.0, 0.0]))
+        res = loc.update(ranges, URG)
+        assert res.n_ends_matched == 0 and abs(res.pose[0] - truth[0] - 0.3) < 1e-6
