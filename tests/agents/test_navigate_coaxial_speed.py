@@ -8,12 +8,15 @@ spends less time blind and reaches the goal. Only the speed differs between the 
 route, the heading and the estimator are the same); the simulator's contacts and the task's goal
 are the judge. Both fly the heading choice that counted a door's jambs as walls
 (``sight_min_face=0``): the registered one turns to a heading that avoids the stretch, and then
-either speed reaches the goal.
+either speed reaches the goal. Both leave out the localizer's wall ends
+(``PlanarLocalizerConfig.wall_end_gate=0``), which fix the stretch's along-track position at either
+speed (tests/agents/test_navigate_wall_ends.py).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import pytest
 
@@ -21,10 +24,15 @@ import pytest
 @pytest.mark.slow
 @pytest.mark.parametrize(("speed", "reaches"), [(None, True), (0.7, False)])
 def test_the_registered_speed_takes_the_coaxial_across_a_blind_stretch(
-    speed: float | None, reaches: bool, monkeypatch: pytest.MonkeyPatch
+    speed: float | None,
+    reaches: bool,
+    monkeypatch: pytest.MonkeyPatch,
+    leave_out_wall_ends: Callable[[], None],
 ) -> None:
     import baselines.agents.navigate_sensors as navigate_sensors
     from baselines.evaluate import evaluate
+
+    leave_out_wall_ends()
 
     assert navigate_sensors.COAXIAL_NAVIGATE_CONFIG.speed > 0.7
     config = dataclasses.replace(navigate_sensors.COAXIAL_NAVIGATE_CONFIG, sight_min_face=0.0)

@@ -11,12 +11,11 @@ case needs them.
 
 from __future__ import annotations
 
-import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-import baselines.localization.planar as planar
 from baselines.evaluate import evaluate
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -30,7 +29,7 @@ CASES = [(None, 1011), (FIXTURES / "three_rooms.yaml", 0), (FIXTURES / "trapezoi
 @pytest.mark.slow
 @pytest.mark.parametrize(("plan", "seed"), CASES, ids=["generated-1011", "three_rooms", "trapezoid_loop"])
 def test_the_wall_ends_keep_the_coaxial_on_its_route(
-    plan: Path | None, seed: int, monkeypatch: pytest.MonkeyPatch
+    plan: Path | None, seed: int, leave_out_wall_ends: Callable[[], None]
 ) -> None:
     kwargs = None if plan is None else {"floor_plan": str(plan)}
 
@@ -43,16 +42,6 @@ def test_the_wall_ends_keep_the_coaxial_on_its_route(
 
     registered = fly()
     assert registered["success"] and not registered["collision"]
-    init = planar.PlanarLocalizer.__init__
-
-    def without_ends(
-        self: planar.PlanarLocalizer,
-        known: planar.KnownMap,
-        config: planar.PlanarLocalizerConfig | None = None,
-    ) -> None:
-        base = config if config is not None else planar.PlanarLocalizerConfig()
-        init(self, known, dataclasses.replace(base, wall_end_gate=0.0))
-
-    monkeypatch.setattr(planar.PlanarLocalizer, "__init__", without_ends)
+    leave_out_wall_ends()
     lost = fly()
     assert lost["collision"] and not lost["success"]
