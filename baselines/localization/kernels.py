@@ -96,10 +96,11 @@ def increment(
     # Walls, only when too few corners paired.
     n_lines = normals.shape[0]
     n_known = wall_normal.shape[0]
-    wall_w = np.zeros(n_lines)
-    wall_nx = np.zeros(n_lines)
-    wall_ny = np.zeros(n_lines)
-    wall_b = np.zeros(n_lines)
+    # One-dimensional rows (direction, right-hand side, weight): the walls' first, then the ends'.
+    wall_w = np.zeros(3 * n_lines)
+    wall_nx = np.zeros(3 * n_lines)
+    wall_ny = np.zeros(3 * n_lines)
+    wall_b = np.zeros(3 * n_lines)
     wall_line = np.zeros(n_lines, np.int64)
     wall_of = np.zeros(n_lines, np.int64)
     n_walls = 0
@@ -149,11 +150,7 @@ def increment(
                 wall_of[n_walls] = best_k
                 n_walls += 1
 
-    # The open ends of the paired lines, against their walls' ends.
-    end_w = np.zeros(2 * n_walls)
-    end_ux = np.zeros(2 * n_walls)
-    end_uy = np.zeros(2 * n_walls)
-    end_b = np.zeros(2 * n_walls)
+    # The open ends of the paired lines, against their walls' ends: rows after the walls'.
     n_ends = 0
     if end_gate > 0.0:
         for i in range(n_walls):
@@ -173,30 +170,24 @@ def increment(
                 t = ex_ * ux + ey_ * uy
                 t_end = wall_t0[w_k] + wall_length[w_k] if t > mid else wall_t0[w_k]
                 if abs(t_end - t) <= end_gate:
-                    end_w[n_ends] = 1.0 / end_var[ln, e]
-                    end_ux[n_ends] = ux
-                    end_uy[n_ends] = uy
-                    end_b[n_ends] = t_end - t
+                    row = n_walls + n_ends
+                    wall_w[row] = 1.0 / end_var[ln, e]
+                    wall_nx[row] = ux
+                    wall_ny[row] = uy
+                    wall_b[row] = t_end - t
                     n_ends += 1
 
     # Normal equations [[p, q], [q, r]] delta = (g0, g1).
     p = sw
     q = 0.0
     r = sw
-    for ln in range(n_walls):
+    for ln in range(n_walls + n_ends):
         w = wall_w[ln]
         p += w * wall_nx[ln] * wall_nx[ln]
         q += w * wall_nx[ln] * wall_ny[ln]
         r += w * wall_ny[ln] * wall_ny[ln]
         g0 += w * wall_nx[ln] * wall_b[ln]
         g1 += w * wall_ny[ln] * wall_b[ln]
-    for i in range(n_ends):
-        w = end_w[i]
-        p += w * end_ux[i] * end_ux[i]
-        q += w * end_ux[i] * end_uy[i]
-        r += w * end_uy[i] * end_uy[i]
-        g0 += w * end_ux[i] * end_b[i]
-        g1 += w * end_uy[i] * end_b[i]
     least = 0.5 * (p + r) - math.hypot(0.5 * (p - r), q)
     degenerate = least <= 1e-9 * max(1.0, p + r)
     d0 = 0.0
@@ -210,9 +201,7 @@ def increment(
         i = taken[j]
         if i >= 0:
             cost += (1.0 / corner_var[i]) * ((ex[i] - d0) ** 2 + (ey[i] - d1) ** 2)
-    for ln in range(n_walls):
+    for ln in range(n_walls + n_ends):
         cost += wall_w[ln] * (wall_b[ln] - wall_nx[ln] * d0 - wall_ny[ln] * d1) ** 2
-    for i in range(n_ends):
-        cost += end_w[i] * (end_b[i] - end_ux[i] * d0 - end_uy[i] * d1) ** 2
     n_rows = n_corners + n_walls + n_ends
     return n_rows, degenerate, d0, d1, p, q, r, g0, g1, n_corners, n_walls, n_ends, cost
