@@ -357,12 +357,16 @@ class PlanarLocalizer:
         self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
     ) -> FloatArray:
         """Valid returns in the heading frame (x forward, y right, level) [m], ``(k, 2)``, scan order."""
-        return self._levelled(ranges, beam_angles, roll, pitch)[0]
+        r, a, ok = self._returns(ranges, beam_angles, roll, pitch)
+        cos_a, sin_a = self._beam_trig(a)
+        s = np.column_stack([r[ok] * cos_a[ok], r[ok] * sin_a[ok], np.zeros(int(ok.sum()))])
+        body = s @ np.asarray(self.config.mount_rotation).T + np.asarray(self.config.mount_position)
+        return np.asarray((body @ euler_to_rotation(roll, pitch, 0.0).T)[:, :2])
 
-    def _levelled(
+    def _returns(
         self, ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
-    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray, FloatArray]:
-        """:meth:`level_points`, the valid beams' mask ``(n,)``, the ranges ``(n,)`` and the angles."""
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """The scan's ranges and angles, shape ``(n,)``, checked, and which beams returned."""
         r = np.asarray(ranges, dtype=np.float64).reshape(-1)
         a = np.asarray(beam_angles, dtype=np.float64).reshape(-1)
         if r.shape != a.shape:
@@ -371,10 +375,7 @@ class PlanarLocalizer:
             raise ValueError(f"PlanarLocalizer: roll and pitch must be finite, got {roll}, {pitch}")
         with np.errstate(invalid="ignore"):
             ok = np.isfinite(r) & (r > 0.0) & (r < self.config.max_range)
-        cos_a, sin_a = self._beam_trig(a)
-        s = np.column_stack([r[ok] * cos_a[ok], r[ok] * sin_a[ok], np.zeros(int(ok.sum()))])
-        body = s @ np.asarray(self.config.mount_rotation).T + np.asarray(self.config.mount_position)
-        return np.asarray((body @ euler_to_rotation(roll, pitch, 0.0).T)[:, :2]), ok, r, a
+        return r, a, ok
 
     def open_ends(
         self, lines: list[LineSegment], ranges: ArrayLike, beam_angles: ArrayLike, roll: float, pitch: float
@@ -406,7 +407,7 @@ class PlanarLocalizer:
         var = np.full((n_lines, 2), math.inf)
         if not n_lines:
             return points, var
-        _, ok, r, a = self._levelled(ranges, beam_angles, roll, pitch)
+        r, a, ok = self._returns(ranges, beam_angles, roll, pitch)
         level = euler_to_rotation(roll, pitch, 0.0)
         cos_a, sin_a = self._beam_trig(a)
         mount = np.asarray(self.config.mount_rotation)
